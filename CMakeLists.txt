@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(xdiffuser VERSION 0.1.0 LANGUAGES C CXX)
+
+# Layers, bottom up. The arrows point down only:
+#   tools/ targets/ -> sim/ hal/ -> planners/ -> rtcore/
+# rtcore/ and planners/ are the no-heap real-time core: no exceptions, no RTTI,
+# nothing allocated after configure. They never link sim/, hal/ or tools/.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(XD_BUILD_HOST "Build the host side: sim/, hal/, tools/, targets/linux" ON)
+option(XD_BUILD_TESTS "Build the tests" ON)
+option(XD_BUILD_BENCHMARKS "Build the Google Benchmarks" ON)
+option(XD_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+option(XD_ENABLE_SIMD "Compile the AVX2 kernel paths on x86-64 (picked at run time)" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(XdTargets)
+include(GNUInstallDirs)
+
+add_subdirectory(rtcore)
+add_subdirectory(planners)
+
+if(XD_BUILD_HOST)
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  add_subdirectory(hal)
+  add_subdirectory(sim)
+  add_subdirectory(tools)
+  add_subdirectory(targets)
+endif()
+
+if(XD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---- installable CMake package: find_package(xdiffuser) -> xd::rtcore, xd::planners, ...
+include(CMakePackageConfigHelpers)
+install(EXPORT xdiffuserTargets NAMESPACE xd:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xdiffuser)
+configure_package_config_file(cmake/xdiffuserConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/xdiffuserConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xdiffuser)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/xdiffuserConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/xdiffuserConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/xdiffuserConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/xdiffuser)

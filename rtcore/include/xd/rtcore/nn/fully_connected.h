@@ -1,0 +1,59 @@
+// fully_connected_s8: y = requant(W x + b) for int8 activations and per-output-channel int8
+// weights with int32 accumulation (the CMSIS-NN arm_fully_connected_s8 contract, with
+// per-channel scales).
+//
+//   acc[o]  = bias[o] + sum_i W[o][i] * (x[i] + input_offset)
+//   y[o]    = clamp(requantize(acc[o], multiplier[o], shift[o]) + output_offset,
+//                   activation_min, activation_max)
+//
+// Weights are symmetric (zero point 0), row-major [out_features][in_features]. Activations are
+// asymmetric: input_offset = -input_zero_point, output_offset = output_zero_point. A fused ReLU
+// is activation_min = output_zero_point.
+//
+// Paths: a portable reference (always built) and an AVX2 path (x86-64, picked at run time
+// when the CPU has it). Both are bit-identical: integer arithmetic is exact in both.
+// Scratch: none (fully_connected_s8_get_buffer_size() is 0). Nothing allocates.
+// Cost: batches * out_features * in_features multiply-adds.
+#pragma once
+#include <stddef.h>
+#include <stdint.h>
+
+#include "xd/rtcore/status.h"
+
+namespace xd::nn {
+
+struct FcDims {
+  int32_t batches = 1;       // rows of x and y, >= 1
+  int32_t in_features = 0;   // 1 .. kMaxFcFeatures
+  int32_t out_features = 0;  // 1 .. kMaxFcFeatures
+};
+
+struct FcQuant {
+  int32_t input_offset = 0;     // -input_zero_point, in [-127, 128]
+  int32_t output_offset = 0;    // output_zero_point, in [-128, 127]
+  int32_t activation_min = -128;
+  int32_t activation_max = 127;  // activation_min <= activation_max, both in [-128, 127]
+  const int32_t* multiplier = nullptr;  // [out_features], from quantize_multiplier()
+  const int32_t* shift = nullptr;       // [out_features], in [-31, 30]
+};
+
+// 4096 features keep |acc| < 2^31: 4096 * 128 * 255 + |bias| (bias <= 2^30 by contract).
+constexpr int32_t kMaxFcFeatures = 4096;
+
+enum class KernelPath : uint8_t { kAuto, kReference, kAvx2 };
+
+// The path kAuto resolves to on this CPU.
+KernelPath best_kernel_path();
+bool kernel_path_available(KernelPath path);
+const char* kernel_path_name(KernelPath path);
+
+size_t fully_connected_s8_get_buffer_size(const FcDims& dims);
+
+// input [batches][in], weights [out][in], bias [out] (nullable), output [batches][out].
+// Errors: kInvalidArgument (null pointers, dimensions or quantization parameters out of
+// range), kUnsupported (an explicit path this CPU lacks). Output is untouched on error.
+Status fully_connected_s8(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                          const int8_t* weights, const int32_t* bias, int8_t* output,
+                          KernelPath path = KernelPath::kAuto);
+
+}  // namespace xd::nn

@@ -1,0 +1,97 @@
+#include "xd/rtcore/nn/fully_connected.h"
+
+#include "fully_connected_internal.h"
+#include "xd/rtcore/nn/quantization.h"
+
+namespace xd::nn {
+namespace detail {
+
+int8_t finish_output(int32_t acc, int32_t multiplier, int32_t shift, const FcQuant& quant) {
+  int32_t y = requantize(acc, multiplier, shift) + quant.output_offset;
+  if (y < quant.activation_min) y = quant.activation_min;
+  if (y > quant.activation_max) y = quant.activation_max;
+  return static_cast<int8_t>(y);
+}
+
+void fully_connected_s8_reference(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                  const int8_t* weights, const int32_t* bias, int8_t* output) {
+  const int32_t in = dims.in_features;
+  const int32_t out = dims.out_features;
+  for (int32_t b = 0; b < dims.batches; ++b) {
+    const int8_t* x = input + static_cast<size_t>(b) * in;
+    int8_t* y = output + static_cast<size_t>(b) * out;
+    for (int32_t o = 0; o < out; ++o) {
+      const int8_t* w = weights + static_cast<size_t>(o) * in;
+      int32_t acc = bias != nullptr ? bias[o] : 0;
+      for (int32_t i = 0; i < in; ++i) acc += static_cast<int32_t>(w[i]) * (x[i] + quant.input_offset);
+      y[o] = finish_output(acc, quant.multiplier[o], quant.shift[o], quant);
+    }
+  }
+}
+
+}  // namespace detail
+
+namespace {
+
+Status validate(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
+                const int8_t* output) {
+  if (input == nullptr || weights == nullptr || output == nullptr) return Status::kInvalidArgument;
+  if (quant.multiplier == nullptr || quant.shift == nullptr) return Status::kInvalidArgument;
+  if (dims.batches < 1 || dims.in_features < 1 || dims.in_features > kMaxFcFeatures ||
+      dims.out_features < 1 || dims.out_features > kMaxFcFeatures) {
+    return Status::kInvalidArgument;
+  }
+  if (quant.input_offset < -127 || quant.input_offset > 128) return Status::kInvalidArgument;
+  if (quant.output_offset < -128 || quant.output_offset > 127) return Status::kInvalidArgument;
+  if (quant.activation_min < -128 || quant.activation_max > 127 ||
+      quant.activation_min > quant.activation_max) {
+    return Status::kInvalidArgument;
+  }
+  for (int32_t o = 0; o < dims.out_features; ++o) {
+    if (quant.shift[o] < -31 || quant.shift[o] > 30 || quant.multiplier[o] < 0) return Status::kInvalidArgument;
+  }
+  return Status::kOk;
+}
+
+}  // namespace
+
+bool kernel_path_available(KernelPath path) {
+  switch (path) {
+    case KernelPath::kAuto:
+    case KernelPath::kReference:
+      return true;
+    case KernelPath::kAvx2:
+      return detail::cpu_has_avx2();
+  }
+  return false;
+}
+
+KernelPath best_kernel_path() {
+  return kernel_path_available(KernelPath::kAvx2) ? KernelPath::kAvx2 : KernelPath::kReference;
+}
+
+const char* kernel_path_name(KernelPath path) {
+  switch (path) {
+    case KernelPath::kAuto: return "auto";
+    case KernelPath::kReference: return "reference";
+    case KernelPath::kAvx2: return "avx2";
+  }
+  return "unknown";
+}
+
+size_t fully_connected_s8_get_buffer_size(const FcDims&) { return 0; }
+
+Status fully_connected_s8(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                          const int8_t* weights, const int32_t* bias, int8_t* output, KernelPath path) {
+  XD_RETURN_IF_ERROR(validate(dims, quant, input, weights, output));
+  if (path == KernelPath::kAuto) path = best_kernel_path();
+  if (!kernel_path_available(path)) return Status::kUnsupported;
+  if (path == KernelPath::kAvx2) {
+    detail::fully_connected_s8_avx2(dims, quant, input, weights, bias, output);
+  } else {
+    detail::fully_connected_s8_reference(dims, quant, input, weights, bias, output);
+  }
+  return Status::kOk;
+}
+
+}  // namespace xd::nn

@@ -1,0 +1,51 @@
+# A fuzz build (preset "fuzz", clang) builds only the libFuzzer targets.
+if(XD_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
+find_package(GTest 1.12 CONFIG REQUIRED)
+include(GoogleTest)
+
+# The heap counter is linked into every test binary that asserts zero allocations.
+add_library(xd_test_support STATIC support/alloc_counter.cc)
+target_include_directories(xd_test_support PUBLIC support)
+xd_target_defaults(xd_test_support)
+# GCC sees our malloc/free forwarding and would warn about mismatched pairs.
+target_compile_options(xd_test_support PRIVATE -Wno-mismatched-new-delete)
+
+# xd_add_test(name SOURCES ... LIBS ...): one GoogleTest binary, its tests discovered by CTest.
+function(xd_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  xd_target_defaults(${name})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} xd_test_support GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+
+xd_add_test(rtcore_test
+  SOURCES rtcore/arena_test.cc rtcore/containers_test.cc rtcore/clock_budget_test.cc
+          rtcore/random_hash_test.cc rtcore/blob_test.cc rtcore/nn_kernels_test.cc
+  LIBS xd_rtcore LABELS rtcore)
+
+xd_add_test(rtcore_no_heap_test SOURCES rtcore/no_heap_test.cc LIBS xd_rtcore LABELS "rtcore;noheap")
+
+xd_add_test(rtcore_eigen_trap_test SOURCES rtcore/eigen_no_malloc_test.cc LIBS xd_rtcore LABELS "rtcore;noheap")
+target_include_directories(rtcore_eigen_trap_test SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
+
+# The installed package works for a firmware project: install to a temporary prefix, then
+# configure and build a consumer that calls find_package(xdiffuser).
+add_test(NAME install_find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${CMAKE_BINARY_DIR}
+    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/check_install.cmake)
+set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 300)
+
+foreach(dir sim hal planners tools)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

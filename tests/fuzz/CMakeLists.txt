@@ -1,0 +1,16 @@
+# libFuzzer targets (clang). Each runs as a bounded CTest test: XD_FUZZ_SECONDS per target.
+set(XD_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
+
+function(xd_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS})
+  add_test(NAME ${name}
+    COMMAND ${name} -max_total_time=${XD_FUZZ_SECONDS} -rss_limit_mb=1024 -print_final_stats=1
+            ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 600)
+endfunction()
+
+xd_add_fuzzer(fuzz_blob_reader SOURCES blob_reader_fuzz.cc LIBS xd_rtcore)

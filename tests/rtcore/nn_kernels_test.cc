@@ -1,0 +1,262 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "xd/rtcore/nn/elementwise.h"
+#include "xd/rtcore/nn/float_reference.h"
+#include "xd/rtcore/nn/fully_connected.h"
+#include "xd/rtcore/nn/quantization.h"
+#include "xd/rtcore/random.h"
+
+namespace xd::nn {
+namespace {
+
+// A float layer and its int8 quantization as the exporter makes it: symmetric per-channel
+// weights, asymmetric activations, int32 bias at scale s_x * s_w[o].
+struct QuantizedLayer {
+  FcDims dims;
+  std::vector<float> x, w, b;
+  float x_scale = 0, y_scale = 0;
+  int32_t x_zp = 0, y_zp = 0;
+  std::vector<float> w_scale;
+  std::vector<int8_t> xq, wq;
+  std::vector<int32_t> bq, mult, shift;
+  FcQuant quant;
+
+  QuantizedLayer(int32_t batches, int32_t in, int32_t out, uint64_t seed) {
+    dims = FcDims{batches, in, out};
+    Pcg32 rng(seed);
+    Gaussian g;
+    x.resize(static_cast<size_t>(batches) * in);
+    w.resize(static_cast<size_t>(out) * in);
+    b.resize(out);
+    for (auto& v : x) v = static_cast<float>(rng.uniform(-1.0, 3.0));  // asymmetric range
+    for (auto& v : w) v = static_cast<float>(g.next(rng) / std::sqrt(in));
+    for (auto& v : b) v = static_cast<float>(0.1 * g.next(rng));
+    x_scale = 4.0f / 255.0f;
+    x_zp = -128 + static_cast<int32_t>(std::lround(1.0 / x_scale));
+    w_scale.resize(out);
+    wq.resize(w.size());
+    for (int32_t o = 0; o < out; ++o) {
+      float m = 0;
+      for (int32_t i = 0; i < in; ++i) m = std::max(m, std::fabs(w[static_cast<size_t>(o) * in + i]));
+      w_scale[o] = m / 127.0f;
+      quantize_f32_s8(&w[static_cast<size_t>(o) * in], &wq[static_cast<size_t>(o) * in], in, w_scale[o], 0);
+    }
+    xq.resize(x.size());
+    quantize_f32_s8(x.data(), xq.data(), static_cast<int32_t>(x.size()), x_scale, x_zp);
+    y_scale = 16.0f / 255.0f;  // outputs expected in about [-8, 8]
+    y_zp = 0;
+    bq.resize(out);
+    mult.resize(out);
+    shift.resize(out);
+    for (int32_t o = 0; o < out; ++o) {
+      bq[o] = static_cast<int32_t>(std::lround(b[o] / (x_scale * w_scale[o])));
+      EXPECT_EQ(quantize_multiplier(static_cast<double>(x_scale) * w_scale[o] / y_scale, &mult[o], &shift[o]),
+                Status::kOk);
+    }
+    quant = FcQuant{-x_zp, y_zp, -128, 127, mult.data(), shift.data()};
+  }
+
+  // A bound on |dequant(y_q) - y| from the quantization steps: input error s_x/2 and weight
+  // error s_w/2 per term, bias rounding, output rounding s_y/2, and 1 code for the
+  // requantization's rounding.
+  double error_bound(int32_t batch, int32_t o) const {
+    double sum_abs_w = 0, sum_abs_x = 0;
+    for (int32_t i = 0; i < dims.in_features; ++i) {
+      sum_abs_w += std::fabs(w[static_cast<size_t>(o) * dims.in_features + i]);
+      sum_abs_x += std::fabs(x[static_cast<size_t>(batch) * dims.in_features + i]);
+    }
+    const double sx = x_scale, sw = w_scale[o];
+    return sum_abs_w * sx / 2 + sum_abs_x * sw / 2 + dims.in_features * sx * sw / 4 + sx * sw / 2 +
+           1.5 * y_scale;
+  }
+};
+
+void run_path(const QuantizedLayer& L, KernelPath path, std::vector<int8_t>* out) {
+  out->assign(static_cast<size_t>(L.dims.batches) * L.dims.out_features, 0);
+  ASSERT_EQ(fully_connected_s8(L.dims, L.quant, L.xq.data(), L.wq.data(), L.bq.data(), out->data(), path),
+            Status::kOk);
+}
+
+TEST(FullyConnectedS8, WithinTheQuantizationBoundOfFloat) {
+  for (int32_t in : {16, 67, 256}) {
+    QuantizedLayer L(3, in, 37, 100 + in);
+    std::vector<int8_t> yq;
+    run_path(L, KernelPath::kReference, &yq);
+    std::vector<float> yf(yq.size());
+    ASSERT_EQ(fully_connected_f32(L.dims, L.x.data(), L.w.data(), L.b.data(), Activation::kNone, yf.data()),
+              Status::kOk);
+    double worst_ratio = 0;
+    for (int32_t bt = 0; bt < L.dims.batches; ++bt) {
+      for (int32_t o = 0; o < L.dims.out_features; ++o) {
+        const size_t k = static_cast<size_t>(bt) * L.dims.out_features + o;
+        ASSERT_LT(std::fabs(yf[k]), 8.0f) << "test layer saturates; rescale it";
+        const double err = std::fabs((yq[k] - L.y_zp) * L.y_scale - yf[k]);
+        EXPECT_LE(err, L.error_bound(bt, o)) << "in=" << in << " b=" << bt << " o=" << o;
+        worst_ratio = std::max(worst_ratio, err / L.error_bound(bt, o));
+      }
+    }
+    // The bound is worst-case; typical errors are far below it. A kernel bug (wrong offset,
+    // shift or rounding) shows up as errors near or above it.
+    EXPECT_LT(worst_ratio, 0.8) << "in=" << in;
+  }
+}
+
+TEST(FullyConnectedS8, Avx2IsBitIdenticalToReference) {
+  if (!kernel_path_available(KernelPath::kAvx2)) GTEST_SKIP() << "CPU has no AVX2";
+  for (int32_t in : {1, 15, 16, 17, 100, 256, 512}) {
+    for (int32_t out : {1, 3, 4, 5, 64}) {
+      QuantizedLayer L(2, in, out, 1000 * in + out);
+      std::vector<int8_t> ref, simd;
+      run_path(L, KernelPath::kReference, &ref);
+      run_path(L, KernelPath::kAvx2, &simd);
+      EXPECT_EQ(ref, simd) << "in=" << in << " out=" << out;
+    }
+  }
+}
+
+TEST(FullyConnectedS8, ExtremeInputsAreBitIdenticalAcrossPaths) {
+  if (!kernel_path_available(KernelPath::kAvx2)) GTEST_SKIP() << "CPU has no AVX2";
+  // All -128 weights and inputs with the largest offset: the widest accumulator the contract allows.
+  const FcDims dims{1, kMaxFcFeatures, 4};
+  std::vector<int8_t> x(kMaxFcFeatures, 127), w(4 * kMaxFcFeatures, -128);
+  std::vector<int32_t> mult(4, 1 << 30), shift(4, -10);  // acc / 2^11 saturates
+  const FcQuant q{128, 0, -128, 127, mult.data(), shift.data()};
+  std::vector<int8_t> a(4), b(4);
+  ASSERT_EQ(fully_connected_s8(dims, q, x.data(), w.data(), nullptr, a.data(), KernelPath::kReference), Status::kOk);
+  ASSERT_EQ(fully_connected_s8(dims, q, x.data(), w.data(), nullptr, b.data(), KernelPath::kAvx2), Status::kOk);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a[0], -128);
+}
+
+TEST(FullyConnectedS8, RejectsBadParametersWithoutTouchingOutput) {
+  QuantizedLayer L(1, 8, 2, 9);
+  std::vector<int8_t> y(2, 55);
+  FcDims bad = L.dims;
+  bad.in_features = 0;
+  EXPECT_EQ(fully_connected_s8(bad, L.quant, L.xq.data(), L.wq.data(), nullptr, y.data()), Status::kInvalidArgument);
+  bad = L.dims;
+  bad.out_features = kMaxFcFeatures + 1;
+  EXPECT_EQ(fully_connected_s8(bad, L.quant, L.xq.data(), L.wq.data(), nullptr, y.data()), Status::kInvalidArgument);
+  FcQuant q = L.quant;
+  q.activation_min = 10;
+  q.activation_max = 5;
+  EXPECT_EQ(fully_connected_s8(L.dims, q, L.xq.data(), L.wq.data(), nullptr, y.data()), Status::kInvalidArgument);
+  q = L.quant;
+  q.multiplier = nullptr;
+  EXPECT_EQ(fully_connected_s8(L.dims, q, L.xq.data(), L.wq.data(), nullptr, y.data()), Status::kInvalidArgument);
+  EXPECT_EQ(fully_connected_s8(L.dims, L.quant, nullptr, L.wq.data(), nullptr, y.data()), Status::kInvalidArgument);
+  EXPECT_EQ(y[0], 55);
+  EXPECT_EQ(y[1], 55);
+}
+
+TEST(FullyConnectedS8, FusedReluClampsAtTheZeroPoint) {
+  QuantizedLayer L(2, 32, 16, 11);
+  L.quant.activation_min = L.y_zp;
+  std::vector<int8_t> y;
+  run_path(L, KernelPath::kReference, &y);
+  int clamped = 0;
+  for (int8_t v : y) {
+    EXPECT_GE(v, L.y_zp);
+    clamped += v == L.y_zp;
+  }
+  EXPECT_GT(clamped, 0);
+}
+
+TEST(Quantization, MultiplierRoundTripsAndRejectsNonsense) {
+  for (double real : {1e-6, 0.001, 0.0157, 0.5, 0.75, 1.0, 3.3, 1000.0}) {
+    int32_t m = 0, s = 0;
+    ASSERT_EQ(quantize_multiplier(real, &m, &s), Status::kOk) << real;
+    EXPECT_GE(m, 1 << 30);
+    const double back = m * std::ldexp(1.0, s - 31);
+    EXPECT_NEAR(back / real, 1.0, 1e-9) << real;
+    // requantize(x) == round(x * real) for moderate x
+    for (int32_t x : {-100000, -1001, -7, 0, 5, 999, 123456}) {
+      const double exact = x * back;
+      EXPECT_LE(std::fabs(requantize(x, m, s) - exact), 0.5 + 1e-9) << real << " " << x;
+    }
+  }
+  int32_t m, s;
+  EXPECT_EQ(quantize_multiplier(-1.0, &m, &s), Status::kInvalidArgument);
+  EXPECT_EQ(quantize_multiplier(std::nan(""), &m, &s), Status::kInvalidArgument);
+  EXPECT_EQ(quantize_multiplier(1e-30, &m, &s), Status::kInvalidArgument);
+  EXPECT_EQ(quantize_multiplier(0.0, &m, &s), Status::kOk);
+  EXPECT_EQ(m, 0);
+}
+
+TEST(Quantization, RoundsHalfAwayAndSaturates) {
+  const float in[7] = {0.5f, -0.5f, 1.49f, 200.0f, -200.0f, std::nanf(""), 2.5f};
+  int8_t out[7];
+  quantize_f32_s8(in, out, 7, 1.0f, 0);
+  EXPECT_EQ(out[0], 1);
+  EXPECT_EQ(out[1], -1);
+  EXPECT_EQ(out[2], 1);
+  EXPECT_EQ(out[3], 127);
+  EXPECT_EQ(out[4], -128);
+  EXPECT_EQ(out[5], 0);
+  EXPECT_EQ(out[6], 3);
+}
+
+TEST(Activations, LookupTableMatchesFloatWithinOneCode) {
+  for (Activation act : {Activation::kSilu, Activation::kMish, Activation::kGelu, Activation::kTanh}) {
+    const float in_scale = 8.0f / 255.0f, out_scale = 6.0f / 255.0f;
+    const int32_t in_zp = 0, out_zp = -64;
+    int8_t table[256];
+    build_activation_table_s8(act, in_scale, in_zp, out_scale, out_zp, table);
+    int8_t in[256], out[256];
+    for (int i = 0; i < 256; ++i) in[i] = static_cast<int8_t>(i - 128);
+    ASSERT_EQ(lookup_s8(in, out, 256, table), Status::kOk);
+    for (int i = 0; i < 256; ++i) {
+      const float x = (in[i] - in_zp) * in_scale;
+      const float expect = activation_f32(act, x);
+      const float got = (out[i] - out_zp) * out_scale;
+      EXPECT_LE(std::fabs(got - expect), out_scale * 0.5f + 1e-6f) << static_cast<int>(act) << " " << x;
+    }
+  }
+  EXPECT_NEAR(activation_f32(Activation::kSilu, 1.0f), 0.7310586f, 1e-6f);
+  EXPECT_NEAR(activation_f32(Activation::kMish, 1.0f), 0.8650984f, 1e-6f);
+  EXPECT_NEAR(activation_f32(Activation::kGelu, 1.0f), 0.8413447f, 1e-6f);
+}
+
+TEST(Activations, ReluAndAdd) {
+  int8_t v[4] = {-100, -5, 0, 90};
+  ASSERT_EQ(relu_s8(v, v, 4, -5), Status::kOk);
+  EXPECT_EQ(v[0], -5);
+  EXPECT_EQ(v[3], 90);
+  EXPECT_EQ(relu_s8(v, v, 4, 300), Status::kInvalidArgument);
+
+  // a and b both at scale 0.05, zero point 0; output at scale 0.1.
+  AddQuant q;
+  const double twice_max = 2 * 0.05;
+  ASSERT_EQ(quantize_multiplier(0.05 / twice_max, &q.a_multiplier, &q.a_shift), Status::kOk);
+  ASSERT_EQ(quantize_multiplier(0.05 / twice_max, &q.b_multiplier, &q.b_shift), Status::kOk);
+  ASSERT_EQ(quantize_multiplier(twice_max / ((1 << q.left_shift) * 0.1), &q.output_multiplier, &q.output_shift),
+            Status::kOk);
+  const int8_t a[4] = {10, -20, 100, 127}, b[4] = {10, 20, 100, 127};
+  int8_t out[4];
+  ASSERT_EQ(add_s8(a, b, out, 4, q), Status::kOk);
+  EXPECT_EQ(out[0], 10);   // 0.5 + 0.5 = 1.0 -> 10 at scale 0.1
+  EXPECT_EQ(out[1], 0);
+  EXPECT_EQ(out[2], 100);
+  EXPECT_EQ(out[3], 127);  // 12.7 saturates at 127
+}
+
+TEST(FullyConnectedF32, MatchesANaiveLoop) {
+  QuantizedLayer L(2, 33, 9, 3);
+  std::vector<float> y(18);
+  ASSERT_EQ(fully_connected_f32(L.dims, L.x.data(), L.w.data(), L.b.data(), Activation::kRelu, y.data()),
+            Status::kOk);
+  for (int32_t bt = 0; bt < 2; ++bt) {
+    for (int32_t o = 0; o < 9; ++o) {
+      double acc = L.b[o];
+      for (int32_t i = 0; i < 33; ++i) acc += double{L.w[o * 33 + i]} * L.x[bt * 33 + i];
+      EXPECT_NEAR(y[bt * 9 + o], std::max(acc, 0.0), 1e-5);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace xd::nn

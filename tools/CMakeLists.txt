@@ -1,0 +1,22 @@
+# tools: the host-side CLI xdtool (data generation, training, export, evaluation, plots, bench).
+find_package(benchmark 1.7 REQUIRED)
+
+# Kernel benchmarks, shared by the standalone binary and `xdtool bench`.
+add_library(xd_kernel_bench STATIC bench/kernel_bench.cc)
+xd_target_defaults(xd_kernel_bench)
+target_include_directories(xd_kernel_bench PUBLIC bench)
+target_link_libraries(xd_kernel_bench PUBLIC xd_rtcore benchmark::benchmark)
+
+add_executable(xd_bench_kernels bench/kernel_bench_main.cc)
+xd_target_defaults(xd_bench_kernels)
+target_link_libraries(xd_bench_kernels PRIVATE xd_kernel_bench)
+
+add_executable(xdtool
+  xdtool/main.cc
+  xdtool/commands.cc
+  xdtool/cmd_bench.cc
+  xdtool/cmd_inspect.cc)
+xd_target_defaults(xdtool)
+target_include_directories(xdtool PRIVATE xdtool)
+target_link_libraries(xdtool PRIVATE xd_rtcore xd_kernel_bench)
+install(TARGETS xdtool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs everything xdiffuser needs from Debian 12 packages. Run as root.
+# Idempotent: when every package is already installed it returns in well under a second.
+# The package list and the pitfalls of each package are documented in docs/platform.md.
+set -euo pipefail
+
+packages=(
+  # toolchain and build
+  build-essential cmake ninja-build pkg-config git ca-certificates
+  clang libclang-rt-14-dev            # libFuzzer targets and the clang presets
+  # no-heap core and geometry
+  libeigen3-dev libnanoflann-dev
+  # simulation: Box2D mazes, libccd collisions, CGAL mesh geometry
+  libbox2d-dev libccd-dev libcgal-dev
+  # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
+  libtorch-dev libopenblas0-pthread
+  # tests and benchmarks
+  googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # pictures (SVG -> PNG) and dataset cross-checks with NumPy
+  librsvg2-bin python3 python3-numpy
+  # a real vcan bus for hardware-in-loop tests: Debian's generic kernel in a QEMU micro-VM
+  qemu-system-x86 busybox-static can-utils cpio xz-utils kmod
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup: missing packages (${missing[*]}) and not root: run as root" >&2
+  exit 1
+fi
+
+echo "setup: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "setup: done"
