@@ -44,7 +44,7 @@ add_test(NAME install_find_package
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/check_install.cmake)
 set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 300)
 
-foreach(dir sim hal planners tools)
+foreach(dir sim hal planners learn tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

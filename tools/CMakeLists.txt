@@ -20,3 +20,11 @@ xd_target_defaults(xdtool)
 target_include_directories(xdtool PRIVATE xdtool)
 target_link_libraries(xdtool PRIVATE xd_rtcore xd_kernel_bench)
 install(TARGETS xdtool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Areas of xdtool: each tools/<area>/CMakeLists.txt adds its sources with target_sources(xdtool ...)
+# and defines XD_TOOL_<AREA> on xdtool, which switches its entries on in commands.cc.
+foreach(area sim learn)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

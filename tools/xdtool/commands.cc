@@ -3,7 +3,19 @@
 namespace xd::tool {
 
 // One line per subcommand, in the order `xdtool --help` lists them.
+// Each area adds its sources to xdtool and defines its XD_TOOL_<AREA> switch (tools/<area>/).
 const Command kCommands[] = {
+#if defined(XD_TOOL_SIM)
+    {"demo", "run the end-to-end demo in the giant maze (success, timing, picture)", run_demo},
+    {"gen-data", "generate an offline dataset (stitch, navigate, explore) in a maze", run_gen_data},
+    {"plot", "draw a maze with datasets, graphs and trajectories to SVG/PNG", run_plot},
+#endif
+#if defined(XD_TOOL_LEARN)
+    {"train-tdr", "train the temporal-distance representation (HILP/GAS loss)", run_train_tdr},
+    {"build-graph", "build the kNN connectivity graph in TDR space", run_build_graph},
+    {"train-denoiser", "train the compositional segment denoiser", run_train_denoiser},
+    {"export", "quantize and write a planner pack", run_export},
+#endif
     {"inspect", "validate an xdiffuser file (pack, dataset) and list its sections", run_inspect},
     {"bench", "benchmark the int8 kernels against the float path (GOP/s, ratios)", run_bench},
     {nullptr, nullptr, nullptr},

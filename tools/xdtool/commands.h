@@ -15,5 +15,14 @@ extern const Command kCommands[];
 
 int run_bench(int argc, char** argv);
 int run_inspect(int argc, char** argv);
+// tools/sim (XD_TOOL_SIM): maze world, datasets, pictures
+int run_gen_data(int argc, char** argv);
+int run_plot(int argc, char** argv);
+int run_demo(int argc, char** argv);
+// tools/learn (XD_TOOL_LEARN): LibTorch training, graph, export
+int run_train_tdr(int argc, char** argv);
+int run_build_graph(int argc, char** argv);
+int run_train_denoiser(int argc, char** argv);
+int run_export(int argc, char** argv);
 
 }  // namespace xd::tool
