@@ -26,10 +26,11 @@ include(GNUInstallDirs)
 
 add_subdirectory(rtcore)
 add_subdirectory(planners)
+# hal/ always builds: its protocol codec is portable (and fuzzed in the fuzz preset);
+# its Linux backends are switched on by XD_BUILD_HOST inside hal/CMakeLists.txt.
+add_subdirectory(hal)
 
 if(XD_BUILD_HOST)
-  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-  add_subdirectory(hal)
   add_subdirectory(sim)
   add_subdirectory(tools)
   add_subdirectory(targets)
