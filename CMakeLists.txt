@@ -16,13 +16,15 @@ endif()
 
 option(XD_BUILD_HOST "Build the host side: sim/, hal/, tools/, targets/linux" ON)
 option(XD_BUILD_TESTS "Build the tests" ON)
-option(XD_BUILD_BENCHMARKS "Build the Google Benchmarks" ON)
 option(XD_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(XD_ENABLE_SIMD "Compile the AVX2 kernel paths on x86-64 (picked at run time)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(XdTargets)
 include(GNUInstallDirs)
+
+# Eigen (header-only) is used privately by rtcore/planners (no-malloc mode) and by host code.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(rtcore)
 add_subdirectory(planners)

@@ -1,7 +1,5 @@
 # rtcore: the no-heap real-time foundation. Freestanding-friendly: no exceptions, no RTTI,
 # no allocation, Eigen only in no-malloc mode (xd/rtcore/eigen.h).
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-
 xd_add_library(xd_rtcore STATIC ALIAS rtcore
   src/status.cc
   src/check.cc

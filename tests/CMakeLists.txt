@@ -41,10 +41,17 @@ add_test(NAME install_find_package
     -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_check
     -DGENERATOR=${CMAKE_GENERATOR}
+    "-DCONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
+    "-DCONSUMER_LINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/check_install.cmake)
 set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 300)
 
-foreach(dir sim hal planners learn tools)
+# planners/ tests build in every configuration; the host layers' tests need XD_BUILD_HOST.
+set(xd_test_dirs planners)
+if(XD_BUILD_HOST)
+  list(APPEND xd_test_dirs sim hal learn tools)
+endif()
+foreach(dir ${xd_test_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -32,7 +32,9 @@ void count_deallocation(const void* p) {
 #endif
 
 #if defined(XD_ALLOC_COUNTER_ASAN)
-#include <sanitizer/allocator_interface.h>
+// Declared here: GCC's packages do not ship <sanitizer/allocator_interface.h>.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, size_t),
+                                                         void (*free_hook)(const volatile void*));
 
 namespace {
 void on_malloc(const volatile void*, size_t) { count_allocation(); }
