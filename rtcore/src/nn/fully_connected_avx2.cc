@@ -1,9 +1,9 @@
 // The AVX2 path of fully_connected_s8. Compiled with a per-function target attribute, so the
 // library runs on any x86-64 and picks this path only when the CPU reports AVX2.
 //
-// Bit-identity with the reference: acc = bias + sum(w*x) + input_offset * sum(w), and every
-// partial sum is an exact int32 (|w*x| <= 2^14, madd pairs <= 2^15, row sums < 2^31 by the
-// kMaxFcFeatures contract), so reordering the additions cannot change the result.
+// Bit-identity with the reference: x + input_offset is exact in int16, every product and
+// madd pair sum is an exact int32 (|w (x + off)| <= 128 * 255), and row sums stay below 2^31 by
+// the kMaxFcFeatures contract, so reordering the additions cannot change the result.
 #include "fully_connected_internal.h"
 
 #if defined(XD_HAVE_AVX2_PATH)
@@ -35,35 +35,29 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
   const int32_t in = dims.in_features;
   const int32_t out = dims.out_features;
   const int32_t vec_end = in - in % 16;
-  const __m256i ones = _mm256_set1_epi16(1);
+  const __m256i offset = _mm256_set1_epi16(static_cast<int16_t>(quant.input_offset));
 
-  for (int32_t o0 = 0; o0 < out; o0 += kRowsPerBlock) {
-    const int32_t rows = out - o0 < kRowsPerBlock ? out - o0 : kRowsPerBlock;
-    const int8_t* w[kRowsPerBlock];
-    int32_t weight_sum[kRowsPerBlock];
-    for (int r = 0; r < kRowsPerBlock; ++r) {
-      w[r] = weights + static_cast<size_t>(o0 + (r < rows ? r : 0)) * in;
-      __m256i s = _mm256_setzero_si256();
-      for (int32_t i = 0; i < vec_end; i += 16) s = _mm256_add_epi32(s, _mm256_madd_epi16(widen16(w[r] + i), ones));
-      int32_t tail = 0;
-      for (int32_t i = vec_end; i < in; ++i) tail += w[r][i];
-      weight_sum[r] = horizontal_sum(s) + tail;
-    }
-    for (int32_t b = 0; b < dims.batches; ++b) {
-      const int8_t* x = input + static_cast<size_t>(b) * in;
+  for (int32_t b = 0; b < dims.batches; ++b) {
+    const int8_t* x = input + static_cast<size_t>(b) * in;
+    int8_t* y = output + static_cast<size_t>(b) * out;
+    for (int32_t o0 = 0; o0 < out; o0 += kRowsPerBlock) {
+      const int32_t rows = out - o0 < kRowsPerBlock ? out - o0 : kRowsPerBlock;
+      const int8_t* w[kRowsPerBlock];
+      for (int r = 0; r < kRowsPerBlock; ++r) w[r] = weights + static_cast<size_t>(o0 + (r < rows ? r : 0)) * in;
       __m256i acc[kRowsPerBlock] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256(),
                                     _mm256_setzero_si256()};
       for (int32_t i = 0; i < vec_end; i += 16) {
-        const __m256i xv = widen16(x + i);
-        for (int r = 0; r < kRowsPerBlock; ++r) acc[r] = _mm256_add_epi32(acc[r], _mm256_madd_epi16(widen16(w[r] + i), xv));
+        // x + input_offset is in [-255, 255]: exact in int16, so madd sums exact products.
+        const __m256i xv = _mm256_add_epi16(widen16(x + i), offset);
+        for (int r = 0; r < kRowsPerBlock; ++r) {
+          acc[r] = _mm256_add_epi32(acc[r], _mm256_madd_epi16(widen16(w[r] + i), xv));
+        }
       }
-      int8_t* y = output + static_cast<size_t>(b) * out;
       for (int r = 0; r < rows; ++r) {
         int32_t dot = horizontal_sum(acc[r]);
-        for (int32_t i = vec_end; i < in; ++i) dot += static_cast<int32_t>(w[r][i]) * x[i];
+        for (int32_t i = vec_end; i < in; ++i) dot += static_cast<int32_t>(w[r][i]) * (x[i] + quant.input_offset);
         const int32_t o = o0 + r;
-        const int32_t total = (bias != nullptr ? bias[o] : 0) + dot + quant.input_offset * weight_sum[r];
-        y[o] = finish_output(total, quant.multiplier[o], quant.shift[o], quant);
+        y[o] = finish_output((bias != nullptr ? bias[o] : 0) + dot, quant.multiplier[o], quant.shift[o], quant);
       }
     }
   }
