@@ -1,2 +1,14 @@
 # planners: graph search, waypoints, the guided compositional sampler and the XDiffuser facade.
-# Same rules as rtcore (xd_realtime_target). Sources arrive with the planner work (issue 5).
+# Same rules as rtcore (xd_realtime_target).
+# Keep the source list one file per line (two engineers add to it).
+xd_add_library(xd_planners STATIC ALIAS planners
+  src/route_search.cc
+  src/waypoints.cc
+)
+xd_realtime_target(xd_planners)
+target_include_directories(xd_planners PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(xd_planners PUBLIC xd_rtcore)
+set_target_properties(xd_planners PROPERTIES POSITION_INDEPENDENT_CODE ON)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

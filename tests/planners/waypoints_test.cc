@@ -1,0 +1,80 @@
+#include "xd/planners/waypoints.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace xd::planners {
+namespace {
+
+// An L-shaped route (0,0) -> (10,0) -> (10,10) with cost = length.
+const float kStates[] = {0, 0, 10, 0, 10, 10};
+const float kCosts[] = {0, 10, 20};
+
+TEST(Waypoints, SampleTheRouteEveryIntervalAndEndAtTheGoal) {
+  FixedVector<Waypoint, 16> out;
+  WaypointParams p;
+  p.interval_tdr = 6.0f;
+  p.segments = 3;
+  WaypointPlan plan;
+  ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
+  ASSERT_EQ(out.size(), 5u);  // t = 0, 6, 12, 18, 20
+  EXPECT_FLOAT_EQ(out[1].state[0], 6.0f);
+  EXPECT_FLOAT_EQ(out[1].state[1], 0.0f);
+  EXPECT_FLOAT_EQ(out[2].state[0], 10.0f);
+  EXPECT_FLOAT_EQ(out[2].state[1], 2.0f);
+  EXPECT_FLOAT_EQ(out[4].state[1], 10.0f);
+  EXPECT_FLOAT_EQ(out[4].time_tdr, 20.0f);
+  // Fixed K = 3: the goal is due at the last knot of segment 3: 2 * 104 + 156 = 364 env steps.
+  EXPECT_EQ(plan.segments, 3u);
+  EXPECT_FLOAT_EQ(out[4].time_env_steps, 364.0f);
+  EXPECT_FLOAT_EQ(out[2].time_env_steps, 12.0f * 364.0f / 20.0f);
+}
+
+TEST(Waypoints, AdaptiveHorizonPicksTheFewestSegmentsThatCover) {
+  FixedVector<Waypoint, 16> out;
+  WaypointParams p;
+  p.mode = HorizonMode::kAdaptive;
+  p.steps_per_tdr_unit = 15.0f;  // 20 units -> 300 env steps -> K = 3 (260 < 300 <= 364)
+  WaypointPlan plan;
+  ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
+  EXPECT_EQ(plan.segments, 3u);
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps, 300.0f);
+  p.steps_per_tdr_unit = 1000.0f;  // beyond max_segments: squeezed into the cap
+  p.max_segments = 4;
+  ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
+  EXPECT_EQ(plan.segments, 4u);
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps, horizon_env_steps(p, 4));
+}
+
+TEST(Waypoints, RejectsBadInputAndOverflow) {
+  FixedVector<Waypoint, 2> small;
+  WaypointParams p;
+  WaypointPlan plan;
+  EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &small, &plan),
+            Status::kCapacityExceeded);
+  EXPECT_EQ(small.size(), 0u);
+  FixedVector<Waypoint, 16> out;
+  const float bad_costs[] = {0, 10, 5};
+  EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(bad_costs), 2, p, &out, &plan),
+            Status::kInvalidArgument);
+  const float nan_costs[] = {0, std::nanf(""), 20};
+  EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(nan_costs), 2, p, &out, &plan),
+            Status::kInvalidArgument);
+  p.interval_tdr = 0;
+  EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan),
+            Status::kInvalidArgument);
+}
+
+TEST(Waypoints, SingleStateRouteIsOneWaypoint) {
+  FixedVector<Waypoint, 4> out;
+  const float s[] = {3, 4};
+  const float c[] = {0};
+  WaypointPlan plan;
+  ASSERT_EQ(make_waypoints(Span<const float>(s), Span<const float>(c), 2, WaypointParams{}, &out, &plan), Status::kOk);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].state[0], 3.0f);
+}
+
+}  // namespace
+}  // namespace xd::planners
