@@ -14,3 +14,5 @@ function(xd_add_fuzzer name)
 endfunction()
 
 xd_add_fuzzer(fuzz_blob_reader SOURCES blob_reader_fuzz.cc LIBS xd_rtcore)
+xd_add_fuzzer(fuzz_can_decoder SOURCES can_decoder_fuzz.cc LIBS xd_can_protocol)
+xd_add_fuzzer(fuzz_candump_parse SOURCES candump_parse_fuzz.cc LIBS xd_can_protocol)

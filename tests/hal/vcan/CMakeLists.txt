@@ -1,0 +1,1 @@
+# HIL tests on a real vcan bus in a QEMU VM (filled below)
