@@ -1,2 +1,34 @@
 # sim: host-side simulators and dataset generators (Box2D mazes, drones, CGAL geometry).
 # May allocate; never linked into rtcore/ or planners/.
+#
+# xd_sim_io (file formats: own dataset format, .npz/.npy, the JSON problem file) needs no
+# Box2D, so it also builds in the fuzz configuration (XD_BUILD_HOST=OFF) for its fuzzers.
+# xd_sim (maze layouts, Box2D world, tasks, oracle, generators, SVG) is host-only.
+find_package(ZLIB REQUIRED)  # inflate for real OGBench .npz files (np.savez_compressed)
+
+xd_add_library(xd_sim_io STATIC ALIAS sim_io
+  src/io/json.cc
+  src/io/problems_json.cc
+  src/io/npy.cc
+  src/io/zip.cc
+  src/io/dataset_io.cc)
+xd_target_defaults(xd_sim_io)
+target_include_directories(xd_sim_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE ZLIB::ZLIB)
+
+if(XD_BUILD_HOST)
+  find_package(box2d 2.4 REQUIRED)
+  xd_add_library(xd_sim STATIC ALIAS sim
+    src/maze_layout.cc
+    src/maze_world.cc
+    src/tasks.cc
+    src/oracle.cc
+    src/dataset_gen.cc
+    src/svg_plot.cc)
+  xd_target_defaults(xd_sim)
+  target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore box2d::box2d)
+endif()
+
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,43 @@
+// SVG pictures of a maze: walls, dataset trajectories, a graph (vertices and edges), and
+// planned versus executed paths with start and goal markers. y points up in the picture as
+// in the maze. Host-only: builds the document as a string. PNG goes through rsvg-convert.
+#pragma once
+#include <stdint.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "xd/sim/maze_layout.h"
+#include "xd/sim/vec2.h"
+
+namespace xd::sim {
+
+enum class PathStyle { kDataset, kPlanned, kExecuted };
+
+struct PlotPath {
+  std::vector<Vec2> points;
+  PathStyle style = PathStyle::kExecuted;
+  std::string label;  // shown in the legend when not empty
+};
+
+struct PlotGraph {
+  std::vector<Vec2> vertices;
+  std::vector<std::pair<uint32_t, uint32_t>> edges;  // indices into vertices; bad ones are skipped
+};
+
+struct PlotScene {
+  std::string title;
+  std::vector<PlotPath> paths;
+  PlotGraph graph;
+  std::vector<std::pair<Vec2, Vec2>> start_goal;  // markers: green start, red goal
+  float pixels_per_m = 12.0f;
+};
+
+std::string render_svg(const MazeLayout& layout, const PlotScene& scene);
+
+// Runs `rsvg-convert` when it is on PATH. Returns false (and says why) when it is missing
+// or fails; the SVG stays usable either way.
+bool svg_to_png(const std::string& svg_path, const std::string& png_path, std::string* why);
+
+}  // namespace xd::sim

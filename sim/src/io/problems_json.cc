@@ -1,0 +1,98 @@
+#include "xd/sim/problems_json.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "xd/sim/json.h"
+
+namespace xd::sim {
+namespace {
+
+constexpr size_t kMaxProblems = 100000;
+
+Status reject(std::string* error, const std::string& message) {
+  if (error != nullptr) *error = message;
+  return Status::kCorrupt;
+}
+
+bool read_point(const json::Value& v, Vec2* out) {
+  if (v.type != json::Type::kArray || v.items.size() != 2) return false;
+  for (const json::Value& c : v.items) {
+    if (c.type != json::Type::kNumber) return false;
+  }
+  const float x = static_cast<float>(v.items[0].number);
+  const float y = static_cast<float>(v.items[1].number);
+  if (!std::isfinite(x) || !std::isfinite(y)) return false;
+  *out = {x, y};
+  return true;
+}
+
+}  // namespace
+
+Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std::string* error) {
+  if (out == nullptr) return Status::kInvalidArgument;
+  json::Value root;
+  std::string why;
+  if (!json::parse(text, size, &root, &why)) return reject(error, "not valid JSON: " + why);
+  if (root.type != json::Type::kObject) return reject(error, "the top level must be an object");
+  for (const auto& m : root.members) {
+    if (m.first != "maze" && m.first != "problems") return reject(error, "unknown key \"" + m.first + "\"");
+  }
+  const json::Value* maze = root.find("maze");
+  if (maze == nullptr || maze->type != json::Type::kString) return reject(error, "maze: expected a string");
+  if (maze->string != "medium" && maze->string != "large" && maze->string != "giant") {
+    return reject(error, "maze: \"" + maze->string + "\" is not medium, large or giant");
+  }
+  const json::Value* problems = root.find("problems");
+  if (problems == nullptr || problems->type != json::Type::kArray) return reject(error, "problems: expected an array");
+  if (problems->items.empty() || problems->items.size() > kMaxProblems) {
+    return reject(error, "problems: expected 1 to 100000 entries");
+  }
+  ProblemFile result;
+  result.maze = maze->string;
+  for (size_t k = 0; k < problems->items.size(); ++k) {
+    const json::Value& p = problems->items[k];
+    const std::string where = "problems[" + std::to_string(k) + "]";
+    if (p.type != json::Type::kObject) return reject(error, where + ": expected an object");
+    for (const auto& m : p.members) {
+      if (m.first != "start" && m.first != "goal" && m.first != "task") {
+        return reject(error, where + ": unknown key \"" + m.first + "\"");
+      }
+    }
+    Problem problem;
+    const json::Value* start = p.find("start");
+    const json::Value* goal = p.find("goal");
+    if (start == nullptr || !read_point(*start, &problem.start)) {
+      return reject(error, where + ".start: expected [x, y] with two finite numbers");
+    }
+    if (goal == nullptr || !read_point(*goal, &problem.goal)) {
+      return reject(error, where + ".goal: expected [x, y] with two finite numbers");
+    }
+    if (const json::Value* task = p.find("task")) {
+      if (task->type != json::Type::kNumber || task->number != std::floor(task->number) || task->number < 0 ||
+          task->number > 5) {
+        return reject(error, where + ".task: expected an integer 0..5");
+      }
+      problem.task = static_cast<int>(task->number);
+    }
+    result.problems.push_back(problem);
+  }
+  *out = std::move(result);
+  return Status::kOk;
+}
+
+std::string write_problems_json(const ProblemFile& file) {
+  std::string s = "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
+  for (size_t k = 0; k < file.problems.size(); ++k) {
+    const Problem& p = file.problems[k];
+    s += k == 0 ? "\n  " : ",\n  ";
+    s += "{\"start\": [" + json::number(p.start.x) + ", " + json::number(p.start.y) + "], \"goal\": [" +
+         json::number(p.goal.x) + ", " + json::number(p.goal.y) + "]";
+    if (p.task != 0) s += ", \"task\": " + std::to_string(p.task);
+    s += "}";
+  }
+  s += "\n]}\n";
+  return s;
+}
+
+}  // namespace xd::sim

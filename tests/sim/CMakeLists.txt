@@ -1,0 +1,12 @@
+# sim: maze geometry, Box2D dynamics, tasks, dataset generators, file formats, pictures.
+xd_add_test(sim_maze_test
+  SOURCES maze_layout_test.cc maze_world_test.cc tasks_oracle_test.cc
+  LIBS xd_sim LABELS sim)
+
+xd_add_test(sim_dataset_test
+  SOURCES dataset_gen_test.cc
+  LIBS xd_sim LABELS sim)
+
+xd_add_test(sim_io_test
+  SOURCES dataset_io_test.cc npz_test.cc problems_json_test.cc svg_plot_test.cc
+  LIBS xd_sim LABELS sim)

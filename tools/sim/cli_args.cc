@@ -1,0 +1,65 @@
+#include "cli_args.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+namespace xd::tool {
+
+const char* arg_value(int argc, char** argv, const char* name, const char* fallback) {
+  for (int k = 1; k + 1 < argc; ++k) {
+    if (std::strcmp(argv[k], name) == 0) return argv[k + 1];
+  }
+  return fallback;
+}
+
+bool arg_flag(int argc, char** argv, const char* name) {
+  for (int k = 1; k < argc; ++k) {
+    if (std::strcmp(argv[k], name) == 0) return true;
+  }
+  return false;
+}
+
+bool args_known(int argc, char** argv, const char* const* known, const char* command) {
+  for (int k = 1; k < argc; ++k) {
+    if (std::strncmp(argv[k], "--", 2) != 0) continue;
+    bool ok = false;
+    for (const char* const* n = known; *n != nullptr; ++n) ok = ok || std::strcmp(argv[k], *n) == 0;
+    if (!ok) {
+      std::fprintf(stderr, "%s: unknown option %s (see xdtool %s --help)\n", command, argv[k], command);
+      return false;
+    }
+  }
+  return true;
+}
+
+bool parse_u64(const char* text, uint64_t* out) {
+  if (text == nullptr || *text == '\0' || *text == '-') return false;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(text, &end, 10);
+  if (*end != '\0') return false;
+  *out = v;
+  return true;
+}
+
+double monotonic_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+ProgressBar::ProgressBar(const char* unit) : unit_(unit), start_s_(monotonic_s()) {}
+
+void ProgressBar::update(uint64_t done, uint64_t total) {
+  const int percent = total == 0 ? 100 : static_cast<int>(100 * done / total);
+  if (percent == last_percent_ && done != total) return;
+  last_percent_ = percent;
+  char bar[31];
+  for (int k = 0; k < 30; ++k) bar[k] = k < percent * 30 / 100 ? '#' : '.';
+  bar[30] = '\0';
+  std::fprintf(stderr, "\r[%s] %3d%%  %llu/%llu %s  %.1f s", bar, percent, static_cast<unsigned long long>(done),
+               static_cast<unsigned long long>(total), unit_, monotonic_s() - start_s_);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace xd::tool
