@@ -1,0 +1,245 @@
+#include "xd/planners/compositional_sampler.h"
+
+#include <string.h>
+
+#include "xd/planners/denoiser_layout.h"
+#include "xd/rtcore/det_math.h"
+#include "xd/rtcore/random.h"
+
+namespace xd::planners {
+namespace {
+
+namespace L = denoiser;
+
+float clip1(float v) { return v < -1.0f ? -1.0f : (v > 1.0f ? 1.0f : v); }
+bool finite(float v) { return v == v && v - v == 0.0f; }
+
+}  // namespace
+
+uint32_t CompositionalSampler::plan_knots(const PackMeta& meta, uint32_t segments) {
+  if (segments == 0) return 0;
+  return (segments - 1) * (meta.segment_knots - meta.overlap_knots) + meta.segment_knots;
+}
+
+size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates) {
+  const size_t knot_floats = size_t{meta.segment_knots} * meta.state_dim;
+  const size_t per_plan = size_t{max_candidates} * max_segments * knot_floats;
+  const size_t floats = 2 * per_plan + size_t{2} * max_candidates * (L::kInputDim + knot_floats) + meta.overlap_knots;
+  return floats * sizeof(float) + 5 * alignof(float);
+}
+
+Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* denoiser, Arena& arena,
+                                       uint32_t max_segments, uint32_t max_candidates) {
+  configured_ = false;
+  if (!pack.is_open() || denoiser == nullptr || !denoiser->configured()) return Status::kInvalidArgument;
+  const PackMeta& m = pack.meta();
+  if (max_segments == 0 || max_segments > kMaxSegments || max_candidates == 0 ||
+      denoiser->max_batch() < 2 * max_candidates) {
+    return Status::kInvalidArgument;
+  }
+  // The pack must use the layout this sampler builds rows for.
+  if (m.state_dim != L::kStateDim || m.segment_knots != L::kSegmentKnots || m.overlap_knots != L::kOverlapKnots ||
+      m.knot_stride_env_steps != L::kKnotStrideEnvSteps || m.time_embed_dim != L::kTimeEmbedDim ||
+      denoiser->input_dim() != L::kInputDim || denoiser->output_dim() != L::kOutputDim ||
+      pack.time_embedding().size() != size_t{m.diffusion_steps_t} * m.time_embed_dim) {
+    return Status::kInvalidArgument;
+  }
+  pack_ = &pack;
+  denoiser_ = denoiser;
+  max_segments_ = max_segments;
+  max_candidates_ = max_candidates;
+  dim_ = m.state_dim;
+  knots_ = m.segment_knots;
+  overlap_knots_ = m.overlap_knots;
+  stride_knots_ = m.segment_knots - m.overlap_knots;
+  knot_env_steps_ = m.knot_stride_env_steps;
+  input_dim_ = L::kInputDim;
+  embed_dim_ = m.time_embed_dim;
+
+  const size_t per_plan = size_t{max_candidates} * max_segments * knots_ * dim_;
+  Span<float> x, x0, rows_in, rows_out, blend;
+  XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x));
+  XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x0));
+  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * input_dim_, &rows_in));
+  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * knots_ * dim_, &rows_out));
+  XD_RETURN_IF_ERROR(arena.persistent_array(overlap_knots_, &blend));
+  x_ = x.data();
+  x0_ = x0.data();
+  rows_in_ = rows_in.data();
+  rows_out_ = rows_out.data();
+  blend_ = blend.data();
+  // CompDiffuser's overlap blend (beta = 2): w(i) = (e^{-2i/(O-1)} - e^{-2}) / (1 - e^{-2}).
+  const double e2 = det_exp(-2.0);
+  for (uint32_t i = 0; i < overlap_knots_; ++i) {
+    const double u = overlap_knots_ > 1 ? static_cast<double>(i) / (overlap_knots_ - 1) : 0.0;
+    blend_[i] = static_cast<float>((det_exp(-2.0 * u) - e2) / (1.0 - e2));
+  }
+  configured_ = true;
+  return Status::kOk;
+}
+
+float* CompositionalSampler::segment(uint32_t candidate, uint32_t k) const {
+  return x_ + (size_t{candidate} * max_segments_ + k) * knots_ * dim_;
+}
+float* CompositionalSampler::estimate(uint32_t candidate, uint32_t k) const {
+  return x0_ + (size_t{candidate} * max_segments_ + k) * knots_ * dim_;
+}
+
+// Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1).
+void CompositionalSampler::build_rows(uint32_t k, uint32_t K, uint32_t t, float level_prev, float level_next,
+                                      const float* start, const float* goal, uint32_t candidates) {
+  const bool has_prev = k > 0, has_next = k + 1 < K;
+  const bool start_inpaint = k == 0, goal_inpaint = k + 1 == K;
+  const float* temb = pack_->time_embedding().data() + size_t{t} * embed_dim_;
+  for (uint32_t c = 0; c < candidates; ++c) {
+    float* cond = rows_in_ + size_t{2 * c} * input_dim_;
+    memset(cond, 0, sizeof(float) * input_dim_);
+    memcpy(cond + L::kSegmentOffset, segment(c, k), sizeof(float) * knots_ * dim_);
+    if (start_inpaint) memcpy(cond + L::kSegmentOffset, start, sizeof(float) * dim_);
+    if (goal_inpaint) memcpy(cond + L::kSegmentOffset + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
+    cond[L::kFlagStartInpaint] = start_inpaint ? 1.0f : 0.0f;
+    cond[L::kFlagGoalInpaint] = goal_inpaint ? 1.0f : 0.0f;
+    memcpy(cond + L::kTimeEmbedOffset, temb, sizeof(float) * embed_dim_);
+    float* uncond = cond + input_dim_;
+    memcpy(uncond, cond, sizeof(float) * input_dim_);  // no chunks, no has_* flags, no levels
+    if (has_prev) {
+      memcpy(cond + L::kPrevChunkOffset, segment(c, k - 1) + stride_knots_ * dim_, sizeof(float) * overlap_knots_ * dim_);
+      cond[L::kFlagHasPrev] = 1.0f;
+      cond[L::kNoiseLevelPrev] = level_prev;
+    }
+    if (has_next) {
+      memcpy(cond + L::kNextChunkOffset, segment(c, k + 1), sizeof(float) * overlap_knots_ * dim_);
+      cond[L::kFlagHasNext] = 1.0f;
+      cond[L::kNoiseLevelNext] = level_next;
+    }
+  }
+}
+
+void CompositionalSampler::apply_guidance(uint32_t k, float* x0, Span<const Waypoint> waypoints, float eta,
+                                          float radius) const {
+  for (uint32_t j = 0; j < knots_; ++j) {
+    const float t_env = static_cast<float>((k * stride_knots_ + j) * knot_env_steps_);
+    float grad[kMaxWaypointStateDim] = {};
+    for (size_t m = 0; m < waypoints.size(); ++m) {
+      const float gap = t_env - waypoints[m].time_env_steps;
+      const float lambda = 1.0f - (gap < 0 ? -gap : gap) / radius;
+      if (lambda <= 0.0f) continue;
+      for (uint32_t d = 0; d < dim_; ++d) grad[d] += 2.0f * lambda * (x0[j * dim_ + d] - waypoints[m].state[d]);
+    }
+    for (uint32_t d = 0; d < dim_; ++d) x0[j * dim_ + d] = clip1(x0[j * dim_ + d] - eta * grad[d]);
+  }
+}
+
+float CompositionalSampler::overlap_mse(uint32_t candidate, uint32_t K) const {
+  double sum = 0.0;
+  for (uint32_t k = 0; k + 1 < K; ++k) {
+    const float* a = estimate(candidate, k) + stride_knots_ * dim_;
+    const float* b = estimate(candidate, k + 1);
+    double pair = 0.0;
+    for (uint32_t i = 0; i < overlap_knots_ * dim_; ++i) pair += double{a[i] - b[i]} * (a[i] - b[i]);
+    sum += pair / (overlap_knots_ * dim_);
+  }
+  return static_cast<float>(sum);
+}
+
+void CompositionalSampler::merge(uint32_t candidate, uint32_t K, Span<float> out) const {
+  for (uint32_t k = 0; k < K; ++k) {
+    const float* seg = estimate(candidate, k);
+    const uint32_t base = k * stride_knots_;
+    for (uint32_t j = 0; j < knots_; ++j) {
+      float* o = out.data() + size_t{base + j} * dim_;
+      if (k > 0 && j < overlap_knots_) {
+        // Already written by segment k-1: blend, earlier segment weighted by blend_[j].
+        const float w = blend_[j];
+        for (uint32_t d = 0; d < dim_; ++d) o[d] = w * o[d] + (1.0f - w) * seg[j * dim_ + d];
+      } else {
+        for (uint32_t d = 0; d < dim_; ++d) o[d] = seg[j * dim_ + d];
+      }
+    }
+  }
+}
+
+Status CompositionalSampler::sample(const float* start, const float* goal, Span<const Waypoint> waypoints,
+                                    const SamplerParams& p, Precision precision, const Budget& budget,
+                                    Span<float> out_knots, SampleStats* stats) {
+  if (!configured_) return Status::kNotConfigured;
+  if (start == nullptr || goal == nullptr || stats == nullptr) return Status::kInvalidArgument;
+  const PackMeta& m = pack_->meta();
+  const uint32_t K = p.segments, N = p.candidates, T = m.diffusion_steps_t;
+  if (K == 0 || K > max_segments_ || N == 0 || N > max_candidates_ || p.ddim_steps == 0 || p.ddim_steps > T ||
+      !finite(p.cfg_weight) || !finite(p.guidance_scale) || p.guidance_scale < 0.0f ||
+      !(p.guidance_radius_env_steps > 0.0f) || out_knots.size() < size_t{plan_knots(m, K)} * dim_) {
+    return Status::kInvalidArgument;
+  }
+  for (uint32_t d = 0; d < dim_; ++d) {
+    if (!finite(start[d]) || !finite(goal[d])) return Status::kInvalidArgument;
+  }
+  *stats = SampleStats{};
+  const Span<const float> abar = pack_->alphas_cumprod();
+  const uint32_t row_floats = knots_ * dim_;
+
+  // x_T ~ N(0, I), one stream for all candidates so that candidate c does not depend on N.
+  Pcg32 rng(p.seed, 0x5eed);
+  Gaussian gauss;
+  for (uint32_t c = 0; c < N; ++c) {
+    for (uint32_t k = 0; k < K; ++k) {
+      float* s = segment(c, k);
+      for (uint32_t i = 0; i < row_floats; ++i) s[i] = gauss.next_f(rng);
+    }
+  }
+
+  BudgetMeter meter(budget);
+  const uint32_t ratio = T / p.ddim_steps;
+  for (uint32_t step = p.ddim_steps; step-- > 0;) {
+    if (stats->ddim_steps_done > 0) {
+      const Status stop = meter.poll();
+      if (stop == Status::kDeadlineExceeded || stop == Status::kCancelled) break;
+    }
+    const uint32_t t = step * ratio;
+    const double abar_t = abar[t];
+    const double abar_prev = step == 0 ? 1.0 : abar[(step - 1) * ratio];
+    const float level_t = static_cast<float>(det_sqrt(abar_t));
+    const float level_prev = static_cast<float>(det_sqrt(abar_prev));
+    const double sqrt_abar_t = det_sqrt(abar_t), sqrt_one_minus_t = det_sqrt(1.0 - abar_t);
+    const double sqrt_abar_prev = det_sqrt(abar_prev), sqrt_one_minus_prev = det_sqrt(1.0 - abar_prev);
+
+    for (uint32_t k = 0; k < K; ++k) {
+      // Gauss-Seidel: segment k-1 is already at t_prev, segment k+1 still at t.
+      build_rows(k, K, t, level_prev, level_t, start, goal, N);
+      XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
+      ++stats->network_calls;
+      for (uint32_t c = 0; c < N; ++c) {
+        const float* cond = rows_out_ + size_t{2 * c} * row_floats;
+        const float* uncond = cond + row_floats;
+        float* x0 = estimate(c, k);
+        for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
+        if (p.guidance_scale > 0.0f) apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
+        if (k == 0) memcpy(x0, start, sizeof(float) * dim_);
+        if (k + 1 == K) memcpy(x0 + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
+        // DDIM (eta = 0): x_prev = sqrt(abar_prev) x0 + sqrt(1 - abar_prev) eps(x_t, x0).
+        float* x = segment(c, k);
+        for (uint32_t i = 0; i < row_floats; ++i) {
+          const double eps = sqrt_one_minus_t > 0 ? (x[i] - sqrt_abar_t * x0[i]) / sqrt_one_minus_t : 0.0;
+          x[i] = static_cast<float>(sqrt_abar_prev * x0[i] + sqrt_one_minus_prev * eps);
+        }
+      }
+    }
+    ++stats->ddim_steps_done;
+  }
+
+  uint32_t best = 0;
+  float best_mse = overlap_mse(0, K);
+  for (uint32_t c = 1; c < N; ++c) {
+    const float mse = overlap_mse(c, K);
+    if (mse < best_mse) {
+      best_mse = mse;
+      best = c;
+    }
+  }
+  stats->chosen_candidate = best;
+  stats->overlap_mse = best_mse;
+  merge(best, K, out_knots);
+  return Status::kOk;
+}
+
+}  // namespace xd::planners

@@ -1,0 +1,204 @@
+// The XDiffuser plan call end to end on a synthetic pack (see synthetic_pack.h).
+#include "xd/planners/xdiffuser_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "alloc_counter.h"
+#include "synthetic_pack.h"
+#include "xd/rtcore/hash.h"
+
+namespace xd::planners {
+namespace {
+
+class PlannerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    pack_ = new std::vector<uint8_t>();
+    const std::string err = test::build_open_square_pack(pack_);
+    ASSERT_EQ(err, "");
+  }
+  static void TearDownTestSuite() { delete pack_; }
+
+  void SetUp() override {
+    size_t bytes = 0;
+    ASSERT_EQ(Planner::arena_bytes(ByteSpan(pack_->data(), pack_->size()), config_, &bytes), Status::kOk);
+    buffer_.assign(bytes, 0);
+    arena_ = std::make_unique<Arena>(buffer_.data(), buffer_.size());
+    ASSERT_EQ(planner_.configure(ByteSpan(pack_->data(), pack_->size()), *arena_, config_), Status::kOk)
+        << "arena short by " << arena_->last_shortfall().missing_bytes();
+  }
+
+  static PlanRequest request(float sx, float sy, float gx, float gy, Method method = Method::kXDiffuser) {
+    PlanRequest r;
+    r.method = method;
+    r.start[0] = sx;
+    r.start[1] = sy;
+    r.goal[0] = gx;
+    r.goal[1] = gy;
+    r.seed = 7;
+    r.link_k = 12;
+    r.guidance_scale = 0.2f;
+    return r;
+  }
+
+  static uint64_t plan_hash(const Plan& plan) {
+    uint64_t h = fnv1a64(plan.states.data(), plan.states.size_bytes());
+    return fnv1a64(&plan.steps, sizeof(plan.steps), h);
+  }
+
+  static std::vector<uint8_t>* pack_;
+  PlannerConfig config_;
+  std::vector<uint8_t> buffer_;
+  std::unique_ptr<Arena> arena_;
+  Planner planner_;
+};
+std::vector<uint8_t>* PlannerTest::pack_ = nullptr;
+
+TEST_F(PlannerTest, ConfigureSealsTheArenaAndNeedsWhatArenaBytesSays) {
+  EXPECT_TRUE(arena_->sealed());
+  EXPECT_LE(arena_->high_water_bytes(), buffer_.size());
+  EXPECT_GT(planner_.coverage_radius(), 0.0f);
+  EXPECT_LT(planner_.coverage_radius(), 3.0f);  // 400 vertices in 100 m^2: spacing well under 1.5 m
+  std::vector<uint8_t> small(buffer_.size() / 2);
+  Arena half(small.data(), small.size());
+  Planner p;
+  EXPECT_EQ(p.configure(ByteSpan(pack_->data(), pack_->size()), half, config_), Status::kArenaFull);
+}
+
+TEST_F(PlannerTest, XDiffuserPlanStartsAndEndsRightAndFollowsTheWaypoints) {
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  EXPECT_EQ(plan.stats.segments, 3u);
+  EXPECT_EQ(plan.steps, (CompositionalSampler::plan_knots(planner_.pack().meta(), 3) - 1) * 4 + 1);
+  EXPECT_NEAR(plan.state(0)[0], 1.0f, 1e-4);
+  EXPECT_NEAR(plan.state(0)[1], 1.0f, 1e-4);
+  EXPECT_NEAR(plan.state(plan.steps - 1)[0], 9.0f, 1e-4);
+  EXPECT_NEAR(plan.state(plan.steps - 1)[1], 8.0f, 1e-4);
+  ASSERT_GE(plan.waypoints.size(), 2u);
+  // The denoiser alone would put every interior state at the centre (5, 5); the waypoint
+  // guidance must pull the trajectory onto the route: each waypoint is passed near its time.
+  for (const Waypoint& w : plan.waypoints) {
+    const uint32_t i = std::min<uint32_t>(static_cast<uint32_t>(w.time_env_steps + 0.5f), plan.steps - 1);
+    const float dx = plan.state(i)[0] - w.state[0], dy = plan.state(i)[1] - w.state[1];
+    EXPECT_LT(std::sqrt(dx * dx + dy * dy), 1.5f) << "waypoint at t=" << w.time_env_steps;
+  }
+  EXPECT_EQ(plan.stats.network_calls, 10u * 3u);  // ddim steps x segments
+  EXPECT_EQ(plan.stats.search, SearchOutcome::kExact);
+}
+
+TEST_F(PlannerTest, GraphOnlyInterpolatesTheRoute) {
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, Method::kGraphOnly), Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  EXPECT_NEAR(plan.state(0)[0], 1.0f, 1e-4);
+  EXPECT_NEAR(plan.state(plan.steps - 1)[1], 8.0f, 1e-3);
+  for (uint32_t i = 1; i < plan.steps; ++i) {
+    const float dx = plan.state(i)[0] - plan.state(i - 1)[0], dy = plan.state(i)[1] - plan.state(i - 1)[1];
+    EXPECT_LT(std::sqrt(dx * dx + dy * dy), 0.2f);  // spread over the horizon: no jumps
+  }
+  EXPECT_EQ(plan.stats.network_calls, 0u);
+}
+
+TEST_F(PlannerTest, CompositionalDiffusionAloneGoesToTheDenoisersMean) {
+  PlanRequest r = request(1, 1, 9, 8, Method::kCompositionalDiffusion);
+  r.candidates = 4;
+  Plan plan;
+  ASSERT_EQ(planner_.plan(r, Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  EXPECT_EQ(plan.stats.network_calls, 10u * 3u);  // candidates are batched
+  const float* mid = plan.state(plan.steps / 2);
+  EXPECT_NEAR(mid[0], 5.0f, 0.5f);  // no guidance: the x0 = centre model decides
+  EXPECT_NEAR(mid[1], 5.0f, 0.5f);
+}
+
+TEST_F(PlannerTest, SamePackInputsAndSeedGiveTheSameBitsAndNoHeap) {
+  Plan plan;
+  uint64_t hashes[3] = {};
+  test::AllocCounter counter;
+  for (uint64_t& h : hashes) {
+    ASSERT_EQ(planner_.plan(request(2, 8, 8, 2), Budget{}, &plan), Status::kOk);
+    h = plan_hash(plan);
+  }
+  PlanRequest cd = request(2, 8, 8, 2, Method::kCompositionalDiffusion);
+  cd.candidates = 8;
+  ASSERT_EQ(planner_.plan(cd, Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(planner_.plan(request(2, 8, 8, 2, Method::kGraphOnly), Budget{}, &plan), Status::kOk);
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(hashes[1], hashes[2]);
+  // (The synthetic denoiser ignores its noisy input, so the seed cannot change this plan; the
+  // seed's effect is checked on trained packs in tests/learn.)
+}
+
+TEST_F(PlannerTest, BadInputsGiveTheDocumentedOutcome) {
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(std::nanf(""), 1, 9, 8), Budget{}, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kInvalidStart);
+  EXPECT_EQ(plan.steps, 0u);
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, INFINITY), Budget{}, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kInvalidGoal);
+  ASSERT_EQ(planner_.plan(request(1, 1, 40, 8), Budget{}, &plan), Status::kOk);  // far outside the data
+  EXPECT_EQ(plan.outcome, PlanOutcome::kInvalidGoal);
+  ASSERT_EQ(planner_.plan(request(-1.1f, 5, 9, 8), Budget{}, &plan), Status::kOk);  // in range, but off the data
+  EXPECT_EQ(plan.outcome, PlanOutcome::kInvalidStart);
+  Budget tiny;
+  tiny.max_iterations = 0;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), tiny, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kTimeout);
+  tiny.max_iterations = 5;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), tiny, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kApproximate);
+  EXPECT_GT(plan.steps, 0u);
+  PlanRequest bad = request(1, 1, 9, 8);
+  bad.segments = 99;
+  EXPECT_EQ(planner_.plan(bad, Budget{}, &plan), Status::kInvalidArgument);
+  Planner unconfigured;
+  EXPECT_EQ(unconfigured.plan(request(1, 1, 9, 8), Budget{}, &plan), Status::kNotConfigured);
+}
+
+// A clock whose time is the number of times it was read: deadlines land on exact polls.
+struct ReadCountingClock final : Clock {
+  mutable uint64_t reads = 0;
+  uint64_t now_us() const override { return reads++; }
+};
+
+TEST_F(PlannerTest, DeadlineCutsDenoisingShortWithABestSoFarPlan) {
+  ReadCountingClock clock;
+  Budget budget;
+  budget.clock = &clock;
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  ASSERT_EQ(plan.stats.ddim_steps_done, 10u);
+  const uint64_t reads = clock.reads;  // the search's polls, then one per DDIM step after the first
+
+  clock.reads = 0;
+  budget.deadline = Deadline{reads - 3};  // expires at the third-last DDIM poll
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kApproximate);
+  EXPECT_EQ(plan.stats.search, SearchOutcome::kExact);
+  EXPECT_EQ(plan.stats.ddim_steps_done, 7u);
+  ASSERT_GT(plan.steps, 0u);
+  EXPECT_NEAR(plan.state(plan.steps - 1)[0], 9.0f, 1e-3);  // still ends at the goal (inpainted)
+}
+
+TEST(PlannerPackErrors, DamagedOrTruncatedPackIsRefused) {
+  std::vector<uint8_t> pack;
+  ASSERT_EQ(test::build_open_square_pack(&pack), "");
+  std::vector<uint8_t> buffer(1 << 20);
+  Arena arena(buffer.data(), buffer.size());
+  Planner planner;
+  PlannerConfig config;
+  EXPECT_EQ(planner.configure(ByteSpan(pack.data(), pack.size() / 2), arena, config), Status::kTruncated);
+  pack[pack.size() / 2] ^= 0x40;
+  EXPECT_EQ(planner.configure(ByteSpan(pack.data(), pack.size()), arena, config), Status::kCorrupt);
+  EXPECT_FALSE(planner.configured());
+}
+
+}  // namespace
+}  // namespace xd::planners
