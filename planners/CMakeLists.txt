@@ -2,6 +2,8 @@
 # Same rules as rtcore (xd_realtime_target).
 # Keep the source list one file per line (two engineers add to it).
 xd_add_library(xd_planners STATIC ALIAS planners
+  src/planner_pack.cc
+  src/quantized_mlp.cc
   src/route_search.cc
   src/waypoints.cc
 )

@@ -10,6 +10,12 @@
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
 
+#if defined(XD_TOOL_PACKS)
+#include <string>
+
+#include "xd/planners/planner_pack.h"
+#endif
+
 namespace xd::tool {
 namespace {
 
@@ -19,6 +25,51 @@ void print_fourcc(uint32_t v) {
     std::putchar(c >= 32 && c < 127 ? c : '?');
   }
 }
+
+#if defined(XD_TOOL_PACKS)
+// What a planner pack section holds, with "int8" where its weights are.
+std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) {
+  using namespace planners;
+  auto net = [](const NetworkInfo& n) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "network int8 per-channel%s: %u layers, %u -> %u, width %u, %u params",
+                  n.has_float_weights ? " + float copy" : "", n.layer_count, n.input_dim, n.output_dim, n.max_width,
+                  n.parameter_count);
+    return std::string(buf);
+  };
+  char buf[200];
+  if (type == kSectionMeta) {
+    const PackMeta& m = pack.meta();
+    std::snprintf(buf, sizeof(buf), "meta f32/u32: env %s, state %u, tdr %u, K %u, T %u, DDIM %u, k %u, alpha %.1f, "
+                  "trained %u/%u steps", m.env, m.state_dim, m.tdr_dim, m.default_segments_k, m.diffusion_steps_t,
+                  m.default_ddim_steps, m.graph_k, m.graph_alpha, m.tdr_train_steps, m.denoiser_train_steps);
+    return buf;
+  }
+  if (type == kSectionTdr) return "TDR encoder, " + net(pack.tdr_info());
+  if (type == kSectionDenoiser) return "denoiser, " + net(pack.denoiser_info());
+  if (type == kSectionGraph) {
+    std::snprintf(buf, sizeof(buf), "graph f32 states/embeddings, u32 CSR: %u vertices, %u directed edges",
+                  pack.graph().vertex_count, pack.graph().edge_count());
+    return buf;
+  }
+  if (type == kSectionSchedule) {
+    std::snprintf(buf, sizeof(buf), "schedule f32: T %zu alphas_cumprod + time embedding", pack.alphas_cumprod().size());
+    return buf;
+  }
+  if (type == kSectionGolden) {
+    std::string s = "golden f32 rows:";
+    for (uint32_t i = 0; i < pack.golden_count(); ++i) {
+      GoldenRecord g;
+      if (pack.golden(i, &g) != Status::kOk) continue;
+      std::snprintf(buf, sizeof(buf), " %s x%u (int8 max err %.4f)", g.network == kSectionTdr ? "TDRN" : "DNSN",
+                    g.batch, g.int8_max_abs_error);
+      s += buf;
+    }
+    return s;
+  }
+  return "unknown";
+}
+#endif
 
 }  // namespace
 
@@ -50,6 +101,19 @@ int run_inspect(int argc, char** argv) {
     std::fprintf(stderr, ")\n");
     return 1;
   }
+#if defined(XD_TOOL_PACKS)
+  planners::PlannerPack pack;
+  std::vector<uint32_t> aligned;  // the pack reader needs 4-byte alignment
+  if (magic == planners::kPackMagic) {
+    aligned.resize((bytes.size() + 3) / 4);
+    std::memcpy(aligned.data(), bytes.data(), bytes.size());
+    const Status ps = pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size()));
+    if (ps != Status::kOk) {
+      std::fprintf(stderr, "inspect: %s: planner pack rejected: %s (%s)\n", argv[1], pack.error(), status_name(ps));
+      return 1;
+    }
+  }
+#endif
   std::printf("%s: type ", argv[1]);
   print_fourcc(magic);
   std::printf(" version %u, %zu bytes, %u sections, all CRCs ok\n", version, bytes.size(), reader.section_count());
@@ -57,8 +121,12 @@ int run_inspect(int argc, char** argv) {
     const BlobSection sec = reader.section(i);
     std::printf("  ");
     print_fourcc(sec.type);
-    std::printf("  %10zu bytes at offset %zu\n", sec.bytes.size(),
+    std::printf("  %10zu bytes at offset %zu", sec.bytes.size(),
                 static_cast<size_t>(sec.bytes.data() - bytes.data()));
+#if defined(XD_TOOL_PACKS)
+    if (pack.is_open()) std::printf("  %s", pack_section_type(pack, sec.type).c_str());
+#endif
+    std::printf("\n");
   }
   return 0;
 }

@@ -1,0 +1,22 @@
+# Learning pipeline tests. learn_pack_test needs no LibTorch; learn_smoke_test trains tiny
+# models end to end (seconds) and runs the int8-vs-LibTorch parity check on them;
+# pack_parity_test checks every shipped pack in packs/ against its golden rows.
+if(NOT TARGET xd_learn)
+  return()
+endif()
+
+xd_add_test(learn_pack_test SOURCES pack_test.cc LIBS xd_learn LABELS learn)
+
+xd_add_test(pack_parity_test SOURCES pack_parity_test.cc LIBS xd_planners LABELS "learn;parity")
+target_compile_definitions(pack_parity_test PRIVATE XD_PACKS_DIR="${PROJECT_SOURCE_DIR}/packs")
+
+if(TARGET xd_learn_torch)
+  xd_add_test(learn_smoke_test SOURCES smoke_test.cc LIBS xd_learn_torch LABELS "learn;parity")
+endif()
+
+# GCC 12 reports -Wnull-dereference false positives through std::vector::data() in these tests.
+foreach(t learn_pack_test pack_parity_test learn_smoke_test)
+  if(TARGET ${t})
+    target_compile_options(${t} PRIVATE -Wno-null-dereference)
+  endif()
+endforeach()

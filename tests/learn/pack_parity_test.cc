@@ -1,0 +1,49 @@
+// Parity of every shipped pack (packs/*.xdp): the onboard int8 executor on the golden rows
+// against the float LibTorch outputs recorded at export, within kParityRelative.
+#include <gtest/gtest.h>
+
+#include <dirent.h>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "parity_check.h"
+
+namespace xd::learn::test {
+namespace {
+
+std::vector<std::string> shipped_packs() {
+  std::vector<std::string> out;
+  if (DIR* d = opendir(XD_PACKS_DIR)) {
+    while (dirent* e = readdir(d)) {
+      const std::string n = e->d_name;
+      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".xdp") == 0) out.push_back(std::string(XD_PACKS_DIR) + "/" + n);
+    }
+    closedir(d);
+  }
+  return out;
+}
+
+TEST(ShippedPackParity, Int8MatchesLibTorchOnGoldenRows) {
+  const std::vector<std::string> packs = shipped_packs();
+  if (packs.empty()) GTEST_SKIP() << "no packs in " << XD_PACKS_DIR;
+  for (const std::string& path : packs) {
+    SCOPED_TRACE(path);
+    std::ifstream f(path, std::ios::binary);
+    const std::vector<char> raw((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    std::vector<uint32_t> words((raw.size() + 3) / 4);
+    std::memcpy(words.data(), raw.data(), raw.size());
+    planners::PlannerPack pack;
+    ASSERT_EQ(pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), raw.size())), Status::kOk)
+        << pack.error();
+    // The file name carries maze and dataset: it must match the pack's own env name.
+    EXPECT_NE(path.find(pack.meta().env), std::string::npos);
+    expect_golden_parity(pack);
+  }
+}
+
+}  // namespace
+}  // namespace xd::learn::test

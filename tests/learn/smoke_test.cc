@@ -1,0 +1,151 @@
+// End to end in seconds on the synthetic corridor: train the TDR and the denoiser with
+// LibTorch (tiny sizes), check what the TDR learned (rank correlation with the true arc-length
+// distance; the two legs on either side of the wall come out far apart), build the graph,
+// export a pack, and check int8 parity against the LibTorch golden rows.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "graph_builder.h"
+#include "pack_test_util.h"
+#include "parity_check.h"
+#include "trainers.h"
+
+namespace xd::learn::test {
+namespace {
+
+class LearnSmoke : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(std::filesystem::temp_directory_path() / "xd_learn_smoke");
+    std::filesystem::remove_all(*dir_);
+    std::filesystem::create_directories(*dir_);
+    data_ = new sim::Dataset(make_corridor_dataset(300, 200, 11));
+    TdrTrainOptions t;
+    t.common.steps = 4000;
+    t.common.batch = 256;
+    t.common.out_dir = *dir_;
+    t.common.quiet = true;
+    t.width = 64;
+    t.depth = 2;
+    t.dim = 16;
+    phi_ = new FloatNet;
+    tdr_error_ = new std::string(train_tdr(*data_, t, phi_));
+    DenoiserTrainOptions d;
+    d.common.steps = 300;
+    d.common.batch = 64;
+    d.common.out_dir = *dir_;
+    d.common.quiet = true;
+    d.width = 64;
+    d.blocks = 2;
+    denoiser_ = new FloatNet;
+    denoiser_error_ = new std::string(train_denoiser(*data_, d, denoiser_));
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+    delete data_;
+    delete phi_;
+    delete denoiser_;
+    delete tdr_error_;
+    delete denoiser_error_;
+  }
+  static float tdr_distance(float ax, float ay, float bx, float by) {
+    const Limits lim = compute_limits(*data_);
+    float in[4], raw[4] = {ax, ay, bx, by}, z[64];
+    normalize_row(lim, raw, in);
+    normalize_row(lim, raw + 2, in + 2);
+    phi_->forward(in, 2, z);
+    double d2 = 0;
+    for (uint32_t k = 0; k < phi_->output_dim(); ++k) d2 += std::pow(z[k] - z[phi_->output_dim() + k], 2);
+    return static_cast<float>(std::sqrt(d2));
+  }
+  static std::string* dir_;
+  static sim::Dataset* data_;
+  static FloatNet* phi_;
+  static FloatNet* denoiser_;
+  static std::string* tdr_error_;
+  static std::string* denoiser_error_;
+};
+std::string* LearnSmoke::dir_;
+sim::Dataset* LearnSmoke::data_;
+FloatNet* LearnSmoke::phi_;
+FloatNet* LearnSmoke::denoiser_;
+std::string* LearnSmoke::tdr_error_;
+std::string* LearnSmoke::denoiser_error_;
+
+TEST_F(LearnSmoke, TdrTracksTrueTemporalDistance) {
+  ASSERT_EQ(*tdr_error_, "");
+  // True distance = arc length along the corridor (the test knows the world; phi does not).
+  Pcg32 rng(5, 5);
+  std::vector<double> tdr, arc;
+  for (int i = 0; i < 400; ++i) {
+    const size_t a = rng.bounded(static_cast<uint32_t>(data_->rows())), b = rng.bounded(static_cast<uint32_t>(data_->rows()));
+    const float* sa = data_->observation(a);
+    const float* sb = data_->observation(b);
+    tdr.push_back(tdr_distance(sa[0], sa[1], sb[0], sb[1]));
+    arc.push_back(std::fabs(corridor_arc_m(sa[0], sa[1]) - corridor_arc_m(sb[0], sb[1])));
+  }
+  const double rho = spearman(tdr, arc);
+  std::printf("corridor: spearman(TDR distance, arc distance) = %.3f\n", rho);
+  EXPECT_GT(rho, 0.8);
+}
+
+TEST_F(LearnSmoke, StatesAcrossTheWallComeOutFarApart) {
+  ASSERT_EQ(*tdr_error_, "");
+  // (0, 0.5) and (4, 0.5): 4 m apart through the wall, 11 m (~55 steps) along the corridor.
+  // (0, 0.5) and (0, 4): 3.5 m apart in the plane and along the corridor.
+  const float across = tdr_distance(0.0f, 0.5f, 4.0f, 0.5f);
+  const float along = tdr_distance(0.0f, 0.5f, 0.0f, 4.0f);
+  std::printf("corridor: TDR across the wall %.2f, same distance along the corridor %.2f\n", across, along);
+  EXPECT_GT(across, 1.4f * along);  // measured 1.65 (16.9 vs 10.2) at 4000 steps
+}
+
+TEST_F(LearnSmoke, ExportedPackPassesInt8ParityWithLibTorch) {
+  ASSERT_EQ(*tdr_error_, "");
+  ASSERT_EQ(*denoiser_error_, "");
+  PackInputs in = make_pack_inputs(*data_, 1, false);
+  in.tdr = *phi_;
+  in.denoiser = *denoiser_;
+  const Limits lim = compute_limits(*data_);
+  GraphOptions go;
+  go.vertices_n = 500;
+  go.knn_k = 30;
+  ASSERT_EQ(build_graph(*data_, *phi_, lim.min.data(), lim.max.data(), go, &in.graph), "");
+  EXPECT_EQ(in.graph.components, 1u);
+  in.meta.tdr_dim = phi_->output_dim();
+  in.meta.graph_alpha = in.graph.alpha;
+  in.meta.graph_k = go.knn_k;
+  in.meta.tdr_train_steps = phi_->train_steps;
+  in.meta.denoiser_train_steps = denoiser_->train_steps;
+  std::vector<uint8_t> bytes;
+  PackReport rep;
+  ASSERT_EQ(build_pack(in, &bytes, &rep), "");
+  AlignedBytes b(bytes);
+  planners::PlannerPack pack;
+  ASSERT_EQ(pack.open(b.span()), Status::kOk) << pack.error();
+  EXPECT_EQ(pack.meta().tdr_train_steps, 4000u);
+  expect_golden_parity(pack);
+}
+
+TEST_F(LearnSmoke, ResumeContinuesFromTheCheckpoint) {
+  ASSERT_EQ(*denoiser_error_, "");
+  DenoiserTrainOptions d;
+  d.common.steps = 320;  // 300 done by the suite setup: 20 more
+  d.common.batch = 64;
+  d.common.out_dir = *dir_;
+  d.common.quiet = true;
+  d.common.resume = true;
+  d.width = 64;
+  d.blocks = 2;
+  FloatNet resumed;
+  ASSERT_EQ(train_denoiser(*data_, d, &resumed), "");
+  EXPECT_EQ(resumed.train_steps, 320u);
+  d.width = 32;  // a checkpoint of another shape is refused with a message, not a crash
+  d.common.steps = 340;
+  EXPECT_NE(train_denoiser(*data_, d, &resumed), "");
+}
+
+}  // namespace
+}  // namespace xd::learn::test

@@ -1,0 +1,369 @@
+// xdtool train-tdr | build-graph | train-denoiser | export: the learning pipeline's CLI.
+// Each command reads a dataset (never a maze map), writes its artefact into --run DIR and
+// prints one JSON summary line at the end (after the progress lines).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "float_net.h"
+#include "graph_builder.h"
+#include "learn_data.h"
+#include "pack_writer.h"
+#include "schedule.h"
+#include "trainers.h"
+#include "xd/planners/denoiser_layout.h"
+
+#if __has_include("xd/sim/dataset_io.h")
+#include "xd/sim/dataset_io.h"
+#define XD_LEARN_HAVE_DATASET_IO 1
+#endif
+
+namespace xd::tool {
+namespace {
+
+namespace dl = planners::denoiser;
+using learn::FloatNet;
+
+struct Args {
+  std::map<std::string, std::string> kv;
+  bool ok = true;
+  std::string get(const std::string& k, const std::string& d = "") const {
+    auto it = kv.find(k);
+    return it == kv.end() ? d : it->second;
+  }
+  bool has(const std::string& k) const { return kv.count(k) != 0; }
+  double num(const std::string& k, double d) const { return has(k) ? std::atof(get(k).c_str()) : d; }
+};
+
+// --key value pairs; flags without a value (--resume, --float-weights, --help) get "1".
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--", 2) != 0) {
+      std::fprintf(stderr, "%s: unexpected argument '%s'\n", argv[0], argv[i]);
+      a.ok = false;
+      continue;
+    }
+    const std::string key = argv[i] + 2;
+    if (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) {
+      a.kv[key] = argv[++i];
+    } else {
+      a.kv[key] = "1";
+    }
+  }
+  return a;
+}
+
+// "synthetic:corridor[:episodes]" makes the test corridor; anything else is a dataset file.
+bool load_data(const std::string& spec, sim::Dataset* out, const char* cmd) {
+  if (spec.rfind("synthetic:corridor", 0) == 0) {
+    const size_t colon = spec.find(':', 10);
+    const uint32_t eps = colon == std::string::npos ? 400 : static_cast<uint32_t>(std::atoi(spec.c_str() + colon + 1));
+    *out = learn::make_corridor_dataset(eps == 0 ? 400 : eps, 200, 7);
+    return true;
+  }
+#if defined(XD_LEARN_HAVE_DATASET_IO)
+  std::string error;
+  if (!sim::load_dataset_file(spec, out, &error)) {
+    std::fprintf(stderr, "%s: %s\n", cmd, error.c_str());
+    return false;
+  }
+  if (out->rows() == 0 || out->episodes() == 0) {
+    std::fprintf(stderr, "%s: %s: empty dataset\n", cmd, spec.c_str());
+    return false;
+  }
+  return true;
+#else
+  std::fprintf(stderr, "%s: this build has no dataset file reader (sim/dataset_io); use synthetic:corridor\n", cmd);
+  return false;
+#endif
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool ensure_dir(const std::string& dir, const char* cmd) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) std::fprintf(stderr, "%s: cannot create %s: %s\n", cmd, dir.c_str(), ec.message().c_str());
+  return !ec;
+}
+
+void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, uint32_t steps, uint32_t batch, float lr) {
+  c->steps = static_cast<uint32_t>(a.num("steps", steps));
+  c->batch = static_cast<uint32_t>(a.num("batch", batch));
+  c->learning_rate = static_cast<float>(a.num("lr", lr));
+  c->seed = static_cast<uint64_t>(a.num("seed", 1));
+  c->out_dir = run;
+  c->resume = a.has("resume");
+  c->checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 2000));
+  c->progress_every = static_cast<uint32_t>(a.num("progress-every", 500));
+  c->quiet = a.has("quiet");
+}
+
+// Rank correlation of TDR distance with in-episode step gaps on held-out episodes (no map).
+double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout, uint32_t max_gap) {
+  const learn::Limits lim = learn::compute_limits(data);
+  const uint32_t first = learn::train_episode_count(data, holdout);
+  Pcg32 rng(99, 3);
+  std::vector<double> tdr, gap;
+  std::vector<float> rows(4);
+  float z[2 * 256];
+  for (int n = 0; n < 4000 && first < data.episodes(); ++n) {
+    const uint32_t ep = first + rng.bounded(static_cast<uint32_t>(data.episodes() - first));
+    const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
+    if (e - b < 2) continue;
+    const uint32_t i = b + rng.bounded(e - b - 1);
+    const uint32_t j = i + 1 + rng.bounded(std::min(max_gap, e - i - 1));
+    learn::normalize_row(lim, data.observation(i), &rows[0]);
+    learn::normalize_row(lim, data.observation(j), &rows[data.observation_dim]);
+    phi.forward(rows.data(), 2, z);
+    double d2 = 0;
+    for (uint32_t k = 0; k < phi.output_dim(); ++k) d2 += std::pow(z[k] - z[phi.output_dim() + k], 2);
+    tdr.push_back(std::sqrt(d2));
+    gap.push_back(j - i);
+  }
+  return tdr.size() > 2 ? learn::spearman(tdr, gap) : 0.0;
+}
+
+}  // namespace
+
+int run_train_tdr(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
+    std::printf(
+        "usage: xdtool train-tdr --data FILE|synthetic:corridor --run DIR [--steps 20000] [--batch 512]\n"
+        "         [--lr 3e-4] [--gamma 0.99] [--expectile 0.95] [--width 256] [--depth 3] [--dim 32]\n"
+        "         [--seed 1] [--resume] [--checkpoint-every 2000] [--progress-every 500] [--quiet]\n\n"
+        "Trains the HILP/GAS temporal-distance representation phi (two heads, target networks,\n"
+        "expectile loss, geometric goals). Writes DIR/tdr.xdfn (float weights + LibTorch golden\n"
+        "rows) and DIR/tdr.ckpt (resume). Reports the held-out rank correlation of ||phi(s)-phi(g)||\n"
+        "with in-episode step gaps.\n");
+    return a.has("help") ? 0 : 2;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "train-tdr")) return 1;
+  const std::string run = a.get("run");
+  if (!ensure_dir(run, "train-tdr")) return 1;
+  learn::TdrTrainOptions o;
+  fill_common(a, run, &o.common, 20000, 512, 3e-4f);
+  o.gamma = a.num("gamma", 0.99);
+  o.expectile = a.num("expectile", 0.95);
+  o.width = static_cast<uint32_t>(a.num("width", 256));
+  o.depth = static_cast<uint32_t>(a.num("depth", 3));
+  o.dim = static_cast<uint32_t>(a.num("dim", 32));
+  const auto t0 = std::chrono::steady_clock::now();
+  FloatNet phi;
+  const std::string err = learn::train_tdr(data, o, &phi);
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  const std::string saved = learn::save_float_net(run + "/tdr.xdfn", phi);
+  if (!saved.empty()) {
+    std::fprintf(stderr, "train-tdr: %s\n", saved.c_str());
+    return 1;
+  }
+  const double rho = heldout_rank_correlation(data, phi, o.holdout_share, 100);
+  std::printf("{\"command\":\"train-tdr\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f,"
+              "\"heldout_spearman_step_gap\":%.4f}\n",
+              data.env.c_str(), phi.train_steps, seconds_since(t0), rho);
+  return 0;
+}
+
+int run_build_graph(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
+    std::printf(
+        "usage: xdtool build-graph --data FILE|synthetic:corridor --run DIR [--n 2000] [--k 30]\n"
+        "         [--alpha 8] [--fixed-alpha] [--seed 1] [--sweep-n]\n\n"
+        "Samples N dataset states uniformly, embeds them with DIR/tdr.xdfn, joins each to its k\n"
+        "nearest neighbours in TDR space when the distance is <= alpha (undirected, cost = TDR\n"
+        "distance). Unless --fixed-alpha, alpha is raised over 8, 10, 12, 14, 16, 20, ... until the\n"
+        "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.\n"
+        "--sweep-n prints the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file).\n");
+    return a.has("help") ? 0 : 2;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "build-graph")) return 1;
+  const std::string run = a.get("run");
+  FloatNet phi;
+  std::string err = learn::load_float_net(run + "/tdr.xdfn", &phi);
+  if (!err.empty()) {
+    std::fprintf(stderr, "build-graph: %s\n", err.c_str());
+    return 1;
+  }
+  const learn::Limits lim = learn::compute_limits(data);
+  learn::GraphOptions go;
+  go.vertices_n = static_cast<uint32_t>(a.num("n", 2000));
+  go.knn_k = static_cast<uint32_t>(a.num("k", 30));
+  go.alpha = static_cast<float>(a.num("alpha", 8));
+  go.auto_alpha = !a.has("fixed-alpha");
+  go.seed = static_cast<uint64_t>(a.num("seed", 1));
+  std::vector<uint32_t> sizes = {go.vertices_n};
+  if (a.has("sweep-n")) sizes = {500, 1000, 1500, 2000, 3000, 4000};
+  for (uint32_t n : sizes) {
+    go.vertices_n = n;
+    const auto t0 = std::chrono::steady_clock::now();
+    learn::Graph g;
+    err = learn::build_graph(data, phi, lim.min.data(), lim.max.data(), go, &g);
+    if (!err.empty()) {
+      std::fprintf(stderr, "%s\n", err.c_str());
+      return 1;
+    }
+    std::printf("{\"command\":\"build-graph\",\"env\":\"%s\",\"n\":%u,\"k\":%u,\"alpha\":%.1f,\"edges\":%zu,"
+                "\"components\":%u,\"largest_share\":%.4f,\"hash\":\"%016llx\",\"seconds\":%.2f}\n",
+                data.env.c_str(), n, g.knn_k, g.alpha, g.neighbors.size() / 2, g.components, g.largest_share(),
+                static_cast<unsigned long long>(learn::graph_hash(g)), seconds_since(t0));
+    if (!a.has("sweep-n")) {
+      err = learn::save_graph(run + "/graph.xdg", g);
+      if (!err.empty()) {
+        std::fprintf(stderr, "build-graph: %s\n", err.c_str());
+        return 1;
+      }
+    }
+  }
+  return 0;
+}
+
+int run_train_denoiser(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
+    std::printf(
+        "usage: xdtool train-denoiser --data FILE|synthetic:corridor --run DIR [--steps 60000]\n"
+        "         [--batch 256] [--lr 2e-4] [--width 256] [--blocks 3] [--seed 1] [--resume]\n"
+        "         [--checkpoint-every 2000] [--progress-every 500] [--quiet]\n\n"
+        "Trains the compositional segment denoiser (layout: planners/denoiser_layout.h). Writes\n"
+        "DIR/denoiser.xdfn (EMA float weights + LibTorch golden rows) and DIR/denoiser.ckpt.\n");
+    return a.has("help") ? 0 : 2;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "train-denoiser")) return 1;
+  const std::string run = a.get("run");
+  if (!ensure_dir(run, "train-denoiser")) return 1;
+  learn::DenoiserTrainOptions o;
+  fill_common(a, run, &o.common, 60000, 256, 2e-4f);
+  o.width = static_cast<uint32_t>(a.num("width", 256));
+  o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
+  const auto t0 = std::chrono::steady_clock::now();
+  FloatNet net;
+  const std::string err = learn::train_denoiser(data, o, &net);
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  const std::string saved = learn::save_float_net(run + "/denoiser.xdfn", net);
+  if (!saved.empty()) {
+    std::fprintf(stderr, "train-denoiser: %s\n", saved.c_str());
+    return 1;
+  }
+  std::printf("{\"command\":\"train-denoiser\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f}\n", data.env.c_str(),
+              net.train_steps, seconds_since(t0));
+  return 0;
+}
+
+int run_export(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run") || !a.has("out")) {
+    std::printf(
+        "usage: xdtool export --data FILE|synthetic:corridor --run DIR --out PACK.xdp [--env NAME]\n"
+        "         [--segments K] [--ddim 20] [--float-weights]\n\n"
+        "Quantizes DIR/tdr.xdfn and DIR/denoiser.xdfn to int8 (per-channel weights, calibrated\n"
+        "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
+        "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
+        "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n");
+    return a.has("help") ? 0 : 2;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "export")) return 1;
+  const std::string run = a.get("run");
+  learn::PackInputs in;
+  std::string err = learn::load_float_net(run + "/tdr.xdfn", &in.tdr);
+  if (err.empty()) err = learn::load_float_net(run + "/denoiser.xdfn", &in.denoiser);
+  if (err.empty()) err = learn::load_graph(run + "/graph.xdg", &in.graph);
+  if (!err.empty()) {
+    std::fprintf(stderr, "export: %s\n", err.c_str());
+    return 1;
+  }
+  const std::string env = a.get("env", data.env);
+  if (env.empty() || env.size() >= planners::kEnvNameBytes) {
+    std::fprintf(stderr, "export: env name must be 1..%u characters\n", planners::kEnvNameBytes - 1);
+    return 1;
+  }
+  const learn::Limits lim = learn::compute_limits(data);
+  if (data.observation_dim > planners::kMaxStateDim) {
+    std::fprintf(stderr, "export: state dim over %u\n", planners::kMaxStateDim);
+    return 1;
+  }
+  planners::PackMeta& m = in.meta;
+  std::memcpy(m.env, env.c_str(), env.size() + 1);
+  m.state_dim = data.observation_dim;
+  m.action_dim = data.action_dim;
+  m.tdr_dim = in.tdr.output_dim();
+  m.segment_env_steps = dl::kSegmentEnvSteps;
+  m.overlap_env_steps = dl::kOverlapEnvSteps;
+  m.knot_stride_env_steps = dl::kKnotStrideEnvSteps;
+  m.segment_knots = dl::kSegmentKnots;
+  m.overlap_knots = dl::kOverlapKnots;
+  uint32_t k_default = 8;
+  if (env.find("medium") != std::string::npos) k_default = 3;
+  if (env.find("large") != std::string::npos) k_default = 6;
+  m.default_segments_k = static_cast<uint32_t>(a.num("segments", k_default));
+  m.diffusion_steps_t = dl::kDiffusionSteps;
+  m.default_ddim_steps = static_cast<uint32_t>(a.num("ddim", 20));
+  m.time_embed_dim = dl::kTimeEmbedDim;
+  m.graph_k = in.graph.knn_k;
+  m.graph_alpha = in.graph.alpha;
+  m.cfg_weight = dl::kCfgWeight;
+  m.tdr_train_steps = in.tdr.train_steps;
+  m.denoiser_train_steps = in.denoiser.train_steps;
+  for (uint32_t d = 0; d < m.state_dim; ++d) {
+    m.norm_min[d] = lim.min[d];
+    m.norm_max[d] = lim.max[d];
+  }
+  in.alphas_cumprod = learn::cosine_alphas_cumprod(dl::kDiffusionSteps);
+  in.time_embedding = learn::sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
+  // Calibration: 4096 normalised states for phi, 2048 training-distribution rows for the denoiser.
+  Pcg32 rng(2024, 5);
+  Gaussian gauss;
+  in.tdr_calibration.resize(4096ull * data.observation_dim);
+  for (uint32_t r = 0; r < 4096; ++r) {
+    const uint32_t row = rng.bounded(static_cast<uint32_t>(data.rows()));
+    learn::normalize_row(lim, data.observation(row), &in.tdr_calibration[static_cast<size_t>(r) * data.observation_dim]);
+  }
+  learn::DenoiserBatch batch;
+  learn::sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod, in.time_embedding,
+                               2048, rng, gauss, &batch);
+  in.denoiser_calibration = batch.input;
+  in.float_weights = a.has("float-weights");
+  std::vector<uint8_t> pack;
+  learn::PackReport rep;
+  err = learn::build_pack(in, &pack, &rep);
+  if (!err.empty()) {
+    std::fprintf(stderr, "export: %s\n", err.c_str());
+    return 1;
+  }
+  std::ofstream f(a.get("out"), std::ios::binary);
+  f.write(reinterpret_cast<const char*>(pack.data()), static_cast<std::streamsize>(pack.size()));
+  if (!f) {
+    std::fprintf(stderr, "export: cannot write %s\n", a.get("out").c_str());
+    return 1;
+  }
+  std::printf("{\"command\":\"export\",\"env\":\"%s\",\"bytes\":%zu,\"tdr_bytes\":%zu,\"graph_bytes\":%zu,"
+              "\"denoiser_bytes\":%zu,\"schedule_bytes\":%zu,\"golden_bytes\":%zu,\"tdr_int8_max_abs_error\":%.5f,"
+              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f}\n",
+              env.c_str(), rep.total_bytes, rep.tdr_bytes, rep.graph_bytes, rep.denoiser_bytes, rep.schedule_bytes,
+              rep.golden_bytes, rep.tdr_max_abs_error, rep.denoiser_max_abs_error, in.graph.vertex_count(),
+              in.graph.alpha);
+  return 0;
+}
+
+}  // namespace xd::tool

@@ -1,0 +1,223 @@
+#include "graph_builder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "xd/rtcore/hash.h"
+#include "xd/rtcore/random.h"
+
+namespace xd::learn {
+
+const float kAlphaLadder[] = {4, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40, 48, 64};
+const uint32_t kAlphaLadderSize = sizeof(kAlphaLadder) / sizeof(kAlphaLadder[0]);
+
+namespace {
+
+struct Neighbor {
+  float distance;
+  uint32_t index;
+};
+
+void build_edges(const std::vector<std::vector<Neighbor>>& knn, float alpha, Graph* g) {
+  const uint32_t v = static_cast<uint32_t>(knn.size());
+  std::vector<std::vector<std::pair<uint32_t, float>>> adj(v);
+  for (uint32_t i = 0; i < v; ++i) {
+    for (const Neighbor& n : knn[i]) {
+      if (n.distance > alpha) break;  // sorted ascending
+      adj[i].push_back({n.index, n.distance});
+      adj[n.index].push_back({i, n.distance});
+    }
+  }
+  g->row_offsets.assign(1, 0);
+  g->neighbors.clear();
+  g->costs.clear();
+  for (uint32_t i = 0; i < v; ++i) {
+    auto& a = adj[i];
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end(), [](const auto& x, const auto& y) { return x.first == y.first; }), a.end());
+    for (const auto& e : a) {
+      g->neighbors.push_back(e.first);
+      g->costs.push_back(e.second);
+    }
+    g->row_offsets.push_back(static_cast<uint32_t>(g->neighbors.size()));
+  }
+  g->alpha = alpha;
+  count_components(g);
+}
+
+}  // namespace
+
+void count_components(Graph* g) {
+  const uint32_t v = g->vertex_count();
+  std::vector<uint32_t> parent(v);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (uint32_t i = 0; i < v; ++i) {
+    for (uint32_t k = g->row_offsets[i]; k < g->row_offsets[i + 1]; ++k) {
+      const uint32_t a = find(i), b = find(g->neighbors[k]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::vector<uint32_t> size(v, 0);
+  uint32_t comps = 0, largest = 0;
+  for (uint32_t i = 0; i < v; ++i) {
+    const uint32_t r = find(i);
+    if (size[r]++ == 0) ++comps;
+    largest = std::max(largest, size[r]);
+  }
+  g->components = comps;
+  g->largest_component = largest;
+}
+
+std::string build_graph(const sim::Dataset& data, const FloatNet& phi, const float* norm_min, const float* norm_max,
+                        const GraphOptions& options, Graph* graph) {
+  const uint32_t sd = data.observation_dim;
+  const size_t rows = data.rows();
+  if (phi.input_dim() != sd) return "build-graph: the TDR encoder's input does not match the dataset's state dim";
+  if (options.vertices_n < 2 || options.vertices_n > rows) return "build-graph: N must be in [2, dataset rows]";
+  if (options.knn_k < 1) return "build-graph: k must be >= 1";
+  Graph g;
+  g.state_dim = sd;
+  g.embed_dim = phi.output_dim();
+  g.knn_k = options.knn_k;
+  const uint32_t n = options.vertices_n;
+  // Uniform sample without replacement: a partial Fisher-Yates over the row indices.
+  std::vector<uint32_t> idx(rows);
+  std::iota(idx.begin(), idx.end(), 0u);
+  Pcg32 rng(options.seed, 0x9e3779b97f4a7c15ull);
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t j = i + rng.bounded(static_cast<uint32_t>(rows - i));
+    std::swap(idx[i], idx[j]);
+  }
+  g.states.resize(static_cast<size_t>(n) * sd);
+  std::vector<float> normalized(g.states.size());
+  for (uint32_t i = 0; i < n; ++i) {
+    const float* s = data.observation(idx[i]);
+    for (uint32_t d = 0; d < sd; ++d) {
+      g.states[static_cast<size_t>(i) * sd + d] = s[d];
+      normalized[static_cast<size_t>(i) * sd + d] = 2.0f * (s[d] - norm_min[d]) / (norm_max[d] - norm_min[d]) - 1.0f;
+    }
+  }
+  g.embeddings.resize(static_cast<size_t>(n) * g.embed_dim);
+  phi.forward(normalized.data(), n, g.embeddings.data());
+  const uint32_t k = std::min(options.knn_k, n - 1);
+  std::vector<std::vector<Neighbor>> knn(n);
+  std::vector<Neighbor> all(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const float* zi = g.embeddings.data() + static_cast<size_t>(i) * g.embed_dim;
+    for (uint32_t j = 0; j < n; ++j) {
+      const float* zj = g.embeddings.data() + static_cast<size_t>(j) * g.embed_dim;
+      double d2 = 0;
+      for (uint32_t c = 0; c < g.embed_dim; ++c) d2 += (static_cast<double>(zi[c]) - zj[c]) * (zi[c] - zj[c]);
+      all[j] = {j == i ? INFINITY : static_cast<float>(std::sqrt(d2)), j};
+    }
+    std::partial_sort(all.begin(), all.begin() + k, all.end(), [](const Neighbor& a, const Neighbor& b) {
+      return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+    });
+    knn[i].assign(all.begin(), all.begin() + k);
+  }
+  build_edges(knn, options.alpha, &g);
+  if (options.auto_alpha) {
+    for (uint32_t a = 0; a < kAlphaLadderSize && g.components > 1; ++a) {
+      if (kAlphaLadder[a] <= options.alpha) continue;
+      build_edges(knn, kAlphaLadder[a], &g);
+    }
+  }
+  *graph = std::move(g);
+  return "";
+}
+
+uint64_t graph_hash(const Graph& g) {
+  uint64_t h = kFnv1a64Offset;
+  h = fnv1a64(g.states.data(), g.states.size() * sizeof(float), h);
+  h = fnv1a64(g.embeddings.data(), g.embeddings.size() * sizeof(float), h);
+  h = fnv1a64(g.row_offsets.data(), g.row_offsets.size() * sizeof(uint32_t), h);
+  h = fnv1a64(g.neighbors.data(), g.neighbors.size() * sizeof(uint32_t), h);
+  h = fnv1a64(g.costs.data(), g.costs.size() * sizeof(float), h);
+  return h;
+}
+
+}  // namespace xd::learn
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "xd/rtcore/blob.h"
+#include "xd/rtcore/byte_reader.h"
+
+namespace xd::learn {
+namespace {
+constexpr uint32_t kGraphFileMagic = fourcc("XDGR");
+constexpr uint32_t kGraphFileSection = fourcc("GRPH");
+
+void put32(std::vector<uint8_t>& b, const void* p, size_t count) {
+  const uint8_t* s = static_cast<const uint8_t*>(p);
+  b.insert(b.end(), s, s + 4 * count);  // host is little-endian (x86-64, ARM LE)
+}
+}  // namespace
+
+std::string save_graph(const std::string& path, const Graph& g) {
+  std::vector<uint8_t> b;
+  const uint32_t header[6] = {g.vertex_count(), g.state_dim, g.embed_dim, static_cast<uint32_t>(g.neighbors.size()),
+                              g.knn_k, 0};
+  put32(b, header, 6);
+  put32(b, &g.alpha, 1);
+  put32(b, g.states.data(), g.states.size());
+  put32(b, g.embeddings.data(), g.embeddings.size());
+  put32(b, g.row_offsets.data(), g.row_offsets.size());
+  put32(b, g.neighbors.data(), g.neighbors.size());
+  put32(b, g.costs.data(), g.costs.size());
+  const size_t len = b.size();
+  std::vector<uint8_t> out(BlobWriter::required_bytes(&len, 1));
+  BlobWriter w(MutableByteSpan(out.data(), out.size()), kGraphFileMagic, 1, 1);
+  size_t total = 0;
+  if (w.add_section(kGraphFileSection, b.data(), b.size()) != Status::kOk || w.finish(&total) != Status::kOk) {
+    return "save_graph: blob writer failed";
+  }
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(total));
+  return f ? "" : "save_graph: cannot write " + path;
+}
+
+std::string load_graph(const std::string& path, Graph* out) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return "cannot open " + path;
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  BlobReader blob;
+  ByteSpan s;
+  if (blob.open(ByteSpan(bytes.data(), bytes.size()), kGraphFileMagic, 1) != Status::kOk ||
+      blob.find(kGraphFileSection, &s) != Status::kOk) {
+    return path + ": not a valid graph file";
+  }
+  ByteReader r(s);
+  Graph g;
+  const uint32_t v = r.u32();
+  g.state_dim = r.u32();
+  g.embed_dim = r.u32();
+  const uint32_t e = r.u32();
+  g.knn_k = r.u32();
+  (void)r.u32();
+  g.alpha = r.f32();
+  const size_t need = 4ull * (static_cast<size_t>(v) * (g.state_dim + g.embed_dim) + v + 1 + 2ull * e);
+  if (r.status() != Status::kOk || r.remaining() != need || v == 0) return path + ": graph file malformed";
+  auto take = [&](auto& vec, size_t n) {
+    vec.resize(n);
+    const ByteSpan raw = r.bytes(4 * n);
+    std::memcpy(vec.data(), raw.data(), 4 * n);
+  };
+  take(g.states, static_cast<size_t>(v) * g.state_dim);
+  take(g.embeddings, static_cast<size_t>(v) * g.embed_dim);
+  take(g.row_offsets, v + 1ull);
+  take(g.neighbors, e);
+  take(g.costs, e);
+  count_components(&g);
+  *out = std::move(g);
+  return "";
+}
+
+}  // namespace xd::learn

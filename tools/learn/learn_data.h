@@ -1,0 +1,60 @@
+// Torch-free data plumbing of the learners: the normalizer, TDR and denoiser training batches
+// (HILP/GAS goal sampling; CompDiffuser windows and neighbour conditioning), and a synthetic
+// corridor dataset for tests. Everything is drawn from a caller's Pcg32, so the same seed
+// gives the same batches. The learners see only the Dataset: no maze map.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "xd/rtcore/random.h"
+#include "xd/sim/dataset.h"
+
+namespace xd::learn {
+
+// Per-dimension min/max of all observations (CompDiffuser's LimitsNormalizer, from data).
+struct Limits {
+  std::vector<float> min, max;
+};
+Limits compute_limits(const sim::Dataset& data);
+void normalize_row(const Limits& lim, const float* raw, float* out);
+
+// Episodes [0, train_episodes) train, the rest are held out for evaluation.
+uint32_t train_episode_count(const sim::Dataset& data, double holdout_share);
+
+// ---- TDR (HILP): rows s, s' = s + 1 and a goal g; success = (g == s).
+struct TdrBatchOptions {
+  double gamma = 0.99;
+  double p_traj = 0.625;  // geometric future goal in the same episode, else uniform random row
+};
+struct TdrBatch {
+  std::vector<float> s, s_next, g;  // batch x dim, normalised
+  std::vector<float> success;       // batch, 0/1
+};
+// Draws from episodes [0, episodes_used). Episodes shorter than 2 rows are skipped.
+void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
+                      const TdrBatchOptions& options, uint32_t batch, Pcg32& rng, Gaussian& gauss, TdrBatch* out);
+
+// ---- Denoiser (layout of planners/denoiser_layout.h).
+struct DenoiserBatch {
+  std::vector<float> input;   // batch x kInputDim
+  std::vector<float> target;  // batch x kOutputDim: clean x0 of the window
+  std::vector<float> weight;  // batch x kOutputDim: 0 on inpainted knots, else 1
+};
+void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
+                           const std::vector<float>& alphas_cumprod, const std::vector<float>& time_embedding,
+                           uint32_t batch, Pcg32& rng, Gaussian& gauss, DenoiserBatch* out);
+
+// ---- Synthetic world for tests: a U-shaped corridor (up x = 0, across y = 4, down x = 4) of
+// arc length 12 m. A wall separates the two legs at the bottom: (0, 0) and (4, 0) are 4 m
+// apart in the plane but 12 m apart along the corridor. Episodes are noisy walks of
+// `episode_rows` rows along the arc at ~0.2 m/step, stitch-like (random start, random
+// direction, bounce at the ends).
+sim::Dataset make_corridor_dataset(uint32_t episodes, uint32_t episode_rows, uint64_t seed);
+// Arc-length position (m) of the corridor point nearest to (x, y) (tests only).
+float corridor_arc_m(float x, float y);
+
+// Spearman rank correlation of two equal-length series (ties get average ranks).
+double spearman(const std::vector<double>& a, const std::vector<double>& b);
+
+}  // namespace xd::learn

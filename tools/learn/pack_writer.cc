@@ -1,0 +1,160 @@
+#include "pack_writer.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "quantizer.h"
+#include "xd/rtcore/byte_reader.h"
+
+namespace xd::learn {
+namespace {
+
+using namespace planners;
+
+void put_u32(std::vector<uint8_t>& b, uint32_t v) {
+  uint8_t t[4];
+  store_le32(t, v);
+  b.insert(b.end(), t, t + 4);
+}
+void put_f32(std::vector<uint8_t>& b, float v) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, 4);
+  put_u32(b, bits);
+}
+template <typename T>
+void put_all(std::vector<uint8_t>& b, const std::vector<T>& v) {
+  for (T x : v) {
+    if constexpr (std::is_same_v<T, float>) {
+      put_f32(b, x);
+    } else {
+      put_u32(b, x);
+    }
+  }
+}
+
+std::vector<uint8_t> meta_bytes(const PackMeta& m) {
+  std::vector<uint8_t> b(m.env, m.env + kEnvNameBytes);
+  for (uint32_t v : {m.state_dim, m.action_dim, m.tdr_dim, m.segment_env_steps, m.overlap_env_steps,
+                     m.knot_stride_env_steps, m.segment_knots, m.overlap_knots, m.default_segments_k,
+                     m.diffusion_steps_t, m.default_ddim_steps, m.time_embed_dim, m.graph_k}) {
+    put_u32(b, v);
+  }
+  put_f32(b, m.graph_alpha);
+  put_f32(b, m.cfg_weight);
+  put_u32(b, m.tdr_train_steps);
+  put_u32(b, m.denoiser_train_steps);
+  for (int i = 0; i < 3; ++i) put_u32(b, 0);
+  for (float v : m.norm_min) put_f32(b, v);
+  for (float v : m.norm_max) put_f32(b, v);
+  return b;
+}
+
+}  // namespace
+
+std::string int8_max_abs_error(const std::vector<uint8_t>& section, const std::vector<float>& input, uint32_t rows,
+                               const std::vector<float>& expected, float* error) {
+  std::vector<uint32_t> aligned((section.size() + 3) / 4);  // QuantizedMlp needs 4-byte alignment
+  std::memcpy(aligned.data(), section.data(), section.size());
+  const ByteSpan view(reinterpret_cast<const uint8_t*>(aligned.data()), section.size());
+  size_t need = 0;
+  if (QuantizedMlp::arena_bytes(view, rows, &need) != Status::kOk) return "golden: network section invalid";
+  std::vector<uint8_t> arena_buf(need);
+  Arena arena(arena_buf.data(), arena_buf.size());
+  QuantizedMlp mlp;
+  const Status s = mlp.configure(view, arena, rows);
+  if (s != Status::kOk) return std::string("golden: configure failed: ") + status_name(s);
+  std::vector<float> out(static_cast<size_t>(rows) * mlp.output_dim());
+  if (input.size() != static_cast<size_t>(rows) * mlp.input_dim() || expected.size() != out.size()) {
+    return "golden: row sizes do not match the network";
+  }
+  if (mlp.run(input.data(), out.data(), rows) != Status::kOk) return "golden: run failed";
+  float e = 0.0f;
+  for (size_t i = 0; i < out.size(); ++i) e = std::fmax(e, std::fabs(out[i] - expected[i]));
+  *error = e;
+  return "";
+}
+
+std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackReport* report) {
+  PackReport rep;
+  QuantizeOptions qo;
+  qo.float_weights = in.float_weights;
+  std::vector<uint8_t> tdr, den;
+  std::string err = quantize_net(in.tdr, in.tdr_calibration,
+                                 static_cast<uint32_t>(in.tdr_calibration.size() / std::max(1u, in.tdr.input_dim())), qo, &tdr);
+  if (!err.empty()) return "TDR " + err;
+  err = quantize_net(in.denoiser, in.denoiser_calibration,
+                     static_cast<uint32_t>(in.denoiser_calibration.size() / std::max(1u, in.denoiser.input_dim())), qo,
+                     &den);
+  if (!err.empty()) return "denoiser " + err;
+  if (in.tdr.golden_batch == 0 || in.denoiser.golden_batch == 0) return "export: a network has no golden rows";
+  err = int8_max_abs_error(tdr, in.tdr.golden_input, in.tdr.golden_batch, in.tdr.golden_output, &rep.tdr_max_abs_error);
+  if (!err.empty()) return "TDR " + err;
+  err = int8_max_abs_error(den, in.denoiser.golden_input, in.denoiser.golden_batch, in.denoiser.golden_output,
+                           &rep.denoiser_max_abs_error);
+  if (!err.empty()) return "denoiser " + err;
+
+  const Graph& g = in.graph;
+  std::vector<uint8_t> graph;
+  put_u32(graph, g.vertex_count());
+  put_u32(graph, g.state_dim);
+  put_u32(graph, g.embed_dim);
+  put_u32(graph, static_cast<uint32_t>(g.neighbors.size()));
+  put_all(graph, g.states);
+  put_all(graph, g.embeddings);
+  put_all(graph, g.row_offsets);
+  put_all(graph, g.neighbors);
+  put_all(graph, g.costs);
+
+  std::vector<uint8_t> sched;
+  put_u32(sched, static_cast<uint32_t>(in.alphas_cumprod.size()));
+  put_u32(sched, in.meta.time_embed_dim);
+  put_all(sched, in.alphas_cumprod);
+  put_all(sched, in.time_embedding);
+
+  std::vector<uint8_t> gold;
+  put_u32(gold, 2);
+  const FloatNet* nets[2] = {&in.tdr, &in.denoiser};
+  const uint32_t types[2] = {kSectionTdr, kSectionDenoiser};
+  const float errors[2] = {rep.tdr_max_abs_error, rep.denoiser_max_abs_error};
+  for (int k = 0; k < 2; ++k) {
+    put_u32(gold, types[k]);
+    put_u32(gold, nets[k]->golden_batch);
+    put_u32(gold, nets[k]->input_dim());
+    put_u32(gold, nets[k]->output_dim());
+    put_all(gold, nets[k]->golden_input);
+    put_all(gold, nets[k]->golden_output);
+    put_f32(gold, errors[k]);
+  }
+
+  const std::vector<uint8_t> meta = meta_bytes(in.meta);
+  const std::vector<uint8_t>* parts[6] = {&meta, &tdr, &graph, &den, &sched, &gold};
+  const uint32_t kinds[6] = {kSectionMeta, kSectionTdr, kSectionGraph, kSectionDenoiser, kSectionSchedule, kSectionGolden};
+  size_t lengths[6];
+  for (int k = 0; k < 6; ++k) lengths[k] = parts[k]->size();
+  std::vector<uint8_t> out(BlobWriter::required_bytes(lengths, 6));
+  BlobWriter w(MutableByteSpan(out.data(), out.size()), kPackMagic, kPackVersion, 6);
+  for (int k = 0; k < 6; ++k) {
+    if (w.add_section(kinds[k], parts[k]->data(), parts[k]->size()) != Status::kOk) return "export: blob writer failed";
+  }
+  size_t total = 0;
+  if (w.finish(&total) != Status::kOk) return "export: blob writer failed";
+  out.resize(total);
+  // The writer's own check: the onboard reader must accept what we wrote.
+  std::vector<uint32_t> aligned((total + 3) / 4);
+  std::memcpy(aligned.data(), out.data(), total);
+  PlannerPack check;
+  if (check.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), total)) != Status::kOk) {
+    return std::string("export: the written pack does not validate: ") + check.error();
+  }
+  rep.total_bytes = total;
+  rep.tdr_bytes = tdr.size();
+  rep.graph_bytes = graph.size();
+  rep.denoiser_bytes = den.size();
+  rep.schedule_bytes = sched.size();
+  rep.golden_bytes = gold.size();
+  *pack = std::move(out);
+  if (report != nullptr) *report = rep;
+  return "";
+}
+
+}  // namespace xd::learn

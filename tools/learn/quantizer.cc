@@ -1,0 +1,107 @@
+#include "quantizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "xd/rtcore/byte_reader.h"
+
+namespace xd::learn {
+namespace {
+
+using planners::NetSkip;
+
+void put_u32(std::vector<uint8_t>& b, uint32_t v) {
+  uint8_t t[4];
+  store_le32(t, v);
+  b.insert(b.end(), t, t + 4);
+}
+void put_i32(std::vector<uint8_t>& b, int32_t v) { put_u32(b, static_cast<uint32_t>(v)); }
+void put_f32(std::vector<uint8_t>& b, float v) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, 4);
+  put_u32(b, bits);
+}
+
+struct Quant {
+  float scale = 1.0f;
+  int32_t zero_point = 0;
+};
+
+// Asymmetric int8 for a float range; the range always contains 0 so that 0 is exact.
+Quant quant_for(FloatNet::Range r) {
+  float lo = std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
+  if (hi - lo < 1e-6f) hi = lo + 1e-6f;
+  Quant q;
+  q.scale = (hi - lo) / 255.0f;
+  const long zp = std::lround(-128.0 - lo / q.scale);
+  q.zero_point = static_cast<int32_t>(std::clamp(zp, -128l, 127l));
+  return q;
+}
+
+}  // namespace
+
+std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                         const QuantizeOptions& options, std::vector<uint8_t>* section) {
+  const std::string problem = net.check();
+  if (!problem.empty()) return "quantize: " + problem;
+  if (rows == 0 || calibration.size() != static_cast<size_t>(rows) * net.input_dim()) {
+    return "quantize: calibration rows do not match the input dimension";
+  }
+  FloatNet::Trace trace;
+  std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
+  net.forward(calibration.data(), rows, out.data(), &trace);
+
+  std::vector<uint8_t> b;
+  const Quant in_q = quant_for(trace.input);
+  put_u32(b, planners::kNetFormat);
+  put_u32(b, static_cast<uint32_t>(net.layers.size()));
+  put_u32(b, net.input_dim());
+  put_u32(b, net.output_dim());
+  put_u32(b, options.float_weights ? planners::kNetFlagFloatWeights : 0u);
+  put_f32(b, in_q.scale);
+  put_i32(b, in_q.zero_point);
+  put_u32(b, 0);
+  float in_scale = in_q.scale;
+  for (size_t li = 0; li < net.layers.size(); ++li) {
+    const FloatLayer& L = net.layers[li];
+    const Quant oq = quant_for(trace.out[li]);
+    const bool adds = L.skip == NetSkip::kAdd;
+    const Quant sq = adds ? quant_for(trace.sum[li]) : Quant{0.0f, 0};
+    put_u32(b, L.in);
+    put_u32(b, L.out);
+    put_u32(b, static_cast<uint32_t>(L.activation));
+    put_u32(b, static_cast<uint32_t>(L.skip));
+    put_f32(b, oq.scale);
+    put_i32(b, oq.zero_point);
+    put_f32(b, sq.scale);
+    put_i32(b, sq.zero_point);
+    std::vector<float> wscale(L.out);
+    std::vector<int8_t> wq(static_cast<size_t>(L.in) * L.out);
+    for (uint32_t o = 0; o < L.out; ++o) {
+      float m = 0.0f;
+      for (uint32_t i = 0; i < L.in; ++i) m = std::max(m, std::fabs(L.weights[static_cast<size_t>(o) * L.in + i]));
+      wscale[o] = std::max(m / 127.0f, 1e-7f);  // a floor keeps the multiplier representable
+      for (uint32_t i = 0; i < L.in; ++i) {
+        const float w = L.weights[static_cast<size_t>(o) * L.in + i] / wscale[o];
+        wq[static_cast<size_t>(o) * L.in + i] = static_cast<int8_t>(std::clamp(std::lround(w), -127l, 127l));
+      }
+    }
+    for (int8_t w : wq) b.push_back(static_cast<uint8_t>(w));
+    while (b.size() % 4 != 0) b.push_back(0);
+    for (uint32_t o = 0; o < L.out; ++o) {
+      const double q = std::round(static_cast<double>(L.bias[o]) / (static_cast<double>(in_scale) * wscale[o]));
+      put_i32(b, static_cast<int32_t>(std::clamp(q, -1073741824.0, 1073741824.0)));
+    }
+    for (float s : wscale) put_f32(b, s);
+    if (options.float_weights) {
+      for (float w : L.weights) put_f32(b, w);
+      for (float v : L.bias) put_f32(b, v);
+    }
+    in_scale = adds ? sq.scale : oq.scale;
+  }
+  *section = std::move(b);
+  return "";
+}
+
+}  // namespace xd::learn
