@@ -187,11 +187,19 @@ int SocketCanTransport::receive(CanFrame* frame, uint64_t now_us, uint64_t timeo
   }
   if (!can_length_valid(f.len, is_fd)) return fail(EPROTO);
   memcpy(f.data, in.data, f.len);
-  // Kernel time is CLOCK_REALTIME; move it onto the caller's monotonic clock by its age.
+  // Kernel time is CLOCK_REALTIME; move it onto CLOCK_MONOTONIC with the offset between the
+  // two. The offset is re-measured every frame but only adopted when it moved by more than 1 ms
+  // (a clock step), so that read jitter cannot make consecutive stamps go backwards.
   if (kernel_realtime_us != 0) {
-    const uint64_t real_now_us = clock_us(CLOCK_REALTIME);
-    const uint64_t age_us = real_now_us > kernel_realtime_us ? real_now_us - kernel_realtime_us : 0;
-    f.timestamp_us = now_us > age_us ? now_us - age_us : 1;
+    const int64_t offset_us = static_cast<int64_t>(clock_us(CLOCK_REALTIME)) -
+                              static_cast<int64_t>(clock_us(CLOCK_MONOTONIC));
+    const int64_t moved_us = offset_us - realtime_offset_us_;
+    if (!have_offset_ || moved_us > 1000 || moved_us < -1000) {
+      realtime_offset_us_ = offset_us;
+      have_offset_ = true;
+    }
+    const int64_t mono_us = static_cast<int64_t>(kernel_realtime_us) - realtime_offset_us_;
+    f.timestamp_us = mono_us > 0 ? static_cast<uint64_t>(mono_us) : 1;
   } else {
     f.timestamp_us = now_us;
   }

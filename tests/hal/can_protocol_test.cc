@@ -281,6 +281,17 @@ TEST(CanDecoder, RejectsOutOfRangeFieldsBehindAValidCrc) {
   EXPECT_EQ(decoder.stats().rejected(), 3u);
 }
 
+TEST(CanCodec, TheAbortFrameOfTheDocsIsExact) {
+  // docs/can-protocol.md shows `cansend can0 010#030700000000004A`; the CRC byte was computed
+  // independently (a Python CRC-8/SAE-J1850) from the documented rule.
+  CanFrame f;
+  ASSERT_EQ(encode(Message(MissionCommand{MissionCommandCode::kAbort, 7, 0.0f, 0.0f}), 0, &f), Status::kOk);
+  const uint8_t expected[8] = {0x03, 0x07, 0, 0, 0, 0, 0x00, 0x4A};
+  EXPECT_EQ(f.id, kIdMissionCommand);
+  EXPECT_EQ(f.len, 8);
+  EXPECT_EQ(memcmp(f.data, expected, 8), 0);
+}
+
 TEST(CanEncoder, KeepsOneRollingCounterPerStream) {
   Encoder encoder;
   CanFrame f;

@@ -6,8 +6,9 @@
 //             last_errno() (EAFNOSUPPORT: this kernel has no CAN; ENODEV: no such interface).
 //   send()    one write(); 1 sent, 0 the queue is full (EAGAIN / ENOBUFS), < 0 error.
 //   receive() one recvmsg() after a poll() bounded by timeout_us; 1 / 0 / < 0. The frame's
-//             kernel receive time (CLOCK_REALTIME) is converted to the caller's monotonic
-//             now_us: timestamp_us = now_us - (realtime_now - kernel_stamp).
+//             kernel receive time (CLOCK_REALTIME) is converted to CLOCK_MONOTONIC, the clock
+//             of xd::hal::PosixClock: pass PosixClock time as now_us. Without a kernel stamp,
+//             timestamp_us = now_us.
 //
 // Kernel filters (CAN_RAW_FILTER) run in the kernel, so refused frames cost this process nothing.
 // Real-time calls allocate nothing; each is one or two system calls. Linux only.
@@ -57,6 +58,8 @@ class SocketCanTransport final : public CanTransport {
   bool can_fd_ = false;
   int last_errno_ = 0;
   uint32_t kernel_drops_ = 0;
+  int64_t realtime_offset_us_ = 0;  // CLOCK_REALTIME - CLOCK_MONOTONIC
+  bool have_offset_ = false;
 };
 
 }  // namespace xd::hal
