@@ -20,3 +20,10 @@ foreach(t learn_pack_test pack_parity_test learn_smoke_test)
     target_compile_options(${t} PRIVATE -Wno-null-dereference)
   endif()
 endforeach()
+
+# The onboard cost of one denoiser pass (not a test: run it by hand, numbers in docs/learning.md).
+find_package(benchmark 1.7 REQUIRED)
+add_executable(learn_denoiser_bench denoiser_bench.cc)
+xd_target_defaults(learn_denoiser_bench)
+target_compile_options(learn_denoiser_bench PRIVATE -Wno-null-dereference)
+target_link_libraries(learn_denoiser_bench PRIVATE xd_learn benchmark::benchmark)
