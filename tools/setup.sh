@@ -11,7 +11,7 @@ packages=(
   # no-heap core and geometry
   libeigen3-dev libnanoflann-dev
   # simulation: Box2D mazes, libccd collisions, CGAL mesh geometry
-  libbox2d-dev libccd-dev libcgal-dev
+  libbox2d-dev libccd-dev libcgal-dev zlib1g-dev
   # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
   libtorch-dev libopenblas0-pthread
   # tests and benchmarks

@@ -10,3 +10,6 @@ xd_add_test(sim_dataset_test
 xd_add_test(sim_io_test
   SOURCES dataset_io_test.cc npz_test.cc problems_json_test.cc svg_plot_test.cc
   LIBS xd_sim LABELS sim)
+# The npz tests deflate archives themselves, as np.savez_compressed does.
+find_package(ZLIB REQUIRED)
+target_link_libraries(sim_io_test PRIVATE ZLIB::ZLIB)

@@ -1,1 +1,80 @@
+// The JSON problem file: round trip and clear rejection of malformed files.
 #include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "xd/sim/problems_json.h"
+#include "xd/sim/tasks.h"
+
+namespace xd::sim {
+namespace {
+
+Status parse(const char* text, ProblemFile* out, std::string* error) {
+  return parse_problems_json(text, std::strlen(text), out, error);
+}
+
+TEST(ProblemsJson, RoundTripKeepsFloatsExactly) {
+  ProblemFile f;
+  f.maze = "giant";
+  Pcg32 rng(1);
+  for (int t = 1; t <= 5; ++t) {
+    Problem p;
+    ASSERT_EQ(sample_task_problem(MazeKind::kGiant, t, rng, &p), Status::kOk);
+    f.problems.push_back(p);
+  }
+  f.problems.push_back({{1.5f, -0.25f}, {3.0f, 4.0f}, 0});
+  const std::string text = write_problems_json(f);
+  ProblemFile back;
+  std::string error;
+  ASSERT_EQ(parse_problems_json(text.data(), text.size(), &back, &error), Status::kOk) << error;
+  EXPECT_EQ(back.maze, "giant");
+  ASSERT_EQ(back.problems.size(), f.problems.size());
+  for (size_t k = 0; k < f.problems.size(); ++k) {
+    EXPECT_EQ(back.problems[k].start.x, f.problems[k].start.x);
+    EXPECT_EQ(back.problems[k].start.y, f.problems[k].start.y);
+    EXPECT_EQ(back.problems[k].goal.x, f.problems[k].goal.x);
+    EXPECT_EQ(back.problems[k].goal.y, f.problems[k].goal.y);
+    EXPECT_EQ(back.problems[k].task, f.problems[k].task);
+  }
+}
+
+TEST(ProblemsJson, AcceptsTheIssueExample) {
+  ProblemFile f;
+  std::string error;
+  ASSERT_EQ(parse("{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0.5], \"goal\": [52, 36]}]}", &f, &error),
+            Status::kOk)
+      << error;
+  EXPECT_EQ(f.problems[0].task, 0);
+  EXPECT_EQ(f.problems[0].goal.x, 52.0f);
+}
+
+TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
+  struct Case {
+    const char* text;
+    const char* message_part;
+  };
+  const Case cases[] = {
+      {"", "not valid JSON"},
+      {"[1, 2]", "top level"},
+      {"{\"maze\": \"huge\", \"problems\": []}", "not medium, large or giant"},
+      {"{\"maze\": \"giant\"}", "problems: expected an array"},
+      {"{\"maze\": \"giant\", \"problems\": []}", "1 to 100000"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0], \"goal\": [1, 1]}]}", "problems[0].start"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, \"a\"]}]}", "problems[0].goal"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"task\": 7}]}", "task"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"tsak\": 1}]}", "unknown key"},
+      {"{\"maze\": \"giant\", \"maze\": \"large\", \"problems\": []}", "duplicate key"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x", "after the JSON value"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [1e999, 0], \"goal\": [1, 1]}]}", "out of range"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}", "expected ',' or"},
+  };
+  for (const Case& c : cases) {
+    ProblemFile f;
+    std::string error;
+    EXPECT_EQ(parse(c.text, &f, &error), Status::kCorrupt) << c.text;
+    EXPECT_NE(error.find(c.message_part), std::string::npos) << c.text << " -> " << error;
+  }
+}
+
+}  // namespace
+}  // namespace xd::sim
