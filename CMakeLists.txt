@@ -28,6 +28,18 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(rtcore)
 add_subdirectory(planners)
+
+# The heap-call counter (interposes malloc/new in the binary that links it): the tests' proof
+# of zero allocations, and `xdtool eval`'s count inside every plan() call.
+if(NOT XD_BUILD_FUZZERS)
+  add_library(xd_alloc_counter STATIC tests/support/alloc_counter.cc)
+  target_include_directories(xd_alloc_counter PUBLIC tests/support)
+  xd_target_defaults(xd_alloc_counter)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC sees the malloc/free forwarding and would warn about mismatched pairs.
+    target_compile_options(xd_alloc_counter PRIVATE -Wno-mismatched-new-delete)
+  endif()
+endif()
 # hal/ always builds: its protocol codec is portable (and fuzzed in the fuzz preset);
 # its Linux backends are switched on by XD_BUILD_HOST inside hal/CMakeLists.txt.
 add_subdirectory(hal)

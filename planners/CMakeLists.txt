@@ -1,11 +1,14 @@
 # planners: graph search, waypoints, the guided compositional sampler and the XDiffuser facade.
-# Same rules as rtcore (xd_realtime_target).
+# Same rules as rtcore (xd_realtime_target). Sources arrive with the planner work (issue 5).
 # Keep the source list one file per line (two engineers add to it).
 xd_add_library(xd_planners STATIC ALIAS planners
   src/planner_pack.cc
   src/quantized_mlp.cc
   src/route_search.cc
   src/waypoints.cc
+  src/compositional_sampler.cc
+  src/xdiffuser_planner.cc
+  src/pd_tracker.cc
 )
 xd_realtime_target(xd_planners)
 target_include_directories(xd_planners PUBLIC

@@ -7,12 +7,9 @@ endif()
 find_package(GTest 1.12 CONFIG REQUIRED)
 include(GoogleTest)
 
-# The heap counter is linked into every test binary that asserts zero allocations.
-add_library(xd_test_support STATIC support/alloc_counter.cc)
-target_include_directories(xd_test_support PUBLIC support)
-xd_target_defaults(xd_test_support)
-# GCC sees our malloc/free forwarding and would warn about mismatched pairs.
-target_compile_options(xd_test_support PRIVATE -Wno-mismatched-new-delete)
+# The heap counter (xd_alloc_counter, top-level CMakeLists) is linked into every test binary.
+add_library(xd_test_support INTERFACE)
+target_link_libraries(xd_test_support INTERFACE xd_alloc_counter)
 
 # xd_add_test(name SOURCES ... LIBS ...): one GoogleTest binary, its tests discovered by CTest.
 function(xd_add_test name)

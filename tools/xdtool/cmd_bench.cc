@@ -12,9 +12,18 @@ int run_bench(int argc, char** argv) {
         "usage: xdtool bench [google-benchmark flags]\n\n"
         "Runs the int8 fully-connected kernels (reference, AVX2) and the float Eigen path on\n"
         "256x256 and 512x512 layers on one core, then prints GOP/s and the int8/float ratios\n"
-        "measured in the same run. Example: xdtool bench --benchmark_min_time=0.5\n");
+        "measured in the same run. Example: xdtool bench --benchmark_min_time=0.5\n\n"
+        "usage: xdtool bench --pack FILE [--repeats N] [--cd-candidates N]\n\n"
+        "Plans the 5 OGBench tasks with the onboard planner on one core and prints each stage's\n"
+        "latency (validate, insert, search, waypoints, denoise, total) as p50/p99/max, the\n"
+        "float/int8 and cd(N=40)/xdiffuser(N=1) time ratios, and the memory the pack needs.\n");
     return 0;
   }
+#if defined(XD_TOOL_EVAL)
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--pack") == 0) return run_plan_bench(argc, argv);
+  }
+#endif
   return bench::run_kernel_benchmarks(argc, argv);
 }
 

@@ -16,6 +16,9 @@ const Command kCommands[] = {
     {"train-denoiser", "train the compositional segment denoiser", run_train_denoiser},
     {"export", "quantize and write a planner pack", run_export},
 #endif
+#if defined(XD_TOOL_EVAL)
+    {"eval", "evaluate a planner pack closed loop in the maze (success, latency, heap)", run_eval},
+#endif
     {"inspect", "validate an xdiffuser file (pack, dataset) and list its sections", run_inspect},
     {"bench", "benchmark the int8 kernels against the float path (GOP/s, ratios)", run_bench},
     {nullptr, nullptr, nullptr},

@@ -1,0 +1,53 @@
+// Closed-loop evaluation of a planner in the Box2D point maze: plan, track with the PD
+// controller one env step per plan state, replan on drift, stop at success or after 1000
+// steps (OGBench PointMaze rules, facts §A.4, §B.4-B.6). Host-only; the planner inside is the
+// onboard one, and every plan() call is checked for heap allocations.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "xd/planners/xdiffuser_planner.h"
+#include "xd/rtcore/clock.h"
+#include "xd/sim/maze_layout.h"
+#include "xd/sim/problem.h"
+
+namespace xd::eval {
+
+struct EpisodeConfig {
+  planners::PlanRequest request;      // method, precision, sampler settings; start/goal/seed set per episode
+  uint32_t max_steps = 1000;
+  uint32_t max_replans = 0;           // CompDiffuser: 10 for giant, 0 for large/medium
+  float replan_distance_m = 1.0f;
+  uint64_t deadline_us = 0;           // per plan call; 0 = none (misses are counted, not enforced)
+  bool enforce_deadline = false;      // pass the deadline to the planner's Budget
+};
+
+struct EpisodeResult {
+  bool success = false;
+  int steps_to_goal = -1;             // env steps until within 1 m of the goal
+  planners::PlanOutcome first_outcome = planners::PlanOutcome::kTimeout;
+  std::string error;                  // set when the problem could not be run at all
+  uint32_t replans = 0;
+  std::vector<uint64_t> plan_latency_us;  // one per plan() call
+  std::vector<planners::PlanStats> plan_stats;
+  uint64_t heap_allocations = 0;      // counted inside plan() calls only
+  uint32_t deadline_misses = 0;
+  std::vector<sim::Vec2> executed;    // the point's path
+  std::vector<sim::Vec2> planned;     // the first plan's states
+  std::vector<sim::Vec2> waypoints;   // the first plan's waypoints
+};
+
+EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
+                          const EpisodeConfig& config, const Clock& clock);
+
+// The maze named in a pack's env string ("pointmaze-giant-stitch" -> giant). False if none.
+bool maze_of_env(const char* env, sim::MazeKind* kind);
+
+// p in [0, 100] of the values (nearest rank); 0 for none.
+double percentile(std::vector<uint64_t> values, double p);
+
+// Reads a whole file into `bytes` (16-byte aligned storage). "" or an error message.
+std::string read_file(const std::string& path, std::vector<uint8_t>* bytes);
+
+}  // namespace xd::eval

@@ -1,0 +1,44 @@
+#include "eval_common.h"
+
+#include <cstring>
+
+#include "closed_loop.h"
+
+namespace xd::eval {
+
+std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
+                         LoadedPlanner* out) {
+  std::string err = read_file(pack_path, &out->pack_bytes);
+  if (!err.empty()) return err;
+  const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());
+  size_t bytes = 0;
+  Status s = planners::Planner::arena_bytes(pack, config, &bytes);
+  if (s != Status::kOk) {
+    planners::PlannerPack probe;
+    (void)probe.open(pack);
+    return pack_path + ": not a usable planner pack: " + probe.error() + " (" + status_name(s) + ")";
+  }
+  out->arena_buffer.assign(bytes, 0);
+  out->arena = std::make_unique<Arena>(out->arena_buffer.data(), out->arena_buffer.size());
+  s = out->planner.configure(pack, *out->arena, config, clock);
+  if (s != Status::kOk) {
+    return pack_path + ": configure failed: " + status_name(s) +
+           (s == Status::kArenaFull ? " (short by " + std::to_string(out->arena->last_shortfall().missing_bytes()) + " bytes)"
+                                    : std::string());
+  }
+  if (!maze_of_env(out->planner.pack().meta().env, &out->maze)) {
+    return pack_path + ": pack env '" + out->planner.pack().meta().env + "' names no known maze";
+  }
+  return "";
+}
+
+bool parse_method(const char* name, planners::Method* out) {
+  if (name == nullptr) return false;
+  if (std::strcmp(name, "xdiffuser") == 0) *out = planners::Method::kXDiffuser;
+  else if (std::strcmp(name, "cd") == 0) *out = planners::Method::kCompositionalDiffusion;
+  else if (std::strcmp(name, "graph") == 0) *out = planners::Method::kGraphOnly;
+  else return false;
+  return true;
+}
+
+}  // namespace xd::eval

@@ -1,0 +1,28 @@
+// Shared by `xdtool eval` and `xdtool bench --pack`: load a pack file and configure the
+// onboard planner on a heap buffer sized by Planner::arena_bytes.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xd/planners/xdiffuser_planner.h"
+#include "xd/sim/maze_layout.h"
+
+namespace xd::eval {
+
+struct LoadedPlanner {
+  std::vector<uint8_t> pack_bytes;
+  std::vector<uint8_t> arena_buffer;
+  std::unique_ptr<Arena> arena;
+  planners::Planner planner;
+  sim::MazeKind maze = sim::MazeKind::kGiant;
+};
+
+// "" or a message naming what failed (file, pack validation, arena).
+std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
+                         LoadedPlanner* out);
+
+bool parse_method(const char* name, planners::Method* out);
+
+}  // namespace xd::eval

@@ -1,0 +1,148 @@
+// xdtool bench --pack P: per-stage latency of the onboard plan call on one core, and in the
+// same run the int8/float ratio and the xdiffuser (1 sample) / cd (40 samples) ratio.
+#include <sched.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "cli_args.h"
+#include "closed_loop.h"
+#include "commands.h"
+#include "eval_common.h"
+#include "xd/hal/posix_clock.h"
+#include "xd/rtcore/random.h"
+#include "xd/sim/tasks.h"
+
+namespace xd::tool {
+namespace {
+
+struct StageSamples {
+  std::vector<uint64_t> validate, insert, search, waypoints, denoise, total;
+  void add(const planners::PlanStats& s) {
+    validate.push_back(s.validate_us);
+    insert.push_back(s.insert_us);
+    search.push_back(s.search_us);
+    waypoints.push_back(s.waypoints_us);
+    denoise.push_back(s.denoise_us);
+    total.push_back(s.total_us);
+  }
+};
+
+void print_row(const char* name, const std::vector<uint64_t>& v) {
+  std::printf("  %-10s p50 %9.3f ms   p99 %9.3f ms   max %9.3f ms\n", name, eval::percentile(v, 50) / 1000.0,
+              eval::percentile(v, 99) / 1000.0, eval::percentile(v, 100) / 1000.0);
+}
+
+// Plans every problem `repeats` times with the request template; collects stage times.
+StageSamples run(planners::Planner& planner, const std::vector<sim::Problem>& problems, planners::PlanRequest request,
+                 uint32_t repeats, uint32_t* failures) {
+  StageSamples samples;
+  for (uint32_t r = 0; r < repeats; ++r) {
+    for (size_t i = 0; i < problems.size(); ++i) {
+      request.start[0] = problems[i].start.x;
+      request.start[1] = problems[i].start.y;
+      request.goal[0] = problems[i].goal.x;
+      request.goal[1] = problems[i].goal.y;
+      request.seed = r * 1000 + i;
+      planners::Plan plan;
+      if (planner.plan(request, Budget{}, &plan) != Status::kOk || plan.steps == 0) ++*failures;
+      samples.add(plan.stats);
+    }
+  }
+  return samples;
+}
+
+}  // namespace
+
+int run_plan_bench(int argc, char** argv) {
+  const char* pack_path = arg_value(argc, argv, "--pack");
+  uint64_t repeats = 4, cd_candidates = 40;
+  if (pack_path == nullptr || !parse_u64(arg_value(argc, argv, "--repeats", "4"), &repeats) || repeats == 0 ||
+      !parse_u64(arg_value(argc, argv, "--cd-candidates", "40"), &cd_candidates) || cd_candidates == 0) {
+    std::fprintf(stderr, "usage: xdtool bench --pack FILE [--repeats N] [--cd-candidates N]\n");
+    return 2;
+  }
+  // One core: the planner is single-threaded; pinning keeps the scheduler from moving it.
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(sched_getcpu() < 0 ? 0 : sched_getcpu(), &set);
+  (void)sched_setaffinity(0, sizeof(set), &set);
+
+  hal::PosixClock clock;
+  planners::PlannerConfig config;
+  config.max_candidates = static_cast<uint32_t>(cd_candidates);
+  eval::LoadedPlanner loaded;
+  const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
+  if (!err.empty()) {
+    std::fprintf(stderr, "bench: %s\n", err.c_str());
+    return 1;
+  }
+  std::vector<sim::Problem> problems;
+  for (int task = 1; task <= sim::kTaskCount; ++task) {
+    for (uint64_t e = 0; e < 4; ++e) {
+      Pcg32 rng(task * 31 + e, 0xbe7c);
+      sim::Problem p;
+      (void)sim::sample_task_problem(loaded.maze, task, rng, &p);
+      problems.push_back(p);
+    }
+  }
+  planners::PlanRequest request;
+  request.link_k = loaded.planner.pack().meta().graph_k;
+  uint32_t failures = 0;
+  // Warm-up: caches and page faults out of the figures.
+  (void)run(loaded.planner, problems, request, 1, &failures);
+  failures = 0;
+
+  const StageSamples int8 = run(loaded.planner, problems, request, static_cast<uint32_t>(repeats), &failures);
+  planners::PlanRequest float_request = request;
+  float_request.precision = planners::Precision::kFloat;
+  uint32_t float_failures = 0;
+  const StageSamples fp = run(loaded.planner, problems, float_request, static_cast<uint32_t>(repeats), &float_failures);
+  planners::PlanRequest cd_request = request;
+  cd_request.method = planners::Method::kCompositionalDiffusion;
+  cd_request.candidates = static_cast<uint32_t>(cd_candidates);
+  uint32_t cd_failures = 0;
+  const std::vector<sim::Problem> few(problems.begin(), problems.begin() + sim::kTaskCount);
+  const StageSamples cd = run(loaded.planner, few, cd_request, 1, &cd_failures);
+
+  const planners::PackMeta& m = loaded.planner.pack().meta();
+  std::printf("bench %s (%s), one core, %zu plans per configuration\n", pack_path, m.env, int8.total.size());
+  std::printf("xdiffuser, int8, 1 sample, K=%u, %u DDIM steps:\n", m.default_segments_k, m.default_ddim_steps);
+  print_row("validate", int8.validate);
+  print_row("insert", int8.insert);
+  print_row("search", int8.search);
+  print_row("waypoints", int8.waypoints);
+  print_row("denoise", int8.denoise);
+  print_row("total", int8.total);
+  std::printf("xdiffuser, float weights:\n");
+  print_row("denoise", fp.denoise);
+  print_row("total", fp.total);
+  std::printf("cd, int8, %llu samples (CompDiffuser's best-of-N), %zu plans:\n",
+              static_cast<unsigned long long>(cd_candidates), cd.total.size());
+  print_row("total", cd.total);
+  const double t_int8 = eval::percentile(int8.total, 50), t_float = eval::percentile(fp.total, 50);
+  const double t_cd = eval::percentile(cd.total, 50);
+  std::printf("ratios (p50, same run):\n");
+  std::printf("  float / int8 plan time           %.2fx\n", t_int8 > 0 ? t_float / t_int8 : 0.0);
+  std::printf("  cd(N=%llu) / xdiffuser(N=1) time  %.2fx\n", static_cast<unsigned long long>(cd_candidates),
+              t_int8 > 0 ? t_cd / t_int8 : 0.0);
+  std::printf("memory: pack %zu bytes, arena %zu bytes (high water %zu) for max %llu candidates\n",
+              loaded.pack_bytes.size(), loaded.arena->capacity_bytes(), loaded.arena->high_water_bytes(),
+              static_cast<unsigned long long>(cd_candidates));
+  size_t one_sample = 0;
+  planners::PlannerConfig small = config;
+  small.max_candidates = 1;
+  if (planners::Planner::arena_bytes(ByteSpan(loaded.pack_bytes.data(), loaded.pack_bytes.size()), small,
+                                     &one_sample) == Status::kOk) {
+    std::printf("        arena for 1 candidate (the onboard xdiffuser setting): %zu bytes\n", one_sample);
+  }
+  if (failures + float_failures + cd_failures > 0) {
+    std::printf("note: %u plans had no trajectory (outcomes other than exact/approximate)\n",
+                failures + float_failures + cd_failures);
+  }
+  return 0;
+}
+
+}  // namespace xd::tool
