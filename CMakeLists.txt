@@ -43,9 +43,10 @@ endif()
 # hal/ always builds: its protocol codec is portable (and fuzzed in the fuzz preset);
 # its Linux backends are switched on by XD_BUILD_HOST inside hal/CMakeLists.txt.
 add_subdirectory(hal)
+# sim/ always builds its file parsers (xd_sim_io, fuzzed); Box2D parts need XD_BUILD_HOST.
+add_subdirectory(sim)
 
 if(XD_BUILD_HOST)
-  add_subdirectory(sim)
   add_subdirectory(tools)
   add_subdirectory(targets)
 endif()
