@@ -36,7 +36,8 @@ void usage() {
       "  --episodes N      episodes per task per seed with --tasks (default 20)\n"
       "  --seeds S         number of seeds 0..S-1 (default 5); mean +- std over seeds\n"
       "  --json OUT        write the results as JSON\n"
-      "  --svg DIR         write one picture per task (seed 0, episode 0): planned vs executed\n"
+      "  --svg DIR         write one picture per task (seed 0, episode 0): planned vs executed,\n"
+      "                    as SVG and, when rsvg-convert is installed, PNG\n"
       "  --precision P     int8 (default) | float\n"
       "  --candidates N    samples per plan (default 1; cd: 40 as CompDiffuser)\n"
       "  --ddim-steps N    DDIM steps (default: the pack's)\n"
@@ -263,9 +264,18 @@ int run_eval(int argc, char** argv) {
       scene.start_goal.push_back({e.problem.start, e.problem.goal});
       const std::string path = std::string(svg_dir) + "/" + planners::method_name(method) + "-task" +
                                std::to_string(e.task) + ".svg";
-      std::ofstream svg(path);
-      svg << sim::render_svg(layout, scene);
-      if (!svg) std::fprintf(stderr, "eval: cannot write %s\n", path.c_str());
+      {
+        std::ofstream svg(path);
+        svg << sim::render_svg(layout, scene);
+        if (!svg) std::fprintf(stderr, "eval: cannot write %s\n", path.c_str());
+      }
+      std::string why;
+      const std::string png = path.substr(0, path.size() - 4) + ".png";
+      if (sim::svg_to_png(path, png, &why)) {
+        std::printf("  picture          %s (+ .png)\n", path.c_str());
+      } else {
+        std::printf("  picture          %s (no PNG: %s)\n", path.c_str(), why.c_str());
+      }
     }
   }
   return 0;
