@@ -79,6 +79,10 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   }
   XD_RETURN_IF_ERROR(pack_.open(pack_bytes));
   const PackMeta& m = pack_.meta();
+  if (config.required_env_prefix != nullptr &&
+      strncmp(m.env, config.required_env_prefix, strlen(config.required_env_prefix)) != 0) {
+    return Status::kInvalidArgument;
+  }
   if (m.state_dim == 0 || m.state_dim > kMaxWaypointStateDim) return Status::kInvalidArgument;
   config_ = config;
   clock_ = clock;
@@ -109,17 +113,22 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   const ScratchMark mark = arena.scratch_mark();
   XD_RETURN_IF_ERROR(arena.scratch_array(g.vertex_count, &spacing));
   for (uint32_t i = 0; i < g.vertex_count; ++i) {
-    float nearest = 3.0e38f;
+    float nearest_sq = 3.0e38f;
     for (uint32_t j = 0; j < g.vertex_count; ++j) {
       if (j == i) continue;
-      const float d = state_distance(g.state(i), g.state(j), g.state_dim);
-      if (d < nearest) nearest = d;
+      float d_sq = 0.0f;
+      for (uint32_t d = 0; d < g.state_dim; ++d) {
+        const float diff = g.state(i)[d] - g.state(j)[d];
+        d_sq += diff * diff;
+      }
+      if (d_sq < nearest_sq) nearest_sq = d_sq;
     }
-    spacing[i] = nearest;
+    spacing[i] = nearest_sq;
   }
   const uint32_t p99 = g.vertex_count > 1 ? (g.vertex_count - 1) * 99 / 100 : 0;
   std::nth_element(spacing.begin(), spacing.begin() + p99, spacing.end());
-  coverage_radius_ = g.vertex_count > 1 ? kCoverageFactor * spacing[p99] : 3.0e38f;
+  coverage_radius_ =
+      g.vertex_count > 1 ? kCoverageFactor * static_cast<float>(det_sqrt(spacing[p99])) : 3.0e38f;
   arena.release_scratch(mark);
 
   arena.seal();

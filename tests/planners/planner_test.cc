@@ -187,6 +187,23 @@ TEST_F(PlannerTest, DeadlineCutsDenoisingShortWithABestSoFarPlan) {
   EXPECT_NEAR(plan.state(plan.steps - 1)[0], 9.0f, 1e-3);  // still ends at the goal (inpainted)
 }
 
+TEST(PlannerPackErrors, PackForAnotherEnvironmentIsRefused) {
+  std::vector<uint8_t> pack;
+  ASSERT_EQ(test::build_open_square_pack(&pack), "");
+  PlannerConfig config;
+  size_t bytes = 0;
+  ASSERT_EQ(Planner::arena_bytes(ByteSpan(pack.data(), pack.size()), config, &bytes), Status::kOk);
+  std::vector<uint8_t> buffer(bytes);
+  Arena arena(buffer.data(), buffer.size());
+  Planner planner;
+  config.required_env_prefix = "pointmaze-giant";
+  EXPECT_EQ(planner.configure(ByteSpan(pack.data(), pack.size()), arena, config), Status::kInvalidArgument);
+  EXPECT_FALSE(planner.configured());
+  Arena fresh(buffer.data(), buffer.size());
+  config.required_env_prefix = "test-open";
+  EXPECT_EQ(planner.configure(ByteSpan(pack.data(), pack.size()), fresh, config), Status::kOk);
+}
+
 TEST(PlannerPackErrors, DamagedOrTruncatedPackIsRefused) {
   std::vector<uint8_t> pack;
   ASSERT_EQ(test::build_open_square_pack(&pack), "");

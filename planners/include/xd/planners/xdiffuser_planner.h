@@ -51,6 +51,9 @@ struct PlannerConfig {
   uint32_t max_candidates = 40;    // best-of-N cap (CompDiffuser samples 40)
   uint32_t max_waypoints = 512;
   uint32_t max_link_k = 64;        // kNN cap for start/goal insertion
+  // When set, configure() refuses (kInvalidArgument) a pack whose env does not start with it,
+  // e.g. "pointmaze-giant": a pack for another maze is never flown by mistake.
+  const char* required_env_prefix = nullptr;
 };
 
 struct PlanRequest {
