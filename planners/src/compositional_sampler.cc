@@ -24,8 +24,9 @@ uint32_t CompositionalSampler::plan_knots(const PackMeta& meta, uint32_t segment
 size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates) {
   const size_t knot_floats = size_t{meta.segment_knots} * meta.state_dim;
   const size_t per_plan = size_t{max_candidates} * max_segments * knot_floats;
-  const size_t floats = 2 * per_plan + size_t{2} * max_candidates * (L::kInputDim + knot_floats) + meta.overlap_knots;
-  return floats * sizeof(float) + 5 * alignof(float);
+  const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats +
+                        size_t{2} * max_candidates * (L::kInputDim + knot_floats) + meta.overlap_knots;
+  return floats * sizeof(float) + 6 * alignof(float);
 }
 
 Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* denoiser, Arena& arena,
@@ -57,14 +58,16 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
   embed_dim_ = m.time_embed_dim;
 
   const size_t per_plan = size_t{max_candidates} * max_segments * knots_ * dim_;
-  Span<float> x, x0, rows_in, rows_out, blend;
+  Span<float> x, x0, x_before, rows_in, rows_out, blend;
   XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x));
   XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x0));
+  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{max_candidates} * knots_ * dim_, &x_before));
   XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * input_dim_, &rows_in));
   XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * knots_ * dim_, &rows_out));
   XD_RETURN_IF_ERROR(arena.persistent_array(overlap_knots_, &blend));
   x_ = x.data();
   x0_ = x0.data();
+  x_before_ = x_before.data();
   rows_in_ = rows_in.data();
   rows_out_ = rows_out.data();
   blend_ = blend.data();
@@ -87,7 +90,7 @@ float* CompositionalSampler::estimate(uint32_t candidate, uint32_t k) const {
 
 // Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1).
 void CompositionalSampler::build_rows(uint32_t k, uint32_t K, uint32_t t, float level_prev, float level_next,
-                                      const float* start, const float* goal, uint32_t candidates) {
+                                      const float* start, const float* goal, uint32_t candidates, bool prev_updated) {
   const bool has_prev = k > 0, has_next = k + 1 < K;
   const bool start_inpaint = k == 0, goal_inpaint = k + 1 == K;
   const float* temb = pack_->time_embedding().data() + size_t{t} * embed_dim_;
@@ -103,7 +106,8 @@ void CompositionalSampler::build_rows(uint32_t k, uint32_t K, uint32_t t, float 
     float* uncond = cond + input_dim_;
     memcpy(uncond, cond, sizeof(float) * input_dim_);  // no chunks, no has_* flags, no levels
     if (has_prev) {
-      memcpy(cond + L::kPrevChunkOffset, segment(c, k - 1) + stride_knots_ * dim_, sizeof(float) * overlap_knots_ * dim_);
+      const float* prev = prev_updated ? segment(c, k - 1) : x_before_ + size_t{c} * knots_ * dim_;
+      memcpy(cond + L::kPrevChunkOffset, prev + stride_knots_ * dim_, sizeof(float) * overlap_knots_ * dim_);
       cond[L::kFlagHasPrev] = 1.0f;
       cond[L::kNoiseLevelPrev] = level_prev;
     }
@@ -205,7 +209,7 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
 
     for (uint32_t k = 0; k < K; ++k) {
       // Gauss-Seidel: segment k-1 is already at t_prev, segment k+1 still at t.
-      build_rows(k, K, t, level_prev, level_t, start, goal, N);
+      build_rows(k, K, t, p.prev_chunk_updated ? level_prev : level_t, level_t, start, goal, N, p.prev_chunk_updated);
       XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
       ++stats->network_calls;
       for (uint32_t c = 0; c < N; ++c) {
@@ -218,6 +222,7 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
         if (k + 1 == K) memcpy(x0 + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
         // DDIM (eta = 0): x_prev = sqrt(abar_prev) x0 + sqrt(1 - abar_prev) eps(x_t, x0).
         float* x = segment(c, k);
+        memcpy(x_before_ + size_t{c} * row_floats, x, sizeof(float) * row_floats);  // for segment k+1
         for (uint32_t i = 0; i < row_floats; ++i) {
           const double eps = sqrt_one_minus_t > 0 ? (x[i] - sqrt_abar_t * x0[i]) / sqrt_one_minus_t : 0.0;
           x[i] = static_cast<float>(sqrt_abar_prev * x0[i] + sqrt_one_minus_prev * eps);

@@ -321,6 +321,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
     sp.guidance_radius_env_steps = static_cast<float>(m.overlap_env_steps);
     sp.candidates = request.candidates;
     sp.seed = request.seed;
+    sp.prev_chunk_updated = request.prev_chunk_updated;
     Budget sampler_budget = budget;  // the iteration cap is for search expansions only
     sampler_budget.max_iterations = UINT32_MAX;
     SampleStats sample_stats;

@@ -24,7 +24,7 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
                               "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--quiet", nullptr};
+                              "--max-replans", "--deadline-ms", "--prev-chunk", "--quiet", nullptr};
 
 void usage() {
   std::printf(
@@ -45,6 +45,8 @@ void usage() {
       "  --segments K      segments (default: the pack's K)\n"
       "  --max-replans N   replans per episode (default: 10 giant, 0 otherwise, as CompDiffuser)\n"
       "  --deadline-ms D   count plan calls slower than D ms (default 50)\n"
+      "  --prev-chunk P    before (default: the previous segment's x_t before its update) |\n"
+      "                    updated (its x_{t-1}, CompDiffuser's Gauss-Seidel order)\n"
       "  --quiet           no progress bar\n");
 }
 
@@ -145,6 +147,12 @@ int run_eval(int argc, char** argv) {
   ec.request.segments = static_cast<uint32_t>(segments);
   ec.request.guidance_scale = guidance;
   ec.request.link_k = loaded.planner.pack().meta().graph_k;
+  const char* prev_chunk = arg_value(argc, argv, "--prev-chunk", "before");
+  if (std::strcmp(prev_chunk, "before") != 0 && std::strcmp(prev_chunk, "updated") != 0) {
+    std::fprintf(stderr, "eval: --prev-chunk must be before or updated\n");
+    return 2;
+  }
+  ec.request.prev_chunk_updated = std::strcmp(prev_chunk, "updated") == 0;
   ec.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
                                              : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
   ec.deadline_us = deadline_ms * 1000;

@@ -37,6 +37,10 @@ struct SamplerParams {
   float guidance_radius_env_steps = 56.0f;  // r
   uint32_t candidates = 1;          // N, 1 .. configured max_candidates
   uint64_t seed = 0;
+  // Where the previous neighbour's chunk comes from. false: its x_t from before this step's
+  // update (the level t the denoiser was trained on, facts §B.3: t or t-1). true: its already
+  // updated x_{t_prev} (CompDiffuser's Gauss-Seidel order), fed with its own noise level.
+  bool prev_chunk_updated = false;
 };
 
 struct SampleStats {
@@ -72,7 +76,7 @@ class CompositionalSampler {
   float* segment(uint32_t candidate, uint32_t k) const;
   float* estimate(uint32_t candidate, uint32_t k) const;
   void build_rows(uint32_t k, uint32_t K, uint32_t t, float chunk_level_prev, float chunk_level_next,
-                  const float* start, const float* goal, uint32_t candidates);
+                  const float* start, const float* goal, uint32_t candidates, bool prev_updated);
   void apply_guidance(uint32_t k, float* x0, Span<const Waypoint> waypoints, float eta, float radius) const;
   float overlap_mse(uint32_t candidate, uint32_t K) const;
   void merge(uint32_t candidate, uint32_t K, Span<float> out) const;
@@ -84,6 +88,7 @@ class CompositionalSampler {
   uint32_t input_dim_ = 0, embed_dim_ = 0;
   float* x_ = nullptr;        // candidates x K x knots x dim: the current noisy samples
   float* x0_ = nullptr;       // candidates x K x knots x dim: the latest x0 estimates
+  float* x_before_ = nullptr; // candidates x knots x dim: segment k-1's x_t before its update
   float* rows_in_ = nullptr;  // 2 candidates x input_dim
   float* rows_out_ = nullptr; // 2 candidates x knots x dim
   float* blend_ = nullptr;    // overlap_knots: weight of the earlier segment
