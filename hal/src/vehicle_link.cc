@@ -49,6 +49,7 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
   have_state_ = false;
   have_vehicle_heartbeat_ = false;
   heartbeat_sent_ = false;
+  last_heartbeat_tx_us_ = 0;
   last_vehicle_rx_us_ = 0;
   return Status::kOk;
 }
@@ -162,12 +163,13 @@ Status VehicleLink::write_heartbeat(can::NodeState node_state, uint64_t now_us, 
   if (!force && heartbeat_sent_ && now_us - last_heartbeat_tx_us_ < config_.heartbeat_period_us) {
     return Status::kOk;
   }
+  if (!heartbeat_sent_ && last_heartbeat_tx_us_ == 0) uptime_origin_us_ = now_us;
   Message msg;
   msg.kind = MessageKind::kHeartbeat;
   msg.heartbeat.node_id = config_.node_id;
   msg.heartbeat.node_state = node_state;
   msg.heartbeat.health_flags = health(now_us) == LinkHealth::kOk ? 1 : 0;
-  msg.heartbeat.uptime_ms = static_cast<uint32_t>(now_us / 1000u);
+  msg.heartbeat.uptime_ms = static_cast<uint32_t>((now_us - uptime_origin_us_) / 1000u);
   const Status status = send(msg, now_us);
   if (status == Status::kOk) {
     heartbeat_sent_ = true;

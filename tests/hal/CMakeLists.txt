@@ -17,3 +17,12 @@ xd_add_test(hal_candump_test
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(vcan)
 endif()
+
+# The onboard daemon and the vehicle simulator in closed loop on the SimBus (targets/linux),
+# with every fault case; the daemon's steps are heap-counted.
+if(TARGET xd_daemon_core AND TARGET xd_learn)
+  xd_add_test(hal_daemon_test
+    SOURCES daemon_test.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc
+    LIBS xd_daemon_core xd_vehicle_sim_core xd_learn LABELS "hal;noheap")
+  target_include_directories(hal_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
+endif()

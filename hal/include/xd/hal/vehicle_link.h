@@ -86,7 +86,8 @@ class VehicleLink {
   Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us);
   Status write_status(const can::PlanStatus& status, uint64_t now_us);
   // Sends this node's heartbeat if heartbeat_period_us passed since the last one (or always
-  // when force is true). health_flags bit 0 = "link ok" is filled in by the link.
+  // when force is true). health_flags bit 0 = "link ok" is filled in by the link. uptime_ms
+  // counts from this link's first heartbeat, so a restarted node's uptime goes back to ~0.
   Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false);
 
   LinkHealth health(uint64_t now_us) const;
@@ -110,6 +111,7 @@ class VehicleLink {
   bool have_vehicle_heartbeat_ = false;
   uint64_t last_vehicle_rx_us_ = 0;
   uint64_t last_heartbeat_tx_us_ = 0;
+  uint64_t uptime_origin_us_ = 0;  // now_us of the first heartbeat
   bool heartbeat_sent_ = false;
 };
 

@@ -1,0 +1,66 @@
+#include "cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <time.h>
+
+namespace xd::targets {
+namespace {
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+}  // namespace
+
+bool parse_u64(const char* text, uint64_t min, uint64_t max, uint64_t* out) {
+  if (text == nullptr || *text == '\0' || *text == '-') return false;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = strtoull(text, &end, 10);
+  if (errno != 0 || *end != '\0' || v < min || v > max) return false;
+  *out = v;
+  return true;
+}
+
+bool parse_float(const char* text, float min, float max, float* out) {
+  if (text == nullptr || *text == '\0') return false;
+  errno = 0;
+  char* end = nullptr;
+  const float v = strtof(text, &end);
+  if (errno != 0 || *end != '\0' || !isfinite(v) || v < min || v > max) return false;
+  *out = v;
+  return true;
+}
+
+bool parse_xy(const char* text, float* x, float* y) {
+  if (text == nullptr) return false;
+  char* end = nullptr;
+  errno = 0;
+  const float a = strtof(text, &end);
+  if (errno != 0 || end == text || *end != ',') return false;
+  const char* second = end + 1;
+  const float b = strtof(second, &end);
+  if (errno != 0 || end == second || *end != '\0' || !isfinite(a) || !isfinite(b)) return false;
+  *x = a;
+  *y = b;
+  return true;
+}
+
+void install_stop_handlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() { return g_stop != 0; }
+
+void sleep_us(uint64_t duration_us) {
+  timespec ts;
+  ts.tv_sec = static_cast<time_t>(duration_us / 1000000u);
+  ts.tv_nsec = static_cast<long>((duration_us % 1000000u) * 1000u);
+  nanosleep(&ts, nullptr);
+}
+
+}  // namespace xd::targets
