@@ -27,3 +27,11 @@ add_executable(learn_denoiser_bench denoiser_bench.cc)
 xd_target_defaults(learn_denoiser_bench)
 target_compile_options(learn_denoiser_bench PRIVATE -Wno-null-dereference)
 target_link_libraries(learn_denoiser_bench PRIVATE xd_learn benchmark::benchmark)
+
+# The TDR evaluator (knows the maze map; the learners do not). Run by hand on a trained run.
+if(TARGET xd_sim)
+  add_executable(learn_tdr_maze_eval tdr_maze_eval.cc)
+  xd_target_defaults(learn_tdr_maze_eval)
+  target_compile_options(learn_tdr_maze_eval PRIVATE -Wno-null-dereference)
+  target_link_libraries(learn_tdr_maze_eval PRIVATE xd_learn xd_sim xd_sim_io)
+endif()
