@@ -121,16 +121,23 @@ void CompositionalSampler::build_rows(uint32_t k, uint32_t K, uint32_t t, float 
 
 void CompositionalSampler::apply_guidance(uint32_t k, float* x0, Span<const Waypoint> waypoints, float eta,
                                           float radius) const {
+  // dE/dx_t = 2 sum_m lambda_m(t) (x_t - w_m). The step is normalised by 2 max(1, sum lambda):
+  // eta = 1 moves a knot onto the lambda-weighted mean of the waypoints around its time, any
+  // eta in (0, 1] moves it part of the way and can never overshoot.
   for (uint32_t j = 0; j < knots_; ++j) {
     const float t_env = static_cast<float>((k * stride_knots_ + j) * knot_env_steps_);
     float grad[kMaxWaypointStateDim] = {};
+    float lambda_sum = 0.0f;
     for (size_t m = 0; m < waypoints.size(); ++m) {
       const float gap = t_env - waypoints[m].time_env_steps;
       const float lambda = 1.0f - (gap < 0 ? -gap : gap) / radius;
       if (lambda <= 0.0f) continue;
+      lambda_sum += lambda;
       for (uint32_t d = 0; d < dim_; ++d) grad[d] += 2.0f * lambda * (x0[j * dim_ + d] - waypoints[m].state[d]);
     }
-    for (uint32_t d = 0; d < dim_; ++d) x0[j * dim_ + d] = clip1(x0[j * dim_ + d] - eta * grad[d]);
+    if (lambda_sum <= 0.0f) continue;
+    const float step = eta / (2.0f * (lambda_sum > 1.0f ? lambda_sum : 1.0f));
+    for (uint32_t d = 0; d < dim_; ++d) x0[j * dim_ + d] = clip1(x0[j * dim_ + d] - step * grad[d]);
   }
 }
 

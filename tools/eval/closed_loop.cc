@@ -86,8 +86,10 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
   result.first_outcome = plan.outcome;
   for (uint32_t i = 0; i < plan.steps; ++i) result.planned.push_back({plan.state(i)[0], plan.state(i)[1]});
   for (const planners::Waypoint& w : plan.waypoints) result.waypoints.push_back({w.state[0], w.state[1]});
-  const uint32_t first_steps = plan.steps;
-  const uint32_t first_segments = plan.stats.segments;
+  // Replans keep the first plan's pace: env steps per TDR unit of route (the paper's constant
+  // dilation), so the remaining route gets a proportionally shorter horizon and fewer segments.
+  const float first_dilation =
+      plan.stats.route_cost_tdr > 0.0f && plan.steps > 1 ? (plan.steps - 1) / plan.stats.route_cost_tdr : 0.0f;
 
   planners::TrackerParams tracker_params;
   tracker_params.replan_distance_m = config.replan_distance_m;
@@ -101,15 +103,14 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
       action[0] = action[1] = 0.0f;  // no plan: hold still
     }
     if (tracker.wants_replan() && result.replans < config.max_replans) {
-      // Replan from here, with K shrunk in proportion to what is left of the first plan.
+      // Replan from here, at the first plan's pace (cd has no route: it keeps its K).
       ++result.replans;
       request.start[0] = xy.x;
       request.start[1] = xy.y;
       request.seed = config.request.seed + result.replans;
-      if (first_steps > 0 && first_segments > 0) {
-        const uint32_t remaining = first_steps > step ? first_steps - step : 0;
-        const uint32_t k = (first_segments * remaining + first_steps - 1) / first_steps;
-        request.segments = std::max<uint32_t>(1, std::min(k, first_segments));
+      if (first_dilation > 0.0f) {
+        request.horizon = planners::HorizonMode::kAdaptive;
+        request.steps_per_tdr_unit = first_dilation;
       }
       planners::Plan next = plan_once(planner, request, config, clock, &result);
       if (next.steps > 0) {

@@ -24,7 +24,7 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
                               "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--prev-chunk", "--quiet", nullptr};
+                              "--max-replans", "--deadline-ms", "--prev-chunk", "--horizon", "--steps-per-tdr", "--quiet", nullptr};
 
 void usage() {
   std::printf(
@@ -41,12 +41,15 @@ void usage() {
       "  --precision P     int8 (default) | float\n"
       "  --candidates N    samples per plan (default 1; cd: 40 as CompDiffuser)\n"
       "  --ddim-steps N    DDIM steps (default: the pack's)\n"
-      "  --guidance G      waypoint guidance scale (default 0.1)\n"
+      "  --guidance G      waypoint guidance scale in [0, 1] (default 0.5)\n"
       "  --segments K      segments (default: the pack's K)\n"
       "  --max-replans N   replans per episode (default: 10 giant, 0 otherwise, as CompDiffuser)\n"
       "  --deadline-ms D   count plan calls slower than D ms (default 50)\n"
       "  --prev-chunk P    before (default: the previous segment's x_t before its update) |\n"
       "                    updated (its x_{t-1}, CompDiffuser's Gauss-Seidel order)\n"
+      "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
+      "                    (horizon = steps-per-tdr x route cost, K = the fewest segments)\n"
+      "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 1)\n"
       "  --quiet           no progress bar\n");
 }
 
@@ -107,7 +110,7 @@ int run_eval(int argc, char** argv) {
     std::fprintf(stderr, "eval: --precision must be int8 or float\n");
     return 2;
   }
-  const float guidance = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.1")));
+  const float guidance = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.5")));
 
   hal::PosixClock clock;
   planners::PlannerConfig config;
@@ -153,6 +156,18 @@ int run_eval(int argc, char** argv) {
     return 2;
   }
   ec.request.prev_chunk_updated = std::strcmp(prev_chunk, "updated") == 0;
+  const char* horizon = arg_value(argc, argv, "--horizon", "fixed");
+  if (std::strcmp(horizon, "fixed") != 0 && std::strcmp(horizon, "adaptive") != 0) {
+    std::fprintf(stderr, "eval: --horizon must be fixed or adaptive\n");
+    return 2;
+  }
+  ec.request.horizon = std::strcmp(horizon, "adaptive") == 0 ? planners::HorizonMode::kAdaptive
+                                                              : planners::HorizonMode::kFixedSegments;
+  ec.request.steps_per_tdr_unit = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "1")));
+  if (!(ec.request.steps_per_tdr_unit > 0.0f)) {
+    std::fprintf(stderr, "eval: --steps-per-tdr must be > 0\n");
+    return 2;
+  }
   ec.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
                                              : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
   ec.deadline_us = deadline_ms * 1000;
@@ -184,6 +199,8 @@ int run_eval(int argc, char** argv) {
 
   // Aggregate.
   std::vector<uint64_t> latency;
+  double route_cost_sum = 0, segments_sum = 0;
+  uint64_t first_plans = 0;
   uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0;
   std::map<int, std::vector<double>> task_seed_success;  // task -> per-seed success rates
   std::map<int, uint64_t> task_episodes;
@@ -192,6 +209,11 @@ int run_eval(int argc, char** argv) {
   for (const Episode& e : runs) {
     latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
     heap += e.result.heap_allocations;
+    if (!e.result.plan_stats.empty()) {
+      route_cost_sum += e.result.plan_stats.front().route_cost_tdr;
+      segments_sum += e.result.plan_stats.front().segments;
+      ++first_plans;
+    }
     misses += e.result.deadline_misses;
     replans += e.result.replans;
     if (e.result.success) {
@@ -223,6 +245,8 @@ int run_eval(int argc, char** argv) {
   std::printf("  steps to goal    %.1f (mean over successes)\n", successes ? double(steps_sum) / successes : 0.0);
   std::printf("  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%zu plan calls, %llu replans)\n", p50, p99,
               pmax, latency.size(), static_cast<unsigned long long>(replans));
+  std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
+              first_plans ? route_cost_sum / first_plans : 0.0, first_plans ? segments_sum / first_plans : 0.0);
   std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(misses),
               static_cast<unsigned long long>(deadline_ms));
   std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));

@@ -4,9 +4,10 @@
 // Gauss-Seidel order ("interleave") at every DDIM step, with classifier-free guidance on the
 // overlap conditions. Optional waypoint guidance pulls the x0 estimate toward timed waypoints
 // with triangular windows lambda_m(t) = max(0, 1 - |t - t_m| / r), r = the overlap (56 env
-// steps): x0 <- x0 - eta * dE/dx0 with E = sum_m sum_t lambda_m(t) ||x0_t - w_m||^2, taken in
-// normalised coordinates on the clipped x0 estimate before the DDIM update (the paper leaves
-// this choice open; see docs/planner.md). Best-of-N: N candidates are denoised side by side and
+// steps): a gradient step on E = sum_m sum_t lambda_m(t) ||x0_t - w_m||^2, normalised per knot
+// so that eta in (0, 1] is the fraction of the way to the lambda-weighted waypoint mean, taken
+// in normalised coordinates on the clipped x0 estimate before the DDIM update (the paper
+// leaves this choice open; see docs/planner.md). Best-of-N: N candidates are denoised side by side and
 // the one whose adjacent segments agree best on their overlaps wins (CompDiffuser's ranking);
 // overlaps are then blended with CompDiffuser's exponential weights.
 //
@@ -33,7 +34,7 @@ struct SamplerParams {
   uint32_t segments = 8;            // K, 1 .. configured max_segments
   uint32_t ddim_steps = 10;         // 1 .. T
   float cfg_weight = 2.0f;          // classifier-free guidance w on the overlap conditions
-  float guidance_scale = 0.0f;      // eta; 0 switches waypoint guidance off
+  float guidance_scale = 0.0f;      // eta in [0, 1]; 0 switches waypoint guidance off
   float guidance_radius_env_steps = 56.0f;  // r
   uint32_t candidates = 1;          // N, 1 .. configured max_candidates
   uint64_t seed = 0;
