@@ -95,8 +95,10 @@ void DaemonCore::enter(PlanState state, PlanReason reason, uint64_t now_us) {
 }
 
 // A stop: hold the last known position with zero velocity, sent now (not at the next period).
+// Without any state yet there is no position to hold: send nothing (the vehicle stops on its
+// own when setpoints are stale) rather than a setpoint at a made-up position.
 void DaemonCore::command_stop(PlanReason reason, uint64_t now_us) {
-  holding_ = true;
+  holding_ = have_state_;
   hold_[0] = vehicle_.state.x_m;
   hold_[1] = vehicle_.state.y_m;
   last_setpoint_us_ = 0;
@@ -206,12 +208,12 @@ void DaemonCore::plan_from_here(uint64_t now_us) {
   request.goal[1] = goal_[1];
   request.seed = config_.request.seed + stats_.plans;
   const bool replan = mission_replans_ > 0 || state_ == PlanState::kExecuting;
-  if (replan && first_plan_steps_ > 0 && first_plan_segments_ > 0 && request.segments == 0) {
-    // K shrinks with what is left of the way, as in tools/eval/closed_loop.cc.
-    const float left = distance_to_goal();
-    const float first = first_plan_steps_ * 0.2f;  // <= 0.2 m per step: a rough length
-    uint32_t k = static_cast<uint32_t>(ceilf(first_plan_segments_ * clampf(left / first, 0.0f, 1.0f)));
-    request.segments = k < 1 ? 1 : k;
+  if (replan && plan_.steps > 0 && first_plan_steps_ > 0 && first_plan_segments_ > 0 && request.segments == 0) {
+    // K shrinks with what is left of the current plan, as in tools/eval/closed_loop.cc.
+    const uint32_t due = due_index(now_us);
+    const uint32_t remaining = plan_.steps > due ? plan_.steps - due : 1;
+    const uint32_t k = (first_plan_segments_ * remaining + first_plan_steps_ - 1) / first_plan_steps_;
+    request.segments = k < 1 ? 1 : (k > first_plan_segments_ ? first_plan_segments_ : k);
   }
   Budget budget;
   budget.clock = clock_;
@@ -241,11 +243,20 @@ void DaemonCore::plan_from_here(uint64_t now_us) {
           plan_.outcome == planners::PlanOutcome::kTimeout ? PlanReason::kBudget : PlanReason::kNoPath, t1);
     return;
   }
+  // A long plan() call left a backlog of (now stale) frames: read it all, so that the state
+  // the plan is tracked from and the link health are current. Bounded: 16 reads.
+  for (int n = 0; n < 16; ++n) {
+    const uint32_t before = link_->stats().rx_frames;
+    (void)link_->read(clock_->now_us());
+    if (link_->stats().rx_frames == before) break;
+  }
+  hal::VehicleStateSample sample;
+  if (link_->latest_state(&sample)) vehicle_ = sample;
   if (!replan) {
     first_plan_steps_ = plan_.steps;
     first_plan_segments_ = plan_.stats.segments;
   }
-  plan_t0_us_ = t1;
+  plan_t0_us_ = clock_->now_us();
   ++plan_id_;
   chunks_total_ = (plan_.steps + hal::can::kTrajectoryPointsPerChunk - 1) / hal::can::kTrajectoryPointsPerChunk;
   if (chunks_total_ > 65535u / hal::can::kTrajectoryPointsPerChunk) {
@@ -288,7 +299,7 @@ void DaemonCore::track(uint64_t now_us) {
 
 void DaemonCore::write_outputs(uint64_t now_us) {
   using hal::can::Setpoint;
-  const bool executing = state_ == PlanState::kExecuting && plan_.steps >= 2 && !holding_;
+  const bool executing = state_ == PlanState::kExecuting && plan_.steps >= 2 && !holding_ && have_state_;
   if ((executing || holding_) &&
       (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
     Setpoint sp;

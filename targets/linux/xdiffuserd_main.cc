@@ -171,6 +171,9 @@ int main(int argc, char** argv) {
 
   DaemonConfig config;
   config.env_step_us = step_ms * 1000;
+  // A new target every env step at least (50 Hz by default): the vehicle moves one plan state
+  // per step, so a slower setpoint stream would make it lag behind the plan.
+  config.setpoint_period_us = step_ms * 1000 < 20000 ? step_ms * 1000 : 20000;
   config.plan_deadline_us = deadline_ms * 1000;
   config.resume_after_us = resume_ms * 1000;
   config.replan_distance_m = replan_m;

@@ -173,6 +173,17 @@ TEST_F(ClosedLoop, RepeatedCommandsAreNotActedOnTwice) {
   EXPECT_EQ(daemon_->core.stats().missions_reached, 1u);
 }
 
+// A mission that arrives before the vehicle was heard: the daemon waits (safe stop, link
+// lost) and starts from the vehicle's real position once the link is up.
+TEST_F(ClosedLoop, AMissionBeforeTheFirstStateStartsFromTheRealPosition) {
+  start_mission(2, kGoal);
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kExecuting; }, 2000000));
+  EXPECT_GE(daemon_->core.stats().plans, 1u);
+  const hal::can::Setpoint sp = daemon_->core.last_setpoint();
+  EXPECT_LT(hypotf(sp.x_m - kStart.x, sp.y_m - kStart.y), 0.5f);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000));
+}
+
 TEST_F(ClosedLoop, StartWithoutAGoalIsRejected) {
   command(MissionCommandCode::kStart, 9);
   run_until([] { return false; }, 100000);

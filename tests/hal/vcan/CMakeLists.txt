@@ -8,26 +8,66 @@ xd_target_defaults(xd_socketcan_selftest)
 target_link_libraries(xd_socketcan_selftest PRIVATE xd_hal)
 target_link_options(xd_socketcan_selftest PRIVATE -static -pthread)
 
+# The closed-loop scenarios: the orchestrator + fault proxy (static), and the two programs it
+# runs (dynamic; build_initramfs.sh copies their shared libraries).
+set(xd_vcan_binaries $<TARGET_FILE:xd_socketcan_selftest>)
+set(xd_vcan_deps xd_socketcan_selftest)
+if(TARGET xdiffuserd AND TARGET xd_vehicle_sim)
+  add_executable(xd_hil_scenario hil_scenario.cc)
+  xd_target_defaults(xd_hil_scenario)
+  target_link_libraries(xd_hil_scenario PRIVATE xd_hal)
+  target_link_options(xd_hil_scenario PRIVATE -static -pthread)
+  list(APPEND xd_vcan_binaries $<TARGET_FILE:xd_hil_scenario> $<TARGET_FILE:xdiffuserd>
+       $<TARGET_FILE:xd_vehicle_sim>)
+  list(APPEND xd_vcan_deps xd_hil_scenario xdiffuserd xd_vehicle_sim)
+endif()
+
 set(XD_VCAN_INITRAMFS ${CMAKE_CURRENT_BINARY_DIR}/vcan_base.cpio)
 add_custom_command(OUTPUT ${XD_VCAN_INITRAMFS}
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/build_initramfs.sh ${XD_VCAN_INITRAMFS}
-          ${CMAKE_CURRENT_SOURCE_DIR}/init.sh $<TARGET_FILE:xd_socketcan_selftest>
-  DEPENDS xd_socketcan_selftest ${CMAKE_CURRENT_SOURCE_DIR}/init.sh
+          ${CMAKE_CURRENT_SOURCE_DIR}/init.sh ${xd_vcan_binaries}
+  DEPENDS ${xd_vcan_deps} ${CMAKE_CURRENT_SOURCE_DIR}/init.sh
           ${CMAKE_CURRENT_SOURCE_DIR}/build_initramfs.sh
   COMMENT "vcan test initramfs (busybox, can-utils, static test binaries)"
   VERBATIM)
 add_custom_target(xd_vcan_initramfs ALL DEPENDS ${XD_VCAN_INITRAMFS})
 
 # xd_add_vcan_test(name BINARY ARGS...): boots the VM and runs /bin/BINARY ARGS inside.
+# Host files the test needs go in with xd_vcan_test_files(name FILE...): they appear as
+# /data/<basename> in the VM; a missing one makes the test skip (see run_vcan_test.sh).
 function(xd_add_vcan_test name binary)
   add_test(NAME ${name}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_test.sh ${XD_VCAN_INITRAMFS} ${binary} ${ARGN})
   set_tests_properties(${name} PROPERTIES
     LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 300
-    ENVIRONMENT "XD_HIL_LOG_DIR=${CMAKE_BINARY_DIR}/hil-logs")
+    ENVIRONMENT "XD_HIL_LOG_DIR=${CMAKE_BINARY_DIR}/hil-logs;XD_HIL_LOG_NAME=${name}")
+endfunction()
+function(xd_vcan_test_files name)
+  list(JOIN ARGN ":" files)
+  set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT "XD_VCAN_FILES=${files}")
 endfunction()
 
 xd_add_vcan_test(vcan_socketcan_selftest xd_socketcan_selftest vcan0 1000 /tmp/burst.candump.log)
+
+# Closed loop: xdiffuserd <-> fault proxy <-> xd_vehicle_sim over vcan0/vcan1 (hil_scenario.cc).
+if(TARGET xd_hil_scenario AND TARGET xd_learn)
+  add_executable(xd_make_test_pack make_test_pack.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc)
+  xd_target_defaults(xd_make_test_pack)
+  target_include_directories(xd_make_test_pack PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
+  target_link_libraries(xd_make_test_pack PRIVATE xd_learn)
+  set(xd_test_pack ${CMAKE_CURRENT_BINARY_DIR}/hil_open_square.xdp)
+  add_custom_command(OUTPUT ${xd_test_pack} COMMAND xd_make_test_pack ${xd_test_pack} DEPENDS xd_make_test_pack
+    COMMENT "synthetic planner pack for the HIL fault scenarios" VERBATIM)
+  add_custom_target(xd_hil_test_pack ALL DEPENDS ${xd_test_pack})
+
+  # The trained giant pack (tools/learn/reproduce_packs.sh); the test skips while it is absent.
+  xd_add_vcan_test(vcan_closed_loop_reach xd_hil_scenario reach /data/pointmaze-giant-stitch.xdp)
+  xd_vcan_test_files(vcan_closed_loop_reach ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  foreach(scenario clean drop corrupt delay silent restart)
+    xd_add_vcan_test(vcan_fault_${scenario} xd_hil_scenario ${scenario} /data/hil_open_square.xdp)
+    xd_vcan_test_files(vcan_fault_${scenario} ${xd_test_pack})
+  endforeach()
+endif()
 
 # The skip/fail contract of the runner itself (no VM): runs everywhere, label hal.
 add_test(NAME vcan_runner_skip_contract COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runner_skip_test.sh)

@@ -14,7 +14,6 @@ file -L "$busybox" | grep -q "statically linked" || { echo "busybox is not stati
 cp "$busybox" "$stage/bin/busybox"
 cp "$init" "$stage/init"
 chmod +x "$stage/init"
-for b in "$@"; do cp "$b" "$stage/bin/"; done
 copy_with_libs() {
   local exe="$1"
   cp "$exe" "$stage/bin/"
@@ -24,6 +23,10 @@ copy_with_libs() {
     cp -L "$lib" "$stage$lib"
   done
 }
+# Test binaries: static ones as they are, dynamic ones with their libraries.
+for b in "$@"; do
+  if file -L "$b" | grep -q "statically linked"; then cp "$b" "$stage/bin/"; else copy_with_libs "$b"; fi
+done
 for tool in candump cansend; do
   copy_with_libs "$(command -v $tool)"
 done

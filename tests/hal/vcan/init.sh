@@ -10,10 +10,13 @@ mkdir -p /tmp
 for m in can-dev can can-raw vcan; do
   insmod "/lib/modules/$m.ko" || echo "init: insmod $m failed"
 done
-ip link add dev vcan0 type vcan && ip link set up vcan0 || echo "init: vcan0 setup failed"
+# vcan0: the bus under test. vcan1: the far side of the closed-loop scenarios' fault proxy.
+for bus in vcan0 vcan1; do
+  ip link add dev $bus type vcan && ip link set up $bus || echo "init: $bus setup failed"
+done
 echo "init: $(cat /sys/class/net/vcan0/mtu 2>/dev/null) mtu on vcan0"
-# Every frame on the bus, as the HIL log (can-utils' own candump, started before the test).
-candump -L -r 8388608 vcan0 > /tmp/candump.log 2>/tmp/candump.err &
+# Every frame on both buses, as the HIL log (can-utils' own candump, started before the test).
+candump -L -r 8388608 vcan0 vcan1 > /tmp/candump.log 2>/tmp/candump.err &
 dump=$!
 sleep 0.3
 args="$(echo "${XD_ARGS:-}" | tr ',' ' ')"
