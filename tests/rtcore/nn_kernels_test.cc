@@ -105,21 +105,31 @@ TEST(FullyConnectedS8, WithinTheQuantizationBoundOfFloat) {
   }
 }
 
-TEST(FullyConnectedS8, Avx2IsBitIdenticalToReference) {
-  if (!kernel_path_available(KernelPath::kAvx2)) GTEST_SKIP() << "CPU has no AVX2";
-  for (int32_t in : {1, 15, 16, 17, 100, 256, 512}) {
-    for (int32_t out : {1, 3, 4, 5, 64}) {
+class SimdPath : public ::testing::TestWithParam<KernelPath> {
+ protected:
+  void SetUp() override {
+    if (!kernel_path_available(GetParam())) GTEST_SKIP() << "this CPU lacks " << kernel_path_name(GetParam());
+  }
+};
+
+TEST_P(SimdPath, IsBitIdenticalToReference) {
+  for (int32_t in : {1, 15, 16, 17, 31, 32, 33, 100, 256, 512}) {
+    for (int32_t out : {1, 3, 4, 5, 9, 64}) {
       QuantizedLayer L(2, in, out, 1000 * in + out);
-      std::vector<int8_t> ref, simd;
+      std::vector<int8_t> ref, simd, with_sums;
       run_path(L, KernelPath::kReference, &ref);
-      run_path(L, KernelPath::kAvx2, &simd);
+      run_path(L, GetParam(), &simd);
       EXPECT_EQ(ref, simd) << "in=" << in << " out=" << out;
+      std::vector<int32_t> sums(out);
+      weight_sums_s8(L.wq.data(), out, in, sums.data());
+      L.quant.weight_sums = sums.data();
+      run_path(L, GetParam(), &with_sums);
+      EXPECT_EQ(ref, with_sums) << "precomputed sums, in=" << in << " out=" << out;
     }
   }
 }
 
-TEST(FullyConnectedS8, ExtremeInputsAreBitIdenticalAcrossPaths) {
-  if (!kernel_path_available(KernelPath::kAvx2)) GTEST_SKIP() << "CPU has no AVX2";
+TEST_P(SimdPath, ExtremeInputsAreBitIdentical) {
   // All -128 weights and inputs with the largest offset: the widest accumulator the contract allows.
   const FcDims dims{1, kMaxFcFeatures, 4};
   std::vector<int8_t> x(kMaxFcFeatures, 127), w(4 * kMaxFcFeatures, -128);
@@ -127,10 +137,21 @@ TEST(FullyConnectedS8, ExtremeInputsAreBitIdenticalAcrossPaths) {
   const FcQuant q{128, 0, -128, 127, mult.data(), shift.data()};
   std::vector<int8_t> a(4), b(4);
   ASSERT_EQ(fully_connected_s8(dims, q, x.data(), w.data(), nullptr, a.data(), KernelPath::kReference), Status::kOk);
-  ASSERT_EQ(fully_connected_s8(dims, q, x.data(), w.data(), nullptr, b.data(), KernelPath::kAvx2), Status::kOk);
+  ASSERT_EQ(fully_connected_s8(dims, q, x.data(), w.data(), nullptr, b.data(), GetParam()), Status::kOk);
   EXPECT_EQ(a, b);
   EXPECT_EQ(a[0], -128);
+  // And the other extreme: the most negative input offset with all +127 weights and -128 inputs.
+  std::vector<int8_t> x2(kMaxFcFeatures, -128), w2(4 * kMaxFcFeatures, 127);
+  const FcQuant q2{-127, 0, -128, 127, mult.data(), shift.data()};
+  ASSERT_EQ(fully_connected_s8(dims, q2, x2.data(), w2.data(), nullptr, a.data(), KernelPath::kReference), Status::kOk);
+  ASSERT_EQ(fully_connected_s8(dims, q2, x2.data(), w2.data(), nullptr, b.data(), GetParam()), Status::kOk);
+  EXPECT_EQ(a, b);
 }
+
+INSTANTIATE_TEST_SUITE_P(Paths, SimdPath, ::testing::Values(KernelPath::kAvx2, KernelPath::kAvxVnni),
+                         [](const ::testing::TestParamInfo<KernelPath>& param_info) {
+                           return std::string(kernel_path_name(param_info.param));
+                         });
 
 TEST(FullyConnectedS8, RejectsBadParametersWithoutTouchingOutput) {
   QuantizedLayer L(1, 8, 2, 9);

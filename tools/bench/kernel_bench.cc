@@ -23,12 +23,14 @@ struct Layer {
     for (auto& v : w) v = static_cast<int8_t>(rng.next_u32());
     for (size_t i = 0; i < w.size(); ++i) wf[i] = w[i] / 128.0f;
     for (size_t i = 0; i < x.size(); ++i) xf[i] = x[i] / 128.0f;
-    quant = nn::FcQuant{5, 0, -128, 127, mult.data(), shift.data()};
+    sums.resize(n);
+    nn::weight_sums_s8(w.data(), n, n, sums.data());  // once per layer, as a planner does at configure
+    quant = nn::FcQuant{5, 0, -128, 127, mult.data(), shift.data(), sums.data()};
   }
   nn::FcDims dims;
   std::vector<int8_t> x, w, y;
   std::vector<float> xf, wf, yf;
-  std::vector<int32_t> bias, mult, shift;
+  std::vector<int32_t> bias, mult, shift, sums;
   nn::FcQuant quant;
 };
 
@@ -67,6 +69,7 @@ void register_all() {
   for (int n : {256, 512}) {
     benchmark::RegisterBenchmark("fc_s8_reference", BM_fc_s8, nn::KernelPath::kReference)->Arg(n);
     benchmark::RegisterBenchmark("fc_s8_avx2", BM_fc_s8, nn::KernelPath::kAvx2)->Arg(n);
+    benchmark::RegisterBenchmark("fc_s8_avx_vnni", BM_fc_s8, nn::KernelPath::kAvxVnni)->Arg(n);
     benchmark::RegisterBenchmark("fc_f32_eigen", BM_fc_f32)->Arg(n);
   }
 }
@@ -89,7 +92,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
     for (int n : {256, 512}) {
       const std::string suffix = "/" + std::to_string(n);
       const double f = lookup("fc_f32_eigen" + suffix);
-      for (const char* path : {"fc_s8_reference", "fc_s8_avx2", "fc_f32_eigen"}) {
+      for (const char* path : {"fc_s8_reference", "fc_s8_avx2", "fc_s8_avx_vnni", "fc_f32_eigen"}) {
         const double g = lookup(path + suffix);
         if (g <= 0) continue;
         std::printf("%dx%-4d %-16s %8.2f %10.2fx\n", n, n, path + 3, g, f > 0 ? g / f : 0.0);

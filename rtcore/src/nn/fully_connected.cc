@@ -6,13 +6,6 @@
 namespace xd::nn {
 namespace detail {
 
-int8_t finish_output(int32_t acc, int32_t multiplier, int32_t shift, const FcQuant& quant) {
-  int32_t y = requantize(acc, multiplier, shift) + quant.output_offset;
-  if (y < quant.activation_min) y = quant.activation_min;
-  if (y > quant.activation_max) y = quant.activation_max;
-  return static_cast<int8_t>(y);
-}
-
 void fully_connected_s8_reference(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                   const int8_t* weights, const int32_t* bias, int8_t* output) {
   const int32_t in = dims.in_features;
@@ -62,11 +55,14 @@ bool kernel_path_available(KernelPath path) {
       return true;
     case KernelPath::kAvx2:
       return detail::cpu_has_avx2();
+    case KernelPath::kAvxVnni:
+      return detail::cpu_has_avx_vnni();
   }
   return false;
 }
 
 KernelPath best_kernel_path() {
+  if (kernel_path_available(KernelPath::kAvxVnni)) return KernelPath::kAvxVnni;
   return kernel_path_available(KernelPath::kAvx2) ? KernelPath::kAvx2 : KernelPath::kReference;
 }
 
@@ -75,18 +71,29 @@ const char* kernel_path_name(KernelPath path) {
     case KernelPath::kAuto: return "auto";
     case KernelPath::kReference: return "reference";
     case KernelPath::kAvx2: return "avx2";
+    case KernelPath::kAvxVnni: return "avx_vnni";
   }
   return "unknown";
 }
 
 size_t fully_connected_s8_get_buffer_size(const FcDims&) { return 0; }
 
+void weight_sums_s8(const int8_t* weights, int32_t out_features, int32_t in_features, int32_t* sums) {
+  for (int32_t o = 0; o < out_features; ++o) {
+    int32_t s = 0;
+    for (int32_t i = 0; i < in_features; ++i) s += weights[static_cast<size_t>(o) * in_features + i];
+    sums[o] = s;
+  }
+}
+
 Status fully_connected_s8(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                           const int8_t* weights, const int32_t* bias, int8_t* output, KernelPath path) {
   XD_RETURN_IF_ERROR(validate(dims, quant, input, weights, output));
   if (path == KernelPath::kAuto) path = best_kernel_path();
   if (!kernel_path_available(path)) return Status::kUnsupported;
-  if (path == KernelPath::kAvx2) {
+  if (path == KernelPath::kAvxVnni) {
+    detail::fully_connected_s8_avx_vnni(dims, quant, input, weights, bias, output);
+  } else if (path == KernelPath::kAvx2) {
     detail::fully_connected_s8_avx2(dims, quant, input, weights, bias, output);
   } else {
     detail::fully_connected_s8_reference(dims, quant, input, weights, bias, output);

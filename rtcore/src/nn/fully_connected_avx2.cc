@@ -1,5 +1,5 @@
-// The AVX2 path of fully_connected_s8. Compiled with a per-function target attribute, so the
-// library runs on any x86-64 and picks this path only when the CPU reports AVX2.
+// The x86 paths of fully_connected_s8 (AVX2, AVX-VNNI). Compiled with per-function target
+// attributes, so the library runs on any x86-64 and picks a path only when the CPU reports it.
 //
 // Bit-identity with the reference: x + input_offset is exact in int16, every product and
 // madd pair sum is an exact int32 (|w (x + off)| <= 128 * 255), and row sums stay below 2^31 by
@@ -63,6 +63,59 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
   }
 }
 
+// AVX-VNNI: vpdpbusd multiplies unsigned by signed bytes and sums each group of four into an
+// int32 lane, without saturation. With x_u = x + 128 (an XOR with 0x80):
+//   sum w (x + off) = sum w x_u + (off - 128) sum w,
+// and sum w comes from the same instruction with x_u = 1. Every partial sum is an exact int32
+// (|w x_u| <= 128 * 255), so the result equals the reference bit for bit.
+bool cpu_has_avx_vnni() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avxvnni"); }
+
+__attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant,
+                                                                         const int8_t* input, const int8_t* weights,
+                                                                         const int32_t* bias, int8_t* output) {
+  constexpr int kRows = 8;
+  const int32_t in = dims.in_features;
+  const int32_t out = dims.out_features;
+  const int32_t vec_end = in - in % 32;
+  const __m256i flip = _mm256_set1_epi8(static_cast<char>(0x80));
+  const __m256i ones = _mm256_set1_epi8(1);
+  const int32_t offset_from_u8 = quant.input_offset - 128;
+  const bool have_sums = quant.weight_sums != nullptr;
+
+  for (int32_t b = 0; b < dims.batches; ++b) {
+    const int8_t* x = input + static_cast<size_t>(b) * in;
+    int8_t* y = output + static_cast<size_t>(b) * out;
+    for (int32_t o0 = 0; o0 < out; o0 += kRows) {
+      const int32_t rows = out - o0 < kRows ? out - o0 : kRows;
+      const int8_t* w[kRows];
+      for (int r = 0; r < kRows; ++r) w[r] = weights + static_cast<size_t>(o0 + (r < rows ? r : 0)) * in;
+      __m256i acc[kRows], wsum[kRows];
+      for (int r = 0; r < kRows; ++r) acc[r] = wsum[r] = _mm256_setzero_si256();
+      for (int32_t i = 0; i < vec_end; i += 32) {
+        const __m256i xu = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(x + i)), flip);
+        for (int r = 0; r < kRows; ++r) {
+          const __m256i wv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[r] + i));
+          acc[r] = _mm256_dpbusd_avx_epi32(acc[r], xu, wv);
+          if (!have_sums) wsum[r] = _mm256_dpbusd_avx_epi32(wsum[r], ones, wv);
+        }
+      }
+      for (int r = 0; r < rows; ++r) {
+        const int32_t o = o0 + r;
+        // With precomputed sums, the tail's weights are in them too: take the tail's x_u part.
+        int32_t dot = horizontal_sum(acc[r]);
+        if (have_sums) {
+          for (int32_t i = vec_end; i < in; ++i) dot += static_cast<int32_t>(w[r][i]) * (x[i] + 128);
+          dot += offset_from_u8 * quant.weight_sums[o];
+        } else {
+          dot += offset_from_u8 * horizontal_sum(wsum[r]);
+          for (int32_t i = vec_end; i < in; ++i) dot += static_cast<int32_t>(w[r][i]) * (x[i] + quant.input_offset);
+        }
+        y[o] = finish_output((bias != nullptr ? bias[o] : 0) + dot, quant.multiplier[o], quant.shift[o], quant);
+      }
+    }
+  }
+}
+
 }  // namespace xd::nn::detail
 
 #else
@@ -70,8 +123,13 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
 namespace xd::nn::detail {
 
 bool cpu_has_avx2() { return false; }
+bool cpu_has_avx_vnni() { return false; }
 void fully_connected_s8_avx2(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                              const int8_t* weights, const int32_t* bias, int8_t* output) {
+  fully_connected_s8_reference(dims, quant, input, weights, bias, output);
+}
+void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                 const int8_t* weights, const int32_t* bias, int8_t* output) {
   fully_connected_s8_reference(dims, quant, input, weights, bias, output);
 }
 

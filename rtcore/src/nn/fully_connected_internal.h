@@ -1,15 +1,25 @@
 // Private to the fully-connected kernels: the per-path entry points after validation.
 #pragma once
 #include "xd/rtcore/nn/fully_connected.h"
+#include "xd/rtcore/nn/quantization.h"
 
 namespace xd::nn::detail {
 
-int8_t finish_output(int32_t acc, int32_t multiplier, int32_t shift, const FcQuant& quant);
+// requant(acc) + output offset, clamped to the activation range. Inline: it runs per output.
+inline int8_t finish_output(int32_t acc, int32_t multiplier, int32_t shift, const FcQuant& quant) {
+  int32_t y = requantize(acc, multiplier, shift) + quant.output_offset;
+  if (y < quant.activation_min) y = quant.activation_min;
+  if (y > quant.activation_max) y = quant.activation_max;
+  return static_cast<int8_t>(y);
+}
 void fully_connected_s8_reference(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                   const int8_t* weights, const int32_t* bias, int8_t* output);
-// Defined only when the AVX2 path is compiled; cpu_has_avx2() is false otherwise.
+// Defined only when the x86 paths are compiled; the cpu_has_* functions are false otherwise.
 bool cpu_has_avx2();
+bool cpu_has_avx_vnni();
 void fully_connected_s8_avx2(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                              const int8_t* weights, const int32_t* bias, int8_t* output);
+void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                 const int8_t* weights, const int32_t* bias, int8_t* output);
 
 }  // namespace xd::nn::detail

@@ -10,8 +10,9 @@
 // asymmetric: input_offset = -input_zero_point, output_offset = output_zero_point. A fused ReLU
 // is activation_min = output_zero_point.
 //
-// Paths: a portable reference (always built) and an AVX2 path (x86-64, picked at run time
-// when the CPU has it). Both are bit-identical: integer arithmetic is exact in both.
+// Paths: a portable reference (always built), and on x86-64 an AVX2 path and an AVX-VNNI path
+// (u8 x s8 dot products into int32), picked at run time by what the CPU has. All are
+// bit-identical: their integer arithmetic is exact.
 // Scratch: none (fully_connected_s8_get_buffer_size() is 0). Nothing allocates.
 // Cost: batches * out_features * in_features multiply-adds.
 #pragma once
@@ -35,12 +36,20 @@ struct FcQuant {
   int32_t activation_max = 127;  // activation_min <= activation_max, both in [-128, 127]
   const int32_t* multiplier = nullptr;  // [out_features], from quantize_multiplier()
   const int32_t* shift = nullptr;       // [out_features], in [-31, 30]
+  // Optional [out_features]: sum_i W[o][i], precomputed once per layer (weights are constant),
+  // e.g. with weight_sums_s8() at configure time. The VNNI path needs these sums; without them it
+  // computes them on every call, which costs a second dot product per weight. Ignored by the
+  // other paths. Must match the weights exactly, or the VNNI result is wrong.
+  const int32_t* weight_sums = nullptr;
 };
+
+// sums[o] = sum_i weights[o][i] for a [out][in] weight matrix. O(out * in).
+void weight_sums_s8(const int8_t* weights, int32_t out_features, int32_t in_features, int32_t* sums);
 
 // 4096 features keep |acc| < 2^31: 4096 * 128 * 255 + |bias| (bias <= 2^30 by contract).
 constexpr int32_t kMaxFcFeatures = 4096;
 
-enum class KernelPath : uint8_t { kAuto, kReference, kAvx2 };
+enum class KernelPath : uint8_t { kAuto, kReference, kAvx2, kAvxVnni };
 
 // The path kAuto resolves to on this CPU.
 KernelPath best_kernel_path();
