@@ -189,8 +189,8 @@ Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* b
   const size_t rows = static_cast<size_t>(max_batch) * info.max_width;
   size_t total = sizeof(Layer) * info.layer_count + alignof(Layer);
   total += 3 * (rows + 16) + 3 * (rows * sizeof(float) + 16);
-  // per-channel multiplier + shift: at most max_width outputs per layer
-  total += static_cast<size_t>(info.layer_count) * 2 * (info.max_width * sizeof(int32_t) + 16);
+  // per-channel multiplier, shift and weight sum: at most max_width outputs per layer
+  total += static_cast<size_t>(info.layer_count) * 3 * (info.max_width * sizeof(int32_t) + 16);
   *bytes = total;
   return Status::kOk;
 }
@@ -208,9 +208,13 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
   for (Layer& L : layers) new (&L) Layer();
   XD_RETURN_IF_ERROR(parse(section, nullptr, layers.data()));
   for (Layer& L : layers) {
-    Span<int32_t> mult, shift;
+    Span<int32_t> mult, shift, sums;
     XD_RETURN_IF_ERROR(arena.persistent_array<int32_t>(L.out, &mult));
     XD_RETURN_IF_ERROR(arena.persistent_array<int32_t>(L.out, &shift));
+    XD_RETURN_IF_ERROR(arena.persistent_array<int32_t>(L.out, &sums));
+    // The weights are constant: their row sums are computed once here for the VNNI kernel.
+    nn::weight_sums_s8(L.weights, static_cast<int32_t>(L.out), static_cast<int32_t>(L.in), sums.data());
+    L.weight_sums = sums.data();
     for (uint32_t o = 0; o < L.out; ++o) {
       const double real = static_cast<double>(L.in_scale) * L.weight_scale[o] / L.out_scale;
       if (!representable(real, &mult[o], &shift[o])) return Status::kCorrupt;  // checked by parse
@@ -264,6 +268,7 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
     q.activation_max = 127;
     q.multiplier = L.multiplier;
     q.shift = L.shift;
+    q.weight_sums = L.weight_sums;
     XD_RETURN_IF_ERROR(nn::fully_connected_s8(dims, q, cur, L.weights, L.bias, other, kernel_path_));
     if (L.skip == NetSkip::kAdd) {
       XD_RETURN_IF_ERROR(nn::add_s8(other, skip, other, static_cast<int32_t>(batch * L.out), L.add));

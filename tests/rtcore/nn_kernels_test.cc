@@ -129,6 +129,19 @@ TEST_P(SimdPath, IsBitIdenticalToReference) {
   }
 }
 
+// Left shifts (real multipliers > 1) take the scalar epilogue; mixed blocks must agree too.
+TEST_P(SimdPath, PositiveShiftsAreBitIdentical) {
+  QuantizedLayer L(3, 96, 24, 77);
+  for (int32_t o = 0; o < 24; o += 3) L.shift[o] = 2;  // some channels of every 8-block
+  std::vector<int32_t> sums(24);
+  weight_sums_s8(L.wq.data(), 24, 96, sums.data());
+  L.quant.weight_sums = sums.data();
+  std::vector<int8_t> ref, simd;
+  run_path(L, KernelPath::kReference, &ref);
+  run_path(L, GetParam(), &simd);
+  EXPECT_EQ(ref, simd);
+}
+
 TEST_P(SimdPath, ExtremeInputsAreBitIdentical) {
   // All -128 weights and inputs with the largest offset: the widest accumulator the contract allows.
   const FcDims dims{1, kMaxFcFeatures, 4};
@@ -263,6 +276,38 @@ TEST(Activations, ReluAndAdd) {
   EXPECT_EQ(out[1], 0);
   EXPECT_EQ(out[2], 100);
   EXPECT_EQ(out[3], 127);  // 12.7 saturates at 127
+}
+
+// add_s8 against the scalar formula, over random inputs and scales (the AVX2 lanes and the
+// scalar tail must both agree with it bit for bit).
+TEST(Activations, AddMatchesTheScalarFormulaEverywhere) {
+  Pcg32 rng(31);
+  for (int trial = 0; trial < 20; ++trial) {
+    const double sa = rng.uniform(0.005, 0.1), sb = rng.uniform(0.005, 0.1), so = rng.uniform(0.01, 0.2);
+    const double twice_max = 2 * std::max(sa, sb);
+    AddQuant q;
+    q.a_offset = static_cast<int32_t>(rng.bounded(255)) - 127;
+    q.b_offset = static_cast<int32_t>(rng.bounded(255)) - 127;
+    q.output_offset = static_cast<int32_t>(rng.bounded(200)) - 100;
+    q.activation_min = trial % 2 ? q.output_offset : -128;
+    ASSERT_EQ(quantize_multiplier(sa / twice_max, &q.a_multiplier, &q.a_shift), Status::kOk);
+    ASSERT_EQ(quantize_multiplier(sb / twice_max, &q.b_multiplier, &q.b_shift), Status::kOk);
+    ASSERT_EQ(quantize_multiplier(twice_max / ((1 << q.left_shift) * so), &q.output_multiplier, &q.output_shift),
+              Status::kOk);
+    std::vector<int8_t> a(1003), b(1003), out(1003);
+    for (size_t i = 0; i < a.size(); ++i) {
+      a[i] = static_cast<int8_t>(rng.next_u32());
+      b[i] = static_cast<int8_t>(rng.next_u32());
+    }
+    ASSERT_EQ(add_s8(a.data(), b.data(), out.data(), 1003, q), Status::kOk);
+    for (size_t i = 0; i < a.size(); ++i) {
+      const int32_t av = (a[i] + q.a_offset) * (1 << q.left_shift), bv = (b[i] + q.b_offset) * (1 << q.left_shift);
+      const int32_t sum = requantize(av, q.a_multiplier, q.a_shift) + requantize(bv, q.b_multiplier, q.b_shift);
+      const int32_t y = std::clamp(requantize(sum, q.output_multiplier, q.output_shift) + q.output_offset,
+                                   q.activation_min, q.activation_max);
+      ASSERT_EQ(out[i], y) << "trial " << trial << " element " << i;
+    }
+  }
 }
 
 TEST(FullyConnectedF32, MatchesANaiveLoop) {

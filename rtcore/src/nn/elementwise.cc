@@ -2,7 +2,53 @@
 
 #include "xd/rtcore/nn/quantization.h"
 
+#if defined(XD_HAVE_AVX2_PATH)
+#include <immintrin.h>
+
+#include "requantize_x86.h"
+#endif
+
 namespace xd::nn {
+namespace {
+
+int8_t add_one(int8_t a, int8_t b, const AddQuant& q) {
+  const int32_t av = (a + q.a_offset) * (1 << q.left_shift);
+  const int32_t bv = (b + q.b_offset) * (1 << q.left_shift);
+  const int32_t sum = requantize(av, q.a_multiplier, q.a_shift) + requantize(bv, q.b_multiplier, q.b_shift);
+  int32_t y = requantize(sum, q.output_multiplier, q.output_shift) + q.output_offset;
+  y = y < q.activation_min ? q.activation_min : y > q.activation_max ? q.activation_max : y;
+  return static_cast<int8_t>(y);
+}
+
+#if defined(XD_HAVE_AVX2_PATH)
+// Eight elements per step with the same integer steps as add_one (shifts <= 0 only).
+__attribute__((target("avx2"))) int32_t add_s8_avx2(const int8_t* a, const int8_t* b, int8_t* out, int32_t count,
+                                                    const AddQuant& q) {
+  const __m256i a_offset = _mm256_set1_epi32(q.a_offset), b_offset = _mm256_set1_epi32(q.b_offset);
+  const __m256i a_mult = _mm256_set1_epi32(q.a_multiplier), b_mult = _mm256_set1_epi32(q.b_multiplier);
+  const __m256i a_right = _mm256_set1_epi32(-q.a_shift), b_right = _mm256_set1_epi32(-q.b_shift);
+  const __m256i o_mult = _mm256_set1_epi32(q.output_multiplier), o_right = _mm256_set1_epi32(-q.output_shift);
+  const __m256i o_offset = _mm256_set1_epi32(q.output_offset);
+  const __m256i lo = _mm256_set1_epi32(q.activation_min), hi = _mm256_set1_epi32(q.activation_max);
+  const __m128i left = _mm_cvtsi32_si128(q.left_shift);
+  int32_t i = 0;
+  for (; i + 8 <= count; i += 8) {
+    const __m256i av = _mm256_sll_epi32(
+        _mm256_add_epi32(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a + i))), a_offset), left);
+    const __m256i bv = _mm256_sll_epi32(
+        _mm256_add_epi32(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(b + i))), b_offset), left);
+    const __m256i sum = _mm256_add_epi32(detail::requantize8(av, a_mult, a_right), detail::requantize8(bv, b_mult, b_right));
+    __m256i y = _mm256_add_epi32(detail::requantize8(sum, o_mult, o_right), o_offset);
+    y = _mm256_min_epi32(_mm256_max_epi32(y, lo), hi);
+    int32_t lanes[8];
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(lanes), y);
+    for (int k = 0; k < 8; ++k) out[i + k] = static_cast<int8_t>(lanes[k]);
+  }
+  return i;
+}
+#endif
+
+}  // namespace
 
 Status lookup_s8(const int8_t* in, int8_t* out, int32_t count, const int8_t* table256) {
   if (in == nullptr || out == nullptr || table256 == nullptr || count < 0) return Status::kInvalidArgument;
@@ -25,14 +71,13 @@ Status add_s8(const int8_t* a, const int8_t* b, int8_t* out, int32_t count, cons
       q.activation_min < -128 || q.activation_max > 127) {
     return Status::kInvalidArgument;
   }
-  for (int32_t i = 0; i < count; ++i) {
-    const int32_t av = (a[i] + q.a_offset) * (1 << q.left_shift);
-    const int32_t bv = (b[i] + q.b_offset) * (1 << q.left_shift);
-    const int32_t sum = requantize(av, q.a_multiplier, q.a_shift) + requantize(bv, q.b_multiplier, q.b_shift);
-    int32_t y = requantize(sum, q.output_multiplier, q.output_shift) + q.output_offset;
-    y = y < q.activation_min ? q.activation_min : y > q.activation_max ? q.activation_max : y;
-    out[i] = static_cast<int8_t>(y);
+  int32_t done = 0;
+#if defined(XD_HAVE_AVX2_PATH)
+  if (q.a_shift <= 0 && q.b_shift <= 0 && q.output_shift <= 0 && __builtin_cpu_supports("avx2")) {
+    done = add_s8_avx2(a, b, out, count, q);
   }
+#endif
+  for (int32_t i = done; i < count; ++i) out[i] = add_one(a[i], b[i], q);
   return Status::kOk;
 }
 

@@ -9,6 +9,8 @@
 #if defined(XD_HAVE_AVX2_PATH)
 #include <immintrin.h>
 
+#include "requantize_x86.h"
+
 namespace xd::nn::detail {
 namespace {
 
@@ -23,6 +25,17 @@ __attribute__((target("avx2"))) inline int32_t horizontal_sum(__m256i v) {
 
 __attribute__((target("avx2"))) inline __m256i widen16(const int8_t* p) {
   return _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+
+// Sums of eight accumulators: lane r of the result is the sum of acc[r]'s eight lanes.
+__attribute__((target("avx2"))) inline __m256i horizontal_sum8(const __m256i* acc) {
+  const __m256i t0 = _mm256_hadd_epi32(acc[0], acc[1]);
+  const __m256i t1 = _mm256_hadd_epi32(acc[2], acc[3]);
+  const __m256i t2 = _mm256_hadd_epi32(acc[4], acc[5]);
+  const __m256i t3 = _mm256_hadd_epi32(acc[6], acc[7]);
+  const __m256i u0 = _mm256_hadd_epi32(t0, t1);  // [0 1 2 3 | 0 1 2 3] halves
+  const __m256i u1 = _mm256_hadd_epi32(t2, t3);  // [4 5 6 7 | 4 5 6 7] halves
+  return _mm256_add_epi32(_mm256_permute2x128_si256(u0, u1, 0x20), _mm256_permute2x128_si256(u0, u1, 0x31));
 }
 
 }  // namespace
@@ -97,6 +110,29 @@ __attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const F
           const __m256i wv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[r] + i));
           acc[r] = _mm256_dpbusd_avx_epi32(acc[r], xu, wv);
           if (!have_sums) wsum[r] = _mm256_dpbusd_avx_epi32(wsum[r], ones, wv);
+        }
+      }
+      // A full block of 8 rows with no left shifts: reduce, requantize and clamp 8 lanes at once.
+      if (rows == kRows && have_sums) {
+        const __m256i shift = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(quant.shift + o0));
+        if (_mm256_movemask_epi8(_mm256_cmpgt_epi32(shift, _mm256_setzero_si256())) == 0) {
+          int32_t tail[kRows] = {};
+          for (int r = 0; r < kRows; ++r) {
+            for (int32_t i = vec_end; i < in; ++i) tail[r] += static_cast<int32_t>(w[r][i]) * (x[i] + 128);
+          }
+          __m256i dot = _mm256_add_epi32(horizontal_sum8(acc), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tail)));
+          dot = _mm256_add_epi32(dot, _mm256_mullo_epi32(_mm256_set1_epi32(offset_from_u8),
+                                                         _mm256_loadu_si256(reinterpret_cast<const __m256i*>(quant.weight_sums + o0))));
+          if (bias != nullptr) dot = _mm256_add_epi32(dot, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bias + o0)));
+          const __m256i multiplier = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(quant.multiplier + o0));
+          __m256i q = _mm256_add_epi32(requantize8(dot, multiplier, _mm256_sub_epi32(_mm256_setzero_si256(), shift)),
+                                       _mm256_set1_epi32(quant.output_offset));
+          q = _mm256_max_epi32(q, _mm256_set1_epi32(quant.activation_min));
+          q = _mm256_min_epi32(q, _mm256_set1_epi32(quant.activation_max));
+          int32_t lanes[kRows];
+          _mm256_storeu_si256(reinterpret_cast<__m256i*>(lanes), q);
+          for (int r = 0; r < kRows; ++r) y[o0 + r] = static_cast<int8_t>(lanes[r]);
+          continue;
         }
       }
       for (int r = 0; r < rows; ++r) {

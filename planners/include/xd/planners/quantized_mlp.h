@@ -87,6 +87,7 @@ class QuantizedMlp {
     const float* float_bias = nullptr;
     int32_t* multiplier = nullptr;
     int32_t* shift = nullptr;
+    int32_t* weight_sums = nullptr;  // per output channel, for the VNNI kernel
     nn::AddQuant add;  // the skip add (skip == kAdd), filled at configure
   };
 

@@ -3,7 +3,8 @@
 //    offline by the exporter for the input and output quantization; bit-exact everywhere.
 //  - relu_s8: max(x, zero_point) in place (or fuse it into fully_connected_s8).
 //  - add_s8: y = requant(a) + requant(b), the residual connection, with per-input rescaling.
-// Cost: O(count). Nothing allocates; in == out is allowed.
+// Cost: O(count). Nothing allocates; in == out is allowed. add_s8 runs eight lanes at a time
+// with AVX2 where the CPU has it, bit-identical to its scalar loop.
 #pragma once
 #include <stdint.h>
 
