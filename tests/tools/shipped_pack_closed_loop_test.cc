@@ -76,8 +76,8 @@ TEST_P(ShippedPack, SameInputsAndSeedGiveTheSamePlanBits) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Packs, ShippedPack, ::testing::ValuesIn(shipped_packs()),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           std::string name = std::filesystem::path(info.param).stem().string();
+                         [](const ::testing::TestParamInfo<std::string>& param_info) {
+                           std::string name = std::filesystem::path(param_info.param).stem().string();
                            for (char& c : name) {
                              if (c == '-') c = '_';
                            }
