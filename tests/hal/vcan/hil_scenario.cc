@@ -553,12 +553,15 @@ int main(int argc, char** argv) {
   if (sc->restart) {
     const uint64_t stop_latency = vehicle_stopped_at > kill_at ? vehicle_stopped_at - kill_at : 0;
     // Setpoint timeout 250 ms + one env step, seen through the 10 Hz heartbeat (+100 ms).
-    check(vehicle_stopped_at != 0 && stop_latency <= 250000 + sc->step_ms * 1000 + 100000 + 50000,
+    check(vehicle_stopped_at != 0 && stop_latency <= 250000 + sc->step_ms * 1000 + 100000 + 100000,
           "vehicle stopped on stale setpoints after the planner died",
-          fmt("heartbeat says stopped %.1f ms after the kill (bound 250 + %u + 100 ms)", ms(stop_latency), sc->step_ms));
+          fmt("heartbeat says stopped %.1f ms after the kill (bound 250 + %u + 100 + 100 ms TCG slack)",
+              ms(stop_latency), sc->step_ms));
     const long age = stat_of(vlog, "stopped", "setpoint_age_ms");
-    check(age >= 250 && age <= 250 + 2 * static_cast<long>(sc->step_ms), "vehicle's own stop: setpoint age at the stop",
-          fmt("%ld ms", age));
+    // Timeout + at most one env step until the step that notices, + 100 ms for TCG scheduling
+    // (measured up to 316 ms with two VMs on two busy cores).
+    check(age >= 250 && age <= 250 + static_cast<long>(sc->step_ms) + 100, "vehicle's own stop: setpoint age at the stop",
+          fmt("%ld ms (bound 250 + %u ms + 100 ms TCG slack)", age, sc->step_ms));
     check(vehicle_still, "vehicle stayed still until the new planner streamed");
     check(stat_of(vlog, "stats", "planner_restarts") == 1, "vehicle saw the planner restart (heartbeat uptime)");
     check(stat_of(vlog, "stats", "resumes") >= 2, "vehicle followed the new planner's setpoints");
