@@ -41,7 +41,7 @@ void usage() {
       "  --precision P     int8 (default) | float\n"
       "  --candidates N    samples per plan (default 1; cd: 40 as CompDiffuser)\n"
       "  --ddim-steps N    DDIM steps (default: the pack's)\n"
-      "  --guidance G      waypoint guidance scale in [0, 1] (default 0.5)\n"
+      "  --guidance G      waypoint guidance scale in [0, 1] (default 0.8)\n"
       "  --segments K      segments (default: the pack's K)\n"
       "  --max-replans N   replans per episode (default: 10 giant, 0 otherwise, as CompDiffuser)\n"
       "  --deadline-ms D   count plan calls slower than D ms (default 50)\n"
@@ -110,7 +110,7 @@ int run_eval(int argc, char** argv) {
     std::fprintf(stderr, "eval: --precision must be int8 or float\n");
     return 2;
   }
-  const float guidance = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.5")));
+  const float guidance = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.8")));
 
   hal::PosixClock clock;
   planners::PlannerConfig config;

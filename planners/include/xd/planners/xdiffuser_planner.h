@@ -71,7 +71,7 @@ struct PlanRequest {
   float steps_per_tdr_unit = 1.0f;   // kAdaptive only
   // Sampler.
   uint32_t ddim_steps = 0;           // 0: the pack's default
-  float guidance_scale = 0.5f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
+  float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
   uint32_t candidates = 1;           // N (cd defaults to 40 in the tools)
   bool prev_chunk_updated = false;   // see SamplerParams
 };
