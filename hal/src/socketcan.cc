@@ -189,12 +189,17 @@ int SocketCanTransport::receive(CanFrame* frame, uint64_t now_us, uint64_t timeo
   memcpy(f.data, in.data, f.len);
   // Kernel time is CLOCK_REALTIME; move it onto CLOCK_MONOTONIC with the offset between the
   // two. The offset is re-measured every frame but only adopted when it moved by more than 1 ms
-  // (a clock step), so that read jitter cannot make consecutive stamps go backwards.
+  // (a clock step), so that read jitter cannot make consecutive stamps go backwards. A
+  // measurement is used only if the realtime read sits inside a tight monotonic bracket: a
+  // preemption between the two reads (common under emulation) would look like a clock step.
   if (kernel_realtime_us != 0) {
-    const int64_t offset_us = static_cast<int64_t>(clock_us(CLOCK_REALTIME)) -
-                              static_cast<int64_t>(clock_us(CLOCK_MONOTONIC));
+    const int64_t mono_before_us = static_cast<int64_t>(clock_us(CLOCK_MONOTONIC));
+    const int64_t realtime_us = static_cast<int64_t>(clock_us(CLOCK_REALTIME));
+    const int64_t mono_after_us = static_cast<int64_t>(clock_us(CLOCK_MONOTONIC));
+    const bool tight = mono_after_us - mono_before_us <= 200;
+    const int64_t offset_us = realtime_us - (mono_before_us + mono_after_us) / 2;
     const int64_t moved_us = offset_us - realtime_offset_us_;
-    if (!have_offset_ || moved_us > 1000 || moved_us < -1000) {
+    if (!have_offset_ || (tight && (moved_us > 1000 || moved_us < -1000))) {
       realtime_offset_us_ = offset_us;
       have_offset_ = true;
     }

@@ -153,7 +153,11 @@ int main(int argc, char** argv) {
   }
 
   hal::SocketCanTransport can;
-  s = can.open(ifname);
+  hal::SocketCanConfig can_config;
+  // Room for seconds of traffic: a plan() call blocks the loop (up to the plan deadline, and
+  // far longer under emulation), and the backlog must not overflow the kernel's buffer.
+  can_config.rx_buffer_bytes = 1u << 20;
+  s = can.open(ifname, can_config);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", ifname, status_name(s), can.last_errno(),
             strerror(can.last_errno()));

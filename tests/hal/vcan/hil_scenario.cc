@@ -232,10 +232,10 @@ std::string slurp(const std::string& path) {
   return out;
 }
 
-// The value of key=N on the last line of `log` that contains " event ".
-long stat_of(const std::string& log, const char* event, const char* key) {
+// The value of key=N on the last (or first) line of `log` that contains " event ".
+long stat_of(const std::string& log, const char* event, const char* key, bool first = false) {
   const std::string tag = std::string(" ") + event + " ";
-  const size_t line = log.rfind(tag);
+  const size_t line = first ? log.find(tag) : log.rfind(tag);
   if (line == std::string::npos) return -1;
   const size_t end = log.find('\n', line);
   const std::string l = log.substr(line, end == std::string::npos ? std::string::npos : end - line);
@@ -557,7 +557,9 @@ int main(int argc, char** argv) {
           "vehicle stopped on stale setpoints after the planner died",
           fmt("heartbeat says stopped %.1f ms after the kill (bound 250 + %u + 100 + 100 ms TCG slack)",
               ms(stop_latency), sc->step_ms));
-    const long age = stat_of(vlog, "stopped", "setpoint_age_ms");
+    // The first stop is the one after the kill (the vehicle starts out not following); a later
+    // one can come from a whole-VM stall under TCG, which both programs also ride out.
+    const long age = stat_of(vlog, "stopped", "setpoint_age_ms", true);
     // Timeout + at most one env step until the step that notices, + 100 ms for TCG scheduling
     // (measured up to 316 ms with two VMs on two busy cores).
     check(age >= 250 && age <= 250 + static_cast<long>(sc->step_ms) + 100, "vehicle's own stop: setpoint age at the stop",
