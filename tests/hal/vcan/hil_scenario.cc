@@ -413,6 +413,9 @@ int main(int argc, char** argv) {
 
   const uint8_t mission = 7;
   const uint64_t mission_t0 = now_us();
+  // Link ok needs only a state; wait for a few vehicle heartbeats (10 Hz) too, so that the
+  // planner has seen the first frame of every stream before a fault can hit it.
+  mon.wait_us(300000);
   // The faults start with the mission: commands cross them and the operator repeats.
   proxy.enable_faults(true);
   int sends = mon.start_mission(mission, sc->goal, 5000000);
