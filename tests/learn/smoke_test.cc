@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 #include "graph_builder.h"
 #include "pack_test_util.h"
@@ -18,7 +21,9 @@ namespace {
 class LearnSmoke : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(std::filesystem::temp_directory_path() / "xd_learn_smoke");
+    // One directory per process: CTest runs each test of this suite as its own process, in
+    // parallel, and a shared directory would be removed under a running neighbour.
+    dir_ = new std::string(std::filesystem::temp_directory_path() / ("xd_learn_smoke_" + std::to_string(getpid())));
     std::filesystem::remove_all(*dir_);
     std::filesystem::create_directories(*dir_);
     data_ = new sim::Dataset(make_corridor_dataset(300, 200, 11));
