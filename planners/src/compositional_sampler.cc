@@ -1,5 +1,6 @@
 #include "xd/planners/compositional_sampler.h"
 
+#include "numeric.h"
 #include <string.h>
 
 #include "xd/planners/denoiser_layout.h"
@@ -12,7 +13,7 @@ namespace {
 namespace L = denoiser;
 
 float clip1(float v) { return v < -1.0f ? -1.0f : (v > 1.0f ? 1.0f : v); }
-bool finite(float v) { return v == v && v - v == 0.0f; }
+using detail::is_finite;
 
 }  // namespace
 
@@ -178,12 +179,12 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
   const PackMeta& m = pack_->meta();
   const uint32_t K = p.segments, N = p.candidates, T = m.diffusion_steps_t;
   if (K == 0 || K > max_segments_ || N == 0 || N > max_candidates_ || p.ddim_steps == 0 || p.ddim_steps > T ||
-      !finite(p.cfg_weight) || !finite(p.guidance_scale) || p.guidance_scale < 0.0f ||
+      !is_finite(p.cfg_weight) || !is_finite(p.guidance_scale) || p.guidance_scale < 0.0f ||
       !(p.guidance_radius_env_steps > 0.0f) || out_knots.size() < size_t{plan_knots(m, K)} * dim_) {
     return Status::kInvalidArgument;
   }
   for (uint32_t d = 0; d < dim_; ++d) {
-    if (!finite(start[d]) || !finite(goal[d])) return Status::kInvalidArgument;
+    if (!is_finite(start[d]) || !is_finite(goal[d])) return Status::kInvalidArgument;
   }
   *stats = SampleStats{};
   const Span<const float> abar = pack_->alphas_cumprod();

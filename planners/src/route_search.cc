@@ -1,5 +1,6 @@
 #include "xd/planners/route_search.h"
 
+#include "numeric.h"
 #include "xd/rtcore/det_math.h"
 
 namespace xd::planners {
@@ -7,16 +8,8 @@ namespace {
 
 constexpr float kInfinity = 3.0e38f;
 
-bool finite(float x) { return x == x && x < kInfinity && x > -kInfinity; }
-
-float distance(const float* a, const float* b, uint32_t dim) {
-  double sum = 0.0;
-  for (uint32_t i = 0; i < dim; ++i) {
-    const double d = static_cast<double>(a[i]) - b[i];
-    sum += d * d;
-  }
-  return static_cast<float>(det_sqrt(sum));
-}
+using detail::euclidean_distance;
+using detail::is_finite;
 
 }  // namespace
 
@@ -69,7 +62,7 @@ Status RouteSearch::configure(const GraphView& graph, Arena& arena, uint32_t max
 uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, Span<Link> out) const {
   uint32_t count = 0;
   for (uint32_t v = 0; v < graph_.vertex_count; ++v) {
-    const float d = distance(embedding, graph_.embedding(v), graph_.embed_dim);
+    const float d = euclidean_distance(embedding, graph_.embedding(v), graph_.embed_dim);
     if (!(d <= max_cost)) continue;
     if (count == k && !(d < out[count - 1].cost)) continue;
     uint32_t slot = count < k ? count++ : k - 1;
@@ -85,7 +78,7 @@ uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, S
 float RouteSearch::heuristic(uint32_t v) const {
   if (v == goal_id()) return 0.0f;
   if (v == start_id()) return 0.0f;  // never queued again after the first pop
-  return distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
+  return euclidean_distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
 }
 
 void RouteSearch::build_route(uint32_t end, Route* route) {
@@ -110,10 +103,10 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
   if (goal_embedding == nullptr) return SearchOutcome::kInvalidGoal;
   const uint32_t dim = graph_.embed_dim;
   for (uint32_t i = 0; i < dim; ++i) {
-    if (!finite(start_embedding[i])) return SearchOutcome::kInvalidStart;
+    if (!is_finite(start_embedding[i])) return SearchOutcome::kInvalidStart;
   }
   for (uint32_t i = 0; i < dim; ++i) {
-    if (!finite(goal_embedding[i])) return SearchOutcome::kInvalidGoal;
+    if (!is_finite(goal_embedding[i])) return SearchOutcome::kInvalidGoal;
   }
   const uint32_t k = params.k == 0 ? 1 : (params.k > max_link_k_ ? max_link_k_ : params.k);
   stats->start_links = link(start_embedding, k, params.max_link_cost, start_links_);
@@ -135,7 +128,7 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
   g_cost_[start] = 0.0f;
   (void)open_.push(start, 0.0f);
   // The direct start -> goal link exists when the goal is within reach of the start itself.
-  const float direct = distance(start_embedding, goal_embedding, dim);
+  const float direct = euclidean_distance(start_embedding, goal_embedding, dim);
 
   BudgetMeter meter(budget);
   uint32_t nearest = start;

@@ -1,5 +1,6 @@
 #include "xd/planners/xdiffuser_planner.h"
 
+#include "numeric.h"
 #include <string.h>
 
 #include <algorithm>
@@ -13,16 +14,8 @@ constexpr float kMaxNormalisedMagnitude = 1.25f;  // 12.5 % of the data range be
 constexpr float kCoverageFactor = 2.0f;           // x the 99th percentile of vertex spacing
 constexpr float kSecondsPerEnvStep = 0.1f;
 
-bool finite(float v) { return v == v && v - v == 0.0f; }
-
-float state_distance(const float* a, const float* b, uint32_t dim) {
-  double sum = 0.0;
-  for (uint32_t i = 0; i < dim; ++i) {
-    const double d = static_cast<double>(a[i]) - b[i];
-    sum += d * d;
-  }
-  return static_cast<float>(det_sqrt(sum));
-}
+using detail::euclidean_distance;
+using detail::is_finite;
 
 uint32_t max_plan_steps(const PackMeta& meta, uint32_t max_segments) {
   const uint32_t knots = CompositionalSampler::plan_knots(meta, max_segments);
@@ -141,7 +134,7 @@ PlanOutcome Planner::check_state(const float* state, bool is_start) const {
   const PackMeta& m = pack_.meta();
   float normalized[kMaxStateDim];
   for (uint32_t d = 0; d < m.state_dim; ++d) {
-    if (!finite(state[d])) return invalid;
+    if (!is_finite(state[d])) return invalid;
   }
   pack_.normalize(state, normalized);
   for (uint32_t d = 0; d < m.state_dim; ++d) {
@@ -150,7 +143,7 @@ PlanOutcome Planner::check_state(const float* state, bool is_start) const {
   const GraphView& g = pack_.graph();
   float nearest = 3.0e38f;
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
-    const float d = state_distance(state, g.state(v), g.state_dim);
+    const float d = euclidean_distance(state, g.state(v), g.state_dim);
     if (d < nearest) nearest = d;
   }
   return nearest <= coverage_radius_ ? PlanOutcome::kExact : invalid;
