@@ -9,6 +9,9 @@
 #include <string>
 
 #include <unistd.h>
+#include <string>
+
+#include <unistd.h>
 
 #include "graph_builder.h"
 #include "pack_test_util.h"
@@ -56,6 +59,10 @@ class LearnSmoke : public ::testing::Test {
     delete tdr_error_;
     delete denoiser_error_;
   }
+  static void TdrTracksTrueTemporalDistance();
+  static void StatesAcrossTheWallComeOutFarApart();
+  static void ExportedPackPassesInt8ParityWithLibTorch();
+  static void ResumeContinuesFromTheCheckpoint();
   static float tdr_distance(float ax, float ay, float bx, float by) {
     const Limits lim = compute_limits(*data_);
     float in[4], raw[4] = {ax, ay, bx, by}, z[64];
@@ -80,7 +87,7 @@ FloatNet* LearnSmoke::denoiser_;
 std::string* LearnSmoke::tdr_error_;
 std::string* LearnSmoke::denoiser_error_;
 
-TEST_F(LearnSmoke, TdrTracksTrueTemporalDistance) {
+void LearnSmoke::TdrTracksTrueTemporalDistance() {
   ASSERT_EQ(*tdr_error_, "");
   // True distance = arc length along the corridor (the test knows the world; phi does not).
   Pcg32 rng(5, 5);
@@ -97,7 +104,7 @@ TEST_F(LearnSmoke, TdrTracksTrueTemporalDistance) {
   EXPECT_GT(rho, 0.8);
 }
 
-TEST_F(LearnSmoke, StatesAcrossTheWallComeOutFarApart) {
+void LearnSmoke::StatesAcrossTheWallComeOutFarApart() {
   ASSERT_EQ(*tdr_error_, "");
   // (0, 0.5) and (4, 0.5): 4 m apart through the wall, 11 m (~55 steps) along the corridor.
   // (0, 0.5) and (0, 4): 3.5 m apart in the plane and along the corridor.
@@ -107,7 +114,7 @@ TEST_F(LearnSmoke, StatesAcrossTheWallComeOutFarApart) {
   EXPECT_GT(across, 1.4f * along);  // measured 1.65 (16.9 vs 10.2) at 4000 steps
 }
 
-TEST_F(LearnSmoke, ExportedPackPassesInt8ParityWithLibTorch) {
+void LearnSmoke::ExportedPackPassesInt8ParityWithLibTorch() {
   ASSERT_EQ(*tdr_error_, "");
   ASSERT_EQ(*denoiser_error_, "");
   PackInputs in = make_pack_inputs(*data_, 1, false);
@@ -134,7 +141,7 @@ TEST_F(LearnSmoke, ExportedPackPassesInt8ParityWithLibTorch) {
   expect_golden_parity(pack);
 }
 
-TEST_F(LearnSmoke, ResumeContinuesFromTheCheckpoint) {
+void LearnSmoke::ResumeContinuesFromTheCheckpoint() {
   ASSERT_EQ(*denoiser_error_, "");
   DenoiserTrainOptions d;
   d.common.steps = 320;  // 300 done by the suite setup: 20 more
@@ -150,6 +157,26 @@ TEST_F(LearnSmoke, ResumeContinuesFromTheCheckpoint) {
   d.width = 32;  // a checkpoint of another shape is refused with a message, not a crash
   d.common.steps = 340;
   EXPECT_NE(train_denoiser(*data_, d, &resumed), "");
+}
+
+// One test (CTest runs each test in its own process: the training happens once, in seconds).
+TEST_F(LearnSmoke, TrainTdrAndDenoiserThenExportWithInt8Parity) {
+  {
+    SCOPED_TRACE("TDR tracks true temporal distance");
+    TdrTracksTrueTemporalDistance();
+  }
+  {
+    SCOPED_TRACE("states across the wall come out far apart");
+    StatesAcrossTheWallComeOutFarApart();
+  }
+  {
+    SCOPED_TRACE("exported pack passes int8 parity with LibTorch");
+    ExportedPackPassesInt8ParityWithLibTorch();
+  }
+  {
+    SCOPED_TRACE("resume continues from the checkpoint");
+    ResumeContinuesFromTheCheckpoint();
+  }
 }
 
 }  // namespace
