@@ -7,6 +7,7 @@
 #include "fully_connected_internal.h"
 
 #if defined(XD_HAVE_AVX2_PATH)
+#include <cpuid.h>
 #include <immintrin.h>
 
 #include "requantize_x86.h"
@@ -81,7 +82,14 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
 //   sum w (x + off) = sum w x_u + (off - 128) sum w,
 // and sum w comes from the same instruction with x_u = 1. Every partial sum is an exact int32
 // (|w x_u| <= 128 * 255), so the result equals the reference bit for bit.
-bool cpu_has_avx_vnni() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avxvnni"); }
+// CPUID leaf 7, sub-leaf 1, EAX bit 4 is AVX-VNNI (read directly: clang 14's
+// __builtin_cpu_supports does not know "avxvnni"). AVX2 implies the OS saves the YMM state.
+bool cpu_has_avx_vnni() {
+  if (!__builtin_cpu_supports("avx2")) return false;
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (__get_cpuid_count(7, 1, &eax, &ebx, &ecx, &edx) == 0) return false;
+  return (eax >> 4) & 1u;
+}
 
 __attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant,
                                                                          const int8_t* input, const int8_t* weights,
