@@ -5,13 +5,16 @@
 # is ~40x slower per plan than xdiffuser, so CD_SEEDS can be set lower; the table says what ran.
 #
 # usage: tools/eval/results_table.sh [PACK ...]     (default: packs/*.xdp)
-# environment: XDTOOL (default build/release/tools/xdtool), EPISODES (20), SEEDS (5), CD_SEEDS (5)
+#   SKIP_EXISTING=1 keeps the JSON of runs already in out/results/ (e.g. to only print the table)
+# environment: XDTOOL (default build/release/tools/xdtool), EPISODES (20), SEEDS (5),
+#              CD_SEEDS (= SEEDS), CD_EPISODES (= EPISODES)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
 EPISODES=${EPISODES:-20}
 SEEDS=${SEEDS:-5}
 CD_SEEDS=${CD_SEEDS:-$SEEDS}
+CD_EPISODES=${CD_EPISODES:-$EPISODES}
 mkdir -p out/results
 packs=("$@")
 [ ${#packs[@]} -gt 0 ] || packs=(packs/*.xdp)
@@ -19,10 +22,12 @@ packs=("$@")
 for pack in "${packs[@]}"; do
   name=$(basename "$pack" .xdp)
   for method in xdiffuser graph cd; do
-    seeds=$SEEDS; [ "$method" = cd ] && seeds=$CD_SEEDS
+    seeds=$SEEDS; episodes=$EPISODES
+    [ "$method" = cd ] && seeds=$CD_SEEDS && episodes=$CD_EPISODES
     json=out/results/$name-$method.json
-    echo "== $name $method ($seeds seeds x 5 tasks x $EPISODES episodes)" >&2
-    "$XDTOOL" eval --pack "$pack" --tasks --episodes "$EPISODES" --seeds "$seeds" --method "$method" \
+    if [ -n "${SKIP_EXISTING:-}" ] && [ -f "$json" ]; then continue; fi
+    echo "== $name $method ($seeds seeds x 5 tasks x $episodes episodes)" >&2
+    "$XDTOOL" eval --pack "$pack" --tasks --episodes "$episodes" --seeds "$seeds" --method "$method" \
       --json "$json" --quiet >&2
   done
 done
