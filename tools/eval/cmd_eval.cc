@@ -255,6 +255,9 @@ int run_eval(int argc, char** argv) {
   for (const auto& [name, count] : outcomes) std::printf("  first plan %-12s %llu\n", name.c_str(), static_cast<unsigned long long>(count));
 
   if (const char* json_path = arg_value(argc, argv, "--json")) {
+    const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
+    std::error_code dir_error;
+    if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
     std::ofstream out(json_path);
     out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << loaded.planner.pack().meta().env
         << "\",\n  \"method\": \"" << planners::method_name(method) << "\",\n  \"precision\": \"" << precision
