@@ -74,9 +74,16 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
 }  // namespace
 
 int run_inspect(int argc, char** argv) {
+  // xdtool inspect FILE [--graph-json OUT]
+  const char* graph_json = nullptr;
+  if (argc == 4 && std::strcmp(argv[2], "--graph-json") == 0) {
+    graph_json = argv[3];
+    argc = 2;
+  }
   if (argc != 2 || std::strcmp(argv[1], "--help") == 0) {
-    std::printf("usage: xdtool inspect FILE\n\nValidates an xdiffuser file (header, sizes, CRCs of the file\n"
-                "and of every section) and lists its sections. Exit code 1 if it is damaged.\n");
+    std::printf("usage: xdtool inspect FILE [--graph-json OUT.json]\n\nValidates an xdiffuser file (header, sizes,"
+                " CRCs of the file\nand of every section) and lists its sections. Exit code 1 if it is damaged.\n"
+                "--graph-json writes a planner pack's graph for `xdtool plot --graph`.\n");
     return argc == 2 ? 0 : 2;
   }
   std::ifstream in(argv[1], std::ios::binary);
@@ -127,6 +134,38 @@ int run_inspect(int argc, char** argv) {
     if (pack.is_open()) std::printf("  %s", pack_section_type(pack, sec.type).c_str());
 #endif
     std::printf("\n");
+  }
+  if (graph_json != nullptr) {
+#if defined(XD_TOOL_PACKS)
+    if (!pack.is_open()) {
+      std::fprintf(stderr, "inspect: %s is not a planner pack: no graph to write\n", argv[1]);
+      return 1;
+    }
+    std::ofstream out(graph_json);
+    const planners::GraphView& g = pack.graph();
+    out << "{\"vertices\": [";
+    for (uint32_t v = 0; v < g.vertex_count; ++v) {
+      out << (v ? ", " : "") << "[" << g.state(v)[0] << ", " << (g.state_dim > 1 ? g.state(v)[1] : 0.0f) << "]";
+    }
+    out << "], \"edges\": [";
+    bool first = true;
+    for (uint32_t v = 0; v < g.vertex_count; ++v) {
+      for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) {
+        if (g.neighbors[e] <= v) continue;  // undirected: each edge once
+        out << (first ? "" : ", ") << "[" << v << ", " << g.neighbors[e] << "]";
+        first = false;
+      }
+    }
+    out << "]}\n";
+    if (!out) {
+      std::fprintf(stderr, "inspect: cannot write %s\n", graph_json);
+      return 1;
+    }
+    std::printf("wrote the graph (%u vertices) to %s\n", g.vertex_count, graph_json);
+#else
+    std::fprintf(stderr, "inspect: this xdtool was built without planner packs\n");
+    return 1;
+#endif
   }
   return 0;
 }
