@@ -216,7 +216,8 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
     const double sqrt_abar_prev = det_sqrt(abar_prev), sqrt_one_minus_prev = det_sqrt(1.0 - abar_prev);
 
     for (uint32_t k = 0; k < K; ++k) {
-      // Gauss-Seidel: segment k-1 is already at t_prev, segment k+1 still at t.
+      // Gauss-Seidel order: segment k-1 was just updated to t_prev, segment k+1 is still at t.
+      // By default k-1's chunk is its x_t from before that update (the level it was trained on).
       build_rows(k, K, t, p.prev_chunk_updated ? level_prev : level_t, level_t, start, goal, N, p.prev_chunk_updated);
       XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
       ++stats->network_calls;
