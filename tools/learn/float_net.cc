@@ -1,5 +1,6 @@
 #include "float_net.h"
 
+#include "byte_writer.h"
 #include <algorithm>
 #include <cstring>
 #include <fstream>
@@ -19,16 +20,6 @@ constexpr uint16_t kFileVersion = 1;
 constexpr uint32_t kSectionLayers = fourcc("LAYR");
 constexpr uint32_t kSectionGolden = fourcc("GOLD");
 
-void put_u32(std::vector<uint8_t>& b, uint32_t v) {
-  uint8_t t[4];
-  store_le32(t, v);
-  b.insert(b.end(), t, t + 4);
-}
-void put_f32(std::vector<uint8_t>& b, float v) {
-  uint32_t bits;
-  std::memcpy(&bits, &v, 4);
-  put_u32(b, bits);
-}
 
 }  // namespace
 

@@ -1,5 +1,6 @@
 #include "pack_writer.h"
 
+#include "byte_writer.h"
 #include <cmath>
 #include <cstring>
 
@@ -11,16 +12,6 @@ namespace {
 
 using namespace planners;
 
-void put_u32(std::vector<uint8_t>& b, uint32_t v) {
-  uint8_t t[4];
-  store_le32(t, v);
-  b.insert(b.end(), t, t + 4);
-}
-void put_f32(std::vector<uint8_t>& b, float v) {
-  uint32_t bits;
-  std::memcpy(&bits, &v, 4);
-  put_u32(b, bits);
-}
 template <typename T>
 void put_all(std::vector<uint8_t>& b, const std::vector<T>& v) {
   for (T x : v) {

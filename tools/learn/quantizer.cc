@@ -1,5 +1,6 @@
 #include "quantizer.h"
 
+#include "byte_writer.h"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -11,17 +12,6 @@ namespace {
 
 using planners::NetSkip;
 
-void put_u32(std::vector<uint8_t>& b, uint32_t v) {
-  uint8_t t[4];
-  store_le32(t, v);
-  b.insert(b.end(), t, t + 4);
-}
-void put_i32(std::vector<uint8_t>& b, int32_t v) { put_u32(b, static_cast<uint32_t>(v)); }
-void put_f32(std::vector<uint8_t>& b, float v) {
-  uint32_t bits;
-  std::memcpy(&bits, &v, 4);
-  put_u32(b, bits);
-}
 
 struct Quant {
   float scale = 1.0f;
