@@ -22,16 +22,16 @@ Status make_waypoints(Span<const float> route_states, Span<const float> cumulati
 
   // Dilation into env steps.
   uint32_t segments = params.segments;
-  float dilation;
+  float execution_scale = 1.0f;
   if (params.mode == HorizonMode::kAdaptive) {
     const float wanted = params.steps_per_tdr_unit * total;
     segments = 1;
     while (segments < params.max_segments && horizon_env_steps(params, segments) < wanted) ++segments;
-    dilation = params.steps_per_tdr_unit;
-    if (wanted > horizon_env_steps(params, segments)) dilation = total > 0 ? horizon_env_steps(params, segments) / total : 0;
-  } else {
-    dilation = total > 0.0f ? horizon_env_steps(params, segments) / total : 0.0f;
+    const float horizon = horizon_env_steps(params, segments);
+    // At least one env step per plan, and never slower than the K segments' own pace.
+    if (wanted < horizon) execution_scale = wanted >= 1.0f ? wanted / horizon : 1.0f / horizon;
   }
+  const float dilation = total > 0.0f ? horizon_env_steps(params, segments) / total : 0.0f;
 
   // Sample the polyline at t = 0, dt, 2 dt, ... and always end at the route's end.
   const uint32_t count = static_cast<uint32_t>(total / params.interval_tdr) + 1;
@@ -62,6 +62,7 @@ Status make_waypoints(Span<const float> route_states, Span<const float> cumulati
   plan->segments = segments;
   plan->dilation = dilation;
   plan->horizon_env_steps = total * dilation;
+  plan->execution_scale = execution_scale;
   return Status::kOk;
 }
 

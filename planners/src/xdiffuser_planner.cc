@@ -157,20 +157,31 @@ Status Planner::embed(const float* state_pair, float* embeddings, Precision prec
   return tdr_.run(normalized, embeddings, 2, precision);
 }
 
-// Normalised knots -> raw states at every env step (linear between knots).
-Status Planner::write_trajectory(Span<const float> knots_norm, uint32_t knot_count, Plan* plan) {
+// Normalised knots -> raw states at every executed env step, linear between knots. The knots
+// lie `stride` plan env steps apart; executed step i is plan time i / execution_scale, so a
+// scale below 1 runs the same path faster (adaptive horizon, waypoints.h). The last state is
+// always the final knot.
+Status Planner::write_trajectory(Span<const float> knots_norm, uint32_t knot_count, float execution_scale,
+                                 Plan* plan) {
   const PackMeta& m = pack_.meta();
   const uint32_t dim = m.state_dim, stride = m.knot_stride_env_steps;
-  const uint32_t steps = (knot_count - 1) * stride + 1;
+  const uint32_t plan_steps = (knot_count - 1) * stride;
+  const float scale = execution_scale > 0.0f && execution_scale < 1.0f ? execution_scale : 1.0f;
+  uint32_t steps = static_cast<uint32_t>(static_cast<float>(plan_steps) * scale);
+  if (static_cast<float>(steps) < static_cast<float>(plan_steps) * scale) ++steps;  // ceil
+  ++steps;
   if (steps > max_steps_) return Status::kCapacityExceeded;
   float a[kMaxStateDim], b[kMaxStateDim];
-  for (uint32_t j = 0; j + 1 < knot_count; ++j) {
+  const float knots_per_step = scale > 0.0f ? 1.0f / (scale * static_cast<float>(stride)) : 0.0f;
+  for (uint32_t i = 0; i + 1 < steps; ++i) {
+    const float knot_time = static_cast<float>(i) * knots_per_step;
+    uint32_t j = static_cast<uint32_t>(knot_time);
+    if (j + 1 >= knot_count) j = knot_count - 2;
+    float u = knot_time - static_cast<float>(j);
+    u = u < 0.0f ? 0.0f : (u > 1.0f ? 1.0f : u);
     pack_.denormalize(knots_norm.data() + size_t{j} * dim, a);
     pack_.denormalize(knots_norm.data() + size_t{j + 1} * dim, b);
-    for (uint32_t s = 0; s < stride; ++s) {
-      const float u = static_cast<float>(s) / static_cast<float>(stride);
-      for (uint32_t d = 0; d < dim; ++d) trajectory_[size_t{j * stride + s} * dim + d] = a[d] + u * (b[d] - a[d]);
-    }
+    for (uint32_t d = 0; d < dim; ++d) trajectory_[size_t{i} * dim + d] = a[d] + u * (b[d] - a[d]);
   }
   pack_.denormalize(knots_norm.data() + size_t{knot_count - 1} * dim, a);
   for (uint32_t d = 0; d < dim; ++d) trajectory_[size_t{steps - 1} * dim + d] = a[d];
@@ -180,16 +191,17 @@ Status Planner::write_trajectory(Span<const float> knots_norm, uint32_t knot_cou
 }
 
 // The graph-only baseline: waypoints linearly interpolated in time, one state per env step.
-Status Planner::write_linear(uint32_t waypoint_count, Plan* plan) {
+Status Planner::write_linear(uint32_t waypoint_count, float execution_scale, Plan* plan) {
   const uint32_t dim = pack_.meta().state_dim;
-  const float horizon = waypoints_[waypoint_count - 1].time_env_steps;
+  const float scale = execution_scale > 0.0f && execution_scale < 1.0f ? execution_scale : 1.0f;
+  const float horizon = waypoints_[waypoint_count - 1].time_env_steps * scale;
   uint32_t steps = static_cast<uint32_t>(horizon);
   if (static_cast<float>(steps) < horizon) ++steps;  // ceil: the last state is the goal itself
   ++steps;
   if (steps > max_steps_) steps = max_steps_;
   uint32_t m = 0;
   for (uint32_t i = 0; i < steps; ++i) {
-    const float t = static_cast<float>(i);
+    const float t = static_cast<float>(i) / scale;  // plan time of executed step i
     while (m + 2 < waypoint_count && waypoints_[m + 1].time_env_steps <= t) ++m;
     const Waypoint& w0 = waypoints_[m];
     const Waypoint& w1 = waypoints_[m + 1 < waypoint_count ? m + 1 : m];
@@ -197,7 +209,7 @@ Status Planner::write_linear(uint32_t waypoint_count, Plan* plan) {
     float u = span > 0.0f ? (t - w0.time_env_steps) / span : 1.0f;
     u = u < 0.0f ? 0.0f : (u > 1.0f ? 1.0f : u);
     for (uint32_t d = 0; d < dim; ++d) trajectory_[size_t{i} * dim + d] = w0.state[d] + u * (w1.state[d] - w0.state[d]);
-    times_[i] = t * kSecondsPerEnvStep;
+    times_[i] = static_cast<float>(i) * kSecondsPerEnvStep;
   }
   plan->steps = steps;
   return Status::kOk;
@@ -213,7 +225,8 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
   const uint32_t ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   if (segments == 0 || segments > config_.max_segments || request.candidates == 0 ||
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
-      !(request.waypoint_interval_tdr > 0.0f) || !(request.guidance_scale >= 0.0f)) {
+      !(request.waypoint_interval_tdr > 0.0f) || !(request.guidance_scale >= 0.0f) ||
+      !(request.steps_per_tdr_unit >= 0.0f && request.steps_per_tdr_unit <= 100.0f)) {
     return Status::kInvalidArgument;
   }
   out->state_dim = dim;
@@ -278,7 +291,9 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
     wp.mode = request.horizon;
     wp.segments = segments;
     wp.max_segments = config_.max_segments;
-    wp.steps_per_tdr_unit = request.steps_per_tdr_unit;
+    wp.steps_per_tdr_unit = request.steps_per_tdr_unit > 0.0f        ? request.steps_per_tdr_unit
+                            : m.env_steps_per_tdr_unit > 0.0f ? m.env_steps_per_tdr_unit
+                                                              : 1.0f;
     wp.segment_stride_env_steps = m.segment_env_steps - m.overlap_env_steps;
     wp.segment_last_env_step = (m.segment_knots - 1) * m.knot_stride_env_steps;
     WaypointPlan waypoint_plan;
@@ -289,6 +304,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
     waypoint_count = static_cast<uint32_t>(waypoints_.size());
     stats.waypoints = waypoint_count;
     stats.segments = waypoint_plan.segments;
+    stats.execution_scale = waypoint_plan.execution_scale;
     out->waypoints = Span<const Waypoint>(waypoints_.data(), waypoint_count);
     // Approximate and unreachable routes end short of the goal: plan to where they end.
     pack_.normalize(waypoints_[waypoint_count - 1].state, goal_norm);
@@ -298,7 +314,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
   }
 
   if (request.method == Method::kGraphOnly) {
-    XD_RETURN_IF_ERROR(write_linear(waypoint_count, out));
+    XD_RETURN_IF_ERROR(write_linear(waypoint_count, stats.execution_scale, out));
   } else {
     const uint64_t t_denoise = now_us();
     for (uint32_t i = 0; i < waypoint_count; ++i) {
@@ -328,7 +344,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
     if (sample_stats.ddim_steps_done < ddim_steps && out->outcome == PlanOutcome::kExact) {
       out->outcome = PlanOutcome::kApproximate;
     }
-    XD_RETURN_IF_ERROR(write_trajectory(knots_, knot_count, out));
+    XD_RETURN_IF_ERROR(write_trajectory(knots_, knot_count, stats.execution_scale, out));
     stats.denoise_us = now_us() - t_denoise;
   }
   out->states = Span<const float>(trajectory_.data(), size_t{out->steps} * dim);

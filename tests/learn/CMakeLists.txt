@@ -6,6 +6,7 @@ if(NOT TARGET xd_learn)
 endif()
 
 xd_add_test(learn_pack_test SOURCES pack_test.cc LIBS xd_learn LABELS learn)
+xd_add_test(learn_data_test SOURCES learn_data_test.cc LIBS xd_learn LABELS learn)
 
 xd_add_test(pack_parity_test SOURCES pack_parity_test.cc LIBS xd_planners LABELS "learn;parity")
 target_compile_definitions(pack_parity_test PRIVATE XD_PACKS_DIR="${PROJECT_SOURCE_DIR}/packs")
@@ -15,7 +16,7 @@ if(TARGET xd_learn_torch)
 endif()
 
 # GCC 12 reports -Wnull-dereference false positives through std::vector::data() in these tests.
-foreach(t learn_pack_test pack_parity_test learn_smoke_test)
+foreach(t learn_pack_test learn_data_test pack_parity_test learn_smoke_test)
   if(TARGET ${t})
     target_compile_options(${t} PRIVATE -Wno-null-dereference)
   endif()

@@ -39,12 +39,22 @@ TEST(Waypoints, AdaptiveHorizonPicksTheFewestSegmentsThatCover) {
   WaypointPlan plan;
   ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
   EXPECT_EQ(plan.segments, 3u);
-  EXPECT_FLOAT_EQ(plan.horizon_env_steps, 300.0f);
-  p.steps_per_tdr_unit = 1000.0f;  // beyond max_segments: squeezed into the cap
+  // The waypoints fill the 3 segments (the denoiser's own pace) and the plan is executed faster
+  // so that the goal is reached after the 300 steps the TDR asks for.
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps, 364.0f);
+  ASSERT_EQ(out.size(), 3u);  // t = 0, 12, 20 (interval 12)
+  EXPECT_FLOAT_EQ(out[2].time_env_steps, 364.0f);
+  EXPECT_FLOAT_EQ(plan.execution_scale, 300.0f / 364.0f);
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps * plan.execution_scale, 300.0f);
+  p.steps_per_tdr_unit = 1000.0f;  // beyond max_segments: squeezed into the cap, never slowed
   p.max_segments = 4;
   ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
   EXPECT_EQ(plan.segments, 4u);
   EXPECT_FLOAT_EQ(plan.horizon_env_steps, horizon_env_steps(p, 4));
+  EXPECT_FLOAT_EQ(plan.execution_scale, 1.0f);
+  p.mode = HorizonMode::kFixedSegments;  // the paper's dilation executes at the plan's own pace
+  ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
+  EXPECT_FLOAT_EQ(plan.execution_scale, 1.0f);
 }
 
 TEST(Waypoints, RejectsBadInputAndOverflow) {

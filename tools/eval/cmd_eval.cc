@@ -49,7 +49,8 @@ void usage() {
       "                    updated (its x_{t-1}, CompDiffuser's Gauss-Seidel order)\n"
       "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
       "                    (horizon = steps-per-tdr x route cost, K = the fewest segments)\n"
-      "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 1)\n"
+      "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 0: the\n"
+      "                    pack's calibrated pace, 1 in packs without one)\n"
       "  --quiet           no progress bar\n");
 }
 
@@ -163,9 +164,9 @@ int run_eval(int argc, char** argv) {
   }
   ec.request.horizon = std::strcmp(horizon, "adaptive") == 0 ? planners::HorizonMode::kAdaptive
                                                               : planners::HorizonMode::kFixedSegments;
-  ec.request.steps_per_tdr_unit = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "1")));
-  if (!(ec.request.steps_per_tdr_unit > 0.0f)) {
-    std::fprintf(stderr, "eval: --steps-per-tdr must be > 0\n");
+  ec.request.steps_per_tdr_unit = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "0")));
+  if (!(ec.request.steps_per_tdr_unit >= 0.0f && ec.request.steps_per_tdr_unit <= 100.0f)) {
+    std::fprintf(stderr, "eval: --steps-per-tdr must be in [0, 100] (0: the pack's calibrated pace)\n");
     return 2;
   }
   ec.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)

@@ -1,6 +1,7 @@
 // xdtool train-tdr | build-graph | train-denoiser | export: the learning pipeline's CLI.
 // Each command reads a dataset (never a maze map), writes its artefact into --run DIR and
 // prints one JSON summary line at the end (after the progress lines).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,9 +17,11 @@
 #include "graph_builder.h"
 #include "learn_data.h"
 #include "pack_writer.h"
+#include "quantizer.h"
 #include "schedule.h"
 #include "trainers.h"
 #include "xd/planners/denoiser_layout.h"
+#include "xd/planners/planner_pack.h"
 
 #if __has_include("xd/sim/dataset_io.h")
 #include "xd/sim/dataset_io.h"
@@ -107,6 +110,52 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
   c->checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 2000));
   c->progress_every = static_cast<uint32_t>(a.num("progress-every", 500));
   c->quiet = a.has("quiet");
+  c->threads = static_cast<uint32_t>(a.num("threads", 1));
+  c->warmup_steps = static_cast<uint32_t>(a.num("warmup", 0));
+  c->lr_final_ratio = static_cast<float>(a.num("lr-final-ratio", 1.0));
+}
+
+// A pack's denoiser as a FloatNet (dequantized; quantizer.h), with the pack's golden denoiser
+// inputs as golden rows and the pack's training-step count.
+std::string denoiser_from_pack(const std::string& path, FloatNet* net) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) return "cannot open " + path;
+  const std::streamsize size = f.tellg();
+  if (size <= 0 || size > (1 << 28)) return path + ": not a pack (size)";
+  std::vector<uint32_t> words((static_cast<size_t>(size) + 3) / 4);  // 4-byte aligned, as packs need
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(words.data()), size);
+  if (!f) return "cannot read " + path;
+  planners::PlannerPack pack;
+  if (pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), static_cast<size_t>(size))) != Status::kOk) {
+    return path + ": " + pack.error();
+  }
+  std::vector<float> golden;
+  uint32_t rows = 0;
+  for (uint32_t i = 0; i < pack.golden_count(); ++i) {
+    planners::GoldenRecord g;
+    if (pack.golden(i, &g) == Status::kOk && g.network == planners::kSectionDenoiser) {
+      golden.insert(golden.end(), g.input.begin(), g.input.end());
+      rows += g.batch;
+    }
+  }
+  const ByteSpan section = pack.denoiser_network();
+  const std::string err = learn::dequantize_net(section.data(), section.size(), golden, rows, net);
+  if (!err.empty()) return path + ": " + err;
+  net->train_steps = pack.meta().denoiser_train_steps;
+  return "";
+}
+
+// ||phi(a) - phi(b)|| for two raw dataset rows.
+double tdr_distance(const FloatNet& phi, const learn::Limits& lim, const float* a, const float* b) {
+  const size_t dim = lim.min.size();
+  std::vector<float> rows(2 * dim), z(2 * static_cast<size_t>(phi.output_dim()));
+  learn::normalize_row(lim, a, &rows[0]);
+  learn::normalize_row(lim, b, &rows[dim]);
+  phi.forward(rows.data(), 2, z.data());
+  double d2 = 0;
+  for (uint32_t k = 0; k < phi.output_dim(); ++k) d2 += std::pow(z[k] - z[phi.output_dim() + k], 2);
+  return std::sqrt(d2);
 }
 
 // Rank correlation of TDR distance with in-episode step gaps on held-out episodes (no map).
@@ -115,23 +164,38 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
   const uint32_t first = learn::train_episode_count(data, holdout);
   Pcg32 rng(99, 3);
   std::vector<double> tdr, gap;
-  std::vector<float> rows(4);
-  float z[2 * 256];
   for (int n = 0; n < 4000 && first < data.episodes(); ++n) {
     const uint32_t ep = first + rng.bounded(static_cast<uint32_t>(data.episodes() - first));
     const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
     if (e - b < 2) continue;
     const uint32_t i = b + rng.bounded(e - b - 1);
     const uint32_t j = i + 1 + rng.bounded(std::min(max_gap, e - i - 1));
-    learn::normalize_row(lim, data.observation(i), &rows[0]);
-    learn::normalize_row(lim, data.observation(j), &rows[data.observation_dim]);
-    phi.forward(rows.data(), 2, z);
-    double d2 = 0;
-    for (uint32_t k = 0; k < phi.output_dim(); ++k) d2 += std::pow(z[k] - z[phi.output_dim() + k], 2);
-    tdr.push_back(std::sqrt(d2));
+    tdr.push_back(tdr_distance(phi, lim, data.observation(i), data.observation(j)));
     gap.push_back(j - i);
   }
   return tdr.size() > 2 ? learn::spearman(tdr, gap) : 0.0;
+}
+
+// The data's pace in env steps per TDR unit: the median, over in-episode pairs 8..48 steps
+// apart (the scale of graph edges), of the step gap over the pair's TDR distance. The adaptive
+// horizon times plans with it (planners/waypoints.h). From data and phi only: no map.
+float measured_env_steps_per_tdr_unit(const sim::Dataset& data, const FloatNet& phi) {
+  const learn::Limits lim = learn::compute_limits(data);
+  Pcg32 rng(77, 9);
+  std::vector<double> ratio;
+  for (int n = 0; n < 20000 && ratio.size() < 4000; ++n) {
+    const uint32_t ep = rng.bounded(static_cast<uint32_t>(data.episodes()));
+    const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
+    const uint32_t gap = 8 + rng.bounded(41);
+    if (e - b <= gap) continue;
+    const uint32_t i = b + rng.bounded(e - b - gap);
+    const double d = tdr_distance(phi, lim, data.observation(i), data.observation(i + gap));
+    if (d > 1e-3) ratio.push_back(gap / d);
+  }
+  if (ratio.empty()) return 0.0f;
+  std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(ratio.size() / 2), ratio.end());
+  const double median = ratio[ratio.size() / 2];
+  return median > 0.0 && median <= 100.0 ? static_cast<float>(median) : 0.0f;
 }
 
 }  // namespace
@@ -160,6 +224,7 @@ int run_train_tdr(int argc, char** argv) {
   o.width = static_cast<uint32_t>(a.num("width", 256));
   o.depth = static_cast<uint32_t>(a.num("depth", 3));
   o.dim = static_cast<uint32_t>(a.num("dim", 32));
+  o.n_step_max = static_cast<uint32_t>(a.num("n-step", 1));
   const auto t0 = std::chrono::steady_clock::now();
   FloatNet phi;
   const std::string err = learn::train_tdr(data, o, &phi);
@@ -239,10 +304,15 @@ int run_train_denoiser(int argc, char** argv) {
   if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
     std::printf(
         "usage: xdtool train-denoiser --data FILE|synthetic:corridor --run DIR [--steps 60000]\n"
-        "         [--batch 256] [--lr 2e-4] [--width 256] [--blocks 3] [--seed 1] [--resume]\n"
+        "         [--batch 256] [--lr 2e-4] [--warmup 0] [--lr-final-ratio 1] [--threads 1]\n"
+        "         [--width 256] [--blocks 3] [--seed 1] [--resume] [--init-from-pack PACK.xdp]\n"
         "         [--checkpoint-every 2000] [--progress-every 500] [--quiet]\n\n"
         "Trains the compositional segment denoiser (layout: planners/denoiser_layout.h). Writes\n"
-        "DIR/denoiser.xdfn (EMA float weights + LibTorch golden rows) and DIR/denoiser.ckpt.\n");
+        "DIR/denoiser.xdfn (EMA float weights + LibTorch golden rows) and DIR/denoiser.ckpt.\n"
+        "--init-from-pack starts (when there is no checkpoint to resume) from a pack's denoiser,\n"
+        "dequantized (its int8 weights re-quantize to themselves), with a fresh optimiser; --steps\n"
+        "then counts the new steps. The learning rate warms up linearly over --warmup steps and\n"
+        "decays by a cosine to lr x --lr-final-ratio at --steps.\n");
     return a.has("help") ? 0 : 2;
   }
   sim::Dataset data;
@@ -253,6 +323,15 @@ int run_train_denoiser(int argc, char** argv) {
   fill_common(a, run, &o.common, 60000, 256, 2e-4f);
   o.width = static_cast<uint32_t>(a.num("width", 256));
   o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
+  FloatNet init;
+  if (a.has("init-from-pack")) {
+    const std::string err = denoiser_from_pack(a.get("init-from-pack"), &init);
+    if (!err.empty()) {
+      std::fprintf(stderr, "train-denoiser: %s\n", err.c_str());
+      return 1;
+    }
+    o.init = &init;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   FloatNet net;
   const std::string err = learn::train_denoiser(data, o, &net);
@@ -325,6 +404,7 @@ int run_export(int argc, char** argv) {
   m.cfg_weight = dl::kCfgWeight;
   m.tdr_train_steps = in.tdr.train_steps;
   m.denoiser_train_steps = in.denoiser.train_steps;
+  m.env_steps_per_tdr_unit = measured_env_steps_per_tdr_unit(data, in.tdr);
   for (uint32_t d = 0; d < m.state_dim; ++d) {
     m.norm_min[d] = lim.min[d];
     m.norm_max[d] = lim.max[d];
@@ -344,6 +424,7 @@ int run_export(int argc, char** argv) {
                                2048, rng, gauss, &batch);
   in.denoiser_calibration = batch.input;
   in.float_weights = a.has("float-weights");
+  in.activation_percentile = a.num("activation-percentile", 99.99);
   std::vector<uint8_t> pack;
   learn::PackReport rep;
   err = learn::build_pack(in, &pack, &rep);
@@ -359,10 +440,10 @@ int run_export(int argc, char** argv) {
   }
   std::printf("{\"command\":\"export\",\"env\":\"%s\",\"bytes\":%zu,\"tdr_bytes\":%zu,\"graph_bytes\":%zu,"
               "\"denoiser_bytes\":%zu,\"schedule_bytes\":%zu,\"golden_bytes\":%zu,\"tdr_int8_max_abs_error\":%.5f,"
-              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f}\n",
+              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f,\"env_steps_per_tdr_unit\":%.3f}\n",
               env.c_str(), rep.total_bytes, rep.tdr_bytes, rep.graph_bytes, rep.denoiser_bytes, rep.schedule_bytes,
               rep.golden_bytes, rep.tdr_max_abs_error, rep.denoiser_max_abs_error, in.graph.vertex_count(),
-              in.graph.alpha);
+              in.graph.alpha, m.env_steps_per_tdr_unit);
   return 0;
 }
 

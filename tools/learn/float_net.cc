@@ -2,6 +2,7 @@
 
 #include "byte_writer.h"
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -56,6 +57,21 @@ void FloatNet::forward(const float* input, uint32_t rows, float* output, Trace* 
       r.hi = std::max(r.hi, v[k]);
     }
   };
+  const double p = trace != nullptr ? std::clamp(trace->percentile, 50.0, 100.0) : 100.0;
+  auto percentile_range = [p](Range& r, std::vector<float> v) {  // by value: nth_element reorders
+    if (v.empty()) return;
+    const size_t last = v.size() - 1;
+    const size_t lo_i = static_cast<size_t>(std::floor((100.0 - p) / 100.0 * static_cast<double>(last)));
+    const size_t hi_i = static_cast<size_t>(std::ceil(p / 100.0 * static_cast<double>(last)));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(lo_i), v.end());
+    r.lo = v[lo_i];
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(hi_i), v.end());
+    r.hi = v[hi_i];
+  };
+  auto calibrate = [&](Range& r, const std::vector<float>& v, bool is_last) {
+    if (p >= 100.0 || is_last) widen(r, v, true);
+    else percentile_range(r, v);
+  };
   if (trace != nullptr) {
     trace->out.assign(layers.size(), Range());
     trace->sum.assign(layers.size(), Range());
@@ -76,10 +92,11 @@ void FloatNet::forward(const float* input, uint32_t rows, float* output, Trace* 
         next[static_cast<size_t>(r) * L.out + o] = y;
       }
     }
-    if (trace != nullptr) widen(trace->out[li], next, true);
+    const bool is_last = li + 1 == layers.size();
+    if (trace != nullptr) calibrate(trace->out[li], next, is_last);
     if (L.skip == NetSkip::kAdd) {
       for (size_t k = 0; k < next.size(); ++k) next[k] += skip[k];
-      if (trace != nullptr) widen(trace->sum[li], next, true);
+      if (trace != nullptr) calibrate(trace->sum[li], next, is_last);
     }
     cur.swap(next);
   }

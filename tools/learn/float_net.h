@@ -33,11 +33,15 @@ struct FloatNet {
   // Empty string when the layers chain and skips pair up; else what is wrong.
   std::string check() const;
   // rows x input_dim -> rows x output_dim, in float (double accumulation). When `trace` is not
-  // null it receives, per layer, the min/max of its output and of its sum (calibration).
+  // null it receives the calibration ranges: the input's min/max, and per layer the range of its
+  // output and of its residual sum. Hidden layers use the [100 - p, p] percentiles of their
+  // values (p = trace->percentile; 100 = plain min/max), so a few outliers do not stretch the
+  // int8 scale of a whole tensor; the last layer's output keeps its min/max (the x0 range).
   struct Range {
     float lo = 0.0f, hi = 0.0f;
   };
   struct Trace {
+    double percentile = 100.0;  // in (50, 100]
     Range input;
     std::vector<Range> out, sum;
   };

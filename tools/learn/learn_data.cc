@@ -42,10 +42,12 @@ void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t epis
   const uint32_t d = data.observation_dim;
   const uint32_t rows_used = data.episode_end(episodes_used - 1);
   out->s.resize(static_cast<size_t>(batch) * d);
-  out->s_next.resize(out->s.size());
+  out->s_n.resize(out->s.size());
   out->g.resize(out->s.size());
-  out->success.resize(batch);
+  out->reward.resize(batch);
+  out->discount.resize(batch);
   const double log_gamma = std::log(options.gamma);
+  const uint32_t n_max = std::max<uint32_t>(1, options.n_step_max);
   for (uint32_t b = 0; b < batch; ++b) {
     uint32_t ep, row, begin, end;
     do {
@@ -53,19 +55,28 @@ void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t epis
       begin = data.episode_begin(ep);
       end = data.episode_end(ep);
     } while (end - begin < 2);
-    row = begin + rng.bounded(end - begin - 1);  // s' = row + 1 stays inside the episode
+    row = begin + rng.bounded(end - begin - 1);  // s_n = row + n stays inside the episode
+    const uint32_t n = std::min(1 + rng.bounded(n_max), end - 1 - row);
     uint32_t goal;
+    bool goal_ahead = false;
     if (rng.uniform() < options.p_traj) {
       const double u = rng.uniform();
       const double offset = std::ceil(std::log(1.0 - u) / log_gamma);  // geometric, >= 1
       goal = static_cast<uint32_t>(std::min<double>(row + std::max(1.0, offset), end - 1));
+      goal_ahead = true;
     } else {
       goal = rng.bounded(rows_used);
+      goal_ahead = goal >= row && goal < end;
     }
+    // Steps until the goal when it is reached within the n steps (the target is then exact).
+    const bool reached = goal_ahead && goal - row <= n;
+    const uint32_t m = reached ? goal - row : n;
     normalize_row(lim, data.observation(row), &out->s[static_cast<size_t>(b) * d]);
-    normalize_row(lim, data.observation(row + 1), &out->s_next[static_cast<size_t>(b) * d]);
+    normalize_row(lim, data.observation(row + n), &out->s_n[static_cast<size_t>(b) * d]);
     normalize_row(lim, data.observation(goal), &out->g[static_cast<size_t>(b) * d]);
-    out->success[b] = goal == row ? 1.0f : 0.0f;
+    const double gm = std::pow(options.gamma, static_cast<double>(m));
+    out->reward[b] = static_cast<float>(-(1.0 - gm) / (1.0 - options.gamma));
+    out->discount[b] = reached ? 0.0f : static_cast<float>(gm);
   }
 }
 

@@ -22,14 +22,20 @@ void normalize_row(const Limits& lim, const float* raw, float* out);
 // Episodes [0, train_episodes) train, the rest are held out for evaluation.
 uint32_t train_episode_count(const sim::Dataset& data, double holdout_share);
 
-// ---- TDR (HILP): rows s, s' = s + 1 and a goal g; success = (g == s).
+// ---- TDR (HILP with n-step targets): rows s, s_n = the state n steps later in the same
+// episode, and a goal g. The target of V(s, g) is reward + discount * V(s_n, g) with
+// reward = -(1 - gamma^m) / (1 - gamma), m = min(n, k) where k is the goal's step offset when g
+// lies ahead in the same episode (then the discounted distance is known exactly, discount = 0),
+// else m = n and discount = gamma^n. n = 1 is HILP's one-step target; a larger n carries
+// distance n steps per bootstrap, so long distances are learned in far fewer updates.
 struct TdrBatchOptions {
   double gamma = 0.99;
-  double p_traj = 0.625;  // geometric future goal in the same episode, else uniform random row
+  double p_traj = 0.625;    // geometric future goal in the same episode, else uniform random row
+  uint32_t n_step_max = 1;  // n is drawn uniformly from [1, n_step_max] per row
 };
 struct TdrBatch {
-  std::vector<float> s, s_next, g;  // batch x dim, normalised
-  std::vector<float> success;       // batch, 0/1
+  std::vector<float> s, s_n, g;       // batch x dim, normalised
+  std::vector<float> reward, discount;  // batch
 };
 // Draws from episodes [0, episodes_used). Episodes shorter than 2 rows are skipped.
 void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,

@@ -34,7 +34,8 @@ std::vector<uint8_t> meta_bytes(const PackMeta& m) {
   put_f32(b, m.cfg_weight);
   put_u32(b, m.tdr_train_steps);
   put_u32(b, m.denoiser_train_steps);
-  for (int i = 0; i < 3; ++i) put_u32(b, 0);
+  put_f32(b, m.env_steps_per_tdr_unit);
+  for (int i = 0; i < 2; ++i) put_u32(b, 0);
   for (float v : m.norm_min) put_f32(b, v);
   for (float v : m.norm_max) put_f32(b, v);
   return b;
@@ -69,6 +70,7 @@ std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackRep
   PackReport rep;
   QuantizeOptions qo;
   qo.float_weights = in.float_weights;
+  qo.activation_percentile = in.activation_percentile;
   std::vector<uint8_t> tdr, den;
   std::string err = quantize_net(in.tdr, in.tdr_calibration,
                                  static_cast<uint32_t>(in.tdr_calibration.size() / std::max(1u, in.tdr.input_dim())), qo, &tdr);

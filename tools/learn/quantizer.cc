@@ -39,6 +39,7 @@ std::string quantize_net(const FloatNet& net, const std::vector<float>& calibrat
     return "quantize: calibration rows do not match the input dimension";
   }
   FloatNet::Trace trace;
+  trace.percentile = options.activation_percentile;
   std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
   net.forward(calibration.data(), rows, out.data(), &trace);
 
@@ -91,6 +92,73 @@ std::string quantize_net(const FloatNet& net, const std::vector<float>& calibrat
     in_scale = adds ? sq.scale : oq.scale;
   }
   *section = std::move(b);
+  return "";
+}
+
+std::string dequantize_net(const uint8_t* section, size_t bytes, const std::vector<float>& golden_input,
+                           uint32_t golden_rows, FloatNet* net) {
+  ByteReader r(ByteSpan(section, bytes));
+  if (r.u32() != planners::kNetFormat) return "dequantize: not a network section of this format";
+  const uint32_t layer_count = r.u32();
+  const uint32_t input_dim = r.u32();
+  (void)r.u32();  // output_dim: checked by FloatNet::check through the chain
+  const uint32_t flags = r.u32();
+  float in_scale = r.f32();
+  (void)r.i32();
+  (void)r.u32();
+  if (r.status() != Status::kOk || layer_count == 0 || layer_count > planners::kMaxNetLayers) {
+    return "dequantize: bad network header";
+  }
+  FloatNet n;
+  for (uint32_t li = 0; li < layer_count; ++li) {
+    FloatLayer L;
+    L.in = r.u32();
+    L.out = r.u32();
+    L.activation = static_cast<planners::NetActivation>(r.u32());
+    L.skip = static_cast<NetSkip>(r.u32());
+    const float out_scale = r.f32();
+    (void)r.i32();
+    const float sum_scale = r.f32();
+    (void)r.i32();
+    if (r.status() != Status::kOk || L.in == 0 || L.out == 0 || L.in > planners::kMaxNetFeatures ||
+        L.out > planners::kMaxNetFeatures) {
+      return "dequantize: bad layer header " + std::to_string(li);
+    }
+    const size_t count = static_cast<size_t>(L.in) * L.out;
+    std::vector<int8_t> wq(count);
+    for (size_t k = 0; k < count; ++k) wq[k] = static_cast<int8_t>(r.u8());
+    for (size_t k = count; k % 4 != 0; ++k) (void)r.u8();
+    std::vector<int32_t> bq(L.out);
+    for (uint32_t o = 0; o < L.out; ++o) bq[o] = r.i32();
+    std::vector<float> wscale(L.out);
+    for (uint32_t o = 0; o < L.out; ++o) wscale[o] = r.f32();
+    L.weights.resize(count);
+    L.bias.resize(L.out);
+    if (flags & planners::kNetFlagFloatWeights) {
+      for (float& w : L.weights) w = r.f32();
+      for (float& b : L.bias) b = r.f32();
+    } else {
+      for (uint32_t o = 0; o < L.out; ++o) {
+        for (uint32_t i = 0; i < L.in; ++i) {
+          L.weights[static_cast<size_t>(o) * L.in + i] = wq[static_cast<size_t>(o) * L.in + i] * wscale[o];
+        }
+        L.bias[o] = static_cast<float>(static_cast<double>(bq[o]) * in_scale * wscale[o]);
+      }
+    }
+    if (r.status() != Status::kOk) return "dequantize: section truncated in layer " + std::to_string(li);
+    in_scale = L.skip == NetSkip::kAdd ? sum_scale : out_scale;
+    n.layers.push_back(std::move(L));
+  }
+  const std::string problem = n.check();
+  if (!problem.empty()) return "dequantize: " + problem;
+  if (n.input_dim() != input_dim || golden_input.size() != static_cast<size_t>(golden_rows) * input_dim) {
+    return "dequantize: golden rows do not match the input dimension";
+  }
+  n.golden_batch = golden_rows;
+  n.golden_input = golden_input;
+  n.golden_output.resize(static_cast<size_t>(golden_rows) * n.output_dim());
+  n.forward(golden_input.data(), golden_rows, n.golden_output.data());
+  *net = std::move(n);
   return "";
 }
 

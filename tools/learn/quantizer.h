@@ -3,7 +3,8 @@
 //
 // Scheme: weights symmetric int8 per output channel (scale = max|w| / 127); activations
 // asymmetric int8 per tensor, range [min(0, lo), max(0, hi)] of the float activations over the
-// calibration rows (the input too); biases int32 at scale input_scale * weight_scale.
+// calibration rows: the input's and the last layer's min/max, the hidden layers' [100 - p, p]
+// percentiles (FloatNet::Trace); biases int32 at scale input_scale * weight_scale.
 // Requantization multipliers are derived onboard from the stored scales with rtcore's
 // quantize_multiplier, so host and target agree bit for bit. Host only (allocates).
 #pragma once
@@ -17,10 +18,22 @@ namespace xd::learn {
 
 struct QuantizeOptions {
   bool float_weights = false;  // also store the float weights (for the onboard float path)
+  // Hidden activations are calibrated to their [100 - p, p] percentiles; 100 = plain min/max.
+  // 99.99 clips one value in 10^4 of each tensor and tightens the int8 error (docs/learning.md).
+  double activation_percentile = 99.99;
 };
 
 // calibration: rows x net.input_dim(). Returns an error message, or "" and the section bytes.
 std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
                          const QuantizeOptions& options, std::vector<uint8_t>* section);
+
+// The inverse for warm starts: a network section of a pack back to a FloatNet. Weights come
+// back as w_q * weight_scale (re-quantizing them gives the same int8 weights: the per-channel
+// maximum maps to +-127 again), biases as b_q * input_scale * weight_scale; a section with float
+// weights returns those instead. The golden rows are this FloatNet's own outputs (double
+// accumulation) on `golden_input` (rows x input_dim), so a re-export measures int8 parity
+// against the float model it was made from. train_steps is left 0 for the caller to set.
+std::string dequantize_net(const uint8_t* section, size_t bytes, const std::vector<float>& golden_input,
+                           uint32_t golden_rows, FloatNet* net);
 
 }  // namespace xd::learn

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -48,6 +49,15 @@ struct NetImpl : torch::nn::Module {
       }
     }
   }
+  void copy_from(const FloatNet& net) {
+    torch::NoGradGuard ng;
+    check_shape(net);
+    for (size_t i = 0; i < linears.size(); ++i) {
+      const FloatLayer& L = net.layers[i];
+      linears[i]->weight.copy_(torch::from_blob(const_cast<float*>(L.weights.data()), {L.out, L.in}));
+      linears[i]->bias.copy_(torch::from_blob(const_cast<float*>(L.bias.data()), {L.out}));
+    }
+  }
   void copy_to(FloatNet* net) {
     torch::NoGradGuard ng;
     check_shape(*net);
@@ -74,6 +84,17 @@ void polyak(Net& target, Net& online, double tau) {
 
 void hard_copy(Net& target, Net& online) { polyak(target, online, 1.0); }
 
+double scheduled_lr(const TrainCommon& c, uint32_t step) {
+  const double warm = c.warmup_steps > 0 ? std::min(1.0, (step + 1.0) / c.warmup_steps) : 1.0;
+  const double progress = c.steps > 0 ? std::min(1.0, static_cast<double>(step) / c.steps) : 1.0;
+  const double ratio = c.lr_final_ratio;
+  return c.learning_rate * warm * (ratio + (1.0 - ratio) * 0.5 * (1.0 + std::cos(M_PI * progress)));
+}
+
+void set_lr(torch::optim::Adam& adam, double lr) {
+  for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+}
+
 torch::Tensor rows_tensor(const std::vector<float>& v, uint32_t rows) {
   const int64_t cols = static_cast<int64_t>(v.size() / rows);
   return torch::from_blob(const_cast<float*>(v.data()), {static_cast<int64_t>(rows), cols}).clone();
@@ -89,17 +110,27 @@ void set_golden(Net& net, const std::vector<float>& input, uint32_t rows, FloatN
   out->golden_output.assign(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
 }
 
+// Multiply-accumulates of one forward pass of one row.
+double macs_per_row(const FloatNet& shape) {
+  double macs = 0;
+  for (const FloatLayer& L : shape.layers) macs += static_cast<double>(L.in) * L.out;
+  return macs;
+}
+
+// The progress line: loss, steps/s and the achieved GFLOP/s (2 FLOPs per multiply-accumulate,
+// a backward pass counted as twice its forward), so the trainers' use of the CPU is visible.
 class Progress {
  public:
-  Progress(const char* name, const TrainCommon& c, uint32_t first) : name_(name), c_(c), first_(first) {
+  Progress(const char* name, const TrainCommon& c, uint32_t first, double flops_per_step)
+      : name_(name), c_(c), first_(first), flops_per_step_(flops_per_step) {
     start_ = std::chrono::steady_clock::now();
   }
   void step(uint32_t step, float loss) {
     if (c_.quiet || (step + 1) % c_.progress_every != 0) return;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     const double rate = (step + 1 - first_) / std::max(1e-9, s);
-    std::printf("%s: step %u/%u loss %.5f %.1f steps/s eta %.0f s\n", name_, step + 1, c_.steps, loss, rate,
-                (c_.steps - step - 1) / std::max(1e-9, rate));
+    std::printf("%s: step %u/%u loss %.5f %.1f steps/s %.1f GFLOP/s eta %.0f s\n", name_, step + 1, c_.steps, loss, rate,
+                rate * flops_per_step_ * 1e-9, (c_.steps - step - 1) / std::max(1e-9, rate));
     std::fflush(stdout);
   }
 
@@ -107,6 +138,7 @@ class Progress {
   const char* name_;
   TrainCommon c_;
   uint32_t first_;
+  double flops_per_step_;
   std::chrono::steady_clock::time_point start_;
 };
 
@@ -151,7 +183,7 @@ struct Checkpoint {
 
 std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, FloatNet* phi_out) {
   try {
-    torch::set_num_threads(1);
+    torch::set_num_threads(static_cast<int>(opt.common.threads));
     torch::manual_seed(opt.common.seed);
     const uint32_t dim = data.observation_dim;
     const std::vector<uint32_t> hidden(opt.depth, opt.width);
@@ -171,36 +203,45 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     Gaussian gauss;
     TdrBatchOptions bo;
     bo.gamma = opt.gamma;
+    bo.n_step_max = opt.n_step_max;
     TdrBatch batch;
-    Progress progress("train-tdr", opt.common, first);
-    const float gamma = static_cast<float>(opt.gamma), tau = static_cast<float>(opt.expectile);
+    // Per step: two target nets forward on 3B rows, two online nets forward + backward on 2B.
+    const double tdr_flops = 2.0 * macs_per_row(shape) * opt.common.batch * (2 * 3 + 2 * 2 * 3);
+    Progress progress("train-tdr", opt.common, first, tdr_flops);
+    const float tau = static_cast<float>(opt.expectile);
+    const int64_t B = opt.common.batch;
     auto value = [](const torch::Tensor& a, const torch::Tensor& b) {
       return -torch::sqrt(torch::clamp_min((a - b).pow(2).sum(-1), 1e-6));
     };
     for (uint32_t step = first; step < opt.common.steps; ++step) {
       sample_tdr_batch(data, lim, train_eps, bo, opt.common.batch, rng, gauss, &batch);
       const torch::Tensor s = rows_tensor(batch.s, opt.common.batch);
-      const torch::Tensor sn = rows_tensor(batch.s_next, opt.common.batch);
+      const torch::Tensor sn = rows_tensor(batch.s_n, opt.common.batch);
       const torch::Tensor g = rows_tensor(batch.g, opt.common.batch);
-      const torch::Tensor success = torch::from_blob(batch.success.data(), {opt.common.batch}).clone();
-      const torch::Tensor reward = success - 1.0f, mask = 1.0f - success;
+      const torch::Tensor reward = torch::from_blob(batch.reward.data(), {B}).clone();
+      const torch::Tensor discount = torch::from_blob(batch.discount.data(), {B}).clone();
       torch::Tensor q1, q2, adv;
       {
+        // One stacked forward per target network: rows [s_n; s; g].
         torch::NoGradGuard ng;
-        const torch::Tensor nv1 = value(t1->forward(sn), t1->forward(g));
-        const torch::Tensor nv2 = value(t2->forward(sn), t2->forward(g));
-        const torch::Tensor v1 = value(t1->forward(s), t1->forward(g));
-        const torch::Tensor v2 = value(t2->forward(s), t2->forward(g));
-        q1 = reward + gamma * mask * nv1;
-        q2 = reward + gamma * mask * nv2;
-        adv = reward + gamma * mask * torch::min(nv1, nv2) - 0.5f * (v1 + v2);
+        const torch::Tensor stacked = torch::cat({sn, s, g});
+        const torch::Tensor z1 = t1->forward(stacked), z2 = t2->forward(stacked);
+        const torch::Tensor g1 = z1.slice(0, 2 * B), g2 = z2.slice(0, 2 * B);
+        const torch::Tensor nv1 = value(z1.slice(0, 0, B), g1), nv2 = value(z2.slice(0, 0, B), g2);
+        const torch::Tensor v1 = value(z1.slice(0, B, 2 * B), g1), v2 = value(z2.slice(0, B, 2 * B), g2);
+        q1 = reward + discount * nv1;
+        q2 = reward + discount * nv2;
+        adv = reward + discount * torch::min(nv1, nv2) - 0.5f * (v1 + v2);
       }
       const torch::Tensor w = torch::where(adv >= 0, torch::full_like(adv, tau), torch::full_like(adv, 1.0f - tau));
-      const torch::Tensor v1 = value(n1->forward(s), n1->forward(g));
-      const torch::Tensor v2 = value(n2->forward(s), n2->forward(g));
+      const torch::Tensor sg = torch::cat({s, g});
+      const torch::Tensor y1 = n1->forward(sg), y2 = n2->forward(sg);
+      const torch::Tensor v1 = value(y1.slice(0, 0, B), y1.slice(0, B));
+      const torch::Tensor v2 = value(y2.slice(0, 0, B), y2.slice(0, B));
       const torch::Tensor loss = (w * (q1 - v1).pow(2)).mean() + (w * (q2 - v2).pow(2)).mean();
       adam.zero_grad();
       loss.backward();
+      set_lr(adam, scheduled_lr(opt.common, step));
       adam.step();
       polyak(t1, n1, opt.polyak);
       polyak(t2, n2, opt.polyak);
@@ -223,7 +264,7 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
 
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& opt, FloatNet* out) {
   try {
-    torch::set_num_threads(1);
+    torch::set_num_threads(static_cast<int>(opt.common.threads));
     torch::manual_seed(opt.common.seed);
     if (data.observation_dim != dl::kStateDim) return "train-denoiser: the denoiser layout is for 2-D states";
     FloatNet shape = make_residual_mlp_shape(dl::kInputDim, opt.width, opt.blocks, dl::kOutputDim);
@@ -233,6 +274,11 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     Checkpoint ck{opt.common.out_dir + "/denoiser.ckpt"};
     uint32_t first = 0;
     if (opt.common.resume) first = ck.load(shape, {{"net", &net}, {"ema", &ema}}, adam);
+    if (first == 0 && opt.init != nullptr) {  // warm start (fresh optimiser), e.g. from a pack
+      if (opt.init->layers.size() != shape.layers.size()) return "train-denoiser: --init has another layer count";
+      net->copy_from(*opt.init);
+      hard_copy(ema, net);
+    }
     const Limits lim = compute_limits(data);
     const uint32_t eps = static_cast<uint32_t>(data.episodes());
     const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
@@ -240,7 +286,7 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     Pcg32 rng(opt.common.seed + 0x7a3 * static_cast<uint64_t>(first), 13);
     Gaussian gauss;
     DenoiserBatch batch;
-    Progress progress("train-denoiser", opt.common, first);
+    Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
     for (uint32_t step = first; step < opt.common.steps; ++step) {
       sample_denoiser_batch(data, lim, eps, ac, emb, opt.common.batch, rng, gauss, &batch);
       const torch::Tensor x = rows_tensor(batch.input, opt.common.batch);
@@ -249,6 +295,7 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
       const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
       adam.zero_grad();
       loss.backward();
+      set_lr(adam, scheduled_lr(opt.common, step));
       adam.step();
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss.item<float>());
@@ -257,7 +304,7 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
       }
     }
     ema->copy_to(&shape);
-    shape.train_steps = std::max(first, opt.common.steps);
+    shape.train_steps = std::max(first, opt.common.steps) + (opt.init != nullptr ? opt.init->train_steps : 0);
     sample_denoiser_batch(data, lim, eps, ac, emb, 16, rng, gauss, &batch);
     set_golden(ema, batch.input, 16, &shape);
     *out = std::move(shape);

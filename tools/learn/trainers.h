@@ -22,6 +22,12 @@ struct TrainCommon {
   uint32_t checkpoint_every = 2000;
   uint32_t progress_every = 500;
   bool quiet = false;
+  uint32_t threads = 1;  // LibTorch intra-op threads
+  // Learning-rate schedule: linear warm-up over warmup_steps, then cosine decay from
+  // learning_rate to learning_rate * lr_final_ratio at `steps` (1 = constant, the old default).
+  // The rate is a function of the step index, so a resumed run follows the same curve.
+  uint32_t warmup_steps = 0;
+  float lr_final_ratio = 1.0f;
 };
 
 // HILP/GAS temporal distance: phi MLP state -> R^dim, V(s, g) = -||phi(s) - phi(g)||, two
@@ -33,6 +39,7 @@ struct TdrTrainOptions {
   double expectile = 0.95;  // HILP default
   double polyak = 0.005;
   double holdout_share = 0.05;
+  uint32_t n_step_max = 1;  // n-step targets, n uniform in [1, n_step_max] (learn_data.h)
 };
 std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& options, FloatNet* phi);
 
@@ -42,6 +49,7 @@ struct DenoiserTrainOptions {
   TrainCommon common;
   uint32_t width = 256, blocks = 3;
   double ema = 0.995;
+  const FloatNet* init = nullptr;  // when set and not resuming: start from these weights
 };
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& options, FloatNet* denoiser);
 

@@ -37,12 +37,13 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
                   n.parameter_count);
     return std::string(buf);
   };
-  char buf[200];
+  char buf[240];
   if (type == kSectionMeta) {
     const PackMeta& m = pack.meta();
     std::snprintf(buf, sizeof(buf), "meta f32/u32: env %s, state %u, tdr %u, K %u, T %u, DDIM %u, k %u, alpha %.1f, "
-                  "trained %u/%u steps", m.env, m.state_dim, m.tdr_dim, m.default_segments_k, m.diffusion_steps_t,
-                  m.default_ddim_steps, m.graph_k, m.graph_alpha, m.tdr_train_steps, m.denoiser_train_steps);
+                  "trained %u/%u steps, pace %.3f env steps/TDR unit", m.env, m.state_dim, m.tdr_dim,
+                  m.default_segments_k, m.diffusion_steps_t, m.default_ddim_steps, m.graph_k, m.graph_alpha,
+                  m.tdr_train_steps, m.denoiser_train_steps, m.env_steps_per_tdr_unit);
     return buf;
   }
   if (type == kSectionTdr) return "TDR encoder, " + net(pack.tdr_info());

@@ -4,8 +4,12 @@
 //
 // Dilation (paper §4.2): by default the waypoints are spread over the horizon of a fixed number
 // of segments K (CompDiffuser's per-maze counts, facts §B.4), so that the plan has the chunk count
-// the denoiser was tuned for. In adaptive mode the horizon follows the route instead:
-// horizon = steps_per_tdr_unit * t_R, and K is the fewest segments that cover it.
+// the denoiser was tuned for, and the plan is executed at that dilated pace (the paper's setting).
+// In adaptive mode the plan's timing follows the learned temporal distance instead: the route
+// should take steps_per_tdr_unit * t_R env steps, K is the fewest segments that cover that, the
+// waypoints are spread over those K segments (the pace the denoiser was trained on), and the
+// plan is then executed faster by execution_scale = wanted / horizon(K) <= 1, so the vehicle
+// arrives when the TDR says it can.
 //
 // Cost: O(route length + waypoints). Writes into caller storage; never allocates.
 #pragma once
@@ -40,8 +44,9 @@ struct WaypointParams {
 
 struct WaypointPlan {
   uint32_t segments = 0;          // K
-  float horizon_env_steps = 0;    // time of the final waypoint (the goal)
-  float dilation = 0;             // env steps per TDR unit actually applied
+  float horizon_env_steps = 0;    // plan time of the final waypoint (the goal)
+  float dilation = 0;             // plan env steps per TDR unit of the waypoint times
+  float execution_scale = 1.0f;   // executed env steps per plan env step, in (0, 1]
 };
 
 // Env steps covered by K segments: the time of the last knot of the last segment.

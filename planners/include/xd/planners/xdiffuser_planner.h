@@ -68,7 +68,9 @@ struct PlanRequest {
   float waypoint_interval_tdr = 12.0f;
   HorizonMode horizon = HorizonMode::kFixedSegments;
   uint32_t segments = 0;             // 0: the pack's default K
-  float steps_per_tdr_unit = 1.0f;   // kAdaptive only
+  // kAdaptive only: env steps per TDR unit of route; 0 takes the pack's calibrated pace
+  // (PackMeta::env_steps_per_tdr_unit, or 1 in a pack without one).
+  float steps_per_tdr_unit = 0.0f;
   // Sampler.
   uint32_t ddim_steps = 0;           // 0: the pack's default
   float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
@@ -84,6 +86,7 @@ struct PlanStats {
   float route_cost_tdr = 0.0f;
   uint32_t waypoints = 0;
   uint32_t segments = 0;
+  float execution_scale = 1.0f;  // executed env steps per plan env step (waypoints.h)
   uint32_t network_calls = 0;
   uint32_t ddim_steps_done = 0;
   float overlap_mse = 0.0f;
@@ -124,8 +127,8 @@ class Planner {
  private:
   PlanOutcome check_state(const float* state, bool is_start) const;
   Status embed(const float* state, float* embedding, Precision precision);
-  Status write_trajectory(Span<const float> knots_norm, uint32_t knot_count, Plan* plan);
-  Status write_linear(uint32_t waypoint_count, Plan* plan);
+  Status write_trajectory(Span<const float> knots_norm, uint32_t knot_count, float execution_scale, Plan* plan);
+  Status write_linear(uint32_t waypoint_count, float execution_scale, Plan* plan);
   uint64_t now_us() const { return clock_ == nullptr ? 0 : clock_->now_us(); }
 
   PlannerPack pack_;

@@ -1,0 +1,127 @@
+// Torch-free learning plumbing: n-step TDR targets, percentile calibration, and the
+// dequantizer that lets training warm-start from a shipped pack.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pack_test_util.h"
+#include "quantizer.h"
+#include "xd/rtcore/byte_reader.h"
+
+namespace xd::learn::test {
+namespace {
+
+// GIVEN a stitch-like corridor dataset WHEN n-step batches are drawn THEN every row's target
+// terms are the discounted step count to s_n, or the exact discounted distance when the goal
+// lies within the n steps (discount 0), and s_n is the recorded state n steps later.
+TEST(TdrBatch, NStepTargetsAreExactDiscountedStepCounts) {
+  const sim::Dataset data = make_corridor_dataset(40, 200, 11);
+  const Limits lim = compute_limits(data);
+  TdrBatchOptions o;
+  o.gamma = 0.99;
+  o.n_step_max = 16;
+  Pcg32 rng(3, 4);
+  Gaussian gauss;
+  TdrBatch b;
+  sample_tdr_batch(data, lim, static_cast<uint32_t>(data.episodes()), o, 2048, rng, gauss, &b);
+  int exact = 0, bootstrapped = 0;
+  for (uint32_t r = 0; r < 2048; ++r) {
+    const double reward = b.reward[r], discount = b.discount[r];
+    ASSERT_LE(reward, 0.0);
+    if (discount == 0.0) {
+      ++exact;  // reward = -(1 - gamma^m) / (1 - gamma) for an integer m in [0, 16]
+      const double m = std::log(1.0 + reward * (1.0 - o.gamma)) / std::log(o.gamma);
+      EXPECT_NEAR(m, std::round(m), 1e-3);
+      EXPECT_LE(std::round(m), 16.0);
+    } else {
+      ++bootstrapped;  // discount = gamma^n and reward = -(1 - gamma^n) / (1 - gamma), same n
+      const double n = std::log(discount) / std::log(o.gamma);
+      EXPECT_NEAR(n, std::round(n), 1e-3);
+      EXPECT_GE(std::round(n), 1.0);
+      EXPECT_LE(std::round(n), 16.0);
+      EXPECT_NEAR(reward, -(1.0 - discount) / (1.0 - o.gamma), 1e-3);
+    }
+  }
+  EXPECT_GT(exact, 100);  // geometric goals often fall within 16 steps at gamma 0.99
+  EXPECT_GT(bootstrapped, 1000);
+  o.n_step_max = 1;  // HILP's one-step target: discount gamma or a reached goal
+  sample_tdr_batch(data, lim, static_cast<uint32_t>(data.episodes()), o, 512, rng, gauss, &b);
+  for (uint32_t r = 0; r < 512; ++r) {
+    EXPECT_TRUE(b.discount[r] == 0.0f || std::fabs(b.discount[r] - 0.99f) < 1e-6f);
+  }
+}
+
+// The int8 weights of a pack come back exactly: dequantize, quantize again, same int8 bytes.
+TEST(Dequantize, PackWeightsSurviveARoundTrip) {
+  namespace dl = planners::denoiser;
+  const sim::Dataset data = make_corridor_dataset(30, 200, 5);
+  const PackInputs in = make_pack_inputs(data, 9, false);
+  std::vector<uint8_t> section;
+  QuantizeOptions qo;
+  ASSERT_EQ(quantize_net(in.denoiser, in.denoiser_calibration,
+                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::kInputDim), qo, &section),
+            "");
+  FloatNet back;
+  ASSERT_EQ(dequantize_net(section.data(), section.size(), in.denoiser.golden_input, in.denoiser.golden_batch, &back),
+            "");
+  ASSERT_EQ(back.layers.size(), in.denoiser.layers.size());
+  for (size_t li = 0; li < back.layers.size(); ++li) {
+    const FloatLayer& a = in.denoiser.layers[li];
+    const FloatLayer& b = back.layers[li];
+    ASSERT_EQ(a.in, b.in);
+    ASSERT_EQ(a.out, b.out);
+    EXPECT_EQ(a.activation, b.activation);
+    EXPECT_EQ(a.skip, b.skip);
+    for (uint32_t o = 0; o < a.out; ++o) {
+      float m = 0.0f;
+      for (uint32_t i = 0; i < a.in; ++i) m = std::max(m, std::fabs(a.weights[size_t{o} * a.in + i]));
+      for (uint32_t i = 0; i < a.in; ++i) {  // within half a quantization step of the original
+        ASSERT_NEAR(b.weights[size_t{o} * a.in + i], a.weights[size_t{o} * a.in + i], 0.5f * m / 127.0f + 1e-7f);
+      }
+    }
+  }
+  std::vector<uint8_t> again;
+  ASSERT_EQ(quantize_net(back, in.denoiser_calibration,
+                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::kInputDim), qo, &again),
+            "");
+  // Same layout, and every layer's int8 weights byte for byte (activation scales may move a
+  // little: the dequantized weights give slightly different calibration ranges).
+  ASSERT_EQ(again.size(), section.size());
+  ByteReader ra(ByteSpan(section.data(), section.size())), rb(ByteSpan(again.data(), again.size()));
+  for (int k = 0; k < 8; ++k) (void)ra.u32(), (void)rb.u32();
+  for (const FloatLayer& L : in.denoiser.layers) {
+    for (int k = 0; k < 8; ++k) (void)ra.u32(), (void)rb.u32();
+    const size_t w = (size_t{L.in} * L.out + 3) / 4 * 4;
+    for (size_t k = 0; k < w; ++k) ASSERT_EQ(ra.u8(), rb.u8()) << "weight byte " << k;
+    for (uint32_t o = 0; o < 2 * L.out; ++o) (void)ra.u32(), (void)rb.u32();  // bias, weight scale
+  }
+  // The golden rows are the dequantized model's own outputs.
+  std::vector<float> y(back.golden_output.size());
+  back.forward(back.golden_input.data(), back.golden_batch, y.data());
+  for (size_t k = 0; k < y.size(); ++k) EXPECT_EQ(y[k], back.golden_output[k]);
+  EXPECT_NE(dequantize_net(section.data(), section.size() / 2, in.denoiser.golden_input, in.denoiser.golden_batch,
+                           &back),
+            "");  // a truncated section is refused with a message
+}
+
+// Percentile calibration ignores rare outliers in hidden layers and keeps the output's extremes.
+TEST(Calibration, PercentileRangesClipOutliersOfHiddenLayersOnly) {
+  FloatNet net = make_plain_mlp_shape(1, {1}, 1);
+  net.layers[0].weights = {1.0f};  // hidden = relu(x)
+  net.layers[1].weights = {1.0f};  // out = hidden
+  std::vector<float> x(10000);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<float>(i % 100) / 100.0f;  // [0, 0.99]
+  x[17] = 50.0f;  // one outlier
+  std::vector<float> y(x.size());
+  FloatNet::Trace plain, clipped;
+  net.forward(x.data(), static_cast<uint32_t>(x.size()), y.data(), &plain);
+  clipped.percentile = 99.9;
+  net.forward(x.data(), static_cast<uint32_t>(x.size()), y.data(), &clipped);
+  EXPECT_FLOAT_EQ(plain.out[0].hi, 50.0f);
+  EXPECT_LT(clipped.out[0].hi, 1.0f);   // the hidden range ignores the single outlier
+  EXPECT_FLOAT_EQ(clipped.out[1].hi, 50.0f);  // the output keeps its true maximum
+  EXPECT_FLOAT_EQ(clipped.input.hi, 50.0f);   // and so does the input
+}
+
+}  // namespace
+}  // namespace xd::learn::test
