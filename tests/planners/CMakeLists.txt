@@ -2,6 +2,10 @@ xd_add_test(planners_search_test
   SOURCES route_search_test.cc waypoints_test.cc
   LIBS xd_planners LABELS planners)
 
+xd_add_test(planners_prioritized_test
+  SOURCES prioritized_planner_test.cc
+  LIBS xd_planners LABELS "planners;noheap")
+
 # The plan call end to end, on a synthetic pack made by the real exporter (tools/learn).
 if(TARGET xd_learn)
   xd_add_test(planners_planner_test
