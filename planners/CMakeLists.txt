@@ -11,6 +11,8 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/pd_tracker.cc
   src/reservation_table.cc
   src/prioritized_planner.cc
+  src/xdiffuser_planner_along.cc
+  src/multi_agent_planner.cc
 )
 xd_realtime_target(xd_planners)
 target_include_directories(xd_planners PUBLIC

@@ -13,6 +13,7 @@
 #include "closed_loop.h"
 #include "commands.h"
 #include "eval_common.h"
+#include "multi_agent_eval.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/problems_json.h"
@@ -50,7 +51,8 @@ void usage() {
       "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
       "                    (horizon = steps-per-tdr x route cost, K = the fewest segments)\n"
       "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 1)\n"
-      "  --quiet           no progress bar\n");
+      "  --quiet           no progress bar\n"
+      "  --agents N        several agents in one world (xdtool eval --agents N --help)\n");
 }
 
 struct Episode {
@@ -76,6 +78,7 @@ double std_of(const std::vector<double>& v) {
 }  // namespace
 
 int run_eval(int argc, char** argv) {
+  if (arg_value(argc, argv, "--agents") != nullptr) return run_multi_agent_eval(argc, argv);  // issue 11
   if (arg_flag(argc, argv, "--help")) {
     usage();
     return 0;

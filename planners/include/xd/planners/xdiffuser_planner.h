@@ -116,6 +116,16 @@ class Planner {
   // only for misuse (kNotConfigured, a null plan, request parameters out of range).
   Status plan(const PlanRequest& request, const Budget& budget, Plan* plan);
 
+  // Steps 4-5 only: denoises along caller-given timed waypoints instead of its own route (the
+  // multi-agent planner's waypoints with waits). waypoints: raw states, time_env_steps on the
+  // plan's axis (0 = start), non-decreasing, at most max_waypoints. K = request.segments, or
+  // with 0 the fewest segments whose horizon covers the last waypoint (<= max_segments). Reads
+  // start, goal, seed, precision, ddim_steps, guidance_scale, candidates and prev_chunk_updated
+  // of the request; method is ignored (always guided). Outcomes and errors as plan(), plus
+  // kCapacityExceeded for too many waypoints and kInvalidArgument for unordered times.
+  // Implemented in xdiffuser_planner_along.cc. Real-time: no heap.
+  Status plan_along(const PlanRequest& request, Span<const Waypoint> waypoints, const Budget& budget, Plan* plan);
+
   const PlannerPack& pack() const { return pack_; }
   float coverage_radius() const { return coverage_radius_; }
   size_t arena_high_water_bytes() const { return arena_ == nullptr ? 0 : arena_->high_water_bytes(); }

@@ -1,0 +1,342 @@
+// xdtool eval --agents N: the multi-agent evaluation (issue 11). PP-XDiffuser against the naive
+// independent baselines on the same pack, all agents in one Box2D world. Reached from
+// cmd_eval.cc when --agents is given.
+#include "multi_agent_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "cli_args.h"
+#include "closed_loop.h"
+#include "multi_agent_loop.h"
+#include "xd/hal/posix_clock.h"
+#include "xd/sim/maze_world.h"
+#include "xd/sim/svg_plot.h"
+#include "xd/sim/tasks.h"
+
+namespace xd::tool {
+namespace {
+
+const char* const kKnown[] = {"--pack", "--tasks", "--agents", "--method", "--episodes", "--seeds", "--json", "--svg",
+                              "--precision", "--candidates", "--ddim-steps", "--guidance", "--quantum-tdr",
+                              "--steps-per-tdr", "--search-delta", "--check-delta", "--quiet", nullptr};
+
+void usage() {
+  std::printf(
+      "usage: xdtool eval --pack FILE --tasks --agents N [options]\n\n"
+      "Plans N agents at once and runs them together in one Box2D maze with agent-agent contacts\n"
+      "(PD tracking, success: every agent within 1 m of its goal in 1000 steps and no pair closer\n"
+      "than 1.4 m at any step). Start/goal pairs come from the 5 OGBench tasks' cells, all distinct.\n\n"
+      "  --agents N         1 .. 8 (medium)\n"
+      "  --method M         pp-xdiffuser (default: prioritized planning + guided denoising) |\n"
+      "                     xdiffuser | cd (independent single-agent plans, collisions ignored)\n"
+      "  --episodes E       episodes per seed (default 20)\n"
+      "  --seeds S          seeds 0..S-1 (default 3)\n"
+      "  --json OUT         results as JSON\n"
+      "  --svg DIR          pictures of seed 0's first episodes: paths (SVG + PNG) and an animated SVG\n"
+      "  --precision P      int8 (default) | float\n"
+      "  --candidates N     samples per denoise (default 1; cd: 40)\n"
+      "  --ddim-steps N     DDIM steps (default: the pack's)\n"
+      "  --guidance G       waypoint guidance in [0, 1] (default 0.8)\n"
+      "  --quantum-tdr Q    pp: TDR units per time quantum (default 2)\n"
+      "  --steps-per-tdr C  pp: env steps per TDR unit, the common pace (default 2.5)\n"
+      "  --search-delta D   pp: separation the search keeps, metres (default 2.0 = 1.4 + margin)\n"
+      "  --check-delta D    pp: separation checked after denoising, repaired below (default 1.6)\n"
+      "  --quiet            no progress bar\n");
+}
+
+struct Run {
+  int seed = 0;
+  std::vector<sim::Problem> problems;
+  eval::MultiAgentEpisodeResult result;
+};
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+
+std::string ms_percentiles(const std::vector<uint64_t>& us) {
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "{\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}",
+                eval::percentile(us, 50) / 1000.0, eval::percentile(us, 90) / 1000.0, eval::percentile(us, 99) / 1000.0,
+                eval::percentile(us, 100) / 1000.0);
+  return buf;
+}
+
+// Pixel coordinates as sim::render_svg draws them (its margin, title band and scale).
+struct Frame {
+  sim::Vec2 lo, hi;
+  float s = 12.0f, margin = 10.0f, title_h = 22.0f;
+  float x(float m) const { return margin + (m - lo.x) * s; }
+  float y(float m) const { return title_h + margin + (hi.y - m) * s; }
+};
+
+const char* agent_colour(size_t k) {  // render_svg's executed-path colours, in the same order
+  static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#e377c2", "#8c564b"};
+  return kColours[k % 8];
+}
+
+void write_pictures(const std::string& dir, const std::string& stem, const std::string& title,
+                    const sim::MazeLayout& layout, const Run& run) {
+  const eval::MultiAgentEpisodeResult& r = run.result;
+  sim::PlotScene scene;
+  scene.title = title;
+  for (size_t a = 0; a < r.executed.size(); ++a) {
+    scene.paths.push_back({r.executed[a], sim::PathStyle::kExecuted, "agent " + std::to_string(a)});
+    scene.start_goal.push_back({run.problems[a].start, run.problems[a].goal});
+  }
+  Frame f;
+  f.lo = layout.min_corner();
+  f.hi = layout.max_corner();
+  f.s = scene.pixels_per_m;
+  char buf[512];
+  // Closest approach: both agents' disks at that step, joined, with the distance and time.
+  std::string marks;
+  if (r.min_distance_step >= 0 && r.min_pair[0] >= 0) {
+    const sim::Vec2 a = r.executed[r.min_pair[0]][r.min_distance_step];
+    const sim::Vec2 b = r.executed[r.min_pair[1]][r.min_distance_step];
+    std::snprintf(buf, sizeof(buf),
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#000\" stroke-width=\"2\"/>\n"
+                  "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n"
+                  "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n"
+                  "<text x=\"%.1f\" y=\"%.1f\" font-family=\"sans-serif\" font-size=\"11\">closest %.2f m at t = %.1f s"
+                  " (agents %d, %d)</text>\n",
+                  f.x(a.x), f.y(a.y), f.x(b.x), f.y(b.y), f.x(a.x), f.y(a.y), 0.7f * f.s, f.x(b.x), f.y(b.y), 0.7f * f.s,
+                  f.x(0.5f * (a.x + b.x)) + 8, f.y(0.5f * (a.y + b.y)) - 8, r.min_distance_m, 0.1f * r.min_distance_step,
+                  r.min_pair[0], r.min_pair[1]);
+    marks = buf;
+  }
+  std::string svg = sim::render_svg(layout, scene);
+  const std::string still = svg.substr(0, svg.rfind("</svg>")) + marks + "</svg>\n";
+  // Animated: one disk per agent moving along its executed path (SMIL, every 5th step).
+  std::string anim;
+  size_t longest = 0;
+  for (const auto& p : r.executed) longest = std::max(longest, p.size());
+  const double seconds = std::max(1.0, 0.1 * longest / 4.0);  // 4x real time
+  for (size_t a = 0; a < r.executed.size(); ++a) {
+    std::string xs, ys;
+    for (size_t i = 0; i < longest; i += 5) {
+      const sim::Vec2 p = r.executed[a][std::min(i, r.executed[a].size() - 1)];
+      std::snprintf(buf, sizeof(buf), "%.1f;", f.x(p.x));
+      xs += buf;
+      std::snprintf(buf, sizeof(buf), "%.1f;", f.y(p.y));
+      ys += buf;
+    }
+    xs.pop_back();
+    ys.pop_back();
+    std::snprintf(buf, sizeof(buf), "<circle r=\"%.1f\" fill=\"%s\" fill-opacity=\"0.85\">\n", 0.7f * f.s,
+                  agent_colour(a));
+    anim += buf;
+    std::snprintf(buf, sizeof(buf), "%.1fs", seconds);
+    anim += "<animate attributeName=\"cx\" dur=\"" + std::string(buf) + "\" repeatCount=\"indefinite\" values=\"" + xs +
+            "\"/>\n<animate attributeName=\"cy\" dur=\"" + buf + "\" repeatCount=\"indefinite\" values=\"" + ys +
+            "\"/>\n</circle>\n";
+  }
+  const std::string animated = svg.substr(0, svg.rfind("</svg>")) + anim + "</svg>\n";
+  const std::string still_path = dir + "/" + stem + ".svg", anim_path = dir + "/" + stem + "-animated.svg";
+  std::ofstream(still_path) << still;
+  std::ofstream(anim_path) << animated;
+  std::string why;
+  const bool png = sim::svg_to_png(still_path, dir + "/" + stem + ".png", &why);
+  std::printf("  picture          %s%s, %s\n", still_path.c_str(), png ? " (+ .png)" : "", anim_path.c_str());
+}
+
+}  // namespace
+
+int run_multi_agent_eval(int argc, char** argv) {
+  if (arg_flag(argc, argv, "--help")) {
+    usage();
+    return 0;
+  }
+  if (!args_known(argc, argv, kKnown, "eval --agents")) return 2;
+  const char* pack_path = arg_value(argc, argv, "--pack");
+  if (pack_path == nullptr || !arg_flag(argc, argv, "--tasks")) {
+    std::fprintf(stderr, "eval --agents: need --pack and --tasks (see --help)\n");
+    return 2;
+  }
+  const std::string method_name = arg_value(argc, argv, "--method", "pp-xdiffuser");
+  planners::MultiAgentMethod method;
+  if (method_name == "pp-xdiffuser") method = planners::MultiAgentMethod::kPrioritized;
+  else if (method_name == "xdiffuser") method = planners::MultiAgentMethod::kIndependentXDiffuser;
+  else if (method_name == "cd") method = planners::MultiAgentMethod::kIndependentCd;
+  else {
+    std::fprintf(stderr, "eval --agents: --method must be pp-xdiffuser, xdiffuser or cd\n");
+    return 2;
+  }
+  const bool cd = method == planners::MultiAgentMethod::kIndependentCd;
+  uint64_t agents = 0, episodes = 20, seeds = 3, candidates = cd ? 40 : 1, ddim_steps = 0;
+  if (!parse_u64(arg_value(argc, argv, "--agents", ""), &agents) || agents == 0 || agents > sim::kMaxAgents ||
+      !parse_u64(arg_value(argc, argv, "--episodes", "20"), &episodes) || episodes == 0 ||
+      !parse_u64(arg_value(argc, argv, "--seeds", "3"), &seeds) || seeds == 0 ||
+      (arg_value(argc, argv, "--candidates") && !parse_u64(arg_value(argc, argv, "--candidates"), &candidates)) ||
+      candidates == 0 || !parse_u64(arg_value(argc, argv, "--ddim-steps", "0"), &ddim_steps)) {
+    std::fprintf(stderr, "eval --agents: a numeric option is malformed or out of range (see --help)\n");
+    return 2;
+  }
+  const char* precision = arg_value(argc, argv, "--precision", "int8");
+  if (std::strcmp(precision, "int8") != 0 && std::strcmp(precision, "float") != 0) {
+    std::fprintf(stderr, "eval --agents: --precision must be int8 or float\n");
+    return 2;
+  }
+
+  hal::PosixClock clock;
+  std::vector<uint8_t> pack_bytes;
+  std::string err = eval::read_file(pack_path, &pack_bytes);
+  planners::MultiAgentConfig config;
+  config.planner.max_candidates = static_cast<uint32_t>(candidates);
+  config.prioritized.max_agents = static_cast<uint32_t>(agents);
+  const ByteSpan pack(pack_bytes.data(), pack_bytes.size());
+  size_t bytes = 0;
+  if (err.empty() && planners::MultiAgentPlanner::arena_bytes(pack, config, &bytes) != Status::kOk) {
+    err = std::string(pack_path) + ": not a usable planner pack";
+  }
+  if (!err.empty()) {
+    std::fprintf(stderr, "eval: %s\n", err.c_str());
+    return 1;
+  }
+  std::vector<uint8_t> arena_buffer(bytes);
+  Arena arena(arena_buffer.data(), arena_buffer.size());
+  planners::MultiAgentPlanner planner;
+  Status s = planner.configure(pack, arena, config, &clock);
+  sim::MazeKind maze;
+  if (s != Status::kOk || !eval::maze_of_env(planner.pack().meta().env, &maze)) {
+    std::fprintf(stderr, "eval: %s: configure failed (%s) or the pack names no maze\n", pack_path, status_name(s));
+    return 1;
+  }
+  const sim::MazeLayout& layout = sim::MazeLayout::get(maze);
+
+  eval::MultiAgentEpisodeConfig ec;
+  planners::MultiAgentRequest& req = ec.request;
+  req.method = method;
+  req.single.precision = std::strcmp(precision, "float") == 0 ? planners::Precision::kFloat : planners::Precision::kInt8;
+  req.single.candidates = static_cast<uint32_t>(candidates);
+  req.single.ddim_steps = static_cast<uint32_t>(ddim_steps);
+  req.single.guidance_scale = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.8")));
+  req.single.link_k = planner.pack().meta().graph_k;
+  req.search.link_k = planner.pack().meta().graph_k;
+  req.search.link_max_cost = planner.pack().meta().graph_alpha;
+  req.search.quantum_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--quantum-tdr", "2")));
+  req.search.delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--search-delta", "2.0")));
+  req.steps_per_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "2.5")));
+  req.check_delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--check-delta", "1.6")));
+
+  std::vector<Run> runs;
+  ProgressBar bar("episodes");
+  const bool quiet = arg_flag(argc, argv, "--quiet");
+  for (uint64_t seed = 0; seed < seeds; ++seed) {
+    for (uint64_t e = 0; e < episodes; ++e) {
+      Run run;
+      run.seed = static_cast<int>(seed);
+      Pcg32 rng(seed * 1000003ull + e, 0x3a9e);
+      if (eval::sample_multi_agent_problems(maze, static_cast<uint32_t>(agents), rng, &run.problems) != Status::kOk) {
+        std::fprintf(stderr, "eval --agents: the %s maze's task cells give fewer than %llu distinct start/goal pairs\n",
+                     sim::maze_kind_name(maze), static_cast<unsigned long long>(agents));
+        return 2;
+      }
+      run.result = eval::run_multi_agent_episode(planner, layout, run.problems, ec, seed * 7919ull + e, clock);
+      if (!run.result.error.empty()) {
+        std::fprintf(stderr, "eval --agents: %s\n", run.result.error.c_str());
+        return 1;
+      }
+      runs.push_back(std::move(run));
+      if (!quiet) bar.update(runs.size(), seeds * episodes);
+    }
+  }
+
+  std::vector<uint64_t> latency, search, denoise;
+  std::vector<double> makespan, sum_of_costs, seed_rate(seeds, 0.0);
+  uint64_t successes = 0, contact_episodes = 0, contact_any = 0, heap = 0, first_conflicts = 0, redenoised = 0,
+           fallbacks = 0, left = 0;
+  float closest = 1e30f;
+  for (const Run& r : runs) {
+    const auto& x = r.result;
+    latency.push_back(x.plan_latency_us);
+    search.push_back(x.stats.search_us);
+    denoise.push_back(x.stats.denoise_us);
+    heap += x.heap_allocations;
+    first_conflicts += x.stats.conflicting_pairs_first;
+    redenoised += x.stats.redenoised;
+    fallbacks += x.stats.search_path_fallbacks;
+    left += x.stats.conflicting_pairs_left;
+    closest = std::min(closest, x.min_distance_m);
+    contact_any += x.contact_steps > 0;
+    if (x.success) {
+      ++successes;
+      seed_rate[r.seed] += 1.0 / episodes;
+      contact_episodes += x.contact_steps > 0 || x.delta_violation_steps > 0;
+      makespan.push_back(x.steps_to_all);
+      double soc = 0;
+      for (int t : x.first_arrival) soc += t;
+      sum_of_costs.push_back(soc);
+    }
+  }
+  const double rate = static_cast<double>(successes) / runs.size();
+  double seed_std = 0;
+  for (double v : seed_rate) seed_std += (v - mean(seed_rate)) * (v - mean(seed_rate));
+  seed_std = seeds > 1 ? std::sqrt(seed_std / seeds) : 0.0;
+  std::printf("eval %s  --agents %llu  method=%s  seeds=%llu episodes=%zu\n", pack_path,
+              static_cast<unsigned long long>(agents), method_name.c_str(), static_cast<unsigned long long>(seeds),
+              runs.size());
+  std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * rate, 100 * seed_std);
+  std::printf("  contacts         %llu successful episodes with a contact or a delta violation, %llu episodes with contact\n",
+              static_cast<unsigned long long>(contact_episodes), static_cast<unsigned long long>(contact_any));
+  std::printf("  closest approach %.2f m (over all episodes)\n", closest);
+  std::printf("  makespan         %.1f env steps, sum of costs %.1f (means over successes)\n", mean(makespan),
+              mean(sum_of_costs));
+  std::printf("  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms (whole multi-agent call)\n",
+              eval::percentile(latency, 50) / 1000.0, eval::percentile(latency, 99) / 1000.0,
+              eval::percentile(latency, 100) / 1000.0);
+  std::printf("  search / denoise p50 %.2f / %.2f ms  p99 %.2f / %.2f ms\n", eval::percentile(search, 50) / 1000.0,
+              eval::percentile(denoise, 50) / 1000.0, eval::percentile(search, 99) / 1000.0,
+              eval::percentile(denoise, 99) / 1000.0);
+  std::printf("  repairs          %llu conflicting pairs after denoising -> %llu re-denoised, %llu search-path "
+              "fallbacks, %llu pairs left\n",
+              static_cast<unsigned long long>(first_conflicts), static_cast<unsigned long long>(redenoised),
+              static_cast<unsigned long long>(fallbacks), static_cast<unsigned long long>(left));
+  std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));
+
+  if (const char* json_path = arg_value(argc, argv, "--json")) {
+    const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
+    std::error_code dir_error;
+    if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
+    std::ofstream out(json_path);
+    out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << planner.pack().meta().env
+        << "\",\n  \"method\": \"" << method_name << "\",\n  \"agents\": " << agents << ",\n  \"precision\": \""
+        << precision << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size()
+        << ",\n  \"success_rate\": " << rate << ",\n  \"success_rate_std_over_seeds\": " << seed_std
+        << ",\n  \"latency_ms\": " << ms_percentiles(latency) << ",\n  \"search_ms\": " << ms_percentiles(search)
+        << ",\n  \"denoise_ms\": " << ms_percentiles(denoise)
+        << ",\n  \"heap_allocations_after_configure\": " << heap << ",\n  \"contact_episodes\": " << contact_episodes
+        << ",\n  \"episodes_with_contact\": " << contact_any << ",\n  \"closest_approach_m\": " << closest
+        << ",\n  \"makespan_mean\": " << mean(makespan) << ",\n  \"sum_of_costs_mean\": " << mean(sum_of_costs)
+        << ",\n  \"conflicting_pairs_after_denoise\": " << first_conflicts << ",\n  \"redenoised\": " << redenoised
+        << ",\n  \"search_path_fallbacks\": " << fallbacks << ",\n  \"arena_bytes\": " << arena.capacity_bytes()
+        << "\n}\n";
+    if (!out) {
+      std::fprintf(stderr, "eval: cannot write %s\n", json_path);
+      return 1;
+    }
+  }
+  if (const char* svg_dir = arg_value(argc, argv, "--svg")) {
+    std::error_code dir_error;
+    std::filesystem::create_directories(svg_dir, dir_error);
+    for (size_t i = 0; i < runs.size() && i < 3; ++i) {
+      if (runs[i].seed != 0) break;
+      const std::string stem = method_name + "-" + std::to_string(agents) + "agents-ep" + std::to_string(i);
+      const std::string title = std::string(planner.pack().meta().env) + "  " + method_name + "  " +
+                                std::to_string(agents) + " agents  " + (runs[i].result.success ? "success" : "failure");
+      write_pictures(svg_dir, stem, title, layout, runs[i]);
+    }
+  }
+  return 0;
+}
+
+}  // namespace xd::tool
