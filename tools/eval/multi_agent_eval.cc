@@ -90,9 +90,10 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
   sim::PlotScene scene;
   scene.title = title;
   for (size_t a = 0; a < r.executed.size(); ++a) {
-    scene.paths.push_back({r.executed[a], sim::PathStyle::kExecuted, "agent " + std::to_string(a)});
+    scene.paths.push_back({r.executed[a], sim::PathStyle::kExecuted, std::to_string(a)});
     scene.start_goal.push_back({run.problems[a].start, run.problems[a].goal});
   }
+  scene.pixels_per_m = 16.0f;
   Frame f;
   f.lo = layout.min_corner();
   f.hi = layout.max_corner();
@@ -106,13 +107,12 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
     std::snprintf(buf, sizeof(buf),
                   "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#000\" stroke-width=\"2\"/>\n"
                   "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n"
-                  "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n"
-                  "<text x=\"%.1f\" y=\"%.1f\" font-family=\"sans-serif\" font-size=\"11\">closest %.2f m at t = %.1f s"
-                  " (agents %d, %d)</text>\n",
-                  f.x(a.x), f.y(a.y), f.x(b.x), f.y(b.y), f.x(a.x), f.y(a.y), 0.7f * f.s, f.x(b.x), f.y(b.y), 0.7f * f.s,
-                  f.x(0.5f * (a.x + b.x)) + 8, f.y(0.5f * (a.y + b.y)) - 8, r.min_distance_m, 0.1f * r.min_distance_step,
-                  r.min_pair[0], r.min_pair[1]);
+                  "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n",
+                  f.x(a.x), f.y(a.y), f.x(b.x), f.y(b.y), f.x(a.x), f.y(a.y), 0.7f * f.s, f.x(b.x), f.y(b.y), 0.7f * f.s);
     marks = buf;
+    std::snprintf(buf, sizeof(buf), "  closest %.2f m at t = %.1f s (agents %d, %d: dashed)", r.min_distance_m,
+                  0.1f * r.min_distance_step, r.min_pair[0], r.min_pair[1]);
+    scene.title += buf;
   }
   std::string svg = sim::render_svg(layout, scene);
   const std::string still = svg.substr(0, svg.rfind("</svg>")) + marks + "</svg>\n";
