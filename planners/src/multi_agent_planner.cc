@@ -313,7 +313,7 @@ Status MultiAgentPlanner::plan_prioritized(const MultiAgentRequest& request, con
       if (victim_[a] == 0 || plans_[a].repair == RepairLevel::kSearchPath) continue;
       repaired = true;
       const uint64_t t_repair = now_us();
-      if (plans_[a].repair == RepairLevel::kNone) {
+      if (plans_[a].repair == RepairLevel::kNone && request.redenoise_repairs) {
         plans_[a].repair = RepairLevel::kRedenoised;
         ++stats->redenoised;
         XD_RETURN_IF_ERROR(denoise(a, request, request.repair_guidance, request.seed * 1000003ull + 7919ull * (round + 1) + a,

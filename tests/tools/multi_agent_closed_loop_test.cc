@@ -137,7 +137,7 @@ TEST(MultiAgentShippedPack, RejectsMisuse) {
   EXPECT_EQ(m.planner.plan(request, Budget(), &stats), Status::kInvalidArgument);
   EXPECT_EQ(m.planner.plan(request, Budget(), nullptr), Status::kInvalidArgument);
   // A start in a wall is an outcome, not an error.
-  request.check_delta_m = 1.6f;
+  request.check_delta_m = 1.8f;
   const float wall_start[4] = {100, 100, 8, 0};
   request.starts = Span<const float>(wall_start, 4);
   ASSERT_EQ(m.planner.plan(request, Budget(), &stats), Status::kOk);

@@ -25,7 +25,7 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--tasks", "--agents", "--method", "--episodes", "--seeds", "--json", "--svg",
                               "--precision", "--candidates", "--ddim-steps", "--guidance", "--quantum-tdr",
-                              "--steps-per-tdr", "--search-delta", "--check-delta", "--quiet", nullptr};
+                              "--steps-per-tdr", "--search-delta", "--check-delta", "--repair", "--quiet", nullptr};
 
 void usage() {
   std::printf(
@@ -47,7 +47,9 @@ void usage() {
       "  --quantum-tdr Q    pp: TDR units per time quantum (default 2)\n"
       "  --steps-per-tdr C  pp: env steps per TDR unit, the common pace (default 2.5)\n"
       "  --search-delta D   pp: separation the search keeps, metres (default 2.0 = 1.4 + margin)\n"
-      "  --check-delta D    pp: separation checked after denoising, repaired below (default 1.6)\n"
+      "  --check-delta D    pp: separation checked after denoising, repaired below (default 1.8)\n"
+      "  --repair R         pp: redenoise (default: a conflicting agent is first re-denoised with\n"
+      "                     guidance 1, then replaced by its search path) | search-path (at once)\n"
       "  --quiet            no progress bar\n");
 }
 
@@ -226,7 +228,13 @@ int run_multi_agent_eval(int argc, char** argv) {
   req.search.quantum_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--quantum-tdr", "2")));
   req.search.delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--search-delta", "2.0")));
   req.steps_per_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "2.5")));
-  req.check_delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--check-delta", "1.6")));
+  req.check_delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--check-delta", "1.8")));
+  const std::string repair = arg_value(argc, argv, "--repair", "redenoise");
+  if (repair != "redenoise" && repair != "search-path") {
+    std::fprintf(stderr, "eval --agents: --repair must be redenoise or search-path\n");
+    return 2;
+  }
+  req.redenoise_repairs = repair == "redenoise";
 
   std::vector<Run> runs;
   ProgressBar bar("episodes");

@@ -54,8 +54,9 @@ struct MultiAgentRequest {
                                   // 0 = as long as the longest plan (max_segments) allows
   float steps_per_tdr = 2.5f;     // the common pace: env steps per TDR unit, > 0
   uint32_t waypoint_interval_quanta = 2;
-  float check_delta_m = 1.6f;     // pairwise check after denoising, <= search.delta_m
+  float check_delta_m = 1.8f;     // pairwise check after denoising, <= search.delta_m
   float repair_guidance = 1.0f;   // eta of a level-1 repair
+  bool redenoise_repairs = true;  // false: a conflicting agent goes straight to level 2
 };
 
 enum class RepairLevel : uint8_t { kNone, kRedenoised, kSearchPath };
