@@ -100,7 +100,10 @@ Status MultiAgentPlanner::plan(const MultiAgentRequest& request, const Budget& b
       !(request.repair_guidance >= 0.0f)) {
     return Status::kInvalidArgument;
   }
-  for (uint32_t a = 0; a < n; ++a) plans_[a] = AgentPlan{};
+  for (uint32_t a = 0; a < n; ++a) {
+    plans_[a] = AgentPlan{};
+    rank_[a] = a;  // the independent methods have no priorities: index order
+  }
   const uint64_t t_begin = now_us();
   const Status s = request.method == MultiAgentMethod::kPrioritized ? plan_prioritized(request, budget, stats)
                                                                      : plan_independent(request, budget, stats);

@@ -112,7 +112,7 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
                   "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.1f\" fill=\"none\" stroke=\"#000\" stroke-dasharray=\"2,2\"/>\n",
                   f.x(a.x), f.y(a.y), f.x(b.x), f.y(b.y), f.x(a.x), f.y(a.y), 0.7f * f.s, f.x(b.x), f.y(b.y), 0.7f * f.s);
     marks = buf;
-    std::snprintf(buf, sizeof(buf), "  closest %.2f m at t = %.1f s (agents %d, %d: dashed)", r.min_distance_m,
+    std::snprintf(buf, sizeof(buf), ", closest %.2f m at %.1f s (%d, %d dashed)", r.min_distance_m,
                   0.1f * r.min_distance_step, r.min_pair[0], r.min_pair[1]);
     scene.title += buf;
   }
@@ -339,8 +339,8 @@ int run_multi_agent_eval(int argc, char** argv) {
     for (size_t i = 0; i < runs.size() && i < 3; ++i) {
       if (runs[i].seed != 0) break;
       const std::string stem = method_name + "-" + std::to_string(agents) + "agents-ep" + std::to_string(i);
-      const std::string title = std::string(planner.pack().meta().env) + "  " + method_name + "  " +
-                                std::to_string(agents) + " agents  " + (runs[i].result.success ? "success" : "failure");
+      const std::string title = method_name + ", " + std::to_string(agents) + " agents: " +
+                                (runs[i].result.success ? "success" : "failure");
       write_pictures(svg_dir, stem, title, layout, runs[i]);
     }
   }
