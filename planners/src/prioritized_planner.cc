@@ -172,7 +172,7 @@ bool PrioritizedPlanner::move_free(uint32_t agent, const ReservationTable& table
 }
 
 SearchOutcome PrioritizedPlanner::search(uint32_t agent, const ReservationTable& table, BudgetMeter& meter,
-                                         AgentPath* out, float* states, uint32_t* expansions) {
+                                         AgentPath* out, float* states, PrioritizedStats* stats) {
   *out = AgentPath{};
   const uint32_t v_count = graph_.vertex_count, k = config_.max_link_k;
   const Span<const uint32_t> h = heuristic_.subspan(size_t{agent} * (v_count + 2), v_count + 2);
@@ -204,6 +204,7 @@ SearchOutcome PrioritizedPlanner::search(uint32_t agent, const ReservationTable&
     const uint32_t f = t + h[w];
     nodes_[node_count] = Node{w, t, parent, buckets_[f]};
     buckets_[f] = node_count++;
+    if (node_count > stats->peak_nodes) stats->peak_nodes = node_count;
     if (f < lowest) lowest = f;
   };
   generate(start_local(), 0, kNone);
@@ -215,7 +216,7 @@ SearchOutcome PrioritizedPlanner::search(uint32_t agent, const ReservationTable&
     const uint32_t index = buckets_[lowest];
     const Node node = nodes_[index];
     buckets_[lowest] = node.next;
-    ++*expansions;
+    ++stats->expansions;
     if (node.vertex == goal_local() && static_cast<int32_t>(node.t) > last_near_goal) {
       write_path(agent, index, out, states);
       return SearchOutcome::kExact;
@@ -398,7 +399,7 @@ Status PrioritizedPlanner::plan(Span<const AgentQuery> agents, const Prioritized
         paths[a].outcome = SearchOutcome::kTimeout;
         continue;
       }
-      paths[a].outcome = search(a, table_, meter, &paths[a], bank_states + size_t{a} * h1 * dim, &stats->expansions);
+      paths[a].outcome = search(a, table_, meter, &paths[a], bank_states + size_t{a} * h1 * dim, stats);
       if (paths[a].outcome == SearchOutcome::kExact) {
         ++exact;
         cost += paths[a].arrival_quanta;
@@ -427,8 +428,7 @@ Status PrioritizedPlanner::plan(Span<const AgentQuery> agents, const Prioritized
   float* best_states = bank_states_.data() + best_bank * bank_stride;
   for (uint32_t a = 0; a < n; ++a) {
     if (best[a].outcome != SearchOutcome::kApproximate) continue;
-    uint32_t ignored = 0;
-    const SearchOutcome o = search(a, empty_table_, meter, &best[a], best_states + size_t{a} * h1 * dim, &ignored);
+    const SearchOutcome o = search(a, empty_table_, meter, &best[a], best_states + size_t{a} * h1 * dim, stats);
     best[a].outcome = o == SearchOutcome::kExact ? SearchOutcome::kApproximate : SearchOutcome::kTimeout;
     if (o != SearchOutcome::kExact) best[a].states = Span<const float>();
   }

@@ -264,8 +264,10 @@ int run_multi_agent_eval(int argc, char** argv) {
   uint64_t successes = 0, contact_episodes = 0, contact_any = 0, heap = 0, first_conflicts = 0, redenoised = 0,
            fallbacks = 0, left = 0;
   float closest = 1e30f;
+  uint32_t peak_nodes = 0;
   for (const Run& r : runs) {
     const auto& x = r.result;
+    peak_nodes = std::max(peak_nodes, x.stats.search.peak_nodes);
     latency.push_back(x.plan_latency_us);
     search.push_back(x.stats.search_us);
     denoise.push_back(x.stats.denoise_us);
@@ -310,6 +312,10 @@ int run_multi_agent_eval(int argc, char** argv) {
               static_cast<unsigned long long>(first_conflicts), static_cast<unsigned long long>(redenoised),
               static_cast<unsigned long long>(fallbacks), static_cast<unsigned long long>(left));
   std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));
+  if (method == planners::MultiAgentMethod::kPrioritized) {
+    std::printf("  search states    peak %u of %u per A* (PrioritizedConfig::max_nodes)\n", peak_nodes,
+                config.prioritized.max_nodes);
+  }
 
   if (const char* json_path = arg_value(argc, argv, "--json")) {
     const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
@@ -326,7 +332,8 @@ int run_multi_agent_eval(int argc, char** argv) {
         << ",\n  \"episodes_with_contact\": " << contact_any << ",\n  \"closest_approach_m\": " << closest
         << ",\n  \"makespan_mean\": " << mean(makespan) << ",\n  \"sum_of_costs_mean\": " << mean(sum_of_costs)
         << ",\n  \"conflicting_pairs_after_denoise\": " << first_conflicts << ",\n  \"redenoised\": " << redenoised
-        << ",\n  \"search_path_fallbacks\": " << fallbacks << ",\n  \"arena_bytes\": " << arena.capacity_bytes()
+        << ",\n  \"search_path_fallbacks\": " << fallbacks << ",\n  \"search_peak_nodes\": " << peak_nodes
+        << ",\n  \"arena_bytes\": " << arena.capacity_bytes()
         << "\n}\n";
     if (!out) {
       std::fprintf(stderr, "eval: cannot write %s\n", json_path);

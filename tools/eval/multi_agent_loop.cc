@@ -114,7 +114,7 @@ MultiAgentEpisodeResult run_multi_agent_episode(planners::MultiAgentPlanner& pla
     const planners::AgentPlan& ap = planner.agent(static_cast<uint32_t>(a));
     plans[a].outcome = ap.outcome;
     plans[a].steps = ap.steps;
-    plans[a].state_dim = 2;
+    plans[a].state_dim = planner.pack().meta().state_dim;
     plans[a].states = ap.states;
     trackers[a].reset(plans[a]);
     result.outcomes.push_back(ap.outcome);

@@ -46,7 +46,7 @@ struct PrioritizedConfig {
   uint32_t max_agents = 8;            // 1 .. 64
   uint32_t max_horizon_quanta = 256;  // T_max cap, 1 .. 65535
   uint32_t max_link_k = 64;           // kNN cap for start/goal insertion, 1 .. 256
-  uint32_t max_nodes = 1u << 17;      // space-time states one A* may generate (16 bytes each)
+  uint32_t max_nodes = 1u << 16;      // space-time states one A* may generate (16 bytes each)
 };
 
 struct PrioritizedParams {
@@ -80,6 +80,7 @@ struct AgentPath {
 struct PrioritizedStats {
   uint32_t orders_tried = 0;
   uint32_t expansions = 0;        // A* expansions over all orders
+  uint32_t peak_nodes = 0;        // most states one A* generated (size max_nodes with it)
   uint32_t agents_exact = 0;      // in the returned order
   uint32_t makespan_quanta = 0;   // max arrival over agents with a path
   uint32_t sum_of_costs_quanta = 0;
@@ -124,7 +125,7 @@ class PrioritizedPlanner {
   const float* local_state(uint32_t agent, uint32_t v) const;
   uint32_t global_id(uint32_t agent, uint32_t v) const;
   SearchOutcome search(uint32_t agent, const ReservationTable& table, BudgetMeter& meter, AgentPath* out, float* states,
-                       uint32_t* expansions);
+                       PrioritizedStats* stats);
   bool move_free(uint32_t agent, const ReservationTable& table, uint32_t v, uint32_t w, uint32_t t, uint32_t d) const;
   void write_path(uint32_t agent, uint32_t goal_node, AgentPath* out, float* states);
   Status reserve_path(const AgentPath& path, ReservationTable& table);
