@@ -70,6 +70,7 @@ TEST(MultiAgentShippedPack, TwoAgentsReachTheirGoalsWithoutContact) {
 TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
   MediumPlanner m(4);
   eval::MultiAgentEpisodeConfig config = pp_config(m.planner);
+  uint32_t redenoised = 0, fallbacks = 0;
   for (uint64_t episode = 0; episode < 3; ++episode) {
     Pcg32 rng(100 + episode, 0x3a9e);
     std::vector<sim::Problem> problems;
@@ -93,6 +94,10 @@ TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
         EXPECT_EQ(counter.allocations(), 0u);
       }
       EXPECT_EQ(stats.search.agents_exact, 4u);
+      if (repeat == 0) {
+        redenoised += stats.redenoised;
+        fallbacks += stats.search_path_fallbacks;
+      }
       EXPECT_EQ(stats.conflicting_pairs_left, 0u);
       for (uint32_t a = 0; a < 4; ++a) {
         const planners::AgentPlan& p = m.planner.agent(a);
@@ -118,6 +123,10 @@ TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
     }
     EXPECT_EQ(hashes[0], hashes[1]) << "episode " << episode;
   }
+  // These problems exercise both repair levels (a re-denoise that fixes a conflict, and one that
+  // does not and falls back to the search path), so the check above covers repaired plans too.
+  EXPECT_GE(redenoised, 2u);
+  EXPECT_GE(fallbacks, 1u);
 }
 
 TEST(MultiAgentShippedPack, RejectsMisuse) {
