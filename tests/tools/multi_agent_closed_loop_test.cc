@@ -129,6 +129,35 @@ TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
   EXPECT_GE(fallbacks, 1u);
 }
 
+TEST(MultiAgentShippedPack, AnExhaustedBudgetGivesTimeoutsNotErrors) {
+  MediumPlanner m(4);
+  planners::MultiAgentRequest request = pp_config(m.planner).request;
+  Pcg32 rng(7, 0x3a9e);
+  std::vector<sim::Problem> problems;
+  ASSERT_EQ(eval::sample_multi_agent_problems(sim::MazeKind::kMedium, 4, rng, &problems), Status::kOk);
+  std::vector<float> starts, goals;
+  for (const sim::Problem& p : problems) {
+    starts.insert(starts.end(), {p.start.x, p.start.y});
+    goals.insert(goals.end(), {p.goal.x, p.goal.y});
+  }
+  request.agents = 4;
+  request.starts = Span<const float>(starts.data(), starts.size());
+  request.goals = Span<const float>(goals.data(), goals.size());
+  Budget budget;
+  budget.max_iterations = 20;  // A* expansions over the whole call: not enough for one agent
+  planners::MultiAgentStats stats;
+  ASSERT_EQ(m.planner.plan(request, budget, &stats), Status::kOk);
+  EXPECT_EQ(stats.search.budget_stop, Status::kIterationLimit);
+  uint32_t timeouts = 0;
+  for (uint32_t a = 0; a < 4; ++a) {
+    if (m.planner.agent(a).outcome == planners::PlanOutcome::kTimeout) {
+      ++timeouts;
+      EXPECT_EQ(m.planner.agent(a).steps, 0u);  // no plan: the agent stays where it is
+    }
+  }
+  EXPECT_GE(timeouts, 3u);
+}
+
 TEST(MultiAgentShippedPack, RejectsMisuse) {
   MediumPlanner m(2);
   planners::MultiAgentRequest request = pp_config(m.planner).request;
