@@ -70,7 +70,7 @@ Status Planner::plan_along(const PlanRequest& request, Span<const Waypoint> wayp
   XD_RETURN_IF_ERROR(sampler_.sample(start_norm, goal_norm, Span<const Waypoint>(waypoint_norm_storage_.data(), count),
                                      sampler, request.precision, denoise_budget, knots_, &sampled));
   if (sampled.ddim_steps_done < ddim_steps) out->outcome = PlanOutcome::kApproximate;
-  XD_RETURN_IF_ERROR(write_trajectory(knots_, CompositionalSampler::plan_knots(m, segments), out));
+  XD_RETURN_IF_ERROR(write_trajectory(knots_, CompositionalSampler::plan_knots(m, segments), 1.0f, out));
   stats.denoise_us = now_us() - t_denoise;
   stats.segments = segments;
   stats.waypoints = count;
