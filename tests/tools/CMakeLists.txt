@@ -11,3 +11,8 @@ if(TARGET xd_eval AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch
   xd_add_test(multi_agent_closed_loop_test SOURCES multi_agent_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
   target_compile_definitions(multi_agent_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
+
+# The evaluator's map-aware optimum of a problem (steps-to-goal ratios in xdtool eval).
+if(TARGET xd_eval)
+  xd_add_test(optimal_steps_test SOURCES optimal_steps_test.cc LIBS xd_eval LABELS "sim")
+endif()

@@ -1,0 +1,43 @@
+// The map-aware optimum of a goal-reaching problem, for judging how fast plans execute: the
+// fewest env steps a point that moves at most step_m per axis per env step (PointMaze:
+// 0.2 * clip(a, -1, 1)) needs to come within the success radius of the goal while keeping
+// clearance_m from every wall. The evaluator knows the map; the planner never sees this.
+//
+// Method: BFS with king moves on a lattice of pitch step_m (one lattice move per axis is one
+// env step), seeded from every free node within the success radius of the goal. A diagonal move
+// also needs its midpoint free, so it never cuts a wall corner. Start and goal snap to the
+// nearest lattice node: the result is within about one env step of the continuous optimum.
+// Host only (allocates the lattice at construction: ~44k nodes for the giant maze).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "xd/sim/maze_layout.h"
+
+namespace xd::eval {
+
+class OptimalSteps {
+ public:
+  explicit OptimalSteps(const sim::MazeLayout& layout, float clearance_m = 0.7f, float step_m = 0.2f);
+
+  // Env steps from start until within success_radius_m of goal; -1 when the start is not in
+  // free space (no free lattice node within one pitch) or no free node is near the goal, or
+  // the goal region is unreachable. Cost: one BFS over the lattice (milliseconds).
+  int steps(sim::Vec2 start, sim::Vec2 goal, float success_radius_m = 1.0f) const;
+
+  int lattice_width() const { return width_; }
+  int lattice_height() const { return height_; }
+
+ private:
+  int node_of(sim::Vec2 xy) const;  // nearest lattice node, -1 outside the lattice
+  sim::Vec2 position(int node) const;
+  bool free(int x, int y) const;
+
+  sim::Vec2 origin_;
+  float step_m_;
+  int width_ = 0, height_ = 0;
+  std::vector<uint8_t> free_;       // lattice node has the clearance
+  std::vector<uint8_t> free_half_;  // the half-pitch lattice (midpoints of diagonal moves)
+};
+
+}  // namespace xd::eval
