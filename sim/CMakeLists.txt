@@ -29,6 +29,17 @@ if(XD_BUILD_HOST)
     src/svg_plot.cc)
   xd_target_defaults(xd_sim)
   target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore box2d::box2d)
+
+  # The drone inspection world (issue 10): bridge mesh, point-mass drones, libccd collisions,
+  # drone datasets and pictures. Its own target so that the maze build does not change.
+  find_package(ccd 2.0 REQUIRED)
+  xd_add_library(xd_drone_sim STATIC ALIAS drone_sim
+    src/drone/bridge.cc
+    src/drone/drone_world.cc
+    src/drone/drone_data.cc
+    src/drone/drone_svg.cc)
+  xd_target_defaults(xd_drone_sim)
+  target_link_libraries(xd_drone_sim PUBLIC xd_sim xd_sim_io xd_rtcore PRIVATE ccd)
 endif()
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
