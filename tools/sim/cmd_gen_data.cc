@@ -13,7 +13,7 @@ namespace {
 
 void print_usage() {
   std::printf(
-      "usage: xdtool gen-data --maze medium|large|giant --kind stitch|navigate|explore --seed S\n"
+      "usage: xdtool gen-data [--world maze] --maze medium|large|giant --kind stitch|navigate|explore --seed S\n"
       "                       [--episodes N] [--rows-per-episode R] [--noise SIGMA]\n"
       "                       [--format xdds|npz] --out FILE\n\n"
       "Generates an offline dataset with OGBench's scripted point oracle (stitch, navigate) or\n"
@@ -21,7 +21,8 @@ void print_usage() {
       "  stitch 5000 x 201 rows, noise 0.5; navigate 1000 x 1001 (giant 500 x 2001), noise 0.5;\n"
       "  explore 2000 x 501, noise 1.0 (this project's choice: OGBench has no point explore).\n"
       "The same seed gives a bit-identical file. --format defaults to npz when FILE ends in\n"
-      ".npz, else xdds. Progress goes to stderr.\n");
+      ".npz, else xdds. Progress goes to stderr.\n"
+      "For the drone bridge world see: xdtool gen-data --world drone-bridge --help\n");
 }
 
 void on_progress(uint32_t done, uint32_t total, void* user) { static_cast<ProgressBar*>(user)->update(done, total); }
@@ -33,7 +34,21 @@ int run_gen_data(int argc, char** argv) {
     print_usage();
     return 0;
   }
-  static const char* const kKnown[] = {"--maze", "--kind", "--seed", "--episodes", "--rows-per-episode",
+  // The drone inspection world lives in tools/inspect (issue 10); the maze path is unchanged.
+  const char* world = arg_value(argc, argv, "--world", "maze");
+  if (std::strcmp(world, "drone-bridge") == 0) {
+#if defined(XD_TOOL_INSPECT)
+    return run_gen_data_drone(argc, argv);
+#else
+    std::fprintf(stderr, "gen-data: this xdtool was built without the drone world (tools/inspect)\n");
+    return 2;
+#endif
+  }
+  if (std::strcmp(world, "maze") != 0) {
+    std::fprintf(stderr, "gen-data: --world must be maze or drone-bridge\n");
+    return 2;
+  }
+  static const char* const kKnown[] = {"--world", "--maze", "--kind", "--seed", "--episodes", "--rows-per-episode",
                                        "--noise", "--format", "--out", nullptr};
   if (!args_known(argc, argv, kKnown, "gen-data")) return 2;
   sim::MazeKind maze;

@@ -10,6 +10,10 @@ const Command kCommands[] = {
     {"gen-data", "generate an offline dataset (stitch, navigate, explore) in a maze", run_gen_data},
     {"plot", "draw a maze with datasets, graphs and trajectories to SVG/PNG", run_plot},
 #endif
+#if defined(XD_TOOL_INSPECT)
+
+
+#endif
 #if defined(XD_TOOL_LEARN)
     {"train-tdr", "train the temporal-distance representation (HILP/GAS loss)", run_train_tdr},
     {"build-graph", "build the kNN connectivity graph in TDR space", run_build_graph},

@@ -19,6 +19,10 @@ int run_inspect(int argc, char** argv);
 int run_gen_data(int argc, char** argv);
 int run_plot(int argc, char** argv);
 int run_demo(int argc, char** argv);
+// tools/inspect (XD_TOOL_INSPECT): drone bridge world, viewpoints, covering tours
+int run_gen_data_drone(int argc, char** argv);  // `gen-data --world drone-bridge`
+int run_mission(int argc, char** argv);
+int run_tour(int argc, char** argv);
 // tools/learn (XD_TOOL_LEARN): LibTorch training, graph, export
 int run_train_tdr(int argc, char** argv);
 int run_build_graph(int argc, char** argv);
