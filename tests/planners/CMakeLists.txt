@@ -8,3 +8,8 @@ if(TARGET xd_learn)
     SOURCES planner_test.cc synthetic_pack.cc
     LIBS xd_planners xd_learn LABELS planners)
 endif()
+
+# The onboard covering-tour solver and the inspection mission file (issue 10).
+xd_add_test(planners_covering_tour_test
+  SOURCES covering_tour_test.cc
+  LIBS xd_planners LABELS "planners;noheap;drone")

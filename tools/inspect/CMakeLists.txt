@@ -1,6 +1,20 @@
-# xdtool's inspect area (issue 10): the drone bridge world's gen-data, `mission` and `tour`.
+# xdtool's inspect area (issue 10): the drone bridge world's gen-data, `mission` and `tour`,
+# and xd_inspect, the host references of the covering tour (IRIS files, Held-Karp, CBC MILP).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
+
+add_library(xd_inspect STATIC
+  src/iris.cc
+  src/exact_tour.cc
+  src/scf_milp.cc)
+xd_target_defaults(xd_inspect)
+target_include_directories(xd_inspect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(xd_inspect PUBLIC xd_planners xd_rtcore PRIVATE PkgConfig::CBC)
+# CBC's headers trip the project's warnings; they are third-party.
+set_source_files_properties(src/scf_milp.cc PROPERTIES COMPILE_OPTIONS "-Wno-shadow;-Wno-unused-parameter;-Wno-cast-align")
+
 target_sources(xdtool PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_gen_data_drone.cc)
 target_include_directories(xdtool PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../sim)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_INSPECT=1)
-target_link_libraries(xdtool PRIVATE xd_drone_sim)
+target_link_libraries(xdtool PRIVATE xd_drone_sim xd_inspect)

@@ -1,0 +1,145 @@
+// CoveringTourSolver: the onboard, anytime solver of the graph inspection problem (paper,
+// "Inspection planning"; facts section F): the cheapest closed walk from a root vertex that
+// visits at least one vertex of every viewpoint group. NP-hard (it generalises set cover and
+// TSP), so this is a heuristic with a bounded budget; the host tools compare it with exact
+// Held-Karp over groups and the single-commodity-flow MILP (tools/inspect).
+//
+// Method, on graph shortest-path distances (one Dijkstra per tour stop, rows kept):
+//   1. groups with no member reachable from the root are set aside (reported, never covered);
+//   2. greedy construction from the root: repeatedly go to the vertex with the smallest
+//      distance per newly covered group (ties: smaller vertex id);
+//   3. local search until no move improves or the budget ends: drop redundant stops, 2-opt,
+//      Or-opt (move 1..3 consecutive stops, either orientation), and swap a stop for another
+//      vertex that still covers every group only it covered.
+//   4. the stop sequence is expanded into a walk of graph vertices along shortest paths, with
+//      cumulative edge costs (the input of waypoint timing).
+// Anytime: after construction every accepted move keeps a complete, valid tour, so the tour
+// held when the budget stops is the best found. The Budget is polled once per Dijkstra and
+// once per local-search move scan (an iteration in Budget::max_iterations is one such step).
+//
+// Inputs: any undirected graph in CSR form with both directions stored and finite costs >= 0
+// (GraphView's layout: a TDR pack graph, or an IRIS benchmark graph), and groups in CSR form.
+// Distances are assumed symmetric; the tour cost is the sum of the walk's edge costs.
+//
+// Memory: configure() carves everything from the arena (see arena_bytes(): dominated by
+// (max_groups + 2) x max_vertices x 8 bytes of distance and parent rows); solve() never
+// allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per local-search pass.
+#pragma once
+#include <stdint.h>
+
+#include "xd/planners/graph_view.h"
+#include "xd/rtcore/arena.h"
+#include "xd/rtcore/clock.h"
+#include "xd/rtcore/indexed_min_heap.h"
+#include "xd/rtcore/span.h"
+#include "xd/rtcore/status.h"
+
+namespace xd::planners {
+
+// An undirected weighted graph, CSR with both directions stored (GraphView without states).
+struct CostGraph {
+  uint32_t vertex_count = 0;
+  Span<const uint32_t> row_offsets;  // vertex_count + 1, non-decreasing, last = neighbors.size()
+  Span<const uint32_t> neighbors;    // each < vertex_count
+  Span<const float> costs;           // finite, >= 0, same length as neighbors
+
+  static CostGraph of(const GraphView& g) { return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs}; }
+};
+
+// Viewpoint groups: group g is members[offsets[g] .. offsets[g+1]), vertex ids.
+struct VertexGroups {
+  uint32_t group_count = 0;
+  Span<const uint32_t> offsets;  // group_count + 1, non-decreasing, offsets[0] = 0
+  Span<const uint32_t> members;  // each < the graph's vertex_count; a group may be empty
+};
+
+// kInvalidArgument (with no detail) when a count, offset, index or cost is out of range.
+Status validate_cost_graph(const CostGraph& graph);
+Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count);
+
+enum class TourOutcome : uint8_t {
+  kLocalOptimum,   // every reachable group covered, no move improves the tour
+  kBudgetStopped,  // every reachable group covered; local search stopped by the budget
+  kIncomplete,     // the budget stopped the construction: the walk covers only some groups
+};
+const char* tour_outcome_name(TourOutcome outcome);
+
+struct TourLimits {
+  uint32_t max_vertices = 0;       // graph vertices, >= 1
+  uint32_t max_groups = 0;         // POIs, >= 1
+  uint32_t max_members = 0;        // total group members (sum of group sizes), >= 1
+  uint32_t max_walk_vertices = 0;  // the expanded walk, root to root, >= 2
+};
+
+struct TourResult {
+  TourOutcome outcome = TourOutcome::kIncomplete;
+  Span<const uint32_t> stops;           // stop vertices in visiting order; stops[0] = root
+  Span<const uint32_t> walk;            // graph vertices root ... root, consecutive ones adjacent
+  Span<const float> cumulative_cost;    // along walk; cumulative_cost[0] = 0
+  float cost = 0.0f;                    // total walk cost (closed)
+  uint32_t groups_total = 0;
+  uint32_t groups_covered = 0;
+  uint32_t groups_unreachable = 0;      // no member in the root's component
+  uint32_t dijkstra_runs = 0;
+  uint32_t improving_moves = 0;
+  Status budget_stop = Status::kOk;     // why the budget stopped, kOk if it did not
+
+  float covered_fraction() const {
+    return groups_total == 0 ? 1.0f : static_cast<float>(groups_covered) / static_cast<float>(groups_total);
+  }
+};
+
+class CoveringTourSolver {
+ public:
+  static size_t arena_bytes(const TourLimits& limits);
+
+  // Errors: kInvalidArgument (a zero limit), kArenaFull, kArenaSealed.
+  Status configure(const TourLimits& limits, Arena& arena);
+
+  // graph and groups are validated first (kInvalidArgument), then checked against the limits
+  // (kCapacityExceeded); root < vertex_count (kOutOfRange). A walk longer than
+  // max_walk_vertices is kCapacityExceeded. On kOk *result is set and stays valid until the
+  // next solve(); it views the solver's memory.
+  Status solve(const CostGraph& graph, const VertexGroups& groups, uint32_t root, const Budget& budget,
+               TourResult* result);
+
+ private:
+  float dist(uint32_t stop_pos, uint32_t vertex) const;
+  float leg(uint32_t a, uint32_t b) const;  // distance from stop position a to stop position b
+  float tour_cost() const;
+  void dijkstra(uint32_t source, uint32_t slot);
+  bool covers(uint32_t vertex, uint32_t group) const;
+  void add_cover(uint32_t vertex, int delta);
+  bool construct(BudgetMeter& meter);
+  bool drop_redundant();
+  bool two_opt(BudgetMeter& meter);
+  bool or_opt(BudgetMeter& meter);
+  bool swap_in_groups(BudgetMeter& meter);
+  Status expand_walk(TourResult* result);
+  uint32_t next_pos(uint32_t pos) const { return pos + 1 == stop_count_ ? 0 : pos + 1; }
+
+  TourLimits limits_{};
+  CostGraph graph_;
+  VertexGroups groups_;
+  uint32_t rows_ = 0;             // max_groups + 2 slots
+  Span<float> dist_;              // rows_ x max_vertices
+  Span<uint32_t> parent_;         // rows_ x max_vertices
+  Span<uint32_t> vg_offsets_;     // max_vertices + 1: groups of each vertex (reverse CSR)
+  Span<uint32_t> vg_groups_;      // max_members
+  Span<uint32_t> cover_count_;    // max_groups: stops covering each group
+  Span<uint8_t> unreachable_;     // max_groups
+  Span<uint32_t> stop_vertex_;    // max_groups + 1
+  Span<uint32_t> stop_slot_;      // max_groups + 1
+  Span<uint32_t> free_slots_;     // rows_
+  Span<uint32_t> walk_;           // max_walk_vertices
+  Span<float> walk_cost_;         // max_walk_vertices
+  Span<uint32_t> path_scratch_;   // max_vertices
+  IndexedMinHeap<float> heap_;
+  uint32_t stop_count_ = 0;
+  uint32_t free_slot_count_ = 0;
+  uint32_t dijkstra_runs_ = 0;
+  uint32_t improving_moves_ = 0;
+  bool configured_ = false;
+};
+
+}  // namespace xd::planners

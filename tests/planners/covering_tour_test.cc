@@ -1,0 +1,243 @@
+// The onboard covering-tour solver and the mission file: validity, no heap, budget, errors.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "alloc_counter.h"
+#include "xd/planners/covering_tour.h"
+#include "xd/planners/inspection_mission.h"
+#include "xd/rtcore/hash.h"
+
+namespace xd::planners {
+namespace {
+
+// A w x h 4-connected grid with costs 1 + (u + v) % 3 (deterministic, not uniform).
+struct GridGraph {
+  uint32_t n = 0;
+  std::vector<uint32_t> offsets, nbr;
+  std::vector<float> cost;
+  CostGraph view() const {
+    return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()), Span<const uint32_t>(nbr.data(), nbr.size()),
+                     Span<const float>(cost.data(), cost.size())};
+  }
+};
+
+GridGraph grid(uint32_t w, uint32_t h) {
+  GridGraph g;
+  g.n = w * h;
+  g.offsets.push_back(0);
+  for (uint32_t v = 0; v < g.n; ++v) {
+    const uint32_t x = v % w, y = v / w;
+    const auto add = [&](uint32_t u) {
+      g.nbr.push_back(u);
+      g.cost.push_back(1.0f + static_cast<float>((u + v) % 3));
+    };
+    if (x > 0) add(v - 1);
+    if (x + 1 < w) add(v + 1);
+    if (y > 0) add(v - w);
+    if (y + 1 < h) add(v + w);
+    g.offsets.push_back(static_cast<uint32_t>(g.nbr.size()));
+  }
+  return g;
+}
+
+struct Groups {
+  std::vector<uint32_t> offsets{0}, members;
+  void add(std::vector<uint32_t> m) {
+    members.insert(members.end(), m.begin(), m.end());
+    offsets.push_back(static_cast<uint32_t>(members.size()));
+  }
+  VertexGroups view() const {
+    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1), Span<const uint32_t>(offsets.data(), offsets.size()),
+                        Span<const uint32_t>(members.data(), members.size())};
+  }
+};
+
+// Corner regions of a 10 x 10 grid and a few scattered singletons.
+Groups corner_groups() {
+  Groups g;
+  g.add({9, 18, 19});
+  g.add({90, 91, 80});
+  g.add({99, 98, 89});
+  g.add({44, 45, 54, 55});
+  g.add({27});
+  g.add({72, 73});
+  return g;
+}
+
+struct Fixture {
+  alignas(16) static inline uint8_t buffer[1 << 20];
+  Arena arena{buffer, sizeof buffer};
+  CoveringTourSolver solver;
+  Status configure(uint32_t vertices, uint32_t groups) {
+    return solver.configure(TourLimits{vertices, groups, 256, 4096}, arena);
+  }
+};
+
+void expect_valid_walk(const GridGraph& g, const VertexGroups& groups, const TourResult& r, uint32_t root) {
+  ASSERT_GE(r.walk.size(), 1u);
+  EXPECT_EQ(r.walk[0], root);
+  EXPECT_EQ(r.walk[r.walk.size() - 1], root);
+  EXPECT_EQ(r.cumulative_cost[0], 0.0f);
+  for (size_t k = 1; k < r.walk.size(); ++k) {
+    bool adjacent = false;
+    for (uint32_t e = g.offsets[r.walk[k - 1]]; e < g.offsets[r.walk[k - 1] + 1]; ++e) adjacent |= g.nbr[e] == r.walk[k];
+    ASSERT_TRUE(adjacent) << "step " << k;
+    EXPECT_GT(r.cumulative_cost[k], r.cumulative_cost[k - 1]);
+  }
+  EXPECT_FLOAT_EQ(r.cost, r.cumulative_cost[r.walk.size() - 1]);
+  uint32_t covered = 0;
+  for (uint32_t p = 0; p < groups.group_count; ++p) {
+    bool hit = false;
+    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1]; ++m) {
+      for (uint32_t v : r.walk) hit |= v == groups.members[m];
+    }
+    covered += hit;
+  }
+  EXPECT_EQ(covered, r.groups_covered);
+}
+
+TEST(CoveringTour, CoversEveryGroupWithAClosedWalkAndNoHeap) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+  f.arena.seal();
+  TourResult r;
+  Status s;
+  {
+    test::AllocCounter counter;
+    s = f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  ASSERT_EQ(s, Status::kOk);
+  EXPECT_EQ(r.outcome, TourOutcome::kLocalOptimum);
+  EXPECT_EQ(r.groups_covered, 6u);
+  EXPECT_EQ(r.covered_fraction(), 1.0f);
+  EXPECT_GT(r.improving_moves + r.dijkstra_runs, 0u);
+  expect_valid_walk(g, groups.view(), r, 0);
+}
+
+TEST(CoveringTour, DeterministicWalk) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  uint64_t hashes[2];
+  for (uint64_t& h : hashes) {
+    Fixture f;
+    ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+    TourResult r;
+    ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 37, Budget{}, &r), Status::kOk);
+    h = fnv1a64(r.walk.data(), r.walk.size_bytes());
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+}
+
+TEST(CoveringTour, IterationBudgetGivesIncompleteThenCompleteTours) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+  Budget tight;
+  tight.max_iterations = 3;  // the root and two stops: not all six groups
+  TourResult r;
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, tight, &r), Status::kOk);
+  EXPECT_EQ(r.outcome, TourOutcome::kIncomplete);
+  EXPECT_EQ(r.budget_stop, Status::kIterationLimit);
+  EXPECT_LT(r.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), r, 0);
+  Budget some;
+  some.max_iterations = 9;  // construction done, local search cut short
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, some, &r), Status::kOk);
+  EXPECT_EQ(r.outcome, TourOutcome::kBudgetStopped);
+  EXPECT_EQ(r.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), r, 0);
+}
+
+TEST(CoveringTour, UnreachableGroupsAreReportedNotCovered) {
+  GridGraph g = grid(4, 4);
+  // Vertex 16 is isolated.
+  g.n = 17;
+  g.offsets.push_back(g.offsets.back());
+  Groups groups;
+  groups.add({15});
+  groups.add({16});
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 4), Status::kOk);
+  TourResult r;
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r), Status::kOk);
+  EXPECT_EQ(r.groups_unreachable, 1u);
+  EXPECT_EQ(r.groups_covered, 1u);
+  EXPECT_FLOAT_EQ(r.covered_fraction(), 0.5f);
+}
+
+TEST(CoveringTour, RejectsBadInput) {
+  const GridGraph g = grid(4, 4);
+  Groups groups;
+  groups.add({3});
+  Fixture f;
+  TourResult r;
+  EXPECT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r), Status::kNotConfigured);
+  ASSERT_EQ(f.configure(g.n, 2), Status::kOk);
+  EXPECT_EQ(f.solver.solve(g.view(), groups.view(), 16, Budget{}, &r), Status::kOutOfRange);
+  Groups bad;
+  bad.add({99});
+  EXPECT_EQ(f.solver.solve(g.view(), bad.view(), 0, Budget{}, &r), Status::kInvalidArgument);
+  GridGraph neg = g;
+  neg.cost[3] = -1.0f;
+  EXPECT_EQ(f.solver.solve(neg.view(), groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
+  Groups many;
+  for (uint32_t k = 0; k < 3; ++k) many.add({k});
+  EXPECT_EQ(f.solver.solve(g.view(), many.view(), 0, Budget{}, &r), Status::kCapacityExceeded);
+  CoveringTourSolver other;
+  EXPECT_EQ(other.configure(TourLimits{}, f.arena), Status::kInvalidArgument);
+}
+
+TEST(InspectionMission, RoundTripAndRejectsCorruption) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  std::vector<float> pois(6 * 3);
+  for (size_t k = 0; k < pois.size(); ++k) pois[k] = 0.5f * static_cast<float>(k);
+  InspectionMission m;
+  m.poi_count = 6;
+  m.vertex_count = g.n;
+  m.graph_fingerprint = graph_fingerprint(g.view());
+  m.observe_radius_m = 1.0f;
+  m.poi_positions_m = Span<const float>(pois.data(), pois.size());
+  // Groups must be ascending for the file: sort a copy.
+  Groups sorted;
+  for (uint32_t p = 0; p < 6; ++p) {
+    std::vector<uint32_t> members(groups.members.begin() + groups.offsets[p], groups.members.begin() + groups.offsets[p + 1]);
+    std::sort(members.begin(), members.end());
+    sorted.add(members);
+  }
+  m.groups = sorted.view();
+  alignas(16) static uint8_t blob[4096];
+  size_t size = 0;
+  ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
+  EXPECT_EQ(size, inspection_mission_bytes(6, static_cast<uint32_t>(sorted.members.size())));
+  InspectionMission back;
+  const char* why = nullptr;
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_EQ(back.poi_count, 6u);
+  EXPECT_EQ(back.graph_fingerprint, m.graph_fingerprint);
+  EXPECT_EQ(back.poi_positions_m[17], pois[17]);
+  EXPECT_EQ(back.groups.members.size(), sorted.members.size());
+  EXPECT_EQ(back.groups.members[3], sorted.members[3]);
+  // Unsorted groups are refused by the writer; a flipped byte by the reader; truncation too.
+  m.groups = groups.view();
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.groups = sorted.view();
+  ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
+  blob[size - 3] ^= 0x40;
+  EXPECT_NE(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk);
+  blob[size - 3] ^= 0x40;
+  EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size - 4), &back, &why), Status::kTruncated);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, 64), &size), Status::kCapacityExceeded);
+}
+
+}  // namespace
+}  // namespace xd::planners
