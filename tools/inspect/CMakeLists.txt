@@ -6,15 +6,22 @@ pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
 add_library(xd_inspect STATIC
   src/iris.cc
   src/exact_tour.cc
-  src/scf_milp.cc)
+  src/scf_milp.cc
+  src/viewpoints.cc
+  src/viewpoints_cgal.cc)
 xd_target_defaults(xd_inspect)
 target_include_directories(xd_inspect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(xd_inspect PUBLIC xd_planners xd_rtcore PRIVATE PkgConfig::CBC)
+target_link_libraries(xd_inspect PUBLIC xd_planners xd_drone_sim xd_rtcore PRIVATE PkgConfig::CBC)
+# CGAL stays in one translation unit (about 12 s and 1.1 GB to compile).
+find_package(CGAL 5.5 REQUIRED)
+target_link_libraries(xd_inspect PRIVATE CGAL::CGAL)
 # CBC's headers trip the project's warnings; they are third-party.
 set_source_files_properties(src/scf_milp.cc PROPERTIES COMPILE_OPTIONS "-Wno-shadow;-Wno-unused-parameter;-Wno-cast-align")
 
 target_sources(xdtool PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/cmd_gen_data_drone.cc)
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmd_gen_data_drone.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmd_tour.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/cmd_mission.cc)
 target_include_directories(xdtool PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../sim)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_INSPECT=1)
 target_link_libraries(xdtool PRIVATE xd_drone_sim xd_inspect)

@@ -1,0 +1,57 @@
+// Viewpoints for the drone inspection mission (paper, "Inspection planning"; issue 10 item 4):
+//   POIs: seeded farthest-point sampling on the bridge mesh vertices that can be seen at all
+//     (vertices buried inside another part are skipped);
+//   a vertex position sees a POI when it is within r_obs (1 m) and the segment between them
+//     does not cross the mesh (a CGAL AABB-tree segment query; the paper uses distance only).
+// The positions are any vertex set: dataset states today (a Euclidean k-NN stand-in graph),
+// the TDR pack graph's vertex states once a drone pack exists. Host-only (allocates).
+#pragma once
+#include <stdint.h>
+
+#include <memory>
+#include <vector>
+
+#include "xd/sim/bridge.h"
+#include "xd/sim/vec3.h"
+
+namespace xd::inspect {
+
+// n points of `points` (only where eligible[i] != 0) by farthest-point sampling: the first is
+// drawn with the seed, each next one maximises the distance to those chosen (ties: smaller
+// index). Returns fewer when fewer are eligible. O(n * points).
+std::vector<uint32_t> farthest_point_sampling(const std::vector<sim::Vec3>& points, const std::vector<uint8_t>& eligible,
+                                              uint32_t n, uint64_t seed);
+
+// Mesh vertices that are not strictly inside another part of the bridge (deeper than 1 mm).
+std::vector<uint8_t> visible_mesh_vertices(const sim::Bridge& bridge);
+
+// Line of sight against a triangle mesh, through a CGAL AABB tree built once (the one
+// CGAL translation unit of the project, viewpoints_cgal.cc).
+class LineOfSight {
+ public:
+  explicit LineOfSight(const sim::TriangleMesh& mesh);
+  ~LineOfSight();
+  LineOfSight(const LineOfSight&) = delete;
+  LineOfSight& operator=(const LineOfSight&) = delete;
+  // True when the segment a-b meets no triangle.
+  bool clear(sim::Vec3 a, sim::Vec3 b) const;
+  size_t triangle_count() const;
+
+ private:
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
+};
+
+struct ViewpointParams {
+  float observe_radius_m = 1.0f;
+  // The segment stops this far short of the POI: the POI lies on the mesh, so the full
+  // segment always touches it.
+  float surface_gap_m = 0.02f;
+};
+
+// groups[p] = ascending indices of the positions that see poi_positions[p].
+std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight, const std::vector<sim::Vec3>& pois,
+                                                    const std::vector<sim::Vec3>& positions,
+                                                    const ViewpointParams& params);
+
+}  // namespace xd::inspect
