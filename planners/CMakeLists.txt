@@ -13,6 +13,8 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/prioritized_planner.cc
   src/xdiffuser_planner_along.cc
   src/multi_agent_planner.cc
+  src/covering_tour.cc
+  src/inspection_mission.cc
 )
 xd_realtime_target(xd_planners)
 target_include_directories(xd_planners PUBLIC
