@@ -57,3 +57,27 @@ TEST(OptimalSteps, WallsLengthenTheOptimumAndBlockInvalidPoints) {
 
 }  // namespace
 }  // namespace xd::eval
+
+#include "path_metrics.h"
+
+namespace xd::eval {
+namespace {
+
+// A straight line at constant speed has no jerk; a cubic x = t^3 has jerk 6 everywhere; a sharp
+// corner has a large jerk at the corner only.
+TEST(PathMetrics, MeanSquaredJerkOfKnownPaths) {
+  std::vector<sim::Vec2> line, cubic, corner;
+  for (int i = 0; i < 50; ++i) {
+    const double t = 0.1 * i;
+    line.push_back({static_cast<float>(0.2 * i), 1.0f});
+    cubic.push_back({static_cast<float>(t * t * t), 0.0f});
+    corner.push_back(i < 25 ? sim::Vec2{0.2f * i, 0.0f} : sim::Vec2{0.2f * 24, 0.2f * (i - 24)});
+  }
+  EXPECT_NEAR(mean_squared_jerk(line, 0.1), 0.0, 1e-3);
+  EXPECT_NEAR(mean_squared_jerk(cubic, 0.1), 36.0, 0.5);  // float rounding of t^3 up to 117
+  EXPECT_GT(mean_squared_jerk(corner, 0.1), 100.0);
+  EXPECT_EQ(mean_squared_jerk({{0, 0}, {1, 1}, {2, 2}}, 0.1), 0.0);
+}
+
+}  // namespace
+}  // namespace xd::eval
