@@ -176,9 +176,13 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
   return tdr.size() > 2 ? learn::spearman(tdr, gap) : 0.0;
 }
 
-// The data's pace in env steps per TDR unit: the median, over in-episode pairs 8..48 steps
-// apart (the scale of graph edges), of the step gap over the pair's TDR distance. The adaptive
-// horizon times plans with it (planners/waypoints.h). From data and phi only: no map.
+// The pace of plans in env steps per TDR unit, from data and phi only (no map): the 5th
+// percentile, over in-episode pairs 8..48 steps apart (the scale of graph edges), of the step
+// gap over the pair's TDR distance. The TDR learns the shortest temporal distance the data
+// supports (expectile), so the data's most direct motions (the low tail) show how many env
+// steps one TDR unit takes at full speed; the median (~6 on medium stitch) is the noisy
+// collector's wandering pace, which a plan should not copy. The adaptive horizon times plans
+// with it (planners/waypoints.h).
 float measured_env_steps_per_tdr_unit(const sim::Dataset& data, const FloatNet& phi) {
   const learn::Limits lim = learn::compute_limits(data);
   Pcg32 rng(77, 9);
@@ -193,9 +197,10 @@ float measured_env_steps_per_tdr_unit(const sim::Dataset& data, const FloatNet& 
     if (d > 1e-3) ratio.push_back(gap / d);
   }
   if (ratio.empty()) return 0.0f;
-  std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(ratio.size() / 2), ratio.end());
-  const double median = ratio[ratio.size() / 2];
-  return median > 0.0 && median <= 100.0 ? static_cast<float>(median) : 0.0f;
+  const size_t q05 = ratio.size() / 20;
+  std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(q05), ratio.end());
+  const double pace = ratio[q05];
+  return pace > 0.0 && pace <= 100.0 ? static_cast<float>(pace) : 0.0f;
 }
 
 }  // namespace

@@ -45,8 +45,9 @@ struct PackMeta {
   float cfg_weight = 0.0f;             // classifier-free guidance w
   uint32_t tdr_train_steps = 0;        // how long each network trained (honesty in packs)
   uint32_t denoiser_train_steps = 0;
-  // The data's pace: env steps per TDR unit, the median over in-episode state pairs of the step
-  // gap over their TDR distance (measured by `xdtool export`). 0 in packs made before it existed.
+  // The plans' pace: env steps per TDR unit at the data's most direct motions (the 5th
+  // percentile of step gap over TDR distance on in-episode pairs, measured by `xdtool export`;
+  // ~1 when the TDR has learned shortest temporal distances). 0 in packs made before it existed.
   float env_steps_per_tdr_unit = 0.0f;
   float norm_min[kMaxStateDim] = {};   // LimitsNormalizer: x_n = 2 (x - min) / (max - min) - 1
   float norm_max[kMaxStateDim] = {};
