@@ -359,11 +359,12 @@ int run_export(int argc, char** argv) {
   if (!a.ok || a.has("help") || !a.has("data") || !a.has("run") || !a.has("out")) {
     std::printf(
         "usage: xdtool export --data FILE|synthetic:corridor --run DIR --out PACK.xdp [--env NAME]\n"
-        "         [--segments K] [--ddim 20] [--float-weights]\n\n"
+        "         [--segments K] [--ddim 20] [--float-weights] [--activation-percentile 99.999]\n\n"
         "Quantizes DIR/tdr.xdfn and DIR/denoiser.xdfn to int8 (per-channel weights, calibrated\n"
         "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
         "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
-        "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n");
+        "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
+        "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n");
     return a.has("help") ? 0 : 2;
   }
   sim::Dataset data;
@@ -429,7 +430,7 @@ int run_export(int argc, char** argv) {
                                2048, rng, gauss, &batch);
   in.denoiser_calibration = batch.input;
   in.float_weights = a.has("float-weights");
-  in.activation_percentile = a.num("activation-percentile", 99.99);
+  in.activation_percentile = a.num("activation-percentile", 99.999);
   std::vector<uint8_t> pack;
   learn::PackReport rep;
   err = learn::build_pack(in, &pack, &rep);

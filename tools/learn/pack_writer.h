@@ -18,7 +18,7 @@ struct PackInputs {
   Graph graph;
   std::vector<float> alphas_cumprod, time_embedding;
   bool float_weights = false;
-  double activation_percentile = 99.99;  // hidden-activation calibration (quantizer.h)
+  double activation_percentile = 99.999;  // hidden-activation calibration (quantizer.h)
 };
 
 struct PackReport {

@@ -19,8 +19,10 @@ namespace xd::learn {
 struct QuantizeOptions {
   bool float_weights = false;  // also store the float weights (for the onboard float path)
   // Hidden activations are calibrated to their [100 - p, p] percentiles; 100 = plain min/max.
-  // 99.99 clips one value in 10^4 of each tensor and tightens the int8 error (docs/learning.md).
-  double activation_percentile = 99.99;
+  // Measured on the medium-stitch denoiser (max |int8 - float| on the golden rows, bound 0.05):
+  // p = 100: 0.025, 99.999: 0.027, 99.99: 0.048, 99.9: 0.104. Clipping more than ~1e-5 of a
+  // tensor moves the rare rows with large activations too far (docs/learning.md).
+  double activation_percentile = 99.999;
 };
 
 // calibration: rows x net.input_dim(). Returns an error message, or "" and the section bytes.
