@@ -17,7 +17,7 @@ constexpr float kSecondsPerEnvStep = 0.1f;
 using detail::euclidean_distance;
 using detail::is_finite;
 
-uint32_t max_plan_steps(const PackMeta& meta, uint32_t max_segments) {
+uint32_t plan_steps_for(const PackMeta& meta, uint32_t max_segments) {
   const uint32_t knots = CompositionalSampler::plan_knots(meta, max_segments);
   return (knots - 1) * meta.knot_stride_env_steps + 1;
 }
@@ -29,6 +29,15 @@ const char* method_name(Method method) {
     case Method::kXDiffuser: return "xdiffuser";
     case Method::kCompositionalDiffusion: return "cd";
     case Method::kGraphOnly: return "graph";
+  }
+  return "unknown";
+}
+
+const char* plan_source_name(PlanSource source) {
+  switch (source) {
+    case PlanSource::kNone: return "none";
+    case PlanSource::kDenoiser: return "denoiser";
+    case PlanSource::kRouteInterpolation: return "route_interpolation";
   }
   return "unknown";
 }
@@ -54,10 +63,10 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr));
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), 2 * config.max_candidates, &denoiser));
   const uint32_t v = pack.graph().vertex_count;
-  const size_t steps = max_plan_steps(m, config.max_segments);
+  const size_t steps = plan_steps_for(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +
                                       size_t{CompositionalSampler::plan_knots(m, config.max_segments)} * m.state_dim +
-                                      steps * m.state_dim + steps + v) +
+                                      steps * m.state_dim + steps + v + (size_t{v} + 2)) +
                      2 * sizeof(Waypoint) * config.max_waypoints + 16 * 16;
   *bytes = tdr + denoiser + RouteSearch::arena_bytes(v, config.max_link_k) +
            CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates) + own;
@@ -89,9 +98,10 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   XD_RETURN_IF_ERROR(sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates));
 
   const GraphView& g = pack_.graph();
-  max_steps_ = max_plan_steps(m, config.max_segments);
+  max_steps_ = plan_steps_for(m, config.max_segments);
   XD_RETURN_IF_ERROR(arena.persistent_array(2 * size_t{m.tdr_dim}, &embeddings_));
   XD_RETURN_IF_ERROR(arena.persistent_array((size_t{g.vertex_count} + 2) * m.state_dim, &route_states_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{g.vertex_count} + 2, &route_cost_));
   XD_RETURN_IF_ERROR(
       arena.persistent_array(size_t{CompositionalSampler::plan_knots(m, config.max_segments)} * m.state_dim, &knots_));
   XD_RETURN_IF_ERROR(arena.persistent_array(size_t{max_steps_} * m.state_dim, &trajectory_));
@@ -126,6 +136,8 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
 
   arena.seal();
   configured_ = true;
+  row_cost_ns_ = 0;
+  measure_ddim_step_cost();
   return Status::kOk;
 }
 
@@ -203,138 +215,255 @@ Status Planner::write_linear(uint32_t waypoint_count, Plan* plan) {
   return Status::kOk;
 }
 
-Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out) {
-  if (out == nullptr) return Status::kInvalidArgument;
-  *out = Plan{};
+Status Planner::check_request(const PlanRequest& request) const {
   if (!configured_) return Status::kNotConfigured;
   const PackMeta& m = pack_.meta();
-  const uint32_t dim = m.state_dim;
   const uint32_t segments = request.segments == 0 ? m.default_segments_k : request.segments;
   const uint32_t ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   if (segments == 0 || segments > config_.max_segments || request.candidates == 0 ||
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
-      !(request.waypoint_interval_tdr > 0.0f) || !(request.guidance_scale >= 0.0f)) {
+      !(request.waypoint_interval_tdr > 0.0f) || !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
+      !(request.steps_per_tdr_unit > 0.0f)) {
     return Status::kInvalidArgument;
   }
-  out->state_dim = dim;
+  return Status::kOk;
+}
+
+uint64_t Planner::ddim_step_estimate_us(uint32_t segments, uint32_t candidates) const {
+  return (row_cost_ns_ * segments * 2 * candidates + 999) / 1000;
+}
+
+// One dry DDIM step at the widest batch (K = 1, N = max_candidates) gives the first prediction
+// of a step's cost. Runs after seal: it uses only the buffers configure() carved.
+void Planner::measure_ddim_step_cost() {
+  if (clock_ == nullptr) return;
+  float zero[kMaxStateDim] = {};
+  SamplerParams sp;
+  sp.segments = 1;
+  sp.ddim_steps = 1;
+  sp.cfg_weight = pack_.meta().cfg_weight;
+  sp.candidates = config_.max_candidates;
+  SampleStats stats;
+  const uint64_t t0 = clock_->now_us();
+  if (sampler_.sample(zero, zero, Span<const Waypoint>(), sp, Precision::kInt8, Budget{}, knots_, &stats) !=
+      Status::kOk) {
+    return;
+  }
+  learn_ddim_step_cost(clock_->now_us() - t0, stats.network_calls, sp.candidates);
+}
+
+// Follows the slowest recent plan: a slower observation replaces the prediction at once, a
+// faster one pulls it down by a quarter of the difference.
+void Planner::learn_ddim_step_cost(uint64_t elapsed_us, uint32_t network_calls, uint32_t candidates) {
+  const uint64_t rows = uint64_t{network_calls} * 2 * candidates;
+  if (rows == 0) return;
+  const uint64_t observed_ns = elapsed_us * 1000 / rows;
+  row_cost_ns_ = observed_ns >= row_cost_ns_ ? observed_ns : (3 * row_cost_ns_ + observed_ns) / 4;
+}
+
+bool Planner::budget_stops(const Budget& budget) const {
+  if (budget.cancel != nullptr && budget.cancel->load(std::memory_order_relaxed)) return true;
+  return budget.clock != nullptr && budget.deadline.expired(budget.clock->now_us());
+}
+
+// Stage 1: start and goal must be states the data covers.
+bool Planner::stage_validate(PlanContext& ctx, Plan* out) {
+  const uint64_t t0 = now_us();
+  out->outcome = check_state(ctx.request->start, true);
+  if (out->outcome == PlanOutcome::kExact) out->outcome = check_state(ctx.request->goal, false);
+  out->stats.validate_us = now_us() - t0;
+  if (out->outcome != PlanOutcome::kExact) return false;
+  pack_.normalize(ctx.request->start, ctx.start_norm);
+  pack_.normalize(ctx.request->goal, ctx.goal_norm);
+  return true;
+}
+
+// Stage 2: TDR embeddings of start and goal, into embeddings_.
+bool Planner::stage_embed(PlanContext& ctx, Plan* out, Status* status) {
+  if (budget_stops(*ctx.budget)) {
+    out->outcome = PlanOutcome::kTimeout;
+    out->cut_short = true;
+    return false;
+  }
+  const uint64_t t0 = now_us();
+  const uint32_t dim = pack_.meta().state_dim;
+  float pair[2 * kMaxStateDim];
+  memcpy(pair, ctx.request->start, sizeof(float) * dim);
+  memcpy(pair + dim, ctx.request->goal, sizeof(float) * dim);
+  *status = embed(pair, embeddings_.data(), ctx.request->precision);
+  out->stats.insert_us = now_us() - t0;
+  return *status == Status::kOk;
+}
+
+// Stage 3: kNN insertion and budgeted A*; the route's states into route_states_.
+bool Planner::stage_search(PlanContext& ctx, Plan* out) {
+  const uint64_t t0 = now_us();
+  const PackMeta& m = pack_.meta();
   PlanStats& stats = out->stats;
-  const uint64_t t_begin = now_us();
-
-  out->outcome = check_state(request.start, true);
-  if (out->outcome == PlanOutcome::kExact) out->outcome = check_state(request.goal, false);
-  const uint64_t t_validated = now_us();
-  stats.validate_us = t_validated - t_begin;
-  if (out->outcome != PlanOutcome::kExact) {
-    stats.total_us = stats.validate_us;
-    return Status::kOk;
+  InsertionParams insertion;
+  insertion.k = ctx.request->link_k;
+  insertion.max_link_cost = ctx.request->link_max_cost > 0.0f ? ctx.request->link_max_cost : m.graph_alpha;
+  Route route;
+  SearchStats search_stats;
+  stats.search = search_.search(embeddings_.data(), embeddings_.data() + m.tdr_dim, insertion, *ctx.budget, &route,
+                                &search_stats);
+  stats.search_us = now_us() - t0;
+  stats.expansions = search_stats.expansions;
+  switch (stats.search) {
+    case SearchOutcome::kExact: out->outcome = PlanOutcome::kExact; break;
+    case SearchOutcome::kApproximate: out->outcome = PlanOutcome::kApproximate; break;
+    case SearchOutcome::kUnreachable: out->outcome = PlanOutcome::kUnreachable; break;
+    case SearchOutcome::kTimeout: out->outcome = PlanOutcome::kTimeout; break;
+    case SearchOutcome::kInvalidStart: out->outcome = PlanOutcome::kInvalidStart; break;
+    case SearchOutcome::kInvalidGoal: out->outcome = PlanOutcome::kInvalidGoal; break;
   }
-
-  // The plan's goal: the requested goal, or the end of an approximate route.
-  float start_norm[kMaxStateDim], goal_norm[kMaxStateDim];
-  pack_.normalize(request.start, start_norm);
-  pack_.normalize(request.goal, goal_norm);
-  uint32_t waypoint_count = 0;
-
-  if (request.method != Method::kCompositionalDiffusion) {
-    float pair[2 * kMaxStateDim];
-    memcpy(pair, request.start, sizeof(float) * dim);
-    memcpy(pair + dim, request.goal, sizeof(float) * dim);
-    XD_RETURN_IF_ERROR(embed(pair, embeddings_.data(), request.precision));
-    const uint64_t t_embedded = now_us();
-    stats.insert_us = t_embedded - t_validated;
-
-    InsertionParams insertion;
-    insertion.k = request.link_k;
-    insertion.max_link_cost = request.link_max_cost > 0.0f ? request.link_max_cost : m.graph_alpha;
-    Route route;
-    SearchStats search_stats;
-    stats.search = search_.search(embeddings_.data(), embeddings_.data() + m.tdr_dim, insertion, budget, &route,
-                                  &search_stats);
-    const uint64_t t_searched = now_us();
-    stats.search_us = t_searched - t_embedded;
-    stats.expansions = search_stats.expansions;
-    switch (stats.search) {
-      case SearchOutcome::kExact: out->outcome = PlanOutcome::kExact; break;
-      case SearchOutcome::kApproximate: out->outcome = PlanOutcome::kApproximate; break;
-      case SearchOutcome::kUnreachable: out->outcome = PlanOutcome::kUnreachable; break;
-      case SearchOutcome::kTimeout: out->outcome = PlanOutcome::kTimeout; break;
-      case SearchOutcome::kInvalidStart: out->outcome = PlanOutcome::kInvalidStart; break;
-      case SearchOutcome::kInvalidGoal: out->outcome = PlanOutcome::kInvalidGoal; break;
-    }
-    if (route.size() == 0) {
-      stats.total_us = now_us() - t_begin;
-      return Status::kOk;
-    }
-    stats.route_vertices = route.size();
-    stats.route_cost_tdr = route.total_cost();
-    const GraphView& g = pack_.graph();
-    for (uint32_t i = 0; i < route.size(); ++i) {
-      const uint32_t v = route.vertices[i];
-      const float* s = v == search_.start_id() ? request.start : (v == search_.goal_id() ? request.goal : g.state(v));
-      memcpy(route_states_.data() + size_t{i} * dim, s, sizeof(float) * dim);
-    }
-    WaypointParams wp;
-    wp.interval_tdr = request.waypoint_interval_tdr;
-    wp.mode = request.horizon;
-    wp.segments = segments;
-    wp.max_segments = config_.max_segments;
-    wp.steps_per_tdr_unit = request.steps_per_tdr_unit;
-    wp.segment_stride_env_steps = m.segment_env_steps - m.overlap_env_steps;
-    wp.segment_last_env_step = (m.segment_knots - 1) * m.knot_stride_env_steps;
-    WaypointPlan waypoint_plan;
-    const Status ws = make_waypoints(Span<const float>(route_states_.data(), size_t{route.size()} * dim),
-                                     route.cumulative_cost, dim, wp, &waypoints_, &waypoint_plan);
-    if (ws == Status::kCapacityExceeded) return ws;  // max_waypoints too small for this route
-    XD_RETURN_IF_ERROR(ws);
-    waypoint_count = static_cast<uint32_t>(waypoints_.size());
-    stats.waypoints = waypoint_count;
-    stats.segments = waypoint_plan.segments;
-    out->waypoints = Span<const Waypoint>(waypoints_.data(), waypoint_count);
-    // Approximate and unreachable routes end short of the goal: plan to where they end.
-    pack_.normalize(waypoints_[waypoint_count - 1].state, goal_norm);
-    stats.waypoints_us = now_us() - t_searched;
-  } else {
-    stats.segments = segments;
+  if (stats.search == SearchOutcome::kTimeout || stats.search == SearchOutcome::kApproximate) {
+    out->cut_short = true;
   }
+  if (route.size() == 0) return false;
+  stats.route_vertices = route.size();
+  stats.route_cost_tdr = route.total_cost();
+  const GraphView& g = pack_.graph();
+  const uint32_t dim = m.state_dim;
+  for (uint32_t i = 0; i < route.size(); ++i) {
+    const uint32_t v = route.vertices[i];
+    const float* s = v == search_.start_id() ? ctx.request->start
+                                             : (v == search_.goal_id() ? ctx.request->goal : g.state(v));
+    memcpy(route_states_.data() + size_t{i} * dim, s, sizeof(float) * dim);
+    route_cost_[i] = route.cumulative_cost[i];
+  }
+  route_size_ = route.size();
+  return true;
+}
 
-  if (request.method == Method::kGraphOnly) {
-    XD_RETURN_IF_ERROR(write_linear(waypoint_count, out));
-  } else {
-    const uint64_t t_denoise = now_us();
-    for (uint32_t i = 0; i < waypoint_count; ++i) {
-      Waypoint w = waypoints_[i];
-      pack_.normalize(waypoints_[i].state, w.state);
-      waypoint_norm_storage_[i] = w;
-    }
-    SamplerParams sp;
-    sp.segments = stats.segments;
-    sp.ddim_steps = ddim_steps;
-    sp.cfg_weight = m.cfg_weight;
-    sp.guidance_scale = request.method == Method::kXDiffuser ? request.guidance_scale : 0.0f;
-    sp.guidance_radius_env_steps = static_cast<float>(m.overlap_env_steps);
-    sp.candidates = request.candidates;
-    sp.seed = request.seed;
-    sp.prev_chunk_updated = request.prev_chunk_updated;
-    Budget sampler_budget = budget;  // the iteration cap is for search expansions only
-    sampler_budget.max_iterations = UINT32_MAX;
-    SampleStats sample_stats;
+// Stage 4: the route -> timed waypoints (raw states) in waypoints_.
+bool Planner::stage_waypoints(PlanContext& ctx, Plan* out, Status* status) {
+  const uint64_t t0 = now_us();
+  const PackMeta& m = pack_.meta();
+  const uint32_t dim = m.state_dim;
+  WaypointParams wp;
+  wp.interval_tdr = ctx.request->waypoint_interval_tdr;
+  wp.mode = ctx.request->horizon;
+  wp.segments = ctx.segments;
+  wp.max_segments = config_.max_segments;
+  wp.steps_per_tdr_unit = ctx.request->steps_per_tdr_unit;
+  wp.segment_stride_env_steps = m.segment_env_steps - m.overlap_env_steps;
+  wp.segment_last_env_step = (m.segment_knots - 1) * m.knot_stride_env_steps;
+  WaypointPlan waypoint_plan;
+  *status = make_waypoints(Span<const float>(route_states_.data(), size_t{route_size_} * dim),
+                           Span<const float>(route_cost_.data(), route_size_), dim, wp, &waypoints_, &waypoint_plan);
+  if (*status != Status::kOk) return false;  // kCapacityExceeded: max_waypoints too small for this route
+  ctx.waypoint_count = static_cast<uint32_t>(waypoints_.size());
+  out->stats.waypoints = ctx.waypoint_count;
+  out->stats.segments = waypoint_plan.segments;
+  out->waypoints = Span<const Waypoint>(waypoints_.data(), ctx.waypoint_count);
+  // Approximate and unreachable routes end short of the goal: plan to where they end.
+  pack_.normalize(waypoints_[ctx.waypoint_count - 1].state, ctx.goal_norm);
+  out->stats.waypoints_us = now_us() - t0;
+  return true;
+}
+
+// Stage 5: guided compositional DDIM into knots_, then the trajectory. A DDIM step starts only
+// if its predicted cost fits before the deadline; a denoise cut short falls back to the route.
+Status Planner::stage_denoise(PlanContext& ctx, Plan* out) {
+  const uint64_t t0 = now_us();
+  const PackMeta& m = pack_.meta();
+  const PlanRequest& request = *ctx.request;
+  PlanStats& stats = out->stats;
+  for (uint32_t i = 0; i < ctx.waypoint_count; ++i) {
+    Waypoint w = waypoints_[i];
+    pack_.normalize(waypoints_[i].state, w.state);
+    waypoint_norm_storage_[i] = w;
+  }
+  SamplerParams sp;
+  sp.segments = stats.segments;
+  sp.ddim_steps = ctx.ddim_steps;
+  sp.cfg_weight = m.cfg_weight;
+  sp.guidance_scale = request.method == Method::kXDiffuser ? request.guidance_scale : 0.0f;
+  sp.guidance_radius_env_steps = static_cast<float>(m.overlap_env_steps);
+  sp.candidates = request.candidates;
+  sp.seed = request.seed;
+  sp.prev_chunk_updated = request.prev_chunk_updated;
+  // The sampler polls before every step but the first: move its deadline one predicted step
+  // earlier, and check the first step here. The iteration cap is for search expansions only.
+  const Budget& budget = *ctx.budget;
+  Budget sampler_budget = budget;
+  sampler_budget.max_iterations = UINT32_MAX;
+  const uint64_t step_us = ddim_step_estimate_us(sp.segments, sp.candidates);
+  if (budget.deadline.at_us != Deadline::kNever) {
+    sampler_budget.deadline.at_us = budget.deadline.at_us > step_us ? budget.deadline.at_us - step_us : 0;
+  }
+  SampleStats sample_stats;
+  if (!budget_stops(sampler_budget)) {
     const uint32_t knot_count = CompositionalSampler::plan_knots(m, sp.segments);
-    XD_RETURN_IF_ERROR(sampler_.sample(start_norm, goal_norm,
-                                       Span<const Waypoint>(waypoint_norm_storage_.data(), waypoint_count), sp,
+    XD_RETURN_IF_ERROR(sampler_.sample(ctx.start_norm, ctx.goal_norm,
+                                       Span<const Waypoint>(waypoint_norm_storage_.data(), ctx.waypoint_count), sp,
                                        request.precision, sampler_budget, knots_, &sample_stats));
     stats.network_calls = sample_stats.network_calls;
     stats.ddim_steps_done = sample_stats.ddim_steps_done;
     stats.overlap_mse = sample_stats.overlap_mse;
-    if (sample_stats.ddim_steps_done < ddim_steps && out->outcome == PlanOutcome::kExact) {
-      out->outcome = PlanOutcome::kApproximate;
+    if (clock_ != nullptr) learn_ddim_step_cost(now_us() - t0, sample_stats.network_calls, sp.candidates);
+    if (sample_stats.ddim_steps_done == ctx.ddim_steps) {
+      XD_RETURN_IF_ERROR(write_trajectory(knots_, knot_count, out));
+      out->source = PlanSource::kDenoiser;
+      stats.denoise_us = now_us() - t0;
+      return Status::kOk;
     }
-    XD_RETURN_IF_ERROR(write_trajectory(knots_, knot_count, out));
-    stats.denoise_us = now_us() - t_denoise;
   }
-  out->states = Span<const float>(trajectory_.data(), size_t{out->steps} * dim);
-  out->times_s = Span<const float>(times_.data(), out->steps);
-  stats.total_us = now_us() - t_begin;
+  // Cut short: never the partial denoise. The route's interpolation, or no plan.
+  stats.denoise_us = now_us() - t0;
+  out->cut_short = true;
+  if (ctx.waypoint_count < 2) {
+    out->outcome = PlanOutcome::kTimeout;
+    out->steps = 0;
+    return Status::kOk;
+  }
+  if (out->outcome == PlanOutcome::kExact) out->outcome = PlanOutcome::kApproximate;
+  return finish_route_interpolation(ctx, out);
+}
+
+Status Planner::finish_route_interpolation(PlanContext& ctx, Plan* out) {
+  XD_RETURN_IF_ERROR(write_linear(ctx.waypoint_count, out));
+  out->source = PlanSource::kRouteInterpolation;
   return Status::kOk;
+}
+
+Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out) {
+  if (out == nullptr) return Status::kInvalidArgument;
+  *out = Plan{};
+  XD_RETURN_IF_ERROR(check_request(request));
+  const PackMeta& m = pack_.meta();
+  PlanContext ctx;
+  ctx.request = &request;
+  ctx.budget = &budget;
+  ctx.segments = request.segments == 0 ? m.default_segments_k : request.segments;
+  ctx.ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
+  ctx.waypoint_count = 0;
+  route_size_ = 0;
+  out->state_dim = m.state_dim;
+  const uint64_t t_begin = now_us();
+  Status status = Status::kOk;
+
+  if (stage_validate(ctx, out)) {
+    bool planned = true;
+    if (request.method == Method::kCompositionalDiffusion) {
+      out->stats.segments = ctx.segments;
+    } else {
+      planned = stage_embed(ctx, out, &status) && stage_search(ctx, out) && stage_waypoints(ctx, out, &status);
+    }
+    if (planned) {
+      status = request.method == Method::kGraphOnly ? finish_route_interpolation(ctx, out) : stage_denoise(ctx, out);
+    }
+  }
+  if (status == Status::kOk && out->steps > 0) {
+    out->states = Span<const float>(trajectory_.data(), size_t{out->steps} * m.state_dim);
+    out->times_s = Span<const float>(times_.data(), out->steps);
+  } else {
+    out->steps = 0;
+    out->source = PlanSource::kNone;
+  }
+  out->stats.total_us = now_us() - t_begin;
+  return status;
 }
 
 }  // namespace xd::planners

@@ -167,7 +167,10 @@ struct ReadCountingClock final : Clock {
   uint64_t now_us() const override { return reads++; }
 };
 
-TEST_F(PlannerTest, DeadlineCutsDenoisingShortWithABestSoFarPlan) {
+// GIVEN a deadline that fires during diffusion WHEN planning THEN the partial denoise is never
+// handed out: the plan is the route's interpolation (bit-identical to the graph-only plan),
+// marked cut short, with outcome approximate. (Issue 13: a plan cut short was flown as whole.)
+TEST_F(PlannerTest, DeadlineDuringDiffusionFallsBackToTheRouteInterpolation) {
   ReadCountingClock clock;
   Budget budget;
   budget.clock = &clock;
@@ -175,16 +178,113 @@ TEST_F(PlannerTest, DeadlineCutsDenoisingShortWithABestSoFarPlan) {
   ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
   ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
   ASSERT_EQ(plan.stats.ddim_steps_done, 10u);
-  const uint64_t reads = clock.reads;  // the search's polls, then one per DDIM step after the first
+  EXPECT_EQ(plan.source, PlanSource::kDenoiser);
+  EXPECT_FALSE(plan.cut_short);
+  const uint64_t reads = clock.reads;  // stage checks, the search's polls, one per DDIM step after the first
+
+  Plan graph;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, Method::kGraphOnly), Budget{}, &graph), Status::kOk);
+  const uint64_t graph_hash = plan_hash(graph);
 
   clock.reads = 0;
   budget.deadline = Deadline{reads - 3};  // expires at the third-last DDIM poll
   ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
   EXPECT_EQ(plan.outcome, PlanOutcome::kApproximate);
+  EXPECT_TRUE(plan.cut_short);
+  EXPECT_EQ(plan.source, PlanSource::kRouteInterpolation);
   EXPECT_EQ(plan.stats.search, SearchOutcome::kExact);
   EXPECT_EQ(plan.stats.ddim_steps_done, 7u);
   ASSERT_GT(plan.steps, 0u);
-  EXPECT_NEAR(plan.state(plan.steps - 1)[0], 9.0f, 1e-3);  // still ends at the goal (inpainted)
+  EXPECT_EQ(plan_hash(plan), graph_hash);
+  EXPECT_NEAR(plan.state(plan.steps - 1)[0], 9.0f, 1e-3);
+}
+
+// Compositional diffusion has no route to fall back on: cut short, it is no plan.
+TEST_F(PlannerTest, CompositionalDiffusionCutShortIsNoPlan) {
+  ReadCountingClock clock;
+  Budget budget;
+  budget.clock = &clock;
+  budget.deadline = Deadline{4};
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, Method::kCompositionalDiffusion), budget, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kTimeout);
+  EXPECT_TRUE(plan.cut_short);
+  EXPECT_EQ(plan.steps, 0u);
+  EXPECT_EQ(plan.source, PlanSource::kNone);
+}
+
+// A deadline already past when plan() starts: nothing after validation runs (no embedding,
+// no search expansion, no network call). (Issue 13: the embedding and the first DDIM step
+// always ran, 47.9 ms with a 1 us deadline.)
+TEST_F(PlannerTest, AnExpiredDeadlineRunsNoNetwork) {
+  ManualClock clock(1000);
+  Budget budget;
+  budget.clock = &clock;
+  budget.deadline = Deadline{999};
+  for (Method method : {Method::kXDiffuser, Method::kCompositionalDiffusion, Method::kGraphOnly}) {
+    Plan plan;
+    ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, method), budget, &plan), Status::kOk);
+    EXPECT_EQ(plan.outcome, PlanOutcome::kTimeout) << method_name(method);
+    EXPECT_EQ(plan.stats.network_calls, 0u);
+    EXPECT_EQ(plan.stats.expansions, 0u);
+    EXPECT_EQ(plan.steps, 0u);
+    EXPECT_TRUE(plan.cut_short);
+  }
+}
+
+// A clock that reads 0 once, then `later_us` for ever: configure()'s dry DDIM step "took"
+// later_us, and nothing after it takes any time.
+struct OneStepClock final : Clock {
+  explicit OneStepClock(uint64_t later) : later_us(later) {}
+  uint64_t now_us() const override { return reads++ == 0 ? 0 : later_us; }
+  uint64_t later_us;
+  mutable uint64_t reads = 0;
+};
+
+// The first DDIM step starts only if its predicted cost fits before the deadline.
+TEST_F(PlannerTest, ADdimStepThatWouldOverrunTheDeadlineDoesNotStart) {
+  OneStepClock configure_clock(8000);  // the dry step (K = 1, N = 40: 80 rows) took 8 ms
+  std::vector<uint8_t> buffer(buffer_.size());
+  Arena arena(buffer.data(), buffer.size());
+  Planner planner;
+  ASSERT_EQ(planner.configure(ByteSpan(pack_->data(), pack_->size()), arena, config_, &configure_clock),
+            Status::kOk);
+  const uint32_t segments = planner.pack().meta().default_segments_k;
+  const uint64_t step_us = planner.ddim_step_estimate_us(segments, 1);
+  EXPECT_EQ(step_us, 8000u * segments * 2 / (2 * config_.max_candidates));
+
+  ManualClock clock(configure_clock.later_us);
+  Budget budget;
+  budget.clock = &clock;
+  budget.deadline = Deadline{clock.now_us() + step_us / 2};
+  Plan plan;
+  ASSERT_EQ(planner.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
+  EXPECT_EQ(plan.stats.network_calls, 0u);
+  EXPECT_TRUE(plan.cut_short);
+  EXPECT_EQ(plan.source, PlanSource::kRouteInterpolation);
+  EXPECT_GT(plan.steps, 0u);
+
+  budget.deadline = Deadline{clock.now_us() + 2 * step_us};  // room for the steps (the clock stands still)
+  ASSERT_EQ(planner.plan(request(1, 1, 9, 8), budget, &plan), Status::kOk);
+  EXPECT_FALSE(plan.cut_short);
+  EXPECT_EQ(plan.source, PlanSource::kDenoiser);
+}
+
+TEST_F(PlannerTest, CheckRequestRefusesWhatExceedsTheConfiguredCaps) {
+  PlanRequest r = request(1, 1, 9, 8);
+  EXPECT_EQ(planner_.check_request(r), Status::kOk);
+  r.candidates = config_.max_candidates + 1;  // xdiffuserd accepted 64 with a cap of 40
+  EXPECT_EQ(planner_.check_request(r), Status::kInvalidArgument);
+  r = request(1, 1, 9, 8);
+  r.guidance_scale = 2.0f;
+  EXPECT_EQ(planner_.check_request(r), Status::kInvalidArgument);
+  r.guidance_scale = std::nanf("");
+  EXPECT_EQ(planner_.check_request(r), Status::kInvalidArgument);
+  r = request(1, 1, 9, 8);
+  r.candidates = 0;
+  EXPECT_EQ(planner_.check_request(r), Status::kInvalidArgument);
+  Planner unconfigured;
+  EXPECT_EQ(unconfigured.check_request(request(1, 1, 9, 8)), Status::kNotConfigured);
 }
 
 TEST(PlannerPackErrors, PackForAnotherEnvironmentIsRefused) {

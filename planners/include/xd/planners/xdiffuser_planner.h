@@ -5,14 +5,31 @@
 //   plan(request, budget, &plan)          real-time: no heap, no exceptions, bounded by the
 //                                         budget; reusable for any number of plans.
 //
-// One plan call, for Method::kXDiffuser:
-//   1. validate start/goal (finite, inside the data's normaliser range, near graph vertices)
-//   2. embed both with the int8 TDR encoder; insert them into the graph by kNN
-//   3. budgeted A* -> route; cumulative TDR cost -> timed waypoints (every delta t, dilated to K segments)
-//   4. guided compositional DDIM on the int8 denoiser (K segments, one sample by default)
-//   5. knots -> one state per env step (linear between knots), ready for the PD tracker
-// Method::kCompositionalDiffusion skips 2-3 and guidance, with best-of-N (CompDiffuser);
-// Method::kGraphOnly skips 4: the route's waypoints are linearly interpolated in time.
+// One plan call, for Method::kXDiffuser, is five named stages (each timed in PlanStats):
+//   1. validate    start/goal finite, inside the data's normaliser range, near graph vertices
+//                  (O(V x state_dim), not preemptible)
+//   2. embed       both through the int8 TDR encoder (one batch-2 network run, not preemptible)
+//   3. search      kNN insertion + budgeted A* -> route (polls the budget once per expansion)
+//   4. waypoints   cumulative TDR cost -> timed waypoints (every delta t, dilated to K segments)
+//   5. denoise     guided compositional DDIM on the int8 denoiser (K segments, N candidates):
+//                  ddim_steps x K network runs of batch 2N; the deadline is checked before
+//                  every DDIM step against the step's predicted cost (see below)
+//   then knots -> one state per env step (linear between knots), ready for the plan follower.
+// Method::kCompositionalDiffusion skips 2-4 and guidance, with best-of-N (CompDiffuser);
+// Method::kGraphOnly skips 5: the route's waypoints are linearly interpolated in time.
+//
+// The deadline is hard (within one non-preemptible unit): the budget is checked before every
+// stage, and a DDIM step starts only if its predicted cost fits before the deadline. The
+// prediction is the measured cost per denoiser row (timed with the configure() clock, first by
+// one dry step at configure, then after every plan; it follows the slowest recent plan). Without
+// a configure() clock the prediction is 0 and a step may overrun by its own length.
+// docs/planner.md gives the measured worst overrun.
+//
+// A plan cut short is never handed out as if it were whole: when the deadline (or the cancel
+// flag) stops diffusion before all its steps ran, the plan is the route's waypoints linearly
+// interpolated in time (what Method::kGraphOnly flies: it follows graph edges, i.e. data), with
+// outcome kApproximate, cut_short = true and source kRouteInterpolation. Without a route
+// (kCompositionalDiffusion, or a search that found none) it is no plan: outcome kTimeout.
 //
 // Start/goal validity uses only data: the pack's normaliser range and a coverage radius derived
 // at configure time from the graph's own vertex spacing. The planner never sees a map.
@@ -37,8 +54,8 @@ const char* method_name(Method method);
 
 enum class PlanOutcome : uint8_t {
   kExact,         // a full plan from start to goal
-  kApproximate,   // a plan toward the nearest reachable point (budget ran out in search, or
-                  // the denoiser was cut short by the deadline)
+  kApproximate,   // a plan toward the nearest reachable point (budget ran out in search), or
+                  // the route's interpolation because the deadline cut the denoiser short
   kTimeout,       // the budget ran out before any route existed: no plan
   kUnreachable,   // the goal is not connected to the start in the graph: plan to the nearest vertex
   kInvalidStart,  // NaN/inf, outside the data range, or off the data (no graph vertex nearby)
@@ -76,7 +93,16 @@ struct PlanRequest {
   bool prev_chunk_updated = false;   // see SamplerParams
 };
 
+// Where a plan's states come from.
+enum class PlanSource : uint8_t {
+  kNone,                // no states (steps == 0)
+  kDenoiser,            // every requested DDIM step ran
+  kRouteInterpolation,  // the route's waypoints, linear in time (kGraphOnly, or a cut-short denoise)
+};
+const char* plan_source_name(PlanSource source);
+
 struct PlanStats {
+  // insert_us is the TDR embedding of start and goal (stage 2); kNN insertion counts in search_us.
   uint64_t validate_us = 0, insert_us = 0, search_us = 0, waypoints_us = 0, denoise_us = 0, total_us = 0;
   SearchOutcome search = SearchOutcome::kExact;
   uint32_t expansions = 0;
@@ -93,6 +119,8 @@ struct PlanStats {
 // Views into the planner's arena: valid until the next plan() call.
 struct Plan {
   PlanOutcome outcome = PlanOutcome::kTimeout;
+  PlanSource source = PlanSource::kNone;
+  bool cut_short = false;              // the deadline or the cancel flag stopped a stage early
   uint32_t steps = 0;                  // states in the trajectory
   uint32_t state_dim = 0;
   Span<const float> states;            // steps x state_dim
@@ -113,8 +141,24 @@ class Planner {
   Status configure(ByteSpan pack, Arena& arena, const PlannerConfig& config, const Clock* clock = nullptr);
 
   // Always fills *plan (outcome and stats). Returns kOk when the outcome is determined, an error
-  // only for misuse (kNotConfigured, a null plan, request parameters out of range).
+  // only for misuse (kNotConfigured, a null plan, request parameters out of range: see
+  // check_request), or kCapacityExceeded when a route needs more than max_waypoints.
+  // Cost: see the stages above; the budget's deadline bounds it (hard, as described above),
+  // its max_iterations caps search expansions only, its cancel flag stops at the next check.
   Status plan(const PlanRequest& request, const Budget& budget, Plan* plan);
+
+  // kOk if plan() accepts the request's parameters (start/goal aside) under this planner's
+  // configured caps; kInvalidArgument otherwise (segments > max_segments, candidates outside
+  // 1..max_candidates, ddim_steps > the pack's T, non-positive waypoint interval, guidance
+  // outside [0, 1] or NaN, steps_per_tdr_unit not positive; link_k is clamped to max_link_k).
+  // kNotConfigured before configure(). Callers validate their flags with it at start-up.
+  Status check_request(const PlanRequest& request) const;
+
+  // States in the longest plan this planner can return (size a copy of a plan with it).
+  uint32_t max_plan_steps() const { return max_steps_; }
+  const PlannerConfig& config() const { return config_; }
+  // The predicted cost of one DDIM step of `segments` x `candidates` (0 without a clock).
+  uint64_t ddim_step_estimate_us(uint32_t segments, uint32_t candidates) const;
 
   const PlannerPack& pack() const { return pack_; }
   float coverage_radius() const { return coverage_radius_; }
@@ -122,10 +166,32 @@ class Planner {
   bool configured() const { return configured_; }
 
  private:
+  // One plan call in flight: the request with its defaults resolved, and the budget.
+  struct PlanContext {
+    const PlanRequest* request;
+    const Budget* budget;
+    uint32_t segments;
+    uint32_t ddim_steps;
+    float start_norm[kMaxStateDim];
+    float goal_norm[kMaxStateDim];  // the requested goal, or where an approximate route ends
+    uint32_t waypoint_count;
+  };
+  // The stages of plan(), in order. Each fills its part of *out (outcome, stats) and returns
+  // false when the plan is finished (a final outcome) or an error in *status.
+  bool stage_validate(PlanContext& ctx, Plan* out);
+  bool stage_embed(PlanContext& ctx, Plan* out, Status* status);
+  bool stage_search(PlanContext& ctx, Plan* out);
+  bool stage_waypoints(PlanContext& ctx, Plan* out, Status* status);
+  Status stage_denoise(PlanContext& ctx, Plan* out);
+  Status finish_route_interpolation(PlanContext& ctx, Plan* out);
+  bool budget_stops(const Budget& budget) const;
+
   PlanOutcome check_state(const float* state, bool is_start) const;
   Status embed(const float* state, float* embedding, Precision precision);
   Status write_trajectory(Span<const float> knots_norm, uint32_t knot_count, Plan* plan);
   Status write_linear(uint32_t waypoint_count, Plan* plan);
+  void measure_ddim_step_cost();
+  void learn_ddim_step_cost(uint64_t elapsed_us, uint32_t network_calls, uint32_t candidates);
   uint64_t now_us() const { return clock_ == nullptr ? 0 : clock_->now_us(); }
 
   PlannerPack pack_;
@@ -139,6 +205,8 @@ class Planner {
   float coverage_radius_ = 0.0f;
   Span<float> embeddings_;      // 2 x tdr_dim
   Span<float> route_states_;    // (V + 2) x state_dim
+  Span<float> route_cost_;      // V + 2: cumulative TDR cost along the route
+  uint32_t route_size_ = 0;
   Span<float> knots_;           // plan knots x state_dim (normalised)
   Span<float> trajectory_;      // max steps x state_dim
   Span<float> times_;           // max steps
@@ -146,6 +214,7 @@ class Planner {
   Span<Waypoint> waypoint_norm_storage_;
   BoundedVector<Waypoint> waypoints_;
   uint32_t max_steps_ = 0;
+  uint64_t row_cost_ns_ = 0;  // predicted cost of one denoiser row (batch element), ns
   bool configured_ = false;
 };
 
