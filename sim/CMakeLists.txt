@@ -23,12 +23,13 @@ if(XD_BUILD_HOST)
   xd_add_library(xd_sim STATIC ALIAS sim
     src/maze_layout.cc
     src/maze_world.cc
+    src/maze_vehicle.cc
     src/tasks.cc
     src/oracle.cc
     src/dataset_gen.cc
     src/svg_plot.cc)
   xd_target_defaults(xd_sim)
-  target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore box2d::box2d)
+  target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore xd_vehicle_link box2d::box2d)
 endif()
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -323,6 +323,30 @@ Status Encoder::encode(const Message& msg, CanFrame* out) {
 }
 
 // ---- decode ---------------------------------------------------------------------------------
+const char* plan_state_name(PlanState state) {
+  switch (state) {
+    case PlanState::kIdle: return "idle";
+    case PlanState::kPlanning: return "planning";
+    case PlanState::kExecuting: return "executing";
+    case PlanState::kReached: return "reached";
+    case PlanState::kFailed: return "failed";
+    case PlanState::kSafeStop: return "safe_stop";
+  }
+  return "unknown";
+}
+
+const char* plan_reason_name(PlanReason reason) {
+  switch (reason) {
+    case PlanReason::kNone: return "none";
+    case PlanReason::kLinkLost: return "link_lost";
+    case PlanReason::kStateStale: return "state_stale";
+    case PlanReason::kAborted: return "aborted";
+    case PlanReason::kNoPath: return "no_path";
+    case PlanReason::kBudget: return "budget";
+  }
+  return "unknown";
+}
+
 const char* decode_result_name(DecodeResult result) {
   switch (result) {
     case DecodeResult::kAccepted: return "accepted";

@@ -18,6 +18,11 @@ const char* link_health_name(LinkHealth health) {
   return "unknown";
 }
 
+size_t VehicleLink::arena_bytes(const VehicleLinkConfig& config) {
+  return size_t{config.command_queue_depth} * sizeof(can::MissionCommand) + alignof(can::MissionCommand) +
+         sizeof(RingBuffer<can::MissionCommand>) + alignof(RingBuffer<can::MissionCommand>);
+}
+
 Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& config, Arena* arena) {
   if (transport == nullptr || arena == nullptr) return Status::kInvalidArgument;
   if (config.node_id == 0 || config.node_id > can::kMaxNodeId || config.vehicle_node_id == 0 ||

@@ -1,12 +1,13 @@
 # targets/linux: the onboard planner daemon and the vehicle-simulator node.
 #
 #   xd_daemon_core       DaemonCore: mission logic, safety, planning, tracking (no I/O, no heap
-#                        after configure; built with the real-time flags)
+#                        after configure; built with the real-time flags), InlinePlanWorker
+#   xd_plan_thread       ThreadPlanWorker: xdiffuserd's planner thread (host flags)
 #   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host)
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
 
-add_library(xd_daemon_core STATIC daemon_core.cc)
+add_library(xd_daemon_core STATIC daemon_core.cc plan_worker.cc)
 xd_realtime_target(xd_daemon_core)
 target_include_directories(xd_daemon_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcore)
@@ -14,11 +15,16 @@ target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcor
 add_library(xd_vehicle_sim_core STATIC vehicle_sim_core.cc)
 xd_target_defaults(xd_vehicle_sim_core)
 target_include_directories(xd_vehicle_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(xd_vehicle_sim_core PUBLIC xd_daemon_core xd_can_protocol xd_sim)
+target_link_libraries(xd_vehicle_sim_core PUBLIC xd_vehicle_link xd_can_protocol xd_sim)
+
+find_package(Threads REQUIRED)
+add_library(xd_plan_thread STATIC plan_thread.cc)
+xd_target_defaults(xd_plan_thread)
+target_link_libraries(xd_plan_thread PUBLIC xd_daemon_core Threads::Threads)
 
 add_executable(xdiffuserd xdiffuserd_main.cc cli.cc)
 xd_target_defaults(xdiffuserd)
-target_link_libraries(xdiffuserd PRIVATE xd_daemon_core xd_hal)
+target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal)
 
 add_executable(xd_vehicle_sim vehicle_sim_main.cc cli.cc)
 xd_target_defaults(xd_vehicle_sim)

@@ -2,6 +2,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 namespace xd::targets {
 
@@ -10,10 +11,10 @@ using hal::can::MissionCommand;
 using hal::can::MissionCommandCode;
 using hal::can::PlanReason;
 using hal::can::PlanState;
+using hal::can::plan_reason_name;
+using hal::can::plan_state_name;
 
 namespace {
-
-constexpr float kPlanStep_s = 0.1f;  // one plan state per OGBench env step
 
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -30,40 +31,28 @@ bool moving(PlanState s) { return s == PlanState::kPlanning || s == PlanState::k
 
 }  // namespace
 
-const char* plan_state_name(PlanState state) {
-  switch (state) {
-    case PlanState::kIdle: return "idle";
-    case PlanState::kPlanning: return "planning";
-    case PlanState::kExecuting: return "executing";
-    case PlanState::kReached: return "reached";
-    case PlanState::kFailed: return "failed";
-    case PlanState::kSafeStop: return "safe_stop";
-  }
-  return "unknown";
+size_t DaemonCore::arena_bytes(const planners::Planner& planner) {
+  return sizeof(float) * size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim + alignof(float);
 }
 
-const char* plan_reason_name(PlanReason reason) {
-  switch (reason) {
-    case PlanReason::kNone: return "none";
-    case PlanReason::kLinkLost: return "link_lost";
-    case PlanReason::kStateStale: return "state_stale";
-    case PlanReason::kAborted: return "aborted";
-    case PlanReason::kNoPath: return "no_path";
-    case PlanReason::kBudget: return "budget";
-  }
-  return "unknown";
-}
-
-Status DaemonCore::configure(hal::VehicleLink* link, planners::Planner* planner, const Clock* clock,
-                             const DaemonConfig& config, EventSink* sink) {
-  if (link == nullptr || planner == nullptr || clock == nullptr || config.env_step_us == 0 ||
-      config.setpoint_period_us == 0 || config.status_period_us == 0 || config.chunks_per_step == 0 ||
-      !(config.goal_tolerance_m > 0.0f) || !(config.replan_distance_m > 0.0f)) {
+Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker, const Clock* clock,
+                             const DaemonConfig& config, EventSink* sink, Arena* arena) {
+  const planners::FollowerParams& f = config.follower;
+  if (link == nullptr || vehicle == nullptr || worker == nullptr || clock == nullptr || arena == nullptr ||
+      f.env_step_us == 0 || config.setpoint_period_us == 0 || config.status_period_us == 0 ||
+      config.chunks_per_step == 0 || config.plan_deadline_us == 0 || !(f.goal_tolerance_m > 0.0f) ||
+      !(f.replan_distance_m > 0.0f)) {
     return Status::kInvalidArgument;
   }
-  if (!planner->configured()) return Status::kNotConfigured;
+  const planners::Planner& planner = worker->planner();
+  if (!planner.configured()) return Status::kNotConfigured;
+  if (planner.pack().meta().state_dim < 2) return Status::kInvalidArgument;  // x, y at least
+  XD_RETURN_IF_ERROR(planner.check_request(config.request));
+  XD_RETURN_IF_ERROR(arena->persistent_array(size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim,
+                                             &plan_states_));
   link_ = link;
-  planner_ = planner;
+  vehicle_link_ = vehicle;
+  worker_ = worker;
   clock_ = clock;
   config_ = config;
   sink_ = sink;
@@ -72,7 +61,9 @@ Status DaemonCore::configure(hal::VehicleLink* link, planners::Planner* planner,
   reason_ = PlanReason::kNone;
   health_ = LinkHealth::kNotConfigured;
   have_goal_ = have_state_ = holding_ = setpoint_sent_once_ = false;
+  in_flight_ = discard_in_flight_ = overrun_reported_ = replanning_ = false;
   plan_ = planners::Plan();
+  follower_ = planners::PlanFollower(config.follower);
   status_dirty_ = true;
   return Status::kOk;
 }
@@ -107,6 +98,10 @@ void DaemonCore::command_stop(PlanReason reason, uint64_t now_us) {
     ++stats_.safe_stops;
     const uint64_t latency = now_us > vehicle_.stamp_us ? now_us - vehicle_.stamp_us : 0;
     if (have_state_ && latency > stats_.max_stop_latency_us) stats_.max_stop_latency_us = latency;
+    if (have_state_ && latency > config_.safe_stop_bound_us) {
+      ++stats_.stop_bound_violations;
+      emit(now_us, "stop_bound_exceeded", "the stop came later than safe_stop_bound_us");
+    }
     char detail[128];
     snprintf(detail, sizeof(detail), "reason=%s since_last_state_ms=%.1f hold_x=%.3f hold_y=%.3f",
              plan_reason_name(reason), have_state_ ? static_cast<double>(latency) / 1000.0 : -1.0,
@@ -122,17 +117,18 @@ float DaemonCore::distance_to_goal() const {
   return distance(s, goal_);
 }
 
-uint32_t DaemonCore::due_index(uint64_t now_us) const {
-  if (plan_.steps == 0) return 0;
-  const uint64_t elapsed = now_us > plan_t0_us_ ? now_us - plan_t0_us_ : 0;
-  const uint64_t i = 1 + elapsed / config_.env_step_us;
-  return static_cast<uint32_t>(i < plan_.steps ? i : plan_.steps - 1);
-}
-
 uint8_t DaemonCore::progress_pct(uint64_t now_us) const {
   if (state_ == PlanState::kReached) return 100;
-  if (state_ != PlanState::kExecuting || plan_.steps < 2) return 0;
-  return static_cast<uint8_t>(100u * due_index(now_us) / (plan_.steps - 1));
+  if (state_ != PlanState::kExecuting) return 0;
+  return follower_.progress_pct(now_us);
+}
+
+// The result of the plan in flight will not be flown (stop, abort, new goal): ask the planner
+// to stop, and drop the result when it comes.
+void DaemonCore::drop_plan_in_flight() {
+  if (!in_flight_) return;
+  discard_in_flight_ = true;
+  worker_->cancel();
 }
 
 void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) {
@@ -150,13 +146,15 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
       mission_id_ = command.mission_id;
       goal_[0] = command.goal_x_m;
       goal_[1] = command.goal_y_m;
-      mission_replans_ = 0;
+      follower_.begin_mission(goal_, 2);
+      plan_ = planners::Plan();
       snprintf(detail, sizeof(detail), "cmd=set_goal mission=%u goal_x=%.3f goal_y=%.3f", mission_id_,
                static_cast<double>(goal_[0]), static_cast<double>(goal_[1]));
       emit(now_us, "command", detail);
       if (moving(state_)) {
         // A new goal while moving: stop and wait for its start.
         command_stop(PlanReason::kNone, now_us);
+        drop_plan_in_flight();
       }
       enter(PlanState::kIdle, PlanReason::kNone, now_us);
       status_dirty_ = true;
@@ -176,6 +174,7 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
       }
       snprintf(detail, sizeof(detail), "cmd=start mission=%u", mission_id_);
       emit(now_us, "command", detail);
+      replanning_ = false;
       enter(PlanState::kPlanning, PlanReason::kNone, now_us);
       return;
     }
@@ -189,6 +188,7 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
       emit(now_us, "command", detail);
       if (command.mission_id != mission_id_) mission_id_ = command.mission_id;
       have_goal_ = false;
+      drop_plan_in_flight();
       command_stop(PlanReason::kAborted, now_us);
       enter(PlanState::kSafeStop, PlanReason::kAborted, now_us);
       return;
@@ -196,67 +196,83 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
   }
 }
 
-void DaemonCore::plan_from_here(uint64_t now_us) {
-  // Hold while the planner runs: the vehicle must not coast on an old plan's setpoints.
-  command_stop(PlanReason::kNone, now_us);
-  write_outputs(now_us);
-
+// Hands the next request to the worker; the vehicle holds until the plan is back.
+void DaemonCore::submit_plan(uint64_t now_us) {
+  if (in_flight_) return;  // the previous (dropped) result is still on its way
   planners::PlanRequest request = config_.request;
-  request.start[0] = vehicle_.state.x_m;
-  request.start[1] = vehicle_.state.y_m;
-  request.goal[0] = goal_[0];
-  request.goal[1] = goal_[1];
+  const float here[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
+  follower_.next_request(here, &request);
   request.seed = config_.request.seed + stats_.plans;
-  const bool replan = mission_replans_ > 0 || state_ == PlanState::kExecuting;
-  if (replan && plan_.steps > 0 && first_plan_steps_ > 0 && first_plan_segments_ > 0 && request.segments == 0) {
-    // K shrinks with what is left of the current plan, as in tools/eval/closed_loop.cc.
-    const uint32_t due = due_index(now_us);
-    const uint32_t remaining = plan_.steps > due ? plan_.steps - due : 1;
-    const uint32_t k = (first_plan_segments_ * remaining + first_plan_steps_ - 1) / first_plan_steps_;
-    request.segments = k < 1 ? 1 : (k > first_plan_segments_ ? first_plan_segments_ : k);
-  }
-  Budget budget;
-  budget.clock = clock_;
-  budget.deadline = Deadline::after(*clock_, config_.plan_deadline_us);
-  const uint64_t t0 = clock_->now_us();
-  const Status status = planner_->plan(request, budget, &plan_);
-  const uint64_t t1 = clock_->now_us();
-  ++stats_.plans;
-  if (t1 - t0 > stats_.max_plan_us) stats_.max_plan_us = t1 - t0;
+  if (!worker_->submit(request, config_.plan_deadline_us)) return;  // busy: next step
+  if (!holding_) command_stop(PlanReason::kNone, now_us);  // hold while the planner runs
+  in_flight_ = true;
+  discard_in_flight_ = overrun_reported_ = false;
+  submitted_us_ = now_us;
+}
 
-  char detail[200];
-  snprintf(detail, sizeof(detail),
-           "mission=%u outcome=%s status=%s steps=%u segments=%u latency_ms=%.1f from_x=%.3f from_y=%.3f",
-           mission_id_, planners::plan_outcome_name(plan_.outcome), status_name(status), plan_.steps,
-           plan_.stats.segments, static_cast<double>(t1 - t0) / 1000.0, static_cast<double>(request.start[0]),
-           static_cast<double>(request.start[1]));
-  emit(t1, replan ? "replan" : "plan", detail);
-
-  const bool usable = status == Status::kOk && plan_.steps >= 2 && plan_.state_dim >= 2 &&
-                      (plan_.outcome == planners::PlanOutcome::kExact ||
-                       plan_.outcome == planners::PlanOutcome::kApproximate ||
-                       plan_.outcome == planners::PlanOutcome::kUnreachable);
-  if (!usable) {
-    ++stats_.plan_failures;
-    plan_.steps = 0;
-    enter(PlanState::kFailed,
-          plan_.outcome == planners::PlanOutcome::kTimeout ? PlanReason::kBudget : PlanReason::kNoPath, t1);
+void DaemonCore::poll_plan(uint64_t now_us) {
+  if (!in_flight_) return;
+  PlanResult result;
+  if (!worker_->collect(&result)) {
+    if (!overrun_reported_ && !discard_in_flight_ &&
+        now_us - submitted_us_ > config_.plan_deadline_us + config_.plan_overrun_grace_us) {
+      // The planner's deadline is hard; this guards against what it cannot bound (a stalled
+      // thread). The vehicle keeps holding; the result, when it comes, is judged as usual.
+      overrun_reported_ = true;
+      ++stats_.plan_overruns;
+      worker_->cancel();
+      char detail[96];
+      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_id_,
+               static_cast<double>(now_us - submitted_us_) / 1000.0,
+               static_cast<double>(config_.plan_deadline_us) / 1000.0);
+      emit(now_us, "plan_overrun", detail);
+      enter(PlanState::kPlanning, PlanReason::kBudget, now_us);
+    }
     return;
   }
-  // A long plan() call left a backlog of (now stale) frames: read it all, so that the state
-  // the plan is tracked from and the link health are current. Bounded: 16 reads.
-  for (int n = 0; n < 16; ++n) {
-    const uint32_t before = link_->stats().rx_frames;
-    (void)link_->read(clock_->now_us());
-    if (link_->stats().rx_frames == before) break;
+  in_flight_ = false;
+  ++stats_.plans;
+  if (result.latency_us > stats_.max_plan_us) stats_.max_plan_us = result.latency_us;
+  if (discard_in_flight_ || state_ != PlanState::kPlanning) {
+    ++stats_.plans_discarded;
+    emit(now_us, "plan_dropped", "why=stopped_while_planning");
+    return;
   }
-  hal::VehicleStateSample sample;
-  if (link_->latest_state(&sample)) vehicle_ = sample;
-  if (!replan) {
-    first_plan_steps_ = plan_.steps;
-    first_plan_segments_ = plan_.stats.segments;
+  adopt(result, now_us);
+}
+
+void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
+  const planners::Plan& plan = result.plan;
+  char detail[224];
+  snprintf(detail, sizeof(detail),
+           "mission=%u outcome=%s source=%s cut_short=%d status=%s steps=%u segments=%u latency_ms=%.1f "
+           "from_x=%.3f from_y=%.3f",
+           mission_id_, planners::plan_outcome_name(plan.outcome), planners::plan_source_name(plan.source),
+           plan.cut_short ? 1 : 0, status_name(result.status), plan.steps, plan.stats.segments,
+           static_cast<double>(result.latency_us) / 1000.0, static_cast<double>(vehicle_.state.x_m),
+           static_cast<double>(vehicle_.state.y_m));
+  emit(now_us, replanning_ ? "replan" : "plan", detail);
+
+  const bool usable = result.status == Status::kOk && plan.steps >= 2 && plan.state_dim >= 2 &&
+                      size_t{plan.steps} * plan.state_dim <= plan_states_.size() &&
+                      (plan.outcome == planners::PlanOutcome::kExact ||
+                       plan.outcome == planners::PlanOutcome::kApproximate ||
+                       plan.outcome == planners::PlanOutcome::kUnreachable);
+  if (!usable) {
+    ++stats_.plan_failures;
+    plan_ = planners::Plan();
+    enter(PlanState::kFailed,
+          plan.outcome == planners::PlanOutcome::kTimeout ? PlanReason::kBudget : PlanReason::kNoPath, now_us);
+    return;
   }
-  plan_t0_us_ = clock_->now_us();
+  // Fly a copy: the planner's buffers belong to the worker from the next submit on.
+  memcpy(plan_states_.data(), plan.states.data(), plan.states.size_bytes());
+  plan_ = plan;
+  plan_.states = Span<const float>(plan_states_.data(), plan.states.size());
+  plan_.times_s = Span<const float>();
+  plan_.waypoints = Span<const planners::Waypoint>();
+  follower_.follow(plan_, now_us);
+  if (plan.cut_short) ++stats_.plans_cut_short;
   ++plan_id_;
   chunks_total_ = (plan_.steps + hal::can::kTrajectoryPointsPerChunk - 1) / hal::can::kTrajectoryPointsPerChunk;
   if (chunks_total_ > 65535u / hal::can::kTrajectoryPointsPerChunk) {
@@ -265,35 +281,39 @@ void DaemonCore::plan_from_here(uint64_t now_us) {
   chunks_next_ = 0;
   holding_ = false;
   setpoint_sent_once_ = false;  // first setpoint of the plan goes out now
-  enter(PlanState::kExecuting, PlanReason::kNone, t1);
+  enter(PlanState::kExecuting, plan.cut_short ? PlanReason::kBudget : PlanReason::kNone, now_us);
 }
 
 void DaemonCore::track(uint64_t now_us) {
   const float s[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
-  if (distance(s, goal_) <= config_.goal_tolerance_m) {
-    ++stats_.missions_reached;
-    command_stop(PlanReason::kNone, now_us);
-    enter(PlanState::kReached, PlanReason::kNone, now_us);
-    return;
-  }
-  const uint32_t i = due_index(now_us);
-  const float drift = distance(s, plan_.state(i));
-  const uint64_t exhausted_at = plan_t0_us_ + uint64_t{plan_.steps} * config_.env_step_us;
-  const bool exhausted = now_us > exhausted_at + uint64_t{config_.exhausted_steps} * config_.env_step_us;
-  if (drift > config_.replan_distance_m || exhausted) {
-    if (mission_replans_ >= config_.max_replans) {
+  const planners::FollowDecision decision = follower_.check(s, now_us);
+  switch (decision) {
+    case planners::FollowDecision::kNoPlan:
+    case planners::FollowDecision::kFollow:
+      return;
+    case planners::FollowDecision::kReached:
+      ++stats_.missions_reached;
+      command_stop(PlanReason::kNone, now_us);
+      enter(PlanState::kReached, PlanReason::kNone, now_us);
+      return;
+    case planners::FollowDecision::kGiveUp:
       ++stats_.plan_failures;
       command_stop(PlanReason::kNone, now_us);
       enter(PlanState::kFailed, PlanReason::kNoPath, now_us);
       return;
+    case planners::FollowDecision::kReplanDrift:
+    case planners::FollowDecision::kReplanExhausted: {
+      char detail[96];
+      snprintf(detail, sizeof(detail), "why=%s drift_m=%.2f index=%u", planners::follow_decision_name(decision),
+               static_cast<double>(follower_.last_drift_m()), follower_.due_index(now_us));
+      emit(now_us, "replan_needed", detail);
+      follower_.count_replan();
+      ++stats_.replans;
+      replanning_ = true;
+      enter(PlanState::kPlanning, PlanReason::kNone, now_us);
+      submit_plan(now_us);
+      return;
     }
-    char detail[96];
-    snprintf(detail, sizeof(detail), "why=%s drift_m=%.2f index=%u", exhausted ? "exhausted" : "drift",
-             static_cast<double>(drift), i);
-    emit(now_us, "replan_needed", detail);
-    ++mission_replans_;
-    ++stats_.replans;
-    plan_from_here(now_us);
   }
 }
 
@@ -304,19 +324,18 @@ void DaemonCore::write_outputs(uint64_t now_us) {
       (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
     Setpoint sp;
     if (executing) {
-      const uint32_t i = due_index(now_us);
-      const uint32_t j = i + 1 < plan_.steps ? i + 1 : i;
-      sp.x_m = plan_.state(i)[0];
-      sp.y_m = plan_.state(i)[1];
-      sp.vx_mps = clampf((plan_.state(j)[0] - sp.x_m) / kPlanStep_s, -2.5f, 2.5f);
-      sp.vy_mps = clampf((plan_.state(j)[1] - sp.y_m) / kPlanStep_s, -2.5f, 2.5f);
+      const planners::FollowSetpoint due = follower_.setpoint(now_us);
+      sp.x_m = due.position[0];
+      sp.y_m = due.position[1];
+      sp.vx_mps = due.velocity_per_s[0];
+      sp.vy_mps = due.velocity_per_s[1];
     } else {
       sp.x_m = hold_[0];
       sp.y_m = hold_[1];
     }
     sp.x_m = clampf(sp.x_m, -60.0f, 60.0f);
     sp.y_m = clampf(sp.y_m, -60.0f, 60.0f);
-    if (link_->write_setpoint(sp, now_us) == Status::kOk) {
+    if (vehicle_link_->write_setpoint(sp, now_us) == Status::kOk) {
       ++stats_.setpoints_sent;
       last_setpoint_ = sp;
       setpoint_sent_once_ = true;
@@ -370,14 +389,18 @@ Status DaemonCore::step() {
   if (link_ == nullptr) return Status::kNotConfigured;
   const uint64_t now_us = clock_->now_us();
   ++stats_.steps;
-  const Status read_status = link_->read(now_us);
+  Status read_status = link_->read(now_us);
+  if (vehicle_link_ != link_) {
+    const Status vs = vehicle_link_->read(now_us);
+    if (read_status == Status::kOk) read_status = vs;
+  }
 
   hal::VehicleStateSample sample;
-  if (link_->latest_state(&sample)) {
+  if (vehicle_link_->latest_state(&sample)) {
     vehicle_ = sample;
     have_state_ = true;
   }
-  const LinkHealth health = link_->health(now_us);
+  const LinkHealth health = vehicle_link_->health(now_us);
   if (health != health_) {
     char detail[96];
     snprintf(detail, sizeof(detail), "health=%s from=%s", hal::link_health_name(health), hal::link_health_name(health_));
@@ -391,17 +414,20 @@ Status DaemonCore::step() {
 
   const bool link_ok = health == LinkHealth::kOk && have_state_;
   if (moving(state_) && !link_ok) {
+    drop_plan_in_flight();
     command_stop(reason_of(health), now_us);
   } else if (state_ == PlanState::kSafeStop && link_ok &&
              (reason_ == PlanReason::kLinkLost || reason_ == PlanReason::kStateStale) &&
              now_us - health_ok_since_us_ >= config_.resume_after_us && have_goal_) {
     ++stats_.resumes;
     emit(now_us, "resume", "why=link_ok");
+    replanning_ = true;
     enter(PlanState::kPlanning, PlanReason::kNone, now_us);
   }
 
+  poll_plan(now_us);
   if (state_ == PlanState::kPlanning && link_ok) {
-    plan_from_here(now_us);
+    submit_plan(now_us);
   } else if (state_ == PlanState::kExecuting && link_ok) {
     track(now_us);
   }

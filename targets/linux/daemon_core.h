@@ -1,51 +1,61 @@
 // DaemonCore: the logic of xdiffuserd, the onboard planner process, with no I/O of its own.
 // It owns no socket and no thread: the caller hands it a configured VehicleLink (SocketCAN on
-// the vehicle, SimBus in tests), a configured Planner and a Clock, then calls step() in a loop.
+// the vehicle, SimBus in tests) for the mission side, a hal::Vehicle for state and setpoints
+// (the same link on the vehicle), a PlanWorker that runs the plans (a planner thread in
+// xdiffuserd, inline in tests) and a Clock, then calls step() in a loop.
 //
-// What one step() does, in order (all real-time: no heap, no exceptions, bounded):
-//   1. link.read(): newest vehicle state, queued mission commands, vehicle heartbeat;
+// What one step() does, in order (all real-time: no heap, no exceptions, bounded; it never
+// waits for a plan):
+//   1. read the link and the vehicle: newest state, queued mission commands, link health;
 //   2. mission commands: set_goal (remember goal + mission id), start (plan and execute),
 //      abort (stop, forget the mission). A command repeated by an operator who did not see
 //      it acknowledged (same mission id, same goal) is recognised and not acted on twice;
 //   3. safety: while planning or executing, a link health other than ok (state older than the
 //      link's state_timeout_us, or the vehicle silent for vehicle_timeout_us) commands a stop
 //      in the same step: a setpoint at the last known position with zero velocity, and
-//      PlanStatus safe_stop with reason state_stale / link_lost. Once the link has been ok for
-//      resume_after_us the daemon replans from where the vehicle is and carries on;
-//   4. planning: Planner::plan() under a Budget deadline of plan_deadline_us (a hold setpoint
-//      goes out first, so the vehicle does not coast while the planner runs);
-//   5. tracking: plan state i is due env_step_us * i after the plan was made; the setpoint is
-//      the state due now (position) and the plan's velocity there (per 0.1 s of vehicle time).
-//      The vehicle applies a = clip(5 (w - s), -1, 1) per env step. Replans when the vehicle
-//      is more than replan_distance_m off the state due, or the plan ran out without reaching
-//      the goal; the goal counts as reached within goal_tolerance_m (OGBench point: 1 m);
+//      PlanStatus safe_stop with reason state_stale / link_lost; a plan in flight is cancelled
+//      and its result dropped. Once the link has been ok for resume_after_us the daemon
+//      replans from where the vehicle is and carries on;
+//   4. planning: a request goes to the worker under a deadline of plan_deadline_us; until its
+//      result is back the vehicle holds (hold setpoints at the setpoint rate), PlanStatus says
+//      planning. A result not back plan_overrun_grace_us after the deadline is cancelled and
+//      reported (PlanStatus planning / budget) while the vehicle keeps holding. A plan the
+//      deadline cut short (Plan::cut_short: the planner's route interpolation) is flown and
+//      reported (PlanStatus executing / budget); a plan with no states fails the mission
+//      (failed / budget for a timeout, failed / no_path otherwise);
+//   5. tracking: planners::PlanFollower (plan_follower.h), the policy `xdtool eval` measures:
+//      the setpoint is the plan state due now with the plan's velocity there; replan on drift
+//      or an exhausted plan, give up (failed / no_path) after the follower's max_replans;
 //   6. output: setpoints every setpoint_period_us, trajectory chunks (CAN FD) of each new plan,
 //      PlanStatus every status_period_us and on every change, the heartbeat (10 Hz).
 //
-// Safe-stop bound: a stop is commanded at most state_timeout_us + (one loop period, or the
-// plan deadline if a plan() call was running) after the last valid vehicle state arrived.
-// With the defaults (100 ms, 10 ms loop, 200 ms plan deadline): <= 310 ms. docs/daemon.md.
+// Safe-stop bound: a stop is commanded at most state_timeout_us + one loop period after the
+// last valid vehicle state arrived, plans or not (they run elsewhere). With the defaults
+// (100 ms, 5 ms loop): <= 105 ms. Every stop checks it: a stop later than safe_stop_bound_us
+// is counted (stats().stop_bound_violations) and logged. docs/daemon.md.
 #pragma once
 #include <stdint.h>
 
 #include "event_sink.h"
+#include "plan_worker.h"
+#include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
+#include "xd/planners/plan_follower.h"
 #include "xd/planners/xdiffuser_planner.h"
+#include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
 
 namespace xd::targets {
 
 struct DaemonConfig {
-  uint64_t env_step_us = 100000;        // wall time of one 0.1 s plan step (vehicle pacing)
   uint64_t setpoint_period_us = 20000;  // 50 Hz
   uint64_t status_period_us = 100000;   // 10 Hz (and on every change)
-  uint64_t plan_deadline_us = 200000;   // Budget deadline of each plan() call
+  uint64_t plan_deadline_us = 200000;   // Budget deadline of each plan (hard: planner.h)
+  uint64_t plan_overrun_grace_us = 50000;  // past the deadline: cancel and report
   uint64_t resume_after_us = 200000;    // link ok this long after a safe stop -> replan, resume
+  uint64_t safe_stop_bound_us = 110000; // state timeout + loop period (+ margin): checked per stop
   uint32_t chunks_per_step = 4;         // trajectory chunks sent per step() (tx queue friendly)
-  float goal_tolerance_m = 1.0f;
-  float replan_distance_m = 1.5f;
-  uint32_t exhausted_steps = 30;        // plan ran out this many steps ago, goal not reached
-  uint32_t max_replans = 40;            // per mission; then the mission fails (reason no_path)
+  planners::FollowerParams follower;    // tracking and replanning (env_step_us = vehicle pacing)
   planners::PlanRequest request;        // method and sampler settings; start/goal set per plan
 };
 
@@ -57,10 +67,14 @@ struct DaemonStats {
   uint32_t plans = 0;
   uint32_t replans = 0;
   uint32_t plan_failures = 0;
+  uint32_t plans_cut_short = 0;      // flown as the route interpolation (deadline hit)
+  uint32_t plan_overruns = 0;        // results not back plan_overrun_grace_us after the deadline
+  uint32_t plans_discarded = 0;      // results that came back after a stop or abort
   uint64_t max_plan_us = 0;
   uint32_t safe_stops = 0;
   uint32_t resumes = 0;
   uint64_t max_stop_latency_us = 0;  // last valid state -> stop commanded, worst case seen
+  uint32_t stop_bound_violations = 0;  // stops later than safe_stop_bound_us
   uint32_t setpoints_sent = 0;
   uint32_t chunks_sent = 0;
   uint32_t status_sent = 0;
@@ -74,10 +88,16 @@ class DaemonCore {
   DaemonCore(const DaemonCore&) = delete;
   DaemonCore& operator=(const DaemonCore&) = delete;
 
-  // link and planner must be configured and outlive the core; sink may be null.
-  // Errors: kInvalidArgument (null, zero periods, env_step_us == 0), kNotConfigured (planner).
-  Status configure(hal::VehicleLink* link, planners::Planner* planner, const Clock* clock,
-                   const DaemonConfig& config, EventSink* sink);
+  // Arena bytes configure() takes: the copy of the plan being flown.
+  static size_t arena_bytes(const planners::Planner& planner);
+
+  // link, vehicle (may be the link itself) and worker must be configured and outlive the core;
+  // sink may be null; arena: arena_bytes() of persistent memory. Errors: kInvalidArgument
+  // (null, zero periods, follower ranges, a request the worker's planner refuses:
+  // Planner::check_request, e.g. candidates above its cap), kNotConfigured (planner),
+  // kArenaFull, kArenaSealed.
+  Status configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker, const Clock* clock,
+                   const DaemonConfig& config, EventSink* sink, Arena* arena);
 
   // One loop iteration (see the header comment). Errors: kNotConfigured; kIoError when the
   // transport failed this step (the core keeps its state and the next step retries).
@@ -94,16 +114,19 @@ class DaemonCore {
   void handle_command(const hal::can::MissionCommand& command, uint64_t now_us);
   void enter(hal::can::PlanState state, hal::can::PlanReason reason, uint64_t now_us);
   void command_stop(hal::can::PlanReason reason, uint64_t now_us);
-  void plan_from_here(uint64_t now_us);
+  void drop_plan_in_flight();
+  void submit_plan(uint64_t now_us);
+  void poll_plan(uint64_t now_us);
+  void adopt(const PlanResult& result, uint64_t now_us);
   void track(uint64_t now_us);
   void write_outputs(uint64_t now_us);
   void emit(uint64_t now_us, const char* name, const char* detail);
   float distance_to_goal() const;
   uint8_t progress_pct(uint64_t now_us) const;
-  uint32_t due_index(uint64_t now_us) const;
 
   hal::VehicleLink* link_ = nullptr;
-  planners::Planner* planner_ = nullptr;
+  hal::Vehicle* vehicle_link_ = nullptr;
+  PlanWorker* worker_ = nullptr;
   const Clock* clock_ = nullptr;
   EventSink* sink_ = nullptr;
   DaemonConfig config_;
@@ -118,17 +141,22 @@ class DaemonCore {
   bool have_goal_ = false;
   uint8_t mission_id_ = 0;
   float goal_[2] = {0.0f, 0.0f};
-  uint32_t mission_replans_ = 0;
 
   // Vehicle.
   bool have_state_ = false;
   hal::VehicleStateSample vehicle_;
 
-  // Plan being executed (views into the planner's arena, valid until the next plan()).
+  // Planning: the request in flight and whether its result still counts.
+  bool in_flight_ = false;
+  bool discard_in_flight_ = false;
+  bool overrun_reported_ = false;
+  bool replanning_ = false;
+  uint64_t submitted_us_ = 0;
+
+  // Plan being executed: a copy in this core's arena (the planner's buffers are the worker's).
+  Span<float> plan_states_;
   planners::Plan plan_;
-  uint64_t plan_t0_us_ = 0;
-  uint32_t first_plan_steps_ = 0;
-  uint32_t first_plan_segments_ = 0;
+  planners::PlanFollower follower_;
   uint8_t plan_id_ = 0;
   uint32_t chunks_total_ = 0;
   uint32_t chunks_next_ = 0;
@@ -142,8 +170,5 @@ class DaemonCore {
   bool status_dirty_ = true;
   uint64_t last_status_us_ = 0;
 };
-
-const char* plan_state_name(hal::can::PlanState state);
-const char* plan_reason_name(hal::can::PlanReason reason);
 
 }  // namespace xd::targets

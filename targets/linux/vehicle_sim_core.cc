@@ -2,8 +2,6 @@
 
 #include <stdio.h>
 
-#include "daemon_core.h"  // plan_state_name / plan_reason_name
-
 namespace xd::targets {
 
 using hal::can::Message;
@@ -27,6 +25,11 @@ Status VehicleSimCore::configure(hal::CanTransport* transport, sim::MazeWorld* w
       {hal::can::kIdHeartbeatBase, 0x7F0u, false},
   };
   XD_RETURN_IF_ERROR(transport->set_filters(Span<const hal::CanFilter>(filters, 4)));
+  sim::MazeVehicleConfig model;
+  model.env_step_us = config.env_step_us;
+  model.setpoint_timeout_us = config.setpoint_timeout_us;
+  model.gain = config.gain;
+  XD_RETURN_IF_ERROR(vehicle_.configure(world, model, now_us));
   transport_ = transport;
   world_ = world;
   sink_ = sink;
@@ -58,6 +61,7 @@ void VehicleSimCore::handle(const Message& msg, uint64_t now_us) {
       setpoint_ = msg.setpoint;
       setpoint_stamp_us_ = msg.timestamp_us != 0 ? msg.timestamp_us : now_us;
       have_setpoint_ = true;
+      (void)vehicle_.write_setpoint(setpoint_, setpoint_stamp_us_);
       return;
     case MessageKind::kTrajectoryChunk:
       ++stats_.chunks;
@@ -71,7 +75,7 @@ void VehicleSimCore::handle(const Message& msg, uint64_t now_us) {
       if (!have_status_ || msg.status.state != status_.state || msg.status.mission_id != status_.mission_id ||
           msg.status.reason != status_.reason) {
         snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u dist_m=%.2f",
-                 plan_state_name(msg.status.state), plan_reason_name(msg.status.reason), msg.status.mission_id,
+                 hal::can::plan_state_name(msg.status.state), hal::can::plan_reason_name(msg.status.reason), msg.status.mission_id,
                  static_cast<double>(msg.status.distance_to_goal_m));
         emit(now_us, "planner_status", detail);
       }
@@ -124,17 +128,8 @@ void VehicleSimCore::env_step(uint64_t now_us) {
     }
     fresh_ = fresh;
   }
-  const sim::Vec2 before = world_->position(0);
-  sim::Vec2 action{0.0f, 0.0f};
-  if (fresh) {
-    action.x = clampf(config_.gain * (setpoint_.x_m - before.x), -1.0f, 1.0f);
-    action.y = clampf(config_.gain * (setpoint_.y_m - before.y), -1.0f, 1.0f);
-  } else {
-    ++stats_.stopped_steps;
-  }
-  (void)world_->step(action);
-  const sim::Vec2 after = world_->position(0);
-  velocity_mps_ = sim::Vec2{(after.x - before.x) / sim::kEnvStep_s, (after.y - before.y) / sim::kEnvStep_s};
+  if (!vehicle_.step(now_us)) ++stats_.stopped_steps;  // the one vehicle model (sim/maze_vehicle.h)
+  velocity_mps_ = vehicle_.velocity_mps();
   ++stats_.env_steps;
 }
 

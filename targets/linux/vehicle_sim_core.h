@@ -1,6 +1,6 @@
 // VehicleSimCore: the vehicle on the other side of the bus, with no I/O of its own. The Box2D
-// maze point (sim::MazeWorld) takes setpoints and publishes its state, like the vehicle's
-// own controller would:
+// maze point (sim::MazeVehicle, the same model `xdtool eval` drives) takes setpoints and
+// publishes its state, like the vehicle's own controller would:
 //   - every env_step_us of wall time it makes one OGBench env step (0.1 s of vehicle time)
 //     with a = clip(gain (w - s), -1, 1), w the newest setpoint position. gain 5 undoes
 //     OGBench's 0.2 m per unit action, so a setpoint within 0.2 m is reached in one step;
@@ -16,6 +16,7 @@
 #include "event_sink.h"
 #include "xd/hal/can_protocol.h"
 #include "xd/hal/can_transport.h"
+#include "xd/sim/maze_vehicle.h"
 #include "xd/sim/maze_world.h"
 
 namespace xd::targets {
@@ -80,6 +81,7 @@ class VehicleSimCore {
 
   hal::CanTransport* transport_ = nullptr;
   sim::MazeWorld* world_ = nullptr;
+  sim::MazeVehicle vehicle_;  // the dynamics: PD on the newest fresh setpoint
   EventSink* sink_ = nullptr;
   VehicleSimConfig config_;
   VehicleSimStats stats_;

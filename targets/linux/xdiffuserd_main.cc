@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "daemon_core.h"
+#include "plan_thread.h"
 #include "log_line.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
@@ -34,11 +35,12 @@ const char kUsage[] =
     "  --replan-distance-m D  replan when this far off the plan (default 1.5)\n"
     "  --method M             xdiffuser | cd | graph (default xdiffuser)\n"
     "  --ddim-steps N         0 = the pack's default\n"
-    "  --candidates N         best-of-N samples (default 1)\n"
+    "  --candidates N         best-of-N samples, 1..40 (the planner's cap; default 1)\n"
     "  --run-for-s N          exit after N seconds (default: until SIGINT/SIGTERM)\n"
     "  --help                 this text\n"
     "Logs one line per event on stdout: (monotonic sec.usec) xdiffuserd <event> key=value...\n"
-    "Safe stop: at most state-timeout + max(loop, plan deadline) after the last valid state.\n";
+    "Plans run on a planner thread: the loop keeps its rates during a plan.\n"
+    "Safe stop: at most state-timeout + one loop period after the last valid state.\n";
 
 const char* value_of(int argc, char** argv, const char* name) {
   for (int i = 1; i + 1 < argc; ++i) {
@@ -104,7 +106,8 @@ int main(int argc, char** argv) {
       !u64("--plan-deadline-ms", 200, 1, 60000, &deadline_ms) ||
       !u64("--state-timeout-ms", 100, 1, 60000, &state_ms) ||
       !u64("--vehicle-timeout-ms", 300, 1, 60000, &vehicle_ms) || !u64("--resume-ms", 200, 0, 60000, &resume_ms) ||
-      !u64("--ddim-steps", 0, 0, 1000, &ddim) || !u64("--candidates", 1, 1, 64, &candidates) ||
+      !u64("--ddim-steps", 0, 0, 1000, &ddim) ||
+      !u64("--candidates", 1, 1, planners::PlannerConfig().max_candidates, &candidates) ||
       !u64("--run-for-s", 0, 0, 1000000, &run_for_s)) {
     return 2;
   }
@@ -141,21 +144,26 @@ int main(int argc, char** argv) {
     fprintf(stderr, "xdiffuserd: pack %s refused: %s\n", pack_path, status_name(s));
     return 2;
   }
-  const size_t link_bytes = 4096;
-  std::vector<uint64_t> arena_memory((arena_bytes + link_bytes) / 8 + 16);
-  Arena link_arena(arena_memory.data(), link_bytes);
-  Arena planner_arena(arena_memory.data() + link_bytes / 8, arena_memory.size() * 8 - link_bytes);
+  hal::VehicleLinkConfig link_config;
+  link_config.state_timeout_us = state_ms * 1000;
+  link_config.vehicle_timeout_us = vehicle_ms * 1000;
+  const size_t link_bytes = hal::VehicleLink::arena_bytes(link_config);
+  std::vector<uint64_t> link_memory(link_bytes / 8 + 1), planner_memory(arena_bytes / 8 + 1);
+  Arena link_arena(link_memory.data(), link_memory.size() * 8);
+  Arena planner_arena(planner_memory.data(), planner_memory.size() * 8);
   planners::Planner planner;
   s = planner.configure(pack, planner_arena, planner_config, &clock);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: planner configure failed: %s\n", status_name(s));
     return 2;
   }
+  std::vector<uint64_t> core_memory(DaemonCore::arena_bytes(planner) / 8 + 1);
+  Arena core_arena(core_memory.data(), core_memory.size() * 8);
 
   hal::SocketCanTransport can;
   hal::SocketCanConfig can_config;
-  // Room for seconds of traffic: a plan() call blocks the loop (up to the plan deadline, and
-  // far longer under emulation), and the backlog must not overflow the kernel's buffer.
+  // Room for seconds of traffic should the loop ever stall (e.g. a whole-VM stall under
+  // emulation): the backlog must not overflow the kernel's buffer.
   can_config.rx_buffer_bytes = 1u << 20;
   s = can.open(ifname, can_config);
   if (s != Status::kOk) {
@@ -163,9 +171,6 @@ int main(int argc, char** argv) {
             strerror(can.last_errno()));
     return 3;
   }
-  hal::VehicleLinkConfig link_config;
-  link_config.state_timeout_us = state_ms * 1000;
-  link_config.vehicle_timeout_us = vehicle_ms * 1000;
   hal::VehicleLink link;
   s = link.configure(&can, link_config, &link_arena);
   if (s != Status::kOk) {
@@ -174,50 +179,70 @@ int main(int argc, char** argv) {
   }
 
   DaemonConfig config;
-  config.env_step_us = step_ms * 1000;
+  config.follower.env_step_us = step_ms * 1000;
+  config.safe_stop_bound_us = (state_ms + loop_ms) * 1000 + 5000;  // + 5 ms of scheduling margin
   // A new target every env step at least (50 Hz by default): the vehicle moves one plan state
   // per step, so a slower setpoint stream would make it lag behind the plan.
   config.setpoint_period_us = step_ms * 1000 < 20000 ? step_ms * 1000 : 20000;
   config.plan_deadline_us = deadline_ms * 1000;
   config.resume_after_us = resume_ms * 1000;
-  config.replan_distance_m = replan_m;
+  config.follower.replan_distance_m = replan_m;
   config.request.method = method;
   config.request.ddim_steps = static_cast<uint32_t>(ddim);
   config.request.candidates = static_cast<uint32_t>(candidates);
   config.request.link_k = planner.pack().meta().graph_k;
+  if (planner.check_request(config.request) != Status::kOk) {
+    fprintf(stderr, "xdiffuserd: the planner refuses these settings (--candidates 1..%u, --ddim-steps 0..%u)\n",
+            planner.config().max_candidates, planner.pack().meta().diffusion_steps_t);
+    return 2;
+  }
+  ThreadPlanWorker worker;
+  s = worker.start(&planner, &clock);
+  if (s != Status::kOk) {
+    fprintf(stderr, "xdiffuserd: cannot start the planner thread: %s\n", status_name(s));
+    return 2;
+  }
   DaemonCore core;
-  s = core.configure(&link, &planner, &clock, config, &log);
+  s = core.configure(&link, &link, &worker, &clock, config, &log, &core_arena);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: core configure failed: %s\n", status_name(s));
     return 2;
   }
-  char detail[256];
+  char detail[320];
   snprintf(detail, sizeof(detail),
            "can=%s pack=%s env=%s arena_kib=%zu step_ms=%llu state_timeout_ms=%llu plan_deadline_ms=%llu "
            "stop_bound_ms=%llu",
            ifname, pack_path, planner.pack().meta().env, (arena_bytes + link_bytes) / 1024,
            static_cast<unsigned long long>(step_ms), static_cast<unsigned long long>(state_ms),
            static_cast<unsigned long long>(deadline_ms),
-           static_cast<unsigned long long>(state_ms + (deadline_ms > loop_ms ? deadline_ms : loop_ms)));
+           static_cast<unsigned long long>(state_ms + loop_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
   install_stop_handlers();
   const uint64_t start_us = clock.now_us();
+  uint64_t last_step_us = start_us, max_loop_gap_us = 0;
   while (!stop_requested()) {
-    if (run_for_s > 0 && clock.now_us() - start_us >= run_for_s * 1000000u) break;
+    const uint64_t now = clock.now_us();
+    if (run_for_s > 0 && now - start_us >= run_for_s * 1000000u) break;
+    if (now - last_step_us > max_loop_gap_us) max_loop_gap_us = now - last_step_us;
+    last_step_us = now;
     (void)core.step();
     sleep_us(loop_ms * 1000);
   }
+  worker.stop();
 
   const DaemonStats& st = core.stats();
   const hal::LinkStats& ls = link.stats();
   snprintf(detail, sizeof(detail),
-           "plans=%u replans=%u plan_failures=%u max_plan_ms=%.1f safe_stops=%u resumes=%u max_stop_latency_ms=%.1f "
-           "reached=%u commands=%u duplicates=%u setpoints=%u chunks=%u tx_failures=%u",
-           st.plans, st.replans, st.plan_failures, static_cast<double>(st.max_plan_us) / 1000.0, st.safe_stops,
-           st.resumes, static_cast<double>(st.max_stop_latency_us) / 1000.0, st.missions_reached, st.commands,
-           st.duplicate_commands, st.setpoints_sent, st.chunks_sent, st.tx_failures);
+           "plans=%u replans=%u plan_failures=%u cut_short=%u overruns=%u max_plan_ms=%.1f safe_stops=%u resumes=%u "
+           "max_stop_latency_ms=%.1f stop_bound_violations=%u reached=%u commands=%u duplicates=%u setpoints=%u "
+           "chunks=%u tx_failures=%u max_loop_gap_ms=%.1f",
+           st.plans, st.replans, st.plan_failures, st.plans_cut_short, st.plan_overruns,
+           static_cast<double>(st.max_plan_us) / 1000.0, st.safe_stops, st.resumes,
+           static_cast<double>(st.max_stop_latency_us) / 1000.0, st.stop_bound_violations, st.missions_reached,
+           st.commands, st.duplicate_commands, st.setpoints_sent, st.chunks_sent, st.tx_failures,
+           static_cast<double>(max_loop_gap_us) / 1000.0);
   log.on_event(clock.now_us(), "stats", detail);
   snprintf(detail, sizeof(detail),
            "rx=%u accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u "

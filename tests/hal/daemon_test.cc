@@ -34,8 +34,48 @@ struct Recorder final : EventSink {
   void on_event(uint64_t now_us, const char* name, const char* detail) override {
     if (getenv("XD_TEST_VERBOSE") != nullptr) printf("(%.6f) %s %s\n", now_us / 1e6, name, detail);
     if (strcmp(name, "safe_stop") == 0) ++safe_stops;
+    if (strcmp(name, "status") == 0 && strstr(detail, "state=executing reason=budget") != nullptr) {
+      ++executing_cut_short;
+    }
   }
   int safe_stops = 0;
+  int executing_cut_short = 0;
+};
+
+// A clock whose time is the number of times it was read: a plan's deadline lands on an exact
+// budget check, independent of the machine.
+struct ReadCountingClock final : Clock {
+  mutable uint64_t reads = 0;
+  uint64_t now_us() const override { return reads++; }
+};
+
+// A planner thread in simulated time: the plan is made at submit() (InlinePlanWorker), its
+// result released only once the daemon's ManualClock has moved delay_us further, or never
+// while `stuck`. Counts cancels.
+struct DelayedPlanWorker final : PlanWorker {
+  DelayedPlanWorker(planners::Planner* planner, const Clock* plan_clock, const Clock* daemon_clock)
+      : inner(planner, plan_clock), clock(daemon_clock) {}
+  bool submit(const planners::PlanRequest& request, uint64_t deadline_us) override {
+    if (!inner.submit(request, deadline_us)) return false;
+    release_us = clock->now_us() + delay_us;
+    return true;
+  }
+  bool collect(PlanResult* out) override {
+    if (stuck || clock->now_us() < release_us) return false;
+    return inner.collect(out);
+  }
+  void cancel() override {
+    ++cancels;
+    inner.cancel();
+  }
+  bool busy() const override { return inner.busy(); }
+  const planners::Planner& planner() const override { return inner.planner(); }
+
+  InlinePlanWorker inner;
+  const Clock* clock;
+  uint64_t delay_us = 0, release_us = 0;
+  bool stuck = false;
+  int cancels = 0;
 };
 
 const std::vector<uint8_t>& pack_bytes() {
@@ -48,9 +88,10 @@ const std::vector<uint8_t>& pack_bytes() {
   return *bytes;
 }
 
-// The daemon side: pack, arena, planner, link, core. Rebuilt to simulate a process restart.
+// The daemon side: pack, arena, planner, link, worker, core. Rebuilt to simulate a process restart.
 struct Daemon {
-  Daemon(hal::CanTransport* transport, const Clock* clock) {
+  Daemon(hal::CanTransport* transport, const Clock* clock, const Clock* plan_clock = nullptr,
+         planners::Method method = planners::Method::kGraphOnly) {
     const std::vector<uint8_t>& pack = pack_bytes();
     words.resize((pack.size() + 3) / 4);
     memcpy(words.data(), pack.data(), pack.size());
@@ -58,24 +99,32 @@ struct Daemon {
     size_t bytes = 0;
     EXPECT_EQ(planners::Planner::arena_bytes(span, planners::PlannerConfig(), &bytes), Status::kOk);
     planner_memory.resize(bytes / 8 + 16);
-    link_memory.resize(512);
+    link_memory.resize(hal::VehicleLink::arena_bytes(hal::VehicleLinkConfig()) / 8 + 1);
     planner_arena = std::make_unique<Arena>(planner_memory.data(), planner_memory.size() * 8);
     link_arena = std::make_unique<Arena>(link_memory.data(), link_memory.size() * 8);
     EXPECT_EQ(planner.configure(span, *planner_arena, planners::PlannerConfig()), Status::kOk);
     EXPECT_EQ(link.configure(transport, hal::VehicleLinkConfig(), link_arena.get()), Status::kOk);
-    DaemonConfig config;
-    config.env_step_us = kEnvStep_us;
+    core_memory.resize(DaemonCore::arena_bytes(planner) / 8 + 1);
+    worker = std::make_unique<DelayedPlanWorker>(&planner, plan_clock != nullptr ? plan_clock : clock, clock);
+    config.follower.env_step_us = kEnvStep_us;
     config.request.link_k = planner.pack().meta().graph_k;
     // The synthetic pack's denoiser is a constant (x0 = the square's centre), so diffusion
     // plans are not trackable paths; the graph-only method gives the route itself.
-    config.request.method = planners::Method::kGraphOnly;
-    EXPECT_EQ(core.configure(&link, &planner, clock, config, &events), Status::kOk);
+    config.request.method = method;
+    EXPECT_EQ(configure_core(clock), Status::kOk);
+  }
+  // (Re)configures the core with `config`, on a fresh arena over the same memory.
+  Status configure_core(const Clock* clock) {
+    core_arena = std::make_unique<Arena>(core_memory.data(), core_memory.size() * 8);
+    return core.configure(&link, &link, worker.get(), clock, config, &events, core_arena.get());
   }
   std::vector<uint32_t> words;
-  std::vector<uint64_t> planner_memory, link_memory;
-  std::unique_ptr<Arena> planner_arena, link_arena;
+  std::vector<uint64_t> planner_memory, link_memory, core_memory;
+  std::unique_ptr<Arena> planner_arena, link_arena, core_arena;
   planners::Planner planner;
   hal::VehicleLink link;
+  std::unique_ptr<DelayedPlanWorker> worker;
+  DaemonConfig config;
   DaemonCore core;
   Recorder events;
 };
@@ -89,6 +138,15 @@ class ClosedLoop : public ::testing::Test {
     vc.env_step_us = kEnvStep_us;
     ASSERT_EQ(vehicle_.configure(&bus_.b(), world_.get(), vc, nullptr, clock_.now_us()), Status::kOk);
     daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_);
+  }
+  // Frames the daemon sent so far, by kind.
+  struct Sent {
+    uint32_t setpoints, status, heartbeats;
+  };
+  Sent sent() const {
+    const DaemonStats& st = daemon_->core.stats();
+    const uint32_t tx = daemon_->link.stats().tx_frames;
+    return {st.setpoints_sent, st.status_sent, tx - st.setpoints_sent - st.status_sent - st.chunks_sent};
   }
 
   // The operator's frames enter on the vehicle's side of the bus (they share that segment).
@@ -145,7 +203,7 @@ class ClosedLoop : public ::testing::Test {
 // GIVEN a vehicle at rest WHEN a goal and a start arrive THEN it plans, streams and the
 // vehicle ends within the goal tolerance, with no heap in any daemon step (plans included).
 TEST_F(ClosedLoop, ReachesTheGoalWithNoHeapInTheLoop) {
-  ASSERT_TRUE(run_until([] { return false; }, 200000) || true);  // link up, heartbeats
+  run_until([] { return false; }, 200000);  // link up, heartbeats
   EXPECT_EQ(daemon_->core.state(), PlanState::kIdle);
   start_mission(7, kGoal);
   ASSERT_TRUE(run_until([&] { return reached(); }, 20000000)) << plan_state_name(daemon_->core.state());
@@ -313,8 +371,121 @@ TEST_F(ClosedLoop, APlannerRestartStopsTheVehicleUntilTheNewDaemonStreams) {
   EXPECT_EQ(vehicle_.stats().planner_restarts, 1u);
   start_mission(11, kGoal);
   ASSERT_TRUE(run_until([&] { return reached(); }, 20000000));
-  EXPECT_TRUE(vehicle_.stats().resumes >= 2u);
+  EXPECT_GE(vehicle_.stats().resumes, 2u);
   EXPECT_LE(distance_to_goal(), 1.0f);
+}
+
+// GIVEN a plan that takes 2 s WHEN the mission starts THEN, while it runs, the daemon keeps
+// its nominal output rates (hold setpoints 50 Hz, PlanStatus and heartbeat 10 Hz) and the
+// vehicle holds still; then the plan is flown. (Issue 13: nothing went out during a plan.)
+TEST_F(ClosedLoop, OutputsKeepTheirRatesDuringALongPlan) {
+  run_until([] { return false; }, 200000);
+  daemon_->worker->delay_us = 2000000;
+  start_mission(12, kGoal);
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kPlanning; }, 100000));
+  const Sent before = sent();
+  const sim::Vec2 at = vehicle_.position();
+  run_until([] { return false; }, 1900000);  // 1.9 s, all of it inside the plan
+  EXPECT_EQ(daemon_->core.state(), PlanState::kPlanning);
+  const Sent after = sent();
+  // 1.9 s at 20 ms / 100 ms periods, one period of phase either way.
+  EXPECT_GE(after.setpoints - before.setpoints, 1900u / 20 - 1);
+  EXPECT_GE(after.status - before.status, 1900u / 100 - 1);
+  EXPECT_GE(after.heartbeats - before.heartbeats, 1900u / 100 - 1);
+  EXPECT_EQ(daemon_->core.last_setpoint().vx_mps, 0.0f);  // hold
+  EXPECT_TRUE(vehicle_.following());                         // fresh setpoints: no stop on its own
+  EXPECT_LT(hypotf(vehicle_.position().x - at.x, vehicle_.position().y - at.y), 0.05f);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_EQ(daemon_heap_, 0u);
+}
+
+// GIVEN a plan that takes 3 s WHEN the vehicle goes silent during it THEN the stop comes within
+// the bound (state timeout + a loop), not after the plan; the plan's result is dropped; the
+// daemon resumes once the vehicle is back. (Issue 13: the 300 ms bound was printed, not enforced.)
+TEST_F(ClosedLoop, ASilentVehicleDuringALongPlanIsStoppedWithinTheBound) {
+  run_until([] { return false; }, 200000);
+  daemon_->worker->delay_us = 3000000;
+  start_mission(13, kGoal);
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kPlanning; }, 100000));
+  run_until([] { return false; }, 500000);
+  hal::SimFaults silent;
+  silent.silent = true;
+  hal::SimBus::set_faults(bus_.b(), silent);
+  const uint64_t silent_at = clock_.now_us();
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kSafeStop; }, 1000000));
+  EXPECT_LE(clock_.now_us() - silent_at, 100000u + 2 * kLoop_us);
+  EXPECT_EQ(daemon_->core.reason(), PlanReason::kStateStale);
+  EXPECT_LE(daemon_->core.stats().max_stop_latency_us, daemon_->config.safe_stop_bound_us);
+  EXPECT_EQ(daemon_->core.stats().stop_bound_violations, 0u);
+  EXPECT_GE(daemon_->worker->cancels, 1);
+  daemon_->worker->delay_us = 0;
+  hal::SimBus::set_faults(bus_.b(), hal::SimFaults());
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_EQ(daemon_->core.stats().plans_discarded, 1u);
+  EXPECT_EQ(daemon_->core.stats().resumes, 1u);
+}
+
+// GIVEN a planner that does not come back WHEN the deadline + grace pass THEN the plan is
+// cancelled and reported (planning / budget) while the vehicle keeps holding.
+TEST_F(ClosedLoop, APlanThatOverrunsIsCancelledAndReported) {
+  run_until([] { return false; }, 200000);
+  daemon_->worker->stuck = true;
+  start_mission(14, kGoal);
+  const DaemonConfig& c = daemon_->config;
+  run_until([] { return false; }, c.plan_deadline_us + c.plan_overrun_grace_us + 4 * kLoop_us);
+  EXPECT_EQ(daemon_->core.stats().plan_overruns, 1u);
+  EXPECT_EQ(daemon_->worker->cancels, 1);
+  EXPECT_EQ(daemon_->core.state(), PlanState::kPlanning);
+  EXPECT_EQ(daemon_->core.reason(), PlanReason::kBudget);
+  const Sent held = sent();
+  run_until([] { return false; }, 1000000);
+  EXPECT_GE(sent().setpoints - held.setpoints, 1000u / 20 - 1);  // still holding at the setpoint rate
+  EXPECT_EQ(daemon_->core.last_setpoint().vx_mps, 0.0f);
+  daemon_->worker->stuck = false;  // it comes back after all: judged as usual
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000));
+}
+
+// GIVEN a deadline that cuts diffusion short WHEN the mission runs THEN the daemon flies the
+// planner's route interpolation, never the partial denoise, and reports executing / budget.
+TEST_F(ClosedLoop, ACutShortPlanIsFlownAsTheRouteAndReported) {
+  ReadCountingClock plan_clock;
+  daemon_.reset();
+  daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, &plan_clock, planners::Method::kXDiffuser);
+  // Budget checks of a whole plan from the start (graph search + DDIM), counted on the clock.
+  planners::PlanRequest probe = daemon_->config.request;
+  probe.start[0] = kStart.x;
+  probe.start[1] = kStart.y;
+  probe.goal[0] = kGoal.x;
+  probe.goal[1] = kGoal.y;
+  planners::Plan plan;
+  Budget counting;
+  counting.clock = &plan_clock;
+  ASSERT_EQ(daemon_->planner.plan(probe, counting, &plan), Status::kOk);
+  ASSERT_FALSE(plan.cut_short);
+  daemon_->config.plan_deadline_us = plan_clock.reads - 3;  // three DDIM steps short
+  ASSERT_EQ(daemon_->configure_core(&clock_), Status::kOk);
+  run_until([] { return false; }, 200000);
+  plan_clock.reads = 0;
+  start_mission(15, kGoal);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_GE(daemon_->core.stats().plans_cut_short, 1u);
+  EXPECT_GE(daemon_->events.executing_cut_short, 1);
+  EXPECT_LE(distance_to_goal(), 1.0f);
+}
+
+// (Issue 13: xdiffuserd accepted --candidates 64 with a planner cap of 40; the failure then
+// showed as reason budget.) The core refuses such a request at configure.
+TEST_F(ClosedLoop, ARequestAboveThePlannersCapIsRefusedAtConfigure) {
+  DaemonConfig config = daemon_->config;
+  config.request.candidates = planners::PlannerConfig().max_candidates + 1;
+  DaemonCore core;
+  std::vector<uint64_t> memory(DaemonCore::arena_bytes(daemon_->planner) / 8 + 1);
+  Arena arena(memory.data(), memory.size() * 8);
+  EXPECT_EQ(core.configure(&daemon_->link, &daemon_->link, daemon_->worker.get(), &clock_, config, nullptr, &arena),
+            Status::kInvalidArgument);
+  config.request.candidates = planners::PlannerConfig().max_candidates;
+  EXPECT_EQ(core.configure(&daemon_->link, &daemon_->link, daemon_->worker.get(), &clock_, config, nullptr, &arena),
+            Status::kOk);
 }
 
 }  // namespace

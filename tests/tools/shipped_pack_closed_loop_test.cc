@@ -51,7 +51,7 @@ TEST_P(ShippedPack, ReachesTheGoalOnTheFiveTasksWithoutHeap) {
   const sim::MazeLayout& layout = sim::MazeLayout::get(loaded.maze);
   eval::EpisodeConfig config;
   config.request.link_k = loaded.planner.pack().meta().graph_k;
-  config.max_replans = loaded.maze == sim::MazeKind::kGiant ? 10 : 0;
+  config.follower.max_replans = loaded.maze == sim::MazeKind::kGiant ? 10 : 0;
   for (int task = 1; task <= sim::kTaskCount; ++task) {
     Pcg32 rng(task, 0x7e57);
     sim::Problem problem;

@@ -6,7 +6,9 @@
 #include <cstdio>
 
 #include "alloc_counter.h"
-#include "xd/planners/pd_tracker.h"
+#include "xd/planners/plan_follower.h"
+#include "xd/rtcore/hash.h"
+#include "xd/sim/maze_vehicle.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/tasks.h"
 
@@ -76,51 +78,60 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
     result.error = "start is not in free space";
     return result;
   }
+  // The vehicle: the maze point behind hal::Vehicle, in simulated time (one env step per
+  // env_step_us), driven by the same follower as xdiffuserd.
+  const uint64_t step_us = config.follower.env_step_us;
+  sim::MazeVehicle vehicle;
+  sim::MazeVehicleConfig vehicle_config;
+  vehicle_config.env_step_us = step_us;
+  if (vehicle.configure(&world, vehicle_config, 0) != Status::kOk) {
+    result.error = "vehicle configure failed";
+    return result;
+  }
+  planners::PlanFollower follower(config.follower);
+  const float goal[2] = {problem.goal.x, problem.goal.y};
+  follower.begin_mission(goal, 2);
   planners::PlanRequest request = config.request;
-  request.start[0] = problem.start.x;
-  request.start[1] = problem.start.y;
-  request.goal[0] = problem.goal.x;
-  request.goal[1] = problem.goal.y;
+  const float start[2] = {problem.start.x, problem.start.y};
+  follower.next_request(start, &request);
 
   planners::Plan plan = plan_once(planner, request, config, clock, &result);
   result.first_outcome = plan.outcome;
+  result.first_plan_hash = plan.steps > 0 ? fnv1a64(plan.states.data(), plan.states.size_bytes()) : 0;
   for (uint32_t i = 0; i < plan.steps; ++i) result.planned.push_back({plan.state(i)[0], plan.state(i)[1]});
   for (const planners::Waypoint& w : plan.waypoints) result.waypoints.push_back({w.state[0], w.state[1]});
-  // Replans keep the first plan's pace: env steps per TDR unit of route (the paper's constant
-  // dilation), so the remaining route gets a proportionally shorter horizon and fewer segments.
-  const float first_dilation =
-      plan.stats.route_cost_tdr > 0.0f && plan.steps > 1 ? (plan.steps - 1) / plan.stats.route_cost_tdr : 0.0f;
+  if (plan.steps > 0) follower.follow(plan, 0);
 
-  planners::TrackerParams tracker_params;
-  tracker_params.replan_distance_m = config.replan_distance_m;
-  planners::PdTracker tracker(tracker_params);
-  tracker.reset(plan);
-  sim::Vec2 xy = problem.start;
-  result.executed.push_back(xy);
+  result.executed.push_back(problem.start);
   for (uint32_t step = 0; step < config.max_steps; ++step) {
-    float state[2] = {xy.x, xy.y}, action[2] = {0.0f, 0.0f};
-    if (!tracker.act(state, action)) {
-      action[0] = action[1] = 0.0f;  // no plan: hold still
-    }
-    if (tracker.wants_replan() && result.replans < config.max_replans) {
-      // Replan from here, at the first plan's pace (cd has no route: it keeps its K).
+    const uint64_t now_us = uint64_t{step} * step_us;
+    hal::VehicleStateSample sample;
+    (void)vehicle.latest_state(&sample);
+    const float state[2] = {sample.state.x_m, sample.state.y_m};
+    const planners::FollowDecision decision = follower.check(state, now_us);
+    // kGiveUp: past max_replans the evaluator keeps the last plan (the OGBench protocol).
+    if (decision == planners::FollowDecision::kReplanDrift || decision == planners::FollowDecision::kReplanExhausted) {
+      follower.count_replan();
       ++result.replans;
-      request.start[0] = xy.x;
-      request.start[1] = xy.y;
+      follower.next_request(state, &request);
       request.seed = config.request.seed + result.replans;
-      if (first_dilation > 0.0f) {
-        request.horizon = planners::HorizonMode::kAdaptive;
-        request.steps_per_tdr_unit = first_dilation;
-      }
       planners::Plan next = plan_once(planner, request, config, clock, &result);
       if (next.steps > 0) {
         plan = next;
-        tracker.reset(plan);
-        (void)tracker.act(state, action);
+        follower.follow(plan, now_us);
       }
     }
-    (void)world.step(sim::Vec2{action[0], action[1]});
-    xy = world.position(0);
+    if (follower.following()) {
+      const planners::FollowSetpoint due = follower.setpoint(now_us);
+      hal::can::Setpoint sp;
+      sp.x_m = due.position[0];
+      sp.y_m = due.position[1];
+      sp.vx_mps = due.velocity_per_s[0];
+      sp.vy_mps = due.velocity_per_s[1];
+      (void)vehicle.write_setpoint(sp, now_us);
+    }  // no plan: no setpoint, the point holds still
+    (void)vehicle.read(now_us + step_us);
+    const sim::Vec2 xy = vehicle.position();
     result.executed.push_back(xy);
     if (sim::is_success(xy, problem.goal)) {
       result.success = true;

@@ -1,12 +1,14 @@
-// Closed-loop evaluation of a planner in the Box2D point maze: plan, track with the PD
-// controller one env step per plan state, replan on drift, stop at success or after 1000
-// steps (OGBench PointMaze rules, facts §A.4, §B.4-B.6). Host-only; the planner inside is the
-// onboard one, and every plan() call is checked for heap allocations.
+// Closed-loop evaluation of a planner in the Box2D point maze: plan, follow with the daemon's
+// PlanFollower through the maze vehicle (sim::MazeVehicle, a hal::Vehicle: PD on the setpoint,
+// one env step per plan state), replan on drift, stop at success or after 1000 steps (OGBench
+// PointMaze rules, facts §A.4, §B.4-B.6). Host-only; the planner inside is the onboard one, and
+// every plan() call is checked for heap allocations.
 #pragma once
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "xd/planners/plan_follower.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/clock.h"
 #include "xd/sim/maze_layout.h"
@@ -17,8 +19,9 @@ namespace xd::eval {
 struct EpisodeConfig {
   planners::PlanRequest request;      // method, precision, sampler settings; start/goal/seed set per episode
   uint32_t max_steps = 1000;
-  uint32_t max_replans = 0;           // CompDiffuser: 10 for giant, 0 for large/medium
-  float replan_distance_m = 1.0f;
+  // The daemon's tracking policy and defaults; max_replans is the protocol's (CompDiffuser: 10
+  // for giant, 0 for large/medium), set by the caller.
+  planners::FollowerParams follower;
   uint64_t deadline_us = 0;           // per plan call; 0 = none (misses are counted, not enforced)
   bool enforce_deadline = false;      // pass the deadline to the planner's Budget
 };
@@ -27,6 +30,7 @@ struct EpisodeResult {
   bool success = false;
   int steps_to_goal = -1;             // env steps until within 1 m of the goal
   planners::PlanOutcome first_outcome = planners::PlanOutcome::kTimeout;
+  uint64_t first_plan_hash = 0;       // FNV-1a 64 of the first plan's states (0: no plan)
   std::string error;                  // set when the problem could not be run at all
   uint32_t replans = 0;
   std::vector<uint64_t> plan_latency_us;  // one per plan() call

@@ -168,8 +168,8 @@ int run_eval(int argc, char** argv) {
     std::fprintf(stderr, "eval: --steps-per-tdr must be > 0\n");
     return 2;
   }
-  ec.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
-                                             : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
+  ec.follower.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
+                                                      : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
   ec.deadline_us = deadline_ms * 1000;
 
   std::vector<Episode> runs;

@@ -88,6 +88,9 @@ enum class PlanState : uint8_t {
 enum class PlanReason : uint8_t {
   kNone = 0, kLinkLost = 1, kStateStale = 2, kAborted = 3, kNoPath = 4, kBudget = 5
 };
+// The DBC's value names ("safe_stop", "state_stale", ...); "unknown" outside the enums.
+const char* plan_state_name(PlanState state);
+const char* plan_reason_name(PlanReason reason);
 
 struct PlanStatus {
   PlanState state = PlanState::kIdle;

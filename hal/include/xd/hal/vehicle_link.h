@@ -1,4 +1,5 @@
-// VehicleLink: the planner's side of the vehicle bus (ros2_control hardware_interface style).
+// VehicleLink: the planner's side of the vehicle bus (ros2_control hardware_interface style), and
+// the CAN backend of hal::Vehicle (vehicle.h).
 //
 //   configure()  not real-time: binds a CanTransport, installs its acceptance filters and takes
 //                the mission-command queue from the caller's arena. May fail (Status).
@@ -16,6 +17,7 @@
 
 #include "xd/hal/can_protocol.h"
 #include "xd/hal/can_transport.h"
+#include "xd/hal/vehicle.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/ring_buffer.h"
 
@@ -32,22 +34,6 @@ struct VehicleLinkConfig {
   can::DecoderConfig decoder;
 };
 
-// Worst first: a caller may treat anything but kOk as "do not move".
-enum class LinkHealth : uint8_t {
-  kNotConfigured = 0,
-  kWaiting,     // configured, nothing heard from the vehicle yet
-  kLost,        // the vehicle was heard before, but not within vehicle_timeout_us
-  kStateStale,  // the vehicle is alive but its newest state is older than state_timeout_us
-  kOk,
-};
-const char* link_health_name(LinkHealth health);
-
-struct VehicleStateSample {
-  can::VehicleState state;
-  uint64_t stamp_us = 0;  // receive time (kernel timestamp on SocketCAN)
-  uint8_t counter = 0;
-};
-
 struct LinkStats {
   can::DecodeStats decode;
   uint32_t rx_frames = 0;         // frames returned by the transport
@@ -60,11 +46,14 @@ struct LinkStats {
   uint32_t vehicle_heartbeats = 0;
 };
 
-class VehicleLink {
+class VehicleLink final : public Vehicle {
  public:
   VehicleLink() = default;
   VehicleLink(const VehicleLink&) = delete;
   VehicleLink& operator=(const VehicleLink&) = delete;
+
+  // Arena bytes configure() takes for this config (worst-case alignment included).
+  static size_t arena_bytes(const VehicleLinkConfig& config);
 
   // transport: must outlive the link. arena: command_queue_depth * sizeof(MissionCommand) bytes
   // of persistent memory (~16 B each) plus ~40 B for the queue itself. Errors: kInvalidArgument (null, ranges), kArenaFull,
@@ -72,17 +61,17 @@ class VehicleLink {
   Status configure(CanTransport* transport, const VehicleLinkConfig& config, Arena* arena);
 
   // Errors: kNotConfigured; kIoError when the transport failed (the link stays usable).
-  Status read(uint64_t now_us);
+  Status read(uint64_t now_us) override;
 
   // False until the first valid state arrived.
-  bool latest_state(VehicleStateSample* out) const;
+  bool latest_state(VehicleStateSample* out) const override;
   // Oldest queued mission command, kEmpty when there is none. An abort clears every command
   // queued before it, so it is never lost behind a full queue.
   Status pop_command(can::MissionCommand* out);
 
   // Errors: kNotConfigured, kInvalidArgument / kOutOfRange (value outside the protocol range),
   // kCapacityExceeded (transmit queue full: nothing sent, try again), kIoError.
-  Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us);
+  Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) override;
   Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us);
   Status write_status(const can::PlanStatus& status, uint64_t now_us);
   // Sends this node's heartbeat if heartbeat_period_us passed since the last one (or always
@@ -90,7 +79,7 @@ class VehicleLink {
   // counts from this link's first heartbeat, so a restarted node's uptime goes back to ~0.
   Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false);
 
-  LinkHealth health(uint64_t now_us) const;
+  LinkHealth health(uint64_t now_us) const override;
   const LinkStats& stats() const { return stats_; }
   // The last heartbeat from the vehicle node; false if none yet.
   bool vehicle_heartbeat(can::Heartbeat* out) const;

@@ -1,13 +1,13 @@
-// PdTracker: step 5 of XDiffuser for the point maze. Tracks a plan with one env step per plan
-// state, as CompDiffuser does: a = clip(gain * (w_t - s_t), -1, 1), gain 5 undoing OGBench's
-// 0.2 m per unit action, the last plan state held once the plan is exhausted.
-// Replanning is signalled when the point drifts off the plan (facts §B.4, ada_dist): the
-// distance to the current plan state exceeds replan_distance_m, or the plan has been
-// exhausted for more than exhausted_steps steps.
+// PdTracker: PlanFollower (plan_follower.h) plus the point maze's PD law in one object, for
+// callers that step a simulated point themselves: a = clip(gain * (w_t - s_t), -1, 1), gain 5
+// undoing OGBench's 0.2 m per unit action, w_t the follower's setpoint, one env step per act().
+// Replanning is signalled by the follower's policy (drift, exhausted plan). The closed loop of
+// `xdtool eval` uses the follower directly with the maze vehicle (sim/maze_vehicle.h).
 // Cost: O(state_dim) per step. No memory of its own beyond the plan view.
 #pragma once
 #include <stdint.h>
 
+#include "xd/planners/plan_follower.h"
 #include "xd/planners/xdiffuser_planner.h"
 
 namespace xd::planners {
@@ -15,13 +15,12 @@ namespace xd::planners {
 struct TrackerParams {
   float gain = 5.0f;
   float action_limit = 1.0f;
-  float replan_distance_m = 1.0f;    // OGBench point: 1
-  uint32_t exhausted_steps = 150;
+  FollowerParams follower;  // the one policy's defaults
 };
 
 class PdTracker {
  public:
-  explicit PdTracker(const TrackerParams& params = TrackerParams()) : params_(params) {}
+  explicit PdTracker(const TrackerParams& params = TrackerParams()) : params_(params), follower_(params.follower) {}
 
   // Starts tracking `plan` (its views must stay valid while tracking).
   void reset(const Plan& plan);
@@ -34,7 +33,7 @@ class PdTracker {
 
  private:
   TrackerParams params_;
-  const Plan* plan_ = nullptr;
+  PlanFollower follower_;
   uint32_t index_ = 0;
   bool wants_replan_ = false;
 };

@@ -1,0 +1,50 @@
+// Vehicle: what a planner needs of a vehicle, whatever carries it (ros2_control's read/write
+// split): read its state, write a setpoint, know the link's health. Two kinds of backend:
+//   - the CAN link to a real (or simulated) vehicle: hal::VehicleLink (vehicle_link.h);
+//   - an in-process simulator: sim::MazeVehicle (the Box2D point maze, sim/maze_vehicle.h).
+// DaemonCore (xdiffuserd) and the closed-loop evaluation (xdtool eval) drive a vehicle only
+// through this interface, with the same PlanFollower (planners/plan_follower.h).
+//
+// All calls are real-time on the CAN backend (no heap, no blocking); the simulator backend is
+// host-only (Box2D allocates). Not thread-safe: one owner thread.
+#pragma once
+#include <stdint.h>
+
+#include "xd/hal/can_protocol.h"
+#include "xd/rtcore/status.h"
+
+namespace xd::hal {
+
+// Worst first: a caller may treat anything but kOk as "do not move".
+enum class LinkHealth : uint8_t {
+  kNotConfigured = 0,
+  kWaiting,     // configured, nothing heard from the vehicle yet
+  kLost,        // the vehicle was heard before, but not within its timeout
+  kStateStale,  // the vehicle is alive but its newest state is older than the state timeout
+  kOk,
+};
+const char* link_health_name(LinkHealth health);
+
+struct VehicleStateSample {
+  can::VehicleState state;
+  uint64_t stamp_us = 0;  // receive time (kernel timestamp on SocketCAN; simulated time in sims)
+  uint8_t counter = 0;
+};
+
+class Vehicle {
+ public:
+  // Takes in what the vehicle reported up to now_us (the simulator advances to now_us).
+  // Errors: kNotConfigured; kIoError when the transport failed (the backend stays usable).
+  virtual Status read(uint64_t now_us) = 0;
+  // The newest state; false until the first one.
+  virtual bool latest_state(VehicleStateSample* out) const = 0;
+  // Errors: kNotConfigured, kOutOfRange (outside the protocol's range), kCapacityExceeded
+  // (transmit queue full: nothing sent, try again), kIoError.
+  virtual Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) = 0;
+  virtual LinkHealth health(uint64_t now_us) const = 0;
+
+ protected:
+  ~Vehicle() = default;  // not deletable through the interface: no operator delete pulled in
+};
+
+}  // namespace xd::hal

@@ -1,0 +1,109 @@
+#include "xd/planners/plan_follower.h"
+
+#include <string.h>
+
+#include "numeric.h"
+
+namespace xd::planners {
+namespace {
+
+constexpr float kSecondsPerPlanState = 0.1f;  // one plan state per OGBench env step
+
+float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+}  // namespace
+
+const char* follow_decision_name(FollowDecision decision) {
+  switch (decision) {
+    case FollowDecision::kNoPlan: return "no_plan";
+    case FollowDecision::kFollow: return "follow";
+    case FollowDecision::kReached: return "reached";
+    case FollowDecision::kReplanDrift: return "drift";
+    case FollowDecision::kReplanExhausted: return "exhausted";
+    case FollowDecision::kGiveUp: return "give_up";
+  }
+  return "unknown";
+}
+
+void PlanFollower::begin_mission(const float* goal, uint32_t dim) {
+  dim_ = dim > kMaxStateDim ? kMaxStateDim : dim;
+  memcpy(goal_, goal, sizeof(float) * dim_);
+  plan_ = Plan();
+  replans_ = 0;
+  have_pace_ = false;
+  pace_steps_per_tdr_ = 0.0f;
+  drift_m_ = 0.0f;
+}
+
+void PlanFollower::follow(const Plan& plan, uint64_t t0_us) {
+  plan_ = plan;
+  t0_us_ = t0_us;
+  if (!have_pace_) {
+    have_pace_ = true;
+    pace_steps_per_tdr_ = plan.stats.route_cost_tdr > 0.0f && plan.steps > 1
+                              ? static_cast<float>(plan.steps - 1) / plan.stats.route_cost_tdr
+                              : 0.0f;
+  }
+}
+
+uint64_t PlanFollower::steps_elapsed(uint64_t now_us) const {
+  return now_us > t0_us_ ? (now_us - t0_us_) / params_.env_step_us : 0;
+}
+
+uint32_t PlanFollower::due_index(uint64_t now_us) const {
+  if (plan_.steps == 0) return 0;
+  const uint64_t i = steps_elapsed(now_us) + 1;
+  return static_cast<uint32_t>(i < plan_.steps ? i : plan_.steps - 1);
+}
+
+uint8_t PlanFollower::progress_pct(uint64_t now_us) const {
+  if (plan_.steps < 2) return 0;
+  return static_cast<uint8_t>(100u * due_index(now_us) / (plan_.steps - 1));
+}
+
+float PlanFollower::distance_to_goal(const float* state) const {
+  return detail::euclidean_distance(state, goal_, dim_);
+}
+
+FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
+  if (plan_.steps == 0) return FollowDecision::kNoPlan;
+  if (distance_to_goal(state) <= params_.goal_tolerance_m) return FollowDecision::kReached;
+  const uint64_t k = steps_elapsed(now_us);
+  const uint32_t last = plan_.steps - 1;
+  const uint32_t expected = static_cast<uint32_t>(k < last ? k : last);
+  const uint32_t dim = plan_.state_dim < dim_ ? plan_.state_dim : dim_;
+  drift_m_ = detail::euclidean_distance(state, plan_.state(expected), dim);
+  FollowDecision decision = FollowDecision::kFollow;
+  if (drift_m_ > params_.replan_distance_m) {
+    decision = FollowDecision::kReplanDrift;
+  } else if (k > uint64_t{last} + params_.exhausted_steps) {
+    decision = FollowDecision::kReplanExhausted;
+  }
+  if (decision != FollowDecision::kFollow && replans_ >= params_.max_replans) return FollowDecision::kGiveUp;
+  return decision;
+}
+
+FollowSetpoint PlanFollower::setpoint(uint64_t now_us) const {
+  FollowSetpoint sp;
+  if (plan_.steps == 0) return sp;
+  const uint32_t i = due_index(now_us);
+  const uint32_t j = i + 1 < plan_.steps ? i + 1 : i;
+  sp.index = i;
+  for (uint32_t d = 0; d < plan_.state_dim && d < kMaxStateDim; ++d) {
+    sp.position[d] = plan_.state(i)[d];
+    sp.velocity_per_s[d] = clampf((plan_.state(j)[d] - sp.position[d]) / kSecondsPerPlanState,
+                                  -params_.max_speed_mps, params_.max_speed_mps);
+  }
+  return sp;
+}
+
+void PlanFollower::next_request(const float* state, PlanRequest* request) const {
+  memcpy(request->start, state, sizeof(float) * dim_);
+  memcpy(request->goal, goal_, sizeof(float) * dim_);
+  if (have_pace_ && pace_steps_per_tdr_ > 0.0f) {
+    request->horizon = HorizonMode::kAdaptive;
+    request->steps_per_tdr_unit = pace_steps_per_tdr_;
+  }
+}
+
+}  // namespace xd::planners
