@@ -1,5 +1,5 @@
 xd_add_test(planners_search_test
-  SOURCES route_search_test.cc waypoints_test.cc
+  SOURCES route_search_test.cc waypoints_test.cc plan_follower_test.cc
   LIBS xd_planners LABELS planners)
 
 # The plan call end to end, on a synthetic pack made by the real exporter (tools/learn).

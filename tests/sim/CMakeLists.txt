@@ -1,6 +1,6 @@
 # sim: maze geometry, Box2D dynamics, tasks, dataset generators, file formats, pictures.
 xd_add_test(sim_maze_test
-  SOURCES maze_layout_test.cc maze_world_test.cc tasks_oracle_test.cc
+  SOURCES maze_layout_test.cc maze_world_test.cc tasks_oracle_test.cc maze_vehicle_test.cc
   LIBS xd_sim LABELS sim)
 
 xd_add_test(sim_dataset_test

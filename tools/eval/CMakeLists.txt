@@ -1,6 +1,6 @@
 # xdtool's eval area: closed-loop evaluation (eval) and the planner benchmark (bench --pack).
 # The closed loop itself is a library (xd_eval), shared with the shipped-pack tests.
-add_library(xd_eval STATIC closed_loop.cc eval_common.cc)
+add_library(xd_eval STATIC closed_loop.cc eval_common.cc deadline_sweep.cc)
 xd_target_defaults(xd_eval)
 target_include_directories(xd_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_eval PUBLIC xd_planners xd_sim xd_hal xd_alloc_counter)

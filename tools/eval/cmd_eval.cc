@@ -11,6 +11,7 @@
 
 #include "cli_args.h"
 #include "closed_loop.h"
+#include "deadline_sweep.h"
 #include "commands.h"
 #include "eval_common.h"
 #include "xd/hal/posix_clock.h"
@@ -24,7 +25,7 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
                               "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--prev-chunk", "--horizon", "--steps-per-tdr", "--quiet", nullptr};
+                              "--max-replans", "--deadline-ms", "--prev-chunk", "--horizon", "--steps-per-tdr", "--quiet", "--deadline-sweep", nullptr};
 
 void usage() {
   std::printf(
@@ -50,7 +51,9 @@ void usage() {
       "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
       "                    (horizon = steps-per-tdr x route cost, K = the fewest segments)\n"
       "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 1)\n"
-      "  --quiet           no progress bar\n");
+      "  --quiet           no progress bar\n"
+      "  --deadline-sweep  instead: plan the task problems under deadlines of 1 us .. 20 ms and\n"
+      "                    report the worst overrun and the cut-short plans (docs/planner.md)\n");
 }
 
 struct Episode {
@@ -84,6 +87,17 @@ int run_eval(int argc, char** argv) {
   const char* pack_path = arg_value(argc, argv, "--pack");
   const char* problems_path = arg_value(argc, argv, "--problems");
   const bool tasks = arg_flag(argc, argv, "--tasks");
+  if (arg_flag(argc, argv, "--deadline-sweep") && pack_path != nullptr) {
+    hal::PosixClock sweep_clock;
+    planners::PlannerConfig sweep_config;
+    eval::LoadedPlanner sweep;
+    const std::string sweep_err = eval::load_planner(pack_path, sweep_config, &sweep_clock, &sweep);
+    if (!sweep_err.empty()) {
+      std::fprintf(stderr, "eval: %s\n", sweep_err.c_str());
+      return 1;
+    }
+    return eval::run_deadline_sweep(sweep.planner, sweep.maze, sweep_clock, sweep_config.max_candidates);
+  }
   if (pack_path == nullptr || (problems_path == nullptr) == !tasks) {
     std::fprintf(stderr, "eval: need --pack and exactly one of --problems / --tasks (see --help)\n");
     return 2;

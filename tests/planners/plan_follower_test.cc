@@ -1,0 +1,121 @@
+// PlanFollower: the one tracking and replanning policy (daemon, eval, HIL), on hand-made plans.
+#include "xd/planners/plan_follower.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "alloc_counter.h"
+
+namespace xd::planners {
+namespace {
+
+constexpr uint64_t kStep_us = 100000;
+
+// A straight plan along x: state i at (0.1 i, 0), steps states.
+struct StraightPlan {
+  explicit StraightPlan(uint32_t steps) : states(2 * steps) {
+    for (uint32_t i = 0; i < steps; ++i) states[2 * i] = 0.1f * static_cast<float>(i);
+    plan.steps = steps;
+    plan.state_dim = 2;
+    plan.states = Span<const float>(states.data(), states.size());
+    plan.stats.route_cost_tdr = 10.0f;
+  }
+  std::vector<float> states;
+  Plan plan;
+};
+
+TEST(PlanFollower, TheSetpointIsTheStateDueNextWithThePlansVelocity) {
+  StraightPlan p(50);
+  const float goal[2] = {4.9f, 0.0f};
+  PlanFollower f;
+  f.begin_mission(goal, 2);
+  EXPECT_EQ(f.check(goal, 0), FollowDecision::kNoPlan);
+  f.follow(p.plan, 1000000);
+  EXPECT_EQ(f.due_index(1000000), 1u);
+  EXPECT_EQ(f.due_index(1000000 + 3 * kStep_us + 99999), 4u);
+  const FollowSetpoint sp = f.setpoint(1000000 + 3 * kStep_us);
+  EXPECT_EQ(sp.index, 4u);
+  EXPECT_FLOAT_EQ(sp.position[0], 0.4f);
+  EXPECT_NEAR(sp.velocity_per_s[0], 1.0f, 1e-5);  // 0.1 m per 0.1 s
+  EXPECT_EQ(f.due_index(1000000 + 1000 * kStep_us), 49u);  // held at the last state
+  EXPECT_EQ(f.setpoint(1000000 + 1000 * kStep_us).velocity_per_s[0], 0.0f);
+}
+
+TEST(PlanFollower, ReplansOnDriftFromTheStateDueAndWhenThePlanIsLongOver) {
+  StraightPlan p(20);
+  const float goal[2] = {10.0f, 0.0f};  // beyond the plan's end
+  FollowerParams params;
+  params.replan_distance_m = 1.0f;
+  params.exhausted_steps = 5;
+  PlanFollower f(params);
+  f.begin_mission(goal, 2);
+  f.follow(p.plan, 0);
+  const float on[2] = {0.5f, 0.9f};  // 0.9 m off state 5
+  EXPECT_EQ(f.check(on, 5 * kStep_us), FollowDecision::kFollow);
+  const float off[2] = {0.5f, 1.1f};
+  EXPECT_EQ(f.check(off, 5 * kStep_us), FollowDecision::kReplanDrift);
+  EXPECT_NEAR(f.last_drift_m(), 1.1f, 1e-5);
+  const float at_end[2] = {1.9f, 0.0f};
+  EXPECT_EQ(f.check(at_end, (19 + 5) * kStep_us), FollowDecision::kFollow);
+  EXPECT_EQ(f.check(at_end, (19 + 6) * kStep_us), FollowDecision::kReplanExhausted);
+}
+
+TEST(PlanFollower, ReachedWithinTheToleranceAndGivesUpAfterMaxReplans) {
+  StraightPlan p(20);
+  const float goal[2] = {1.9f, 0.0f};
+  FollowerParams params;
+  params.max_replans = 2;
+  PlanFollower f(params);
+  f.begin_mission(goal, 2);
+  f.follow(p.plan, 0);
+  const float near_goal[2] = {1.0f, 0.0f};  // 0.9 m from the goal
+  EXPECT_EQ(f.check(near_goal, 0), FollowDecision::kReached);
+  const float off[2] = {0.0f, -2.0f};
+  EXPECT_EQ(f.check(off, 0), FollowDecision::kReplanDrift);
+  f.count_replan();
+  f.count_replan();
+  EXPECT_EQ(f.check(off, 0), FollowDecision::kGiveUp);
+  f.begin_mission(goal, 2);  // a new mission starts the count again
+  f.follow(p.plan, 0);
+  EXPECT_EQ(f.check(off, 0), FollowDecision::kReplanDrift);
+}
+
+// Replans keep the mission's first pace: env steps per TDR unit of route.
+TEST(PlanFollower, TheNextRequestKeepsTheFirstPlansPace) {
+  StraightPlan first(51);  // 50 steps over 10 TDR units: 5 steps per unit
+  StraightPlan second(11);
+  second.plan.stats.route_cost_tdr = 1.0f;
+  const float goal[2] = {9.0f, 1.0f};
+  PlanFollower f;
+  f.begin_mission(goal, 2);
+  PlanRequest r;
+  const float here[2] = {0.5f, 0.25f};
+  f.next_request(here, &r);
+  EXPECT_EQ(r.horizon, HorizonMode::kFixedSegments);  // no plan yet: the request's own horizon
+  EXPECT_EQ(r.start[1], 0.25f);
+  EXPECT_EQ(r.goal[0], 9.0f);
+  f.follow(first.plan, 0);
+  f.follow(second.plan, 0);  // a replan does not change the pace
+  f.next_request(here, &r);
+  EXPECT_EQ(r.horizon, HorizonMode::kAdaptive);
+  EXPECT_FLOAT_EQ(r.steps_per_tdr_unit, 5.0f);
+}
+
+TEST(PlanFollower, FollowingAllocatesNothing) {
+  StraightPlan p(100);
+  const float goal[2] = {9.9f, 0.0f};
+  PlanFollower f;
+  test::AllocCounter counter;
+  f.begin_mission(goal, 2);
+  f.follow(p.plan, 0);
+  float s[2] = {0.0f, 0.0f};
+  for (uint64_t t = 0; t < 200 * kStep_us; t += kStep_us) {
+    (void)f.check(s, t);
+    s[0] = f.setpoint(t).position[0];
+  }
+  EXPECT_EQ(counter.allocations(), 0u);
+}
+
+}  // namespace
+}  // namespace xd::planners
