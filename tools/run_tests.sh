@@ -2,6 +2,9 @@
 # The whole test suite: setup; the release build with every CTest test; the real-time core
 # (rtcore, planners, portable hal) again under ASan + UBSan; the libFuzzer targets (clang) for a
 # bounded time each. CI (.ci/run) calls this script.
+# The vcan hardware-in-loop tests need Debian's generic kernel: this script fetches it first
+# (tests/hal/vcan/fetch_kernel.sh: `apt-get download` + `dpkg -x` into a cache, never installed),
+# so a fresh machine runs them too.
 # Environment: XD_FUZZ_SECONDS (default 30) per fuzz target; XD_REQUIRE_VCAN=1 makes the
 # vcan hardware-in-loop tests fail instead of skip when qemu or the kernel is missing.
 set -euo pipefail
@@ -9,6 +12,15 @@ cd "$(dirname "$0")/.."
 jobs=$(nproc)
 
 bash tools/setup.sh
+
+echo "== test kernel for the vcan tests (fetched, never installed)"
+if ! bash tests/hal/vcan/fetch_kernel.sh; then
+  if [ "${XD_REQUIRE_VCAN:-0}" = "1" ]; then
+    echo "run_tests: cannot fetch the test kernel and XD_REQUIRE_VCAN=1" >&2
+    exit 1
+  fi
+  echo "run_tests: WARNING: no test kernel: the vcan tests will be skipped" >&2
+fi
 
 echo "== release build and tests"
 cmake --preset release >/dev/null

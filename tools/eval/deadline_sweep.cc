@@ -34,6 +34,8 @@ int run_deadline_sweep(planners::Planner& planner, sim::MazeKind maze, const Clo
       request.candidates = method == planners::Method::kCompositionalDiffusion ? cd_candidates : 1;
       std::vector<uint64_t> overrun;
       uint32_t cut = 0, route = 0, none = 0;
+      planners::PlanStats worst;
+      uint64_t worst_overrun = 0;
       for (size_t i = 0; i < problems.size(); ++i) {
         request.start[0] = problems[i].start.x;
         request.start[1] = problems[i].start.y;
@@ -47,6 +49,10 @@ int run_deadline_sweep(planners::Planner& planner, sim::MazeKind maze, const Clo
         const Status s = planner.plan(request, budget, &plan);
         const uint64_t end = clock.now_us();
         overrun.push_back(end > budget.deadline.at_us ? end - budget.deadline.at_us : 0);
+        if (overrun.back() >= worst_overrun) {
+          worst_overrun = overrun.back();
+          worst = plan.stats;
+        }
         if (plan.cut_short) ++cut;
         if (plan.cut_short && plan.source == planners::PlanSource::kRouteInterpolation) ++route;
         if (s != Status::kOk || plan.steps == 0) ++none;
@@ -54,6 +60,10 @@ int run_deadline_sweep(planners::Planner& planner, sim::MazeKind maze, const Clo
       std::printf("  %-10s %6llu us %9.3f ms %9.3f ms %10u %10u %8u\n", planners::method_name(method),
                   static_cast<unsigned long long>(deadline_us), percentile(overrun, 100) / 1000.0,
                   percentile(overrun, 50) / 1000.0, cut, route, none);
+      std::printf("  %-10s %9s worst: validate %.3f embed %.3f search %.3f waypoints %.3f denoise %.3f ms, "
+                  "%u DDIM steps\n", "", "", worst.validate_us / 1000.0, worst.insert_us / 1000.0,
+                  worst.search_us / 1000.0, worst.waypoints_us / 1000.0, worst.denoise_us / 1000.0,
+                  worst.ddim_steps_done);
     }
   }
   return 0;

@@ -261,6 +261,8 @@ struct Monitor {
   uint32_t setpoints = 0, moving_setpoints_in_stop = 0;
   bool have_vehicle_hb = false, have_planner_hb = false;
   can::Heartbeat planner_hb;
+  uint64_t planner_hb_us = 0, max_planner_hb_gap_us = 0;  // the daemon's loop, seen from the bus
+  bool measure_hb_gap = false;
   can::Heartbeat vehicle_hb;
   uint64_t vehicle_hb_us = 0;
   bool in_stop = false;
@@ -301,6 +303,11 @@ struct Monitor {
         have_vehicle_hb = true;
       } else if (m.kind == can::MessageKind::kHeartbeat && m.heartbeat.node_id == can::kNodePlanner) {
         planner_hb = m.heartbeat;
+        const uint64_t t = now_us();
+        if (measure_hb_gap && have_planner_hb && t - planner_hb_us > max_planner_hb_gap_us) {
+          max_planner_hb_gap_us = t - planner_hb_us;
+        }
+        planner_hb_us = t;
         have_planner_hb = true;
       } else if (m.kind == can::MessageKind::kSetpoint) {
         setpoint = m.setpoint;
@@ -418,6 +425,7 @@ int main(int argc, char** argv) {
   mon.wait_us(300000);
   // The faults start with the mission: commands cross them and the operator repeats.
   proxy.enable_faults(true);
+  mon.measure_hb_gap = !sc->restart;  // a killed planner sends nothing, by design
   int sends = mon.start_mission(mission, sc->goal, 5000000);
   check(sends > 0, "mission acknowledged (goal + start)", fmt("%d send(s)", sends));
 
@@ -481,6 +489,14 @@ int main(int argc, char** argv) {
     }
   }
   const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
+  mon.measure_hb_gap = false;
+  if (!sc->restart) {
+    // 10 Hz nominal: plans run on the daemon's planner thread, so no plan pauses its loop (before
+    // that, a plan under TCG held every output back for its whole duration). Bound: 100 ms +
+    // 150 ms of TCG scheduling slack.
+    check(mon.max_planner_hb_gap_us <= 250000, "planner heartbeat kept its rate through every plan",
+          fmt("longest gap %.1f ms (nominal 100 ms, bound 250 ms)", ms(mon.max_planner_hb_gap_us)));
+  }
   check(reached, "goal reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
   check(mon.have_state && mon.distance_to(sc->goal) <= 1.0f, "vehicle within 1 m of the goal",
         fmt("%.3f m", static_cast<double>(mon.distance_to(sc->goal))));
@@ -541,11 +557,11 @@ int main(int argc, char** argv) {
     (void)last;
     const bool stopped = mon.first_safe_stop_us != 0 && fault_at != 0;
     const uint64_t latency = stopped ? mon.first_safe_stop_us - fault_at : 0;
-    // Documented bound: state timeout 100 ms + max(loop 5 ms, plan deadline 200 ms) = 300 ms,
-    // measured from the last state the planner got (<= the silence start).
-    check(stopped && latency <= 300000, "safe stop commanded within the bound after the vehicle went silent",
-          fmt("%.1f ms after silence (bound 300 ms)", ms(latency)));
-    check(stat_of(dlog, "stats", "max_stop_latency_ms") <= 300, "planner's own last-state-to-stop latency <= 300 ms",
+    // Documented bound: state timeout 100 ms + one loop (5 ms), plans or not (they run on the
+    // planner thread); measured from the silence start on the monitor, with 100 ms of TCG slack.
+    check(stopped && latency <= 205000, "safe stop commanded within the bound after the vehicle went silent",
+          fmt("%.1f ms after silence (bound 105 ms + 100 ms TCG slack)", ms(latency)));
+    check(stat_of(dlog, "stats", "max_stop_latency_ms") <= 205, "planner's own last-state-to-stop latency <= 205 ms",
           fmt("%ld ms", stat_of(dlog, "stats", "max_stop_latency_ms")));
     check(mon.moving_setpoints_in_stop == 0, "only zero-velocity setpoints during the stop",
           fmt("%u moving", mon.moving_setpoints_in_stop));
