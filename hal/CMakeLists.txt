@@ -4,8 +4,8 @@
 #                                       decoder, candump line format. Builds everywhere, fuzzed.
 #   xd_vehicle_link (xd::vehicle_link)  portable, real-time: CanTransport, VehicleLink,
 #                                       the in-process SimBus with fault injection.
-#   xd_hal          (xd::hal)           host: PosixClock, and on Linux the SocketCAN backend
-#                                       and the candump log file writer.
+#   xd_hal          (xd::hal)           host: PosixClock, the one bounded file reader, and on
+#                                       Linux the SocketCAN backend and the candump log writer.
 
 xd_add_library(xd_can_protocol STATIC ALIAS can_protocol
   src/can_protocol.cc
@@ -24,7 +24,8 @@ target_link_libraries(xd_vehicle_link PUBLIC xd_can_protocol)
 
 xd_add_library(xd_hal STATIC ALIAS hal
   src/posix_clock.cc
-  src/candump_log.cc)
+  src/candump_log.cc
+  src/file_reader.cc)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(xd_hal PRIVATE src/socketcan.cc)
 endif()

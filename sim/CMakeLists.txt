@@ -16,7 +16,7 @@ xd_target_defaults(xd_sim_io)
 target_include_directories(xd_sim_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE ZLIB::ZLIB)
+target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_hal ZLIB::ZLIB)
 
 if(XD_BUILD_HOST)
   find_package(box2d 2.4 REQUIRED)

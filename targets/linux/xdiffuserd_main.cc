@@ -7,12 +7,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <string>
 #include <vector>
 
 #include "cli.h"
 #include "daemon_core.h"
 #include "plan_thread.h"
 #include "log_line.h"
+#include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
 
@@ -47,17 +49,6 @@ const char* value_of(int argc, char** argv, const char* name) {
     if (strcmp(argv[i], name) == 0) return argv[i + 1];
   }
   return nullptr;
-}
-
-bool read_file(const char* path, std::vector<uint8_t>* bytes) {
-  FILE* f = fopen(path, "rb");
-  if (f == nullptr) return false;
-  uint8_t chunk[1 << 16];
-  size_t n;
-  while ((n = fread(chunk, 1, sizeof(chunk), f)) > 0) bytes->insert(bytes->end(), chunk, chunk + n);
-  const bool ok = ferror(f) == 0;
-  fclose(f);
-  return ok;
 }
 
 int fail(const char* what) {
@@ -129,8 +120,9 @@ int main(int argc, char** argv) {
 
   // ---- configure (may allocate) ----
   std::vector<uint8_t> pack_bytes;
-  if (!read_file(pack_path, &pack_bytes)) {
-    fprintf(stderr, "xdiffuserd: cannot read pack %s\n", pack_path);
+  const std::string read_error = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &pack_bytes);
+  if (!read_error.empty()) {
+    fprintf(stderr, "xdiffuserd: cannot read the pack: %s\n", read_error.c_str());
     return 2;
   }
   // Planner::configure wants 4-byte alignment: copy into a word buffer.

@@ -21,6 +21,41 @@ bool maze_of_env(const char* env, sim::MazeKind* kind) {
   return false;
 }
 
+std::string problem_error(const sim::MazeLayout& layout, const sim::Problem& problem) {
+  const std::pair<const char*, sim::Vec2> points[] = {{"start", problem.start}, {"goal", problem.goal}};
+  for (const auto& [name, p] : points) {
+    char where[96];
+    std::snprintf(where, sizeof(where), "%s (%.2f, %.2f)", name, static_cast<double>(p.x), static_cast<double>(p.y));
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::string(name) + " is not finite";
+    const sim::Vec2 lo = layout.min_corner(), hi = layout.max_corner();
+    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) return std::string(where) + " is outside the maze";
+    if (layout.distance_to_walls_m(p) < sim::kAgentRadius_m) {
+      return std::string(where) + " is in a wall (the point's 0.7 m disk overlaps one)";
+    }
+  }
+  return "";
+}
+
+std::string episode_json(int seed, const sim::Problem& problem, const EpisodeResult& result) {
+  char buf[512];
+  const std::string reason = result.error.empty() ? planners::plan_outcome_name(result.first_outcome) : result.error;
+  std::string escaped;
+  for (char c : reason) {
+    if (c == '"' || c == '\\') escaped += '\\';
+    escaped += c;
+  }
+  std::snprintf(buf, sizeof(buf),
+                "{\"seed\": %d, \"task\": %d, \"start\": [%.4f, %.4f], \"goal\": [%.4f, %.4f], \"success\": %s, "
+                "\"steps\": %d, \"replans\": %u, \"first_outcome\": \"%s\", \"first_reason\": \"%s\", "
+                "\"plan_hash\": \"%016llx\"}",
+                seed, problem.task, static_cast<double>(problem.start.x), static_cast<double>(problem.start.y),
+                static_cast<double>(problem.goal.x), static_cast<double>(problem.goal.y),
+                result.success ? "true" : "false", result.success ? result.steps_to_goal : -1, result.replans,
+                result.error.empty() ? planners::plan_outcome_name(result.first_outcome) : "error", escaped.c_str(),
+                static_cast<unsigned long long>(result.first_plan_hash));
+  return buf;
+}
+
 double percentile(std::vector<uint64_t> values, double p) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
@@ -28,17 +63,6 @@ double percentile(std::vector<uint64_t> values, double p) {
   return static_cast<double>(values[rank == 0 ? 0 : std::min(rank, values.size()) - 1]);
 }
 
-std::string read_file(const std::string& path, std::vector<uint8_t>* bytes) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return "cannot open " + path;
-  bytes->clear();
-  uint8_t chunk[1 << 16];
-  size_t n;
-  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) bytes->insert(bytes->end(), chunk, chunk + n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  return failed ? "cannot read " + path : "";
-}
 
 namespace {
 

@@ -45,13 +45,18 @@ struct EpisodeResult {
 EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock);
 
+// "" if the point can stand at the problem's start and goal (finite, in the grid, its disk off
+// every wall), else what is wrong, e.g. "start (2.00, 2.00) is in a wall".
+std::string problem_error(const sim::MazeLayout& layout, const sim::Problem& problem);
+
+// One episode as a JSON object: start, goal, success, steps, first outcome with its reason
+// (the error, or the outcome's name), and the first plan's hash.
+std::string episode_json(int seed, const sim::Problem& problem, const EpisodeResult& result);
+
 // The maze named in a pack's env string ("pointmaze-giant-stitch" -> giant). False if none.
 bool maze_of_env(const char* env, sim::MazeKind* kind);
 
 // p in [0, 100] of the values (nearest rank); 0 for none.
 double percentile(std::vector<uint64_t> values, double p);
-
-// Reads a whole file into `bytes` (16-byte aligned storage). "" or an error message.
-std::string read_file(const std::string& path, std::vector<uint8_t>* bytes);
 
 }  // namespace xd::eval

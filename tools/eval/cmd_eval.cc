@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "cli_args.h"
+#include "xd_cli.h"
 #include "closed_loop.h"
 #include "deadline_sweep.h"
 #include "commands.h"
 #include "eval_common.h"
+#include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/problems_json.h"
@@ -23,37 +25,58 @@
 namespace xd::tool {
 namespace {
 
-const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
-                              "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--prev-chunk", "--horizon", "--steps-per-tdr", "--quiet", "--deadline-sweep", nullptr};
+// Every option, with its range; CLI11 prints them in --help and names the range on an error.
+struct EvalOptions {
+  std::string pack, problems, json, svg;
+  bool tasks = false, quiet = false, deadline_sweep = false;
+  std::string method = "xdiffuser", precision = "int8", prev_chunk = "before", horizon = "fixed";
+  uint64_t seeds = 5, episodes = 20, candidates = 0, ddim_steps = 0, segments = 0, deadline_ms = 50;
+  int64_t max_replans = -1;
+  float guidance = 0.8f, steps_per_tdr = 1.0f;
+};
 
-void usage() {
-  std::printf(
-      "usage: xdtool eval --pack FILE (--problems FILE.json | --tasks) [options]\n\n"
-      "Plans with the onboard planner and executes in the Box2D maze (PD tracking, one env step\n"
-      "per plan state, success within 1.0 m of the goal in 1000 steps).\n\n"
-      "  --method M        xdiffuser (default) | cd (compositional diffusion, no graph) | graph\n"
-      "  --tasks           the 5 OGBench tasks with +-1 m start/goal noise\n"
-      "  --episodes N      episodes per task per seed with --tasks (default 20)\n"
-      "  --seeds S         number of seeds 0..S-1 (default 5); mean +- std over seeds\n"
-      "  --json OUT        write the results as JSON\n"
-      "  --svg DIR         write one picture per task (seed 0, episode 0): planned vs executed,\n"
-      "                    as SVG and, when rsvg-convert is installed, PNG\n"
-      "  --precision P     int8 (default) | float\n"
-      "  --candidates N    samples per plan (default 1; cd: 40 as CompDiffuser)\n"
-      "  --ddim-steps N    DDIM steps (default: the pack's)\n"
-      "  --guidance G      waypoint guidance scale in [0, 1] (default 0.8)\n"
-      "  --segments K      segments (default: the pack's K)\n"
-      "  --max-replans N   replans per episode (default: 10 giant, 0 otherwise, as CompDiffuser)\n"
-      "  --deadline-ms D   count plan calls slower than D ms (default 50)\n"
-      "  --prev-chunk P    before (default: the previous segment's x_t before its update) |\n"
-      "                    updated (its x_{t-1}, CompDiffuser's Gauss-Seidel order)\n"
-      "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
-      "                    (horizon = steps-per-tdr x route cost, K = the fewest segments)\n"
-      "  --steps-per-tdr C env steps per TDR unit for --horizon adaptive (default 1)\n"
-      "  --quiet           no progress bar\n"
-      "  --deadline-sweep  instead: plan the task problems under deadlines of 1 us .. 20 ms and\n"
-      "                    report the worst overrun and the cut-short plans (docs/planner.md)\n");
+void add_options(CLI::App& app, EvalOptions* o) {
+  const planners::PlannerConfig caps;
+  app.description(
+      "Plans with the onboard planner and executes in the Box2D maze: the daemon's plan follower\n"
+      "(planners/plan_follower.h) drives the maze vehicle, one env step per plan state; success\n"
+      "within 1.0 m of the goal in 1000 steps. Exit 1 when the pack, a problem or a write fails.");
+  app.add_option("--pack", o->pack, "planner pack (.xdp)")->required();
+  app.add_option("--problems", o->problems, "problem file (JSON); every start and goal must be in free space");
+  app.add_flag("--tasks", o->tasks, "the 5 OGBench tasks with +-1 m start/goal noise");
+  app.add_option("--method", o->method, "xdiffuser | cd (compositional diffusion, no graph) | graph")
+      ->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))->capture_default_str();
+  app.add_option("--episodes", o->episodes, "episodes per task per seed with --tasks")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{100000}))->capture_default_str();
+  app.add_option("--seeds", o->seeds, "number of seeds 0..S-1; mean +- std over seeds")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{1000}))->capture_default_str();
+  app.add_option("--json", o->json, "write the results as JSON");
+  app.add_option("--svg", o->svg, "write one picture per task (seed 0, episode 0) as SVG (+ PNG)");
+  app.add_option("--precision", o->precision, "int8 | float")->check(CLI::IsMember({"int8", "float"}))
+      ->capture_default_str();
+  app.add_option("--candidates", o->candidates, "samples per plan (default 1; cd: 40 as CompDiffuser)")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{caps.max_candidates}));
+  app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
+  app.add_option("--guidance", o->guidance, "waypoint guidance scale")
+      ->check(cli::finite())->check(CLI::Range(0.0f, 1.0f))->capture_default_str();
+  app.add_option("--segments", o->segments, "segments (0: the pack's K)")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{caps.max_segments}))->capture_default_str();
+  app.add_option("--max-replans", o->max_replans, "replans per episode (default: 10 giant, 0 otherwise)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1000}));
+  app.add_option("--deadline-ms", o->deadline_ms, "count plan calls slower than D ms")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--prev-chunk", o->prev_chunk,
+                 "before (the previous segment's x_t before its update) | updated (its x_{t-1})")
+      ->check(CLI::IsMember({"before", "updated"}))->capture_default_str();
+  app.add_option("--horizon", o->horizon, "fixed (waypoints dilated over K segments) | adaptive")
+      ->check(CLI::IsMember({"fixed", "adaptive"}))->capture_default_str();
+  app.add_option("--steps-per-tdr", o->steps_per_tdr, "env steps per TDR unit for --horizon adaptive")
+      ->check(cli::finite())->check(CLI::Range(0.001f, 100.0f))->capture_default_str();
+  app.add_flag("--quiet", o->quiet, "no progress bar");
+  app.add_flag("--deadline-sweep", o->deadline_sweep,
+               "instead: plan the task problems under deadlines of 1 us .. 20 ms and report the worst "
+               "overrun and the cut-short plans (docs/planner.md)");
 }
 
 struct Episode {
@@ -79,15 +102,13 @@ double std_of(const std::vector<double>& v) {
 }  // namespace
 
 int run_eval(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help")) {
-    usage();
-    return 0;
-  }
-  if (!args_known(argc, argv, kKnown, "eval")) return 2;
-  const char* pack_path = arg_value(argc, argv, "--pack");
-  const char* problems_path = arg_value(argc, argv, "--problems");
-  const bool tasks = arg_flag(argc, argv, "--tasks");
-  if (arg_flag(argc, argv, "--deadline-sweep") && pack_path != nullptr) {
+  CLI::App app("", "eval");
+  EvalOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* pack_path = opt.pack.c_str();
+  if (opt.deadline_sweep) {
     hal::PosixClock sweep_clock;
     planners::PlannerConfig sweep_config;
     eval::LoadedPlanner sweep;
@@ -98,33 +119,21 @@ int run_eval(int argc, char** argv) {
     }
     return eval::run_deadline_sweep(sweep.planner, sweep.maze, sweep_clock, sweep_config.max_candidates);
   }
-  if (pack_path == nullptr || (problems_path == nullptr) == !tasks) {
-    std::fprintf(stderr, "eval: need --pack and exactly one of --problems / --tasks (see --help)\n");
+  const char* problems_path = opt.problems.empty() ? nullptr : opt.problems.c_str();
+  const bool tasks = opt.tasks;
+  if (opt.problems.empty() == !tasks) {
+    std::fprintf(stderr, "eval: need exactly one of --problems / --tasks (see --help)\n");
     return 2;
   }
   planners::Method method = planners::Method::kXDiffuser;
-  if (!eval::parse_method(arg_value(argc, argv, "--method", "xdiffuser"), &method)) {
-    std::fprintf(stderr, "eval: --method must be xdiffuser, cd or graph\n");
-    return 2;
-  }
-  uint64_t seeds = 5, episodes = 20, candidates = method == planners::Method::kCompositionalDiffusion ? 40 : 1;
-  uint64_t ddim_steps = 0, segments = 0, deadline_ms = 50, max_replans = UINT64_MAX;
-  if (!parse_u64(arg_value(argc, argv, "--seeds", "5"), &seeds) || seeds == 0 ||
-      !parse_u64(arg_value(argc, argv, "--episodes", "20"), &episodes) || episodes == 0 ||
-      (arg_value(argc, argv, "--candidates") && !parse_u64(arg_value(argc, argv, "--candidates"), &candidates)) ||
-      !parse_u64(arg_value(argc, argv, "--ddim-steps", "0"), &ddim_steps) ||
-      !parse_u64(arg_value(argc, argv, "--segments", "0"), &segments) ||
-      !parse_u64(arg_value(argc, argv, "--deadline-ms", "50"), &deadline_ms) ||
-      (arg_value(argc, argv, "--max-replans") && !parse_u64(arg_value(argc, argv, "--max-replans"), &max_replans))) {
-    std::fprintf(stderr, "eval: a numeric option is malformed (see --help)\n");
-    return 2;
-  }
-  const char* precision = arg_value(argc, argv, "--precision", "int8");
-  if (std::strcmp(precision, "int8") != 0 && std::strcmp(precision, "float") != 0) {
-    std::fprintf(stderr, "eval: --precision must be int8 or float\n");
-    return 2;
-  }
-  const float guidance = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.8")));
+  (void)eval::parse_method(opt.method.c_str(), &method);
+  const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.ddim_steps, segments = opt.segments;
+  const uint64_t deadline_ms = opt.deadline_ms;
+  const uint64_t candidates =
+      opt.candidates != 0 ? opt.candidates : (method == planners::Method::kCompositionalDiffusion ? 40 : 1);
+  const uint64_t max_replans = opt.max_replans < 0 ? UINT64_MAX : static_cast<uint64_t>(opt.max_replans);
+  const char* precision = opt.precision.c_str();
+  const float guidance = opt.guidance;
 
   hal::PosixClock clock;
   planners::PlannerConfig config;
@@ -141,7 +150,7 @@ int run_eval(int argc, char** argv) {
   sim::ProblemFile file;
   if (problems_path != nullptr) {
     std::vector<uint8_t> text;
-    std::string read_err = eval::read_file(problems_path, &text);
+    std::string read_err = hal::read_whole_file(problems_path, hal::kMaxProblemFileBytes, &text);
     std::string parse_err;
     if (!read_err.empty() ||
         sim::parse_problems_json(reinterpret_cast<const char*>(text.data()), text.size(), &file, &parse_err) !=
@@ -154,6 +163,20 @@ int run_eval(int argc, char** argv) {
                    loaded.planner.pack().meta().env);
       return 1;
     }
+    // The evaluator knows the walls (the planner does not): a start or goal the point cannot
+    // occupy is a broken problem file, not a 0 % result.
+    for (size_t i = 0; i < file.problems.size(); ++i) {
+      const std::string why = eval::problem_error(layout, file.problems[i]);
+      if (!why.empty()) {
+        std::fprintf(stderr, "eval: %s: problem %zu (task %d): %s\n", problems_path, i, file.problems[i].task,
+                     why.c_str());
+        return 1;
+      }
+    }
+    if (file.problems.empty()) {
+      std::fprintf(stderr, "eval: %s: no problems\n", problems_path);
+      return 1;
+    }
   }
 
   eval::EpisodeConfig ec;
@@ -164,22 +187,13 @@ int run_eval(int argc, char** argv) {
   ec.request.segments = static_cast<uint32_t>(segments);
   ec.request.guidance_scale = guidance;
   ec.request.link_k = loaded.planner.pack().meta().graph_k;
-  const char* prev_chunk = arg_value(argc, argv, "--prev-chunk", "before");
-  if (std::strcmp(prev_chunk, "before") != 0 && std::strcmp(prev_chunk, "updated") != 0) {
-    std::fprintf(stderr, "eval: --prev-chunk must be before or updated\n");
-    return 2;
-  }
-  ec.request.prev_chunk_updated = std::strcmp(prev_chunk, "updated") == 0;
-  const char* horizon = arg_value(argc, argv, "--horizon", "fixed");
-  if (std::strcmp(horizon, "fixed") != 0 && std::strcmp(horizon, "adaptive") != 0) {
-    std::fprintf(stderr, "eval: --horizon must be fixed or adaptive\n");
-    return 2;
-  }
-  ec.request.horizon = std::strcmp(horizon, "adaptive") == 0 ? planners::HorizonMode::kAdaptive
-                                                              : planners::HorizonMode::kFixedSegments;
-  ec.request.steps_per_tdr_unit = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "1")));
-  if (!(ec.request.steps_per_tdr_unit > 0.0f)) {
-    std::fprintf(stderr, "eval: --steps-per-tdr must be > 0\n");
+  ec.request.prev_chunk_updated = opt.prev_chunk == "updated";
+  ec.request.horizon = opt.horizon == "adaptive" ? planners::HorizonMode::kAdaptive
+                                                 : planners::HorizonMode::kFixedSegments;
+  ec.request.steps_per_tdr_unit = opt.steps_per_tdr;
+  if (loaded.planner.check_request(ec.request) != Status::kOk) {
+    std::fprintf(stderr, "eval: the planner refuses these settings for %s (--ddim-steps 0..%u, --segments 0..%u)\n",
+                 pack_path, loaded.planner.pack().meta().diffusion_steps_t, loaded.planner.config().max_segments);
     return 2;
   }
   ec.follower.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
@@ -189,7 +203,7 @@ int run_eval(int argc, char** argv) {
   std::vector<Episode> runs;
   const uint64_t per_seed = tasks ? sim::kTaskCount * episodes : file.problems.size();
   ProgressBar bar("episodes");
-  const bool quiet = arg_flag(argc, argv, "--quiet");
+  const bool quiet = opt.quiet;
   for (uint64_t seed = 0; seed < seeds; ++seed) {
     for (uint64_t n = 0; n < per_seed; ++n) {
       sim::Problem problem;
@@ -219,7 +233,7 @@ int run_eval(int argc, char** argv) {
   std::map<int, std::vector<double>> task_seed_success;  // task -> per-seed success rates
   std::map<int, uint64_t> task_episodes;
   std::vector<double> seed_success(seeds, 0.0);
-  std::map<std::string, uint64_t> outcomes;
+  std::map<std::string, uint64_t> outcomes, errors_by_reason;
   for (const Episode& e : runs) {
     latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
     heap += e.result.heap_allocations;
@@ -236,6 +250,7 @@ int run_eval(int argc, char** argv) {
       seed_success[e.seed] += 1.0 / per_seed;
     }
     ++outcomes[e.result.error.empty() ? planners::plan_outcome_name(e.result.first_outcome) : "error"];
+    if (!e.result.error.empty()) ++errors_by_reason[e.result.error];
     ++task_episodes[e.task];
   }
   for (const auto& [task, count] : task_episodes) {
@@ -267,8 +282,12 @@ int run_eval(int argc, char** argv) {
   std::printf("  arena            %zu bytes (high water %zu)\n", loaded.arena->capacity_bytes(),
               loaded.arena->high_water_bytes());
   for (const auto& [name, count] : outcomes) std::printf("  first plan %-12s %llu\n", name.c_str(), static_cast<unsigned long long>(count));
+  for (const auto& [why, count] : errors_by_reason) {
+    std::printf("  error            %llu x %s\n", static_cast<unsigned long long>(count), why.c_str());
+  }
 
-  if (const char* json_path = arg_value(argc, argv, "--json")) {
+  if (!opt.json.empty()) {
+    const char* json_path = opt.json.c_str();
     const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
     std::error_code dir_error;
     if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
@@ -284,7 +303,15 @@ int run_eval(int argc, char** argv) {
         << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
         << ",\n  \"heap_allocations_after_configure\": " << heap
         << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
-        << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes() << ",\n  \"per_task\": {";
+        << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes() << ",\n  \"first_outcomes\": {";
+    bool first_outcome = true;
+    for (const auto& [name, count] : outcomes) {
+      out << (first_outcome ? "" : ", ") << "\"" << name << "\": " << count;
+      first_outcome = false;
+    }
+    out << "},\n  \"episodes_detail\": [";
+    for (size_t i = 0; i < runs.size(); ++i) out << (i ? ",\n" : "\n") << "    " << eval::episode_json(runs[i].seed, runs[i].problem, runs[i].result);
+    out << "\n  ],\n  \"per_task\": {";
     bool first = true;
     for (const auto& [task, rates] : task_seed_success) {
       out << (first ? "\n" : ",\n") << "    \"" << task << "\": {\"episodes\": " << task_episodes[task]
@@ -292,16 +319,19 @@ int run_eval(int argc, char** argv) {
       first = false;
     }
     out << "\n  }\n}\n";
+    out.close();
     if (!out) {
       std::fprintf(stderr, "eval: cannot write %s\n", json_path);
       return 1;
     }
   }
 
-  if (const char* svg_dir = arg_value(argc, argv, "--svg")) {
+  if (!opt.svg.empty()) {
+    const char* svg_dir = opt.svg.c_str();
     std::error_code ec_dir;
     std::filesystem::create_directories(svg_dir, ec_dir);
     std::map<int, bool> drawn;
+    int failed_writes = 0;
     for (const Episode& e : runs) {
       if (e.seed != 0 || drawn[e.task]) continue;
       drawn[e.task] = true;
@@ -313,10 +343,12 @@ int run_eval(int argc, char** argv) {
       scene.start_goal.push_back({e.problem.start, e.problem.goal});
       const std::string path = std::string(svg_dir) + "/" + planners::method_name(method) + "-task" +
                                std::to_string(e.task) + ".svg";
-      {
-        std::ofstream svg(path);
-        svg << sim::render_svg(layout, scene);
-        if (!svg) std::fprintf(stderr, "eval: cannot write %s\n", path.c_str());
+      const std::string svg_text = sim::render_svg(layout, scene);
+      const std::string write_error = hal::write_whole_file(path, svg_text.data(), svg_text.size());
+      if (!write_error.empty()) {
+        std::fprintf(stderr, "eval: %s\n", write_error.c_str());
+        ++failed_writes;
+        continue;
       }
       std::string why;
       const std::string png = path.substr(0, path.size() - 4) + ".png";
@@ -326,6 +358,7 @@ int run_eval(int argc, char** argv) {
         std::printf("  picture          %s (no PNG: %s)\n", path.c_str(), why.c_str());
       }
     }
+    if (failed_writes > 0) return 1;
   }
   return 0;
 }

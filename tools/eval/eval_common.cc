@@ -3,12 +3,13 @@
 #include <cstring>
 
 #include "closed_loop.h"
+#include "xd/hal/file_reader.h"
 
 namespace xd::eval {
 
 std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
                          LoadedPlanner* out) {
-  std::string err = read_file(pack_path, &out->pack_bytes);
+  std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &out->pack_bytes);
   if (!err.empty()) return err;
   const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());
   size_t bytes = 0;

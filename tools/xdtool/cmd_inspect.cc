@@ -3,21 +3,41 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <vector>
 
 #include "commands.h"
+#include "xd/hal/file_reader.h"
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
 
-#if defined(XD_TOOL_PACKS)
 #include <string>
 
+#if defined(XD_TOOL_SIM)
+#include "xd/sim/dataset_io.h"
+#endif
+
+#if defined(XD_TOOL_PACKS)
 #include "xd/planners/planner_pack.h"
 #endif
 
 namespace xd::tool {
 namespace {
+
+#if defined(XD_TOOL_SIM)
+int inspect_npz(const char* path, const std::vector<uint8_t>& bytes) {
+  sim::Dataset d;
+  std::string why;
+  const Status s = sim::decode_dataset(ByteSpan(bytes.data(), bytes.size()), &d, &why);
+  if (s != Status::kOk) {
+    std::fprintf(stderr, "inspect: %s: npz dataset rejected: %s (%s)\n", path, why.c_str(), status_name(s));
+    return 1;
+  }
+  std::printf("%s: npz dataset, %zu bytes, %zu rows, observation dim %u, action dim %u, %zu episodes, env '%s'\n",
+              path, bytes.size(), d.rows(), d.observation_dim, d.action_dim, d.episodes(),
+              d.env.empty() ? "(not named)" : d.env.c_str());
+  return 0;
+}
+#endif
 
 void print_fourcc(uint32_t v) {
   for (int i = 0; i < 4; ++i) {
@@ -86,12 +106,16 @@ int run_inspect(int argc, char** argv) {
                 "--graph-json writes a planner pack's graph for `xdtool plot --graph`.\n");
     return argc == 2 ? 0 : 2;
   }
-  std::ifstream in(argv[1], std::ios::binary);
-  if (!in) {
-    std::fprintf(stderr, "inspect: cannot open %s\n", argv[1]);
+  std::vector<uint8_t> bytes;
+  const std::string read_error = hal::read_whole_file(argv[1], hal::kMaxDatasetFileBytes, &bytes);
+  if (!read_error.empty()) {
+    std::fprintf(stderr, "inspect: %s\n", read_error.c_str());
     return 1;
   }
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+#if defined(XD_TOOL_SIM)
+  // An npz archive (OGBench's dataset format) is not a blob: the dataset reader checks it whole.
+  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == 'K') return inspect_npz(argv[1], bytes);
+#endif
   if (bytes.size() < kBlobHeaderBytes) {
     std::fprintf(stderr, "inspect: %s: truncated: %zu bytes, shorter than the %zu-byte header\n", argv[1],
                  bytes.size(), kBlobHeaderBytes);

@@ -1,5 +1,7 @@
 #include "xd/sim/dataset_io.h"
 
+#include "xd/hal/file_reader.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -241,22 +243,11 @@ Status decode_dataset(ByteSpan bytes, Dataset* out, std::string* error) {
 }
 
 bool read_file_bytes(const std::string& path, std::vector<uint8_t>* out) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return false;
-  out->clear();
-  uint8_t buf[1 << 16];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0) out->insert(out->end(), buf, buf + n);
-  const bool ok = std::ferror(f) == 0;
-  std::fclose(f);
-  return ok;
+  return hal::read_whole_file(path, hal::kMaxDatasetFileBytes, out).empty();
 }
 
 bool write_file_bytes(const std::string& path, const void* data, size_t size) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (f == nullptr) return false;
-  const bool wrote = std::fwrite(data, 1, size, f) == size;
-  return std::fclose(f) == 0 && wrote;
+  return hal::write_whole_file(path, data, size).empty();
 }
 
 Status write_dataset_file(const std::string& path, const Dataset& d, DatasetFormat format, std::string* error) {
@@ -268,7 +259,8 @@ Status write_dataset_file(const std::string& path, const Dataset& d, DatasetForm
 
 Status read_dataset_file(const std::string& path, Dataset* out, std::string* error) {
   std::vector<uint8_t> bytes;
-  if (!read_file_bytes(path, &bytes)) return fail(error, Status::kIoError, "cannot read " + path);
+  const std::string read_error = hal::read_whole_file(path, hal::kMaxDatasetFileBytes, &bytes);
+  if (!read_error.empty()) return fail(error, Status::kIoError, read_error);
   std::string why;
   const Status s = decode_dataset(ByteSpan(bytes.data(), bytes.size()), out, &why);
   if (s != Status::kOk) return fail(error, s, path + ": " + why);
