@@ -1,5 +1,6 @@
 #include "xd/sim/svg_plot.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
@@ -11,6 +12,8 @@ std::string f1(double v) {
   std::snprintf(buf, sizeof(buf), "%.1f", v);
   return buf;
 }
+
+bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 
 std::string escape(const std::string& s) {
   std::string out;
@@ -62,10 +65,13 @@ std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
     for (const auto& e : scene.graph.edges) {
       if (e.first >= nv || e.second >= nv) continue;
       const Vec2 a = scene.graph.vertices[e.first], b = scene.graph.vertices[e.second];
+      if (!finite(a) || !finite(b)) continue;
       o += "<line x1=\"" + px(a.x) + "\" y1=\"" + py(a.y) + "\" x2=\"" + px(b.x) + "\" y2=\"" + py(b.y) + "\"/>\n";
     }
     o += "</g>\n<g fill=\"#c06000\">\n";
-    for (const Vec2& v : scene.graph.vertices) o += "<circle cx=\"" + px(v.x) + "\" cy=\"" + py(v.y) + "\" r=\"1.5\"/>\n";
+    for (const Vec2& v : scene.graph.vertices) {
+      if (finite(v)) o += "<circle cx=\"" + px(v.x) + "\" cy=\"" + py(v.y) + "\" r=\"1.5\"/>\n";
+    }
     o += "</g>\n";
   }
 
@@ -90,10 +96,21 @@ std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
         colour = path_colour(coloured++);
         break;
     }
-    o += "<polyline fill=\"none\" stroke=\"" + colour + "\" stroke-width=\"" + f1(stroke) + "\"" + extra +
-         " stroke-linejoin=\"round\" points=\"";
-    for (const Vec2& q : p.points) o += px(q.x) + "," + py(q.y) + " ";
-    o += "\"/>\n";
+    // One polyline per run of finite points: a NaN or inf breaks the line, never reaches the SVG.
+    const std::string head = "<polyline fill=\"none\" stroke=\"" + colour + "\" stroke-width=\"" + f1(stroke) +
+                             "\"" + extra + " stroke-linejoin=\"round\" points=\"";
+    bool open = false;
+    for (const Vec2& q : p.points) {
+      if (!finite(q)) {
+        if (open) o += "\"/>\n";
+        open = false;
+        continue;
+      }
+      if (!open) o += head;
+      open = true;
+      o += px(q.x) + "," + py(q.y) + " ";
+    }
+    if (open) o += "\"/>\n";
     if (!p.label.empty()) {
       legend += "<line x1=\"" + f1(width - 190) + "\" y1=\"" + f1(legend_y - 4) + "\" x2=\"" + f1(width - 170) +
                 "\" y2=\"" + f1(legend_y - 4) + "\" stroke=\"" + colour + "\" stroke-width=\"2\"" + extra + "/>\n";
@@ -103,6 +120,7 @@ std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
     }
   }
   for (const auto& sg : scene.start_goal) {
+    if (!finite(sg.first) || !finite(sg.second)) continue;
     o += "<circle cx=\"" + px(sg.first.x) + "\" cy=\"" + py(sg.first.y) + "\" r=\"" + f1(0.7 * s) +
          "\" fill=\"#2ca02c\" fill-opacity=\"0.8\"/>\n";
     o += "<circle cx=\"" + px(sg.second.x) + "\" cy=\"" + py(sg.second.y) + "\" r=\"" + f1(1.0 * s) +

@@ -12,26 +12,6 @@ volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 }  // namespace
 
-bool parse_u64(const char* text, uint64_t min, uint64_t max, uint64_t* out) {
-  if (text == nullptr || *text == '\0' || *text == '-') return false;
-  errno = 0;
-  char* end = nullptr;
-  const unsigned long long v = strtoull(text, &end, 10);
-  if (errno != 0 || *end != '\0' || v < min || v > max) return false;
-  *out = v;
-  return true;
-}
-
-bool parse_float(const char* text, float min, float max, float* out) {
-  if (text == nullptr || *text == '\0') return false;
-  errno = 0;
-  char* end = nullptr;
-  const float v = strtof(text, &end);
-  if (errno != 0 || *end != '\0' || !isfinite(v) || v < min || v > max) return false;
-  *out = v;
-  return true;
-}
-
 bool parse_xy(const char* text, float* x, float* y) {
   if (text == nullptr) return false;
   char* end = nullptr;

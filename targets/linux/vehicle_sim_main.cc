@@ -4,7 +4,10 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <string>
+
 #include "cli.h"
+#include "xd_cli.h"
 #include "log_line.h"
 #include "vehicle_sim_core.h"
 #include "xd/hal/posix_clock.h"
@@ -16,68 +19,36 @@ namespace {
 using namespace xd;
 using namespace xd::targets;
 
-const char kUsage[] =
-    "usage: xd_vehicle_sim --maze giant --start X,Y [options]\n"
-    "The maze point robot on the far side of a CAN bus (protocol: docs/can-protocol.md).\n"
-    "  --can IF                 CAN interface (default can0)\n"
-    "  --maze M                 medium | large | giant (OGBench PointMaze layouts)\n"
-    "  --start X,Y              start position in metres (must be free space)\n"
-    "  --step-ms N              wall ms per 0.1 s env step: 100 = real time, 20 = 5x faster (default 100)\n"
-    "  --state-period-ms N      VehicleState at least this often (default 20)\n"
-    "  --setpoint-timeout-ms N  stop (zero action) when the newest setpoint is older (default 250)\n"
-    "  --run-for-s N            exit after N seconds (default: until SIGINT/SIGTERM)\n"
-    "  --help                   this text\n"
-    "Logs one line per event on stdout: (monotonic sec.usec) xd_vehicle_sim <event> key=value...\n"
-    "and a position line every second: pose x=.. y=.. following=0|1\n";
-
-const char* value_of(int argc, char** argv, const char* name) {
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (strcmp(argv[i], name) == 0) return argv[i + 1];
-  }
-  return nullptr;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const char* const kFlags[] = {"--can", "--maze", "--start", "--step-ms", "--state-period-ms",
-                                       "--setpoint-timeout-ms", "--run-for-s", nullptr};
-  for (int i = 1; i < argc; ++i) {
-    if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-      fputs(kUsage, stdout);
-      return 0;
-    }
-    bool known = false;
-    for (const char* const* f = kFlags; *f != nullptr; ++f) known = known || strcmp(argv[i], *f) == 0;
-    if (!known || i + 1 >= argc) {
-      fprintf(stderr, "xd_vehicle_sim: unknown or incomplete option %s\n%s", argv[i], kUsage);
-      return 2;
-    }
-    ++i;
-  }
-  const char* ifname = value_of(argc, argv, "--can");
-  if (ifname == nullptr) ifname = "can0";
-  sim::MazeKind kind;
-  const char* maze = value_of(argc, argv, "--maze");
-  if (maze == nullptr || !sim::parse_maze_kind(maze, &kind)) {
-    fprintf(stderr, "xd_vehicle_sim: --maze must be medium, large or giant\n");
-    return 2;
-  }
-  float x = 0.0f, y = 0.0f;
-  if (!parse_xy(value_of(argc, argv, "--start"), &x, &y)) {
-    fprintf(stderr, "xd_vehicle_sim: --start X,Y is required (metres)\n");
-    return 2;
-  }
+  CLI::App app(
+      "The maze point robot on the far side of a CAN bus (protocol: docs/can-protocol.md). Logs one\n"
+      "line per event on stdout: (monotonic sec.usec) xd_vehicle_sim <event> key=value... and a\n"
+      "position line every second: pose x=.. y=.. following=0|1",
+      "xd_vehicle_sim");
+  std::string ifname_arg = "can0", maze_arg, start_arg;
   uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0;
-  auto u64 = [&](const char* name, uint64_t lo, uint64_t hi, uint64_t* out) {
-    const char* v = value_of(argc, argv, name);
-    if (v == nullptr || parse_u64(v, lo, hi, out)) return true;
-    fprintf(stderr, "xd_vehicle_sim: %s must be an integer in %llu..%llu\n", name,
-            static_cast<unsigned long long>(lo), static_cast<unsigned long long>(hi));
-    return false;
-  };
-  if (!u64("--step-ms", 1, 10000, &step_ms) || !u64("--state-period-ms", 1, 10000, &state_ms) ||
-      !u64("--setpoint-timeout-ms", 1, 60000, &timeout_ms) || !u64("--run-for-s", 0, 1000000, &run_for_s)) {
+  app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
+  app.add_option("--maze", maze_arg, "medium | large | giant (OGBench PointMaze layouts)")->required()
+      ->check(CLI::IsMember({"medium", "large", "giant"}));
+  app.add_option("--start", start_arg, "X,Y start position in metres (must be free space)")->required();
+  app.add_option("--step-ms", step_ms, "wall ms per 0.1 s env step: 100 = real time, 20 = 5x faster")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
+  app.add_option("--state-period-ms", state_ms, "VehicleState at least this often")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
+  app.add_option("--setpoint-timeout-ms", timeout_ms, "stop (zero action) when the newest setpoint is older")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
+  int exit_code = 0;
+  if (!xd::cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* ifname = ifname_arg.c_str();
+  sim::MazeKind kind;
+  (void)sim::parse_maze_kind(maze_arg.c_str(), &kind);
+  float x = 0.0f, y = 0.0f;
+  if (!parse_xy(start_arg.c_str(), &x, &y)) {
+    fprintf(stderr, "xd_vehicle_sim: --start must be X,Y in metres, both finite (got %s)\n", start_arg.c_str());
     return 2;
   }
 
@@ -88,7 +59,7 @@ int main(int argc, char** argv) {
   sim::MazeWorld world(layout);
   if (world.set_position(0, sim::Vec2{x, y}) != Status::kOk) {
     fprintf(stderr, "xd_vehicle_sim: start %.3f,%.3f is not free space in the %s maze\n", static_cast<double>(x),
-            static_cast<double>(y), maze);
+            static_cast<double>(y), maze_arg.c_str());
     return 2;
   }
   hal::SocketCanTransport can;
@@ -109,7 +80,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   char detail[192];
-  snprintf(detail, sizeof(detail), "can=%s maze=%s x=%.3f y=%.3f step_ms=%llu setpoint_timeout_ms=%llu", ifname, maze,
+  snprintf(detail, sizeof(detail), "can=%s maze=%s x=%.3f y=%.3f step_ms=%llu setpoint_timeout_ms=%llu", ifname, maze_arg.c_str(),
            static_cast<double>(x), static_cast<double>(y), static_cast<unsigned long long>(step_ms),
            static_cast<unsigned long long>(timeout_ms));
   log.on_event(clock.now_us(), "ready", detail);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "xd_cli.h"
 #include "daemon_core.h"
 #include "plan_thread.h"
 #include "log_line.h"
@@ -23,96 +24,52 @@ namespace {
 using namespace xd;
 using namespace xd::targets;
 
-const char kUsage[] =
-    "usage: xdiffuserd --pack FILE [options]\n"
-    "The onboard XDiffuser planner on a CAN bus (protocol: docs/can-protocol.md).\n"
-    "  --pack FILE            planner pack (.xdp), e.g. packs/pointmaze-giant-stitch.xdp\n"
-    "  --can IF               CAN interface (default can0), CAN FD capable for trajectory chunks\n"
-    "  --step-ms N            wall ms per 0.1 s plan step; must match the vehicle (default 100)\n"
-    "  --loop-ms N            loop period (default 5)\n"
-    "  --plan-deadline-ms N   Budget deadline of each plan call (default 200)\n"
-    "  --state-timeout-ms N   state older than this -> safe stop (default 100)\n"
-    "  --vehicle-timeout-ms N vehicle silent this long -> link lost (default 300)\n"
-    "  --resume-ms N          link ok this long after a safe stop -> replan and resume (default 200)\n"
-    "  --replan-distance-m D  replan when this far off the plan (default 1.5)\n"
-    "  --method M             xdiffuser | cd | graph (default xdiffuser)\n"
-    "  --ddim-steps N         0 = the pack's default\n"
-    "  --candidates N         best-of-N samples, 1..40 (the planner's cap; default 1)\n"
-    "  --run-for-s N          exit after N seconds (default: until SIGINT/SIGTERM)\n"
-    "  --help                 this text\n"
-    "Logs one line per event on stdout: (monotonic sec.usec) xdiffuserd <event> key=value...\n"
-    "Plans run on a planner thread: the loop keeps its rates during a plan.\n"
-    "Safe stop: at most state-timeout + one loop period after the last valid state.\n";
-
-const char* value_of(int argc, char** argv, const char* name) {
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (strcmp(argv[i], name) == 0) return argv[i + 1];
-  }
-  return nullptr;
-}
-
-int fail(const char* what) {
-  fprintf(stderr, "xdiffuserd: %s\n", what);
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const char* const kFlags[] = {"--pack", "--can", "--step-ms", "--loop-ms", "--plan-deadline-ms",
-                                       "--state-timeout-ms", "--vehicle-timeout-ms", "--resume-ms",
-                                       "--replan-distance-m", "--method", "--ddim-steps", "--candidates",
-                                       "--run-for-s", nullptr};
-  for (int i = 1; i < argc; ++i) {
-    if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-      fputs(kUsage, stdout);
-      return 0;
-    }
-    bool known = false;
-    for (const char* const* f = kFlags; *f != nullptr; ++f) known = known || strcmp(argv[i], *f) == 0;
-    if (!known || i + 1 >= argc) {
-      fprintf(stderr, "xdiffuserd: unknown or incomplete option %s\n%s", argv[i], kUsage);
-      return 2;
-    }
-    ++i;
-  }
-  const char* pack_path = value_of(argc, argv, "--pack");
-  const char* ifname = value_of(argc, argv, "--can");
-  if (ifname == nullptr) ifname = "can0";
-  if (pack_path == nullptr) return fail("--pack is required (see --help)");
-
-  auto u64 = [&](const char* name, uint64_t def, uint64_t lo, uint64_t hi, uint64_t* out) {
-    const char* v = value_of(argc, argv, name);
-    if (v == nullptr) {
-      *out = def;
-      return true;
-    }
-    if (parse_u64(v, lo, hi, out)) return true;
-    fprintf(stderr, "xdiffuserd: %s must be an integer in %llu..%llu\n", name, static_cast<unsigned long long>(lo),
-            static_cast<unsigned long long>(hi));
-    return false;
-  };
-  uint64_t step_ms, loop_ms, deadline_ms, state_ms, vehicle_ms, resume_ms, ddim, candidates, run_for_s;
-  if (!u64("--step-ms", 100, 1, 10000, &step_ms) || !u64("--loop-ms", 5, 1, 1000, &loop_ms) ||
-      !u64("--plan-deadline-ms", 200, 1, 60000, &deadline_ms) ||
-      !u64("--state-timeout-ms", 100, 1, 60000, &state_ms) ||
-      !u64("--vehicle-timeout-ms", 300, 1, 60000, &vehicle_ms) || !u64("--resume-ms", 200, 0, 60000, &resume_ms) ||
-      !u64("--ddim-steps", 0, 0, 1000, &ddim) ||
-      !u64("--candidates", 1, 1, planners::PlannerConfig().max_candidates, &candidates) ||
-      !u64("--run-for-s", 0, 0, 1000000, &run_for_s)) {
-    return 2;
-  }
-  float replan_m = 1.5f;
-  if (const char* v = value_of(argc, argv, "--replan-distance-m"); v != nullptr && !parse_float(v, 0.1f, 100.0f, &replan_m)) {
-    return fail("--replan-distance-m must be in 0.1..100");
-  }
+  CLI::App app(
+      "The onboard XDiffuser planner on a CAN bus (protocol: docs/can-protocol.md). Logs one line per\n"
+      "event on stdout: (monotonic sec.usec) xdiffuserd <event> key=value... Plans run on a planner\n"
+      "thread: the loop keeps its rates during a plan. Safe stop: at most state-timeout + one loop\n"
+      "period after the last valid state.",
+      "xdiffuserd");
+  std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser";
+  uint64_t step_ms = 100, loop_ms = 5, deadline_ms = 200, state_ms = 100, vehicle_ms = 300, resume_ms = 200;
+  uint64_t ddim = 0, candidates = 1, run_for_s = 0;
+  planners::FollowerParams follower_defaults;
+  float replan_m = follower_defaults.replan_distance_m;
+  const uint64_t max_candidates = planners::PlannerConfig().max_candidates;
+  app.add_option("--pack", pack_arg, "planner pack (.xdp), e.g. packs/pointmaze-giant-stitch.xdp")->required();
+  app.add_option("--can", ifname_arg, "CAN interface, CAN FD capable for trajectory chunks")->capture_default_str();
+  app.add_option("--step-ms", step_ms, "wall ms per 0.1 s plan step; must match the vehicle")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
+  app.add_option("--loop-ms", loop_ms, "loop period")->check(CLI::Range(uint64_t{1}, uint64_t{1000}))
+      ->capture_default_str();
+  app.add_option("--plan-deadline-ms", deadline_ms, "hard deadline of each plan")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--state-timeout-ms", state_ms, "state older than this -> safe stop")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--vehicle-timeout-ms", vehicle_ms, "vehicle silent this long -> link lost")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--resume-ms", resume_ms, "link ok this long after a safe stop -> replan and resume")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--replan-distance-m", replan_m, "replan when this far off the plan (the follower's default)")
+      ->check(xd::cli::finite())->check(CLI::Range(0.1f, 100.0f))->capture_default_str();
+  app.add_option("--method", method_arg, "xdiffuser | cd | graph")->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))
+      ->capture_default_str();
+  app.add_option("--ddim-steps", ddim, "DDIM steps, 0 = the pack's default")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
+  app.add_option("--candidates", candidates, "best-of-N samples (the planner's cap is 40)")
+      ->check(CLI::Range(uint64_t{1}, max_candidates))->capture_default_str();
+  app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
+      ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
+  int exit_code = 0;
+  if (!xd::cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* pack_path = pack_arg.c_str();
+  const char* ifname = ifname_arg.c_str();
   planners::Method method = planners::Method::kXDiffuser;
-  if (const char* m = value_of(argc, argv, "--method"); m != nullptr) {
-    if (strcmp(m, "xdiffuser") == 0) method = planners::Method::kXDiffuser;
-    else if (strcmp(m, "cd") == 0) method = planners::Method::kCompositionalDiffusion;
-    else if (strcmp(m, "graph") == 0) method = planners::Method::kGraphOnly;
-    else return fail("--method must be xdiffuser, cd or graph");
-  }
+  if (method_arg == "cd") method = planners::Method::kCompositionalDiffusion;
+  if (method_arg == "graph") method = planners::Method::kGraphOnly;
 
   hal::PosixClock clock;
   StdoutLog log("xdiffuserd");

@@ -11,7 +11,7 @@ xd_add_test(hal_link_test
   LIBS xd_vehicle_link LABELS "hal;noheap")
 
 xd_add_test(hal_candump_test
-  SOURCES candump_format_test.cc
+  SOURCES candump_format_test.cc file_reader_test.cc
   LIBS xd_hal LABELS hal)
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")

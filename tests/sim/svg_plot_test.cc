@@ -3,6 +3,8 @@
 
 #include "xd/sim/svg_plot.h"
 
+#include <limits>
+
 namespace xd::sim {
 namespace {
 
@@ -29,6 +31,23 @@ TEST(SvgPlot, DrawsWallsPathsGraphAndMarkers) {
   EXPECT_EQ(count(svg, "<line x1"), 2u + 2u);      // 2 valid edges + 2 legend swatches
   EXPECT_NE(svg.find("a &lt;test&gt; &amp; more"), std::string::npos);
   EXPECT_EQ(svg.find("<test>"), std::string::npos);
+}
+
+// (Issue 13: `plot` wrote inf into SVG coordinates.) A non-finite point breaks its path and
+// never reaches the picture; non-finite vertices, edges and markers are left out.
+TEST(SvgPlot, NoNonFiniteCoordinateReachesTheSvg) {
+  const MazeLayout& g = MazeLayout::get(MazeKind::kMedium);
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  PlotScene scene;
+  scene.paths.push_back({{{0, 0}, {1, 1}, {inf, 2}, {2, 2}, {3, nan}, {3, 3}}, PathStyle::kExecuted, ""});
+  scene.graph.vertices = {{0, 0}, {inf, 0}};
+  scene.graph.edges = {{0, 1}};
+  scene.start_goal.push_back({{nan, 0}, {8, 0}});
+  const std::string svg = render_svg(g, scene);
+  EXPECT_EQ(svg.find("inf"), std::string::npos);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+  EXPECT_EQ(count(svg, "<polyline"), 3u);  // [0,0 1,1] [2,2] [3,3]
+  EXPECT_EQ(count(svg, "<line x1"), 0u);
 }
 
 }  // namespace

@@ -5,3 +5,11 @@ if(TARGET xd_eval AND xd_shipped_packs)
   xd_add_test(shipped_pack_closed_loop_test SOURCES shipped_pack_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
   target_compile_definitions(shipped_pack_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
+
+# The host programs on hostile input: every defect of issue 13's probe (docs/hardening.md).
+if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  add_test(NAME cli_hardening
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardening_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:xdiffuserd>
+            ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  set_tests_properties(cli_hardening PROPERTIES LABELS "tools" TIMEOUT 300)
+endif()

@@ -1,5 +1,6 @@
 #include "cli_args.h"
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -35,10 +36,11 @@ bool args_known(int argc, char** argv, const char* const* known, const char* com
 }
 
 bool parse_u64(const char* text, uint64_t* out) {
-  if (text == nullptr || *text == '\0' || *text == '-') return false;
+  if (text == nullptr || *text == '\0' || *text == '-' || *text == '+' || *text == ' ') return false;
   char* end = nullptr;
+  errno = 0;
   const unsigned long long v = std::strtoull(text, &end, 10);
-  if (*end != '\0') return false;
+  if (errno == ERANGE || *end != '\0') return false;  // 2^64 and beyond: refused, not clamped
   *out = v;
   return true;
 }

@@ -12,6 +12,7 @@ const char* arg_value(int argc, char** argv, const char* name, const char* fallb
 bool arg_flag(int argc, char** argv, const char* name);
 // Rejects options outside `known` (a nullptr-terminated list); prints the offender.
 bool args_known(int argc, char** argv, const char* const* known, const char* command);
+// A whole decimal number in 0 .. 2^64 - 1; false for anything else (overflow included).
 bool parse_u64(const char* text, uint64_t* out);
 
 // "\r[#####.....]  45%  2250/5000 episodes  3.1 s" on stderr, redrawn at most per percent.

@@ -49,7 +49,7 @@ int run_gen_data(int argc, char** argv) {
     return 2;
   }
   if (!parse_u64(arg_value(argc, argv, "--seed"), &seed)) {
-    std::fprintf(stderr, "gen-data: --seed must be a non-negative integer\n");
+    std::fprintf(stderr, "gen-data: --seed must be an integer in 0..18446744073709551615\n");
     return 2;
   }
   if (out == nullptr) {
