@@ -11,23 +11,28 @@ include(GoogleTest)
 add_library(xd_test_support INTERFACE)
 target_link_libraries(xd_test_support INTERFACE xd_alloc_counter)
 
-# xd_add_test(name SOURCES ... LIBS ...): one GoogleTest binary, its tests discovered by CTest.
+# xd_add_test(name SOURCES ... LIBS ... LABELS ...): one GoogleTest binary, its tests
+# discovered by CTest. Label "asan": the test also runs in the ASan/UBSan pass of
+# tools/run_tests.sh, which builds only the target xd_asan_tests (these binaries).
 function(xd_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   xd_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} xd_test_support GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  if("asan" IN_LIST ARG_LABELS)
+    set_property(GLOBAL APPEND PROPERTY XD_ASAN_TESTS ${name})
+  endif()
 endfunction()
 
 xd_add_test(rtcore_test
   SOURCES rtcore/arena_test.cc rtcore/containers_test.cc rtcore/clock_budget_test.cc
           rtcore/random_hash_test.cc rtcore/blob_test.cc rtcore/nn_kernels_test.cc
-  LIBS xd_rtcore LABELS rtcore)
+  LIBS xd_rtcore LABELS "rtcore;asan")
 
-xd_add_test(rtcore_no_heap_test SOURCES rtcore/no_heap_test.cc LIBS xd_rtcore LABELS "rtcore;noheap")
+xd_add_test(rtcore_no_heap_test SOURCES rtcore/no_heap_test.cc LIBS xd_rtcore LABELS "rtcore;noheap;asan")
 
-xd_add_test(rtcore_eigen_trap_test SOURCES rtcore/eigen_no_malloc_test.cc LIBS xd_rtcore LABELS "rtcore;noheap")
+xd_add_test(rtcore_eigen_trap_test SOURCES rtcore/eigen_no_malloc_test.cc LIBS xd_rtcore LABELS "rtcore;noheap;asan")
 target_include_directories(rtcore_eigen_trap_test SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
 
 # The installed package works for a firmware project: install to a temporary prefix, then
@@ -53,3 +58,8 @@ foreach(dir ${xd_test_dirs})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The sanitizer pass's binaries: the real-time core, the whole plan call on synthetic and
+# shipped packs (planner, sampler, int8 networks), the vehicle link and the daemon.
+get_property(xd_asan_tests GLOBAL PROPERTY XD_ASAN_TESTS)
+add_custom_target(xd_asan_tests DEPENDS ${xd_asan_tests})

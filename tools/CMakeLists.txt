@@ -21,7 +21,8 @@ add_executable(xdtool
   xdtool/main.cc
   xdtool/commands.cc
   xdtool/cmd_bench.cc
-  xdtool/cmd_inspect.cc)
+  xdtool/cmd_inspect.cc
+  xdtool/cmd_can.cc)
 xd_target_defaults(xdtool)
 target_include_directories(xdtool PRIVATE xdtool)
 target_link_libraries(xdtool PRIVATE xd_rtcore xd_hal xd_cli xd_kernel_bench)

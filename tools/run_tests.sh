@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The whole test suite: setup; the release build with every CTest test; the real-time core
-# (rtcore, planners, portable hal) again under ASan + UBSan; the libFuzzer targets (clang) for a
-# bounded time each. CI (.ci/run) calls this script.
+# The whole test suite: setup; the release build with every CTest test; the tests labelled
+# asan (rtcore, the whole plan call, hal, the daemon) again under ASan + UBSan; the libFuzzer
+# targets (clang) for a bounded time each. CI (.ci/run) calls this script.
 # The vcan hardware-in-loop tests need Debian's generic kernel: this script fetches it first
 # (tests/hal/vcan/fetch_kernel.sh: `apt-get download` + `dpkg -x` into a cache, never installed),
 # so a fresh machine runs them too.
@@ -27,10 +27,12 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
 ctest --preset release
 
-echo "== sanitizers: the real-time core under ASan + UBSan"
-cmake --preset debug-asan -DXD_BUILD_HOST=OFF >/dev/null
-cmake --build --preset debug-asan -j "$jobs"
-ctest --preset debug-asan
+echo "== sanitizers: the plan call, the networks, the vehicle link and the daemon under ASan + UBSan"
+# Host on (the synthetic packs come from the torch-free pack writer, the daemon tests need the
+# Box2D vehicle), but only the binaries labelled asan are built: no LibTorch, no CGAL unit.
+cmake --preset debug-asan -DXD_BUILD_HOST=ON >/dev/null
+cmake --build --preset debug-asan -j "$jobs" --target xd_asan_tests
+ctest --preset debug-asan -L asan
 
 echo "== fuzz targets (${XD_FUZZ_SECONDS:-30} s each)"
 cmake --preset fuzz -DXD_FUZZ_SECONDS="${XD_FUZZ_SECONDS:-30}" >/dev/null

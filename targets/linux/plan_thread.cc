@@ -1,5 +1,9 @@
 #include "plan_thread.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <system_error>
 
 namespace xd::targets {
@@ -56,6 +60,10 @@ bool ThreadPlanWorker::busy() const {
 }
 
 void ThreadPlanWorker::run() {
+  // Below the control loop: on a busy (or single) core the loop must win every time it wakes.
+  // Linux applies a nice value per thread. Failure leaves the default priority (logged nowhere:
+  // the loop's own gap statistics show it).
+  (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kPlannerNice);
   for (;;) {
     planners::PlanRequest request;
     Budget budget;

@@ -2,7 +2,8 @@
 // before the control loop (not real-time: it creates the thread), then woken per request.
 // The planner and its arena belong to the thread while a plan runs; submit() and collect()
 // only exchange the request and the result under a mutex held for a copy, never during a plan,
-// so the control loop never waits for the planner. No heap after start().
+// so the control loop never waits for the planner. No heap after start(). The thread runs at
+// nice kPlannerNice: the loop (nice 0) preempts it whenever it wakes, even on one core.
 #pragma once
 #include <condition_variable>
 #include <mutex>
@@ -14,6 +15,8 @@ namespace xd::targets {
 
 class ThreadPlanWorker final : public PlanWorker {
  public:
+  static constexpr int kPlannerNice = 19;
+
   ThreadPlanWorker() = default;
   ThreadPlanWorker(const ThreadPlanWorker&) = delete;
   ThreadPlanWorker& operator=(const ThreadPlanWorker&) = delete;

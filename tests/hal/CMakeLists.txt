@@ -2,17 +2,17 @@
 # real-vcan HIL tests in a QEMU VM (vcan/).
 xd_add_test(hal_protocol_test
   SOURCES can_protocol_test.cc dbc_test.cc
-  LIBS xd_can_protocol LABELS hal)
+  LIBS xd_can_protocol LABELS "hal;asan")
 target_compile_definitions(hal_protocol_test PRIVATE
   XD_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc")
 
 xd_add_test(hal_link_test
   SOURCES vehicle_link_test.cc
-  LIBS xd_vehicle_link LABELS "hal;noheap")
+  LIBS xd_vehicle_link LABELS "hal;noheap;asan")
 
 xd_add_test(hal_candump_test
   SOURCES candump_format_test.cc file_reader_test.cc
-  LIBS xd_hal LABELS hal)
+  LIBS xd_hal LABELS "hal;asan")
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(vcan)
@@ -23,6 +23,6 @@ endif()
 if(TARGET xd_daemon_core AND TARGET xd_learn)
   xd_add_test(hal_daemon_test
     SOURCES daemon_test.cc plan_thread_test.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc
-    LIBS xd_daemon_core xd_plan_thread xd_vehicle_sim_core xd_learn xd_hal LABELS "hal;noheap")
+    LIBS xd_daemon_core xd_plan_thread xd_vehicle_sim_core xd_learn xd_hal LABELS "hal;noheap;asan")
   target_include_directories(hal_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
 endif()

@@ -1,10 +1,10 @@
 xd_add_test(planners_search_test
   SOURCES route_search_test.cc waypoints_test.cc plan_follower_test.cc
-  LIBS xd_planners LABELS planners)
+  LIBS xd_planners LABELS "planners;asan")
 
 # The plan call end to end, on a synthetic pack made by the real exporter (tools/learn).
 if(TARGET xd_learn)
   xd_add_test(planners_planner_test
     SOURCES planner_test.cc synthetic_pack.cc
-    LIBS xd_planners xd_learn LABELS planners)
+    LIBS xd_planners xd_learn LABELS "planners;asan")
 endif()

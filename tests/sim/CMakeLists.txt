@@ -1,7 +1,7 @@
 # sim: maze geometry, Box2D dynamics, tasks, dataset generators, file formats, pictures.
 xd_add_test(sim_maze_test
   SOURCES maze_layout_test.cc maze_world_test.cc tasks_oracle_test.cc maze_vehicle_test.cc
-  LIBS xd_sim LABELS sim)
+  LIBS xd_sim LABELS "sim;asan")
 
 xd_add_test(sim_dataset_test
   SOURCES dataset_gen_test.cc

@@ -2,7 +2,7 @@
 # problems must reach the goal in the Box2D maze, allocate nothing, and be deterministic.
 file(GLOB xd_shipped_packs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/packs/*.xdp)
 if(TARGET xd_eval AND xd_shipped_packs)
-  xd_add_test(shipped_pack_closed_loop_test SOURCES shipped_pack_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
+  xd_add_test(shipped_pack_closed_loop_test SOURCES shipped_pack_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs;asan")
   target_compile_definitions(shipped_pack_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 

@@ -19,6 +19,7 @@ const Command kCommands[] = {
 #if defined(XD_TOOL_EVAL)
     {"eval", "evaluate a planner pack closed loop in the maze (success, latency, heap)", run_eval},
 #endif
+    {"can", "operator tools: encode a mission command for cansend, decode a candump log", run_can},
     {"inspect", "validate an xdiffuser file (pack, dataset) and list its sections", run_inspect},
     {"bench", "benchmark the int8 kernels against the float path (GOP/s, ratios)", run_bench},
     {nullptr, nullptr, nullptr},

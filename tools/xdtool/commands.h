@@ -15,6 +15,7 @@ extern const Command kCommands[];
 
 int run_bench(int argc, char** argv);
 int run_inspect(int argc, char** argv);
+int run_can(int argc, char** argv);
 // tools/sim (XD_TOOL_SIM): maze world, datasets, pictures
 int run_gen_data(int argc, char** argv);
 int run_plot(int argc, char** argv);

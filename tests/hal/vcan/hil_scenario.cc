@@ -491,11 +491,12 @@ int main(int argc, char** argv) {
   const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
   mon.measure_hb_gap = false;
   if (!sc->restart) {
-    // 10 Hz nominal: plans run on the daemon's planner thread, so no plan pauses its loop (before
-    // that, a plan under TCG held every output back for its whole duration). Bound: 100 ms +
-    // 150 ms of TCG scheduling slack.
-    check(mon.max_planner_hb_gap_us <= 250000, "planner heartbeat kept its rate through every plan",
-          fmt("longest gap %.1f ms (nominal 100 ms, bound 250 ms)", ms(mon.max_planner_hb_gap_us)));
+    // 10 Hz nominal: plans run on the daemon's planner thread (nice 19), so no plan pauses its
+    // loop. Before, a plan held every output back for its whole duration: 1.3-3 s for the giant
+    // pack under TCG. Bound: 100 ms + 400 ms of TCG scheduling slack (gaps up to 300 ms were
+    // measured with two VMs on a loaded host, in scenarios whose plans take < 0.1 s).
+    check(mon.max_planner_hb_gap_us <= 500000, "planner heartbeat kept its rate through every plan",
+          fmt("longest gap %.1f ms (nominal 100 ms, bound 500 ms)", ms(mon.max_planner_hb_gap_us)));
   }
   check(reached, "goal reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
   check(mon.have_state && mon.distance_to(sc->goal) <= 1.0f, "vehicle within 1 m of the goal",
