@@ -129,7 +129,8 @@ Status parse_candump_line(const char* line, size_t len, CanFrame* frame, char* i
   if (at(i) == '#') {
     ++i;
     const int fd_flags = hex_value(at(i++));
-    if (fd_flags < 0 || fd_flags > 3) return Status::kCorrupt;
+    // BRS (1), ESI (2), and FDF (4): Linux's candump also prints the kernel's CANFD_FDF bit.
+    if (fd_flags < 0 || fd_flags > 7) return Status::kCorrupt;
     f.flags = static_cast<uint8_t>(f.flags | kCanFlagFd | ((fd_flags & 1) != 0 ? kCanFlagBrs : 0));
   }
   const size_t max_bytes = f.is_fd() ? kCanFdMaxBytes : kCanClassicMaxBytes;

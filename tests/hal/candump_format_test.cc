@@ -83,7 +83,7 @@ TEST(CandumpFormat, ParseRejectsMalformedLines) {
   const char* bad[] = {
       "", "(", "(1.5) vcan0 123#00", "(1.000000)vcan0 123#00", "(1.000000) vcan0 12#00",
       "(1.000000) vcan0 123#0", "(1.000000) vcan0 123#0G", "(1.000000) vcan0 800#00",
-      "(1.000000) vcan0 123#001122334455667788", "(1.000000) vcan0 123##4", "(1.000000) vcan0 123##",
+      "(1.000000) vcan0 123#001122334455667788", "(1.000000) vcan0 123##8", "(1.000000) vcan0 123##",
       "(1.000000) vcan0 123##1001122334455667788", "(1.000000)  123#00",
       "(1.000000) averyveryverylongname 123#00", "(1234567890123.000000) vcan0 123#00",
   };
@@ -124,6 +124,18 @@ TEST(CandumpLog, WritesOneParsableLinePerFrame) {
   }
   EXPECT_EQ(n, 10u);
   remove(path.c_str());
+}
+
+// Linux candump prints the kernel's CANFD_FDF bit (4) in the FD flags digit: the HIL logs are
+// full of "##5" lines (FDF | BRS), which `xdtool can decode` must read.
+TEST(CandumpFormat, ParsesTheFdfBitLinuxCandumpPrints) {
+  const char* text = "(1.000000) vcan0 190##5DEADBEEF";
+  CanFrame f;
+  char ifname[16];
+  ASSERT_EQ(parse_candump_line(text, strlen(text), &f, ifname, sizeof(ifname)), Status::kOk);
+  EXPECT_TRUE(f.is_fd());
+  EXPECT_NE(f.flags & kCanFlagBrs, 0);
+  EXPECT_EQ(f.len, 4);
 }
 
 }  // namespace

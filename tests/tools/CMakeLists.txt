@@ -13,3 +13,10 @@ if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/po
             ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
   set_tests_properties(cli_hardening PROPERTIES LABELS "tools" TIMEOUT 300)
 endif()
+
+# The operator tools: `xdtool can encode | decode` (docs/can-protocol.md).
+if(TARGET xdtool)
+  add_test(NAME can_operator_tools
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_tool_test.sh $<TARGET_FILE:xdtool> ${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc)
+  set_tests_properties(can_operator_tools PROPERTIES LABELS "tools;hal" TIMEOUT 60)
+endif()

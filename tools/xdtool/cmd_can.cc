@@ -158,7 +158,15 @@ int run_decode(const std::string& path) {
   }
   // A log is replayed at its own pace: every frame is judged at its own timestamp, so the age
   // check does not reject old logs; counters and CRCs are checked per stream as in the planner.
-  can::Decoder decoder;
+  // One decoder per interface: a frame forwarded from one bus to another is not a repeat.
+  std::vector<std::pair<std::string, can::Decoder>> decoders;
+  auto decoder_for = [&decoders](const char* ifname) -> can::Decoder& {
+    for (auto& d : decoders) {
+      if (d.first == ifname) return d.second;
+    }
+    decoders.emplace_back(ifname, can::Decoder());
+    return decoders.back().second;
+  };
   size_t line_no = 0, malformed = 0;
   const char* p = reinterpret_cast<const char*>(text.data());
   const char* end = p + text.size();
@@ -174,7 +182,7 @@ int run_decode(const std::string& path) {
         ++malformed;
       } else {
         can::Message m;
-        const can::DecodeResult r = decoder.decode(frame, frame.timestamp_us, &m);
+        const can::DecodeResult r = decoder_for(ifname).decode(frame, frame.timestamp_us, &m);
         std::printf("(%llu.%06llu) %s %03X ", static_cast<unsigned long long>(frame.timestamp_us / 1000000),
                     static_cast<unsigned long long>(frame.timestamp_us % 1000000), ifname, frame.id);
         if (r == can::DecodeResult::kAccepted) {
@@ -186,11 +194,14 @@ int run_decode(const std::string& path) {
     }
     p = nl == nullptr ? end : nl + 1;
   }
-  const can::DecodeStats& st = decoder.stats();
-  std::printf("frames: accepted=%u bad_crc=%u repeated=%u bad_length=%u unknown_id=%u out_of_range=%u stale=%u "
-              "lost=%u resyncs=%u malformed_lines=%zu\n",
-              st.accepted, st.bad_crc, st.repeated, st.bad_length, st.unknown_id, st.out_of_range, st.stale, st.lost,
-              st.resyncs, malformed);
+  for (const auto& [ifname, decoder] : decoders) {
+    const can::DecodeStats& st = decoder.stats();
+    std::printf("%s: accepted=%u bad_crc=%u repeated=%u bad_length=%u unknown_id=%u out_of_range=%u stale=%u "
+                "lost=%u resyncs=%u\n",
+                ifname.c_str(), st.accepted, st.bad_crc, st.repeated, st.bad_length, st.unknown_id, st.out_of_range,
+                st.stale, st.lost, st.resyncs);
+  }
+  std::printf("malformed_lines=%zu\n", malformed);
   return malformed > 0 ? 1 : 0;
 }
 
