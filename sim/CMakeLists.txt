@@ -1,10 +1,15 @@
 # sim: host-side simulators and dataset generators (Box2D mazes, drones, CGAL geometry).
 # May allocate; never linked into rtcore/ or planners/.
 #
-# xd_sim_io (file formats: own dataset format, .npz/.npy, the JSON problem file) needs no
-# Box2D, so it also builds in the fuzz configuration (XD_BUILD_HOST=OFF) for its fuzzers.
+# xd_sim_io (file formats: own dataset format, .npz/.npy via libzip, the JSON problem file via
+# nlohmann-json) needs no Box2D, so it also builds in the fuzz configuration (XD_BUILD_HOST=OFF)
+# for its fuzzers.
 # xd_sim (maze layouts, Box2D world, tasks, oracle, generators, SVG) is host-only.
-find_package(ZLIB REQUIRED)  # inflate for real OGBench .npz files (np.savez_compressed)
+# .npz archives, stored and deflated (np.savez_compressed). Through pkg-config: Debian 12's
+# libzip CMake config names /usr/bin/zipcmp (package zipcmp) and fails without it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.6)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED) # the JSON problem and plot files
 
 xd_add_library(xd_sim_io STATIC ALIAS sim_io
   src/io/json.cc
@@ -16,7 +21,7 @@ xd_target_defaults(xd_sim_io)
 target_include_directories(xd_sim_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_hal ZLIB::ZLIB)
+target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_hal PkgConfig::LIBZIP nlohmann_json::nlohmann_json)
 
 if(XD_BUILD_HOST)
   find_package(box2d 2.4 REQUIRED)

@@ -64,9 +64,9 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"task\": 7}]}", "task"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"tsak\": 1}]}", "unknown key"},
       {"{\"maze\": \"giant\", \"maze\": \"large\", \"problems\": []}", "duplicate key"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x", "after the JSON value"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [1e999, 0], \"goal\": [1, 1]}]}", "out of range"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}", "expected ',' or"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x", "byte 68: syntax error"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [1e999, 0], \"goal\": [1, 1]}]}", "number overflow"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}", "unexpected end of input; expected ']'"},
   };
   for (const Case& c : cases) {
     ProblemFile f;

@@ -1,250 +1,167 @@
+// .npz archives through libzip (Debian libzip-dev): it does the ZIP format, zip64, inflate and
+// the CRC check; this file keeps the project's contract (zip.h): members in order, stored and
+// deflated only, a fixed timestamp when writing, limits, and an error that says what and where.
 #include "xd/sim/zip.h"
 
-#include <zlib.h>
+#include <zip.h>
 
-#include <cstring>
-
-#include "xd/rtcore/byte_reader.h"
-#include "xd/rtcore/hash.h"
+#include <memory>
 
 namespace xd::sim {
 namespace {
 
-constexpr uint32_t kLocalSig = 0x04034b50;
-constexpr uint32_t kCentralSig = 0x02014b50;
-constexpr uint32_t kEndSig = 0x06054b50;
-constexpr uint32_t kZip64EndSig = 0x06064b50;
-constexpr uint32_t kZip64LocatorSig = 0x07064b50;
-constexpr uint16_t kDosDate1980 = (0 << 9) | (1 << 5) | 1;
-constexpr size_t kMaxMembers = 1000;
-constexpr uint64_t kMaxMemberBytes = 4ull << 30;
+constexpr uint64_t kMaxMembers = 1000;
+constexpr uint64_t kMaxMemberBytes = uint64_t{4} << 30;
+constexpr size_t kEndRecordBytes = 22;  // the smallest archive: an end-of-central-directory record
+constexpr uint16_t kDosDate1980 = (0 << 9) | (1 << 5) | 1;  // 1980-01-01
 
-Status fail(std::string* error, Status s, const std::string& message) {
-  if (error != nullptr) *error = message;
+Status fail(std::string* error, Status s, const std::string& why) {
+  if (error != nullptr) *error = why;
   return s;
 }
 
-void put16(std::vector<uint8_t>* out, uint16_t v) {
-  out->push_back(static_cast<uint8_t>(v));
-  out->push_back(static_cast<uint8_t>(v >> 8));
-}
-void put32(std::vector<uint8_t>* out, uint32_t v) {
-  for (int i = 0; i < 4; ++i) out->push_back(static_cast<uint8_t>(v >> (8 * i)));
+struct ArchiveCloser {
+  void operator()(zip_t* z) const { zip_discard(z); }
+};
+using Archive = std::unique_ptr<zip_t, ArchiveCloser>;
+
+Status status_of(int zip_error_code) {
+  switch (zip_error_code) {
+    case ZIP_ER_NOZIP: return Status::kBadMagic;
+    case ZIP_ER_COMPNOTSUPP:
+    case ZIP_ER_ENCRNOTSUPP:
+    case ZIP_ER_MULTIDISK: return Status::kUnsupported;
+    case ZIP_ER_EOF: return Status::kTruncated;
+    default: return Status::kCorrupt;
+  }
 }
 
-// Reads the zip64 extra field (id 1): the 64-bit values replace, in this order, those of
-// the 32-bit fields that hold 0xFFFFFFFF.
-bool apply_zip64_extra(ByteSpan extra, uint64_t* uncompressed, uint64_t* compressed, uint64_t* offset) {
-  ByteReader r(extra);
-  while (r.remaining() >= 4) {
-    const uint16_t id = r.u16();
-    const uint16_t len = r.u16();
-    ByteReader field(r.bytes(len));
-    if (r.status() != Status::kOk) return false;
-    if (id != 1) continue;
-    if (uncompressed != nullptr && *uncompressed == 0xFFFFFFFFu) *uncompressed = field.u64();
-    if (compressed != nullptr && *compressed == 0xFFFFFFFFu) *compressed = field.u64();
-    if (offset != nullptr && *offset == 0xFFFFFFFFu) *offset = field.u64();
-    return field.status() == Status::kOk;
-  }
-  return true;
-}
-
-Status inflate_raw(ByteSpan in, uint64_t expected_bytes, std::vector<uint8_t>* out, std::string* error,
-                   const std::string& name) {
-  z_stream z;
-  std::memset(&z, 0, sizeof(z));
-  if (inflateInit2(&z, -MAX_WBITS) != Z_OK) return fail(error, Status::kCorrupt, name + ": cannot start inflate");
-  // Grow with the real output (deflate expands at most ~1032x), never by the declared size
-  // alone, so that a lying header cannot make us allocate gigabytes.
-  out->clear();
-  z.next_in = const_cast<Bytef*>(in.data());
-  z.avail_in = static_cast<uInt>(in.size());
-  int rc = Z_OK;
-  while (rc == Z_OK) {
-    const size_t have = out->size();
-    if (have >= expected_bytes) {
-      out->resize(have + 1);  // room to detect output beyond the declared size
-    } else {
-      const uint64_t want = expected_bytes - have;
-      out->resize(have + static_cast<size_t>(want < (1u << 20) ? want : (1u << 20)));
-    }
-    z.next_out = out->data() + have;
-    z.avail_out = static_cast<uInt>(out->size() - have);
-    rc = inflate(&z, Z_NO_FLUSH);
-    out->resize(out->size() - z.avail_out);
-    if (out->size() > expected_bytes) rc = Z_DATA_ERROR;
-    if (rc == Z_BUF_ERROR && z.avail_in == 0) rc = Z_DATA_ERROR;  // input ended mid-stream
-  }
-  inflateEnd(&z);
-  if (rc != Z_STREAM_END || out->size() != expected_bytes) {
-    return fail(error, Status::kCorrupt, name + ": damaged deflate data or wrong uncompressed size");
-  }
-  return Status::kOk;
-}
+std::string message_of(zip_error_t* e) { return zip_error_strerror(e); }
 
 }  // namespace
 
 Status write_stored_zip(const std::vector<ZipMemberView>& members, std::vector<uint8_t>* out, std::string* error) {
   out->clear();
-  uint64_t total = 22;
-  for (const ZipMemberView& m : members) total += 30 + 46 + 2 * m.name.size() + m.data.size();
-  if (total >= 0xFFFFFFFFull || members.size() >= 0xFFFF) {
-    return fail(error, Status::kOutOfRange, "archive larger than 4 GiB (zip64 is not written)");
+  zip_error_t err;
+  zip_error_init(&err);
+  zip_source_t* buffer = zip_source_buffer_create(nullptr, 0, 0, &err);
+  if (buffer == nullptr) return fail(error, Status::kIoError, "zip: " + message_of(&err));
+  zip_source_keep(buffer);  // the bytes are read back after zip_close
+  zip_t* za = zip_open_from_source(buffer, ZIP_TRUNCATE, &err);
+  if (za == nullptr) {
+    zip_source_free(buffer);
+    return fail(error, Status::kIoError, "zip: " + message_of(&err));
   }
-  out->reserve(static_cast<size_t>(total));
-  std::vector<uint32_t> offsets, crcs;
+  Status result = Status::kOk;
+  std::string why;
   for (const ZipMemberView& m : members) {
-    offsets.push_back(static_cast<uint32_t>(out->size()));
-    crcs.push_back(xd::crc32(m.data.data(), m.data.size()));
-    put32(out, kLocalSig);
-    put16(out, 20);  // version needed: 2.0
-    put16(out, 0);   // flags
-    put16(out, 0);   // stored
-    put16(out, 0);   // time 00:00
-    put16(out, kDosDate1980);
-    put32(out, crcs.back());
-    put32(out, static_cast<uint32_t>(m.data.size()));
-    put32(out, static_cast<uint32_t>(m.data.size()));
-    put16(out, static_cast<uint16_t>(m.name.size()));
-    put16(out, 0);
-    out->insert(out->end(), m.name.begin(), m.name.end());
-    out->insert(out->end(), m.data.begin(), m.data.end());
+    if (m.data.size() >= (uint64_t{1} << 32)) {
+      result = Status::kOutOfRange;
+      why = "member " + m.name + " is 4 GiB or more (zip64 is not written)";
+      break;
+    }
+    zip_source_t* s = zip_source_buffer(za, m.data.data(), m.data.size(), 0);
+    const zip_int64_t index = s == nullptr ? -1 : zip_file_add(za, m.name.c_str(), s, ZIP_FL_ENC_UTF_8);
+    if (index < 0) {
+      if (s != nullptr) zip_source_free(s);
+      result = Status::kIoError;
+      why = "zip: cannot add " + m.name + ": " + zip_strerror(za);
+      break;
+    }
+    // Stored, and 1980-01-01 00:00: equal inputs give equal bytes.
+    if (zip_set_file_compression(za, static_cast<zip_uint64_t>(index), ZIP_CM_STORE, 0) != 0 ||
+        zip_file_set_dostime(za, static_cast<zip_uint64_t>(index), 0, kDosDate1980, 0) != 0) {
+      result = Status::kIoError;
+      why = "zip: " + std::string(zip_strerror(za));
+      break;
+    }
   }
-  const uint32_t central_offset = static_cast<uint32_t>(out->size());
-  for (size_t k = 0; k < members.size(); ++k) {
-    const ZipMemberView& m = members[k];
-    put32(out, kCentralSig);
-    put16(out, 20);  // made by
-    put16(out, 20);  // needed
-    put16(out, 0);
-    put16(out, 0);
-    put16(out, 0);
-    put16(out, kDosDate1980);
-    put32(out, crcs[k]);
-    put32(out, static_cast<uint32_t>(m.data.size()));
-    put32(out, static_cast<uint32_t>(m.data.size()));
-    put16(out, static_cast<uint16_t>(m.name.size()));
-    put16(out, 0);  // extra
-    put16(out, 0);  // comment
-    put16(out, 0);  // disk
-    put16(out, 0);  // internal attributes
-    put32(out, 0);  // external attributes
-    put32(out, offsets[k]);
-    out->insert(out->end(), m.name.begin(), m.name.end());
+  if (result != Status::kOk) {
+    zip_discard(za);
+    zip_source_free(buffer);
+    return fail(error, result, why);
   }
-  const uint32_t central_size = static_cast<uint32_t>(out->size()) - central_offset;
-  put32(out, kEndSig);
-  put16(out, 0);
-  put16(out, 0);
-  put16(out, static_cast<uint16_t>(members.size()));
-  put16(out, static_cast<uint16_t>(members.size()));
-  put32(out, central_size);
-  put32(out, central_offset);
-  put16(out, 0);
-  return Status::kOk;
+  if (zip_close(za) != 0) {
+    why = "zip: " + std::string(zip_strerror(za));
+    zip_discard(za);
+    zip_source_free(buffer);
+    return fail(error, Status::kIoError, why);
+  }
+  zip_stat_t st;
+  zip_stat_init(&st);
+  if (zip_source_stat(buffer, &st) == 0 && zip_source_open(buffer) == 0) {
+    out->resize(static_cast<size_t>(st.size));
+    const zip_int64_t n = zip_source_read(buffer, out->data(), out->size());
+    zip_source_close(buffer);
+    if (n != static_cast<zip_int64_t>(out->size())) result = Status::kIoError;
+  } else {
+    result = Status::kIoError;
+  }
+  zip_source_free(buffer);
+  return result == Status::kOk ? Status::kOk : fail(error, result, "zip: cannot read the archive back");
 }
 
 Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* error) {
   out->clear();
-  const size_t n = archive.size();
-  const uint8_t* base = archive.data();
-  if (n < 22) return fail(error, Status::kTruncated, "shorter than a zip end record (22 bytes)");
-  // The end record sits in the last 22 + 65535 bytes (its comment is at most 64 KiB).
-  size_t end_at = SIZE_MAX;
-  const size_t lowest = n - 22 > 65535 ? n - 22 - 65535 : 0;
-  for (size_t p = n - 22 + 1; p-- > lowest;) {
-    if (load_le32(base + p) == kEndSig) {
-      end_at = p;
-      break;
-    }
+  if (archive.size() < kEndRecordBytes) {
+    return fail(error, Status::kTruncated,
+                std::to_string(archive.size()) + " bytes: shorter than a ZIP end-of-central-directory record");
   }
-  if (end_at == SIZE_MAX) return fail(error, Status::kBadMagic, "not a zip archive (no end-of-central-directory record)");
-  ByteReader end(archive.subspan(end_at + 4, n - end_at - 4));
-  const uint16_t disk = end.u16(), central_disk = end.u16();
-  uint64_t entries_on_disk = end.u16(), entries = end.u16();
-  uint64_t central_size = end.u32(), central_offset = end.u32();
-  if (disk != 0 || central_disk != 0 || entries_on_disk != entries) {
-    return fail(error, Status::kUnsupported, "multi-disk zip archives are not supported");
+  zip_error_t err;
+  zip_error_init(&err);
+  zip_source_t* src = zip_source_buffer_create(archive.data(), archive.size(), 0, &err);
+  if (src == nullptr) return fail(error, Status::kIoError, "zip: " + message_of(&err));
+  Archive za(zip_open_from_source(src, ZIP_RDONLY, &err));
+  if (za == nullptr) {
+    const int code = zip_error_code_zip(&err);
+    const std::string why = "not a readable ZIP archive: " + message_of(&err);
+    zip_source_free(src);
+    zip_error_fini(&err);
+    return fail(error, status_of(code), why);
   }
-  if (entries == 0xFFFF || central_size == 0xFFFFFFFFu || central_offset == 0xFFFFFFFFu) {
-    if (end_at < 20 || load_le32(base + end_at - 20) != kZip64LocatorSig) {
-      return fail(error, Status::kCorrupt, "zip64 end record expected but its locator is missing");
-    }
-    ByteReader loc(archive.subspan(end_at - 16, 16));
-    loc.u32();
-    const uint64_t z64_at = loc.u64();
-    if (z64_at > n || n - z64_at < 56 || load_le32(base + z64_at) != kZip64EndSig) {
-      return fail(error, Status::kCorrupt, "zip64 end record out of bounds");
-    }
-    ByteReader z(archive.subspan(static_cast<size_t>(z64_at) + 4, 52));
-    z.u64();  // record size
-    z.u16();  // made by
-    z.u16();  // needed
-    z.u32();  // disk
-    z.u32();  // central disk
-    z.u64();  // entries on this disk
-    entries = z.u64();
-    central_size = z.u64();
-    central_offset = z.u64();
+  const zip_int64_t count = zip_get_num_entries(za.get(), 0);
+  if (count < 0 || static_cast<uint64_t>(count) > kMaxMembers) {
+    return fail(error, Status::kUnsupported, "more than 1000 members");
   }
-  if (entries > kMaxMembers) return fail(error, Status::kUnsupported, "more than 1000 zip members");
-  if (central_offset > n || central_size > n - central_offset) {
-    return fail(error, Status::kTruncated, "central directory lies outside the file");
-  }
-  ByteReader central(archive.subspan(static_cast<size_t>(central_offset), static_cast<size_t>(central_size)));
-  for (uint64_t k = 0; k < entries; ++k) {
-    if (central.u32() != kCentralSig) return fail(error, Status::kCorrupt, "bad central directory entry");
-    central.u16();  // made by
-    central.u16();  // needed
-    const uint16_t flags = central.u16();
-    const uint16_t method = central.u16();
-    central.u16();  // time
-    central.u16();  // date
-    const uint32_t crc = central.u32();
-    uint64_t compressed = central.u32();
-    uint64_t uncompressed = central.u32();
-    const uint16_t name_len = central.u16(), extra_len = central.u16(), comment_len = central.u16();
-    central.u16();  // disk
-    central.u16();  // internal attributes
-    central.u32();  // external attributes
-    uint64_t local_offset = central.u32();
-    const ByteSpan name_bytes = central.bytes(name_len);
-    const ByteSpan extra = central.bytes(extra_len);
-    central.skip(comment_len);
-    if (central.status() != Status::kOk) return fail(error, Status::kTruncated, "central directory is truncated");
-    std::string name(reinterpret_cast<const char*>(name_bytes.data()), name_bytes.size());
-    if (!apply_zip64_extra(extra, &uncompressed, &compressed, &local_offset)) {
-      return fail(error, Status::kCorrupt, name + ": bad zip64 extra field");
+  for (zip_int64_t i = 0; i < count; ++i) {
+    zip_stat_t st;
+    if (zip_stat_index(za.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) {
+      return fail(error, Status::kCorrupt, "member " + std::to_string(i) + ": " + zip_strerror(za.get()));
     }
-    if (flags & 1u) return fail(error, Status::kUnsupported, name + ": encrypted zip members are not supported");
-    if (method != 0 && method != 8) {
+    const std::string name = (st.valid & ZIP_STAT_NAME) != 0 && st.name != nullptr ? st.name : "?";
+    if ((st.valid & ZIP_STAT_ENCRYPTION_METHOD) != 0 && st.encryption_method != ZIP_EM_NONE) {
+      return fail(error, Status::kUnsupported, "member " + name + " is encrypted");
+    }
+    if ((st.valid & ZIP_STAT_COMP_METHOD) != 0 && st.comp_method != ZIP_CM_STORE && st.comp_method != ZIP_CM_DEFLATE) {
       return fail(error, Status::kUnsupported,
-                  name + ": compression method " + std::to_string(method) + " (only stored and deflate are read)");
+                  "member " + name + ": compression method " + std::to_string(st.comp_method) +
+                      " (only 0 stored and 8 deflated)");
     }
-    if (uncompressed > kMaxMemberBytes) return fail(error, Status::kUnsupported, name + ": member larger than 4 GiB");
-    if (local_offset > n || n - local_offset < 30 || load_le32(base + local_offset) != kLocalSig) {
-      return fail(error, Status::kCorrupt, name + ": local header missing or out of bounds");
+    if ((st.valid & ZIP_STAT_SIZE) == 0 || st.size > kMaxMemberBytes) {
+      return fail(error, Status::kUnsupported, "member " + name + ": size unknown or over 4 GiB");
     }
-    const uint16_t local_name_len = load_le16(base + local_offset + 26);
-    const uint16_t local_extra_len = load_le16(base + local_offset + 28);
-    const uint64_t data_at = local_offset + 30 + local_name_len + local_extra_len;
-    if (data_at > n || compressed > n - data_at) {
-      return fail(error, Status::kTruncated, name + ": member data runs past the end of the file");
+    zip_file_t* f = zip_fopen_index(za.get(), static_cast<zip_uint64_t>(i), 0);
+    if (f == nullptr) {
+      zip_error_t* e = zip_get_error(za.get());
+      return fail(error, status_of(zip_error_code_zip(e)), "member " + name + ": " + zip_error_strerror(e));
     }
-    const ByteSpan data = archive.subspan(static_cast<size_t>(data_at), static_cast<size_t>(compressed));
-    ZipMember member;
-    member.name = std::move(name);
-    if (method == 0) {
-      if (compressed != uncompressed) return fail(error, Status::kCorrupt, member.name + ": stored sizes differ");
-      member.data.assign(data.begin(), data.end());
-    } else {
-      XD_RETURN_IF_ERROR(inflate_raw(data, uncompressed, &member.data, error, member.name));
+    ZipMember m;
+    m.name = name;
+    m.data.resize(static_cast<size_t>(st.size));
+    // Read to the end and one byte past it: libzip checks the CRC when the member ends.
+    zip_int64_t got = m.data.empty() ? 0 : zip_fread(f, m.data.data(), m.data.size());
+    uint8_t extra = 0;
+    const zip_int64_t past = got == static_cast<zip_int64_t>(m.data.size()) ? zip_fread(f, &extra, 1) : 0;
+    if (got != static_cast<zip_int64_t>(m.data.size()) || past != 0) {
+      zip_error_t* e = zip_file_get_error(f);
+      const int code = zip_error_code_zip(e);
+      const std::string why = code == ZIP_ER_CRC ? "member " + name + ": CRC mismatch"
+                                                 : "member " + name + ": " + zip_error_strerror(e);
+      zip_fclose(f);
+      return fail(error, code == ZIP_ER_COMPNOTSUPP ? Status::kUnsupported : Status::kCorrupt, why);
     }
-    if (xd::crc32(member.data.data(), member.data.size()) != crc) {
-      return fail(error, Status::kCorrupt, member.name + ": CRC32 mismatch (damaged archive)");
-    }
-    out->push_back(std::move(member));
+    zip_fclose(f);
+    out->push_back(std::move(m));
   }
   return Status::kOk;
 }

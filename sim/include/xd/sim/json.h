@@ -1,7 +1,7 @@
-// A small strict JSON reader (RFC 8259 subset: no duplicate keys, nesting <= 32, input
-// <= 64 MiB) and a few writing helpers, for the problem file and plot inputs. Host-only
-// (builds a small tree on the heap). Never throws; bad input gives false and a message with
-// the byte offset.
+// A strict JSON reader (RFC 8259, parsed by nlohmann-json; on top: no duplicate keys, nesting
+// <= 32, input <= 64 MiB) and a few writing helpers, for the problem file and plot inputs.
+// Host-only (builds a small tree on the heap). Never throws; bad input gives false and a
+// message with the byte offset.
 #pragma once
 #include <stddef.h>
 

@@ -1,6 +1,6 @@
-// Just enough ZIP for .npz files: write "stored" (uncompressed) archives, and read stored or
-// deflated members (np.savez / np.savez_compressed), zip64 extras included. Every offset and
-// length is checked against the buffer and every member's CRC32 is verified. Host-only
+// ZIP for .npz files, on libzip: write "stored" (uncompressed) archives, and read stored or
+// deflated members (np.savez / np.savez_compressed), zip64 included. libzip checks every
+// offset and length against the buffer and verifies every member's CRC32. Host-only
 // (allocates the member copies). Limits: 1000 members, 4 GiB per member.
 #pragma once
 #include <stdint.h>
