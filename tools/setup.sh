@@ -14,6 +14,8 @@ packages=(
   libbox2d-dev libccd-dev libcgal-dev zlib1g-dev
   # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
   libtorch-dev libopenblas0-pthread
+  # host file formats and command lines: JSON, npz (ZIP), CLI11 (docs/platform.md)
+  nlohmann-json3-dev libzip-dev libcli11-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # pictures (SVG -> PNG) and dataset cross-checks with NumPy
