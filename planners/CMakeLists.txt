@@ -1,5 +1,6 @@
 # planners: graph search, waypoints, the guided compositional sampler and the XDiffuser facade.
-# Same rules as rtcore (xd_realtime_target). Sources arrive with the planner work (issue 5).
+# Same rules as rtcore (xd_realtime_target): no heap after configure, no exceptions, no RTTI.
+# plan_follower.cc: the one tracking policy (daemon, xdtool eval, HIL).
 # Keep the source list one file per line (two engineers add to it).
 xd_add_library(xd_planners STATIC ALIAS planners
   src/planner_pack.cc

@@ -48,7 +48,8 @@ add_test(NAME install_find_package
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer/check_install.cmake)
 set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 300)
 
-# planners/ tests build in every configuration; the host layers' tests need XD_BUILD_HOST.
+# planners/ tests build in every configuration (the plan-call tests need the torch-free pack
+# writer, tools/learn, so they come with XD_BUILD_HOST); the host layers' tests need XD_BUILD_HOST.
 set(xd_test_dirs planners)
 if(XD_BUILD_HOST)
   list(APPEND xd_test_dirs sim hal learn tools)

@@ -30,7 +30,7 @@ std::string read_whole_file(const std::string& path, size_t max_bytes, std::vect
   if (fd < 0) return errno_reason(path, "cannot open");
   struct stat st;
   if (fstat(fd, &st) != 0) {
-    const std::string why = errno_reason(path, "cannot stat");
+    std::string why = errno_reason(path, "cannot stat");
     close(fd);
     return why;
   }
@@ -49,7 +49,7 @@ std::string read_whole_file(const std::string& path, size_t max_bytes, std::vect
     const ssize_t n = read(fd, out->data() + done, out->size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) {
-      const std::string why = errno_reason(path, "cannot read");
+      std::string why = errno_reason(path, "cannot read");
       close(fd);
       out->clear();
       return why;
@@ -71,7 +71,7 @@ std::string write_whole_file(const std::string& path, const void* data, size_t s
     const ssize_t n = write(fd, p + done, size - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      const std::string why = errno_reason(path, "cannot write");
+      std::string why = errno_reason(path, "cannot write");
       close(fd);
       return why;
     }

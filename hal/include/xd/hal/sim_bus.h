@@ -1,6 +1,6 @@
 // SimBus: an in-process CAN bus between two endpoints (A and B), wired through two fixed rings,
-// with fault injection on each direction. Lets the link logic (and later the daemon) be tested
-// without a kernel. Deterministic: faults draw from a seeded Pcg32, time is the caller's now_us.
+// with fault injection on each direction. Lets the link logic and the daemon (hal_daemon_test)
+// be tested without a kernel. Deterministic: faults draw from a seeded Pcg32, time is the caller's now_us.
 //
 // Memory: 2 x kQueueFrames frames inline (~45 KiB), no heap. Not thread-safe: drive both
 // endpoints from one thread (tests do).
