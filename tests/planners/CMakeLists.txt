@@ -1,6 +1,6 @@
 xd_add_test(planners_search_test
-  SOURCES route_search_test.cc waypoints_test.cc
-  LIBS xd_planners LABELS planners)
+  SOURCES route_search_test.cc waypoints_test.cc plan_follower_test.cc
+  LIBS xd_planners LABELS "planners;asan")
 
 xd_add_test(planners_prioritized_test
   SOURCES prioritized_planner_test.cc
@@ -10,7 +10,7 @@ xd_add_test(planners_prioritized_test
 if(TARGET xd_learn)
   xd_add_test(planners_planner_test
     SOURCES planner_test.cc synthetic_pack.cc
-    LIBS xd_planners xd_learn LABELS planners)
+    LIBS xd_planners xd_learn LABELS "planners;asan")
 endif()
 
 # The onboard covering-tour solver and the inspection mission file (issue 10).

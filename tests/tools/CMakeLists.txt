@@ -2,7 +2,7 @@
 # problems must reach the goal in the Box2D maze, allocate nothing, and be deterministic.
 file(GLOB xd_shipped_packs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/packs/*.xdp)
 if(TARGET xd_eval AND xd_shipped_packs)
-  xd_add_test(shipped_pack_closed_loop_test SOURCES shipped_pack_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
+  xd_add_test(shipped_pack_closed_loop_test SOURCES shipped_pack_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs;asan")
   target_compile_definitions(shipped_pack_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 
@@ -15,4 +15,19 @@ endif()
 # The evaluator's map-aware optimum of a problem (steps-to-goal ratios in xdtool eval).
 if(TARGET xd_eval)
   xd_add_test(optimal_steps_test SOURCES optimal_steps_test.cc LIBS xd_eval LABELS "sim")
+endif()
+
+# The host programs on hostile input: every defect of issue 13's probe (docs/hardening.md).
+if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  add_test(NAME cli_hardening
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardening_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:xdiffuserd>
+            ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  set_tests_properties(cli_hardening PROPERTIES LABELS "tools" TIMEOUT 300)
+endif()
+
+# The operator tools: `xdtool can encode | decode` (docs/can-protocol.md).
+if(TARGET xdtool)
+  add_test(NAME can_operator_tools
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_tool_test.sh $<TARGET_FILE:xdtool> ${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc)
+  set_tests_properties(can_operator_tools PROPERTIES LABELS "tools;hal" TIMEOUT 60)
 endif()

@@ -12,6 +12,7 @@
 #include "alloc_counter.h"
 #include "closed_loop.h"
 #include "multi_agent_loop.h"
+#include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/hash.h"
 #include "xd/sim/maze_world.h"
@@ -27,7 +28,7 @@ struct MediumPlanner {
   hal::PosixClock clock;
 
   explicit MediumPlanner(uint32_t max_agents) {
-    EXPECT_EQ(eval::read_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp", &pack), "");
+    EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp", hal::kMaxPackFileBytes, &pack), "");
     planners::MultiAgentConfig config;
     config.prioritized.max_agents = max_agents;
     const ByteSpan bytes(pack.data(), pack.size());

@@ -15,6 +15,7 @@
 #include "cli_args.h"
 #include "closed_loop.h"
 #include "multi_agent_loop.h"
+#include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/svg_plot.h"
@@ -191,7 +192,7 @@ int run_multi_agent_eval(int argc, char** argv) {
 
   hal::PosixClock clock;
   std::vector<uint8_t> pack_bytes;
-  std::string err = eval::read_file(pack_path, &pack_bytes);
+  std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &pack_bytes);
   planners::MultiAgentConfig config;
   config.planner.max_candidates = static_cast<uint32_t>(candidates);
   config.prioritized.max_agents = static_cast<uint32_t>(agents);
