@@ -1,5 +1,6 @@
 // xdtool eval: closed-loop evaluation of a planner pack in the Box2D maze, the way the paper
 // evaluates (5 OGBench tasks x episodes x seeds, success within 1 m in 1000 steps).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +17,8 @@
 #include "commands.h"
 #include "eval_common.h"
 #include "multi_agent_eval.h"
+#include "optimal_steps.h"
+#include "path_metrics.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
@@ -240,6 +243,22 @@ int run_eval(int argc, char** argv) {
   std::map<int, uint64_t> task_episodes;
   std::vector<double> seed_success(seeds, 0.0);
   std::map<std::string, uint64_t> outcomes, errors_by_reason;
+  // Time to goal against the map's optimum (the evaluator knows the walls, the planner does
+  // not), and the smoothness of what the vehicle really ran, over successful episodes.
+  const eval::OptimalSteps optimum(layout);
+  double ratio_sum = 0, optimal_sum = 0, jerk_sum = 0;
+  uint64_t ratio_count = 0;
+  for (const Episode& e : runs) {
+    if (!e.result.success) continue;
+    const int best = optimum.steps(e.problem.start, e.problem.goal);
+    const size_t executed = std::min(e.result.executed.size(), static_cast<size_t>(e.result.steps_to_goal) + 1);
+    jerk_sum += eval::mean_squared_jerk(
+        std::vector<sim::Vec2>(e.result.executed.begin(), e.result.executed.begin() + executed), 0.1);
+    if (best <= 0) continue;
+    ratio_sum += static_cast<double>(e.result.steps_to_goal) / best;
+    optimal_sum += best;
+    ++ratio_count;
+  }
   for (const Episode& e : runs) {
     latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
     heap += e.result.heap_allocations;
@@ -278,6 +297,9 @@ int run_eval(int argc, char** argv) {
     std::printf("  task %d           %.1f%% +- %.1f\n", task, 100 * mean_of(rates), 100 * std_of(rates));
   }
   std::printf("  steps to goal    %.1f (mean over successes)\n", successes ? double(steps_sum) / successes : 0.0);
+  std::printf("  over optimum     %.3fx (mean of steps / map optimum; optimum %.1f steps)\n",
+              ratio_count ? ratio_sum / ratio_count : 0.0, ratio_count ? optimal_sum / ratio_count : 0.0);
+  std::printf("  jerk             %.1f m^2/s^6 (mean squared, executed paths)\n", successes ? jerk_sum / successes : 0.0);
   std::printf("  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%zu plan calls, %llu replans)\n", p50, p99,
               pmax, latency.size(), static_cast<unsigned long long>(replans));
   std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
@@ -304,6 +326,9 @@ int run_eval(int argc, char** argv) {
         << ",\n  \"success_rate_mean_over_seeds\": " << mean_of(seed_success)
         << ",\n  \"success_rate_std_over_seeds\": " << std_of(seed_success)
         << ",\n  \"steps_to_goal_mean\": " << (successes ? double(steps_sum) / successes : 0.0)
+        << ",\n  \"optimal_steps_mean\": " << (ratio_count ? optimal_sum / ratio_count : 0.0)
+        << ",\n  \"steps_over_optimal_mean\": " << (ratio_count ? ratio_sum / ratio_count : 0.0)
+        << ",\n  \"mean_squared_jerk\": " << (successes ? jerk_sum / successes : 0.0)
         << ",\n  \"latency_ms\": {\"p50\": " << p50 << ", \"p99\": " << p99 << ", \"max\": " << pmax
         << "},\n  \"plan_calls\": " << latency.size() << ",\n  \"replans\": " << replans
         << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
