@@ -111,7 +111,8 @@ Status PlannerPack::parse_meta(ByteSpan section) {
   m.tdr_train_steps = r.u32();
   m.denoiser_train_steps = r.u32();
   m.env_steps_per_tdr_unit = r.f32();
-  r.skip(8);
+  m.segment_env_steps_per_tdr_unit = r.f32();
+  r.skip(4);
   for (uint32_t i = 0; i < kMaxStateDim; ++i) m.norm_min[i] = r.f32();
   for (uint32_t i = 0; i < kMaxStateDim; ++i) m.norm_max[i] = r.f32();
   if (r.status() != Status::kOk) return fail(Status::kCorrupt, "META: short");
@@ -123,7 +124,8 @@ Status PlannerPack::parse_meta(ByteSpan section) {
       m.overlap_env_steps != m.overlap_knots * m.knot_stride_env_steps) {
     return fail(Status::kCorrupt, "META: segment constants inconsistent");
   }
-  if (!(m.env_steps_per_tdr_unit >= 0.0f && m.env_steps_per_tdr_unit <= 100.0f)) {
+  if (!(m.env_steps_per_tdr_unit >= 0.0f && m.env_steps_per_tdr_unit <= 100.0f) ||
+      !(m.segment_env_steps_per_tdr_unit >= 0.0f && m.segment_env_steps_per_tdr_unit <= 100.0f)) {
     return fail(Status::kCorrupt, "META: env_steps_per_tdr_unit out of range");
   }
   if (m.default_segments_k < 1 || m.default_segments_k > 64 || m.diffusion_steps_t < 1 ||

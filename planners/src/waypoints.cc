@@ -11,7 +11,8 @@ Status make_waypoints(Span<const float> route_states, Span<const float> cumulati
     return Status::kInvalidArgument;
   }
   if (!(params.interval_tdr > 0.0f) || params.segments == 0 || params.max_segments == 0 ||
-      !(params.steps_per_tdr_unit > 0.0f) || params.segment_last_env_step == 0) {
+      !(params.steps_per_tdr_unit > 0.0f) || !(params.segment_steps_per_tdr_unit >= 0.0f) ||
+      params.segment_last_env_step == 0) {
     return Status::kInvalidArgument;
   }
   for (size_t i = 1; i < n; ++i) {
@@ -25,8 +26,10 @@ Status make_waypoints(Span<const float> route_states, Span<const float> cumulati
   float execution_scale = 1.0f;
   if (params.mode == HorizonMode::kAdaptive) {
     const float wanted = params.steps_per_tdr_unit * total;
+    const float plan_pace =
+        params.segment_steps_per_tdr_unit > 0.0f ? params.segment_steps_per_tdr_unit : params.steps_per_tdr_unit;
     segments = 1;
-    while (segments < params.max_segments && horizon_env_steps(params, segments) < wanted) ++segments;
+    while (segments < params.max_segments && horizon_env_steps(params, segments) < plan_pace * total) ++segments;
     const float horizon = horizon_env_steps(params, segments);
     // At least one env step per plan, and never slower than the K segments' own pace.
     if (wanted < horizon) execution_scale = wanted >= 1.0f ? wanted / horizon : 1.0f / horizon;

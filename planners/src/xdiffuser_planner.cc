@@ -362,6 +362,7 @@ bool Planner::stage_waypoints(PlanContext& ctx, Plan* out, Status* status) {
   wp.steps_per_tdr_unit = ctx.request->steps_per_tdr_unit > 0.0f ? ctx.request->steps_per_tdr_unit
                           : m.env_steps_per_tdr_unit > 0.0f      ? m.env_steps_per_tdr_unit
                                                                  : 1.0f;
+  wp.segment_steps_per_tdr_unit = m.segment_env_steps_per_tdr_unit;
   wp.segment_stride_env_steps = m.segment_env_steps - m.overlap_env_steps;
   wp.segment_last_env_step = (m.segment_knots - 1) * m.knot_stride_env_steps;
   WaypointPlan waypoint_plan;

@@ -52,6 +52,15 @@ TEST(Waypoints, AdaptiveHorizonPicksTheFewestSegmentsThatCover) {
   EXPECT_EQ(plan.segments, 4u);
   EXPECT_FLOAT_EQ(plan.horizon_env_steps, horizon_env_steps(p, 4));
   EXPECT_FLOAT_EQ(plan.execution_scale, 1.0f);
+  // Two paces: K from the denoiser's segment pace (20 units x 20 steps = 400 -> K = 4, 468), the
+  // execution at the direct pace (20 units x 15 steps = 300 env steps).
+  p.max_segments = 16;
+  p.steps_per_tdr_unit = 15.0f;
+  p.segment_steps_per_tdr_unit = 20.0f;
+  ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
+  EXPECT_EQ(plan.segments, 4u);
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps, 468.0f);
+  EXPECT_FLOAT_EQ(plan.horizon_env_steps * plan.execution_scale, 300.0f);
   p.mode = HorizonMode::kFixedSegments;  // the paper's dilation executes at the plan's own pace
   ASSERT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan), Status::kOk);
   EXPECT_FLOAT_EQ(plan.execution_scale, 1.0f);

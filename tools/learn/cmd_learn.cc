@@ -176,31 +176,39 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
   return tdr.size() > 2 ? learn::spearman(tdr, gap) : 0.0;
 }
 
-// The pace of plans in env steps per TDR unit, from data and phi only (no map): the 5th
-// percentile, over in-episode pairs 8..48 steps apart (the scale of graph edges), of the step
-// gap over the pair's TDR distance. The TDR learns the shortest temporal distance the data
-// supports (expectile), so the data's most direct motions (the low tail) show how many env
-// steps one TDR unit takes at full speed; the median (~6 on medium stitch) is the noisy
-// collector's wandering pace, which a plan should not copy. The adaptive horizon times plans
-// with it (planners/waypoints.h).
-float measured_env_steps_per_tdr_unit(const sim::Dataset& data, const FloatNet& phi) {
+// The paces of plans in env steps per TDR unit, from data and phi only (no map), over
+// in-episode state pairs: `direct` is the 5th percentile of step gap over TDR distance for gaps
+// of 8..48 steps (the scale of graph edges). The TDR learns the shortest temporal distance the
+// data supports (expectile), so the data's most direct motions show how many env steps one TDR
+// unit takes at full speed: the execution pace. `segment` is the median of stride over TDR
+// distance for pairs one segment stride (104 steps) apart: how fast the data, and so the
+// denoiser trained on it, crosses a segment; the adaptive horizon sizes K with it.
+struct Paces {
+  float direct = 0.0f, segment = 0.0f;
+};
+Paces measured_paces(const sim::Dataset& data, const FloatNet& phi) {
   const learn::Limits lim = learn::compute_limits(data);
   Pcg32 rng(77, 9);
-  std::vector<double> ratio;
-  for (int n = 0; n < 20000 && ratio.size() < 4000; ++n) {
-    const uint32_t ep = rng.bounded(static_cast<uint32_t>(data.episodes()));
-    const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
-    const uint32_t gap = 8 + rng.bounded(41);
-    if (e - b <= gap) continue;
-    const uint32_t i = b + rng.bounded(e - b - gap);
-    const double d = tdr_distance(phi, lim, data.observation(i), data.observation(i + gap));
-    if (d > 1e-3) ratio.push_back(gap / d);
-  }
-  if (ratio.empty()) return 0.0f;
-  const size_t q05 = ratio.size() / 20;
-  std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(q05), ratio.end());
-  const double pace = ratio[q05];
-  return pace > 0.0 && pace <= 100.0 ? static_cast<float>(pace) : 0.0f;
+  auto quantile = [&](uint32_t min_gap, uint32_t gap_range, double q) {
+    std::vector<double> ratio;
+    for (int n = 0; n < 20000 && ratio.size() < 4000; ++n) {
+      const uint32_t ep = rng.bounded(static_cast<uint32_t>(data.episodes()));
+      const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
+      const uint32_t gap = min_gap + rng.bounded(gap_range);
+      if (e - b <= gap) continue;
+      const uint32_t i = b + rng.bounded(e - b - gap);
+      const double d = tdr_distance(phi, lim, data.observation(i), data.observation(i + gap));
+      if (d > 1e-3) ratio.push_back(gap / d);
+    }
+    if (ratio.empty()) return 0.0f;
+    const size_t k = static_cast<size_t>(q * static_cast<double>(ratio.size()));
+    std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(k), ratio.end());
+    return ratio[k] > 0.0 && ratio[k] <= 100.0 ? static_cast<float>(ratio[k]) : 0.0f;
+  };
+  Paces p;
+  p.direct = quantile(8, 41, 0.05);
+  p.segment = quantile(dl::kStrideEnvSteps, 1, 0.5);
+  return p;
 }
 
 }  // namespace
@@ -410,7 +418,9 @@ int run_export(int argc, char** argv) {
   m.cfg_weight = dl::kCfgWeight;
   m.tdr_train_steps = in.tdr.train_steps;
   m.denoiser_train_steps = in.denoiser.train_steps;
-  m.env_steps_per_tdr_unit = measured_env_steps_per_tdr_unit(data, in.tdr);
+  const Paces paces = measured_paces(data, in.tdr);
+  m.env_steps_per_tdr_unit = paces.direct;
+  m.segment_env_steps_per_tdr_unit = paces.segment;
   for (uint32_t d = 0; d < m.state_dim; ++d) {
     m.norm_min[d] = lim.min[d];
     m.norm_max[d] = lim.max[d];
@@ -446,10 +456,10 @@ int run_export(int argc, char** argv) {
   }
   std::printf("{\"command\":\"export\",\"env\":\"%s\",\"bytes\":%zu,\"tdr_bytes\":%zu,\"graph_bytes\":%zu,"
               "\"denoiser_bytes\":%zu,\"schedule_bytes\":%zu,\"golden_bytes\":%zu,\"tdr_int8_max_abs_error\":%.5f,"
-              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f,\"env_steps_per_tdr_unit\":%.3f}\n",
+              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f,\"env_steps_per_tdr_unit\":%.3f,\"segment_env_steps_per_tdr_unit\":%.3f}\n",
               env.c_str(), rep.total_bytes, rep.tdr_bytes, rep.graph_bytes, rep.denoiser_bytes, rep.schedule_bytes,
               rep.golden_bytes, rep.tdr_max_abs_error, rep.denoiser_max_abs_error, in.graph.vertex_count(),
-              in.graph.alpha, m.env_steps_per_tdr_unit);
+              in.graph.alpha, m.env_steps_per_tdr_unit, m.segment_env_steps_per_tdr_unit);
   return 0;
 }
 

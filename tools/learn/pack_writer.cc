@@ -35,7 +35,8 @@ std::vector<uint8_t> meta_bytes(const PackMeta& m) {
   put_u32(b, m.tdr_train_steps);
   put_u32(b, m.denoiser_train_steps);
   put_f32(b, m.env_steps_per_tdr_unit);
-  for (int i = 0; i < 2; ++i) put_u32(b, 0);
+  put_f32(b, m.segment_env_steps_per_tdr_unit);
+  put_u32(b, 0);
   for (float v : m.norm_min) put_f32(b, v);
   for (float v : m.norm_max) put_f32(b, v);
   return b;

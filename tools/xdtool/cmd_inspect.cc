@@ -61,9 +61,10 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
   if (type == kSectionMeta) {
     const PackMeta& m = pack.meta();
     std::snprintf(buf, sizeof(buf), "meta f32/u32: env %s, state %u, tdr %u, K %u, T %u, DDIM %u, k %u, alpha %.1f, "
-                  "trained %u/%u steps, pace %.3f env steps/TDR unit", m.env, m.state_dim, m.tdr_dim,
+                  "trained %u/%u steps, pace %.3f (segments %.3f) env steps/TDR unit", m.env, m.state_dim, m.tdr_dim,
                   m.default_segments_k, m.diffusion_steps_t, m.default_ddim_steps, m.graph_k, m.graph_alpha,
-                  m.tdr_train_steps, m.denoiser_train_steps, m.env_steps_per_tdr_unit);
+                  m.tdr_train_steps, m.denoiser_train_steps, m.env_steps_per_tdr_unit,
+                  m.segment_env_steps_per_tdr_unit);
     return buf;
   }
   if (type == kSectionTdr) return "TDR encoder, " + net(pack.tdr_info());

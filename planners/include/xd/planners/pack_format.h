@@ -10,7 +10,8 @@
 //      tdr_dim, segment_env_steps, overlap_env_steps, knot_stride_env_steps, segment_knots,
 //      overlap_knots, default_segments_k, diffusion_steps_t, default_ddim_steps,
 //      time_embed_dim, graph_k; f32 graph_alpha, cfg_weight; u32 tdr_train_steps,
-//      denoiser_train_steps; f32 env_steps_per_tdr_unit (0 = not calibrated); reserved[2];
+//      denoiser_train_steps; f32 env_steps_per_tdr_unit, segment_env_steps_per_tdr_unit (0 = not
+//      calibrated); reserved[1];
 //      f32 norm_min[8], norm_max[8] (first state_dim used).
 //  'TDRN' TDR encoder phi: a network section (below), input = normalised state, output = R^d.
 //  'GRPH' graph: u32 vertex_count, state_dim, embed_dim, edge_count; f32 states[V*state_dim]

@@ -49,6 +49,10 @@ struct PackMeta {
   // percentile of step gap over TDR distance on in-episode pairs, measured by `xdtool export`;
   // ~1 when the TDR has learned shortest temporal distances). 0 in packs made before it existed.
   float env_steps_per_tdr_unit = 0.0f;
+  // The data's pace across one segment stride: the median of stride / TDR distance over
+  // in-episode pairs one stride apart (`xdtool export`). The adaptive horizon sizes K with it,
+  // so the denoiser sees segments as long as those it was trained on. 0 = not calibrated.
+  float segment_env_steps_per_tdr_unit = 0.0f;
   float norm_min[kMaxStateDim] = {};   // LimitsNormalizer: x_n = 2 (x - min) / (max - min) - 1
   float norm_max[kMaxStateDim] = {};
 };

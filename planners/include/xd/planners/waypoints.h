@@ -5,11 +5,11 @@
 // Dilation (paper §4.2): by default the waypoints are spread over the horizon of a fixed number
 // of segments K (CompDiffuser's per-maze counts, facts §B.4), so that the plan has the chunk count
 // the denoiser was tuned for, and the plan is executed at that dilated pace (the paper's setting).
-// In adaptive mode the plan's timing follows the learned temporal distance instead: the route
-// should take steps_per_tdr_unit * t_R env steps, K is the fewest segments that cover that, the
-// waypoints are spread over those K segments (the pace the denoiser was trained on), and the
-// plan is then executed faster by execution_scale = wanted / horizon(K) <= 1, so the vehicle
-// arrives when the TDR says it can.
+// In adaptive mode the plan's timing follows the learned temporal distance instead, at two
+// paces: K is the fewest segments that cover segment_steps_per_tdr_unit * t_R (the pace at which
+// the data, and so the denoiser, crosses a segment), the waypoints are spread over those K
+// segments, and the plan is then executed faster by execution_scale = steps_per_tdr_unit * t_R /
+// horizon(K) <= 1, so the vehicle arrives when the TDR says it can (its most direct pace).
 //
 // Cost: O(route length + waypoints). Writes into caller storage; never allocates.
 #pragma once
@@ -36,7 +36,8 @@ struct WaypointParams {
   HorizonMode mode = HorizonMode::kFixedSegments;
   uint32_t segments = 8;               // K for kFixedSegments, >= 1
   uint32_t max_segments = 16;          // cap for kAdaptive
-  float steps_per_tdr_unit = 1.0f;     // kAdaptive: env steps per unit of TDR cost, > 0
+  float steps_per_tdr_unit = 1.0f;     // kAdaptive: executed env steps per unit of TDR cost, > 0
+  float segment_steps_per_tdr_unit = 0.0f;  // kAdaptive: plan pace that sizes K; 0 = steps_per_tdr_unit
   // Segment geometry in env steps (see denoiser_layout.h): horizon(K) = (K-1) * stride + last.
   uint32_t segment_stride_env_steps = 104;
   uint32_t segment_last_env_step = 156;
