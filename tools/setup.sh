@@ -12,6 +12,8 @@ packages=(
   libeigen3-dev libnanoflann-dev
   # simulation: Box2D mazes, libccd collisions, CGAL mesh geometry
   libbox2d-dev libccd-dev libcgal-dev zlib1g-dev
+  # inspection tours: the CBC MILP reference (pkg-config cbc osi-clp)
+  coinor-libcbc-dev
   # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
   libtorch-dev libopenblas0-pthread
   # tests and benchmarks

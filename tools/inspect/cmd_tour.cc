@@ -26,7 +26,7 @@ class SteadyClock final : public Clock {
 void print_usage() {
   std::printf(
       "usage: xdtool tour --iris PREFIX [--pois N --seed S | --poi-list FILE] --root V --budget-ms B\n"
-      "                   [--milp-timeout-s T] [--hk-max-work W] --json OUT\n\n"
+      "                   [--milp-timeout-s T] [--hk-max-work W] [--milp-log L] --json OUT\n\n"
       "Solves the graph inspection problem on an IRIS instance (PREFIX_vertex, PREFIX_edge,\n"
       "PREFIX_conf): the cheapest closed walk from V visiting one viewpoint of every POI.\n"
       "  onboard: planners/ CoveringTourSolver under a B ms budget (no heap after configure)\n"
@@ -52,7 +52,7 @@ int run_tour(int argc, char** argv) {
     return 0;
   }
   static const char* const kKnown[] = {"--iris", "--pois", "--seed", "--poi-list", "--root", "--budget-ms",
-                                       "--milp-timeout-s", "--hk-max-work", "--json", nullptr};
+                                       "--milp-timeout-s", "--hk-max-work", "--milp-log", "--json", nullptr};
   if (!args_known(argc, argv, kKnown, "tour")) return 2;
   const char* prefix = arg_value(argc, argv, "--iris");
   const char* json_path = arg_value(argc, argv, "--json");
@@ -167,6 +167,8 @@ int run_tour(int argc, char** argv) {
   if (run_milp) {
     inspect::MilpOptions options;
     options.timeout_s = milp_timeout_s;
+    uint64_t log_level = 0;
+    if (parse_u64(arg_value(argc, argv, "--milp-log", "0"), &log_level)) options.log_level = static_cast<int>(log_level);
     options.warm_walk = walk.size() > 1 ? walk : std::vector<uint32_t>{};
     if (inspect::solve_scf_milp(graph, groups.view(), static_cast<uint32_t>(root), options, &milp) != Status::kOk) {
       std::fprintf(stderr, "tour: MILP setup failed\n");

@@ -85,11 +85,16 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
     for (uint32_t k = groups.offsets[p]; k < groups.offsets[p + 1]; ++k) reachable_group[p] |= in_component[groups.members[k]];
     result.groups_unreachable += reachable_group[p] ? 0 : 1;
   }
-  CoinPackedMatrix matrix(false, 0, 0);
-  matrix.setDimensions(0, cols);
+  // Triplets, turned into a matrix once (appending rows one by one is quadratic in CoinUtils).
+  std::vector<int> t_row, t_col;
+  std::vector<double> t_val;
   std::vector<double> row_lo, row_hi;
   const auto add_row = [&](const std::vector<int>& idx, const std::vector<double>& val, double lo, double hi) {
-    matrix.appendRow(static_cast<int>(idx.size()), idx.data(), val.data());
+    for (size_t k = 0; k < idx.size(); ++k) {
+      t_row.push_back(static_cast<int>(row_lo.size()));
+      t_col.push_back(idx[k]);
+      t_val.push_back(val[k]);
+    }
     row_lo.push_back(lo);
     row_hi.push_back(hi);
   };
@@ -134,13 +139,19 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
     obj[a] = arcs[a].weight;
     col_hi[m + a] = big;
   }
+  const CoinPackedMatrix matrix(false, t_row.data(), t_col.data(), t_val.data(), static_cast<CoinBigIndex>(t_val.size()));
   OsiClpSolverInterface solver;
   solver.loadProblem(matrix, col_lo.data(), col_hi.data(), obj.data(), row_lo.data(), row_hi.data());
   for (int a = 0; a < m; ++a) solver.setInteger(a);
-  solver.messageHandler()->setLogLevel(0);
+  solver.messageHandler()->setLogLevel(options.log_level > 1 ? 1 : 0);
+  // Wall time, not CBC's default CPU time: the budget is what the user waits. The root LP
+  // gets the same cap, and the root cut loop is kept short (it dominates on big graphs).
+  solver.getModelPtr()->setMaximumWallSeconds(options.timeout_s);
   CbcModel model(solver);
   model.setLogLevel(options.log_level);
+  model.setUseElapsedTime(true);
   model.setMaximumSeconds(options.timeout_s);
+  model.setMaximumCutPassesAtRoot(5);
   CglProbing probing;
   CglGomory gomory;
   CglKnapsackCover knapsack;
@@ -184,7 +195,10 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
   result.bound = model.getBestPossibleObjValue();
   if (model.bestSolution() != nullptr) {
     result.has_solution = true;
-    result.cost = model.getObjValue();
+    // From the solution itself: after a warm start that CBC never improved, getObjValue()
+    // still reports its "no solution" sentinel in CBC 2.10.
+    result.cost = 0.0;
+    for (int a = 0; a < m; ++a) result.cost += obj[a] * (model.bestSolution()[a] > 0.5 ? 1.0 : 0.0);
     result.proven_optimal = model.isProvenOptimal();
     result.bound = std::min(result.bound, result.cost);
     result.gap = result.proven_optimal || result.cost <= 0.0 ? 0.0 : (result.cost - result.bound) / result.cost;

@@ -1,0 +1,61 @@
+// Fuzzes open_inspection_mission with arbitrary and re-sealed bytes. Whatever it accepts is
+// flown through the covering-tour solver on a ring graph of the mission's vertex count (up to
+// 4096 vertices), so that no accepted group list can make the solver read out of bounds.
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <vector>
+
+#include "reseal_blob.h"
+#include "xd/planners/covering_tour.h"
+#include "xd/planners/inspection_mission.h"
+
+namespace {
+
+void solve_on_ring(const xd::planners::InspectionMission& m) {
+  if (m.vertex_count > 4096 || m.poi_count > 256 || m.groups.members.size() > 8192) return;
+  const uint32_t n = m.vertex_count;
+  std::vector<uint32_t> offsets(n + 1), nbr;
+  std::vector<float> cost;
+  for (uint32_t v = 0; v < n; ++v) {
+    offsets[v] = static_cast<uint32_t>(nbr.size());
+    if (n > 1) {
+      nbr.push_back((v + 1) % n);
+      nbr.push_back((v + n - 1) % n);
+      cost.push_back(1.0f + static_cast<float>(v % 3));
+      cost.push_back(1.0f + static_cast<float>(((v + n - 1) % n) % 3));
+    }
+  }
+  offsets[n] = static_cast<uint32_t>(nbr.size());
+  const xd::planners::CostGraph g{n, xd::Span<const uint32_t>(offsets.data(), offsets.size()),
+                                  xd::Span<const uint32_t>(nbr.data(), nbr.size()),
+                                  xd::Span<const float>(cost.data(), cost.size())};
+  const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1, 4 * n + 8};
+  std::vector<uint8_t> buffer(xd::planners::CoveringTourSolver::arena_bytes(limits));
+  xd::Arena arena(buffer.data(), buffer.size());
+  xd::planners::CoveringTourSolver solver;
+  xd::planners::TourResult r;
+  if (solver.configure(limits, arena) == xd::Status::kOk) (void)solver.solve(g, m.groups, 0, xd::Budget{}, &r);
+}
+
+void try_open(const uint8_t* data, size_t size) {
+  std::vector<uint32_t> words((size + 3) / 4 + 1);
+  memcpy(words.data(), data, size);
+  xd::planners::InspectionMission m;
+  const char* why = nullptr;
+  if (xd::planners::open_inspection_mission(xd::ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), size), &m,
+                                            &why) == xd::Status::kOk) {
+    solve_on_ring(m);
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  try_open(data, size);
+  const std::vector<uint8_t> sealed =
+      xd::fuzz::reseal_blob(data, size, xd::planners::kMissionMagic, xd::planners::kMissionVersion);
+  try_open(sealed.data(), sealed.size());
+  return 0;
+}
