@@ -278,7 +278,22 @@ bool CoveringTourSolver::or_opt(BudgetMeter& meter) {
   return changed;
 }
 
-bool CoveringTourSolver::swap_in_groups(BudgetMeter& meter) {
+void CoveringTourSolver::move_stop(uint32_t from, uint32_t after, uint32_t vertex, uint32_t slot) {
+  // Erase position `from`, then insert (vertex, slot) after the stop that was at `after`.
+  for (uint32_t k = from; k + 1 < stop_count_; ++k) {
+    stop_vertex_[k] = stop_vertex_[k + 1];
+    stop_slot_[k] = stop_slot_[k + 1];
+  }
+  const uint32_t at = (after > from ? after - 1 : after) + 1;
+  for (uint32_t k = stop_count_ - 1; k > at; --k) {
+    stop_vertex_[k] = stop_vertex_[k - 1];
+    stop_slot_[k] = stop_slot_[k - 1];
+  }
+  stop_vertex_[at] = vertex;
+  stop_slot_[at] = slot;
+}
+
+bool CoveringTourSolver::relocate_in_groups(BudgetMeter& meter) {
   bool changed = false;
   const float eps = improvement_threshold(tour_cost());
   for (uint32_t pos = 1; pos < stop_count_; ++pos) {
@@ -290,32 +305,43 @@ bool CoveringTourSolver::swap_in_groups(BudgetMeter& meter) {
       if (cover_count_[vg_groups_[k]] == 1) first_sole = vg_groups_[k];
     }
     if (first_sole == kNone) continue;  // redundant: drop_redundant() removes it
-    const float now = leg(prev, pos) + leg(pos, next);
+    const float removal_gain = leg(prev, pos) + leg(pos, next) - leg(prev, next);
     float best_delta = -eps;
-    uint32_t best = kNone;
+    uint32_t best = kNone, best_after = kNone;
     for (uint32_t m = groups_.offsets[first_sole]; m < groups_.offsets[first_sole + 1]; ++m) {
       const uint32_t w = groups_.members[m];
-      if (w == v) continue;
-      const float delta = dist(prev, w) + dist(next, w) - now;
-      if (!(delta < best_delta)) continue;
-      bool keeps_all = true;
-      for (uint32_t k = vg_offsets_[v]; k < vg_offsets_[v + 1] && keeps_all; ++k) {
-        keeps_all = cover_count_[vg_groups_[k]] != 1 || covers(w, vg_groups_[k]);
+      bool keeps_all = w == v;
+      if (!keeps_all) {
+        keeps_all = true;
+        for (uint32_t k = vg_offsets_[v]; k < vg_offsets_[v + 1] && keeps_all; ++k) {
+          keeps_all = cover_count_[vg_groups_[k]] != 1 || covers(w, vg_groups_[k]);
+        }
       }
-      if (keeps_all) {
-        best_delta = delta;
-        best = w;
+      if (!keeps_all || !(dist(prev, w) < kInfinity)) continue;
+      // Cheapest place for w in the tour without `pos`: between a and its successor b.
+      for (uint32_t a = 0; a < stop_count_; ++a) {
+        if (a == pos) continue;
+        const uint32_t b = a == prev ? next : next_pos(a);
+        const float base = a == prev ? leg(prev, next) : leg(a, b);
+        const float delta = dist(a, w) + dist(b, w) - base - removal_gain;
+        if (delta < best_delta) {
+          best_delta = delta;
+          best = w;
+          best_after = a;
+        }
       }
     }
     if (best == kNone) continue;
-    if (meter.poll() != Status::kOk) return changed;
-    const uint32_t slot = free_slots_[--free_slot_count_];
-    dijkstra(best, slot);
-    free_slots_[free_slot_count_++] = stop_slot_[pos];
-    add_cover(v, -1);
-    add_cover(best, +1);
-    stop_vertex_[pos] = best;
-    stop_slot_[pos] = slot;
+    uint32_t slot = stop_slot_[pos];
+    if (best != v) {
+      if (meter.poll() != Status::kOk) return changed;
+      slot = free_slots_[--free_slot_count_];
+      dijkstra(best, slot);
+      free_slots_[free_slot_count_++] = stop_slot_[pos];
+      add_cover(v, -1);
+      add_cover(best, +1);
+    }
+    move_stop(pos, best_after, best, slot);
     ++improving_moves_;
     changed = true;
   }
@@ -421,7 +447,7 @@ Status CoveringTourSolver::solve(const CostGraph& graph, const VertexGroups& gro
       bool improved = drop_redundant();
       improved = two_opt(meter) || improved;
       improved = or_opt(meter) || improved;
-      improved = swap_in_groups(meter) || improved;
+      improved = relocate_in_groups(meter) || improved;
       if (meter.stop_reason() != Status::kOk) break;
       if (!improved) {
         result->outcome = TourOutcome::kLocalOptimum;

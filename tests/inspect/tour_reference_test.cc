@@ -179,6 +179,26 @@ TEST(CoveringTourReference, MilpOptimumEqualsHeldKarpOnTinyInstances) {
   }
 }
 
+TEST(CoveringTourReference, TimedOutMilpReportsACoherentBoundAndGap) {
+  const IrisInstance inst = random_instance(150, 6, 12, 0.08f, 11);
+  const GroupSet groups = groups_for_pois(inst, all_pois(inst));
+  const Onboard o = onboard_tour(inst, groups, 0);
+  MilpOptions options;
+  options.timeout_s = 0.5;
+  options.warm_walk = o.walk;
+  MilpResult milp;
+  ASSERT_EQ(solve_scf_milp(inst.graph(), groups.view(), 0, options, &milp), Status::kOk);
+  ASSERT_TRUE(milp.has_solution);  // at least the warm start
+  EXPECT_LE(milp.cost, o.result.cost + 1e-4);
+  EXPECT_LE(milp.bound, milp.cost + 1e-6);
+  EXPECT_GE(milp.gap, 0.0);
+  EXPECT_LE(milp.gap, 1.0);
+  EXPECT_EQ(milp.proven_optimal, milp.gap == 0.0);
+  double walk_cost = 0.0;
+  std::string why;
+  ASSERT_TRUE(check_closed_walk(inst.graph(), milp.walk, 0, &walk_cost, &why)) << why;
+}
+
 TEST(CoveringTourReference, HeldKarpRefusesTooMuchWork) {
   const IrisInstance inst = random_instance(60, 5, 12, 0.1f, 5);
   const GroupSet groups = groups_for_pois(inst, all_pois(inst));

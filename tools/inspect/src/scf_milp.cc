@@ -1,6 +1,8 @@
 // The Graph-IP single-commodity-flow MILP (facts section F) on CBC.
 #include <math.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -190,9 +192,21 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
       result.note = "warm walk repeats an arc in one direction (or exceeds the flow bound): not used";
     }
   }
+  // The root LP first, on our side, so that its value is known to be a bound (solved to
+  // optimality) before the search starts.
+  model.initialSolve();
+  const bool lp_solved = model.solver()->isProvenOptimal();
+  const double lp_bound = lp_solved ? model.solver()->getObjValue() : 0.0;
   model.branchAndBound();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  result.bound = model.getBestPossibleObjValue();
+  // A bound we can vouch for: arc costs are >= 0, so 0; the solved root LP; and CBC's
+  // best-possible value when it is finite and below the incumbent (after a time limit in the
+  // root node CBC 2.10 can report the incumbent itself, or -1e50 when it has nothing).
+  const double cbc_bound = model.getBestPossibleObjValue();
+  result.bound = std::max(0.0, lp_bound);
+  if (model.bestSolution() == nullptr && std::isfinite(cbc_bound) && cbc_bound > -1e40) {
+    result.bound = std::max(result.bound, cbc_bound);
+  }
   if (model.bestSolution() != nullptr) {
     result.has_solution = true;
     // From the solution itself: after a warm start that CBC never improved, getObjValue()
@@ -200,7 +214,13 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
     result.cost = 0.0;
     for (int a = 0; a < m; ++a) result.cost += obj[a] * (model.bestSolution()[a] > 0.5 ? 1.0 : 0.0);
     result.proven_optimal = model.isProvenOptimal();
+    if (result.proven_optimal) {
+      result.bound = result.cost;
+    } else if (std::isfinite(cbc_bound) && cbc_bound > -1e40 && cbc_bound < result.cost) {
+      result.bound = std::max(result.bound, cbc_bound);
+    }
     result.bound = std::min(result.bound, result.cost);
+    if (!lp_solved) result.note += result.note.empty() ? "root LP not solved in time" : "; root LP not solved in time";
     result.gap = result.proven_optimal || result.cost <= 0.0 ? 0.0 : (result.cost - result.bound) / result.cost;
     std::vector<uint8_t> chosen(m, 0);
     for (int a = 0; a < m; ++a) chosen[a] = model.bestSolution()[a] > 0.5 ? 1 : 0;

@@ -9,8 +9,9 @@
 //   2. greedy construction from the root: repeatedly go to the vertex with the smallest
 //      distance per newly covered group (ties: smaller vertex id);
 //   3. local search until no move improves or the budget ends: drop redundant stops, 2-opt,
-//      Or-opt (move 1..3 consecutive stops, either orientation), and swap a stop for another
-//      vertex that still covers every group only it covered.
+//      Or-opt (move 1..3 consecutive stops, either orientation), and relocate a stop: replace it
+//      by any vertex that still covers every group only it covered, at the cheapest place in
+//      the tour (a swap within its groups when the place is the same).
 //   4. the stop sequence is expanded into a walk of graph vertices along shortest paths, with
 //      cumulative edge costs (the input of waypoint timing).
 // Anytime: after construction every accepted move keeps a complete, valid tour, so the tour
@@ -114,7 +115,8 @@ class CoveringTourSolver {
   bool drop_redundant();
   bool two_opt(BudgetMeter& meter);
   bool or_opt(BudgetMeter& meter);
-  bool swap_in_groups(BudgetMeter& meter);
+  bool relocate_in_groups(BudgetMeter& meter);
+  void move_stop(uint32_t from, uint32_t after, uint32_t vertex, uint32_t slot);
   Status expand_walk(TourResult* result);
   uint32_t next_pos(uint32_t pos) const { return pos + 1 == stop_count_ ? 0 : pos + 1; }
 
