@@ -55,9 +55,9 @@ Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count)
 }
 
 size_t CoveringTourSolver::arena_bytes(const TourLimits& l) {
-  const size_t rows = static_cast<size_t>(l.max_groups) + 2, v = l.max_vertices, g = l.max_groups;
+  const size_t rows = 2 * static_cast<size_t>(l.max_groups) + 3, v = l.max_vertices, g = l.max_groups;
   return rows * v * (sizeof(float) + sizeof(uint32_t)) + (v + 1) * 4 + static_cast<size_t>(l.max_members) * 4 +
-         g * 4 + g + (g + 1) * 8 + rows * 4 + static_cast<size_t>(l.max_walk_vertices) * 8 + v * 4 +
+         g * 4 + g + (g + 1) * 16 + rows * 8 + static_cast<size_t>(l.max_walk_vertices) * 8 + v * 4 +
          IndexedMinHeap<float>::required_bytes(l.max_vertices) + 16 * 16;
 }
 
@@ -68,7 +68,7 @@ Status CoveringTourSolver::configure(const TourLimits& limits, Arena& arena) {
   }
   configured_ = false;
   limits_ = limits;
-  rows_ = limits.max_groups + 2;
+  rows_ = 2 * limits.max_groups + 3;  // the current tour, the best tour, one spare
   const size_t v = limits.max_vertices;
   XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(rows_) * v, &dist_));
   XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(rows_) * v, &parent_));
@@ -79,6 +79,9 @@ Status CoveringTourSolver::configure(const TourLimits& limits, Arena& arena) {
   XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(limits.max_groups) + 1, &stop_vertex_));
   XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(limits.max_groups) + 1, &stop_slot_));
   XD_RETURN_IF_ERROR(arena.persistent_array(rows_, &free_slots_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(rows_, &slot_refs_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(limits.max_groups) + 1, &best_vertex_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(static_cast<size_t>(limits.max_groups) + 1, &best_slot_));
   XD_RETURN_IF_ERROR(arena.persistent_array(limits.max_walk_vertices, &walk_));
   XD_RETURN_IF_ERROR(arena.persistent_array(limits.max_walk_vertices, &walk_cost_));
   XD_RETURN_IF_ERROR(arena.persistent_array(v, &path_scratch_));
@@ -165,12 +168,119 @@ bool CoveringTourSolver::construct(BudgetMeter& meter) {
     }
     if (best == kNone) return true;  // every reachable group is covered
     if (meter.poll() != Status::kOk) return false;
-    const uint32_t slot = free_slots_[--free_slot_count_];
+    const uint32_t slot = acquire_slot();
     stop_vertex_[stop_count_] = best;
     stop_slot_[stop_count_] = slot;
     ++stop_count_;
     dijkstra(best, slot);
     add_cover(best, +1);
+  }
+}
+
+uint32_t CoveringTourSolver::acquire_slot() {
+  const uint32_t slot = free_slots_[--free_slot_count_];  // never empty: see rows_
+  slot_refs_[slot] = 1;
+  return slot;
+}
+
+void CoveringTourSolver::release_slot(uint32_t slot) {
+  if (--slot_refs_[slot] == 0) free_slots_[free_slot_count_++] = slot;
+}
+
+void CoveringTourSolver::erase_stop(uint32_t pos) {
+  for (uint32_t k = pos; k + 1 < stop_count_; ++k) {
+    stop_vertex_[k] = stop_vertex_[k + 1];
+    stop_slot_[k] = stop_slot_[k + 1];
+  }
+  --stop_count_;
+}
+
+void CoveringTourSolver::insert_stop_after(uint32_t after, uint32_t vertex, uint32_t slot) {
+  for (uint32_t k = stop_count_; k > after + 1; --k) {
+    stop_vertex_[k] = stop_vertex_[k - 1];
+    stop_slot_[k] = stop_slot_[k - 1];
+  }
+  stop_vertex_[after + 1] = vertex;
+  stop_slot_[after + 1] = slot;
+  ++stop_count_;
+}
+
+void CoveringTourSolver::save_best() {
+  for (uint32_t k = 0; k < best_count_; ++k) release_slot(best_slot_[k]);
+  best_count_ = stop_count_;
+  for (uint32_t k = 0; k < stop_count_; ++k) {
+    best_vertex_[k] = stop_vertex_[k];
+    best_slot_[k] = stop_slot_[k];
+    ++slot_refs_[stop_slot_[k]];
+  }
+  best_cost_ = tour_cost();
+}
+
+void CoveringTourSolver::restore_best() {
+  for (uint32_t k = 0; k < stop_count_; ++k) {
+    add_cover(stop_vertex_[k], -1);
+    release_slot(stop_slot_[k]);
+  }
+  stop_count_ = best_count_;
+  for (uint32_t k = 0; k < best_count_; ++k) {
+    stop_vertex_[k] = best_vertex_[k];
+    stop_slot_[k] = best_slot_[k];
+    ++slot_refs_[best_slot_[k]];
+    add_cover(best_vertex_[k], +1);
+  }
+}
+
+void CoveringTourSolver::ruin(Pcg32& rng) {
+  const uint32_t pos = 1 + rng.bounded(stop_count_ - 1);
+  uint32_t len = 1 + rng.bounded(3);
+  if (len > stop_count_ - pos) len = stop_count_ - pos;
+  for (uint32_t k = 0; k < len; ++k) {
+    add_cover(stop_vertex_[pos], -1);
+    release_slot(stop_slot_[pos]);
+    erase_stop(pos);
+  }
+}
+
+bool CoveringTourSolver::recreate(BudgetMeter& meter) {
+  for (;;) {
+    uint32_t best = kNone, best_after = 0;
+    float best_score = kInfinity;
+    for (uint32_t g = 0; g < groups_.group_count; ++g) {
+      if (cover_count_[g] != 0 || unreachable_[g]) continue;
+      for (uint32_t m = groups_.offsets[g]; m < groups_.offsets[g + 1]; ++m) {
+        const uint32_t w = groups_.members[m];
+        uint32_t gained = 0;
+        for (uint32_t k = vg_offsets_[w]; k < vg_offsets_[w + 1]; ++k) {
+          gained += (cover_count_[vg_groups_[k]] == 0 && !unreachable_[vg_groups_[k]]) ? 1u : 0u;
+        }
+        for (uint32_t a = 0; a < stop_count_; ++a) {
+          const uint32_t b = next_pos(a);
+          const float score = (dist(a, w) + dist(b, w) - leg(a, b)) / static_cast<float>(gained);
+          if (score < best_score || (score == best_score && w < best)) {
+            best_score = score;
+            best = w;
+            best_after = a;
+          }
+        }
+      }
+    }
+    if (best == kNone) return true;
+    if (meter.poll() != Status::kOk) return false;
+    const uint32_t slot = acquire_slot();
+    dijkstra(best, slot);
+    insert_stop_after(best_after, best, slot);
+    add_cover(best, +1);
+  }
+}
+
+bool CoveringTourSolver::local_search(BudgetMeter& meter) {
+  for (;;) {
+    bool improved = drop_redundant();
+    improved = two_opt(meter) || improved;
+    improved = or_opt(meter) || improved;
+    improved = relocate_in_groups(meter) || improved;
+    if (meter.stop_reason() != Status::kOk) return false;
+    if (!improved) return true;
   }
 }
 
@@ -187,12 +297,8 @@ bool CoveringTourSolver::drop_redundant() {
       continue;
     }
     add_cover(v, -1);
-    free_slots_[free_slot_count_++] = stop_slot_[pos];
-    for (uint32_t k = pos; k + 1 < stop_count_; ++k) {
-      stop_vertex_[k] = stop_vertex_[k + 1];
-      stop_slot_[k] = stop_slot_[k + 1];
-    }
-    --stop_count_;
+    release_slot(stop_slot_[pos]);
+    erase_stop(pos);
     ++improving_moves_;
     changed = true;
   }
@@ -278,21 +384,6 @@ bool CoveringTourSolver::or_opt(BudgetMeter& meter) {
   return changed;
 }
 
-void CoveringTourSolver::move_stop(uint32_t from, uint32_t after, uint32_t vertex, uint32_t slot) {
-  // Erase position `from`, then insert (vertex, slot) after the stop that was at `after`.
-  for (uint32_t k = from; k + 1 < stop_count_; ++k) {
-    stop_vertex_[k] = stop_vertex_[k + 1];
-    stop_slot_[k] = stop_slot_[k + 1];
-  }
-  const uint32_t at = (after > from ? after - 1 : after) + 1;
-  for (uint32_t k = stop_count_ - 1; k > at; --k) {
-    stop_vertex_[k] = stop_vertex_[k - 1];
-    stop_slot_[k] = stop_slot_[k - 1];
-  }
-  stop_vertex_[at] = vertex;
-  stop_slot_[at] = slot;
-}
-
 bool CoveringTourSolver::relocate_in_groups(BudgetMeter& meter) {
   bool changed = false;
   const float eps = improvement_threshold(tour_cost());
@@ -335,13 +426,14 @@ bool CoveringTourSolver::relocate_in_groups(BudgetMeter& meter) {
     uint32_t slot = stop_slot_[pos];
     if (best != v) {
       if (meter.poll() != Status::kOk) return changed;
-      slot = free_slots_[--free_slot_count_];
+      slot = acquire_slot();
       dijkstra(best, slot);
-      free_slots_[free_slot_count_++] = stop_slot_[pos];
+      release_slot(stop_slot_[pos]);
       add_cover(v, -1);
       add_cover(best, +1);
     }
-    move_stop(pos, best_after, best, slot);
+    erase_stop(pos);
+    insert_stop_after(best_after > pos ? best_after - 1 : best_after, best, slot);
     ++improving_moves_;
     changed = true;
   }
@@ -373,7 +465,7 @@ Status CoveringTourSolver::expand_walk(TourResult* result) {
 }
 
 Status CoveringTourSolver::solve(const CostGraph& graph, const VertexGroups& groups, uint32_t root,
-                                 const Budget& budget, TourResult* result) {
+                                 const Budget& budget, TourResult* result, const TourOptions& options) {
   if (!configured_) return Status::kNotConfigured;
   if (result == nullptr) return Status::kInvalidArgument;
   XD_RETURN_IF_ERROR(validate_cost_graph(graph));
@@ -418,12 +510,16 @@ Status CoveringTourSolver::solve(const CostGraph& graph, const VertexGroups& gro
     unreachable_[g] = 0;
   }
   free_slot_count_ = 0;
-  for (uint32_t s = rows_; s > 0; --s) free_slots_[free_slot_count_++] = s - 1;
+  for (uint32_t s = rows_; s > 0; --s) {
+    free_slots_[free_slot_count_++] = s - 1;
+    slot_refs_[s - 1] = 0;
+  }
+  best_count_ = 0;
   BudgetMeter meter(budget);
   *result = TourResult{};
   result->groups_total = groups.group_count;
   stop_vertex_[0] = root;
-  stop_slot_[0] = free_slots_[--free_slot_count_];
+  stop_slot_[0] = acquire_slot();
   stop_count_ = 1;
   bool complete = false;
   if (meter.poll() == Status::kOk) {
@@ -443,16 +539,25 @@ Status CoveringTourSolver::solve(const CostGraph& graph, const VertexGroups& gro
   }
   if (complete) {
     result->outcome = TourOutcome::kBudgetStopped;
-    for (;;) {
-      bool improved = drop_redundant();
-      improved = two_opt(meter) || improved;
-      improved = or_opt(meter) || improved;
-      improved = relocate_in_groups(meter) || improved;
-      if (meter.stop_reason() != Status::kOk) break;
-      if (!improved) {
-        result->outcome = TourOutcome::kLocalOptimum;
-        break;
+    if (local_search(meter)) {
+      // Ruin and recreate from the best tour while rounds and budget last; the tour held at
+      // the end is always the best one found.
+      save_best();
+      Pcg32 rng(options.seed, 0x70a);
+      uint32_t round = 0;
+      for (; round < options.perturbation_rounds && stop_count_ > 1; ++round) {
+        if (meter.poll() != Status::kOk) break;
+        ruin(rng);
+        if (recreate(meter) && local_search(meter) && tour_cost() < best_cost_ - improvement_threshold(best_cost_)) {
+          save_best();
+          ++result->improving_rounds;
+        } else {
+          restore_best();
+        }
+        if (meter.stop_reason() != Status::kOk) break;
       }
+      result->perturbation_rounds = round;
+      if (meter.stop_reason() == Status::kOk) result->outcome = TourOutcome::kLocalOptimum;
     }
   }
   for (uint32_t g = 0; g < groups.group_count; ++g) result->groups_covered += cover_count_[g] > 0 ? 1 : 0;

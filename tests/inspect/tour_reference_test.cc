@@ -70,7 +70,7 @@ struct Onboard {
   std::vector<uint32_t> walk;
 };
 
-Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t root) {
+Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t root, uint32_t rounds = 0) {
   Onboard o;
   const planners::TourLimits limits{inst.vertex_count, static_cast<uint32_t>(groups.poi_ids.size()),
                                     static_cast<uint32_t>(groups.members.size()) + 1, 8 * inst.vertex_count + 8};
@@ -78,7 +78,9 @@ Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t 
   Arena arena(o.buffer.data(), o.buffer.size());
   planners::CoveringTourSolver solver;
   EXPECT_EQ(solver.configure(limits, arena), Status::kOk);
-  EXPECT_EQ(solver.solve(inst.graph(), groups.view(), root, Budget{}, &o.result), Status::kOk);
+  planners::TourOptions options;
+  options.perturbation_rounds = rounds;
+  EXPECT_EQ(solver.solve(inst.graph(), groups.view(), root, Budget{}, &o.result, options), Status::kOk);
   o.walk.assign(o.result.walk.begin(), o.result.walk.end());
   return o;
 }
@@ -124,29 +126,38 @@ TEST(IrisFiles, WriteReadRoundTripAndErrors) {
   EXPECT_EQ(read_iris(prefix + "_missing", &back, &error), Status::kIoError);
 }
 
-// Measured on these 20 seeded instances (60 vertices, 6-8 groups): the onboard tour is
-// +0.26 % above Held-Karp on average, +3.3 % at worst; the 10 % bound leaves that margin.
-TEST(CoveringTourReference, OnboardWithinTenPercentOfHeldKarp) {
-  double worst = 0.0, sum = 0.0;
+// Measured on these 20 seeded instances (60 vertices, 6-8 groups): the local search alone is
+// +0.26 % above Held-Karp on average, +3.3 % at worst (bound here: 10 %); with 200
+// ruin-and-recreate rounds it reaches the optimum on all 20 (bound here: the 5 %).
+TEST(CoveringTourReference, OnboardWithinFivePercentOfHeldKarp) {
+  double worst = 0.0, sum = 0.0, worst_r = 0.0, sum_r = 0.0;
   for (uint64_t seed = 1; seed <= 20; ++seed) {
     const IrisInstance inst = random_instance(60, 5, 6 + seed % 3, 0.12f, seed);
     const GroupSet groups = groups_for_pois(inst, all_pois(inst));
     const Onboard o = onboard_tour(inst, groups, 0);
+    const Onboard r = onboard_tour(inst, groups, 0, 200);
+    EXPECT_LE(r.result.cost, o.result.cost);
     double walk_cost = 0.0;
     std::string why;
     ASSERT_TRUE(check_closed_walk(inst.graph(), o.walk, 0, &walk_cost, &why)) << why;
     EXPECT_NEAR(walk_cost, o.result.cost, 1e-3 * (1.0 + walk_cost));
+    ASSERT_TRUE(check_closed_walk(inst.graph(), r.walk, 0, &walk_cost, &why)) << why;
     ExactTour exact;
     ASSERT_EQ(held_karp_tour(inst.graph(), groups.view(), 0, 1e9, &exact), Status::kOk);
     EXPECT_DOUBLE_EQ(covered_fraction(groups.view(), o.walk, inst.vertex_count),
                      1.0 - static_cast<double>(exact.groups_unreachable) / groups.poi_ids.size());
     EXPECT_GE(o.result.cost, exact.cost - 1e-4) << "seed " << seed;  // Held-Karp is a lower bound
-    const double ratio = o.result.cost / exact.cost - 1.0;
+    const double ratio = o.result.cost / exact.cost - 1.0, ratio_r = r.result.cost / exact.cost - 1.0;
     worst = std::max(worst, ratio);
     sum += ratio;
+    worst_r = std::max(worst_r, ratio_r);
+    sum_r += ratio_r;
     EXPECT_LE(ratio, 0.10) << "seed " << seed;
+    EXPECT_LE(ratio_r, 0.05) << "seed " << seed;
   }
-  std::printf("onboard vs Held-Karp over 20 instances: mean +%.2f %%, worst +%.2f %%\n", 100 * sum / 20, 100 * worst);
+  std::printf("onboard vs Held-Karp over 20 instances: local search mean +%.2f %%, worst +%.2f %%; "
+              "with 200 rounds mean +%.2f %%, worst +%.2f %%\n",
+              100 * sum / 20, 100 * worst, 100 * sum_r / 20, 100 * worst_r);
 }
 
 TEST(CoveringTourReference, MilpOptimumEqualsHeldKarpOnTinyInstances) {

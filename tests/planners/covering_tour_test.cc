@@ -118,6 +118,40 @@ TEST(CoveringTour, CoversEveryGroupWithAClosedWalkAndNoHeap) {
   expect_valid_walk(g, groups.view(), r, 0);
 }
 
+TEST(CoveringTour, PerturbationRoundsNeverWorsenTheTourAndAllocateNothing) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture plain, perturbed;
+  ASSERT_EQ(plain.configure(g.n, 8), Status::kOk);
+  ASSERT_EQ(perturbed.configure(g.n, 8), Status::kOk);
+  perturbed.arena.seal();
+  TourResult a, b;
+  ASSERT_EQ(plain.solver.solve(g.view(), groups.view(), 37, Budget{}, &a), Status::kOk);
+  TourOptions options;
+  options.perturbation_rounds = 60;
+  Status s;
+  {
+    test::AllocCounter counter;
+    s = perturbed.solver.solve(g.view(), groups.view(), 37, Budget{}, &b, options);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  ASSERT_EQ(s, Status::kOk);
+  EXPECT_EQ(b.perturbation_rounds, 60u);
+  EXPECT_EQ(b.outcome, TourOutcome::kLocalOptimum);
+  EXPECT_LE(b.cost, a.cost);
+  EXPECT_EQ(b.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), b, 37);
+  // The budget cuts the rounds short and the best tour so far comes back.
+  Budget some;
+  some.max_iterations = 40;
+  ASSERT_EQ(perturbed.solver.solve(g.view(), groups.view(), 37, some, &b, options), Status::kOk);
+  EXPECT_EQ(b.outcome, TourOutcome::kBudgetStopped);
+  EXPECT_LT(b.perturbation_rounds, 60u);
+  EXPECT_LE(b.cost, a.cost);
+  EXPECT_EQ(b.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), b, 37);
+}
+
 TEST(CoveringTour, DeterministicWalk) {
   const GridGraph g = grid(10, 10);
   const Groups groups = corner_groups();
@@ -126,7 +160,9 @@ TEST(CoveringTour, DeterministicWalk) {
     Fixture f;
     ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
     TourResult r;
-    ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 37, Budget{}, &r), Status::kOk);
+    TourOptions options;
+    options.perturbation_rounds = 30;
+    ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 37, Budget{}, &r, options), Status::kOk);
     h = fnv1a64(r.walk.data(), r.walk.size_bytes());
   }
   EXPECT_EQ(hashes[0], hashes[1]);

@@ -28,7 +28,7 @@ namespace {
 void print_usage() {
   std::printf(
       "usage: xdtool mission --dataset FILE [--bridge-seed B] [--vertices N] [--knn K] --pois N --seed S\n"
-      "                      [--budget-ms B] --out PREFIX\n\n"
+      "                      [--budget-ms B] [--rounds R] --out PREFIX\n\n"
       "Builds a drone inspection mission over the bridge of seed B (default 1):\n"
       "  graph:      N dataset states (default 3000, seeded), each joined to its K nearest (default 10)\n"
       "              by collision-free straight edges with Euclidean cost -- a STAND-IN for the TDR\n"
@@ -37,7 +37,8 @@ void print_usage() {
       "  viewpoints: graph vertices within 1 m with a clear CGAL line of sight\n"
       "Writes PREFIX.xdim (the onboard mission file), PREFIX_vertex/_edge/_conf (IRIS, for\n"
       "`xdtool tour --iris PREFIX`), then reads the mission back, runs the onboard tour from the\n"
-      "vertex nearest (1, 1, 1) under B ms (default 1000) and draws PREFIX_top/_side.svg(.png).\n");
+      "vertex nearest (1, 1, 1) under B ms (default 1000, up to R ruin-and-recreate rounds,\n"
+      "default 2000) and draws PREFIX_top/_side.svg(.png).\n");
 }
 
 class SteadyClock final : public Clock {
@@ -65,17 +66,18 @@ int run_mission(int argc, char** argv) {
     return 0;
   }
   static const char* const kKnown[] = {"--dataset", "--bridge-seed", "--vertices", "--knn", "--pois",
-                                       "--seed", "--budget-ms", "--out", nullptr};
+                                       "--seed", "--budget-ms", "--rounds", "--out", nullptr};
   if (!args_known(argc, argv, kKnown, "mission")) return 2;
   const char* dataset_path = arg_value(argc, argv, "--dataset");
   const char* out = arg_value(argc, argv, "--out");
-  uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois_n = 0, seed = 0, budget_ms = 1000;
+  uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois_n = 0, seed = 0, budget_ms = 1000, rounds = 2000;
   if (dataset_path == nullptr || out == nullptr || !parse_u64(arg_value(argc, argv, "--pois"), &pois_n) ||
       !parse_u64(arg_value(argc, argv, "--seed"), &seed) || pois_n == 0 || pois_n > 128 ||
       !parse_u64(arg_value(argc, argv, "--bridge-seed", "1"), &bridge_seed) ||
       !parse_u64(arg_value(argc, argv, "--vertices", "3000"), &vertices) || vertices < 2 || vertices > 200000 ||
       !parse_u64(arg_value(argc, argv, "--knn", "10"), &knn) || knn == 0 || knn > 64 ||
-      !parse_u64(arg_value(argc, argv, "--budget-ms", "1000"), &budget_ms) || budget_ms == 0) {
+      !parse_u64(arg_value(argc, argv, "--budget-ms", "1000"), &budget_ms) || budget_ms == 0 ||
+      !parse_u64(arg_value(argc, argv, "--rounds", "2000"), &rounds) || rounds > 10000000) {
     std::fprintf(stderr, "mission: needs --dataset FILE --pois N (1..128) --seed S --out PREFIX; "
                          "--vertices 2..200000, --knn 1..64, --budget-ms >= 1 (see --help)\n");
     return 2;
@@ -202,7 +204,9 @@ int run_mission(int argc, char** argv) {
   budget.deadline = Deadline::after(clock, budget_ms * 1000);
   planners::TourResult tour;
   const uint64_t s0 = clock.now_us();
-  if (solver.solve(inst.graph(), onboard.groups, root, budget, &tour) != Status::kOk) {
+  planners::TourOptions options;
+  options.perturbation_rounds = static_cast<uint32_t>(rounds);
+  if (solver.solve(inst.graph(), onboard.groups, root, budget, &tour, options) != Status::kOk) {
     std::fprintf(stderr, "mission: onboard tour failed\n");
     return 1;
   }

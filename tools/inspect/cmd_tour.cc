@@ -26,10 +26,11 @@ class SteadyClock final : public Clock {
 void print_usage() {
   std::printf(
       "usage: xdtool tour --iris PREFIX [--pois N --seed S | --poi-list FILE] --root V --budget-ms B\n"
-      "                   [--milp-timeout-s T] [--hk-max-work W] [--milp-log L] --json OUT\n\n"
+      "                   [--rounds R] [--milp-timeout-s T] [--hk-max-work W] [--milp-log L] --json OUT\n\n"
       "Solves the graph inspection problem on an IRIS instance (PREFIX_vertex, PREFIX_edge,\n"
       "PREFIX_conf): the cheapest closed walk from V visiting one viewpoint of every POI.\n"
-      "  onboard: planners/ CoveringTourSolver under a B ms budget (no heap after configure)\n"
+      "  onboard: planners/ CoveringTourSolver under a B ms budget (no heap after configure):\n"
+      "           local search, then up to R ruin-and-recreate rounds (default 2000)\n"
       "  exact:   Held-Karp over the POI groups when 2^G * C^2 <= W (default 4e8)\n"
       "  MILP:    the Graph-IP single-commodity-flow MILP on CBC, warm-started with the onboard\n"
       "           tour, for T seconds (default 60; 0 skips it)\n"
@@ -52,7 +53,7 @@ int run_tour(int argc, char** argv) {
     return 0;
   }
   static const char* const kKnown[] = {"--iris", "--pois", "--seed", "--poi-list", "--root", "--budget-ms",
-                                       "--milp-timeout-s", "--hk-max-work", "--milp-log", "--json", nullptr};
+                                       "--milp-timeout-s", "--hk-max-work", "--milp-log", "--rounds", "--json", nullptr};
   if (!args_known(argc, argv, kKnown, "tour")) return 2;
   const char* prefix = arg_value(argc, argv, "--iris");
   const char* json_path = arg_value(argc, argv, "--json");
@@ -67,6 +68,11 @@ int run_tour(int argc, char** argv) {
     return 2;
   }
   double milp_timeout_s = 60.0, hk_max_work = 4e8;
+  uint64_t rounds = 2000;
+  if (!parse_u64(arg_value(argc, argv, "--rounds", "2000"), &rounds) || rounds > 10000000) {
+    std::fprintf(stderr, "tour: --rounds must be 0..10000000\n");
+    return 2;
+  }
   if (const char* t = arg_value(argc, argv, "--milp-timeout-s")) {
     char* end = nullptr;
     milp_timeout_s = std::strtod(t, &end);
@@ -142,9 +148,11 @@ int run_tour(int argc, char** argv) {
   Budget budget;
   budget.clock = &clock;
   budget.deadline = Deadline::after(clock, budget_ms * 1000);
+  planners::TourOptions tour_options;
+  tour_options.perturbation_rounds = static_cast<uint32_t>(rounds);
   planners::TourResult onboard;
   const uint64_t t0 = clock.now_us();
-  const Status s = solver.solve(graph, groups.view(), static_cast<uint32_t>(root), budget, &onboard);
+  const Status s = solver.solve(graph, groups.view(), static_cast<uint32_t>(root), budget, &onboard, tour_options);
   const double onboard_ms = static_cast<double>(clock.now_us() - t0) / 1000.0;
   if (s != Status::kOk) {
     std::fprintf(stderr, "tour: onboard solver failed: %s\n", status_name(s));
@@ -180,11 +188,13 @@ int run_tour(int argc, char** argv) {
               inst.vertex_count, inst.undirected_edge_count(), pois.size(), onboard.groups_unreachable,
               static_cast<unsigned long long>(root));
   std::printf("%-10s %12s %12s %10s  %s\n", "solver", "cost", "bound", "time", "notes");
-  std::printf("%-10s %12.4f %12s %8.2fms  %s, %u stops, %u Dijkstras, %u moves, covered %.1f %%\n", "onboard",
-              onboard.cost, "-", onboard_ms, planners::tour_outcome_name(onboard.outcome),
-              static_cast<uint32_t>(onboard.stops.size()), onboard.dijkstra_runs, onboard.improving_moves, 100 * covered);
+  std::printf("%-10s %12.4f %12s %8.2fms  %s, %u stops, %u Dijkstras, %u moves, %u/%u rounds improved, "
+              "covered %.1f %%\n",
+              "onboard", onboard.cost, "-", onboard_ms, planners::tour_outcome_name(onboard.outcome),
+              static_cast<uint32_t>(onboard.stops.size()), onboard.dijkstra_runs, onboard.improving_moves,
+              onboard.improving_rounds, onboard.perturbation_rounds, 100 * covered);
   if (hk == Status::kOk) {
-    std::printf("%-10s %12.4f %12.4f %9.2fs  exact over %u candidates; onboard +%.2f %%\n", "held-karp", exact.cost,
+    std::printf("%-10s %12.4f %12.4f %9.2fs  exact over %u candidates; onboard %+.2f %%\n", "held-karp", exact.cost,
                 exact.cost, hk_s, exact.candidates, exact.cost > 0 ? 100.0 * (onboard.cost / exact.cost - 1.0) : 0.0);
   } else {
     std::printf("%-10s %12s %12s %10s  skipped: 2^G C^2 above --hk-max-work\n", "held-karp", "-", "-", "-");
@@ -202,12 +212,12 @@ int run_tour(int argc, char** argv) {
   }
   std::fprintf(f,
                "{\n  \"instance\": \"%s\",\n  \"vertices\": %u,\n  \"edges\": %zu,\n  \"pois\": %zu,\n  \"root\": %llu,\n"
-               "  \"budget_ms\": %llu,\n  \"onboard_cost\": %s,\n  \"onboard_ms\": %s,\n  \"onboard_outcome\": \"%s\",\n"
+               "  \"budget_ms\": %llu,\n  \"onboard_rounds\": %u,\n  \"onboard_cost\": %s,\n  \"onboard_ms\": %s,\n  \"onboard_outcome\": \"%s\",\n"
                "  \"covered_fraction\": %s,\n  \"groups_unreachable\": %u,\n  \"held_karp_cost\": %s,\n"
                "  \"milp_cost\": %s,\n  \"milp_bound\": %s,\n  \"milp_gap\": %s,\n  \"milp_optimal\": %s,\n"
                "  \"milp_s\": %s,\n  \"milp_warm_start\": %s\n}\n",
                prefix, inst.vertex_count, inst.undirected_edge_count(), pois.size(), static_cast<unsigned long long>(root),
-               static_cast<unsigned long long>(budget_ms), json_number(onboard.cost, true).c_str(),
+               static_cast<unsigned long long>(budget_ms), onboard.perturbation_rounds, json_number(onboard.cost, true).c_str(),
                json_number(onboard_ms, true).c_str(), planners::tour_outcome_name(onboard.outcome),
                json_number(covered, true).c_str(), onboard.groups_unreachable, json_number(exact.cost, hk == Status::kOk).c_str(),
                json_number(milp.cost, run_milp && milp.has_solution).c_str(), json_number(milp.bound, run_milp).c_str(),

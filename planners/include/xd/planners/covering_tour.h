@@ -12,7 +12,8 @@
 //      Or-opt (move 1..3 consecutive stops, either orientation), and relocate a stop: replace it
 //      by any vertex that still covers every group only it covered, at the cheapest place in
 //      the tour (a swap within its groups when the place is the same).
-//   4. the stop sequence is expanded into a walk of graph vertices along shortest paths, with
+//   4. optionally (TourOptions), ruin-and-recreate rounds from the best tour while the budget lasts;
+//   5. the stop sequence is expanded into a walk of graph vertices along shortest paths, with
 //      cumulative edge costs (the input of waypoint timing).
 // Anytime: after construction every accepted move keeps a complete, valid tour, so the tour
 // held when the budget stops is the best found. The Budget is polled once per Dijkstra and
@@ -23,8 +24,8 @@
 // Distances are assumed symmetric; the tour cost is the sum of the walk's edge costs.
 //
 // Memory: configure() carves everything from the arena (see arena_bytes(): dominated by
-// (max_groups + 2) x max_vertices x 8 bytes of distance and parent rows); solve() never
-// allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per local-search pass.
+// (2 max_groups + 3) x max_vertices x 8 bytes of distance and parent rows, for the current and
+// the best tour); solve() never allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per local-search pass.
 #pragma once
 #include <stdint.h>
 
@@ -32,6 +33,7 @@
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
 #include "xd/rtcore/indexed_min_heap.h"
+#include "xd/rtcore/random.h"
 #include "xd/rtcore/span.h"
 #include "xd/rtcore/status.h"
 
@@ -83,11 +85,21 @@ struct TourResult {
   uint32_t groups_unreachable = 0;      // no member in the root's component
   uint32_t dijkstra_runs = 0;
   uint32_t improving_moves = 0;
+  uint32_t perturbation_rounds = 0;     // ruin-and-recreate rounds run
+  uint32_t improving_rounds = 0;        // of those, the ones that found a better tour
   Status budget_stop = Status::kOk;     // why the budget stopped, kOk if it did not
 
   float covered_fraction() const {
     return groups_total == 0 ? 1.0f : static_cast<float>(groups_covered) / static_cast<float>(groups_total);
   }
+};
+
+struct TourOptions {
+  // Ruin-and-recreate rounds after the first local optimum (0: plain local search). Each round
+  // removes 1..3 consecutive stops, re-inserts the cheapest covers of the groups left open,
+  // runs the local search and keeps the result only if it beats the best tour.
+  uint32_t perturbation_rounds = 0;
+  uint64_t seed = 1;  // of the rounds' Pcg32: the same seed gives the same tour
 };
 
 class CoveringTourSolver {
@@ -102,7 +114,7 @@ class CoveringTourSolver {
   // max_walk_vertices is kCapacityExceeded. On kOk *result is set and stays valid until the
   // next solve(); it views the solver's memory.
   Status solve(const CostGraph& graph, const VertexGroups& groups, uint32_t root, const Budget& budget,
-               TourResult* result);
+               TourResult* result, const TourOptions& options = TourOptions{});
 
  private:
   float dist(uint32_t stop_pos, uint32_t vertex) const;
@@ -116,14 +128,22 @@ class CoveringTourSolver {
   bool two_opt(BudgetMeter& meter);
   bool or_opt(BudgetMeter& meter);
   bool relocate_in_groups(BudgetMeter& meter);
-  void move_stop(uint32_t from, uint32_t after, uint32_t vertex, uint32_t slot);
+  bool local_search(BudgetMeter& meter);  // false when the budget stopped it
+  void ruin(Pcg32& rng);
+  bool recreate(BudgetMeter& meter);      // false when the budget stopped it
+  uint32_t acquire_slot();
+  void release_slot(uint32_t slot);
+  void erase_stop(uint32_t pos);
+  void insert_stop_after(uint32_t after, uint32_t vertex, uint32_t slot);
+  void save_best();
+  void restore_best();
   Status expand_walk(TourResult* result);
   uint32_t next_pos(uint32_t pos) const { return pos + 1 == stop_count_ ? 0 : pos + 1; }
 
   TourLimits limits_{};
   CostGraph graph_;
   VertexGroups groups_;
-  uint32_t rows_ = 0;             // max_groups + 2 slots
+  uint32_t rows_ = 0;             // 2 max_groups + 3 distance rows
   Span<float> dist_;              // rows_ x max_vertices
   Span<uint32_t> parent_;         // rows_ x max_vertices
   Span<uint32_t> vg_offsets_;     // max_vertices + 1: groups of each vertex (reverse CSR)
@@ -133,6 +153,11 @@ class CoveringTourSolver {
   Span<uint32_t> stop_vertex_;    // max_groups + 1
   Span<uint32_t> stop_slot_;      // max_groups + 1
   Span<uint32_t> free_slots_;     // rows_
+  Span<uint32_t> slot_refs_;      // rows_: 0 free, else held by the current and/or best tour
+  Span<uint32_t> best_vertex_;    // max_groups + 1
+  Span<uint32_t> best_slot_;      // max_groups + 1
+  uint32_t best_count_ = 0;
+  float best_cost_ = 0.0f;
   Span<uint32_t> walk_;           // max_walk_vertices
   Span<float> walk_cost_;         // max_walk_vertices
   Span<uint32_t> path_scratch_;   // max_vertices
