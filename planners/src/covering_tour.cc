@@ -26,7 +26,8 @@ const char* tour_outcome_name(TourOutcome outcome) {
 
 Status validate_cost_graph(const CostGraph& g) {
   if (g.vertex_count == 0 || g.row_offsets.size() != static_cast<size_t>(g.vertex_count) + 1 ||
-      g.costs.size() != g.neighbors.size() || g.row_offsets[0] != 0 || g.row_offsets[g.vertex_count] != g.neighbors.size()) {
+      g.costs.size() != g.neighbors.size() || g.row_offsets[0] != 0 ||
+      g.row_offsets[g.vertex_count] != g.neighbors.size()) {
     return Status::kInvalidArgument;
   }
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
@@ -56,14 +57,15 @@ Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count)
 
 size_t CoveringTourSolver::arena_bytes(const TourLimits& l) {
   const size_t rows = 2 * static_cast<size_t>(l.max_groups) + 3, v = l.max_vertices, g = l.max_groups;
-  return rows * v * (sizeof(float) + sizeof(uint32_t)) + (v + 1) * 4 + static_cast<size_t>(l.max_members) * 4 +
-         g * 4 + g + (g + 1) * 16 + rows * 8 + static_cast<size_t>(l.max_walk_vertices) * 8 + v * 4 +
+  return rows * v * (sizeof(float) + sizeof(uint32_t)) + (v + 1) * 4 +
+         static_cast<size_t>(l.max_members) * 4 + g * 4 + g + (g + 1) * 16 + rows * 8 +
+         static_cast<size_t>(l.max_walk_vertices) * 8 + v * 4 +
          IndexedMinHeap<float>::required_bytes(l.max_vertices) + 16 * 16;
 }
 
 Status CoveringTourSolver::configure(const TourLimits& limits, Arena& arena) {
-  if (limits.max_vertices == 0 || limits.max_groups == 0 || limits.max_members == 0 || limits.max_walk_vertices < 2 ||
-      limits.max_groups > (1u << 20) || limits.max_vertices > (1u << 26)) {
+  if (limits.max_vertices == 0 || limits.max_groups == 0 || limits.max_members == 0 ||
+      limits.max_walk_vertices < 2 || limits.max_groups > (1u << 20) || limits.max_vertices > (1u << 26)) {
     return Status::kInvalidArgument;
   }
   configured_ = false;
@@ -548,7 +550,8 @@ Status CoveringTourSolver::solve(const CostGraph& graph, const VertexGroups& gro
       for (; round < options.perturbation_rounds && stop_count_ > 1; ++round) {
         if (meter.poll() != Status::kOk) break;
         ruin(rng);
-        if (recreate(meter) && local_search(meter) && tour_cost() < best_cost_ - improvement_threshold(best_cost_)) {
+        if (recreate(meter) && local_search(meter) &&
+            tour_cost() < best_cost_ - improvement_threshold(best_cost_)) {
           save_best();
           ++result->improving_rounds;
         } else {

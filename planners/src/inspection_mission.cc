@@ -44,13 +44,14 @@ uint32_t graph_fingerprint(const CostGraph& graph) {
 }
 
 size_t inspection_mission_bytes(uint32_t poi_count, uint32_t member_count) {
-  const size_t lengths[4] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12, (static_cast<size_t>(poi_count) + 1) * 4,
-                             static_cast<size_t>(member_count) * 4};
+  const size_t lengths[4] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12,
+                             (static_cast<size_t>(poi_count) + 1) * 4, static_cast<size_t>(member_count) * 4};
   return BlobWriter::required_bytes(lengths, 4);
 }
 
 Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out, size_t* size) {
-  if (size == nullptr || m.poi_count == 0 || m.poi_count > kMaxMissionPois || m.groups.group_count != m.poi_count ||
+  if (size == nullptr || m.poi_count == 0 || m.poi_count > kMaxMissionPois ||
+      m.groups.group_count != m.poi_count ||
       m.poi_positions_m.size() != static_cast<size_t>(m.poi_count) * 3 || m.vertex_count == 0 ||
       !groups_valid(m.groups, m.vertex_count)) {
     return Status::kInvalidArgument;
@@ -58,15 +59,18 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
   if (out.size() < inspection_mission_bytes(m.poi_count, static_cast<uint32_t>(m.groups.members.size()))) {
     return Status::kCapacityExceeded;
   }
-  const Header h{m.poi_count, m.vertex_count, static_cast<uint32_t>(m.groups.members.size()), m.graph_fingerprint,
-                 m.observe_radius_m};
+  const Header h{m.poi_count, m.vertex_count, static_cast<uint32_t>(m.groups.members.size()),
+                 m.graph_fingerprint, m.observe_radius_m};
   uint8_t header[kHeaderBytes];
   memcpy(header, &h, kHeaderBytes);  // little-endian hosts only, like every blob of the project
   BlobWriter writer(out, kMissionMagic, kMissionVersion, 4);
   XD_RETURN_IF_ERROR(writer.add_section(kSectionHeader, header, kHeaderBytes));
-  XD_RETURN_IF_ERROR(writer.add_section(kSectionPois, m.poi_positions_m.data(), m.poi_positions_m.size_bytes()));
-  XD_RETURN_IF_ERROR(writer.add_section(kSectionOffsets, m.groups.offsets.data(), m.groups.offsets.size_bytes()));
-  XD_RETURN_IF_ERROR(writer.add_section(kSectionMembers, m.groups.members.data(), m.groups.members.size_bytes()));
+  XD_RETURN_IF_ERROR(
+      writer.add_section(kSectionPois, m.poi_positions_m.data(), m.poi_positions_m.size_bytes()));
+  XD_RETURN_IF_ERROR(
+      writer.add_section(kSectionOffsets, m.groups.offsets.data(), m.groups.offsets.size_bytes()));
+  XD_RETURN_IF_ERROR(
+      writer.add_section(kSectionMembers, m.groups.members.data(), m.groups.members.size_bytes()));
   return writer.finish(size);
 }
 
@@ -80,7 +84,8 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   if (s != Status::kOk) return fail(s, reader.error().message, why);
   ByteSpan hdr, pois, offsets, members;
   if (reader.find(kSectionHeader, &hdr) != Status::kOk || reader.find(kSectionPois, &pois) != Status::kOk ||
-      reader.find(kSectionOffsets, &offsets) != Status::kOk || reader.find(kSectionMembers, &members) != Status::kOk) {
+      reader.find(kSectionOffsets, &offsets) != Status::kOk ||
+      reader.find(kSectionMembers, &members) != Status::kOk) {
     return fail(Status::kNotFound, "a mission section is missing", why);
   }
   if (hdr.size() != kHeaderBytes) return fail(Status::kCorrupt, "header section size", why);
@@ -90,7 +95,8 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
     return fail(Status::kCorrupt, "poi or vertex count out of range", why);
   }
   if (!(h.radius > 0.0f && h.radius < 1e6f)) return fail(Status::kCorrupt, "observe radius", why);
-  if (pois.size() != static_cast<size_t>(h.poi_count) * 12 || offsets.size() != (static_cast<size_t>(h.poi_count) + 1) * 4 ||
+  if (pois.size() != static_cast<size_t>(h.poi_count) * 12 ||
+      offsets.size() != (static_cast<size_t>(h.poi_count) + 1) * 4 ||
       members.size() != static_cast<size_t>(h.member_count) * 4) {
     return fail(Status::kCorrupt, "section size does not match the counts", why);
   }
@@ -99,14 +105,16 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   m.vertex_count = h.vertex_count;
   m.graph_fingerprint = h.fingerprint;
   m.observe_radius_m = h.radius;
-  m.poi_positions_m = Span<const float>(reinterpret_cast<const float*>(pois.data()), static_cast<size_t>(h.poi_count) * 3);
+  m.poi_positions_m =
+      Span<const float>(reinterpret_cast<const float*>(pois.data()), static_cast<size_t>(h.poi_count) * 3);
   m.groups.group_count = h.poi_count;
   m.groups.offsets = Span<const uint32_t>(reinterpret_cast<const uint32_t*>(offsets.data()), h.poi_count + 1);
   m.groups.members = Span<const uint32_t>(reinterpret_cast<const uint32_t*>(members.data()), h.member_count);
   for (float x : m.poi_positions_m) {
     if (!(x > -1e6f && x < 1e6f)) return fail(Status::kCorrupt, "POI position not finite", why);
   }
-  if (!groups_valid(m.groups, m.vertex_count)) return fail(Status::kCorrupt, "group offsets or vertex ids", why);
+  if (!groups_valid(m.groups, m.vertex_count))
+    return fail(Status::kCorrupt, "group offsets or vertex ids", why);
   *out = m;
   return fail(Status::kOk, "ok", why);
 }

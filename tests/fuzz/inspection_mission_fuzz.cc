@@ -31,12 +31,14 @@ void solve_on_ring(const xd::planners::InspectionMission& m) {
   const xd::planners::CostGraph g{n, xd::Span<const uint32_t>(offsets.data(), offsets.size()),
                                   xd::Span<const uint32_t>(nbr.data(), nbr.size()),
                                   xd::Span<const float>(cost.data(), cost.size())};
-  const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1, 4 * n + 8};
+  const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1,
+                                        4 * n + 8};
   std::vector<uint8_t> buffer(xd::planners::CoveringTourSolver::arena_bytes(limits));
   xd::Arena arena(buffer.data(), buffer.size());
   xd::planners::CoveringTourSolver solver;
   xd::planners::TourResult r;
-  if (solver.configure(limits, arena) == xd::Status::kOk) (void)solver.solve(g, m.groups, 0, xd::Budget{}, &r);
+  if (solver.configure(limits, arena) == xd::Status::kOk)
+    (void)solver.solve(g, m.groups, 0, xd::Budget{}, &r);
 }
 
 void try_open(const uint8_t* data, size_t size) {
@@ -44,8 +46,8 @@ void try_open(const uint8_t* data, size_t size) {
   memcpy(words.data(), data, size);
   xd::planners::InspectionMission m;
   const char* why = nullptr;
-  if (xd::planners::open_inspection_mission(xd::ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), size), &m,
-                                            &why) == xd::Status::kOk) {
+  if (xd::planners::open_inspection_mission(
+          xd::ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), size), &m, &why) == xd::Status::kOk) {
     solve_on_ring(m);
   }
 }

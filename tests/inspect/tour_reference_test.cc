@@ -33,16 +33,19 @@ IrisInstance random_instance(uint32_t n, uint32_t k, uint32_t pois, float radius
     }
     std::sort(d.begin(), d.end());
     for (uint32_t t = 0; t < k && t < d.size(); ++t) {
-      if (i < d[t].second) edges.push_back({i, d[t].second, std::sqrt(d[t].first)});
-      else edges.push_back({d[t].second, i, std::sqrt(d[t].first)});
+      if (i < d[t].second)
+        edges.push_back({i, d[t].second, std::sqrt(d[t].first)});
+      else
+        edges.push_back({d[t].second, i, std::sqrt(d[t].first)});
     }
   }
   std::sort(edges.begin(), edges.end(), [](const UndirectedEdge& a, const UndirectedEdge& b) {
     return a.u != b.u ? a.u < b.u : a.v < b.v;
   });
-  edges.erase(std::unique(edges.begin(), edges.end(),
-                          [](const UndirectedEdge& a, const UndirectedEdge& b) { return a.u == b.u && a.v == b.v; }),
-              edges.end());
+  edges.erase(
+      std::unique(edges.begin(), edges.end(),
+                  [](const UndirectedEdge& a, const UndirectedEdge& b) { return a.u == b.u && a.v == b.v; }),
+      edges.end());
   IrisInstance inst;
   inst.vertex_count = n;
   build_csr(n, edges, &inst.row_offsets, &inst.neighbors, &inst.costs);
@@ -73,7 +76,8 @@ struct Onboard {
 Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t root, uint32_t rounds = 0) {
   Onboard o;
   const planners::TourLimits limits{inst.vertex_count, static_cast<uint32_t>(groups.poi_ids.size()),
-                                    static_cast<uint32_t>(groups.members.size()) + 1, 8 * inst.vertex_count + 8};
+                                    static_cast<uint32_t>(groups.members.size()) + 1,
+                                    8 * inst.vertex_count + 8};
   o.buffer.resize(planners::CoveringTourSolver::arena_bytes(limits));
   Arena arena(o.buffer.data(), o.buffer.size());
   planners::CoveringTourSolver solver;
@@ -155,9 +159,10 @@ TEST(CoveringTourReference, OnboardWithinFivePercentOfHeldKarp) {
     EXPECT_LE(ratio, 0.10) << "seed " << seed;
     EXPECT_LE(ratio_r, 0.05) << "seed " << seed;
   }
-  std::printf("onboard vs Held-Karp over 20 instances: local search mean +%.2f %%, worst +%.2f %%; "
-              "with 200 rounds mean +%.2f %%, worst +%.2f %%\n",
-              100 * sum / 20, 100 * worst, 100 * sum_r / 20, 100 * worst_r);
+  std::printf(
+      "onboard vs Held-Karp over 20 instances: local search mean +%.2f %%, worst +%.2f %%; "
+      "with 200 rounds mean +%.2f %%, worst +%.2f %%\n",
+      100 * sum / 20, 100 * worst, 100 * sum_r / 20, 100 * worst_r);
 }
 
 TEST(CoveringTourReference, MilpOptimumEqualsHeldKarpOnTinyInstances) {
@@ -219,7 +224,8 @@ TEST(CoveringTourReference, HeldKarpRefusesTooMuchWork) {
 
 TEST(IrisFiles, RandomPoiSubsetIsSeededAndSorted) {
   const IrisInstance inst = random_instance(30, 4, 20, 0.2f, 3);
-  const std::vector<uint32_t> a = random_pois(inst, 8, 5), b = random_pois(inst, 8, 5), c = random_pois(inst, 8, 6);
+  const std::vector<uint32_t> a = random_pois(inst, 8, 5), b = random_pois(inst, 8, 5),
+                              c = random_pois(inst, 8, 6);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
   ASSERT_EQ(a.size(), 8u);

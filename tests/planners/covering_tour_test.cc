@@ -17,7 +17,8 @@ struct GridGraph {
   std::vector<uint32_t> offsets, nbr;
   std::vector<float> cost;
   CostGraph view() const {
-    return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()), Span<const uint32_t>(nbr.data(), nbr.size()),
+    return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()),
+                     Span<const uint32_t>(nbr.data(), nbr.size()),
                      Span<const float>(cost.data(), cost.size())};
   }
 };
@@ -48,7 +49,8 @@ struct Groups {
     offsets.push_back(static_cast<uint32_t>(members.size()));
   }
   VertexGroups view() const {
-    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1), Span<const uint32_t>(offsets.data(), offsets.size()),
+    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1),
+                        Span<const uint32_t>(offsets.data(), offsets.size()),
                         Span<const uint32_t>(members.data(), members.size())};
   }
 };
@@ -81,7 +83,8 @@ void expect_valid_walk(const GridGraph& g, const VertexGroups& groups, const Tou
   EXPECT_EQ(r.cumulative_cost[0], 0.0f);
   for (size_t k = 1; k < r.walk.size(); ++k) {
     bool adjacent = false;
-    for (uint32_t e = g.offsets[r.walk[k - 1]]; e < g.offsets[r.walk[k - 1] + 1]; ++e) adjacent |= g.nbr[e] == r.walk[k];
+    for (uint32_t e = g.offsets[r.walk[k - 1]]; e < g.offsets[r.walk[k - 1] + 1]; ++e)
+      adjacent |= g.nbr[e] == r.walk[k];
     ASSERT_TRUE(adjacent) << "step " << k;
     EXPECT_GT(r.cumulative_cost[k], r.cumulative_cost[k - 1]);
   }
@@ -242,7 +245,8 @@ TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   // Groups must be ascending for the file: sort a copy.
   Groups sorted;
   for (uint32_t p = 0; p < 6; ++p) {
-    std::vector<uint32_t> members(groups.members.begin() + groups.offsets[p], groups.members.begin() + groups.offsets[p + 1]);
+    std::vector<uint32_t> members(groups.members.begin() + groups.offsets[p],
+                                  groups.members.begin() + groups.offsets[p + 1]);
     std::sort(members.begin(), members.end());
     sorted.add(members);
   }
@@ -265,7 +269,8 @@ TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   EXPECT_EQ(back.groups.members[3], sorted.members[3]);
   // Unsorted groups are refused by the writer; a flipped byte by the reader; truncation too.
   m.groups = groups.view();
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.groups = sorted.view();
   ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
   blob[size - 3] ^= 0x40;

@@ -62,7 +62,8 @@ TEST(Bridge, RejectsBadParams) {
 TEST(Bridge, OffRoundTripAndObjWritten) {
   Bridge b;
   ASSERT_EQ(generate_bridge(BridgeParams{5}, &b), Status::kOk);
-  const std::string off = ::testing::TempDir() + "bridge_rt.off", obj = ::testing::TempDir() + "bridge_rt.obj";
+  const std::string off = ::testing::TempDir() + "bridge_rt.off",
+                    obj = ::testing::TempDir() + "bridge_rt.obj";
   std::string error;
   ASSERT_EQ(write_off(b.mesh, off, &error), Status::kOk) << error;
   ASSERT_EQ(write_obj(b.mesh, obj, &error), Status::kOk) << error;
@@ -70,7 +71,8 @@ TEST(Bridge, OffRoundTripAndObjWritten) {
   ASSERT_EQ(read_off(off, &back, &error), Status::kOk) << error;
   ASSERT_EQ(back.vertices.size(), b.mesh.vertices.size());
   ASSERT_EQ(back.triangles, b.mesh.triangles);
-  for (size_t i = 0; i < back.vertices.size(); ++i) EXPECT_NEAR(back.vertices[i].x, b.mesh.vertices[i].x, 1e-4f);
+  for (size_t i = 0; i < back.vertices.size(); ++i)
+    EXPECT_NEAR(back.vertices[i].x, b.mesh.vertices[i].x, 1e-4f);
   FILE* f = std::fopen(off.c_str(), "w");
   std::fputs("OFF\n3 1 0\n0 0 0\n1 0 0\n", f);  // truncated
   std::fclose(f);
@@ -105,7 +107,7 @@ TEST(DroneWorld, DoubleIntegratorWithClippedAcceleration) {
   const Vec3 a[2] = {{10, -1, 0}, {0, 0, -5}};
   world.step(a);
   EXPECT_FLOAT_EQ(world.state(0).position_m.x, 1.0f + 0.05f * 1.0f);
-  EXPECT_FLOAT_EQ(world.state(0).velocity_mps.x, 1.0f + 0.05f * 3.0f);   // clipped to 3
+  EXPECT_FLOAT_EQ(world.state(0).velocity_mps.x, 1.0f + 0.05f * 3.0f);  // clipped to 3
   EXPECT_FLOAT_EQ(world.state(0).velocity_mps.y, -0.05f);
   EXPECT_FLOAT_EQ(world.state(1).velocity_mps.z, -0.15f);
   EXPECT_FLOAT_EQ(world.state(1).position_m.z, 9.0f);  // position moves with the old velocity
@@ -181,7 +183,8 @@ TEST(DroneSvg, DrawsPartsPoisAndTour) {
   for (OrthoView v : {OrthoView::kTop, OrthoView::kSide, OrthoView::kFront}) {
     const std::string svg = render_drone_svg(b, scene, v);
     size_t polygons = 0;
-    for (size_t at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1)) ++polygons;
+    for (size_t at = svg.find("<polygon"); at != std::string::npos; at = svg.find("<polygon", at + 1))
+      ++polygons;
     EXPECT_EQ(polygons, b.parts.size());
     EXPECT_NE(svg.find("#2ca02c"), std::string::npos);
     EXPECT_NE(svg.find("#d62728"), std::string::npos);

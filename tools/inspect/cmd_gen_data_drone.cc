@@ -25,7 +25,9 @@ void print_usage() {
       "--mesh PREFIX also writes the bridge as PREFIX.off, PREFIX.obj and PREFIX.parts.\n");
 }
 
-void on_progress(uint32_t done, uint32_t total, void* user) { static_cast<ProgressBar*>(user)->update(done, total); }
+void on_progress(uint32_t done, uint32_t total, void* user) {
+  static_cast<ProgressBar*>(user)->update(done, total);
+}
 
 }  // namespace
 
@@ -34,8 +36,9 @@ int run_gen_data_drone(int argc, char** argv) {
     print_usage();
     return 0;
   }
-  static const char* const kKnown[] = {"--world", "--bridge-seed", "--seed", "--episodes", "--rows-per-episode",
-                                       "--plan-margin", "--format", "--out", "--mesh", nullptr};
+  static const char* const kKnown[] = {
+      "--world",       "--bridge-seed", "--seed", "--episodes", "--rows-per-episode",
+      "--plan-margin", "--format",      "--out",  "--mesh",     nullptr};
   if (!args_known(argc, argv, kKnown, "gen-data")) return 2;
   uint64_t seed = 0, bridge_seed = 1, v = 0;
   const char* out = arg_value(argc, argv, "--out");
@@ -77,7 +80,8 @@ int run_gen_data_drone(int argc, char** argv) {
   sim::DatasetFormat format = std::strlen(out) > 4 && std::strcmp(out + std::strlen(out) - 4, ".npz") == 0
                                   ? sim::DatasetFormat::kNpz
                                   : sim::DatasetFormat::kXdds;
-  if (const char* f = arg_value(argc, argv, "--format"); f != nullptr && !sim::parse_dataset_format(f, &format)) {
+  if (const char* f = arg_value(argc, argv, "--format");
+      f != nullptr && !sim::parse_dataset_format(f, &format)) {
     std::fprintf(stderr, "gen-data: --format must be xdds or npz\n");
     return 2;
   }
@@ -97,17 +101,19 @@ int run_gen_data_drone(int argc, char** argv) {
       std::fprintf(stderr, "gen-data: %s\n", error.c_str());
       return 1;
     }
-    std::printf("wrote %s.off/.obj/.parts: %zu parts, %zu vertices, %zu triangles\n", mesh, bridge.parts.size(),
-                bridge.mesh.vertices.size(), bridge.mesh.triangles.size());
+    std::printf("wrote %s.off/.obj/.parts: %zu parts, %zu vertices, %zu triangles\n", mesh,
+                bridge.parts.size(), bridge.mesh.vertices.size(), bridge.mesh.triangles.size());
   }
-  std::fprintf(stderr, "gen-data: drone-bridge (bridge seed %llu, %zu parts), %u episodes x %u rows, seed %llu\n",
+  std::fprintf(stderr,
+               "gen-data: drone-bridge (bridge seed %llu, %zu parts), %u episodes x %u rows, seed %llu\n",
                static_cast<unsigned long long>(bridge_seed), bridge.parts.size(), recipe.episodes,
                recipe.rows_per_episode, static_cast<unsigned long long>(seed));
   ProgressBar bar("trajectories");
   const double t0 = monotonic_s();
   sim::Dataset dataset;
   sim::DroneDataStats stats;
-  const Status s = sim::generate_drone_dataset(bridge, sim::DroneParams{}, recipe, seed, &dataset, &stats, on_progress, &bar);
+  const Status s = sim::generate_drone_dataset(bridge, sim::DroneParams{}, recipe, seed, &dataset, &stats,
+                                               on_progress, &bar);
   if (s != Status::kOk) {
     std::fprintf(stderr, "gen-data: generation failed: %s (%u attempts)\n", status_name(s), stats.attempts);
     return 1;
@@ -120,9 +126,9 @@ int run_gen_data_drone(int argc, char** argv) {
   std::printf(
       "wrote %s (%s): %zu episodes, %zu rows; grid %u vertices (%u free); %u attempts, discarded %u no path, "
       "%u contact, %u out of box; generated in %.2f s, written in %.2f s\n",
-      out, format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(), dataset.rows(), stats.grid_vertices,
-      stats.grid_free_vertices, stats.attempts, stats.discarded_no_path, stats.discarded_contact,
-      stats.discarded_out_of_box, t1 - t0, monotonic_s() - t1);
+      out, format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(), dataset.rows(),
+      stats.grid_vertices, stats.grid_free_vertices, stats.attempts, stats.discarded_no_path,
+      stats.discarded_contact, stats.discarded_out_of_box, t1 - t0, monotonic_s() - t1);
   return 0;
 }
 

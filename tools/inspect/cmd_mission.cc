@@ -44,16 +44,19 @@ void print_usage() {
 class SteadyClock final : public Clock {
  public:
   uint64_t now_us() const override {
-    return static_cast<uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
   }
 };
 
-bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim::OrthoView view, const std::string& base) {
+bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim::OrthoView view,
+                   const std::string& base) {
   const std::string svg = sim::render_drone_svg(bridge, scene, view);
   if (!sim::write_file_bytes(base + ".svg", svg.data(), svg.size())) return false;
   std::string why;
-  if (!sim::svg_to_png(base + ".svg", base + ".png", &why)) std::fprintf(stderr, "mission: %s\n", why.c_str());
+  if (!sim::svg_to_png(base + ".svg", base + ".png", &why))
+    std::fprintf(stderr, "mission: %s\n", why.c_str());
   std::printf("wrote %s.svg\n", base.c_str());
   return true;
 }
@@ -66,7 +69,7 @@ int run_mission(int argc, char** argv) {
     return 0;
   }
   static const char* const kKnown[] = {"--dataset", "--bridge-seed", "--vertices", "--knn", "--pois",
-                                       "--seed", "--budget-ms", "--rounds", "--out", nullptr};
+                                       "--seed",    "--budget-ms",   "--rounds",   "--out", nullptr};
   if (!args_known(argc, argv, kKnown, "mission")) return 2;
   const char* dataset_path = arg_value(argc, argv, "--dataset");
   const char* out = arg_value(argc, argv, "--out");
@@ -74,12 +77,13 @@ int run_mission(int argc, char** argv) {
   if (dataset_path == nullptr || out == nullptr || !parse_u64(arg_value(argc, argv, "--pois"), &pois_n) ||
       !parse_u64(arg_value(argc, argv, "--seed"), &seed) || pois_n == 0 || pois_n > 128 ||
       !parse_u64(arg_value(argc, argv, "--bridge-seed", "1"), &bridge_seed) ||
-      !parse_u64(arg_value(argc, argv, "--vertices", "3000"), &vertices) || vertices < 2 || vertices > 200000 ||
-      !parse_u64(arg_value(argc, argv, "--knn", "10"), &knn) || knn == 0 || knn > 64 ||
+      !parse_u64(arg_value(argc, argv, "--vertices", "3000"), &vertices) || vertices < 2 ||
+      vertices > 200000 || !parse_u64(arg_value(argc, argv, "--knn", "10"), &knn) || knn == 0 || knn > 64 ||
       !parse_u64(arg_value(argc, argv, "--budget-ms", "1000"), &budget_ms) || budget_ms == 0 ||
       !parse_u64(arg_value(argc, argv, "--rounds", "2000"), &rounds) || rounds > 10000000) {
-    std::fprintf(stderr, "mission: needs --dataset FILE --pois N (1..128) --seed S --out PREFIX; "
-                         "--vertices 2..200000, --knn 1..64, --budget-ms >= 1 (see --help)\n");
+    std::fprintf(stderr,
+                 "mission: needs --dataset FILE --pois N (1..128) --seed S --out PREFIX; "
+                 "--vertices 2..200000, --knn 1..64, --budget-ms >= 1 (see --help)\n");
     return 2;
   }
   sim::Dataset data;
@@ -103,7 +107,8 @@ int run_mission(int argc, char** argv) {
   std::vector<uint32_t> rows(data.rows());
   for (uint32_t r = 0; r < rows.size(); ++r) rows[r] = r;
   Pcg32 rng(seed, 0x3a1);
-  for (uint32_t k = 0; k < vertices; ++k) std::swap(rows[k], rows[k + rng.bounded(static_cast<uint32_t>(rows.size()) - k)]);
+  for (uint32_t k = 0; k < vertices; ++k)
+    std::swap(rows[k], rows[k + rng.bounded(static_cast<uint32_t>(rows.size()) - k)]);
   rows.resize(vertices);
   std::sort(rows.begin(), rows.end());
   inspect::IrisInstance inst;
@@ -129,18 +134,21 @@ int run_mission(int argc, char** argv) {
       }
     }
   }
-  std::sort(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.u != b.u ? a.u < b.u : a.v < b.v; });
-  edges.erase(std::unique(edges.begin(), edges.end(), [](const auto& a, const auto& b) { return a.u == b.u && a.v == b.v; }),
+  std::sort(edges.begin(), edges.end(),
+            [](const auto& a, const auto& b) { return a.u != b.u ? a.u < b.u : a.v < b.v; });
+  edges.erase(std::unique(edges.begin(), edges.end(),
+                          [](const auto& a, const auto& b) { return a.u == b.u && a.v == b.v; }),
               edges.end());
   inspect::build_csr(inst.vertex_count, edges, &inst.row_offsets, &inst.neighbors, &inst.costs);
   const auto t1 = std::chrono::steady_clock::now();
   // POIs and viewpoint groups.
-  const std::vector<uint32_t> poi_vertices =
-      inspect::farthest_point_sampling(bridge.mesh.vertices, inspect::visible_mesh_vertices(bridge), static_cast<uint32_t>(pois_n), seed);
+  const std::vector<uint32_t> poi_vertices = inspect::farthest_point_sampling(
+      bridge.mesh.vertices, inspect::visible_mesh_vertices(bridge), static_cast<uint32_t>(pois_n), seed);
   std::vector<sim::Vec3> pois;
   for (uint32_t v : poi_vertices) pois.push_back(bridge.mesh.vertices[v]);
   const inspect::LineOfSight sight(bridge.mesh);
-  const std::vector<std::vector<uint32_t>> groups = inspect::viewpoint_groups(sight, pois, pos, inspect::ViewpointParams{});
+  const std::vector<std::vector<uint32_t>> groups =
+      inspect::viewpoint_groups(sight, pois, pos, inspect::ViewpointParams{});
   const auto t2 = std::chrono::steady_clock::now();
   inst.vertex_pois.assign(vertices, {});
   inst.poi_count = static_cast<uint32_t>(pois.size());
@@ -161,12 +169,15 @@ int run_mission(int argc, char** argv) {
   mission.graph_fingerprint = planners::graph_fingerprint(inst.graph());
   mission.observe_radius_m = inspect::ViewpointParams{}.observe_radius_m;
   mission.poi_positions_m = Span<const float>(poi_xyz.data(), poi_xyz.size());
-  mission.groups = planners::VertexGroups{mission.poi_count, Span<const uint32_t>(offsets.data(), offsets.size()),
-                                          Span<const uint32_t>(members.data(), members.size())};
-  std::vector<uint8_t> blob(planners::inspection_mission_bytes(mission.poi_count, static_cast<uint32_t>(members.size())));
+  mission.groups =
+      planners::VertexGroups{mission.poi_count, Span<const uint32_t>(offsets.data(), offsets.size()),
+                             Span<const uint32_t>(members.data(), members.size())};
+  std::vector<uint8_t> blob(
+      planners::inspection_mission_bytes(mission.poi_count, static_cast<uint32_t>(members.size())));
   size_t blob_size = 0;
   const std::string prefix = out;
-  if (planners::encode_inspection_mission(mission, MutableByteSpan(blob.data(), blob.size()), &blob_size) != Status::kOk ||
+  if (planners::encode_inspection_mission(mission, MutableByteSpan(blob.data(), blob.size()), &blob_size) !=
+          Status::kOk ||
       !sim::write_file_bytes(prefix + ".xdim", blob.data(), blob_size) ||
       inspect::write_iris(prefix, inst, &error) != Status::kOk) {
     std::fprintf(stderr, "mission: cannot write the mission or IRIS files under %s %s\n", out, error.c_str());
@@ -178,21 +189,23 @@ int run_mission(int argc, char** argv) {
   if (!sim::read_file_bytes(prefix + ".xdim", &back) ||
       planners::open_inspection_mission(ByteSpan(back.data(), back.size()), &onboard, &why) != Status::kOk ||
       onboard.graph_fingerprint != planners::graph_fingerprint(inst.graph())) {
-    std::fprintf(stderr, "mission: the written mission does not read back: %s\n", why != nullptr ? why : "fingerprint");
+    std::fprintf(stderr, "mission: the written mission does not read back: %s\n",
+                 why != nullptr ? why : "fingerprint");
     return 1;
   }
-  std::printf("mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
-              "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
-              out, pois.size(), empty_groups, members.size(), inst.vertex_count, edges.size(),
-              std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count(),
-              sight.triangle_count());
+  std::printf(
+      "mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
+      "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
+      out, pois.size(), empty_groups, members.size(), inst.vertex_count, edges.size(),
+      std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count(),
+      sight.triangle_count());
   // Onboard tour from the mission file's groups.
   uint32_t root = 0;
   for (uint32_t v = 1; v < vertices; ++v) {
     if (sim::distance(pos[v], {1, 1, 1}) < sim::distance(pos[root], {1, 1, 1})) root = v;
   }
-  const planners::TourLimits limits{inst.vertex_count, onboard.poi_count, static_cast<uint32_t>(members.size()) + 1,
-                                    4 * inst.vertex_count + 8};
+  const planners::TourLimits limits{inst.vertex_count, onboard.poi_count,
+                                    static_cast<uint32_t>(members.size()) + 1, 4 * inst.vertex_count + 8};
   std::vector<uint8_t> arena_buffer(planners::CoveringTourSolver::arena_bytes(limits));
   Arena arena(arena_buffer.data(), arena_buffer.size());
   planners::CoveringTourSolver solver;
@@ -211,15 +224,18 @@ int run_mission(int argc, char** argv) {
     return 1;
   }
   const double tour_ms = static_cast<double>(clock.now_us() - s0) / 1000.0;
-  std::printf("onboard tour from vertex %u: cost %.3f m, %zu stops, %zu walk vertices, %s in %.2f ms, covered %u/%u POIs "
-              "(%u unreachable)\n",
-              root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome), tour_ms,
-              tour.groups_covered, tour.groups_total, tour.groups_unreachable);
+  std::printf(
+      "onboard tour from vertex %u: cost %.3f m, %zu stops, %zu walk vertices, %s in %.2f ms, covered %u/%u "
+      "POIs "
+      "(%u unreachable)\n",
+      root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome),
+      tour_ms, tour.groups_covered, tour.groups_total, tour.groups_unreachable);
   // Pictures: POIs seen by a walk vertex are green.
   sim::DroneScene scene;
   char title[160];
-  std::snprintf(title, sizeof title, "bridge %llu, %zu POIs, tour %.1f m, %u/%u seen", static_cast<unsigned long long>(bridge_seed),
-                pois.size(), tour.cost, tour.groups_covered, tour.groups_total);
+  std::snprintf(title, sizeof title, "bridge %llu, %zu POIs, tour %.1f m, %u/%u seen",
+                static_cast<unsigned long long>(bridge_seed), pois.size(), tour.cost, tour.groups_covered,
+                tour.groups_total);
   scene.title = title;
   scene.pois = pois;
   std::vector<uint8_t> on_walk(vertices, 0);
@@ -229,7 +245,8 @@ int run_mission(int argc, char** argv) {
   }
   for (uint32_t v : tour.stops) scene.viewpoints.push_back(pos[v]);
   for (const auto& g : groups) {
-    scene.poi_seen.push_back(std::any_of(g.begin(), g.end(), [&](uint32_t v) { return on_walk[v] != 0; }) ? 1 : 0);
+    scene.poi_seen.push_back(
+        std::any_of(g.begin(), g.end(), [&](uint32_t v) { return on_walk[v] != 0; }) ? 1 : 0);
   }
   if (!write_picture(bridge, scene, sim::OrthoView::kTop, prefix + "_top") ||
       !write_picture(bridge, scene, sim::OrthoView::kSide, prefix + "_side")) {

@@ -18,8 +18,9 @@ namespace {
 class SteadyClock final : public Clock {
  public:
   uint64_t now_us() const override {
-    return static_cast<uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
   }
 };
 
@@ -45,6 +46,24 @@ std::string json_number(double v, bool valid) {
   return buf;
 }
 
+// The instance path as a JSON string body: quotes, backslashes and control bytes escaped.
+std::string json_escaped(const char* text) {
+  std::string out;
+  for (const char* c = text; *c != '\0'; ++c) {
+    if (*c == '"' || *c == '\\') {
+      out += '\\';
+      out += *c;
+    } else if (static_cast<unsigned char>(*c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(*c));
+      out += buf;
+    } else {
+      out += *c;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 int run_tour(int argc, char** argv) {
@@ -52,8 +71,9 @@ int run_tour(int argc, char** argv) {
     print_usage();
     return 0;
   }
-  static const char* const kKnown[] = {"--iris", "--pois", "--seed", "--poi-list", "--root", "--budget-ms",
-                                       "--milp-timeout-s", "--hk-max-work", "--milp-log", "--rounds", "--json", nullptr};
+  static const char* const kKnown[] = {"--iris",     "--pois",      "--seed",           "--poi-list",
+                                       "--root",     "--budget-ms", "--milp-timeout-s", "--hk-max-work",
+                                       "--milp-log", "--rounds",    "--json",           nullptr};
   if (!args_known(argc, argv, kKnown, "tour")) return 2;
   const char* prefix = arg_value(argc, argv, "--iris");
   const char* json_path = arg_value(argc, argv, "--json");
@@ -62,8 +82,8 @@ int run_tour(int argc, char** argv) {
     std::fprintf(stderr, "tour: --iris PREFIX and --json OUT are required\n");
     return 2;
   }
-  if (!parse_u64(arg_value(argc, argv, "--root"), &root) || !parse_u64(arg_value(argc, argv, "--budget-ms"), &budget_ms) ||
-      budget_ms == 0 || budget_ms > 3600000) {
+  if (!parse_u64(arg_value(argc, argv, "--root"), &root) ||
+      !parse_u64(arg_value(argc, argv, "--budget-ms"), &budget_ms) || budget_ms == 0 || budget_ms > 3600000) {
     std::fprintf(stderr, "tour: --root V and --budget-ms B (1..3600000) are required\n");
     return 2;
   }
@@ -103,7 +123,8 @@ int run_tour(int argc, char** argv) {
   std::vector<uint32_t> pois;
   const char* poi_list = arg_value(argc, argv, "--poi-list");
   if (const char* n = arg_value(argc, argv, "--pois")) {
-    if (poi_list != nullptr || !parse_u64(n, &pois_n) || pois_n == 0 || !parse_u64(arg_value(argc, argv, "--seed", "0"), &seed)) {
+    if (poi_list != nullptr || !parse_u64(n, &pois_n) || pois_n == 0 ||
+        !parse_u64(arg_value(argc, argv, "--seed", "0"), &seed)) {
       std::fprintf(stderr, "tour: --pois N (>= 1) with --seed S, or --poi-list FILE, not both\n");
       return 2;
     }
@@ -113,8 +134,8 @@ int run_tour(int argc, char** argv) {
     uint64_t id = 0;
     for (std::string tok; in >> tok;) {
       if (!parse_u64(tok.c_str(), &id) || id >= inst.poi_count) {
-        std::fprintf(stderr, "tour: %s: '%s' is not a POI id of this instance (0..%u)\n", poi_list, tok.c_str(),
-                     inst.poi_count ? inst.poi_count - 1 : 0);
+        std::fprintf(stderr, "tour: %s: '%s' is not a POI id of this instance (0..%u)\n", poi_list,
+                     tok.c_str(), inst.poi_count ? inst.poi_count - 1 : 0);
         return 2;
       }
       pois.push_back(static_cast<uint32_t>(id));
@@ -152,7 +173,8 @@ int run_tour(int argc, char** argv) {
   tour_options.perturbation_rounds = static_cast<uint32_t>(rounds);
   planners::TourResult onboard;
   const uint64_t t0 = clock.now_us();
-  const Status s = solver.solve(graph, groups.view(), static_cast<uint32_t>(root), budget, &onboard, tour_options);
+  const Status s =
+      solver.solve(graph, groups.view(), static_cast<uint32_t>(root), budget, &onboard, tour_options);
   const double onboard_ms = static_cast<double>(clock.now_us() - t0) / 1000.0;
   if (s != Status::kOk) {
     std::fprintf(stderr, "tour: onboard solver failed: %s\n", status_name(s));
@@ -161,14 +183,16 @@ int run_tour(int argc, char** argv) {
   std::vector<uint32_t> walk(onboard.walk.begin(), onboard.walk.end());
   double walk_cost = 0.0;
   std::string why;
-  if (walk.size() > 1 && !inspect::check_closed_walk(graph, walk, static_cast<uint32_t>(root), &walk_cost, &why)) {
+  if (walk.size() > 1 &&
+      !inspect::check_closed_walk(graph, walk, static_cast<uint32_t>(root), &walk_cost, &why)) {
     std::fprintf(stderr, "tour: onboard walk invalid: %s\n", why.c_str());
     return 1;
   }
   // Held-Karp when small enough.
   inspect::ExactTour exact;
   const auto t1 = std::chrono::steady_clock::now();
-  const Status hk = inspect::held_karp_tour(graph, groups.view(), static_cast<uint32_t>(root), hk_max_work, &exact);
+  const Status hk =
+      inspect::held_karp_tour(graph, groups.view(), static_cast<uint32_t>(root), hk_max_work, &exact);
   const double hk_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   inspect::MilpResult milp;
   const bool run_milp = milp_timeout_s > 0.0;
@@ -176,9 +200,11 @@ int run_tour(int argc, char** argv) {
     inspect::MilpOptions options;
     options.timeout_s = milp_timeout_s;
     uint64_t log_level = 0;
-    if (parse_u64(arg_value(argc, argv, "--milp-log", "0"), &log_level)) options.log_level = static_cast<int>(log_level);
+    if (parse_u64(arg_value(argc, argv, "--milp-log", "0"), &log_level))
+      options.log_level = static_cast<int>(log_level);
     options.warm_walk = walk.size() > 1 ? walk : std::vector<uint32_t>{};
-    if (inspect::solve_scf_milp(graph, groups.view(), static_cast<uint32_t>(root), options, &milp) != Status::kOk) {
+    if (inspect::solve_scf_milp(graph, groups.view(), static_cast<uint32_t>(root), options, &milp) !=
+        Status::kOk) {
       std::fprintf(stderr, "tour: MILP setup failed\n");
       return 1;
     }
@@ -188,22 +214,27 @@ int run_tour(int argc, char** argv) {
               inst.vertex_count, inst.undirected_edge_count(), pois.size(), onboard.groups_unreachable,
               static_cast<unsigned long long>(root));
   std::printf("%-10s %12s %12s %10s  %s\n", "solver", "cost", "bound", "time", "notes");
-  std::printf("%-10s %12.4f %12s %8.2fms  %s, %u stops, %u Dijkstras, %u moves, %u/%u rounds improved, "
-              "covered %.1f %%\n",
-              "onboard", onboard.cost, "-", onboard_ms, planners::tour_outcome_name(onboard.outcome),
-              static_cast<uint32_t>(onboard.stops.size()), onboard.dijkstra_runs, onboard.improving_moves,
-              onboard.improving_rounds, onboard.perturbation_rounds, 100 * covered);
+  std::printf(
+      "%-10s %12.4f %12s %8.2fms  %s, %u stops, %u Dijkstras, %u moves, %u/%u rounds improved, "
+      "covered %.1f %%\n",
+      "onboard", onboard.cost, "-", onboard_ms, planners::tour_outcome_name(onboard.outcome),
+      static_cast<uint32_t>(onboard.stops.size()), onboard.dijkstra_runs, onboard.improving_moves,
+      onboard.improving_rounds, onboard.perturbation_rounds, 100 * covered);
   if (hk == Status::kOk) {
-    std::printf("%-10s %12.4f %12.4f %9.2fs  exact over %u candidates; onboard %+.2f %%\n", "held-karp", exact.cost,
-                exact.cost, hk_s, exact.candidates, exact.cost > 0 ? 100.0 * (onboard.cost / exact.cost - 1.0) : 0.0);
+    std::printf("%-10s %12.4f %12.4f %9.2fs  exact over %u candidates; onboard %+.2f %%\n", "held-karp",
+                exact.cost, exact.cost, hk_s, exact.candidates,
+                exact.cost > 0 ? 100.0 * (onboard.cost / exact.cost - 1.0) : 0.0);
   } else {
     std::printf("%-10s %12s %12s %10s  skipped: 2^G C^2 above --hk-max-work\n", "held-karp", "-", "-", "-");
   }
   if (run_milp) {
+    std::printf("%-10s %12s %12s %10s  root LP %s in %.1f s (value %.4f)\n", "milp", "", "", "",
+                milp.root_lp_solved ? "solved" : "NOT solved", milp.root_lp_s, milp.root_lp_value);
     std::printf("%-10s %12s %12.4f %9.2fs  %s, gap %.2f %%, warm start %s%s%s\n", "milp",
                 milp.has_solution ? std::to_string(milp.cost).c_str() : "none", milp.bound, milp.seconds,
-                milp.proven_optimal ? "optimal" : "time limit", 100 * milp.gap, milp.warm_start_accepted ? "used" : "not used",
-                milp.note.empty() ? "" : ": ", milp.note.c_str());
+                milp.proven_optimal ? "optimal" : "time limit", 100 * milp.gap,
+                milp.warm_start_accepted ? "used" : "not used", milp.note.empty() ? "" : ": ",
+                milp.note.c_str());
   }
   FILE* f = std::fopen(json_path, "w");
   if (f == nullptr) {
@@ -211,18 +242,24 @@ int run_tour(int argc, char** argv) {
     return 1;
   }
   std::fprintf(f,
-               "{\n  \"instance\": \"%s\",\n  \"vertices\": %u,\n  \"edges\": %zu,\n  \"pois\": %zu,\n  \"root\": %llu,\n"
-               "  \"budget_ms\": %llu,\n  \"onboard_rounds\": %u,\n  \"onboard_cost\": %s,\n  \"onboard_ms\": %s,\n  \"onboard_outcome\": \"%s\",\n"
+               "{\n  \"instance\": \"%s\",\n  \"vertices\": %u,\n  \"edges\": %zu,\n  \"pois\": %zu,\n  "
+               "\"root\": %llu,\n"
+               "  \"budget_ms\": %llu,\n  \"onboard_rounds\": %u,\n  \"onboard_cost\": %s,\n  "
+               "\"onboard_ms\": %s,\n  \"onboard_outcome\": \"%s\",\n"
                "  \"covered_fraction\": %s,\n  \"groups_unreachable\": %u,\n  \"held_karp_cost\": %s,\n"
                "  \"milp_cost\": %s,\n  \"milp_bound\": %s,\n  \"milp_gap\": %s,\n  \"milp_optimal\": %s,\n"
-               "  \"milp_s\": %s,\n  \"milp_warm_start\": %s\n}\n",
-               prefix, inst.vertex_count, inst.undirected_edge_count(), pois.size(), static_cast<unsigned long long>(root),
-               static_cast<unsigned long long>(budget_ms), onboard.perturbation_rounds, json_number(onboard.cost, true).c_str(),
+               "  \"milp_s\": %s,\n  \"milp_root_lp_s\": %s,\n  \"milp_warm_start\": %s\n}\n",
+               json_escaped(prefix).c_str(), inst.vertex_count, inst.undirected_edge_count(), pois.size(),
+               static_cast<unsigned long long>(root), static_cast<unsigned long long>(budget_ms),
+               onboard.perturbation_rounds, json_number(onboard.cost, true).c_str(),
                json_number(onboard_ms, true).c_str(), planners::tour_outcome_name(onboard.outcome),
-               json_number(covered, true).c_str(), onboard.groups_unreachable, json_number(exact.cost, hk == Status::kOk).c_str(),
-               json_number(milp.cost, run_milp && milp.has_solution).c_str(), json_number(milp.bound, run_milp).c_str(),
+               json_number(covered, true).c_str(), onboard.groups_unreachable,
+               json_number(exact.cost, hk == Status::kOk).c_str(),
+               json_number(milp.cost, run_milp && milp.has_solution).c_str(),
+               json_number(milp.bound, run_milp).c_str(),
                json_number(milp.gap, run_milp && milp.has_solution).c_str(),
-               run_milp ? (milp.proven_optimal ? "true" : "false") : "null", json_number(milp.seconds, run_milp).c_str(),
+               run_milp ? (milp.proven_optimal ? "true" : "false") : "null",
+               json_number(milp.seconds, run_milp).c_str(), json_number(milp.root_lp_s, run_milp).c_str(),
                run_milp ? (milp.warm_start_accepted ? "true" : "false") : "null");
   std::fclose(f);
   return 0;

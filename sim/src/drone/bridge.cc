@@ -147,15 +147,15 @@ Status generate_bridge(const BridgeParams& params, Bridge* out) {
   const float girder_depth = 0.35f * size / 10.0f, girder_half = 0.1f * size / 10.0f;
   for (int side = -1; side <= 1; side += 2) {
     const float y = yc + static_cast<float>(side) * 0.6f * half_width;
-    parts.push_back(box({x0 + 0.2f, y - girder_half, deck_bottom - girder_depth}, {x1 - 0.2f, y + girder_half, deck_bottom},
-                        "girder"));
+    parts.push_back(box({x0 + 0.2f, y - girder_half, deck_bottom - girder_depth},
+                        {x1 - 0.2f, y + girder_half, deck_bottom}, "girder"));
   }
   // Piers: evenly spaced, inside the span, from the ground to the girders.
   const float pier_half_x = 0.3f * size / 10.0f, pier_half_y = 0.75f * half_width;
   for (int p = 0; p < pier_count; ++p) {
     const float x = x0 + span * (static_cast<float>(p) + 1.0f) / (static_cast<float>(pier_count) + 1.0f);
-    parts.push_back(box({x - pier_half_x, yc - pier_half_y, 0.0f}, {x + pier_half_x, yc + pier_half_y, deck_bottom - girder_depth},
-                        "pier"));
+    parts.push_back(box({x - pier_half_x, yc - pier_half_y, 0.0f},
+                        {x + pier_half_x, yc + pier_half_y, deck_bottom - girder_depth}, "pier"));
   }
   // A Warren truss with verticals on both sides of the deck.
   const float bar = 0.07f * size / 10.0f;

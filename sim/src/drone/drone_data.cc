@@ -18,9 +18,9 @@ namespace {
 struct Offset {
   int di, dj, dk;
 };
-constexpr Offset kOffsets[18] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},  {0, -1, 0}, {0, 0, 1},   {0, 0, -1},
-                                 {1, 1, 0},  {1, -1, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, 0, 1},  {1, 0, -1},
-                                 {-1, 0, 1}, {-1, 0, -1}, {0, 1, 1}, {0, 1, -1}, {0, -1, 1}, {0, -1, -1}};
+constexpr Offset kOffsets[18] = {{1, 0, 0},  {-1, 0, 0},  {0, 1, 0},  {0, -1, 0},  {0, 0, 1},  {0, 0, -1},
+                                 {1, 1, 0},  {1, -1, 0},  {-1, 1, 0}, {-1, -1, 0}, {1, 0, 1},  {1, 0, -1},
+                                 {-1, 0, 1}, {-1, 0, -1}, {0, 1, 1},  {0, 1, -1},  {0, -1, 1}, {0, -1, -1}};
 constexpr int kOpposite[18] = {1, 0, 3, 2, 5, 4, 9, 8, 7, 6, 13, 12, 11, 10, 17, 16, 15, 14};
 constexpr uint32_t kNone = 0xFFFFFFFFu;
 constexpr uint32_t kStartNode = 0xFFFFFFFEu;
@@ -51,8 +51,8 @@ Vec3 PidTracker3::command(const DroneState& s, Vec3 p_ref, Vec3 v_ref, float dt_
   return gains_.kp * e + gains_.kd * (v_ref - s.velocity_mps) + gains_.ki * integral_;
 }
 
-FreeSpaceGrid::FreeSpaceGrid(const BridgeCollider& collider, float world_size_m, float resolution_m, float radius_m,
-                             int edge_samples)
+FreeSpaceGrid::FreeSpaceGrid(const BridgeCollider& collider, float world_size_m, float resolution_m,
+                             float radius_m, int edge_samples)
     : collider_(collider), resolution_m_(resolution_m), radius_m_(radius_m), edge_samples_(edge_samples) {
   n_ = static_cast<int>(floorf(world_size_m / resolution_m + 1e-4f)) - 1;
   const size_t count = static_cast<size_t>(n_) * n_ * n_;
@@ -67,20 +67,22 @@ FreeSpaceGrid::FreeSpaceGrid(const BridgeCollider& collider, float world_size_m,
 }
 
 Vec3 FreeSpaceGrid::position(uint32_t v) const {
-  const int i = static_cast<int>(v % n_), j = static_cast<int>((v / n_) % n_), k = static_cast<int>(v / (n_ * n_));
+  const int i = static_cast<int>(v % n_), j = static_cast<int>((v / n_) % n_),
+            k = static_cast<int>(v / (n_ * n_));
   return {resolution_m_ * (i + 1), resolution_m_ * (j + 1), resolution_m_ * (k + 1)};
 }
 
 bool FreeSpaceGrid::edge_free(uint32_t v, int dir) {
   uint8_t& state = edge_state_[static_cast<size_t>(v) * 18 + dir];
   if (state == 0) {
-    const int i = static_cast<int>(v % n_), j = static_cast<int>((v / n_) % n_), k = static_cast<int>(v / (n_ * n_));
+    const int i = static_cast<int>(v % n_), j = static_cast<int>((v / n_) % n_),
+              k = static_cast<int>(v / (n_ * n_));
     const Offset o = kOffsets[dir];
     const int ni = i + o.di, nj = j + o.dj, nk = k + o.dk;
     const bool in_grid = ni >= 0 && nj >= 0 && nk >= 0 && ni < n_ && nj < n_ && nk < n_;
     const uint32_t w = in_grid ? index(ni, nj, nk) : 0;
-    const bool ok =
-        in_grid && free_[v] && free_[w] && collider_.segment_free(position(v), position(w), radius_m_, edge_samples_);
+    const bool ok = in_grid && free_[v] && free_[w] &&
+                    collider_.segment_free(position(v), position(w), radius_m_, edge_samples_);
     state = ok ? 1 : 2;
     if (in_grid) edge_state_[static_cast<size_t>(w) * 18 + kOpposite[dir]] = state;
   }
@@ -175,7 +177,8 @@ Status generate_drone_dataset(const Bridge& bridge, const DroneParams& drone, co
                               uint64_t seed, Dataset* out, DroneDataStats* stats, ProgressFn progress,
                               void* progress_user) {
   if (out == nullptr || recipe.episodes == 0 || recipe.rows_per_episode == 0 || recipe.edge_samples < 2 ||
-      !(recipe.grid_resolution_m >= 0.05f && recipe.grid_resolution_m <= 2.0f) || !(recipe.plan_margin_m >= 0.0f) ||
+      !(recipe.grid_resolution_m >= 0.05f && recipe.grid_resolution_m <= 2.0f) ||
+      !(recipe.plan_margin_m >= 0.0f) ||
       !(recipe.min_speed_mps > 0.0f && recipe.max_speed_mps >= recipe.min_speed_mps) ||
       static_cast<uint64_t>(recipe.episodes) * recipe.rows_per_episode > (1ull << 31)) {
     return Status::kInvalidArgument;
@@ -214,7 +217,8 @@ Status generate_drone_dataset(const Bridge& bridge, const DroneParams& drone, co
     }
     ++local.attempts;
     Vec3 start, goal;
-    const float speed = recipe.min_speed_mps + (recipe.max_speed_mps - recipe.min_speed_mps) * rng.uniform_f();
+    const float speed =
+        recipe.min_speed_mps + (recipe.max_speed_mps - recipe.min_speed_mps) * rng.uniform_f();
     if (!sample_free(&start) || !sample_free(&goal) || !grid.plan(start, goal, &path)) {
       ++local.discarded_no_path;
       continue;
@@ -242,7 +246,7 @@ Status generate_drone_dataset(const Bridge& bridge, const DroneParams& drone, co
       along(kept, cum, speed * drone.dt_s * static_cast<float>(r), &p_ref, &tangent);
       const DroneState s = world.state(0);
       const Vec3 a = world.clip_accel(pid.command(s, p_ref, speed * tangent, drone.dt_s));
-      const float row_obs[6] = {s.position_m.x, s.position_m.y, s.position_m.z,
+      const float row_obs[6] = {s.position_m.x,   s.position_m.y,   s.position_m.z,
                                 s.velocity_mps.x, s.velocity_mps.y, s.velocity_mps.z};
       obs.insert(obs.end(), row_obs, row_obs + 6);
       act.insert(act.end(), {a.x, a.y, a.z});

@@ -22,8 +22,7 @@ P2 project(Vec3 p, OrthoView view, float* depth) {
     case OrthoView::kSide:
       if (depth != nullptr) *depth = -p.y;
       return {p.x, p.z};
-    case OrthoView::kFront:
-      break;
+    case OrthoView::kFront: break;
   }
   if (depth != nullptr) *depth = p.x;
   return {p.y, p.z};
@@ -69,7 +68,8 @@ class Canvas {
   float size_m_, ppm_;
 };
 
-void polyline(std::string* svg, const Canvas& c, const std::vector<Vec3>& path, OrthoView view, const char* style) {
+void polyline(std::string* svg, const Canvas& c, const std::vector<Vec3>& path, OrthoView view,
+              const char* style) {
   if (path.size() < 2) return;
   std::vector<P2> pts;
   for (const Vec3& p : path) pts.push_back(project(p, view, nullptr));
@@ -103,13 +103,16 @@ std::string render_drone_svg(const Bridge& bridge, const DroneScene& scene, Orth
   const Canvas c(size, scene.pixels_per_m);
   const int w = c.width(), h = c.width() + 24;
   char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\">\n"
-                "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
-                w, h, w, h);
+  std::snprintf(
+      buf, sizeof buf,
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\">\n"
+      "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
+      w, h, w, h);
   std::string svg = buf;
-  std::snprintf(buf, sizeof buf, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" stroke=\"#999\"/>\n",
-                Canvas::kMargin, Canvas::kMargin, size * scene.pixels_per_m, size * scene.pixels_per_m);
+  std::snprintf(
+      buf, sizeof buf,
+      "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" stroke=\"#999\"/>\n",
+      Canvas::kMargin, Canvas::kMargin, size * scene.pixels_per_m, size * scene.pixels_per_m);
   svg += buf;
   // Parts far to near, so that nearer parts cover farther ones.
   std::vector<std::pair<float, size_t>> order;
@@ -125,24 +128,28 @@ std::string render_drone_svg(const Bridge& bridge, const DroneScene& scene, Orth
     svg += "<polygon fill=\"#c8c8c8\" fill-opacity=\"0.85\" stroke=\"#555\" stroke-width=\"0.8\" points=\"" +
            c.points(convex_hull(pts)) + "\"/>\n";
   }
-  for (const auto& t : scene.trajectories) polyline(&svg, c, t, view, "stroke=\"#6a8fb5\" stroke-width=\"0.6\" stroke-opacity=\"0.5\"");
+  for (const auto& t : scene.trajectories)
+    polyline(&svg, c, t, view, "stroke=\"#6a8fb5\" stroke-width=\"0.6\" stroke-opacity=\"0.5\"");
   polyline(&svg, c, scene.tour, view, "stroke=\"#1f4fd1\" stroke-width=\"1.6\" stroke-dasharray=\"6,3\"");
   polyline(&svg, c, scene.flown, view, "stroke=\"#e07000\" stroke-width=\"1.6\"");
   for (const Vec3& p : scene.viewpoints) {
     const P2 q = project(p, view, nullptr);
-    std::snprintf(buf, sizeof buf, "<rect x=\"%.1f\" y=\"%.1f\" width=\"5\" height=\"5\" fill=\"black\"/>\n", c.x(q) - 2.5f,
-                  c.y(q) - 2.5f);
+    std::snprintf(buf, sizeof buf, "<rect x=\"%.1f\" y=\"%.1f\" width=\"5\" height=\"5\" fill=\"black\"/>\n",
+                  c.x(q) - 2.5f, c.y(q) - 2.5f);
     svg += buf;
   }
   for (size_t i = 0; i < scene.pois.size(); ++i) {
     const bool seen = i < scene.poi_seen.size() && scene.poi_seen[i] != 0;
     const P2 q = project(scene.pois[i], view, nullptr);
-    std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3.5\" fill=\"%s\" stroke=\"black\" stroke-width=\"0.5\"/>\n",
-                  c.x(q), c.y(q), seen ? "#2ca02c" : "#d62728");
+    std::snprintf(
+        buf, sizeof buf,
+        "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3.5\" fill=\"%s\" stroke=\"black\" stroke-width=\"0.5\"/>\n",
+        c.x(q), c.y(q), seen ? "#2ca02c" : "#d62728");
     svg += buf;
   }
   std::snprintf(buf, sizeof buf,
-                "<text x=\"%.1f\" y=\"%d\" font-family=\"sans-serif\" font-size=\"14\">%s (%s view, %.0f m box)</text>\n",
+                "<text x=\"%.1f\" y=\"%d\" font-family=\"sans-serif\" font-size=\"14\">%s (%s view, %.0f m "
+                "box)</text>\n",
                 Canvas::kMargin, h - 8, scene.title.c_str(), ortho_view_name(view), size);
   svg += buf;
   svg += "</svg>\n";

@@ -16,7 +16,8 @@ struct SphereShape {
 
 void box_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
   const auto* part = static_cast<const ConvexPart*>(obj);
-  const Vec3 p = part->support({static_cast<float>(dir->v[0]), static_cast<float>(dir->v[1]), static_cast<float>(dir->v[2])});
+  const Vec3 p = part->support(
+      {static_cast<float>(dir->v[0]), static_cast<float>(dir->v[1]), static_cast<float>(dir->v[2])});
   ccdVec3Set(out, p.x, p.y, p.z);
 }
 

@@ -51,7 +51,8 @@ Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups
   int bits = 0;
   for (uint32_t p = 0; p < groups.group_count; ++p) {
     bool reachable = false;
-    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1]; ++m) reachable |= isfinite(from_root[groups.members[m]]);
+    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1]; ++m)
+      reachable |= isfinite(from_root[groups.members[m]]);
     if (reachable) {
       bit_of[p] = bits++;
     } else {
@@ -62,7 +63,8 @@ Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups
   std::vector<uint32_t> mask_of(g.vertex_count, 0);
   for (uint32_t p = 0; p < groups.group_count; ++p) {
     if (bit_of[p] < 0) continue;
-    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1]; ++m) mask_of[groups.members[m]] |= 1u << bit_of[p];
+    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1]; ++m)
+      mask_of[groups.members[m]] |= 1u << bit_of[p];
   }
   std::vector<uint32_t> cand;
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
@@ -114,15 +116,16 @@ Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups
   }
   result.cost = best;
   std::vector<uint32_t> rev;
-  for (uint32_t st = static_cast<uint32_t>(best_state); st != kNone; st = back[st]) rev.push_back(cand[st % c]);
+  for (uint32_t st = static_cast<uint32_t>(best_state); st != kNone; st = back[st])
+    rev.push_back(cand[st % c]);
   result.stops.push_back(root);
   result.stops.insert(result.stops.end(), rev.rbegin(), rev.rend());
   *out = result;
   return Status::kOk;
 }
 
-bool check_closed_walk(const planners::CostGraph& g, const std::vector<uint32_t>& walk, uint32_t root, double* cost,
-                       std::string* why) {
+bool check_closed_walk(const planners::CostGraph& g, const std::vector<uint32_t>& walk, uint32_t root,
+                       double* cost, std::string* why) {
   double total = 0.0;
   if (walk.empty() || walk.front() != root || walk.back() != root) {
     if (why != nullptr) *why = "the walk does not start and end at the root";
@@ -152,7 +155,8 @@ double covered_fraction(const planners::VertexGroups& groups, const std::vector<
   uint32_t covered = 0;
   for (uint32_t p = 0; p < groups.group_count; ++p) {
     bool hit = false;
-    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1] && !hit; ++m) hit = on_walk[groups.members[m]] != 0;
+    for (uint32_t m = groups.offsets[p]; m < groups.offsets[p + 1] && !hit; ++m)
+      hit = on_walk[groups.members[m]] != 0;
     covered += hit ? 1 : 0;
   }
   return static_cast<double>(covered) / groups.group_count;

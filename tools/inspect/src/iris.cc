@@ -41,8 +41,9 @@ planners::CostGraph IrisInstance::graph() const {
                              Span<const float>(costs.data(), costs.size())};
 }
 
-void build_csr(uint32_t vertex_count, const std::vector<UndirectedEdge>& edges, std::vector<uint32_t>* row_offsets,
-               std::vector<uint32_t>* neighbors, std::vector<float>* costs) {
+void build_csr(uint32_t vertex_count, const std::vector<UndirectedEdge>& edges,
+               std::vector<uint32_t>* row_offsets, std::vector<uint32_t>* neighbors,
+               std::vector<float>* costs) {
   row_offsets->assign(vertex_count + 1, 0);
   for (const UndirectedEdge& e : edges) {
     ++(*row_offsets)[e.u + 1];
@@ -102,11 +103,13 @@ Status read_iris(const std::string& prefix, IrisInstance* out, std::string* erro
     if (t.empty()) continue;
     UndirectedEdge e{};
     char* end = nullptr;
-    if (t.size() < 3 || !parse_id(t[0], inst.vertex_count, &e.u) || !parse_id(t[1], inst.vertex_count, &e.v)) {
+    if (t.size() < 3 || !parse_id(t[0], inst.vertex_count, &e.u) ||
+        !parse_id(t[1], inst.vertex_count, &e.v)) {
       return corrupt(efile, n, "an edge line needs two vertex ids in range and a weight", error);
     }
     e.weight = std::strtof(t.back().c_str(), &end);
-    if (*end != '\0' || !(e.weight >= 0.0f && e.weight < INFINITY)) return corrupt(efile, n, "bad edge weight", error);
+    if (*end != '\0' || !(e.weight >= 0.0f && e.weight < INFINITY))
+      return corrupt(efile, n, "bad edge weight", error);
     if (e.u != e.v) edges.push_back(e);
   }
   build_csr(inst.vertex_count, edges, &inst.row_offsets, &inst.neighbors, &inst.costs);
@@ -134,8 +137,8 @@ Status read_iris(const std::string& prefix, IrisInstance* out, std::string* erro
 Status write_iris(const std::string& prefix, const IrisInstance& inst, std::string* error) {
   FILE* v = std::fopen((prefix + "_vertex").c_str(), "w");
   FILE* e = std::fopen((prefix + "_edge").c_str(), "w");
-  const bool with_conf = !inst.conf.empty() &&
-                         std::all_of(inst.conf.begin(), inst.conf.end(), [](const auto& c) { return !c.empty(); });
+  const bool with_conf = !inst.conf.empty() && std::all_of(inst.conf.begin(), inst.conf.end(),
+                                                           [](const auto& c) { return !c.empty(); });
   FILE* c = with_conf ? std::fopen((prefix + "_conf").c_str(), "w") : nullptr;
   if (v == nullptr || e == nullptr || (with_conf && c == nullptr)) {
     for (FILE* f : {v, e, c}) {
@@ -165,7 +168,8 @@ Status write_iris(const std::string& prefix, const IrisInstance& inst, std::stri
 }
 
 planners::VertexGroups GroupSet::view() const {
-  return planners::VertexGroups{static_cast<uint32_t>(poi_ids.size()), Span<const uint32_t>(offsets.data(), offsets.size()),
+  return planners::VertexGroups{static_cast<uint32_t>(poi_ids.size()),
+                                Span<const uint32_t>(offsets.data(), offsets.size()),
                                 Span<const uint32_t>(members.data(), members.size())};
 }
 

@@ -27,8 +27,8 @@ struct Arc {
 };
 
 // Hierholzer from the root over the chosen arcs (each used once).
-std::vector<uint32_t> euler_circuit(const std::vector<Arc>& arcs, const std::vector<uint8_t>& chosen, uint32_t root,
-                                    uint32_t vertex_count) {
+std::vector<uint32_t> euler_circuit(const std::vector<Arc>& arcs, const std::vector<uint8_t>& chosen,
+                                    uint32_t root, uint32_t vertex_count) {
   std::vector<std::vector<uint32_t>> out(vertex_count);
   for (size_t a = 0; a < arcs.size(); ++a) {
     if (chosen[a]) out[arcs[a].tail].push_back(static_cast<uint32_t>(a));
@@ -84,14 +84,16 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
   const int cols = 2 * m;  // y_a then f_a
   std::vector<uint8_t> reachable_group(groups.group_count, 0);
   for (uint32_t p = 0; p < groups.group_count; ++p) {
-    for (uint32_t k = groups.offsets[p]; k < groups.offsets[p + 1]; ++k) reachable_group[p] |= in_component[groups.members[k]];
+    for (uint32_t k = groups.offsets[p]; k < groups.offsets[p + 1]; ++k)
+      reachable_group[p] |= in_component[groups.members[k]];
     result.groups_unreachable += reachable_group[p] ? 0 : 1;
   }
   // Triplets, turned into a matrix once (appending rows one by one is quadratic in CoinUtils).
   std::vector<int> t_row, t_col;
   std::vector<double> t_val;
   std::vector<double> row_lo, row_hi;
-  const auto add_row = [&](const std::vector<int>& idx, const std::vector<double>& val, double lo, double hi) {
+  const auto add_row = [&](const std::vector<int>& idx, const std::vector<double>& val, double lo,
+                           double hi) {
     for (size_t k = 0; k < idx.size(); ++k) {
       t_row.push_back(static_cast<int>(row_lo.size()));
       t_col.push_back(idx[k]);
@@ -141,7 +143,8 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
     obj[a] = arcs[a].weight;
     col_hi[m + a] = big;
   }
-  const CoinPackedMatrix matrix(false, t_row.data(), t_col.data(), t_val.data(), static_cast<CoinBigIndex>(t_val.size()));
+  const CoinPackedMatrix matrix(false, t_row.data(), t_col.data(), t_val.data(),
+                                static_cast<CoinBigIndex>(t_val.size()));
   OsiClpSolverInterface solver;
   solver.loadProblem(matrix, col_lo.data(), col_hi.data(), obj.data(), row_lo.data(), row_hi.data());
   for (int a = 0; a < m; ++a) solver.setInteger(a);
@@ -149,10 +152,21 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
   // Wall time, not CBC's default CPU time: the budget is what the user waits. The root LP
   // gets the same cap, and the root cut loop is kept short (it dominates on big graphs).
   solver.getModelPtr()->setMaximumWallSeconds(options.timeout_s);
+  // The root LP first, on our side, before the warm start touches the solver, so that its value
+  // is known to be a bound (solved to optimality). Dual simplex: the idiot crash Clp picks by
+  // default crawled on these models (not done after 180 s on the 3000-vertex bridge graph).
+  solver.setHintParam(OsiDoDualInInitial, true, OsiHintDo);
+  solver.initialSolve();
+  const bool lp_solved = solver.isProvenOptimal();
+  const double lp_bound = lp_solved ? solver.getObjValue() : 0.0;
+  const double lp_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.root_lp_s = lp_s;
+  result.root_lp_solved = lp_solved;
+  result.root_lp_value = lp_bound;
   CbcModel model(solver);
   model.setLogLevel(options.log_level);
   model.setUseElapsedTime(true);
-  model.setMaximumSeconds(options.timeout_s);
+  model.setMaximumSeconds(std::max(0.01, options.timeout_s - lp_s));
   model.setMaximumCutPassesAtRoot(5);
   CglProbing probing;
   CglGomory gomory;
@@ -192,12 +206,7 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
       result.note = "warm walk repeats an arc in one direction (or exceeds the flow bound): not used";
     }
   }
-  // The root LP first, on our side, so that its value is known to be a bound (solved to
-  // optimality) before the search starts.
-  model.initialSolve();
-  const bool lp_solved = model.solver()->isProvenOptimal();
-  const double lp_bound = lp_solved ? model.solver()->getObjValue() : 0.0;
-  model.branchAndBound();
+  if (lp_s < options.timeout_s) model.branchAndBound();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // A bound we can vouch for: arc costs are >= 0, so 0; the solved root LP; and CBC's
   // best-possible value when it is finite and below the incumbent (after a time limit in the
@@ -220,8 +229,10 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
       result.bound = std::max(result.bound, cbc_bound);
     }
     result.bound = std::min(result.bound, result.cost);
-    if (!lp_solved) result.note += result.note.empty() ? "root LP not solved in time" : "; root LP not solved in time";
-    result.gap = result.proven_optimal || result.cost <= 0.0 ? 0.0 : (result.cost - result.bound) / result.cost;
+    if (!lp_solved)
+      result.note += result.note.empty() ? "root LP not solved in time" : "; root LP not solved in time";
+    result.gap =
+        result.proven_optimal || result.cost <= 0.0 ? 0.0 : (result.cost - result.bound) / result.cost;
     std::vector<uint8_t> chosen(m, 0);
     for (int a = 0; a < m; ++a) chosen[a] = model.bestSolution()[a] > 0.5 ? 1 : 0;
     result.walk = euler_circuit(arcs, chosen, root, g.vertex_count);

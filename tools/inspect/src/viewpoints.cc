@@ -8,8 +8,9 @@
 
 namespace xd::inspect {
 
-std::vector<uint32_t> farthest_point_sampling(const std::vector<sim::Vec3>& points, const std::vector<uint8_t>& eligible,
-                                              uint32_t n, uint64_t seed) {
+std::vector<uint32_t> farthest_point_sampling(const std::vector<sim::Vec3>& points,
+                                              const std::vector<uint8_t>& eligible, uint32_t n,
+                                              uint64_t seed) {
   std::vector<uint32_t> pool;
   for (uint32_t i = 0; i < points.size(); ++i) {
     if (i < eligible.size() && eligible[i]) pool.push_back(i);
@@ -42,7 +43,8 @@ std::vector<uint8_t> visible_mesh_vertices(const sim::Bridge& bridge) {
   return out;
 }
 
-std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight, const std::vector<sim::Vec3>& pois,
+std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight,
+                                                    const std::vector<sim::Vec3>& pois,
                                                     const std::vector<sim::Vec3>& positions,
                                                     const ViewpointParams& params) {
   std::vector<std::vector<uint32_t>> groups(pois.size());

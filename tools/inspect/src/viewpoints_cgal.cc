@@ -29,7 +29,8 @@ struct LineOfSight::Tree {
 
 LineOfSight::LineOfSight(const sim::TriangleMesh& mesh) : tree_(new Tree) {
   for (const auto& t : mesh.triangles) {
-    const Triangle tri(to_point(mesh.vertices[t[0]]), to_point(mesh.vertices[t[1]]), to_point(mesh.vertices[t[2]]));
+    const Triangle tri(to_point(mesh.vertices[t[0]]), to_point(mesh.vertices[t[1]]),
+                       to_point(mesh.vertices[t[2]]));
     if (!tri.is_degenerate()) tree_->triangles.push_back(tri);
   }
   tree_->tree.insert(tree_->triangles.begin(), tree_->triangles.end());

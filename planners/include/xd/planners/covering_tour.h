@@ -25,7 +25,8 @@
 //
 // Memory: configure() carves everything from the arena (see arena_bytes(): dominated by
 // (2 max_groups + 3) x max_vertices x 8 bytes of distance and parent rows, for the current and
-// the best tour); solve() never allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per local-search pass.
+// the best tour); solve() never allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per
+// local-search pass.
 #pragma once
 #include <stdint.h>
 
@@ -46,7 +47,9 @@ struct CostGraph {
   Span<const uint32_t> neighbors;    // each < vertex_count
   Span<const float> costs;           // finite, >= 0, same length as neighbors
 
-  static CostGraph of(const GraphView& g) { return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs}; }
+  static CostGraph of(const GraphView& g) {
+    return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs};
+  }
 };
 
 // Viewpoint groups: group g is members[offsets[g] .. offsets[g+1]), vertex ids.
@@ -76,18 +79,18 @@ struct TourLimits {
 
 struct TourResult {
   TourOutcome outcome = TourOutcome::kIncomplete;
-  Span<const uint32_t> stops;           // stop vertices in visiting order; stops[0] = root
-  Span<const uint32_t> walk;            // graph vertices root ... root, consecutive ones adjacent
-  Span<const float> cumulative_cost;    // along walk; cumulative_cost[0] = 0
-  float cost = 0.0f;                    // total walk cost (closed)
+  Span<const uint32_t> stops;         // stop vertices in visiting order; stops[0] = root
+  Span<const uint32_t> walk;          // graph vertices root ... root, consecutive ones adjacent
+  Span<const float> cumulative_cost;  // along walk; cumulative_cost[0] = 0
+  float cost = 0.0f;                  // total walk cost (closed)
   uint32_t groups_total = 0;
   uint32_t groups_covered = 0;
-  uint32_t groups_unreachable = 0;      // no member in the root's component
+  uint32_t groups_unreachable = 0;  // no member in the root's component
   uint32_t dijkstra_runs = 0;
   uint32_t improving_moves = 0;
-  uint32_t perturbation_rounds = 0;     // ruin-and-recreate rounds run
-  uint32_t improving_rounds = 0;        // of those, the ones that found a better tour
-  Status budget_stop = Status::kOk;     // why the budget stopped, kOk if it did not
+  uint32_t perturbation_rounds = 0;  // ruin-and-recreate rounds run
+  uint32_t improving_rounds = 0;     // of those, the ones that found a better tour
+  Status budget_stop = Status::kOk;  // why the budget stopped, kOk if it did not
 
   float covered_fraction() const {
     return groups_total == 0 ? 1.0f : static_cast<float>(groups_covered) / static_cast<float>(groups_total);
@@ -130,7 +133,7 @@ class CoveringTourSolver {
   bool relocate_in_groups(BudgetMeter& meter);
   bool local_search(BudgetMeter& meter);  // false when the budget stopped it
   void ruin(Pcg32& rng);
-  bool recreate(BudgetMeter& meter);      // false when the budget stopped it
+  bool recreate(BudgetMeter& meter);  // false when the budget stopped it
   uint32_t acquire_slot();
   void release_slot(uint32_t slot);
   void erase_stop(uint32_t pos);
@@ -143,24 +146,24 @@ class CoveringTourSolver {
   TourLimits limits_{};
   CostGraph graph_;
   VertexGroups groups_;
-  uint32_t rows_ = 0;             // 2 max_groups + 3 distance rows
-  Span<float> dist_;              // rows_ x max_vertices
-  Span<uint32_t> parent_;         // rows_ x max_vertices
-  Span<uint32_t> vg_offsets_;     // max_vertices + 1: groups of each vertex (reverse CSR)
-  Span<uint32_t> vg_groups_;      // max_members
-  Span<uint32_t> cover_count_;    // max_groups: stops covering each group
-  Span<uint8_t> unreachable_;     // max_groups
-  Span<uint32_t> stop_vertex_;    // max_groups + 1
-  Span<uint32_t> stop_slot_;      // max_groups + 1
-  Span<uint32_t> free_slots_;     // rows_
-  Span<uint32_t> slot_refs_;      // rows_: 0 free, else held by the current and/or best tour
-  Span<uint32_t> best_vertex_;    // max_groups + 1
-  Span<uint32_t> best_slot_;      // max_groups + 1
+  uint32_t rows_ = 0;           // 2 max_groups + 3 distance rows
+  Span<float> dist_;            // rows_ x max_vertices
+  Span<uint32_t> parent_;       // rows_ x max_vertices
+  Span<uint32_t> vg_offsets_;   // max_vertices + 1: groups of each vertex (reverse CSR)
+  Span<uint32_t> vg_groups_;    // max_members
+  Span<uint32_t> cover_count_;  // max_groups: stops covering each group
+  Span<uint8_t> unreachable_;   // max_groups
+  Span<uint32_t> stop_vertex_;  // max_groups + 1
+  Span<uint32_t> stop_slot_;    // max_groups + 1
+  Span<uint32_t> free_slots_;   // rows_
+  Span<uint32_t> slot_refs_;    // rows_: 0 free, else held by the current and/or best tour
+  Span<uint32_t> best_vertex_;  // max_groups + 1
+  Span<uint32_t> best_slot_;    // max_groups + 1
   uint32_t best_count_ = 0;
   float best_cost_ = 0.0f;
-  Span<uint32_t> walk_;           // max_walk_vertices
-  Span<float> walk_cost_;         // max_walk_vertices
-  Span<uint32_t> path_scratch_;   // max_vertices
+  Span<uint32_t> walk_;          // max_walk_vertices
+  Span<float> walk_cost_;        // max_walk_vertices
+  Span<uint32_t> path_scratch_;  // max_vertices
   IndexedMinHeap<float> heap_;
   uint32_t stop_count_ = 0;
   uint32_t free_slot_count_ = 0;

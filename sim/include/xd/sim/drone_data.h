@@ -91,8 +91,8 @@ struct DroneDataRecipe {
 
 struct DroneDataStats {
   uint32_t attempts = 0;
-  uint32_t discarded_no_path = 0;   // start or goal not attachable, or disconnected
-  uint32_t discarded_contact = 0;   // the rollout touched the bridge
+  uint32_t discarded_no_path = 0;  // start or goal not attachable, or disconnected
+  uint32_t discarded_contact = 0;  // the rollout touched the bridge
   uint32_t discarded_out_of_box = 0;
   uint32_t grid_vertices = 0;
   uint32_t grid_free_vertices = 0;
@@ -102,7 +102,7 @@ struct DroneDataStats {
 // Errors: kInvalidArgument for zero episodes/rows or bad recipe numbers; kOutOfRange when
 // max_attempts run out before `episodes` trajectories were accepted.
 Status generate_drone_dataset(const Bridge& bridge, const DroneParams& drone, const DroneDataRecipe& recipe,
-                              uint64_t seed, Dataset* out, DroneDataStats* stats, ProgressFn progress = nullptr,
-                              void* progress_user = nullptr);
+                              uint64_t seed, Dataset* out, DroneDataStats* stats,
+                              ProgressFn progress = nullptr, void* progress_user = nullptr);
 
 }  // namespace xd::sim

@@ -24,11 +24,11 @@ const char* ortho_view_name(OrthoView view);
 struct DroneScene {
   std::string title;
   std::vector<Vec3> pois;
-  std::vector<uint8_t> poi_seen;  // per POI; missing entries count as unseen
-  std::vector<Vec3> tour;         // the planned closed walk (dashed)
-  std::vector<Vec3> flown;        // an executed path (solid)
+  std::vector<uint8_t> poi_seen;                // per POI; missing entries count as unseen
+  std::vector<Vec3> tour;                       // the planned closed walk (dashed)
+  std::vector<Vec3> flown;                      // an executed path (solid)
   std::vector<std::vector<Vec3>> trajectories;  // dataset paths (thin, grey-blue)
-  std::vector<Vec3> viewpoints;   // tour stops (small black squares)
+  std::vector<Vec3> viewpoints;                 // tour stops (small black squares)
   float pixels_per_m = 48.0f;
 };
 

@@ -47,6 +47,9 @@ struct MilpResult {
   double bound = 0.0;  // best lower bound
   double gap = 0.0;    // (cost - bound) / cost, 0 when optimal
   double seconds = 0.0;
+  double root_lp_s = 0.0;       // time of the root LP solve (dual simplex)
+  bool root_lp_solved = false;  // solved to optimality within the time limit
+  double root_lp_value = 0.0;   // its objective, when solved
   uint32_t groups_unreachable = 0;
   std::vector<uint32_t> walk;  // an Euler circuit of the chosen arcs from the root
   std::string note;            // e.g. why the warm start was refused

@@ -17,7 +17,7 @@ namespace xd::inspect {
 
 struct IrisInstance {
   uint32_t vertex_count = 0;
-  uint32_t poi_count = 0;  // 1 + the largest POI id seen (0 when none)
+  uint32_t poi_count = 0;                        // 1 + the largest POI id seen (0 when none)
   std::vector<uint32_t> row_offsets, neighbors;  // CSR, both directions
   std::vector<float> costs;
   std::vector<std::vector<uint32_t>> vertex_pois;  // per vertex, the POIs it sees
@@ -33,8 +33,9 @@ struct UndirectedEdge {
 };
 
 // Builds the CSR of an undirected edge list (both directions, sorted by source then input order).
-void build_csr(uint32_t vertex_count, const std::vector<UndirectedEdge>& edges, std::vector<uint32_t>* row_offsets,
-               std::vector<uint32_t>* neighbors, std::vector<float>* costs);
+void build_csr(uint32_t vertex_count, const std::vector<UndirectedEdge>& edges,
+               std::vector<uint32_t>* row_offsets, std::vector<uint32_t>* neighbors,
+               std::vector<float>* costs);
 
 // Errors: kIoError (a missing vertex or edge file), kCorrupt (a malformed line, an id out of
 // range, a negative or non-finite weight); *error names the file and line.

@@ -19,8 +19,9 @@ namespace xd::inspect {
 // n points of `points` (only where eligible[i] != 0) by farthest-point sampling: the first is
 // drawn with the seed, each next one maximises the distance to those chosen (ties: smaller
 // index). Returns fewer when fewer are eligible. O(n * points).
-std::vector<uint32_t> farthest_point_sampling(const std::vector<sim::Vec3>& points, const std::vector<uint8_t>& eligible,
-                                              uint32_t n, uint64_t seed);
+std::vector<uint32_t> farthest_point_sampling(const std::vector<sim::Vec3>& points,
+                                              const std::vector<uint8_t>& eligible, uint32_t n,
+                                              uint64_t seed);
 
 // Mesh vertices that are not strictly inside another part of the bridge (deeper than 1 mm).
 std::vector<uint8_t> visible_mesh_vertices(const sim::Bridge& bridge);
@@ -50,7 +51,8 @@ struct ViewpointParams {
 };
 
 // groups[p] = ascending indices of the positions that see poi_positions[p].
-std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight, const std::vector<sim::Vec3>& pois,
+std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight,
+                                                    const std::vector<sim::Vec3>& pois,
                                                     const std::vector<sim::Vec3>& positions,
                                                     const ViewpointParams& params);
 
