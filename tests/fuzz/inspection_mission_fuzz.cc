@@ -43,7 +43,7 @@ void solve_on_ring(const xd::planners::InspectionMission& m) {
 
 void try_open(const uint8_t* data, size_t size) {
   std::vector<uint32_t> words((size + 3) / 4 + 1);
-  memcpy(words.data(), data, size);
+  if (size > 0) memcpy(words.data(), data, size);  // libFuzzer may pass null for size 0
   xd::planners::InspectionMission m;
   const char* why = nullptr;
   if (xd::planners::open_inspection_mission(
