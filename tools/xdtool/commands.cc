@@ -7,7 +7,7 @@ namespace xd::tool {
 const Command kCommands[] = {
 #if defined(XD_TOOL_SIM)
     {"demo", "run the end-to-end demo in the giant maze (success, timing, picture)", run_demo},
-    {"gen-data", "generate an offline dataset (stitch, navigate, explore) in a maze", run_gen_data},
+    {"gen-data", "generate an offline dataset: a maze (stitch, navigate, explore) or the drone bridge", run_gen_data},
     {"plot", "draw a maze with datasets, graphs and trajectories to SVG/PNG", run_plot},
 #endif
 #if defined(XD_TOOL_INSPECT)
