@@ -13,8 +13,8 @@ namespace {
 
 void print_usage() {
   std::printf(
-      "usage: xdtool gen-data [--world maze] --maze medium|large|giant --kind stitch|navigate|explore --seed S\n"
-      "                       [--episodes N] [--rows-per-episode R] [--noise SIGMA]\n"
+      "usage: xdtool gen-data [--world maze] --maze medium|large|giant --kind stitch|navigate|explore\n"
+      "                       --seed S [--episodes N] [--rows-per-episode R] [--noise SIGMA]\n"
       "                       [--format xdds|npz] --out FILE\n\n"
       "Generates an offline dataset with OGBench's scripted point oracle (stitch, navigate) or\n"
       "random 10-step directions (explore) in the Box2D maze. Defaults follow OGBench:\n"
@@ -48,7 +48,8 @@ int run_gen_data(int argc, char** argv) {
     std::fprintf(stderr, "gen-data: --world must be maze or drone-bridge\n");
     return 2;
   }
-  static const char* const kKnown[] = {"--world", "--maze", "--kind", "--seed", "--episodes", "--rows-per-episode",
+  static const char* const kKnown[] = {"--world", "--maze", "--kind", "--seed", "--episodes",
+                                       "--rows-per-episode",
                                        "--noise", "--format", "--out", nullptr};
   if (!args_known(argc, argv, kKnown, "gen-data")) return 2;
   sim::MazeKind maze;

@@ -7,11 +7,12 @@ namespace xd::tool {
 const Command kCommands[] = {
 #if defined(XD_TOOL_SIM)
     {"demo", "run the end-to-end demo in the giant maze (success, timing, picture)", run_demo},
-    {"gen-data", "generate an offline dataset: a maze (stitch, navigate, explore) or the drone bridge", run_gen_data},
+    {"gen-data", "generate an offline dataset in a maze (stitch, navigate, explore) or the drone bridge",
+     run_gen_data},
     {"plot", "draw a maze with datasets, graphs and trajectories to SVG/PNG", run_plot},
 #endif
 #if defined(XD_TOOL_INSPECT)
-    {"mission", "build a drone inspection mission: stand-in graph, POIs, CGAL viewpoints, tour, pictures", run_mission},
+    {"mission", "build a drone inspection mission: graph, POIs, CGAL viewpoints, tour, pictures", run_mission},
     {"tour", "covering tour on an IRIS instance: onboard anytime solver vs Held-Karp and CBC MILP", run_tour},
 #endif
 #if defined(XD_TOOL_LEARN)

@@ -12,7 +12,8 @@
 //      Or-opt (move 1..3 consecutive stops, either orientation), and relocate a stop: replace it
 //      by any vertex that still covers every group only it covered, at the cheapest place in
 //      the tour (a swap within its groups when the place is the same).
-//   4. optionally (TourOptions), ruin-and-recreate rounds from the best tour while the budget lasts;
+//   4. optionally (TourOptions), ruin-and-recreate rounds from the best tour while the budget
+//      lasts;
 //   5. the stop sequence is expanded into a walk of graph vertices along shortest paths, with
 //      cumulative edge costs (the input of waypoint timing).
 // Anytime: after construction every accepted move keeps a complete, valid tour, so the tour
@@ -25,8 +26,8 @@
 //
 // Memory: configure() carves everything from the arena (see arena_bytes(): dominated by
 // (2 max_groups + 3) x max_vertices x 8 bytes of distance and parent rows, for the current and
-// the best tour); solve() never allocates. Cost: O((G + swaps) (E + V) log V) for Dijkstras plus O(G^2) per
-// local-search pass.
+// the best tour); solve() never allocates. Cost: O((E + V) log V) per Dijkstra (one per new
+// stop, relocation and re-inserted stop), plus O(G^2 x group size) per local-search pass.
 #pragma once
 #include <stdint.h>
 
