@@ -1,4 +1,4 @@
 # Covering-tour references and IRIS files (issue 10).
 xd_add_test(inspect_tour_test
-  SOURCES tour_reference_test.cc
+  SOURCES tour_reference_test.cc viewpoints_test.cc
   LIBS xd_inspect LABELS "inspect;drone")
