@@ -80,7 +80,11 @@ Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups
     return Status::kOk;
   }
   const double states = static_cast<double>(1u << bits);
-  if (states * static_cast<double>(c) * static_cast<double>(c) > max_work) return Status::kUnsupported;
+  // Time (2^G C^2 transitions) under the caller's cap; memory (12 bytes per state) under 300 MB.
+  if (states * static_cast<double>(c) * static_cast<double>(c) > max_work ||
+      states * static_cast<double>(c) > 2.5e7) {
+    return Status::kUnsupported;
+  }
   std::vector<std::vector<double>> d(c);
   for (size_t i = 0; i < c; ++i) shortest_paths(g, cand[i], &d[i], nullptr);
   const size_t masks = static_cast<size_t>(1) << bits;

@@ -28,8 +28,8 @@ struct ExactTour {
   uint32_t candidates = 0;
 };
 
-// kUnsupported when 2^G * C^2 exceeds max_work (the caller's time cap), kInvalidArgument for a
-// bad graph, groups or root.
+// kUnsupported when 2^G * C^2 exceeds max_work (the caller's time cap) or 2^G * C exceeds
+// 2.5e7 states (300 MB), kInvalidArgument for a bad graph, groups or root.
 Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups& groups, uint32_t root,
                       double max_work, ExactTour* out);
 
