@@ -225,7 +225,8 @@ int run_tour(int argc, char** argv) {
                 exact.cost, exact.cost, hk_s, exact.candidates,
                 exact.cost > 0 ? 100.0 * (onboard.cost / exact.cost - 1.0) : 0.0);
   } else {
-    std::printf("%-10s %12s %12s %10s  skipped: 2^G C^2 above --hk-max-work or 2^G C above 2.5e7\n", "held-karp", "-", "-", "-");
+    std::printf("%-10s %12s %12s %10s  skipped: 2^G C^2 above --hk-max-work or 2^G C above 2.5e7\n",
+                "held-karp", "-", "-", "-");
   }
   if (run_milp) {
     std::printf("%-10s %12s %12s %10s  root LP %s in %.1f s (value %.4f)\n", "milp", "", "", "",
