@@ -6,6 +6,7 @@
 #include "alloc_counter.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/waypoints.h"
 #include "xd/rtcore/hash.h"
 
 namespace xd::planners {
@@ -229,6 +230,34 @@ TEST(CoveringTour, RejectsBadInput) {
   EXPECT_EQ(f.solver.solve(g.view(), many.view(), 0, Budget{}, &r), Status::kCapacityExceeded);
   CoveringTourSolver other;
   EXPECT_EQ(other.configure(TourLimits{}, f.arena), Status::kInvalidArgument);
+}
+
+TEST(CoveringTour, WalkBecomesTimedWaypointsThroughCumulativeCost) {
+  // The tour plugs into the goal-reaching waypoint code: walk states + cumulative edge cost.
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+  TourResult r;
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r), Status::kOk);
+  std::vector<float> states;
+  for (uint32_t v : r.walk)
+    states.insert(states.end(), {static_cast<float>(v % 10), static_cast<float>(v / 10)});
+  FixedVector<Waypoint, 256> out;
+  WaypointParams p;
+  p.interval_tdr = 4.0f;
+  p.mode = HorizonMode::kAdaptive;
+  p.max_segments = 64;
+  WaypointPlan plan;
+  ASSERT_EQ(
+      make_waypoints(Span<const float>(states.data(), states.size()), r.cumulative_cost, 2, p, &out, &plan),
+      Status::kOk);
+  ASSERT_GE(out.size(), 3u);
+  EXPECT_FLOAT_EQ(out[0].state[0], 0.0f);               // starts at the root ...
+  EXPECT_FLOAT_EQ(out[out.size() - 1].state[0], 0.0f);  // ... and comes back to it
+  EXPECT_FLOAT_EQ(out[out.size() - 1].state[1], 0.0f);
+  EXPECT_FLOAT_EQ(out[out.size() - 1].time_tdr, r.cost);
+  for (size_t k = 1; k < out.size(); ++k) EXPECT_GT(out[k].time_env_steps, out[k - 1].time_env_steps);
 }
 
 TEST(InspectionMission, RoundTripAndRejectsCorruption) {
