@@ -33,16 +33,19 @@ IrisInstance random_instance(uint32_t n, uint32_t k, uint32_t pois, float radius
     }
     std::sort(d.begin(), d.end());
     for (uint32_t t = 0; t < k && t < d.size(); ++t) {
-      if (i < d[t].second) edges.push_back({i, d[t].second, std::sqrt(d[t].first)});
-      else edges.push_back({d[t].second, i, std::sqrt(d[t].first)});
+      if (i < d[t].second)
+        edges.push_back({i, d[t].second, std::sqrt(d[t].first)});
+      else
+        edges.push_back({d[t].second, i, std::sqrt(d[t].first)});
     }
   }
   std::sort(edges.begin(), edges.end(), [](const UndirectedEdge& a, const UndirectedEdge& b) {
     return a.u != b.u ? a.u < b.u : a.v < b.v;
   });
-  edges.erase(std::unique(edges.begin(), edges.end(),
-                          [](const UndirectedEdge& a, const UndirectedEdge& b) { return a.u == b.u && a.v == b.v; }),
-              edges.end());
+  edges.erase(
+      std::unique(edges.begin(), edges.end(),
+                  [](const UndirectedEdge& a, const UndirectedEdge& b) { return a.u == b.u && a.v == b.v; }),
+      edges.end());
   IrisInstance inst;
   inst.vertex_count = n;
   build_csr(n, edges, &inst.row_offsets, &inst.neighbors, &inst.costs);
@@ -70,15 +73,18 @@ struct Onboard {
   std::vector<uint32_t> walk;
 };
 
-Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t root) {
+Onboard onboard_tour(const IrisInstance& inst, const GroupSet& groups, uint32_t root, uint32_t rounds = 0) {
   Onboard o;
   const planners::TourLimits limits{inst.vertex_count, static_cast<uint32_t>(groups.poi_ids.size()),
-                                    static_cast<uint32_t>(groups.members.size()) + 1, 8 * inst.vertex_count + 8};
+                                    static_cast<uint32_t>(groups.members.size()) + 1,
+                                    8 * inst.vertex_count + 8};
   o.buffer.resize(planners::CoveringTourSolver::arena_bytes(limits));
   Arena arena(o.buffer.data(), o.buffer.size());
   planners::CoveringTourSolver solver;
   EXPECT_EQ(solver.configure(limits, arena), Status::kOk);
-  EXPECT_EQ(solver.solve(inst.graph(), groups.view(), root, Budget{}, &o.result), Status::kOk);
+  planners::TourOptions options;
+  options.perturbation_rounds = rounds;
+  EXPECT_EQ(solver.solve(inst.graph(), groups.view(), root, Budget{}, &o.result, options), Status::kOk);
   o.walk.assign(o.result.walk.begin(), o.result.walk.end());
   return o;
 }
@@ -124,29 +130,39 @@ TEST(IrisFiles, WriteReadRoundTripAndErrors) {
   EXPECT_EQ(read_iris(prefix + "_missing", &back, &error), Status::kIoError);
 }
 
-// Measured on these 20 seeded instances (60 vertices, 6-8 groups): the onboard tour is
-// +0.26 % above Held-Karp on average, +3.3 % at worst; the 10 % bound leaves that margin.
-TEST(CoveringTourReference, OnboardWithinTenPercentOfHeldKarp) {
-  double worst = 0.0, sum = 0.0;
+// Measured on these 20 seeded instances (60 vertices, 6-8 groups): the local search alone is
+// +0.26 % above Held-Karp on average, +3.3 % at worst (bound here: 10 %); with 200
+// ruin-and-recreate rounds it reaches the optimum on all 20 (bound here: the 5 %).
+TEST(CoveringTourReference, OnboardWithinFivePercentOfHeldKarp) {
+  double worst = 0.0, sum = 0.0, worst_r = 0.0, sum_r = 0.0;
   for (uint64_t seed = 1; seed <= 20; ++seed) {
     const IrisInstance inst = random_instance(60, 5, 6 + seed % 3, 0.12f, seed);
     const GroupSet groups = groups_for_pois(inst, all_pois(inst));
     const Onboard o = onboard_tour(inst, groups, 0);
+    const Onboard r = onboard_tour(inst, groups, 0, 200);
+    EXPECT_LE(r.result.cost, o.result.cost);
     double walk_cost = 0.0;
     std::string why;
     ASSERT_TRUE(check_closed_walk(inst.graph(), o.walk, 0, &walk_cost, &why)) << why;
     EXPECT_NEAR(walk_cost, o.result.cost, 1e-3 * (1.0 + walk_cost));
+    ASSERT_TRUE(check_closed_walk(inst.graph(), r.walk, 0, &walk_cost, &why)) << why;
     ExactTour exact;
     ASSERT_EQ(held_karp_tour(inst.graph(), groups.view(), 0, 1e9, &exact), Status::kOk);
     EXPECT_DOUBLE_EQ(covered_fraction(groups.view(), o.walk, inst.vertex_count),
                      1.0 - static_cast<double>(exact.groups_unreachable) / groups.poi_ids.size());
     EXPECT_GE(o.result.cost, exact.cost - 1e-4) << "seed " << seed;  // Held-Karp is a lower bound
-    const double ratio = o.result.cost / exact.cost - 1.0;
+    const double ratio = o.result.cost / exact.cost - 1.0, ratio_r = r.result.cost / exact.cost - 1.0;
     worst = std::max(worst, ratio);
     sum += ratio;
+    worst_r = std::max(worst_r, ratio_r);
+    sum_r += ratio_r;
     EXPECT_LE(ratio, 0.10) << "seed " << seed;
+    EXPECT_LE(ratio_r, 0.05) << "seed " << seed;
   }
-  std::printf("onboard vs Held-Karp over 20 instances: mean +%.2f %%, worst +%.2f %%\n", 100 * sum / 20, 100 * worst);
+  std::printf(
+      "onboard vs Held-Karp over 20 instances: local search mean +%.2f %%, worst +%.2f %%; "
+      "with 200 rounds mean +%.2f %%, worst +%.2f %%\n",
+      100 * sum / 20, 100 * worst, 100 * sum_r / 20, 100 * worst_r);
 }
 
 TEST(CoveringTourReference, MilpOptimumEqualsHeldKarpOnTinyInstances) {
@@ -179,6 +195,26 @@ TEST(CoveringTourReference, MilpOptimumEqualsHeldKarpOnTinyInstances) {
   }
 }
 
+TEST(CoveringTourReference, TimedOutMilpReportsACoherentBoundAndGap) {
+  const IrisInstance inst = random_instance(150, 6, 12, 0.08f, 11);
+  const GroupSet groups = groups_for_pois(inst, all_pois(inst));
+  const Onboard o = onboard_tour(inst, groups, 0);
+  MilpOptions options;
+  options.timeout_s = 0.5;
+  options.warm_walk = o.walk;
+  MilpResult milp;
+  ASSERT_EQ(solve_scf_milp(inst.graph(), groups.view(), 0, options, &milp), Status::kOk);
+  ASSERT_TRUE(milp.has_solution);  // at least the warm start
+  EXPECT_LE(milp.cost, o.result.cost + 1e-4);
+  EXPECT_LE(milp.bound, milp.cost + 1e-6);
+  EXPECT_GE(milp.gap, 0.0);
+  EXPECT_LE(milp.gap, 1.0);
+  EXPECT_EQ(milp.proven_optimal, milp.gap == 0.0);
+  double walk_cost = 0.0;
+  std::string why;
+  ASSERT_TRUE(check_closed_walk(inst.graph(), milp.walk, 0, &walk_cost, &why)) << why;
+}
+
 TEST(CoveringTourReference, HeldKarpRefusesTooMuchWork) {
   const IrisInstance inst = random_instance(60, 5, 12, 0.1f, 5);
   const GroupSet groups = groups_for_pois(inst, all_pois(inst));
@@ -188,7 +224,8 @@ TEST(CoveringTourReference, HeldKarpRefusesTooMuchWork) {
 
 TEST(IrisFiles, RandomPoiSubsetIsSeededAndSorted) {
   const IrisInstance inst = random_instance(30, 4, 20, 0.2f, 3);
-  const std::vector<uint32_t> a = random_pois(inst, 8, 5), b = random_pois(inst, 8, 5), c = random_pois(inst, 8, 6);
+  const std::vector<uint32_t> a = random_pois(inst, 8, 5), b = random_pois(inst, 8, 5),
+                              c = random_pois(inst, 8, 6);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
   ASSERT_EQ(a.size(), 8u);

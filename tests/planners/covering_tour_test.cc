@@ -6,6 +6,7 @@
 #include "alloc_counter.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/waypoints.h"
 #include "xd/rtcore/hash.h"
 
 namespace xd::planners {
@@ -17,7 +18,8 @@ struct GridGraph {
   std::vector<uint32_t> offsets, nbr;
   std::vector<float> cost;
   CostGraph view() const {
-    return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()), Span<const uint32_t>(nbr.data(), nbr.size()),
+    return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()),
+                     Span<const uint32_t>(nbr.data(), nbr.size()),
                      Span<const float>(cost.data(), cost.size())};
   }
 };
@@ -48,7 +50,8 @@ struct Groups {
     offsets.push_back(static_cast<uint32_t>(members.size()));
   }
   VertexGroups view() const {
-    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1), Span<const uint32_t>(offsets.data(), offsets.size()),
+    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1),
+                        Span<const uint32_t>(offsets.data(), offsets.size()),
                         Span<const uint32_t>(members.data(), members.size())};
   }
 };
@@ -81,7 +84,8 @@ void expect_valid_walk(const GridGraph& g, const VertexGroups& groups, const Tou
   EXPECT_EQ(r.cumulative_cost[0], 0.0f);
   for (size_t k = 1; k < r.walk.size(); ++k) {
     bool adjacent = false;
-    for (uint32_t e = g.offsets[r.walk[k - 1]]; e < g.offsets[r.walk[k - 1] + 1]; ++e) adjacent |= g.nbr[e] == r.walk[k];
+    for (uint32_t e = g.offsets[r.walk[k - 1]]; e < g.offsets[r.walk[k - 1] + 1]; ++e)
+      adjacent |= g.nbr[e] == r.walk[k];
     ASSERT_TRUE(adjacent) << "step " << k;
     EXPECT_GT(r.cumulative_cost[k], r.cumulative_cost[k - 1]);
   }
@@ -118,6 +122,40 @@ TEST(CoveringTour, CoversEveryGroupWithAClosedWalkAndNoHeap) {
   expect_valid_walk(g, groups.view(), r, 0);
 }
 
+TEST(CoveringTour, PerturbationRoundsNeverWorsenTheTourAndAllocateNothing) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture plain, perturbed;
+  ASSERT_EQ(plain.configure(g.n, 8), Status::kOk);
+  ASSERT_EQ(perturbed.configure(g.n, 8), Status::kOk);
+  perturbed.arena.seal();
+  TourResult a, b;
+  ASSERT_EQ(plain.solver.solve(g.view(), groups.view(), 37, Budget{}, &a), Status::kOk);
+  TourOptions options;
+  options.perturbation_rounds = 60;
+  Status s;
+  {
+    test::AllocCounter counter;
+    s = perturbed.solver.solve(g.view(), groups.view(), 37, Budget{}, &b, options);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  ASSERT_EQ(s, Status::kOk);
+  EXPECT_EQ(b.perturbation_rounds, 60u);
+  EXPECT_EQ(b.outcome, TourOutcome::kLocalOptimum);
+  EXPECT_LE(b.cost, a.cost);
+  EXPECT_EQ(b.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), b, 37);
+  // The budget cuts the rounds short and the best tour so far comes back.
+  Budget some;
+  some.max_iterations = 40;
+  ASSERT_EQ(perturbed.solver.solve(g.view(), groups.view(), 37, some, &b, options), Status::kOk);
+  EXPECT_EQ(b.outcome, TourOutcome::kBudgetStopped);
+  EXPECT_LT(b.perturbation_rounds, 60u);
+  EXPECT_LE(b.cost, a.cost);
+  EXPECT_EQ(b.groups_covered, 6u);
+  expect_valid_walk(g, groups.view(), b, 37);
+}
+
 TEST(CoveringTour, DeterministicWalk) {
   const GridGraph g = grid(10, 10);
   const Groups groups = corner_groups();
@@ -126,7 +164,9 @@ TEST(CoveringTour, DeterministicWalk) {
     Fixture f;
     ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
     TourResult r;
-    ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 37, Budget{}, &r), Status::kOk);
+    TourOptions options;
+    options.perturbation_rounds = 30;
+    ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 37, Budget{}, &r, options), Status::kOk);
     h = fnv1a64(r.walk.data(), r.walk.size_bytes());
   }
   EXPECT_EQ(hashes[0], hashes[1]);
@@ -192,6 +232,34 @@ TEST(CoveringTour, RejectsBadInput) {
   EXPECT_EQ(other.configure(TourLimits{}, f.arena), Status::kInvalidArgument);
 }
 
+TEST(CoveringTour, WalkBecomesTimedWaypointsThroughCumulativeCost) {
+  // The tour plugs into the goal-reaching waypoint code: walk states + cumulative edge cost.
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+  TourResult r;
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r), Status::kOk);
+  std::vector<float> states;
+  for (uint32_t v : r.walk)
+    states.insert(states.end(), {static_cast<float>(v % 10), static_cast<float>(v / 10)});
+  FixedVector<Waypoint, 256> out;
+  WaypointParams p;
+  p.interval_tdr = 4.0f;
+  p.mode = HorizonMode::kAdaptive;
+  p.max_segments = 64;
+  WaypointPlan plan;
+  ASSERT_EQ(
+      make_waypoints(Span<const float>(states.data(), states.size()), r.cumulative_cost, 2, p, &out, &plan),
+      Status::kOk);
+  ASSERT_GE(out.size(), 3u);
+  EXPECT_FLOAT_EQ(out[0].state[0], 0.0f);               // starts at the root ...
+  EXPECT_FLOAT_EQ(out[out.size() - 1].state[0], 0.0f);  // ... and comes back to it
+  EXPECT_FLOAT_EQ(out[out.size() - 1].state[1], 0.0f);
+  EXPECT_FLOAT_EQ(out[out.size() - 1].time_tdr, r.cost);
+  for (size_t k = 1; k < out.size(); ++k) EXPECT_GT(out[k].time_env_steps, out[k - 1].time_env_steps);
+}
+
 TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   const GridGraph g = grid(10, 10);
   const Groups groups = corner_groups();
@@ -206,7 +274,8 @@ TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   // Groups must be ascending for the file: sort a copy.
   Groups sorted;
   for (uint32_t p = 0; p < 6; ++p) {
-    std::vector<uint32_t> members(groups.members.begin() + groups.offsets[p], groups.members.begin() + groups.offsets[p + 1]);
+    std::vector<uint32_t> members(groups.members.begin() + groups.offsets[p],
+                                  groups.members.begin() + groups.offsets[p + 1]);
     std::sort(members.begin(), members.end());
     sorted.add(members);
   }
@@ -229,7 +298,8 @@ TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   EXPECT_EQ(back.groups.members[3], sorted.members[3]);
   // Unsorted groups are refused by the writer; a flipped byte by the reader; truncation too.
   m.groups = groups.view();
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.groups = sorted.view();
   ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
   blob[size - 3] ^= 0x40;

@@ -28,8 +28,8 @@ struct ExactTour {
   uint32_t candidates = 0;
 };
 
-// kUnsupported when 2^G * C^2 exceeds max_work (the caller's time cap), kInvalidArgument for a
-// bad graph, groups or root.
+// kUnsupported when 2^G * C^2 exceeds max_work (the caller's time cap) or 2^G * C exceeds
+// 2.5e7 states (300 MB), kInvalidArgument for a bad graph, groups or root.
 Status held_karp_tour(const planners::CostGraph& g, const planners::VertexGroups& groups, uint32_t root,
                       double max_work, ExactTour* out);
 
@@ -47,6 +47,9 @@ struct MilpResult {
   double bound = 0.0;  // best lower bound
   double gap = 0.0;    // (cost - bound) / cost, 0 when optimal
   double seconds = 0.0;
+  double root_lp_s = 0.0;       // time of the root LP solve (dual simplex)
+  bool root_lp_solved = false;  // solved to optimality within the time limit
+  double root_lp_value = 0.0;   // its objective, when solved
   uint32_t groups_unreachable = 0;
   std::vector<uint32_t> walk;  // an Euler circuit of the chosen arcs from the root
   std::string note;            // e.g. why the warm start was refused
