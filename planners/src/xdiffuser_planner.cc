@@ -356,6 +356,12 @@ bool Planner::stage_waypoints(PlanContext& ctx, Plan* out, Status* status) {
   WaypointParams wp;
   wp.interval_tdr = ctx.request->waypoint_interval_tdr;
   wp.mode = ctx.request->horizon;
+  // A pack made before the paces were calibrated, asked for the adaptive horizon without a pace
+  // of the caller's own, plans with the paper's fixed dilation: its TDR pace is unknown.
+  if (wp.mode == HorizonMode::kAdaptive && ctx.request->steps_per_tdr_unit == 0.0f &&
+      m.segment_env_steps_per_tdr_unit == 0.0f) {
+    wp.mode = HorizonMode::kFixedSegments;
+  }
   wp.segments = ctx.segments;
   wp.max_segments = config_.max_segments;
   // 0: the pack's calibrated pace (PackMeta::env_steps_per_tdr_unit), 1 in a pack without one.

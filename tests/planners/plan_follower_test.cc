@@ -90,6 +90,7 @@ TEST(PlanFollower, TheNextRequestKeepsTheFirstPlansPace) {
   PlanFollower f;
   f.begin_mission(goal, 2);
   PlanRequest r;
+  r.horizon = HorizonMode::kFixedSegments;
   const float here[2] = {0.5f, 0.25f};
   f.next_request(here, &r);
   EXPECT_EQ(r.horizon, HorizonMode::kFixedSegments);  // no plan yet: the request's own horizon

@@ -33,7 +33,7 @@ namespace {
 struct EvalOptions {
   std::string pack, problems, json, svg;
   bool tasks = false, quiet = false, deadline_sweep = false;
-  std::string method = "xdiffuser", precision = "int8", prev_chunk = "before", horizon = "fixed";
+  std::string method = "xdiffuser", precision = "int8", prev_chunk = "before", horizon = "adaptive";
   uint64_t seeds = 5, episodes = 20, candidates = 0, ddim_steps = 0, segments = 0, deadline_ms = 50;
   int64_t max_replans = -1;
   float guidance = 0.8f, steps_per_tdr = 0.0f;
@@ -74,7 +74,8 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--prev-chunk", o->prev_chunk,
                  "before (the previous segment's x_t before its update) | updated (its x_{t-1})")
       ->check(CLI::IsMember({"before", "updated"}))->capture_default_str();
-  app.add_option("--horizon", o->horizon, "fixed (waypoints dilated over K segments) | adaptive")
+  app.add_option("--horizon", o->horizon,
+                 "adaptive (timing from the learned TDR) | fixed (the paper's dilation over K segments)")
       ->check(CLI::IsMember({"fixed", "adaptive"}))->capture_default_str();
   app.add_option("--steps-per-tdr", o->steps_per_tdr,
                  "env steps per TDR unit for --horizon adaptive (0: the pack's calibrated pace)")

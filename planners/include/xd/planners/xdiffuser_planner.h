@@ -83,8 +83,11 @@ struct PlanRequest {
   uint32_t link_k = 30;              // the graph's k by default
   float link_max_cost = 0.0f;        // 0: the pack's alpha
   float waypoint_interval_tdr = 12.0f;
-  HorizonMode horizon = HorizonMode::kFixedSegments;
-  uint32_t segments = 0;             // 0: the pack's default K
+  // kAdaptive (default): the plan's timing from the learned TDR (waypoints.h); kFixedSegments:
+  // the paper's dilation over the pack's K segments. A pack without calibrated paces (made before
+  // they existed) falls back to kFixedSegments unless steps_per_tdr_unit is given.
+  HorizonMode horizon = HorizonMode::kAdaptive;
+  uint32_t segments = 0;             // 0: the pack's default K (kFixedSegments, cd)
   // kAdaptive only: env steps per TDR unit of route; 0 takes the pack's calibrated pace
   // (PackMeta::env_steps_per_tdr_unit, or 1 in a pack without one).
   float steps_per_tdr_unit = 0.0f;
