@@ -9,6 +9,7 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/compositional_sampler.cc
   src/xdiffuser_planner.cc
   src/pd_tracker.cc
+  src/c_api.cc
 )
 xd_realtime_target(xd_planners)
 target_include_directories(xd_planners PUBLIC

@@ -46,7 +46,7 @@ set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 30
 # planners/ tests build in every configuration; the host layers' tests need XD_BUILD_HOST.
 set(xd_test_dirs planners)
 if(XD_BUILD_HOST)
-  list(APPEND xd_test_dirs sim hal learn tools)
+  list(APPEND xd_test_dirs sim hal learn tools targets)
 endif()
 foreach(dir ${xd_test_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
