@@ -18,7 +18,8 @@ bool all_finite(ByteSpan bytes) {
 
 template <typename T>
 Span<const T> view(ByteSpan bytes) {
-  return Span<const T>(reinterpret_cast<const T*>(bytes.data()), bytes.size() / sizeof(T));
+  // Through void*: the pack is checked 4-byte aligned, which strict-alignment targets need to know.
+  return Span<const T>(static_cast<const T*>(static_cast<const void*>(bytes.data())), bytes.size() / sizeof(T));
 }
 
 // Checked product of counts; false on overflow past 2^32.

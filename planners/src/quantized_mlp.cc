@@ -18,6 +18,11 @@ constexpr int32_t kAddLeftShift = 20;
 bool finite(float v) { return v == v && v - v == 0.0f; }
 bool valid_scale(float s) { return finite(s) && s > 1e-20f && s < 1e20f; }
 bool valid_zero_point(int32_t zp) { return zp >= -128 && zp <= 127; }
+// The section is checked 4-byte aligned; through void* for strict-alignment targets (Arm).
+template <typename T>
+const T* as(const uint8_t* p) {
+  return static_cast<const T*>(static_cast<const void*>(p));
+}
 size_t padded4(size_t n) { return (n + 3) & ~static_cast<size_t>(3); }
 
 bool all_finite(ByteSpan bytes) {
@@ -155,10 +160,10 @@ Status QuantizedMlp::parse(ByteSpan section, NetworkInfo* info, Layer* layers) {
     if (!all_finite(float_weights) || !all_finite(float_bias)) return Status::kCorrupt;
     if (layers != nullptr) {
       L.weights = reinterpret_cast<const int8_t*>(weights.data());
-      L.bias = reinterpret_cast<const int32_t*>(bias.data());
-      L.weight_scale = reinterpret_cast<const float*>(weight_scale.data());
-      L.float_weights = has_float ? reinterpret_cast<const float*>(float_weights.data()) : nullptr;
-      L.float_bias = has_float ? reinterpret_cast<const float*>(float_bias.data()) : nullptr;
+      L.bias = as<int32_t>(bias.data());
+      L.weight_scale = as<float>(weight_scale.data());
+      L.float_weights = has_float ? as<float>(float_weights.data()) : nullptr;
+      L.float_bias = has_float ? as<float>(float_bias.data()) : nullptr;
       layers[i] = L;
     }
     if (L.in > out.max_width) out.max_width = L.in;

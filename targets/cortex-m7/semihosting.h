@@ -1,0 +1,9 @@
+/* Arm semihosting (BKPT 0xAB on M-profile): text to the debugger's / QEMU's console and the
+ * program's exit code. QEMU: -semihosting-config enable=on,target=native. */
+#ifndef XD_CORTEX_M7_SEMIHOSTING_H
+#define XD_CORTEX_M7_SEMIHOSTING_H
+
+void xd_semihost_write0(const char* text);      /* SYS_WRITE0 */
+void xd_semihost_exit(int code) __attribute__((noreturn)); /* SYS_EXIT_EXTENDED */
+
+#endif
