@@ -7,3 +7,13 @@ target_compile_definitions(c_api_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}
 add_test(NAME plan_hashes_pinned
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/plan_hashes.sh check ${CMAKE_BINARY_DIR})
 set_tests_properties(plan_hashes_pinned PROPERTIES LABELS "capi;packs" TIMEOUT 300)
+
+# The Cortex-M7 firmware under QEMU (label firmware): same plan hashes as x86, and the
+# link-time heap check. Skipped (77) without the toolchain or qemu, failed under
+# XD_REQUIRE_FIRMWARE=1.
+add_test(NAME firmware_plan_hashes
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_hashes_test.sh ${XD_FIRMWARE_ELF})
+add_test(NAME firmware_refuses_heap
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_heap_probe_test.sh ${XD_FIRMWARE_DIR})
+set_tests_properties(firmware_plan_hashes firmware_refuses_heap PROPERTIES
+  LABELS firmware SKIP_RETURN_CODE 77 TIMEOUT 600)
