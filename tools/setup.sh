@@ -20,6 +20,9 @@ packages=(
   librsvg2-bin python3 python3-numpy
   # a real vcan bus for hardware-in-loop tests: Debian's generic kernel in a QEMU micro-VM
   qemu-system-x86 busybox-static can-utils cpio xz-utils kmod
+  # the Cortex-M7 firmware (arm-none-eabi-gcc, newlib-nano, C++ headers) under QEMU mps2-an500;
+  # callgrind for the x86 instruction-count bounds
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm valgrind
 )
 
 missing=()
