@@ -11,6 +11,7 @@ xd_add_library(xd_rtcore STATIC ALIAS rtcore
   src/nn/quantization.cc
   src/nn/fully_connected.cc
   src/nn/fully_connected_avx2.cc
+  src/nn/fully_connected_arm_dsp.cc
   src/nn/elementwise.cc
   src/nn/float_reference.cc)
 xd_realtime_target(xd_rtcore)

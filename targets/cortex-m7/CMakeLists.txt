@@ -64,3 +64,8 @@ add_custom_command(TARGET xd_firmware POST_BUILD
 # (built only by the firmware_refuses_heap test).
 xd_firmware_image(xd_heap_probe heap_probe.c)
 set_target_properties(xd_heap_probe PROPERTIES EXCLUDE_FROM_ALL ON)
+
+# The DSP-extension kernel against the reference, bit for bit, on the core (firmware_kernel_dsp).
+xd_firmware_image(xd_kernel_test kernel_test.cc)
+target_link_libraries(xd_kernel_test PRIVATE xd_rtcore xd_plan_tasks_lib)
+xd_realtime_target(xd_kernel_test)

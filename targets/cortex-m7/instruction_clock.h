@@ -10,9 +10,17 @@
 
 #define XD_ICOUNT_SHIFT 6
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 void xd_instruction_clock_start(void);
 /* Instructions since start (64-bit: the 32-bit timer's wraps are accumulated on each read;
  * read at least once per 2^32 ticks = 2.7e9 instructions). context is unused. */
 uint64_t xd_instruction_clock_now(void* context);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -166,6 +166,21 @@ INSTANTIATE_TEST_SUITE_P(Paths, SimdPath, ::testing::Values(KernelPath::kAvx2, K
                            return std::string(kernel_path_name(param_info.param));
                          });
 
+// The Cortex-M DSP path is compiled in only for Armv7E-M (tested there by the firmware test
+// firmware_kernel_dsp); elsewhere it is reported unavailable and refused.
+TEST(FullyConnectedS8, TheArmDspPathIsRefusedWhereItIsNotBuilt) {
+#if !defined(__ARM_FEATURE_DSP)
+  QuantizedLayer L(1, 8, 2, 9);
+  std::vector<int8_t> y(2, 55);
+  EXPECT_FALSE(kernel_path_available(KernelPath::kArmDsp));
+  EXPECT_NE(best_kernel_path(), KernelPath::kArmDsp);
+  EXPECT_EQ(fully_connected_s8(L.dims, L.quant, L.xq.data(), L.wq.data(), nullptr, y.data(), KernelPath::kArmDsp),
+            Status::kUnsupported);
+  EXPECT_EQ(y[0], 55);
+#endif
+  EXPECT_STREQ(kernel_path_name(KernelPath::kArmDsp), "arm_dsp");
+}
+
 TEST(FullyConnectedS8, RejectsBadParametersWithoutTouchingOutput) {
   QuantizedLayer L(1, 8, 2, 9);
   std::vector<int8_t> y(2, 55);

@@ -26,3 +26,9 @@ add_test(NAME timing_bounds_x86_callgrind
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check x86-64-callgrind ${CMAKE_BINARY_DIR})
 set_tests_properties(timing_bounds_cortex_m7 PROPERTIES LABELS "timing;firmware" SKIP_RETURN_CODE 77 TIMEOUT 600)
 set_tests_properties(timing_bounds_x86_callgrind PROPERTIES LABELS timing SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# The Cortex-M7 DSP-extension int8 kernel is bit-identical to the reference, on the core.
+add_test(NAME firmware_kernel_dsp
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_run.sh ${XD_FIRMWARE_DIR}/xd_kernel_test.elf)
+# (The image exits 1 on any mismatch.)
+set_tests_properties(firmware_kernel_dsp PROPERTIES LABELS firmware SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -57,11 +57,14 @@ bool kernel_path_available(KernelPath path) {
       return detail::cpu_has_avx2();
     case KernelPath::kAvxVnni:
       return detail::cpu_has_avx_vnni();
+    case KernelPath::kArmDsp:
+      return detail::cpu_has_arm_dsp();
   }
   return false;
 }
 
 KernelPath best_kernel_path() {
+  if (kernel_path_available(KernelPath::kArmDsp)) return KernelPath::kArmDsp;
   if (kernel_path_available(KernelPath::kAvxVnni)) return KernelPath::kAvxVnni;
   return kernel_path_available(KernelPath::kAvx2) ? KernelPath::kAvx2 : KernelPath::kReference;
 }
@@ -72,6 +75,7 @@ const char* kernel_path_name(KernelPath path) {
     case KernelPath::kReference: return "reference";
     case KernelPath::kAvx2: return "avx2";
     case KernelPath::kAvxVnni: return "avx_vnni";
+    case KernelPath::kArmDsp: return "arm_dsp";
   }
   return "unknown";
 }
@@ -93,6 +97,8 @@ Status fully_connected_s8(const FcDims& dims, const FcQuant& quant, const int8_t
   if (!kernel_path_available(path)) return Status::kUnsupported;
   if (path == KernelPath::kAvxVnni) {
     detail::fully_connected_s8_avx_vnni(dims, quant, input, weights, bias, output);
+  } else if (path == KernelPath::kArmDsp) {
+    detail::fully_connected_s8_arm_dsp(dims, quant, input, weights, bias, output);
   } else if (path == KernelPath::kAvx2) {
     detail::fully_connected_s8_avx2(dims, quant, input, weights, bias, output);
   } else {

@@ -21,5 +21,9 @@ void fully_connected_s8_avx2(const FcDims& dims, const FcQuant& quant, const int
                              const int8_t* weights, const int32_t* bias, int8_t* output);
 void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                  const int8_t* weights, const int32_t* bias, int8_t* output);
+// Armv7E-M DSP extension (SMLAD/SXTB16); cpu_has_arm_dsp() is a compile-time fact there.
+bool cpu_has_arm_dsp();
+void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                const int8_t* weights, const int32_t* bias, int8_t* output);
 
 }  // namespace xd::nn::detail

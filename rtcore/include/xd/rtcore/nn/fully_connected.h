@@ -10,9 +10,10 @@
 // asymmetric: input_offset = -input_zero_point, output_offset = output_zero_point. A fused ReLU
 // is activation_min = output_zero_point.
 //
-// Paths: a portable reference (always built), and on x86-64 an AVX2 path and an AVX-VNNI path
-// (u8 x s8 dot products into int32), picked at run time by what the CPU has. All are
-// bit-identical: their integer arithmetic is exact.
+// Paths: a portable reference (always built); on x86-64 an AVX2 path and an AVX-VNNI path
+// (u8 x s8 dot products into int32), picked at run time by what the CPU has; on Armv7E-M
+// (Cortex-M4/M7, compiled in when __ARM_FEATURE_DSP) a DSP-extension path (SXTB16/SMLAD, as
+// CMSIS-NN). All are bit-identical: their integer arithmetic is exact.
 // Scratch: none (fully_connected_s8_get_buffer_size() is 0). Nothing allocates.
 // Cost: batches * out_features * in_features multiply-adds.
 #pragma once
@@ -49,7 +50,7 @@ void weight_sums_s8(const int8_t* weights, int32_t out_features, int32_t in_feat
 // 4096 features keep |acc| < 2^31: 4096 * 128 * 255 + |bias| (bias <= 2^30 by contract).
 constexpr int32_t kMaxFcFeatures = 4096;
 
-enum class KernelPath : uint8_t { kAuto, kReference, kAvx2, kAvxVnni };
+enum class KernelPath : uint8_t { kAuto, kReference, kAvx2, kAvxVnni, kArmDsp };
 
 // The path kAuto resolves to on this CPU.
 KernelPath best_kernel_path();
