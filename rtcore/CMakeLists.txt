@@ -13,7 +13,8 @@ xd_add_library(xd_rtcore STATIC ALIAS rtcore
   src/nn/fully_connected_avx2.cc
   src/nn/fully_connected_arm_dsp.cc
   src/nn/elementwise.cc
-  src/nn/float_reference.cc)
+  src/nn/float_reference.cc
+  src/nn/float_gemv_avx2.cc)
 xd_realtime_target(xd_rtcore)
 target_include_directories(xd_rtcore PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -187,7 +187,7 @@ Status QuantizedMlp::validate(ByteSpan section, NetworkInfo* info) {
   return parse(section, info, nullptr);
 }
 
-Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes) {
+Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float) {
   if (bytes == nullptr || max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   NetworkInfo info;
   XD_RETURN_IF_ERROR(validate(section, &info));
@@ -196,11 +196,14 @@ Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* b
   total += 3 * (rows + 16) + 3 * (rows * sizeof(float) + 16);
   // per-channel multiplier, shift and weight sum: at most max_width outputs per layer
   total += static_cast<size_t>(info.layer_count) * 3 * (info.max_width * sizeof(int32_t) + 16);
+  if (dequantize_float && !info.has_float_weights) {
+    total += sizeof(float) * info.parameter_count + static_cast<size_t>(info.layer_count) * 2 * 16;
+  }
   *bytes = total;
   return Status::kOk;
 }
 
-Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch) {
+Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch, bool dequantize_float) {
   configured_ = false;
   if (max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   if (section.data() == nullptr || reinterpret_cast<uintptr_t>(section.data()) % 4 != 0) {
@@ -226,6 +229,20 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
     }
     L.multiplier = mult.data();
     L.shift = shift.data();
+    if (dequantize_float && !info.has_float_weights) {
+      Span<float> w, b;
+      XD_RETURN_IF_ERROR(arena.persistent_array<float>(static_cast<size_t>(L.in) * L.out, &w));
+      XD_RETURN_IF_ERROR(arena.persistent_array<float>(L.out, &b));
+      for (uint32_t o = 0; o < L.out; ++o) {
+        for (uint32_t i = 0; i < L.in; ++i) {
+          w[static_cast<size_t>(o) * L.in + i] = static_cast<float>(L.weights[static_cast<size_t>(o) * L.in + i]) *
+                                                 L.weight_scale[o];
+        }
+        b[o] = static_cast<float>(static_cast<double>(L.bias[o]) * L.in_scale * L.weight_scale[o]);
+      }
+      L.float_weights = w.data();
+      L.float_bias = b.data();
+    }
   }
   const size_t rows = static_cast<size_t>(max_batch) * info.max_width;
   for (int b = 0; b < 3; ++b) {
@@ -242,6 +259,7 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
   input_zero_point_ = header.i32();
   layers_ = layers.data();
   info_ = info;
+  float_path_ = info.has_float_weights || dequantize_float;
   max_batch_ = max_batch;
   configured_ = true;
   return Status::kOk;
@@ -251,7 +269,7 @@ Status QuantizedMlp::run(const float* input, float* output, uint32_t batch, Prec
   if (!configured_) return Status::kNotConfigured;
   if (input == nullptr || output == nullptr || batch < 1 || batch > max_batch_) return Status::kInvalidArgument;
   if (precision == Precision::kFloat) {
-    if (!info_.has_float_weights) return Status::kUnsupported;
+    if (!float_path_) return Status::kUnsupported;
     return run_float(input, output, batch);
   }
   return run_int8(input, output, batch);

@@ -51,8 +51,9 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   XD_RETURN_IF_ERROR(pack.open(pack_bytes));
   const PackMeta& m = pack.meta();
   size_t tdr = 0, denoiser = 0;
-  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr));
-  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), 2 * config.max_candidates, &denoiser));
+  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
+  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), 2 * config.max_candidates, &denoiser,
+                                               config.float_from_int8));
   const uint32_t v = pack.graph().vertex_count;
   const size_t steps = max_plan_steps(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +
@@ -80,8 +81,9 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   config_ = config;
   clock_ = clock;
   arena_ = &arena;
-  XD_RETURN_IF_ERROR(tdr_.configure(pack_.tdr_network(), arena, 2));
-  XD_RETURN_IF_ERROR(denoiser_.configure(pack_.denoiser_network(), arena, 2 * config.max_candidates));
+  XD_RETURN_IF_ERROR(tdr_.configure(pack_.tdr_network(), arena, 2, config.float_from_int8));
+  XD_RETURN_IF_ERROR(denoiser_.configure(pack_.denoiser_network(), arena, 2 * config.max_candidates,
+                                         config.float_from_int8));
   if (tdr_.input_dim() != m.state_dim || tdr_.output_dim() != m.tdr_dim || m.tdr_dim != pack_.graph().embed_dim) {
     return Status::kInvalidArgument;
   }

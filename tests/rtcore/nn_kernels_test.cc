@@ -113,9 +113,11 @@ class SimdPath : public ::testing::TestWithParam<KernelPath> {
 };
 
 TEST_P(SimdPath, IsBitIdenticalToReference) {
-  for (int32_t in : {1, 15, 16, 17, 31, 32, 33, 100, 256, 512}) {
+  for (int32_t in : {1, 15, 16, 17, 31, 32, 33, 100, 174, 256, 512}) {
     for (int32_t out : {1, 3, 4, 5, 9, 64}) {
-      QuantizedLayer L(2, in, out, 1000 * in + out);
+      // Batches 1 and 3 take the single-row blocks, 2 and 3 the row-pair blocks.
+      const int32_t batches = 1 + (in + out) % 3;
+      QuantizedLayer L(batches, in, out, 1000 * in + out);
       std::vector<int8_t> ref, simd, with_sums;
       run_path(L, KernelPath::kReference, &ref);
       run_path(L, GetParam(), &simd);
@@ -129,7 +131,20 @@ TEST_P(SimdPath, IsBitIdenticalToReference) {
   }
 }
 
-// Left shifts (real multipliers > 1) take the scalar epilogue; mixed blocks must agree too.
+// Large left shifts saturate acc * 2^left at int32 in the vector epilogue as in the scalar one.
+TEST_P(SimdPath, SaturatingLeftShiftsAreBitIdentical) {
+  QuantizedLayer L(3, 64, 16, 91);
+  for (int32_t o = 0; o < 16; ++o) L.shift[o] = o % 2 == 0 ? 30 : 12;
+  std::vector<int8_t> ref, simd;
+  run_path(L, KernelPath::kReference, &ref);
+  run_path(L, GetParam(), &simd);
+  EXPECT_EQ(ref, simd);
+  int saturated = 0;
+  for (int8_t v : ref) saturated += v == 127 || v == -128;
+  EXPECT_GT(saturated, 0);  // the case is really exercised
+}
+
+// Left shifts (real multipliers > 1) mixed with right shifts in one block must agree too.
 TEST_P(SimdPath, PositiveShiftsAreBitIdentical) {
   QuantizedLayer L(3, 96, 24, 77);
   for (int32_t o = 0; o < 24; o += 3) L.shift[o] = 2;  // some channels of every 8-block
@@ -165,6 +180,34 @@ INSTANTIATE_TEST_SUITE_P(Paths, SimdPath, ::testing::Values(KernelPath::kAvx2, K
                          [](const ::testing::TestParamInfo<KernelPath>& param_info) {
                            return std::string(kernel_path_name(param_info.param));
                          });
+
+// fully_connected_f32 (AVX2 + FMA where the CPU has it, else Eigen) against a double-precision
+// sum, on widths with vector tails, batches with and without a row pair left, ReLU and none.
+TEST(FullyConnectedF32, MatchesADoubleReferenceOnOddShapes) {
+  xd::Pcg32 rng(3, 77);
+  for (const FcDims dims : {FcDims{1, 7, 3}, FcDims{2, 174, 256}, FcDims{3, 256, 81}, FcDims{5, 33, 9}}) {
+    for (const Activation act : {Activation::kNone, Activation::kRelu}) {
+      std::vector<float> x(static_cast<size_t>(dims.batches) * dims.in_features);
+      std::vector<float> w(static_cast<size_t>(dims.out_features) * dims.in_features), bias(dims.out_features);
+      for (float& v : x) v = static_cast<float>(rng.uniform(-1, 1));
+      for (float& v : w) v = static_cast<float>(rng.uniform(-0.2, 0.2));
+      for (float& v : bias) v = static_cast<float>(rng.uniform(-0.5, 0.5));
+      std::vector<float> y(static_cast<size_t>(dims.batches) * dims.out_features, -7.0f);
+      ASSERT_EQ(fully_connected_f32(dims, x.data(), w.data(), bias.data(), act, y.data()), Status::kOk);
+      for (int32_t b = 0; b < dims.batches; ++b) {
+        for (int32_t o = 0; o < dims.out_features; ++o) {
+          double ref = bias[o];
+          for (int32_t i = 0; i < dims.in_features; ++i) {
+            ref += static_cast<double>(w[static_cast<size_t>(o) * dims.in_features + i]) * x[static_cast<size_t>(b) * dims.in_features + i];
+          }
+          if (act == Activation::kRelu && ref < 0) ref = 0;
+          EXPECT_NEAR(y[static_cast<size_t>(b) * dims.out_features + o], ref, 1e-5)
+              << dims.batches << "x" << dims.in_features << "x" << dims.out_features << " b" << b << " o" << o;
+        }
+      }
+    }
+  }
+}
 
 // The Cortex-M DSP path is compiled in only for Armv7E-M (tested there by the firmware test
 // firmware_kernel_dsp); elsewhere it is reported unavailable and refused.

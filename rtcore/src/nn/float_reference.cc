@@ -4,6 +4,7 @@
 
 #include <math.h>
 
+#include "fully_connected_internal.h"
 #include "xd/rtcore/nn/quantization.h"
 
 namespace xd::nn {
@@ -24,6 +25,11 @@ Status fully_connected_f32(const FcDims& dims, const float* input, const float* 
                            Activation activation, float* output) {
   if (input == nullptr || weights == nullptr || output == nullptr) return Status::kInvalidArgument;
   if (dims.batches < 1 || dims.in_features < 1 || dims.out_features < 1) return Status::kInvalidArgument;
+  // The int8 kernels' ISA level where the CPU has it (AVX2 + FMA), so float vs int8 is fair.
+  if ((activation == Activation::kNone || activation == Activation::kRelu) && detail::cpu_has_avx2_fma()) {
+    detail::fully_connected_f32_avx2_fma(dims, input, weights, bias, activation == Activation::kRelu, output);
+    return Status::kOk;
+  }
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const Eigen::Map<const RowMajor> w(weights, dims.out_features, dims.in_features);
   for (int32_t b = 0; b < dims.batches; ++b) {

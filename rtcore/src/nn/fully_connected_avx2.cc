@@ -18,6 +18,8 @@
 
 #include <atomic>
 
+#include <string.h>
+
 #include "requantize_x86.h"
 
 namespace xd::nn::detail {
@@ -47,6 +49,19 @@ struct Block {
 
 constexpr int32_t kRowsSingle = 8, kRowsPair = 4;
 
+// The last in % step bytes of each row, copied into zeroed step-wide buffers, so that the tail
+// runs as one more vector step: zero weights make the padding's products zero whatever the
+// padded input is, and nothing is read past a row's end.
+struct PaddedTail {
+  alignas(32) int8_t w[8][32];
+  alignas(32) int8_t x[2][32];
+  PaddedTail(const Block& blk, int32_t vec_end, int32_t in, int32_t rows_used) {
+    memset(this, 0, sizeof(*this));
+    for (int r = 0; r < rows_used; ++r) memcpy(w[r], blk.w[r] + vec_end, static_cast<size_t>(in - vec_end));
+    for (int b = 0; b < blk.inputs; ++b) memcpy(x[b], blk.x[b] + vec_end, static_cast<size_t>(in - vec_end));
+  }
+};
+
 // The per-output-row values v[o0 .. o0 + group) in the block's lane order (full blocks only).
 XD_AVX2 __m256i row_values(const Block& blk, const int32_t* v) {
   if (blk.inputs == 1) return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + blk.o0));
@@ -54,14 +69,14 @@ XD_AVX2 __m256i row_values(const Block& blk, const int32_t* v) {
 }
 
 // Scalar part shared by both paths: lanes hold the vector part of each dot; add the tail
-// [vec_end, in) and the bias, requantize, clamp, store. With every shift <= 0 and a full block,
-// the 8 lanes are requantized at once (requantize8); otherwise lane by lane, same result.
-XD_AVX2 void finish_block(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in, int32_t tail_offset,
-                          const FcQuant& quant, const int32_t* bias) {
-  const int32_t group = blk.inputs == 2 ? kRowsPair : kRowsSingle;
+// [vec_end, in) and the bias, requantize, clamp, store. A full block is requantized 8 lanes at
+// once (requantize8_any_shift), a partial one lane by lane: the same integer steps either way.
+template <int group>  // lanes per input row: kRowsSingle or kRowsPair (a constant: no divisions)
+XD_AVX2 void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in, int32_t tail_offset,
+                             const FcQuant& quant, const int32_t* bias) {
   alignas(32) int32_t dot[8];
   if (blk.rows == group) {
-    // Full block: the common case stays in vectors unless there is a tail to add.
+    // Full block: all in vectors (the kernels pass vec_end == in: their tails are padded steps).
     if (vec_end < in) {
       _mm256_store_si256(reinterpret_cast<__m256i*>(dot), lanes);
       for (int k = 0; k < 8; ++k) {
@@ -72,22 +87,17 @@ XD_AVX2 void finish_block(const Block& blk, __m256i lanes, int32_t vec_end, int3
       lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(dot));
     }
     if (bias != nullptr) lanes = _mm256_add_epi32(lanes, row_values(blk, bias));
-    const __m256i shift = row_values(blk, quant.shift);
-    if (_mm256_movemask_epi8(_mm256_cmpgt_epi32(shift, _mm256_setzero_si256())) == 0) {
-      __m256i q = _mm256_add_epi32(
-          requantize8(lanes, row_values(blk, quant.multiplier), _mm256_sub_epi32(_mm256_setzero_si256(), shift)),
-          _mm256_set1_epi32(quant.output_offset));
-      q = _mm256_max_epi32(q, _mm256_set1_epi32(quant.activation_min));
-      q = _mm256_min_epi32(q, _mm256_set1_epi32(quant.activation_max));
-      _mm256_store_si256(reinterpret_cast<__m256i*>(dot), q);
-      for (int k = 0; k < 8; ++k) blk.y[k / group][blk.o0 + k % group] = static_cast<int8_t>(dot[k]);
-      return;
-    }
-    _mm256_store_si256(reinterpret_cast<__m256i*>(dot), lanes);  // bias and tail included
-    for (int k = 0; k < 8; ++k) {
-      const int32_t o = blk.o0 + k % group;
-      blk.y[k / group][o] = finish_output(dot[k], quant.multiplier[o], quant.shift[o], quant);
-    }
+    __m256i q = _mm256_add_epi32(requantize8_any_shift(lanes, row_values(blk, quant.multiplier),
+                                                       row_values(blk, quant.shift)),
+                                 _mm256_set1_epi32(quant.output_offset));
+    q = _mm256_max_epi32(q, _mm256_set1_epi32(quant.activation_min));
+    q = _mm256_min_epi32(q, _mm256_set1_epi32(quant.activation_max));
+    // Clamped to int8 already, so the saturating packs are exact: bytes 0-3 are lanes 0-3.
+    const __m256i bytes = _mm256_packs_epi16(_mm256_packs_epi32(q, q), _mm256_setzero_si256());
+    const int32_t low = _mm_cvtsi128_si32(_mm256_castsi256_si128(bytes));
+    const int32_t high = _mm_cvtsi128_si32(_mm256_extracti128_si256(bytes, 1));
+    memcpy(blk.y[0] + blk.o0, &low, 4);
+    memcpy(group == kRowsPair ? blk.y[1] + blk.o0 : blk.y[0] + blk.o0 + 4, &high, 4);
     return;
   }
   // A partial block (the last rows of a layer whose width is not a multiple of the group).
@@ -99,6 +109,15 @@ XD_AVX2 void finish_block(const Block& blk, __m256i lanes, int32_t vec_end, int3
     for (int32_t i = vec_end; i < in; ++i) dot[k] += static_cast<int32_t>(blk.w[r][i]) * (blk.x[b][i] + tail_offset);
     if (bias != nullptr) dot[k] += bias[o];
     blk.y[b][o] = finish_output(dot[k], quant.multiplier[o], quant.shift[o], quant);
+  }
+}
+
+XD_AVX2 void finish_block(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in, int32_t tail_offset,
+                          const FcQuant& quant, const int32_t* bias) {
+  if (blk.inputs == 2) {
+    finish_block_of<kRowsPair>(blk, lanes, vec_end, in, tail_offset, quant, bias);
+  } else {
+    finish_block_of<kRowsSingle>(blk, lanes, vec_end, in, tail_offset, quant, bias);
   }
 }
 
@@ -146,6 +165,68 @@ XD_VNNI __m256i dp(__m256i acc, __m256i xu, const int8_t* w) {
   return _mm256_dpbusd_avx_epi32(acc, xu, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w)));
 }
 
+// Eight named accumulators (a struct, not an array: they stay in registers).
+struct Acc8 {
+  __m256i a0, a1, a2, a3, a4, a5, a6, a7;
+  XD_AVX2 void clear() { a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = _mm256_setzero_si256(); }
+  XD_AVX2 __m256i sum() const { return horizontal_sum8(a0, a1, a2, a3, a4, a5, a6, a7); }
+};
+
+// One step of 16 inputs: rows w[0..3] x inputs (xa, xb) into a0-a3 / a4-a7.
+XD_AVX2 void avx2_pair_step(Acc8& c, const int8_t* const* w, int32_t i, const int8_t* xa, const int8_t* xb,
+                            __m256i offset) {
+  const __m256i x0 = _mm256_add_epi16(widen16(xa), offset), x1 = _mm256_add_epi16(widen16(xb), offset);
+  const __m256i v0 = widen16(w[0] + i), v1 = widen16(w[1] + i), v2 = widen16(w[2] + i), v3 = widen16(w[3] + i);
+  c.a0 = _mm256_add_epi32(c.a0, _mm256_madd_epi16(v0, x0));
+  c.a1 = _mm256_add_epi32(c.a1, _mm256_madd_epi16(v1, x0));
+  c.a2 = _mm256_add_epi32(c.a2, _mm256_madd_epi16(v2, x0));
+  c.a3 = _mm256_add_epi32(c.a3, _mm256_madd_epi16(v3, x0));
+  c.a4 = _mm256_add_epi32(c.a4, _mm256_madd_epi16(v0, x1));
+  c.a5 = _mm256_add_epi32(c.a5, _mm256_madd_epi16(v1, x1));
+  c.a6 = _mm256_add_epi32(c.a6, _mm256_madd_epi16(v2, x1));
+  c.a7 = _mm256_add_epi32(c.a7, _mm256_madd_epi16(v3, x1));
+}
+// One step of 16 inputs: rows w[0..7] x one input.
+XD_AVX2 void avx2_single_step(Acc8& c, const int8_t* const* w, int32_t i, const int8_t* xa, __m256i offset) {
+  const __m256i x0 = _mm256_add_epi16(widen16(xa), offset);
+  c.a0 = madd_acc(c.a0, w[0] + i, x0);
+  c.a1 = madd_acc(c.a1, w[1] + i, x0);
+  c.a2 = madd_acc(c.a2, w[2] + i, x0);
+  c.a3 = madd_acc(c.a3, w[3] + i, x0);
+  c.a4 = madd_acc(c.a4, w[4] + i, x0);
+  c.a5 = madd_acc(c.a5, w[5] + i, x0);
+  c.a6 = madd_acc(c.a6, w[6] + i, x0);
+  c.a7 = madd_acc(c.a7, w[7] + i, x0);
+}
+// The same shapes for AVX-VNNI, 32 inputs a step.
+XD_VNNI void vnni_pair_step(Acc8& c, const int8_t* const* w, int32_t i, const int8_t* xa, const int8_t* xb,
+                            __m256i flip) {
+  const __m256i x0 = load_u8(xa, flip), x1 = load_u8(xb, flip);
+  const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[0] + i));
+  const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[1] + i));
+  const __m256i v2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[2] + i));
+  const __m256i v3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w[3] + i));
+  c.a0 = _mm256_dpbusd_avx_epi32(c.a0, x0, v0);
+  c.a1 = _mm256_dpbusd_avx_epi32(c.a1, x0, v1);
+  c.a2 = _mm256_dpbusd_avx_epi32(c.a2, x0, v2);
+  c.a3 = _mm256_dpbusd_avx_epi32(c.a3, x0, v3);
+  c.a4 = _mm256_dpbusd_avx_epi32(c.a4, x1, v0);
+  c.a5 = _mm256_dpbusd_avx_epi32(c.a5, x1, v1);
+  c.a6 = _mm256_dpbusd_avx_epi32(c.a6, x1, v2);
+  c.a7 = _mm256_dpbusd_avx_epi32(c.a7, x1, v3);
+}
+XD_VNNI void vnni_single_step(Acc8& c, const int8_t* const* w, int32_t i, const int8_t* xa, __m256i flip) {
+  const __m256i x0 = load_u8(xa, flip);
+  c.a0 = dp(c.a0, x0, w[0] + i);
+  c.a1 = dp(c.a1, x0, w[1] + i);
+  c.a2 = dp(c.a2, x0, w[2] + i);
+  c.a3 = dp(c.a3, x0, w[3] + i);
+  c.a4 = dp(c.a4, x0, w[4] + i);
+  c.a5 = dp(c.a5, x0, w[5] + i);
+  c.a6 = dp(c.a6, x0, w[6] + i);
+  c.a7 = dp(c.a7, x0, w[7] + i);
+}
+
 }  // namespace
 
 bool cpu_has_avx2() { return __builtin_cpu_supports("avx2"); }
@@ -157,38 +238,24 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
   const int32_t vec_end = in - in % 16;
   const __m256i offset = _mm256_set1_epi16(static_cast<int16_t>(quant.input_offset));
   for_each_block(dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2"))) {
-    __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
-    const int8_t *w0 = blk.w[0], *w1 = blk.w[1], *w2 = blk.w[2], *w3 = blk.w[3];
+    Acc8 acc;
+    acc.clear();
     if (blk.inputs == 2) {  // 4 rows x 2 inputs
-      for (int32_t i = 0; i < vec_end; i += 16) {
-        const __m256i x0 = _mm256_add_epi16(widen16(blk.x[0] + i), offset);
-        const __m256i x1 = _mm256_add_epi16(widen16(blk.x[1] + i), offset);
-        const __m256i v0 = widen16(w0 + i), v1 = widen16(w1 + i), v2 = widen16(w2 + i), v3 = widen16(w3 + i);
-        a0 = _mm256_add_epi32(a0, _mm256_madd_epi16(v0, x0));
-        a1 = _mm256_add_epi32(a1, _mm256_madd_epi16(v1, x0));
-        a2 = _mm256_add_epi32(a2, _mm256_madd_epi16(v2, x0));
-        a3 = _mm256_add_epi32(a3, _mm256_madd_epi16(v3, x0));
-        a4 = _mm256_add_epi32(a4, _mm256_madd_epi16(v0, x1));
-        a5 = _mm256_add_epi32(a5, _mm256_madd_epi16(v1, x1));
-        a6 = _mm256_add_epi32(a6, _mm256_madd_epi16(v2, x1));
-        a7 = _mm256_add_epi32(a7, _mm256_madd_epi16(v3, x1));
+      for (int32_t i = 0; i < vec_end; i += 16) avx2_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, offset);
+      if (vec_end < in) {
+        const PaddedTail t(blk, vec_end, in, kRowsPair);
+        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
+        avx2_pair_step(acc, w, 0, t.x[0], t.x[1], offset);
       }
     } else {  // 8 rows x 1 input
-      const int8_t *w4 = blk.w[4], *w5 = blk.w[5], *w6 = blk.w[6], *w7 = blk.w[7];
-      for (int32_t i = 0; i < vec_end; i += 16) {
-        const __m256i x0 = _mm256_add_epi16(widen16(blk.x[0] + i), offset);
-        a0 = madd_acc(a0, w0 + i, x0);
-        a1 = madd_acc(a1, w1 + i, x0);
-        a2 = madd_acc(a2, w2 + i, x0);
-        a3 = madd_acc(a3, w3 + i, x0);
-        a4 = madd_acc(a4, w4 + i, x0);
-        a5 = madd_acc(a5, w5 + i, x0);
-        a6 = madd_acc(a6, w6 + i, x0);
-        a7 = madd_acc(a7, w7 + i, x0);
+      for (int32_t i = 0; i < vec_end; i += 16) avx2_single_step(acc, blk.w, i, blk.x[0] + i, offset);
+      if (vec_end < in) {
+        const PaddedTail t(blk, vec_end, in, kRowsSingle);
+        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
+        avx2_single_step(acc, w, 0, t.x[0], offset);
       }
     }
-    finish_block(blk, horizontal_sum8(a0, a1, a2, a3, a4, a5, a6, a7), vec_end, in, quant.input_offset, quant,
-                 bias);
+    finish_block(blk, acc.sum(), in, in, quant.input_offset, quant, bias);
   });
 }
 
@@ -218,42 +285,27 @@ __attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const F
   const __m256i flip = _mm256_set1_epi8(static_cast<char>(0x80));
   const int32_t offset_from_u8 = quant.input_offset - 128;
   for_each_block(dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2,avxvnni"))) {
-    __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
-    const int8_t *w0 = blk.w[0], *w1 = blk.w[1], *w2 = blk.w[2], *w3 = blk.w[3];
+    Acc8 acc;
+    acc.clear();
     const int32_t group = blk.inputs == 2 ? kRowsPair : kRowsSingle;
     if (blk.inputs == 2) {  // 4 rows x 2 inputs: each weight load feeds both inputs
-      for (int32_t i = 0; i < vec_end; i += 32) {
-        const __m256i x0 = load_u8(blk.x[0] + i, flip), x1 = load_u8(blk.x[1] + i, flip);
-        const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w0 + i));
-        const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w1 + i));
-        const __m256i v2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w2 + i));
-        const __m256i v3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w3 + i));
-        a0 = _mm256_dpbusd_avx_epi32(a0, x0, v0);
-        a1 = _mm256_dpbusd_avx_epi32(a1, x0, v1);
-        a2 = _mm256_dpbusd_avx_epi32(a2, x0, v2);
-        a3 = _mm256_dpbusd_avx_epi32(a3, x0, v3);
-        a4 = _mm256_dpbusd_avx_epi32(a4, x1, v0);
-        a5 = _mm256_dpbusd_avx_epi32(a5, x1, v1);
-        a6 = _mm256_dpbusd_avx_epi32(a6, x1, v2);
-        a7 = _mm256_dpbusd_avx_epi32(a7, x1, v3);
+      for (int32_t i = 0; i < vec_end; i += 32) vnni_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, flip);
+      if (vec_end < in) {
+        const PaddedTail t(blk, vec_end, in, kRowsPair);
+        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
+        vnni_pair_step(acc, w, 0, t.x[0], t.x[1], flip);
       }
     } else {
-      const int8_t *w4 = blk.w[4], *w5 = blk.w[5], *w6 = blk.w[6], *w7 = blk.w[7];
-      for (int32_t i = 0; i < vec_end; i += 32) {
-        const __m256i x0 = load_u8(blk.x[0] + i, flip);
-        a0 = dp(a0, x0, w0 + i);
-        a1 = dp(a1, x0, w1 + i);
-        a2 = dp(a2, x0, w2 + i);
-        a3 = dp(a3, x0, w3 + i);
-        a4 = dp(a4, x0, w4 + i);
-        a5 = dp(a5, x0, w5 + i);
-        a6 = dp(a6, x0, w6 + i);
-        a7 = dp(a7, x0, w7 + i);
+      for (int32_t i = 0; i < vec_end; i += 32) vnni_single_step(acc, blk.w, i, blk.x[0] + i, flip);
+      if (vec_end < in) {
+        const PaddedTail t(blk, vec_end, in, kRowsSingle);
+        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
+        vnni_single_step(acc, w, 0, t.x[0], flip);
       }
     }
-    // lanes = sum w x_u over [0, vec_end); add (off - 128) * sum w over the whole row. The tail
-    // [vec_end, in) is then added by finish_block on x_u = x + 128 (tail_offset 128).
-    __m256i lanes = horizontal_sum8(a0, a1, a2, a3, a4, a5, a6, a7);
+    // lanes = sum w x_u over the whole row (the padded tail adds zero products); add
+    // (off - 128) * sum w.
+    __m256i lanes = acc.sum();
     __m256i sums;
     if (quant.weight_sums != nullptr && blk.rows == group) {
       sums = row_values(blk, quant.weight_sums);
@@ -271,7 +323,7 @@ __attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const F
       sums = _mm256_load_si256(reinterpret_cast<const __m256i*>(s));
     }
     lanes = _mm256_add_epi32(lanes, _mm256_mullo_epi32(_mm256_set1_epi32(offset_from_u8), sums));
-    finish_block(blk, lanes, vec_end, in, 128, quant, bias);
+    finish_block(blk, lanes, in, in, 128, quant, bias);
   });
 }
 

@@ -2,6 +2,7 @@
 // to the scalar version in xd/rtcore/nn/quantization.h. Include only under XD_HAVE_AVX2_PATH.
 #pragma once
 #include <immintrin.h>
+#include <stdint.h>
 
 namespace xd::nn::detail {
 
@@ -26,6 +27,20 @@ __attribute__((target("avx2"))) inline __m256i requantize8(__m256i a, __m256i mu
   const __m256i remainder = _mm256_and_si256(x, mask);
   const __m256i threshold = _mm256_add_epi32(_mm256_srli_epi32(mask, 1), _mm256_srli_epi32(x, 31));
   return _mm256_sub_epi32(_mm256_srav_epi32(x, right_shift), _mm256_cmpgt_epi32(remainder, threshold));
+}
+
+// requantize() for eight lanes with any shift in [-31, 30]: a left shift saturates like the
+// scalar code (acc * 2^left clamped to int32), then requantize8 with the right shift (0 there).
+__attribute__((target("avx2"))) inline __m256i requantize8_any_shift(__m256i acc, __m256i multiplier, __m256i shift) {
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i left = _mm256_max_epi32(shift, zero);
+  const __m256i right = _mm256_max_epi32(_mm256_sub_epi32(zero, shift), zero);
+  const __m256i shifted = _mm256_sllv_epi32(acc, left);
+  const __m256i overflow = _mm256_xor_si256(_mm256_cmpeq_epi32(_mm256_srav_epi32(shifted, left), acc),
+                                            _mm256_set1_epi32(-1));
+  const __m256i saturated = _mm256_blendv_epi8(_mm256_set1_epi32(INT32_MAX), _mm256_set1_epi32(INT32_MIN),
+                                               _mm256_cmpgt_epi32(zero, acc));
+  return requantize8(_mm256_blendv_epi8(shifted, saturated, overflow), multiplier, right);
 }
 
 }  // namespace xd::nn::detail

@@ -47,23 +47,28 @@ class QuantizedMlp {
   static Status validate(ByteSpan section, NetworkInfo* info);
 
   // The arena bytes configure() takes for this section and max_batch (for sizing the buffer).
-  static Status arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes);
+  static Status arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float = false);
 
   // Validates, then carves persistent memory for max_batch rows (1 .. 1024). Errors: those of
   // validate, kInvalidArgument (max_batch, misaligned section), kArenaFull, kArenaSealed.
   // On error the object stays unconfigured (arena memory already taken is not returned).
-  Status configure(ByteSpan section, Arena& arena, uint32_t max_batch = 1);
+  // dequantize_float: when the section has no float weights, build them in the arena from the
+  // int8 ones (w = q * weight_scale, b = q * in_scale * weight_scale; 4 bytes per parameter),
+  // so that kFloat runs the same network in float: the host's fair float / int8 comparison.
+  Status configure(ByteSpan section, Arena& arena, uint32_t max_batch = 1, bool dequantize_float = false);
 
   bool configured() const { return configured_; }
   uint32_t input_dim() const { return info_.input_dim; }
   uint32_t output_dim() const { return info_.output_dim; }
   uint32_t max_batch() const { return max_batch_; }
   const NetworkInfo& info() const { return info_; }
+  // kFloat is available: float weights in the section, or dequantized at configure.
+  bool has_float_path() const { return float_path_; }
 
   // input: batch x input_dim floats, row-major; output: batch x output_dim floats. batch in
   // 1 .. max_batch. Int8: inputs are quantized with the section's input scale (values outside
   // its calibrated range saturate). Errors: kNotConfigured, kInvalidArgument (null, batch),
-  // kUnsupported (kFloat without float weights). Output untouched on error.
+  // kUnsupported (kFloat without a float path). Output untouched on error.
   Status run(const float* input, float* output, uint32_t batch, Precision precision = Precision::kInt8);
 
   // Picks the int8 kernel path (kAuto by default; kReference for bit-exact cross-checks).
@@ -105,6 +110,7 @@ class QuantizedMlp {
   int32_t input_zero_point_ = 0;
   uint32_t max_batch_ = 0;
   nn::KernelPath kernel_path_ = nn::KernelPath::kAuto;
+  bool float_path_ = false;
   bool configured_ = false;
 };
 

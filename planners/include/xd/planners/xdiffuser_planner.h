@@ -54,6 +54,9 @@ struct PlannerConfig {
   // When set, configure() refuses (kInvalidArgument) a pack whose env does not start with it,
   // e.g. "pointmaze-giant": a pack for another maze is never flown by mistake.
   const char* required_env_prefix = nullptr;
+  // Host benchmarks: when the pack has no float weights, dequantize the int8 ones at configure
+  // so that Precision::kFloat runs the same networks in float (4 bytes per parameter of arena).
+  bool float_from_int8 = false;
 };
 
 struct PlanRequest {

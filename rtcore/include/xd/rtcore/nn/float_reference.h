@@ -12,6 +12,8 @@ namespace xd::nn {
 enum class Activation : uint8_t { kNone, kRelu, kSilu, kMish, kGelu, kTanh };
 
 // y[b] = act(W x[b] + bias). Same layouts as fully_connected_s8. bias is nullable.
+// On x86-64 CPUs with AVX2 + FMA, kNone/kRelu run a hand-written FMA GEMV (the int8 kernels'
+// ISA level); elsewhere Eigen. Not bit-identical across the two: a comparison path.
 Status fully_connected_f32(const FcDims& dims, const float* input, const float* weights,
                            const float* bias, Activation activation, float* output);
 
