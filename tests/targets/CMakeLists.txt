@@ -32,3 +32,7 @@ add_test(NAME firmware_kernel_dsp
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_run.sh ${XD_FIRMWARE_DIR}/xd_kernel_test.elf)
 # (The image exits 1 on any mismatch.)
 set_tests_properties(firmware_kernel_dsp PROPERTIES LABELS firmware SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The float comparison path on dequantized int8 weights (packs without float weights).
+xd_add_test(float_path_test SOURCES float_path_test.cc LIBS xd_planners LABELS planners)
+target_compile_definitions(float_path_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
