@@ -7,6 +7,13 @@ xd_target_defaults(xd_kernel_bench)
 target_include_directories(xd_kernel_bench PUBLIC bench)
 target_link_libraries(xd_kernel_bench PUBLIC xd_rtcore benchmark::benchmark)
 
+# The route search against Boost Graph Library's Dijkstra (`xdtool bench --pack`).
+find_package(Boost 1.74 REQUIRED)
+add_library(xd_graph_bench STATIC bench/graph_search_bench.cc)
+xd_target_defaults(xd_graph_bench)
+target_include_directories(xd_graph_bench PUBLIC bench)
+target_link_libraries(xd_graph_bench PUBLIC xd_planners PRIVATE Boost::headers)
+
 add_executable(xd_bench_kernels bench/kernel_bench_main.cc)
 xd_target_defaults(xd_bench_kernels)
 target_link_libraries(xd_bench_kernels PRIVATE xd_kernel_bench)

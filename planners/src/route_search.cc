@@ -28,7 +28,7 @@ const char* search_outcome_name(SearchOutcome outcome) {
 size_t RouteSearch::arena_bytes(uint32_t vertex_count, uint32_t max_link_k) {
   const size_t n = size_t{vertex_count} + 2;
   const size_t padding = 10 * 16;
-  return n * (sizeof(float) + sizeof(uint32_t) + 1 + sizeof(uint32_t) + sizeof(float)) +
+  return n * (sizeof(float) + sizeof(uint32_t) + 1 + sizeof(uint32_t) + sizeof(float) + sizeof(float)) +
          size_t{vertex_count} * sizeof(float) + 2 * size_t{max_link_k} * sizeof(Link) +
          IndexedMinHeap<float>::required_bytes(static_cast<uint32_t>(n)) + padding;
 }
@@ -46,6 +46,7 @@ Status RouteSearch::configure(const GraphView& graph, Arena& arena, uint32_t max
   XD_RETURN_IF_ERROR(arena.persistent_array(n, &g_cost_));
   XD_RETURN_IF_ERROR(arena.persistent_array(n, &parent_));
   XD_RETURN_IF_ERROR(arena.persistent_array(n, &closed_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(n, &h_cache_));
   XD_RETURN_IF_ERROR(arena.persistent_array(graph.vertex_count, &goal_link_));
   XD_RETURN_IF_ERROR(arena.persistent_array(max_link_k, &start_links_));
   XD_RETURN_IF_ERROR(arena.persistent_array(max_link_k, &goal_links_));
@@ -61,8 +62,24 @@ Status RouteSearch::configure(const GraphView& graph, Arena& arena, uint32_t max
 // a sorted array of at most k entries: O(V k) worst case, O(V) typical.
 uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, Span<Link> out) const {
   uint32_t count = 0;
+  const uint32_t dim = graph_.embed_dim;
   for (uint32_t v = 0; v < graph_.vertex_count; ++v) {
-    const float d = euclidean_distance(embedding, graph_.embedding(v), graph_.embed_dim);
+    // The squared distance stops early once it is certainly beyond the bound a link must beat
+    // (the cost cap, or the k-th best so far): most vertices are far. The margin 1e-6 keeps the
+    // skip exact: such a distance rounds to a float above the bound. Kept vertices get exactly
+    // euclidean_distance's value (same sum order, det_sqrt), so the links do not change.
+    const double bound = count == k && out[count - 1].cost < max_cost ? out[count - 1].cost : max_cost;
+    const double limit_sq = bound * (1.0 + 1e-6) * bound * (1.0 + 1e-6);
+    const float* z = graph_.embedding(v);
+    double sum = 0.0;
+    uint32_t i = 0;
+    for (; i < dim; ++i) {
+      const double diff = static_cast<double>(embedding[i]) - z[i];
+      sum += diff * diff;
+      if (sum > limit_sq) break;
+    }
+    if (i < dim) continue;
+    const float d = static_cast<float>(det_sqrt(sum));
     if (!(d <= max_cost)) continue;
     if (count == k && !(d < out[count - 1].cost)) continue;
     uint32_t slot = count < k ? count++ : k - 1;
@@ -75,10 +92,13 @@ uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, S
   return count;
 }
 
-float RouteSearch::heuristic(uint32_t v) const {
+// Cached per search: relaxations ask for the same vertex's h many times, and each is a
+// d-dimensional distance (the cache returns the very same value, so routes do not change).
+float RouteSearch::heuristic(uint32_t v) {
   if (v == goal_id()) return 0.0f;
   if (v == start_id()) return 0.0f;  // never queued again after the first pop
-  return euclidean_distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
+  if (h_cache_[v] < 0.0f) h_cache_[v] = euclidean_distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
+  return h_cache_[v];
 }
 
 void RouteSearch::build_route(uint32_t end, Route* route) {
@@ -119,6 +139,7 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
     g_cost_[v] = kInfinity;
     parent_[v] = IndexedMinHeap<float>::kAbsent;
     closed_[v] = 0;
+    h_cache_[v] = -1.0f;  // not computed yet (a distance is never negative)
   }
   for (uint32_t i = 0; i < stats->goal_links; ++i) goal_link_[goal_links_[i].vertex] = goal_links_[i].cost;
   goal_embedding_ = goal_embedding;

@@ -10,4 +10,4 @@ target_sources(xdtool PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/plan_bench.cc)
 target_include_directories(xdtool PRIVATE ${PROJECT_SOURCE_DIR}/tools/sim)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_EVAL=1)
-target_link_libraries(xdtool PRIVATE xd_eval)
+target_link_libraries(xdtool PRIVATE xd_eval xd_graph_bench)

@@ -11,6 +11,7 @@
 #include "closed_loop.h"
 #include "commands.h"
 #include "eval_common.h"
+#include "graph_search_bench.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/tasks.h"
@@ -147,6 +148,35 @@ int run_plan_bench(int argc, char** argv) {
   if (planners::Planner::arena_bytes(ByteSpan(loaded.pack_bytes.data(), loaded.pack_bytes.size()), small,
                                      &one_sample) == Status::kOk) {
     std::printf("        arena for 1 candidate (the onboard xdiffuser setting): %zu bytes\n", one_sample);
+  }
+  // The route search against BGL's Dijkstra: same graph, same virtual links, same problems.
+  std::vector<GraphSearchQuery> queries;
+  for (const sim::Problem& p : problems) {
+    GraphSearchQuery q;
+    q.start[0] = p.start.x;
+    q.start[1] = p.start.y;
+    q.goal[0] = p.goal.x;
+    q.goal[1] = p.goal.y;
+    queries.push_back(q);
+  }
+  GraphSearchComparison graph;
+  const std::string graph_err = compare_route_search_with_bgl(loaded.planner.pack(), queries, 3, &graph);
+  if (graph_err.empty()) {
+    std::vector<uint64_t> ours(graph.ours_us.begin(), graph.ours_us.end()), bgl(graph.bgl_us.begin(), graph.bgl_us.end());
+    const double ours_p50 = eval::percentile(ours, 50), bgl_p50 = eval::percentile(bgl, 50);
+    std::printf("route search vs Boost Graph Library Dijkstra (same graph, links and %u queries, best of 3):\n",
+                graph.queries);
+    std::printf("  xdiffuser kNN + A*   p50 %9.3f ms   p99 %9.3f ms\n", ours_p50 / 1000.0,
+                eval::percentile(ours, 99) / 1000.0);
+    std::printf("  BGL kNN + Dijkstra   p50 %9.3f ms   p99 %9.3f ms\n", bgl_p50 / 1000.0,
+                eval::percentile(bgl, 99) / 1000.0);
+    const std::vector<uint64_t> dijkstra(graph.bgl_dijkstra_us.begin(), graph.bgl_dijkstra_us.end());
+    std::printf("  of which BGL Dijkstra p50 %9.3f ms (its kNN: brute force in double)\n",
+                eval::percentile(dijkstra, 50) / 1000.0);
+    std::printf("  BGL / xdiffuser search time      %.2fx   (route costs agree on %u of %u)\n",
+                ours_p50 > 0 ? bgl_p50 / ours_p50 : 0.0, graph.costs_agree, graph.queries);
+  } else {
+    std::printf("route search vs BGL: %s\n", graph_err.c_str());
   }
   if (failures + float_failures + cd_failures > 0) {
     std::printf("note: %u plans had no trajectory (outcomes other than exact/approximate)\n",

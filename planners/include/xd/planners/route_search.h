@@ -76,7 +76,7 @@ class RouteSearch {
     float cost;
   };
   uint32_t link(const float* embedding, uint32_t k, float max_cost, Span<Link> out) const;
-  float heuristic(uint32_t v) const;
+  float heuristic(uint32_t v);
   void build_route(uint32_t end, Route* route);
 
   GraphView graph_;
@@ -84,6 +84,7 @@ class RouteSearch {
   Span<float> g_cost_;      // V + 2
   Span<uint32_t> parent_;   // V + 2
   Span<uint8_t> closed_;    // V + 2
+  Span<float> h_cache_;     // V + 2: the heuristic of each vertex this search, -1 until computed
   Span<float> goal_link_;   // V: cost of the virtual edge v -> goal, or infinity
   Span<Link> start_links_;  // max_link_k
   Span<Link> goal_links_;   // max_link_k
