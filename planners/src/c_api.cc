@@ -83,6 +83,7 @@ bool to_cpp(const xd_planner_config* c, P::PlannerConfig* out) {
   out->max_waypoints = c->max_waypoints;
   out->max_link_k = c->max_link_k;
   out->required_env_prefix = c->required_env_prefix;
+  out->batch_segments = c->batch_segments != 0;
   return true;
 }
 
@@ -104,6 +105,7 @@ void xd_planner_config_default(xd_planner_config* config) {
   config->max_waypoints = d.max_waypoints;
   config->max_link_k = d.max_link_k;
   config->required_env_prefix = d.required_env_prefix;
+  config->batch_segments = d.batch_segments ? 1 : 0;
 }
 
 void xd_plan_request_default(xd_plan_request* request) {

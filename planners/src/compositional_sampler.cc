@@ -22,21 +22,27 @@ uint32_t CompositionalSampler::plan_knots(const PackMeta& meta, uint32_t segment
   return (segments - 1) * (meta.segment_knots - meta.overlap_knots) + meta.segment_knots;
 }
 
-size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates) {
+uint32_t CompositionalSampler::denoiser_batch(uint32_t max_segments, uint32_t max_candidates, bool batch_segments) {
+  return 2 * max_candidates * (batch_segments ? max_segments : 1);
+}
+
+size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates,
+                                         bool batch_segments) {
   const size_t knot_floats = size_t{meta.segment_knots} * meta.state_dim;
   const size_t per_plan = size_t{max_candidates} * max_segments * knot_floats;
-  const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats +
-                        size_t{2} * max_candidates * (L::kInputDim + knot_floats) + meta.overlap_knots;
+  const size_t rows = denoiser_batch(max_segments, max_candidates, batch_segments);
+  const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats + rows * (L::kInputDim + knot_floats) +
+                        meta.overlap_knots;
   return floats * sizeof(float) + 6 * alignof(float);
 }
 
 Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* denoiser, Arena& arena,
-                                       uint32_t max_segments, uint32_t max_candidates) {
+                                       uint32_t max_segments, uint32_t max_candidates, bool batch_segments) {
   configured_ = false;
   if (!pack.is_open() || denoiser == nullptr || !denoiser->configured()) return Status::kInvalidArgument;
   const PackMeta& m = pack.meta();
   if (max_segments == 0 || max_segments > kMaxSegments || max_candidates == 0 ||
-      denoiser->max_batch() < 2 * max_candidates) {
+      denoiser->max_batch() < denoiser_batch(max_segments, max_candidates, batch_segments)) {
     return Status::kInvalidArgument;
   }
   // The pack must use the layout this sampler builds rows for.
@@ -50,6 +56,7 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
   denoiser_ = denoiser;
   max_segments_ = max_segments;
   max_candidates_ = max_candidates;
+  batch_segments_ = batch_segments;
   dim_ = m.state_dim;
   knots_ = m.segment_knots;
   overlap_knots_ = m.overlap_knots;
@@ -63,8 +70,9 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
   XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x));
   XD_RETURN_IF_ERROR(arena.persistent_array(per_plan, &x0));
   XD_RETURN_IF_ERROR(arena.persistent_array(size_t{max_candidates} * knots_ * dim_, &x_before));
-  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * input_dim_, &rows_in));
-  XD_RETURN_IF_ERROR(arena.persistent_array(size_t{2} * max_candidates * knots_ * dim_, &rows_out));
+  const size_t rows = denoiser_batch(max_segments, max_candidates, batch_segments);
+  XD_RETURN_IF_ERROR(arena.persistent_array(rows * input_dim_, &rows_in));
+  XD_RETURN_IF_ERROR(arena.persistent_array(rows * knots_ * dim_, &rows_out));
   XD_RETURN_IF_ERROR(arena.persistent_array(overlap_knots_, &blend));
   x_ = x.data();
   x0_ = x0.data();
@@ -89,14 +97,15 @@ float* CompositionalSampler::estimate(uint32_t candidate, uint32_t k) const {
   return x0_ + (size_t{candidate} * max_segments_ + k) * knots_ * dim_;
 }
 
-// Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1).
-void CompositionalSampler::build_rows(uint32_t k, uint32_t K, uint32_t t, float level_prev, float level_next,
-                                      const float* start, const float* goal, uint32_t candidates, bool prev_updated) {
+// Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1), from `rows`.
+void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float level_prev,
+                                      float level_next, const float* start, const float* goal, uint32_t candidates,
+                                      bool prev_updated) {
   const bool has_prev = k > 0, has_next = k + 1 < K;
   const bool start_inpaint = k == 0, goal_inpaint = k + 1 == K;
   const float* temb = pack_->time_embedding().data() + size_t{t} * embed_dim_;
   for (uint32_t c = 0; c < candidates; ++c) {
-    float* cond = rows_in_ + size_t{2 * c} * input_dim_;
+    float* cond = rows + size_t{2 * c} * input_dim_;
     memset(cond, 0, sizeof(float) * input_dim_);
     memcpy(cond + L::kSegmentOffset, segment(c, k), sizeof(float) * knots_ * dim_);
     if (start_inpaint) memcpy(cond + L::kSegmentOffset, start, sizeof(float) * dim_);
@@ -171,6 +180,26 @@ void CompositionalSampler::merge(uint32_t candidate, uint32_t K, Span<float> out
   }
 }
 
+void CompositionalSampler::update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond, const float* start,
+                                          const float* goal, Span<const Waypoint> waypoints, const SamplerParams& p,
+                                          const double* coefficients) {
+  const double sqrt_abar_t = coefficients[0], sqrt_one_minus_t = coefficients[1];
+  const double sqrt_abar_prev = coefficients[2], sqrt_one_minus_prev = coefficients[3];
+  const uint32_t row_floats = knots_ * dim_;
+  const float* uncond = cond + row_floats;
+  float* x0 = estimate(c, k);
+  for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
+  if (p.guidance_scale > 0.0f) apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
+  if (k == 0) memcpy(x0, start, sizeof(float) * dim_);
+  if (k + 1 == K) memcpy(x0 + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
+  // DDIM (eta = 0): x_prev = sqrt(abar_prev) x0 + sqrt(1 - abar_prev) eps(x_t, x0).
+  float* x = segment(c, k);
+  for (uint32_t i = 0; i < row_floats; ++i) {
+    const double eps = sqrt_one_minus_t > 0 ? (x[i] - sqrt_abar_t * x0[i]) / sqrt_one_minus_t : 0.0;
+    x[i] = static_cast<float>(sqrt_abar_prev * x0[i] + sqrt_one_minus_prev * eps);
+  }
+}
+
 Status CompositionalSampler::sample(const float* start, const float* goal, Span<const Waypoint> waypoints,
                                     const SamplerParams& p, Precision precision, const Budget& budget,
                                     Span<float> out_knots, SampleStats* stats) {
@@ -180,7 +209,8 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
   const uint32_t K = p.segments, N = p.candidates, T = m.diffusion_steps_t;
   if (K == 0 || K > max_segments_ || N == 0 || N > max_candidates_ || p.ddim_steps == 0 || p.ddim_steps > T ||
       !is_finite(p.cfg_weight) || !is_finite(p.guidance_scale) || p.guidance_scale < 0.0f ||
-      !(p.guidance_radius_env_steps > 0.0f) || out_knots.size() < size_t{plan_knots(m, K)} * dim_) {
+      !(p.guidance_radius_env_steps > 0.0f) || out_knots.size() < size_t{plan_knots(m, K)} * dim_ ||
+      (p.batch_segments && (!batch_segments_ || p.prev_chunk_updated))) {
     return Status::kInvalidArgument;
   }
   for (uint32_t d = 0; d < dim_; ++d) {
@@ -215,26 +245,34 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
     const double sqrt_abar_t = det_sqrt(abar_t), sqrt_one_minus_t = det_sqrt(1.0 - abar_t);
     const double sqrt_abar_prev = det_sqrt(abar_prev), sqrt_one_minus_prev = det_sqrt(1.0 - abar_prev);
 
-    for (uint32_t k = 0; k < K; ++k) {
-      // Gauss-Seidel order: segment k-1 was just updated to t_prev, segment k+1 is still at t.
-      // By default k-1's chunk is its x_t from before that update (the level it was trained on).
-      build_rows(k, K, t, p.prev_chunk_updated ? level_prev : level_t, level_t, start, goal, N, p.prev_chunk_updated);
-      XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
+    const double coefficients[4] = {sqrt_abar_t, sqrt_one_minus_t, sqrt_abar_prev, sqrt_one_minus_prev};
+    if (p.batch_segments) {
+      // Every segment from this step's x_t, both chunks at level t (what the default order
+      // feeds too, see SamplerParams): one call for all K segments.
+      const size_t rows_per_segment = size_t{2} * N;
+      for (uint32_t k = 0; k < K; ++k) {
+        build_rows(rows_in_ + k * rows_per_segment * input_dim_, k, K, t, level_t, level_t, start, goal, N, true);
+      }
+      XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, static_cast<uint32_t>(K * rows_per_segment), precision));
       ++stats->network_calls;
-      for (uint32_t c = 0; c < N; ++c) {
-        const float* cond = rows_out_ + size_t{2 * c} * row_floats;
-        const float* uncond = cond + row_floats;
-        float* x0 = estimate(c, k);
-        for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
-        if (p.guidance_scale > 0.0f) apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
-        if (k == 0) memcpy(x0, start, sizeof(float) * dim_);
-        if (k + 1 == K) memcpy(x0 + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
-        // DDIM (eta = 0): x_prev = sqrt(abar_prev) x0 + sqrt(1 - abar_prev) eps(x_t, x0).
-        float* x = segment(c, k);
-        memcpy(x_before_ + size_t{c} * row_floats, x, sizeof(float) * row_floats);  // for segment k+1
-        for (uint32_t i = 0; i < row_floats; ++i) {
-          const double eps = sqrt_one_minus_t > 0 ? (x[i] - sqrt_abar_t * x0[i]) / sqrt_one_minus_t : 0.0;
-          x[i] = static_cast<float>(sqrt_abar_prev * x0[i] + sqrt_one_minus_prev * eps);
+      for (uint32_t k = 0; k < K; ++k) {
+        for (uint32_t c = 0; c < N; ++c) {
+          const float* cond = rows_out_ + (k * rows_per_segment + 2 * c) * row_floats;
+          update_segment(c, k, K, cond, start, goal, waypoints, p, coefficients);
+        }
+      }
+    } else {
+      for (uint32_t k = 0; k < K; ++k) {
+        // Segment by segment: k-1 was just updated to t_prev, k+1 is still at t. By default k-1's
+        // chunk is its x_t from before that update (the level it was trained on).
+        build_rows(rows_in_, k, K, t, p.prev_chunk_updated ? level_prev : level_t, level_t, start, goal, N,
+                   p.prev_chunk_updated);
+        XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
+        ++stats->network_calls;
+        for (uint32_t c = 0; c < N; ++c) {
+          // Segment k+1 reads k's chunk from before this update.
+          memcpy(x_before_ + size_t{c} * row_floats, segment(c, k), sizeof(float) * row_floats);
+          update_segment(c, k, K, rows_out_ + size_t{2 * c} * row_floats, start, goal, waypoints, p, coefficients);
         }
       }
     }

@@ -52,8 +52,9 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   const PackMeta& m = pack.meta();
   size_t tdr = 0, denoiser = 0;
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
-  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), 2 * config.max_candidates, &denoiser,
-                                               config.float_from_int8));
+  const uint32_t batch =
+      CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments);
+  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8));
   const uint32_t v = pack.graph().vertex_count;
   const size_t steps = max_plan_steps(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +
@@ -61,7 +62,7 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
                                       steps * m.state_dim + steps + v) +
                      2 * sizeof(Waypoint) * config.max_waypoints + 16 * 16;
   *bytes = tdr + denoiser + RouteSearch::arena_bytes(v, config.max_link_k) +
-           CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates) + own;
+           CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates, config.batch_segments) + own;
   return Status::kOk;
 }
 
@@ -82,13 +83,16 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   clock_ = clock;
   arena_ = &arena;
   XD_RETURN_IF_ERROR(tdr_.configure(pack_.tdr_network(), arena, 2, config.float_from_int8));
-  XD_RETURN_IF_ERROR(denoiser_.configure(pack_.denoiser_network(), arena, 2 * config.max_candidates,
-                                         config.float_from_int8));
+  XD_RETURN_IF_ERROR(denoiser_.configure(
+      pack_.denoiser_network(), arena,
+      CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments),
+      config.float_from_int8));
   if (tdr_.input_dim() != m.state_dim || tdr_.output_dim() != m.tdr_dim || m.tdr_dim != pack_.graph().embed_dim) {
     return Status::kInvalidArgument;
   }
   XD_RETURN_IF_ERROR(search_.configure(pack_.graph(), arena, config.max_link_k));
-  XD_RETURN_IF_ERROR(sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates));
+  XD_RETURN_IF_ERROR(
+      sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates, config.batch_segments));
 
   const GraphView& g = pack_.graph();
   max_steps_ = max_plan_steps(m, config.max_segments);
@@ -317,6 +321,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
     sp.candidates = request.candidates;
     sp.seed = request.seed;
     sp.prev_chunk_updated = request.prev_chunk_updated;
+    sp.batch_segments = config_.batch_segments && !request.prev_chunk_updated;
     Budget sampler_budget = budget;  // the iteration cap is for search expansions only
     sampler_budget.max_iterations = UINT32_MAX;
     SampleStats sample_stats;

@@ -36,3 +36,7 @@ set_tests_properties(firmware_kernel_dsp PROPERTIES LABELS firmware SKIP_RETURN_
 # The float comparison path on dequantized int8 weights (packs without float weights).
 xd_add_test(float_path_test SOURCES float_path_test.cc LIBS xd_planners LABELS planners)
 target_compile_definitions(float_path_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+
+# The sampler's Jacobi segment order (one batched network call per DDIM step).
+xd_add_test(segment_order_test SOURCES segment_order_test.cc LIBS xd_planners LABELS planners)
+target_compile_definitions(segment_order_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")

@@ -116,6 +116,26 @@ TEST_F(CApi, PlansWithoutHeapAndTheSameBitsFromAnyBuffer) {
   EXPECT_GT(xd_planner_arena_high_water(pa), bytes_ / 2);
 }
 
+TEST_F(CApi, BatchedSegmentsGiveTheSamePlansInFewerCalls) {
+  std::vector<uint8_t> a, b;
+  xd_planner* plain = create(a, 0);
+  config_.batch_segments = 1;
+  ASSERT_EQ(xd_planner_arena_bytes(pack_.data(), pack_.size(), &config_, &bytes_), XD_STATUS_OK);
+  xd_planner* batched = create(b, 0);
+  ASSERT_NE(plain, nullptr);
+  ASSERT_NE(batched, nullptr);
+  const xd_budget budget = {0, 0};
+  for (int task = 1; task <= XD_OGBENCH_TASKS; ++task) {
+    const xd_plan_request r = task_request(task);
+    xd_plan_result rp, rb;
+    ASSERT_EQ(xd_planner_plan(plain, &r, &budget, &rp), XD_STATUS_OK);
+    ASSERT_EQ(xd_planner_plan(batched, &r, &budget, &rb), XD_STATUS_OK);
+    EXPECT_EQ(xd_plan_hash(&rp), xd_plan_hash(&rb)) << "task " << task;
+    EXPECT_EQ(rb.stats.network_calls, rb.stats.ddim_steps_done);
+    EXPECT_EQ(rp.stats.network_calls, rp.stats.segments * rp.stats.ddim_steps_done);
+  }
+}
+
 TEST_F(CApi, TheSeedChangesThePlanAndTheHashSeesIt) {
   std::vector<uint8_t> a;
   xd_planner* p = create(a, 0);

@@ -24,7 +24,7 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
                               "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--prev-chunk", "--horizon", "--steps-per-tdr", "--quiet", nullptr};
+                              "--max-replans", "--deadline-ms", "--prev-chunk", "--batch-segments", "--horizon", "--steps-per-tdr", "--quiet", nullptr};
 
 void usage() {
   std::printf(
@@ -45,6 +45,8 @@ void usage() {
       "  --segments K      segments (default: the pack's K)\n"
       "  --max-replans N   replans per episode (default: 10 giant, 0 otherwise, as CompDiffuser)\n"
       "  --deadline-ms D   count plan calls slower than D ms (default 50)\n"
+      "  --batch-segments B on (default: one network call per DDIM step for all K segments,\n"
+      "                    the same plans) | off (K calls)\n"
       "  --prev-chunk P    before (default: the previous segment's x_t before its update) |\n"
       "                    updated (its x_{t-1}, CompDiffuser's Gauss-Seidel order)\n"
       "  --horizon H       fixed (default: waypoints dilated over K segments) | adaptive\n"
@@ -115,6 +117,13 @@ int run_eval(int argc, char** argv) {
   hal::PosixClock clock;
   planners::PlannerConfig config;
   config.max_candidates = static_cast<uint32_t>(std::max<uint64_t>(candidates, 1));
+  const char* batch_segments = arg_value(argc, argv, "--batch-segments", "on");
+  if (std::strcmp(batch_segments, "on") != 0 && std::strcmp(batch_segments, "off") != 0) {
+    std::fprintf(stderr, "eval: --batch-segments must be on or off\n");
+    return 2;
+  }
+  config.batch_segments = std::strcmp(batch_segments, "on") == 0;
+  config.float_from_int8 = std::strcmp(precision, "float") == 0;  // packs without float weights too
   eval::LoadedPlanner loaded;
   const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
   if (!err.empty()) {

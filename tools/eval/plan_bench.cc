@@ -75,6 +75,7 @@ int run_plan_bench(int argc, char** argv) {
   planners::PlannerConfig config;
   config.max_candidates = static_cast<uint32_t>(cd_candidates);
   config.float_from_int8 = true;  // packs without float weights: the float path on dequantized int8
+  config.batch_segments = true;   // one denoiser call per DDIM step (same plans), for both precisions
   eval::LoadedPlanner loaded;
   const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
   if (!err.empty()) {
@@ -145,6 +146,7 @@ int run_plan_bench(int argc, char** argv) {
   planners::PlannerConfig small = config;
   small.max_candidates = 1;
   small.float_from_int8 = false;
+  small.batch_segments = false;
   if (planners::Planner::arena_bytes(ByteSpan(loaded.pack_bytes.data(), loaded.pack_bytes.size()), small,
                                      &one_sample) == Status::kOk) {
     std::printf("        arena for 1 candidate (the onboard xdiffuser setting): %zu bytes\n", one_sample);

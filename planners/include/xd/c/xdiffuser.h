@@ -69,13 +69,15 @@ typedef enum xd_method {
 typedef enum xd_precision { XD_PRECISION_INT8 = 0, XD_PRECISION_FLOAT = 1 } xd_precision;
 
 /* Capacities fixed at create time; they size the arena. Get defaults from
- * xd_planner_config_default (K <= 12, 40 candidates, 512 waypoints, kNN 64). */
+ * xd_planner_config_default (K <= 12, 40 candidates, 512 waypoints, kNN 64, segments unbatched). */
 typedef struct xd_planner_config {
   uint32_t max_segments;            /* K cap, 1 .. 16 */
   uint32_t max_candidates;          /* best-of-N cap, >= 1 (1 for onboard xdiffuser) */
   uint32_t max_waypoints;           /* >= 2 */
   uint32_t max_link_k;              /* kNN cap for start/goal insertion, >= 1 */
   const char* required_env_prefix;  /* NULL, or refuse a pack whose env does not start with it */
+  int batch_segments;               /* nonzero: one denoiser call per DDIM step for all K segments
+                                       (the same plans, bit for bit; ~100 KB more arena), 0: K calls */
 } xd_planner_config;
 
 /* The platform's monotonic clock in microseconds (any origin, never decreasing). Must not

@@ -42,6 +42,12 @@ struct SamplerParams {
   // update (the level t the denoiser was trained on, facts §B.3: t or t-1). true: its already
   // updated x_{t_prev} (CompDiffuser's Gauss-Seidel order), fed with its own noise level.
   bool prev_chunk_updated = false;
+  // With prev_chunk_updated = false every segment is conditioned on its neighbours' x_t from
+  // before this step's updates: the K segments do not depend on each other within a step. Then
+  // batch_segments runs them in ONE network call of 2NK rows per DDIM step instead of K calls of
+  // 2N rows, with bit-identical results (rows are independent in every kernel). Needs
+  // configure(batch_segments = true); refused (kInvalidArgument) with prev_chunk_updated.
+  bool batch_segments = false;
 };
 
 struct SampleStats {
@@ -57,13 +63,17 @@ class CompositionalSampler {
   static uint32_t plan_knots(const PackMeta& meta, uint32_t segments);
 
   // Arena bytes configure() takes (including alignment slack).
-  static size_t arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates);
+  static size_t arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates,
+                            bool batch_segments = false);
+  // The denoiser batch the sampler needs: 2N rows, or 2NK with batch_segments.
+  static uint32_t denoiser_batch(uint32_t max_segments, uint32_t max_candidates, bool batch_segments);
 
-  // The pack and the configured denoiser (max_batch >= 2 * max_candidates) must outlive the
-  // sampler. Errors: kInvalidArgument (sizes, a denoiser whose dims do not match the layout),
+  // The pack and the configured denoiser (max_batch >= denoiser_batch(...)) must outlive the
+  // sampler. batch_segments: room for one call of 2NK rows per DDIM step (SamplerParams).
+  // Errors: kInvalidArgument (sizes, a denoiser whose dims do not match the layout),
   // kArenaFull, kArenaSealed.
   Status configure(const PlannerPack& pack, QuantizedMlp* denoiser, Arena& arena, uint32_t max_segments,
-                   uint32_t max_candidates);
+                   uint32_t max_candidates, bool batch_segments = false);
 
   // start/goal: normalised states (state_dim floats). waypoints: normalised states with
   // time_env_steps on the plan's time axis (0 = start). out_knots: plan_knots(K) x state_dim.
@@ -76,8 +86,12 @@ class CompositionalSampler {
  private:
   float* segment(uint32_t candidate, uint32_t k) const;
   float* estimate(uint32_t candidate, uint32_t k) const;
-  void build_rows(uint32_t k, uint32_t K, uint32_t t, float chunk_level_prev, float chunk_level_next,
+  void build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float chunk_level_prev, float chunk_level_next,
                   const float* start, const float* goal, uint32_t candidates, bool prev_updated);
+  // CFG mix, guidance, inpainting and the DDIM update of segment k of candidate c from its
+  // network outputs (cond row, uncond row next to it).
+  void update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond, const float* start, const float* goal,
+                      Span<const Waypoint> waypoints, const SamplerParams& p, const double* coefficients);
   void apply_guidance(uint32_t k, float* x0, Span<const Waypoint> waypoints, float eta, float radius) const;
   float overlap_mse(uint32_t candidate, uint32_t K) const;
   void merge(uint32_t candidate, uint32_t K, Span<float> out) const;
@@ -85,13 +99,14 @@ class CompositionalSampler {
   const PlannerPack* pack_ = nullptr;
   QuantizedMlp* denoiser_ = nullptr;
   uint32_t max_segments_ = 0, max_candidates_ = 0;
+  bool batch_segments_ = false;
   uint32_t dim_ = 0, knots_ = 0, overlap_knots_ = 0, stride_knots_ = 0, knot_env_steps_ = 0;
   uint32_t input_dim_ = 0, embed_dim_ = 0;
   float* x_ = nullptr;        // candidates x K x knots x dim: the current noisy samples
   float* x0_ = nullptr;       // candidates x K x knots x dim: the latest x0 estimates
   float* x_before_ = nullptr; // candidates x knots x dim: segment k-1's x_t before its update
-  float* rows_in_ = nullptr;  // 2 candidates x input_dim
-  float* rows_out_ = nullptr; // 2 candidates x knots x dim
+  float* rows_in_ = nullptr;  // 2 x candidates (x K with batch_segments) x input_dim
+  float* rows_out_ = nullptr; // the same rows x knots x dim
   float* blend_ = nullptr;    // overlap_knots: weight of the earlier segment
   bool configured_ = false;
 };

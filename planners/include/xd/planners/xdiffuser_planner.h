@@ -57,6 +57,10 @@ struct PlannerConfig {
   // Host benchmarks: when the pack has no float weights, dequantize the int8 ones at configure
   // so that Precision::kFloat runs the same networks in float (4 bytes per parameter of arena).
   bool float_from_int8 = false;
+  // One denoiser call per DDIM step for all K segments (SamplerParams::batch_segments; the same
+  // plans, bit for bit) whenever prev_chunk_updated is false. The denoiser batch and its
+  // buffers grow from 2N to 2NK rows (about 100 KB more arena for N = 1, K = 12).
+  bool batch_segments = false;
 };
 
 struct PlanRequest {
