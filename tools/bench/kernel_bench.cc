@@ -1,6 +1,7 @@
 #include "kernel_bench.h"
 
 #include <benchmark/benchmark.h>
+#include <immintrin.h>
 
 #include <cstdio>
 #include <map>
@@ -14,10 +15,13 @@
 namespace xd::bench {
 namespace {
 
-// One square layer, batch 1 (GEMV): the shape of a per-segment denoiser layer.
+// One square layer: batch 1 (a GEMV), or batch 16 (the rows of one batched DDIM step of the
+// giant pack: the CFG pair x K = 8 segments).
 struct Layer {
-  explicit Layer(int n) : dims{1, n, n}, x(n), w(static_cast<size_t>(n) * n), y(n), xf(n), wf(w.size()), yf(n),
-                          bias(n), mult(n, 1 << 30), shift(n, -9) {
+  Layer(int n, int batch)
+      : dims{batch, n, n}, x(static_cast<size_t>(n) * batch), w(static_cast<size_t>(n) * n),
+        y(static_cast<size_t>(n) * batch), xf(x.size()), wf(w.size()), yf(y.size()), bias(n), mult(n, 1 << 30),
+        shift(n, -9) {
     Pcg32 rng(static_cast<uint64_t>(n));
     for (auto& v : x) v = static_cast<int8_t>(rng.next_u32());
     for (auto& v : w) v = static_cast<int8_t>(rng.next_u32());
@@ -34,9 +38,10 @@ struct Layer {
   nn::FcQuant quant;
 };
 
-void set_rate(benchmark::State& state, int n) {
-  // 2 operations (multiply, add) per weight per call.
-  state.counters["GOP/s"] = benchmark::Counter(2.0 * n * n * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+void set_rate(benchmark::State& state, int n, int batch) {
+  // 2 operations (multiply, add) per weight per row per call.
+  state.counters["GOP/s"] =
+      benchmark::Counter(2.0 * n * n * batch * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_fc_s8(benchmark::State& state, nn::KernelPath path) {
@@ -44,34 +49,72 @@ void BM_fc_s8(benchmark::State& state, nn::KernelPath path) {
     state.SkipWithError("this CPU lacks the path");
     return;
   }
-  const int n = static_cast<int>(state.range(0));
-  Layer L(n);
+  const int n = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
+  Layer L(n, batch);
   for (auto _ : state) {
     nn::fully_connected_s8(L.dims, L.quant, L.x.data(), L.w.data(), L.bias.data(), L.y.data(), path);
     benchmark::DoNotOptimize(L.y.data());
     benchmark::ClobberMemory();
   }
-  set_rate(state, n);
+  set_rate(state, n, batch);
 }
 
 void BM_fc_f32(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  Layer L(n);
+  const int n = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
+  Layer L(n, batch);
   for (auto _ : state) {
     nn::fully_connected_f32(L.dims, L.xf.data(), L.wf.data(), nullptr, nn::Activation::kNone, L.yf.data());
     benchmark::DoNotOptimize(L.yf.data());
     benchmark::ClobberMemory();
   }
-  set_rate(state, n);
+  set_rate(state, n, batch);
 }
+
+// The single-core AVX-VNNI peak: 8 independent vpdpbusd chains on L1-resident data, nothing
+// else (no loads beyond L1, no requantization): what no real kernel can beat.
+__attribute__((target("avx2,avxvnni"))) int32_t vnni_peak_loop(const int8_t* data, int iterations) {
+  __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
+  const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(data));
+  for (int i = 0; i < iterations; ++i) {
+    const int8_t* p = data + (i & 15) * 256;
+    a0 = _mm256_dpbusd_avx_epi32(a0, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+    a1 = _mm256_dpbusd_avx_epi32(a1, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32)));
+    a2 = _mm256_dpbusd_avx_epi32(a2, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 64)));
+    a3 = _mm256_dpbusd_avx_epi32(a3, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 96)));
+    a4 = _mm256_dpbusd_avx_epi32(a4, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 128)));
+    a5 = _mm256_dpbusd_avx_epi32(a5, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 160)));
+    a6 = _mm256_dpbusd_avx_epi32(a6, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 192)));
+    a7 = _mm256_dpbusd_avx_epi32(a7, x, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 224)));
+  }
+  const __m256i s = _mm256_add_epi32(_mm256_add_epi32(_mm256_add_epi32(a0, a1), _mm256_add_epi32(a2, a3)),
+                                     _mm256_add_epi32(_mm256_add_epi32(a4, a5), _mm256_add_epi32(a6, a7)));
+  return _mm256_extract_epi32(s, 0);
+}
+
+void BM_vnni_peak(benchmark::State& state) {
+  if (!nn::kernel_path_available(nn::KernelPath::kAvxVnni)) {
+    state.SkipWithError("this CPU lacks AVX-VNNI");
+    return;
+  }
+  std::vector<int8_t> data(16 * 256, 3);
+  constexpr int kIterations = 4096;
+  for (auto _ : state) benchmark::DoNotOptimize(vnni_peak_loop(data.data(), kIterations));
+  // 8 vpdpbusd x 32 multiply-adds x 2 operations per iteration.
+  state.counters["GOP/s"] = benchmark::Counter(kIterations * 8.0 * 32 * 2 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+constexpr int kBatches[] = {1, 16};
 
 void register_all() {
   for (int n : {256, 512}) {
-    benchmark::RegisterBenchmark("fc_s8_reference", BM_fc_s8, nn::KernelPath::kReference)->Arg(n);
-    benchmark::RegisterBenchmark("fc_s8_avx2", BM_fc_s8, nn::KernelPath::kAvx2)->Arg(n);
-    benchmark::RegisterBenchmark("fc_s8_avx_vnni", BM_fc_s8, nn::KernelPath::kAvxVnni)->Arg(n);
-    benchmark::RegisterBenchmark("fc_f32_eigen", BM_fc_f32)->Arg(n);
+    for (int batch : kBatches) {
+      benchmark::RegisterBenchmark("fc_s8_reference", BM_fc_s8, nn::KernelPath::kReference)->Args({n, batch});
+      benchmark::RegisterBenchmark("fc_s8_avx2", BM_fc_s8, nn::KernelPath::kAvx2)->Args({n, batch});
+      benchmark::RegisterBenchmark("fc_s8_avx_vnni", BM_fc_s8, nn::KernelPath::kAvxVnni)->Args({n, batch});
+      benchmark::RegisterBenchmark("fc_f32", BM_fc_f32)->Args({n, batch});
+    }
   }
+  benchmark::RegisterBenchmark("vnni_peak", BM_vnni_peak);
 }
 
 // Prints the usual table, remembers each GOP/s, and adds the ratio table at the end.
@@ -87,16 +130,24 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nint8 kernels vs the float Eigen path (same run; ratio > 1: int8 is faster)\n");
-    std::printf("%-8s %-12s %10s %12s\n", "layer", "path", "GOP/s", "vs float");
+    std::printf("\nint8 kernels vs the float path (AVX2+FMA where the CPU has it, else Eigen), same run;\n");
+    std::printf("ratio > 1: int8 is faster\n");
+    std::printf("%-14s %-12s %10s %12s\n", "layer x batch", "path", "GOP/s", "vs float");
     for (int n : {256, 512}) {
-      const std::string suffix = "/" + std::to_string(n);
-      const double f = lookup("fc_f32_eigen" + suffix);
-      for (const char* path : {"fc_s8_reference", "fc_s8_avx2", "fc_s8_avx_vnni", "fc_f32_eigen"}) {
-        const double g = lookup(path + suffix);
-        if (g <= 0) continue;
-        std::printf("%dx%-4d %-16s %8.2f %10.2fx\n", n, n, path + 3, g, f > 0 ? g / f : 0.0);
+      for (int batch : kBatches) {
+        const std::string suffix = "/" + std::to_string(n) + "/" + std::to_string(batch);
+        const double f = lookup("fc_f32" + suffix);
+        for (const char* path : {"fc_s8_reference", "fc_s8_avx2", "fc_s8_avx_vnni", "fc_f32"}) {
+          const double g = lookup(path + suffix);
+          if (g <= 0) continue;
+          std::printf("%dx%d x %-4d %-16s %8.2f %10.2fx\n", n, n, batch, path + 3, g, f > 0 ? g / f : 0.0);
+        }
       }
+    }
+    const double peak = lookup("vnni_peak"), batched = lookup("fc_s8_avx_vnni/256/16");
+    if (peak > 0 && batched > 0) {
+      std::printf("AVX-VNNI peak (8 vpdpbusd chains, L1 data) %.1f GOP/s; the kernel at 256x256 x 16: %.0f %% of it\n",
+                  peak, 100.0 * batched / peak);
     }
   }
 

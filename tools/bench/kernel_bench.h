@@ -1,6 +1,8 @@
-// Google Benchmarks of the int8 fully-connected kernel (reference and AVX2 paths) against the
-// float Eigen path, at 256x256 and 512x512. run_kernel_benchmarks() runs them and then prints
-// GOP/s and the int8/float speed ratio of each layer size, all measured in the same run.
+// Google Benchmarks of the int8 fully-connected kernel (reference, AVX2, AVX-VNNI paths) against
+// the float path (AVX2+FMA where the CPU has it), at 256x256 and 512x512, batch 1 and 16 (one
+// batched DDIM step of the giant pack), and the single-core AVX-VNNI peak. run_kernel_benchmarks()
+// runs them and then prints GOP/s, the int8/float ratio and the kernel's share of the peak, all
+// measured in the same run. x86-64 only.
 #pragma once
 
 namespace xd::bench {
