@@ -192,20 +192,11 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   result->states = plan.steps == 0 ? nullptr : plan.states.data();
   result->times_s = plan.steps == 0 ? nullptr : plan.times_s.data();
   const P::PlanStats& st = plan.stats;
-  xd_plan_stats& o = result->stats;
-  o.validate_us = st.validate_us;
-  o.insert_us = st.insert_us;
-  o.search_us = st.search_us;
-  o.waypoints_us = st.waypoints_us;
-  o.denoise_us = st.denoise_us;
-  o.total_us = st.total_us;
-  o.expansions = st.expansions;
-  o.route_vertices = st.route_vertices;
-  o.route_cost_tdr = st.route_cost_tdr;
-  o.waypoints = st.waypoints;
-  o.segments = st.segments;
-  o.network_calls = st.network_calls;
-  o.ddim_steps_done = st.ddim_steps_done;
+  // In xd_plan_stats' declaration order.
+  result->stats = xd_plan_stats{st.validate_us,   st.insert_us,      st.search_us,  st.waypoints_us,
+                                st.denoise_us,    st.total_us,       st.expansions, st.route_vertices,
+                                st.route_cost_tdr, st.waypoints,     st.segments,   st.network_calls,
+                                st.ddim_steps_done};
   return to_c(s);
 }
 

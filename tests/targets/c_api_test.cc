@@ -4,27 +4,20 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <iterator>
-#include <string>
 #include <vector>
 
 #include "alloc_counter.h"
 #include "ogbench_tasks.h"
+#include "shipped_planner.h"
 #include "xd/sim/maze_layout.h"
 #include "xd/sim/tasks.h"
 
 namespace {
 
-std::vector<uint8_t> read_pack(const std::string& name) {
-  std::ifstream in(std::string(XD_PACK_DIR) + "/" + name, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
 class CApi : public ::testing::Test {
  protected:
   void SetUp() override {
-    pack_ = read_pack("pointmaze-medium-stitch.xdp");
+    pack_ = xd::test::read_shipped_pack("pointmaze-medium-stitch.xdp");
     ASSERT_GT(pack_.size(), 1000u);
     xd_planner_config_default(&config_);
     config_.max_candidates = 1;

@@ -4,24 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <iterator>
-#include <string>
 #include <vector>
 
 #include "alloc_counter.h"
-#include "xd/planners/xdiffuser_planner.h"
+#include "shipped_planner.h"
 
 namespace xd::planners {
 namespace {
 
-std::vector<uint8_t> read_pack(const std::string& name) {
-  std::ifstream in(std::string(XD_PACK_DIR) + "/" + name, std::ios::binary);
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
 TEST(DequantizedFloatPath, IsTheInt8NetworkInFloatAndCloserToTheGoldenOutputs) {
-  const std::vector<uint8_t> bytes = read_pack("pointmaze-medium-stitch.xdp");
+  const std::vector<uint8_t> bytes = test::read_shipped_pack("pointmaze-medium-stitch.xdp");
   PlannerPack pack;
   ASSERT_EQ(pack.open(ByteSpan(bytes.data(), bytes.size())), Status::kOk);
   ASSERT_FALSE(pack.denoiser_info().has_float_weights) << "this test is about packs without float weights";
@@ -63,28 +55,18 @@ TEST(DequantizedFloatPath, IsTheInt8NetworkInFloatAndCloserToTheGoldenOutputs) {
 }
 
 TEST(DequantizedFloatPath, ThePlannerPlansInFloatWithinItsArena) {
-  const std::vector<uint8_t> bytes = read_pack("pointmaze-medium-stitch.xdp");
   PlannerConfig config;
   config.max_candidates = 1;
   config.float_from_int8 = true;
-  size_t need = 0;
-  ASSERT_EQ(Planner::arena_bytes(ByteSpan(bytes.data(), bytes.size()), config, &need), Status::kOk);
-  std::vector<uint8_t> buf(need);
-  Arena arena(buf.data(), buf.size());
-  Planner planner;
-  ASSERT_EQ(planner.configure(ByteSpan(bytes.data(), bytes.size()), arena, config), Status::kOk);
-  PlanRequest r;
-  r.start[0] = 0.0f;  // OGBench medium task 1: cell (1, 1) -> (6, 6)
-  r.start[1] = 0.0f;
-  r.goal[0] = 20.0f;
-  r.goal[1] = 20.0f;
-  r.link_k = planner.pack().meta().graph_k;
+  test::ShippedPlanner p;
+  ASSERT_EQ(p.open("pointmaze-medium-stitch.xdp", config), Status::kOk);
+  PlanRequest r = p.request(0.0f, 0.0f, 20.0f, 20.0f);  // OGBench medium task 1: (1, 1) -> (6, 6)
   r.precision = Precision::kFloat;
   Plan plan;
-  ASSERT_EQ(planner.plan(r, Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(p.planner.plan(r, Budget{}, &plan), Status::kOk);
   EXPECT_EQ(plan.outcome, PlanOutcome::kExact);
   EXPECT_GT(plan.steps, 1u);
-  EXPECT_LE(arena.high_water_bytes(), need);
+  EXPECT_LE(p.arena->high_water_bytes(), p.arena_bytes);
 }
 
 }  // namespace
