@@ -146,7 +146,8 @@ xd_status xd_planner_create(void* arena, size_t arena_bytes, const void* pack, s
   const uintptr_t misalign = reinterpret_cast<uintptr_t>(base) % alignof(xd_planner);
   uint8_t* handle_at = base + (misalign == 0 ? 0 : alignof(xd_planner) - misalign);
   uint8_t* arena_begin = base + handle_bytes();
-  xd_planner* h = new (handle_at) xd_planner(arena_begin, arena_bytes - handle_bytes(), now_us, clock_context);
+  xd_planner* h =
+      new (handle_at) xd_planner(arena_begin, arena_bytes - handle_bytes(), now_us, clock_context);
   const Status s = h->planner.configure(bytes, h->arena, cfg, h->has_clock ? &h->clock : nullptr);
   if (s != Status::kOk) return to_c(s);
   *out = h;
@@ -193,10 +194,10 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   result->times_s = plan.steps == 0 ? nullptr : plan.times_s.data();
   const P::PlanStats& st = plan.stats;
   // In xd_plan_stats' declaration order.
-  result->stats = xd_plan_stats{st.validate_us,   st.insert_us,      st.search_us,  st.waypoints_us,
-                                st.denoise_us,    st.total_us,       st.expansions, st.route_vertices,
-                                st.route_cost_tdr, st.waypoints,     st.segments,   st.network_calls,
-                                st.ddim_steps_done};
+  result->stats =
+      xd_plan_stats{st.validate_us, st.insert_us,     st.search_us,      st.waypoints_us,   st.denoise_us,
+                    st.total_us,    st.expansions,    st.route_vertices, st.route_cost_tdr, st.waypoints,
+                    st.segments,    st.network_calls, st.ddim_steps_done};
   return to_c(s);
 }
 

@@ -22,7 +22,8 @@ uint32_t CompositionalSampler::plan_knots(const PackMeta& meta, uint32_t segment
   return (segments - 1) * (meta.segment_knots - meta.overlap_knots) + meta.segment_knots;
 }
 
-uint32_t CompositionalSampler::denoiser_batch(uint32_t max_segments, uint32_t max_candidates, bool batch_segments) {
+uint32_t CompositionalSampler::denoiser_batch(uint32_t max_segments, uint32_t max_candidates,
+                                              bool batch_segments) {
   return 2 * max_candidates * (batch_segments ? max_segments : 1);
 }
 
@@ -31,8 +32,8 @@ size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segm
   const size_t knot_floats = size_t{meta.segment_knots} * meta.state_dim;
   const size_t per_plan = size_t{max_candidates} * max_segments * knot_floats;
   const size_t rows = denoiser_batch(max_segments, max_candidates, batch_segments);
-  const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats + rows * (L::kInputDim + knot_floats) +
-                        meta.overlap_knots;
+  const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats +
+                        rows * (L::kInputDim + knot_floats) + meta.overlap_knots;
   return floats * sizeof(float) + 6 * alignof(float);
 }
 
@@ -46,9 +47,10 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
     return Status::kInvalidArgument;
   }
   // The pack must use the layout this sampler builds rows for.
-  if (m.state_dim != L::kStateDim || m.segment_knots != L::kSegmentKnots || m.overlap_knots != L::kOverlapKnots ||
-      m.knot_stride_env_steps != L::kKnotStrideEnvSteps || m.time_embed_dim != L::kTimeEmbedDim ||
-      denoiser->input_dim() != L::kInputDim || denoiser->output_dim() != L::kOutputDim ||
+  if (m.state_dim != L::kStateDim || m.segment_knots != L::kSegmentKnots ||
+      m.overlap_knots != L::kOverlapKnots || m.knot_stride_env_steps != L::kKnotStrideEnvSteps ||
+      m.time_embed_dim != L::kTimeEmbedDim || denoiser->input_dim() != L::kInputDim ||
+      denoiser->output_dim() != L::kOutputDim ||
       pack.time_embedding().size() != size_t{m.diffusion_steps_t} * m.time_embed_dim) {
     return Status::kInvalidArgument;
   }
@@ -99,8 +101,8 @@ float* CompositionalSampler::estimate(uint32_t candidate, uint32_t k) const {
 
 // Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1), from `rows`.
 void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float level_prev,
-                                      float level_next, const float* start, const float* goal, uint32_t candidates,
-                                      bool prev_updated) {
+                                      float level_next, const float* start, const float* goal,
+                                      uint32_t candidates, bool prev_updated) {
   const bool has_prev = k > 0, has_next = k + 1 < K;
   const bool start_inpaint = k == 0, goal_inpaint = k + 1 == K;
   const float* temb = pack_->time_embedding().data() + size_t{t} * embed_dim_;
@@ -143,7 +145,8 @@ void CompositionalSampler::apply_guidance(uint32_t k, float* x0, Span<const Wayp
       const float lambda = 1.0f - (gap < 0 ? -gap : gap) / radius;
       if (lambda <= 0.0f) continue;
       lambda_sum += lambda;
-      for (uint32_t d = 0; d < dim_; ++d) grad[d] += 2.0f * lambda * (x0[j * dim_ + d] - waypoints[m].state[d]);
+      for (uint32_t d = 0; d < dim_; ++d)
+        grad[d] += 2.0f * lambda * (x0[j * dim_ + d] - waypoints[m].state[d]);
     }
     if (lambda_sum <= 0.0f) continue;
     const float step = eta / (2.0f * (lambda_sum > 1.0f ? lambda_sum : 1.0f));
@@ -180,8 +183,9 @@ void CompositionalSampler::merge(uint32_t candidate, uint32_t K, Span<float> out
   }
 }
 
-void CompositionalSampler::update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond, const float* start,
-                                          const float* goal, Span<const Waypoint> waypoints, const SamplerParams& p,
+void CompositionalSampler::update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond,
+                                          const float* start, const float* goal,
+                                          Span<const Waypoint> waypoints, const SamplerParams& p,
                                           const double* coefficients) {
   const double sqrt_abar_t = coefficients[0], sqrt_one_minus_t = coefficients[1];
   const double sqrt_abar_prev = coefficients[2], sqrt_one_minus_prev = coefficients[3];
@@ -189,7 +193,8 @@ void CompositionalSampler::update_segment(uint32_t c, uint32_t k, uint32_t K, co
   const float* uncond = cond + row_floats;
   float* x0 = estimate(c, k);
   for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
-  if (p.guidance_scale > 0.0f) apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
+  if (p.guidance_scale > 0.0f)
+    apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
   if (k == 0) memcpy(x0, start, sizeof(float) * dim_);
   if (k + 1 == K) memcpy(x0 + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
   // DDIM (eta = 0): x_prev = sqrt(abar_prev) x0 + sqrt(1 - abar_prev) eps(x_t, x0).
@@ -251,9 +256,11 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
       // feeds too, see SamplerParams): one call for all K segments.
       const size_t rows_per_segment = size_t{2} * N;
       for (uint32_t k = 0; k < K; ++k) {
-        build_rows(rows_in_ + k * rows_per_segment * input_dim_, k, K, t, level_t, level_t, start, goal, N, true);
+        build_rows(rows_in_ + k * rows_per_segment * input_dim_, k, K, t, level_t, level_t, start, goal, N,
+                   true);
       }
-      XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, static_cast<uint32_t>(K * rows_per_segment), precision));
+      XD_RETURN_IF_ERROR(
+          denoiser_->run(rows_in_, rows_out_, static_cast<uint32_t>(K * rows_per_segment), precision));
       ++stats->network_calls;
       for (uint32_t k = 0; k < K; ++k) {
         for (uint32_t c = 0; c < N; ++c) {
@@ -272,7 +279,8 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
         for (uint32_t c = 0; c < N; ++c) {
           // Segment k+1 reads k's chunk from before this update.
           memcpy(x_before_ + size_t{c} * row_floats, segment(c, k), sizeof(float) * row_floats);
-          update_segment(c, k, K, rows_out_ + size_t{2 * c} * row_floats, start, goal, waypoints, p, coefficients);
+          update_segment(c, k, K, rows_out_ + size_t{2 * c} * row_floats, start, goal, waypoints, p,
+                         coefficients);
         }
       }
     }

@@ -19,7 +19,8 @@ bool all_finite(ByteSpan bytes) {
 template <typename T>
 Span<const T> view(ByteSpan bytes) {
   // Through void*: the pack is checked 4-byte aligned, which strict-alignment targets need to know.
-  return Span<const T>(static_cast<const T*>(static_cast<const void*>(bytes.data())), bytes.size() / sizeof(T));
+  const void* data = bytes.data();
+  return Span<const T>(static_cast<const T*>(data), bytes.size() / sizeof(T));
 }
 
 // Checked product of counts; false on overflow past 2^32.

@@ -107,7 +107,8 @@ Status QuantizedMlp::parse(ByteSpan section, NetworkInfo* info, Layer* layers) {
     if (L.in != dim || L.in < 1 || L.in > kMaxNetFeatures || L.out < 1 || L.out > kMaxNetFeatures) {
       return Status::kCorrupt;  // shapes must chain
     }
-    if (activation > static_cast<uint32_t>(NetActivation::kRelu) || skip > static_cast<uint32_t>(NetSkip::kAdd)) {
+    if (activation > static_cast<uint32_t>(NetActivation::kRelu) ||
+        skip > static_cast<uint32_t>(NetSkip::kAdd)) {
       return Status::kCorrupt;
     }
     L.activation = static_cast<NetActivation>(activation);
@@ -235,8 +236,8 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
       XD_RETURN_IF_ERROR(arena.persistent_array<float>(L.out, &b));
       for (uint32_t o = 0; o < L.out; ++o) {
         for (uint32_t i = 0; i < L.in; ++i) {
-          w[static_cast<size_t>(o) * L.in + i] = static_cast<float>(L.weights[static_cast<size_t>(o) * L.in + i]) *
-                                                 L.weight_scale[o];
+          w[static_cast<size_t>(o) * L.in + i] =
+              static_cast<float>(L.weights[static_cast<size_t>(o) * L.in + i]) * L.weight_scale[o];
         }
         b[o] = static_cast<float>(static_cast<double>(L.bias[o]) * L.in_scale * L.weight_scale[o]);
       }
@@ -267,7 +268,8 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
 
 Status QuantizedMlp::run(const float* input, float* output, uint32_t batch, Precision precision) {
   if (!configured_) return Status::kNotConfigured;
-  if (input == nullptr || output == nullptr || batch < 1 || batch > max_batch_) return Status::kInvalidArgument;
+  if (input == nullptr || output == nullptr || batch < 1 || batch > max_batch_)
+    return Status::kInvalidArgument;
   if (precision == Precision::kFloat) {
     if (!float_path_) return Status::kUnsupported;
     return run_float(input, output, batch);
@@ -279,11 +281,13 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
   int8_t* cur = q_buffers_[0];
   int8_t* other = q_buffers_[1];
   int8_t* skip = q_buffers_[2];
-  nn::quantize_f32_s8(input, cur, static_cast<int32_t>(batch * info_.input_dim), input_scale_, input_zero_point_);
+  nn::quantize_f32_s8(input, cur, static_cast<int32_t>(batch * info_.input_dim), input_scale_,
+                      input_zero_point_);
   for (uint32_t i = 0; i < info_.layer_count; ++i) {
     const Layer& L = layers_[i];
     if (L.skip == NetSkip::kSave) memcpy(skip, cur, static_cast<size_t>(batch) * L.in);
-    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in), static_cast<int32_t>(L.out)};
+    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in),
+                          static_cast<int32_t>(L.out)};
     nn::FcQuant q;
     q.input_offset = -L.in_zero_point;
     q.output_offset = L.out_zero_point;
@@ -314,8 +318,10 @@ Status QuantizedMlp::run_float(const float* input, float* output, uint32_t batch
     const Layer& L = layers_[i];
     const size_t out_count = static_cast<size_t>(batch) * L.out;
     if (L.skip == NetSkip::kSave) memcpy(skip, cur, sizeof(float) * batch * L.in);
-    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in), static_cast<int32_t>(L.out)};
-    const nn::Activation act = L.activation == NetActivation::kRelu ? nn::Activation::kRelu : nn::Activation::kNone;
+    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in),
+                          static_cast<int32_t>(L.out)};
+    const nn::Activation act =
+        L.activation == NetActivation::kRelu ? nn::Activation::kRelu : nn::Activation::kNone;
     XD_RETURN_IF_ERROR(nn::fully_connected_f32(dims, cur, L.float_weights, L.float_bias, act, other));
     if (L.skip == NetSkip::kAdd) {
       for (size_t k = 0; k < out_count; ++k) other[k] += skip[k];

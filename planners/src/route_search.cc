@@ -97,7 +97,9 @@ uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, S
 float RouteSearch::heuristic(uint32_t v) {
   if (v == goal_id()) return 0.0f;
   if (v == start_id()) return 0.0f;  // never queued again after the first pop
-  if (h_cache_[v] < 0.0f) h_cache_[v] = euclidean_distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
+  if (h_cache_[v] < 0.0f) {
+    h_cache_[v] = euclidean_distance(graph_.embedding(v), goal_embedding_, graph_.embed_dim);
+  }
   return h_cache_[v];
 }
 

@@ -54,7 +54,8 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
   const uint32_t batch =
       CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments);
-  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8));
+  XD_RETURN_IF_ERROR(
+      QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8));
   const uint32_t v = pack.graph().vertex_count;
   const size_t steps = max_plan_steps(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +
@@ -62,7 +63,9 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
                                       steps * m.state_dim + steps + v) +
                      2 * sizeof(Waypoint) * config.max_waypoints + 16 * 16;
   *bytes = tdr + denoiser + RouteSearch::arena_bytes(v, config.max_link_k) +
-           CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates, config.batch_segments) + own;
+           CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates,
+                                             config.batch_segments) +
+           own;
   return Status::kOk;
 }
 
@@ -91,8 +94,8 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
     return Status::kInvalidArgument;
   }
   XD_RETURN_IF_ERROR(search_.configure(pack_.graph(), arena, config.max_link_k));
-  XD_RETURN_IF_ERROR(
-      sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates, config.batch_segments));
+  XD_RETURN_IF_ERROR(sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates,
+                                        config.batch_segments));
 
   const GraphView& g = pack_.graph();
   max_steps_ = max_plan_steps(m, config.max_segments);

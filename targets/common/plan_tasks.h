@@ -24,11 +24,11 @@ typedef void (*xd_write_line_fn)(const char* line);
 typedef struct xd_task_run {
   const void* pack;
   size_t pack_bytes;
-  void* arena;              /* caller buffer for the planner */
+  void* arena; /* caller buffer for the planner */
   size_t arena_bytes;
-  xd_now_us_fn clock;       /* nullable */
+  xd_now_us_fn clock; /* nullable */
   void* clock_context;
-  const char* clock_unit;   /* printed in xd-stages lines, e.g. "us" */
+  const char* clock_unit; /* printed in xd-stages lines, e.g. "us" */
   xd_write_line_fn write_line;
 } xd_task_run;
 

@@ -20,8 +20,10 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 get_filename_component(XD_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
-set(XD_FIRMWARE_PACK ${XD_ROOT}/packs/pointmaze-medium-stitch.xdp CACHE FILEPATH "The planner pack embedded in the image")
-set(XD_FIRMWARE_ARENA_BYTES 1048576 CACHE STRING "The planner arena in PSRAM (at most 16 MiB; the medium pack needs 217 KB)")
+set(XD_FIRMWARE_PACK ${XD_ROOT}/packs/pointmaze-medium-stitch.xdp
+    CACHE FILEPATH "The planner pack embedded in the image")
+set(XD_FIRMWARE_ARENA_BYTES 1048576
+    CACHE STRING "The planner arena in PSRAM (at most 16 MiB; the medium pack needs 217 KB)")
 set(XD_ENABLE_SIMD OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${XD_ROOT}/cmake)

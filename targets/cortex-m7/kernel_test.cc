@@ -40,8 +40,10 @@ bool same_output(const FcDims& dims, const FcQuant& q, const int8_t* x) {
   const size_t n = static_cast<size_t>(dims.batches) * dims.out_features;
   memset(g_ref, 0x11, sizeof(g_ref));
   memset(g_dsp, 0x22, sizeof(g_dsp));
-  if (fully_connected_s8(dims, q, x, g_weights, g_bias, g_ref, KernelPath::kReference) != Status::kOk) return false;
-  if (fully_connected_s8(dims, q, x, g_weights, g_bias, g_dsp, KernelPath::kArmDsp) != Status::kOk) return false;
+  if (fully_connected_s8(dims, q, x, g_weights, g_bias, g_ref, KernelPath::kReference) != Status::kOk)
+    return false;
+  if (fully_connected_s8(dims, q, x, g_weights, g_bias, g_dsp, KernelPath::kArmDsp) != Status::kOk)
+    return false;
   return memcmp(g_ref, g_dsp, n) == 0;
 }
 

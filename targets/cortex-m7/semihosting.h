@@ -7,7 +7,7 @@
 extern "C" {
 #endif
 
-void xd_semihost_write0(const char* text);      /* SYS_WRITE0 */
+void xd_semihost_write0(const char* text);                 /* SYS_WRITE0 */
 void xd_semihost_exit(int code) __attribute__((noreturn)); /* SYS_EXIT_EXTENDED */
 
 #ifdef __cplusplus

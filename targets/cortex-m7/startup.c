@@ -41,8 +41,13 @@ void __cxa_pure_virtual(void) {
 typedef void (*vector_fn)(void);
 /* Initial SP, reset, NMI, HardFault, MemManage, BusFault, UsageFault. */
 __attribute__((section(".vectors"), used)) static const vector_fn kVectors[7] = {
-    (vector_fn)(uintptr_t)&__stack_top, xd_reset_handler, fault_handler, fault_handler,
-    fault_handler, fault_handler, fault_handler};
+    (vector_fn)(uintptr_t)&__stack_top,
+    xd_reset_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler,
+    fault_handler};
 
 void xd_reset_handler(void) {
   /* CPACR: full access to CP10/CP11 (the FPU), then a barrier before the first VFP use. */

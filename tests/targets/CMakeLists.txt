@@ -24,7 +24,8 @@ add_test(NAME timing_bounds_cortex_m7
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check cortex-m7 ${CMAKE_BINARY_DIR})
 add_test(NAME timing_bounds_x86_callgrind
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check x86-64-callgrind ${CMAKE_BINARY_DIR})
-set_tests_properties(timing_bounds_cortex_m7 PROPERTIES LABELS "timing;firmware" SKIP_RETURN_CODE 77 TIMEOUT 600)
+set_tests_properties(timing_bounds_cortex_m7 PROPERTIES
+  LABELS "timing;firmware" SKIP_RETURN_CODE 77 TIMEOUT 600)
 set_tests_properties(timing_bounds_x86_callgrind PROPERTIES LABELS timing SKIP_RETURN_CODE 77 TIMEOUT 900)
 
 # The Cortex-M7 DSP-extension int8 kernel is bit-identical to the reference, on the core.

@@ -61,8 +61,8 @@ TEST_F(CApi, RefusesBadArgumentsSmallBuffersAndCorruptPacks) {
   EXPECT_EQ(xd_planner_arena_bytes(pack_.data(), pack_.size(), nullptr, &bytes), XD_STATUS_INVALID_ARGUMENT);
   std::vector<uint8_t> buffer(bytes_ / 2);
   xd_planner* p = nullptr;
-  EXPECT_EQ(xd_planner_create(buffer.data(), buffer.size(), pack_.data(), pack_.size(), &config_, nullptr, nullptr,
-                              &p),
+  EXPECT_EQ(xd_planner_create(buffer.data(), buffer.size(), pack_.data(), pack_.size(), &config_, nullptr,
+                              nullptr, &p),
             XD_STATUS_ARENA_FULL);
   EXPECT_EQ(p, nullptr);
   std::vector<uint8_t> corrupt = pack_;
@@ -71,8 +71,9 @@ TEST_F(CApi, RefusesBadArgumentsSmallBuffersAndCorruptPacks) {
   xd_planner_config bad = config_;
   bad.max_segments = 0;
   buffer.assign(bytes_, 0);
-  EXPECT_EQ(xd_planner_create(buffer.data(), buffer.size(), pack_.data(), pack_.size(), &bad, nullptr, nullptr, &p),
-            XD_STATUS_INVALID_ARGUMENT);
+  EXPECT_EQ(
+      xd_planner_create(buffer.data(), buffer.size(), pack_.data(), pack_.size(), &bad, nullptr, nullptr, &p),
+      XD_STATUS_INVALID_ARGUMENT);
 }
 
 TEST_F(CApi, PlansWithoutHeapAndTheSameBitsFromAnyBuffer) {

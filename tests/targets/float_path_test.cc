@@ -24,8 +24,9 @@ TEST(DequantizedFloatPath, IsTheInt8NetworkInFloatAndCloserToTheGoldenOutputs) {
     size_t need = 0, need_plain = 0;
     ASSERT_EQ(QuantizedMlp::arena_bytes(section, g.batch, &need, true), Status::kOk);
     ASSERT_EQ(QuantizedMlp::arena_bytes(section, g.batch, &need_plain), Status::kOk);
-    EXPECT_GE(need - need_plain, sizeof(float) * (g.network == kSectionTdr ? pack.tdr_info() : pack.denoiser_info())
-                                                     .parameter_count);
+    EXPECT_GE(
+        need - need_plain,
+        sizeof(float) * (g.network == kSectionTdr ? pack.tdr_info() : pack.denoiser_info()).parameter_count);
     std::vector<uint8_t> buf(need);
     Arena arena(buf.data(), buf.size());
     QuantizedMlp mlp, plain;

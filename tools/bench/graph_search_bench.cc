@@ -32,12 +32,14 @@ struct StopAtGoal : boost::default_dijkstra_visitor {
 };
 
 double now_us() {
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 float distance(const float* a, const float* b, uint32_t dim) {
   double s = 0;
-  for (uint32_t i = 0; i < dim; ++i) s += (static_cast<double>(a[i]) - b[i]) * (static_cast<double>(a[i]) - b[i]);
+  for (uint32_t i = 0; i < dim; ++i)
+    s += (static_cast<double>(a[i]) - b[i]) * (static_cast<double>(a[i]) - b[i]);
   return static_cast<float>(std::sqrt(s));
 }
 
@@ -58,13 +60,15 @@ std::vector<std::pair<uint32_t, float>> links(const planners::GraphView& g, cons
 
 }  // namespace
 
-std::string compare_route_search_with_bgl(const planners::PlannerPack& pack, const std::vector<GraphSearchQuery>& queries,
-                                          uint32_t repeats, GraphSearchComparison* out) {
+std::string compare_route_search_with_bgl(const planners::PlannerPack& pack,
+                                          const std::vector<GraphSearchQuery>& queries, uint32_t repeats,
+                                          GraphSearchComparison* out) {
   const planners::GraphView& g = pack.graph();
   const planners::PackMeta& m = pack.meta();
   const uint32_t dim = g.embed_dim;
   size_t bytes = 0, tdr_bytes = 0;
-  if (planners::QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr_bytes) != Status::kOk) return "TDR network";
+  if (planners::QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr_bytes) != Status::kOk)
+    return "TDR network";
   bytes = tdr_bytes + planners::RouteSearch::arena_bytes(g.vertex_count, m.graph_k) + 256;
   std::vector<uint8_t> buffer(bytes);
   Arena arena(buffer.data(), buffer.size());
@@ -76,7 +80,8 @@ std::string compare_route_search_with_bgl(const planners::PlannerPack& pack, con
   // The BGL graph: the pack's CSR edges, plus the two virtual vertices, re-linked per query.
   BglGraph bgl(g.vertex_count + 2);
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
-    for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) boost::add_edge(v, g.neighbors[e], g.costs[e], bgl);
+    for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e)
+      boost::add_edge(v, g.neighbors[e], g.costs[e], bgl);
   }
   const BglVertex start_v = g.vertex_count, goal_v = g.vertex_count + 1;
   std::vector<float> dist(g.vertex_count + 2);
@@ -117,8 +122,10 @@ std::string compare_route_search_with_bgl(const planners::PlannerPack& pack, con
       try {
         boost::dijkstra_shortest_paths(
             bgl, start_v,
-            boost::predecessor_map(boost::make_iterator_property_map(pred.begin(), boost::get(boost::vertex_index, bgl)))
-                .distance_map(boost::make_iterator_property_map(dist.begin(), boost::get(boost::vertex_index, bgl)))
+            boost::predecessor_map(
+                boost::make_iterator_property_map(pred.begin(), boost::get(boost::vertex_index, bgl)))
+                .distance_map(
+                    boost::make_iterator_property_map(dist.begin(), boost::get(boost::vertex_index, bgl)))
                 .visitor(StopAtGoal(goal_v)));
       } catch (const GoalReached&) {
         reached = true;
@@ -135,7 +142,8 @@ std::string compare_route_search_with_bgl(const planners::PlannerPack& pack, con
     out->bgl_us.push_back(theirs);
     out->bgl_dijkstra_us.push_back(dijkstra);
     ++out->queries;
-    if (ours_cost >= 0 && bgl_cost >= 0 && std::fabs(ours_cost - bgl_cost) <= 1e-4f * std::max(1.0f, bgl_cost)) {
+    if (ours_cost >= 0 && bgl_cost >= 0 &&
+        std::fabs(ours_cost - bgl_cost) <= 1e-4f * std::max(1.0f, bgl_cost)) {
       ++out->costs_agree;
     }
   }

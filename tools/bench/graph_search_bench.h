@@ -24,7 +24,8 @@ struct GraphSearchComparison {
 // Embeds each query with the pack's int8 TDR encoder, then times both searches (link k =
 // the pack's graph k, max link cost = its alpha). The BGL side links by a plain brute-force kNN
 // (double distances, partial sort). Returns an error message, empty on success.
-std::string compare_route_search_with_bgl(const planners::PlannerPack& pack, const std::vector<GraphSearchQuery>& queries,
-                                          uint32_t repeats, GraphSearchComparison* out);
+std::string compare_route_search_with_bgl(const planners::PlannerPack& pack,
+                                          const std::vector<GraphSearchQuery>& queries, uint32_t repeats,
+                                          GraphSearchComparison* out);
 
 }  // namespace xd::tool

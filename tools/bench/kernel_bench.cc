@@ -19,8 +19,15 @@ namespace {
 // giant pack: the CFG pair x K = 8 segments).
 struct Layer {
   Layer(int n, int batch)
-      : dims{batch, n, n}, x(static_cast<size_t>(n) * batch), w(static_cast<size_t>(n) * n),
-        y(static_cast<size_t>(n) * batch), xf(x.size()), wf(w.size()), yf(y.size()), bias(n), mult(n, 1 << 30),
+      : dims{batch, n, n},
+        x(static_cast<size_t>(n) * batch),
+        w(static_cast<size_t>(n) * n),
+        y(static_cast<size_t>(n) * batch),
+        xf(x.size()),
+        wf(w.size()),
+        yf(y.size()),
+        bias(n),
+        mult(n, 1 << 30),
         shift(n, -9) {
     Pcg32 rng(static_cast<uint64_t>(n));
     for (auto& v : x) v = static_cast<int8_t>(rng.next_u32());
@@ -100,7 +107,8 @@ void BM_vnni_peak(benchmark::State& state) {
   constexpr int kIterations = 4096;
   for (auto _ : state) benchmark::DoNotOptimize(vnni_peak_loop(data.data(), kIterations));
   // 8 vpdpbusd x 32 multiply-adds x 2 operations per iteration.
-  state.counters["GOP/s"] = benchmark::Counter(kIterations * 8.0 * 32 * 2 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GOP/s"] =
+      benchmark::Counter(kIterations * 8.0 * 32 * 2 * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 constexpr int kBatches[] = {1, 16};
@@ -146,8 +154,10 @@ class RatioReporter : public benchmark::ConsoleReporter {
     }
     const double peak = lookup("vnni_peak"), batched = lookup("fc_s8_avx_vnni/256/16");
     if (peak > 0 && batched > 0) {
-      std::printf("AVX-VNNI peak (8 vpdpbusd chains, L1 data) %.1f GOP/s; the kernel at 256x256 x 16: %.0f %% of it\n",
-                  peak, 100.0 * batched / peak);
+      std::printf(
+          "AVX-VNNI peak (8 vpdpbusd chains, L1 data) %.1f GOP/s; the kernel at 256x256 x 16: %.0f %% of "
+          "it\n",
+          peak, 100.0 * batched / peak);
     }
   }
 

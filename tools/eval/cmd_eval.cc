@@ -24,7 +24,8 @@ namespace {
 
 const char* const kKnown[] = {"--pack", "--problems", "--tasks", "--method", "--seeds", "--episodes", "--json",
                               "--svg", "--precision", "--candidates", "--ddim-steps", "--guidance", "--segments",
-                              "--max-replans", "--deadline-ms", "--prev-chunk", "--batch-segments", "--horizon", "--steps-per-tdr", "--quiet", nullptr};
+                              "--max-replans", "--deadline-ms", "--prev-chunk", "--batch-segments", "--horizon",
+                              "--steps-per-tdr", "--quiet", nullptr};
 
 void usage() {
   std::printf(

@@ -106,7 +106,8 @@ int run_plan_bench(int argc, char** argv) {
   planners::PlanRequest float_request = request;
   float_request.precision = planners::Precision::kFloat;
   uint32_t float_failures = 0;
-  const StageSamples fp = run(loaded.planner, problems, float_request, static_cast<uint32_t>(repeats), &float_failures);
+  const StageSamples fp =
+      run(loaded.planner, problems, float_request, static_cast<uint32_t>(repeats), &float_failures);
   planners::PlanRequest cd_request = request;
   cd_request.method = planners::Method::kCompositionalDiffusion;
   cd_request.candidates = static_cast<uint32_t>(cd_candidates);
@@ -123,7 +124,8 @@ int run_plan_bench(int argc, char** argv) {
   print_row("waypoints", int8.waypoints);
   print_row("denoise", int8.denoise);
   print_row("total", int8.total);
-  std::printf("xdiffuser, float (%s weights, same networks):\n", pack_float ? "the pack's float" : "dequantized int8");
+  std::printf("xdiffuser, float (%s weights, same networks):\n",
+              pack_float ? "the pack's float" : "dequantized int8");
   print_row("denoise", fp.denoise);
   print_row("total", fp.total);
   std::printf("cd, int8, %llu samples (CompDiffuser's best-of-N), %zu plans:\n",
@@ -164,7 +166,8 @@ int run_plan_bench(int argc, char** argv) {
   GraphSearchComparison graph;
   const std::string graph_err = compare_route_search_with_bgl(loaded.planner.pack(), queries, 3, &graph);
   if (graph_err.empty()) {
-    std::vector<uint64_t> ours(graph.ours_us.begin(), graph.ours_us.end()), bgl(graph.bgl_us.begin(), graph.bgl_us.end());
+    const std::vector<uint64_t> ours(graph.ours_us.begin(), graph.ours_us.end());
+    const std::vector<uint64_t> bgl(graph.bgl_us.begin(), graph.bgl_us.end());
     const double ours_p50 = eval::percentile(ours, 50), bgl_p50 = eval::percentile(bgl, 50);
     std::printf("route search vs Boost Graph Library Dijkstra (same graph, links and %u queries, best of 3):\n",
                 graph.queries);

@@ -29,7 +29,8 @@ struct InputPairs {
 };
 inline InputPairs input_pairs(const int8_t* x, int16x2_t offset_pair) {
   const uint32_t v = load_word(x);
-  return {__sxtab16(offset_pair, static_cast<int8x4_t>(v)), __sxtab16(offset_pair, static_cast<int8x4_t>(rotate8(v)))};
+  return {__sxtab16(offset_pair, static_cast<int8x4_t>(v)),
+          __sxtab16(offset_pair, static_cast<int8x4_t>(rotate8(v)))};
 }
 inline int32_t dot4(const int8_t* w, const InputPairs& x, int32_t acc) {
   const uint32_t v = load_word(w);

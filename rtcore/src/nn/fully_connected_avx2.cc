@@ -29,8 +29,8 @@ namespace {
 #define XD_VNNI __attribute__((target("avx2,avxvnni"))) inline
 
 // Lane k of the result is the sum of the eight lanes of a_k.
-XD_AVX2 __m256i horizontal_sum8(__m256i a0, __m256i a1, __m256i a2, __m256i a3, __m256i a4, __m256i a5, __m256i a6,
-                                __m256i a7) {
+XD_AVX2 __m256i horizontal_sum8(__m256i a0, __m256i a1, __m256i a2, __m256i a3, __m256i a4, __m256i a5,
+                                __m256i a6, __m256i a7) {
   const __m256i u0 = _mm256_hadd_epi32(_mm256_hadd_epi32(a0, a1), _mm256_hadd_epi32(a2, a3));  // [0123|0123]
   const __m256i u1 = _mm256_hadd_epi32(_mm256_hadd_epi32(a4, a5), _mm256_hadd_epi32(a6, a7));  // [4567|4567]
   return _mm256_add_epi32(_mm256_permute2x128_si256(u0, u1, 0x20), _mm256_permute2x128_si256(u0, u1, 0x31));
@@ -39,9 +39,9 @@ XD_AVX2 __m256i horizontal_sum8(__m256i a0, __m256i a1, __m256i a2, __m256i a3, 
 // A block: up to 8 (output row, input row) dot products in the 8 lanes of one vector.
 // Lane k is (row o0 + k % rows_per_lane_group, batch b0 + k / rows_per_lane_group).
 struct Block {
-  int32_t o0 = 0;       // first output row
-  int32_t rows = 0;     // output rows in the block (<= 8 for one input row, <= 4 for two)
-  int32_t inputs = 1;   // input rows: 1 or 2
+  int32_t o0 = 0;      // first output row
+  int32_t rows = 0;    // output rows in the block (<= 8 for one input row, <= 4 for two)
+  int32_t inputs = 1;  // input rows: 1 or 2
   const int8_t* w[8] = {};
   const int8_t* x[2] = {};
   int8_t* y[2] = {};
@@ -72,8 +72,8 @@ XD_AVX2 __m256i row_values(const Block& blk, const int32_t* v) {
 // [vec_end, in) and the bias, requantize, clamp, store. A full block is requantized 8 lanes at
 // once (requantize8_any_shift), a partial one lane by lane: the same integer steps either way.
 template <int group>  // lanes per input row: kRowsSingle or kRowsPair (a constant: no divisions)
-XD_AVX2 void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in, int32_t tail_offset,
-                             const FcQuant& quant, const int32_t* bias) {
+XD_AVX2 void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in,
+                             int32_t tail_offset, const FcQuant& quant, const int32_t* bias) {
   alignas(32) int32_t dot[8];
   if (blk.rows == group) {
     // Full block: all in vectors (the kernels pass vec_end == in: their tails are padded steps).
@@ -87,9 +87,9 @@ XD_AVX2 void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, i
       lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(dot));
     }
     if (bias != nullptr) lanes = _mm256_add_epi32(lanes, row_values(blk, bias));
-    __m256i q = _mm256_add_epi32(requantize8_any_shift(lanes, row_values(blk, quant.multiplier),
-                                                       row_values(blk, quant.shift)),
-                                 _mm256_set1_epi32(quant.output_offset));
+    __m256i q = _mm256_add_epi32(
+        requantize8_any_shift(lanes, row_values(blk, quant.multiplier), row_values(blk, quant.shift)),
+        _mm256_set1_epi32(quant.output_offset));
     q = _mm256_max_epi32(q, _mm256_set1_epi32(quant.activation_min));
     q = _mm256_min_epi32(q, _mm256_set1_epi32(quant.activation_max));
     // Clamped to int8 already, so the saturating packs are exact: bytes 0-3 are lanes 0-3.
@@ -106,7 +106,8 @@ XD_AVX2 void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, i
     const int r = k % group, b = k / group;
     if (r >= blk.rows || b >= blk.inputs) continue;
     const int32_t o = blk.o0 + r;
-    for (int32_t i = vec_end; i < in; ++i) dot[k] += static_cast<int32_t>(blk.w[r][i]) * (blk.x[b][i] + tail_offset);
+    for (int32_t i = vec_end; i < in; ++i)
+      dot[k] += static_cast<int32_t>(blk.w[r][i]) * (blk.x[b][i] + tail_offset);
     if (bias != nullptr) dot[k] += bias[o];
     blk.y[b][o] = finish_output(dot[k], quant.multiplier[o], quant.shift[o], quant);
   }
@@ -138,7 +139,8 @@ XD_AVX2 void for_each_block(const FcDims& dims, const int8_t* input, const int8_
     for (int32_t o0 = 0; o0 < out; o0 += group) {
       blk.o0 = o0;
       blk.rows = out - o0 < group ? out - o0 : group;
-      for (int r = 0; r < group; ++r) blk.w[r] = weights + static_cast<size_t>(o0 + (r < blk.rows ? r : 0)) * in;
+      for (int r = 0; r < group; ++r)
+        blk.w[r] = weights + static_cast<size_t>(o0 + (r < blk.rows ? r : 0)) * in;
       dots(blk);
     }
     b += blk.inputs;
@@ -176,7 +178,8 @@ struct Acc8 {
 XD_AVX2 void avx2_pair_step(Acc8& c, const int8_t* const* w, int32_t i, const int8_t* xa, const int8_t* xb,
                             __m256i offset) {
   const __m256i x0 = _mm256_add_epi16(widen16(xa), offset), x1 = _mm256_add_epi16(widen16(xb), offset);
-  const __m256i v0 = widen16(w[0] + i), v1 = widen16(w[1] + i), v2 = widen16(w[2] + i), v3 = widen16(w[3] + i);
+  const __m256i v0 = widen16(w[0] + i), v1 = widen16(w[1] + i), v2 = widen16(w[2] + i),
+                v3 = widen16(w[3] + i);
   c.a0 = _mm256_add_epi32(c.a0, _mm256_madd_epi16(v0, x0));
   c.a1 = _mm256_add_epi32(c.a1, _mm256_madd_epi16(v1, x0));
   c.a2 = _mm256_add_epi32(c.a2, _mm256_madd_epi16(v2, x0));
@@ -237,26 +240,28 @@ __attribute__((target("avx2"))) void fully_connected_s8_avx2(const FcDims& dims,
   const int32_t in = dims.in_features;
   const int32_t vec_end = in - in % 16;
   const __m256i offset = _mm256_set1_epi16(static_cast<int16_t>(quant.input_offset));
-  for_each_block(dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2"))) {
-    Acc8 acc;
-    acc.clear();
-    if (blk.inputs == 2) {  // 4 rows x 2 inputs
-      for (int32_t i = 0; i < vec_end; i += 16) avx2_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, offset);
-      if (vec_end < in) {
-        const PaddedTail t(blk, vec_end, in, kRowsPair);
-        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
-        avx2_pair_step(acc, w, 0, t.x[0], t.x[1], offset);
-      }
-    } else {  // 8 rows x 1 input
-      for (int32_t i = 0; i < vec_end; i += 16) avx2_single_step(acc, blk.w, i, blk.x[0] + i, offset);
-      if (vec_end < in) {
-        const PaddedTail t(blk, vec_end, in, kRowsSingle);
-        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
-        avx2_single_step(acc, w, 0, t.x[0], offset);
-      }
-    }
-    finish_block(blk, acc.sum(), in, in, quant.input_offset, quant, bias);
-  });
+  for_each_block(
+      dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2"))) {
+        Acc8 acc;
+        acc.clear();
+        if (blk.inputs == 2) {  // 4 rows x 2 inputs
+          for (int32_t i = 0; i < vec_end; i += 16)
+            avx2_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, offset);
+          if (vec_end < in) {
+            const PaddedTail t(blk, vec_end, in, kRowsPair);
+            const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
+            avx2_pair_step(acc, w, 0, t.x[0], t.x[1], offset);
+          }
+        } else {  // 8 rows x 1 input
+          for (int32_t i = 0; i < vec_end; i += 16) avx2_single_step(acc, blk.w, i, blk.x[0] + i, offset);
+          if (vec_end < in) {
+            const PaddedTail t(blk, vec_end, in, kRowsSingle);
+            const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
+            avx2_single_step(acc, w, 0, t.x[0], offset);
+          }
+        }
+        finish_block(blk, acc.sum(), in, in, quant.input_offset, quant, bias);
+      });
 }
 
 // CPUID leaf 7, sub-leaf 1, EAX bit 4 is AVX-VNNI (read directly: clang 14's
@@ -277,54 +282,56 @@ bool cpu_has_avx_vnni() {
   return known == 1;
 }
 
-__attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant,
-                                                                         const int8_t* input, const int8_t* weights,
-                                                                         const int32_t* bias, int8_t* output) {
+__attribute__((target("avx2,avxvnni"))) void fully_connected_s8_avx_vnni(
+    const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights, const int32_t* bias,
+    int8_t* output) {
   const int32_t in = dims.in_features;
   const int32_t vec_end = in - in % 32;
   const __m256i flip = _mm256_set1_epi8(static_cast<char>(0x80));
   const int32_t offset_from_u8 = quant.input_offset - 128;
-  for_each_block(dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2,avxvnni"))) {
-    Acc8 acc;
-    acc.clear();
-    const int32_t group = blk.inputs == 2 ? kRowsPair : kRowsSingle;
-    if (blk.inputs == 2) {  // 4 rows x 2 inputs: each weight load feeds both inputs
-      for (int32_t i = 0; i < vec_end; i += 32) vnni_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, flip);
-      if (vec_end < in) {
-        const PaddedTail t(blk, vec_end, in, kRowsPair);
-        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
-        vnni_pair_step(acc, w, 0, t.x[0], t.x[1], flip);
-      }
-    } else {
-      for (int32_t i = 0; i < vec_end; i += 32) vnni_single_step(acc, blk.w, i, blk.x[0] + i, flip);
-      if (vec_end < in) {
-        const PaddedTail t(blk, vec_end, in, kRowsSingle);
-        const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
-        vnni_single_step(acc, w, 0, t.x[0], flip);
-      }
-    }
-    // lanes = sum w x_u over the whole row (the padded tail adds zero products); add
-    // (off - 128) * sum w.
-    __m256i lanes = acc.sum();
-    __m256i sums;
-    if (quant.weight_sums != nullptr && blk.rows == group) {
-      sums = row_values(blk, quant.weight_sums);
-    } else {
-      alignas(32) int32_t s[8];
-      for (int k = 0; k < 8; ++k) {
-        const int r = k % group;
-        const int32_t o = blk.o0 + (r < blk.rows ? r : 0);
-        s[k] = quant.weight_sums != nullptr ? quant.weight_sums[o] : 0;
-        if (quant.weight_sums == nullptr) {
-          const int8_t* w = blk.w[r < blk.rows ? r : 0];
-          for (int32_t i = 0; i < in; ++i) s[k] += w[i];
+  for_each_block(
+      dims, input, weights, output, [&](const Block& blk) __attribute__((target("avx2,avxvnni"))) {
+        Acc8 acc;
+        acc.clear();
+        const int32_t group = blk.inputs == 2 ? kRowsPair : kRowsSingle;
+        if (blk.inputs == 2) {  // 4 rows x 2 inputs: each weight load feeds both inputs
+          for (int32_t i = 0; i < vec_end; i += 32)
+            vnni_pair_step(acc, blk.w, i, blk.x[0] + i, blk.x[1] + i, flip);
+          if (vec_end < in) {
+            const PaddedTail t(blk, vec_end, in, kRowsPair);
+            const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3]};
+            vnni_pair_step(acc, w, 0, t.x[0], t.x[1], flip);
+          }
+        } else {
+          for (int32_t i = 0; i < vec_end; i += 32) vnni_single_step(acc, blk.w, i, blk.x[0] + i, flip);
+          if (vec_end < in) {
+            const PaddedTail t(blk, vec_end, in, kRowsSingle);
+            const int8_t* w[8] = {t.w[0], t.w[1], t.w[2], t.w[3], t.w[4], t.w[5], t.w[6], t.w[7]};
+            vnni_single_step(acc, w, 0, t.x[0], flip);
+          }
         }
-      }
-      sums = _mm256_load_si256(reinterpret_cast<const __m256i*>(s));
-    }
-    lanes = _mm256_add_epi32(lanes, _mm256_mullo_epi32(_mm256_set1_epi32(offset_from_u8), sums));
-    finish_block(blk, lanes, in, in, 128, quant, bias);
-  });
+        // lanes = sum w x_u over the whole row (the padded tail adds zero products); add
+        // (off - 128) * sum w.
+        __m256i lanes = acc.sum();
+        __m256i sums;
+        if (quant.weight_sums != nullptr && blk.rows == group) {
+          sums = row_values(blk, quant.weight_sums);
+        } else {
+          alignas(32) int32_t s[8];
+          for (int k = 0; k < 8; ++k) {
+            const int r = k % group;
+            const int32_t o = blk.o0 + (r < blk.rows ? r : 0);
+            s[k] = quant.weight_sums != nullptr ? quant.weight_sums[o] : 0;
+            if (quant.weight_sums == nullptr) {
+              const int8_t* w = blk.w[r < blk.rows ? r : 0];
+              for (int32_t i = 0; i < in; ++i) s[k] += w[i];
+            }
+          }
+          sums = _mm256_load_si256(reinterpret_cast<const __m256i*>(s));
+        }
+        lanes = _mm256_add_epi32(lanes, _mm256_mullo_epi32(_mm256_set1_epi32(offset_from_u8), sums));
+        finish_block(blk, lanes, in, in, 128, quant, bias);
+      });
 }
 
 }  // namespace xd::nn::detail

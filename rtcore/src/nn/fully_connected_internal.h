@@ -29,7 +29,7 @@ void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const 
 // The float GEMV at AVX2 + FMA (x86-64 only; cpu_has_avx2_fma() is false elsewhere). relu:
 // clamp at 0 after the bias. Used by fully_connected_f32 for kNone and kRelu.
 bool cpu_has_avx2_fma();
-void fully_connected_f32_avx2_fma(const FcDims& dims, const float* input, const float* weights, const float* bias,
-                                  bool relu, float* output);
+void fully_connected_f32_avx2_fma(const FcDims& dims, const float* input, const float* weights,
+                                  const float* bias, bool relu, float* output);
 
 }  // namespace xd::nn::detail

@@ -61,9 +61,9 @@ typedef enum xd_plan_outcome {
 } xd_plan_outcome;
 
 typedef enum xd_method {
-  XD_METHOD_XDIFFUSER = 0,      /* graph search, waypoints, guided compositional DDIM */
-  XD_METHOD_COMPOSITIONAL = 1,  /* CompDiffuser baseline: no graph, best-of-N */
-  XD_METHOD_GRAPH_ONLY = 2      /* the route's waypoints, linearly interpolated */
+  XD_METHOD_XDIFFUSER = 0,     /* graph search, waypoints, guided compositional DDIM */
+  XD_METHOD_COMPOSITIONAL = 1, /* CompDiffuser baseline: no graph, best-of-N */
+  XD_METHOD_GRAPH_ONLY = 2     /* the route's waypoints, linearly interpolated */
 } xd_method;
 
 typedef enum xd_precision { XD_PRECISION_INT8 = 0, XD_PRECISION_FLOAT = 1 } xd_precision;
@@ -71,13 +71,13 @@ typedef enum xd_precision { XD_PRECISION_INT8 = 0, XD_PRECISION_FLOAT = 1 } xd_p
 /* Capacities fixed at create time; they size the arena. Get defaults from
  * xd_planner_config_default (K <= 12, 40 candidates, 512 waypoints, kNN 64, segments unbatched). */
 typedef struct xd_planner_config {
-  uint32_t max_segments;            /* K cap, 1 .. 16 */
-  uint32_t max_candidates;          /* best-of-N cap, >= 1 (1 for onboard xdiffuser) */
-  uint32_t max_waypoints;           /* >= 2 */
-  uint32_t max_link_k;              /* kNN cap for start/goal insertion, >= 1 */
-  const char* required_env_prefix;  /* NULL, or refuse a pack whose env does not start with it */
-  int batch_segments;               /* nonzero: one denoiser call per DDIM step for all K segments
-                                       (the same plans, bit for bit; ~100 KB more arena), 0: K calls */
+  uint32_t max_segments;           /* K cap, 1 .. 16 */
+  uint32_t max_candidates;         /* best-of-N cap, >= 1 (1 for onboard xdiffuser) */
+  uint32_t max_waypoints;          /* >= 2 */
+  uint32_t max_link_k;             /* kNN cap for start/goal insertion, >= 1 */
+  const char* required_env_prefix; /* NULL, or refuse a pack whose env does not start with it */
+  int batch_segments;              /* nonzero: one denoiser call per DDIM step for all K segments
+                                      (the same plans, bit for bit; ~100 KB more arena), 0: K calls */
 } xd_planner_config;
 
 /* The platform's monotonic clock in microseconds (any origin, never decreasing). Must not
@@ -86,21 +86,21 @@ typedef uint64_t (*xd_now_us_fn)(void* context);
 
 /* What one plan call may spend. Zero means "no limit" for each field. */
 typedef struct xd_budget {
-  uint64_t timeout_us;       /* from the start of the plan call; needs a clock at create */
-  uint32_t max_expansions;   /* A* expansion cap (the sampler is bounded by the timeout only) */
+  uint64_t timeout_us;     /* from the start of the plan call; needs a clock at create */
+  uint32_t max_expansions; /* A* expansion cap (the sampler is bounded by the timeout only) */
 } xd_budget;
 
 typedef struct xd_plan_request {
   xd_method method;
-  float start[8];            /* raw state, first state_dim used (metres for the point maze) */
+  float start[8]; /* raw state, first state_dim used (metres for the point maze) */
   float goal[8];
-  uint64_t seed;             /* same pack, request and seed -> bit-identical plan */
-  xd_precision precision;    /* INT8 is the onboard path and the bit-identical one */
-  uint32_t link_k;           /* 0: the pack's graph k */
-  uint32_t segments;         /* 0: the pack's default K */
-  uint32_t ddim_steps;       /* 0: the pack's default */
-  uint32_t candidates;       /* N, 1 .. max_candidates */
-  float guidance_scale;      /* eta in [0, 1] (xdiffuser only) */
+  uint64_t seed;          /* same pack, request and seed -> bit-identical plan */
+  xd_precision precision; /* INT8 is the onboard path and the bit-identical one */
+  uint32_t link_k;        /* 0: the pack's graph k */
+  uint32_t segments;      /* 0: the pack's default K */
+  uint32_t ddim_steps;    /* 0: the pack's default */
+  uint32_t candidates;    /* N, 1 .. max_candidates */
+  float guidance_scale;   /* eta in [0, 1] (xdiffuser only) */
 } xd_plan_request;
 
 /* Per-stage figures of the last plan. The *_us fields are differences of the create-time
@@ -122,8 +122,8 @@ typedef struct xd_plan_result {
   xd_plan_outcome outcome;
   uint32_t steps;
   uint32_t state_dim;
-  const float* states;       /* steps x state_dim, row-major; NULL when steps == 0 */
-  const float* times_s;      /* steps */
+  const float* states;  /* steps x state_dim, row-major; NULL when steps == 0 */
+  const float* times_s; /* steps */
   xd_plan_stats stats;
 } xd_plan_result;
 

@@ -31,12 +31,12 @@ namespace xd::planners {
 constexpr uint32_t kMaxSegments = 16;
 
 struct SamplerParams {
-  uint32_t segments = 8;            // K, 1 .. configured max_segments
-  uint32_t ddim_steps = 10;         // 1 .. T
-  float cfg_weight = 2.0f;          // classifier-free guidance w on the overlap conditions
-  float guidance_scale = 0.0f;      // eta in [0, 1]; 0 switches waypoint guidance off
+  uint32_t segments = 8;                    // K, 1 .. configured max_segments
+  uint32_t ddim_steps = 10;                 // 1 .. T
+  float cfg_weight = 2.0f;                  // classifier-free guidance w on the overlap conditions
+  float guidance_scale = 0.0f;              // eta in [0, 1]; 0 switches waypoint guidance off
   float guidance_radius_env_steps = 56.0f;  // r
-  uint32_t candidates = 1;          // N, 1 .. configured max_candidates
+  uint32_t candidates = 1;                  // N, 1 .. configured max_candidates
   uint64_t seed = 0;
   // Where the previous neighbour's chunk comes from. false: its x_t from before this step's
   // update (the level t the denoiser was trained on, facts §B.3: t or t-1). true: its already
@@ -51,10 +51,10 @@ struct SamplerParams {
 };
 
 struct SampleStats {
-  uint32_t network_calls = 0;     // QuantizedMlp::run calls
-  uint32_t ddim_steps_done = 0;   // < ddim_steps when the budget's deadline cut the sampling short
+  uint32_t network_calls = 0;    // QuantizedMlp::run calls
+  uint32_t ddim_steps_done = 0;  // < ddim_steps when the budget's deadline cut the sampling short
   uint32_t chosen_candidate = 0;
-  float overlap_mse = 0.0f;       // the chosen candidate's overlap disagreement (normalised units)
+  float overlap_mse = 0.0f;  // the chosen candidate's overlap disagreement (normalised units)
 };
 
 class CompositionalSampler {
@@ -80,18 +80,21 @@ class CompositionalSampler {
   // The budget's deadline (or cancel flag) is polled once per DDIM step; when it fires, the
   // current x0 estimates are returned (stats->ddim_steps_done tells how far it got).
   // Errors: kNotConfigured, kInvalidArgument (params out of range, NaN inputs, small output).
-  Status sample(const float* start, const float* goal, Span<const Waypoint> waypoints, const SamplerParams& params,
-                Precision precision, const Budget& budget, Span<float> out_knots, SampleStats* stats);
+  Status sample(const float* start, const float* goal, Span<const Waypoint> waypoints,
+                const SamplerParams& params, Precision precision, const Budget& budget, Span<float> out_knots,
+                SampleStats* stats);
 
  private:
   float* segment(uint32_t candidate, uint32_t k) const;
   float* estimate(uint32_t candidate, uint32_t k) const;
-  void build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float chunk_level_prev, float chunk_level_next,
-                  const float* start, const float* goal, uint32_t candidates, bool prev_updated);
+  void build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float chunk_level_prev,
+                  float chunk_level_next, const float* start, const float* goal, uint32_t candidates,
+                  bool prev_updated);
   // CFG mix, guidance, inpainting and the DDIM update of segment k of candidate c from its
   // network outputs (cond row, uncond row next to it).
-  void update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond, const float* start, const float* goal,
-                      Span<const Waypoint> waypoints, const SamplerParams& p, const double* coefficients);
+  void update_segment(uint32_t c, uint32_t k, uint32_t K, const float* cond, const float* start,
+                      const float* goal, Span<const Waypoint> waypoints, const SamplerParams& p,
+                      const double* coefficients);
   void apply_guidance(uint32_t k, float* x0, Span<const Waypoint> waypoints, float eta, float radius) const;
   float overlap_mse(uint32_t candidate, uint32_t K) const;
   void merge(uint32_t candidate, uint32_t K, Span<float> out) const;
@@ -102,12 +105,12 @@ class CompositionalSampler {
   bool batch_segments_ = false;
   uint32_t dim_ = 0, knots_ = 0, overlap_knots_ = 0, stride_knots_ = 0, knot_env_steps_ = 0;
   uint32_t input_dim_ = 0, embed_dim_ = 0;
-  float* x_ = nullptr;        // candidates x K x knots x dim: the current noisy samples
-  float* x0_ = nullptr;       // candidates x K x knots x dim: the latest x0 estimates
-  float* x_before_ = nullptr; // candidates x knots x dim: segment k-1's x_t before its update
-  float* rows_in_ = nullptr;  // 2 x candidates (x K with batch_segments) x input_dim
-  float* rows_out_ = nullptr; // the same rows x knots x dim
-  float* blend_ = nullptr;    // overlap_knots: weight of the earlier segment
+  float* x_ = nullptr;         // candidates x K x knots x dim: the current noisy samples
+  float* x0_ = nullptr;        // candidates x K x knots x dim: the latest x0 estimates
+  float* x_before_ = nullptr;  // candidates x knots x dim: segment k-1's x_t before its update
+  float* rows_in_ = nullptr;   // 2 x candidates (x K with batch_segments) x input_dim
+  float* rows_out_ = nullptr;  // the same rows x knots x dim
+  float* blend_ = nullptr;     // overlap_knots: weight of the earlier segment
   bool configured_ = false;
 };
 

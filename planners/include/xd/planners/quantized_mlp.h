@@ -47,7 +47,8 @@ class QuantizedMlp {
   static Status validate(ByteSpan section, NetworkInfo* info);
 
   // The arena bytes configure() takes for this section and max_batch (for sizing the buffer).
-  static Status arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float = false);
+  static Status arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes,
+                            bool dequantize_float = false);
 
   // Validates, then carves persistent memory for max_batch rows (1 .. 1024). Errors: those of
   // validate, kInvalidArgument (max_batch, misaligned section), kArenaFull, kArenaSealed.
@@ -93,7 +94,7 @@ class QuantizedMlp {
     int32_t* multiplier = nullptr;
     int32_t* shift = nullptr;
     int32_t* weight_sums = nullptr;  // per output channel, for the VNNI kernel
-    nn::AddQuant add;  // the skip add (skip == kAdd), filled at configure
+    nn::AddQuant add;                // the skip add (skip == kAdd), filled at configure
   };
 
   // One pass over the section. layers == nullptr: validate only; else fill layers[] (their
