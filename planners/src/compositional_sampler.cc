@@ -136,11 +136,27 @@ void CompositionalSampler::apply_guidance(uint32_t k, float* x0, Span<const Wayp
   // dE/dx_t = 2 sum_m lambda_m(t) (x_t - w_m). The step is normalised by 2 max(1, sum lambda):
   // eta = 1 moves a knot onto the lambda-weighted mean of the waypoints around its time, any
   // eta in (0, 1] moves it part of the way and can never overshoot.
+  //
+  // Only waypoints within the radius of this segment's knot times have lambda > 0. When the
+  // waypoints are in time order (make_waypoints writes them so), the loop visits just that
+  // window, widened by half a radius so that float rounding cannot drop one with lambda > 0:
+  // the skipped ones would have been skipped by `lambda <= 0` anyway, so the bits are the same.
+  size_t begin = 0, end = waypoints.size();
+  bool sorted = true;
+  for (size_t m = 1; m < waypoints.size() && sorted; ++m) {
+    sorted = waypoints[m - 1].time_env_steps <= waypoints[m].time_env_steps;
+  }
+  if (sorted) {
+    const float t_first = static_cast<float>(k * stride_knots_ * knot_env_steps_);
+    const float t_last = static_cast<float>((k * stride_knots_ + knots_ - 1) * knot_env_steps_);
+    while (begin < end && waypoints[begin].time_env_steps < t_first - 1.5f * radius) ++begin;
+    while (end > begin && waypoints[end - 1].time_env_steps > t_last + 1.5f * radius) --end;
+  }
   for (uint32_t j = 0; j < knots_; ++j) {
     const float t_env = static_cast<float>((k * stride_knots_ + j) * knot_env_steps_);
     float grad[kMaxWaypointStateDim] = {};
     float lambda_sum = 0.0f;
-    for (size_t m = 0; m < waypoints.size(); ++m) {
+    for (size_t m = begin; m < end; ++m) {
       const float gap = t_env - waypoints[m].time_env_steps;
       const float lambda = 1.0f - (gap < 0 ? -gap : gap) / radius;
       if (lambda <= 0.0f) continue;
