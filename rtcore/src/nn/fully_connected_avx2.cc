@@ -72,8 +72,9 @@ XD_AVX2 __m256i row_values(const Block& blk, const int32_t* v) {
 // [vec_end, in) and the bias, requantize, clamp, store. A full block is requantized 8 lanes at
 // once (requantize8_any_shift), a partial one lane by lane: the same integer steps either way.
 template <int group>  // lanes per input row: kRowsSingle or kRowsPair (a constant: no divisions)
-XD_AVX2 __attribute__((always_inline)) void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in,
-                             int32_t tail_offset, const FcQuant& quant, const int32_t* bias) {
+XD_AVX2 __attribute__((always_inline)) void finish_block_of(const Block& blk, __m256i lanes, int32_t vec_end,
+                                                            int32_t in, int32_t tail_offset,
+                                                            const FcQuant& quant, const int32_t* bias) {
   alignas(32) int32_t dot[8];
   if (blk.rows == group) {
     // Full block: all in vectors (the kernels pass vec_end == in: their tails are padded steps).
@@ -114,8 +115,9 @@ XD_AVX2 __attribute__((always_inline)) void finish_block_of(const Block& blk, __
 }
 
 // Inlined into each kernel's block loop: a call per block costed ~20 % of the epilogue.
-XD_AVX2 __attribute__((always_inline)) void finish_block(const Block& blk, __m256i lanes, int32_t vec_end, int32_t in, int32_t tail_offset,
-                          const FcQuant& quant, const int32_t* bias) {
+XD_AVX2 __attribute__((always_inline)) void finish_block(const Block& blk, __m256i lanes, int32_t vec_end,
+                                                         int32_t in, int32_t tail_offset,
+                                                         const FcQuant& quant, const int32_t* bias) {
   if (blk.inputs == 2) {
     finish_block_of<kRowsPair>(blk, lanes, vec_end, in, tail_offset, quant, bias);
   } else {
