@@ -17,6 +17,7 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/covering_tour.cc
   src/inspection_mission.cc
   src/plan_follower.cc
+  src/c_api.cc
 )
 xd_realtime_target(xd_planners)
 target_include_directories(xd_planners PUBLIC

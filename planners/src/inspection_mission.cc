@@ -106,10 +106,12 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   m.graph_fingerprint = h.fingerprint;
   m.observe_radius_m = h.radius;
   m.poi_positions_m =
-      Span<const float>(reinterpret_cast<const float*>(pois.data()), static_cast<size_t>(h.poi_count) * 3);
+      // The buffer is 4-byte aligned (checked above) and sections start on 16-byte boundaries.
+      Span<const float>(static_cast<const float*>(static_cast<const void*>(pois.data())),
+                        static_cast<size_t>(h.poi_count) * 3);
   m.groups.group_count = h.poi_count;
-  m.groups.offsets = Span<const uint32_t>(reinterpret_cast<const uint32_t*>(offsets.data()), h.poi_count + 1);
-  m.groups.members = Span<const uint32_t>(reinterpret_cast<const uint32_t*>(members.data()), h.member_count);
+  m.groups.offsets = Span<const uint32_t>(static_cast<const uint32_t*>(static_cast<const void*>(offsets.data())), h.poi_count + 1);
+  m.groups.members = Span<const uint32_t>(static_cast<const uint32_t*>(static_cast<const void*>(members.data())), h.member_count);
   for (float x : m.poi_positions_m) {
     if (!(x > -1e6f && x < 1e6f)) return fail(Status::kCorrupt, "POI position not finite", why);
   }

@@ -18,6 +18,11 @@ constexpr int32_t kAddLeftShift = 20;
 bool finite(float v) { return v == v && v - v == 0.0f; }
 bool valid_scale(float s) { return finite(s) && s > 1e-20f && s < 1e20f; }
 bool valid_zero_point(int32_t zp) { return zp >= -128 && zp <= 127; }
+// The section is checked 4-byte aligned; through void* for strict-alignment targets (Arm).
+template <typename T>
+const T* as(const uint8_t* p) {
+  return static_cast<const T*>(static_cast<const void*>(p));
+}
 size_t padded4(size_t n) { return (n + 3) & ~static_cast<size_t>(3); }
 
 bool all_finite(ByteSpan bytes) {
@@ -102,7 +107,8 @@ Status QuantizedMlp::parse(ByteSpan section, NetworkInfo* info, Layer* layers) {
     if (L.in != dim || L.in < 1 || L.in > kMaxNetFeatures || L.out < 1 || L.out > kMaxNetFeatures) {
       return Status::kCorrupt;  // shapes must chain
     }
-    if (activation > static_cast<uint32_t>(NetActivation::kRelu) || skip > static_cast<uint32_t>(NetSkip::kAdd)) {
+    if (activation > static_cast<uint32_t>(NetActivation::kRelu) ||
+        skip > static_cast<uint32_t>(NetSkip::kAdd)) {
       return Status::kCorrupt;
     }
     L.activation = static_cast<NetActivation>(activation);
@@ -155,10 +161,10 @@ Status QuantizedMlp::parse(ByteSpan section, NetworkInfo* info, Layer* layers) {
     if (!all_finite(float_weights) || !all_finite(float_bias)) return Status::kCorrupt;
     if (layers != nullptr) {
       L.weights = reinterpret_cast<const int8_t*>(weights.data());
-      L.bias = reinterpret_cast<const int32_t*>(bias.data());
-      L.weight_scale = reinterpret_cast<const float*>(weight_scale.data());
-      L.float_weights = has_float ? reinterpret_cast<const float*>(float_weights.data()) : nullptr;
-      L.float_bias = has_float ? reinterpret_cast<const float*>(float_bias.data()) : nullptr;
+      L.bias = as<int32_t>(bias.data());
+      L.weight_scale = as<float>(weight_scale.data());
+      L.float_weights = has_float ? as<float>(float_weights.data()) : nullptr;
+      L.float_bias = has_float ? as<float>(float_bias.data()) : nullptr;
       layers[i] = L;
     }
     if (L.in > out.max_width) out.max_width = L.in;
@@ -182,7 +188,7 @@ Status QuantizedMlp::validate(ByteSpan section, NetworkInfo* info) {
   return parse(section, info, nullptr);
 }
 
-Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes) {
+Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float) {
   if (bytes == nullptr || max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   NetworkInfo info;
   XD_RETURN_IF_ERROR(validate(section, &info));
@@ -191,11 +197,14 @@ Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* b
   total += 3 * (rows + 16) + 3 * (rows * sizeof(float) + 16);
   // per-channel multiplier, shift and weight sum: at most max_width outputs per layer
   total += static_cast<size_t>(info.layer_count) * 3 * (info.max_width * sizeof(int32_t) + 16);
+  if (dequantize_float && !info.has_float_weights) {
+    total += sizeof(float) * info.parameter_count + static_cast<size_t>(info.layer_count) * 2 * 16;
+  }
   *bytes = total;
   return Status::kOk;
 }
 
-Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch) {
+Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch, bool dequantize_float) {
   configured_ = false;
   if (max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   if (section.data() == nullptr || reinterpret_cast<uintptr_t>(section.data()) % 4 != 0) {
@@ -221,6 +230,20 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
     }
     L.multiplier = mult.data();
     L.shift = shift.data();
+    if (dequantize_float && !info.has_float_weights) {
+      Span<float> w, b;
+      XD_RETURN_IF_ERROR(arena.persistent_array<float>(static_cast<size_t>(L.in) * L.out, &w));
+      XD_RETURN_IF_ERROR(arena.persistent_array<float>(L.out, &b));
+      for (uint32_t o = 0; o < L.out; ++o) {
+        for (uint32_t i = 0; i < L.in; ++i) {
+          w[static_cast<size_t>(o) * L.in + i] =
+              static_cast<float>(L.weights[static_cast<size_t>(o) * L.in + i]) * L.weight_scale[o];
+        }
+        b[o] = static_cast<float>(static_cast<double>(L.bias[o]) * L.in_scale * L.weight_scale[o]);
+      }
+      L.float_weights = w.data();
+      L.float_bias = b.data();
+    }
   }
   const size_t rows = static_cast<size_t>(max_batch) * info.max_width;
   for (int b = 0; b < 3; ++b) {
@@ -237,6 +260,7 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
   input_zero_point_ = header.i32();
   layers_ = layers.data();
   info_ = info;
+  float_path_ = info.has_float_weights || dequantize_float;
   max_batch_ = max_batch;
   configured_ = true;
   return Status::kOk;
@@ -244,9 +268,10 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
 
 Status QuantizedMlp::run(const float* input, float* output, uint32_t batch, Precision precision) {
   if (!configured_) return Status::kNotConfigured;
-  if (input == nullptr || output == nullptr || batch < 1 || batch > max_batch_) return Status::kInvalidArgument;
+  if (input == nullptr || output == nullptr || batch < 1 || batch > max_batch_)
+    return Status::kInvalidArgument;
   if (precision == Precision::kFloat) {
-    if (!info_.has_float_weights) return Status::kUnsupported;
+    if (!float_path_) return Status::kUnsupported;
     return run_float(input, output, batch);
   }
   return run_int8(input, output, batch);
@@ -256,11 +281,13 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
   int8_t* cur = q_buffers_[0];
   int8_t* other = q_buffers_[1];
   int8_t* skip = q_buffers_[2];
-  nn::quantize_f32_s8(input, cur, static_cast<int32_t>(batch * info_.input_dim), input_scale_, input_zero_point_);
+  nn::quantize_f32_s8(input, cur, static_cast<int32_t>(batch * info_.input_dim), input_scale_,
+                      input_zero_point_);
   for (uint32_t i = 0; i < info_.layer_count; ++i) {
     const Layer& L = layers_[i];
     if (L.skip == NetSkip::kSave) memcpy(skip, cur, static_cast<size_t>(batch) * L.in);
-    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in), static_cast<int32_t>(L.out)};
+    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in),
+                          static_cast<int32_t>(L.out)};
     nn::FcQuant q;
     q.input_offset = -L.in_zero_point;
     q.output_offset = L.out_zero_point;
@@ -291,8 +318,10 @@ Status QuantizedMlp::run_float(const float* input, float* output, uint32_t batch
     const Layer& L = layers_[i];
     const size_t out_count = static_cast<size_t>(batch) * L.out;
     if (L.skip == NetSkip::kSave) memcpy(skip, cur, sizeof(float) * batch * L.in);
-    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in), static_cast<int32_t>(L.out)};
-    const nn::Activation act = L.activation == NetActivation::kRelu ? nn::Activation::kRelu : nn::Activation::kNone;
+    const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in),
+                          static_cast<int32_t>(L.out)};
+    const nn::Activation act =
+        L.activation == NetActivation::kRelu ? nn::Activation::kRelu : nn::Activation::kNone;
     XD_RETURN_IF_ERROR(nn::fully_connected_f32(dims, cur, L.float_weights, L.float_bias, act, other));
     if (L.skip == NetSkip::kAdd) {
       for (size_t k = 0; k < out_count; ++k) other[k] += skip[k];

@@ -34,6 +34,7 @@ struct EvalOptions {
   std::string pack, problems, json, svg;
   bool tasks = false, quiet = false, deadline_sweep = false;
   std::string method = "xdiffuser", precision = "int8", prev_chunk = "before", horizon = "adaptive";
+  std::string batch_segments = "on";
   uint64_t seeds = 5, episodes = 20, candidates = 0, ddim_steps = 0, segments = 0, deadline_ms = 50;
   int64_t max_replans = -1;
   float guidance = 0.8f, steps_per_tdr = 0.0f;
@@ -74,6 +75,9 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--prev-chunk", o->prev_chunk,
                  "before (the previous segment's x_t before its update) | updated (its x_{t-1})")
       ->check(CLI::IsMember({"before", "updated"}))->capture_default_str();
+  app.add_option("--batch-segments", o->batch_segments,
+                 "on: one network call per DDIM step for all K segments (the same plans) | off: K calls")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   app.add_option("--horizon", o->horizon,
                  "adaptive (timing from the learned TDR) | fixed (the paper's dilation over K segments)")
       ->check(CLI::IsMember({"fixed", "adaptive"}))->capture_default_str();
@@ -148,6 +152,8 @@ int run_eval(int argc, char** argv) {
   hal::PosixClock clock;
   planners::PlannerConfig config;
   config.max_candidates = static_cast<uint32_t>(std::max<uint64_t>(candidates, 1));
+  config.batch_segments = opt.batch_segments == "on";
+  config.float_from_int8 = std::strcmp(precision, "float") == 0;  // packs without float weights too
   eval::LoadedPlanner loaded;
   const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
   if (!err.empty()) {

@@ -11,6 +11,7 @@
 #include "closed_loop.h"
 #include "commands.h"
 #include "eval_common.h"
+#include "graph_search_bench.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/tasks.h"
@@ -73,6 +74,8 @@ int run_plan_bench(int argc, char** argv) {
   hal::PosixClock clock;
   planners::PlannerConfig config;
   config.max_candidates = static_cast<uint32_t>(cd_candidates);
+  config.float_from_int8 = true;  // packs without float weights: the float path on dequantized int8
+  config.batch_segments = true;   // one denoiser call per DDIM step (same plans), for both precisions
   eval::LoadedPlanner loaded;
   const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
   if (!err.empty()) {
@@ -96,14 +99,15 @@ int run_plan_bench(int argc, char** argv) {
   failures = 0;
 
   const StageSamples int8 = run(loaded.planner, problems, request, static_cast<uint32_t>(repeats), &failures);
-  // The float path needs float weights in the pack (`xdtool export --float-weights`).
-  const bool has_float = loaded.planner.pack().denoiser_info().has_float_weights &&
-                         loaded.planner.pack().tdr_info().has_float_weights;
+  // The float path: the pack's float weights, or the int8 ones dequantized at configure (same
+  // shapes, so the speed comparison is fair; the float GEMV runs AVX2 + FMA where the CPU has it).
+  const bool pack_float = loaded.planner.pack().denoiser_info().has_float_weights &&
+                          loaded.planner.pack().tdr_info().has_float_weights;
   planners::PlanRequest float_request = request;
   float_request.precision = planners::Precision::kFloat;
   uint32_t float_failures = 0;
-  StageSamples fp;
-  if (has_float) fp = run(loaded.planner, problems, float_request, static_cast<uint32_t>(repeats), &float_failures);
+  const StageSamples fp =
+      run(loaded.planner, problems, float_request, static_cast<uint32_t>(repeats), &float_failures);
   planners::PlanRequest cd_request = request;
   cd_request.method = planners::Method::kCompositionalDiffusion;
   cd_request.candidates = static_cast<uint32_t>(cd_candidates);
@@ -120,26 +124,21 @@ int run_plan_bench(int argc, char** argv) {
   print_row("waypoints", int8.waypoints);
   print_row("denoise", int8.denoise);
   print_row("total", int8.total);
-  if (has_float) {
-    std::printf("xdiffuser, float weights:\n");
-    print_row("denoise", fp.denoise);
-    print_row("total", fp.total);
-  } else {
-    std::printf("xdiffuser, float weights: not in this pack (export with --float-weights to compare)\n");
-  }
+  std::printf("xdiffuser, float (%s weights, same networks):\n",
+              pack_float ? "the pack's float" : "dequantized int8");
+  print_row("denoise", fp.denoise);
+  print_row("total", fp.total);
   std::printf("cd, int8, %llu samples (CompDiffuser's best-of-N), %zu plans:\n",
               static_cast<unsigned long long>(cd_candidates), cd.total.size());
   print_row("total", cd.total);
   const double t_int8 = eval::percentile(int8.total, 50), t_float = eval::percentile(fp.total, 50);
   const double t_cd = eval::percentile(cd.total, 50);
   std::printf("ratios (p50, same run):\n");
-  if (has_float) {
-    std::printf("  float / int8 plan time           %.2fx\n", t_int8 > 0 ? t_float / t_int8 : 0.0);
-    std::printf("  float / int8 denoise time        %.2fx\n",
-                eval::percentile(int8.denoise, 50) > 0
-                    ? eval::percentile(fp.denoise, 50) / eval::percentile(int8.denoise, 50)
-                    : 0.0);
-  }
+  std::printf("  float / int8 plan time           %.2fx\n", t_int8 > 0 ? t_float / t_int8 : 0.0);
+  std::printf("  float / int8 denoise time        %.2fx\n",
+              eval::percentile(int8.denoise, 50) > 0
+                  ? eval::percentile(fp.denoise, 50) / eval::percentile(int8.denoise, 50)
+                  : 0.0);
   std::printf("  cd(N=%llu) / xdiffuser(N=1) time  %.2fx\n", static_cast<unsigned long long>(cd_candidates),
               t_int8 > 0 ? t_cd / t_int8 : 0.0);
   std::printf("memory: pack %zu bytes, arena %zu bytes (high water %zu) for max %llu candidates\n",
@@ -148,9 +147,41 @@ int run_plan_bench(int argc, char** argv) {
   size_t one_sample = 0;
   planners::PlannerConfig small = config;
   small.max_candidates = 1;
+  small.float_from_int8 = false;
+  small.batch_segments = false;
   if (planners::Planner::arena_bytes(ByteSpan(loaded.pack_bytes.data(), loaded.pack_bytes.size()), small,
                                      &one_sample) == Status::kOk) {
     std::printf("        arena for 1 candidate (the onboard xdiffuser setting): %zu bytes\n", one_sample);
+  }
+  // The route search against BGL's Dijkstra: same graph, same virtual links, same problems.
+  std::vector<GraphSearchQuery> queries;
+  for (const sim::Problem& p : problems) {
+    GraphSearchQuery q;
+    q.start[0] = p.start.x;
+    q.start[1] = p.start.y;
+    q.goal[0] = p.goal.x;
+    q.goal[1] = p.goal.y;
+    queries.push_back(q);
+  }
+  GraphSearchComparison graph;
+  const std::string graph_err = compare_route_search_with_bgl(loaded.planner.pack(), queries, 3, &graph);
+  if (graph_err.empty()) {
+    const std::vector<uint64_t> ours(graph.ours_us.begin(), graph.ours_us.end());
+    const std::vector<uint64_t> bgl(graph.bgl_us.begin(), graph.bgl_us.end());
+    const double ours_p50 = eval::percentile(ours, 50), bgl_p50 = eval::percentile(bgl, 50);
+    std::printf("route search vs Boost Graph Library Dijkstra (same graph, links and %u queries, best of 3):\n",
+                graph.queries);
+    std::printf("  xdiffuser kNN + A*   p50 %9.3f ms   p99 %9.3f ms\n", ours_p50 / 1000.0,
+                eval::percentile(ours, 99) / 1000.0);
+    std::printf("  BGL kNN + Dijkstra   p50 %9.3f ms   p99 %9.3f ms\n", bgl_p50 / 1000.0,
+                eval::percentile(bgl, 99) / 1000.0);
+    const std::vector<uint64_t> dijkstra(graph.bgl_dijkstra_us.begin(), graph.bgl_dijkstra_us.end());
+    std::printf("  of which BGL Dijkstra p50 %9.3f ms (its kNN: brute force in double)\n",
+                eval::percentile(dijkstra, 50) / 1000.0);
+    std::printf("  BGL / xdiffuser search time      %.2fx   (route costs agree on %u of %u)\n",
+                ours_p50 > 0 ? bgl_p50 / ours_p50 : 0.0, graph.costs_agree, graph.queries);
+  } else {
+    std::printf("route search vs BGL: %s\n", graph_err.c_str());
   }
   if (failures + float_failures + cd_failures > 0) {
     std::printf("note: %u plans had no trajectory (outcomes other than exact/approximate)\n",
