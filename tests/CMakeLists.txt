@@ -12,13 +12,16 @@ add_library(xd_test_support INTERFACE)
 target_link_libraries(xd_test_support INTERFACE xd_alloc_counter)
 
 # xd_add_test(name SOURCES ... LIBS ... LABELS ...): one GoogleTest binary, its tests
-# discovered by CTest. Label "asan": the test also runs in the ASan/UBSan pass of
-# tools/run_tests.sh, which builds only the target xd_asan_tests (these binaries).
+# discovered by CTest. Label "asan": the binary also runs in the ASan/UBSan pass of
+# tools/run_tests.sh, which builds only the target xd_asan_tests and runs every binary listed
+# in <build>/asan_tests.txt.
 function(xd_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   xd_target_defaults(${name})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} xd_test_support GTest::gtest_main)
+  # Only the first label reaches the discovered tests (gtest_discover_tests flattens the list),
+  # so the sanitizer pass does not select by label: it runs the binaries in asan_tests.txt.
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
   if("asan" IN_LIST ARG_LABELS)
     set_property(GLOBAL APPEND PROPERTY XD_ASAN_TESTS ${name})
@@ -64,3 +67,8 @@ endforeach()
 # shipped packs (planner, sampler, int8 networks), the vehicle link and the daemon.
 get_property(xd_asan_tests GLOBAL PROPERTY XD_ASAN_TESTS)
 add_custom_target(xd_asan_tests DEPENDS ${xd_asan_tests})
+set(xd_asan_files "")
+foreach(t ${xd_asan_tests})
+  string(APPEND xd_asan_files "$<TARGET_FILE:${t}>\n")
+endforeach()
+file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/asan_tests.txt CONTENT "${xd_asan_files}")

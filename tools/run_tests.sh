@@ -32,7 +32,13 @@ echo "== sanitizers: the plan call, the networks, the vehicle link and the daemo
 # Box2D vehicle), but only the binaries labelled asan are built: no LibTorch, no CGAL unit.
 cmake --preset debug-asan -DXD_BUILD_HOST=ON >/dev/null
 cmake --build --preset debug-asan -j "$jobs" --target xd_asan_tests
-ctest --preset debug-asan -L asan
+asan_failed=0
+while read -r test_binary; do
+  [ -n "$test_binary" ] || continue
+  echo "-- $(basename "$test_binary")"
+  "$test_binary" --gtest_brief=1 || asan_failed=1
+done < build/debug-asan/asan_tests.txt
+[ "$asan_failed" = 0 ] || { echo "run_tests: a test failed under ASan/UBSan" >&2; exit 1; }
 
 echo "== fuzz targets (${XD_FUZZ_SECONDS:-30} s each)"
 cmake --preset fuzz -DXD_FUZZ_SECONDS="${XD_FUZZ_SECONDS:-30}" >/dev/null

@@ -8,6 +8,7 @@ packages=(
   # toolchain and build
   build-essential cmake ninja-build pkg-config git ca-certificates
   clang libclang-rt-14-dev            # libFuzzer targets and the clang presets
+  clang-format clang-tidy             # tools/check_style.sh (format on changed lines, tidy)
   # no-heap core and geometry
   libeigen3-dev libnanoflann-dev
   # simulation: Box2D mazes, libccd collisions, CGAL mesh geometry

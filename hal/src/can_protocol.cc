@@ -33,7 +33,7 @@ const SignalSpec kSetpointSignals[] = {
     XD_CLASSIC_TRAILER,
 };
 
-#define XD_POINT(i) XD_POS("p" #i "_x_m", 32 + 32 * i), XD_POS("p" #i "_y_m", 48 + 32 * i)
+#define XD_POINT(i) XD_POS("p" #i "_x_m", 32 + 32 * (i)), XD_POS("p" #i "_y_m", 48 + 32 * (i))
 const SignalSpec kChunkSignals[] = {
     XD_U8("plan_id", 0, 0, kU8Max, ""),
     {"start_index", 8, 16, false, 1.0f, 0, kU16Max, ""},

@@ -28,13 +28,16 @@ Status CandumpLog::write(const CanFrame& frame, uint64_t timestamp_us) {
   return Status::kOk;
 }
 
-void CandumpLog::flush() {
-  if (file_ != nullptr) fflush(file_);
+Status CandumpLog::flush() {
+  if (file_ == nullptr) return Status::kNotConfigured;
+  return fflush(file_) == 0 ? Status::kOk : Status::kIoError;
 }
 
-void CandumpLog::close() {
-  if (file_ != nullptr) fclose(file_);
+Status CandumpLog::close() {
+  if (file_ == nullptr) return Status::kOk;
+  const int rc = fclose(file_);
   file_ = nullptr;
+  return rc == 0 ? Status::kOk : Status::kIoError;
 }
 
 }  // namespace xd::hal

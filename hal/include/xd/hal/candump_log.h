@@ -13,7 +13,7 @@ namespace xd::hal {
 class CandumpLog {
  public:
   CandumpLog() = default;
-  ~CandumpLog() { close(); }
+  ~CandumpLog() { (void)close(); }
   CandumpLog(const CandumpLog&) = delete;
   CandumpLog& operator=(const CandumpLog&) = delete;
 
@@ -22,8 +22,9 @@ class CandumpLog {
   Status open(const char* path, const char* ifname);
   // timestamp_us: seconds since the epoch in the usual candump logs; any clock works.
   Status write(const CanFrame& frame, uint64_t timestamp_us);
-  void flush();
-  void close();
+  // kIoError when the C library reports a failed write (a full disk shows here, not silently).
+  Status flush();
+  Status close();
   uint32_t lines() const { return lines_; }
 
  private:
