@@ -193,5 +193,22 @@ TEST(Npz, RejectsCorruptTruncatedAndUnsupportedArchives) {
   EXPECT_NE(error.find("actions.npy"), std::string::npos);
 }
 
+// (Found by fuzz_sim_io after the move to libzip: an 885-byte archive declaring a 3.5 GB member
+// made the reader allocate it.) A member larger than its compressed bytes can hold is corrupt,
+// refused before any allocation.
+TEST(Npz, AMemberDeclaringMoreThanItCanHoldIsRefusedUnallocated) {
+  const std::vector<uint8_t> payload(100, 7);
+  std::vector<uint8_t> zip;
+  ASSERT_EQ(write_stored_zip({{"observations.npy", ByteSpan(payload.data(), payload.size())}}, &zip, nullptr),
+            Status::kOk);
+  const size_t central = load_le32(zip.data() + zip.size() - 6);
+  store_le32(&zip[central + 24], 0xD0000000u);  // uncompressed size in the central directory
+  store_le32(&zip[22], 0xD0000000u);            // and in the local header
+  std::vector<ZipMember> members;
+  std::string error;
+  EXPECT_EQ(read_zip(ByteSpan(zip.data(), zip.size()), &members, &error), Status::kCorrupt);
+  EXPECT_NE(error.find("declares 3489660928 bytes"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace xd::sim
