@@ -13,7 +13,7 @@ namespace {
 constexpr uint64_t kMaxMembers = 1000;
 constexpr uint64_t kMaxMemberBytes = uint64_t{4} << 30;
 constexpr size_t kEndRecordBytes = 22;  // the smallest archive: an end-of-central-directory record
-constexpr uint64_t kMaxDeflateRatio = 1032;  // deflate's largest expansion (RFC 1951 blocks)
+constexpr uint64_t kMaxDeflateRatio = 1032;                 // deflate's largest expansion (RFC 1951 blocks)
 constexpr uint16_t kDosDate1980 = (0 << 9) | (1 << 5) | 1;  // 1980-01-01
 
 Status fail(std::string* error, Status s, const std::string& why) {
@@ -138,7 +138,8 @@ Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* erro
                   "member " + name + ": compression method " + std::to_string(st.comp_method) +
                       " (only 0 stored and 8 deflated)");
     }
-    if ((st.valid & ZIP_STAT_SIZE) == 0 || (st.valid & ZIP_STAT_COMP_SIZE) == 0 || st.size > kMaxMemberBytes) {
+    if ((st.valid & ZIP_STAT_SIZE) == 0 || (st.valid & ZIP_STAT_COMP_SIZE) == 0 ||
+        st.size > kMaxMemberBytes) {
       return fail(error, Status::kUnsupported, "member " + name + ": size unknown or over 4 GiB");
     }
     // What the member can really hold, before anything is allocated: a stored member is its
