@@ -10,6 +10,12 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/compositional_sampler.cc
   src/xdiffuser_planner.cc
   src/pd_tracker.cc
+  src/reservation_table.cc
+  src/prioritized_planner.cc
+  src/xdiffuser_planner_along.cc
+  src/multi_agent_planner.cc
+  src/covering_tour.cc
+  src/inspection_mission.cc
   src/plan_follower.cc
 )
 xd_realtime_target(xd_planners)

@@ -2,9 +2,18 @@ xd_add_test(planners_search_test
   SOURCES route_search_test.cc waypoints_test.cc plan_follower_test.cc
   LIBS xd_planners LABELS "planners;asan")
 
+xd_add_test(planners_prioritized_test
+  SOURCES prioritized_planner_test.cc
+  LIBS xd_planners LABELS "planners;noheap")
+
 # The plan call end to end, on a synthetic pack made by the real exporter (tools/learn).
 if(TARGET xd_learn)
   xd_add_test(planners_planner_test
     SOURCES planner_test.cc synthetic_pack.cc
     LIBS xd_planners xd_learn LABELS "planners;asan")
 endif()
+
+# The onboard covering-tour solver and the inspection mission file (issue 10).
+xd_add_test(planners_covering_tour_test
+  SOURCES covering_tour_test.cc
+  LIBS xd_planners LABELS "planners;noheap;drone")

@@ -6,6 +6,17 @@ if(TARGET xd_eval AND xd_shipped_packs)
   target_compile_definitions(shipped_pack_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 
+# Several agents on the shipped medium pack in one Box2D world (issue 11).
+if(TARGET xd_eval AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
+  xd_add_test(multi_agent_closed_loop_test SOURCES multi_agent_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
+  target_compile_definitions(multi_agent_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()
+
+# The evaluator's map-aware optimum of a problem (steps-to-goal ratios in xdtool eval).
+if(TARGET xd_eval)
+  xd_add_test(optimal_steps_test SOURCES optimal_steps_test.cc LIBS xd_eval LABELS "sim")
+endif()
+
 # The host programs on hostile input: every defect of issue 13's probe (docs/hardening.md).
 if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
   add_test(NAME cli_hardening

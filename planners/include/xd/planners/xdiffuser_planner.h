@@ -85,7 +85,9 @@ struct PlanRequest {
   float waypoint_interval_tdr = 12.0f;
   HorizonMode horizon = HorizonMode::kFixedSegments;
   uint32_t segments = 0;             // 0: the pack's default K
-  float steps_per_tdr_unit = 1.0f;   // kAdaptive only
+  // kAdaptive only: env steps per TDR unit of route; 0 takes the pack's calibrated pace
+  // (PackMeta::env_steps_per_tdr_unit, or 1 in a pack without one).
+  float steps_per_tdr_unit = 0.0f;
   // Sampler.
   uint32_t ddim_steps = 0;           // 0: the pack's default
   float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
@@ -110,6 +112,7 @@ struct PlanStats {
   float route_cost_tdr = 0.0f;
   uint32_t waypoints = 0;
   uint32_t segments = 0;
+  float execution_scale = 1.0f;  // executed env steps per plan env step (waypoints.h)
   uint32_t network_calls = 0;
   uint32_t ddim_steps_done = 0;
   float overlap_mse = 0.0f;
@@ -147,10 +150,20 @@ class Planner {
   // its max_iterations caps search expansions only, its cancel flag stops at the next check.
   Status plan(const PlanRequest& request, const Budget& budget, Plan* plan);
 
+  // Steps 4-5 only: denoises along caller-given timed waypoints instead of its own route (the
+  // multi-agent planner's waypoints with waits). waypoints: raw states, time_env_steps on the
+  // plan's axis (0 = start), non-decreasing, at most max_waypoints. K = request.segments, or
+  // with 0 the fewest segments whose horizon covers the last waypoint (<= max_segments). Reads
+  // start, goal, seed, precision, ddim_steps, guidance_scale, candidates and prev_chunk_updated
+  // of the request; method is ignored (always guided). Outcomes and errors as plan(), plus
+  // kCapacityExceeded for too many waypoints and kInvalidArgument for unordered times.
+  // Implemented in xdiffuser_planner_along.cc. Real-time: no heap.
+  Status plan_along(const PlanRequest& request, Span<const Waypoint> waypoints, const Budget& budget, Plan* plan);
+
   // kOk if plan() accepts the request's parameters (start/goal aside) under this planner's
   // configured caps; kInvalidArgument otherwise (segments > max_segments, candidates outside
   // 1..max_candidates, ddim_steps > the pack's T, non-positive waypoint interval, guidance
-  // outside [0, 1] or NaN, steps_per_tdr_unit not positive; link_k is clamped to max_link_k).
+  // outside [0, 1] or NaN, steps_per_tdr_unit outside [0, 100]; link_k is clamped to max_link_k).
   // kNotConfigured before configure(). Callers validate their flags with it at start-up.
   Status check_request(const PlanRequest& request) const;
 
@@ -188,8 +201,8 @@ class Planner {
 
   PlanOutcome check_state(const float* state, bool is_start) const;
   Status embed(const float* state, float* embedding, Precision precision);
-  Status write_trajectory(Span<const float> knots_norm, uint32_t knot_count, Plan* plan);
-  Status write_linear(uint32_t waypoint_count, Plan* plan);
+  Status write_trajectory(Span<const float> knots_norm, uint32_t knot_count, float execution_scale, Plan* plan);
+  Status write_linear(uint32_t waypoint_count, float execution_scale, Plan* plan);
   void measure_ddim_step_cost();
   void learn_ddim_step_cost(uint64_t elapsed_us, uint32_t network_calls, uint32_t candidates);
   uint64_t now_us() const { return clock_ == nullptr ? 0 : clock_->now_us(); }
