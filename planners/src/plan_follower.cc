@@ -38,7 +38,9 @@ void PlanFollower::begin_mission(const float* goal, uint32_t dim) {
 void PlanFollower::follow(const Plan& plan, uint64_t t0_us) {
   plan_ = plan;
   t0_us_ = t0_us;
-  if (!have_pace_) {
+  // The pace comes from the first whole plan: an approximate or cut-short one covers part of
+  // the route with the full horizon, and its pace would make every replan crawl.
+  if (!have_pace_ && plan.outcome == PlanOutcome::kExact && !plan.cut_short) {
     have_pace_ = true;
     pace_steps_per_tdr_ = plan.stats.route_cost_tdr > 0.0f && plan.steps > 1
                               ? static_cast<float>(plan.steps - 1) / plan.stats.route_cost_tdr

@@ -15,7 +15,9 @@ namespace xd::targets {
 
 class ThreadPlanWorker final : public PlanWorker {
  public:
-  static constexpr int kPlannerNice = 19;
+  // 10: the loop (nice 0) wins every wake-up, and the planner still gets about a tenth of a
+  // core shared with busy nice-0 work (19 starved it in the HIL VM: plans cut short).
+  static constexpr int kPlannerNice = 10;
 
   ThreadPlanWorker() = default;
   ThreadPlanWorker(const ThreadPlanWorker&) = delete;

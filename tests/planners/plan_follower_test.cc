@@ -20,6 +20,7 @@ struct StraightPlan {
     plan.state_dim = 2;
     plan.states = Span<const float>(states.data(), states.size());
     plan.stats.route_cost_tdr = 10.0f;
+    plan.outcome = PlanOutcome::kExact;
   }
   std::vector<float> states;
   Plan plan;
@@ -95,6 +96,12 @@ TEST(PlanFollower, TheNextRequestKeepsTheFirstPlansPace) {
   EXPECT_EQ(r.horizon, HorizonMode::kFixedSegments);  // no plan yet: the request's own horizon
   EXPECT_EQ(r.start[1], 0.25f);
   EXPECT_EQ(r.goal[0], 9.0f);
+  StraightPlan cut(51);
+  cut.plan.cut_short = true;  // a cut-short (or approximate) plan sets no pace
+  cut.plan.stats.route_cost_tdr = 1.0f;
+  f.follow(cut.plan, 0);
+  f.next_request(here, &r);
+  EXPECT_EQ(r.horizon, HorizonMode::kFixedSegments);
   f.follow(first.plan, 0);
   f.follow(second.plan, 0);  // a replan does not change the pace
   f.next_request(here, &r);

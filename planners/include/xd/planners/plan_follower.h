@@ -17,8 +17,9 @@
 //              (the daemon stops and reports failure; the evaluator keeps the last plan, as the
 //              OGBench protocol does).
 //   next_request  the next plan's request from a state: start there, and the horizon at the
-//              mission's first plan's pace (env steps per TDR unit of route), so the rest of
-//              the route gets a proportionally shorter horizon (the paper's constant dilation).
+//              pace of the mission's first exact, whole plan (env steps per TDR unit of route),
+//              so the rest of the route gets a proportionally shorter horizon (the paper's
+//              constant dilation). Until such a plan, the request's own horizon.
 #pragma once
 #include <stdint.h>
 
@@ -59,7 +60,7 @@ class PlanFollower {
   // the replan count.
   void begin_mission(const float* goal, uint32_t dim);
   // Follows `plan` from t0_us (its views must stay valid until the next follow/begin_mission).
-  // The mission's first plan sets the pace for next_request().
+  // The mission's first exact, not cut-short plan sets the pace for next_request().
   void follow(const Plan& plan, uint64_t t0_us);
   // Counts one replan against max_replans (call when a replan is requested).
   void count_replan() { ++replans_; }
