@@ -61,8 +61,12 @@ TEST(ThreadPlanWorker, PlansOnItsThreadWithTheSameBitsAsInline) {
 
   ThreadPlanWorker worker;
   ASSERT_EQ(worker.start(&f.planner, &f.clock), Status::kOk);
-  uint64_t heap = 0;
   PlanResult result;
+  // One round first: the thread's own start-up (not real-time, and under ASan timing dependent)
+  // is over before the heap is counted.
+  ASSERT_TRUE(worker.submit(Fixture::request(), 10000000));
+  ASSERT_TRUE(Fixture::wait(worker, &result));
+  uint64_t heap = 0;
   {
     test::AllocCounter counter;
     ASSERT_TRUE(worker.submit(Fixture::request(), 10000000));
