@@ -42,21 +42,23 @@ paper = {
     "pointmaze-large-explore": ("AntMaze Explore Large", "98.5±0.5", "27±1", "77±1.4 (AntMaze Large stitch)"),
     "pointmaze-giant-explore": ("no giant explore in the paper", "–", "–", "6±0 (AntMaze Giant stitch)"),
 }
-def cell(name, method):
+def load(name, method):
     path = f"out/results/{name}-{method}.json"
-    if not os.path.exists(path):
-        return "not run", ""
-    r = json.load(open(path))
-    s = f"{100*r['success_rate_mean_over_seeds']:.1f}±{100*r['success_rate_std_over_seeds']:.1f}"
-    lat = f"{r['latency_ms']['p50']:.1f}/{r['latency_ms']['p99']:.1f}"
-    return s + f" ({r['episodes']} ep)", lat
-print("| pack | xdiffuser | cd (N=40) | graph | plan p50/p99 ms (xdiffuser) | paper: env | XDiffuser | CD | graph-only |")
-print("|---|---|---|---|---|---|---|---|---|")
+    return json.load(open(path)) if os.path.exists(path) else None
+def cell(r):
+    if r is None:
+        return "not run"
+    return f"{100*r['success_rate_mean_over_seeds']:.1f}±{100*r['success_rate_std_over_seeds']:.1f} ({r['episodes']} ep)"
+def ratio(r):
+    return f"{r['steps_over_optimal_mean']:.2f}x" if r and r.get('steps_over_optimal_mean') else "–"
+def jerk(r):
+    return f"{r['mean_squared_jerk']:.0f}" if r and 'mean_squared_jerk' in r else "–"
+print("| pack | xdiffuser | cd (N=40) | graph | steps / optimum: xdiffuser, graph | jerk m²/s⁶: xdiffuser, graph | plan p50/p99 ms (xdiffuser) | paper: env | XDiffuser | CD | graph-only |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for pack in sys.argv[1:]:
     name = os.path.basename(pack)[:-4]
-    xd, lat = cell(name, "xdiffuser")
-    cd, _ = cell(name, "cd")
-    gr, _ = cell(name, "graph")
+    xd, cd, gr = load(name, "xdiffuser"), load(name, "cd"), load(name, "graph")
+    lat = f"{xd['latency_ms']['p50']:.1f}/{xd['latency_ms']['p99']:.1f}" if xd else "–"
     p = paper.get(name, ("–", "–", "–", "–"))
-    print(f"| {name} | {xd} | {cd} | {gr} | {lat} | {p[0]} | {p[1]} | {p[2]} | {p[3]} |")
+    print(f"| {name} | {cell(xd)} | {cell(cd)} | {cell(gr)} | {ratio(xd)}, {ratio(gr)} | {jerk(xd)}, {jerk(gr)} | {lat} | {p[0]} | {p[1]} | {p[2]} | {p[3]} |")
 PY
