@@ -72,7 +72,9 @@ TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
   MediumPlanner m(4);
   eval::MultiAgentEpisodeConfig config = pp_config(m.planner);
   uint32_t redenoised = 0, fallbacks = 0;
-  for (uint64_t episode = 0; episode < 3; ++episode) {
+  // Episodes until both repair levels have been seen (at least 3, at most 12), so that the
+  // pairwise check below covers repaired plans whatever the pack's denoiser does.
+  for (uint64_t episode = 0; episode < 12 && (episode < 3 || redenoised < 2 || fallbacks < 1); ++episode) {
     Pcg32 rng(100 + episode, 0x3a9e);
     std::vector<sim::Problem> problems;
     ASSERT_EQ(eval::sample_multi_agent_problems(sim::MazeKind::kMedium, 4, rng, &problems), Status::kOk);
@@ -124,8 +126,8 @@ TEST(MultiAgentShippedPack, FourAgentPlansKeepTheirDistanceAndRepeatBitForBit) {
     }
     EXPECT_EQ(hashes[0], hashes[1]) << "episode " << episode;
   }
-  // These problems exercise both repair levels (a re-denoise that fixes a conflict, and one that
-  // does not and falls back to the search path), so the check above covers repaired plans too.
+  // Both repair levels were exercised (a re-denoise that fixes a conflict, and one that does not
+  // and falls back to the search path), so the check above covered repaired plans too.
   EXPECT_GE(redenoised, 2u);
   EXPECT_GE(fallbacks, 1u);
 }

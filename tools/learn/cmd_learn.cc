@@ -177,8 +177,8 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
 }
 
 // The paces of plans in env steps per TDR unit, from data and phi only (no map), over
-// in-episode state pairs: `direct` is the 5th percentile of step gap over TDR distance for gaps
-// of 8..48 steps (the scale of graph edges). The TDR learns the shortest temporal distance the
+// in-episode state pairs: `direct` is a low percentile (--pace-percentile, default 10) of step
+// gap over TDR distance for gaps of 8..48 steps (the scale of graph edges). The TDR learns the shortest temporal distance the
 // data supports (expectile), so the data's most direct motions show how many env steps one TDR
 // unit takes at full speed: the execution pace. `segment` is the median of stride over TDR
 // distance for pairs one segment stride (104 steps) apart: how fast the data, and so the
@@ -186,7 +186,7 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
 struct Paces {
   float direct = 0.0f, segment = 0.0f;
 };
-Paces measured_paces(const sim::Dataset& data, const FloatNet& phi) {
+Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direct_quantile) {
   const learn::Limits lim = learn::compute_limits(data);
   Pcg32 rng(77, 9);
   auto quantile = [&](uint32_t min_gap, uint32_t gap_range, double q) {
@@ -206,7 +206,7 @@ Paces measured_paces(const sim::Dataset& data, const FloatNet& phi) {
     return ratio[k] > 0.0 && ratio[k] <= 100.0 ? static_cast<float>(ratio[k]) : 0.0f;
   };
   Paces p;
-  p.direct = quantile(8, 41, 0.05);
+  p.direct = quantile(8, 41, direct_quantile);
   p.segment = quantile(dl::kStrideEnvSteps, 1, 0.5);
   return p;
 }
@@ -372,7 +372,10 @@ int run_export(int argc, char** argv) {
         "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
         "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
         "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
-        "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n");
+        "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n"
+        "--pace-percentile Q (default 10): the plans' direct pace is the Q-th percentile of step gap\n"
+        "over TDR distance on in-episode pairs 8..48 steps apart (5 flew the giant pack too fast\n"
+        "for one fixed task to finish within its 10 replans).\n");
     return a.has("help") ? 0 : 2;
   }
   sim::Dataset data;
@@ -418,7 +421,7 @@ int run_export(int argc, char** argv) {
   m.cfg_weight = dl::kCfgWeight;
   m.tdr_train_steps = in.tdr.train_steps;
   m.denoiser_train_steps = in.denoiser.train_steps;
-  const Paces paces = measured_paces(data, in.tdr);
+  const Paces paces = measured_paces(data, in.tdr, std::clamp(a.num("pace-percentile", 10.0), 0.0, 50.0) / 100.0);
   m.env_steps_per_tdr_unit = paces.direct;
   m.segment_env_steps_per_tdr_unit = paces.segment;
   for (uint32_t d = 0; d < m.state_dim; ++d) {
