@@ -10,7 +10,10 @@
 #   XDTOOL_SIM      xdtool used for gen-data only (default $XDTOOL)
 #   RUNS            where datasets, checkpoints and logs go (default runs/, git-ignored; keep
 #                   it outside the work tree, e.g. ~/.cache/xdiffuser/runs, to resume later)
-#   TDR_STEPS       TDR optimiser steps (default 10000 with 64-step targets; HILP/GAS: 1M one-step)
+#   TDR_STEPS       TDR optimiser steps (default per maze: medium 5000, large 5000, giant 10000,
+#                   with 64-step targets; HILP/GAS: 1M one-step)
+#   TDR_LATE_STEPS  further steps resumed at gamma 0.999 (default: large 3000, giant 4000,
+#                   medium 0): far distances stop saturating at 1/(1 - gamma)
 #   N_STEP          the TDR's n-step horizon (default 64; 1 = HILP's one-step target)
 #   DENOISER_STEPS  denoiser optimiser steps (default 60000; CompDiffuser uses 2M)
 #   INIT_FROM_PACK=1 start the denoiser from the current packs/<name>.xdp (dequantized) when
@@ -18,12 +21,16 @@
 #   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
 #   FLOAT_WEIGHTS=1 also store float weights in the packs (for onboard float-vs-int8 speed)
 # Training continues from checkpoints with RESUME=1 after an interruption.
+# The shipped stitch packs came from
+#   RUNS=~/.cache/xdiffuser/runs INIT_FROM_PACK=1 DENOISER_STEPS=0 tools/learn/reproduce_packs.sh \
+#     pointmaze-medium-stitch pointmaze-large-stitch pointmaze-giant-stitch
+# (the denoisers are the earlier packs', carried over dequantized); the explore packs keep their
+# one-step TDRs (N_STEP=1, 40000 / 35000 steps): n-step targets did not help on explore data yet.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
 XDTOOL_SIM=${XDTOOL_SIM:-$XDTOOL}
 RUNS=${RUNS:-runs}
-TDR_STEPS=${TDR_STEPS:-10000}
 N_STEP=${N_STEP:-64}
 DENOISER_STEPS=${DENOISER_STEPS:-60000}
 names=("$@")
@@ -48,9 +55,22 @@ for name in "${names[@]}"; do
   mkdir -p "$run" "$RUNS/data" packs
   init=(); [ "${INIT_FROM_PACK:-0}" = 1 ] && [ -f "packs/$name.xdp" ] && init=(--init-from-pack "packs/$name.xdp")
   gamma=0.99; [ "$maze" = giant ] && gamma=0.995   # GAS: 0.995 for giant mazes
+  n_step=$N_STEP
+  case $maze-$kind in
+    medium-*) tdr=5000 late=0 ;;
+    large-explore) tdr=40000 late=0 n_step=${N_STEP_EXPLORE:-1} ;;
+    giant-explore) tdr=35000 late=0 n_step=${N_STEP_EXPLORE:-1} ;;
+    large-*) tdr=5000 late=3000 ;;
+    *) tdr=10000 late=4000 ;;
+  esac
+  tdr=${TDR_STEPS:-$tdr}; late=${TDR_LATE_STEPS:-$late}
   [ -f "$data" ] || timed "$name" gen-data "$XDTOOL_SIM" gen-data --maze "$maze" --kind "$kind" --seed 1 --out "$data"
-  timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$TDR_STEPS" --gamma "$gamma" \
-    --n-step "$N_STEP" --progress-every 1000 "${resume[@]}"
+  timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$tdr" --gamma "$gamma" \
+    --n-step "$n_step" --progress-every 1000 "${resume[@]}"
+  if [ "$late" -gt 0 ]; then
+    timed "$name" train-tdr-late "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$((tdr + late))" \
+      --gamma 0.999 --n-step "$n_step" --progress-every 1000 --resume
+  fi
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 8
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}" "${init[@]}"
