@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: setup; the release build with every CTest test; the tests labelled
 # asan (rtcore, the whole plan call, hal, the daemon) again under ASan + UBSan; the libFuzzer
-# targets (clang) for a bounded time each. CI (.ci/run) calls this script.
+# targets (clang) for a bounded time each; the style check (tools/check_style.sh) after the release
+# tests. CI (.ci/run) calls this script.
 # The vcan hardware-in-loop tests need Debian's generic kernel: this script fetches it first
 # (tests/hal/vcan/fetch_kernel.sh: `apt-get download` + `dpkg -x` into a cache, never installed),
 # so a fresh machine runs them too.
@@ -26,6 +27,9 @@ echo "== release build and tests"
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
 ctest --preset release
+
+echo "== style: clang-format on the last commit's changed lines, clang-tidy over rtcore/ planners/ hal/"
+bash tools/check_style.sh HEAD~1 build/release
 
 echo "== sanitizers: the plan call, the networks, the vehicle link and the daemon under ASan + UBSan"
 # Host on (the synthetic packs come from the torch-free pack writer, the daemon tests need the
