@@ -21,6 +21,7 @@
 #include "schedule.h"
 #include "trainers.h"
 #include "xd/planners/denoiser_layout.h"
+#include "xd/hal/file_reader.h"
 #include "xd/planners/planner_pack.h"
 
 #if __has_include("xd/sim/dataset_io.h")
@@ -118,18 +119,11 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
 // A pack's denoiser as a FloatNet (dequantized; quantizer.h), with the pack's golden denoiser
 // inputs as golden rows and the pack's training-step count.
 std::string denoiser_from_pack(const std::string& path, FloatNet* net) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
-  if (!f) return "cannot open " + path;
-  const std::streamsize size = f.tellg();
-  if (size <= 0 || size > (1 << 28)) return path + ": not a pack (size)";
-  std::vector<uint32_t> words((static_cast<size_t>(size) + 3) / 4);  // 4-byte aligned, as packs need
-  f.seekg(0);
-  f.read(reinterpret_cast<char*>(words.data()), size);
-  if (!f) return "cannot read " + path;
+  std::vector<uint8_t> bytes;  // operator new storage: aligned well beyond the 4 bytes packs need
+  const std::string read_error = hal::read_whole_file(path, hal::kMaxPackFileBytes, &bytes);
+  if (!read_error.empty()) return read_error;
   planners::PlannerPack pack;
-  if (pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), static_cast<size_t>(size))) != Status::kOk) {
-    return path + ": " + pack.error();
-  }
+  if (pack.open(ByteSpan(bytes.data(), bytes.size())) != Status::kOk) return path + ": " + pack.error();
   std::vector<float> golden;
   uint32_t rows = 0;
   for (uint32_t i = 0; i < pack.golden_count(); ++i) {
