@@ -15,6 +15,8 @@ packages=(
   libbox2d-dev libccd-dev libcgal-dev zlib1g-dev
   # inspection tours: the CBC MILP reference (pkg-config cbc osi-clp)
   coinor-libcbc-dev
+  # the Boost Graph Library Dijkstra baseline of `xdtool bench --pack` (header-only; CGAL needs it too)
+  libboost-dev
   # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
   libtorch-dev libopenblas0-pthread
   # host file formats and command lines: JSON, npz (ZIP), CLI11 (docs/platform.md)
