@@ -17,6 +17,11 @@ constexpr float kSecondsPerEnvStep = 0.1f;
 using detail::euclidean_distance;
 using detail::is_finite;
 
+// PlanStats::execution_scale as the trajectory writers use it: (0, 1], anything else is 1.
+float valid_execution_scale(float execution_scale) {
+  return execution_scale > 0.0f && execution_scale < 1.0f ? execution_scale : 1.0f;
+}
+
 uint32_t plan_steps_for(const PackMeta& meta, uint32_t max_segments) {
   const uint32_t knots = CompositionalSampler::plan_knots(meta, max_segments);
   return (knots - 1) * meta.knot_stride_env_steps + 1;
@@ -187,7 +192,7 @@ Status Planner::write_trajectory(Span<const float> knots_norm, uint32_t knot_cou
   const PackMeta& m = pack_.meta();
   const uint32_t dim = m.state_dim, stride = m.knot_stride_env_steps;
   const uint32_t plan_steps = (knot_count - 1) * stride;
-  const float scale = execution_scale > 0.0f && execution_scale < 1.0f ? execution_scale : 1.0f;
+  const float scale = valid_execution_scale(execution_scale);
   uint32_t steps = static_cast<uint32_t>(static_cast<float>(plan_steps) * scale);
   if (static_cast<float>(steps) < static_cast<float>(plan_steps) * scale) ++steps;  // ceil
   ++steps;
@@ -214,7 +219,7 @@ Status Planner::write_trajectory(Span<const float> knots_norm, uint32_t knot_cou
 // The graph-only baseline: waypoints linearly interpolated in time, one state per env step.
 Status Planner::write_linear(uint32_t waypoint_count, float execution_scale, Plan* plan) {
   const uint32_t dim = pack_.meta().state_dim;
-  const float scale = execution_scale > 0.0f && execution_scale < 1.0f ? execution_scale : 1.0f;
+  const float scale = valid_execution_scale(execution_scale);
   const float horizon = waypoints_[waypoint_count - 1].time_env_steps * scale;
   uint32_t steps = static_cast<uint32_t>(horizon);
   if (static_cast<float>(steps) < horizon) ++steps;  // ceil: the last state is the goal itself

@@ -45,9 +45,9 @@ struct PackMeta {
   float cfg_weight = 0.0f;             // classifier-free guidance w
   uint32_t tdr_train_steps = 0;        // how long each network trained (honesty in packs)
   uint32_t denoiser_train_steps = 0;
-  // The plans' pace: env steps per TDR unit at the data's most direct motions (the 5th
-  // percentile of step gap over TDR distance on in-episode pairs, measured by `xdtool export`;
-  // ~1 when the TDR has learned shortest temporal distances). 0 in packs made before it existed.
+  // The plans' pace: env steps per TDR unit at the data's most direct motions (a low percentile,
+  // 10th by default, of step gap over TDR distance on in-episode pairs, measured by `xdtool
+  // export`; ~1 when the TDR has learned shortest temporal distances). 0 in packs made before it.
   float env_steps_per_tdr_unit = 0.0f;
   // The data's pace across one segment stride: the median of stride / TDR distance over
   // in-episode pairs one stride apart (`xdtool export`). The adaptive horizon sizes K with it,
