@@ -33,7 +33,7 @@ size_t CompositionalSampler::arena_bytes(const PackMeta& meta, uint32_t max_segm
   const size_t per_plan = size_t{max_candidates} * max_segments * knot_floats;
   const size_t rows = denoiser_batch(max_segments, max_candidates, batch_segments);
   const size_t floats = 2 * per_plan + size_t{max_candidates} * knot_floats +
-                        rows * (L::kInputDim + knot_floats) + meta.overlap_knots;
+                        rows * (L::layout_for(meta.state_dim).input_dim + knot_floats) + meta.overlap_knots;
   return floats * sizeof(float) + 6 * alignof(float);
 }
 
@@ -46,11 +46,10 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
       denoiser->max_batch() < denoiser_batch(max_segments, max_candidates, batch_segments)) {
     return Status::kInvalidArgument;
   }
-  // The pack must use the layout this sampler builds rows for.
-  if (m.state_dim != L::kStateDim || m.segment_knots != L::kSegmentKnots ||
-      m.overlap_knots != L::kOverlapKnots || m.knot_stride_env_steps != L::kKnotStrideEnvSteps ||
-      m.time_embed_dim != L::kTimeEmbedDim || denoiser->input_dim() != L::kInputDim ||
-      denoiser->output_dim() != L::kOutputDim ||
+  // PlannerPack::open checked the pack against layout_for(state_dim); the network handed in
+  // must be that pack's denoiser (or one of the same shape).
+  const L::Layout layout = L::layout_for(m.state_dim);
+  if (denoiser->input_dim() != layout.input_dim || denoiser->output_dim() != layout.output_dim ||
       pack.time_embedding().size() != size_t{m.diffusion_steps_t} * m.time_embed_dim) {
     return Status::kInvalidArgument;
   }
@@ -64,7 +63,8 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
   overlap_knots_ = m.overlap_knots;
   stride_knots_ = m.segment_knots - m.overlap_knots;
   knot_env_steps_ = m.knot_stride_env_steps;
-  input_dim_ = L::kInputDim;
+  layout_ = layout;
+  input_dim_ = layout.input_dim;
   embed_dim_ = m.time_embed_dim;
 
   const size_t per_plan = size_t{max_candidates} * max_segments * knots_ * dim_;
@@ -109,24 +109,25 @@ void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint3
   for (uint32_t c = 0; c < candidates; ++c) {
     float* cond = rows + size_t{2 * c} * input_dim_;
     memset(cond, 0, sizeof(float) * input_dim_);
-    memcpy(cond + L::kSegmentOffset, segment(c, k), sizeof(float) * knots_ * dim_);
-    if (start_inpaint) memcpy(cond + L::kSegmentOffset, start, sizeof(float) * dim_);
-    if (goal_inpaint) memcpy(cond + L::kSegmentOffset + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
-    cond[L::kFlagStartInpaint] = start_inpaint ? 1.0f : 0.0f;
-    cond[L::kFlagGoalInpaint] = goal_inpaint ? 1.0f : 0.0f;
-    memcpy(cond + L::kTimeEmbedOffset, temb, sizeof(float) * embed_dim_);
+    memcpy(cond + layout_.segment_offset, segment(c, k), sizeof(float) * knots_ * dim_);
+    if (start_inpaint) memcpy(cond + layout_.segment_offset, start, sizeof(float) * dim_);
+    if (goal_inpaint) memcpy(cond + layout_.segment_offset + (knots_ - 1) * dim_, goal, sizeof(float) * dim_);
+    cond[layout_.flag_start_inpaint] = start_inpaint ? 1.0f : 0.0f;
+    cond[layout_.flag_goal_inpaint] = goal_inpaint ? 1.0f : 0.0f;
+    memcpy(cond + layout_.time_embed_offset, temb, sizeof(float) * embed_dim_);
     float* uncond = cond + input_dim_;
     memcpy(uncond, cond, sizeof(float) * input_dim_);  // no chunks, no has_* flags, no levels
     if (has_prev) {
       const float* prev = prev_updated ? segment(c, k - 1) : x_before_ + size_t{c} * knots_ * dim_;
-      memcpy(cond + L::kPrevChunkOffset, prev + stride_knots_ * dim_, sizeof(float) * overlap_knots_ * dim_);
-      cond[L::kFlagHasPrev] = 1.0f;
-      cond[L::kNoiseLevelPrev] = level_prev;
+      memcpy(cond + layout_.prev_chunk_offset, prev + stride_knots_ * dim_,
+             sizeof(float) * overlap_knots_ * dim_);
+      cond[layout_.flag_has_prev] = 1.0f;
+      cond[layout_.noise_level_prev] = level_prev;
     }
     if (has_next) {
-      memcpy(cond + L::kNextChunkOffset, segment(c, k + 1), sizeof(float) * overlap_knots_ * dim_);
-      cond[L::kFlagHasNext] = 1.0f;
-      cond[L::kNoiseLevelNext] = level_next;
+      memcpy(cond + layout_.next_chunk_offset, segment(c, k + 1), sizeof(float) * overlap_knots_ * dim_);
+      cond[layout_.flag_has_next] = 1.0f;
+      cond[layout_.noise_level_next] = level_next;
     }
   }
 }

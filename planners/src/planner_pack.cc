@@ -1,4 +1,5 @@
 #include "xd/planners/planner_pack.h"
+#include "xd/planners/denoiser_layout.h"
 
 #include <string.h>
 
@@ -65,11 +66,17 @@ Status PlannerPack::open(ByteSpan bytes) {
   }
   net = QuantizedMlp::validate(denoiser_, &denoiser_info_);
   if (net != Status::kOk) return fail(net, "DNSN: invalid network");
-  const uint32_t seg_floats = meta_.segment_knots * meta_.state_dim;
-  const uint32_t chunk_floats = meta_.overlap_knots * meta_.state_dim;
-  if (denoiser_info_.output_dim != seg_floats ||
-      denoiser_info_.input_dim != seg_floats + 2 * chunk_floats + 6 + meta_.time_embed_dim) {
-    return fail(Status::kCorrupt, "DNSN: dims do not match the denoiser layout of meta");
+  // The one place the denoiser layout is checked: the sampler builds its rows from
+  // denoiser::layout_for(state_dim) and relies on an open pack matching it.
+  const denoiser::Layout layout = denoiser::layout_for(meta_.state_dim);
+  if (meta_.segment_knots != denoiser::kSegmentKnots || meta_.overlap_knots != denoiser::kOverlapKnots ||
+      meta_.knot_stride_env_steps != denoiser::kKnotStrideEnvSteps ||
+      meta_.time_embed_dim != denoiser::kTimeEmbedDim) {
+    return fail(Status::kCorrupt,
+                "META: segment constants are not the denoiser layout's (40 knots, 14 overlap, 4, 32)");
+  }
+  if (denoiser_info_.output_dim != layout.output_dim || denoiser_info_.input_dim != layout.input_dim) {
+    return fail(Status::kCorrupt, "DNSN: dims do not match denoiser::layout_for(state_dim)");
   }
   XD_RETURN_IF_ERROR(parse_graph(graph));
   XD_RETURN_IF_ERROR(parse_schedule(schedule));

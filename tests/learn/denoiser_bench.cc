@@ -6,17 +6,19 @@
 #include <memory>
 
 #include "pack_test_util.h"
+#include "xd/planners/denoiser_layout.h"
 #include "xd/planners/planner_pack.h"
 
 namespace {
 
 using namespace xd;
+constexpr planners::denoiser::Layout kMaze = planners::denoiser::layout_for(2);
 
 struct Fixture {
   Fixture() {
     const sim::Dataset data = learn::make_corridor_dataset(40, 200, 1);
     learn::PackInputs in = learn::test::make_pack_inputs(data, 7, true);
-    in.denoiser = learn::make_residual_mlp_shape(planners::denoiser::kInputDim, 256, 3, planners::denoiser::kOutputDim);
+    in.denoiser = learn::make_residual_mlp_shape(kMaze.input_dim, 256, 3, kMaze.output_dim);
     learn::test::randomize(&in.denoiser, 3, 1.0f);
     learn::test::set_float_golden(&in.denoiser, in.denoiser_calibration, 8);
     std::vector<uint8_t> bytes;
@@ -44,7 +46,7 @@ Fixture& fixture() {
 void BM_denoiser(benchmark::State& state, planners::Precision precision) {
   Fixture& f = fixture();
   const uint32_t batch = static_cast<uint32_t>(state.range(0));
-  float out[2 * planners::denoiser::kOutputDim];
+  float out[2 * kMaze.output_dim];
   for (auto _ : state) {
     f.mlp.run(f.golden.input.data(), out, batch, precision);
     benchmark::DoNotOptimize(out);

@@ -51,6 +51,54 @@ TEST(TdrBatch, NStepTargetsAreExactDiscountedStepCounts) {
   }
 }
 
+// GIVEN a dataset of 6-D states WHEN denoiser rows are drawn THEN they have the width of
+// layout_for(6), the target is the window's normalised knots, and an inpainted knot carries
+// the clean state in all 6 dimensions with loss weight 0 on each.
+TEST(DenoiserBatch, RowsFollowTheLayoutOfTheDatasetsStateDim) {
+  namespace dl = planners::denoiser;
+  sim::Dataset data;
+  data.observation_dim = 6;
+  data.action_dim = 3;
+  Pcg32 fill(5, 6);
+  for (uint32_t e = 0; e < 20; ++e) {
+    for (uint32_t r = 0; r < 200; ++r) {
+      for (int d = 0; d < 6; ++d) data.observations.push_back(static_cast<float>(fill.uniform(-2, 2)));
+      for (int d = 0; d < 3; ++d) data.actions.push_back(0.0f);
+    }
+    data.episode_ends.push_back((e + 1) * 200);
+  }
+  const Limits lim = compute_limits(data);
+  const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
+  const std::vector<float> emb = sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
+  Pcg32 rng(1, 2);
+  Gaussian gauss;
+  DenoiserBatch b;
+  constexpr uint32_t kRows = 256;
+  sample_denoiser_batch(data, lim, 20, ac, emb, kRows, rng, gauss, &b);
+  constexpr dl::Layout L = dl::layout_for(6);
+  ASSERT_EQ(b.input.size(), size_t{kRows} * L.input_dim);
+  ASSERT_EQ(b.target.size(), size_t{kRows} * L.output_dim);
+  uint32_t start_inpainted = 0;
+  for (uint32_t r = 0; r < kRows; ++r) {
+    const float* in = &b.input[size_t{r} * L.input_dim];
+    const float* target = &b.target[size_t{r} * L.output_dim];
+    const float* w = &b.weight[size_t{r} * L.output_dim];
+    for (uint32_t k = 0; k < L.output_dim; ++k) ASSERT_LE(std::fabs(target[k]), 1.0f + 1e-5f);
+    if (in[L.flag_start_inpaint] == 1.0f) {
+      ++start_inpainted;
+      for (uint32_t d = 0; d < 6; ++d) {
+        EXPECT_EQ(in[L.segment_offset + d], target[d]);
+        EXPECT_EQ(w[d], 0.0f);
+      }
+      EXPECT_EQ(w[6], 1.0f);  // knot 1 is denoised
+    }
+    if (in[L.flag_has_next] == 0.0f) {
+      EXPECT_EQ(in[L.noise_level_next], 0.0f);  // no chunk, no level
+    }
+  }
+  EXPECT_GT(start_inpainted, 60u);  // 40 % of rows
+}
+
 // The int8 weights of a pack come back exactly: dequantize, quantize again, same int8 bytes.
 TEST(Dequantize, PackWeightsSurviveARoundTrip) {
   namespace dl = planners::denoiser;
@@ -59,7 +107,8 @@ TEST(Dequantize, PackWeightsSurviveARoundTrip) {
   std::vector<uint8_t> section;
   QuantizeOptions qo;
   ASSERT_EQ(quantize_net(in.denoiser, in.denoiser_calibration,
-                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::kInputDim), qo, &section),
+                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::layout_for(2).input_dim),
+                         qo, &section),
             "");
   FloatNet back;
   ASSERT_EQ(dequantize_net(section.data(), section.size(), in.denoiser.golden_input, in.denoiser.golden_batch, &back),
@@ -82,7 +131,8 @@ TEST(Dequantize, PackWeightsSurviveARoundTrip) {
   }
   std::vector<uint8_t> again;
   ASSERT_EQ(quantize_net(back, in.denoiser_calibration,
-                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::kInputDim), qo, &again),
+                         static_cast<uint32_t>(in.denoiser_calibration.size() / dl::layout_for(2).input_dim),
+                         qo, &again),
             "");
   // Same layout, and every layer's int8 weights byte for byte (activation scales may move a
   // little: the dequantized weights give slightly different calibration ranges).

@@ -38,7 +38,7 @@ TEST_F(PackTest, OpensAndExposesEverySection) {
   EXPECT_EQ(pack.graph().embed_dim, 16u);
   EXPECT_EQ(pack.alphas_cumprod().size(), 512u);
   EXPECT_EQ(pack.time_embedding().size(), 512u * 32u);
-  EXPECT_EQ(pack.denoiser_info().input_dim, planners::denoiser::kInputDim);
+  EXPECT_EQ(pack.denoiser_info().input_dim, planners::denoiser::layout_for(2).input_dim);
   EXPECT_EQ(pack.golden_count(), 2u);
   // The graph is undirected: every edge u->v has v->u with the same cost.
   const planners::GraphView& g = pack.graph();

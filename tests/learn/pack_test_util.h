@@ -54,7 +54,7 @@ inline PackInputs make_pack_inputs(const sim::Dataset& data, uint64_t seed, bool
   PackInputs in;
   in.tdr = make_plain_mlp_shape(2, {64, 64}, 16);
   randomize(&in.tdr, seed, 1.5f);
-  in.denoiser = make_residual_mlp_shape(dl::kInputDim, 64, 2, dl::kOutputDim);
+  in.denoiser = make_residual_mlp_shape(dl::layout_for(2).input_dim, 64, 2, dl::layout_for(2).output_dim);
   randomize(&in.denoiser, seed + 1, 1.0f);
   const Limits lim = compute_limits(data);
   in.alphas_cumprod = cosine_alphas_cumprod(dl::kDiffusionSteps);

@@ -287,6 +287,60 @@ TEST_F(PlannerTest, CheckRequestRefusesWhatExceedsTheConfiguredCaps) {
   EXPECT_EQ(unconfigured.check_request(request(1, 1, 9, 8)), Status::kNotConfigured);
 }
 
+// GIVEN a pack of 6-D states (a drone's (p, v) shape) WHEN the same Planner configures and plans
+// THEN the plan has 6 dimensions, starts and ends on the request, follows the route's waypoints,
+// is bit-identical on repeat, allocates nothing, and the denoiser saw 446-float rows.
+TEST(PlannerStateDim, ASixDimensionalPackPlansWithTheSamePlanner) {
+  std::vector<uint8_t> pack;
+  ASSERT_EQ(test::build_open_box_pack(&pack, 600, 3, 6), "");
+  const ByteSpan bytes(pack.data(), pack.size());
+  PlannerConfig config;
+  size_t arena_size = 0;
+  ASSERT_EQ(Planner::arena_bytes(bytes, config, &arena_size), Status::kOk);
+  std::vector<uint8_t> buffer(arena_size);
+  Arena arena(buffer.data(), buffer.size());
+  Planner planner;
+  ASSERT_EQ(planner.configure(bytes, arena, config), Status::kOk);
+  EXPECT_EQ(planner.pack().meta().state_dim, 6u);
+  EXPECT_EQ(planner.pack().denoiser_info().input_dim, denoiser::layout_for(6).input_dim);
+  PlanRequest r;
+  r.method = Method::kXDiffuser;
+  const float start[6] = {1, 1, 1, 0, 0, 0}, goal[6] = {9, 8, 7, 0, 0, 0};
+  for (int d = 0; d < 6; ++d) r.start[d] = start[d], r.goal[d] = goal[d];
+  r.seed = 7;
+  r.link_k = 12;
+  r.guidance_scale = 1.0f;  // the x0 = centre denoiser: full guidance puts knots on the waypoints
+  Plan plan;
+  uint64_t hashes[2] = {};
+  test::AllocCounter counter;
+  for (uint64_t& h : hashes) {
+    ASSERT_EQ(planner.plan(r, Budget{}, &plan), Status::kOk);
+    h = fnv1a64(plan.states.data(), plan.states.size_bytes());
+  }
+  r.method = Method::kCompositionalDiffusion;
+  Plan cd;
+  ASSERT_EQ(planner.plan(r, Budget{}, &cd), Status::kOk);
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(cd.outcome, PlanOutcome::kExact);
+  r.method = Method::kXDiffuser;
+  ASSERT_EQ(planner.plan(r, Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  ASSERT_EQ(plan.state_dim, 6u);
+  ASSERT_EQ(plan.states.size(), size_t{plan.steps} * 6);
+  for (int d = 0; d < 6; ++d) {
+    EXPECT_NEAR(plan.state(0)[d], start[d], 1e-3) << "dim " << d;
+    EXPECT_NEAR(plan.state(plan.steps - 1)[d], goal[d], 1e-3) << "dim " << d;
+  }
+  ASSERT_GE(plan.waypoints.size(), 3u);  // 3-D spacing: the route has an interior vertex
+  for (const Waypoint& w : plan.waypoints) {
+    const uint32_t i = std::min<uint32_t>(static_cast<uint32_t>(w.time_env_steps + 0.5f), plan.steps - 1);
+    float d2 = 0.0f;
+    for (int d = 0; d < 3; ++d) d2 += (plan.state(i)[d] - w.state[d]) * (plan.state(i)[d] - w.state[d]);
+    EXPECT_LT(std::sqrt(d2), 0.5f) << "waypoint at t=" << w.time_env_steps;
+  }
+}
+
 TEST(PlannerPackErrors, PackForAnotherEnvironmentIsRefused) {
   std::vector<uint8_t> pack;
   ASSERT_EQ(test::build_open_square_pack(&pack), "");

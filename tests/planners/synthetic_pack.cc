@@ -10,32 +10,46 @@
 
 namespace xd::test {
 
-std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments) {
+std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments,
+                                uint32_t state_dim) {
   namespace L = planners::denoiser;
   constexpr uint32_t kTdrDim = 8;
   constexpr uint32_t kSteps = 512;
-  const float norm_min[2] = {0.0f, 0.0f}, norm_max[2] = {10.0f, 10.0f};
+  if (state_dim < 2 || state_dim > kTdrDim) return "state_dim must be 2..8";
+  const uint32_t position_dims = state_dim < 3 ? state_dim : 3;
+  const L::Layout layout = L::layout_for(state_dim);
+  // Positions span [0, 10] m; further dimensions are velocity-like, normalised over [-1, 1]
+  // and near 0 in the data (a hovering drone's (p, v), say).
+  float norm_min[kTdrDim], norm_max[kTdrDim];
+  for (uint32_t d = 0; d < state_dim; ++d) {
+    norm_min[d] = d < position_dims ? 0.0f : -1.0f;
+    norm_max[d] = d < position_dims ? 10.0f : 1.0f;
+  }
 
-  // "Dataset": states spread over the square.
+  // "Dataset": states spread over the box.
   sim::Dataset data;
-  data.env = "test-open-square";
+  data.env = state_dim == 2 ? "test-open-square" : "test-open-box";
+  data.observation_dim = state_dim;
   Pcg32 rng(17);
   for (uint32_t i = 0; i < 4000; ++i) {
-    data.observations.push_back(static_cast<float>(rng.uniform(0.2, 9.8)));
-    data.observations.push_back(static_cast<float>(rng.uniform(0.2, 9.8)));
+    for (uint32_t d = 0; d < state_dim; ++d) {
+      data.observations.push_back(d < position_dims ? static_cast<float>(rng.uniform(0.2, 9.8))
+                                                    : static_cast<float>(rng.uniform(-0.05, 0.05)));
+    }
     data.actions.push_back(0.0f);
     data.actions.push_back(0.0f);
   }
   data.episode_ends.push_back(4000);
 
   learn::PackInputs in;
-  // phi(s) = 5 * normalised(s): normalised spans 2 per 10 m, so TDR distance = metres.
-  in.tdr = learn::make_plain_mlp_shape(2, {}, kTdrDim);
-  in.tdr.layers[0].weights[0 * 2 + 0] = 5.0f;
-  in.tdr.layers[0].weights[1 * 2 + 1] = 5.0f;
+  // phi(s) = 5 * normalised(s) on the positions: normalised spans 2 per 10 m, so TDR distance =
+  // metres; the velocity-like dimensions count 1 per unit.
+  in.tdr = learn::make_plain_mlp_shape(state_dim, {}, kTdrDim);
+  for (uint32_t d = 0; d < state_dim; ++d)
+    in.tdr.layers[0].weights[d * state_dim + d] = d < position_dims ? 5.0f : 1.0f;
   // The denoiser: x0 = tiny constant bias (int8 needs a non-empty output range).
-  in.denoiser = learn::make_plain_mlp_shape(L::kInputDim, {}, L::kOutputDim);
-  for (uint32_t o = 0; o < L::kOutputDim; ++o) in.denoiser.layers[0].bias[o] = (o % 2 ? 0.01f : -0.01f);
+  in.denoiser = learn::make_plain_mlp_shape(layout.input_dim, {}, layout.output_dim);
+  for (uint32_t o = 0; o < layout.output_dim; ++o) in.denoiser.layers[0].bias[o] = (o % 2 ? 0.01f : -0.01f);
 
   for (learn::FloatNet* net : {&in.tdr, &in.denoiser}) {
     const uint32_t rows = 16;
@@ -50,7 +64,7 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
   learn::GraphOptions options;
   options.vertices_n = vertices;
   options.knn_k = 12;
-  options.alpha = 1.5f;
+  options.alpha = position_dims == 2 ? 1.5f : 3.0f;  // 3-D spacing of the same vertex count is wider
   options.seed = 3;
   std::string err = learn::build_graph(data, in.tdr, norm_min, norm_max, options, &in.graph);
   if (!err.empty()) return err;
@@ -58,8 +72,8 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
   in.alphas_cumprod = learn::cosine_alphas_cumprod(kSteps);
   in.time_embedding = learn::sinusoidal_time_embedding(kSteps, L::kTimeEmbedDim);
   planners::PackMeta& m = in.meta;
-  std::strncpy(m.env, "test-open-square", sizeof(m.env) - 1);
-  m.state_dim = 2;
+  std::strncpy(m.env, data.env.c_str(), sizeof(m.env) - 1);
+  m.state_dim = state_dim;
   m.action_dim = 2;
   m.tdr_dim = kTdrDim;
   m.segment_env_steps = L::kSegmentEnvSteps;
@@ -74,12 +88,16 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
   m.graph_k = in.graph.knn_k;
   m.graph_alpha = in.graph.alpha;
   m.cfg_weight = L::kCfgWeight;
-  m.norm_min[0] = norm_min[0];
-  m.norm_min[1] = norm_min[1];
-  m.norm_max[0] = norm_max[0];
-  m.norm_max[1] = norm_max[1];
+  for (uint32_t d = 0; d < state_dim; ++d) {
+    m.norm_min[d] = norm_min[d];
+    m.norm_max[d] = norm_max[d];
+  }
   learn::PackReport report;
   return learn::build_pack(in, bytes, &report);
+}
+
+std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments) {
+  return build_open_box_pack(bytes, vertices, segments, 2);
 }
 
 }  // namespace xd::test

@@ -13,4 +13,10 @@ namespace xd::test {
 // Builds the pack into *bytes; returns "" or the exporter's error.
 std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertices = 400, uint32_t segments = 3);
 
+// The same in state_dim dimensions (2..8): the first min(D, 3) span a 10 m box as above, the
+// rest are velocity-like (normalised over [-1, 1], near 0 in the data, 1 TDR unit per unit).
+// With D = 6 it has the drone's (p, v) shape; the planner must handle it with no other change.
+std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments,
+                                uint32_t state_dim);
+
 }  // namespace xd::test

@@ -84,13 +84,16 @@ void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t
                            const std::vector<float>& ac, const std::vector<float>& emb, uint32_t batch, Pcg32& rng,
                            Gaussian& gauss, DenoiserBatch* out) {
   const uint32_t T = static_cast<uint32_t>(ac.size());
-  out->input.assign(static_cast<size_t>(batch) * dl::kInputDim, 0.0f);
-  out->target.assign(static_cast<size_t>(batch) * dl::kOutputDim, 0.0f);
-  out->weight.assign(static_cast<size_t>(batch) * dl::kOutputDim, 1.0f);
-  float x0[dl::kSegmentFloats];
+  const uint32_t d = data.observation_dim;
+  const dl::Layout L = dl::layout_for(d);
+  out->input.assign(static_cast<size_t>(batch) * L.input_dim, 0.0f);
+  out->target.assign(static_cast<size_t>(batch) * L.output_dim, 0.0f);
+  out->weight.assign(static_cast<size_t>(batch) * L.output_dim, 1.0f);
+  std::vector<float>& x0 = out->scratch_x0;
+  x0.resize(L.segment_floats);
   for (uint32_t b = 0; b < batch; ++b) {
-    float* in = &out->input[static_cast<size_t>(b) * dl::kInputDim];
-    float* w = &out->weight[static_cast<size_t>(b) * dl::kOutputDim];
+    float* in = &out->input[static_cast<size_t>(b) * L.input_dim];
+    float* w = &out->weight[static_cast<size_t>(b) * L.output_dim];
     // A window of 160 env steps over [64 copies of the first state] + the episode.
     const uint32_t ep = rng.bounded(episodes_used);
     const uint32_t begin = data.episode_begin(ep), end = data.episode_end(ep);
@@ -101,12 +104,13 @@ void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t
       const uint32_t p = start + j * dl::kKnotStrideEnvSteps;
       uint32_t row = p < dl::kPadFirstEnvSteps ? begin : begin + (p - dl::kPadFirstEnvSteps);
       if (row >= end) row = end - 1;  // short episodes hold their last state
-      normalize_row(lim, data.observation(row), &x0[j * dl::kStateDim]);
+      normalize_row(lim, data.observation(row), &x0[j * d]);
     }
-    std::copy(x0, x0 + dl::kSegmentFloats, &out->target[static_cast<size_t>(b) * dl::kOutputDim]);
+    std::copy(x0.begin(), x0.end(), &out->target[static_cast<size_t>(b) * L.output_dim]);
     const uint32_t t = rng.bounded(T);
     const float sa = std::sqrt(ac[t]), sn = std::sqrt(1.0f - ac[t]);
-    for (uint32_t k = 0; k < dl::kSegmentFloats; ++k) in[dl::kSegmentOffset + k] = sa * x0[k] + sn * gauss.next_f(rng);
+    for (uint32_t k = 0; k < L.segment_floats; ++k)
+      in[L.segment_offset + k] = sa * x0[k] + sn * gauss.next_f(rng);
     // Each side independently: none (0.2), overlap condition (0.4), inpainting (0.4).
     for (int side = 0; side < 2; ++side) {
       const double u = rng.uniform();
@@ -116,23 +120,23 @@ void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t
         const uint32_t level = (rng.bounded(2) == 0 || t == 0) ? t : t - 1;
         const float ca = std::sqrt(ac[level]), cn = std::sqrt(1.0f - ac[level]);
         const uint32_t first_knot = prev ? 0 : dl::kSegmentKnots - dl::kOverlapKnots;
-        float* chunk = in + (prev ? dl::kPrevChunkOffset : dl::kNextChunkOffset);
-        for (uint32_t k = 0; k < dl::kChunkFloats; ++k) {
-          chunk[k] = ca * x0[first_knot * dl::kStateDim + k] + cn * gauss.next_f(rng);
+        float* chunk = in + (prev ? L.prev_chunk_offset : L.next_chunk_offset);
+        for (uint32_t k = 0; k < L.chunk_floats; ++k) {
+          chunk[k] = ca * x0[first_knot * d + k] + cn * gauss.next_f(rng);
         }
-        in[prev ? dl::kFlagHasPrev : dl::kFlagHasNext] = 1.0f;
-        in[prev ? dl::kNoiseLevelPrev : dl::kNoiseLevelNext] = ca;
+        in[prev ? L.flag_has_prev : L.flag_has_next] = 1.0f;
+        in[prev ? L.noise_level_prev : L.noise_level_next] = ca;
       } else {
         const uint32_t knot = prev ? 0 : dl::kSegmentKnots - 1;
-        for (uint32_t k = 0; k < dl::kStateDim; ++k) {
-          in[dl::kSegmentOffset + knot * dl::kStateDim + k] = x0[knot * dl::kStateDim + k];
-          w[knot * dl::kStateDim + k] = 0.0f;
+        for (uint32_t k = 0; k < d; ++k) {
+          in[L.segment_offset + knot * d + k] = x0[knot * d + k];
+          w[knot * d + k] = 0.0f;
         }
-        in[prev ? dl::kFlagStartInpaint : dl::kFlagGoalInpaint] = 1.0f;
+        in[prev ? L.flag_start_inpaint : L.flag_goal_inpaint] = 1.0f;
       }
     }
-    std::copy(&emb[static_cast<size_t>(t) * dl::kTimeEmbedDim], &emb[static_cast<size_t>(t + 1) * dl::kTimeEmbedDim],
-              in + dl::kTimeEmbedOffset);
+    std::copy(&emb[static_cast<size_t>(t) * dl::kTimeEmbedDim],
+              &emb[static_cast<size_t>(t + 1) * dl::kTimeEmbedDim], in + L.time_embed_offset);
   }
 }
 

@@ -42,10 +42,12 @@ void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t epis
                       const TdrBatchOptions& options, uint32_t batch, Pcg32& rng, Gaussian& gauss, TdrBatch* out);
 
 // ---- Denoiser (layout of planners/denoiser_layout.h).
+// Widths follow denoiser::layout_for(data.observation_dim).
 struct DenoiserBatch {
-  std::vector<float> input;   // batch x kInputDim
-  std::vector<float> target;  // batch x kOutputDim: clean x0 of the window
-  std::vector<float> weight;  // batch x kOutputDim: 0 on inpainted knots, else 1
+  std::vector<float> input;       // batch x input_dim
+  std::vector<float> target;      // batch x output_dim: clean x0 of the window
+  std::vector<float> weight;      // batch x output_dim: 0 on inpainted knots, else 1
+  std::vector<float> scratch_x0;  // one window's clean knots, reused across calls
 };
 void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
                            const std::vector<float>& alphas_cumprod, const std::vector<float>& time_embedding,

@@ -11,6 +11,7 @@
 
 #include "schedule.h"
 #include "xd/planners/denoiser_layout.h"
+#include "xd/planners/pack_format.h"
 
 namespace xd::learn {
 namespace {
@@ -266,8 +267,11 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
   try {
     torch::set_num_threads(static_cast<int>(opt.common.threads));
     torch::manual_seed(opt.common.seed);
-    if (data.observation_dim != dl::kStateDim) return "train-denoiser: the denoiser layout is for 2-D states";
-    FloatNet shape = make_residual_mlp_shape(dl::kInputDim, opt.width, opt.blocks, dl::kOutputDim);
+    if (data.observation_dim < 1 || data.observation_dim > planners::kMaxStateDim) {
+      return "train-denoiser: states must have 1.." + std::to_string(planners::kMaxStateDim) + " dimensions";
+    }
+    const dl::Layout layout = dl::layout_for(data.observation_dim);
+    FloatNet shape = make_residual_mlp_shape(layout.input_dim, opt.width, opt.blocks, layout.output_dim);
     Net net(shape), ema(shape);
     hard_copy(ema, net);
     torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(opt.common.learning_rate));
@@ -275,7 +279,10 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     uint32_t first = 0;
     if (opt.common.resume) first = ck.load(shape, {{"net", &net}, {"ema", &ema}}, adam);
     if (first == 0 && opt.init != nullptr) {  // warm start (fresh optimiser), e.g. from a pack
-      if (opt.init->layers.size() != shape.layers.size()) return "train-denoiser: --init has another layer count";
+      if (opt.init->layers.size() != shape.layers.size() || opt.init->input_dim() != shape.input_dim() ||
+          opt.init->output_dim() != shape.output_dim()) {
+        return "train-denoiser: --init has another shape (layer count or state dimension)";
+      }
       net->copy_from(*opt.init);
       hard_copy(ema, net);
     }

@@ -18,6 +18,7 @@
 #pragma once
 #include <stdint.h>
 
+#include "xd/planners/denoiser_layout.h"
 #include "xd/planners/planner_pack.h"
 #include "xd/planners/quantized_mlp.h"
 #include "xd/planners/waypoints.h"
@@ -104,6 +105,7 @@ class CompositionalSampler {
   uint32_t max_segments_ = 0, max_candidates_ = 0;
   bool batch_segments_ = false;
   uint32_t dim_ = 0, knots_ = 0, overlap_knots_ = 0, stride_knots_ = 0, knot_env_steps_ = 0;
+  denoiser::Layout layout_{};  // row offsets for the pack's state_dim
   uint32_t input_dim_ = 0, embed_dim_ = 0;
   float* x_ = nullptr;         // candidates x K x knots x dim: the current noisy samples
   float* x0_ = nullptr;        // candidates x K x knots x dim: the latest x0 estimates

@@ -10,20 +10,22 @@
 // knot 39, i.e. env step 156 of the last segment. Total plan length for K segments:
 // (K - 1) * 104 + 157 env steps.
 //
-// States are (x, y) normalised per dimension to [-1, 1] with the dataset's own min/max (the
-// pack's normalizer, computed from the data, never from a map).
+// States have the pack's state_dim D (2 for the point maze's (x, y), 6 for the drone's (p, v)),
+// normalised per dimension to [-1, 1] with the dataset's own min/max (the pack's normalizer,
+// computed from the data, never from a map). The temporal layout above is the same for every
+// D; only the widths below scale with it (`layout_for(D)`).
 //
-// Network input, one row of kInputDim floats, in this order:
-//   [kSegmentOffset,  +kSegmentFloats)  x_t of the segment, knot-major (x0, y0, x1, y1, ...):
-//                                       noisy; knot 0 replaced by the clean start when
-//                                       start_inpaint = 1, knot 39 by the clean goal when
-//                                       goal_inpaint = 1
-//   [kPrevChunkOffset, +kChunkFloats)   previous segment's last 14 knots (noisy), zeros if absent
-//   [kNextChunkOffset, +kChunkFloats)   next segment's first 14 knots (noisy), zeros if absent
-//   kFlagsOffset + 0..3                 has_prev, has_next, start_inpaint, goal_inpaint in {0, 1}
-//   kNoiseLevelOffset + 0..1            sqrt(alpha_bar) of the prev / next chunk's level, 0 if absent
-//   [kTimeEmbedOffset, +kTimeEmbedDim)  row t of the pack's time-embedding table (sinusoidal)
-// Output: kOutputDim floats, the x0 prediction of the segment (normalised, knot-major).
+// Network input, one row of input_dim floats, in this order:
+//   [segment_offset,  +segment_floats)   x_t of the segment, knot-major (x0, y0, x1, y1, ...):
+//                                        noisy; knot 0 replaced by the clean start when
+//                                        start_inpaint = 1, knot 39 by the clean goal when
+//                                        goal_inpaint = 1
+//   [prev_chunk_offset, +chunk_floats)   previous segment's last 14 knots (noisy), zeros if absent
+//   [next_chunk_offset, +chunk_floats)   next segment's first 14 knots (noisy), zeros if absent
+//   flag_has_prev .. flag_goal_inpaint   has_prev, has_next, start_inpaint, goal_inpaint in {0, 1}
+//   noise_level_prev, noise_level_next   sqrt(alpha_bar) of the prev / next chunk's level, 0 if absent
+//   [time_embed_offset, +kTimeEmbedDim)  row t of the pack's time-embedding table (sinusoidal)
+// Output: output_dim = segment_floats floats, the x0 prediction of the segment (normalised, knot-major).
 //
 // Diffusion: cosine schedule (Diffuser variant, s = 0.008), kDiffusionSteps = 512,
 // x0-prediction, MSE loss with weight 0 on inpainted knots. Classifier-free guidance
@@ -34,7 +36,6 @@
 
 namespace xd::planners::denoiser {
 
-constexpr uint32_t kStateDim = 2;
 constexpr uint32_t kSegmentEnvSteps = 160;
 constexpr uint32_t kOverlapEnvSteps = 56;
 constexpr uint32_t kStrideEnvSteps = kSegmentEnvSteps - kOverlapEnvSteps;  // 104
@@ -47,25 +48,53 @@ constexpr uint32_t kDiffusionSteps = 512;
 constexpr float kCfgWeight = 2.0f;
 constexpr uint32_t kPadFirstEnvSteps = 64;  // training windows: 64 copies of the first state
 
-constexpr uint32_t kSegmentFloats = kSegmentKnots * kStateDim;  // 80
-constexpr uint32_t kChunkFloats = kOverlapKnots * kStateDim;    // 28
-constexpr uint32_t kSegmentOffset = 0;
-constexpr uint32_t kPrevChunkOffset = kSegmentOffset + kSegmentFloats;
-constexpr uint32_t kNextChunkOffset = kPrevChunkOffset + kChunkFloats;
-constexpr uint32_t kFlagsOffset = kNextChunkOffset + kChunkFloats;
-constexpr uint32_t kFlagHasPrev = kFlagsOffset + 0;
-constexpr uint32_t kFlagHasNext = kFlagsOffset + 1;
-constexpr uint32_t kFlagStartInpaint = kFlagsOffset + 2;
-constexpr uint32_t kFlagGoalInpaint = kFlagsOffset + 3;
-constexpr uint32_t kNoiseLevelOffset = kFlagsOffset + 4;
-constexpr uint32_t kNoiseLevelPrev = kNoiseLevelOffset + 0;
-constexpr uint32_t kNoiseLevelNext = kNoiseLevelOffset + 1;
-constexpr uint32_t kTimeEmbedOffset = kNoiseLevelOffset + 2;
-constexpr uint32_t kInputDim = kTimeEmbedOffset + kTimeEmbedDim;  // 174
-constexpr uint32_t kOutputDim = kSegmentFloats;                   // 80
+constexpr uint32_t kFlagCount = 4;
+constexpr uint32_t kNoiseLevelCount = 2;
 
 static_assert(kSegmentKnots * kKnotStrideEnvSteps == kSegmentEnvSteps, "knots tile the segment");
 static_assert(kOverlapKnots * kKnotStrideEnvSteps == kOverlapEnvSteps, "knots tile the overlap");
-static_assert(kInputDim == 174, "layout changed: update the trainer, exporter and sampler");
+
+// Offsets and widths of one network row for states of dimension state_dim. Pure arithmetic,
+// constexpr: the trainer, the exporter, the pack reader and the sampler all derive the row from
+// this one function, so they cannot disagree.
+struct Layout {
+  uint32_t state_dim;
+  uint32_t segment_floats;  // kSegmentKnots * state_dim
+  uint32_t chunk_floats;    // kOverlapKnots * state_dim
+  uint32_t segment_offset;
+  uint32_t prev_chunk_offset;
+  uint32_t next_chunk_offset;
+  uint32_t flag_has_prev, flag_has_next, flag_start_inpaint, flag_goal_inpaint;
+  uint32_t noise_level_prev, noise_level_next;
+  uint32_t time_embed_offset;
+  uint32_t input_dim;
+  uint32_t output_dim;
+};
+
+constexpr Layout layout_for(uint32_t state_dim) {
+  Layout l{};
+  l.state_dim = state_dim;
+  l.segment_floats = kSegmentKnots * state_dim;
+  l.chunk_floats = kOverlapKnots * state_dim;
+  l.segment_offset = 0;
+  l.prev_chunk_offset = l.segment_offset + l.segment_floats;
+  l.next_chunk_offset = l.prev_chunk_offset + l.chunk_floats;
+  const uint32_t flags = l.next_chunk_offset + l.chunk_floats;
+  l.flag_has_prev = flags + 0;
+  l.flag_has_next = flags + 1;
+  l.flag_start_inpaint = flags + 2;
+  l.flag_goal_inpaint = flags + 3;
+  const uint32_t levels = flags + kFlagCount;
+  l.noise_level_prev = levels + 0;
+  l.noise_level_next = levels + 1;
+  l.time_embed_offset = levels + kNoiseLevelCount;
+  l.input_dim = l.time_embed_offset + kTimeEmbedDim;
+  l.output_dim = l.segment_floats;
+  return l;
+}
+
+// The shipped packs' widths; a change breaks every pack, so it has to be deliberate.
+static_assert(layout_for(2).input_dim == 174 && layout_for(2).output_dim == 80, "point-maze layout changed");
+static_assert(layout_for(6).input_dim == 446 && layout_for(6).output_dim == 240, "drone layout changed");
 
 }  // namespace xd::planners::denoiser
