@@ -248,7 +248,9 @@ Status Planner::check_request(const PlanRequest& request) const {
   const uint32_t ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   if (segments == 0 || segments > config_.max_segments || request.candidates == 0 ||
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
-      !(request.waypoint_interval_tdr > 0.0f) || !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
+      !(request.waypoint_interval_tdr > 0.0f) ||
+      !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
+      !(request.guidance_radius_env_steps >= 0.0f && request.guidance_radius_env_steps <= 1024.0f) ||
       !(request.steps_per_tdr_unit >= 0.0f && request.steps_per_tdr_unit <= 100.0f)) {
     return Status::kInvalidArgument;
   }
@@ -417,7 +419,7 @@ Status Planner::stage_denoise(PlanContext& ctx, Plan* out) {
   sp.ddim_steps = ctx.ddim_steps;
   sp.cfg_weight = m.cfg_weight;
   sp.guidance_scale = request.method == Method::kXDiffuser ? request.guidance_scale : 0.0f;
-  sp.guidance_radius_env_steps = static_cast<float>(m.overlap_env_steps);
+  sp.guidance_radius_env_steps = effective_guidance_radius_env_steps(request, m);
   sp.candidates = request.candidates;
   sp.seed = request.seed;
   sp.prev_chunk_updated = request.prev_chunk_updated;

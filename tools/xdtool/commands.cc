@@ -12,8 +12,11 @@ const Command kCommands[] = {
     {"plot", "draw a maze with datasets, graphs and trajectories to SVG/PNG", run_plot},
 #endif
 #if defined(XD_TOOL_INSPECT)
-    {"mission", "build a drone inspection mission: graph, POIs, CGAL viewpoints, tour, pictures", run_mission},
+    {"mission", "build a drone inspection mission: graph, POIs, CGAL viewpoints, tour, pictures",
+     run_mission},
     {"tour", "covering tour on an IRIS instance: onboard anytime solver vs Held-Karp and CBC MILP", run_tour},
+    {"survey", "fly drone inspection missions on a drone pack: coverage, contact, tour and plan latency",
+     run_survey},
 #endif
 #if defined(XD_TOOL_LEARN)
     {"train-tdr", "train the temporal-distance representation (HILP/GAS loss)", run_train_tdr},

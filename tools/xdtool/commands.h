@@ -24,6 +24,7 @@ int run_demo(int argc, char** argv);
 int run_gen_data_drone(int argc, char** argv);  // `gen-data --world drone-bridge`
 int run_mission(int argc, char** argv);
 int run_tour(int argc, char** argv);
+int run_survey(int argc, char** argv);
 // tools/learn (XD_TOOL_LEARN): LibTorch training, graph, export
 int run_train_tdr(int argc, char** argv);
 int run_build_graph(int argc, char** argv);

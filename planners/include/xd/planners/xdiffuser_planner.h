@@ -101,9 +101,20 @@ struct PlanRequest {
   // Sampler.
   uint32_t ddim_steps = 0;           // 0: the pack's default
   float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
+  // Half-width r of each waypoint's triangular window, in env steps, 0 < r <= 1024; 0 takes
+  // the pack's overlap (56), the paper's setting for sparse waypoints. Dense waypoints (one
+  // every few env steps, as along an inspection tour) want a small r, or the windows average
+  // neighbouring waypoints and the plan cuts the route's corners.
+  float guidance_radius_env_steps = 0.0f;
   uint32_t candidates = 1;           // N (cd defaults to 40 in the tools)
   bool prev_chunk_updated = false;   // see SamplerParams
 };
+
+// The guidance window half-width a request resolves to (see guidance_radius_env_steps).
+inline float effective_guidance_radius_env_steps(const PlanRequest& request, const PackMeta& meta) {
+  return request.guidance_radius_env_steps > 0.0f ? request.guidance_radius_env_steps
+                                                  : static_cast<float>(meta.overlap_env_steps);
+}
 
 // Where a plan's states come from.
 enum class PlanSource : uint8_t {

@@ -1,0 +1,300 @@
+// xdtool survey: drone inspection missions flown end to end on a drone pack, over POI counts,
+// start positions and seeds (tools/inspect/include/xd/inspect/survey.h says what one run does).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "xd_cli.h"
+#include "xd/inspect/survey.h"
+#include "xd/sim/drone_world.h"
+
+namespace xd::tool {
+namespace {
+
+// Start positions: free of the bridge of every seed (the piers and deck stay in the middle
+// band of the box; these are near its corners, 1 m above the ground or below the top).
+const sim::Vec3 kStarts[] = {{1.0f, 1.0f, 1.0f}, {9.0f, 9.0f, 1.0f}, {1.0f, 9.0f, 8.0f},
+                             {9.0f, 1.0f, 8.0f}, {5.0f, 1.0f, 1.0f}, {5.0f, 9.0f, 8.0f}};
+constexpr uint32_t kMaxStarts = sizeof kStarts / sizeof kStarts[0];
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())) - 1)];
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+}  // namespace
+
+int run_survey(int argc, char** argv) {
+  CLI::App app(
+      "Flies drone inspection missions on a drone pack: POIs on the bridge, CGAL viewpoints over the pack's\n"
+      "graph, the onboard covering tour, timed waypoints, receding-horizon guided diffusion (or the\n"
+      "interpolated waypoints), PID tracking in the drone world, coverage by line of sight.",
+      "survey");
+  std::string pack, json_path, svg_prefix, method_name = "xdiffuser", pois_list = "4,8,16,32,64,128";
+  uint32_t starts = 3, seeds = 3, bridge_seed = 1, budget_ms = 1000, rounds = 2000, segments = 3,
+           execute_steps = 104, hover_steps = 40, dwell_steps = 10;
+  double milp_timeout_s = 0.0;
+  float guidance = 0.8f, plan_radius_m = 1.0f, feed_forward = 1.0f, guidance_radius = 16.0f;
+  uint32_t waypoint_interval = 8;
+  app.add_option("--pack", pack, "drone planner pack (e.g. packs/drone-bridge.xdp)")->required();
+  app.add_option("--pois", pois_list, "POI counts n, comma-separated, each 1..128")->capture_default_str();
+  app.add_option("--starts", starts, "start positions per n")
+      ->check(CLI::Range(1u, kMaxStarts))
+      ->capture_default_str();
+  app.add_option("--seeds", seeds, "POI / noise seeds per start")
+      ->check(CLI::Range(1u, 100u))
+      ->capture_default_str();
+  app.add_option("--method", method_name, "xdiffuser | graph")
+      ->check(CLI::IsMember({"xdiffuser", "graph"}))
+      ->capture_default_str();
+  app.add_option("--milp-timeout-s", milp_timeout_s, "CBC flow MILP per run, 0 = off")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->check(cli::finite())
+      ->capture_default_str();
+  app.add_option("--bridge-seed", bridge_seed, "the bridge (must be the pack's)")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
+  app.add_option("--budget-ms", budget_ms, "onboard tour budget")
+      ->check(CLI::Range(1u, 600000u))
+      ->capture_default_str();
+  app.add_option("--rounds", rounds, "tour ruin-and-recreate rounds cap")
+      ->check(CLI::Range(0u, 10000000u))
+      ->capture_default_str();
+  app.add_option("--segments", segments, "K per receding-horizon window")
+      ->check(CLI::Range(1u, 8u))
+      ->capture_default_str();
+  app.add_option("--execute-steps", execute_steps, "env steps flown of each window's plan")
+      ->check(CLI::Range(1u, 1000u))
+      ->capture_default_str();
+  app.add_option("--hover-steps", hover_steps, "env steps flown after the tour's end")
+      ->check(CLI::Range(0u, 10000u))
+      ->capture_default_str();
+  app.add_option("--dwell-steps", dwell_steps, "env steps held at every tour stop")
+      ->check(CLI::Range(0u, 1000u))
+      ->capture_default_str();
+  app.add_option("--plan-radius-m", plan_radius_m, "viewpoint radius the tour plans with (coverage: 1 m)")
+      ->check(CLI::Range(0.1f, 1.0f))
+      ->check(cli::finite())
+      ->capture_default_str();
+  app.add_option("--feed-forward", feed_forward, "weight of the reference acceleration in the tracker")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->check(cli::finite())
+      ->capture_default_str();
+  app.add_option("--waypoint-interval", waypoint_interval,
+                 "env steps between guidance waypoints along the tour")
+      ->check(CLI::Range(1u, 104u))
+      ->capture_default_str();
+  app.add_option("--guidance-radius", guidance_radius,
+                 "half-width of each waypoint's guidance window (env steps)")
+      ->check(CLI::Range(1.0f, 1024.0f))
+      ->check(cli::finite())
+      ->capture_default_str();
+  app.add_option("--guidance", guidance, "waypoint guidance eta")
+      ->check(CLI::Range(0.0f, 1.0f))
+      ->check(cli::finite())
+      ->capture_default_str();
+  app.add_option("--json", json_path, "write the results here")->required();
+  app.add_option("--svg", svg_prefix,
+                 "pictures of the first run of each n: PREFIX_n<N>_top/_side, PREFIX_coverage");
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  std::vector<uint32_t> ns;
+  {
+    std::stringstream in(pois_list);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      char* end = nullptr;
+      const unsigned long v = std::strtoul(item.c_str(), &end, 10);
+      if (item.empty() || *end != 0 || v < 1 || v > 128) {
+        std::fprintf(stderr, "survey: --pois: '%s' is not a count in 1..128\n", item.c_str());
+        return 2;
+      }
+      ns.push_back(static_cast<uint32_t>(v));
+    }
+  }
+  std::string error;
+  std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(pack, bridge_seed, &error);
+  if (!context) {
+    std::fprintf(stderr, "survey: %s\n", error.c_str());
+    return 1;
+  }
+  std::printf("survey: pack %s (%u graph vertices, pace %.3f env steps per TDR unit), method %s\n",
+              context->env(), context->graph_vertices(), context->pace_env_steps_per_tdr(),
+              method_name.c_str());
+  const inspect::SurveyMethod method =
+      method_name == "graph" ? inspect::SurveyMethod::kGraph : inspect::SurveyMethod::kXDiffuser;
+  nlohmann::json per_n = nlohmann::json::object(), runs_json = nlohmann::json::array();
+  std::vector<double> all_coverage, all_contact;
+  uint64_t heap_total = 0;
+  std::vector<inspect::SurveyResult> first_runs;
+  for (uint32_t n : ns) {
+    std::vector<double> coverage, contact, longest, tour_ms, plan_ms, tour_cost, milp_cost, milp_gap, hk_gap,
+        mission_s;
+    for (uint32_t s = 0; s < starts; ++s) {
+      for (uint32_t k = 1; k <= seeds; ++k) {
+        inspect::SurveyParams p;
+        p.method = method;
+        p.pois = n;
+        p.poi_seed = k;
+        p.plan_seed = k;
+        p.start_m = kStarts[s];
+        p.tour_budget_ms = budget_ms;
+        p.tour_rounds = rounds;
+        p.window_segments = segments;
+        p.execute_env_steps = execute_steps;
+        p.hover_env_steps = hover_steps;
+        p.dwell_env_steps = dwell_steps;
+        p.plan_observe_radius_m = plan_radius_m;
+        p.feed_forward = feed_forward;
+        p.waypoint_interval_env_steps = waypoint_interval;
+        p.guidance_radius_env_steps = guidance_radius;
+        p.guidance = guidance;
+        p.milp_timeout_s = milp_timeout_s;
+        inspect::SurveyResult r;
+        if (!context->run(p, &r, &error)) {
+          std::fprintf(stderr, "survey: n %u start %u seed %u: %s\n", n, s, k, error.c_str());
+          return 1;
+        }
+        coverage.push_back(r.coverage);
+        contact.push_back(r.contact_s);
+        longest.push_back(r.longest_contact_s);
+        tour_ms.push_back(r.tour_ms);
+        plan_ms.insert(plan_ms.end(), r.plan_ms.begin(), r.plan_ms.end());
+        tour_cost.push_back(r.tour_cost);
+        mission_s.push_back(r.mission_s);
+        if (std::isfinite(r.milp_cost)) milp_cost.push_back(r.milp_cost), milp_gap.push_back(r.milp_gap);
+        if (std::isfinite(r.held_karp_cost) && r.held_karp_cost > 0) {
+          hk_gap.push_back((r.tour_cost - r.held_karp_cost) / r.held_karp_cost);
+        }
+        heap_total += r.heap_allocations;
+        std::printf(
+            "  n %3u start %u seed %u: coverage %5.1f %% (tour sees %.1f %%, %u POIs without a viewpoint), "
+            "contact %.2f s (longest %.2f s, "
+            "%u entries), tracking %.2f m, mission %.1f s, tour %.2f (HK %s) in %.1f ms, %u windows (%u not "
+            "exact), plan p99 %.2f ms\n",
+            n, s, k, 100.0 * r.coverage, 100.0 * r.tour_covered_fraction, r.pois_without_viewpoint,
+            r.contact_s, r.longest_contact_s, r.collisions, r.tracking_error_mean_m, r.mission_s, r.tour_cost,
+            std::isfinite(r.held_karp_cost) ? std::to_string(r.held_karp_cost).c_str() : "-", r.tour_ms,
+            r.windows, r.windows_not_exact, percentile(r.plan_ms, 0.99));
+        runs_json.push_back({{"n", n},
+                             {"start", {kStarts[s].x, kStarts[s].y, kStarts[s].z}},
+                             {"seed", k},
+                             {"coverage", r.coverage},
+                             {"pois_without_viewpoint", r.pois_without_viewpoint},
+                             {"tour_covered_fraction", r.tour_covered_fraction},
+                             {"contact_s", r.contact_s},
+                             {"longest_contact_s", r.longest_contact_s},
+                             {"collisions", r.collisions},
+                             {"max_penetration_m", r.max_penetration_m},
+                             {"mission_s", r.mission_s},
+                             {"full_coverage_s", r.full_coverage_s},
+                             {"tracking_error_mean_m", r.tracking_error_mean_m},
+                             {"tour_cost", r.tour_cost},
+                             {"tour_ms", r.tour_ms},
+                             {"held_karp_cost", number_or_null(r.held_karp_cost)},
+                             {"milp_cost", number_or_null(r.milp_cost)},
+                             {"milp_bound", number_or_null(r.milp_bound)},
+                             {"milp_gap", number_or_null(r.milp_gap)},
+                             {"windows", r.windows},
+                             {"windows_not_exact", r.windows_not_exact},
+                             {"plan_ms_p99", percentile(r.plan_ms, 0.99)},
+                             {"heap_allocations", r.heap_allocations}});
+        if (s == 0 && k == 1) first_runs.push_back(std::move(r));
+      }
+    }
+    all_coverage.insert(all_coverage.end(), coverage.begin(), coverage.end());
+    all_contact.insert(all_contact.end(), contact.begin(), contact.end());
+    per_n[std::to_string(n)] = {
+        {"runs", coverage.size()},
+        {"coverage_mean", mean(coverage)},
+        {"coverage_min", *std::min_element(coverage.begin(), coverage.end())},
+        {"contact_s_max", *std::max_element(contact.begin(), contact.end())},
+        {"longest_contact_s_max", *std::max_element(longest.begin(), longest.end())},
+        {"mission_s_mean", mean(mission_s)},
+        {"tour_ms_p99", percentile(tour_ms, 0.99)},
+        {"plan_ms_p99", percentile(plan_ms, 0.99)},
+        {"tour_cost", mean(tour_cost)},
+        {"milp_cost", milp_cost.empty() ? nlohmann::json() : nlohmann::json(mean(milp_cost))},
+        {"milp_gap", milp_gap.empty() ? nlohmann::json() : nlohmann::json(mean(milp_gap))},
+        {"held_karp_gap_mean", hk_gap.empty() ? nlohmann::json() : nlohmann::json(mean(hk_gap))}};
+    std::printf(
+        "n %3u: coverage %.1f %% mean over %zu runs, contact max %.2f s, tour p99 %.1f ms, plan p99 %.2f "
+        "ms\n",
+        n, 100.0 * mean(coverage), coverage.size(), *std::max_element(contact.begin(), contact.end()),
+        percentile(tour_ms, 0.99), percentile(plan_ms, 0.99));
+  }
+  nlohmann::json out = {{"command", "survey"},
+                        {"pack", context->env()},
+                        {"method", method_name},
+                        {"pois", ns},
+                        {"starts", starts},
+                        {"seeds", seeds},
+                        {"segments", segments},
+                        {"execute_steps", execute_steps},
+                        {"dwell_steps", dwell_steps},
+                        {"guidance", guidance},
+                        {"coverage_mean", mean(all_coverage)},
+                        {"contact_s_max", *std::max_element(all_contact.begin(), all_contact.end())},
+                        {"heap_allocations_after_configure", heap_total},
+                        {"per_n", per_n},
+                        {"runs", runs_json}};
+  std::ofstream f(json_path);
+  f << out.dump(2) << "\n";
+  f.close();
+  if (!f) {
+    std::fprintf(stderr, "survey: cannot write %s\n", json_path.c_str());
+    return 1;
+  }
+  std::printf(
+      "survey: coverage %.2f %% mean over %zu runs, contact max %.2f s, heap after configure %llu; wrote "
+      "%s\n",
+      100.0 * mean(all_coverage), all_coverage.size(),
+      *std::max_element(all_contact.begin(), all_contact.end()), static_cast<unsigned long long>(heap_total),
+      json_path.c_str());
+  if (!svg_prefix.empty()) {
+    std::vector<const inspect::SurveyResult*> plotted;
+    std::vector<std::string> labels;
+    for (size_t i = 0; i < first_runs.size(); ++i) {
+      const inspect::SurveyResult& r = first_runs[i];
+      char title[200];
+      std::snprintf(title, sizeof title, "%s, %u POIs: coverage %.1f %%, tour %.1f, contact %.2f s",
+                    method_name.c_str(), r.pois, 100.0 * r.coverage, r.tour_cost, r.contact_s);
+      const std::string base = svg_prefix + "_n" + std::to_string(r.pois);
+      if (!inspect::write_survey_pictures(*context, r, title, base, &error)) {
+        std::fprintf(stderr, "survey: %s\n", error.c_str());
+        return 1;
+      }
+      plotted.push_back(&r);
+      labels.push_back(std::to_string(r.pois) + " POIs (" +
+                       std::to_string(static_cast<int>(100.0 * r.coverage + 0.5)) + " %)");
+      std::printf("wrote %s_top.svg, %s_side.svg\n", base.c_str(), base.c_str());
+    }
+    if (!inspect::write_coverage_plot(plotted, labels, sim::DroneParams{}.dt_s,
+                                      "POI coverage over time (" + method_name + ", start 0, seed 1)",
+                                      svg_prefix, &error)) {
+      std::fprintf(stderr, "survey: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("wrote %s_coverage.svg\n", svg_prefix.c_str());
+  }
+  return 0;
+}
+
+}  // namespace xd::tool

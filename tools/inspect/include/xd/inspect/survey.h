@@ -1,0 +1,125 @@
+// The drone inspection survey (issue 10, items 6-7): one mission flown end to end.
+//
+//   mission   POIs by farthest-point sampling on the bridge mesh; viewpoint groups over the
+//             planner pack's own graph vertices (CGAL line of sight, viewpoints.h); encoded to
+//             the onboard mission file and read back as the vehicle would
+//   tour      the onboard CoveringTourSolver on the pack graph (TDR edge costs) from the vertex
+//             nearest the start, under a wall-clock budget; optional host references
+//             (Held-Karp for small n, the CBC flow MILP with a timeout)
+//   timing    walk vertex i is due at cumulative_cost[i] x the pack's pace (env steps per TDR
+//             unit, measured at export): timed waypoints, as the route of goal reaching
+//   flight    kXDiffuser: receding horizon along the tour. Each window is a Planner::plan_along
+//             call over the next K segments of waypoints (start = the drone's state, goal = the
+//             tour's state at the window's end); the first execute_env_steps of each plan are
+//             flown before the next window. kGraph: the waypoints linearly interpolated in time.
+//             Either way a per-axis PID (sim::PidTracker3, the data's own tracker) flies the
+//             reference in the drone world: real tracking, libccd contacts.
+//   coverage  a POI is seen when the flown position is within r_obs and the segment to it is
+//             clear of the mesh (the same CGAL test as the viewpoints), checked every step.
+//
+// Host-side (allocates, CGAL); the tour solve and every plan call are counted for heap use.
+#pragma once
+#include <stdint.h>
+
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xd/sim/vec3.h"
+
+namespace xd::inspect {
+
+enum class SurveyMethod : uint8_t { kXDiffuser, kGraph };
+const char* survey_method_name(SurveyMethod method);
+
+struct SurveyParams {
+  SurveyMethod method = SurveyMethod::kXDiffuser;
+  uint32_t pois = 8;       // n, 1..128
+  uint64_t poi_seed = 1;   // farthest-point sampling's first point
+  uint64_t plan_seed = 1;  // the denoiser's noise
+  sim::Vec3 start_m{1.0f, 1.0f, 1.0f};
+  uint32_t tour_budget_ms = 1000;            // onboard tour, wall clock
+  uint32_t tour_rounds = 2000;               // ruin-and-recreate rounds cap
+  uint32_t window_segments = 3;              // K of each receding-horizon plan
+  uint32_t execute_env_steps = 104;          // flown of each plan before the next window (one stride)
+  float guidance = 0.8f;                     // waypoint guidance eta
+  uint32_t waypoint_interval_env_steps = 8;  // the tour sampled this often for guidance
+  float guidance_radius_env_steps = 16.0f;   // each waypoint's window half-width
+  uint32_t hover_env_steps = 40;             // flown after the tour's end time
+  uint32_t dwell_env_steps = 10;             // held at every tour stop
+  float plan_observe_radius_m = 1.0f;        // viewpoint groups for the tour (coverage counts r_obs = 1 m)
+  float feed_forward = 1.0f;                 // weight of the reference acceleration added to the PID
+  double milp_timeout_s = 0.0;               // 0: no MILP
+  double held_karp_max_work = 4e9;           // exact reference when 2^n C^2 is below this
+};
+
+constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
+
+struct SurveyResult {
+  // Mission.
+  uint32_t pois = 0;
+  uint32_t pois_without_viewpoint = 0;
+  uint32_t root_vertex = 0;
+  // Tour (TDR units) and its references; NaN where not computed.
+  double tour_cost = 0.0;
+  double tour_ms = 0.0;
+  double tour_covered_fraction = 0.0;  // groups with a member on the walk
+  double held_karp_cost = kNotComputed;
+  double milp_cost = kNotComputed, milp_bound = kNotComputed, milp_gap = kNotComputed;
+  bool milp_optimal = false;
+  // Flight.
+  double coverage = 0.0;                  // final fraction of POIs seen from the flown path
+  std::vector<float> coverage_over_time;  // per env step
+  double mission_s = 0.0;                 // flown time, tour end + hover
+  double full_coverage_s = -1.0;          // first time the final coverage was reached
+  double contact_s = 0.0;                 // total time in contact with the bridge
+  double longest_contact_s = 0.0;         // longest contiguous contact
+  uint32_t collisions = 0;                // entries into contact
+  double max_penetration_m = 0.0;
+  double tracking_error_mean_m = 0.0;  // |p - p_ref| over the flight
+  // Planning.
+  std::vector<double> plan_ms;  // per receding-horizon window (kXDiffuser)
+  uint32_t windows = 0;
+  uint32_t windows_not_exact = 0;  // outcome other than exact: that window flew the waypoints
+  uint64_t heap_allocations = 0;   // in the tour solve and every plan call
+  // For pictures.
+  std::vector<sim::Vec3> poi_positions, tour_positions, stop_positions, flown;
+  std::vector<uint8_t> poi_seen;
+};
+
+// One pack + one bridge, reused across runs: the planner is configured once, the CGAL tree is
+// built once. open() returns null with *error on a bad pack, a pack whose states are not the
+// drone's (p, v), or a bridge that cannot be generated.
+class SurveyContext {
+ public:
+  static std::unique_ptr<SurveyContext> open(const std::string& pack_path, uint64_t bridge_seed,
+                                             std::string* error);
+  ~SurveyContext();
+  SurveyContext(const SurveyContext&) = delete;
+  SurveyContext& operator=(const SurveyContext&) = delete;
+
+  // false with *error on bad parameters or a failed stage (e.g. no tour).
+  bool run(const SurveyParams& params, SurveyResult* out, std::string* error);
+
+  const char* env() const;
+  uint32_t graph_vertices() const;
+  float pace_env_steps_per_tdr() const;
+  uint32_t planner_max_segments() const;
+  // The bridge (for pictures).
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  SurveyContext();
+  std::unique_ptr<Impl> impl_;
+};
+
+// Renders top and side views (bridge, POIs seen/unseen, tour, flown path) to BASE_top/_side
+// .svg/.png and the coverage-over-time plot of several runs to BASE_coverage.svg/.png.
+bool write_survey_pictures(const SurveyContext& context, const SurveyResult& run, const std::string& title,
+                           const std::string& base, std::string* error);
+bool write_coverage_plot(const std::vector<const SurveyResult*>& runs, const std::vector<std::string>& labels,
+                         float dt_s, const std::string& title, const std::string& base, std::string* error);
+
+}  // namespace xd::inspect

@@ -1,0 +1,457 @@
+#include "xd/inspect/survey.h"
+
+#include <math.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "alloc_counter.h"
+#include "xd/hal/file_reader.h"
+#include "xd/inspect/exact_tour.h"
+#include "xd/inspect/viewpoints.h"
+#include "xd/planners/covering_tour.h"
+#include "xd/planners/inspection_mission.h"
+#include "xd/planners/xdiffuser_planner.h"
+#include "xd/sim/bridge.h"
+#include "xd/sim/drone_data.h"
+#include "xd/sim/drone_world.h"
+
+namespace xd::inspect {
+namespace {
+
+constexpr uint32_t kDroneStateDim = 6;   // (p, v)
+constexpr float kLeadInSpeedMps = 1.0f;  // start -> root vertex, before the tour's own timing
+
+class SteadyClock final : public Clock {
+ public:
+  uint64_t now_us() const override {
+    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
+  }
+};
+
+sim::Vec3 position_of(const float* state) { return {state[0], state[1], state[2]}; }
+
+// The tour as timed waypoints: raw 6-D states with their due time in env steps.
+struct TimedTour {
+  std::vector<planners::Waypoint> points;
+  float end_env_steps = 0.0f;
+
+  // Linear interpolation of the state at time t (clamped to the tour).
+  void state_at(float t, float* out) const {
+    const size_t n = points.size();
+    if (t <= points[0].time_env_steps) {
+      std::memcpy(out, points[0].state, sizeof(float) * kDroneStateDim);
+      return;
+    }
+    for (size_t i = 1; i < n; ++i) {
+      if (t <= points[i].time_env_steps) {
+        const float t0 = points[i - 1].time_env_steps, t1 = points[i].time_env_steps;
+        const float u = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f;
+        for (uint32_t d = 0; d < kDroneStateDim; ++d) {
+          out[d] = points[i - 1].state[d] + u * (points[i].state[d] - points[i - 1].state[d]);
+        }
+        return;
+      }
+    }
+    std::memcpy(out, points[n - 1].state, sizeof(float) * kDroneStateDim);
+  }
+};
+
+// Coverage bookkeeping: which POIs the flown path has seen.
+class CoverageTracker {
+ public:
+  CoverageTracker(const LineOfSight& sight, const std::vector<sim::Vec3>& pois, float radius_m, float gap_m)
+      : sight_(sight), pois_(pois), radius_m_(radius_m), gap_m_(gap_m), seen_(pois.size(), 0) {}
+
+  void observe(sim::Vec3 p) {
+    for (size_t i = 0; i < pois_.size(); ++i) {
+      if (seen_[i] != 0) continue;
+      const float d = sim::distance(p, pois_[i]);
+      if (d > radius_m_) continue;
+      const sim::Vec3 stop = d > gap_m_ ? pois_[i] + (gap_m_ / d) * (p - pois_[i]) : p;
+      if (sight_.clear(p, stop)) {
+        seen_[i] = 1;
+        ++count_;
+      }
+    }
+  }
+  float fraction() const { return pois_.empty() ? 1.0f : static_cast<float>(count_) / pois_.size(); }
+  const std::vector<uint8_t>& seen() const { return seen_; }
+
+ private:
+  const LineOfSight& sight_;
+  const std::vector<sim::Vec3>& pois_;
+  float radius_m_, gap_m_;
+  std::vector<uint8_t> seen_;
+  uint32_t count_ = 0;
+};
+
+}  // namespace
+
+const char* survey_method_name(SurveyMethod method) {
+  return method == SurveyMethod::kXDiffuser ? "xdiffuser" : "graph";
+}
+
+struct SurveyContext::Impl {
+  std::vector<uint8_t> pack_bytes;
+  std::vector<uint8_t> arena_buffer;
+  std::unique_ptr<Arena> arena;
+  planners::Planner planner;
+  SteadyClock clock;
+  sim::Bridge bridge;
+  std::unique_ptr<LineOfSight> sight;
+  std::vector<sim::Vec3> vertex_positions;
+  std::vector<uint8_t> visible_vertices;  // of the mesh
+  float pace = 1.0f;                      // env steps per TDR unit
+};
+
+SurveyContext::SurveyContext() : impl_(new Impl) {}
+SurveyContext::~SurveyContext() = default;
+
+std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path, uint64_t bridge_seed,
+                                                   std::string* error) {
+  std::unique_ptr<SurveyContext> ctx(new SurveyContext);
+  Impl& s = *ctx->impl_;
+  *error = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &s.pack_bytes);
+  if (!error->empty()) return nullptr;
+  const ByteSpan bytes(s.pack_bytes.data(), s.pack_bytes.size());
+  planners::PlannerConfig config;
+  config.max_candidates = 1;
+  config.max_segments = 8;
+  size_t arena_bytes = 0;
+  if (planners::Planner::arena_bytes(bytes, config, &arena_bytes) != Status::kOk) {
+    *error = pack_path + ": not a valid planner pack (xdtool inspect tells why)";
+    return nullptr;
+  }
+  s.arena_buffer.assign(arena_bytes, 0);
+  s.arena = std::make_unique<Arena>(s.arena_buffer.data(), s.arena_buffer.size());
+  config.required_env_prefix = "drone-bridge";
+  const Status st = s.planner.configure(bytes, *s.arena, config, &s.clock);
+  if (st != Status::kOk) {
+    *error = pack_path + ": configure failed (" + status_name(st) + "); a drone-bridge pack is needed";
+    return nullptr;
+  }
+  const planners::PackMeta& m = s.planner.pack().meta();
+  if (m.state_dim != kDroneStateDim) {
+    *error = pack_path + ": the survey flies (p, v) states of 6 dimensions";
+    return nullptr;
+  }
+  s.pace = m.env_steps_per_tdr_unit > 0.0f ? m.env_steps_per_tdr_unit : 1.0f;
+  sim::BridgeParams bp;
+  bp.seed = bridge_seed;
+  if (sim::generate_bridge(bp, &s.bridge) != Status::kOk) {
+    *error = "cannot generate the bridge of seed " + std::to_string(bridge_seed);
+    return nullptr;
+  }
+  s.sight = std::make_unique<LineOfSight>(s.bridge.mesh);
+  s.visible_vertices = visible_mesh_vertices(s.bridge);
+  const planners::GraphView& g = s.planner.pack().graph();
+  s.vertex_positions.resize(g.vertex_count);
+  for (uint32_t v = 0; v < g.vertex_count; ++v) s.vertex_positions[v] = position_of(g.state(v));
+  return ctx;
+}
+
+const sim::Bridge& survey_bridge(const SurveyContext& context) { return context.impl().bridge; }
+
+const char* SurveyContext::env() const { return impl_->planner.pack().meta().env; }
+uint32_t SurveyContext::graph_vertices() const { return impl_->planner.pack().graph().vertex_count; }
+float SurveyContext::pace_env_steps_per_tdr() const { return impl_->pace; }
+uint32_t SurveyContext::planner_max_segments() const { return impl_->planner.config().max_segments; }
+
+bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
+  Impl& s = *impl_;
+  *out = SurveyResult{};
+  if (p.pois == 0 || p.pois > 128 || p.window_segments == 0 ||
+      p.window_segments > s.planner.config().max_segments || p.execute_env_steps == 0 ||
+      !(p.guidance >= 0.0f && p.guidance <= 1.0f)) {
+    *error = "survey: pois 1..128, window segments 1..max, execute steps >= 1, guidance in [0, 1]";
+    return false;
+  }
+  const planners::GraphView& g = s.planner.pack().graph();
+  const planners::CostGraph cost_graph = planners::CostGraph::of(g);
+
+  // 1. Mission: POIs, viewpoint groups over the pack's graph, the onboard mission file.
+  const std::vector<uint32_t> poi_vertices =
+      farthest_point_sampling(s.bridge.mesh.vertices, s.visible_vertices, p.pois, p.poi_seed);
+  for (uint32_t v : poi_vertices) out->poi_positions.push_back(s.bridge.mesh.vertices[v]);
+  // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
+  ViewpointParams vp;
+  vp.observe_radius_m = p.plan_observe_radius_m;
+  const std::vector<std::vector<uint32_t>> groups =
+      viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
+  vp.observe_radius_m = ViewpointParams{}.observe_radius_m;
+  std::vector<uint32_t> offsets{0}, members;
+  std::vector<float> poi_xyz;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    members.insert(members.end(), groups[i].begin(), groups[i].end());
+    offsets.push_back(static_cast<uint32_t>(members.size()));
+    poi_xyz.insert(poi_xyz.end(),
+                   {out->poi_positions[i].x, out->poi_positions[i].y, out->poi_positions[i].z});
+    out->pois_without_viewpoint += groups[i].empty() ? 1 : 0;
+  }
+  out->pois = static_cast<uint32_t>(groups.size());
+  planners::InspectionMission mission;
+  mission.poi_count = out->pois;
+  mission.vertex_count = g.vertex_count;
+  mission.graph_fingerprint = planners::graph_fingerprint(cost_graph);
+  mission.observe_radius_m = vp.observe_radius_m;
+  mission.poi_positions_m = Span<const float>(poi_xyz.data(), poi_xyz.size());
+  mission.groups =
+      planners::VertexGroups{mission.poi_count, Span<const uint32_t>(offsets.data(), offsets.size()),
+                             Span<const uint32_t>(members.data(), members.size())};
+  std::vector<uint8_t> blob(
+      planners::inspection_mission_bytes(mission.poi_count, static_cast<uint32_t>(members.size())));
+  size_t blob_size = 0;
+  planners::InspectionMission onboard;
+  const char* why = "encode";
+  if (planners::encode_inspection_mission(mission, MutableByteSpan(blob.data(), blob.size()), &blob_size) !=
+          Status::kOk ||
+      planners::open_inspection_mission(ByteSpan(blob.data(), blob_size), &onboard, &why) != Status::kOk ||
+      onboard.graph_fingerprint != planners::graph_fingerprint(cost_graph)) {
+    *error = std::string("survey: the mission file does not read back: ") + why;
+    return false;
+  }
+
+  // 2. Onboard tour from the vertex nearest the start.
+  uint32_t root = 0;
+  for (uint32_t v = 1; v < g.vertex_count; ++v) {
+    if (sim::distance(s.vertex_positions[v], p.start_m) < sim::distance(s.vertex_positions[root], p.start_m))
+      root = v;
+  }
+  out->root_vertex = root;
+  const planners::TourLimits limits{g.vertex_count, onboard.poi_count,
+                                    static_cast<uint32_t>(members.size()) + 1, 4 * g.vertex_count + 8};
+  std::vector<uint8_t> tour_buffer(planners::CoveringTourSolver::arena_bytes(limits));
+  Arena tour_arena(tour_buffer.data(), tour_buffer.size());
+  planners::CoveringTourSolver solver;
+  if (solver.configure(limits, tour_arena) != Status::kOk) {
+    *error = "survey: tour solver configure failed";
+    return false;
+  }
+  tour_arena.seal();
+  Budget tour_budget;
+  tour_budget.clock = &s.clock;
+  tour_budget.deadline = Deadline::after(s.clock, uint64_t{p.tour_budget_ms} * 1000);
+  planners::TourOptions tour_options;
+  tour_options.perturbation_rounds = p.tour_rounds;
+  planners::TourResult tour;
+  uint64_t heap = 0;
+  {
+    test::AllocCounter counter;
+    const uint64_t t0 = s.clock.now_us();
+    const Status st = solver.solve(cost_graph, onboard.groups, root, tour_budget, &tour, tour_options);
+    out->tour_ms = static_cast<double>(s.clock.now_us() - t0) / 1000.0;
+    heap += counter.allocations();
+    if (st != Status::kOk || tour.walk.empty()) {
+      *error = std::string("survey: onboard tour failed (") + status_name(st) + ")";
+      return false;
+    }
+  }
+  out->tour_cost = tour.cost;
+  out->tour_covered_fraction = tour.covered_fraction();
+  for (uint32_t v : tour.walk) out->tour_positions.push_back(s.vertex_positions[v]);
+  for (uint32_t v : tour.stops) out->stop_positions.push_back(s.vertex_positions[v]);
+  const std::vector<uint32_t> walk(tour.walk.begin(), tour.walk.end());
+  ExactTour exact;
+  if (held_karp_tour(cost_graph, onboard.groups, root, p.held_karp_max_work, &exact) == Status::kOk) {
+    out->held_karp_cost = exact.cost;
+  }
+  if (p.milp_timeout_s > 0.0) {
+    MilpOptions mo;
+    mo.timeout_s = p.milp_timeout_s;
+    mo.warm_walk = walk;
+    MilpResult milp;
+    if (solve_scf_milp(cost_graph, onboard.groups, root, mo, &milp) == Status::kOk && milp.has_solution) {
+      out->milp_cost = milp.cost;
+      out->milp_bound = milp.bound;
+      out->milp_gap = milp.gap;
+      out->milp_optimal = milp.proven_optimal;
+    }
+  }
+
+  // 3. Timed waypoints: walk vertex i due at cumulative_cost[i] x pace, the drone's start first,
+  // and a dwell of dwell_env_steps at every stop (the vehicle settles where it must see).
+  // Velocities: the walk's own (finite differences of the timed positions), not the graph
+  // vertices' recorded ones, which point wherever their data episode flew.
+  TimedTour timed;
+  planners::Waypoint first{};
+  first.state[0] = p.start_m.x, first.state[1] = p.start_m.y, first.state[2] = p.start_m.z;
+  timed.points.push_back(first);
+  const float lead_in =
+      sim::distance(p.start_m, s.vertex_positions[root]) / (kLeadInSpeedMps * sim::DroneParams{}.dt_s);
+  float dwell_total = 0.0f;
+  size_t next_stop = 0;
+  for (size_t i = 0; i < walk.size(); ++i) {
+    planners::Waypoint w{};
+    std::memcpy(w.state, g.state(walk[i]), sizeof(float) * kDroneStateDim);
+    w.time_tdr = tour.cumulative_cost[i];
+    w.time_env_steps = lead_in + dwell_total + tour.cumulative_cost[i] * s.pace;
+    if (w.time_env_steps > timed.points.back().time_env_steps)
+      timed.points.push_back(w);  // skip zero-cost repeats
+    if (next_stop < tour.stops.size() && walk[i] == tour.stops[next_stop]) {
+      ++next_stop;
+      if (p.dwell_env_steps > 0) {
+        dwell_total += static_cast<float>(p.dwell_env_steps);
+        w.time_env_steps += static_cast<float>(p.dwell_env_steps);
+        timed.points.push_back(w);
+      }
+    }
+  }
+  timed.end_env_steps = timed.points.back().time_env_steps;
+  for (size_t i = 0; i < timed.points.size(); ++i) {
+    const planners::Waypoint& a = timed.points[i > 0 ? i - 1 : 0];
+    const planners::Waypoint& b = timed.points[i + 1 < timed.points.size() ? i + 1 : i];
+    const float span_s = (b.time_env_steps - a.time_env_steps) * sim::DroneParams{}.dt_s;
+    for (uint32_t d = 0; d < 3; ++d) {
+      timed.points[i].state[3 + d] = span_s > 0.0f ? (b.state[d] - a.state[d]) / span_s : 0.0f;
+    }
+  }
+  for (uint32_t d = 3; d < kDroneStateDim; ++d) timed.points.back().state[d] = 0.0f;  // at rest over the root
+
+  // 4. Flight: reference from the planner (receding horizon) or the interpolated waypoints.
+  sim::DroneWorld world(s.bridge, sim::DroneParams{}, 1);
+  world.set_state(0, sim::DroneState{p.start_m, sim::Vec3{}});
+  sim::PidTracker3 pid;
+  CoverageTracker coverage(*s.sight, out->poi_positions, vp.observe_radius_m, vp.surface_gap_m);
+  const float dt = world.params().dt_s;
+  const uint32_t total_steps = static_cast<uint32_t>(ceilf(timed.end_env_steps)) + p.hover_env_steps;
+  std::vector<float> reference;  // positions of the current window, 3 per env step
+  uint32_t window_begin = 0;     // env step where the current reference starts
+  uint32_t window_steps = 0;
+  const uint32_t horizon_steps = (p.window_segments - 1) * planners::denoiser::kStrideEnvSteps +
+                                 planners::denoiser::kSegmentEnvSteps -
+                                 planners::denoiser::kKnotStrideEnvSteps;  // plan time of the last knot
+  planners::Plan plan;
+  std::vector<planners::Waypoint> window;
+  double contact_run_s = 0.0, error_sum = 0.0;
+  sim::Vec3 v_ref_previous{};
+  bool was_in_contact = false;
+  // reference[i] is where the drone should be after step begin + i.
+  auto reference_from_tour = [&](uint32_t begin, uint32_t steps) {
+    reference.resize(size_t{steps} * 3);
+    float state[kDroneStateDim];
+    for (uint32_t i = 0; i < steps; ++i) {
+      timed.state_at(static_cast<float>(begin + i + 1), state);
+      std::memcpy(&reference[size_t{i} * 3], state, sizeof(float) * 3);
+    }
+  };
+  for (uint32_t step = 0; step < total_steps; ++step) {
+    if (step == window_begin + window_steps || window_steps == 0) {
+      window_begin = step;
+      const sim::DroneState now = world.state(0);
+      const uint32_t left = total_steps - step;
+      if (p.method == SurveyMethod::kGraph || static_cast<float>(step) >= timed.end_env_steps) {
+        window_steps = left;
+        reference_from_tour(step, window_steps);
+      } else {
+        // Window waypoints on the plan's axis: the drone now, the tour's points ahead, the goal.
+        const float t0 = static_cast<float>(step);
+        const bool last = t0 + static_cast<float>(horizon_steps) >= timed.end_env_steps;
+        const float t_end = last ? timed.end_env_steps : t0 + static_cast<float>(horizon_steps);
+        window.clear();
+        planners::Waypoint here{};
+        here.state[0] = now.position_m.x, here.state[1] = now.position_m.y, here.state[2] = now.position_m.z;
+        here.state[3] = now.velocity_mps.x, here.state[4] = now.velocity_mps.y,
+        here.state[5] = now.velocity_mps.z;
+        window.push_back(here);
+        // The tour sampled every waypoint_interval_env_steps (dense: a knot's window sees its
+        // own stretch of tour, so the plan follows the tour's corners instead of averaging them).
+        for (float t = static_cast<float>(p.waypoint_interval_env_steps); t < t_end - t0;
+             t += static_cast<float>(p.waypoint_interval_env_steps)) {
+          planners::Waypoint w{};
+          timed.state_at(t0 + t, w.state);
+          w.time_env_steps = t;
+          window.push_back(w);
+        }
+        planners::Waypoint goal{};
+        timed.state_at(t_end, goal.state);
+        goal.time_env_steps = t_end - t0;
+        window.push_back(goal);
+        planners::PlanRequest request;
+        std::memcpy(request.start, here.state, sizeof(float) * kDroneStateDim);
+        std::memcpy(request.goal, goal.state, sizeof(float) * kDroneStateDim);
+        request.seed = p.plan_seed * 1000003u + step;
+        request.guidance_scale = p.guidance;
+        request.guidance_radius_env_steps = p.guidance_radius_env_steps;
+        request.segments = last ? 0 : p.window_segments;
+        Status st;
+        uint64_t plan_us = 0;
+        {
+          test::AllocCounter counter;
+          const uint64_t t_plan = s.clock.now_us();
+          st = s.planner.plan_along(request, Span<const planners::Waypoint>(window.data(), window.size()),
+                                    Budget{}, &plan);
+          plan_us = s.clock.now_us() - t_plan;
+          heap += counter.allocations();
+        }
+        out->plan_ms.push_back(static_cast<double>(plan_us) / 1000.0);
+        ++out->windows;
+        const uint32_t fly = std::min(last ? left : p.execute_env_steps, left);
+        if (st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2) {
+          window_steps = std::min(fly, plan.steps - 1);
+          reference.resize(size_t{window_steps} * 3);
+          for (uint32_t i = 0; i < window_steps; ++i) {
+            std::memcpy(&reference[size_t{i} * 3], plan.state(i + 1), sizeof(float) * 3);
+          }
+          if (last && window_steps < fly) {  // the plan ends before the hover does: hold its end
+            const sim::Vec3 end = position_of(plan.state(plan.steps - 1));
+            for (uint32_t i = window_steps; i < fly; ++i)
+              reference.insert(reference.end(), {end.x, end.y, end.z});
+            window_steps = fly;
+          }
+        } else {
+          // No usable plan (e.g. a state off the data): fly the tour's waypoints for this window.
+          ++out->windows_not_exact;
+          window_steps = fly;
+          reference_from_tour(step, window_steps);
+        }
+      }
+    }
+    const uint32_t i = step - window_begin;
+    const sim::Vec3 target{reference[size_t{i} * 3], reference[size_t{i} * 3 + 1],
+                           reference[size_t{i} * 3 + 2]};
+    const sim::Vec3 previous = i == 0
+                                   ? world.state(0).position_m
+                                   : sim::Vec3{reference[size_t{i - 1} * 3], reference[size_t{i - 1} * 3 + 1],
+                                               reference[size_t{i - 1} * 3 + 2]};
+    const sim::Vec3 v_ref = (1.0f / dt) * (target - previous);
+    // Feed-forward of the reference's acceleration (second difference), so the PID corrects
+    // errors instead of lagging behind every turn of the reference.
+    const sim::Vec3 a_ff = (1.0f / dt) * (v_ref - v_ref_previous);
+    v_ref_previous = v_ref;
+    const sim::Vec3 accel = pid.command(world.state(0), target, v_ref, dt) + p.feed_forward * a_ff;
+    world.step(&accel);
+    const sim::Vec3 at = world.state(0).position_m;
+    error_sum += sim::distance(at, target);
+    out->flown.push_back(at);
+    coverage.observe(at);
+    out->coverage_over_time.push_back(coverage.fraction());
+    if (world.in_contact(0)) {
+      contact_run_s += dt;
+      out->longest_contact_s = std::max(out->longest_contact_s, contact_run_s);
+      out->collisions += was_in_contact ? 0 : 1;
+    } else {
+      contact_run_s = 0.0;
+    }
+    was_in_contact = world.in_contact(0);
+  }
+  out->coverage = coverage.fraction();
+  out->poi_seen = coverage.seen();
+  out->mission_s = total_steps * dt;
+  for (size_t k = 0; k < out->coverage_over_time.size(); ++k) {
+    if (out->coverage_over_time[k] >= out->coverage) {
+      out->full_coverage_s = (k + 1) * dt;
+      break;
+    }
+  }
+  out->contact_s = world.contact_s(0);
+  out->max_penetration_m = world.max_penetration_m(0);
+  out->tracking_error_mean_m = total_steps > 0 ? error_sum / total_steps : 0.0;
+  out->heap_allocations = heap;
+  return true;
+}
+
+}  // namespace xd::inspect
