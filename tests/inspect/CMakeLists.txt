@@ -2,3 +2,11 @@
 xd_add_test(inspect_tour_test
   SOURCES tour_reference_test.cc viewpoints_test.cc
   LIBS xd_inspect LABELS "inspect;drone")
+
+# The survey end to end on the shipped drone pack (issue 10 items 6-7).
+if(EXISTS ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+  xd_add_test(inspect_survey_test SOURCES survey_test.cc LIBS xd_inspect LABELS "inspect;drone")
+  target_compile_definitions(inspect_survey_test PRIVATE
+    XD_DRONE_PACK="${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp"
+    XD_MAZE_PACK="${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp")
+endif()

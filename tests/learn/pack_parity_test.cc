@@ -15,14 +15,18 @@
 namespace xd::learn::test {
 namespace {
 
+// The maze packs in packs/, the drone pack in packs/drone/ (kept apart so the maze-only
+// closed-loop tests, hashes and timing bounds glob packs/*.xdp unchanged).
 std::vector<std::string> shipped_packs() {
   std::vector<std::string> out;
-  if (DIR* d = opendir(XD_PACKS_DIR)) {
-    while (dirent* e = readdir(d)) {
-      const std::string n = e->d_name;
-      if (n.size() > 4 && n.compare(n.size() - 4, 4, ".xdp") == 0) out.push_back(std::string(XD_PACKS_DIR) + "/" + n);
+  for (const std::string dir : {std::string(XD_PACKS_DIR), std::string(XD_PACKS_DIR) + "/drone"}) {
+    if (DIR* d = opendir(dir.c_str())) {
+      while (dirent* e = readdir(d)) {
+        const std::string n = e->d_name;
+        if (n.size() > 4 && n.compare(n.size() - 4, 4, ".xdp") == 0) out.push_back(dir + "/" + n);
+      }
+      closedir(d);
     }
-    closedir(d);
   }
   return out;
 }

@@ -49,9 +49,10 @@ int run_survey(int argc, char** argv) {
       "survey");
   std::string pack, json_path, svg_prefix, method_name = "xdiffuser", pois_list = "4,8,16,32,64,128";
   uint32_t starts = 3, seeds = 3, bridge_seed = 1, budget_ms = 1000, rounds = 2000, segments = 3,
-           execute_steps = 104, hover_steps = 40, dwell_steps = 10;
+           execute_steps = 104, hover_steps = 40, dwell_steps = 20;
   double milp_timeout_s = 0.0;
-  float guidance = 0.8f, plan_radius_m = 1.0f, feed_forward = 1.0f, guidance_radius = 16.0f;
+  float guidance = 0.8f, clearance_m = 0.35f, plan_radius_m = 1.0f, feed_forward = 1.0f,
+        guidance_radius = 16.0f;
   uint32_t waypoint_interval = 8;
   app.add_option("--pack", pack, "drone planner pack (e.g. packs/drone-bridge.xdp)")->required();
   app.add_option("--pois", pois_list, "POI counts n, comma-separated, each 1..128")->capture_default_str();
@@ -88,6 +89,11 @@ int run_survey(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--dwell-steps", dwell_steps, "env steps held at every tour stop")
       ->check(CLI::Range(0u, 1000u))
+      ->capture_default_str();
+  app.add_option("--clearance-m", clearance_m,
+                 "free space a viewpoint vertex needs around it (host mesh check)")
+      ->check(CLI::Range(0.0f, 2.0f))
+      ->check(cli::finite())
       ->capture_default_str();
   app.add_option("--plan-radius-m", plan_radius_m, "viewpoint radius the tour plans with (coverage: 1 m)")
       ->check(CLI::Range(0.1f, 1.0f))
@@ -162,6 +168,7 @@ int run_survey(int argc, char** argv) {
         p.hover_env_steps = hover_steps;
         p.dwell_env_steps = dwell_steps;
         p.plan_observe_radius_m = plan_radius_m;
+        p.viewpoint_clearance_m = clearance_m;
         p.feed_forward = feed_forward;
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
@@ -187,10 +194,12 @@ int run_survey(int argc, char** argv) {
         std::printf(
             "  n %3u start %u seed %u: coverage %5.1f %% (tour sees %.1f %%, %u POIs without a viewpoint), "
             "contact %.2f s (longest %.2f s, "
-            "%u entries), tracking %.2f m, mission %.1f s, tour %.2f (HK %s) in %.1f ms, %u windows (%u not "
+            "%u entries, %u steps with the reference in contact), tracking %.2f m, mission %.1f s, tour %.2f "
+            "(HK %s) in %.1f ms, %u windows (%u not "
             "exact), plan p99 %.2f ms\n",
             n, s, k, 100.0 * r.coverage, 100.0 * r.tour_covered_fraction, r.pois_without_viewpoint,
-            r.contact_s, r.longest_contact_s, r.collisions, r.tracking_error_mean_m, r.mission_s, r.tour_cost,
+            r.contact_s, r.longest_contact_s, r.collisions, r.contact_steps_reference_in_contact,
+            r.tracking_error_mean_m, r.mission_s, r.tour_cost,
             std::isfinite(r.held_karp_cost) ? std::to_string(r.held_karp_cost).c_str() : "-", r.tour_ms,
             r.windows, r.windows_not_exact, percentile(r.plan_ms, 0.99));
         runs_json.push_back({{"n", n},
@@ -202,6 +211,7 @@ int run_survey(int argc, char** argv) {
                              {"contact_s", r.contact_s},
                              {"longest_contact_s", r.longest_contact_s},
                              {"collisions", r.collisions},
+                             {"contact_steps_reference_in_contact", r.contact_steps_reference_in_contact},
                              {"max_penetration_m", r.max_penetration_m},
                              {"mission_s", r.mission_s},
                              {"full_coverage_s", r.full_coverage_s},

@@ -4,7 +4,8 @@
 # step's wall time goes to $RUNS/<name>/times.tsv and is printed.
 #
 # usage: tools/learn/reproduce_packs.sh [NAME ...]    (default: all five)
-#   NAME is pointmaze-<maze>-<kind>, e.g. pointmaze-giant-stitch
+#   NAME is pointmaze-<maze>-<kind>, e.g. pointmaze-giant-stitch, or drone-bridge-s1 (the drone
+#   inspection pack: bridge seed 1, 6-D (p, v) states, written to packs/drone/)
 # environment:
 #   XDTOOL          xdtool with the sim and learn areas (default build/release/tools/xdtool)
 #   XDTOOL_SIM      xdtool used for gen-data only (default $XDTOOL)
@@ -49,7 +50,24 @@ timed() {  # timed NAME STEP command...
   printf '%s\t%s\t%.1f\n' "$name" "$step" "$dt" | tee -a "$RUNS/$name/times.tsv"
 }
 
+drone_pack() {  # drone_pack NAME: the paper's drone recipe, same pipeline, 6-D states
+  local name=$1 run=$RUNS/$1 data=$RUNS/data/$1.xdds
+  mkdir -p "$run" "$RUNS/data" packs/drone
+  [ -f "$data" ] || timed "$name" gen-data "$XDTOOL_SIM" gen-data --world drone-bridge --bridge-seed 1 --seed 1 \
+    --out "$data"
+  timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "${TDR_STEPS:-6000}" --gamma 0.99 \
+    --n-step "$N_STEP" --progress-every 1000 "${resume[@]}"
+  # 3000 vertices: viewpoints need graph vertices near every part of the bridge.
+  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 3000 --k 30 --alpha 8
+  timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
+    --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
+  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --segments 3 \
+    --out "packs/drone/$name.xdp" "${float[@]}"
+  "$XDTOOL" inspect "packs/drone/$name.xdp"
+}
+
 for name in "${names[@]}"; do
+  if [ "${name%%-*}" = drone ]; then drone_pack "$name"; continue; fi
   maze=$(echo "$name" | cut -d- -f2); kind=$(echo "$name" | cut -d- -f3)
   run=$RUNS/$name; data=$RUNS/data/$name.xdds
   mkdir -p "$run" "$RUNS/data" packs

@@ -180,9 +180,21 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
   ViewpointParams vp;
   vp.observe_radius_m = p.plan_observe_radius_m;
-  const std::vector<std::vector<uint32_t>> groups =
+  std::vector<std::vector<uint32_t>> groups =
       viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
   vp.observe_radius_m = ViewpointParams{}.observe_radius_m;
+  // The host knows the mesh: a viewpoint must leave clearance for tracking error.
+  if (p.viewpoint_clearance_m > 0.0f) {
+    const sim::BridgeCollider collider(s.bridge.parts);
+    for (std::vector<uint32_t>& group : groups) {
+      group.erase(std::remove_if(group.begin(), group.end(),
+                                 [&](uint32_t v) {
+                                   return collider.sphere_collides(s.vertex_positions[v],
+                                                                   p.viewpoint_clearance_m);
+                                 }),
+                  group.end());
+    }
+  }
   std::vector<uint32_t> offsets{0}, members;
   std::vector<float> poi_xyz;
   for (size_t i = 0; i < groups.size(); ++i) {
@@ -273,7 +285,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   }
 
   // 3. Timed waypoints: walk vertex i due at cumulative_cost[i] x pace, the drone's start first,
-  // and a dwell of dwell_env_steps at every stop (the vehicle settles where it must see).
+  // and a dwell of dwell_env_steps where a POI is first seen (the vehicle settles there).
   // Velocities: the walk's own (finite differences of the timed positions), not the graph
   // vertices' recorded ones, which point wherever their data episode flew.
   TimedTour timed;
@@ -282,8 +294,16 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   timed.points.push_back(first);
   const float lead_in =
       sim::distance(p.start_m, s.vertex_positions[root]) / (kLeadInSpeedMps * sim::DroneParams{}.dt_s);
+  // Dwell where the walk first covers a group (a stop, or a vertex passed on the way that sees
+  // a POI no earlier vertex saw): passing a viewpoint at speed with the tracker's lag loses it.
+  std::vector<std::vector<uint32_t>> groups_of_vertex(g.vertex_count);
+  for (uint32_t q = 0; q < onboard.groups.group_count; ++q) {
+    for (uint32_t k = onboard.groups.offsets[q]; k < onboard.groups.offsets[q + 1]; ++k) {
+      groups_of_vertex[onboard.groups.members[k]].push_back(q);
+    }
+  }
+  std::vector<uint8_t> group_covered(onboard.groups.group_count, 0);
   float dwell_total = 0.0f;
-  size_t next_stop = 0;
   for (size_t i = 0; i < walk.size(); ++i) {
     planners::Waypoint w{};
     std::memcpy(w.state, g.state(walk[i]), sizeof(float) * kDroneStateDim);
@@ -291,8 +311,12 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     w.time_env_steps = lead_in + dwell_total + tour.cumulative_cost[i] * s.pace;
     if (w.time_env_steps > timed.points.back().time_env_steps)
       timed.points.push_back(w);  // skip zero-cost repeats
-    if (next_stop < tour.stops.size() && walk[i] == tour.stops[next_stop]) {
-      ++next_stop;
+    bool first_cover = false;
+    for (uint32_t q : groups_of_vertex[walk[i]]) {
+      first_cover = first_cover || group_covered[q] == 0;
+      group_covered[q] = 1;
+    }
+    if (first_cover) {
       if (p.dwell_env_steps > 0) {
         dwell_total += static_cast<float>(p.dwell_env_steps);
         w.time_env_steps += static_cast<float>(p.dwell_env_steps);
@@ -430,6 +454,9 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     coverage.observe(at);
     out->coverage_over_time.push_back(coverage.fraction());
     if (world.in_contact(0)) {
+      // Whose fault: a reference that itself touches the bridge (the plan), or tracking.
+      out->contact_steps_reference_in_contact +=
+          world.collider().sphere_collides(target, world.params().radius_m) ? 1 : 0;
       contact_run_s += dt;
       out->longest_contact_s = std::max(out->longest_contact_s, contact_run_s);
       out->collisions += was_in_contact ? 0 : 1;

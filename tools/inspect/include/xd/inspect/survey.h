@@ -47,8 +47,12 @@ struct SurveyParams {
   uint32_t waypoint_interval_env_steps = 8;  // the tour sampled this often for guidance
   float guidance_radius_env_steps = 16.0f;   // each waypoint's window half-width
   uint32_t hover_env_steps = 40;             // flown after the tour's end time
-  uint32_t dwell_env_steps = 10;             // held at every tour stop
-  float plan_observe_radius_m = 1.0f;        // viewpoint groups for the tour (coverage counts r_obs = 1 m)
+  uint32_t dwell_env_steps = 20;             // held where the walk first covers a POI
+  // Viewpoint groups for the tour: vertices within plan_observe_radius_m of the POI (coverage
+  // counts r_obs = 1 m) whose sphere of viewpoint_clearance_m is free of the bridge (the host
+  // knows the mesh; the margin absorbs tracking error where the drone settles to look).
+  float viewpoint_clearance_m = 0.35f;
+  float plan_observe_radius_m = 1.0f;
   float feed_forward = 1.0f;                 // weight of the reference acceleration added to the PID
   double milp_timeout_s = 0.0;               // 0: no MILP
   double held_karp_max_work = 4e9;           // exact reference when 2^n C^2 is below this
@@ -76,6 +80,7 @@ struct SurveyResult {
   double contact_s = 0.0;                 // total time in contact with the bridge
   double longest_contact_s = 0.0;         // longest contiguous contact
   uint32_t collisions = 0;                // entries into contact
+  uint32_t contact_steps_reference_in_contact = 0;  // contact steps whose reference touched too
   double max_penetration_m = 0.0;
   double tracking_error_mean_m = 0.0;  // |p - p_ref| over the flight
   // Planning.
