@@ -10,3 +10,9 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
     XD_DRONE_PACK="${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp"
     XD_MAZE_PACK="${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp")
 endif()
+if(TARGET xdtool AND EXISTS ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+  add_test(NAME survey_cli_drone
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/survey_cli_test.sh $<TARGET_FILE:xdtool>
+                   ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+  set_tests_properties(survey_cli_drone PROPERTIES LABELS "inspect;drone;tools" TIMEOUT 300)
+endif()
