@@ -74,12 +74,12 @@ constexpr Span<const SignalSpec> table(const SignalSpec (&signals)[N]) {
 
 // Order = MessageKind order.
 const MessageSpec kMessageSpecs[] = {
-    {"MissionCommand", kIdMissionCommand, kClassicFrameBytes, false, "Operator", table(kMissionSignals)},
-    {"VehicleState", kIdVehicleState, kClassicFrameBytes, false, "Vehicle", table(kVehicleStateSignals)},
-    {"Setpoint", kIdSetpoint, kClassicFrameBytes, false, "Planner", table(kSetpointSignals)},
-    {"TrajectoryChunk", kIdTrajectoryChunk, kFdFrameBytes, true, "Planner", table(kChunkSignals)},
-    {"PlanStatus", kIdPlanStatus, kClassicFrameBytes, false, "Planner", table(kPlanStatusSignals)},
-    {"Heartbeat", kIdHeartbeatBase, kClassicFrameBytes, false, "", table(kHeartbeatSignals)},
+    {"MissionCommand", kIdMissionCommand, true, kClassicFrameBytes, false, "Operator", table(kMissionSignals)},
+    {"VehicleState", kIdVehicleState, true, kClassicFrameBytes, false, "Vehicle", table(kVehicleStateSignals)},
+    {"Setpoint", kIdSetpoint, true, kClassicFrameBytes, false, "Planner", table(kSetpointSignals)},
+    {"TrajectoryChunk", kIdTrajectoryChunk, true, kFdFrameBytes, true, "Planner", table(kChunkSignals)},
+    {"PlanStatus", kIdPlanStatus, true, kClassicFrameBytes, false, "Planner", table(kPlanStatusSignals)},
+    {"Heartbeat", kIdHeartbeatBase, false, kClassicFrameBytes, false, "", table(kHeartbeatSignals)},
 };
 constexpr size_t kKindCount = sizeof(kMessageSpecs) / sizeof(kMessageSpecs[0]);
 constexpr size_t kMaxSignals = 3 + 2 * kTrajectoryPointsPerChunk + 3;
@@ -118,20 +118,24 @@ Status to_raw(float value, const SignalSpec& s, int64_t* raw) {
 
 float to_physical(const SignalSpec& s, int64_t raw) { return static_cast<float>(raw) * s.scale; }
 
-size_t stream_of(MessageKind kind, uint8_t node_id) {
-  return kind == MessageKind::kHeartbeat ? 5u + node_id : static_cast<size_t>(kind);
+// Per-vehicle kinds first (kind x vehicle), then one stream per heartbeat node.
+size_t stream_of(MessageKind kind, uint8_t vehicle, uint8_t node_id) {
+  return kind == MessageKind::kHeartbeat ? 5u * kMaxVehicles + node_id
+                                         : static_cast<size_t>(kind) * kMaxVehicles + vehicle;
 }
 
-// Which message an id belongs to; false for ids outside the protocol.
-bool kind_of_id(uint32_t id, MessageKind* kind, uint8_t* node_id) {
+// Which message (and vehicle index, or heartbeat node) an id belongs to; false for ids outside
+// the protocol. Table-driven: a per-vehicle message owns ids base .. base + kMaxVehicles - 1.
+bool kind_of_id(uint32_t id, MessageKind* kind, uint8_t* vehicle, uint8_t* node_id) {
+  *vehicle = 0;
   *node_id = 0;
-  switch (id) {
-    case kIdMissionCommand: *kind = MessageKind::kMissionCommand; return true;
-    case kIdVehicleState: *kind = MessageKind::kVehicleState; return true;
-    case kIdSetpoint: *kind = MessageKind::kSetpoint; return true;
-    case kIdTrajectoryChunk: *kind = MessageKind::kTrajectoryChunk; return true;
-    case kIdPlanStatus: *kind = MessageKind::kPlanStatus; return true;
-    default: break;
+  for (size_t k = 0; k < kKindCount; ++k) {
+    const MessageSpec& spec = kMessageSpecs[k];
+    if (spec.per_vehicle && id >= spec.id && id < spec.id + kMaxVehicles) {
+      *kind = static_cast<MessageKind>(k);
+      *vehicle = static_cast<uint8_t>(id - spec.id);
+      return true;
+    }
   }
   if (id > kIdHeartbeatBase && id <= kIdHeartbeatBase + kMaxNodeId) {
     *kind = MessageKind::kHeartbeat;
@@ -288,7 +292,8 @@ const MessageSpec& message_spec(MessageKind kind) {
 Status encode(const Message& msg, uint8_t counter, CanFrame* out) {
   if (out == nullptr || static_cast<size_t>(msg.kind) >= kKindCount) return Status::kInvalidArgument;
   const MessageSpec& spec = message_spec(msg.kind);
-  uint32_t id = spec.id;
+  if (msg.vehicle >= kMaxVehicles || (!spec.per_vehicle && msg.vehicle != 0)) return Status::kInvalidArgument;
+  uint32_t id = vehicle_id(spec.id, msg.vehicle);
   if (msg.kind == MessageKind::kHeartbeat) {
     if (msg.heartbeat.node_id == 0 || msg.heartbeat.node_id > kMaxNodeId) return Status::kInvalidArgument;
     id = kIdHeartbeatBase + msg.heartbeat.node_id;
@@ -314,8 +319,8 @@ Status encode(const Message& msg, uint8_t counter, CanFrame* out) {
 
 Status Encoder::encode(const Message& msg, CanFrame* out) {
   const uint8_t node = msg.kind == MessageKind::kHeartbeat ? msg.heartbeat.node_id : 0;
-  if (node > kMaxNodeId) return Status::kInvalidArgument;
-  const size_t stream = stream_of(msg.kind, node);
+  if (node > kMaxNodeId || msg.vehicle >= kMaxVehicles) return Status::kInvalidArgument;
+  const size_t stream = stream_of(msg.kind, msg.vehicle, node);
   if (stream >= sizeof(next_counter_)) return Status::kInvalidArgument;
   XD_RETURN_IF_ERROR(can::encode(msg, next_counter_[stream], out));
   ++next_counter_[stream];
@@ -404,9 +409,9 @@ DecodeResult Decoder::check_counter(size_t stream, uint8_t counter) {
 
 DecodeResult Decoder::decode(const CanFrame& frame, uint64_t now_us, Message* out) {
   MessageKind kind;
-  uint8_t node = 0;
+  uint8_t vehicle = 0, node = 0;
   if (out == nullptr) return DecodeResult::kUnknownId;
-  if (frame.is_extended() || !kind_of_id(frame.id, &kind, &node)) return reject(DecodeResult::kUnknownId);
+  if (frame.is_extended() || !kind_of_id(frame.id, &kind, &vehicle, &node)) return reject(DecodeResult::kUnknownId);
   const MessageSpec& spec = message_spec(kind);
   if (frame.len != spec.length || frame.is_fd() != spec.fd) return reject(DecodeResult::kBadLength);
 
@@ -420,7 +425,7 @@ DecodeResult Decoder::decode(const CanFrame& frame, uint64_t now_us, Message* ou
   if (crc_wire != crc_calc) return reject(DecodeResult::kBadCrc);
 
   const uint8_t counter = static_cast<uint8_t>(get_raw(frame.data, counter_sig));
-  const DecodeResult counter_result = check_counter(stream_of(kind, node), counter);
+  const DecodeResult counter_result = check_counter(stream_of(kind, vehicle, node), counter);
   if (counter_result != DecodeResult::kAccepted) return reject(counter_result);
 
   const uint64_t stamp_us = frame.timestamp_us == 0 ? now_us : frame.timestamp_us;
@@ -435,6 +440,7 @@ DecodeResult Decoder::decode(const CanFrame& frame, uint64_t now_us, Message* ou
     if (!in_range(spec.signals[i], raw[i])) return reject(DecodeResult::kOutOfRange);
   }
   out->kind = kind;
+  out->vehicle = vehicle;
   out->counter = counter;
   out->timestamp_us = stamp_us;
   out->heartbeat.node_id = node;  // read_raw keeps it for heartbeats

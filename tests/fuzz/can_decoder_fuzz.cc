@@ -2,8 +2,8 @@
 // age lo, age hi, data...]; each record becomes a frame decoded by one long-lived Decoder (so the
 // counter state machine is fuzzed too). Every record is tried twice: as-is, and resealed with a
 // valid CRC so that the counter, age and range checks behind the CRC are reached. Whatever is
-// accepted must re-encode to the same payload: the decoder never accepts what the encoder
-// would refuse.
+// accepted must re-encode to the same payload and id (vehicle index included): the decoder
+// never accepts what the encoder would refuse.
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -15,6 +15,9 @@ namespace {
 using namespace xd::hal;
 
 void check_accepted(const can::Message& msg, const CanFrame& frame) {
+  // A vehicle index comes only from a per-vehicle id offset, and is always a valid one.
+  if (msg.vehicle >= can::kMaxVehicles) __builtin_trap();
+  if (msg.kind == can::MessageKind::kHeartbeat && msg.vehicle != 0) __builtin_trap();
   CanFrame again;
   if (can::encode(msg, msg.counter, &again) != xd::Status::kOk) __builtin_trap();
   if (again.id != frame.id || again.len != frame.len) __builtin_trap();

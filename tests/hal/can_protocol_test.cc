@@ -153,7 +153,7 @@ TEST(CanDecoder, RejectsUnknownIdsAndWrongFormats) {
   Message out;
   CanFrame f = encoded(state_msg(1, 2, 0, 0), 0);
   CanFrame unknown = f;
-  unknown.id = 0x101;
+  unknown.id = kIdVehicleState + kMaxVehicles;  // just past the last vehicle's state id
   EXPECT_EQ(decoder.decode(unknown, kNowUs, &out), DecodeResult::kUnknownId);
   CanFrame extended = f;
   extended.flags = kCanFlagExtended;
@@ -310,6 +310,88 @@ TEST(CanEncoder, KeepsOneRollingCounterPerStream) {
   EXPECT_EQ(f.data[6], 1);
   ASSERT_EQ(encoder.encode(hb2, &f), Status::kOk);
   EXPECT_EQ(f.data[6], 0);
+}
+
+// ---- fleets: one planner, vehicles addressed by id offset -------------------------------------
+TEST(CanFleet, EveryPerVehicleMessageIsAddressedByItsIdOffset) {
+  for (const MessageSpec& spec : message_specs()) {
+    if (!spec.per_vehicle) continue;
+    SCOPED_TRACE(spec.name);
+    for (uint8_t v = 0; v < kMaxVehicles; ++v) {
+      Message m;
+      m.kind = static_cast<MessageKind>(&spec - message_specs().data());
+      m.vehicle = v;
+      if (m.kind == MessageKind::kMissionCommand) m.mission.command = MissionCommandCode::kStart;
+      if (m.kind == MessageKind::kTrajectoryChunk) {
+        m.chunk.point_count = 1;
+        m.chunk.point_dt_ms = 100;
+      }
+      const CanFrame f = encoded(m, 3);
+      EXPECT_EQ(f.id, spec.id + v);
+      Decoder decoder;
+      Message out;
+      ASSERT_EQ(decoder.decode(f, kNowUs, &out), DecodeResult::kAccepted);
+      EXPECT_EQ(out.kind, m.kind);
+      EXPECT_EQ(out.vehicle, v);
+    }
+    Message bad;
+    bad.kind = static_cast<MessageKind>(&spec - message_specs().data());
+    bad.vehicle = kMaxVehicles;
+    CanFrame f;
+    EXPECT_EQ(encode(bad, 0, &f), Status::kInvalidArgument);
+  }
+  Message hb(Heartbeat{kNodePlanner, NodeState::kOperational, 0, 0});
+  hb.vehicle = 1;  // heartbeats are addressed by node id, never by vehicle offset
+  CanFrame f;
+  EXPECT_EQ(encode(hb, 0, &f), Status::kInvalidArgument);
+}
+
+TEST(CanFleet, VehicleZeroKeepsTheSingleVehicleWireAndAMisaddressedFrameFailsItsCrc) {
+  // Vehicle 0's frames are the single-vehicle frames: the same ids and bytes as before fleets
+  // existed (the abort frame of the docs is checked byte for byte in TheAbortFrameOfTheDocsIsExact).
+  const CanFrame f = encoded(state_msg(1.5f, -2.0f, 0.2f, 0), 9);
+  EXPECT_EQ(f.id, kIdVehicleState);
+  // The CRC covers the id: a frame that lands on another vehicle's id is refused.
+  for (uint8_t v = 1; v < kMaxVehicles; ++v) {
+    CanFrame moved = f;
+    moved.id = kIdVehicleState + v;
+    Decoder decoder;
+    Message out;
+    EXPECT_EQ(decoder.decode(moved, kNowUs, &out), DecodeResult::kBadCrc) << int{v};
+  }
+}
+
+TEST(CanFleet, EachVehicleHasItsOwnCounterStreamAndNodeId) {
+  Encoder encoder;
+  Decoder decoder;
+  for (int i = 0; i < 5; ++i) {
+    for (uint8_t v = 0; v < kMaxVehicles; ++v) {
+      Message m = state_msg(0.1f * v, 0, 0, 0);
+      m.vehicle = v;
+      CanFrame f;
+      ASSERT_EQ(encoder.encode(m, &f), Status::kOk);
+      EXPECT_EQ(f.data[6], static_cast<uint8_t>(i)) << "vehicle " << int{v};
+      f.timestamp_us = kNowUs;
+      Message out;
+      EXPECT_EQ(decoder.decode(f, kNowUs, &out), DecodeResult::kAccepted);
+      EXPECT_EQ(out.vehicle, v);
+    }
+  }
+  EXPECT_EQ(decoder.stats().repeated, 0u);
+  EXPECT_EQ(decoder.stats().lost, 0u);
+  // Heartbeat node ids: vehicle 0 keeps node 2; all distinct, valid, never the planner's or
+  // the operator's; none past the last vehicle.
+  bool used[kMaxNodeId + 1] = {};
+  used[kNodePlanner] = used[kNodeOperator] = true;
+  EXPECT_EQ(vehicle_node_id(0), kNodeVehicle);
+  for (uint8_t v = 0; v < kMaxVehicles; ++v) {
+    const uint8_t node = vehicle_node_id(v);
+    ASSERT_GE(node, 1);
+    ASSERT_LE(node, kMaxNodeId);
+    EXPECT_FALSE(used[node]) << "node " << int{node} << " of vehicle " << int{v};
+    used[node] = true;
+  }
+  EXPECT_EQ(vehicle_node_id(kMaxVehicles), 0);
 }
 
 TEST(CanEncoder, OutputIsDeterministic) {

@@ -80,20 +80,31 @@ std::vector<DbcMessage> parse_dbc(const std::string& path) {
   return messages;
 }
 
-// The codec spec a DBC message stands for; heartbeats are listed once per node in the DBC.
-const MessageSpec* spec_for(const DbcMessage& m, uint32_t* expected_id) {
+// The DBC node name of vehicle v: "Vehicle" for vehicle 0, "Vehicle<v>" for the others.
+std::string vehicle_node_name(uint32_t v) { return v == 0 ? "Vehicle" : "Vehicle" + std::to_string(v); }
+
+// The codec spec a DBC message stands for, and the vehicle index of a per-vehicle message
+// (name "<spec>_v<v>" for v > 0). Heartbeats are listed once per node in the DBC.
+const MessageSpec* spec_for(const DbcMessage& m, uint32_t* expected_id, uint32_t* vehicle) {
+  *vehicle = 0;
   for (const MessageSpec& spec : message_specs()) {
     const bool heartbeat = spec.id == kIdHeartbeatBase;
     if (heartbeat && m.name.rfind("Heartbeat_", 0) == 0) {
       const std::string node = m.name.substr(10);
-      const uint32_t node_id = node == "Planner" ? kNodePlanner : node == "Vehicle" ? kNodeVehicle
-                             : node == "Operator" ? kNodeOperator : 0;
+      uint32_t node_id = node == "Planner" ? kNodePlanner : node == "Operator" ? kNodeOperator : 0;
+      for (uint8_t v = 0; v < kMaxVehicles; ++v) {
+        if (node == vehicle_node_name(v)) node_id = vehicle_node_id(v);
+      }
       *expected_id = kIdHeartbeatBase + node_id;
       return node_id == 0 ? nullptr : &spec;
     }
-    if (m.name == spec.name) {
-      *expected_id = spec.id;
-      return &spec;
+    for (uint8_t v = 0; spec.per_vehicle && v < kMaxVehicles; ++v) {
+      const std::string name = v == 0 ? std::string(spec.name) : std::string(spec.name) + "_v" + std::to_string(v);
+      if (m.name == name) {
+        *expected_id = vehicle_id(spec.id, v);
+        *vehicle = v;
+        return &spec;
+      }
     }
   }
   return nullptr;
@@ -101,17 +112,20 @@ const MessageSpec* spec_for(const DbcMessage& m, uint32_t* expected_id) {
 
 TEST(Dbc, EveryMessageAndSignalMatchesTheCodec) {
   const std::vector<DbcMessage> messages = parse_dbc(XD_DBC_PATH);
-  ASSERT_EQ(messages.size(), message_specs().size() - 1 + 3) << "5 messages + 3 heartbeats";
+  ASSERT_EQ(messages.size(), (message_specs().size() - 1) * kMaxVehicles + 2 + kMaxVehicles)
+      << "5 messages per vehicle + heartbeats of the planner, the operator and every vehicle";
+  std::map<uint32_t, std::string> names_by_id;
   for (const DbcMessage& m : messages) {
     SCOPED_TRACE(m.name);
-    uint32_t expected_id = 0;
-    const MessageSpec* spec = spec_for(m, &expected_id);
+    EXPECT_TRUE(names_by_id.emplace(m.id, m.name).second) << "id listed twice";
+    uint32_t expected_id = 0, vehicle = 0;
+    const MessageSpec* spec = spec_for(m, &expected_id, &vehicle);
     ASSERT_NE(spec, nullptr) << "DBC message without a codec definition";
     EXPECT_EQ(m.id, expected_id);
     EXPECT_EQ(m.length, spec->length);
     EXPECT_EQ(m.fd, spec->fd);
     if (spec->id != kIdHeartbeatBase) {
-      EXPECT_EQ(m.sender, spec->sender);
+      EXPECT_EQ(m.sender, std::string(spec->sender) == "Vehicle" ? vehicle_node_name(vehicle) : spec->sender);
     }
     ASSERT_EQ(m.signals.size(), spec->signals.size());
     for (size_t i = 0; i < m.signals.size(); ++i) {
@@ -131,14 +145,20 @@ TEST(Dbc, EveryMessageAndSignalMatchesTheCodec) {
       EXPECT_LE(d.start_bit + d.bit_length, m.length * 8) << "signal past the frame end";
     }
   }
-  // Both ways: every codec message has a DBC entry.
+  // Both ways: every codec message of every vehicle has a DBC entry, and the decoder knows
+  // every DBC id (and the vehicle index it stands for).
   for (const MessageSpec& spec : message_specs()) {
-    bool found = false;
-    for (const DbcMessage& m : messages) {
-      uint32_t id = 0;
-      found = found || spec_for(m, &id) == &spec;
+    for (uint8_t v = 0; v < (spec.per_vehicle ? kMaxVehicles : 1); ++v) {
+      bool found = false;
+      for (const DbcMessage& m : messages) {
+        uint32_t id = 0, vehicle = 0;
+        found = found || (spec_for(m, &id, &vehicle) == &spec && vehicle == v);
+      }
+      EXPECT_TRUE(found) << spec.name << " of vehicle " << int{v};
     }
-    EXPECT_TRUE(found) << spec.name;
+  }
+  for (uint8_t v = 0; v < kMaxVehicles; ++v) {
+    EXPECT_TRUE(names_by_id.count(kIdHeartbeatBase + vehicle_node_id(v)) != 0) << "heartbeat of vehicle " << int{v};
   }
 }
 

@@ -23,6 +23,9 @@
 namespace xd::hal::can {
 
 // ---- identifiers (lower id = higher bus priority) --------------------------------------------
+// The per-vehicle messages (all but the heartbeat) are the base id + the vehicle index
+// 0 .. kMaxVehicles - 1, so vehicle 0 keeps the single-vehicle ids and one planner can serve a
+// fleet on one bus (docs/can-protocol.md, "Fleets").
 constexpr uint32_t kIdMissionCommand = 0x010;  // operator -> planner, on demand
 constexpr uint32_t kIdVehicleState = 0x100;    // vehicle  -> planner, 50 Hz
 constexpr uint32_t kIdSetpoint = 0x180;        // planner  -> vehicle, 50 Hz
@@ -31,9 +34,19 @@ constexpr uint32_t kIdPlanStatus = 0x200;      // planner  -> all, 10 Hz and on 
 constexpr uint32_t kIdHeartbeatBase = 0x700;   // any node -> all, 10 Hz: id = 0x700 + node id
 constexpr uint8_t kMaxNodeId = 15;             // heartbeat ids 0x701..0x70F
 
+constexpr uint8_t kMaxVehicles = 8;            // vehicle index 0..7: id offset, heartbeat flag bit
+constexpr uint32_t kVehicleIdMask = 0x7F8u;    // acceptance mask covering every vehicle of a base id
+
 constexpr uint8_t kNodePlanner = 1;
-constexpr uint8_t kNodeVehicle = 2;
+constexpr uint8_t kNodeVehicle = 2;            // vehicle 0
 constexpr uint8_t kNodeOperator = 3;
+// Heartbeat node id of vehicle `vehicle` (0 .. kMaxVehicles - 1): 2 for vehicle 0 (the
+// single-vehicle node), 3 + vehicle for the others (4 .. 10); 0 for an index out of range.
+constexpr uint8_t vehicle_node_id(uint8_t vehicle) {
+  return vehicle == 0 ? kNodeVehicle : vehicle < kMaxVehicles ? static_cast<uint8_t>(3 + vehicle) : 0;
+}
+// The frame id of a per-vehicle base id for `vehicle` (no range check: see kMaxVehicles).
+constexpr uint32_t vehicle_id(uint32_t base_id, uint8_t vehicle) { return base_id + vehicle; }
 
 constexpr uint8_t kClassicFrameBytes = 8;
 constexpr uint8_t kFdFrameBytes = 64;
@@ -114,9 +127,11 @@ enum class MessageKind : uint8_t {
 };
 
 // One decoded message. `counter` is the rolling counter it carried, `timestamp_us` the frame's
-// receive time (monotonic).
+// receive time (monotonic). `vehicle` is the vehicle index of a per-vehicle message (the id
+// offset, 0 .. kMaxVehicles - 1); always 0 for heartbeats, which carry a node id instead.
 struct Message {
   MessageKind kind = MessageKind::kHeartbeat;
+  uint8_t vehicle = 0;
   uint8_t counter = 0;
   uint64_t timestamp_us = 0;
   union {
@@ -139,9 +154,13 @@ struct Message {
 
 // ---- encoding -------------------------------------------------------------------------------
 // Writes one frame (id, len, flags, payload, counter, CRC). Errors: kInvalidArgument for NaN or
-// bad enums/counts, kOutOfRange for a value outside its documented range. `out` is untouched on
-// error. For heartbeats the frame id comes from msg.heartbeat.node_id (1..15).
+// bad enums/counts or a vehicle index >= kMaxVehicles, kOutOfRange for a value outside its
+// documented range. `out` is untouched on error. For heartbeats the frame id comes from
+// msg.heartbeat.node_id (1..15) and msg.vehicle must be 0; otherwise it is the base + msg.vehicle.
 Status encode(const Message& msg, uint8_t counter, CanFrame* out);
+
+// One rolling counter per identifier: 5 per-vehicle kinds x kMaxVehicles, then the heartbeats.
+constexpr size_t kStreamCount = 5 * kMaxVehicles + kMaxNodeId + 1;
 
 // Keeps one rolling counter per stream so callers only say what to send.
 class Encoder {
@@ -149,7 +168,7 @@ class Encoder {
   Status encode(const Message& msg, CanFrame* out);
 
  private:
-  uint8_t next_counter_[5 + kMaxNodeId + 1] = {};
+  uint8_t next_counter_[kStreamCount] = {};
 };
 
 // ---- decoding -------------------------------------------------------------------------------
@@ -216,7 +235,7 @@ class Decoder {
 
   DecoderConfig config_;
   DecodeStats stats_;
-  StreamState streams_[5 + kMaxNodeId + 1];
+  StreamState streams_[kStreamCount];
 };
 
 // ---- integrity primitives (exposed for tests and tools) -------------------------------------
@@ -239,8 +258,9 @@ struct SignalSpec {
 };
 
 struct MessageSpec {
-  const char* name;
-  uint32_t id;        // for Heartbeat: the base 0x700 (the DBC lists 0x701.. per node)
+  const char* name;   // vehicle 0's name; the DBC lists vehicle v > 0 as name + "_v" + v
+  uint32_t id;        // vehicle 0's id (base); for Heartbeat: the base 0x700 (the DBC lists 0x701.. per node)
+  bool per_vehicle;   // ids id .. id + kMaxVehicles - 1, one per vehicle index
   uint8_t length;     // bytes
   bool fd;
   const char* sender; // DBC node name
