@@ -27,6 +27,7 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
   if (transport == nullptr || arena == nullptr) return Status::kInvalidArgument;
   if (config.node_id == 0 || config.node_id > can::kMaxNodeId || config.vehicle_node_id == 0 ||
       config.vehicle_node_id > can::kMaxNodeId || config.node_id == config.vehicle_node_id ||
+      config.vehicle >= can::kMaxVehicles ||
       config.max_frames_per_read == 0 || config.command_queue_depth == 0 ||
       config.command_queue_depth > 256 || config.state_timeout_us == 0 ||
       config.vehicle_timeout_us == 0) {
@@ -37,10 +38,10 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
   void* ring_memory = nullptr;
   XD_RETURN_IF_ERROR(arena->allocate_persistent(sizeof(RingBuffer<can::MissionCommand>),
                                                 alignof(RingBuffer<can::MissionCommand>), &ring_memory));
-  // Only what this node consumes: vehicle state, mission commands, every heartbeat.
+  // Only what this node consumes: its vehicle's state and mission commands, every heartbeat.
   const CanFilter filters[] = {
-      {can::kIdVehicleState, kCanStandardIdMask, false},
-      {can::kIdMissionCommand, kCanStandardIdMask, false},
+      {can::vehicle_id(can::kIdVehicleState, config.vehicle), kCanStandardIdMask, false},
+      {can::vehicle_id(can::kIdMissionCommand, config.vehicle), kCanStandardIdMask, false},
       {can::kIdHeartbeatBase, 0x7F0u, false},
   };
   XD_RETURN_IF_ERROR(transport->set_filters(Span<const CanFilter>(filters, 3)));
@@ -60,6 +61,7 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
 }
 
 void VehicleLink::handle(const Message& msg) {
+  if (msg.vehicle != config_.vehicle) return;  // another vehicle's frame (backends without filters)
   switch (msg.kind) {
     case MessageKind::kVehicleState:
       state_.state = msg.state;
@@ -128,7 +130,9 @@ bool VehicleLink::vehicle_heartbeat(can::Heartbeat* out) const {
 Status VehicleLink::send(const Message& msg, uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
   CanFrame frame;
-  XD_RETURN_IF_ERROR(encoder_.encode(msg, &frame));
+  Message addressed = msg;
+  if (msg.kind != MessageKind::kHeartbeat) addressed.vehicle = config_.vehicle;
+  XD_RETURN_IF_ERROR(encoder_.encode(addressed, &frame));
   const int rc = transport_->send(frame, now_us);
   if (rc == 1) {
     ++stats_.tx_frames;
@@ -164,6 +168,11 @@ Status VehicleLink::write_status(const can::PlanStatus& status, uint64_t now_us)
 }
 
 Status VehicleLink::write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force) {
+  return write_heartbeat_flags(node_state, health(now_us) == LinkHealth::kOk ? 1 : 0, now_us, force);
+}
+
+Status VehicleLink::write_heartbeat_flags(can::NodeState node_state, uint8_t health_flags, uint64_t now_us,
+                                          bool force) {
   if (transport_ == nullptr) return Status::kNotConfigured;
   if (!force && heartbeat_sent_ && now_us - last_heartbeat_tx_us_ < config_.heartbeat_period_us) {
     return Status::kOk;
@@ -173,7 +182,7 @@ Status VehicleLink::write_heartbeat(can::NodeState node_state, uint64_t now_us, 
   msg.kind = MessageKind::kHeartbeat;
   msg.heartbeat.node_id = config_.node_id;
   msg.heartbeat.node_state = node_state;
-  msg.heartbeat.health_flags = health(now_us) == LinkHealth::kOk ? 1 : 0;
+  msg.heartbeat.health_flags = health_flags;
   msg.heartbeat.uptime_ms = static_cast<uint32_t>((now_us - uptime_origin_us_) / 1000u);
   const Status status = send(msg, now_us);
   if (status == Status::kOk) {

@@ -9,7 +9,7 @@ float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : 
 
 Status MazeVehicle::configure(MazeWorld* world, const MazeVehicleConfig& config, uint64_t now_us) {
   if (world == nullptr || config.env_step_us == 0 || config.setpoint_timeout_us == 0 || !(config.gain > 0.0f) ||
-      !(config.action_limit > 0.0f)) {
+      !(config.action_limit > 0.0f) || config.agent < 0 || config.agent >= world->agent_count()) {
     return Status::kInvalidArgument;
   }
   world_ = world;
@@ -22,19 +22,30 @@ Status MazeVehicle::configure(MazeWorld* world, const MazeVehicleConfig& config,
   return Status::kOk;
 }
 
-bool MazeVehicle::step(uint64_t now_us) {
+bool MazeVehicle::action(uint64_t now_us, Vec2* out) const {
   const bool fresh = have_setpoint_ && now_us - setpoint_stamp_us_ <= config_.setpoint_timeout_us;
-  const Vec2 before = world_->position(0);
-  Vec2 action{0.0f, 0.0f};
+  const Vec2 here = world_->position(config_.agent);
+  *out = Vec2{0.0f, 0.0f};
   if (fresh) {
-    action.x = clampf(config_.gain * (setpoint_.x_m - before.x), -config_.action_limit, config_.action_limit);
-    action.y = clampf(config_.gain * (setpoint_.y_m - before.y), -config_.action_limit, config_.action_limit);
+    out->x = clampf(config_.gain * (setpoint_.x_m - here.x), -config_.action_limit, config_.action_limit);
+    out->y = clampf(config_.gain * (setpoint_.y_m - here.y), -config_.action_limit, config_.action_limit);
   }
-  (void)world_->step(action);
-  const Vec2 after = world_->position(0);
+  return fresh;
+}
+
+void MazeVehicle::stepped(Vec2 before, uint64_t now_us) {
+  const Vec2 after = world_->position(config_.agent);
   velocity_mps_ = Vec2{(after.x - before.x) / kEnvStep_s, (after.y - before.y) / kEnvStep_s};
   last_step_us_ = now_us;
   ++env_steps_;
+}
+
+bool MazeVehicle::step(uint64_t now_us) {
+  const Vec2 before = world_->position(config_.agent);
+  Vec2 a;
+  const bool fresh = action(now_us, &a);
+  (void)world_->step(a);
+  stepped(before, now_us);
   return fresh;
 }
 
@@ -53,7 +64,7 @@ Status MazeVehicle::read(uint64_t now_us) {
 
 bool MazeVehicle::latest_state(hal::VehicleStateSample* out) const {
   if (world_ == nullptr || out == nullptr) return false;
-  const Vec2 p = world_->position(0);
+  const Vec2 p = world_->position(config_.agent);
   out->state.x_m = p.x;
   out->state.y_m = p.y;
   out->state.vx_mps = velocity_mps_.x;

@@ -1,5 +1,6 @@
 #include "vehicle_sim_core.h"
 
+#include <math.h>
 #include <stdio.h>
 
 namespace xd::targets {
@@ -9,27 +10,36 @@ using hal::can::MessageKind;
 
 namespace {
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
+float distance_m(sim::Vec2 a, sim::Vec2 b) { return hypotf(a.x - b.x, a.y - b.y); }
 }  // namespace
 
 Status VehicleSimCore::configure(hal::CanTransport* transport, sim::MazeWorld* world,
                                  const VehicleSimConfig& config, EventSink* sink, uint64_t now_us) {
   if (transport == nullptr || world == nullptr || config.env_step_us == 0 || config.state_period_us == 0 ||
       config.heartbeat_period_us == 0 || config.setpoint_timeout_us == 0 || config.max_frames_per_poll == 0 ||
-      config.node_id == 0 || config.node_id > hal::can::kMaxNodeId) {
+      config.node_id == 0 || config.node_id > hal::can::kMaxNodeId || config.vehicles == 0 ||
+      config.vehicles > hal::can::kMaxVehicles || static_cast<int>(config.vehicles) != world->agent_count()) {
     return Status::kInvalidArgument;
   }
+  // One vehicle: exactly its ids. A fleet: every vehicle offset of each id (the mask covers
+  // kMaxVehicles ids; frames of vehicles past the fleet are decoded and ignored).
+  const uint32_t mask = config.vehicles == 1 ? hal::kCanStandardIdMask : hal::can::kVehicleIdMask;
   const hal::CanFilter filters[] = {
-      {hal::can::kIdSetpoint, hal::kCanStandardIdMask, false},
-      {hal::can::kIdTrajectoryChunk, hal::kCanStandardIdMask, false},
-      {hal::can::kIdPlanStatus, hal::kCanStandardIdMask, false},
+      {hal::can::kIdSetpoint, mask, false},
+      {hal::can::kIdTrajectoryChunk, mask, false},
+      {hal::can::kIdPlanStatus, mask, false},
       {hal::can::kIdHeartbeatBase, 0x7F0u, false},
   };
   XD_RETURN_IF_ERROR(transport->set_filters(Span<const hal::CanFilter>(filters, 4)));
-  sim::MazeVehicleConfig model;
-  model.env_step_us = config.env_step_us;
-  model.setpoint_timeout_us = config.setpoint_timeout_us;
-  model.gain = config.gain;
-  XD_RETURN_IF_ERROR(vehicle_.configure(world, model, now_us));
+  for (uint32_t v = 0; v < config.vehicles; ++v) {
+    sim::MazeVehicleConfig model;
+    model.env_step_us = config.env_step_us;
+    model.setpoint_timeout_us = config.setpoint_timeout_us;
+    model.gain = config.gain;
+    model.agent = static_cast<int>(v);
+    vehicles_[v] = Sim();
+    XD_RETURN_IF_ERROR(vehicles_[v].model.configure(world, model, now_us));
+  }
   transport_ = transport;
   world_ = world;
   sink_ = sink;
@@ -37,7 +47,7 @@ Status VehicleSimCore::configure(hal::CanTransport* transport, sim::MazeWorld* w
   stats_ = VehicleSimStats();
   decoder_ = hal::can::Decoder(config.decoder);
   encoder_ = hal::can::Encoder();
-  have_setpoint_ = fresh_ = have_status_ = have_planner_hb_ = have_plan_id_ = published_once_ = false;
+  have_planner_hb_ = published_once_ = false;
   start_us_ = now_us;
   next_step_us_ = now_us + config.env_step_us;
   return Status::kOk;
@@ -47,40 +57,48 @@ void VehicleSimCore::emit(uint64_t now_us, const char* name, const char* detail)
   if (sink_ != nullptr) sink_->on_event(now_us, name, detail);
 }
 
-bool VehicleSimCore::planner_status(hal::can::PlanStatus* out) const {
-  if (!have_status_ || out == nullptr) return false;
-  *out = status_;
+const char* VehicleSimCore::vehicle_tag(uint32_t v, char (&buf)[16]) const {
+  buf[0] = '\0';
+  if (config_.vehicles > 1) snprintf(buf, sizeof(buf), " vehicle=%u", v);
+  return buf;
+}
+
+bool VehicleSimCore::planner_status(hal::can::PlanStatus* out, uint32_t vehicle) const {
+  if (vehicle >= config_.vehicles || !vehicles_[vehicle].have_status || out == nullptr) return false;
+  *out = vehicles_[vehicle].status;
   return true;
 }
 
 void VehicleSimCore::handle(const Message& msg, uint64_t now_us) {
-  char detail[128];
+  char detail[160], tag[16];
+  if (msg.kind != MessageKind::kHeartbeat && msg.vehicle >= config_.vehicles) return;  // not ours
+  Sim& sim = vehicles_[msg.kind == MessageKind::kHeartbeat ? 0 : msg.vehicle];
   switch (msg.kind) {
     case MessageKind::kSetpoint:
       ++stats_.setpoints;
-      setpoint_ = msg.setpoint;
-      setpoint_stamp_us_ = msg.timestamp_us != 0 ? msg.timestamp_us : now_us;
-      have_setpoint_ = true;
-      (void)vehicle_.write_setpoint(setpoint_, setpoint_stamp_us_);
+      sim.setpoint_stamp_us = msg.timestamp_us != 0 ? msg.timestamp_us : now_us;
+      sim.have_setpoint = true;
+      (void)sim.model.write_setpoint(msg.setpoint, sim.setpoint_stamp_us);
       return;
     case MessageKind::kTrajectoryChunk:
       ++stats_.chunks;
-      if (!have_plan_id_ || msg.chunk.plan_id != last_plan_id_) {
+      if (!sim.have_plan_id || msg.chunk.plan_id != sim.last_plan_id) {
         ++stats_.plans_seen;
-        have_plan_id_ = true;
-        last_plan_id_ = msg.chunk.plan_id;
+        sim.have_plan_id = true;
+        sim.last_plan_id = msg.chunk.plan_id;
       }
       return;
     case MessageKind::kPlanStatus:
-      if (!have_status_ || msg.status.state != status_.state || msg.status.mission_id != status_.mission_id ||
-          msg.status.reason != status_.reason) {
-        snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u dist_m=%.2f",
-                 hal::can::plan_state_name(msg.status.state), hal::can::plan_reason_name(msg.status.reason), msg.status.mission_id,
-                 static_cast<double>(msg.status.distance_to_goal_m));
+      if (!sim.have_status || msg.status.state != sim.status.state || msg.status.mission_id != sim.status.mission_id ||
+          msg.status.reason != sim.status.reason) {
+        snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u dist_m=%.2f%s",
+                 hal::can::plan_state_name(msg.status.state), hal::can::plan_reason_name(msg.status.reason),
+                 msg.status.mission_id, static_cast<double>(msg.status.distance_to_goal_m),
+                 vehicle_tag(msg.vehicle, tag));
         emit(now_us, "planner_status", detail);
       }
-      status_ = msg.status;
-      have_status_ = true;
+      sim.status = msg.status;
+      sim.have_status = true;
       return;
     case MessageKind::kHeartbeat:
       if (msg.heartbeat.node_id != config_.planner_node_id) return;
@@ -111,36 +129,65 @@ bool VehicleSimCore::send(const Message& msg, uint64_t now_us) {
   return true;
 }
 
-void VehicleSimCore::env_step(uint64_t now_us) {
-  const bool fresh = have_setpoint_ && now_us - setpoint_stamp_us_ <= config_.setpoint_timeout_us;
-  if (fresh != fresh_) {
-    char detail[96];
-    const sim::Vec2 p = world_->position(0);
-    snprintf(detail, sizeof(detail), "x=%.3f y=%.3f setpoint_age_ms=%.1f", static_cast<double>(p.x),
-             static_cast<double>(p.y),
-             have_setpoint_ ? static_cast<double>(now_us - setpoint_stamp_us_) / 1000.0 : -1.0);
-    if (fresh) {
-      ++stats_.resumes;
-      emit(now_us, "following", detail);
-    } else {
-      ++stats_.stops;
-      emit(now_us, "stopped", detail);  // no fresh setpoint: zero action from now on
-    }
-    fresh_ = fresh;
+void VehicleSimCore::note_freshness(uint32_t v, bool fresh, uint64_t now_us) {
+  Sim& sim = vehicles_[v];
+  if (fresh == sim.fresh) return;
+  char detail[112], tag[16];
+  const sim::Vec2 p = world_->position(static_cast<int>(v));
+  snprintf(detail, sizeof(detail), "x=%.3f y=%.3f setpoint_age_ms=%.1f%s", static_cast<double>(p.x),
+           static_cast<double>(p.y),
+           sim.have_setpoint ? static_cast<double>(now_us - sim.setpoint_stamp_us) / 1000.0 : -1.0,
+           vehicle_tag(v, tag));
+  if (fresh) {
+    ++stats_.resumes;
+    emit(now_us, "following", detail);
+  } else {
+    ++stats_.stops;
+    emit(now_us, "stopped", detail);  // no fresh setpoint: zero action from now on
   }
-  if (!vehicle_.step(now_us)) ++stats_.stopped_steps;  // the one vehicle model (sim/maze_vehicle.h)
-  velocity_mps_ = vehicle_.velocity_mps();
+  sim.fresh = fresh;
+}
+
+void VehicleSimCore::count_contacts() {
+  float closest = 1e9f;
+  for (uint32_t a = 0; a < config_.vehicles; ++a) {
+    for (uint32_t b = a + 1; b < config_.vehicles; ++b) {
+      const float d = distance_m(world_->position(static_cast<int>(a)), world_->position(static_cast<int>(b)));
+      closest = d < closest ? d : closest;
+    }
+  }
+  if (closest < stats_.min_separation_m) stats_.min_separation_m = closest;
+  if (closest <= config_.contact_m) ++stats_.contact_steps;
+}
+
+// One env step of every vehicle together (the one vehicle model, sim/maze_vehicle.h).
+void VehicleSimCore::env_step(uint64_t now_us) {
+  sim::Vec2 actions[hal::can::kMaxVehicles], before[hal::can::kMaxVehicles];
+  for (uint32_t v = 0; v < config_.vehicles; ++v) {
+    Sim& sim = vehicles_[v];
+    note_freshness(v, sim.have_setpoint && now_us - sim.setpoint_stamp_us <= config_.setpoint_timeout_us, now_us);
+    before[v] = world_->position(static_cast<int>(v));
+    if (!sim.model.action(now_us, &actions[v])) ++stats_.stopped_steps;
+  }
+  (void)world_->step(actions, static_cast<int>(config_.vehicles));
+  for (uint32_t v = 0; v < config_.vehicles; ++v) vehicles_[v].model.stepped(before[v], now_us);
+  if (config_.vehicles > 1) count_contacts();
   ++stats_.env_steps;
 }
 
 void VehicleSimCore::publish_state(uint64_t now_us) {
-  const sim::Vec2 p = world_->position(0);
-  hal::can::VehicleState state;
-  state.x_m = clampf(p.x, -60.0f, 60.0f);
-  state.y_m = clampf(p.y, -60.0f, 60.0f);
-  state.vx_mps = clampf(velocity_mps_.x, -2.5f, 2.5f);
-  state.vy_mps = clampf(velocity_mps_.y, -2.5f, 2.5f);
-  (void)send(Message(state), now_us);
+  for (uint32_t v = 0; v < config_.vehicles; ++v) {
+    const sim::Vec2 p = world_->position(static_cast<int>(v));
+    const sim::Vec2 vel = vehicles_[v].model.velocity_mps();
+    hal::can::VehicleState state;
+    state.x_m = clampf(p.x, -60.0f, 60.0f);
+    state.y_m = clampf(p.y, -60.0f, 60.0f);
+    state.vx_mps = clampf(vel.x, -2.5f, 2.5f);
+    state.vy_mps = clampf(vel.y, -2.5f, 2.5f);
+    Message msg(state);
+    msg.vehicle = static_cast<uint8_t>(v);
+    (void)send(msg, now_us);
+  }
   last_state_us_ = now_us;
   published_once_ = true;
 }
@@ -148,7 +195,8 @@ void VehicleSimCore::publish_state(uint64_t now_us) {
 Status VehicleSimCore::poll(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
   Status result = Status::kOk;
-  for (uint32_t i = 0; i < config_.max_frames_per_poll; ++i) {
+  const uint32_t max_frames = config_.max_frames_per_poll * config_.vehicles;
+  for (uint32_t i = 0; i < max_frames; ++i) {
     hal::CanFrame frame;
     const int rc = transport_->receive(&frame, now_us, 0);
     if (rc == 0) break;
@@ -172,12 +220,15 @@ Status VehicleSimCore::poll(uint64_t now_us) {
   }
   if (stepped || !published_once_ || now_us - last_state_us_ >= config_.state_period_us) publish_state(now_us);
   if (now_us - last_heartbeat_us_ >= config_.heartbeat_period_us || last_heartbeat_us_ == 0) {
-    hal::can::Heartbeat hb;
-    hb.node_id = config_.node_id;
-    hb.node_state = fresh_ ? hal::can::NodeState::kOperational : hal::can::NodeState::kSafeStop;
-    hb.health_flags = fresh_ ? 1 : 0;  // bit 0: following fresh setpoints
-    hb.uptime_ms = static_cast<uint32_t>((now_us - start_us_) / 1000u);
-    (void)send(Message(hb), now_us);
+    for (uint32_t v = 0; v < config_.vehicles; ++v) {
+      const bool fresh = vehicles_[v].fresh;
+      hal::can::Heartbeat hb;
+      hb.node_id = v == 0 ? config_.node_id : hal::can::vehicle_node_id(static_cast<uint8_t>(v));
+      hb.node_state = fresh ? hal::can::NodeState::kOperational : hal::can::NodeState::kSafeStop;
+      hb.health_flags = fresh ? 1 : 0;  // bit 0: following fresh setpoints
+      hb.uptime_ms = static_cast<uint32_t>((now_us - start_us_) / 1000u);
+      (void)send(Message(hb), now_us);
+    }
     last_heartbeat_us_ = now_us;
   }
   return result;

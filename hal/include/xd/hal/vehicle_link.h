@@ -25,7 +25,9 @@ namespace xd::hal {
 
 struct VehicleLinkConfig {
   uint8_t node_id = can::kNodePlanner;          // this node's heartbeat id (1..15)
-  uint8_t vehicle_node_id = can::kNodeVehicle;  // whose heartbeat means "vehicle alive"
+  uint8_t vehicle = 0;                          // vehicle index (id offset), 0 .. can::kMaxVehicles - 1
+  uint8_t vehicle_node_id = can::kNodeVehicle;  // whose heartbeat means "vehicle alive":
+                                                // can::vehicle_node_id(vehicle) for a fleet
   uint64_t state_timeout_us = 100000;           // newest state older than this -> kStateStale
   uint64_t vehicle_timeout_us = 300000;         // nothing from the vehicle this long -> kLost
   uint64_t heartbeat_period_us = 100000;        // our heartbeat rate (10 Hz)
@@ -78,6 +80,9 @@ class VehicleLink final : public Vehicle {
   // when force is true). health_flags bit 0 = "link ok" is filled in by the link. uptime_ms
   // counts from this link's first heartbeat, so a restarted node's uptime goes back to ~0.
   Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false);
+  // The same with the caller's health_flags: a fleet planner sends one heartbeat for all its
+  // links, bit v = vehicle v's link ok (docs/can-protocol.md).
+  Status write_heartbeat_flags(can::NodeState node_state, uint8_t health_flags, uint64_t now_us, bool force = false);
 
   LinkHealth health(uint64_t now_us) const override;
   const LinkStats& stats() const { return stats_; }

@@ -22,6 +22,7 @@ struct MazeVehicleConfig {
   float gain = 5.0f;
   float action_limit = 1.0f;
   uint32_t max_catch_up_steps = 5;        // read() far behind: skip ahead instead of a burst
+  int agent = 0;                          // which agent of the world this vehicle is
 };
 
 class MazeVehicle final : public hal::Vehicle {
@@ -38,8 +39,14 @@ class MazeVehicle final : public hal::Vehicle {
   hal::LinkHealth health(uint64_t now_us) const override;
 
   // One env step now, with the newest setpoint if it is fresh at now_us. Returns whether it was.
+  // Steps the whole world: only for a world of one agent (a fleet uses the two calls below).
   bool step(uint64_t now_us);
-  Vec2 position() const { return world_->position(0); }
+  // Several vehicles in one world (one env step moves all agents together): each vehicle's
+  // action() at now_us, then one MazeWorld::step with all of them, then each vehicle's
+  // stepped() with its position before the step. action() returns whether the setpoint was fresh.
+  bool action(uint64_t now_us, Vec2* out) const;
+  void stepped(Vec2 before, uint64_t now_us);
+  Vec2 position() const { return world_->position(config_.agent); }
   Vec2 velocity_mps() const { return velocity_mps_; }
   uint32_t env_steps() const { return env_steps_; }
   uint64_t next_step_us() const { return next_step_us_; }
