@@ -78,6 +78,20 @@ Status MultiAgentPlanner::configure(ByteSpan pack_bytes, Arena& arena, const Mul
   return Status::kOk;
 }
 
+bool MultiAgentPlanner::is_parked(const MultiAgentRequest& request, uint32_t a) {
+  return !request.parked.empty() && request.parked[a] != 0;
+}
+
+// A parked agent's plan: its start, held (the pairwise check holds every plan's last state).
+void MultiAgentPlanner::park(uint32_t a, const MultiAgentRequest& request) {
+  float* dst = states_.data() + size_t{a} * max_steps_ * state_dim_;
+  memcpy(dst, request.starts.data() + size_t{a} * state_dim_, sizeof(float) * state_dim_);
+  plans_[a].outcome = PlanOutcome::kExact;
+  plans_[a].parked = true;
+  plans_[a].steps = 1;
+  plans_[a].states = Span<const float>(dst, state_dim_);
+}
+
 void MultiAgentPlanner::copy_plan(uint32_t a, const Plan& plan) {
   AgentPlan& out = plans_[a];
   float* dst = states_.data() + size_t{a} * max_steps_ * state_dim_;
@@ -97,7 +111,7 @@ Status MultiAgentPlanner::plan(const MultiAgentRequest& request, const Budget& b
       request.goals.size() != size_t{n} * state_dim_ || !(request.steps_per_tdr > 0.0f) ||
       !detail::is_finite(request.steps_per_tdr) || request.waypoint_interval_quanta == 0 ||
       !(request.check_delta_m > 0.0f) || !(request.check_delta_m <= request.search.delta_m) ||
-      !(request.repair_guidance >= 0.0f)) {
+      !(request.repair_guidance >= 0.0f) || (!request.parked.empty() && request.parked.size() != n)) {
     return Status::kInvalidArgument;
   }
   for (uint32_t a = 0; a < n; ++a) {
@@ -122,6 +136,10 @@ Status MultiAgentPlanner::plan_independent(const MultiAgentRequest& request, con
   single.method = request.method == MultiAgentMethod::kIndependentCd ? Method::kCompositionalDiffusion
                                                                      : Method::kXDiffuser;
   for (uint32_t a = 0; a < request.agents; ++a) {
+    if (is_parked(request, a)) {
+      park(a, request);
+      continue;
+    }
     memcpy(single.start, request.starts.data() + size_t{a} * state_dim_, sizeof(float) * state_dim_);
     memcpy(single.goal, request.goals.data() + size_t{a} * state_dim_, sizeof(float) * state_dim_);
     single.seed = request.seed * 1000003ull + a;
@@ -248,7 +266,8 @@ uint32_t MultiAgentPlanner::find_conflicts(uint32_t n, float delta_m, float* min
       if (!conflict) continue;
       ++pairs;
       const uint32_t lower = rank_[a] > rank_[b] ? a : b, higher = lower == a ? b : a;
-      victim_[plans_[lower].repair != RepairLevel::kSearchPath ? lower : higher] = 1;
+      const bool lower_repairable = !plans_[lower].parked && plans_[lower].repair != RepairLevel::kSearchPath;
+      victim_[lower_repairable ? lower : higher] = 1;
     }
   }
   *min_separation = min_sq < 3.0e38f ? static_cast<float>(det_sqrt(min_sq)) : 0.0f;
@@ -267,7 +286,8 @@ Status MultiAgentPlanner::plan_prioritized(const MultiAgentRequest& request, con
   XD_RETURN_IF_ERROR(tdr_.run(normalized_.data(), embeddings_.data(), 2 * n, request.single.precision));
   for (uint32_t a = 0; a < n; ++a) {
     queries_[a] = AgentQuery{request.starts.data() + size_t{a} * dim, request.goals.data() + size_t{a} * dim,
-                             embeddings_.data() + size_t{a} * e, embeddings_.data() + size_t{n + a} * e};
+                             embeddings_.data() + size_t{a} * e, embeddings_.data() + size_t{n + a} * e,
+                             is_parked(request, a)};
   }
   const float steps_per_quantum = request.steps_per_tdr * request.search.quantum_tdr;
   stats->steps_per_quantum = steps_per_quantum;
@@ -288,6 +308,10 @@ Status MultiAgentPlanner::plan_prioritized(const MultiAgentRequest& request, con
   for (uint32_t a = 0; a < n; ++a) {
     const AgentPath& path = prioritized_.path(a);
     plans_[a].search = path.outcome;
+    if (is_parked(request, a)) {
+      park(a, request);
+      continue;
+    }
     if (path.states.empty()) {
       // No path (invalid, unreachable or out of budget): the agent stays where it is.
       plans_[a].outcome = path.outcome == SearchOutcome::kInvalidGoal    ? PlanOutcome::kInvalidGoal
@@ -313,7 +337,7 @@ Status MultiAgentPlanner::plan_prioritized(const MultiAgentRequest& request, con
     if (pairs == 0) break;
     bool repaired = false;
     for (uint32_t a = 0; a < n; ++a) {
-      if (victim_[a] == 0 || plans_[a].repair == RepairLevel::kSearchPath) continue;
+      if (victim_[a] == 0 || plans_[a].parked || plans_[a].repair == RepairLevel::kSearchPath) continue;
       repaired = true;
       const uint64_t t_repair = now_us();
       if (plans_[a].repair == RepairLevel::kNone && request.redenoise_repairs) {

@@ -104,6 +104,13 @@ uint32_t PrioritizedPlanner::link(const float* embedding, Span<Link> out) const 
 // Links and the heuristic (Dijkstra from the goal, in quanta) of agent a.
 void PrioritizedPlanner::prepare_agent(uint32_t a, const AgentQuery& q) {
   const uint32_t v_count = graph_.vertex_count, k = config_.max_link_k;
+  if (q.parked) {
+    // Never searched: reserved at its start like a static failure (reserve_parked).
+    link_counts_[2 * a] = link_counts_[2 * a + 1] = 0;
+    for (uint32_t& x : heuristic_.subspan(size_t{a} * (v_count + 2), v_count + 2)) x = kNone;
+    static_outcome_[a] = static_cast<uint8_t>(SearchOutcome::kUnreachable);
+    return;
+  }
   Span<Link> starts = links_.subspan(size_t{a} * 2 * k, k), goals = links_.subspan((size_t{a} * 2 + 1) * k, k);
   bool finite = true;
   for (uint32_t d = 0; d < graph_.state_dim; ++d) {

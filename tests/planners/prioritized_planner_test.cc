@@ -228,6 +228,47 @@ TEST(PrioritizedPlanner, StaticFailuresAreReportedPerAgent) {
   EXPECT_EQ(f.planner.path(0).outcome, SearchOutcome::kInvalidGoal);
 }
 
+TEST(PrioritizedPlanner, AParkedAgentIsAnObstacleTheOthersDetourAround) {
+  // A corridor x = 0 .. 10 with a bypass at y = 4 from x = 3 to x = 7. Agent 1 is parked at
+  // (5, 0) (a vehicle that dropped out): agent 0 must take the bypass, 3 + 4 + 4 + 4 + 3 = 18
+  // quanta, plus one for each of its start and goal links (20; straight it would be 12).
+  HandGraph g;
+  for (int x = 0; x <= 10; ++x) g.add(static_cast<float>(x), 0.0f);
+  for (uint32_t x = 0; x < 10; ++x) g.connect(x, x + 1);
+  uint32_t previous = 3;
+  for (int x = 3; x <= 7; ++x) {
+    const uint32_t v = g.add(static_cast<float>(x), 4.0f);
+    g.connect(previous, v);
+    previous = v;
+  }
+  g.connect(previous, 7);
+  PrioritizedConfig config;
+  config.max_agents = 2;
+  config.max_horizon_quanta = 64;
+  Fixture f(g.finish(), config);
+  const float nan = std::nanf("");
+  f.agents({0, 0, 10, 0, /* parked; its goal is ignored */ 5, 0, nan, nan});
+  f.queries[1].parked = true;
+  PrioritizedStats stats;
+  ASSERT_EQ(f.plan(unit_params(), &stats), Status::kOk);
+  const AgentPath& p = f.planner.path(0);
+  ASSERT_EQ(p.outcome, SearchOutcome::kExact);
+  EXPECT_EQ(p.arrival_quanta, 20u);
+  EXPECT_EQ(f.planner.path(1).outcome, SearchOutcome::kUnreachable);
+  EXPECT_TRUE(f.planner.path(1).states.empty());
+  double closest = 1e30;
+  for (uint32_t s = 0; s <= 20 * 64; ++s) {
+    float xy[2];
+    position_at(p, s / 64.0, xy);
+    closest = std::min(closest, std::hypot(double(xy[0]) - 5.0, double(xy[1])));
+  }
+  EXPECT_GE(closest, 1.4 - 1e-4);
+  // Without the flag the same agent 1 is judged on its (NaN) goal: an invalid goal.
+  f.queries[1].parked = false;
+  ASSERT_EQ(f.plan(unit_params(), &stats), Status::kOk);
+  EXPECT_EQ(f.planner.path(1).outcome, SearchOutcome::kInvalidGoal);
+}
+
 TEST(PrioritizedPlanner, RejectsMisuse) {
   HandGraph g = corridor_with_siding();
   PrioritizedConfig config;

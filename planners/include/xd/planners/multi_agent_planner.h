@@ -57,6 +57,9 @@ struct MultiAgentRequest {
   float check_delta_m = 1.8f;     // pairwise check after denoising, <= search.delta_m
   float repair_guidance = 1.0f;   // eta of a level-1 repair
   bool redenoise_repairs = true;  // false: a conflicting agent goes straight to level 2
+  Span<const uint8_t> parked;     // empty, or one flag per agent: non-zero = a parked obstacle
+                                  // (a vehicle that dropped out): it keeps its start, the others
+                                  // keep their distance from it; its goal is ignored
 };
 
 enum class RepairLevel : uint8_t { kNone, kRedenoised, kSearchPath };
@@ -69,6 +72,7 @@ struct AgentPlan {
   Span<const float> states;        // steps x state_dim
   Span<const Waypoint> waypoints;  // pp: the guidance waypoints
   uint32_t arrival_env_steps = 0;  // pp: when its search path parks at the goal
+  bool parked = false;             // MultiAgentRequest::parked: one state, its start (kExact)
 };
 
 struct MultiAgentStats {
@@ -104,6 +108,8 @@ class MultiAgentPlanner {
   uint32_t make_waypoints(uint32_t a, const AgentPath& path, float steps_per_quantum, uint32_t interval);
   void write_search_path(uint32_t a, const AgentPath& path, float steps_per_quantum);
   void copy_plan(uint32_t a, const Plan& plan);
+  static bool is_parked(const MultiAgentRequest& request, uint32_t a);
+  void park(uint32_t a, const MultiAgentRequest& request);
   uint32_t find_conflicts(uint32_t agents, float delta_m, float* min_separation);
   uint64_t now_us() const { return clock_ == nullptr ? 0 : clock_->now_us(); }
 

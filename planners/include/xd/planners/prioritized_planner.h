@@ -21,7 +21,9 @@
 // Agents that failed in it get their unconstrained shortest path, marked kApproximate (it may
 // conflict); agents never reached before the budget ended get kTimeout and no path. An agent
 // with an invalid start or goal, or a goal in another graph component, is reserved parked at
-// its start (an obstacle) and reported kInvalidStart / kInvalidGoal / kUnreachable.
+// its start (an obstacle) and reported kInvalidStart / kInvalidGoal / kUnreachable. An agent the
+// caller marks parked (AgentQuery::parked: a vehicle that dropped out) is reserved at its start
+// the same way, is never searched, and is reported kUnreachable with no path.
 //
 // Memory: configure() takes everything from the arena (see arena_bytes); plan() never
 // allocates. Cost: per agent one Dijkstra O((V + E) log V) and one space-time A* of at most
@@ -66,6 +68,7 @@ struct AgentQuery {
   const float* goal_state = nullptr;
   const float* start_embedding = nullptr;
   const float* goal_embedding = nullptr;
+  bool parked = false;  // a static obstacle at start_state for the whole horizon (goal ignored)
 };
 
 // One agent's timed path: its state at every quantum t = 0 .. arrival (then parked at the goal).
