@@ -1,23 +1,15 @@
-// ThreadPlanWorker: xdiffuserd's planner thread (see plan_worker.h). One thread, started once
-// before the control loop (not real-time: it creates the thread), then woken per request.
-// The planner and its arena belong to the thread while a plan runs; submit() and collect()
-// only exchange the request and the result under a mutex held for a copy, never during a plan,
-// so the control loop never waits for the planner. No heap after start(). The thread runs at
-// nice kPlannerNice: the loop (nice 0) preempts it whenever it wakes, even on one core.
+// ThreadPlanWorker: xdiffuserd's planner thread (see plan_worker.h) for one vehicle: a
+// JobThread (job_thread.h) running Planner::plan. No heap after start(); the thread runs at
+// nice kPlannerNice, below the control loop.
 #pragma once
-#include <condition_variable>
-#include <mutex>
-#include <thread>
-
+#include "job_thread.h"
 #include "plan_worker.h"
 
 namespace xd::targets {
 
 class ThreadPlanWorker final : public PlanWorker {
  public:
-  // 10: the loop (nice 0) wins every wake-up, and the planner still gets about a tenth of a
-  // core shared with busy nice-0 work (19 starved it in the HIL VM: plans cut short).
-  static constexpr int kPlannerNice = 10;
+  static constexpr int kPlannerNice = JobThread<planners::PlanRequest, PlanResult>::kNice;
 
   ThreadPlanWorker() = default;
   ThreadPlanWorker(const ThreadPlanWorker&) = delete;
@@ -27,31 +19,19 @@ class ThreadPlanWorker final : public PlanWorker {
   // planner: configured, outlives the worker. Errors: kInvalidArgument (null), kIoError (no thread).
   Status start(planners::Planner* planner, const Clock* clock);
   // Cancels a running plan and joins the thread.
-  void stop();
+  void stop() { thread_.stop(); }
 
-  bool submit(const planners::PlanRequest& request, uint64_t deadline_us) override;
-  bool collect(PlanResult* out) override;
-  void cancel() override { cancel_.store(true, std::memory_order_relaxed); }
-  bool busy() const override;
+  bool submit(const planners::PlanRequest& request, uint64_t deadline_us) override {
+    return thread_.submit(request, deadline_us);
+  }
+  bool collect(PlanResult* out) override { return thread_.collect(out); }
+  void cancel() override { thread_.cancel(); }
+  bool busy() const override { return thread_.busy(); }
   const planners::Planner& planner() const override { return *planner_; }
 
  private:
-  void run();
-
   planners::Planner* planner_ = nullptr;
-  const Clock* clock_ = nullptr;
-  std::thread thread_;
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::atomic<bool> cancel_{false};
-  // Guarded by mutex_.
-  planners::PlanRequest request_;
-  Deadline deadline_;  // from submit(): the wake-up latency counts against it
-  bool pending_ = false;  // submitted, not yet picked up by the thread
-  bool busy_ = false;     // submitted, not yet collected
-  bool done_ = false;     // finished, not yet collected
-  bool quit_ = false;
-  PlanResult result_;
+  JobThread<planners::PlanRequest, PlanResult> thread_;
 };
 
 }  // namespace xd::targets
