@@ -1,13 +1,14 @@
 # targets/linux: the onboard planner daemon and the vehicle-simulator node.
 #
 #   xd_daemon_core       DaemonCore: mission logic, safety, planning, tracking (no I/O, no heap
-#                        after configure; built with the real-time flags), InlinePlanWorker
-#   xd_plan_thread       ThreadPlanWorker: xdiffuserd's planner thread (host flags)
+#                        after configure; built with the real-time flags), InlinePlanWorker;
+#                        FleetCore (--vehicles N: joint plans for a fleet), InlineFleetWorker
+#   xd_plan_thread       ThreadPlanWorker / ThreadFleetWorker: xdiffuserd's planner thread (host flags)
 #   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host)
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
 
-add_library(xd_daemon_core STATIC daemon_core.cc plan_worker.cc)
+add_library(xd_daemon_core STATIC daemon_core.cc plan_worker.cc fleet_core.cc fleet_worker.cc)
 xd_realtime_target(xd_daemon_core)
 target_include_directories(xd_daemon_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcore)
@@ -22,7 +23,7 @@ add_library(xd_plan_thread STATIC plan_thread.cc)
 xd_target_defaults(xd_plan_thread)
 target_link_libraries(xd_plan_thread PUBLIC xd_daemon_core Threads::Threads)
 
-add_executable(xdiffuserd xdiffuserd_main.cc cli.cc)
+add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_fleet.cc cli.cc)
 xd_target_defaults(xdiffuserd)
 target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_cli)
 

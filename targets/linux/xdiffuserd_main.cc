@@ -14,6 +14,8 @@
 #include "xd_cli.h"
 #include "daemon_core.h"
 #include "plan_thread.h"
+#include "fleet_worker.h"
+#include "xdiffuserd_fleet.h"
 #include "log_line.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
@@ -31,11 +33,12 @@ int main(int argc, char** argv) {
       "The onboard XDiffuser planner on a CAN bus (protocol: docs/can-protocol.md). Logs one line per\n"
       "event on stdout: (monotonic sec.usec) xdiffuserd <event> key=value... Plans run on a planner\n"
       "thread: the loop keeps its rates during a plan. Safe stop: at most state-timeout + one loop\n"
-      "period after the last valid state.",
+      "period after the last valid state. --vehicles N > 1 serves a fleet on one bus (vehicle v: id offset v,\n"
+      "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md).",
       "xdiffuserd");
   std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser";
   uint64_t step_ms = 100, loop_ms = 5, deadline_ms = 200, state_ms = 100, vehicle_ms = 300, resume_ms = 200;
-  uint64_t ddim = 0, candidates = 1, run_for_s = 0;
+  uint64_t ddim = 0, candidates = 1, run_for_s = 0, vehicles = 1;
   planners::FollowerParams follower_defaults;
   float replan_m = follower_defaults.replan_distance_m;
   const uint64_t max_candidates = planners::PlannerConfig().max_candidates;
@@ -61,6 +64,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
   app.add_option("--candidates", candidates, "best-of-N samples (the planner's cap is 40)")
       ->check(CLI::Range(uint64_t{1}, max_candidates))->capture_default_str();
+  app.add_option("--vehicles", vehicles,
+                 "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))->capture_default_str();
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;
@@ -70,6 +76,11 @@ int main(int argc, char** argv) {
   planners::Method method = planners::Method::kXDiffuser;
   if (method_arg == "cd") method = planners::Method::kCompositionalDiffusion;
   if (method_arg == "graph") method = planners::Method::kGraphOnly;
+  if (vehicles > 1 && method != planners::Method::kXDiffuser) {
+    fprintf(stderr, "xdiffuserd: --vehicles %llu plans with pp-xdiffuser: --method must be xdiffuser\n",
+            static_cast<unsigned long long>(vehicles));
+    return 2;
+  }
 
   hal::PosixClock clock;
   StdoutLog log("xdiffuserd");
@@ -86,6 +97,23 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> pack_words((pack_bytes.size() + 3) / 4);
   memcpy(pack_words.data(), pack_bytes.data(), pack_bytes.size());
   const ByteSpan pack(reinterpret_cast<const uint8_t*>(pack_words.data()), pack_bytes.size());
+  if (vehicles > 1) {
+    FleetRunSettings fleet;
+    fleet.ifname = ifname;
+    fleet.pack_path = pack_path;
+    fleet.vehicles = static_cast<uint32_t>(vehicles);
+    fleet.step_ms = step_ms;
+    fleet.loop_ms = loop_ms;
+    fleet.deadline_ms = deadline_ms;
+    fleet.state_ms = state_ms;
+    fleet.vehicle_ms = vehicle_ms;
+    fleet.resume_ms = resume_ms;
+    fleet.run_for_s = run_for_s;
+    fleet.replan_m = replan_m;
+    fleet.ddim_steps = static_cast<uint32_t>(ddim);
+    fleet.candidates = static_cast<uint32_t>(candidates);
+    return run_fleet(fleet, pack);
+  }
   planners::PlannerConfig planner_config;
   size_t arena_bytes = 0;
   Status s = planners::Planner::arena_bytes(pack, planner_config, &arena_bytes);

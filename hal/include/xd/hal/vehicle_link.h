@@ -86,6 +86,7 @@ class VehicleLink final : public Vehicle {
 
   LinkHealth health(uint64_t now_us) const override;
   const LinkStats& stats() const { return stats_; }
+  uint8_t vehicle_index() const { return config_.vehicle; }
   // The last heartbeat from the vehicle node; false if none yet.
   bool vehicle_heartbeat(can::Heartbeat* out) const;
 

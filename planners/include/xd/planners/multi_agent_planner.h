@@ -98,6 +98,8 @@ class MultiAgentPlanner {
   Status plan(const MultiAgentRequest& request, const Budget& budget, MultiAgentStats* stats);
 
   const AgentPlan& agent(uint32_t a) const { return plans_[a]; }
+  uint32_t max_agents() const { return config_.prioritized.max_agents; }
+  uint32_t max_agent_steps() const { return max_steps_; }  // the most states of one agent's plan
   Planner& single() { return planner_; }
   const PlannerPack& pack() const { return pack_; }
 

@@ -1,0 +1,156 @@
+// FleetCore: xdiffuserd --vehicles N (N >= 2), one planner for a fleet on one bus, with no I/O
+// of its own (the fleet's DaemonCore, daemon_core.h; N = 1 runs DaemonCore itself). Each vehicle
+// v has its own VehicleLink (vehicle index v: its own MissionCommand / VehicleState / Setpoint /
+// TrajectoryChunk / PlanStatus ids, docs/can-protocol.md "Fleets"), its own mission, its own
+// PlanFollower and its own safe stop. Plans are joint: one MultiAgentPlanner::plan (pp-xdiffuser)
+// for every vehicle under way, with the other known vehicles as parked obstacles.
+//
+// What one step() does (all real-time: no heap, no exceptions, bounded; it never waits for a plan):
+//   1. read every link: newest state, queued mission commands, link health;
+//   2. mission commands per vehicle, as DaemonCore: set_goal, start (-> planning), abort (stop);
+//   3. safety per vehicle: moving with a link health other than ok -> stop in the same step (a
+//      setpoint at its last known position with zero velocity, PlanStatus safe_stop /
+//      state_stale or link_lost). The vehicle is now a parked obstacle at its last reported
+//      position, and every other vehicle under way holds for one joint replan around it, then
+//      carries on. Once its link has been ok for resume_after_us it replans (jointly) too;
+//   4. joint planning: when a vehicle starts, drifts (PlanFollower), runs out of plan, stops,
+//      fails or resumes, every vehicle under way (planning or executing, link ok) becomes an
+//      agent from where it is, every other vehicle with a known position a parked agent; all
+//      agents hold until the plan is back. A trigger while a plan runs cancels it; its result is
+//      dropped and the next step plans again. A result not back plan_overrun_grace_us after the
+//      deadline is cancelled and reported, the vehicles keep holding;
+//   5. adoption: every agent's plan starts at the same instant (the plans share one clock, which
+//      is what keeps them apart); an agent without a usable plan fails its mission (failed /
+//      no_path, or budget for a timeout) and stops;
+//   6. tracking and output per vehicle as DaemonCore (setpoints, trajectory chunks, PlanStatus),
+//      and one planner heartbeat whose health_flags bit v = vehicle v's link ok.
+//
+// Safe-stop bound per vehicle: as DaemonCore, state_timeout_us + one loop period after that
+// vehicle's last valid state, plans or not; checked per stop (stats().stop_bound_violations).
+#pragma once
+#include <stdint.h>
+
+#include "event_sink.h"
+#include "fleet_worker.h"
+#include "xd/hal/vehicle_link.h"
+#include "xd/planners/plan_follower.h"
+#include "xd/rtcore/arena.h"
+#include "xd/rtcore/clock.h"
+
+namespace xd::targets {
+
+struct FleetConfig {
+  uint32_t vehicles = 2;                // 1 .. kMaxFleet, <= the worker planner's max_agents
+  uint64_t setpoint_period_us = 20000;  // 50 Hz
+  uint64_t status_period_us = 100000;   // 10 Hz (and on every change)
+  uint64_t plan_deadline_us = 200000;   // Budget deadline of each joint plan
+  uint64_t plan_overrun_grace_us = 50000;
+  uint64_t resume_after_us = 200000;
+  uint64_t safe_stop_bound_us = 110000;
+  uint32_t chunks_per_step = 4;         // per vehicle
+  planners::FollowerParams follower;    // tracking and replanning, per vehicle
+  planners::MultiAgentRequest request;  // method and settings; agents/starts/goals/parked per plan
+};
+
+struct FleetStats {
+  uint32_t steps = 0;
+  uint32_t commands = 0, duplicate_commands = 0, rejected_commands = 0;
+  uint32_t plans = 0;             // joint plans collected
+  uint32_t replans = 0;           // joint plans after the first of a mission (drift, stop, resume...)
+  uint32_t plan_failures = 0;     // vehicles whose mission failed for want of a plan
+  uint32_t plan_overruns = 0;
+  uint32_t plans_discarded = 0;   // results dropped: a trigger came while they ran
+  uint64_t max_plan_us = 0;
+  uint32_t parked_agents = 0;     // parked obstacles over all joint plans
+  uint32_t safe_stops = 0, resumes = 0;
+  uint64_t max_stop_latency_us = 0;
+  uint32_t stop_bound_violations = 0;
+  uint32_t setpoints_sent = 0, chunks_sent = 0, status_sent = 0, tx_failures = 0;
+  uint32_t missions_reached = 0;
+};
+
+class FleetCore {
+ public:
+  FleetCore() = default;
+  FleetCore(const FleetCore&) = delete;
+  FleetCore& operator=(const FleetCore&) = delete;
+
+  // Arena bytes configure() takes: a copy of each vehicle's flown plan.
+  static size_t arena_bytes(const planners::MultiAgentPlanner& planner, uint32_t vehicles);
+
+  // links[v]: vehicle v's link (configured with vehicle index v), outliving the core; links[0]
+  // also sends the planner heartbeat. sink may be null. Errors: kInvalidArgument (null, zero
+  // periods, vehicles out of range or above the planner's agent cap, a link with another
+  // vehicle index), kNotConfigured, kArenaFull, kArenaSealed.
+  Status configure(hal::VehicleLink* const* links, uint32_t vehicles, FleetPlanWorker* worker, const Clock* clock,
+                   const FleetConfig& config, EventSink* sink, Arena* arena);
+
+  // One loop iteration. Errors: kNotConfigured; kIoError when a transport failed this step.
+  Status step();
+
+  hal::can::PlanState state(uint32_t v) const { return vehicles_[v].state; }
+  hal::can::PlanReason reason(uint32_t v) const { return vehicles_[v].reason; }
+  const hal::can::Setpoint& last_setpoint(uint32_t v) const { return vehicles_[v].last_setpoint; }
+  uint32_t replans_of(uint32_t v) const { return vehicles_[v].follower.replans(); }
+  bool plan_in_flight() const { return in_flight_; }
+  const FleetStats& stats() const { return stats_; }
+
+ private:
+  struct Vehicle {
+    hal::VehicleLink* link = nullptr;
+    hal::can::PlanState state = hal::can::PlanState::kIdle;
+    hal::can::PlanReason reason = hal::can::PlanReason::kNone;
+    hal::LinkHealth health = hal::LinkHealth::kNotConfigured;
+    uint64_t health_ok_since_us = 0;
+    bool have_goal = false;
+    uint8_t mission_id = 0;
+    float goal[2] = {0.0f, 0.0f};
+    bool have_state = false;
+    hal::VehicleStateSample sample;
+    bool agent = false;  // planned (not parked) in the joint plan in flight
+    uint32_t agent_index = 0;
+    Span<float> plan_states;
+    planners::Plan plan;
+    planners::PlanFollower follower;
+    uint8_t plan_id = 0;
+    uint32_t chunks_total = 0, chunks_next = 0;
+    bool holding = false;
+    float hold[2] = {0.0f, 0.0f};
+    hal::can::Setpoint last_setpoint;
+    bool setpoint_sent_once = false;
+    uint64_t last_setpoint_us = 0;
+    bool status_dirty = true;
+    uint64_t last_status_us = 0;
+  };
+
+  bool link_ok(const Vehicle& v) const { return v.health == hal::LinkHealth::kOk && v.have_state; }
+  void read_vehicle(uint32_t v, uint64_t now_us);
+  void handle_command(uint32_t v, const hal::can::MissionCommand& command, uint64_t now_us);
+  void enter(uint32_t v, hal::can::PlanState state, hal::can::PlanReason reason, uint64_t now_us);
+  void command_stop(uint32_t v, hal::can::PlanReason reason, uint64_t now_us);
+  void want_replan();
+  void submit_plan(uint64_t now_us);
+  void poll_plan(uint64_t now_us);
+  void adopt(uint32_t v, const planners::AgentPlan& plan, uint64_t now_us);
+  void track(uint32_t v, uint64_t now_us);
+  void write_outputs(uint32_t v, uint64_t now_us);
+  void emit(uint64_t now_us, const char* name, const char* detail);
+  float distance_to_goal(const Vehicle& v) const;
+
+  Vehicle vehicles_[kMaxFleet];
+  uint32_t count_ = 0;
+  uint32_t state_dim_ = 2;
+  FleetPlanWorker* worker_ = nullptr;
+  const Clock* clock_ = nullptr;
+  EventSink* sink_ = nullptr;
+  FleetConfig config_;
+  FleetStats stats_;
+  bool replan_wanted_ = false;
+  bool in_flight_ = false;
+  bool discard_in_flight_ = false;
+  bool overrun_reported_ = false;
+  bool planned_once_ = false;
+  uint64_t submitted_us_ = 0;
+};
+
+}  // namespace xd::targets
