@@ -26,3 +26,12 @@ if(TARGET xd_daemon_core AND TARGET xd_learn)
     LIBS xd_daemon_core xd_plan_thread xd_vehicle_sim_core xd_learn xd_hal LABELS "hal;noheap;asan")
   target_include_directories(hal_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
 endif()
+
+# FleetCore (xdiffuserd --vehicles N) and the two-vehicle simulator on SimBus links, with the
+# shipped medium pack: joint plans, per-vehicle safe stop, joint replan; steps heap-counted.
+if(TARGET xd_daemon_core)
+  xd_add_test(hal_fleet_test
+    SOURCES fleet_test.cc
+    LIBS xd_daemon_core xd_vehicle_sim_core xd_hal LABELS "hal;noheap;packs")
+  target_compile_definitions(hal_fleet_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()
