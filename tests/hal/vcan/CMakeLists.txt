@@ -63,6 +63,10 @@ if(TARGET xd_hil_scenario AND TARGET xd_learn)
   # The trained giant pack (tools/learn/reproduce_packs.sh); the test skips while it is absent.
   xd_add_vcan_test(vcan_closed_loop_reach xd_hil_scenario reach /data/pointmaze-giant-stitch.xdp)
   xd_vcan_test_files(vcan_closed_loop_reach ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  # One xdiffuserd --vehicles 2 and one xd_vehicle_sim --vehicles 2, crossing paths on the
+  # trained medium pack (docs/hil.md, docs/multi-agent.md).
+  xd_add_vcan_test(vcan_multi_cross xd_hil_scenario multi /data/pointmaze-medium-stitch.xdp)
+  xd_vcan_test_files(vcan_multi_cross ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
   foreach(scenario clean drop corrupt delay silent restart)
     xd_add_vcan_test(vcan_fault_${scenario} xd_hil_scenario ${scenario} /data/hil_open_square.xdp)
     xd_vcan_test_files(vcan_fault_${scenario} ${xd_test_pack})

@@ -13,6 +13,8 @@
 // usage: xd_hil_scenario SCENARIO PACK
 //   SCENARIO: reach (giant maze, trained pack) | clean | drop | corrupt | delay | silent | restart
 //             (the last six: medium maze corner, any pack covering it, graph-only method)
+//           | multi: two vehicles crossing paths in the medium maze, one xdiffuserd --vehicles 2
+//             (pp-xdiffuser, the trained medium pack) and one xd_vehicle_sim --vehicles 2
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -364,12 +366,198 @@ std::vector<std::string> daemon_args(const Scenario& s, const char* pack) {
           "--method", s.method, "--plan-deadline-ms", s.method[0] == 'x' ? "3000" : "200"};
 }
 
+
+// ---- multi: one planner, two vehicles crossing paths --------------------------------------
+// OGBench medium tasks 1 and 2: cell (1,1) -> (6,6) and (6,1) -> (1,6) (x = 4j - 4, y = 4i - 4),
+// whose paths cross. Both must reach their goals within 1 m, their centres never closer than
+// delta = 1.4 m at any env step, and no contact (the simulator's own per-step count).
+struct FleetMonitor {
+  static constexpr int kVehicles = 2;
+  SocketCanTransport bus;
+  can::Decoder decoder;
+  can::Encoder encoder;
+  bool have_state[kVehicles] = {}, have_status[kVehicles] = {};
+  can::VehicleState state[kVehicles];
+  uint64_t state_us[kVehicles] = {};
+  can::PlanStatus status[kVehicles];
+  uint64_t status_us[kVehicles] = {};
+  bool have_planner_hb = false;
+  can::Heartbeat planner_hb;
+  float min_distance_m = 1e9f;  // between the newest states of both, whenever one arrives
+  uint32_t safe_stops = 0;
+
+  void poll(uint64_t timeout_us) {
+    CanFrame f;
+    for (int n = 0; n < 256; ++n) {
+      if (bus.receive(&f, now_us(), n == 0 ? timeout_us : 0) != 1) return;
+      can::Message m;
+      if (decoder.decode(f, now_us(), &m) != can::DecodeResult::kAccepted) continue;
+      const int v = m.vehicle;
+      if (m.kind == can::MessageKind::kVehicleState && v < kVehicles) {
+        state[v] = m.state;
+        state_us[v] = now_us();
+        have_state[v] = true;
+        if (have_state[0] && have_state[1]) {
+          min_distance_m = fminf(min_distance_m, hypotf(state[0].x_m - state[1].x_m, state[0].y_m - state[1].y_m));
+        }
+      } else if (m.kind == can::MessageKind::kPlanStatus && v < kVehicles) {
+        if (m.status.state == can::PlanState::kSafeStop &&
+            (!have_status[v] || status[v].state != can::PlanState::kSafeStop)) {
+          ++safe_stops;
+        }
+        status[v] = m.status;
+        status_us[v] = now_us();
+        have_status[v] = true;
+      } else if (m.kind == can::MessageKind::kHeartbeat && m.heartbeat.node_id == can::kNodePlanner) {
+        planner_hb = m.heartbeat;
+        have_planner_hb = true;
+      }
+    }
+  }
+  bool send(can::MissionCommand cmd, int v) {
+    can::Message msg(cmd);
+    msg.vehicle = static_cast<uint8_t>(v);
+    CanFrame f;
+    if (encoder.encode(msg, &f) != Status::kOk) return false;
+    return bus.send(f, now_us()) == 1;
+  }
+  bool under_way(int v, uint8_t mission) const {
+    return have_status[v] && status[v].mission_id == mission && status[v].state != can::PlanState::kIdle &&
+           status[v].state != can::PlanState::kFailed;
+  }
+  // set_goal + start for every vehicle, repeated until each one's PlanStatus shows its mission.
+  int start_missions(const uint8_t* missions, const float (*goals)[2], uint64_t limit_us) {
+    const uint64_t end = now_us() + limit_us;
+    int sends = 0;
+    while (now_us() < end) {
+      bool all = true;
+      for (int v = 0; v < kVehicles; ++v) {
+        if (under_way(v, missions[v])) continue;
+        all = false;
+        can::MissionCommand set_goal;
+        set_goal.command = can::MissionCommandCode::kSetGoal;
+        set_goal.mission_id = missions[v];
+        set_goal.goal_x_m = goals[v][0];
+        set_goal.goal_y_m = goals[v][1];
+        can::MissionCommand start;
+        start.command = can::MissionCommandCode::kStart;
+        start.mission_id = missions[v];
+        send(set_goal, v);
+        send(start, v);
+        ++sends;
+      }
+      if (all) return sends;
+      const uint64_t retry_at = now_us() + 300000;
+      while (now_us() < retry_at) poll(2000);
+    }
+    return 0;
+  }
+};
+
+int run_multi(const char* pack) {
+  const float starts[2][2] = {{0.0f, 0.0f}, {0.0f, 20.0f}};
+  const float goals[2][2] = {{20.0f, 20.0f}, {20.0f, 0.0f}};
+  const uint8_t missions[2] = {21, 22};
+  printf("scenario multi: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> (%.0f,%.0f), "
+         "pp-xdiffuser, step 20 ms\n",
+         static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
+         static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]), static_cast<double>(starts[1][1]),
+         static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
+  FaultProxy proxy;  // no faults: it only joins vcan0 (planner) and vcan1 (vehicles)
+  FleetMonitor mon;
+  if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
+    printf("FAIL cannot open vcan0/vcan1\n");
+    return 1;
+  }
+  Scenario plain{};
+  plain.name = "multi";
+  proxy.start(plain);
+  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--maze", "medium", "--vehicles", "2", "--start",
+                         "0,0", "--start", "0,20", "--step-ms", "20"},
+                        "/tmp/vehicle.log");
+  mon.poll(300000);
+  // The state timeout is 250 ms here (100 ms by default): a whole-VM stall under TCG longer than
+  // 100 ms is a safe stop and a joint replan, which this test does not need to provoke. A joint
+  // plan of two agents took 4.9 s under TCG (about 40 ms natively): the deadline is 20 s.
+  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--vehicles", "2", "--method", "xdiffuser",
+                        "--step-ms", "20", "--plan-deadline-ms", "20000", "--state-timeout-ms", "250",
+                        "--vehicle-timeout-ms", "600"},
+                       "/tmp/daemon.log");
+  const uint64_t boot_end = now_us() + 20000000;
+  while (!(mon.have_status[0] && mon.have_status[1]) && now_us() < boot_end) mon.poll(5000);
+  check(mon.have_status[0] && mon.have_status[1], "daemon up (PlanStatus of both vehicles on the bus)");
+  const uint64_t link_end = now_us() + 5000000;
+  while (now_us() < link_end && !(mon.have_planner_hb && (mon.planner_hb.health_flags & 3) == 3)) mon.poll(5000);
+  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 3) == 3,
+        "planner heartbeat reports both links ok (health_flags bits 0 and 1)",
+        fmt("flags 0x%02x", mon.planner_hb.health_flags));
+  mon.poll(300000);
+  const uint64_t t0 = now_us();
+  const int sends = mon.start_missions(missions, goals, 10000000);
+  check(sends > 0, "both missions acknowledged (goal + start per vehicle id)", fmt("%d send(s)", sends));
+  bool reached = false;
+  const uint64_t limit = t0 + 90000000;  // generous: TCG, joint plans of 0.1-2 s, holds during replans
+  while (now_us() < limit) {
+    mon.poll(2000);
+    reached = mon.have_status[0] && mon.have_status[1] && mon.status[0].state == can::PlanState::kReached &&
+              mon.status[1].state == can::PlanState::kReached && mon.status[0].mission_id == missions[0] &&
+              mon.status[1].mission_id == missions[1];
+    if (reached) break;
+  }
+  const uint64_t mission_ms = (now_us() - t0) / 1000;
+  mon.poll(500000);
+  check(reached, "both vehicles reached their goals (PlanStatus reached)",
+        fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
+  for (int v = 0; v < 2; ++v) {
+    const float d = hypotf(mon.state[v].x_m - goals[v][0], mon.state[v].y_m - goals[v][1]);
+    check(mon.have_state[v] && d <= 1.0f, v == 0 ? "vehicle 0 within 1 m of its goal" : "vehicle 1 within 1 m of its goal",
+          fmt("%.3f m", static_cast<double>(d)));
+  }
+  check(mon.min_distance_m >= 1.4f, "centres never closer than delta = 1.4 m (bus states)",
+        fmt("closest %.3f m", static_cast<double>(mon.min_distance_m)));
+
+  stop_child(daemon, SIGTERM);
+  stop_child(vehicle, SIGTERM);
+  proxy.stop();
+  const std::string dlog = slurp("/tmp/daemon.log");
+  const std::string vlog = slurp("/tmp/vehicle.log");
+  printf("---- /tmp/daemon.log\n%s---- /tmp/vehicle.log\n%s----\n", dlog.c_str(), vlog.c_str());
+  // The simulator's own count, at every env step of the one Box2D world.
+  const std::string contacts = vlog.substr(vlog.rfind(" contacts ") == std::string::npos ? vlog.size()
+                                                                                             : vlog.rfind(" contacts "));
+  const size_t sep_at = contacts.find("min_separation_m=");
+  const double min_sep = sep_at == std::string::npos ? -1.0 : strtod(contacts.c_str() + sep_at + 17, nullptr);
+  check(stat_of(vlog, "contacts", "contact_steps") == 0, "zero agent-agent contacts in the simulator",
+        fmt("contact_steps=%ld", stat_of(vlog, "contacts", "contact_steps")));
+  check(min_sep >= 1.4, "simulator: centres never closer than 1.4 m at any env step", fmt("%.3f m", min_sep));
+  check(stat_of(dlog, "stats", "reached") == 2, "daemon counted both missions reached");
+  check(stat_of(dlog, "stats", "plans") >= 1, "joint plans made", fmt("plans=%ld replans=%ld safe_stops=%ld",
+                                                                      stat_of(dlog, "stats", "plans"),
+                                                                      stat_of(dlog, "stats", "replans"),
+                                                                      stat_of(dlog, "stats", "safe_stops")));
+  check(stat_of(dlog, "link_stats", "kernel_drops", true) == 0 && stat_of(dlog, "link_stats", "kernel_drops") == 0 &&
+            stat_of(vlog, "link_stats", "kernel_drops") == 0,
+        "no kernel receive-buffer drops");
+  printf("hil: scenario multi: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
+         g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m), min_sep);
+  return g_failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) {
     fprintf(stderr, "usage: xd_hil_scenario SCENARIO PACK\n");
     return 2;
+  }
+  if (strcmp(argv[1], "multi") == 0) {
+    struct stat pack_stat;
+    if (stat(argv[2], &pack_stat) != 0) {
+      printf("FAIL pack %s is not in the VM\n", argv[2]);
+      return 1;
+    }
+    signal(SIGPIPE, SIG_IGN);
+    return run_multi(argv[2]);
   }
   const Scenario* sc = nullptr;
   for (const Scenario& s : kScenarios) {
