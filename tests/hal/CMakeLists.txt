@@ -22,7 +22,7 @@ endif()
 # with every fault case; the daemon's steps are heap-counted.
 if(TARGET xd_daemon_core AND TARGET xd_learn)
   xd_add_test(hal_daemon_test
-    SOURCES daemon_test.cc plan_thread_test.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc
+    SOURCES daemon_test.cc plan_thread_test.cc wire_golden_test.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc
     LIBS xd_daemon_core xd_plan_thread xd_vehicle_sim_core xd_learn xd_hal LABELS "hal;noheap;asan")
   target_include_directories(hal_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
 endif()

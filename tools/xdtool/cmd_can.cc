@@ -53,10 +53,14 @@ const char* command_name(can::MissionCommandCode c) {
   return "unknown";
 }
 
-const char* heartbeat_message_name(uint8_t node) {
+// The DBC's heartbeat names: one per node, the fleet's vehicles as Heartbeat_Vehicle<v>.
+std::string heartbeat_message_name(uint8_t node) {
   if (node == can::kNodePlanner) return "Heartbeat_Planner";
-  if (node == can::kNodeVehicle) return "Heartbeat_Vehicle";
-  return "Heartbeat_Operator";
+  if (node == can::kNodeOperator) return "Heartbeat_Operator";
+  for (uint8_t v = 0; v < can::kMaxVehicles; ++v) {
+    if (node == can::vehicle_node_id(v)) return v == 0 ? "Heartbeat_Vehicle" : "Heartbeat_Vehicle" + std::to_string(v);
+  }
+  return "Heartbeat_Node" + std::to_string(node);
 }
 
 // The message with the DBC's names: "MissionCommand command=set_goal mission_id=7 ...".
@@ -94,11 +98,14 @@ std::string describe(const can::Message& m) {
       break;
     case can::MessageKind::kHeartbeat:
       std::snprintf(buf, sizeof(buf), "%s node_state=%s health_flags=0x%02X uptime_ms=%u",
-                    heartbeat_message_name(m.heartbeat.node_id), node_state_name(m.heartbeat.node_state),
+                    heartbeat_message_name(m.heartbeat.node_id).c_str(), node_state_name(m.heartbeat.node_state),
                     m.heartbeat.health_flags, m.heartbeat.uptime_ms);
       break;
   }
-  return buf;
+  std::string text = buf;
+  // A fleet's vehicle v > 0: the DBC's per-vehicle name, e.g. "VehicleState_v1".
+  if (m.kind != can::MessageKind::kHeartbeat && m.vehicle > 0) text.insert(text.find(' '), "_v" + std::to_string(m.vehicle));
+  return text;
 }
 
 int run_encode(const std::string& command, unsigned mission, const std::string& goal, unsigned counter,
