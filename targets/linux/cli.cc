@@ -43,4 +43,19 @@ void sleep_us(uint64_t duration_us) {
   nanosleep(&ts, nullptr);
 }
 
+uint64_t run_loop(const Clock& clock, uint64_t loop_ms, uint64_t run_for_s, void (*step)(void*), void* context) {
+  install_stop_handlers();
+  const uint64_t start_us = clock.now_us();
+  uint64_t last_step_us = start_us, max_loop_gap_us = 0;
+  while (!stop_requested()) {
+    const uint64_t now = clock.now_us();
+    if (run_for_s > 0 && now - start_us >= run_for_s * 1000000u) break;
+    if (now - last_step_us > max_loop_gap_us) max_loop_gap_us = now - last_step_us;
+    last_step_us = now;
+    step(context);
+    sleep_us(loop_ms * 1000);
+  }
+  return max_loop_gap_us;
+}
+
 }  // namespace xd::targets

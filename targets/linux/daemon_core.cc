@@ -1,5 +1,7 @@
 #include "daemon_core.h"
 
+#include "core_output.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -16,18 +18,10 @@ using hal::can::plan_state_name;
 
 namespace {
 
-float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
-
 float distance(const float* a, const float* b) {
   const float dx = a[0] - b[0], dy = a[1] - b[1];
   return sqrtf(dx * dx + dy * dy);
 }
-
-PlanReason reason_of(LinkHealth health) {
-  return health == LinkHealth::kStateStale ? PlanReason::kStateStale : PlanReason::kLinkLost;
-}
-
-bool moving(PlanState s) { return s == PlanState::kPlanning || s == PlanState::kExecuting; }
 
 }  // namespace
 
@@ -274,10 +268,7 @@ void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   follower_.follow(plan_, now_us);
   if (plan.cut_short) ++stats_.plans_cut_short;
   ++plan_id_;
-  chunks_total_ = (plan_.steps + hal::can::kTrajectoryPointsPerChunk - 1) / hal::can::kTrajectoryPointsPerChunk;
-  if (chunks_total_ > 65535u / hal::can::kTrajectoryPointsPerChunk) {
-    chunks_total_ = 65535u / hal::can::kTrajectoryPointsPerChunk;
-  }
+  chunks_total_ = chunk_count(plan_.steps);
   chunks_next_ = 0;
   holding_ = false;
   setpoint_sent_once_ = false;  // first setpoint of the plan goes out now
@@ -322,19 +313,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   const bool executing = state_ == PlanState::kExecuting && plan_.steps >= 2 && !holding_ && have_state_;
   if ((executing || holding_) &&
       (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
-    Setpoint sp;
-    if (executing) {
-      const planners::FollowSetpoint due = follower_.setpoint(now_us);
-      sp.x_m = due.position[0];
-      sp.y_m = due.position[1];
-      sp.vx_mps = due.velocity_per_s[0];
-      sp.vy_mps = due.velocity_per_s[1];
-    } else {
-      sp.x_m = hold_[0];
-      sp.y_m = hold_[1];
-    }
-    sp.x_m = clampf(sp.x_m, -60.0f, 60.0f);
-    sp.y_m = clampf(sp.y_m, -60.0f, 60.0f);
+    const Setpoint sp = executing ? follow_setpoint(follower_.setpoint(now_us)) : hold_setpoint(hold_);
     if (vehicle_link_->write_setpoint(sp, now_us) == Status::kOk) {
       ++stats_.setpoints_sent;
       last_setpoint_ = sp;
@@ -346,19 +325,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   }
   // Trajectory chunks of the current plan, a few per step.
   for (uint32_t n = 0; executing && n < config_.chunks_per_step && chunks_next_ < chunks_total_; ++n) {
-    hal::can::TrajectoryChunk chunk;
-    chunk.plan_id = plan_id_;
-    const uint32_t first = chunks_next_ * hal::can::kTrajectoryPointsPerChunk;
-    chunk.start_index = static_cast<uint16_t>(first);
-    const uint32_t left = plan_.steps - first;
-    chunk.point_count = static_cast<uint8_t>(left < hal::can::kTrajectoryPointsPerChunk
-                                                 ? left : hal::can::kTrajectoryPointsPerChunk);
-    chunk.point_dt_ms = 100;
-    for (uint32_t k = 0; k < chunk.point_count; ++k) {
-      chunk.x_m[k] = clampf(plan_.state(first + k)[0], -60.0f, 60.0f);
-      chunk.y_m[k] = clampf(plan_.state(first + k)[1], -60.0f, 60.0f);
-    }
-    if (link_->write_chunk(chunk, now_us) != Status::kOk) {
+    if (link_->write_chunk(plan_chunk(plan_, plan_id_, chunks_next_), now_us) != Status::kOk) {
       ++stats_.tx_failures;
       break;  // queue full: the rest goes next step
     }
@@ -415,7 +382,7 @@ Status DaemonCore::step() {
   const bool link_ok = health == LinkHealth::kOk && have_state_;
   if (moving(state_) && !link_ok) {
     drop_plan_in_flight();
-    command_stop(reason_of(health), now_us);
+    command_stop(stop_reason_of(health), now_us);
   } else if (state_ == PlanState::kSafeStop && link_ok &&
              (reason_ == PlanReason::kLinkLost || reason_ == PlanReason::kStateStale) &&
              now_us - health_ok_since_us_ >= config_.resume_after_us && have_goal_) {

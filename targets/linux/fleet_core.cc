@@ -1,5 +1,7 @@
 #include "fleet_core.h"
 
+#include "core_output.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -13,18 +15,6 @@ using hal::can::PlanReason;
 using hal::can::PlanState;
 using hal::can::plan_reason_name;
 using hal::can::plan_state_name;
-
-namespace {
-
-float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
-
-bool moving(PlanState s) { return s == PlanState::kPlanning || s == PlanState::kExecuting; }
-
-PlanReason reason_of(LinkHealth health) {
-  return health == LinkHealth::kStateStale ? PlanReason::kStateStale : PlanReason::kLinkLost;
-}
-
-}  // namespace
 
 size_t FleetCore::arena_bytes(const planners::MultiAgentPlanner& planner, uint32_t vehicles) {
   const size_t per_vehicle = sizeof(float) * size_t{planner.max_agent_steps()} * planner.pack().meta().state_dim;
@@ -304,7 +294,7 @@ void FleetCore::adopt(uint32_t v, const planners::AgentPlan& plan, uint64_t now_
   veh.plan.states = Span<const float>(veh.plan_states.data(), plan.states.size());
   veh.follower.follow(veh.plan, now_us);  // one instant for every agent: the plans share a clock
   ++veh.plan_id;
-  veh.chunks_total = (plan.steps + hal::can::kTrajectoryPointsPerChunk - 1) / hal::can::kTrajectoryPointsPerChunk;
+  veh.chunks_total = chunk_count(plan.steps);
   veh.chunks_next = 0;
   veh.holding = false;
   veh.setpoint_sent_once = false;
@@ -352,19 +342,7 @@ void FleetCore::write_outputs(uint32_t v, uint64_t now_us) {
   const bool executing = veh.state == PlanState::kExecuting && veh.plan.steps >= 2 && !veh.holding && veh.have_state;
   if ((executing || veh.holding) &&
       (!veh.setpoint_sent_once || now_us - veh.last_setpoint_us >= config_.setpoint_period_us)) {
-    hal::can::Setpoint sp;
-    if (executing) {
-      const planners::FollowSetpoint due = veh.follower.setpoint(now_us);
-      sp.x_m = due.position[0];
-      sp.y_m = due.position[1];
-      sp.vx_mps = due.velocity_per_s[0];
-      sp.vy_mps = due.velocity_per_s[1];
-    } else {
-      sp.x_m = veh.hold[0];
-      sp.y_m = veh.hold[1];
-    }
-    sp.x_m = clampf(sp.x_m, -60.0f, 60.0f);
-    sp.y_m = clampf(sp.y_m, -60.0f, 60.0f);
+    const hal::can::Setpoint sp = executing ? follow_setpoint(veh.follower.setpoint(now_us)) : hold_setpoint(veh.hold);
     if (veh.link->write_setpoint(sp, now_us) == Status::kOk) {
       ++stats_.setpoints_sent;
       veh.last_setpoint = sp;
@@ -375,19 +353,7 @@ void FleetCore::write_outputs(uint32_t v, uint64_t now_us) {
     }
   }
   for (uint32_t n = 0; executing && n < config_.chunks_per_step && veh.chunks_next < veh.chunks_total; ++n) {
-    hal::can::TrajectoryChunk chunk;
-    chunk.plan_id = veh.plan_id;
-    const uint32_t first = veh.chunks_next * hal::can::kTrajectoryPointsPerChunk;
-    chunk.start_index = static_cast<uint16_t>(first);
-    const uint32_t left = veh.plan.steps - first;
-    chunk.point_count = static_cast<uint8_t>(left < hal::can::kTrajectoryPointsPerChunk ? left
-                                                                                       : hal::can::kTrajectoryPointsPerChunk);
-    chunk.point_dt_ms = 100;
-    for (uint32_t k = 0; k < chunk.point_count; ++k) {
-      chunk.x_m[k] = clampf(veh.plan.state(first + k)[0], -60.0f, 60.0f);
-      chunk.y_m[k] = clampf(veh.plan.state(first + k)[1], -60.0f, 60.0f);
-    }
-    if (veh.link->write_chunk(chunk, now_us) != Status::kOk) {
+    if (veh.link->write_chunk(plan_chunk(veh.plan, veh.plan_id, veh.chunks_next), now_us) != Status::kOk) {
       ++stats_.tx_failures;
       break;  // queue full: the rest goes next step
     }
@@ -448,7 +414,7 @@ Status FleetCore::step() {
   for (uint32_t v = 0; v < count_; ++v) {
     Vehicle& veh = vehicles_[v];
     if (moving(veh.state) && !link_ok(veh)) {
-      command_stop(v, reason_of(veh.health), now_us);
+      command_stop(v, stop_reason_of(veh.health), now_us);
       want_replan();  // the others go on around it, parked where it was last seen
     } else if (veh.state == PlanState::kSafeStop && link_ok(veh) &&
                (veh.reason == PlanReason::kLinkLost || veh.reason == PlanReason::kStateStale) &&

@@ -9,8 +9,7 @@
 #pragma once
 #include <stdint.h>
 
-#include <atomic>
-
+#include "inline_job.h"
 #include "xd/hal/can_protocol.h"
 #include "xd/planners/multi_agent_planner.h"
 
@@ -54,19 +53,18 @@ class FleetPlanWorker {
 
 class InlineFleetWorker final : public FleetPlanWorker {
  public:
-  InlineFleetWorker(planners::MultiAgentPlanner* planner, const Clock* clock) : planner_(planner), clock_(clock) {}
-  bool submit(const FleetJob& job, uint64_t deadline_us) override;
-  bool collect(FleetResult* out) override;
-  void cancel() override { cancel_.store(true, std::memory_order_relaxed); }
-  bool busy() const override { return busy_; }
+  // planner: configured, outlives the worker. clock: the deadline's clock.
+  InlineFleetWorker(planners::MultiAgentPlanner* planner, const Clock* clock)
+      : planner_(planner), job_(&run_fleet_job, planner, clock) {}
+  bool submit(const FleetJob& job, uint64_t deadline_us) override { return job_.submit(job, deadline_us); }
+  bool collect(FleetResult* out) override { return job_.collect(out); }
+  void cancel() override { job_.cancel(); }
+  bool busy() const override { return job_.busy(); }
   const planners::MultiAgentPlanner& planner() const override { return *planner_; }
 
  private:
   planners::MultiAgentPlanner* planner_;
-  const Clock* clock_;
-  std::atomic<bool> cancel_{false};
-  FleetResult result_;
-  bool busy_ = false;
+  InlineJob<FleetJob, FleetResult> job_;
 };
 
 }  // namespace xd::targets

@@ -10,8 +10,8 @@
 #pragma once
 #include <stdint.h>
 
-#include <atomic>
 
+#include "inline_job.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/clock.h"
 
@@ -41,23 +41,26 @@ class PlanWorker {
   ~PlanWorker() = default;  // not deletable through the interface
 };
 
+// Runs one plan on `planner` (a planners::Planner*): the Run of InlineJob and JobThread.
+Status run_plan_job(void* planner, const planners::PlanRequest& request, const Budget& budget, PlanResult* out);
+
 class InlinePlanWorker final : public PlanWorker {
  public:
   // planner: configured, outlives the worker. clock: the deadline's clock.
-  InlinePlanWorker(planners::Planner* planner, const Clock* clock) : planner_(planner), clock_(clock) {}
+  InlinePlanWorker(planners::Planner* planner, const Clock* clock)
+      : planner_(planner), job_(&run_plan_job, planner, clock) {}
 
-  bool submit(const planners::PlanRequest& request, uint64_t deadline_us) override;
-  bool collect(PlanResult* out) override;
-  void cancel() override { cancel_.store(true, std::memory_order_relaxed); }
-  bool busy() const override { return busy_; }
+  bool submit(const planners::PlanRequest& request, uint64_t deadline_us) override {
+    return job_.submit(request, deadline_us);
+  }
+  bool collect(PlanResult* out) override { return job_.collect(out); }
+  void cancel() override { job_.cancel(); }
+  bool busy() const override { return job_.busy(); }
   const planners::Planner& planner() const override { return *planner_; }
 
  private:
   planners::Planner* planner_;
-  const Clock* clock_;
-  std::atomic<bool> cancel_{false};
-  PlanResult result_;
-  bool busy_ = false;
+  InlineJob<planners::PlanRequest, PlanResult> job_;
 };
 
 }  // namespace xd::targets

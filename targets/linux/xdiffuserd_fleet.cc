@@ -112,17 +112,8 @@ int run_fleet(const FleetRunSettings& st, ByteSpan pack) {
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
-  install_stop_handlers();
-  const uint64_t start_us = clock.now_us();
-  uint64_t last_step_us = start_us, max_loop_gap_us = 0;
-  while (!stop_requested()) {
-    const uint64_t now = clock.now_us();
-    if (st.run_for_s > 0 && now - start_us >= st.run_for_s * 1000000u) break;
-    if (now - last_step_us > max_loop_gap_us) max_loop_gap_us = now - last_step_us;
-    last_step_us = now;
-    (void)core.step();
-    sleep_us(st.loop_ms * 1000);
-  }
+  const uint64_t max_loop_gap_us =
+      run_loop(clock, st.loop_ms, st.run_for_s, [](void* c) { (void)static_cast<FleetCore*>(c)->step(); }, &core);
   worker.stop();
 
   const FleetStats& fs = core.stats();

@@ -196,17 +196,8 @@ int main(int argc, char** argv) {
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
-  install_stop_handlers();
-  const uint64_t start_us = clock.now_us();
-  uint64_t last_step_us = start_us, max_loop_gap_us = 0;
-  while (!stop_requested()) {
-    const uint64_t now = clock.now_us();
-    if (run_for_s > 0 && now - start_us >= run_for_s * 1000000u) break;
-    if (now - last_step_us > max_loop_gap_us) max_loop_gap_us = now - last_step_us;
-    last_step_us = now;
-    (void)core.step();
-    sleep_us(loop_ms * 1000);
-  }
+  const uint64_t max_loop_gap_us =
+      run_loop(clock, loop_ms, run_for_s, [](void* c) { (void)static_cast<DaemonCore*>(c)->step(); }, &core);
   worker.stop();
 
   const DaemonStats& st = core.stats();
