@@ -8,7 +8,7 @@
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
 
-add_library(xd_daemon_core STATIC daemon_core.cc core_output.cc plan_worker.cc fleet_core.cc fleet_worker.cc)
+add_library(xd_daemon_core STATIC daemon_core.cc core_output.cc mission_rules.cc plan_worker.cc fleet_core.cc fleet_worker.cc)
 xd_realtime_target(xd_daemon_core)
 target_include_directories(xd_daemon_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcore)

@@ -1,16 +1,16 @@
 #include "daemon_core.h"
 
-#include "core_output.h"
-
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "core_output.h"
+#include "mission_rules.h"
 
 namespace xd::targets {
 
 using hal::LinkHealth;
 using hal::can::MissionCommand;
-using hal::can::MissionCommandCode;
 using hal::can::PlanReason;
 using hal::can::PlanState;
 using hal::can::plan_reason_name;
@@ -54,7 +54,7 @@ Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Plan
   state_ = PlanState::kIdle;
   reason_ = PlanReason::kNone;
   health_ = LinkHealth::kNotConfigured;
-  have_goal_ = have_state_ = holding_ = setpoint_sent_once_ = false;
+  mission_.have_goal = have_state_ = holding_ = setpoint_sent_once_ = false;
   in_flight_ = discard_in_flight_ = overrun_reported_ = replanning_ = false;
   plan_ = planners::Plan();
   follower_ = planners::PlanFollower(config.follower);
@@ -70,7 +70,7 @@ void DaemonCore::enter(PlanState state, PlanReason reason, uint64_t now_us) {
   if (state == state_ && reason == reason_) return;
   char detail[160];
   snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f dist_m=%.2f",
-           plan_state_name(state), plan_reason_name(reason), mission_id_, plan_state_name(state_),
+           plan_state_name(state), plan_reason_name(reason), mission_.mission_id, plan_state_name(state_),
            static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m),
            static_cast<double>(distance_to_goal()));
   state_ = state;
@@ -106,9 +106,9 @@ void DaemonCore::command_stop(PlanReason reason, uint64_t now_us) {
 }
 
 float DaemonCore::distance_to_goal() const {
-  if (!have_goal_ || !have_state_) return 0.0f;
+  if (!mission_.have_goal || !have_state_) return 0.0f;
   const float s[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
-  return distance(s, goal_);
+  return distance(s, mission_.goal);
 }
 
 uint8_t DaemonCore::progress_pct(uint64_t now_us) const {
@@ -127,23 +127,24 @@ void DaemonCore::drop_plan_in_flight() {
 
 void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) {
   ++stats_.commands;
+  const CommandEffect effect = apply_command(command, state_, reason_, &mission_);
+  if (effect == CommandEffect::kDuplicate) {
+    ++stats_.duplicate_commands;
+    return;
+  }
   char detail[128];
-  switch (command.command) {
-    case MissionCommandCode::kSetGoal: {
-      const bool same = have_goal_ && command.mission_id == mission_id_ && command.goal_x_m == goal_[0] &&
-                        command.goal_y_m == goal_[1];
-      if (same) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      have_goal_ = true;
-      mission_id_ = command.mission_id;
-      goal_[0] = command.goal_x_m;
-      goal_[1] = command.goal_y_m;
-      follower_.begin_mission(goal_, 2);
+  describe_command(effect, command, mission_, "", detail, sizeof(detail));
+  switch (effect) {
+    case CommandEffect::kDuplicate:
+      return;
+    case CommandEffect::kRejected:
+      ++stats_.rejected_commands;
+      emit(now_us, "command", detail);
+      status_dirty_ = true;
+      return;
+    case CommandEffect::kNewGoal:
+      follower_.begin_mission(mission_.goal, 2);
       plan_ = planners::Plan();
-      snprintf(detail, sizeof(detail), "cmd=set_goal mission=%u goal_x=%.3f goal_y=%.3f", mission_id_,
-               static_cast<double>(goal_[0]), static_cast<double>(goal_[1]));
       emit(now_us, "command", detail);
       if (moving(state_)) {
         // A new goal while moving: stop and wait for its start.
@@ -153,40 +154,17 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
       enter(PlanState::kIdle, PlanReason::kNone, now_us);
       status_dirty_ = true;
       return;
-    }
-    case MissionCommandCode::kStart: {
-      if (!have_goal_ || command.mission_id != mission_id_) {
-        ++stats_.rejected_commands;
-        snprintf(detail, sizeof(detail), "cmd=start mission=%u rejected=no_goal_for_mission", command.mission_id);
-        emit(now_us, "command", detail);
-        status_dirty_ = true;
-        return;
-      }
-      if (state_ != PlanState::kIdle) {
-        ++stats_.duplicate_commands;  // already started (or finished) this mission
-        return;
-      }
-      snprintf(detail, sizeof(detail), "cmd=start mission=%u", mission_id_);
+    case CommandEffect::kStart:
       emit(now_us, "command", detail);
       replanning_ = false;
       enter(PlanState::kPlanning, PlanReason::kNone, now_us);
       return;
-    }
-    case MissionCommandCode::kAbort: {
-      if (state_ == PlanState::kSafeStop && reason_ == PlanReason::kAborted &&
-          command.mission_id == mission_id_) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      snprintf(detail, sizeof(detail), "cmd=abort mission=%u", command.mission_id);
+    case CommandEffect::kAbort:
       emit(now_us, "command", detail);
-      if (command.mission_id != mission_id_) mission_id_ = command.mission_id;
-      have_goal_ = false;
       drop_plan_in_flight();
       command_stop(PlanReason::kAborted, now_us);
       enter(PlanState::kSafeStop, PlanReason::kAborted, now_us);
       return;
-    }
   }
 }
 
@@ -216,7 +194,7 @@ void DaemonCore::poll_plan(uint64_t now_us) {
       ++stats_.plan_overruns;
       worker_->cancel();
       char detail[96];
-      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_id_,
+      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_.mission_id,
                static_cast<double>(now_us - submitted_us_) / 1000.0,
                static_cast<double>(config_.plan_deadline_us) / 1000.0);
       emit(now_us, "plan_overrun", detail);
@@ -241,7 +219,7 @@ void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   snprintf(detail, sizeof(detail),
            "mission=%u outcome=%s source=%s cut_short=%d status=%s steps=%u segments=%u latency_ms=%.1f "
            "from_x=%.3f from_y=%.3f",
-           mission_id_, planners::plan_outcome_name(plan.outcome), planners::plan_source_name(plan.source),
+           mission_.mission_id, planners::plan_outcome_name(plan.outcome), planners::plan_source_name(plan.source),
            plan.cut_short ? 1 : 0, status_name(result.status), plan.steps, plan.stats.segments,
            static_cast<double>(result.latency_us) / 1000.0, static_cast<double>(vehicle_.state.x_m),
            static_cast<double>(vehicle_.state.y_m));
@@ -335,7 +313,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   if (status_dirty_ || now_us - last_status_us_ >= config_.status_period_us) {
     hal::can::PlanStatus status;
     status.state = state_;
-    status.mission_id = mission_id_;
+    status.mission_id = mission_.mission_id;
     status.reason = reason_;
     status.progress_pct = progress_pct(now_us);
     status.distance_to_goal_m = clampf(distance_to_goal(), 0.0f, 600.0f);
@@ -385,7 +363,7 @@ Status DaemonCore::step() {
     command_stop(stop_reason_of(health), now_us);
   } else if (state_ == PlanState::kSafeStop && link_ok &&
              (reason_ == PlanReason::kLinkLost || reason_ == PlanReason::kStateStale) &&
-             now_us - health_ok_since_us_ >= config_.resume_after_us && have_goal_) {
+             now_us - health_ok_since_us_ >= config_.resume_after_us && mission_.have_goal) {
     ++stats_.resumes;
     emit(now_us, "resume", "why=link_ok");
     replanning_ = true;

@@ -37,6 +37,7 @@
 #include <stdint.h>
 
 #include "event_sink.h"
+#include "mission_rules.h"
 #include "plan_worker.h"
 #include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
@@ -105,7 +106,7 @@ class DaemonCore {
 
   hal::can::PlanState state() const { return state_; }
   hal::can::PlanReason reason() const { return reason_; }
-  uint8_t mission_id() const { return mission_id_; }
+  uint8_t mission_id() const { return mission_.mission_id; }
   const DaemonStats& stats() const { return stats_; }
   // The last setpoint written (valid once stats().setpoints_sent > 0).
   const hal::can::Setpoint& last_setpoint() const { return last_setpoint_; }
@@ -137,10 +138,7 @@ class DaemonCore {
   hal::LinkHealth health_ = hal::LinkHealth::kNotConfigured;
   uint64_t health_ok_since_us_ = 0;
 
-  // Mission.
-  bool have_goal_ = false;
-  uint8_t mission_id_ = 0;
-  float goal_[2] = {0.0f, 0.0f};
+  Mission mission_;
 
   // Vehicle.
   bool have_state_ = false;

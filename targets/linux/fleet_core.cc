@@ -1,16 +1,15 @@
 #include "fleet_core.h"
 
-#include "core_output.h"
-
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "core_output.h"
 
 namespace xd::targets {
 
 using hal::LinkHealth;
 using hal::can::MissionCommand;
-using hal::can::MissionCommandCode;
 using hal::can::PlanReason;
 using hal::can::PlanState;
 using hal::can::plan_reason_name;
@@ -58,8 +57,8 @@ void FleetCore::emit(uint64_t now_us, const char* name, const char* detail) {
 }
 
 float FleetCore::distance_to_goal(const Vehicle& v) const {
-  if (!v.have_goal || !v.have_state) return 0.0f;
-  return hypotf(v.sample.state.x_m - v.goal[0], v.sample.state.y_m - v.goal[1]);
+  if (!v.mission.have_goal || !v.have_state) return 0.0f;
+  return hypotf(v.sample.state.x_m - v.mission.goal[0], v.sample.state.y_m - v.mission.goal[1]);
 }
 
 void FleetCore::enter(uint32_t v, PlanState state, PlanReason reason, uint64_t now_us) {
@@ -67,7 +66,7 @@ void FleetCore::enter(uint32_t v, PlanState state, PlanReason reason, uint64_t n
   if (state == veh.state && reason == veh.reason) return;
   char detail[176];
   snprintf(detail, sizeof(detail), "vehicle=%u state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f dist_m=%.2f", v,
-           plan_state_name(state), plan_reason_name(reason), veh.mission_id, plan_state_name(veh.state),
+           plan_state_name(state), plan_reason_name(reason), veh.mission.mission_id, plan_state_name(veh.state),
            static_cast<double>(veh.sample.state.x_m), static_cast<double>(veh.sample.state.y_m),
            static_cast<double>(distance_to_goal(veh)));
   veh.state = state;
@@ -113,60 +112,38 @@ void FleetCore::want_replan() {
 void FleetCore::handle_command(uint32_t v, const MissionCommand& command, uint64_t now_us) {
   Vehicle& veh = vehicles_[v];
   ++stats_.commands;
-  char detail[128];
-  switch (command.command) {
-    case MissionCommandCode::kSetGoal: {
-      if (veh.have_goal && command.mission_id == veh.mission_id && command.goal_x_m == veh.goal[0] &&
-          command.goal_y_m == veh.goal[1]) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      veh.have_goal = true;
-      veh.mission_id = command.mission_id;
-      veh.goal[0] = command.goal_x_m;
-      veh.goal[1] = command.goal_y_m;
-      veh.follower.begin_mission(veh.goal, 2);
+  const bool was_moving = moving(veh.state);
+  const CommandEffect effect = apply_command(command, veh.state, veh.reason, &veh.mission);
+  if (effect == CommandEffect::kDuplicate) {
+    ++stats_.duplicate_commands;
+    return;
+  }
+  char prefix[16], detail[144];
+  snprintf(prefix, sizeof(prefix), "vehicle=%u ", v);
+  describe_command(effect, command, veh.mission, prefix, detail, sizeof(detail));
+  emit(now_us, "command", detail);
+  switch (effect) {
+    case CommandEffect::kDuplicate:
+      return;
+    case CommandEffect::kRejected:
+      ++stats_.rejected_commands;
+      veh.status_dirty = true;
+      return;
+    case CommandEffect::kNewGoal:
+      veh.follower.begin_mission(veh.mission.goal, 2);
       veh.plan = planners::Plan();
-      snprintf(detail, sizeof(detail), "vehicle=%u cmd=set_goal mission=%u goal_x=%.3f goal_y=%.3f", v,
-               veh.mission_id, static_cast<double>(veh.goal[0]), static_cast<double>(veh.goal[1]));
-      emit(now_us, "command", detail);
-      if (moving(veh.state)) {
+      if (was_moving) {
         command_stop(v, PlanReason::kNone, now_us);  // stop and wait for its start
-        want_replan();
+        want_replan();                               // the others planned with it moving
       }
       enter(v, PlanState::kIdle, PlanReason::kNone, now_us);
       veh.status_dirty = true;
       return;
-    }
-    case MissionCommandCode::kStart:
-      if (!veh.have_goal || command.mission_id != veh.mission_id) {
-        ++stats_.rejected_commands;
-        snprintf(detail, sizeof(detail), "vehicle=%u cmd=start mission=%u rejected=no_goal_for_mission", v,
-                 command.mission_id);
-        emit(now_us, "command", detail);
-        veh.status_dirty = true;
-        return;
-      }
-      if (veh.state != PlanState::kIdle) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      snprintf(detail, sizeof(detail), "vehicle=%u cmd=start mission=%u", v, veh.mission_id);
-      emit(now_us, "command", detail);
+    case CommandEffect::kStart:
       enter(v, PlanState::kPlanning, PlanReason::kNone, now_us);
       want_replan();
       return;
-    case MissionCommandCode::kAbort:
-      if (veh.state == PlanState::kSafeStop && veh.reason == PlanReason::kAborted &&
-          command.mission_id == veh.mission_id) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      snprintf(detail, sizeof(detail), "vehicle=%u cmd=abort mission=%u", v, command.mission_id);
-      emit(now_us, "command", detail);
-      veh.mission_id = command.mission_id;
-      veh.have_goal = false;
-      const bool was_moving = moving(veh.state);
+    case CommandEffect::kAbort:
       command_stop(v, PlanReason::kAborted, now_us);
       enter(v, PlanState::kSafeStop, PlanReason::kAborted, now_us);
       if (was_moving) want_replan();  // the others planned with it moving: it now stays here
@@ -187,13 +164,13 @@ void FleetCore::submit_plan(uint64_t now_us) {
     Vehicle& veh = vehicles_[v];
     veh.agent = false;
     if (!veh.have_state) continue;
-    const bool under_way = moving(veh.state) && link_ok(veh) && veh.have_goal;
+    const bool under_way = moving(veh.state) && link_ok(veh) && veh.mission.have_goal;
     float* start = job.starts + size_t{agents} * state_dim_;
     float* goal = job.goals + size_t{agents} * state_dim_;
     start[0] = veh.sample.state.x_m;
     start[1] = veh.sample.state.y_m;
-    goal[0] = under_way ? veh.goal[0] : start[0];
-    goal[1] = under_way ? veh.goal[1] : start[1];
+    goal[0] = under_way ? veh.mission.goal[0] : start[0];
+    goal[1] = under_way ? veh.mission.goal[1] : start[1];
     job.parked[agents] = under_way ? 0 : 1;  // higher state dims stay 0 (the point maze's are x, y)
     veh.agent = under_way;
     veh.agent_index = agents;
@@ -271,7 +248,7 @@ void FleetCore::adopt(uint32_t v, const planners::AgentPlan& plan, uint64_t now_
   Vehicle& veh = vehicles_[v];
   char detail[160];
   snprintf(detail, sizeof(detail), "vehicle=%u mission=%u outcome=%s steps=%u from_x=%.3f from_y=%.3f", v,
-           veh.mission_id, planners::plan_outcome_name(plan.outcome), plan.steps,
+           veh.mission.mission_id, planners::plan_outcome_name(plan.outcome), plan.steps,
            static_cast<double>(veh.sample.state.x_m), static_cast<double>(veh.sample.state.y_m));
   emit(now_us, "vehicle_plan", detail);
   const bool usable = plan.steps >= 2 && plan.states.size() == size_t{plan.steps} * state_dim_ &&
@@ -363,7 +340,7 @@ void FleetCore::write_outputs(uint32_t v, uint64_t now_us) {
   if (veh.status_dirty || now_us - veh.last_status_us >= config_.status_period_us) {
     hal::can::PlanStatus status;
     status.state = veh.state;
-    status.mission_id = veh.mission_id;
+    status.mission_id = veh.mission.mission_id;
     status.reason = veh.reason;
     status.progress_pct = veh.state == PlanState::kReached     ? 100
                           : veh.state == PlanState::kExecuting ? veh.follower.progress_pct(now_us)
@@ -418,7 +395,7 @@ Status FleetCore::step() {
       want_replan();  // the others go on around it, parked where it was last seen
     } else if (veh.state == PlanState::kSafeStop && link_ok(veh) &&
                (veh.reason == PlanReason::kLinkLost || veh.reason == PlanReason::kStateStale) &&
-               now_us - veh.health_ok_since_us >= config_.resume_after_us && veh.have_goal) {
+               now_us - veh.health_ok_since_us >= config_.resume_after_us && veh.mission.have_goal) {
       ++stats_.resumes;
       char detail[48];
       snprintf(detail, sizeof(detail), "vehicle=%u why=link_ok", v);

@@ -32,6 +32,7 @@
 
 #include "event_sink.h"
 #include "fleet_worker.h"
+#include "mission_rules.h"
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/plan_follower.h"
 #include "xd/rtcore/arena.h"
@@ -102,9 +103,7 @@ class FleetCore {
     hal::can::PlanReason reason = hal::can::PlanReason::kNone;
     hal::LinkHealth health = hal::LinkHealth::kNotConfigured;
     uint64_t health_ok_since_us = 0;
-    bool have_goal = false;
-    uint8_t mission_id = 0;
-    float goal[2] = {0.0f, 0.0f};
+    Mission mission;
     bool have_state = false;
     hal::VehicleStateSample sample;
     bool agent = false;  // planned (not parked) in the joint plan in flight
