@@ -74,8 +74,10 @@ constexpr Span<const SignalSpec> table(const SignalSpec (&signals)[N]) {
 
 // Order = MessageKind order.
 const MessageSpec kMessageSpecs[] = {
-    {"MissionCommand", kIdMissionCommand, true, kClassicFrameBytes, false, "Operator", table(kMissionSignals)},
-    {"VehicleState", kIdVehicleState, true, kClassicFrameBytes, false, "Vehicle", table(kVehicleStateSignals)},
+    {"MissionCommand", kIdMissionCommand, true, kClassicFrameBytes, false, "Operator",
+     table(kMissionSignals)},
+    {"VehicleState", kIdVehicleState, true, kClassicFrameBytes, false, "Vehicle",
+     table(kVehicleStateSignals)},
     {"Setpoint", kIdSetpoint, true, kClassicFrameBytes, false, "Planner", table(kSetpointSignals)},
     {"TrajectoryChunk", kIdTrajectoryChunk, true, kFdFrameBytes, true, "Planner", table(kChunkSignals)},
     {"PlanStatus", kIdPlanStatus, true, kClassicFrameBytes, false, "Planner", table(kPlanStatusSignals)},
@@ -411,7 +413,8 @@ DecodeResult Decoder::decode(const CanFrame& frame, uint64_t now_us, Message* ou
   MessageKind kind;
   uint8_t vehicle = 0, node = 0;
   if (out == nullptr) return DecodeResult::kUnknownId;
-  if (frame.is_extended() || !kind_of_id(frame.id, &kind, &vehicle, &node)) return reject(DecodeResult::kUnknownId);
+  if (frame.is_extended() || !kind_of_id(frame.id, &kind, &vehicle, &node))
+    return reject(DecodeResult::kUnknownId);
   const MessageSpec& spec = message_spec(kind);
   if (frame.len != spec.length || frame.is_fd() != spec.fd) return reject(DecodeResult::kBadLength);
 

@@ -27,9 +27,8 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
   if (transport == nullptr || arena == nullptr) return Status::kInvalidArgument;
   if (config.node_id == 0 || config.node_id > can::kMaxNodeId || config.vehicle_node_id == 0 ||
       config.vehicle_node_id > can::kMaxNodeId || config.node_id == config.vehicle_node_id ||
-      config.vehicle >= can::kMaxVehicles ||
-      config.max_frames_per_read == 0 || config.command_queue_depth == 0 ||
-      config.command_queue_depth > 256 || config.state_timeout_us == 0 ||
+      config.vehicle >= can::kMaxVehicles || config.max_frames_per_read == 0 ||
+      config.command_queue_depth == 0 || config.command_queue_depth > 256 || config.state_timeout_us == 0 ||
       config.vehicle_timeout_us == 0) {
     return Status::kInvalidArgument;
   }

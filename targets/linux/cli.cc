@@ -43,7 +43,8 @@ void sleep_us(uint64_t duration_us) {
   nanosleep(&ts, nullptr);
 }
 
-uint64_t run_loop(const Clock& clock, uint64_t loop_ms, uint64_t run_for_s, void (*step)(void*), void* context) {
+uint64_t run_loop(const Clock& clock, uint64_t loop_ms, uint64_t run_for_s, void (*step)(void*),
+                  void* context) {
   install_stop_handlers();
   const uint64_t start_us = clock.now_us();
   uint64_t last_step_us = start_us, max_loop_gap_us = 0;

@@ -19,6 +19,7 @@ void sleep_us(uint64_t duration_us);
 // The daemon's real-time loop: installs the stop handlers, then calls step(context) and sleeps
 // loop_ms, until SIGINT/SIGTERM or run_for_s seconds (0: no limit). Returns the longest gap
 // between two steps, in us. No heap.
-uint64_t run_loop(const Clock& clock, uint64_t loop_ms, uint64_t run_for_s, void (*step)(void*), void* context);
+uint64_t run_loop(const Clock& clock, uint64_t loop_ms, uint64_t run_for_s, void (*step)(void*),
+                  void* context);
 
 }  // namespace xd::targets

@@ -6,10 +6,13 @@ using hal::can::kTrajectoryPointsPerChunk;
 
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-bool moving(hal::can::PlanState s) { return s == hal::can::PlanState::kPlanning || s == hal::can::PlanState::kExecuting; }
+bool moving(hal::can::PlanState s) {
+  return s == hal::can::PlanState::kPlanning || s == hal::can::PlanState::kExecuting;
+}
 
 hal::can::PlanReason stop_reason_of(hal::LinkHealth health) {
-  return health == hal::LinkHealth::kStateStale ? hal::can::PlanReason::kStateStale : hal::can::PlanReason::kLinkLost;
+  return health == hal::LinkHealth::kStateStale ? hal::can::PlanReason::kStateStale
+                                                : hal::can::PlanReason::kLinkLost;
 }
 
 hal::can::Setpoint follow_setpoint(const planners::FollowSetpoint& due) {
@@ -39,7 +42,8 @@ hal::can::TrajectoryChunk plan_chunk(const planners::Plan& plan, uint8_t plan_id
   const uint32_t first = index * kTrajectoryPointsPerChunk;
   chunk.start_index = static_cast<uint16_t>(first);
   const uint32_t left = plan.steps - first;
-  chunk.point_count = static_cast<uint8_t>(left < kTrajectoryPointsPerChunk ? left : kTrajectoryPointsPerChunk);
+  chunk.point_count =
+      static_cast<uint8_t>(left < kTrajectoryPointsPerChunk ? left : kTrajectoryPointsPerChunk);
   chunk.point_dt_ms = 100;
   for (uint32_t k = 0; k < chunk.point_count; ++k) {
     chunk.x_m[k] = clampf(plan.state(first + k)[0], -60.0f, 60.0f);

@@ -11,10 +11,10 @@ namespace xd::targets {
 
 using hal::LinkHealth;
 using hal::can::MissionCommand;
-using hal::can::PlanReason;
-using hal::can::PlanState;
 using hal::can::plan_reason_name;
 using hal::can::plan_state_name;
+using hal::can::PlanReason;
+using hal::can::PlanState;
 
 namespace {
 
@@ -135,8 +135,7 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
   char detail[128];
   describe_command(effect, command, mission_, "", detail, sizeof(detail));
   switch (effect) {
-    case CommandEffect::kDuplicate:
-      return;
+    case CommandEffect::kDuplicate: return;
     case CommandEffect::kRejected:
       ++stats_.rejected_commands;
       emit(now_us, "command", detail);
@@ -219,10 +218,10 @@ void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   snprintf(detail, sizeof(detail),
            "mission=%u outcome=%s source=%s cut_short=%d status=%s steps=%u segments=%u latency_ms=%.1f "
            "from_x=%.3f from_y=%.3f",
-           mission_.mission_id, planners::plan_outcome_name(plan.outcome), planners::plan_source_name(plan.source),
-           plan.cut_short ? 1 : 0, status_name(result.status), plan.steps, plan.stats.segments,
-           static_cast<double>(result.latency_us) / 1000.0, static_cast<double>(vehicle_.state.x_m),
-           static_cast<double>(vehicle_.state.y_m));
+           mission_.mission_id, planners::plan_outcome_name(plan.outcome),
+           planners::plan_source_name(plan.source), plan.cut_short ? 1 : 0, status_name(result.status),
+           plan.steps, plan.stats.segments, static_cast<double>(result.latency_us) / 1000.0,
+           static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m));
   emit(now_us, replanning_ ? "replan" : "plan", detail);
 
   const bool usable = result.status == Status::kOk && plan.steps >= 2 && plan.state_dim >= 2 &&

@@ -10,13 +10,14 @@ namespace xd::targets {
 
 using hal::LinkHealth;
 using hal::can::MissionCommand;
-using hal::can::PlanReason;
-using hal::can::PlanState;
 using hal::can::plan_reason_name;
 using hal::can::plan_state_name;
+using hal::can::PlanReason;
+using hal::can::PlanState;
 
 size_t FleetCore::arena_bytes(const planners::MultiAgentPlanner& planner, uint32_t vehicles) {
-  const size_t per_vehicle = sizeof(float) * size_t{planner.max_agent_steps()} * planner.pack().meta().state_dim;
+  const size_t per_vehicle =
+      sizeof(float) * size_t{planner.max_agent_steps()} * planner.pack().meta().state_dim;
   return size_t{vehicles} * (per_vehicle + alignof(float));
 }
 
@@ -24,9 +25,9 @@ Status FleetCore::configure(hal::VehicleLink* const* links, uint32_t vehicles, F
                             const Clock* clock, const FleetConfig& config, EventSink* sink, Arena* arena) {
   const planners::FollowerParams& f = config.follower;
   if (links == nullptr || worker == nullptr || clock == nullptr || arena == nullptr || vehicles == 0 ||
-      vehicles > kMaxFleet || vehicles != config.vehicles || f.env_step_us == 0 || config.setpoint_period_us == 0 ||
-      config.status_period_us == 0 || config.chunks_per_step == 0 || config.plan_deadline_us == 0 ||
-      !(f.goal_tolerance_m > 0.0f) || !(f.replan_distance_m > 0.0f)) {
+      vehicles > kMaxFleet || vehicles != config.vehicles || f.env_step_us == 0 ||
+      config.setpoint_period_us == 0 || config.status_period_us == 0 || config.chunks_per_step == 0 ||
+      config.plan_deadline_us == 0 || !(f.goal_tolerance_m > 0.0f) || !(f.replan_distance_m > 0.0f)) {
     return Status::kInvalidArgument;
   }
   const planners::MultiAgentPlanner& planner = worker->planner();
@@ -40,7 +41,8 @@ Status FleetCore::configure(hal::VehicleLink* const* links, uint32_t vehicles, F
     vehicles_[v] = Vehicle();
     vehicles_[v].link = links[v];
     vehicles_[v].follower = planners::PlanFollower(config.follower);
-    XD_RETURN_IF_ERROR(arena->persistent_array(size_t{planner.max_agent_steps()} * state_dim_, &vehicles_[v].plan_states));
+    XD_RETURN_IF_ERROR(
+        arena->persistent_array(size_t{planner.max_agent_steps()} * state_dim_, &vehicles_[v].plan_states));
   }
   count_ = vehicles;
   worker_ = worker;
@@ -65,10 +67,11 @@ void FleetCore::enter(uint32_t v, PlanState state, PlanReason reason, uint64_t n
   Vehicle& veh = vehicles_[v];
   if (state == veh.state && reason == veh.reason) return;
   char detail[176];
-  snprintf(detail, sizeof(detail), "vehicle=%u state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f dist_m=%.2f", v,
-           plan_state_name(state), plan_reason_name(reason), veh.mission.mission_id, plan_state_name(veh.state),
-           static_cast<double>(veh.sample.state.x_m), static_cast<double>(veh.sample.state.y_m),
-           static_cast<double>(distance_to_goal(veh)));
+  snprintf(detail, sizeof(detail),
+           "vehicle=%u state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f dist_m=%.2f", v,
+           plan_state_name(state), plan_reason_name(reason), veh.mission.mission_id,
+           plan_state_name(veh.state), static_cast<double>(veh.sample.state.x_m),
+           static_cast<double>(veh.sample.state.y_m), static_cast<double>(distance_to_goal(veh)));
   veh.state = state;
   veh.reason = reason;
   veh.status_dirty = true;
@@ -123,8 +126,7 @@ void FleetCore::handle_command(uint32_t v, const MissionCommand& command, uint64
   describe_command(effect, command, veh.mission, prefix, detail, sizeof(detail));
   emit(now_us, "command", detail);
   switch (effect) {
-    case CommandEffect::kDuplicate:
-      return;
+    case CommandEffect::kDuplicate: return;
     case CommandEffect::kRejected:
       ++stats_.rejected_commands;
       veh.status_dirty = true;
@@ -223,7 +225,8 @@ void FleetCore::poll_plan(uint64_t now_us) {
            "status=%s latency_ms=%.1f search_ms=%.1f denoise_ms=%.1f min_separation_m=%.2f conflicts_left=%u "
            "discarded=%d",
            status_name(result.status), static_cast<double>(result.latency_us) / 1000.0,
-           static_cast<double>(result.stats.search_us) / 1000.0, static_cast<double>(result.stats.denoise_us) / 1000.0,
+           static_cast<double>(result.stats.search_us) / 1000.0,
+           static_cast<double>(result.stats.denoise_us) / 1000.0,
            static_cast<double>(result.stats.min_separation_m), result.stats.conflicting_pairs_left,
            discard_in_flight_ ? 1 : 0);
   emit(now_us, "plan", detail);
@@ -251,16 +254,17 @@ void FleetCore::adopt(uint32_t v, const planners::AgentPlan& plan, uint64_t now_
            veh.mission.mission_id, planners::plan_outcome_name(plan.outcome), plan.steps,
            static_cast<double>(veh.sample.state.x_m), static_cast<double>(veh.sample.state.y_m));
   emit(now_us, "vehicle_plan", detail);
-  const bool usable = plan.steps >= 2 && plan.states.size() == size_t{plan.steps} * state_dim_ &&
-                      plan.states.size() <= veh.plan_states.size() &&
-                      (plan.outcome == planners::PlanOutcome::kExact ||
-                       plan.outcome == planners::PlanOutcome::kApproximate);
+  const bool usable =
+      plan.steps >= 2 && plan.states.size() == size_t{plan.steps} * state_dim_ &&
+      plan.states.size() <= veh.plan_states.size() &&
+      (plan.outcome == planners::PlanOutcome::kExact || plan.outcome == planners::PlanOutcome::kApproximate);
   if (!usable) {
     // It stays put (held); the others planned with it where it is, so they need no replan.
     ++stats_.plan_failures;
     veh.plan = planners::Plan();
     enter(v, PlanState::kFailed,
-          plan.outcome == planners::PlanOutcome::kTimeout ? PlanReason::kBudget : PlanReason::kNoPath, now_us);
+          plan.outcome == planners::PlanOutcome::kTimeout ? PlanReason::kBudget : PlanReason::kNoPath,
+          now_us);
     return;
   }
   memcpy(veh.plan_states.data(), plan.states.data(), plan.states.size_bytes());
@@ -284,8 +288,7 @@ void FleetCore::track(uint32_t v, uint64_t now_us) {
   const planners::FollowDecision decision = veh.follower.check(s, now_us);
   switch (decision) {
     case planners::FollowDecision::kNoPlan:
-    case planners::FollowDecision::kFollow:
-      return;
+    case planners::FollowDecision::kFollow: return;
     case planners::FollowDecision::kReached:
       // Its plan parks it here: the others' plans already keep away, no replan needed.
       ++stats_.missions_reached;
@@ -316,10 +319,12 @@ void FleetCore::track(uint32_t v, uint64_t now_us) {
 
 void FleetCore::write_outputs(uint32_t v, uint64_t now_us) {
   Vehicle& veh = vehicles_[v];
-  const bool executing = veh.state == PlanState::kExecuting && veh.plan.steps >= 2 && !veh.holding && veh.have_state;
+  const bool executing =
+      veh.state == PlanState::kExecuting && veh.plan.steps >= 2 && !veh.holding && veh.have_state;
   if ((executing || veh.holding) &&
       (!veh.setpoint_sent_once || now_us - veh.last_setpoint_us >= config_.setpoint_period_us)) {
-    const hal::can::Setpoint sp = executing ? follow_setpoint(veh.follower.setpoint(now_us)) : hold_setpoint(veh.hold);
+    const hal::can::Setpoint sp =
+        executing ? follow_setpoint(veh.follower.setpoint(now_us)) : hold_setpoint(veh.hold);
     if (veh.link->write_setpoint(sp, now_us) == Status::kOk) {
       ++stats_.setpoints_sent;
       veh.last_setpoint = sp;
@@ -417,8 +422,10 @@ Status FleetCore::step() {
     if (vehicles_[v].health == LinkHealth::kOk) health_flags = static_cast<uint8_t>(health_flags | (1u << v));
     any_safe_stop = any_safe_stop || vehicles_[v].state == PlanState::kSafeStop;
   }
-  const hal::can::NodeState node = any_safe_stop ? hal::can::NodeState::kSafeStop : hal::can::NodeState::kOperational;
-  if (vehicles_[0].link->write_heartbeat_flags(node, health_flags, out_us) != Status::kOk) ++stats_.tx_failures;
+  const hal::can::NodeState node =
+      any_safe_stop ? hal::can::NodeState::kSafeStop : hal::can::NodeState::kOperational;
+  if (vehicles_[0].link->write_heartbeat_flags(node, health_flags, out_us) != Status::kOk)
+    ++stats_.tx_failures;
   return read_status;
 }
 

@@ -56,13 +56,13 @@ struct FleetConfig {
 struct FleetStats {
   uint32_t steps = 0;
   uint32_t commands = 0, duplicate_commands = 0, rejected_commands = 0;
-  uint32_t plans = 0;             // joint plans collected
-  uint32_t replans = 0;           // joint plans after the first of a mission (drift, stop, resume...)
-  uint32_t plan_failures = 0;     // vehicles whose mission failed for want of a plan
+  uint32_t plans = 0;          // joint plans collected
+  uint32_t replans = 0;        // joint plans after the first of a mission (drift, stop, resume...)
+  uint32_t plan_failures = 0;  // vehicles whose mission failed for want of a plan
   uint32_t plan_overruns = 0;
-  uint32_t plans_discarded = 0;   // results dropped: a trigger came while they ran
+  uint32_t plans_discarded = 0;  // results dropped: a trigger came while they ran
   uint64_t max_plan_us = 0;
-  uint32_t parked_agents = 0;     // parked obstacles over all joint plans
+  uint32_t parked_agents = 0;  // parked obstacles over all joint plans
   uint32_t safe_stops = 0, resumes = 0;
   uint64_t max_stop_latency_us = 0;
   uint32_t stop_bound_violations = 0;
@@ -83,8 +83,8 @@ class FleetCore {
   // also sends the planner heartbeat. sink may be null. Errors: kInvalidArgument (null, zero
   // periods, vehicles out of range or above the planner's agent cap, a link with another
   // vehicle index), kNotConfigured, kArenaFull, kArenaSealed.
-  Status configure(hal::VehicleLink* const* links, uint32_t vehicles, FleetPlanWorker* worker, const Clock* clock,
-                   const FleetConfig& config, EventSink* sink, Arena* arena);
+  Status configure(hal::VehicleLink* const* links, uint32_t vehicles, FleetPlanWorker* worker,
+                   const Clock* clock, const FleetConfig& config, EventSink* sink, Arena* arena);
 
   // One loop iteration. Errors: kNotConfigured; kIoError when a transport failed this step.
   Status step();

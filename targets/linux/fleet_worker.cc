@@ -12,7 +12,8 @@ planners::MultiAgentRequest FleetJob::bound() const {
 }
 
 Status run_fleet_job(void* planner, const FleetJob& job, const Budget& budget, FleetResult* out) {
-  if (job.agents == 0 || job.agents > kMaxFleet || job.state_dim < 2 || job.state_dim > planners::kMaxStateDim) {
+  if (job.agents == 0 || job.agents > kMaxFleet || job.state_dim < 2 ||
+      job.state_dim > planners::kMaxStateDim) {
     return Status::kInvalidArgument;
   }
   return static_cast<planners::MultiAgentPlanner*>(planner)->plan(job.bound(), budget, &out->stats);

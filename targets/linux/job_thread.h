@@ -124,7 +124,7 @@ class JobThread {
   Job running_;  // the thread's own copy while it runs
   // Guarded by mutex_.
   Job job_;
-  Deadline deadline_;  // from submit(): the wake-up latency counts against it
+  Deadline deadline_;     // from submit(): the wake-up latency counts against it
   bool pending_ = false;  // submitted, not yet picked up by the thread
   bool busy_ = false;     // submitted, not yet collected
   bool done_ = false;     // finished, not yet collected

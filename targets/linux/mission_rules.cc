@@ -12,8 +12,8 @@ CommandEffect apply_command(const hal::can::MissionCommand& command, PlanState s
                             Mission* mission) {
   switch (command.command) {
     case MissionCommandCode::kSetGoal:
-      if (mission->have_goal && command.mission_id == mission->mission_id && command.goal_x_m == mission->goal[0] &&
-          command.goal_y_m == mission->goal[1]) {
+      if (mission->have_goal && command.mission_id == mission->mission_id &&
+          command.goal_x_m == mission->goal[0] && command.goal_y_m == mission->goal[1]) {
         return CommandEffect::kDuplicate;
       }
       mission->have_goal = true;
@@ -26,7 +26,8 @@ CommandEffect apply_command(const hal::can::MissionCommand& command, PlanState s
       // Already started (or finished) this mission.
       return state == PlanState::kIdle ? CommandEffect::kStart : CommandEffect::kDuplicate;
     case MissionCommandCode::kAbort:
-      if (state == PlanState::kSafeStop && reason == PlanReason::kAborted && command.mission_id == mission->mission_id) {
+      if (state == PlanState::kSafeStop && reason == PlanReason::kAborted &&
+          command.mission_id == mission->mission_id) {
         return CommandEffect::kDuplicate;
       }
       mission->mission_id = command.mission_id;
@@ -40,8 +41,7 @@ void describe_command(CommandEffect effect, const hal::can::MissionCommand& comm
                       const char* prefix, char* out, size_t size) {
   out[0] = '\0';
   switch (effect) {
-    case CommandEffect::kDuplicate:
-      return;
+    case CommandEffect::kDuplicate: return;
     case CommandEffect::kRejected:
       snprintf(out, size, "%scmd=start mission=%u rejected=no_goal_for_mission", prefix, command.mission_id);
       return;

@@ -10,7 +10,6 @@
 #pragma once
 #include <stdint.h>
 
-
 #include "inline_job.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/clock.h"
@@ -42,7 +41,8 @@ class PlanWorker {
 };
 
 // Runs one plan on `planner` (a planners::Planner*): the Run of InlineJob and JobThread.
-Status run_plan_job(void* planner, const planners::PlanRequest& request, const Budget& budget, PlanResult* out);
+Status run_plan_job(void* planner, const planners::PlanRequest& request, const Budget& budget,
+                    PlanResult* out);
 
 class InlinePlanWorker final : public PlanWorker {
  public:

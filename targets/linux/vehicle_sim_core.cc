@@ -89,8 +89,8 @@ void VehicleSimCore::handle(const Message& msg, uint64_t now_us) {
       }
       return;
     case MessageKind::kPlanStatus:
-      if (!sim.have_status || msg.status.state != sim.status.state || msg.status.mission_id != sim.status.mission_id ||
-          msg.status.reason != sim.status.reason) {
+      if (!sim.have_status || msg.status.state != sim.status.state ||
+          msg.status.mission_id != sim.status.mission_id || msg.status.reason != sim.status.reason) {
         snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u dist_m=%.2f%s",
                  hal::can::plan_state_name(msg.status.state), hal::can::plan_reason_name(msg.status.reason),
                  msg.status.mission_id, static_cast<double>(msg.status.distance_to_goal_m),
@@ -152,7 +152,8 @@ void VehicleSimCore::count_contacts() {
   float closest = 1e9f;
   for (uint32_t a = 0; a < config_.vehicles; ++a) {
     for (uint32_t b = a + 1; b < config_.vehicles; ++b) {
-      const float d = distance_m(world_->position(static_cast<int>(a)), world_->position(static_cast<int>(b)));
+      const float d =
+          distance_m(world_->position(static_cast<int>(a)), world_->position(static_cast<int>(b)));
       closest = d < closest ? d : closest;
     }
   }
@@ -165,7 +166,8 @@ void VehicleSimCore::env_step(uint64_t now_us) {
   sim::Vec2 actions[hal::can::kMaxVehicles], before[hal::can::kMaxVehicles];
   for (uint32_t v = 0; v < config_.vehicles; ++v) {
     Sim& sim = vehicles_[v];
-    note_freshness(v, sim.have_setpoint && now_us - sim.setpoint_stamp_us <= config_.setpoint_timeout_us, now_us);
+    note_freshness(v, sim.have_setpoint && now_us - sim.setpoint_stamp_us <= config_.setpoint_timeout_us,
+                   now_us);
     before[v] = world_->position(static_cast<int>(v));
     if (!sim.model.action(now_us, &actions[v])) ++stats_.stopped_steps;
   }

@@ -32,11 +32,11 @@ struct VehicleSimConfig {
   uint64_t heartbeat_period_us = 100000; // 10 Hz
   uint64_t setpoint_timeout_us = 250000; // older setpoints are not followed: zero action
   float gain = 5.0f;
-  uint8_t node_id = hal::can::kNodeVehicle;    // vehicle 0's; vehicle v > 0 uses can::vehicle_node_id(v)
+  uint8_t node_id = hal::can::kNodeVehicle;  // vehicle 0's; vehicle v > 0 uses can::vehicle_node_id(v)
   uint8_t planner_node_id = hal::can::kNodePlanner;
   uint32_t max_frames_per_poll = 64;
-  uint32_t vehicles = 1;                        // 1 .. can::kMaxVehicles, = the world's agent count
-  float contact_m = 1.423f;                     // centres this close: the Box2D disks touch (2 x 0.7065 + skin)
+  uint32_t vehicles = 1;     // 1 .. can::kMaxVehicles, = the world's agent count
+  float contact_m = 1.423f;  // centres this close: the Box2D disks touch (2 x 0.7065 + skin)
   hal::can::DecoderConfig decoder;
 };
 
@@ -52,8 +52,8 @@ struct VehicleSimStats {
   uint32_t tx_frames = 0;
   uint32_t tx_failures = 0;
   uint32_t rx_errors = 0;
-  uint32_t contact_steps = 0;        // env steps with some pair of vehicles within contact_m
-  float min_separation_m = 1e9f;     // closest two centres at any env step (fleets)
+  uint32_t contact_steps = 0;     // env steps with some pair of vehicles within contact_m
+  float min_separation_m = 1e9f;  // closest two centres at any env step (fleets)
   hal::can::DecodeStats decode;
 };
 

@@ -35,9 +35,11 @@ int main(int argc, char** argv) {
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
   app.add_option("--maze", maze_arg, "medium | large | giant (OGBench PointMaze layouts)")->required()
       ->check(CLI::IsMember({"medium", "large", "giant"}));
-  app.add_option("--start", start_args, "X,Y start position in metres (free space); once per vehicle")->required();
+  app.add_option("--start", start_args, "X,Y start position in metres (free space); once per vehicle")
+      ->required();
   app.add_option("--vehicles", vehicles, "vehicles in the one world, ids 0..N-1")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{hal::can::kMaxVehicles}))->capture_default_str();
+      ->check(CLI::Range(uint64_t{1}, uint64_t{hal::can::kMaxVehicles}))
+      ->capture_default_str();
   app.add_option("--step-ms", step_ms, "wall ms per 0.1 s env step: 100 = real time, 20 = 5x faster")
       ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
   app.add_option("--state-period-ms", state_ms, "VehicleState at least this often")
@@ -52,14 +54,15 @@ int main(int argc, char** argv) {
   sim::MazeKind kind;
   (void)sim::parse_maze_kind(maze_arg.c_str(), &kind);
   if (start_args.size() != vehicles) {
-    fprintf(stderr, "xd_vehicle_sim: --start is needed once per vehicle (%zu for --vehicles %llu)\n", start_args.size(),
-            static_cast<unsigned long long>(vehicles));
+    fprintf(stderr, "xd_vehicle_sim: --start is needed once per vehicle (%zu for --vehicles %llu)\n",
+            start_args.size(), static_cast<unsigned long long>(vehicles));
     return 2;
   }
   std::vector<sim::Vec2> starts(vehicles);
   for (size_t v = 0; v < starts.size(); ++v) {
     if (!parse_xy(start_args[v].c_str(), &starts[v].x, &starts[v].y)) {
-      fprintf(stderr, "xd_vehicle_sim: --start must be X,Y in metres, both finite (got %s)\n", start_args[v].c_str());
+      fprintf(stderr, "xd_vehicle_sim: --start must be X,Y in metres, both finite (got %s)\n",
+              start_args[v].c_str());
       return 2;
     }
   }
@@ -99,10 +102,12 @@ int main(int argc, char** argv) {
   }
   char detail[192];
   char starts_text[160] = "";
-  if (vehicles > 1) snprintf(starts_text, sizeof(starts_text), " vehicles=%llu", static_cast<unsigned long long>(vehicles));
-  snprintf(detail, sizeof(detail), "can=%s maze=%s x=%.3f y=%.3f step_ms=%llu setpoint_timeout_ms=%llu%s", ifname,
-           maze_arg.c_str(), static_cast<double>(starts[0].x), static_cast<double>(starts[0].y),
-           static_cast<unsigned long long>(step_ms), static_cast<unsigned long long>(timeout_ms), starts_text);
+  if (vehicles > 1)
+    snprintf(starts_text, sizeof(starts_text), " vehicles=%llu", static_cast<unsigned long long>(vehicles));
+  snprintf(detail, sizeof(detail), "can=%s maze=%s x=%.3f y=%.3f step_ms=%llu setpoint_timeout_ms=%llu%s",
+           ifname, maze_arg.c_str(), static_cast<double>(starts[0].x), static_cast<double>(starts[0].y),
+           static_cast<unsigned long long>(step_ms), static_cast<unsigned long long>(timeout_ms),
+           starts_text);
   log.on_event(clock.now_us(), "ready", detail);
 
   install_stop_handlers();
@@ -138,13 +143,14 @@ int main(int argc, char** argv) {
   log.on_event(clock.now_us(), "stats", detail);
   for (uint32_t v = 1; v < core.vehicle_count(); ++v) {
     const sim::Vec2 q = core.position(v);
-    snprintf(detail, sizeof(detail), "vehicle=%u x=%.3f y=%.3f", v, static_cast<double>(q.x), static_cast<double>(q.y));
+    snprintf(detail, sizeof(detail), "vehicle=%u x=%.3f y=%.3f", v, static_cast<double>(q.x),
+             static_cast<double>(q.y));
     log.on_event(clock.now_us(), "final_pose", detail);
   }
   if (vehicles > 1) {
     snprintf(detail, sizeof(detail), "vehicles=%llu contact_steps=%u min_separation_m=%.3f contact_m=%.3f",
-             static_cast<unsigned long long>(vehicles), st.contact_steps, static_cast<double>(st.min_separation_m),
-             static_cast<double>(config.contact_m));
+             static_cast<unsigned long long>(vehicles), st.contact_steps,
+             static_cast<double>(st.min_separation_m), static_cast<double>(config.contact_m));
     log.on_event(clock.now_us(), "contacts", detail);
   }
   snprintf(detail, sizeof(detail),

@@ -84,7 +84,8 @@ int run_fleet(const FleetRunSettings& st, ByteSpan pack) {
   config.request.search.link_max_cost = meta.graph_alpha;
   config.request.search.delta_m = 2.0f;  // delta 1.4 m + a margin for tracking lag (docs/multi-agent.md)
   if (planner.single().check_request(config.request.single) != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: the planner refuses these settings (--candidates 1..%u, --ddim-steps 0..%u)\n",
+    fprintf(stderr,
+            "xdiffuserd: the planner refuses these settings (--candidates 1..%u, --ddim-steps 0..%u)\n",
             planner.single().config().max_candidates, meta.diffusion_steps_t);
     return 2;
   }
@@ -104,37 +105,41 @@ int run_fleet(const FleetRunSettings& st, ByteSpan pack) {
   }
   char detail[320];
   snprintf(detail, sizeof(detail),
-           "can=%s pack=%s env=%s vehicles=%u method=pp-xdiffuser arena_kib=%zu step_ms=%llu state_timeout_ms=%llu "
+           "can=%s pack=%s env=%s vehicles=%u method=pp-xdiffuser arena_kib=%zu step_ms=%llu "
+           "state_timeout_ms=%llu "
            "plan_deadline_ms=%llu stop_bound_ms=%llu",
            st.ifname, st.pack_path, meta.env, st.vehicles, (planner_bytes + link_bytes * st.vehicles) / 1024,
            static_cast<unsigned long long>(st.step_ms), static_cast<unsigned long long>(st.state_ms),
-           static_cast<unsigned long long>(st.deadline_ms), static_cast<unsigned long long>(st.state_ms + st.loop_ms));
+           static_cast<unsigned long long>(st.deadline_ms),
+           static_cast<unsigned long long>(st.state_ms + st.loop_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
-  const uint64_t max_loop_gap_us =
-      run_loop(clock, st.loop_ms, st.run_for_s, [](void* c) { (void)static_cast<FleetCore*>(c)->step(); }, &core);
+  const uint64_t max_loop_gap_us = run_loop(
+      clock, st.loop_ms, st.run_for_s, [](void* c) { (void)static_cast<FleetCore*>(c)->step(); }, &core);
   worker.stop();
 
   const FleetStats& fs = core.stats();
   snprintf(detail, sizeof(detail),
            "vehicles=%u plans=%u replans=%u plan_failures=%u overruns=%u discarded=%u parked_agents=%u "
-           "max_plan_ms=%.1f safe_stops=%u resumes=%u max_stop_latency_ms=%.1f stop_bound_violations=%u reached=%u "
+           "max_plan_ms=%.1f safe_stops=%u resumes=%u max_stop_latency_ms=%.1f stop_bound_violations=%u "
+           "reached=%u "
            "commands=%u duplicates=%u setpoints=%u chunks=%u tx_failures=%u max_loop_gap_ms=%.1f",
-           st.vehicles, fs.plans, fs.replans, fs.plan_failures, fs.plan_overruns, fs.plans_discarded, fs.parked_agents,
-           static_cast<double>(fs.max_plan_us) / 1000.0, fs.safe_stops, fs.resumes,
-           static_cast<double>(fs.max_stop_latency_us) / 1000.0, fs.stop_bound_violations, fs.missions_reached,
-           fs.commands, fs.duplicate_commands, fs.setpoints_sent, fs.chunks_sent, fs.tx_failures,
-           static_cast<double>(max_loop_gap_us) / 1000.0);
+           st.vehicles, fs.plans, fs.replans, fs.plan_failures, fs.plan_overruns, fs.plans_discarded,
+           fs.parked_agents, static_cast<double>(fs.max_plan_us) / 1000.0, fs.safe_stops, fs.resumes,
+           static_cast<double>(fs.max_stop_latency_us) / 1000.0, fs.stop_bound_violations,
+           fs.missions_reached, fs.commands, fs.duplicate_commands, fs.setpoints_sent, fs.chunks_sent,
+           fs.tx_failures, static_cast<double>(max_loop_gap_us) / 1000.0);
   log.on_event(clock.now_us(), "stats", detail);
   for (uint32_t v = 0; v < st.vehicles; ++v) {
     const hal::LinkStats& ls = links[v].stats();
-    snprintf(detail, sizeof(detail),
-             "vehicle=%u rx=%u accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u "
-             "resyncs=%u commands_dropped=%u kernel_drops=%u",
-             v, ls.rx_frames, ls.decode.accepted, ls.decode.bad_crc, ls.decode.lost, ls.decode.repeated,
-             ls.decode.stale, ls.decode.out_of_range, ls.decode.bad_length, ls.decode.resyncs, ls.commands_dropped,
-             cans[v].kernel_drops());
+    snprintf(
+        detail, sizeof(detail),
+        "vehicle=%u rx=%u accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u "
+        "resyncs=%u commands_dropped=%u kernel_drops=%u",
+        v, ls.rx_frames, ls.decode.accepted, ls.decode.bad_crc, ls.decode.lost, ls.decode.repeated,
+        ls.decode.stale, ls.decode.out_of_range, ls.decode.bad_length, ls.decode.resyncs, ls.commands_dropped,
+        cans[v].kernel_drops());
     log.on_event(clock.now_us(), "link_stats", detail);
   }
   return 0;

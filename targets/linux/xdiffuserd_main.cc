@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
       "The onboard XDiffuser planner on a CAN bus (protocol: docs/can-protocol.md). Logs one line per\n"
       "event on stdout: (monotonic sec.usec) xdiffuserd <event> key=value... Plans run on a planner\n"
       "thread: the loop keeps its rates during a plan. Safe stop: at most state-timeout + one loop\n"
-      "period after the last valid state. --vehicles N > 1 serves a fleet on one bus (vehicle v: id offset v,\n"
+      "period after the last valid state. --vehicles N > 1 serves a fleet on one bus (vehicle v: id offset "
+      "v,\n"
       "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md).",
       "xdiffuserd");
   std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser";
@@ -64,9 +65,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
   app.add_option("--candidates", candidates, "best-of-N samples (the planner's cap is 40)")
       ->check(CLI::Range(uint64_t{1}, max_candidates))->capture_default_str();
-  app.add_option("--vehicles", vehicles,
-                 "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))->capture_default_str();
+  app.add_option(
+         "--vehicles", vehicles,
+         "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))
+      ->capture_default_str();
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;
@@ -196,8 +199,8 @@ int main(int argc, char** argv) {
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
-  const uint64_t max_loop_gap_us =
-      run_loop(clock, loop_ms, run_for_s, [](void* c) { (void)static_cast<DaemonCore*>(c)->step(); }, &core);
+  const uint64_t max_loop_gap_us = run_loop(
+      clock, loop_ms, run_for_s, [](void* c) { (void)static_cast<DaemonCore*>(c)->step(); }, &core);
   worker.stop();
 
   const DaemonStats& st = core.stats();

@@ -99,7 +99,8 @@ const MessageSpec* spec_for(const DbcMessage& m, uint32_t* expected_id, uint32_t
       return node_id == 0 ? nullptr : &spec;
     }
     for (uint8_t v = 0; spec.per_vehicle && v < kMaxVehicles; ++v) {
-      const std::string name = v == 0 ? std::string(spec.name) : std::string(spec.name) + "_v" + std::to_string(v);
+      const std::string name =
+          v == 0 ? std::string(spec.name) : std::string(spec.name) + "_v" + std::to_string(v);
       if (m.name == name) {
         *expected_id = vehicle_id(spec.id, v);
         *vehicle = v;
@@ -158,7 +159,8 @@ TEST(Dbc, EveryMessageAndSignalMatchesTheCodec) {
     }
   }
   for (uint8_t v = 0; v < kMaxVehicles; ++v) {
-    EXPECT_TRUE(names_by_id.count(kIdHeartbeatBase + vehicle_node_id(v)) != 0) << "heartbeat of vehicle " << int{v};
+    EXPECT_TRUE(names_by_id.count(kIdHeartbeatBase + vehicle_node_id(v)) != 0)
+        << "heartbeat of vehicle " << int{v};
   }
 }
 

@@ -77,7 +77,8 @@ struct FleetSideTransport final : hal::CanTransport {
 const std::vector<uint8_t>& medium_pack() {
   static std::vector<uint8_t>* bytes = [] {
     auto* b = new std::vector<uint8_t>();
-    EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp", hal::kMaxPackFileBytes, b),
+    EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
+                                   hal::kMaxPackFileBytes, b),
               "");
     return b;
   }();
@@ -121,13 +122,15 @@ class Fleet : public ::testing::Test {
     config_.request.search.delta_m = 2.0f;
     core_memory_.resize(FleetCore::arena_bytes(planner_, kVehicles) / 8 + 1);
     core_arena_ = std::make_unique<Arena>(core_memory_.data(), core_memory_.size() * 8);
-    ASSERT_EQ(core_.configure(link_ptrs_, kVehicles, worker_.get(), &clock_, config_, &events_, core_arena_.get()),
-              Status::kOk);
+    ASSERT_EQ(
+        core_.configure(link_ptrs_, kVehicles, worker_.get(), &clock_, config_, &events_, core_arena_.get()),
+        Status::kOk);
 
     sim::MazeWorldDef def;
     def.agent_count = kVehicles;
     world_ = std::make_unique<sim::MazeWorld>(sim::MazeLayout::get(sim::MazeKind::kMedium), def);
-    for (uint32_t v = 0; v < kVehicles; ++v) ASSERT_EQ(world_->set_position(static_cast<int>(v), kStarts[v]), Status::kOk);
+    for (uint32_t v = 0; v < kVehicles; ++v)
+      ASSERT_EQ(world_->set_position(static_cast<int>(v), kStarts[v]), Status::kOk);
     VehicleSimConfig vc;
     vc.env_step_us = kEnvStep_us;
     vc.vehicles = kVehicles;
@@ -222,8 +225,8 @@ class Fleet : public ::testing::Test {
 
 TEST_F(Fleet, TwoCrossingVehiclesReachTheirGoalsAndNeverComeWithinDelta) {
   start_missions();
-  ASSERT_TRUE(run_until([&] { return all_reached(); }, 60000000)) << "states " << int(core_.state(0)) << " "
-                                                                    << int(core_.state(1));
+  ASSERT_TRUE(run_until([&] { return all_reached(); }, 60000000))
+      << "states " << int(core_.state(0)) << " " << int(core_.state(1));
   for (uint32_t v = 0; v < kVehicles; ++v) EXPECT_LE(distance_to_goal(v), 1.0f) << "vehicle " << v;
   EXPECT_GE(vehicles_.stats().min_separation_m, 1.4f);
   EXPECT_EQ(vehicles_.stats().contact_steps, 0u);
@@ -236,17 +239,18 @@ TEST_F(Fleet, TwoCrossingVehiclesReachTheirGoalsAndNeverComeWithinDelta) {
   // Each vehicle heard only its own setpoints and chunks: nothing went to a wrong id.
   EXPECT_GT(links_[1].stats().tx_frames, 100u);
   EXPECT_EQ(vehicles_.stats().decode.rejected(), 0u);
-  printf("fleet: reached in %.1f s of vehicle time (%u env steps), %d joint plan(s), min separation %.2f m, "
-         "paths' swept closest %.2f m\n",
-         (clock_.now_us() - 1300000) / 1e6, vehicles_.stats().env_steps, events_.joint_plans,
-         static_cast<double>(vehicles_.stats().min_separation_m), static_cast<double>(swept_closest_m()));
+  printf(
+      "fleet: reached in %.1f s of vehicle time (%u env steps), %d joint plan(s), min separation %.2f m, "
+      "paths' swept closest %.2f m\n",
+      (clock_.now_us() - 1300000) / 1e6, vehicles_.stats().env_steps, events_.joint_plans,
+      static_cast<double>(vehicles_.stats().min_separation_m), static_cast<double>(swept_closest_m()));
 }
 
 TEST_F(Fleet, ASilentVehicleIsStoppedWithinTheBoundAndTheOtherGoesOnAroundIt) {
   start_missions();
-  ASSERT_TRUE(run_until([&] {
-    return core_.state(0) == PlanState::kExecuting && core_.state(1) == PlanState::kExecuting;
-  }, 5000000));
+  ASSERT_TRUE(run_until(
+      [&] { return core_.state(0) == PlanState::kExecuting && core_.state(1) == PlanState::kExecuting; },
+      5000000));
   run_for(2000000);  // both under way
   // Vehicle 1's transmitter dies: no more state or heartbeat from it.
   hal::SimFaults silent;
@@ -281,9 +285,9 @@ TEST_F(Fleet, ASilentVehicleIsStoppedWithinTheBoundAndTheOtherGoesOnAroundIt) {
 
 TEST_F(Fleet, OneVehicleDriftingReplansBothJointly) {
   start_missions();
-  ASSERT_TRUE(run_until([&] {
-    return core_.state(0) == PlanState::kExecuting && core_.state(1) == PlanState::kExecuting;
-  }, 5000000));
+  ASSERT_TRUE(run_until(
+      [&] { return core_.state(0) == PlanState::kExecuting && core_.state(1) == PlanState::kExecuting; },
+      5000000));
   run_for(1000000);
   const int plans_before = events_.joint_plans;
   // Push vehicle 0 1.5 m off its plan (a bump); vehicle 1 is on track.
@@ -291,10 +295,13 @@ TEST_F(Fleet, OneVehicleDriftingReplansBothJointly) {
   const sim::Vec2 pushed{p.x + (p.x < 10.0f ? 1.5f : -1.5f), p.y};
   ASSERT_EQ(world_->set_position(0, pushed), Status::kOk);
   bool both_planning = false;
-  ASSERT_TRUE(run_until([&] {
-    both_planning = both_planning || (core_.state(0) == PlanState::kPlanning && core_.state(1) == PlanState::kPlanning);
-    return events_.joint_plans > plans_before && !core_.plan_in_flight();
-  }, 2000000));
+  ASSERT_TRUE(run_until(
+      [&] {
+        both_planning = both_planning ||
+                        (core_.state(0) == PlanState::kPlanning && core_.state(1) == PlanState::kPlanning);
+        return events_.joint_plans > plans_before && !core_.plan_in_flight();
+      },
+      2000000));
   EXPECT_TRUE(both_planning) << "a drift of one replans all vehicles under way";
   EXPECT_GE(core_.replans_of(0), 1u);
   ASSERT_TRUE(run_until([&] { return all_reached(); }, 60000000));
@@ -310,12 +317,15 @@ TEST_F(Fleet, ConfigureRefusesAFleetTheSetupCannotServe) {
   FleetConfig three = config_;
   three.vehicles = 3;
   hal::VehicleLink* links3[3] = {&links_[0], &links_[1], &links_[1]};
-  EXPECT_EQ(core.configure(links3, 3, worker_.get(), &clock_, three, nullptr, &arena), Status::kInvalidArgument)
+  EXPECT_EQ(core.configure(links3, 3, worker_.get(), &clock_, three, nullptr, &arena),
+            Status::kInvalidArgument)
       << "above the planner's max_agents (2)";
   hal::VehicleLink* swapped[2] = {&links_[1], &links_[0]};
-  EXPECT_EQ(core.configure(swapped, 2, worker_.get(), &clock_, config_, nullptr, &arena), Status::kInvalidArgument)
+  EXPECT_EQ(core.configure(swapped, 2, worker_.get(), &clock_, config_, nullptr, &arena),
+            Status::kInvalidArgument)
       << "a link serving another vehicle index";
-  EXPECT_EQ(core.configure(link_ptrs_, 2, nullptr, &clock_, config_, nullptr, &arena), Status::kInvalidArgument);
+  EXPECT_EQ(core.configure(link_ptrs_, 2, nullptr, &clock_, config_, nullptr, &arena),
+            Status::kInvalidArgument);
   EXPECT_EQ(core.step(), Status::kNotConfigured);
 }
 

@@ -58,7 +58,8 @@ std::string heartbeat_message_name(uint8_t node) {
   if (node == can::kNodePlanner) return "Heartbeat_Planner";
   if (node == can::kNodeOperator) return "Heartbeat_Operator";
   for (uint8_t v = 0; v < can::kMaxVehicles; ++v) {
-    if (node == can::vehicle_node_id(v)) return v == 0 ? "Heartbeat_Vehicle" : "Heartbeat_Vehicle" + std::to_string(v);
+    if (node == can::vehicle_node_id(v))
+      return v == 0 ? "Heartbeat_Vehicle" : "Heartbeat_Vehicle" + std::to_string(v);
   }
   return "Heartbeat_Node" + std::to_string(node);
 }
@@ -98,13 +99,14 @@ std::string describe(const can::Message& m) {
       break;
     case can::MessageKind::kHeartbeat:
       std::snprintf(buf, sizeof(buf), "%s node_state=%s health_flags=0x%02X uptime_ms=%u",
-                    heartbeat_message_name(m.heartbeat.node_id).c_str(), node_state_name(m.heartbeat.node_state),
-                    m.heartbeat.health_flags, m.heartbeat.uptime_ms);
+                    heartbeat_message_name(m.heartbeat.node_id).c_str(),
+                    node_state_name(m.heartbeat.node_state), m.heartbeat.health_flags, m.heartbeat.uptime_ms);
       break;
   }
   std::string text = buf;
   // A fleet's vehicle v > 0: the DBC's per-vehicle name, e.g. "VehicleState_v1".
-  if (m.kind != can::MessageKind::kHeartbeat && m.vehicle > 0) text.insert(text.find(' '), "_v" + std::to_string(m.vehicle));
+  if (m.kind != can::MessageKind::kHeartbeat && m.vehicle > 0)
+    text.insert(text.find(' '), "_v" + std::to_string(m.vehicle));
   return text;
 }
 

@@ -366,7 +366,6 @@ std::vector<std::string> daemon_args(const Scenario& s, const char* pack) {
           "--method", s.method, "--plan-deadline-ms", s.method[0] == 'x' ? "3000" : "200"};
 }
 
-
 // ---- multi: one planner, two vehicles crossing paths --------------------------------------
 // OGBench medium tasks 1 and 2: cell (1,1) -> (6,6) and (6,1) -> (1,6) (x = 4j - 4, y = 4i - 4),
 // whose paths cross. Both must reach their goals within 1 m, their centres never closer than
@@ -398,7 +397,8 @@ struct FleetMonitor {
         state_us[v] = now_us();
         have_state[v] = true;
         if (have_state[0] && have_state[1]) {
-          min_distance_m = fminf(min_distance_m, hypotf(state[0].x_m - state[1].x_m, state[0].y_m - state[1].y_m));
+          min_distance_m =
+              fminf(min_distance_m, hypotf(state[0].x_m - state[1].x_m, state[0].y_m - state[1].y_m));
         }
       } else if (m.kind == can::MessageKind::kPlanStatus && v < kVehicles) {
         if (m.status.state == can::PlanState::kSafeStop &&
@@ -458,11 +458,13 @@ int run_multi(const char* pack) {
   const float starts[2][2] = {{0.0f, 0.0f}, {0.0f, 20.0f}};
   const float goals[2][2] = {{20.0f, 20.0f}, {20.0f, 0.0f}};
   const uint8_t missions[2] = {21, 22};
-  printf("scenario multi: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> (%.0f,%.0f), "
-         "pp-xdiffuser, step 20 ms\n",
-         static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
-         static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]), static_cast<double>(starts[1][1]),
-         static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
+  printf(
+      "scenario multi: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> "
+      "(%.0f,%.0f), "
+      "pp-xdiffuser, step 20 ms\n",
+      static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
+      static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]), static_cast<double>(starts[1][1]),
+      static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
   FaultProxy proxy;  // no faults: it only joins vcan0 (planner) and vcan1 (vehicles)
   FleetMonitor mon;
   if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
@@ -472,22 +474,23 @@ int run_multi(const char* pack) {
   Scenario plain{};
   plain.name = "multi";
   proxy.start(plain);
-  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--maze", "medium", "--vehicles", "2", "--start",
-                         "0,0", "--start", "0,20", "--step-ms", "20"},
+  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--maze", "medium", "--vehicles", "2",
+                         "--start", "0,0", "--start", "0,20", "--step-ms", "20"},
                         "/tmp/vehicle.log");
   mon.poll(300000);
   // The state timeout is 250 ms here (100 ms by default): a whole-VM stall under TCG longer than
   // 100 ms is a safe stop and a joint replan, which this test does not need to provoke. A joint
   // plan of two agents took 4.9 s under TCG (about 40 ms natively): the deadline is 20 s.
-  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--vehicles", "2", "--method", "xdiffuser",
-                        "--step-ms", "20", "--plan-deadline-ms", "20000", "--state-timeout-ms", "250",
-                        "--vehicle-timeout-ms", "600"},
+  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--vehicles", "2", "--method",
+                        "xdiffuser", "--step-ms", "20", "--plan-deadline-ms", "20000", "--state-timeout-ms",
+                        "250", "--vehicle-timeout-ms", "600"},
                        "/tmp/daemon.log");
   const uint64_t boot_end = now_us() + 20000000;
   while (!(mon.have_status[0] && mon.have_status[1]) && now_us() < boot_end) mon.poll(5000);
   check(mon.have_status[0] && mon.have_status[1], "daemon up (PlanStatus of both vehicles on the bus)");
   const uint64_t link_end = now_us() + 5000000;
-  while (now_us() < link_end && !(mon.have_planner_hb && (mon.planner_hb.health_flags & 3) == 3)) mon.poll(5000);
+  while (now_us() < link_end && !(mon.have_planner_hb && (mon.planner_hb.health_flags & 3) == 3))
+    mon.poll(5000);
   check(mon.have_planner_hb && (mon.planner_hb.health_flags & 3) == 3,
         "planner heartbeat reports both links ok (health_flags bits 0 and 1)",
         fmt("flags 0x%02x", mon.planner_hb.health_flags));
@@ -510,7 +513,8 @@ int run_multi(const char* pack) {
         fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
   for (int v = 0; v < 2; ++v) {
     const float d = hypotf(mon.state[v].x_m - goals[v][0], mon.state[v].y_m - goals[v][1]);
-    check(mon.have_state[v] && d <= 1.0f, v == 0 ? "vehicle 0 within 1 m of its goal" : "vehicle 1 within 1 m of its goal",
+    check(mon.have_state[v] && d <= 1.0f,
+          v == 0 ? "vehicle 0 within 1 m of its goal" : "vehicle 1 within 1 m of its goal",
           fmt("%.3f m", static_cast<double>(d)));
   }
   check(mon.min_distance_m >= 1.4f, "centres never closer than delta = 1.4 m (bus states)",
@@ -523,23 +527,25 @@ int run_multi(const char* pack) {
   const std::string vlog = slurp("/tmp/vehicle.log");
   printf("---- /tmp/daemon.log\n%s---- /tmp/vehicle.log\n%s----\n", dlog.c_str(), vlog.c_str());
   // The simulator's own count, at every env step of the one Box2D world.
-  const std::string contacts = vlog.substr(vlog.rfind(" contacts ") == std::string::npos ? vlog.size()
-                                                                                             : vlog.rfind(" contacts "));
+  const std::string contacts =
+      vlog.substr(vlog.rfind(" contacts ") == std::string::npos ? vlog.size() : vlog.rfind(" contacts "));
   const size_t sep_at = contacts.find("min_separation_m=");
   const double min_sep = sep_at == std::string::npos ? -1.0 : strtod(contacts.c_str() + sep_at + 17, nullptr);
   check(stat_of(vlog, "contacts", "contact_steps") == 0, "zero agent-agent contacts in the simulator",
         fmt("contact_steps=%ld", stat_of(vlog, "contacts", "contact_steps")));
   check(min_sep >= 1.4, "simulator: centres never closer than 1.4 m at any env step", fmt("%.3f m", min_sep));
   check(stat_of(dlog, "stats", "reached") == 2, "daemon counted both missions reached");
-  check(stat_of(dlog, "stats", "plans") >= 1, "joint plans made", fmt("plans=%ld replans=%ld safe_stops=%ld",
-                                                                      stat_of(dlog, "stats", "plans"),
-                                                                      stat_of(dlog, "stats", "replans"),
-                                                                      stat_of(dlog, "stats", "safe_stops")));
-  check(stat_of(dlog, "link_stats", "kernel_drops", true) == 0 && stat_of(dlog, "link_stats", "kernel_drops") == 0 &&
+  check(stat_of(dlog, "stats", "plans") >= 1, "joint plans made",
+        fmt("plans=%ld replans=%ld safe_stops=%ld", stat_of(dlog, "stats", "plans"),
+            stat_of(dlog, "stats", "replans"), stat_of(dlog, "stats", "safe_stops")));
+  check(stat_of(dlog, "link_stats", "kernel_drops", true) == 0 &&
+            stat_of(dlog, "link_stats", "kernel_drops") == 0 &&
             stat_of(vlog, "link_stats", "kernel_drops") == 0,
         "no kernel receive-buffer drops");
-  printf("hil: scenario multi: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
-         g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m), min_sep);
+  printf(
+      "hil: scenario multi: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
+      g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m),
+      min_sep);
   return g_failures == 0 ? 0 : 1;
 }
 

@@ -34,11 +34,11 @@ constexpr uint32_t kIdPlanStatus = 0x200;      // planner  -> all, 10 Hz and on 
 constexpr uint32_t kIdHeartbeatBase = 0x700;   // any node -> all, 10 Hz: id = 0x700 + node id
 constexpr uint8_t kMaxNodeId = 15;             // heartbeat ids 0x701..0x70F
 
-constexpr uint8_t kMaxVehicles = 8;            // vehicle index 0..7: id offset, heartbeat flag bit
-constexpr uint32_t kVehicleIdMask = 0x7F8u;    // acceptance mask covering every vehicle of a base id
+constexpr uint8_t kMaxVehicles = 8;          // vehicle index 0..7: id offset, heartbeat flag bit
+constexpr uint32_t kVehicleIdMask = 0x7F8u;  // acceptance mask covering every vehicle of a base id
 
 constexpr uint8_t kNodePlanner = 1;
-constexpr uint8_t kNodeVehicle = 2;            // vehicle 0
+constexpr uint8_t kNodeVehicle = 2;  // vehicle 0
 constexpr uint8_t kNodeOperator = 3;
 // Heartbeat node id of vehicle `vehicle` (0 .. kMaxVehicles - 1): 2 for vehicle 0 (the
 // single-vehicle node), 3 + vehicle for the others (4 .. 10); 0 for an index out of range.

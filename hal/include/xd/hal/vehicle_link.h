@@ -82,7 +82,8 @@ class VehicleLink final : public Vehicle {
   Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false);
   // The same with the caller's health_flags: a fleet planner sends one heartbeat for all its
   // links, bit v = vehicle v's link ok (docs/can-protocol.md).
-  Status write_heartbeat_flags(can::NodeState node_state, uint8_t health_flags, uint64_t now_us, bool force = false);
+  Status write_heartbeat_flags(can::NodeState node_state, uint8_t health_flags, uint64_t now_us,
+                               bool force = false);
 
   LinkHealth health(uint64_t now_us) const override;
   const LinkStats& stats() const { return stats_; }
