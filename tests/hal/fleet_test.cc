@@ -329,5 +329,61 @@ TEST_F(Fleet, ConfigureRefusesAFleetTheSetupCannotServe) {
   EXPECT_EQ(core.step(), Status::kNotConfigured);
 }
 
+// The simulator side alone: each vehicle follows only its own setpoints (id offset), publishes
+// its own state and heartbeat, and two touching vehicles count as a contact.
+TEST(FleetSim, EachVehicleFollowsItsOwnIdsAndContactsAreCounted) {
+  hal::SimBus bus(3);
+  sim::MazeWorldDef def;
+  def.agent_count = 2;
+  sim::MazeWorld world(sim::MazeLayout::get(sim::MazeKind::kMedium), def);
+  // Two free cells side by side: (1,1) and (1,2), centres (0,0) and (4,0).
+  ASSERT_EQ(world.set_position(0, sim::Vec2{0.0f, 0.0f}), Status::kOk);
+  ASSERT_EQ(world.set_position(1, sim::Vec2{4.0f, 0.0f}), Status::kOk);
+  VehicleSimConfig vc;
+  vc.env_step_us = kEnvStep_us;
+  vc.vehicles = 3;
+  VehicleSimCore sim_core;
+  ManualClock clock(1000000);
+  EXPECT_EQ(sim_core.configure(&bus.b(), &world, vc, nullptr, clock.now_us()), Status::kInvalidArgument)
+      << "more vehicles than the world has agents";
+  vc.vehicles = 2;
+  ASSERT_EQ(sim_core.configure(&bus.b(), &world, vc, nullptr, clock.now_us()), Status::kOk);
+  hal::can::Encoder planner;
+  hal::can::Decoder listener;
+  uint32_t states[2] = {}, heartbeats_of_node[hal::can::kMaxNodeId + 1] = {};
+  // Vehicle 1 is told to drive west toward vehicle 0; vehicle 0 is told to stay.
+  for (int tick = 0; tick < 400; ++tick) {
+    for (uint8_t v = 0; v < 2; ++v) {
+      hal::can::Setpoint sp;
+      sp.x_m = v == 0 ? 0.0f : -2.0f;
+      hal::can::Message msg(sp);
+      msg.vehicle = v;
+      hal::CanFrame frame;
+      ASSERT_EQ(planner.encode(msg, &frame), Status::kOk);
+      ASSERT_EQ(bus.a().send(frame, clock.now_us()), 1);
+    }
+    (void)sim_core.poll(clock.now_us());
+    hal::CanFrame frame;
+    while (bus.a().receive(&frame, clock.now_us(), 0) == 1) {
+      hal::can::Message m;
+      if (listener.decode(frame, clock.now_us(), &m) != hal::can::DecodeResult::kAccepted) continue;
+      if (m.kind == hal::can::MessageKind::kVehicleState) ++states[m.vehicle];
+      if (m.kind == hal::can::MessageKind::kHeartbeat) ++heartbeats_of_node[m.heartbeat.node_id];
+    }
+    clock.advance_us(kLoop_us);
+  }
+  // Vehicle 0 holds at x = 0 against the push (it gives 0.2 m); vehicle 1 drives west into it.
+  EXPECT_GT(sim_core.position(0).x, -0.5f) << "vehicle 0 followed its own setpoint, not vehicle 1's";
+  EXPECT_LT(sim_core.position(1).x, 2.0f) << "vehicle 1 drove west";
+  EXPECT_GT(sim_core.stats().contact_steps, 10u) << "pressed against vehicle 0";
+  EXPECT_LE(sim_core.stats().min_separation_m, 1.423f);
+  EXPECT_GT(sim_core.stats().min_separation_m, 1.3f) << "Box2D keeps the disks apart";
+  EXPECT_GT(states[0], 50u);
+  EXPECT_GT(states[1], 50u);
+  EXPECT_GT(heartbeats_of_node[hal::can::vehicle_node_id(0)], 10u);
+  EXPECT_GT(heartbeats_of_node[hal::can::vehicle_node_id(1)], 10u);
+  EXPECT_EQ(listener.stats().rejected(), 0u);
+}
+
 }  // namespace
 }  // namespace xd::targets
