@@ -19,6 +19,7 @@
 #include "vehicle_sim_core.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/sim_bus.h"
+#include "xd/rtcore/hash.h"
 
 namespace xd::targets {
 namespace {
@@ -85,9 +86,9 @@ const std::vector<uint8_t>& medium_pack() {
   return *bytes;
 }
 
-class Fleet : public ::testing::Test {
- protected:
-  void SetUp() override {
+// Everything of one closed loop: planner, links, fleet core, the two-vehicle world.
+struct FleetRig {
+  void build() {
     const std::vector<uint8_t>& pack = medium_pack();
     ASSERT_FALSE(pack.empty());
     words_.resize((pack.size() + 3) / 4);
@@ -221,6 +222,17 @@ class Fleet : public ::testing::Test {
   uint64_t heap_ = 0;
   uint32_t traced_steps_ = 0;
   std::vector<sim::Vec2> traces_[kVehicles];
+  // FNV-1a over the bits of every traced position: the run's fingerprint.
+  uint64_t trace_hash() const {
+    uint64_t h = kFnv1a64Offset;
+    for (const std::vector<sim::Vec2>& t : traces_) h = fnv1a64(t.data(), t.size() * sizeof(sim::Vec2), h);
+    return h;
+  }
+};
+
+class Fleet : public ::testing::Test, protected FleetRig {
+ protected:
+  void SetUp() override { build(); }
 };
 
 TEST_F(Fleet, TwoCrossingVehiclesReachTheirGoalsAndNeverComeWithinDelta) {
@@ -308,6 +320,23 @@ TEST_F(Fleet, OneVehicleDriftingReplansBothJointly) {
   EXPECT_GE(vehicles_.stats().min_separation_m, 1.4f);
   EXPECT_EQ(vehicles_.stats().contact_steps, 0u);
   EXPECT_EQ(heap_, 0u);
+}
+
+TEST(FleetDeterminism, TheSameMissionsGiveTheSameTrajectoriesBitForBit) {
+  uint64_t hashes[2] = {};
+  uint32_t steps[2] = {};
+  for (int run = 0; run < 2; ++run) {
+    FleetRig rig;
+    rig.build();
+    rig.start_missions();
+    ASSERT_TRUE(rig.run_until([&] { return rig.all_reached(); }, 60000000));
+    rig.run_for(200000);
+    hashes[run] = rig.trace_hash();
+    steps[run] = rig.vehicles_.stats().env_steps;
+  }
+  EXPECT_EQ(steps[0], steps[1]);
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_GT(steps[0], 100u);
 }
 
 TEST_F(Fleet, ConfigureRefusesAFleetTheSetupCannotServe) {
