@@ -67,6 +67,9 @@ if(TARGET xd_hil_scenario AND TARGET xd_learn)
   # trained medium pack (docs/hil.md, docs/multi-agent.md).
   xd_add_vcan_test(vcan_multi_cross xd_hil_scenario multi /data/pointmaze-medium-stitch.xdp)
   xd_vcan_test_files(vcan_multi_cross ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
+  # The same with vehicle 1's uplink cut mid-mission: its safe stop, the other going on around it.
+  xd_add_vcan_test(vcan_multi_silent xd_hil_scenario multi_silent /data/pointmaze-medium-stitch.xdp)
+  xd_vcan_test_files(vcan_multi_silent ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
   foreach(scenario clean drop corrupt delay silent restart)
     xd_add_vcan_test(vcan_fault_${scenario} xd_hil_scenario ${scenario} /data/hil_open_square.xdp)
     xd_vcan_test_files(vcan_fault_${scenario} ${xd_test_pack})

@@ -15,6 +15,7 @@
 //             (the last six: medium maze corner, any pack covering it, graph-only method)
 //           | multi: two vehicles crossing paths in the medium maze, one xdiffuserd --vehicles 2
 //             (pp-xdiffuser, the trained medium pack) and one xd_vehicle_sim --vehicles 2
+//           | multi_silent: the same, with vehicle 1 silenced mid-mission
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -116,6 +117,11 @@ class FaultProxy {
     thread_.join();
   }
   void set_vehicle_silent(bool silent) { vehicle_silent_ = silent; }
+  // Which vehicle set_vehicle_silent() silences (its state and heartbeat ids); vehicle 0 by default.
+  void set_silent_vehicle(uint8_t v) {
+    silent_state_id_ = can::vehicle_id(can::kIdVehicleState, v);
+    silent_heartbeat_id_ = can::kIdHeartbeatBase + can::vehicle_node_id(v);
+  }
   // Drops and corruption apply only while enabled: both programs must be running, so that
   // every faulty frame has a receiver that can count it.
   void enable_faults(bool on) { faults_on_ = on; }
@@ -133,8 +139,7 @@ class FaultProxy {
     DirectionCounts& c = toward_vehicle ? to_vehicle : to_planner;
     uint32_t& index = (toward_vehicle ? index_to_vehicle_ : index_to_planner_)[f->id & 0x7FF];
     const uint32_t i = index++;
-    if (!toward_vehicle && vehicle_silent_ && (f->id == can::kIdVehicleState ||
-                                               f->id == can::kIdHeartbeatBase + can::kNodeVehicle)) {
+    if (!toward_vehicle && vehicle_silent_ && (f->id == silent_state_id_ || f->id == silent_heartbeat_id_)) {
       ++c.blocked;
       return false;
     }
@@ -186,6 +191,8 @@ class FaultProxy {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> vehicle_silent_{false};
+  std::atomic<uint32_t> silent_state_id_{can::kIdVehicleState};
+  std::atomic<uint32_t> silent_heartbeat_id_{can::kIdHeartbeatBase + can::kNodeVehicle};
   std::atomic<bool> faults_on_{false};
   std::atomic<uint64_t> last_state_forwarded_us_{0};
   std::deque<Held> q_to_vehicle_, q_to_planner_;
@@ -370,6 +377,9 @@ std::vector<std::string> daemon_args(const Scenario& s, const char* pack) {
 // OGBench medium tasks 1 and 2: cell (1,1) -> (6,6) and (6,1) -> (1,6) (x = 4j - 4, y = 4i - 4),
 // whose paths cross. Both must reach their goals within 1 m, their centres never closer than
 // delta = 1.4 m at any env step, and no contact (the simulator's own per-step count).
+// multi_silent: the same, and vehicle 1's uplink (state + heartbeat) is blocked 1.5 s after both
+// execute, until vehicle 0 has reached its goal: vehicle 1 must be safe-stopped within the
+// bound and hold still, vehicle 0 must go on around it, and vehicle 1 must resume afterwards.
 struct FleetMonitor {
   static constexpr int kVehicles = 2;
   SocketCanTransport bus;
@@ -454,15 +464,15 @@ struct FleetMonitor {
   }
 };
 
-int run_multi(const char* pack) {
+int run_multi(const char* pack, bool silence) {
   const float starts[2][2] = {{0.0f, 0.0f}, {0.0f, 20.0f}};
   const float goals[2][2] = {{20.0f, 20.0f}, {20.0f, 0.0f}};
   const uint8_t missions[2] = {21, 22};
   printf(
-      "scenario multi: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> "
+      "scenario multi%s: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> "
       "(%.0f,%.0f), "
       "pp-xdiffuser, step 20 ms\n",
-      static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
+      silence ? "_silent" : "", static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
       static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]), static_cast<double>(starts[1][1]),
       static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
   FaultProxy proxy;  // no faults: it only joins vcan0 (planner) and vcan1 (vehicles)
@@ -498,14 +508,50 @@ int run_multi(const char* pack) {
   const uint64_t t0 = now_us();
   const int sends = mon.start_missions(missions, goals, 10000000);
   check(sends > 0, "both missions acknowledged (goal + start per vehicle id)", fmt("%d send(s)", sends));
-  bool reached = false;
-  const uint64_t limit = t0 + 90000000;  // generous: TCG, joint plans of 0.1-2 s, holds during replans
+  bool reached = false, reached_0_while_silent = false;
+  uint64_t both_executing_at = 0, fault_at = 0, stop_seen_at = 0, restored_at = 0;
+  float stop_x = 0, stop_y = 0, max_stop_displacement = 0;
+  bool settled = false;
+  proxy.set_silent_vehicle(1);
+  const uint64_t limit = t0 + 90000000;  // generous: TCG, joint plans of 2.5-5 s, holds during replans
   while (now_us() < limit) {
     mon.poll(2000);
+    const uint64_t t = now_us();
     reached = mon.have_status[0] && mon.have_status[1] && mon.status[0].state == can::PlanState::kReached &&
               mon.status[1].state == can::PlanState::kReached && mon.status[0].mission_id == missions[0] &&
               mon.status[1].mission_id == missions[1];
     if (reached) break;
+    if (!silence) continue;
+    const bool executing = mon.status[0].state == can::PlanState::kExecuting &&
+                           mon.status[1].state == can::PlanState::kExecuting;
+    if (both_executing_at == 0 && executing) both_executing_at = t;
+    if (fault_at == 0 && both_executing_at != 0 && t > both_executing_at + 1500000) {
+      proxy.set_vehicle_silent(true);
+      fault_at = t;
+      printf("fault: vehicle 1 -> planner silenced at +%.0f ms\n", ms(t - t0));
+    }
+    if (fault_at != 0 && stop_seen_at == 0 && mon.status_us[1] > fault_at &&
+        mon.status[1].state == can::PlanState::kSafeStop) {
+      stop_seen_at = mon.status_us[1];
+    }
+    // The hold is at the last state the planner had (up to a state timeout old): the vehicle
+    // steers back there, then must stay. Its position 0.5 s after the stop is the reference.
+    if (stop_seen_at != 0 && !settled && t > stop_seen_at + 500000) {
+      settled = true;
+      stop_x = mon.state[1].x_m;
+      stop_y = mon.state[1].y_m;
+    }
+    if (settled && restored_at == 0) {
+      max_stop_displacement =
+          fmaxf(max_stop_displacement, hypotf(mon.state[1].x_m - stop_x, mon.state[1].y_m - stop_y));
+    }
+    const bool zero_reached = mon.status[0].state == can::PlanState::kReached;
+    if (fault_at != 0 && restored_at == 0 && (zero_reached || t > fault_at + 40000000)) {
+      reached_0_while_silent = zero_reached;
+      proxy.set_vehicle_silent(false);
+      restored_at = t;
+      printf("fault: vehicle 1 -> planner restored at +%.0f ms\n", ms(t - t0));
+    }
   }
   const uint64_t mission_ms = (now_us() - t0) / 1000;
   mon.poll(500000);
@@ -519,6 +565,18 @@ int run_multi(const char* pack) {
   }
   check(mon.min_distance_m >= 1.4f, "centres never closer than delta = 1.4 m (bus states)",
         fmt("closest %.3f m", static_cast<double>(mon.min_distance_m)));
+
+  if (silence) {
+    const uint64_t latency = stop_seen_at > fault_at ? stop_seen_at - fault_at : 0;
+    // Bound: the state timeout of this scenario (250 ms) + one loop (5 ms), + 200 ms of TCG slack
+    // (measured 247-274 ms; the vehicle link is declared lost only at 600 ms).
+    check(fault_at != 0 && stop_seen_at != 0 && latency <= 455000,
+          "silent vehicle 1 safe-stopped within the bound (PlanStatus 0x201)",
+          fmt("%.1f ms after the silence (bound 255 ms + 200 ms TCG slack)", ms(latency)));
+    check(settled && max_stop_displacement < 0.3f, "vehicle 1 held still while silent (from 0.5 s after its stop)",
+          fmt("moved %.3f m", static_cast<double>(max_stop_displacement)));
+    check(reached_0_while_silent, "vehicle 0 went on around the parked vehicle 1 and reached its goal");
+  }
 
   stop_child(daemon, SIGTERM);
   stop_child(vehicle, SIGTERM);
@@ -538,13 +596,20 @@ int run_multi(const char* pack) {
   check(stat_of(dlog, "stats", "plans") >= 1, "joint plans made",
         fmt("plans=%ld replans=%ld safe_stops=%ld", stat_of(dlog, "stats", "plans"),
             stat_of(dlog, "stats", "replans"), stat_of(dlog, "stats", "safe_stops")));
+  if (silence) {
+    check(stat_of(dlog, "stats", "parked_agents") >= 1, "a joint replan with vehicle 1 parked",
+          fmt("parked_agents=%ld", stat_of(dlog, "stats", "parked_agents")));
+    check(stat_of(dlog, "stats", "resumes") >= 1, "vehicle 1 resumed after its link came back");
+    check(stat_of(dlog, "stats", "max_stop_latency_ms") <= 455, "planner's own last-state-to-stop latency",
+          fmt("%ld ms (bound 255 + 200 ms TCG slack)", stat_of(dlog, "stats", "max_stop_latency_ms")));
+  }
   check(stat_of(dlog, "link_stats", "kernel_drops", true) == 0 &&
             stat_of(dlog, "link_stats", "kernel_drops") == 0 &&
             stat_of(vlog, "link_stats", "kernel_drops") == 0,
         "no kernel receive-buffer drops");
   printf(
-      "hil: scenario multi: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
-      g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m),
+      "hil: scenario multi%s: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
+      silence ? "_silent" : "", g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m),
       min_sep);
   return g_failures == 0 ? 0 : 1;
 }
@@ -556,14 +621,14 @@ int main(int argc, char** argv) {
     fprintf(stderr, "usage: xd_hil_scenario SCENARIO PACK\n");
     return 2;
   }
-  if (strcmp(argv[1], "multi") == 0) {
+  if (strcmp(argv[1], "multi") == 0 || strcmp(argv[1], "multi_silent") == 0) {
     struct stat pack_stat;
     if (stat(argv[2], &pack_stat) != 0) {
       printf("FAIL pack %s is not in the VM\n", argv[2]);
       return 1;
     }
     signal(SIGPIPE, SIG_IGN);
-    return run_multi(argv[2]);
+    return run_multi(argv[2], strcmp(argv[1], "multi_silent") == 0);
   }
   const Scenario* sc = nullptr;
   for (const Scenario& s : kScenarios) {
