@@ -21,6 +21,27 @@ hal::can::PlanReason stop_reason_of(hal::LinkHealth health);
 hal::can::Setpoint follow_setpoint(const planners::FollowSetpoint& due);
 hal::can::Setpoint hold_setpoint(const float* xy);
 
+// A plan handed to a worker and not collected yet: when it went out, whether its result still
+// counts (discard: a stop or a new situation came meanwhile), and whether its overrun was reported.
+struct PlanInFlight {
+  bool active = false;
+  bool discard = false;
+  bool overrun_reported = false;
+  uint64_t submitted_us = 0;
+  void begin(uint64_t now_us) {
+    active = true;
+    discard = overrun_reported = false;
+    submitted_us = now_us;
+  }
+  // True once: the result still counts and is grace_us past its deadline (the caller cancels and
+  // reports; the planner's deadline is hard, this guards against a stalled thread).
+  bool newly_overdue(uint64_t now_us, uint64_t deadline_us, uint64_t grace_us) {
+    if (!active || overrun_reported || discard || now_us - submitted_us <= deadline_us + grace_us) return false;
+    overrun_reported = true;
+    return true;
+  }
+};
+
 // Chunks a plan of `steps` states takes (14 points each, start_index within u16).
 uint32_t chunk_count(uint32_t steps);
 // Chunk `index` of `plan` (x, y of each state, 100 ms apart), tagged with plan_id.

@@ -55,7 +55,8 @@ Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Plan
   reason_ = PlanReason::kNone;
   health_ = LinkHealth::kNotConfigured;
   mission_.have_goal = have_state_ = holding_ = setpoint_sent_once_ = false;
-  in_flight_ = discard_in_flight_ = overrun_reported_ = replanning_ = false;
+  flight_ = PlanInFlight();
+  replanning_ = false;
   plan_ = planners::Plan();
   follower_ = planners::PlanFollower(config.follower);
   status_dirty_ = true;
@@ -120,8 +121,8 @@ uint8_t DaemonCore::progress_pct(uint64_t now_us) const {
 // The result of the plan in flight will not be flown (stop, abort, new goal): ask the planner
 // to stop, and drop the result when it comes.
 void DaemonCore::drop_plan_in_flight() {
-  if (!in_flight_) return;
-  discard_in_flight_ = true;
+  if (!flight_.active) return;
+  flight_.discard = true;
   worker_->cancel();
 }
 
@@ -169,42 +170,37 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
 
 // Hands the next request to the worker; the vehicle holds until the plan is back.
 void DaemonCore::submit_plan(uint64_t now_us) {
-  if (in_flight_) return;  // the previous (dropped) result is still on its way
+  if (flight_.active) return;  // the previous (dropped) result is still on its way
   planners::PlanRequest request = config_.request;
   const float here[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
   follower_.next_request(here, &request);
   request.seed = config_.request.seed + stats_.plans;
   if (!worker_->submit(request, config_.plan_deadline_us)) return;  // busy: next step
   if (!holding_) command_stop(PlanReason::kNone, now_us);  // hold while the planner runs
-  in_flight_ = true;
-  discard_in_flight_ = overrun_reported_ = false;
-  submitted_us_ = now_us;
+  flight_.begin(now_us);
 }
 
 void DaemonCore::poll_plan(uint64_t now_us) {
-  if (!in_flight_) return;
+  if (!flight_.active) return;
   PlanResult result;
   if (!worker_->collect(&result)) {
-    if (!overrun_reported_ && !discard_in_flight_ &&
-        now_us - submitted_us_ > config_.plan_deadline_us + config_.plan_overrun_grace_us) {
-      // The planner's deadline is hard; this guards against what it cannot bound (a stalled
-      // thread). The vehicle keeps holding; the result, when it comes, is judged as usual.
-      overrun_reported_ = true;
+    if (flight_.newly_overdue(now_us, config_.plan_deadline_us, config_.plan_overrun_grace_us)) {
+      // The vehicle keeps holding; the result, when it comes, is judged as usual.
       ++stats_.plan_overruns;
       worker_->cancel();
       char detail[96];
       snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_.mission_id,
-               static_cast<double>(now_us - submitted_us_) / 1000.0,
+               static_cast<double>(now_us - flight_.submitted_us) / 1000.0,
                static_cast<double>(config_.plan_deadline_us) / 1000.0);
       emit(now_us, "plan_overrun", detail);
       enter(PlanState::kPlanning, PlanReason::kBudget, now_us);
     }
     return;
   }
-  in_flight_ = false;
+  flight_.active = false;
   ++stats_.plans;
   if (result.latency_us > stats_.max_plan_us) stats_.max_plan_us = result.latency_us;
-  if (discard_in_flight_ || state_ != PlanState::kPlanning) {
+  if (flight_.discard || state_ != PlanState::kPlanning) {
     ++stats_.plans_discarded;
     emit(now_us, "plan_dropped", "why=stopped_while_planning");
     return;

@@ -36,6 +36,7 @@
 #pragma once
 #include <stdint.h>
 
+#include "core_output.h"
 #include "event_sink.h"
 #include "mission_rules.h"
 #include "plan_worker.h"
@@ -145,11 +146,8 @@ class DaemonCore {
   hal::VehicleStateSample vehicle_;
 
   // Planning: the request in flight and whether its result still counts.
-  bool in_flight_ = false;
-  bool discard_in_flight_ = false;
-  bool overrun_reported_ = false;
+  PlanInFlight flight_;
   bool replanning_ = false;
-  uint64_t submitted_us_ = 0;
 
   // Plan being executed: a copy in this core's arena (the planner's buffers are the worker's).
   Span<float> plan_states_;

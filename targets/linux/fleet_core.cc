@@ -50,7 +50,8 @@ Status FleetCore::configure(hal::VehicleLink* const* links, uint32_t vehicles, F
   sink_ = sink;
   config_ = config;
   stats_ = FleetStats();
-  replan_wanted_ = in_flight_ = discard_in_flight_ = overrun_reported_ = planned_once_ = false;
+  flight_ = PlanInFlight();
+  replan_wanted_ = planned_once_ = false;
   return Status::kOk;
 }
 
@@ -106,8 +107,8 @@ void FleetCore::command_stop(uint32_t v, PlanReason reason, uint64_t now_us) {
 // A plan in flight is cancelled (its result will be dropped) and the next step submits anew.
 void FleetCore::want_replan() {
   replan_wanted_ = true;
-  if (in_flight_ && !discard_in_flight_) {
-    discard_in_flight_ = true;
+  if (flight_.active && !flight_.discard) {
+    flight_.discard = true;
     worker_->cancel();
   }
 }
@@ -183,9 +184,7 @@ void FleetCore::submit_plan(uint64_t now_us) {
   job.agents = agents;
   if (!worker_->submit(job, config_.plan_deadline_us)) return;  // still busy: the next step retries
   replan_wanted_ = false;
-  in_flight_ = true;
-  discard_in_flight_ = overrun_reported_ = false;
-  submitted_us_ = now_us;
+  flight_.begin(now_us);
   stats_.parked_agents += agents - planned;
   for (uint32_t v = 0; v < count_; ++v) {
     if (!vehicles_[v].agent) continue;
@@ -198,12 +197,10 @@ void FleetCore::submit_plan(uint64_t now_us) {
 }
 
 void FleetCore::poll_plan(uint64_t now_us) {
-  if (!in_flight_) return;
+  if (!flight_.active) return;
   FleetResult result;
   if (!worker_->collect(&result)) {
-    if (!overrun_reported_ && !discard_in_flight_ &&
-        now_us - submitted_us_ > config_.plan_deadline_us + config_.plan_overrun_grace_us) {
-      overrun_reported_ = true;
+    if (flight_.newly_overdue(now_us, config_.plan_deadline_us, config_.plan_overrun_grace_us)) {
       ++stats_.plan_overruns;
       worker_->cancel();
       emit(now_us, "plan_overrun", "the joint plan is late: cancelled, the vehicles hold");
@@ -215,7 +212,7 @@ void FleetCore::poll_plan(uint64_t now_us) {
     }
     return;
   }
-  in_flight_ = false;
+  flight_.active = false;
   ++stats_.plans;
   if (planned_once_) ++stats_.replans;
   planned_once_ = true;
@@ -228,9 +225,9 @@ void FleetCore::poll_plan(uint64_t now_us) {
            static_cast<double>(result.stats.search_us) / 1000.0,
            static_cast<double>(result.stats.denoise_us) / 1000.0,
            static_cast<double>(result.stats.min_separation_m), result.stats.conflicting_pairs_left,
-           discard_in_flight_ ? 1 : 0);
+           flight_.discard ? 1 : 0);
   emit(now_us, "plan", detail);
-  if (discard_in_flight_) {
+  if (flight_.discard) {
     ++stats_.plans_discarded;
     return;  // replan_wanted_ is set: the next step plans from the new situation
   }
@@ -411,9 +408,9 @@ Status FleetCore::step() {
   }
   poll_plan(now_us);
   for (uint32_t v = 0; v < count_; ++v) {
-    if (vehicles_[v].state == PlanState::kExecuting && link_ok(vehicles_[v]) && !in_flight_) track(v, now_us);
+    if (vehicles_[v].state == PlanState::kExecuting && link_ok(vehicles_[v]) && !flight_.active) track(v, now_us);
   }
-  if (replan_wanted_ && !in_flight_) submit_plan(now_us);
+  if (replan_wanted_ && !flight_.active) submit_plan(now_us);
   const uint64_t out_us = clock_->now_us();
   uint8_t health_flags = 0;
   bool any_safe_stop = false;

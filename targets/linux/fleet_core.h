@@ -30,6 +30,7 @@
 #pragma once
 #include <stdint.h>
 
+#include "core_output.h"
 #include "event_sink.h"
 #include "fleet_worker.h"
 #include "mission_rules.h"
@@ -93,7 +94,7 @@ class FleetCore {
   hal::can::PlanReason reason(uint32_t v) const { return vehicles_[v].reason; }
   const hal::can::Setpoint& last_setpoint(uint32_t v) const { return vehicles_[v].last_setpoint; }
   uint32_t replans_of(uint32_t v) const { return vehicles_[v].follower.replans(); }
-  bool plan_in_flight() const { return in_flight_; }
+  bool plan_in_flight() const { return flight_.active; }
   const FleetStats& stats() const { return stats_; }
 
  private:
@@ -145,11 +146,8 @@ class FleetCore {
   FleetConfig config_;
   FleetStats stats_;
   bool replan_wanted_ = false;
-  bool in_flight_ = false;
-  bool discard_in_flight_ = false;
-  bool overrun_reported_ = false;
+  PlanInFlight flight_;
   bool planned_once_ = false;
-  uint64_t submitted_us_ = 0;
 };
 
 }  // namespace xd::targets
