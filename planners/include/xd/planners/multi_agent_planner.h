@@ -18,6 +18,10 @@
 // time at search delta_m >= check_delta_m, so two level-2 agents never conflict: the loop ends
 // after at most 2 x agents rounds with no conflict left among exact agents.
 //
+// Parked agents (MultiAgentRequest::parked, pp and the naive methods alike): a one-state plan at
+// the start, never searched or repaired; pp reserves it for the whole horizon, so the others keep
+// their distance (xdiffuserd's fleet parks a vehicle that dropped out this way).
+//
 // Memory: configure() carves everything from the caller's arena (arena_bytes), configures the
 // single-agent Planner last and seals the arena. plan() never allocates. Cost: one TDR batch,
 // the prioritized search, one denoise per agent (+ one per level-1 repair), and the pairwise
