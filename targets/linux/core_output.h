@@ -36,7 +36,8 @@ struct PlanInFlight {
   // True once: the result still counts and is grace_us past its deadline (the caller cancels and
   // reports; the planner's deadline is hard, this guards against a stalled thread).
   bool newly_overdue(uint64_t now_us, uint64_t deadline_us, uint64_t grace_us) {
-    if (!active || overrun_reported || discard || now_us - submitted_us <= deadline_us + grace_us) return false;
+    if (!active || overrun_reported || discard || now_us - submitted_us <= deadline_us + grace_us)
+      return false;
     overrun_reported = true;
     return true;
   }

@@ -408,7 +408,8 @@ Status FleetCore::step() {
   }
   poll_plan(now_us);
   for (uint32_t v = 0; v < count_; ++v) {
-    if (vehicles_[v].state == PlanState::kExecuting && link_ok(vehicles_[v]) && !flight_.active) track(v, now_us);
+    if (vehicles_[v].state == PlanState::kExecuting && link_ok(vehicles_[v]) && !flight_.active)
+      track(v, now_us);
   }
   if (replan_wanted_ && !flight_.active) submit_plan(now_us);
   const uint64_t out_us = clock_->now_us();

@@ -472,9 +472,9 @@ int run_multi(const char* pack, bool silence) {
       "scenario multi%s: medium maze, vehicle 0 (%.0f,%.0f) -> (%.0f,%.0f), vehicle 1 (%.0f,%.0f) -> "
       "(%.0f,%.0f), "
       "pp-xdiffuser, step 20 ms\n",
-      silence ? "_silent" : "", static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]), static_cast<double>(goals[0][0]),
-      static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]), static_cast<double>(starts[1][1]),
-      static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
+      silence ? "_silent" : "", static_cast<double>(starts[0][0]), static_cast<double>(starts[0][1]),
+      static_cast<double>(goals[0][0]), static_cast<double>(goals[0][1]), static_cast<double>(starts[1][0]),
+      static_cast<double>(starts[1][1]), static_cast<double>(goals[1][0]), static_cast<double>(goals[1][1]));
   FaultProxy proxy;  // no faults: it only joins vcan0 (planner) and vcan1 (vehicles)
   FleetMonitor mon;
   if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
@@ -573,7 +573,8 @@ int run_multi(const char* pack, bool silence) {
     check(fault_at != 0 && stop_seen_at != 0 && latency <= 455000,
           "silent vehicle 1 safe-stopped within the bound (PlanStatus 0x201)",
           fmt("%.1f ms after the silence (bound 255 ms + 200 ms TCG slack)", ms(latency)));
-    check(settled && max_stop_displacement < 0.3f, "vehicle 1 held still while silent (from 0.5 s after its stop)",
+    check(settled && max_stop_displacement < 0.3f,
+          "vehicle 1 held still while silent (from 0.5 s after its stop)",
           fmt("moved %.3f m", static_cast<double>(max_stop_displacement)));
     check(reached_0_while_silent, "vehicle 0 went on around the parked vehicle 1 and reached its goal");
   }
@@ -609,8 +610,8 @@ int run_multi(const char* pack, bool silence) {
         "no kernel receive-buffer drops");
   printf(
       "hil: scenario multi%s: %d failure(s), mission %llu ms, bus closest %.3f m, simulator closest %.3f m\n",
-      silence ? "_silent" : "", g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(mon.min_distance_m),
-      min_sep);
+      silence ? "_silent" : "", g_failures, static_cast<unsigned long long>(mission_ms),
+      static_cast<double>(mon.min_distance_m), min_sep);
   return g_failures == 0 ? 0 : 1;
 }
 
