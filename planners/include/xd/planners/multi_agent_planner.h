@@ -18,6 +18,10 @@
 // time at search delta_m >= check_delta_m, so two level-2 agents never conflict: the loop ends
 // after at most 2 x agents rounds with no conflict left among exact agents.
 //
+// Parked agents (MultiAgentRequest::parked, pp and the naive methods alike): a one-state plan at
+// the start, never searched or repaired; pp reserves it for the whole horizon, so the others keep
+// their distance (xdiffuserd's fleet parks a vehicle that dropped out this way).
+//
 // Memory: configure() carves everything from the caller's arena (arena_bytes), configures the
 // single-agent Planner last and seals the arena. plan() never allocates. Cost: one TDR batch,
 // the prioritized search, one denoise per agent (+ one per level-1 repair), and the pairwise
@@ -57,6 +61,9 @@ struct MultiAgentRequest {
   float check_delta_m = 1.8f;     // pairwise check after denoising, <= search.delta_m
   float repair_guidance = 1.0f;   // eta of a level-1 repair
   bool redenoise_repairs = true;  // false: a conflicting agent goes straight to level 2
+  Span<const uint8_t> parked;     // empty, or one flag per agent: non-zero = a parked obstacle
+                                  // (a vehicle that dropped out): it keeps its start, the others
+                                  // keep their distance from it; its goal is ignored
 };
 
 enum class RepairLevel : uint8_t { kNone, kRedenoised, kSearchPath };
@@ -69,6 +76,7 @@ struct AgentPlan {
   Span<const float> states;        // steps x state_dim
   Span<const Waypoint> waypoints;  // pp: the guidance waypoints
   uint32_t arrival_env_steps = 0;  // pp: when its search path parks at the goal
+  bool parked = false;             // MultiAgentRequest::parked: one state, its start (kExact)
 };
 
 struct MultiAgentStats {
@@ -94,6 +102,8 @@ class MultiAgentPlanner {
   Status plan(const MultiAgentRequest& request, const Budget& budget, MultiAgentStats* stats);
 
   const AgentPlan& agent(uint32_t a) const { return plans_[a]; }
+  uint32_t max_agents() const { return config_.prioritized.max_agents; }
+  uint32_t max_agent_steps() const { return max_steps_; }  // the most states of one agent's plan
   Planner& single() { return planner_; }
   const PlannerPack& pack() const { return pack_; }
 
@@ -104,6 +114,8 @@ class MultiAgentPlanner {
   uint32_t make_waypoints(uint32_t a, const AgentPath& path, float steps_per_quantum, uint32_t interval);
   void write_search_path(uint32_t a, const AgentPath& path, float steps_per_quantum);
   void copy_plan(uint32_t a, const Plan& plan);
+  static bool is_parked(const MultiAgentRequest& request, uint32_t a);
+  void park(uint32_t a, const MultiAgentRequest& request);
   uint32_t find_conflicts(uint32_t agents, float delta_m, float* min_separation);
   uint64_t now_us() const { return clock_ == nullptr ? 0 : clock_->now_us(); }
 
