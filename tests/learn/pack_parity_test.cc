@@ -19,7 +19,7 @@ namespace {
 // closed-loop tests, hashes and timing bounds glob packs/*.xdp unchanged).
 std::vector<std::string> shipped_packs() {
   std::vector<std::string> out;
-  for (const std::string dir : {std::string(XD_PACKS_DIR), std::string(XD_PACKS_DIR) + "/drone"}) {
+  for (const std::string& dir : {std::string(XD_PACKS_DIR), std::string(XD_PACKS_DIR) + "/drone"}) {
     if (DIR* d = opendir(dir.c_str())) {
       while (dirent* e = readdir(d)) {
         const std::string n = e->d_name;
