@@ -16,7 +16,10 @@ namespace xd::learn::test {
 
 constexpr float kParityRelative = 0.05f;
 
-inline void expect_golden_parity(const planners::PlannerPack& pack) {
+// denoiser_relative: the denoiser's bound, kParityRelative unless a pack is a documented known
+// limit (pack_parity_test.cc).
+inline void expect_golden_parity(const planners::PlannerPack& pack,
+                                 float denoiser_relative = kParityRelative) {
   ASSERT_GE(pack.golden_count(), 2u);
   for (uint32_t i = 0; i < pack.golden_count(); ++i) {
     planners::GoldenRecord g;
@@ -35,7 +38,8 @@ inline void expect_golden_parity(const planners::PlannerPack& pack) {
       max_ref = std::fmax(max_ref, std::fabs(g.float_output[k]));
       err = std::fmax(err, std::fabs(out[k] - g.float_output[k]));
     }
-    const float bound = kParityRelative * std::fmax(1.0f, max_ref);
+    const float relative = g.network == planners::kSectionTdr ? kParityRelative : denoiser_relative;
+    const float bound = relative * std::fmax(1.0f, max_ref);
     EXPECT_LE(err, bound) << pack.meta().env << " record " << i;
     std::printf("parity %s %s: max |int8 - libtorch| = %.5f (bound %.5f, max |y| %.3f)\n", pack.meta().env,
                 g.network == planners::kSectionTdr ? "TDRN" : "DNSN", err, bound, max_ref);

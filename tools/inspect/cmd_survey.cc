@@ -47,7 +47,8 @@ int run_survey(int argc, char** argv) {
       "graph, the onboard covering tour, timed waypoints, receding-horizon guided diffusion (or the\n"
       "interpolated waypoints), PID tracking in the drone world, coverage by line of sight.",
       "survey");
-  std::string pack, json_path, svg_prefix, method_name = "xdiffuser", pois_list = "4,8,16,32,64,128";
+  std::string pack, json_path, svg_prefix, method_name = "xdiffuser", pois_list = "4,8,16,32,64,128",
+                                           precision = "int8";
   uint32_t starts = 3, seeds = 3, bridge_seed = 1, budget_ms = 1000, rounds = 2000, segments = 3,
            execute_steps = 104, hover_steps = 40, dwell_steps = 20;
   double milp_timeout_s = 0.0;
@@ -64,6 +65,9 @@ int run_survey(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--method", method_name, "xdiffuser | graph")
       ->check(CLI::IsMember({"xdiffuser", "graph"}))
+      ->capture_default_str();
+  app.add_option("--precision", precision, "int8 | float (float needs a pack exported with --float-weights)")
+      ->check(CLI::IsMember({"int8", "float"}))
       ->capture_default_str();
   app.add_option("--milp-timeout-s", milp_timeout_s, "CBC flow MILP per run, 0 = off")
       ->check(CLI::Range(0.0, 3600.0))
@@ -173,6 +177,7 @@ int run_survey(int argc, char** argv) {
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
         p.guidance = guidance;
+        p.float_networks = precision == "float";
         p.milp_timeout_s = milp_timeout_s;
         inspect::SurveyResult r;
         if (!context->run(p, &r, &error)) {
@@ -253,6 +258,7 @@ int run_survey(int argc, char** argv) {
   nlohmann::json out = {{"command", "survey"},
                         {"pack", context->env()},
                         {"method", method_name},
+                        {"precision", precision},
                         {"pois", ns},
                         {"starts", starts},
                         {"seeds", seeds},

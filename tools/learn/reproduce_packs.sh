@@ -62,8 +62,10 @@ drone_pack() {  # drone_pack NAME: the paper's drone recipe, same pipeline, 6-D 
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 3000 --k 15 --alpha 8
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
+  # 99.99th-percentile calibration: the 446-input denoiser's int8 error is lowest there (0.092;
+  # 99.999: 0.126, min/max: 0.109), still above the 5 % parity budget (a known limit).
   timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --segments 3 \
-    --out "packs/drone/$name.xdp" "${float[@]}"
+    --activation-percentile 99.99 --out "packs/drone/$name.xdp" "${float[@]}"
   "$XDTOOL" inspect "packs/drone/$name.xdp"
 }
 

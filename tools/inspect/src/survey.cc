@@ -399,6 +399,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         std::memcpy(request.goal, goal.state, sizeof(float) * kDroneStateDim);
         request.seed = p.plan_seed * 1000003u + step;
         request.guidance_scale = p.guidance;
+        request.precision = p.float_networks ? planners::Precision::kFloat : planners::Precision::kInt8;
         request.guidance_radius_env_steps = p.guidance_radius_env_steps;
         request.segments = last ? 0 : p.window_segments;
         Status st;

@@ -44,6 +44,7 @@ struct SurveyParams {
   uint32_t window_segments = 3;              // K of each receding-horizon plan
   uint32_t execute_env_steps = 104;          // flown of each plan before the next window (one stride)
   float guidance = 0.8f;                     // waypoint guidance eta
+  bool float_networks = false;               // the pack's float weights (export --float-weights)
   uint32_t waypoint_interval_env_steps = 8;  // the tour sampled this often for guidance
   float guidance_radius_env_steps = 16.0f;   // each waypoint's window half-width
   uint32_t hover_env_steps = 40;             // flown after the tour's end time
