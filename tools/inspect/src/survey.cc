@@ -3,11 +3,11 @@
 #include <math.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 
 #include "alloc_counter.h"
 #include "xd/hal/file_reader.h"
+#include "xd/hal/posix_clock.h"
 #include "xd/inspect/exact_tour.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
@@ -22,15 +22,6 @@ namespace {
 
 constexpr uint32_t kDroneStateDim = 6;   // (p, v)
 constexpr float kLeadInSpeedMps = 1.0f;  // start -> root vertex, before the tour's own timing
-
-class SteadyClock final : public Clock {
- public:
-  uint64_t now_us() const override {
-    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                     std::chrono::steady_clock::now().time_since_epoch())
-                                     .count());
-  }
-};
 
 sim::Vec3 position_of(const float* state) { return {state[0], state[1], state[2]}; }
 
@@ -100,7 +91,7 @@ struct SurveyContext::Impl {
   std::vector<uint8_t> arena_buffer;
   std::unique_ptr<Arena> arena;
   planners::Planner planner;
-  SteadyClock clock;
+  hal::PosixClock clock;  // CLOCK_MONOTONIC
   sim::Bridge bridge;
   std::unique_ptr<LineOfSight> sight;
   std::vector<sim::Vec3> vertex_positions;
