@@ -43,7 +43,8 @@ if(XD_BUILD_HOST)
     src/drone/bridge.cc
     src/drone/drone_world.cc
     src/drone/drone_data.cc
-    src/drone/drone_svg.cc)
+    src/drone/drone_svg.cc
+    src/drone/drone_vehicle.cc)
   xd_target_defaults(xd_drone_sim)
   target_link_libraries(xd_drone_sim PUBLIC xd_sim xd_sim_io xd_rtcore PRIVATE ccd)
 endif()

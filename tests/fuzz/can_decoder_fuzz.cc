@@ -28,11 +28,12 @@ void check_accepted(const can::Message& msg, const CanFrame& frame) {
   if (memcmp(again.data, frame.data, compare) != 0) __builtin_trap();
 }
 
+// FD frames (the 64-byte chunk, the 20- and 16-byte drone pair) end with a CRC-16 LE.
 void reseal(CanFrame* f) {
-  if (f->is_fd() && f->len == 64) {
-    const uint16_t crc = can::frame_crc16(f->id, f->data, 62);
-    f->data[62] = static_cast<uint8_t>(crc);
-    f->data[63] = static_cast<uint8_t>(crc >> 8);
+  if (f->is_fd() && f->len >= 3) {
+    const uint16_t crc = can::frame_crc16(f->id, f->data, f->len - 2u);
+    f->data[f->len - 2] = static_cast<uint8_t>(crc);
+    f->data[f->len - 1] = static_cast<uint8_t>(crc >> 8);
   } else if (f->len == 8) {
     f->data[7] = can::frame_crc8(f->id, f->data, 7);
   }

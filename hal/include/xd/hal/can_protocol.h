@@ -6,8 +6,9 @@
 // fixed point with the unit in the name. The last bytes of every frame are integrity data:
 //   classic 8-byte frames: byte 6 = rolling counter (u8, +1 per frame of that id), byte 7 = CRC-8
 //     (SAE J1850: poly 0x1D, init 0xFF, xorout 0xFF) over the id (2 bytes LE) and bytes 0..6;
-//   CAN FD 64-byte frames: byte 61 = rolling counter, bytes 62..63 = CRC-16/CCITT-FALSE (poly
-//     0x1021, init 0xFFFF) LE over the id (2 bytes LE) and bytes 0..61.
+//   CAN FD frames (64-byte chunk, 20-byte DroneState, 16-byte DroneSetpoint): byte len - 3 =
+//     rolling counter, bytes len - 2 .. len - 1 = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF)
+//     LE over the id (2 bytes LE) and bytes 0 .. len - 3.
 //
 // Cost: encode and decode are O(frame length), no heap, no exceptions, no libm: the codec is
 // part of xd_can_protocol, a real-time library that also builds for a microcontroller.
@@ -32,6 +33,10 @@ constexpr uint32_t kIdSetpoint = 0x180;        // planner  -> vehicle, 50 Hz
 constexpr uint32_t kIdTrajectoryChunk = 0x190; // planner  -> vehicle, CAN FD, per replan
 constexpr uint32_t kIdPlanStatus = 0x200;      // planner  -> all, 10 Hz and on change
 constexpr uint32_t kIdHeartbeatBase = 0x700;   // any node -> all, 10 Hz: id = 0x700 + node id
+// The 3-D drone's pair (CAN FD: 8 bytes cannot hold 6 values with integrity data). Their ids sit
+// next to the planar ones so every state still outranks every setpoint, and both outrank chunks.
+constexpr uint32_t kIdDroneState = 0x110;      // vehicle  -> planner, CAN FD 20 bytes, 50 Hz
+constexpr uint32_t kIdDroneSetpoint = 0x188;   // planner  -> vehicle, CAN FD 16 bytes, 50 Hz
 constexpr uint8_t kMaxNodeId = 15;             // heartbeat ids 0x701..0x70F
 
 constexpr uint8_t kMaxVehicles = 8;          // vehicle index 0..7: id offset, heartbeat flag bit
@@ -51,6 +56,8 @@ constexpr uint32_t vehicle_id(uint32_t base_id, uint8_t vehicle) { return base_i
 constexpr uint8_t kClassicFrameBytes = 8;
 constexpr uint8_t kFdFrameBytes = 64;
 constexpr uint8_t kTrajectoryPointsPerChunk = 14;
+constexpr uint8_t kDroneStateBytes = 20;     // CAN FD length code 20
+constexpr uint8_t kDroneSetpointBytes = 16;  // CAN FD length code 16
 
 // ---- scales and documented ranges -----------------------------------------------------------
 constexpr float kPositionScale_m = 0.002f;        // i16, raw +-30000 -> +-60 m
@@ -59,6 +66,11 @@ constexpr float kVelocityScale_mps = 0.02f;       // i8, raw +-125 -> +-2.5 m/s
 constexpr int32_t kVelocityRawLimit = 125;
 constexpr float kDistanceScale_m = 0.01f;         // u16, raw 0..60000 -> 0..600 m
 constexpr int32_t kDistanceRawMax = 60000;
+// The drone's 10 m world ([0, 10]^3) with room around it, and |v| <= 5 m/s with overshoot room.
+constexpr float kDronePositionScale_m = 0.001f;    // i16, raw +-20000 -> +-20 m, 1 mm
+constexpr int32_t kDronePositionRawLimit = 20000;
+constexpr float kDroneVelocityScale_mps = 0.001f;  // i16, raw +-8000 -> +-8 m/s, 1 mm/s
+constexpr int32_t kDroneVelocityRawLimit = 8000;
 
 // ---- messages (physical units; the codec scales them) ---------------------------------------
 enum class MissionCommandCode : uint8_t { kSetGoal = 1, kStart = 2, kAbort = 3 };
@@ -84,6 +96,35 @@ struct Setpoint {
   float y_m = 0.0f;
   float vx_mps = 0.0f;
   float vy_mps = 0.0f;
+};
+
+// DroneState.flags bits (other bits must be 0).
+constexpr uint8_t kDroneFlagHolding = 0x01;  // no fresh setpoint: the drone holds its position
+constexpr uint8_t kDroneFlagContact = 0x02;  // the drone touched the structure in its last step
+constexpr uint8_t kDroneFlagsMask = 0x03;
+
+// The 3-D drone's state (docs/can-protocol.md, "0x110 DroneState"). Unlike the 8-byte
+// VehicleState it carries the sender's sample time, so a receiver can see sender-side latency.
+struct DroneState {
+  float x_m = 0.0f;  // [-20, 20], resolution 1 mm
+  float y_m = 0.0f;
+  float z_m = 0.0f;
+  float vx_mps = 0.0f;  // [-8, 8], resolution 1 mm/s
+  float vy_mps = 0.0f;
+  float vz_mps = 0.0f;
+  uint32_t sample_us = 0;  // sender's monotonic clock at the sample, modulo 2^32 (wraps ~71 min)
+  uint8_t flags = 0;       // kDroneFlag* bits
+};
+
+// Where the drone should be now (position and velocity reference). A hold is a setpoint at
+// the current position with zero velocity.
+struct DroneSetpoint {
+  float x_m = 0.0f;  // [-20, 20]
+  float y_m = 0.0f;
+  float z_m = 0.0f;
+  float vx_mps = 0.0f;  // [-8, 8]
+  float vy_mps = 0.0f;
+  float vz_mps = 0.0f;
 };
 
 struct TrajectoryChunk {
@@ -122,9 +163,12 @@ struct Heartbeat {
   uint32_t uptime_ms = 0;
 };
 
+// The drone kinds come last so the planar kinds keep their values.
 enum class MessageKind : uint8_t {
-  kMissionCommand, kVehicleState, kSetpoint, kTrajectoryChunk, kPlanStatus, kHeartbeat
+  kMissionCommand, kVehicleState, kSetpoint, kTrajectoryChunk, kPlanStatus, kHeartbeat,
+  kDroneState, kDroneSetpoint
 };
+constexpr size_t kPerVehicleKindCount = 7;  // every kind but the heartbeat
 
 // One decoded message. `counter` is the rolling counter it carried, `timestamp_us` the frame's
 // receive time (monotonic). `vehicle` is the vehicle index of a per-vehicle message (the id
@@ -141,6 +185,8 @@ struct Message {
     TrajectoryChunk chunk;
     PlanStatus status;
     Heartbeat heartbeat;
+    DroneState drone_state;
+    DroneSetpoint drone_setpoint;
   };
   // All fields zero (enum value 0), then the given message.
   Message() { memset(static_cast<void*>(&chunk), 0, sizeof(chunk)); }
@@ -150,6 +196,8 @@ struct Message {
   explicit Message(const TrajectoryChunk& m) : Message() { kind = MessageKind::kTrajectoryChunk; chunk = m; }
   explicit Message(const PlanStatus& m) : Message() { kind = MessageKind::kPlanStatus; status = m; }
   explicit Message(const Heartbeat& m) : Message() { kind = MessageKind::kHeartbeat; heartbeat = m; }
+  explicit Message(const DroneState& m) : Message() { kind = MessageKind::kDroneState; drone_state = m; }
+  explicit Message(const DroneSetpoint& m) : Message() { kind = MessageKind::kDroneSetpoint; drone_setpoint = m; }
 };
 
 // ---- encoding -------------------------------------------------------------------------------
@@ -159,8 +207,8 @@ struct Message {
 // msg.heartbeat.node_id (1..15) and msg.vehicle must be 0; otherwise it is the base + msg.vehicle.
 Status encode(const Message& msg, uint8_t counter, CanFrame* out);
 
-// One rolling counter per identifier: 5 per-vehicle kinds x kMaxVehicles, then the heartbeats.
-constexpr size_t kStreamCount = 5 * kMaxVehicles + kMaxNodeId + 1;
+// One rolling counter per identifier: 7 per-vehicle kinds x kMaxVehicles, then the heartbeats.
+constexpr size_t kStreamCount = kPerVehicleKindCount * kMaxVehicles + kMaxNodeId + 1;
 
 // Keeps one rolling counter per stream so callers only say what to send.
 class Encoder {

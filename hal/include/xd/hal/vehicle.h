@@ -1,7 +1,11 @@
 // Vehicle: what a planner needs of a vehicle, whatever carries it (ros2_control's read/write
 // split): read its state, write a setpoint, know the link's health. Two kinds of backend:
 //   - the CAN link to a real (or simulated) vehicle: hal::VehicleLink (vehicle_link.h);
-//   - an in-process simulator: sim::MazeVehicle (the Box2D point maze, sim/maze_vehicle.h).
+//   - an in-process simulator: sim::MazeVehicle (the Box2D point maze, sim/maze_vehicle.h) or
+//     sim::DroneVehicle (the 3-D drone among the bridge, sim/drone_vehicle.h).
+// Planar vehicles (state_dim() == 4: x, y, vx, vy) use latest_state / write_setpoint; the 3-D
+// drone (state_dim() == 6: position and velocity) uses latest_drone_state / write_drone_setpoint,
+// and refuses the planar pair (so a planar planner on a drone sees no state and sends nothing).
 // DaemonCore (xdiffuserd) and the closed-loop evaluation (xdtool eval) drive a vehicle only
 // through this interface, with the same PlanFollower (planners/plan_follower.h).
 //
@@ -31,8 +35,17 @@ struct VehicleStateSample {
   uint8_t counter = 0;
 };
 
+// The 3-D counterpart of VehicleStateSample (state.sample_us is the vehicle's own sample time).
+struct DroneStateSample {
+  can::DroneState state;
+  uint64_t stamp_us = 0;  // receive time (simulated time in sims)
+  uint8_t counter = 0;
+};
+
 class Vehicle {
  public:
+  // Values in the state: 4 for a planar vehicle (the default), 6 for the 3-D drone.
+  virtual uint8_t state_dim() const { return 4; }
   // Takes in what the vehicle reported up to now_us (the simulator advances to now_us).
   // Errors: kNotConfigured; kIoError when the transport failed (the backend stays usable).
   virtual Status read(uint64_t now_us) = 0;
@@ -42,6 +55,18 @@ class Vehicle {
   // (transmit queue full: nothing sent, try again), kIoError.
   virtual Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) = 0;
   virtual LinkHealth health(uint64_t now_us) const = 0;
+
+  // The 3-D pair, for state_dim() == 6. A planar backend has no drone state (false) and
+  // refuses drone setpoints (kUnsupported). Otherwise as latest_state / write_setpoint.
+  virtual bool latest_drone_state(DroneStateSample* out) const {
+    (void)out;
+    return false;
+  }
+  virtual Status write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) {
+    (void)setpoint;
+    (void)now_us;
+    return Status::kUnsupported;
+  }
 
  protected:
   ~Vehicle() = default;  // not deletable through the interface: no operator delete pulled in
