@@ -4,7 +4,8 @@
 #                        after configure; built with the real-time flags), InlinePlanWorker;
 #                        FleetCore (--vehicles N: joint plans for a fleet), InlineFleetWorker
 #   xd_plan_thread       ThreadPlanWorker / ThreadFleetWorker: xdiffuserd's planner thread (host flags)
-#   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host)
+#   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host);
+#                        DroneSimCore: the 3-D drone (sim::DroneVehicle) behind one (host)
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
 
@@ -18,6 +19,11 @@ xd_target_defaults(xd_vehicle_sim_core)
 target_include_directories(xd_vehicle_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_vehicle_sim_core PUBLIC xd_vehicle_link xd_can_protocol xd_sim)
 
+add_library(xd_drone_sim_core STATIC drone_sim_core.cc)
+xd_target_defaults(xd_drone_sim_core)
+target_include_directories(xd_drone_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(xd_drone_sim_core PUBLIC xd_can_protocol xd_drone_sim)
+
 find_package(Threads REQUIRED)
 add_library(xd_plan_thread STATIC plan_thread.cc)
 xd_target_defaults(xd_plan_thread)
@@ -29,6 +35,6 @@ target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_cli)
 
 add_executable(xd_vehicle_sim vehicle_sim_main.cc cli.cc)
 xd_target_defaults(xd_vehicle_sim)
-target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_hal xd_cli)
+target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_drone_sim_core xd_hal xd_cli)
 
 install(TARGETS xdiffuserd xd_vehicle_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -12,17 +12,38 @@ volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 }  // namespace
 
-bool parse_xy(const char* text, float* x, float* y) {
+namespace {
+// `count` finite floats separated by commas, nothing else.
+bool parse_floats(const char* text, int count, float* out) {
   if (text == nullptr) return false;
-  char* end = nullptr;
-  errno = 0;
-  const float a = strtof(text, &end);
-  if (errno != 0 || end == text || *end != ',') return false;
-  const char* second = end + 1;
-  const float b = strtof(second, &end);
-  if (errno != 0 || end == second || *end != '\0' || !isfinite(a) || !isfinite(b)) return false;
-  *x = a;
-  *y = b;
+  const char* at = text;
+  for (int i = 0; i < count; ++i) {
+    char* end = nullptr;
+    errno = 0;
+    const float v = strtof(at, &end);
+    if (errno != 0 || end == at || !isfinite(v)) return false;
+    if (*end != (i + 1 < count ? ',' : '\0')) return false;
+    out[i] = v;
+    at = end + 1;
+  }
+  return true;
+}
+}  // namespace
+
+bool parse_xy(const char* text, float* x, float* y) {
+  float v[2];
+  if (!parse_floats(text, 2, v)) return false;
+  *x = v[0];
+  *y = v[1];
+  return true;
+}
+
+bool parse_xyz(const char* text, float* x, float* y, float* z) {
+  float v[3];
+  if (!parse_floats(text, 3, v)) return false;
+  *x = v[0];
+  *y = v[1];
+  *z = v[2];
   return true;
 }
 

@@ -1,5 +1,5 @@
 // Small helpers shared by xdiffuserd and xd_vehicle_sim (their flags are CLI11: tools/cli/xd_cli.h):
-// an "x,y" pair, a stop flag set by SIGINT/SIGTERM, a sleep.
+// an "x,y" pair and an "x,y,z" triple, a stop flag set by SIGINT/SIGTERM, a sleep.
 #pragma once
 #include <stdint.h>
 
@@ -8,6 +8,7 @@
 namespace xd::targets {
 
 bool parse_xy(const char* text, float* x, float* y);  // "x,y"
+bool parse_xyz(const char* text, float* x, float* y, float* z);  // "x,y,z"
 
 // Installs SIGINT/SIGTERM handlers that set the flag returned by stop_requested().
 void install_stop_handlers();

@@ -1,6 +1,8 @@
 // xd_vehicle_sim: the vehicle-simulator node. The Box2D maze point (OGBench PointMaze
 // dynamics) on a CAN interface: follows Setpoints, publishes VehicleState and a heartbeat,
 // and stops by itself (zero action) when setpoints go stale. Logic: VehicleSimCore.
+// --world drone: the 3-D drone among a generated bridge instead (DroneSetpoint in, DroneState
+// out, holds its position when setpoints go stale). Logic: DroneSimCore.
 #include <stdio.h>
 #include <string.h>
 
@@ -8,17 +10,108 @@
 #include <vector>
 
 #include "cli.h"
+#include "drone_sim_core.h"
 #include "xd_cli.h"
 #include "log_line.h"
 #include "vehicle_sim_core.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
+#include "xd/sim/bridge.h"
 #include "xd/sim/maze_layout.h"
 
 namespace {
 
 using namespace xd;
 using namespace xd::targets;
+
+struct DroneArgs {
+  const char* ifname;
+  uint64_t bridge_seed;
+  sim::Vec3 start;
+  uint64_t state_ms, timeout_ms, run_for_s;
+};
+
+// --world drone: one drone (vehicle 0) among the bridge of --bridge-seed, in real time.
+int run_drone(const DroneArgs& args) {
+  sim::Bridge bridge;
+  sim::BridgeParams params;
+  params.seed = args.bridge_seed;
+  if (sim::generate_bridge(params, &bridge) != Status::kOk) {
+    fprintf(stderr, "xd_vehicle_sim: cannot generate the bridge of seed %llu\n",
+            static_cast<unsigned long long>(args.bridge_seed));
+    return 2;
+  }
+  sim::DroneWorld world(bridge, sim::DroneParams(), 1);
+  const sim::Vec3 p = args.start;
+  const float size = world.world_size_m();
+  if (p.x < 0 || p.y < 0 || p.z < 0 || p.x > size || p.y > size || p.z > size ||
+      world.collider().sphere_collides(p, world.params().radius_m)) {
+    fprintf(stderr, "xd_vehicle_sim: start %.3f,%.3f,%.3f is not free space in the [0, %g]^3 bridge world\n",
+            static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z), static_cast<double>(size));
+    return 2;
+  }
+  world.set_state(0, sim::DroneState{p, sim::Vec3{}});
+
+  hal::PosixClock clock;
+  StdoutLog log("xd_vehicle_sim");
+  log.clocks(clock.now_us());
+  hal::SocketCanTransport can;
+  Status s = can.open(args.ifname);
+  if (s != Status::kOk) {
+    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s (errno %d: %s)\n", args.ifname, status_name(s),
+            can.last_errno(), strerror(can.last_errno()));
+    return 3;
+  }
+  DroneSimConfig config;
+  config.state_period_us = args.state_ms * 1000;
+  config.model.setpoint_timeout_us = args.timeout_ms * 1000;
+  DroneSimCore core;
+  s = core.configure(&can, &world, config, &log, clock.now_us());
+  if (s != Status::kOk) {
+    fprintf(stderr, "xd_vehicle_sim: configure failed: %s\n", status_name(s));
+    return 2;
+  }
+  char detail[192];
+  snprintf(detail, sizeof(detail), "can=%s world=drone bridge_seed=%llu x=%.3f y=%.3f z=%.3f setpoint_timeout_ms=%llu",
+           args.ifname, static_cast<unsigned long long>(args.bridge_seed), static_cast<double>(p.x),
+           static_cast<double>(p.y), static_cast<double>(p.z), static_cast<unsigned long long>(args.timeout_ms));
+  log.on_event(clock.now_us(), "ready", detail);
+
+  install_stop_handlers();
+  const uint64_t start_us = clock.now_us();
+  uint64_t next_pose_us = start_us + 1000000;
+  while (!stop_requested()) {
+    const uint64_t now = clock.now_us();
+    if (args.run_for_s > 0 && now - start_us >= args.run_for_s * 1000000u) break;
+    (void)core.poll(now);
+    if (now >= next_pose_us) {
+      const sim::Vec3 q = core.drone().position_m();
+      snprintf(detail, sizeof(detail), "x=%.3f y=%.3f z=%.3f following=%d steps=%u contact_steps=%u",
+               static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z), core.following() ? 1 : 0,
+               core.stats().steps, core.drone().contact_steps());
+      log.on_event(now, "pose", detail);
+      next_pose_us += 1000000;
+    }
+    const uint64_t due = core.next_due_us();
+    const uint64_t after = clock.now_us();
+    sleep_us(due > after ? (due - after < 1000 ? due - after : 1000) : 0);  // wake at least every ms
+  }
+  const DroneSimStats& st = core.stats();
+  const sim::Vec3 q = core.drone().position_m();
+  snprintf(detail, sizeof(detail),
+           "x=%.3f y=%.3f z=%.3f steps=%u holding_steps=%u setpoints=%u holds=%u resumes=%u contact_steps=%u "
+           "contact_s=%.2f planner_restarts=%u tx=%u tx_failures=%u",
+           static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z), st.steps, st.holding_steps,
+           st.setpoints, st.holds, st.resumes, world.contact_steps(0), static_cast<double>(world.contact_s(0)),
+           st.planner_restarts, st.tx_frames, st.tx_failures);
+  log.on_event(clock.now_us(), "stats", detail);
+  snprintf(detail, sizeof(detail),
+           "accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u kernel_drops=%u",
+           st.decode.accepted, st.decode.bad_crc, st.decode.lost, st.decode.repeated, st.decode.stale,
+           st.decode.out_of_range, st.decode.bad_length, st.decode.resyncs, can.kernel_drops());
+  log.on_event(clock.now_us(), "link_stats", detail);
+  return 0;
+}
 
 }  // namespace
 
@@ -27,15 +120,21 @@ int main(int argc, char** argv) {
       "The maze point robot on the far side of a CAN bus (protocol: docs/can-protocol.md). Logs one\n"
       "line per event on stdout: (monotonic sec.usec) xd_vehicle_sim <event> key=value... and a\n"
       "position line every second: pose x=.. y=.. following=0|1. --vehicles N simulates N vehicles in one\n"
-      "world (vehicle v: id offset v, docs/can-protocol.md), agent-agent contacts counted.",
+      "world (vehicle v: id offset v, docs/can-protocol.md), agent-agent contacts counted.\n"
+      "--world drone: the 3-D drone among the bridge of --bridge-seed (DroneSetpoint in, DroneState out,\n"
+      "CAN FD), started at --start X,Y,Z; it holds its position when setpoints go stale.",
       "xd_vehicle_sim");
-  std::string ifname_arg = "can0", maze_arg;
+  std::string ifname_arg = "can0", maze_arg, world_arg = "maze";
   std::vector<std::string> start_args;
-  uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1;
+  uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1, bridge_seed = 1;
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
-  app.add_option("--maze", maze_arg, "medium | large | giant (OGBench PointMaze layouts)")->required()
+  app.add_option("--world", world_arg, "maze (the planar point robot) | drone (the 3-D drone)")
+      ->check(CLI::IsMember({"maze", "drone"}))->capture_default_str();
+  app.add_option("--maze", maze_arg, "medium | large | giant (OGBench PointMaze layouts); --world maze needs it")
       ->check(CLI::IsMember({"medium", "large", "giant"}));
-  app.add_option("--start", start_args, "X,Y start position in metres (free space); once per vehicle")
+  app.add_option("--bridge-seed", bridge_seed, "--world drone: the bridge's generator seed")->capture_default_str();
+  app.add_option("--start", start_args,
+                 "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once")
       ->required();
   app.add_option("--vehicles", vehicles, "vehicles in the one world, ids 0..N-1")
       ->check(CLI::Range(uint64_t{1}, uint64_t{hal::can::kMaxVehicles}))
@@ -51,6 +150,19 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   if (!xd::cli::parse(app, argc, argv, &exit_code)) return exit_code;
   const char* ifname = ifname_arg.c_str();
+  if (world_arg == "drone") {
+    DroneArgs drone{ifname, bridge_seed, sim::Vec3{}, state_ms, timeout_ms, run_for_s};
+    if (vehicles != 1 || start_args.size() != 1 ||
+        !parse_xyz(start_args[0].c_str(), &drone.start.x, &drone.start.y, &drone.start.z)) {
+      fprintf(stderr, "xd_vehicle_sim: --world drone needs one --start X,Y,Z in metres, all finite (one drone)\n");
+      return 2;
+    }
+    return run_drone(drone);
+  }
+  if (maze_arg.empty()) {
+    fprintf(stderr, "xd_vehicle_sim: --world maze needs --maze medium|large|giant\n");
+    return 2;
+  }
   sim::MazeKind kind;
   (void)sim::parse_maze_kind(maze_arg.c_str(), &kind);
   if (start_args.size() != vehicles) {

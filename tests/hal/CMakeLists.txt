@@ -35,3 +35,10 @@ if(TARGET xd_daemon_core)
     LIBS xd_daemon_core xd_vehicle_sim_core xd_hal LABELS "hal;noheap;packs")
   target_compile_definitions(hal_fleet_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
+
+# DroneSimCore (xd_vehicle_sim --world drone) on the SimBus: setpoint frames move the drone.
+if(TARGET xd_drone_sim_core)
+  xd_add_test(hal_drone_sim_test
+    SOURCES drone_sim_test.cc
+    LIBS xd_drone_sim_core xd_hal LABELS "hal;drone")
+endif()
