@@ -39,7 +39,8 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
                                                 alignof(RingBuffer<can::MissionCommand>), &ring_memory));
   // Only what this node consumes: its vehicle's state and mission commands, every heartbeat.
   const CanFilter filters[] = {
-      {can::vehicle_id(can::kIdVehicleState, config.vehicle), kCanStandardIdMask, false},
+      {can::vehicle_id(config.drone ? can::kIdDroneState : can::kIdVehicleState, config.vehicle),
+       kCanStandardIdMask, false},
       {can::vehicle_id(can::kIdMissionCommand, config.vehicle), kCanStandardIdMask, false},
       {can::kIdHeartbeatBase, 0x7F0u, false},
   };
@@ -62,7 +63,17 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
 void VehicleLink::handle(const Message& msg) {
   if (msg.vehicle != config_.vehicle) return;  // another vehicle's frame (backends without filters)
   switch (msg.kind) {
+    case MessageKind::kDroneState:
+      if (!config_.drone) return;
+      drone_state_.state = msg.drone_state;
+      drone_state_.stamp_us = msg.timestamp_us;
+      drone_state_.counter = msg.counter;
+      state_.stamp_us = msg.timestamp_us;
+      have_state_ = true;
+      if (msg.timestamp_us > last_vehicle_rx_us_) last_vehicle_rx_us_ = msg.timestamp_us;
+      return;
     case MessageKind::kVehicleState:
+      if (config_.drone) return;
       state_.state = msg.state;
       state_.stamp_us = msg.timestamp_us;
       state_.counter = msg.counter;
@@ -110,8 +121,14 @@ Status VehicleLink::read(uint64_t now_us) {
 }
 
 bool VehicleLink::latest_state(VehicleStateSample* out) const {
-  if (!have_state_ || out == nullptr) return false;
+  if (!have_state_ || out == nullptr || config_.drone) return false;
   *out = state_;
+  return true;
+}
+
+bool VehicleLink::latest_drone_state(DroneStateSample* out) const {
+  if (!have_state_ || out == nullptr || !config_.drone) return false;
+  *out = drone_state_;
   return true;
 }
 
@@ -146,10 +163,16 @@ Status VehicleLink::send(const Message& msg, uint64_t now_us) {
 }
 
 Status VehicleLink::write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) {
+  if (transport_ != nullptr && config_.drone) return Status::kUnsupported;
   Message msg;
   msg.kind = MessageKind::kSetpoint;
   msg.setpoint = setpoint;
   return send(msg, now_us);
+}
+
+Status VehicleLink::write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) {
+  if (transport_ != nullptr && !config_.drone) return Status::kUnsupported;
+  return send(Message(setpoint), now_us);
 }
 
 Status VehicleLink::write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us) {

@@ -40,5 +40,5 @@ endif()
 if(TARGET xd_drone_sim_core)
   xd_add_test(hal_drone_sim_test
     SOURCES drone_sim_test.cc
-    LIBS xd_drone_sim_core xd_hal LABELS "hal;drone")
+    LIBS xd_drone_sim_core xd_hal LABELS "hal;drone;noheap")
 endif()

@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.h"
 #include "xd/hal/sim_bus.h"
+#include "xd/hal/vehicle_link.h"
 
 namespace xd::targets {
 namespace {
@@ -136,6 +138,54 @@ TEST_F(DroneOnTheBus, AnotherVehiclesSetpointsAndCorruptFramesDoNotMoveIt) {
   for (int i = 0; i < 400; ++i) tick(&sp, 2);
   EXPECT_EQ(core_.stats().setpoints, 400u);
   EXPECT_LT(sim::distance(core_.drone().position_m(), sim::Vec3{8.0f, 8.0f, 8.0f}), 0.1f);
+}
+
+// The planner's side through hal::Vehicle: a drone VehicleLink reads DroneState and writes
+// DroneSetpoint; its real-time calls allocate nothing.
+TEST_F(DroneOnTheBus, ADroneVehicleLinkFliesTheDroneThroughTheHalInterface) {
+  configure(0);
+  hal::VehicleLinkConfig link_config;
+  link_config.drone = true;
+  hal::VehicleLink link;
+  alignas(16) static uint8_t arena_memory[1024];
+  Arena arena(arena_memory, sizeof(arena_memory));
+  ASSERT_EQ(link.configure(&bus_.b(), link_config, &arena), Status::kOk);
+  hal::Vehicle& vehicle = link;
+  EXPECT_EQ(vehicle.state_dim(), 6);
+  EXPECT_EQ(vehicle.write_setpoint(hal::can::Setpoint(), now_us_), Status::kUnsupported);
+  const hal::can::DroneSetpoint sp{6.0f, 3.0f, 4.0f, 0.0f, 0.0f, 0.0f};
+  uint64_t heap = 0;
+  for (int i = 0; i < 400; ++i, now_us_ += kTick_us) {
+    ASSERT_EQ(core_.poll(now_us_), Status::kOk);
+    test::AllocCounter counter;
+    ASSERT_EQ(vehicle.read(now_us_), Status::kOk);
+    hal::DroneStateSample s;
+    const bool have = vehicle.latest_drone_state(&s);
+    ASSERT_EQ(vehicle.write_drone_setpoint(sp, now_us_), Status::kOk);
+    (void)vehicle.health(now_us_);
+    heap += counter.allocations();
+    if (i > 10) {
+      ASSERT_TRUE(have);
+    }
+  }
+  EXPECT_EQ(heap, 0u) << "VehicleLink's drone calls are real-time";
+  EXPECT_EQ(vehicle.health(now_us_), hal::LinkHealth::kOk);
+  hal::DroneStateSample s;
+  ASSERT_TRUE(vehicle.latest_drone_state(&s));
+  EXPECT_LT(sim::distance(sim::Vec3{s.state.x_m, s.state.y_m, s.state.z_m}, sim::Vec3{6.0f, 3.0f, 4.0f}), 0.1f);
+  hal::VehicleStateSample planar;
+  EXPECT_FALSE(vehicle.latest_state(&planar)) << "a drone link has no planar state";
+  EXPECT_EQ(core_.stats().setpoints, 399u) << "all but the last one, still on the bus";
+  EXPECT_EQ(link.stats().decode.rejected(), 0u);
+  // A planar link refuses the drone pair and does not take drone states.
+  hal::VehicleLink planar_link;
+  Arena arena2(arena_memory, sizeof(arena_memory));
+  ASSERT_EQ(planar_link.configure(&bus_.b(), hal::VehicleLinkConfig(), &arena2), Status::kOk);
+  EXPECT_EQ(planar_link.state_dim(), 4);
+  EXPECT_EQ(planar_link.write_drone_setpoint(sp, now_us_), Status::kUnsupported);
+  ASSERT_EQ(core_.poll(now_us_ + 100000), Status::kOk);
+  ASSERT_EQ(planar_link.read(now_us_ + 100000), Status::kOk);
+  EXPECT_FALSE(planar_link.latest_drone_state(&s));
 }
 
 }  // namespace

@@ -33,6 +33,8 @@ struct VehicleLinkConfig {
   uint64_t heartbeat_period_us = 100000;        // our heartbeat rate (10 Hz)
   uint32_t max_frames_per_read = 64;            // bounds the time read() spends, >= 1
   uint32_t command_queue_depth = 8;             // mission commands buffered, 1..256 (arena)
+  bool drone = false;                           // the 3-D drone: DroneState in, DroneSetpoint out
+                                                // (state_dim() 6); the planar pair is refused
   can::DecoderConfig decoder;
 };
 
@@ -65,15 +67,20 @@ class VehicleLink final : public Vehicle {
   // Errors: kNotConfigured; kIoError when the transport failed (the link stays usable).
   Status read(uint64_t now_us) override;
 
-  // False until the first valid state arrived.
+  uint8_t state_dim() const override { return config_.drone ? 6 : 4; }
+  // False until the first valid state arrived (always false for a drone link).
   bool latest_state(VehicleStateSample* out) const override;
+  // A drone link's newest DroneState; false until the first (always false for a planar link).
+  bool latest_drone_state(DroneStateSample* out) const override;
   // Oldest queued mission command, kEmpty when there is none. An abort clears every command
   // queued before it, so it is never lost behind a full queue.
   Status pop_command(can::MissionCommand* out);
 
   // Errors: kNotConfigured, kInvalidArgument / kOutOfRange (value outside the protocol range),
   // kCapacityExceeded (transmit queue full: nothing sent, try again), kIoError.
+  // A drone link: kUnsupported (and write_drone_setpoint is kUnsupported on a planar link).
   Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) override;
+  Status write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) override;
   Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us);
   Status write_status(const can::PlanStatus& status, uint64_t now_us);
   // Sends this node's heartbeat if heartbeat_period_us passed since the last one (or always
@@ -101,7 +108,8 @@ class VehicleLink final : public Vehicle {
   can::Encoder encoder_;
   RingBuffer<can::MissionCommand>* commands_ = nullptr;  // lives in the caller's arena
   LinkStats stats_;
-  VehicleStateSample state_;
+  VehicleStateSample state_;  // a drone link keeps only its stamp here (for health())
+  DroneStateSample drone_state_;
   bool have_state_ = false;
   can::Heartbeat vehicle_heartbeat_;
   bool have_vehicle_heartbeat_ = false;
