@@ -64,22 +64,31 @@ const SignalSpec kHeartbeatSignals[] = {
 
 // The drone pair: 16-bit fields at 1 mm and 1 mm/s, then the FD trailer (counter, CRC-16).
 #define XD_DPOS(name, bit) \
-  {name, bit, 16, true, kDronePositionScale_m, -kDronePositionRawLimit, kDronePositionRawLimit, "m"}
+  { name, bit, 16, true, kDronePositionScale_m, -kDronePositionRawLimit, kDronePositionRawLimit, "m" }
 #define XD_DVEL(name, bit) \
-  {name, bit, 16, true, kDroneVelocityScale_mps, -kDroneVelocityRawLimit, kDroneVelocityRawLimit, "m/s"}
-#define XD_FD_TRAILER(bit) {"counter", bit, 8, false, 1.0f, 0, kU8Max, ""}, {"crc16", bit + 8, 16, false, 1.0f, 0, kU16Max, ""}
+  { name, bit, 16, true, kDroneVelocityScale_mps, -kDroneVelocityRawLimit, kDroneVelocityRawLimit, "m/s" }
+#define XD_FD_TRAILER(bit) \
+  {"counter", (bit), 8, false, 1.0f, 0, kU8Max, ""}, { "crc16", (bit) + 8, 16, false, 1.0f, 0, kU16Max, "" }
 
 const SignalSpec kDroneStateSignals[] = {
-    XD_DPOS("x_m", 0), XD_DPOS("y_m", 16), XD_DPOS("z_m", 32),
-    XD_DVEL("vx_mps", 48), XD_DVEL("vy_mps", 64), XD_DVEL("vz_mps", 80),
+    XD_DPOS("x_m", 0),
+    XD_DPOS("y_m", 16),
+    XD_DPOS("z_m", 32),
+    XD_DVEL("vx_mps", 48),
+    XD_DVEL("vy_mps", 64),
+    XD_DVEL("vz_mps", 80),
     {"sample_us", 96, 32, false, 1.0f, 0, 4294967295ll, "us"},
     XD_U8("flags", 128, 0, kDroneFlagsMask, ""),
     XD_FD_TRAILER(136),
 };
 
 const SignalSpec kDroneSetpointSignals[] = {
-    XD_DPOS("sp_x_m", 0), XD_DPOS("sp_y_m", 16), XD_DPOS("sp_z_m", 32),
-    XD_DVEL("sp_vx_mps", 48), XD_DVEL("sp_vy_mps", 64), XD_DVEL("sp_vz_mps", 80),
+    XD_DPOS("sp_x_m", 0),
+    XD_DPOS("sp_y_m", 16),
+    XD_DPOS("sp_z_m", 32),
+    XD_DVEL("sp_vx_mps", 48),
+    XD_DVEL("sp_vy_mps", 64),
+    XD_DVEL("sp_vz_mps", 80),
     XD_U8("reserved", 96, 0, 0, ""),  // must be 0: a nonzero byte is out of range, not ignored
     XD_FD_TRAILER(104),
 };
@@ -229,9 +238,9 @@ Status fill_raw(const Message& msg, int64_t* raw) {
       const DroneState& d = msg.drone_state;
       const DroneSetpoint& p = msg.drone_setpoint;
       const bool state = msg.kind == MessageKind::kDroneState;
-      const float values[6] = {state ? d.x_m : p.x_m, state ? d.y_m : p.y_m, state ? d.z_m : p.z_m,
-                               state ? d.vx_mps : p.vx_mps, state ? d.vy_mps : p.vy_mps,
-                               state ? d.vz_mps : p.vz_mps};
+      const float values[6] = {state ? d.x_m : p.x_m,       state ? d.y_m : p.y_m,
+                               state ? d.z_m : p.z_m,       state ? d.vx_mps : p.vx_mps,
+                               state ? d.vy_mps : p.vy_mps, state ? d.vz_mps : p.vz_mps};
       for (int i = 0; i < 6; ++i) XD_RETURN_IF_ERROR(to_raw(values[i], sig[i], &raw[i]));
       raw[6] = state ? d.sample_us : 0;
       if (state) raw[7] = d.flags;
@@ -289,10 +298,10 @@ void read_raw(MessageKind kind, const int64_t* raw, Message* out) {
       return;
     }
     case MessageKind::kDroneState:
-      out->drone_state = DroneState{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]),
-                                    to_physical(sig[2], raw[2]), to_physical(sig[3], raw[3]),
-                                    to_physical(sig[4], raw[4]), to_physical(sig[5], raw[5]),
-                                    static_cast<uint32_t>(raw[6]), static_cast<uint8_t>(raw[7])};
+      out->drone_state =
+          DroneState{to_physical(sig[0], raw[0]),   to_physical(sig[1], raw[1]), to_physical(sig[2], raw[2]),
+                     to_physical(sig[3], raw[3]),   to_physical(sig[4], raw[4]), to_physical(sig[5], raw[5]),
+                     static_cast<uint32_t>(raw[6]), static_cast<uint8_t>(raw[7])};
       return;
     case MessageKind::kDroneSetpoint:
       out->drone_setpoint = DroneSetpoint{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]),

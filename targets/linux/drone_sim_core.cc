@@ -7,10 +7,11 @@ namespace xd::targets {
 using hal::can::Message;
 using hal::can::MessageKind;
 
-Status DroneSimCore::configure(hal::CanTransport* transport, sim::DroneWorld* world, const DroneSimConfig& config,
-                               EventSink* sink, uint64_t now_us) {
-  if (transport == nullptr || world == nullptr || config.state_period_us == 0 || config.heartbeat_period_us == 0 ||
-      config.max_frames_per_poll == 0 || config.vehicle >= hal::can::kMaxVehicles) {
+Status DroneSimCore::configure(hal::CanTransport* transport, sim::DroneWorld* world,
+                               const DroneSimConfig& config, EventSink* sink, uint64_t now_us) {
+  if (transport == nullptr || world == nullptr || config.state_period_us == 0 ||
+      config.heartbeat_period_us == 0 || config.max_frames_per_poll == 0 ||
+      config.vehicle >= hal::can::kMaxVehicles) {
     return Status::kInvalidArgument;
   }
   XD_RETURN_IF_ERROR(drone_.configure(world, config.model, now_us));
@@ -113,7 +114,8 @@ Status DroneSimCore::poll(uint64_t now_us) {
   stats_.steps += stepped;
   if (drone_.holding()) stats_.holding_steps += stepped;
   note_holding(was_holding, now_us);
-  if (stepped > 0 || !published_once_ || now_us - last_state_us_ >= config_.state_period_us) publish_state(now_us);
+  if (stepped > 0 || !published_once_ || now_us - last_state_us_ >= config_.state_period_us)
+    publish_state(now_us);
   if (!heartbeat_once_ || now_us - last_heartbeat_us_ >= config_.heartbeat_period_us) {
     hal::can::Heartbeat hb;
     hb.node_id = hal::can::vehicle_node_id(config_.vehicle);

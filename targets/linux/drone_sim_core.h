@@ -26,7 +26,7 @@ struct DroneSimConfig {
   uint8_t vehicle = 0;                    // id offset 0 .. can::kMaxVehicles - 1
   uint8_t planner_node_id = hal::can::kNodePlanner;
   uint32_t max_frames_per_poll = 64;
-  sim::DroneVehicleConfig model;          // setpoint timeout, tracker gains
+  sim::DroneVehicleConfig model;  // setpoint timeout, tracker gains
   hal::can::DecoderConfig decoder;
 };
 
@@ -38,7 +38,7 @@ struct DroneSimStats {
   uint32_t resumes = 0;           // holding -> following transitions
   uint32_t planner_restarts = 0;  // planner heartbeat uptime went backwards
   uint32_t tx_frames = 0;
-  uint32_t tx_failures = 0;       // encode refused (e.g. a state out of the protocol range) or bus full
+  uint32_t tx_failures = 0;  // encode refused (e.g. a state out of the protocol range) or bus full
   uint32_t rx_errors = 0;
   hal::can::DecodeStats decode;
 };

@@ -47,7 +47,8 @@ int run_drone(const DroneArgs& args) {
   if (p.x < 0 || p.y < 0 || p.z < 0 || p.x > size || p.y > size || p.z > size ||
       world.collider().sphere_collides(p, world.params().radius_m)) {
     fprintf(stderr, "xd_vehicle_sim: start %.3f,%.3f,%.3f is not free space in the [0, %g]^3 bridge world\n",
-            static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z), static_cast<double>(size));
+            static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z),
+            static_cast<double>(size));
     return 2;
   }
   world.set_state(0, sim::DroneState{p, sim::Vec3{}});
@@ -72,9 +73,11 @@ int run_drone(const DroneArgs& args) {
     return 2;
   }
   char detail[192];
-  snprintf(detail, sizeof(detail), "can=%s world=drone bridge_seed=%llu x=%.3f y=%.3f z=%.3f setpoint_timeout_ms=%llu",
-           args.ifname, static_cast<unsigned long long>(args.bridge_seed), static_cast<double>(p.x),
-           static_cast<double>(p.y), static_cast<double>(p.z), static_cast<unsigned long long>(args.timeout_ms));
+  snprintf(detail, sizeof(detail),
+           "can=%s world=drone bridge_seed=%llu x=%.3f y=%.3f z=%.3f setpoint_timeout_ms=%llu", args.ifname,
+           static_cast<unsigned long long>(args.bridge_seed), static_cast<double>(p.x),
+           static_cast<double>(p.y), static_cast<double>(p.z),
+           static_cast<unsigned long long>(args.timeout_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
   install_stop_handlers();
@@ -87,8 +90,8 @@ int run_drone(const DroneArgs& args) {
     if (now >= next_pose_us) {
       const sim::Vec3 q = core.drone().position_m();
       snprintf(detail, sizeof(detail), "x=%.3f y=%.3f z=%.3f following=%d steps=%u contact_steps=%u",
-               static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z), core.following() ? 1 : 0,
-               core.stats().steps, core.drone().contact_steps());
+               static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z),
+               core.following() ? 1 : 0, core.stats().steps, core.drone().contact_steps());
       log.on_event(now, "pose", detail);
       next_pose_us += 1000000;
     }
@@ -101,12 +104,13 @@ int run_drone(const DroneArgs& args) {
   snprintf(detail, sizeof(detail),
            "x=%.3f y=%.3f z=%.3f steps=%u holding_steps=%u setpoints=%u holds=%u resumes=%u contact_steps=%u "
            "contact_s=%.2f planner_restarts=%u tx=%u tx_failures=%u",
-           static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z), st.steps, st.holding_steps,
-           st.setpoints, st.holds, st.resumes, world.contact_steps(0), static_cast<double>(world.contact_s(0)),
-           st.planner_restarts, st.tx_frames, st.tx_failures);
+           static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z), st.steps,
+           st.holding_steps, st.setpoints, st.holds, st.resumes, world.contact_steps(0),
+           static_cast<double>(world.contact_s(0)), st.planner_restarts, st.tx_frames, st.tx_failures);
   log.on_event(clock.now_us(), "stats", detail);
   snprintf(detail, sizeof(detail),
-           "accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u kernel_drops=%u",
+           "accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u "
+           "kernel_drops=%u",
            st.decode.accepted, st.decode.bad_crc, st.decode.lost, st.decode.repeated, st.decode.stale,
            st.decode.out_of_range, st.decode.bad_length, st.decode.resyncs, can.kernel_drops());
   log.on_event(clock.now_us(), "link_stats", detail);
@@ -129,10 +133,13 @@ int main(int argc, char** argv) {
   uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1, bridge_seed = 1;
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
   app.add_option("--world", world_arg, "maze (the planar point robot) | drone (the 3-D drone)")
-      ->check(CLI::IsMember({"maze", "drone"}))->capture_default_str();
-  app.add_option("--maze", maze_arg, "medium | large | giant (OGBench PointMaze layouts); --world maze needs it")
+      ->check(CLI::IsMember({"maze", "drone"}))
+      ->capture_default_str();
+  app.add_option("--maze", maze_arg,
+                 "medium | large | giant (OGBench PointMaze layouts); --world maze needs it")
       ->check(CLI::IsMember({"medium", "large", "giant"}));
-  app.add_option("--bridge-seed", bridge_seed, "--world drone: the bridge's generator seed")->capture_default_str();
+  app.add_option("--bridge-seed", bridge_seed, "--world drone: the bridge's generator seed")
+      ->capture_default_str();
   app.add_option("--start", start_args,
                  "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once")
       ->required();
@@ -154,7 +161,8 @@ int main(int argc, char** argv) {
     DroneArgs drone{ifname, bridge_seed, sim::Vec3{}, state_ms, timeout_ms, run_for_s};
     if (vehicles != 1 || start_args.size() != 1 ||
         !parse_xyz(start_args[0].c_str(), &drone.start.x, &drone.start.y, &drone.start.z)) {
-      fprintf(stderr, "xd_vehicle_sim: --world drone needs one --start X,Y,Z in metres, all finite (one drone)\n");
+      fprintf(stderr,
+              "xd_vehicle_sim: --world drone needs one --start X,Y,Z in metres, all finite (one drone)\n");
       return 2;
     }
     return run_drone(drone);

@@ -37,8 +37,8 @@ Message drone_setpoint(float x, float y, float z, float vx, float vy, float vz) 
 int16_t le16(const uint8_t* p) { return static_cast<int16_t>(p[0] | p[1] << 8); }
 
 TEST(CanDrone, TheStateLayoutIsTheDocumentedOne) {
-  const CanFrame f = encoded(drone_state(1.234f, -0.5f, 9.999f, 4.5f, -5.0f, 0.001f, 0xA1B2C3D4u,
-                                         kDroneFlagContact), 0x42);
+  const CanFrame f =
+      encoded(drone_state(1.234f, -0.5f, 9.999f, 4.5f, -5.0f, 0.001f, 0xA1B2C3D4u, kDroneFlagContact), 0x42);
   EXPECT_EQ(f.id, kIdDroneState);
   EXPECT_EQ(f.len, kDroneStateBytes);
   EXPECT_TRUE(f.is_fd());
@@ -78,8 +78,8 @@ TEST(CanDrone, StateAndSetpointRoundTripWithinHalfAStep) {
   const float ps[] = {0.0f, 10.0f, -20.0f, 20.0f, 3.1416f};
   const float vs[] = {0.0f, 5.0f, -8.0f, 8.0f, -4.9996f};
   for (uint8_t i = 0; i < 5; ++i) {
-    const Message in = drone_state(ps[i], ps[4 - i], 0.5f * i, vs[i], vs[4 - i], -vs[i],
-                                   1000000u * i + 17u, static_cast<uint8_t>(i % 4));
+    const Message in = drone_state(ps[i], ps[4 - i], 0.5f * i, vs[i], vs[4 - i], -vs[i], 1000000u * i + 17u,
+                                   static_cast<uint8_t>(i % 4));
     Message out;
     ASSERT_EQ(decoder.decode(encoded(in, i), kNowUs, &out), DecodeResult::kAccepted);
     ASSERT_EQ(out.kind, MessageKind::kDroneState);

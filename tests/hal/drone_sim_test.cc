@@ -90,7 +90,8 @@ TEST_F(DroneOnTheBus, ASequenceOfSetpointFramesMovesTheDroneThere) {
   for (const sim::Vec3& w : waypoints) {
     const hal::can::DroneSetpoint sp{w.x, w.y, w.z, 0.0f, 0.0f, 0.0f};
     for (int i = 0; i < 300; ++i) tick(&sp);  // 6 s per waypoint
-    EXPECT_LT(sim::distance(core_.drone().position_m(), w), 0.1f) << "waypoint " << w.x << "," << w.y << "," << w.z;
+    EXPECT_LT(sim::distance(core_.drone().position_m(), w), 0.1f)
+        << "waypoint " << w.x << "," << w.y << "," << w.z;
     EXPECT_LT(sim::distance(reported(), core_.drone().position_m()), 0.002f) << "the bus reports the drone";
   }
   EXPECT_EQ(state_vehicle_, 0);
@@ -172,7 +173,8 @@ TEST_F(DroneOnTheBus, ADroneVehicleLinkFliesTheDroneThroughTheHalInterface) {
   EXPECT_EQ(vehicle.health(now_us_), hal::LinkHealth::kOk);
   hal::DroneStateSample s;
   ASSERT_TRUE(vehicle.latest_drone_state(&s));
-  EXPECT_LT(sim::distance(sim::Vec3{s.state.x_m, s.state.y_m, s.state.z_m}, sim::Vec3{6.0f, 3.0f, 4.0f}), 0.1f);
+  EXPECT_LT(sim::distance(sim::Vec3{s.state.x_m, s.state.y_m, s.state.z_m}, sim::Vec3{6.0f, 3.0f, 4.0f}),
+            0.1f);
   hal::VehicleStateSample planar;
   EXPECT_FALSE(vehicle.latest_state(&planar)) << "a drone link has no planar state";
   EXPECT_EQ(core_.stats().setpoints, 399u) << "all but the last one, still on the bus";

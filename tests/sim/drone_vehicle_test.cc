@@ -50,7 +50,8 @@ TEST(DroneVehicle, FollowsASetpointRamp) {
     const float s = 0.02f * static_cast<float>(i);
     ASSERT_EQ(v.write_drone_setpoint(setpoint(start + s * rate, rate), t), Status::kOk);
     ASSERT_EQ(v.read(t), Status::kOk);
-    if (s >= 1.0f) worst_after_settle_m = std::max(worst_after_settle_m, distance(v.position_m(), start + s * rate));
+    if (s >= 1.0f)
+      worst_after_settle_m = std::max(worst_after_settle_m, distance(v.position_m(), start + s * rate));
     EXPECT_FALSE(v.holding() && i > 2) << "fresh setpoints are followed, tick " << i;
   }
   const Vec3 end = start + 4.0f * rate;
@@ -84,7 +85,8 @@ TEST(DroneVehicle, HoldsItsPositionWhenSetpointsGoStaleAndResumesOnAFreshOne) {
   uint64_t t = 0;
   for (int i = 0; i < 50; ++i, t += kTick_us) {
     const float s = 0.02f * static_cast<float>(i);
-    ASSERT_EQ(v.write_drone_setpoint(setpoint(Vec3{2.0f + 1.5f * s, 2.0f, 2.0f}, Vec3{1.5f, 0, 0}), t), Status::kOk);
+    ASSERT_EQ(v.write_drone_setpoint(setpoint(Vec3{2.0f + 1.5f * s, 2.0f, 2.0f}, Vec3{1.5f, 0, 0}), t),
+              Status::kOk);
     ASSERT_EQ(v.read(t), Status::kOk);
   }
   const uint64_t last_setpoint_us = t - kTick_us;
@@ -106,7 +108,8 @@ TEST(DroneVehicle, HoldsItsPositionWhenSetpointsGoStaleAndResumesOnAFreshOne) {
   // It overshoots by its stopping distance (1.5^2 / (2 x 3) = 0.375 m), then comes back; the
   // tracker's integral (ki 0.5, clamped at 1) makes the last centimetres slow.
   EXPECT_LT(distance(v.position_m(), hold), 0.2f) << "it hovers near where the setpoints went stale";
-  EXPECT_LT(std::fabs(v.velocity_mps().x) + std::fabs(v.velocity_mps().y) + std::fabs(v.velocity_mps().z), 0.02f);
+  EXPECT_LT(std::fabs(v.velocity_mps().x) + std::fabs(v.velocity_mps().y) + std::fabs(v.velocity_mps().z),
+            0.02f);
   EXPECT_LT(v.position_m().x, 5.0f) << "it did not keep flying along the old reference";
   hal::DroneStateSample s;
   ASSERT_TRUE(v.latest_drone_state(&s));

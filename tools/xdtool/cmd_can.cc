@@ -105,18 +105,20 @@ std::string describe(const can::Message& m) {
     case can::MessageKind::kDroneState: {
       const can::DroneState& d = m.drone_state;
       std::snprintf(buf, sizeof(buf),
-                    "DroneState x_m=%.3f y_m=%.3f z_m=%.3f vx_mps=%.3f vy_mps=%.3f vz_mps=%.3f sample_us=%u flags=0x%02X",
+                    "DroneState x_m=%.3f y_m=%.3f z_m=%.3f vx_mps=%.3f vy_mps=%.3f vz_mps=%.3f sample_us=%u "
+                    "flags=0x%02X",
                     static_cast<double>(d.x_m), static_cast<double>(d.y_m), static_cast<double>(d.z_m),
-                    static_cast<double>(d.vx_mps), static_cast<double>(d.vy_mps), static_cast<double>(d.vz_mps),
-                    d.sample_us, d.flags);
+                    static_cast<double>(d.vx_mps), static_cast<double>(d.vy_mps),
+                    static_cast<double>(d.vz_mps), d.sample_us, d.flags);
       break;
     }
     case can::MessageKind::kDroneSetpoint: {
       const can::DroneSetpoint& d = m.drone_setpoint;
-      std::snprintf(buf, sizeof(buf),
-                    "DroneSetpoint sp_x_m=%.3f sp_y_m=%.3f sp_z_m=%.3f sp_vx_mps=%.3f sp_vy_mps=%.3f sp_vz_mps=%.3f",
-                    static_cast<double>(d.x_m), static_cast<double>(d.y_m), static_cast<double>(d.z_m),
-                    static_cast<double>(d.vx_mps), static_cast<double>(d.vy_mps), static_cast<double>(d.vz_mps));
+      std::snprintf(
+          buf, sizeof(buf),
+          "DroneSetpoint sp_x_m=%.3f sp_y_m=%.3f sp_z_m=%.3f sp_vx_mps=%.3f sp_vy_mps=%.3f sp_vz_mps=%.3f",
+          static_cast<double>(d.x_m), static_cast<double>(d.y_m), static_cast<double>(d.z_m),
+          static_cast<double>(d.vx_mps), static_cast<double>(d.vy_mps), static_cast<double>(d.vz_mps));
       break;
     }
   }

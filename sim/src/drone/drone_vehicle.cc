@@ -77,7 +77,7 @@ bool DroneVehicle::latest_drone_state(hal::DroneStateSample* out) const {
 
 Status DroneVehicle::write_drone_setpoint(const hal::can::DroneSetpoint& setpoint, uint64_t now_us) {
   if (world_ == nullptr) return Status::kNotConfigured;
-  const float values[6] = {setpoint.x_m, setpoint.y_m, setpoint.z_m,
+  const float values[6] = {setpoint.x_m,    setpoint.y_m,    setpoint.z_m,
                            setpoint.vx_mps, setpoint.vy_mps, setpoint.vz_mps};
   for (float v : values) {
     if (!isfinite(v)) return Status::kOutOfRange;

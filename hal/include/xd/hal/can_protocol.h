@@ -67,7 +67,7 @@ constexpr int32_t kVelocityRawLimit = 125;
 constexpr float kDistanceScale_m = 0.01f;         // u16, raw 0..60000 -> 0..600 m
 constexpr int32_t kDistanceRawMax = 60000;
 // The drone's 10 m world ([0, 10]^3) with room around it, and |v| <= 5 m/s with overshoot room.
-constexpr float kDronePositionScale_m = 0.001f;    // i16, raw +-20000 -> +-20 m, 1 mm
+constexpr float kDronePositionScale_m = 0.001f;  // i16, raw +-20000 -> +-20 m, 1 mm
 constexpr int32_t kDronePositionRawLimit = 20000;
 constexpr float kDroneVelocityScale_mps = 0.001f;  // i16, raw +-8000 -> +-8 m/s, 1 mm/s
 constexpr int32_t kDroneVelocityRawLimit = 8000;
@@ -165,8 +165,14 @@ struct Heartbeat {
 
 // The drone kinds come last so the planar kinds keep their values.
 enum class MessageKind : uint8_t {
-  kMissionCommand, kVehicleState, kSetpoint, kTrajectoryChunk, kPlanStatus, kHeartbeat,
-  kDroneState, kDroneSetpoint
+  kMissionCommand,
+  kVehicleState,
+  kSetpoint,
+  kTrajectoryChunk,
+  kPlanStatus,
+  kHeartbeat,
+  kDroneState,
+  kDroneSetpoint
 };
 constexpr size_t kPerVehicleKindCount = 7;  // every kind but the heartbeat
 
@@ -196,8 +202,14 @@ struct Message {
   explicit Message(const TrajectoryChunk& m) : Message() { kind = MessageKind::kTrajectoryChunk; chunk = m; }
   explicit Message(const PlanStatus& m) : Message() { kind = MessageKind::kPlanStatus; status = m; }
   explicit Message(const Heartbeat& m) : Message() { kind = MessageKind::kHeartbeat; heartbeat = m; }
-  explicit Message(const DroneState& m) : Message() { kind = MessageKind::kDroneState; drone_state = m; }
-  explicit Message(const DroneSetpoint& m) : Message() { kind = MessageKind::kDroneSetpoint; drone_setpoint = m; }
+  explicit Message(const DroneState& m) : Message() {
+    kind = MessageKind::kDroneState;
+    drone_state = m;
+  }
+  explicit Message(const DroneSetpoint& m) : Message() {
+    kind = MessageKind::kDroneSetpoint;
+    drone_setpoint = m;
+  }
 };
 
 // ---- encoding -------------------------------------------------------------------------------
