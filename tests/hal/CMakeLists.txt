@@ -1,7 +1,7 @@
 # hal tests: protocol codec, DBC consistency, candump format, VehicleLink over SimBus, and the
 # real-vcan HIL tests in a QEMU VM (vcan/).
 xd_add_test(hal_protocol_test
-  SOURCES can_protocol_test.cc dbc_test.cc
+  SOURCES can_protocol_test.cc can_drone_test.cc dbc_test.cc
   LIBS xd_can_protocol LABELS "hal;asan")
 target_compile_definitions(hal_protocol_test PRIVATE
   XD_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc")
@@ -34,4 +34,11 @@ if(TARGET xd_daemon_core)
     SOURCES fleet_test.cc
     LIBS xd_daemon_core xd_vehicle_sim_core xd_hal LABELS "hal;noheap;packs")
   target_compile_definitions(hal_fleet_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()
+
+# DroneSimCore (xd_vehicle_sim --world drone) on the SimBus: setpoint frames move the drone.
+if(TARGET xd_drone_sim_core)
+  xd_add_test(hal_drone_sim_test
+    SOURCES drone_sim_test.cc
+    LIBS xd_drone_sim_core xd_hal LABELS "hal;drone;noheap")
 endif()
