@@ -24,7 +24,10 @@ Status MazeVehicle::configure(MazeWorld* world, const MazeVehicleConfig& config,
 }
 
 bool MazeVehicle::action(uint64_t now_us, Vec2* out) const {
-  const bool fresh = have_setpoint_ && now_us - setpoint_stamp_us_ <= config_.setpoint_timeout_us;
+  // A catch-up step runs at its nominal time, which can precede the newest setpoint's stamp:
+  // that setpoint is fresh (age 0), not 2^64 us old.
+  const uint64_t age_us = now_us >= setpoint_stamp_us_ ? now_us - setpoint_stamp_us_ : 0;
+  const bool fresh = have_setpoint_ && age_us <= config_.setpoint_timeout_us;
   const Vec2 here = world_->position(config_.agent);
   *out = Vec2{0.0f, 0.0f};
   if (fresh) {

@@ -55,5 +55,22 @@ TEST(MazeVehicle, AStaleSetpointGivesAZeroActionAndANonFiniteOneIsRefused) {
   EXPECT_EQ(v.configure(nullptr, config, 0), Status::kInvalidArgument);
 }
 
+// GIVEN a step overdue when a setpoint arrives WHEN the catch-up step runs at its earlier nominal
+// time THEN the setpoint counts as fresh (before the fix its age wrapped around and the step got
+// a zero action).
+TEST(MazeVehicle, ASetpointNewerThanAnOverdueStepIsFresh) {
+  MazeWorld world(MazeLayout::get(MazeKind::kMedium));
+  ASSERT_EQ(world.set_position(0, {1.0f, 1.0f}), Status::kOk);
+  MazeVehicle v;
+  ASSERT_EQ(v.configure(&world, MazeVehicleConfig(), 0), Status::kOk);
+  hal::can::Setpoint sp;
+  sp.x_m = 1.1f;
+  sp.y_m = 1.0f;
+  ASSERT_EQ(v.write_setpoint(sp, kStep_us + kStep_us / 2), Status::kOk);  // the step due at kStep_us is late
+  ASSERT_EQ(v.read(kStep_us + kStep_us / 2), Status::kOk);
+  EXPECT_EQ(v.env_steps(), 1u);
+  EXPECT_NEAR(v.position().x, 1.1f, 1e-4);
+}
+
 }  // namespace
 }  // namespace xd::sim
