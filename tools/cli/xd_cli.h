@@ -1,9 +1,16 @@
-// The one command-line style of the host programs (xdtool eval, xdiffuserd, xd_vehicle_sim):
-// CLI11 (Debian libcli11-dev), every number with its range in --help and in the error, and
-// exit code 2 for a usage error, 0 after --help. Host only (CLI11 throws).
+// The one command-line style of the host programs (every xdtool command, xdiffuserd,
+// xd_vehicle_sim): CLI11 (Debian libcli11-dev), every number with its range in --help and in
+// the error, and exit code 2 for a usage error, 0 after --help. Host only (CLI11 throws).
+//
+// Numbers: integer() and real() below, not CLI::Range alone. CLI11 2.1 reads integers with
+// strtoull base 0 and no overflow check (2^64 becomes 2^64 - 1, -1 wraps, 010 is octal 8), and
+// its Range lets NaN through (every comparison with it is false).
 #pragma once
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -26,6 +33,45 @@ inline const CLI::Validator& finite() {
       },
       "FINITE");
   return v;
+}
+
+// A whole decimal number in [lo, hi]: no sign, no other base, overflow refused. A transform
+// (option->transform(integer(...))): it rewrites the text without leading zeros, so that CLI11's
+// own conversion reads the same number. Error: "Value X not in range LO to HI".
+inline CLI::Validator integer(uint64_t lo, uint64_t hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        const std::string refused =
+            "Value " + text + " not in range " + std::to_string(lo) + " to " + std::to_string(hi);
+        if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return refused;
+        errno = 0;
+        char* end = nullptr;
+        const unsigned long long x = std::strtoull(text.c_str(), &end, 10);
+        if (errno == ERANGE || *end != '\0' || x < lo || x > hi) return refused;
+        text = std::to_string(x);
+        return std::string();
+      },
+      "[" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+}
+
+// A finite number in [lo, hi] (the whole text a decimal or exponent number). Errors: "Value X
+// is not finite", "Value X not in range LO to HI".
+inline CLI::Validator real(double lo, double hi) {
+  char range[96];
+  std::snprintf(range, sizeof(range), "%g to %g", lo, hi);
+  const std::string range_text = range;
+  std::snprintf(range, sizeof(range), "[%g - %g]", lo, hi);
+  return CLI::Validator(
+      [lo, hi, range_text](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double x = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0') return "Value " + text + " is not a number";
+        if (!std::isfinite(x)) return "Value " + text + " is not finite";
+        if (errno == ERANGE || x < lo || x > hi) return "Value " + text + " not in range " + range_text;
+        return std::string();
+      },
+      range);
 }
 
 // Parses; false when the caller must return *exit_code now (help printed: 0; a usage error

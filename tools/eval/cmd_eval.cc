@@ -53,25 +53,31 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--method", o->method, "xdiffuser | cd (compositional diffusion, no graph) | graph")
       ->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))->capture_default_str();
   app.add_option("--episodes", o->episodes, "episodes per task per seed with --tasks")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{100000}))->capture_default_str();
+      ->transform(cli::integer(1, 100000))
+      ->capture_default_str();
   app.add_option("--seeds", o->seeds, "number of seeds 0..S-1; mean +- std over seeds")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{1000}))->capture_default_str();
+      ->transform(cli::integer(1, 1000))
+      ->capture_default_str();
   app.add_option("--json", o->json, "write the results as JSON");
   app.add_option("--svg", o->svg, "write one picture per task (seed 0, episode 0) as SVG (+ PNG)");
   app.add_option("--precision", o->precision, "int8 | float")->check(CLI::IsMember({"int8", "float"}))
       ->capture_default_str();
   app.add_option("--candidates", o->candidates, "samples per plan (default 1; cd: 40 as CompDiffuser)")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{caps.max_candidates}));
+      ->transform(cli::integer(1, caps.max_candidates));
   app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
+      ->transform(cli::integer(0, 1000))
+      ->capture_default_str();
   app.add_option("--guidance", o->guidance, "waypoint guidance scale")
-      ->check(cli::finite())->check(CLI::Range(0.0f, 1.0f))->capture_default_str();
+      ->check(cli::real(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--segments", o->segments, "segments (0: the pack's K)")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{caps.max_segments}))->capture_default_str();
+      ->transform(cli::integer(0, caps.max_segments))
+      ->capture_default_str();
   app.add_option("--max-replans", o->max_replans, "replans per episode (default: 10 giant, 0 otherwise)")
-      ->check(CLI::Range(int64_t{0}, int64_t{1000}));
+      ->transform(cli::integer(0, 1000));
   app.add_option("--deadline-ms", o->deadline_ms, "count plan calls slower than D ms")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{60000}))->capture_default_str();
+      ->transform(cli::integer(0, 60000))
+      ->capture_default_str();
   app.add_option("--prev-chunk", o->prev_chunk,
                  "before (the previous segment's x_t before its update) | updated (its x_{t-1})")
       ->check(CLI::IsMember({"before", "updated"}))->capture_default_str();
@@ -83,7 +89,8 @@ void add_options(CLI::App& app, EvalOptions* o) {
       ->check(CLI::IsMember({"fixed", "adaptive"}))->capture_default_str();
   app.add_option("--steps-per-tdr", o->steps_per_tdr,
                  "env steps per TDR unit for --horizon adaptive (0: the pack's calibrated pace)")
-      ->check(cli::finite())->check(CLI::Range(0.0f, 100.0f))->capture_default_str();
+      ->check(cli::real(0.0, 100.0))
+      ->capture_default_str();
   app.add_flag("--quiet", o->quiet, "no progress bar");
   app.add_flag("--deadline-sweep", o->deadline_sweep,
                "instead: plan the task problems under deadlines of 1 us .. 20 ms and report the worst "

@@ -14,6 +14,7 @@
 
 #include "cli_args.h"
 #include "closed_loop.h"
+#include "xd_cli.h"
 #include "multi_agent_loop.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
@@ -24,34 +25,71 @@
 namespace xd::tool {
 namespace {
 
-const char* const kKnown[] = {"--pack", "--tasks", "--agents", "--method", "--episodes", "--seeds", "--json", "--svg",
-                              "--precision", "--candidates", "--ddim-steps", "--guidance", "--quantum-tdr",
-                              "--steps-per-tdr", "--search-delta", "--check-delta", "--repair", "--quiet", nullptr};
+struct MultiAgentOptions {
+  std::string pack, method = "pp-xdiffuser", json, svg, precision = "int8", repair = "redenoise";
+  bool tasks = false, quiet = false;
+  uint64_t agents = 0, episodes = 20, seeds = 3, candidates = 0, ddim_steps = 0;
+  float guidance = 0.8f, quantum_tdr = 2.0f, steps_per_tdr = 2.5f, search_delta_m = 2.0f,
+        check_delta_m = 1.8f;
+};
 
-void usage() {
-  std::printf(
-      "usage: xdtool eval --pack FILE --tasks --agents N [options]\n\n"
+void add_options(CLI::App& app, MultiAgentOptions* o) {
+  const planners::PlannerConfig caps;
+  app.description(
       "Plans N agents at once and runs them together in one Box2D maze with agent-agent contacts\n"
-      "(PD tracking, success: every agent within 1 m of its goal in 1000 steps and no pair closer\n"
-      "than 1.4 m at any step). Start/goal pairs come from the 5 OGBench tasks' cells, all distinct.\n\n"
-      "  --agents N         1 .. 8 (medium)\n"
-      "  --method M         pp-xdiffuser (default: prioritized planning + guided denoising) |\n"
-      "                     xdiffuser | cd (independent single-agent plans, collisions ignored)\n"
-      "  --episodes E       episodes per seed (default 20)\n"
-      "  --seeds S          seeds 0..S-1 (default 3)\n"
-      "  --json OUT         results as JSON\n"
-      "  --svg DIR          pictures of seed 0's first episodes: paths (SVG + PNG) and an animated SVG\n"
-      "  --precision P      int8 (default) | float\n"
-      "  --candidates N     samples per denoise (default 1; cd: 40)\n"
-      "  --ddim-steps N     DDIM steps (default: the pack's)\n"
-      "  --guidance G       waypoint guidance in [0, 1] (default 0.8)\n"
-      "  --quantum-tdr Q    pp: TDR units per time quantum (default 2)\n"
-      "  --steps-per-tdr C  pp: env steps per TDR unit, the common pace (default 2.5)\n"
-      "  --search-delta D   pp: separation the search keeps, metres (default 2.0 = 1.4 + margin)\n"
-      "  --check-delta D    pp: separation checked after denoising, repaired below (default 1.8)\n"
-      "  --repair R         pp: redenoise (default: a conflicting agent is first re-denoised with\n"
-      "                     guidance 1, then replaced by its search path) | search-path (at once)\n"
-      "  --quiet            no progress bar\n");
+      "(each agent: the daemon's plan follower driving its maze vehicle, as the single-agent eval;\n"
+      "success: every agent within 1 m of its goal in 1000 steps and no pair closer than 1.4 m at\n"
+      "any step). Start/goal pairs come from the 5 OGBench tasks' cells, all distinct.");
+  app.add_option("--pack", o->pack, "planner pack (.xdp)")->required();
+  app.add_flag("--tasks", o->tasks, "the OGBench tasks' cells (required)")->required();
+  app.add_option("--agents", o->agents, "agents (medium: at most 8)")
+      ->transform(cli::integer(1, static_cast<uint64_t>(sim::kMaxAgents)))
+      ->required();
+  app.add_option("--method", o->method,
+                 "pp-xdiffuser (prioritized planning + guided denoising) | xdiffuser | cd (independent "
+                 "single-agent plans, collisions ignored)")
+      ->check(CLI::IsMember({"pp-xdiffuser", "xdiffuser", "cd"}))
+      ->capture_default_str();
+  app.add_option("--episodes", o->episodes, "episodes per seed")
+      ->transform(cli::integer(1, 100000))
+      ->capture_default_str();
+  app.add_option("--seeds", o->seeds, "seeds 0..S-1")
+      ->transform(cli::integer(1, 1000))
+      ->capture_default_str();
+  app.add_option("--json", o->json, "write the results as JSON");
+  app.add_option("--svg", o->svg,
+                 "pictures of seed 0's first episodes: paths (SVG + PNG) and an animated SVG");
+  app.add_option("--precision", o->precision, "int8 | float")
+      ->check(CLI::IsMember({"int8", "float"}))
+      ->capture_default_str();
+  app.add_option("--candidates", o->candidates, "samples per denoise (default 1; cd: 40)")
+      ->transform(cli::integer(1, caps.max_candidates));
+  app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
+      ->transform(cli::integer(0, 1000))
+      ->capture_default_str();
+  app.add_option("--guidance", o->guidance, "waypoint guidance scale")
+      ->check(cli::real(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--quantum-tdr", o->quantum_tdr, "pp: TDR units per time quantum")
+      ->check(cli::real(0.01, 100.0))
+      ->capture_default_str();
+  app.add_option("--steps-per-tdr", o->steps_per_tdr, "pp: env steps per TDR unit, the common pace")
+      ->check(cli::real(0.01, 100.0))
+      ->capture_default_str();
+  app.add_option("--search-delta", o->search_delta_m,
+                 "pp: separation the search keeps, metres (1.4 + margin)")
+      ->check(cli::real(0.01, 20.0))
+      ->capture_default_str();
+  app.add_option("--check-delta", o->check_delta_m,
+                 "pp: separation checked after denoising, repaired below, metres (<= --search-delta)")
+      ->check(cli::real(0.01, 20.0))
+      ->capture_default_str();
+  app.add_option("--repair", o->repair,
+                 "pp: redenoise (a conflicting agent is first re-denoised with guidance 1, then replaced by "
+                 "its search path) | search-path (at once)")
+      ->check(CLI::IsMember({"redenoise", "search-path"}))
+      ->capture_default_str();
+  app.add_flag("--quiet", o->quiet, "no progress bar");
 }
 
 struct Run {
@@ -155,40 +193,20 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
 }  // namespace
 
 int run_multi_agent_eval(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help")) {
-    usage();
-    return 0;
-  }
-  if (!args_known(argc, argv, kKnown, "eval --agents")) return 2;
-  const char* pack_path = arg_value(argc, argv, "--pack");
-  if (pack_path == nullptr || !arg_flag(argc, argv, "--tasks")) {
-    std::fprintf(stderr, "eval --agents: need --pack and --tasks (see --help)\n");
-    return 2;
-  }
-  const std::string method_name = arg_value(argc, argv, "--method", "pp-xdiffuser");
-  planners::MultiAgentMethod method;
-  if (method_name == "pp-xdiffuser") method = planners::MultiAgentMethod::kPrioritized;
-  else if (method_name == "xdiffuser") method = planners::MultiAgentMethod::kIndependentXDiffuser;
-  else if (method_name == "cd") method = planners::MultiAgentMethod::kIndependentCd;
-  else {
-    std::fprintf(stderr, "eval --agents: --method must be pp-xdiffuser, xdiffuser or cd\n");
-    return 2;
-  }
+  CLI::App app("", "eval --agents");
+  MultiAgentOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* pack_path = opt.pack.c_str();
+  const std::string method_name = opt.method;
+  planners::MultiAgentMethod method = planners::MultiAgentMethod::kPrioritized;
+  if (method_name == "xdiffuser") method = planners::MultiAgentMethod::kIndependentXDiffuser;
+  if (method_name == "cd") method = planners::MultiAgentMethod::kIndependentCd;
   const bool cd = method == planners::MultiAgentMethod::kIndependentCd;
-  uint64_t agents = 0, episodes = 20, seeds = 3, candidates = cd ? 40 : 1, ddim_steps = 0;
-  if (!parse_u64(arg_value(argc, argv, "--agents", ""), &agents) || agents == 0 || agents > sim::kMaxAgents ||
-      !parse_u64(arg_value(argc, argv, "--episodes", "20"), &episodes) || episodes == 0 ||
-      !parse_u64(arg_value(argc, argv, "--seeds", "3"), &seeds) || seeds == 0 ||
-      (arg_value(argc, argv, "--candidates") && !parse_u64(arg_value(argc, argv, "--candidates"), &candidates)) ||
-      candidates == 0 || !parse_u64(arg_value(argc, argv, "--ddim-steps", "0"), &ddim_steps)) {
-    std::fprintf(stderr, "eval --agents: a numeric option is malformed or out of range (see --help)\n");
-    return 2;
-  }
-  const char* precision = arg_value(argc, argv, "--precision", "int8");
-  if (std::strcmp(precision, "int8") != 0 && std::strcmp(precision, "float") != 0) {
-    std::fprintf(stderr, "eval --agents: --precision must be int8 or float\n");
-    return 2;
-  }
+  const uint64_t agents = opt.agents, episodes = opt.episodes, seeds = opt.seeds, ddim_steps = opt.ddim_steps;
+  const uint64_t candidates = opt.candidates != 0 ? opt.candidates : (cd ? 40 : 1);
+  const char* precision = opt.precision.c_str();
 
   hal::PosixClock clock;
   std::vector<uint8_t> pack_bytes;
@@ -222,24 +240,24 @@ int run_multi_agent_eval(int argc, char** argv) {
   req.single.precision = std::strcmp(precision, "float") == 0 ? planners::Precision::kFloat : planners::Precision::kInt8;
   req.single.candidates = static_cast<uint32_t>(candidates);
   req.single.ddim_steps = static_cast<uint32_t>(ddim_steps);
-  req.single.guidance_scale = static_cast<float>(std::atof(arg_value(argc, argv, "--guidance", "0.8")));
+  req.single.guidance_scale = opt.guidance;
   req.single.link_k = planner.pack().meta().graph_k;
   req.search.link_k = planner.pack().meta().graph_k;
   req.search.link_max_cost = planner.pack().meta().graph_alpha;
-  req.search.quantum_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--quantum-tdr", "2")));
-  req.search.delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--search-delta", "2.0")));
-  req.steps_per_tdr = static_cast<float>(std::atof(arg_value(argc, argv, "--steps-per-tdr", "2.5")));
-  req.check_delta_m = static_cast<float>(std::atof(arg_value(argc, argv, "--check-delta", "1.8")));
-  const std::string repair = arg_value(argc, argv, "--repair", "redenoise");
-  if (repair != "redenoise" && repair != "search-path") {
-    std::fprintf(stderr, "eval --agents: --repair must be redenoise or search-path\n");
+  req.search.quantum_tdr = opt.quantum_tdr;
+  req.search.delta_m = opt.search_delta_m;
+  req.steps_per_tdr = opt.steps_per_tdr;
+  req.check_delta_m = opt.check_delta_m;
+  if (req.check_delta_m > req.search.delta_m) {
+    std::fprintf(stderr, "eval --agents: --check-delta %.2f is above --search-delta %.2f (see --help)\n",
+                 static_cast<double>(req.check_delta_m), static_cast<double>(req.search.delta_m));
     return 2;
   }
-  req.redenoise_repairs = repair == "redenoise";
+  req.redenoise_repairs = opt.repair == "redenoise";
 
   std::vector<Run> runs;
   ProgressBar bar("episodes");
-  const bool quiet = arg_flag(argc, argv, "--quiet");
+  const bool quiet = opt.quiet;
   for (uint64_t seed = 0; seed < seeds; ++seed) {
     for (uint64_t e = 0; e < episodes; ++e) {
       Run run;
@@ -318,7 +336,8 @@ int run_multi_agent_eval(int argc, char** argv) {
                 config.prioritized.max_nodes);
   }
 
-  if (const char* json_path = arg_value(argc, argv, "--json")) {
+  if (!opt.json.empty()) {
+    const char* json_path = opt.json.c_str();
     const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
     std::error_code dir_error;
     if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
@@ -341,7 +360,8 @@ int run_multi_agent_eval(int argc, char** argv) {
       return 1;
     }
   }
-  if (const char* svg_dir = arg_value(argc, argv, "--svg")) {
+  if (!opt.svg.empty()) {
+    const std::string svg_dir = opt.svg;
     std::error_code dir_error;
     std::filesystem::create_directories(svg_dir, dir_error);
     for (size_t i = 0; i < runs.size() && i < 3; ++i) {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "cli_args.h"
+#include "xd_cli.h"
 #include "closed_loop.h"
 #include "commands.h"
 #include "eval_common.h"
@@ -58,13 +58,23 @@ StageSamples run(planners::Planner& planner, const std::vector<sim::Problem>& pr
 }  // namespace
 
 int run_plan_bench(int argc, char** argv) {
-  const char* pack_path = arg_value(argc, argv, "--pack");
+  CLI::App app("", "bench");
+  app.description(
+      "Plans the 5 OGBench tasks with the onboard planner on one core and prints each stage's latency,\n"
+      "the float/int8 and cd/xdiffuser time ratios, the pack's memory and the route search against\n"
+      "Boost Graph Library's Dijkstra. Without --pack: the kernel benchmarks (xdtool bench --help).");
+  std::string pack_arg;
   uint64_t repeats = 4, cd_candidates = 40;
-  if (pack_path == nullptr || !parse_u64(arg_value(argc, argv, "--repeats", "4"), &repeats) || repeats == 0 ||
-      !parse_u64(arg_value(argc, argv, "--cd-candidates", "40"), &cd_candidates) || cd_candidates == 0) {
-    std::fprintf(stderr, "usage: xdtool bench --pack FILE [--repeats N] [--cd-candidates N]\n");
-    return 2;
-  }
+  app.add_option("--pack", pack_arg, "planner pack (.xdp)")->required();
+  app.add_option("--repeats", repeats, "plans per problem")
+      ->transform(cli::integer(1, 100000))
+      ->capture_default_str();
+  app.add_option("--cd-candidates", cd_candidates, "samples per cd plan")
+      ->transform(cli::integer(1, 1024))
+      ->capture_default_str();
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* pack_path = pack_arg.c_str();
   // One core: the planner is single-threaded; pinning keeps the scheduler from moving it.
   cpu_set_t set;
   CPU_ZERO(&set);

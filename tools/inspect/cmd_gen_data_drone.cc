@@ -5,6 +5,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/sim/bridge.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/drone_data.h"
@@ -12,17 +13,40 @@
 namespace xd::tool {
 namespace {
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool gen-data --world drone-bridge [--bridge-seed B] --seed S [--episodes N]\n"
-      "                       [--rows-per-episode R] [--plan-margin M] [--format xdds|npz] --out FILE\n"
-      "                       [--mesh PREFIX]\n\n"
+struct DroneDataOptions {
+  std::string world, format, out, mesh;
+  uint64_t seed = 0, bridge_seed = 1, episodes = 0, rows_per_episode = 0;
+  float plan_margin_m = 0.0f;
+};
+
+void add_options(CLI::App& app, DroneDataOptions* o, const sim::DroneDataRecipe& defaults) {
+  app.description(
       "The drone inspection recipe (paper, \"Inspection planning\"): free space on a 0.25 m grid\n"
       "(18-connected, 5 sphere samples per edge, drone radius 0.15 m + M, default 0.05), A* between\n"
       "uniform start/goal pairs in the 10 m world cube, per-axis PID tracking on the double\n"
       "integrator (dt 0.05 s, |a|inf <= 3), 200-step rollouts, colliding ones discarded.\n"
-      "Defaults: 5000 episodes x 200 rows, states (p, v) in R^6, actions a in R^3.\n"
-      "--mesh PREFIX also writes the bridge as PREFIX.off, PREFIX.obj and PREFIX.parts.\n");
+      "States (p, v) in R^6, actions a in R^3.");
+  o->episodes = defaults.episodes;
+  o->rows_per_episode = defaults.rows_per_episode;
+  o->plan_margin_m = defaults.plan_margin_m;
+  app.add_option("--world", o->world, "drone-bridge")->check(CLI::IsMember({"drone-bridge"}))->required();
+  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->capture_default_str();
+  app.add_option("--seed", o->seed, "the data's seed")->transform(cli::integer(0, UINT64_MAX))->required();
+  app.add_option("--episodes", o->episodes, "trajectories")
+      ->transform(cli::integer(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--rows-per-episode", o->rows_per_episode, "rows per trajectory")
+      ->transform(cli::integer(1, 100000))
+      ->capture_default_str();
+  app.add_option("--plan-margin", o->plan_margin_m, "metres added to the drone radius for the A* plans")
+      ->check(cli::real(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--format", o->format, "xdds | npz (default: npz when FILE ends in .npz, else xdds)")
+      ->check(CLI::IsMember({"xdds", "npz"}));
+  app.add_option("--out", o->out, "the dataset file to write")->required();
+  app.add_option("--mesh", o->mesh, "also write the bridge as PREFIX.off, PREFIX.obj and PREFIX.parts");
 }
 
 void on_progress(uint32_t done, uint32_t total, void* user) {
@@ -32,59 +56,21 @@ void on_progress(uint32_t done, uint32_t total, void* user) {
 }  // namespace
 
 int run_gen_data_drone(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
-  static const char* const kKnown[] = {
-      "--world",       "--bridge-seed", "--seed", "--episodes", "--rows-per-episode",
-      "--plan-margin", "--format",      "--out",  "--mesh",     nullptr};
-  if (!args_known(argc, argv, kKnown, "gen-data")) return 2;
-  uint64_t seed = 0, bridge_seed = 1, v = 0;
-  const char* out = arg_value(argc, argv, "--out");
-  if (!parse_u64(arg_value(argc, argv, "--seed"), &seed)) {
-    std::fprintf(stderr, "gen-data: --seed must be a non-negative integer\n");
-    return 2;
-  }
-  if (const char* b = arg_value(argc, argv, "--bridge-seed"); b != nullptr && !parse_u64(b, &bridge_seed)) {
-    std::fprintf(stderr, "gen-data: --bridge-seed must be a non-negative integer\n");
-    return 2;
-  }
-  if (out == nullptr) {
-    std::fprintf(stderr, "gen-data: --out FILE is required\n");
-    return 2;
-  }
   sim::DroneDataRecipe recipe;
-  if (const char* e = arg_value(argc, argv, "--episodes")) {
-    if (!parse_u64(e, &v) || v == 0 || v > 1000000) {
-      std::fprintf(stderr, "gen-data: --episodes must be 1..1000000\n");
-      return 2;
-    }
-    recipe.episodes = static_cast<uint32_t>(v);
-  }
-  if (const char* r = arg_value(argc, argv, "--rows-per-episode")) {
-    if (!parse_u64(r, &v) || v == 0 || v > 100000) {
-      std::fprintf(stderr, "gen-data: --rows-per-episode must be 1..100000\n");
-      return 2;
-    }
-    recipe.rows_per_episode = static_cast<uint32_t>(v);
-  }
-  if (const char* m = arg_value(argc, argv, "--plan-margin")) {
-    char* end = nullptr;
-    recipe.plan_margin_m = std::strtof(m, &end);
-    if (*end != '\0' || !(recipe.plan_margin_m >= 0.0f && recipe.plan_margin_m <= 1.0f)) {
-      std::fprintf(stderr, "gen-data: --plan-margin must be a number in [0, 1] (metres)\n");
-      return 2;
-    }
-  }
+  CLI::App app("", "gen-data");
+  DroneDataOptions opt;
+  add_options(app, &opt, recipe);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const uint64_t seed = opt.seed, bridge_seed = opt.bridge_seed;
+  const char* out = opt.out.c_str();
+  recipe.episodes = static_cast<uint32_t>(opt.episodes);
+  recipe.rows_per_episode = static_cast<uint32_t>(opt.rows_per_episode);
+  recipe.plan_margin_m = opt.plan_margin_m;
   sim::DatasetFormat format = std::strlen(out) > 4 && std::strcmp(out + std::strlen(out) - 4, ".npz") == 0
                                   ? sim::DatasetFormat::kNpz
                                   : sim::DatasetFormat::kXdds;
-  if (const char* f = arg_value(argc, argv, "--format");
-      f != nullptr && !sim::parse_dataset_format(f, &format)) {
-    std::fprintf(stderr, "gen-data: --format must be xdds or npz\n");
-    return 2;
-  }
+  if (!opt.format.empty() && !sim::parse_dataset_format(opt.format.c_str(), &format)) return 2;
   sim::Bridge bridge;
   sim::BridgeParams bridge_params;
   bridge_params.seed = bridge_seed;
@@ -93,7 +79,8 @@ int run_gen_data_drone(int argc, char** argv) {
     return 1;
   }
   std::string error;
-  if (const char* mesh = arg_value(argc, argv, "--mesh")) {
+  if (!opt.mesh.empty()) {
+    const char* mesh = opt.mesh.c_str();
     const std::string prefix = mesh;
     if (sim::write_off(bridge.mesh, prefix + ".off", &error) != Status::kOk ||
         sim::write_obj(bridge.mesh, prefix + ".obj", &error) != Status::kOk ||

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/inspect/iris.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
@@ -25,20 +25,45 @@
 namespace xd::tool {
 namespace {
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool mission --dataset FILE [--bridge-seed B] [--vertices N] [--knn K] --pois N --seed S\n"
-      "                      [--budget-ms B] [--rounds R] --out PREFIX\n\n"
-      "Builds a drone inspection mission over the bridge of seed B (default 1):\n"
-      "  graph:      N dataset states (default 3000, seeded), each joined to its K nearest (default 10)\n"
-      "              by collision-free straight edges with Euclidean cost -- a STAND-IN for the TDR\n"
-      "              pack graph until a drone pack exists\n"
-      "  POIs:       farthest-point sampling on the visible mesh vertices (n in 1..128)\n"
+struct MissionOptions {
+  std::string dataset, out;
+  uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois = 0, seed = 0, budget_ms = 1000, rounds = 2000;
+};
+
+void add_options(CLI::App& app, MissionOptions* o) {
+  app.description(
+      "Builds a drone inspection mission over the bridge of seed B:\n"
+      "  graph:      N dataset states (seeded), each joined to its K nearest by collision-free\n"
+      "              straight edges with Euclidean cost -- a STAND-IN for the TDR pack graph until a\n"
+      "              drone pack exists\n"
+      "  POIs:       farthest-point sampling on the visible mesh vertices\n"
       "  viewpoints: graph vertices within 1 m with a clear CGAL line of sight\n"
       "Writes PREFIX.xdim (the onboard mission file), PREFIX_vertex/_edge/_conf (IRIS, for\n"
       "`xdtool tour --iris PREFIX`), then reads the mission back, runs the onboard tour from the\n"
-      "vertex nearest (1, 1, 1) under B ms (default 1000, up to R ruin-and-recreate rounds,\n"
-      "default 2000) and draws PREFIX_top/_side.svg(.png).\n");
+      "vertex nearest (1, 1, 1) under the budget (up to R ruin-and-recreate rounds) and draws\n"
+      "PREFIX_top/_side.svg(.png).");
+  app.add_option("--dataset", o->dataset, "the drone dataset (xdtool gen-data --world drone-bridge)")
+      ->required();
+  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->capture_default_str();
+  app.add_option("--vertices", o->vertices, "graph vertices N")
+      ->transform(cli::integer(2, 200000))
+      ->capture_default_str();
+  app.add_option("--knn", o->knn, "neighbours K per vertex")
+      ->transform(cli::integer(1, 64))
+      ->capture_default_str();
+  app.add_option("--pois", o->pois, "POIs n")->transform(cli::integer(1, 128))->required();
+  app.add_option("--seed", o->seed, "seed of the graph's states")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->required();
+  app.add_option("--budget-ms", o->budget_ms, "the onboard tour's budget")
+      ->transform(cli::integer(1, 3600000))
+      ->capture_default_str();
+  app.add_option("--rounds", o->rounds, "ruin-and-recreate rounds R at most")
+      ->transform(cli::integer(0, 10000000))
+      ->capture_default_str();
+  app.add_option("--out", o->out, "PREFIX of every file written")->required();
 }
 
 class SteadyClock final : public Clock {
@@ -64,28 +89,15 @@ bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim:
 }  // namespace
 
 int run_mission(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
-  static const char* const kKnown[] = {"--dataset", "--bridge-seed", "--vertices", "--knn", "--pois",
-                                       "--seed",    "--budget-ms",   "--rounds",   "--out", nullptr};
-  if (!args_known(argc, argv, kKnown, "mission")) return 2;
-  const char* dataset_path = arg_value(argc, argv, "--dataset");
-  const char* out = arg_value(argc, argv, "--out");
-  uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois_n = 0, seed = 0, budget_ms = 1000, rounds = 2000;
-  if (dataset_path == nullptr || out == nullptr || !parse_u64(arg_value(argc, argv, "--pois"), &pois_n) ||
-      !parse_u64(arg_value(argc, argv, "--seed"), &seed) || pois_n == 0 || pois_n > 128 ||
-      !parse_u64(arg_value(argc, argv, "--bridge-seed", "1"), &bridge_seed) ||
-      !parse_u64(arg_value(argc, argv, "--vertices", "3000"), &vertices) || vertices < 2 ||
-      vertices > 200000 || !parse_u64(arg_value(argc, argv, "--knn", "10"), &knn) || knn == 0 || knn > 64 ||
-      !parse_u64(arg_value(argc, argv, "--budget-ms", "1000"), &budget_ms) || budget_ms == 0 ||
-      !parse_u64(arg_value(argc, argv, "--rounds", "2000"), &rounds) || rounds > 10000000) {
-    std::fprintf(stderr,
-                 "mission: needs --dataset FILE --pois N (1..128) --seed S --out PREFIX; "
-                 "--vertices 2..200000, --knn 1..64, --budget-ms >= 1 (see --help)\n");
-    return 2;
-  }
+  CLI::App app("", "mission");
+  MissionOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* dataset_path = opt.dataset.c_str();
+  const char* out = opt.out.c_str();
+  const uint64_t bridge_seed = opt.bridge_seed, vertices = opt.vertices, knn = opt.knn, pois_n = opt.pois;
+  const uint64_t seed = opt.seed, budget_ms = opt.budget_ms, rounds = opt.rounds;
   sim::Dataset data;
   std::string error;
   if (sim::read_dataset_file(dataset_path, &data, &error) != Status::kOk) {

@@ -8,6 +8,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/inspect/exact_tour.h"
 #include "xd/inspect/iris.h"
 #include "xd/planners/covering_tour.h"
@@ -24,19 +25,49 @@ class SteadyClock final : public Clock {
   }
 };
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool tour --iris PREFIX [--pois N --seed S | --poi-list FILE] --root V --budget-ms B\n"
-      "                   [--rounds R] [--milp-timeout-s T] [--hk-max-work W] [--milp-log L] --json OUT\n\n"
+struct TourOptions {
+  std::string iris, poi_list, json;
+  uint64_t pois = 0, seed = 0, root = 0, budget_ms = 0, rounds = 2000, milp_log = 0;
+  double milp_timeout_s = 60.0, hk_max_work = 4e8;
+};
+
+void add_options(CLI::App& app, TourOptions* o) {
+  app.description(
       "Solves the graph inspection problem on an IRIS instance (PREFIX_vertex, PREFIX_edge,\n"
       "PREFIX_conf): the cheapest closed walk from V visiting one viewpoint of every POI.\n"
       "  onboard: planners/ CoveringTourSolver under a B ms budget (no heap after configure):\n"
-      "           local search, then up to R ruin-and-recreate rounds (default 2000)\n"
-      "  exact:   Held-Karp over the POI groups when 2^G * C^2 <= W (default 4e8)\n"
+      "           local search, then up to R ruin-and-recreate rounds\n"
+      "  exact:   Held-Karp over the POI groups when 2^G * C^2 <= W\n"
       "  MILP:    the Graph-IP single-commodity-flow MILP on CBC, warm-started with the onboard\n"
-      "           tour, for T seconds (default 60; 0 skips it)\n"
+      "           tour, for T seconds (0 skips it)\n"
       "--pois N keeps a seeded random subset of N POIs, --poi-list reads POI ids one a line;\n"
-      "without either all POIs count.\n");
+      "without either all POIs count.");
+  app.add_option("--iris", o->iris, "the instance's PREFIX")->required();
+  CLI::Option* pois = app.add_option("--pois", o->pois, "a seeded random subset of N POIs")
+                          ->transform(cli::integer(1, UINT32_MAX));
+  app.add_option("--seed", o->seed, "seed of the --pois subset")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->capture_default_str();
+  app.add_option("--poi-list", o->poi_list, "a file of POI ids, one a line")->excludes(pois);
+  app.add_option("--root", o->root, "the tour's start vertex V")
+      ->transform(cli::integer(0, UINT32_MAX))
+      ->required();
+  app.add_option("--budget-ms", o->budget_ms, "the onboard solver's budget B")
+      ->transform(cli::integer(1, 3600000))
+      ->required();
+  app.add_option("--rounds", o->rounds, "ruin-and-recreate rounds R at most")
+      ->transform(cli::integer(0, 10000000))
+      ->capture_default_str();
+  app.add_option("--milp-timeout-s", o->milp_timeout_s, "the MILP's time T (0 skips it)")
+      ->check(cli::real(0.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--hk-max-work", o->hk_max_work, "Held-Karp runs when 2^G * C^2 <= W")
+      ->check(cli::real(0.0, 1e18))
+      ->capture_default_str();
+  app.add_option("--milp-log", o->milp_log, "CBC's log level")
+      ->transform(cli::integer(0, 4))
+      ->capture_default_str();
+  app.add_option("--json", o->json, "write the results as JSON")->required();
 }
 
 std::string json_number(double v, bool valid) {
@@ -67,48 +98,16 @@ std::string json_escaped(const char* text) {
 }  // namespace
 
 int run_tour(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
-  static const char* const kKnown[] = {"--iris",     "--pois",      "--seed",           "--poi-list",
-                                       "--root",     "--budget-ms", "--milp-timeout-s", "--hk-max-work",
-                                       "--milp-log", "--rounds",    "--json",           nullptr};
-  if (!args_known(argc, argv, kKnown, "tour")) return 2;
-  const char* prefix = arg_value(argc, argv, "--iris");
-  const char* json_path = arg_value(argc, argv, "--json");
-  uint64_t root = 0, budget_ms = 0, pois_n = 0, seed = 0;
-  if (prefix == nullptr || json_path == nullptr) {
-    std::fprintf(stderr, "tour: --iris PREFIX and --json OUT are required\n");
-    return 2;
-  }
-  if (!parse_u64(arg_value(argc, argv, "--root"), &root) ||
-      !parse_u64(arg_value(argc, argv, "--budget-ms"), &budget_ms) || budget_ms == 0 || budget_ms > 3600000) {
-    std::fprintf(stderr, "tour: --root V and --budget-ms B (1..3600000) are required\n");
-    return 2;
-  }
-  double milp_timeout_s = 60.0, hk_max_work = 4e8;
-  uint64_t rounds = 2000;
-  if (!parse_u64(arg_value(argc, argv, "--rounds", "2000"), &rounds) || rounds > 10000000) {
-    std::fprintf(stderr, "tour: --rounds must be 0..10000000\n");
-    return 2;
-  }
-  if (const char* t = arg_value(argc, argv, "--milp-timeout-s")) {
-    char* end = nullptr;
-    milp_timeout_s = std::strtod(t, &end);
-    if (*end != '\0' || !(milp_timeout_s >= 0.0 && milp_timeout_s <= 86400.0)) {
-      std::fprintf(stderr, "tour: --milp-timeout-s must be in [0, 86400]\n");
-      return 2;
-    }
-  }
-  if (const char* w = arg_value(argc, argv, "--hk-max-work")) {
-    char* end = nullptr;
-    hk_max_work = std::strtod(w, &end);
-    if (*end != '\0' || !(hk_max_work >= 0.0)) {
-      std::fprintf(stderr, "tour: --hk-max-work must be a non-negative number\n");
-      return 2;
-    }
-  }
+  CLI::App app("", "tour");
+  TourOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* prefix = opt.iris.c_str();
+  const char* json_path = opt.json.c_str();
+  const uint64_t root = opt.root, budget_ms = opt.budget_ms, pois_n = opt.pois, seed = opt.seed;
+  const uint64_t rounds = opt.rounds;
+  const double milp_timeout_s = opt.milp_timeout_s, hk_max_work = opt.hk_max_work;
   inspect::IrisInstance inst;
   std::string error;
   if (inspect::read_iris(prefix, &inst, &error) != Status::kOk) {
@@ -121,13 +120,8 @@ int run_tour(int argc, char** argv) {
     return 2;
   }
   std::vector<uint32_t> pois;
-  const char* poi_list = arg_value(argc, argv, "--poi-list");
-  if (const char* n = arg_value(argc, argv, "--pois")) {
-    if (poi_list != nullptr || !parse_u64(n, &pois_n) || pois_n == 0 ||
-        !parse_u64(arg_value(argc, argv, "--seed", "0"), &seed)) {
-      std::fprintf(stderr, "tour: --pois N (>= 1) with --seed S, or --poi-list FILE, not both\n");
-      return 2;
-    }
+  const char* poi_list = opt.poi_list.empty() ? nullptr : opt.poi_list.c_str();
+  if (app.count("--pois") != 0) {
     pois = inspect::random_pois(inst, static_cast<uint32_t>(pois_n), seed);
   } else if (poi_list != nullptr) {
     std::ifstream in(poi_list);
@@ -199,9 +193,7 @@ int run_tour(int argc, char** argv) {
   if (run_milp) {
     inspect::MilpOptions options;
     options.timeout_s = milp_timeout_s;
-    uint64_t log_level = 0;
-    if (parse_u64(arg_value(argc, argv, "--milp-log", "0"), &log_level))
-      options.log_level = static_cast<int>(log_level);
+    options.log_level = static_cast<int>(opt.milp_log);
     options.warm_walk = walk.size() > 1 ? walk : std::vector<uint32_t>{};
     if (inspect::solve_scf_milp(graph, groups.view(), static_cast<uint32_t>(root), options, &milp) !=
         Status::kOk) {

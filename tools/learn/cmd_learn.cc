@@ -20,6 +20,8 @@
 #include "quantizer.h"
 #include "schedule.h"
 #include "trainers.h"
+#include "xd_cli.h"
+#include "xd/planners/compositional_sampler.h"
 #include "xd/planners/denoiser_layout.h"
 #include "xd/hal/file_reader.h"
 #include "xd/planners/planner_pack.h"
@@ -35,35 +37,92 @@ namespace {
 namespace dl = planners::denoiser;
 using learn::FloatNet;
 
+// A learning command's options: declared with their ranges for CLI11 (xd_cli.h: ranges in --help
+// and in the errors, overflow and NaN refused); the given ones land in Args as checked text.
 struct Args {
   std::map<std::string, std::string> kv;
-  bool ok = true;
   std::string get(const std::string& k, const std::string& d = "") const {
     auto it = kv.find(k);
     return it == kv.end() ? d : it->second;
   }
   bool has(const std::string& k) const { return kv.count(k) != 0; }
   double num(const std::string& k, double d) const { return has(k) ? std::atof(get(k).c_str()) : d; }
+  // Integers read whole (num's double holds 2^53 at most): seeds.
+  uint64_t u64(const std::string& k, uint64_t d) const {
+    return has(k) ? std::strtoull(get(k).c_str(), nullptr, 10) : d;
+  }
 };
 
-// --key value pairs; flags without a value (--resume, --float-weights, --help) get "1".
-Args parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--", 2) != 0) {
-      std::fprintf(stderr, "%s: unexpected argument '%s'\n", argv[0], argv[i]);
-      a.ok = false;
+enum class Kind : uint8_t { kText, kFlag, kInteger, kReal };
+struct OptionSpec {
+  const char* name;  // without the leading --
+  Kind kind;
+  const char* help;
+  const char* default_text = "";  // shown in --help; the command applies the default itself
+  double lo = 0, hi = 0;          // kInteger, kReal: the valid range
+  bool required = false;
+};
+OptionSpec text(const char* name, const char* help, bool required = false) {
+  return {name, Kind::kText, help, "", 0, 0, required};
+}
+OptionSpec flag(const char* name, const char* help) { return {name, Kind::kFlag, help}; }
+OptionSpec integer(const char* name, const char* help, const char* default_text, double lo, double hi) {
+  return {name, Kind::kInteger, help, default_text, lo, hi};
+}
+OptionSpec real(const char* name, const char* help, const char* default_text, double lo, double hi) {
+  return {name, Kind::kReal, help, default_text, lo, hi};
+}
+
+// The options train-tdr and train-denoiser share (fill_common).
+std::vector<OptionSpec> common_train_options(const char* steps, const char* batch, const char* lr) {
+  return {integer("steps", "training steps (with --resume: the total)", steps, 1, 1e8),
+          integer("batch", "batch size", batch, 1, 65536),
+          real("lr", "learning rate", lr, 1e-9, 1.0),
+          integer("warmup", "linear learning-rate warm-up steps", "0", 0, 1e8),
+          real("lr-final-ratio", "cosine decay to lr x this at --steps", "1", 0.0, 1.0),
+          integer("threads", "LibTorch intra-op threads", "1", 1, 256),
+          integer("seed", "training seed", "1", 0, 18446744073709551615.0),
+          flag("resume", "continue from DIR's checkpoint"),
+          integer("checkpoint-every", "steps between checkpoints", "2000", 1, 1e8),
+          integer("progress-every", "steps between progress lines", "500", 1, 1e8),
+          flag("quiet", "no progress lines")};
+}
+
+// Parses; false when the caller must return *exit_code now (--help: 0, a usage error: 2).
+bool parse(const char* command, const char* description, const std::vector<OptionSpec>& specs, int argc,
+           char** argv, Args* out, int* exit_code) {
+  CLI::App app("", command);
+  app.description(description);
+  std::vector<std::string> values(specs.size());  // sized once: CLI11 keeps references into it
+  std::vector<CLI::Option*> options(specs.size());
+  for (size_t i = 0; i < specs.size(); ++i) {
+    const OptionSpec& o = specs[i];
+    const std::string name = std::string("--") + o.name;
+    if (o.kind == Kind::kFlag) {
+      options[i] = app.add_flag(name, o.help);
       continue;
     }
-    const std::string key = argv[i] + 2;
-    if (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) {
-      a.kv[key] = argv[++i];
-    } else {
-      a.kv[key] = "1";
+    options[i] = app.add_option(name, values[i], o.help);
+    if (*o.default_text != '\0') options[i]->default_str(o.default_text);
+    if (o.required) options[i]->required();
+    if (o.kind == Kind::kInteger) {
+      options[i]->type_name("UINT")->transform(
+          cli::integer(static_cast<uint64_t>(o.lo),
+                       o.hi >= 18446744073709551615.0 ? UINT64_MAX : static_cast<uint64_t>(o.hi)));
+    } else if (o.kind == Kind::kReal) {
+      options[i]->type_name("FLOAT")->check(cli::real(o.lo, o.hi));
     }
   }
-  return a;
+  if (!cli::parse(app, argc, argv, exit_code)) return false;
+  for (size_t i = 0; i < specs.size(); ++i) {
+    if (options[i]->count() != 0) out->kv[specs[i].name] = specs[i].kind == Kind::kFlag ? "1" : values[i];
+  }
+  return true;
 }
+
+const OptionSpec kData = {
+    "data", Kind::kText, "dataset file (xdds, npz) or synthetic:corridor[:episodes]", "", 0, 0, true};
+const OptionSpec kRun = {"run", Kind::kText, "the run directory DIR (inputs and outputs)", "", 0, 0, true};
 
 // "synthetic:corridor[:episodes]" makes the test corridor; anything else is a dataset file.
 bool load_data(const std::string& spec, sim::Dataset* out, const char* cmd) {
@@ -105,7 +164,7 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
   c->steps = static_cast<uint32_t>(a.num("steps", steps));
   c->batch = static_cast<uint32_t>(a.num("batch", batch));
   c->learning_rate = static_cast<float>(a.num("lr", lr));
-  c->seed = static_cast<uint64_t>(a.num("seed", 1));
+  c->seed = a.u64("seed", 1);
   c->out_dir = run;
   c->resume = a.has("resume");
   c->checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 2000));
@@ -208,17 +267,25 @@ Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direc
 }  // namespace
 
 int run_train_tdr(int argc, char** argv) {
-  const Args a = parse(argc, argv);
-  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
-    std::printf(
-        "usage: xdtool train-tdr --data FILE|synthetic:corridor --run DIR [--steps 20000] [--batch 512]\n"
-        "         [--lr 3e-4] [--gamma 0.99] [--expectile 0.95] [--width 256] [--depth 3] [--dim 32]\n"
-        "         [--seed 1] [--resume] [--checkpoint-every 2000] [--progress-every 500] [--quiet]\n\n"
-        "Trains the HILP/GAS temporal-distance representation phi (two heads, target networks,\n"
-        "expectile loss, geometric goals). Writes DIR/tdr.xdfn (float weights + LibTorch golden\n"
-        "rows) and DIR/tdr.ckpt (resume). Reports the held-out rank correlation of ||phi(s)-phi(g)||\n"
-        "with in-episode step gaps.\n");
-    return a.has("help") ? 0 : 2;
+  std::vector<OptionSpec> specs = {kData, kRun};
+  for (const OptionSpec& o : common_train_options("20000", "512", "3e-4")) specs.push_back(o);
+  for (const OptionSpec& o :
+       {real("gamma", "discount (GAS: 0.995 for giant mazes)", "0.99", 0.0, 0.99999),
+        real("expectile", "IQL expectile", "0.95", 0.001, 0.999),
+        integer("width", "hidden width", "256", 1, 4096), integer("depth", "hidden layers", "3", 1, 16),
+        integer("dim", "representation dimension", "32", 1, 256),
+        integer("n-step", "n-step targets, n uniform in [1, N]", "1", 1, 10000)}) {
+    specs.push_back(o);
+  }
+  Args a;
+  int exit_code = 0;
+  if (!parse("train-tdr",
+             "Trains the HILP/GAS temporal-distance representation phi (two heads, target networks,\n"
+             "expectile loss, geometric goals). Writes DIR/tdr.xdfn (float weights + LibTorch golden\n"
+             "rows) and DIR/tdr.ckpt (resume). Reports the held-out rank correlation of ||phi(s)-phi(g)||\n"
+             "with in-episode step gaps.",
+             specs, argc, argv, &a, &exit_code)) {
+    return exit_code;
   }
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "train-tdr")) return 1;
@@ -252,17 +319,21 @@ int run_train_tdr(int argc, char** argv) {
 }
 
 int run_build_graph(int argc, char** argv) {
-  const Args a = parse(argc, argv);
-  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
-    std::printf(
-        "usage: xdtool build-graph --data FILE|synthetic:corridor --run DIR [--n 2000] [--k 30]\n"
-        "         [--alpha 8] [--fixed-alpha] [--seed 1] [--sweep-n]\n\n"
-        "Samples N dataset states uniformly, embeds them with DIR/tdr.xdfn, joins each to its k\n"
-        "nearest neighbours in TDR space when the distance is <= alpha (undirected, cost = TDR\n"
-        "distance). Unless --fixed-alpha, alpha is raised over 8, 10, 12, 14, 16, 20, ... until the\n"
-        "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.\n"
-        "--sweep-n prints the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file).\n");
-    return a.has("help") ? 0 : 2;
+  Args a;
+  int exit_code = 0;
+  if (!parse("build-graph",
+             "Samples N dataset states uniformly, embeds them with DIR/tdr.xdfn, joins each to its k\n"
+             "nearest neighbours in TDR space when the distance is <= alpha (undirected, cost = TDR\n"
+             "distance). Unless --fixed-alpha, alpha is raised over 8, 10, 12, 14, 16, 20, ... until the\n"
+             "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.",
+             {kData, kRun, integer("n", "graph vertices N", "2000", 2, 1000000),
+              integer("k", "nearest neighbours k", "30", 1, 1024),
+              real("alpha", "largest edge cost, TDR units", "8", 1e-3, 1e6),
+              flag("fixed-alpha", "keep alpha even when the graph is not connected"),
+              integer("seed", "sampling seed", "1", 0, 18446744073709551615.0),
+              flag("sweep-n", "print the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file)")},
+             argc, argv, &a, &exit_code)) {
+    return exit_code;
   }
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "build-graph")) return 1;
@@ -279,7 +350,7 @@ int run_build_graph(int argc, char** argv) {
   go.knn_k = static_cast<uint32_t>(a.num("k", 30));
   go.alpha = static_cast<float>(a.num("alpha", 8));
   go.auto_alpha = !a.has("fixed-alpha");
-  go.seed = static_cast<uint64_t>(a.num("seed", 1));
+  go.seed = a.u64("seed", 1);
   std::vector<uint32_t> sizes = {go.vertices_n};
   if (a.has("sweep-n")) sizes = {500, 1000, 1500, 2000, 3000, 4000};
   for (uint32_t n : sizes) {
@@ -307,20 +378,24 @@ int run_build_graph(int argc, char** argv) {
 }
 
 int run_train_denoiser(int argc, char** argv) {
-  const Args a = parse(argc, argv);
-  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run")) {
-    std::printf(
-        "usage: xdtool train-denoiser --data FILE|synthetic:corridor --run DIR [--steps 60000]\n"
-        "         [--batch 256] [--lr 2e-4] [--warmup 0] [--lr-final-ratio 1] [--threads 1]\n"
-        "         [--width 256] [--blocks 3] [--seed 1] [--resume] [--init-from-pack PACK.xdp]\n"
-        "         [--checkpoint-every 2000] [--progress-every 500] [--quiet]\n\n"
-        "Trains the compositional segment denoiser (layout: planners/denoiser_layout.h). Writes\n"
-        "DIR/denoiser.xdfn (EMA float weights + LibTorch golden rows) and DIR/denoiser.ckpt.\n"
-        "--init-from-pack starts (when there is no checkpoint to resume) from a pack's denoiser,\n"
-        "dequantized (its int8 weights re-quantize to themselves), with a fresh optimiser; --steps\n"
-        "then counts the new steps. The learning rate warms up linearly over --warmup steps and\n"
-        "decays by a cosine to lr x --lr-final-ratio at --steps.\n");
-    return a.has("help") ? 0 : 2;
+  std::vector<OptionSpec> specs = {kData, kRun};
+  for (const OptionSpec& o : common_train_options("60000", "256", "2e-4")) specs.push_back(o);
+  for (const OptionSpec& o :
+       {integer("width", "hidden width", "256", 1, 4096), integer("blocks", "residual blocks", "3", 1, 16),
+        text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")}) {
+    specs.push_back(o);
+  }
+  Args a;
+  int exit_code = 0;
+  if (!parse("train-denoiser",
+             "Trains the compositional segment denoiser (layout: planners/denoiser_layout.h). Writes\n"
+             "DIR/denoiser.xdfn (EMA float weights + LibTorch golden rows) and DIR/denoiser.ckpt.\n"
+             "--init-from-pack starts (when there is no checkpoint to resume) from a pack's denoiser,\n"
+             "dequantized (its int8 weights re-quantize to themselves), with a fresh optimiser; --steps\n"
+             "then counts the new steps. The learning rate warms up linearly over --warmup steps and\n"
+             "decays by a cosine to lr x --lr-final-ratio at --steps.",
+             specs, argc, argv, &a, &exit_code)) {
+    return exit_code;
   }
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "train-denoiser")) return 1;
@@ -357,20 +432,27 @@ int run_train_denoiser(int argc, char** argv) {
 }
 
 int run_export(int argc, char** argv) {
-  const Args a = parse(argc, argv);
-  if (!a.ok || a.has("help") || !a.has("data") || !a.has("run") || !a.has("out")) {
-    std::printf(
-        "usage: xdtool export --data FILE|synthetic:corridor --run DIR --out PACK.xdp [--env NAME]\n"
-        "         [--segments K] [--ddim 20] [--float-weights] [--activation-percentile 99.999]\n\n"
-        "Quantizes DIR/tdr.xdfn and DIR/denoiser.xdfn to int8 (per-channel weights, calibrated\n"
-        "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
-        "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
-        "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
-        "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n"
-        "--pace-percentile Q (default 10): the plans' direct pace is the Q-th percentile of step gap\n"
-        "over TDR distance on in-episode pairs 8..48 steps apart (5 flew the giant pack too fast\n"
-        "for one fixed task to finish within its 10 replans).\n");
-    return a.has("help") ? 0 : 2;
+  Args a;
+  int exit_code = 0;
+  if (!parse(
+          "export",
+          "Quantizes DIR/tdr.xdfn and DIR/denoiser.xdfn to int8 (per-channel weights, calibrated\n"
+          "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
+          "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
+          "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
+          "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n"
+          "--pace-percentile Q: the plans' direct pace is the Q-th percentile of step gap over TDR\n"
+          "distance on in-episode pairs 8..48 steps apart (5 flew the giant pack too fast for one\n"
+          "fixed task to finish within its 10 replans).",
+          {kData, kRun, text("out", "the pack to write (PACK.xdp)", true),
+           text("env", "the pack's env name (default: the dataset's)"),
+           integer("segments", "default segments K (default per maze name)", "", 1, planners::kMaxSegments),
+           integer("ddim", "default DDIM steps", "20", 1, dl::kDiffusionSteps),
+           flag("float-weights", "also store float weights"),
+           real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
+           real("pace-percentile", "direct pace percentile Q", "10", 0.0, 50.0)},
+          argc, argv, &a, &exit_code)) {
+    return exit_code;
   }
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "export")) return 1;

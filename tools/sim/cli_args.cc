@@ -4,36 +4,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 
 namespace xd::tool {
-
-const char* arg_value(int argc, char** argv, const char* name, const char* fallback) {
-  for (int k = 1; k + 1 < argc; ++k) {
-    if (std::strcmp(argv[k], name) == 0) return argv[k + 1];
-  }
-  return fallback;
-}
-
-bool arg_flag(int argc, char** argv, const char* name) {
-  for (int k = 1; k < argc; ++k) {
-    if (std::strcmp(argv[k], name) == 0) return true;
-  }
-  return false;
-}
-
-bool args_known(int argc, char** argv, const char* const* known, const char* command) {
-  for (int k = 1; k < argc; ++k) {
-    if (std::strncmp(argv[k], "--", 2) != 0) continue;
-    bool ok = false;
-    for (const char* const* n = known; *n != nullptr; ++n) ok = ok || std::strcmp(argv[k], *n) == 0;
-    if (!ok) {
-      std::fprintf(stderr, "%s: unknown option %s (see xdtool %s --help)\n", command, argv[k], command);
-      return false;
-    }
-  }
-  return true;
-}
 
 bool parse_u64(const char* text, uint64_t* out) {
   if (text == nullptr || *text == '\0' || *text == '-' || *text == '+' || *text == ' ') return false;

@@ -1,4 +1,5 @@
-// Tiny "--name value" option reading shared by the sim subcommands, and a progress bar.
+// What the xdtool commands share besides their CLI11 options (tools/cli/xd_cli.h): a decimal
+// reader for numbers inside input files, and a progress bar.
 #pragma once
 #include <stdint.h>
 
@@ -6,12 +7,6 @@
 
 namespace xd::tool {
 
-// The value after --name, or fallback when the option is absent. A flag given as the last
-// argument without a value yields fallback too (the caller's validation then reports it).
-const char* arg_value(int argc, char** argv, const char* name, const char* fallback = nullptr);
-bool arg_flag(int argc, char** argv, const char* name);
-// Rejects options outside `known` (a nullptr-terminated list); prints the offender.
-bool args_known(int argc, char** argv, const char* const* known, const char* command);
 // A whole decimal number in 0 .. 2^64 - 1; false for anything else (overflow included).
 bool parse_u64(const char* text, uint64_t* out);
 

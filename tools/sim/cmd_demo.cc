@@ -12,6 +12,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/oracle.h"
@@ -22,14 +23,27 @@
 namespace xd::tool {
 namespace {
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool demo [--maze giant] [--seed S] [--problems FILE.json] [--out-dir DIR]\n\n"
+struct DemoOptions {
+  std::string maze = "giant", problems, out_dir = "out";
+  uint64_t seed = 0;
+};
+
+void add_options(CLI::App& app, DemoOptions* o) {
+  app.description(
       "Runs the 5 OGBench evaluation tasks (start and goal with uniform +-1 m noise) closed loop\n"
       "in the Box2D maze, 1000 steps at most, success within 1.0 m of the goal. The controller is\n"
       "OGBench's map-aware data-collection oracle (no noise), NOT the learned planner. Writes\n"
-      "DIR/demo-<maze>.svg (+ .png with rsvg-convert) and DIR/problems-<maze>.json (default out/).\n"
-      "--problems runs the problems of a problem file instead.\n");
+      "DIR/demo-<maze>.svg (+ .png with rsvg-convert) and DIR/problems-<maze>.json.\n"
+      "Exit 3 when a problem is not solved.");
+  app.add_option("--maze", o->maze, "medium | large | giant")
+      ->check(CLI::IsMember({"medium", "large", "giant"}))
+      ->capture_default_str();
+  app.add_option("--seed", o->seed, "draws the task noise")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->capture_default_str();
+  app.add_option("--problems", o->problems, "run the problems of a problem file (JSON) instead");
+  app.add_option("--out-dir", o->out_dir, "where the pictures and the problem file go")
+      ->capture_default_str();
 }
 
 double percentile_us(std::vector<double> v, double q) {
@@ -42,31 +56,19 @@ double percentile_us(std::vector<double> v, double q) {
 }  // namespace
 
 int run_demo(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
-  static const char* const kKnown[] = {"--maze", "--seed", "--problems", "--out-dir", nullptr};
-  if (!args_known(argc, argv, kKnown, "demo")) return 2;
+  CLI::App app("", "demo");
+  DemoOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
   sim::MazeKind maze = sim::MazeKind::kGiant;
-  if (const char* m = arg_value(argc, argv, "--maze")) {
-    if (!sim::parse_maze_kind(m, &maze)) {
-      std::fprintf(stderr, "demo: --maze must be medium, large or giant\n");
-      return 2;
-    }
-  }
-  uint64_t seed = 0;
-  if (const char* s = arg_value(argc, argv, "--seed")) {
-    if (!parse_u64(s, &seed)) {
-      std::fprintf(stderr, "demo: --seed must be a non-negative integer\n");
-      return 2;
-    }
-  }
-  const std::string out_dir = arg_value(argc, argv, "--out-dir", "out");
-  const sim::MazeLayout& layout = sim::MazeLayout::get(maze);
+  if (!sim::parse_maze_kind(opt.maze.c_str(), &maze)) return 2;  // not reached: IsMember lists the same
+  const uint64_t seed = opt.seed;
+  const std::string out_dir = opt.out_dir;
 
   sim::ProblemFile problems;
-  if (const char* path = arg_value(argc, argv, "--problems")) {
+  if (!opt.problems.empty()) {
+    const char* path = opt.problems.c_str();
     std::vector<uint8_t> bytes;
     std::string error;
     if (!sim::read_file_bytes(path, &bytes)) {
@@ -96,7 +98,6 @@ int run_demo(int argc, char** argv) {
       return 1;
     }
   }
-  (void)layout;
 
   std::printf("xdtool demo: pointmaze-%s, %zu problems, seed %llu\n", problems.maze.c_str(), problems.problems.size(),
               static_cast<unsigned long long>(seed));

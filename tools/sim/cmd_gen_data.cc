@@ -5,38 +5,67 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/sim/dataset_gen.h"
 #include "xd/sim/dataset_io.h"
 
 namespace xd::tool {
 namespace {
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool gen-data [--world maze] --maze medium|large|giant --kind stitch|navigate|explore\n"
-      "                       --seed S [--episodes N] [--rows-per-episode R] [--noise SIGMA]\n"
-      "                       [--format xdds|npz] --out FILE\n\n"
+struct GenDataOptions {
+  std::string world = "maze", maze, kind, format, out;
+  uint64_t seed = 0, episodes = 0, rows_per_episode = 0;
+  float noise = 0.0f;
+};
+
+void add_options(CLI::App& app, GenDataOptions* o) {
+  app.description(
       "Generates an offline dataset with OGBench's scripted point oracle (stitch, navigate) or\n"
       "random 10-step directions (explore) in the Box2D maze. Defaults follow OGBench:\n"
       "  stitch 5000 x 201 rows, noise 0.5; navigate 1000 x 1001 (giant 500 x 2001), noise 0.5;\n"
       "  explore 2000 x 501, noise 1.0 (this project's choice: OGBench has no point explore).\n"
-      "The same seed gives a bit-identical file. --format defaults to npz when FILE ends in\n"
-      ".npz, else xdds. Progress goes to stderr.\n"
-      "For the drone bridge world see: xdtool gen-data --world drone-bridge --help\n");
+      "The same seed gives a bit-identical file. Progress goes to stderr.\n"
+      "For the drone bridge world see: xdtool gen-data --world drone-bridge --help");
+  app.add_option("--world", o->world, "maze | drone-bridge (its own options)")
+      ->check(CLI::IsMember({"maze", "drone-bridge"}))
+      ->capture_default_str();
+  app.add_option("--maze", o->maze, "medium | large | giant")
+      ->check(CLI::IsMember({"medium", "large", "giant"}))
+      ->required();
+  app.add_option("--kind", o->kind, "stitch | navigate | explore")
+      ->check(CLI::IsMember({"stitch", "navigate", "explore"}))
+      ->required();
+  app.add_option("--seed", o->seed, "the data's seed")->transform(cli::integer(0, UINT64_MAX))->required();
+  app.add_option("--episodes", o->episodes, "episodes (default: the recipe's, above)")
+      ->transform(cli::integer(1, 10000000));
+  app.add_option("--rows-per-episode", o->rows_per_episode, "rows per episode (default: the recipe's)")
+      ->transform(cli::integer(1, 1000000));
+  app.add_option("--noise", o->noise, "action noise sigma (default: the recipe's)")
+      ->check(cli::real(0.0, 10.0));
+  app.add_option("--format", o->format, "xdds | npz (default: npz when FILE ends in .npz, else xdds)")
+      ->check(CLI::IsMember({"xdds", "npz"}));
+  app.add_option("--out", o->out, "the dataset file to write")->required();
 }
 
 void on_progress(uint32_t done, uint32_t total, void* user) { static_cast<ProgressBar*>(user)->update(done, total); }
 
+// gen-data --world drone-bridge (either spelling of the option) goes to the drone recipe.
+bool wants_drone_world(int argc, char** argv) {
+  for (int k = 1; k < argc; ++k) {
+    if (std::strcmp(argv[k], "--world=drone-bridge") == 0) return true;
+    if (k + 1 < argc && std::strcmp(argv[k], "--world") == 0 &&
+        std::strcmp(argv[k + 1], "drone-bridge") == 0) {
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 int run_gen_data(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
   // The drone inspection world lives in tools/inspect (issue 10); the maze path is unchanged.
-  const char* world = arg_value(argc, argv, "--world", "maze");
-  if (std::strcmp(world, "drone-bridge") == 0) {
+  if (wants_drone_world(argc, argv)) {
 #if defined(XD_TOOL_INSPECT)
     return run_gen_data_drone(argc, argv);
 #else
@@ -44,67 +73,27 @@ int run_gen_data(int argc, char** argv) {
     return 2;
 #endif
   }
-  if (std::strcmp(world, "maze") != 0) {
-    std::fprintf(stderr, "gen-data: --world must be maze or drone-bridge\n");
-    return 2;
-  }
-  static const char* const kKnown[] = {"--world", "--maze", "--kind", "--seed", "--episodes",
-                                       "--rows-per-episode",
-                                       "--noise", "--format", "--out", nullptr};
-  if (!args_known(argc, argv, kKnown, "gen-data")) return 2;
+  CLI::App app("", "gen-data");
+  GenDataOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
   sim::MazeKind maze;
   sim::DatasetKind kind;
-  uint64_t seed = 0;
-  const char* out = arg_value(argc, argv, "--out");
-  if (!sim::parse_maze_kind(arg_value(argc, argv, "--maze"), &maze)) {
-    std::fprintf(stderr, "gen-data: --maze must be medium, large or giant\n");
-    return 2;
+  if (!sim::parse_maze_kind(opt.maze.c_str(), &maze) || !sim::parse_dataset_kind(opt.kind.c_str(), &kind)) {
+    return 2;  // not reached: the option checks above list the same names
   }
-  if (!sim::parse_dataset_kind(arg_value(argc, argv, "--kind"), &kind)) {
-    std::fprintf(stderr, "gen-data: --kind must be stitch, navigate or explore\n");
-    return 2;
-  }
-  if (!parse_u64(arg_value(argc, argv, "--seed"), &seed)) {
-    std::fprintf(stderr, "gen-data: --seed must be an integer in 0..18446744073709551615\n");
-    return 2;
-  }
-  if (out == nullptr) {
-    std::fprintf(stderr, "gen-data: --out FILE is required\n");
-    return 2;
-  }
+  const uint64_t seed = opt.seed;
+  const char* out = opt.out.c_str();
   sim::DatasetRecipe recipe = sim::ogbench_recipe(maze, kind);
-  uint64_t v = 0;
-  if (const char* e = arg_value(argc, argv, "--episodes")) {
-    if (!parse_u64(e, &v) || v == 0 || v > 10000000) {
-      std::fprintf(stderr, "gen-data: --episodes must be 1..10000000\n");
-      return 2;
-    }
-    recipe.episodes = static_cast<uint32_t>(v);
-  }
-  if (const char* r = arg_value(argc, argv, "--rows-per-episode")) {
-    if (!parse_u64(r, &v) || v == 0 || v > 1000000) {
-      std::fprintf(stderr, "gen-data: --rows-per-episode must be 1..1000000\n");
-      return 2;
-    }
-    recipe.rows_per_episode = static_cast<uint32_t>(v);
-  }
-  if (const char* n = arg_value(argc, argv, "--noise")) {
-    char* end = nullptr;
-    recipe.action_noise = std::strtof(n, &end);
-    if (*end != '\0' || !(recipe.action_noise >= 0.0f && recipe.action_noise <= 10.0f)) {
-      std::fprintf(stderr, "gen-data: --noise must be a number in [0, 10]\n");
-      return 2;
-    }
-  }
+  if (app.count("--episodes") != 0) recipe.episodes = static_cast<uint32_t>(opt.episodes);
+  if (app.count("--rows-per-episode") != 0)
+    recipe.rows_per_episode = static_cast<uint32_t>(opt.rows_per_episode);
+  if (app.count("--noise") != 0) recipe.action_noise = opt.noise;
   sim::DatasetFormat format = std::strlen(out) > 4 && std::strcmp(out + std::strlen(out) - 4, ".npz") == 0
                                   ? sim::DatasetFormat::kNpz
                                   : sim::DatasetFormat::kXdds;
-  if (const char* f = arg_value(argc, argv, "--format")) {
-    if (!sim::parse_dataset_format(f, &format)) {
-      std::fprintf(stderr, "gen-data: --format must be xdds or npz\n");
-      return 2;
-    }
-  }
+  if (!opt.format.empty() && !sim::parse_dataset_format(opt.format.c_str(), &format)) return 2;
 
   std::fprintf(stderr, "gen-data: pointmaze-%s-%s, %u episodes x %u rows, noise %.2f, seed %llu\n",
                sim::maze_kind_name(maze), sim::dataset_kind_name(kind), recipe.episodes, recipe.rows_per_episode,

@@ -6,6 +6,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/json.h"
 #include "xd/sim/problems_json.h"
@@ -14,17 +15,32 @@
 namespace xd::tool {
 namespace {
 
-void print_usage() {
-  std::printf(
-      "usage: xdtool plot --maze medium|large|giant --out FILE.svg [--png] [--title TEXT]\n"
-      "                   [--dataset FILE [--episodes N]] [--graph GRAPH.json]\n"
-      "                   [--paths PATHS.json] [--problems PROBLEMS.json]\n\n"
-      "  --dataset   xdds or npz dataset; its first N episodes (default 200) are drawn thin\n"
-      "  --graph     {\"vertices\": [[x, y], ...], \"edges\": [[i, j], ...]}\n"
-      "  --paths     {\"paths\": [{\"kind\": \"planned\"|\"executed\", \"label\": \"...\",\n"
-      "                           \"points\": [[x, y], ...]}, ...]}  (planned paths are dashed)\n"
-      "  --problems  a problem file: start (green disk) and goal (red 1 m circle) markers\n"
-      "  --png       also write FILE.png with rsvg-convert when it is on PATH\n");
+struct PlotOptions {
+  std::string maze, out, title, dataset, graph, paths, problems;
+  uint64_t episodes = 200;
+  bool png = false;
+};
+
+void add_options(CLI::App& app, PlotOptions* o) {
+  app.description(
+      "Draws a maze with dataset trajectories, a graph, planned/executed paths and problems to SVG.");
+  app.add_option("--maze", o->maze, "medium | large | giant")
+      ->check(CLI::IsMember({"medium", "large", "giant"}))
+      ->required();
+  app.add_option("--out", o->out, "FILE.svg")->required();
+  app.add_flag("--png", o->png, "also write FILE.png with rsvg-convert when it is on PATH");
+  app.add_option("--title", o->title, "the picture's title");
+  app.add_option("--dataset", o->dataset, "xdds or npz dataset; its first --episodes are drawn thin");
+  app.add_option("--episodes", o->episodes, "dataset episodes drawn")
+      ->transform(cli::integer(0, UINT64_MAX))
+      ->capture_default_str();
+  app.add_option("--graph", o->graph, "{\"vertices\": [[x, y], ...], \"edges\": [[i, j], ...]}");
+  app.add_option("--paths", o->paths,
+                 "{\"paths\": [{\"kind\": \"planned\"|\"executed\", \"label\": \"...\", \"points\": [[x, y], "
+                 "...]}, ...]}"
+                 " (planned paths are dashed)");
+  app.add_option("--problems", o->problems,
+                 "a problem file: start (green disk) and goal (red 1 m circle) markers");
 }
 
 bool read_text(const std::string& path, std::string* out) {
@@ -118,33 +134,19 @@ bool load_paths(const char* path, std::vector<sim::PlotPath>* paths) {
 }  // namespace
 
 int run_plot(int argc, char** argv) {
-  if (arg_flag(argc, argv, "--help") || arg_flag(argc, argv, "-h")) {
-    print_usage();
-    return 0;
-  }
-  static const char* const kKnown[] = {"--maze", "--out", "--png", "--title", "--dataset", "--episodes",
-                                       "--graph", "--paths", "--problems", nullptr};
-  if (!args_known(argc, argv, kKnown, "plot")) return 2;
+  CLI::App app("", "plot");
+  PlotOptions opt;
+  add_options(app, &opt);
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
   sim::MazeKind maze;
-  if (!sim::parse_maze_kind(arg_value(argc, argv, "--maze"), &maze)) {
-    std::fprintf(stderr, "plot: --maze must be medium, large or giant\n");
-    return 2;
-  }
-  const char* out = arg_value(argc, argv, "--out");
-  if (out == nullptr) {
-    std::fprintf(stderr, "plot: --out FILE.svg is required\n");
-    return 2;
-  }
+  if (!sim::parse_maze_kind(opt.maze.c_str(), &maze)) return 2;  // not reached: IsMember lists the same
+  const char* out = opt.out.c_str();
   sim::PlotScene scene;
-  scene.title = arg_value(argc, argv, "--title", "");
-  if (const char* path = arg_value(argc, argv, "--dataset")) {
-    uint64_t max_episodes = 200;
-    if (const char* e = arg_value(argc, argv, "--episodes")) {
-      if (!parse_u64(e, &max_episodes)) {
-        std::fprintf(stderr, "plot: --episodes must be a non-negative integer\n");
-        return 2;
-      }
-    }
+  scene.title = opt.title;
+  if (!opt.dataset.empty()) {
+    const char* path = opt.dataset.c_str();
+    const uint64_t max_episodes = opt.episodes;
     sim::Dataset d;
     std::string error;
     if (sim::read_dataset_file(path, &d, &error) != Status::kOk) {
@@ -164,13 +166,10 @@ int run_plot(int argc, char** argv) {
       scene.paths.push_back(std::move(p));
     }
   }
-  if (const char* path = arg_value(argc, argv, "--graph")) {
-    if (!load_graph(path, &scene.graph)) return 1;
-  }
-  if (const char* path = arg_value(argc, argv, "--paths")) {
-    if (!load_paths(path, &scene.paths)) return 1;
-  }
-  if (const char* path = arg_value(argc, argv, "--problems")) {
+  if (!opt.graph.empty() && !load_graph(opt.graph.c_str(), &scene.graph)) return 1;
+  if (!opt.paths.empty() && !load_paths(opt.paths.c_str(), &scene.paths)) return 1;
+  if (!opt.problems.empty()) {
+    const char* path = opt.problems.c_str();
     std::string text, error;
     sim::ProblemFile problems;
     if (!read_text(path, &text) ||
@@ -186,7 +185,7 @@ int run_plot(int argc, char** argv) {
     return 1;
   }
   std::printf("wrote %s\n", out);
-  if (arg_flag(argc, argv, "--png")) {
+  if (opt.png) {
     std::string png = out;
     if (png.size() > 4 && png.compare(png.size() - 4, 4, ".svg") == 0) png.resize(png.size() - 4);
     png += ".png";

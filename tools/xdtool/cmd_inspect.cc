@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "xd_cli.h"
 #include "xd/hal/file_reader.h"
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
@@ -96,30 +97,29 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
 }  // namespace
 
 int run_inspect(int argc, char** argv) {
-  // xdtool inspect FILE [--graph-json OUT]
-  const char* graph_json = nullptr;
-  if (argc == 4 && std::strcmp(argv[2], "--graph-json") == 0) {
-    graph_json = argv[3];
-    argc = 2;
-  }
-  if (argc != 2 || std::strcmp(argv[1], "--help") == 0) {
-    std::printf("usage: xdtool inspect FILE [--graph-json OUT.json]\n\nValidates an xdiffuser file (header, sizes,"
-                " CRCs of the file\nand of every section) and lists its sections. Exit code 1 if it is damaged.\n"
-                "--graph-json writes a planner pack's graph for `xdtool plot --graph`.\n");
-    return argc == 2 ? 0 : 2;
-  }
+  CLI::App app("", "inspect");
+  app.description(
+      "Validates an xdiffuser file (header, sizes, CRCs of the file and of every section; npz\n"
+      "datasets whole) and lists its sections. Exit code 1 if it is damaged.");
+  std::string file_arg, graph_json_arg;
+  app.add_option("FILE", file_arg, "planner pack, xdds or npz dataset, or any xdiffuser blob")->required();
+  app.add_option("--graph-json", graph_json_arg, "write a planner pack's graph for `xdtool plot --graph`");
+  int exit_code = 0;
+  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const char* file = file_arg.c_str();
+  const char* graph_json = graph_json_arg.empty() ? nullptr : graph_json_arg.c_str();
   std::vector<uint8_t> bytes;
-  const std::string read_error = hal::read_whole_file(argv[1], hal::kMaxDatasetFileBytes, &bytes);
+  const std::string read_error = hal::read_whole_file(file, hal::kMaxDatasetFileBytes, &bytes);
   if (!read_error.empty()) {
     std::fprintf(stderr, "inspect: %s\n", read_error.c_str());
     return 1;
   }
 #if defined(XD_TOOL_SIM)
   // An npz archive (OGBench's dataset format) is not a blob: the dataset reader checks it whole.
-  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == 'K') return inspect_npz(argv[1], bytes);
+  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == 'K') return inspect_npz(file, bytes);
 #endif
   if (bytes.size() < kBlobHeaderBytes) {
-    std::fprintf(stderr, "inspect: %s: truncated: %zu bytes, shorter than the %zu-byte header\n", argv[1],
+    std::fprintf(stderr, "inspect: %s: truncated: %zu bytes, shorter than the %zu-byte header\n", file,
                  bytes.size(), kBlobHeaderBytes);
     return 1;
   }
@@ -129,7 +129,7 @@ int run_inspect(int argc, char** argv) {
   BlobReader reader;
   const Status s = reader.open(ByteSpan(bytes.data(), bytes.size()), magic, version);
   if (s != Status::kOk) {
-    std::fprintf(stderr, "inspect: %s: %s (%s", argv[1], reader.error().message, status_name(s));
+    std::fprintf(stderr, "inspect: %s: %s (%s", file, reader.error().message, status_name(s));
     if (reader.error().section >= 0) std::fprintf(stderr, ", section %d", reader.error().section);
     std::fprintf(stderr, ")\n");
     return 1;
@@ -142,12 +142,13 @@ int run_inspect(int argc, char** argv) {
     std::memcpy(aligned.data(), bytes.data(), bytes.size());
     const Status ps = pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size()));
     if (ps != Status::kOk) {
-      std::fprintf(stderr, "inspect: %s: planner pack rejected: %s (%s)\n", argv[1], pack.error(), status_name(ps));
+      std::fprintf(stderr, "inspect: %s: planner pack rejected: %s (%s)\n", file, pack.error(),
+                   status_name(ps));
       return 1;
     }
   }
 #endif
-  std::printf("%s: type ", argv[1]);
+  std::printf("%s: type ", file);
   print_fourcc(magic);
   std::printf(" version %u, %zu bytes, %u sections, all CRCs ok\n", version, bytes.size(), reader.section_count());
   for (uint16_t i = 0; i < reader.section_count(); ++i) {
@@ -164,7 +165,7 @@ int run_inspect(int argc, char** argv) {
   if (graph_json != nullptr) {
 #if defined(XD_TOOL_PACKS)
     if (!pack.is_open()) {
-      std::fprintf(stderr, "inspect: %s is not a planner pack: no graph to write\n", argv[1]);
+      std::fprintf(stderr, "inspect: %s is not a planner pack: no graph to write\n", file);
       return 1;
     }
     std::ofstream out(graph_json);
