@@ -9,7 +9,6 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/waypoints.cc
   src/compositional_sampler.cc
   src/xdiffuser_planner.cc
-  src/pd_tracker.cc
   src/reservation_table.cc
   src/prioritized_planner.cc
   src/xdiffuser_planner_along.cc

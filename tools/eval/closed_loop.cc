@@ -64,6 +64,18 @@ double percentile(std::vector<uint64_t> values, double p) {
 }
 
 
+void send_due_setpoint(const planners::PlanFollower& follower, hal::Vehicle& vehicle, uint64_t now_us) {
+  if (!follower.following()) return;
+  const planners::FollowSetpoint due = follower.setpoint(now_us);
+  hal::can::Setpoint sp;
+  sp.x_m = due.position[0];
+  sp.y_m = due.position[1];
+  sp.vx_mps = due.velocity_per_s[0];
+  sp.vy_mps = due.velocity_per_s[1];
+  // A plan's states are finite (the planner checks them): the maze vehicle cannot refuse it.
+  (void)vehicle.write_setpoint(sp, now_us);
+}
+
 namespace {
 
 planners::Plan plan_once(planners::Planner& planner, const planners::PlanRequest& request,
@@ -145,15 +157,7 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
         follower.follow(plan, now_us);
       }
     }
-    if (follower.following()) {
-      const planners::FollowSetpoint due = follower.setpoint(now_us);
-      hal::can::Setpoint sp;
-      sp.x_m = due.position[0];
-      sp.y_m = due.position[1];
-      sp.vx_mps = due.velocity_per_s[0];
-      sp.vy_mps = due.velocity_per_s[1];
-      (void)vehicle.write_setpoint(sp, now_us);
-    }  // no plan: no setpoint, the point holds still
+    send_due_setpoint(follower, vehicle, now_us);  // no plan: no setpoint, the point holds still
     (void)vehicle.read(now_us + step_us);
     const sim::Vec2 xy = vehicle.position();
     result.executed.push_back(xy);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "xd/hal/vehicle.h"
 #include "xd/planners/plan_follower.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/clock.h"
@@ -44,6 +45,10 @@ struct EpisodeResult {
 
 EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock);
+
+// Writes the follower's due setpoint at now_us to the vehicle, when it follows a plan (else
+// nothing: the vehicle stops by itself once its last setpoint goes stale).
+void send_due_setpoint(const planners::PlanFollower& follower, hal::Vehicle& vehicle, uint64_t now_us);
 
 // "" if the point can stand at the problem's start and goal (finite, in the grid, its disk off
 // every wall), else what is wrong, e.g. "start (2.00, 2.00) is in a wall".

@@ -4,7 +4,9 @@
 #include <cmath>
 
 #include "alloc_counter.h"
-#include "xd/planners/pd_tracker.h"
+#include "closed_loop.h"
+#include "xd/planners/plan_follower.h"
+#include "xd/sim/maze_vehicle.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/tasks.h"
 
@@ -104,9 +106,13 @@ MultiAgentEpisodeResult run_multi_agent_episode(planners::MultiAgentPlanner& pla
     return result;
   }
 
-  // Each agent's plan as a Plan view for its PdTracker (trackers keep a pointer to it).
+  // Each agent: its plan as a Plan view, followed by the daemon's PlanFollower (one set of
+  // defaults; no replanning: a joint replan would re-plan every agent), which drives the agent's
+  // maze vehicle through hal::Vehicle, as the single-agent closed loop does.
+  const uint64_t step_us = config.follower.env_step_us;
   std::vector<planners::Plan> plans(n);
-  std::vector<planners::PdTracker> trackers(n);
+  std::vector<planners::PlanFollower> followers(n, planners::PlanFollower(config.follower));
+  std::vector<sim::MazeVehicle> vehicles(n);
   result.executed.resize(n);
   result.planned.resize(n);
   result.first_arrival.assign(n, -1);
@@ -116,20 +122,33 @@ MultiAgentEpisodeResult run_multi_agent_episode(planners::MultiAgentPlanner& pla
     plans[a].steps = ap.steps;
     plans[a].state_dim = planner.pack().meta().state_dim;
     plans[a].states = ap.states;
-    trackers[a].reset(plans[a]);
+    sim::MazeVehicleConfig vehicle_config;
+    vehicle_config.env_step_us = step_us;
+    vehicle_config.agent = a;
+    if (vehicles[a].configure(&world, vehicle_config, 0) != Status::kOk) {
+      result.error = "vehicle configure failed";
+      return result;
+    }
+    const float goal[2] = {problems[a].goal.x, problems[a].goal.y};
+    followers[a].begin_mission(goal, 2);
+    if (plans[a].steps > 0) followers[a].follow(plans[a], 0);
     result.outcomes.push_back(ap.outcome);
     for (uint32_t i = 0; i < ap.steps; ++i) result.planned[a].push_back({ap.states[2 * i], ap.states[2 * i + 1]});
     result.executed[a].push_back(problems[a].start);
   }
-  std::vector<sim::Vec2> actions(n);
   for (uint32_t step = 0; step < config.max_steps; ++step) {
+    const uint64_t now_us = uint64_t{step} * step_us;
     for (int a = 0; a < n; ++a) {
-      const sim::Vec2 xy = world.position(a);
-      float state[2] = {xy.x, xy.y}, action[2] = {0.0f, 0.0f};
-      if (!trackers[a].act(state, action)) action[0] = action[1] = 0.0f;  // no plan: hold still
-      actions[a] = {action[0], action[1]};
+      hal::VehicleStateSample sample;
+      (void)vehicles[a].latest_state(&sample);  // configured above: always a sample
+      const float state[2] = {sample.state.x_m, sample.state.y_m};
+      (void)followers[a].check(state, now_us);  // decisions only matter for replanning, off here
+      send_due_setpoint(followers[a], vehicles[a], now_us);  // no plan: no setpoint, the agent holds
     }
-    (void)world.step(actions.data(), n);
+    if (sim::step_together(&world, vehicles.data(), n, now_us + step_us) != Status::kOk) {
+      result.error = "the maze world refused a step";
+      return result;
+    }
     bool all = true, touching = false, violating = false;
     for (int a = 0; a < n; ++a) {
       const sim::Vec2 xy = world.position(a);

@@ -1,7 +1,8 @@
 // Closed-loop multi-agent episodes in the Box2D point maze: one MultiAgentPlanner call plans
-// every agent, then all agents run in one world with agent-agent contacts, each tracking its
-// plan with the same PdTracker as the single-agent eval (closed_loop.h; no replanning, as the
-// single-agent medium/large setting). Success: every agent within 1 m of its goal (at one
+// every agent, then all agents run in one world with agent-agent contacts, each following its
+// plan with the daemon's PlanFollower driving its maze vehicle (hal::Vehicle), as the
+// single-agent eval does (closed_loop.h; no replanning, as the single-agent medium/large
+// setting). Success: every agent within 1 m of its goal (at one
 // step) within 1000 steps, and no two agents closer than delta = 2 x 0.7 m at any step.
 // Host-only; the plan call is the onboard one and is checked for heap allocations.
 #pragma once
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "xd/planners/multi_agent_planner.h"
+#include "xd/planners/plan_follower.h"
 #include "xd/rtcore/clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/maze_layout.h"
@@ -19,6 +21,7 @@ namespace xd::eval {
 
 struct MultiAgentEpisodeConfig {
   planners::MultiAgentRequest request;  // method and settings; agents, starts, goals, seed per episode
+  planners::FollowerParams follower;    // the one tracking policy's defaults (max_replans unused)
   uint32_t max_steps = 1000;
   float delta_m = 1.4f;                 // success needs every pair >= delta at every step
   float contact_m = 1.423f;             // centres this close = the Box2D disks touch (2 x 0.7065 + skin)

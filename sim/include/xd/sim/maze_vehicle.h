@@ -1,11 +1,12 @@
-// MazeVehicle: the in-process simulator backend of hal::Vehicle (hal/vehicle.h): agent 0 of a
-// Box2D MazeWorld driven like the vehicle's own controller drives it. Every env_step_us of the
+// MazeVehicle: the in-process simulator backend of hal::Vehicle (hal/vehicle.h): one agent of a
+// Box2D MazeWorld (agent 0 unless configured otherwise) driven like the vehicle's own controller drives it. Every env_step_us of the
 // caller's time it makes one OGBench env step with a = clip(gain (w - s), -1, 1), w the newest
 // setpoint position; gain 5 undoes OGBench's 0.2 m per unit action, so a setpoint within
 // 0.2 m is reached in one step. A setpoint older than setpoint_timeout_us (or none yet) gives
 // a zero action: the vehicle stops by itself when its planner goes quiet.
 //
-// `xdtool eval` runs the closed loop on it directly (setpoints in simulated time); the CAN
+// `xdtool eval` runs the closed loop on it directly (setpoints in simulated time), one vehicle
+// per agent with --agents (step_together below: one world step moves every agent); the CAN
 // vehicle simulator (targets/linux/vehicle_sim_core.h) wraps the same model behind a bus.
 // Host only (Box2D allocates). Not thread-safe. Cost: one MazeWorld step per env step due.
 #pragma once
@@ -22,12 +23,14 @@ struct MazeVehicleConfig {
   float gain = 5.0f;
   float action_limit = 1.0f;
   uint32_t max_catch_up_steps = 5;        // read() far behind: skip ahead instead of a burst
+  int agent = 0;                          // which agent of the world this vehicle is
 };
 
 class MazeVehicle final : public hal::Vehicle {
  public:
-  // world outlives the vehicle; its agent 0 is the vehicle, already placed. The first env
-  // step is due at now_us + env_step_us. Errors: kInvalidArgument (null, zero periods).
+  // world outlives the vehicle; its agent config.agent is the vehicle, already placed. The first
+  // env step is due at now_us + env_step_us. Errors: kInvalidArgument (null, zero periods, no
+  // such agent).
   Status configure(MazeWorld* world, const MazeVehicleConfig& config, uint64_t now_us);
 
   // Runs every env step due by now_us (at most max_catch_up_steps; then the schedule restarts).
@@ -38,13 +41,19 @@ class MazeVehicle final : public hal::Vehicle {
   hal::LinkHealth health(uint64_t now_us) const override;
 
   // One env step now, with the newest setpoint if it is fresh at now_us. Returns whether it was.
+  // Steps the whole world: for a world of several agents use step_together.
   bool step(uint64_t now_us);
-  Vec2 position() const { return world_->position(0); }
+  Vec2 position() const { return world_->position(config_.agent); }
   Vec2 velocity_mps() const { return velocity_mps_; }
   uint32_t env_steps() const { return env_steps_; }
   uint64_t next_step_us() const { return next_step_us_; }
 
  private:
+  friend Status step_together(MazeWorld* world, MazeVehicle* vehicles, int count, uint64_t now_us);
+  // The PD action toward the newest setpoint if it is fresh at now_us, else zero.
+  Vec2 due_action(uint64_t now_us, bool* fresh) const;
+  void record_step(Vec2 before, uint64_t now_us);
+
   MazeWorld* world_ = nullptr;
   MazeVehicleConfig config_;
   hal::can::Setpoint setpoint_;
@@ -55,5 +64,12 @@ class MazeVehicle final : public hal::Vehicle {
   uint32_t env_steps_ = 0;
   Vec2 velocity_mps_{0.0f, 0.0f};
 };
+
+// One env step at now_us for every agent of `world`: vehicles[k] is agent k (count ==
+// world->agent_count()), each with its own fresh setpoint or a zero action, then one world step
+// moves them all (contacts between them included). The caller owns the schedule: one call per
+// env step, no read(). Errors: kInvalidArgument (a vehicle of another world or agent, a wrong
+// count).
+Status step_together(MazeWorld* world, MazeVehicle* vehicles, int count, uint64_t now_us);
 
 }  // namespace xd::sim
