@@ -1,4 +1,4 @@
-# sim: host-side simulators and dataset generators (Box2D mazes, drones, CGAL geometry).
+# sim: host-side simulators and dataset generators (Box2D mazes, the drone world); CGAL lives in tools/inspect.
 # May allocate; never linked into rtcore/ or planners/.
 #
 # xd_sim_io (file formats: own dataset format, .npz/.npy via libzip, the JSON problem file via

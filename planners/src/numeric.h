@@ -3,11 +3,12 @@
 #include <stdint.h>
 
 #include "xd/rtcore/det_math.h"
+#include "xd/rtcore/finite.h"
 
 namespace xd::planners::detail {
 
-// False for NaN and +-inf (no libm: x - x is NaN exactly for those).
-inline bool is_finite(float x) { return x == x && x - x == 0.0f; }
+// The planner modules' name for rtcore's one finite check (xd/rtcore/finite.h).
+using xd::is_finite;
 
 // ||a - b|| over dim floats, accumulated in double; deterministic (det_sqrt).
 inline float euclidean_distance(const float* a, const float* b, uint32_t dim) {

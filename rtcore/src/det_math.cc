@@ -1,5 +1,7 @@
 #include "xd/rtcore/det_math.h"
 
+#include "xd/rtcore/finite.h"
+
 #include <stdint.h>
 #include <string.h>
 
@@ -27,7 +29,7 @@ double from_bits(uint64_t b) {
 double det_sqrt(double x) { return __builtin_sqrt(x); }  // IEEE-754 sqrt is correctly rounded
 
 double det_log(double x) {
-  if (x != x || x < 0.0) return __builtin_nan("");
+  if (is_nan(x) || x < 0.0) return __builtin_nan("");
   if (x == 0.0) return -__builtin_inf();
   if (x > 1.7976931348623157e308) return x;  // +inf
   // x = m * 2^e with m in [sqrt(1/2), sqrt(2)); subnormals are scaled up first.
@@ -52,7 +54,7 @@ double det_log(double x) {
 }
 
 double det_exp(double x) {
-  if (x != x) return x;
+  if (is_nan(x)) return x;
   if (x > 709.0) return __builtin_inf();
   if (x < -745.0) return 0.0;
   // x = k ln2 + r, |r| <= ln2 / 2; e^r by Taylor series; scale by 2^k in two steps.

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "xd/rtcore/det_math.h"
+#include "xd/rtcore/finite.h"
 #include "xd/rtcore/hash.h"
 #include "xd/rtcore/random.h"
 #include "xd/rtcore/status.h"
@@ -80,6 +81,20 @@ TEST(DetMath, LogAndExpAgreeWithLibmToAFewUlp) {
   EXPECT_TRUE(std::isinf(det_log(0.0)));
   EXPECT_EQ(det_exp(-800.0), 0.0);
   EXPECT_EQ(det_sqrt(2.25), 1.5);
+}
+
+// The one finite check (rtcore/planners/hal): agrees with libm on the edge cases, without it.
+TEST(Finite, AgreesWithLibmOnNanInfinitiesExtremesAndSubnormals) {
+  const float fs[] = {0.0f, -0.0f, 1.0f, -3.5f, 3.4028235e38f, -3.4028235e38f, 1e-45f, NAN, -NAN, INFINITY, -INFINITY};
+  for (float x : fs) {
+    EXPECT_EQ(is_finite(x), static_cast<bool>(std::isfinite(x))) << x;
+    EXPECT_EQ(is_nan(x), static_cast<bool>(std::isnan(x))) << x;
+    const double d = x;
+    EXPECT_EQ(is_finite(d), static_cast<bool>(std::isfinite(d))) << d;
+    EXPECT_EQ(is_nan(d), static_cast<bool>(std::isnan(d))) << d;
+  }
+  EXPECT_TRUE(is_finite(1.7976931348623157e308));
+  EXPECT_FALSE(is_finite(1.7976931348623157e308 * 2.0));
 }
 
 TEST(Crc32, StandardCheckValueAndChaining) {

@@ -1,5 +1,7 @@
 #include "xd/rtcore/nn/quantization.h"
 
+#include "xd/rtcore/finite.h"
+
 namespace xd::nn {
 
 Status quantize_multiplier(double real, int32_t* multiplier, int32_t* shift) {
@@ -37,7 +39,7 @@ void quantize_f32_s8(const float* in, int8_t* out, int32_t count, float scale, i
   for (int32_t i = 0; i < count; ++i) {
     const float x = in[i] / scale;
     int32_t q;
-    if (!(x == x)) {
+    if (is_nan(x)) {
       q = 0;
     } else if (x >= 256.0f) {
       q = 256;
