@@ -17,3 +17,11 @@ endif()
 xd_add_test(planners_covering_tour_test
   SOURCES covering_tour_test.cc
   LIBS xd_planners LABELS "planners;noheap;drone")
+
+# Arena sizes from a measuring dry run of configure, against the shipped medium pack.
+if(EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
+  xd_add_test(planners_arena_sizing_test
+    SOURCES arena_sizing_test.cc
+    LIBS xd_planners xd_hal LABELS "planners;asan;packs")
+  target_compile_definitions(planners_arena_sizing_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "closed_loop.h"
+#include "xd/hal/arena_sizing.h"
 #include "xd/hal/file_reader.h"
 
 namespace xd::eval {
@@ -12,15 +13,19 @@ std::string load_planner(const std::string& pack_path, const planners::PlannerCo
   std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &out->pack_bytes);
   if (!err.empty()) return err;
   const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());
-  size_t bytes = 0;
-  Status s = planners::Planner::arena_bytes(pack, config, &bytes);
+  planners::PlannerPack probe;
+  Status s = probe.open(pack);
   if (s != Status::kOk) {
-    planners::PlannerPack probe;
-    (void)probe.open(pack);
     return pack_path + ": not a usable planner pack: " + probe.error() + " (" + status_name(s) + ")";
   }
-  out->arena_buffer.assign(bytes, 0);
-  out->arena = std::make_unique<Arena>(out->arena_buffer.data(), out->arena_buffer.size());
+  // The arena's size from a measuring dry run of configure, not from Planner::arena_bytes'
+  // formula (that upper bound is for targets that must size a buffer before any memory exists).
+  size_t bytes = 0;
+  auto dry_run = std::make_unique<planners::Planner>();
+  s = hal::dry_run_arena_bytes([&](Arena& arena) { return dry_run->configure(pack, arena, config, clock); }, &bytes);
+  if (s != Status::kOk) return pack_path + ": configure failed: " + status_name(s);
+  out->arena_buffer.assign(bytes / sizeof(std::max_align_t) + 1, std::max_align_t());  // aligned as the dry run's
+  out->arena = std::make_unique<Arena>(out->arena_buffer.data(), bytes);
   s = out->planner.configure(pack, *out->arena, config, clock);
   if (s != Status::kOk) {
     return pack_path + ": configure failed: " + status_name(s) +

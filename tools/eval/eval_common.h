@@ -1,6 +1,7 @@
 // Shared by `xdtool eval` and `xdtool bench --pack`: load a pack file and configure the
-// onboard planner on a heap buffer sized by Planner::arena_bytes.
+// onboard planner on a heap buffer sized by a measuring dry run of configure (hal/arena_sizing.h).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -13,7 +14,7 @@ namespace xd::eval {
 
 struct LoadedPlanner {
   std::vector<uint8_t> pack_bytes;
-  std::vector<uint8_t> arena_buffer;
+  std::vector<std::max_align_t> arena_buffer;  // the arena's memory, aligned to kArenaSizingAlign
   std::unique_ptr<Arena> arena;
   planners::Planner planner;
   sim::MazeKind maze = sim::MazeKind::kGiant;

@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,7 @@
 #include "closed_loop.h"
 #include "xd_cli.h"
 #include "multi_agent_loop.h"
+#include "xd/hal/arena_sizing.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/sim/maze_world.h"
@@ -216,15 +219,15 @@ int run_multi_agent_eval(int argc, char** argv) {
   config.prioritized.max_agents = static_cast<uint32_t>(agents);
   const ByteSpan pack(pack_bytes.data(), pack_bytes.size());
   size_t bytes = 0;
-  if (err.empty() && planners::MultiAgentPlanner::arena_bytes(pack, config, &bytes) != Status::kOk) {
-    err = std::string(pack_path) + ": not a usable planner pack";
+  if (err.empty()) {
+    // The arena's size from a measuring dry run of configure (hal/arena_sizing.h), not a formula.
+    auto dry_run = std::make_unique<planners::MultiAgentPlanner>();
+    const Status dry = hal::dry_run_arena_bytes(
+        [&](Arena& arena) { return dry_run->configure(pack, arena, config, &clock); }, &bytes);
+    if (dry != Status::kOk) err = std::string(pack_path) + ": not a usable planner pack (" + status_name(dry) + ")";
   }
-  if (!err.empty()) {
-    std::fprintf(stderr, "eval: %s\n", err.c_str());
-    return 1;
-  }
-  std::vector<uint8_t> arena_buffer(bytes);
-  Arena arena(arena_buffer.data(), arena_buffer.size());
+  std::vector<std::max_align_t> arena_buffer(bytes / sizeof(std::max_align_t) + 1);  // aligned as the dry run's
+  Arena arena(arena_buffer.data(), bytes);
   planners::MultiAgentPlanner planner;
   Status s = planner.configure(pack, arena, config, &clock);
   sim::MazeKind maze;

@@ -89,4 +89,30 @@ class Arena {
   ArenaShortfall shortfall_;
 };
 
+// Arena sizing by a measuring dry run, instead of a hand formula with padding: runs
+// configure(Arena&) on `work` (its address a multiple of kArenaSizingAlign; work_bytes are used
+// down to such a multiple) and sets *bytes to the most the arena held at once, rounded up to a
+// multiple of kArenaSizingAlign. Alignment padding depends on the buffer's address and, for
+// scratch (which grows down), on its end: a buffer of *bytes at an address so aligned has both
+// where the dry run had them, so it holds the same allocations. The component configured in
+// `work` is a throwaway (it points there). A component whose later calls take nothing from the
+// arena (every planner here: plan() uses what configure took) then needs exactly *bytes. No
+// heap: on a target the work buffer can be the arena itself, before the real configure.
+// Errors: kInvalidArgument (null, misaligned work), configure's own (kArenaFull, with
+// *shortfall, when work is too small; hal/arena_sizing.h grows it on the host).
+constexpr size_t kArenaSizingAlign = 16;
+template <typename Configure>
+Status measure_arena_bytes(void* work, size_t work_bytes, Configure&& configure, size_t* bytes,
+                           ArenaShortfall* shortfall = nullptr) {
+  if (work == nullptr || bytes == nullptr || reinterpret_cast<uintptr_t>(work) % kArenaSizingAlign != 0) {
+    return Status::kInvalidArgument;
+  }
+  Arena arena(work, work_bytes / kArenaSizingAlign * kArenaSizingAlign);
+  const Status s = configure(arena);
+  if (shortfall != nullptr) *shortfall = arena.last_shortfall();
+  if (s != Status::kOk) return s;
+  *bytes = (arena.high_water_bytes() + kArenaSizingAlign - 1) / kArenaSizingAlign * kArenaSizingAlign;
+  return Status::kOk;
+}
+
 }  // namespace xd
