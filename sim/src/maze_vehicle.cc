@@ -8,8 +8,9 @@ float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : 
 }  // namespace
 
 Status MazeVehicle::configure(MazeWorld* world, const MazeVehicleConfig& config, uint64_t now_us) {
-  if (world == nullptr || config.env_step_us == 0 || config.setpoint_timeout_us == 0 || !(config.gain > 0.0f) ||
-      !(config.action_limit > 0.0f) || config.agent < 0 || config.agent >= world->agent_count()) {
+  if (world == nullptr || config.env_step_us == 0 || config.setpoint_timeout_us == 0 ||
+      !(config.gain > 0.0f) || !(config.action_limit > 0.0f) || config.agent < 0 ||
+      config.agent >= world->agent_count()) {
     return Status::kInvalidArgument;
   }
   world_ = world;
@@ -56,7 +57,8 @@ bool MazeVehicle::step(uint64_t now_us) {
 }
 
 Status step_together(MazeWorld* world, MazeVehicle* vehicles, int count, uint64_t now_us) {
-  if (world == nullptr || vehicles == nullptr || count != world->agent_count()) return Status::kInvalidArgument;
+  if (world == nullptr || vehicles == nullptr || count != world->agent_count())
+    return Status::kInvalidArgument;
   Vec2 actions[kMaxAgents] = {}, before[kMaxAgents] = {};
   for (int k = 0; k < count; ++k) {
     if (vehicles[k].world_ != world || vehicles[k].config_.agent != k) return Status::kInvalidArgument;

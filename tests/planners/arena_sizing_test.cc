@@ -1,7 +1,7 @@
 // Arena sizing by a measuring dry run (rtcore/arena.h measure_arena_bytes, hal/arena_sizing.h):
 // on the shipped medium pack, the dry run's figure is exactly what configure and plan() need
-// (one alignment unit less and configure fails), at any aligned address, plans in it are bit-identical to plans in the formula's
-// buffer, and the hand formula the C API keeps for targets stays an upper bound.
+// (one alignment unit less and configure fails), at any aligned address, plans in it are bit-identical to
+// plans in the formula's buffer, and the hand formula the C API keeps for targets stays an upper bound.
 #include <gtest/gtest.h>
 
 #include <cstddef>
@@ -21,15 +21,16 @@ namespace {
 
 std::vector<uint8_t> medium_pack() {
   std::vector<uint8_t> pack;
-  EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp", hal::kMaxPackFileBytes,
-                                 &pack),
+  EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
+                                 hal::kMaxPackFileBytes, &pack),
             "");
   return pack;
 }
 
 // A buffer of exactly `bytes`, aligned to kArenaSizingAlign (new[] of max_align_t).
 struct AlignedBuffer {
-  explicit AlignedBuffer(size_t bytes) : memory(new std::max_align_t[bytes / sizeof(std::max_align_t) + 1]), size(bytes) {}
+  explicit AlignedBuffer(size_t bytes)
+      : memory(new std::max_align_t[bytes / sizeof(std::max_align_t) + 1]), size(bytes) {}
   std::unique_ptr<std::max_align_t[]> memory;
   size_t size;
 };
@@ -37,8 +38,8 @@ struct AlignedBuffer {
 // Plans the three methods from (1, 1) to (6, 6); the FNV hash of every plan's states.
 uint64_t plan_hash(planners::Planner& planner) {
   uint64_t hash = kFnv1a64Offset;
-  for (planners::Method method :
-       {planners::Method::kXDiffuser, planners::Method::kCompositionalDiffusion, planners::Method::kGraphOnly}) {
+  for (planners::Method method : {planners::Method::kXDiffuser, planners::Method::kCompositionalDiffusion,
+                                  planners::Method::kGraphOnly}) {
     planners::PlanRequest request;
     request.method = method;
     request.start[0] = request.start[1] = 1.0f;
@@ -60,10 +61,12 @@ TEST(ArenaSizing, TheDryRunIsExactlyWhatThePlannerNeedsAndTheFormulaStaysABound)
   config.max_candidates = 4;
   size_t measured = 0, formula = 0;
   auto dry = std::make_unique<planners::Planner>();
-  ASSERT_EQ(hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
-            Status::kOk);
+  ASSERT_EQ(
+      hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
+      Status::kOk);
   ASSERT_EQ(planners::Planner::arena_bytes(pack, config, &formula), Status::kOk);
-  std::printf("planner arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula, formula - measured);
+  std::printf("planner arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula,
+              formula - measured);
   EXPECT_GE(formula, measured);
 
   AlignedBuffer exact(measured), roomy(formula);
@@ -101,14 +104,17 @@ TEST(ArenaSizing, TheMultiAgentPlannerToo) {
   config.prioritized.max_agents = 3;
   size_t measured = 0, formula = 0;
   auto dry = std::make_unique<planners::MultiAgentPlanner>();
-  ASSERT_EQ(hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
-            Status::kOk);
+  ASSERT_EQ(
+      hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
+      Status::kOk);
   ASSERT_EQ(planners::MultiAgentPlanner::arena_bytes(pack, config, &formula), Status::kOk);
-  std::printf("multi-agent arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula, formula - measured);
+  std::printf("multi-agent arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula,
+              formula - measured);
   EXPECT_GE(formula, measured);
   AlignedBuffer exact(measured), short_by_16(measured - kArenaSizingAlign);
   Arena exact_arena(exact.memory.get(), exact.size), short_arena(short_by_16.memory.get(), short_by_16.size);
-  auto in_exact = std::make_unique<planners::MultiAgentPlanner>(), in_short = std::make_unique<planners::MultiAgentPlanner>();
+  auto in_exact = std::make_unique<planners::MultiAgentPlanner>(),
+       in_short = std::make_unique<planners::MultiAgentPlanner>();
   ASSERT_EQ(in_exact->configure(pack, exact_arena, config, nullptr), Status::kOk);
   EXPECT_EQ(in_short->configure(pack, short_arena, config, nullptr), Status::kArenaFull);
   planners::MultiAgentRequest request;
@@ -135,10 +141,12 @@ TEST(ArenaSizing, AWorkBufferTooSmallReportsTheShortfallAndAMisalignedOneIsRefus
   auto configure = [&](Arena& a) { return dry->configure(pack, a, planners::PlannerConfig(), nullptr); };
   size_t measured = 0;
   ArenaShortfall shortfall;
-  EXPECT_EQ(measure_arena_bytes(small.memory.get(), small.size, configure, &measured, &shortfall), Status::kArenaFull);
+  EXPECT_EQ(measure_arena_bytes(small.memory.get(), small.size, configure, &measured, &shortfall),
+            Status::kArenaFull);
   EXPECT_GT(shortfall.missing_bytes(), 0u);
-  EXPECT_EQ(measure_arena_bytes(reinterpret_cast<uint8_t*>(small.memory.get()) + 4, 512, configure, &measured),
-            Status::kInvalidArgument);
+  EXPECT_EQ(
+      measure_arena_bytes(reinterpret_cast<uint8_t*>(small.memory.get()) + 4, 512, configure, &measured),
+      Status::kInvalidArgument);
 }
 
 }  // namespace

@@ -85,7 +85,8 @@ TEST(DetMath, LogAndExpAgreeWithLibmToAFewUlp) {
 
 // The one finite check (rtcore/planners/hal): agrees with libm on the edge cases, without it.
 TEST(Finite, AgreesWithLibmOnNanInfinitiesExtremesAndSubnormals) {
-  const float fs[] = {0.0f, -0.0f, 1.0f, -3.5f, 3.4028235e38f, -3.4028235e38f, 1e-45f, NAN, -NAN, INFINITY, -INFINITY};
+  const float fs[] = {0.0f,   -0.0f, 1.0f, -3.5f,    3.4028235e38f, -3.4028235e38f,
+                      1e-45f, NAN,   -NAN, INFINITY, -INFINITY};
   for (float x : fs) {
     EXPECT_EQ(is_finite(x), static_cast<bool>(std::isfinite(x))) << x;
     EXPECT_EQ(is_nan(x), static_cast<bool>(std::isnan(x))) << x;

@@ -91,4 +91,15 @@ inline bool parse(CLI::App& app, int argc, char** argv, int* exit_code) {
   return true;
 }
 
+// One command's parse: declares its options with add(app) on an app named `name`, then parses.
+// Returns kParsed to go on, else the exit code to return now (0 after --help, 2 on an error).
+constexpr int kParsed = -1;
+template <typename Add>
+int parse_command(const char* name, Add&& add, int argc, char** argv) {
+  CLI::App app("", name);
+  add(app);
+  int exit_code = 0;
+  return parse(app, argc, argv, &exit_code) ? kParsed : exit_code;
+}
+
 }  // namespace xd::cli

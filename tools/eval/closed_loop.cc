@@ -63,7 +63,6 @@ double percentile(std::vector<uint64_t> values, double p) {
   return static_cast<double>(values[rank == 0 ? 0 : std::min(rank, values.size()) - 1]);
 }
 
-
 void send_due_setpoint(const planners::PlanFollower& follower, hal::Vehicle& vehicle, uint64_t now_us) {
   if (!follower.following()) return;
   const planners::FollowSetpoint due = follower.setpoint(now_us);

@@ -16,6 +16,7 @@
 #include "deadline_sweep.h"
 #include "commands.h"
 #include "eval_common.h"
+#include "eval_options.h"
 #include "multi_agent_eval.h"
 #include "optimal_steps.h"
 #include "path_metrics.h"
@@ -33,11 +34,12 @@ namespace {
 struct EvalOptions {
   std::string pack, problems, json, svg;
   bool tasks = false, quiet = false, deadline_sweep = false;
-  std::string method = "xdiffuser", precision = "int8", prev_chunk = "before", horizon = "adaptive";
+  std::string method = "xdiffuser", prev_chunk = "before", horizon = "adaptive";
+  eval::SamplerOptions sampler;
   std::string batch_segments = "on";
-  uint64_t seeds = 5, episodes = 20, candidates = 0, ddim_steps = 0, segments = 0, deadline_ms = 50;
+  uint64_t seeds = 5, episodes = 20, segments = 0, deadline_ms = 50;
   int64_t max_replans = -1;
-  float guidance = 0.8f, steps_per_tdr = 0.0f;
+  float steps_per_tdr = 0.0f;
 };
 
 void add_options(CLI::App& app, EvalOptions* o) {
@@ -60,16 +62,7 @@ void add_options(CLI::App& app, EvalOptions* o) {
       ->capture_default_str();
   app.add_option("--json", o->json, "write the results as JSON");
   app.add_option("--svg", o->svg, "write one picture per task (seed 0, episode 0) as SVG (+ PNG)");
-  app.add_option("--precision", o->precision, "int8 | float")->check(CLI::IsMember({"int8", "float"}))
-      ->capture_default_str();
-  app.add_option("--candidates", o->candidates, "samples per plan (default 1; cd: 40 as CompDiffuser)")
-      ->transform(cli::integer(1, caps.max_candidates));
-  app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
-      ->transform(cli::integer(0, 1000))
-      ->capture_default_str();
-  app.add_option("--guidance", o->guidance, "waypoint guidance scale")
-      ->check(cli::real(0.0, 1.0))
-      ->capture_default_str();
+  add_sampler_options(app, &o->sampler);
   app.add_option("--segments", o->segments, "segments (0: the pack's K)")
       ->transform(cli::integer(0, caps.max_segments))
       ->capture_default_str();
@@ -123,11 +116,10 @@ int run_eval(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {  // several agents in one world: its own command line (issue 11)
     if (std::strcmp(argv[i], "--agents") == 0) return run_multi_agent_eval(argc, argv);
   }
-  CLI::App app("", "eval");
   EvalOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "eval", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   const char* pack_path = opt.pack.c_str();
   if (opt.deadline_sweep) {
     hal::PosixClock sweep_clock;
@@ -148,13 +140,14 @@ int run_eval(int argc, char** argv) {
   }
   planners::Method method = planners::Method::kXDiffuser;
   (void)eval::parse_method(opt.method.c_str(), &method);
-  const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.ddim_steps, segments = opt.segments;
+  const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
+                 segments = opt.segments;
   const uint64_t deadline_ms = opt.deadline_ms;
   const uint64_t candidates =
-      opt.candidates != 0 ? opt.candidates : (method == planners::Method::kCompositionalDiffusion ? 40 : 1);
+      opt.sampler.candidates_or_default(method == planners::Method::kCompositionalDiffusion);
   const uint64_t max_replans = opt.max_replans < 0 ? UINT64_MAX : static_cast<uint64_t>(opt.max_replans);
-  const char* precision = opt.precision.c_str();
-  const float guidance = opt.guidance;
+  const char* precision = opt.sampler.precision.c_str();
+  const float guidance = opt.sampler.guidance;
 
   hal::PosixClock clock;
   planners::PlannerConfig config;
@@ -204,7 +197,7 @@ int run_eval(int argc, char** argv) {
 
   eval::EpisodeConfig ec;
   ec.request.method = method;
-  ec.request.precision = std::strcmp(precision, "float") == 0 ? planners::Precision::kFloat : planners::Precision::kInt8;
+  ec.request.precision = opt.sampler.precision_value();
   ec.request.candidates = static_cast<uint32_t>(candidates);
   ec.request.ddim_steps = static_cast<uint32_t>(ddim_steps);
   ec.request.segments = static_cast<uint32_t>(segments);

@@ -22,9 +22,11 @@ std::string load_planner(const std::string& pack_path, const planners::PlannerCo
   // formula (that upper bound is for targets that must size a buffer before any memory exists).
   size_t bytes = 0;
   auto dry_run = std::make_unique<planners::Planner>();
-  s = hal::dry_run_arena_bytes([&](Arena& arena) { return dry_run->configure(pack, arena, config, clock); }, &bytes);
+  s = hal::dry_run_arena_bytes([&](Arena& arena) { return dry_run->configure(pack, arena, config, clock); },
+                               &bytes);
   if (s != Status::kOk) return pack_path + ": configure failed: " + status_name(s);
-  out->arena_buffer.assign(bytes / sizeof(std::max_align_t) + 1, std::max_align_t());  // aligned as the dry run's
+  out->arena_buffer.assign(bytes / sizeof(std::max_align_t) + 1,
+                           std::max_align_t());  // aligned as the dry run's
   out->arena = std::make_unique<Arena>(out->arena_buffer.data(), bytes);
   s = out->planner.configure(pack, *out->arena, config, clock);
   if (s != Status::kOk) {

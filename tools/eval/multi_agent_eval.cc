@@ -16,6 +16,7 @@
 
 #include "cli_args.h"
 #include "closed_loop.h"
+#include "eval_options.h"
 #include "xd_cli.h"
 #include "multi_agent_loop.h"
 #include "xd/hal/arena_sizing.h"
@@ -29,15 +30,14 @@ namespace xd::tool {
 namespace {
 
 struct MultiAgentOptions {
-  std::string pack, method = "pp-xdiffuser", json, svg, precision = "int8", repair = "redenoise";
+  std::string pack, method = "pp-xdiffuser", json, svg, repair = "redenoise";
+  eval::SamplerOptions sampler;
   bool tasks = false, quiet = false;
-  uint64_t agents = 0, episodes = 20, seeds = 3, candidates = 0, ddim_steps = 0;
-  float guidance = 0.8f, quantum_tdr = 2.0f, steps_per_tdr = 2.5f, search_delta_m = 2.0f,
-        check_delta_m = 1.8f;
+  uint64_t agents = 0, episodes = 20, seeds = 3;
+  float quantum_tdr = 2.0f, steps_per_tdr = 2.5f, search_delta_m = 2.0f, check_delta_m = 1.8f;
 };
 
 void add_options(CLI::App& app, MultiAgentOptions* o) {
-  const planners::PlannerConfig caps;
   app.description(
       "Plans N agents at once and runs them together in one Box2D maze with agent-agent contacts\n"
       "(each agent: the daemon's plan follower driving its maze vehicle, as the single-agent eval;\n"
@@ -62,17 +62,7 @@ void add_options(CLI::App& app, MultiAgentOptions* o) {
   app.add_option("--json", o->json, "write the results as JSON");
   app.add_option("--svg", o->svg,
                  "pictures of seed 0's first episodes: paths (SVG + PNG) and an animated SVG");
-  app.add_option("--precision", o->precision, "int8 | float")
-      ->check(CLI::IsMember({"int8", "float"}))
-      ->capture_default_str();
-  app.add_option("--candidates", o->candidates, "samples per denoise (default 1; cd: 40)")
-      ->transform(cli::integer(1, caps.max_candidates));
-  app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
-      ->transform(cli::integer(0, 1000))
-      ->capture_default_str();
-  app.add_option("--guidance", o->guidance, "waypoint guidance scale")
-      ->check(cli::real(0.0, 1.0))
-      ->capture_default_str();
+  eval::add_sampler_options(app, &o->sampler);
   app.add_option("--quantum-tdr", o->quantum_tdr, "pp: TDR units per time quantum")
       ->check(cli::real(0.01, 100.0))
       ->capture_default_str();
@@ -196,20 +186,20 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
 }  // namespace
 
 int run_multi_agent_eval(int argc, char** argv) {
-  CLI::App app("", "eval --agents");
   MultiAgentOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "eval --agents", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   const char* pack_path = opt.pack.c_str();
   const std::string method_name = opt.method;
   planners::MultiAgentMethod method = planners::MultiAgentMethod::kPrioritized;
   if (method_name == "xdiffuser") method = planners::MultiAgentMethod::kIndependentXDiffuser;
   if (method_name == "cd") method = planners::MultiAgentMethod::kIndependentCd;
   const bool cd = method == planners::MultiAgentMethod::kIndependentCd;
-  const uint64_t agents = opt.agents, episodes = opt.episodes, seeds = opt.seeds, ddim_steps = opt.ddim_steps;
-  const uint64_t candidates = opt.candidates != 0 ? opt.candidates : (cd ? 40 : 1);
-  const char* precision = opt.precision.c_str();
+  const uint64_t agents = opt.agents, episodes = opt.episodes, seeds = opt.seeds,
+                 ddim_steps = opt.sampler.ddim_steps;
+  const uint64_t candidates = opt.sampler.candidates_or_default(cd);
+  const char* precision = opt.sampler.precision.c_str();
 
   hal::PosixClock clock;
   std::vector<uint8_t> pack_bytes;
@@ -224,9 +214,11 @@ int run_multi_agent_eval(int argc, char** argv) {
     auto dry_run = std::make_unique<planners::MultiAgentPlanner>();
     const Status dry = hal::dry_run_arena_bytes(
         [&](Arena& arena) { return dry_run->configure(pack, arena, config, &clock); }, &bytes);
-    if (dry != Status::kOk) err = std::string(pack_path) + ": not a usable planner pack (" + status_name(dry) + ")";
+    if (dry != Status::kOk)
+      err = std::string(pack_path) + ": not a usable planner pack (" + status_name(dry) + ")";
   }
-  std::vector<std::max_align_t> arena_buffer(bytes / sizeof(std::max_align_t) + 1);  // aligned as the dry run's
+  std::vector<std::max_align_t> arena_buffer(bytes / sizeof(std::max_align_t) +
+                                             1);  // aligned as the dry run's
   Arena arena(arena_buffer.data(), bytes);
   planners::MultiAgentPlanner planner;
   Status s = planner.configure(pack, arena, config, &clock);
@@ -240,10 +232,10 @@ int run_multi_agent_eval(int argc, char** argv) {
   eval::MultiAgentEpisodeConfig ec;
   planners::MultiAgentRequest& req = ec.request;
   req.method = method;
-  req.single.precision = std::strcmp(precision, "float") == 0 ? planners::Precision::kFloat : planners::Precision::kInt8;
+  req.single.precision = opt.sampler.precision_value();
   req.single.candidates = static_cast<uint32_t>(candidates);
   req.single.ddim_steps = static_cast<uint32_t>(ddim_steps);
-  req.single.guidance_scale = opt.guidance;
+  req.single.guidance_scale = opt.sampler.guidance;
   req.single.link_k = planner.pack().meta().graph_k;
   req.search.link_k = planner.pack().meta().graph_k;
   req.search.link_max_cost = planner.pack().meta().graph_alpha;

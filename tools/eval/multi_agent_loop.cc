@@ -142,7 +142,7 @@ MultiAgentEpisodeResult run_multi_agent_episode(planners::MultiAgentPlanner& pla
       hal::VehicleStateSample sample;
       (void)vehicles[a].latest_state(&sample);  // configured above: always a sample
       const float state[2] = {sample.state.x_m, sample.state.y_m};
-      (void)followers[a].check(state, now_us);  // decisions only matter for replanning, off here
+      (void)followers[a].check(state, now_us);               // decisions only matter for replanning, off here
       send_due_setpoint(followers[a], vehicles[a], now_us);  // no plan: no setpoint, the agent holds
     }
     if (sim::step_together(&world, vehicles.data(), n, now_us + step_us) != Status::kOk) {

@@ -57,11 +57,10 @@ void on_progress(uint32_t done, uint32_t total, void* user) {
 
 int run_gen_data_drone(int argc, char** argv) {
   sim::DroneDataRecipe recipe;
-  CLI::App app("", "gen-data");
   DroneDataOptions opt;
-  add_options(app, &opt, recipe);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "gen-data", [&](CLI::App& app) { add_options(app, &opt, recipe); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   const uint64_t seed = opt.seed, bridge_seed = opt.bridge_seed;
   const char* out = opt.out.c_str();
   recipe.episodes = static_cast<uint32_t>(opt.episodes);

@@ -89,11 +89,10 @@ bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim:
 }  // namespace
 
 int run_mission(int argc, char** argv) {
-  CLI::App app("", "mission");
   MissionOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "mission", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   const char* dataset_path = opt.dataset.c_str();
   const char* out = opt.out.c_str();
   const uint64_t bridge_seed = opt.bridge_seed, vertices = opt.vertices, knn = opt.knn, pois_n = opt.pois;

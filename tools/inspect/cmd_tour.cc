@@ -43,7 +43,7 @@ void add_options(CLI::App& app, TourOptions* o) {
       "--pois N keeps a seeded random subset of N POIs, --poi-list reads POI ids one a line;\n"
       "without either all POIs count.");
   app.add_option("--iris", o->iris, "the instance's PREFIX")->required();
-  CLI::Option* pois = app.add_option("--pois", o->pois, "a seeded random subset of N POIs")
+  CLI::Option* pois = app.add_option("--pois", o->pois, "a seeded random subset of N POIs (default: all)")
                           ->transform(cli::integer(1, UINT32_MAX));
   app.add_option("--seed", o->seed, "seed of the --pois subset")
       ->transform(cli::integer(0, UINT64_MAX))
@@ -98,11 +98,10 @@ std::string json_escaped(const char* text) {
 }  // namespace
 
 int run_tour(int argc, char** argv) {
-  CLI::App app("", "tour");
   TourOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "tour", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   const char* prefix = opt.iris.c_str();
   const char* json_path = opt.json.c_str();
   const uint64_t root = opt.root, budget_ms = opt.budget_ms, pois_n = opt.pois, seed = opt.seed;
@@ -121,7 +120,7 @@ int run_tour(int argc, char** argv) {
   }
   std::vector<uint32_t> pois;
   const char* poi_list = opt.poi_list.empty() ? nullptr : opt.poi_list.c_str();
-  if (app.count("--pois") != 0) {
+  if (pois_n != 0) {  // given: at least 1
     pois = inspect::random_pois(inst, static_cast<uint32_t>(pois_n), seed);
   } else if (poi_list != nullptr) {
     std::ifstream in(poi_list);

@@ -73,19 +73,30 @@ OptionSpec real(const char* name, const char* help, const char* default_text, do
   return {name, Kind::kReal, help, default_text, lo, hi};
 }
 
-// The options train-tdr and train-denoiser share (fill_common).
-std::vector<OptionSpec> common_train_options(const char* steps, const char* batch, const char* lr) {
-  return {integer("steps", "training steps (with --resume: the total)", steps, 1, 1e8),
-          integer("batch", "batch size", batch, 1, 65536),
-          real("lr", "learning rate", lr, 1e-9, 1.0),
-          integer("warmup", "linear learning-rate warm-up steps", "0", 0, 1e8),
-          real("lr-final-ratio", "cosine decay to lr x this at --steps", "1", 0.0, 1.0),
-          integer("threads", "LibTorch intra-op threads", "1", 1, 256),
-          integer("seed", "training seed", "1", 0, 18446744073709551615.0),
-          flag("resume", "continue from DIR's checkpoint"),
-          integer("checkpoint-every", "steps between checkpoints", "2000", 1, 1e8),
-          integer("progress-every", "steps between progress lines", "500", 1, 1e8),
-          flag("quiet", "no progress lines")};
+const OptionSpec kData = {
+    "data", Kind::kText, "dataset file (xdds, npz) or synthetic:corridor[:episodes]", "", 0, 0, true};
+const OptionSpec kRun = {"run", Kind::kText, "the run directory DIR (inputs and outputs)", "", 0, 0, true};
+
+// A training command's options: --data, --run, the ones train-tdr and train-denoiser share
+// (fill_common, with their defaults), then its own.
+std::vector<OptionSpec> train_options(const char* steps, const char* batch, const char* lr,
+                                      std::initializer_list<OptionSpec> own) {
+  std::vector<OptionSpec> specs = {
+      kData,
+      kRun,
+      integer("steps", "training steps (with --resume: the total)", steps, 1, 1e8),
+      integer("batch", "batch size", batch, 1, 65536),
+      real("lr", "learning rate", lr, 1e-9, 1.0),
+      integer("warmup", "linear learning-rate warm-up steps", "0", 0, 1e8),
+      real("lr-final-ratio", "cosine decay to lr x this at --steps", "1", 0.0, 1.0),
+      integer("threads", "LibTorch intra-op threads", "1", 1, 256),
+      integer("seed", "training seed", "1", 0, 18446744073709551615.0),
+      flag("resume", "continue from DIR's checkpoint"),
+      integer("checkpoint-every", "steps between checkpoints", "2000", 1, 1e8),
+      integer("progress-every", "steps between progress lines", "500", 1, 1e8),
+      flag("quiet", "no progress lines")};
+  specs.insert(specs.end(), own.begin(), own.end());
+  return specs;
 }
 
 // Parses; false when the caller must return *exit_code now (--help: 0, a usage error: 2).
@@ -119,10 +130,6 @@ bool parse(const char* command, const char* description, const std::vector<Optio
   }
   return true;
 }
-
-const OptionSpec kData = {
-    "data", Kind::kText, "dataset file (xdds, npz) or synthetic:corridor[:episodes]", "", 0, 0, true};
-const OptionSpec kRun = {"run", Kind::kText, "the run directory DIR (inputs and outputs)", "", 0, 0, true};
 
 // "synthetic:corridor[:episodes]" makes the test corridor; anything else is a dataset file.
 bool load_data(const std::string& spec, sim::Dataset* out, const char* cmd) {
@@ -267,16 +274,13 @@ Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direc
 }  // namespace
 
 int run_train_tdr(int argc, char** argv) {
-  std::vector<OptionSpec> specs = {kData, kRun};
-  for (const OptionSpec& o : common_train_options("20000", "512", "3e-4")) specs.push_back(o);
-  for (const OptionSpec& o :
-       {real("gamma", "discount (GAS: 0.995 for giant mazes)", "0.99", 0.0, 0.99999),
-        real("expectile", "IQL expectile", "0.95", 0.001, 0.999),
-        integer("width", "hidden width", "256", 1, 4096), integer("depth", "hidden layers", "3", 1, 16),
-        integer("dim", "representation dimension", "32", 1, 256),
-        integer("n-step", "n-step targets, n uniform in [1, N]", "1", 1, 10000)}) {
-    specs.push_back(o);
-  }
+  const std::vector<OptionSpec> specs = train_options(
+      "20000", "512", "3e-4",
+      {real("gamma", "discount (GAS: 0.995 for giant mazes)", "0.99", 0.0, 0.99999),
+       real("expectile", "IQL expectile", "0.95", 0.001, 0.999),
+       integer("width", "hidden width", "256", 1, 4096), integer("depth", "hidden layers", "3", 1, 16),
+       integer("dim", "representation dimension", "32", 1, 256),
+       integer("n-step", "n-step targets, n uniform in [1, N]", "1", 1, 10000)});
   Args a;
   int exit_code = 0;
   if (!parse("train-tdr",
@@ -378,13 +382,10 @@ int run_build_graph(int argc, char** argv) {
 }
 
 int run_train_denoiser(int argc, char** argv) {
-  std::vector<OptionSpec> specs = {kData, kRun};
-  for (const OptionSpec& o : common_train_options("60000", "256", "2e-4")) specs.push_back(o);
-  for (const OptionSpec& o :
-       {integer("width", "hidden width", "256", 1, 4096), integer("blocks", "residual blocks", "3", 1, 16),
-        text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")}) {
-    specs.push_back(o);
-  }
+  const std::vector<OptionSpec> specs = train_options(
+      "60000", "256", "2e-4",
+      {integer("width", "hidden width", "256", 1, 4096), integer("blocks", "residual blocks", "3", 1, 16),
+       text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")});
   Args a;
   int exit_code = 0;
   if (!parse("train-denoiser",

@@ -56,11 +56,10 @@ double percentile_us(std::vector<double> v, double q) {
 }  // namespace
 
 int run_demo(int argc, char** argv) {
-  CLI::App app("", "demo");
   DemoOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "demo", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   sim::MazeKind maze = sim::MazeKind::kGiant;
   if (!sim::parse_maze_kind(opt.maze.c_str(), &maze)) return 2;  // not reached: IsMember lists the same
   const uint64_t seed = opt.seed;

@@ -14,8 +14,8 @@ namespace {
 
 struct GenDataOptions {
   std::string world = "maze", maze, kind, format, out;
-  uint64_t seed = 0, episodes = 0, rows_per_episode = 0;
-  float noise = 0.0f;
+  uint64_t seed = 0, episodes = 0, rows_per_episode = 0;  // 0: not given (the recipe's)
+  float noise = -1.0f;                                    // -1: not given (the recipe's)
 };
 
 void add_options(CLI::App& app, GenDataOptions* o) {
@@ -73,11 +73,10 @@ int run_gen_data(int argc, char** argv) {
     return 2;
 #endif
   }
-  CLI::App app("", "gen-data");
   GenDataOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "gen-data", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   sim::MazeKind maze;
   sim::DatasetKind kind;
   if (!sim::parse_maze_kind(opt.maze.c_str(), &maze) || !sim::parse_dataset_kind(opt.kind.c_str(), &kind)) {
@@ -86,10 +85,9 @@ int run_gen_data(int argc, char** argv) {
   const uint64_t seed = opt.seed;
   const char* out = opt.out.c_str();
   sim::DatasetRecipe recipe = sim::ogbench_recipe(maze, kind);
-  if (app.count("--episodes") != 0) recipe.episodes = static_cast<uint32_t>(opt.episodes);
-  if (app.count("--rows-per-episode") != 0)
-    recipe.rows_per_episode = static_cast<uint32_t>(opt.rows_per_episode);
-  if (app.count("--noise") != 0) recipe.action_noise = opt.noise;
+  if (opt.episodes != 0) recipe.episodes = static_cast<uint32_t>(opt.episodes);  // given: at least 1
+  if (opt.rows_per_episode != 0) recipe.rows_per_episode = static_cast<uint32_t>(opt.rows_per_episode);
+  if (opt.noise >= 0.0f) recipe.action_noise = opt.noise;  // given: in [0, 10]
   sim::DatasetFormat format = std::strlen(out) > 4 && std::strcmp(out + std::strlen(out) - 4, ".npz") == 0
                                   ? sim::DatasetFormat::kNpz
                                   : sim::DatasetFormat::kXdds;

@@ -134,11 +134,10 @@ bool load_paths(const char* path, std::vector<sim::PlotPath>* paths) {
 }  // namespace
 
 int run_plot(int argc, char** argv) {
-  CLI::App app("", "plot");
   PlotOptions opt;
-  add_options(app, &opt);
-  int exit_code = 0;
-  if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
+  const int parsed = cli::parse_command(
+      "plot", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
+  if (parsed != cli::kParsed) return parsed;
   sim::MazeKind maze;
   if (!sim::parse_maze_kind(opt.maze.c_str(), &maze)) return 2;  // not reached: IsMember lists the same
   const char* out = opt.out.c_str();

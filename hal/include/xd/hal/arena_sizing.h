@@ -24,7 +24,8 @@ Status dry_run_arena_bytes(Configure&& configure, size_t* bytes, size_t max_byte
     const Status s = measure_arena_bytes(work.get(), work_bytes, configure, bytes, &shortfall);
     if (s != Status::kArenaFull) return s;
     if (work_bytes >= max_bytes) return Status::kArenaFull;
-    const size_t grown = work_bytes + (shortfall.missing_bytes() > work_bytes ? shortfall.missing_bytes() : work_bytes);
+    const size_t grown =
+        work_bytes + (shortfall.missing_bytes() > work_bytes ? shortfall.missing_bytes() : work_bytes);
     work_bytes = grown < max_bytes ? grown : max_bytes;
   }
 }

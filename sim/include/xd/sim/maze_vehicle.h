@@ -1,9 +1,9 @@
 // MazeVehicle: the in-process simulator backend of hal::Vehicle (hal/vehicle.h): one agent of a
-// Box2D MazeWorld (agent 0 unless configured otherwise) driven like the vehicle's own controller drives it. Every env_step_us of the
-// caller's time it makes one OGBench env step with a = clip(gain (w - s), -1, 1), w the newest
-// setpoint position; gain 5 undoes OGBench's 0.2 m per unit action, so a setpoint within
-// 0.2 m is reached in one step. A setpoint older than setpoint_timeout_us (or none yet) gives
-// a zero action: the vehicle stops by itself when its planner goes quiet.
+// Box2D MazeWorld (agent 0 unless configured otherwise) driven like the vehicle's own controller drives it.
+// Every env_step_us of the caller's time it makes one OGBench env step with a = clip(gain (w - s), -1, 1), w
+// the newest setpoint position; gain 5 undoes OGBench's 0.2 m per unit action, so a setpoint within 0.2 m is
+// reached in one step. A setpoint older than setpoint_timeout_us (or none yet) gives a zero action: the
+// vehicle stops by itself when its planner goes quiet.
 //
 // `xdtool eval` runs the closed loop on it directly (setpoints in simulated time), one vehicle
 // per agent with --agents (step_together below: one world step moves every agent); the CAN
