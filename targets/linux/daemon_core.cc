@@ -4,30 +4,24 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core_output.h"
+#include "mission_rules.h"
+
 namespace xd::targets {
 
 using hal::LinkHealth;
 using hal::can::MissionCommand;
-using hal::can::MissionCommandCode;
-using hal::can::PlanReason;
-using hal::can::PlanState;
 using hal::can::plan_reason_name;
 using hal::can::plan_state_name;
+using hal::can::PlanReason;
+using hal::can::PlanState;
 
 namespace {
-
-float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 float distance(const float* a, const float* b) {
   const float dx = a[0] - b[0], dy = a[1] - b[1];
   return sqrtf(dx * dx + dy * dy);
 }
-
-PlanReason reason_of(LinkHealth health) {
-  return health == LinkHealth::kStateStale ? PlanReason::kStateStale : PlanReason::kLinkLost;
-}
-
-bool moving(PlanState s) { return s == PlanState::kPlanning || s == PlanState::kExecuting; }
 
 }  // namespace
 
@@ -60,8 +54,9 @@ Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Plan
   state_ = PlanState::kIdle;
   reason_ = PlanReason::kNone;
   health_ = LinkHealth::kNotConfigured;
-  have_goal_ = have_state_ = holding_ = setpoint_sent_once_ = false;
-  in_flight_ = discard_in_flight_ = overrun_reported_ = replanning_ = false;
+  mission_.have_goal = have_state_ = holding_ = setpoint_sent_once_ = false;
+  flight_ = PlanInFlight();
+  replanning_ = false;
   plan_ = planners::Plan();
   follower_ = planners::PlanFollower(config.follower);
   status_dirty_ = true;
@@ -76,7 +71,7 @@ void DaemonCore::enter(PlanState state, PlanReason reason, uint64_t now_us) {
   if (state == state_ && reason == reason_) return;
   char detail[160];
   snprintf(detail, sizeof(detail), "state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f dist_m=%.2f",
-           plan_state_name(state), plan_reason_name(reason), mission_id_, plan_state_name(state_),
+           plan_state_name(state), plan_reason_name(reason), mission_.mission_id, plan_state_name(state_),
            static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m),
            static_cast<double>(distance_to_goal()));
   state_ = state;
@@ -112,9 +107,9 @@ void DaemonCore::command_stop(PlanReason reason, uint64_t now_us) {
 }
 
 float DaemonCore::distance_to_goal() const {
-  if (!have_goal_ || !have_state_) return 0.0f;
+  if (!mission_.have_goal || !have_state_) return 0.0f;
   const float s[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
-  return distance(s, goal_);
+  return distance(s, mission_.goal);
 }
 
 uint8_t DaemonCore::progress_pct(uint64_t now_us) const {
@@ -126,30 +121,30 @@ uint8_t DaemonCore::progress_pct(uint64_t now_us) const {
 // The result of the plan in flight will not be flown (stop, abort, new goal): ask the planner
 // to stop, and drop the result when it comes.
 void DaemonCore::drop_plan_in_flight() {
-  if (!in_flight_) return;
-  discard_in_flight_ = true;
+  if (!flight_.active) return;
+  flight_.discard = true;
   worker_->cancel();
 }
 
 void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) {
   ++stats_.commands;
+  const CommandEffect effect = apply_command(command, state_, reason_, &mission_);
+  if (effect == CommandEffect::kDuplicate) {
+    ++stats_.duplicate_commands;
+    return;
+  }
   char detail[128];
-  switch (command.command) {
-    case MissionCommandCode::kSetGoal: {
-      const bool same = have_goal_ && command.mission_id == mission_id_ && command.goal_x_m == goal_[0] &&
-                        command.goal_y_m == goal_[1];
-      if (same) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      have_goal_ = true;
-      mission_id_ = command.mission_id;
-      goal_[0] = command.goal_x_m;
-      goal_[1] = command.goal_y_m;
-      follower_.begin_mission(goal_, 2);
+  describe_command(effect, command, mission_, "", detail, sizeof(detail));
+  switch (effect) {
+    case CommandEffect::kDuplicate: return;
+    case CommandEffect::kRejected:
+      ++stats_.rejected_commands;
+      emit(now_us, "command", detail);
+      status_dirty_ = true;
+      return;
+    case CommandEffect::kNewGoal:
+      follower_.begin_mission(mission_.goal, 2);
       plan_ = planners::Plan();
-      snprintf(detail, sizeof(detail), "cmd=set_goal mission=%u goal_x=%.3f goal_y=%.3f", mission_id_,
-               static_cast<double>(goal_[0]), static_cast<double>(goal_[1]));
       emit(now_us, "command", detail);
       if (moving(state_)) {
         // A new goal while moving: stop and wait for its start.
@@ -159,81 +154,53 @@ void DaemonCore::handle_command(const MissionCommand& command, uint64_t now_us) 
       enter(PlanState::kIdle, PlanReason::kNone, now_us);
       status_dirty_ = true;
       return;
-    }
-    case MissionCommandCode::kStart: {
-      if (!have_goal_ || command.mission_id != mission_id_) {
-        ++stats_.rejected_commands;
-        snprintf(detail, sizeof(detail), "cmd=start mission=%u rejected=no_goal_for_mission", command.mission_id);
-        emit(now_us, "command", detail);
-        status_dirty_ = true;
-        return;
-      }
-      if (state_ != PlanState::kIdle) {
-        ++stats_.duplicate_commands;  // already started (or finished) this mission
-        return;
-      }
-      snprintf(detail, sizeof(detail), "cmd=start mission=%u", mission_id_);
+    case CommandEffect::kStart:
       emit(now_us, "command", detail);
       replanning_ = false;
       enter(PlanState::kPlanning, PlanReason::kNone, now_us);
       return;
-    }
-    case MissionCommandCode::kAbort: {
-      if (state_ == PlanState::kSafeStop && reason_ == PlanReason::kAborted &&
-          command.mission_id == mission_id_) {
-        ++stats_.duplicate_commands;
-        return;
-      }
-      snprintf(detail, sizeof(detail), "cmd=abort mission=%u", command.mission_id);
+    case CommandEffect::kAbort:
       emit(now_us, "command", detail);
-      if (command.mission_id != mission_id_) mission_id_ = command.mission_id;
-      have_goal_ = false;
       drop_plan_in_flight();
       command_stop(PlanReason::kAborted, now_us);
       enter(PlanState::kSafeStop, PlanReason::kAborted, now_us);
       return;
-    }
   }
 }
 
 // Hands the next request to the worker; the vehicle holds until the plan is back.
 void DaemonCore::submit_plan(uint64_t now_us) {
-  if (in_flight_) return;  // the previous (dropped) result is still on its way
+  if (flight_.active) return;  // the previous (dropped) result is still on its way
   planners::PlanRequest request = config_.request;
   const float here[2] = {vehicle_.state.x_m, vehicle_.state.y_m};
   follower_.next_request(here, &request);
   request.seed = config_.request.seed + stats_.plans;
   if (!worker_->submit(request, config_.plan_deadline_us)) return;  // busy: next step
   if (!holding_) command_stop(PlanReason::kNone, now_us);  // hold while the planner runs
-  in_flight_ = true;
-  discard_in_flight_ = overrun_reported_ = false;
-  submitted_us_ = now_us;
+  flight_.begin(now_us);
 }
 
 void DaemonCore::poll_plan(uint64_t now_us) {
-  if (!in_flight_) return;
+  if (!flight_.active) return;
   PlanResult result;
   if (!worker_->collect(&result)) {
-    if (!overrun_reported_ && !discard_in_flight_ &&
-        now_us - submitted_us_ > config_.plan_deadline_us + config_.plan_overrun_grace_us) {
-      // The planner's deadline is hard; this guards against what it cannot bound (a stalled
-      // thread). The vehicle keeps holding; the result, when it comes, is judged as usual.
-      overrun_reported_ = true;
+    if (flight_.newly_overdue(now_us, config_.plan_deadline_us, config_.plan_overrun_grace_us)) {
+      // The vehicle keeps holding; the result, when it comes, is judged as usual.
       ++stats_.plan_overruns;
       worker_->cancel();
       char detail[96];
-      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_id_,
-               static_cast<double>(now_us - submitted_us_) / 1000.0,
+      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_.mission_id,
+               static_cast<double>(now_us - flight_.submitted_us) / 1000.0,
                static_cast<double>(config_.plan_deadline_us) / 1000.0);
       emit(now_us, "plan_overrun", detail);
       enter(PlanState::kPlanning, PlanReason::kBudget, now_us);
     }
     return;
   }
-  in_flight_ = false;
+  flight_.active = false;
   ++stats_.plans;
   if (result.latency_us > stats_.max_plan_us) stats_.max_plan_us = result.latency_us;
-  if (discard_in_flight_ || state_ != PlanState::kPlanning) {
+  if (flight_.discard || state_ != PlanState::kPlanning) {
     ++stats_.plans_discarded;
     emit(now_us, "plan_dropped", "why=stopped_while_planning");
     return;
@@ -247,10 +214,10 @@ void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   snprintf(detail, sizeof(detail),
            "mission=%u outcome=%s source=%s cut_short=%d status=%s steps=%u segments=%u latency_ms=%.1f "
            "from_x=%.3f from_y=%.3f",
-           mission_id_, planners::plan_outcome_name(plan.outcome), planners::plan_source_name(plan.source),
-           plan.cut_short ? 1 : 0, status_name(result.status), plan.steps, plan.stats.segments,
-           static_cast<double>(result.latency_us) / 1000.0, static_cast<double>(vehicle_.state.x_m),
-           static_cast<double>(vehicle_.state.y_m));
+           mission_.mission_id, planners::plan_outcome_name(plan.outcome),
+           planners::plan_source_name(plan.source), plan.cut_short ? 1 : 0, status_name(result.status),
+           plan.steps, plan.stats.segments, static_cast<double>(result.latency_us) / 1000.0,
+           static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m));
   emit(now_us, replanning_ ? "replan" : "plan", detail);
 
   const bool usable = result.status == Status::kOk && plan.steps >= 2 && plan.state_dim >= 2 &&
@@ -274,10 +241,7 @@ void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   follower_.follow(plan_, now_us);
   if (plan.cut_short) ++stats_.plans_cut_short;
   ++plan_id_;
-  chunks_total_ = (plan_.steps + hal::can::kTrajectoryPointsPerChunk - 1) / hal::can::kTrajectoryPointsPerChunk;
-  if (chunks_total_ > 65535u / hal::can::kTrajectoryPointsPerChunk) {
-    chunks_total_ = 65535u / hal::can::kTrajectoryPointsPerChunk;
-  }
+  chunks_total_ = chunk_count(plan_.steps);
   chunks_next_ = 0;
   holding_ = false;
   setpoint_sent_once_ = false;  // first setpoint of the plan goes out now
@@ -322,19 +286,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   const bool executing = state_ == PlanState::kExecuting && plan_.steps >= 2 && !holding_ && have_state_;
   if ((executing || holding_) &&
       (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
-    Setpoint sp;
-    if (executing) {
-      const planners::FollowSetpoint due = follower_.setpoint(now_us);
-      sp.x_m = due.position[0];
-      sp.y_m = due.position[1];
-      sp.vx_mps = due.velocity_per_s[0];
-      sp.vy_mps = due.velocity_per_s[1];
-    } else {
-      sp.x_m = hold_[0];
-      sp.y_m = hold_[1];
-    }
-    sp.x_m = clampf(sp.x_m, -60.0f, 60.0f);
-    sp.y_m = clampf(sp.y_m, -60.0f, 60.0f);
+    const Setpoint sp = executing ? follow_setpoint(follower_.setpoint(now_us)) : hold_setpoint(hold_);
     if (vehicle_link_->write_setpoint(sp, now_us) == Status::kOk) {
       ++stats_.setpoints_sent;
       last_setpoint_ = sp;
@@ -346,19 +298,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   }
   // Trajectory chunks of the current plan, a few per step.
   for (uint32_t n = 0; executing && n < config_.chunks_per_step && chunks_next_ < chunks_total_; ++n) {
-    hal::can::TrajectoryChunk chunk;
-    chunk.plan_id = plan_id_;
-    const uint32_t first = chunks_next_ * hal::can::kTrajectoryPointsPerChunk;
-    chunk.start_index = static_cast<uint16_t>(first);
-    const uint32_t left = plan_.steps - first;
-    chunk.point_count = static_cast<uint8_t>(left < hal::can::kTrajectoryPointsPerChunk
-                                                 ? left : hal::can::kTrajectoryPointsPerChunk);
-    chunk.point_dt_ms = 100;
-    for (uint32_t k = 0; k < chunk.point_count; ++k) {
-      chunk.x_m[k] = clampf(plan_.state(first + k)[0], -60.0f, 60.0f);
-      chunk.y_m[k] = clampf(plan_.state(first + k)[1], -60.0f, 60.0f);
-    }
-    if (link_->write_chunk(chunk, now_us) != Status::kOk) {
+    if (link_->write_chunk(plan_chunk(plan_, plan_id_, chunks_next_), now_us) != Status::kOk) {
       ++stats_.tx_failures;
       break;  // queue full: the rest goes next step
     }
@@ -368,7 +308,7 @@ void DaemonCore::write_outputs(uint64_t now_us) {
   if (status_dirty_ || now_us - last_status_us_ >= config_.status_period_us) {
     hal::can::PlanStatus status;
     status.state = state_;
-    status.mission_id = mission_id_;
+    status.mission_id = mission_.mission_id;
     status.reason = reason_;
     status.progress_pct = progress_pct(now_us);
     status.distance_to_goal_m = clampf(distance_to_goal(), 0.0f, 600.0f);
@@ -415,10 +355,10 @@ Status DaemonCore::step() {
   const bool link_ok = health == LinkHealth::kOk && have_state_;
   if (moving(state_) && !link_ok) {
     drop_plan_in_flight();
-    command_stop(reason_of(health), now_us);
+    command_stop(stop_reason_of(health), now_us);
   } else if (state_ == PlanState::kSafeStop && link_ok &&
              (reason_ == PlanReason::kLinkLost || reason_ == PlanReason::kStateStale) &&
-             now_us - health_ok_since_us_ >= config_.resume_after_us && have_goal_) {
+             now_us - health_ok_since_us_ >= config_.resume_after_us && mission_.have_goal) {
     ++stats_.resumes;
     emit(now_us, "resume", "why=link_ok");
     replanning_ = true;
