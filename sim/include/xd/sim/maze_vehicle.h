@@ -48,7 +48,9 @@ class MazeVehicle final : public hal::Vehicle {
   bool action(uint64_t now_us, Vec2* out) const;
   void stepped(Vec2 before, uint64_t now_us);
   // Whether this vehicle is agent `agent` of `world` (configured there).
-  bool drives(const MazeWorld* world, int agent) const { return world_ != nullptr && world_ == world && config_.agent == agent; }
+  bool drives(const MazeWorld* world, int agent) const {
+    return world_ != nullptr && world_ == world && config_.agent == agent;
+  }
   Vec2 position() const { return world_->position(config_.agent); }
   Vec2 velocity_mps() const { return velocity_mps_; }
   uint32_t env_steps() const { return env_steps_; }
