@@ -7,7 +7,7 @@
 namespace xd::hal {
 
 Status CandumpLog::open(const char* path, const char* ifname) {
-  close();
+  XD_RETURN_IF_ERROR(close());  // a log still open: its failed close would lose its tail silently
   if (path == nullptr || ifname == nullptr || ifname[0] == '\0' || strlen(ifname) >= sizeof(ifname_)) {
     return Status::kInvalidArgument;
   }

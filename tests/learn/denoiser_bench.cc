@@ -3,7 +3,10 @@
 // cost does not depend on their values. Run: build/<dir>/tests/learn/learn_denoiser_bench
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
+#include <string>
 
 #include "pack_test_util.h"
 #include "xd/planners/denoiser_layout.h"
@@ -14,6 +17,13 @@ namespace {
 using namespace xd;
 constexpr planners::denoiser::Layout kMaze = planners::denoiser::layout_for(2);
 
+// The fixture cannot go on without its pack and network: stop with the reason.
+void require(Status status, const char* what) {
+  if (status == Status::kOk) return;
+  std::fprintf(stderr, "denoiser_bench: %s failed: %s\n", what, status_name(status));
+  std::abort();
+}
+
 struct Fixture {
   Fixture() {
     const sim::Dataset data = learn::make_corridor_dataset(40, 200, 1);
@@ -22,13 +32,17 @@ struct Fixture {
     learn::test::randomize(&in.denoiser, 3, 1.0f);
     learn::test::set_float_golden(&in.denoiser, in.denoiser_calibration, 8);
     std::vector<uint8_t> bytes;
-    learn::build_pack(in, &bytes, nullptr);
+    const std::string built = learn::build_pack(in, &bytes, nullptr);
+    if (!built.empty()) {
+      std::fprintf(stderr, "denoiser_bench: build_pack failed: %s\n", built.c_str());
+      std::abort();
+    }
     pack_bytes = std::make_unique<learn::test::AlignedBytes>(bytes);
-    pack.open(pack_bytes->span());
+    require(pack.open(pack_bytes->span()), "pack open");
     buf.resize(1 << 22);
     arena = std::make_unique<Arena>(buf.data(), buf.size());
-    mlp.configure(pack.denoiser_network(), *arena, 2);
-    pack.golden(1, &golden);
+    require(mlp.configure(pack.denoiser_network(), *arena, 2), "denoiser configure");
+    require(pack.golden(1, &golden), "golden record 1");
   }
   std::unique_ptr<learn::test::AlignedBytes> pack_bytes;
   planners::PlannerPack pack;
@@ -47,8 +61,12 @@ void BM_denoiser(benchmark::State& state, planners::Precision precision) {
   Fixture& f = fixture();
   const uint32_t batch = static_cast<uint32_t>(state.range(0));
   float out[2 * kMaze.output_dim];
+  if (f.mlp.run(f.golden.input.data(), out, batch, precision) != Status::kOk) {
+    state.SkipWithError("the denoiser refused the batch");
+    return;
+  }
   for (auto _ : state) {
-    f.mlp.run(f.golden.input.data(), out, batch, precision);
+    (void)f.mlp.run(f.golden.input.data(), out, batch, precision);  // checked above, same arguments
     benchmark::DoNotOptimize(out);
   }
 }

@@ -58,8 +58,14 @@ void BM_fc_s8(benchmark::State& state, nn::KernelPath path) {
   }
   const int n = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
   Layer L(n, batch);
+  if (nn::fully_connected_s8(L.dims, L.quant, L.x.data(), L.w.data(), L.bias.data(), L.y.data(), path) !=
+      Status::kOk) {
+    state.SkipWithError("the kernel refused the layer");
+    return;
+  }
   for (auto _ : state) {
-    nn::fully_connected_s8(L.dims, L.quant, L.x.data(), L.w.data(), L.bias.data(), L.y.data(), path);
+    // Checked once above: the same arguments cannot fail in the timed loop.
+    (void)nn::fully_connected_s8(L.dims, L.quant, L.x.data(), L.w.data(), L.bias.data(), L.y.data(), path);
     benchmark::DoNotOptimize(L.y.data());
     benchmark::ClobberMemory();
   }
@@ -69,8 +75,15 @@ void BM_fc_s8(benchmark::State& state, nn::KernelPath path) {
 void BM_fc_f32(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
   Layer L(n, batch);
+  if (nn::fully_connected_f32(L.dims, L.xf.data(), L.wf.data(), nullptr, nn::Activation::kNone,
+                              L.yf.data()) != Status::kOk) {
+    state.SkipWithError("the kernel refused the layer");
+    return;
+  }
   for (auto _ : state) {
-    nn::fully_connected_f32(L.dims, L.xf.data(), L.wf.data(), nullptr, nn::Activation::kNone, L.yf.data());
+    // Checked once above: the same arguments cannot fail in the timed loop.
+    (void)nn::fully_connected_f32(L.dims, L.xf.data(), L.wf.data(), nullptr, nn::Activation::kNone,
+                                  L.yf.data());
     benchmark::DoNotOptimize(L.yf.data());
     benchmark::ClobberMemory();
   }

@@ -182,7 +182,7 @@ void test_burst(const char* ifname, int frames, const char* log_path) {
   printf("burst: %d frames (1 in 4 CAN FD 64 B) in %.1f ms = %.0f frames/s, %d tx retries\n", frames,
          elapsed_us / 1000.0, frames * 1e6 / (elapsed_us > 0 ? elapsed_us : 1), would_block);
   if (logging) {
-    log.close();
+    check(log.close() == xd::Status::kOk, "candump log closed without a write error");
     printf("candump log: %u lines in %s\n", log.lines(), log_path);
   }
 }

@@ -17,8 +17,8 @@ class CandumpLog {
   CandumpLog(const CandumpLog&) = delete;
   CandumpLog& operator=(const CandumpLog&) = delete;
 
-  // Creates or truncates `path`; ifname (<= 15 chars) is written on every line.
-  // Errors: kInvalidArgument, kIoError.
+  // Creates or truncates `path`; ifname (<= 15 chars) is written on every line. A log still
+  // open is closed first. Errors: kInvalidArgument, kIoError (also: closing that log failed).
   Status open(const char* path, const char* ifname);
   // timestamp_us: seconds since the epoch in the usual candump logs; any clock works.
   Status write(const CanFrame& frame, uint64_t timestamp_us);

@@ -1,12 +1,16 @@
 // Status: the one error type of xdiffuser. Zero is success; every error is negative.
 // Outcomes that are not errors (a plan that timed out with a best-so-far answer, say) are
 // reported by the caller's own outcome enums, never by a Status.
+// [[nodiscard]]: a call whose Status is dropped does not compile (-Werror). Check it, or cast it
+// to void with a comment saying why ignoring it is right.
 #pragma once
 #include <stdint.h>
 
 namespace xd {
 
-enum class Status : int32_t {
+// clang-format 14 takes the attribute for a brace initializer and breaks the enum:
+// clang-format off
+enum class [[nodiscard]] Status : int32_t {
   kOk = 0,
   kInvalidArgument = -1,     // a parameter outside its documented range, NaN, null
   kOutOfRange = -2,          // an index or value past a bound
@@ -26,6 +30,7 @@ enum class Status : int32_t {
   kIoError = -16,            // a platform I/O call failed (hal/ only)
   kUnsupported = -17,        // a feature this build or this CPU does not have
 };
+// clang-format on
 
 // A static, human-readable name such as "kArenaFull". Never null.
 const char* status_name(Status status);
