@@ -93,4 +93,19 @@ hal::LinkHealth MazeVehicle::health(uint64_t) const {
   return world_ == nullptr ? hal::LinkHealth::kNotConfigured : hal::LinkHealth::kOk;
 }
 
+Status step_together(MazeWorld* world, MazeVehicle* vehicles, int count, uint64_t now_us) {
+  if (world == nullptr || vehicles == nullptr || count != world->agent_count() || count > kMaxAgents) {
+    return Status::kInvalidArgument;
+  }
+  Vec2 actions[kMaxAgents], before[kMaxAgents];
+  for (int k = 0; k < count; ++k) {
+    if (!vehicles[k].drives(world, k)) return Status::kInvalidArgument;
+    before[k] = vehicles[k].position();
+    (void)vehicles[k].action(now_us, &actions[k]);  // a stale setpoint is a zero action: holding still
+  }
+  XD_RETURN_IF_ERROR(world->step(actions, count));
+  for (int k = 0; k < count; ++k) vehicles[k].stepped(before[k], now_us);
+  return Status::kOk;
+}
+
 }  // namespace xd::sim

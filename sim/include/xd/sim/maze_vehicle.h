@@ -5,7 +5,8 @@
 // 0.2 m is reached in one step. A setpoint older than setpoint_timeout_us (or none yet) gives
 // a zero action: the vehicle stops by itself when its planner goes quiet.
 //
-// `xdtool eval` runs the closed loop on it directly (setpoints in simulated time); the CAN
+// `xdtool eval` runs the closed loop on it directly (setpoints in simulated time; with --agents
+// one vehicle per agent, step_together below); the CAN
 // vehicle simulator (targets/linux/vehicle_sim_core.h) wraps the same model behind a bus.
 // Host only (Box2D allocates). Not thread-safe. Cost: one MazeWorld step per env step due.
 #pragma once
@@ -46,6 +47,10 @@ class MazeVehicle final : public hal::Vehicle {
   // stepped() with its position before the step. action() returns whether the setpoint was fresh.
   bool action(uint64_t now_us, Vec2* out) const;
   void stepped(Vec2 before, uint64_t now_us);
+  // Whether this vehicle is agent `agent` of `world` (configured there).
+  bool drives(const MazeWorld* world, int agent) const {
+    return world_ != nullptr && world_ == world && config_.agent == agent;
+  }
   Vec2 position() const { return world_->position(config_.agent); }
   Vec2 velocity_mps() const { return velocity_mps_; }
   uint32_t env_steps() const { return env_steps_; }
@@ -62,5 +67,11 @@ class MazeVehicle final : public hal::Vehicle {
   uint32_t env_steps_ = 0;
   Vec2 velocity_mps_{0.0f, 0.0f};
 };
+
+// Those three calls for a whole fleet: one env step at now_us for every agent of `world`, where
+// vehicles[k] is agent k (count == world->agent_count()), each toward its own fresh setpoint or
+// holding still. Used by `xdtool eval --agents`. Errors: kInvalidArgument (a vehicle of another
+// world or agent, a wrong count).
+Status step_together(MazeWorld* world, MazeVehicle* vehicles, int count, uint64_t now_us);
 
 }  // namespace xd::sim
