@@ -58,10 +58,10 @@ int run_survey(int argc, char** argv) {
   app.add_option("--pack", pack, "drone planner pack (e.g. packs/drone-bridge.xdp)")->required();
   app.add_option("--pois", pois_list, "POI counts n, comma-separated, each 1..128")->capture_default_str();
   app.add_option("--starts", starts, "start positions per n")
-      ->check(CLI::Range(1u, kMaxStarts))
+      ->transform(cli::integer(1, kMaxStarts))
       ->capture_default_str();
   app.add_option("--seeds", seeds, "POI / noise seeds per start")
-      ->check(CLI::Range(1u, 100u))
+      ->transform(cli::integer(1, 100))
       ->capture_default_str();
   app.add_option("--method", method_name, "xdiffuser | graph")
       ->check(CLI::IsMember({"xdiffuser", "graph"}))
@@ -70,55 +70,49 @@ int run_survey(int argc, char** argv) {
       ->check(CLI::IsMember({"int8", "float"}))
       ->capture_default_str();
   app.add_option("--milp-timeout-s", milp_timeout_s, "CBC flow MILP per run, 0 = off")
-      ->check(CLI::Range(0.0, 3600.0))
-      ->check(cli::finite())
+      ->transform(cli::real(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--bridge-seed", bridge_seed, "the bridge (must be the pack's)")
-      ->check(CLI::Range(1u, 1000000u))
+      ->transform(cli::integer(1, 1000000))
       ->capture_default_str();
   app.add_option("--budget-ms", budget_ms, "onboard tour budget")
-      ->check(CLI::Range(1u, 600000u))
+      ->transform(cli::integer(1, 600000))
       ->capture_default_str();
   app.add_option("--rounds", rounds, "tour ruin-and-recreate rounds cap")
-      ->check(CLI::Range(0u, 10000000u))
+      ->transform(cli::integer(0, 10000000))
       ->capture_default_str();
   app.add_option("--segments", segments, "K per receding-horizon window")
-      ->check(CLI::Range(1u, 8u))
+      ->transform(cli::integer(1, 8))
       ->capture_default_str();
   app.add_option("--execute-steps", execute_steps, "env steps flown of each window's plan")
-      ->check(CLI::Range(1u, 1000u))
+      ->transform(cli::integer(1, 1000))
       ->capture_default_str();
   app.add_option("--hover-steps", hover_steps, "env steps flown after the tour's end")
-      ->check(CLI::Range(0u, 10000u))
+      ->transform(cli::integer(0, 10000))
       ->capture_default_str();
   app.add_option("--dwell-steps", dwell_steps, "env steps held at every tour stop")
-      ->check(CLI::Range(0u, 1000u))
+      ->transform(cli::integer(0, 1000))
       ->capture_default_str();
   app.add_option("--clearance-m", clearance_m,
                  "free space a viewpoint vertex needs around it (host mesh check)")
-      ->check(CLI::Range(0.0f, 2.0f))
-      ->check(cli::finite())
+      ->transform(cli::real(0.0, 2.0))
       ->capture_default_str();
   app.add_option("--plan-radius-m", plan_radius_m, "viewpoint radius the tour plans with (coverage: 1 m)")
-      ->check(CLI::Range(0.1f, 1.0f))
-      ->check(cli::finite())
+      ->transform(cli::real(0.1, 1.0))
       ->capture_default_str();
   app.add_option("--feed-forward", feed_forward, "weight of the reference acceleration in the tracker")
-      ->check(CLI::Range(0.0f, 1.0f))
-      ->check(cli::finite())
+      ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--waypoint-interval", waypoint_interval,
                  "env steps between guidance waypoints along the tour")
-      ->check(CLI::Range(1u, 104u))
+      ->transform(cli::integer(1, 104))
       ->capture_default_str();
   app.add_option("--guidance-radius", guidance_radius,
                  "half-width of each waypoint's guidance window (env steps)")
-      ->check(CLI::Range(1.0f, 1024.0f))
-      ->check(cli::finite())
+      ->transform(cli::real(1.0, 1024.0))
       ->capture_default_str();
   app.add_option("--guidance", guidance, "waypoint guidance eta")
-      ->check(CLI::Range(0.0f, 1.0f))
-      ->check(cli::finite())
+      ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--json", json_path, "write the results here")->required();
   app.add_option("--svg", svg_prefix,
