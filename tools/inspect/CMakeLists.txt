@@ -9,6 +9,7 @@ add_library(xd_inspect STATIC
   src/scf_milp.cc
   src/viewpoints.cc
   src/viewpoints_cgal.cc
+  src/mission_file.cc
   src/survey.cc
   src/survey_pictures.cc)
 xd_target_defaults(xd_inspect)

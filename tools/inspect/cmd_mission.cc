@@ -10,8 +10,10 @@
 #include <vector>
 
 #include "commands.h"
+#include "xd/hal/posix_clock.h"
 #include "xd_cli.h"
 #include "xd/inspect/iris.h"
+#include "xd/inspect/mission_file.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
@@ -65,15 +67,6 @@ void add_options(CLI::App& app, MissionOptions* o) {
       ->capture_default_str();
   app.add_option("--out", o->out, "PREFIX of every file written")->required();
 }
-
-class SteadyClock final : public Clock {
- public:
-  uint64_t now_us() const override {
-    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                     std::chrono::steady_clock::now().time_since_epoch())
-                                     .count());
-  }
-};
 
 bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim::OrthoView view,
                    const std::string& base) {
@@ -163,33 +156,19 @@ int run_mission(int argc, char** argv) {
   const auto t2 = std::chrono::steady_clock::now();
   inst.vertex_pois.assign(vertices, {});
   inst.poi_count = static_cast<uint32_t>(pois.size());
-  std::vector<uint32_t> offsets{0}, members;
-  std::vector<float> poi_xyz;
-  uint32_t empty_groups = 0;
   for (uint32_t p = 0; p < groups.size(); ++p) {
     for (uint32_t v : groups[p]) inst.vertex_pois[v].push_back(p);
-    members.insert(members.end(), groups[p].begin(), groups[p].end());
-    offsets.push_back(static_cast<uint32_t>(members.size()));
-    poi_xyz.insert(poi_xyz.end(), {pois[p].x, pois[p].y, pois[p].z});
-    empty_groups += groups[p].empty() ? 1 : 0;
   }
   // The mission file, then read back as the onboard side would.
-  planners::InspectionMission mission;
-  mission.poi_count = static_cast<uint32_t>(pois.size());
-  mission.vertex_count = inst.vertex_count;
-  mission.graph_fingerprint = planners::graph_fingerprint(inst.graph());
-  mission.observe_radius_m = inspect::ViewpointParams{}.observe_radius_m;
-  mission.poi_positions_m = Span<const float>(poi_xyz.data(), poi_xyz.size());
-  mission.groups =
-      planners::VertexGroups{mission.poi_count, Span<const uint32_t>(offsets.data(), offsets.size()),
-                             Span<const uint32_t>(members.data(), members.size())};
-  std::vector<uint8_t> blob(
-      planners::inspection_mission_bytes(mission.poi_count, static_cast<uint32_t>(members.size())));
-  size_t blob_size = 0;
+  std::vector<uint8_t> blob;
+  inspect::MissionFileStats mission_stats;
+  if (!inspect::encode_mission_file(pois, groups, inst.graph(), inspect::ViewpointParams{}.observe_radius_m,
+                                    &blob, &mission_stats, &error)) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
+    return 1;
+  }
   const std::string prefix = out;
-  if (planners::encode_inspection_mission(mission, MutableByteSpan(blob.data(), blob.size()), &blob_size) !=
-          Status::kOk ||
-      !sim::write_file_bytes(prefix + ".xdim", blob.data(), blob_size) ||
+  if (!sim::write_file_bytes(prefix + ".xdim", blob.data(), blob.size()) ||
       inspect::write_iris(prefix, inst, &error) != Status::kOk) {
     std::fprintf(stderr, "mission: cannot write the mission or IRIS files under %s %s\n", out, error.c_str());
     return 1;
@@ -207,22 +186,22 @@ int run_mission(int argc, char** argv) {
   std::printf(
       "mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
       "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
-      out, pois.size(), empty_groups, members.size(), inst.vertex_count, edges.size(),
-      std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count(),
-      sight.triangle_count());
+      out, pois.size(), mission_stats.pois_without_viewpoint, size_t{mission_stats.viewpoint_entries},
+      inst.vertex_count, edges.size(), std::chrono::duration<double>(t1 - t0).count(),
+      std::chrono::duration<double>(t2 - t1).count(), sight.triangle_count());
   // Onboard tour from the mission file's groups.
   uint32_t root = 0;
   for (uint32_t v = 1; v < vertices; ++v) {
     if (sim::distance(pos[v], {1, 1, 1}) < sim::distance(pos[root], {1, 1, 1})) root = v;
   }
-  const planners::TourLimits limits{inst.vertex_count, onboard.poi_count,
-                                    static_cast<uint32_t>(members.size()) + 1, 4 * inst.vertex_count + 8};
+  const planners::TourLimits limits{inst.vertex_count, onboard.poi_count, mission_stats.viewpoint_entries + 1,
+                                    4 * inst.vertex_count + 8};
   std::vector<uint8_t> arena_buffer(planners::CoveringTourSolver::arena_bytes(limits));
   Arena arena(arena_buffer.data(), arena_buffer.size());
   planners::CoveringTourSolver solver;
   if (solver.configure(limits, arena) != Status::kOk) return 1;
   arena.seal();
-  SteadyClock clock;
+  hal::PosixClock clock;
   Budget budget;
   budget.clock = &clock;
   budget.deadline = Deadline::after(clock, budget_ms * 1000);

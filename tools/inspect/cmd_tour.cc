@@ -8,6 +8,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
+#include "xd/hal/posix_clock.h"
 #include "xd_cli.h"
 #include "xd/inspect/exact_tour.h"
 #include "xd/inspect/iris.h"
@@ -15,15 +16,6 @@
 
 namespace xd::tool {
 namespace {
-
-class SteadyClock final : public Clock {
- public:
-  uint64_t now_us() const override {
-    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
-                                     std::chrono::steady_clock::now().time_since_epoch())
-                                     .count());
-  }
-};
 
 struct TourOptions {
   std::string iris, poi_list, json;
@@ -158,7 +150,7 @@ int run_tour(int argc, char** argv) {
     return 1;
   }
   arena.seal();
-  SteadyClock clock;
+  hal::PosixClock clock;
   Budget budget;
   budget.clock = &clock;
   budget.deadline = Deadline::after(clock, budget_ms * 1000);

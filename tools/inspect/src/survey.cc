@@ -9,6 +9,7 @@
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/inspect/exact_tour.h"
+#include "xd/inspect/mission_file.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
@@ -186,33 +187,17 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
                   group.end());
     }
   }
-  std::vector<uint32_t> offsets{0}, members;
-  std::vector<float> poi_xyz;
-  for (size_t i = 0; i < groups.size(); ++i) {
-    members.insert(members.end(), groups[i].begin(), groups[i].end());
-    offsets.push_back(static_cast<uint32_t>(members.size()));
-    poi_xyz.insert(poi_xyz.end(),
-                   {out->poi_positions[i].x, out->poi_positions[i].y, out->poi_positions[i].z});
-    out->pois_without_viewpoint += groups[i].empty() ? 1 : 0;
+  std::vector<uint8_t> blob;
+  MissionFileStats mission_stats;
+  if (!encode_mission_file(out->poi_positions, groups, cost_graph, vp.observe_radius_m, &blob, &mission_stats,
+                           error)) {
+    return false;
   }
-  out->pois = static_cast<uint32_t>(groups.size());
-  planners::InspectionMission mission;
-  mission.poi_count = out->pois;
-  mission.vertex_count = g.vertex_count;
-  mission.graph_fingerprint = planners::graph_fingerprint(cost_graph);
-  mission.observe_radius_m = vp.observe_radius_m;
-  mission.poi_positions_m = Span<const float>(poi_xyz.data(), poi_xyz.size());
-  mission.groups =
-      planners::VertexGroups{mission.poi_count, Span<const uint32_t>(offsets.data(), offsets.size()),
-                             Span<const uint32_t>(members.data(), members.size())};
-  std::vector<uint8_t> blob(
-      planners::inspection_mission_bytes(mission.poi_count, static_cast<uint32_t>(members.size())));
-  size_t blob_size = 0;
+  out->pois = mission_stats.pois;
+  out->pois_without_viewpoint = mission_stats.pois_without_viewpoint;
   planners::InspectionMission onboard;
-  const char* why = "encode";
-  if (planners::encode_inspection_mission(mission, MutableByteSpan(blob.data(), blob.size()), &blob_size) !=
-          Status::kOk ||
-      planners::open_inspection_mission(ByteSpan(blob.data(), blob_size), &onboard, &why) != Status::kOk ||
+  const char* why = "fingerprint";
+  if (planners::open_inspection_mission(ByteSpan(blob.data(), blob.size()), &onboard, &why) != Status::kOk ||
       onboard.graph_fingerprint != planners::graph_fingerprint(cost_graph)) {
     *error = std::string("survey: the mission file does not read back: ") + why;
     return false;
@@ -225,8 +210,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       root = v;
   }
   out->root_vertex = root;
-  const planners::TourLimits limits{g.vertex_count, onboard.poi_count,
-                                    static_cast<uint32_t>(members.size()) + 1, 4 * g.vertex_count + 8};
+  const planners::TourLimits limits{g.vertex_count, onboard.poi_count, mission_stats.viewpoint_entries + 1,
+                                    4 * g.vertex_count + 8};
   std::vector<uint8_t> tour_buffer(planners::CoveringTourSolver::arena_bytes(limits));
   Arena tour_arena(tour_buffer.data(), tour_buffer.size());
   planners::CoveringTourSolver solver;
