@@ -54,9 +54,9 @@ struct SurveyParams {
   // knows the mesh; the margin absorbs tracking error where the drone settles to look).
   float viewpoint_clearance_m = 0.35f;
   float plan_observe_radius_m = 1.0f;
-  float feed_forward = 1.0f;                 // weight of the reference acceleration added to the PID
-  double milp_timeout_s = 0.0;               // 0: no MILP
-  double held_karp_max_work = 4e9;           // exact reference when 2^n C^2 is below this
+  float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
+  double milp_timeout_s = 0.0;      // 0: no MILP
+  double held_karp_max_work = 4e9;  // exact reference when 2^n C^2 is below this
 };
 
 constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();
@@ -74,13 +74,13 @@ struct SurveyResult {
   double milp_cost = kNotComputed, milp_bound = kNotComputed, milp_gap = kNotComputed;
   bool milp_optimal = false;
   // Flight.
-  double coverage = 0.0;                  // final fraction of POIs seen from the flown path
-  std::vector<float> coverage_over_time;  // per env step
-  double mission_s = 0.0;                 // flown time, tour end + hover
-  double full_coverage_s = -1.0;          // first time the final coverage was reached
-  double contact_s = 0.0;                 // total time in contact with the bridge
-  double longest_contact_s = 0.0;         // longest contiguous contact
-  uint32_t collisions = 0;                // entries into contact
+  double coverage = 0.0;                            // final fraction of POIs seen from the flown path
+  std::vector<float> coverage_over_time;            // per env step
+  double mission_s = 0.0;                           // flown time, tour end + hover
+  double full_coverage_s = -1.0;                    // first time the final coverage was reached
+  double contact_s = 0.0;                           // total time in contact with the bridge
+  double longest_contact_s = 0.0;                   // longest contiguous contact
+  uint32_t collisions = 0;                          // entries into contact
   uint32_t contact_steps_reference_in_contact = 0;  // contact steps whose reference touched too
   double max_penetration_m = 0.0;
   double tracking_error_mean_m = 0.0;  // |p - p_ref| over the flight
