@@ -1,4 +1,5 @@
 #include "xd/hal/vehicle_link.h"
+#include "xd/hal/frame_intake.h"
 
 #include <new>
 
@@ -102,20 +103,9 @@ void VehicleLink::handle(const Message& msg) {
 
 Status VehicleLink::read(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
-  Status result = Status::kOk;
-  for (uint32_t i = 0; i < config_.max_frames_per_read; ++i) {
-    CanFrame frame;
-    const int rc = transport_->receive(&frame, now_us, 0);
-    if (rc == 0) break;
-    if (rc < 0) {
-      ++stats_.rx_errors;
-      result = Status::kIoError;
-      break;
-    }
-    ++stats_.rx_frames;
-    Message msg;
-    if (decoder_.decode(frame, now_us, &msg) == can::DecodeResult::kAccepted) handle(msg);
-  }
+  const Status result = drain_and_decode(*transport_, decoder_, config_.max_frames_per_read, now_us,
+                                         &stats_.rx_frames, &stats_.rx_errors,
+                                         [this](const Message& msg) { handle(msg); });
   stats_.decode = decoder_.stats();
   return result;
 }

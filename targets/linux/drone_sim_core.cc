@@ -1,4 +1,5 @@
 #include "drone_sim_core.h"
+#include "xd/hal/frame_intake.h"
 
 #include <stdio.h>
 
@@ -92,19 +93,10 @@ void DroneSimCore::publish_state(uint64_t now_us) {
 
 Status DroneSimCore::poll(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
-  Status result = Status::kOk;
-  for (uint32_t i = 0; i < config_.max_frames_per_poll; ++i) {
-    hal::CanFrame frame;
-    const int rc = transport_->receive(&frame, now_us, 0);
-    if (rc == 0) break;
-    if (rc < 0) {
-      ++stats_.rx_errors;
-      result = Status::kIoError;
-      break;
-    }
-    Message msg;
-    if (decoder_.decode(frame, now_us, &msg) == hal::can::DecodeResult::kAccepted) handle(msg, now_us);
-  }
+  uint32_t rx_frames = 0;
+  const Status result =
+      hal::drain_and_decode(*transport_, decoder_, config_.max_frames_per_poll, now_us, &rx_frames,
+                            &stats_.rx_errors, [this, now_us](const Message& msg) { handle(msg, now_us); });
   stats_.decode = decoder_.stats();
 
   const uint32_t steps_before = drone_.steps();

@@ -1,4 +1,5 @@
 #include "vehicle_sim_core.h"
+#include "xd/hal/frame_intake.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -196,20 +197,10 @@ void VehicleSimCore::publish_state(uint64_t now_us) {
 
 Status VehicleSimCore::poll(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
-  Status result = Status::kOk;
-  const uint32_t max_frames = config_.max_frames_per_poll * config_.vehicles;
-  for (uint32_t i = 0; i < max_frames; ++i) {
-    hal::CanFrame frame;
-    const int rc = transport_->receive(&frame, now_us, 0);
-    if (rc == 0) break;
-    if (rc < 0) {
-      ++stats_.rx_errors;
-      result = Status::kIoError;
-      break;
-    }
-    Message msg;
-    if (decoder_.decode(frame, now_us, &msg) == hal::can::DecodeResult::kAccepted) handle(msg, now_us);
-  }
+  uint32_t rx_frames = 0;
+  const Status result = hal::drain_and_decode(
+      *transport_, decoder_, config_.max_frames_per_poll * config_.vehicles, now_us, &rx_frames, &stats_.rx_errors,
+      [this, now_us](const Message& msg) { handle(msg, now_us); });
   stats_.decode = decoder_.stats();
 
   bool stepped = false;
