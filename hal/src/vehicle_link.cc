@@ -103,9 +103,9 @@ void VehicleLink::handle(const Message& msg) {
 
 Status VehicleLink::read(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
-  const Status result = drain_and_decode(*transport_, decoder_, config_.max_frames_per_read, now_us,
-                                         &stats_.rx_frames, &stats_.rx_errors,
-                                         [this](const Message& msg) { handle(msg); });
+  const Status result =
+      drain_and_decode(*transport_, decoder_, config_.max_frames_per_read, now_us, &stats_.rx_frames,
+                       &stats_.rx_errors, [this](const Message& msg) { handle(msg); });
   stats_.decode = decoder_.stats();
   return result;
 }

@@ -199,8 +199,8 @@ Status VehicleSimCore::poll(uint64_t now_us) {
   if (transport_ == nullptr) return Status::kNotConfigured;
   uint32_t rx_frames = 0;
   const Status result = hal::drain_and_decode(
-      *transport_, decoder_, config_.max_frames_per_poll * config_.vehicles, now_us, &rx_frames, &stats_.rx_errors,
-      [this, now_us](const Message& msg) { handle(msg, now_us); });
+      *transport_, decoder_, config_.max_frames_per_poll * config_.vehicles, now_us, &rx_frames,
+      &stats_.rx_errors, [this, now_us](const Message& msg) { handle(msg, now_us); });
   stats_.decode = decoder_.stats();
 
   bool stepped = false;
