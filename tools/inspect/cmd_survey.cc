@@ -221,6 +221,8 @@ int run_survey(int argc, char** argv) {
                              {"milp_cost", number_or_null(r.milp_cost)},
                              {"milp_bound", number_or_null(r.milp_bound)},
                              {"milp_gap", number_or_null(r.milp_gap)},
+                             {"milp_optimal", r.milp_optimal},
+                             {"root_vertex", r.root_vertex},
                              {"windows", r.windows},
                              {"windows_not_exact", r.windows_not_exact},
                              {"plan_ms_p99", percentile(r.plan_ms, 0.99)},

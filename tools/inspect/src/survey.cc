@@ -151,7 +151,6 @@ const sim::Bridge& survey_bridge(const SurveyContext& context) { return context.
 const char* SurveyContext::env() const { return impl_->planner.pack().meta().env; }
 uint32_t SurveyContext::graph_vertices() const { return impl_->planner.pack().graph().vertex_count; }
 float SurveyContext::pace_env_steps_per_tdr() const { return impl_->pace; }
-uint32_t SurveyContext::planner_max_segments() const { return impl_->planner.config().max_segments; }
 
 bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
   Impl& s = *impl_;

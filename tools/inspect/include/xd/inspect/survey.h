@@ -111,7 +111,6 @@ class SurveyContext {
   const char* env() const;
   uint32_t graph_vertices() const;
   float pace_env_steps_per_tdr() const;
-  uint32_t planner_max_segments() const;
   // The bridge (for pictures).
   struct Impl;
   const Impl& impl() const { return *impl_; }
