@@ -810,7 +810,17 @@ int main(int argc, char** argv) {
     check(safe_stops == 0, "corruption never triggers a safe stop");
   }
   if (sc->delay_ms > 0) {
-    check(d_stale == 0 && v_stale == 0, "30 ms of delay: no frame stale on either side");
+    // A frame's age is counted from its kernel receive stamp on the receiving socket, so the
+    // proxy's 30 ms hold is not part of it: a stale frame is one its receiver read more than
+    // 100 ms after arrival. Under TCG that happens to a frame now and then (one in 415 in a CI
+    // run); a systematic failure (a delay counted as age, a receiver that falls behind) makes
+    // most frames stale, so the bar is 1 % of the frames each side accepted.
+    const long d_accepted = stat_of(dlog, "link_stats", "accepted");
+    const long v_accepted = stat_of(vlog, "link_stats", "accepted");
+    check(d_accepted > 100 && v_accepted > 100 && d_stale >= 0 && v_stale >= 0 &&
+              d_stale * 100 <= d_accepted && v_stale * 100 <= v_accepted,
+          "30 ms of delay: at most 1 % of frames read stale on either side",
+          fmt("daemon %ld of %ld, vehicle %ld of %ld", d_stale, d_accepted, v_stale, v_accepted));
     check(safe_stops == 0, "delay never triggers a safe stop");
   }
   if (sc->silence) {
