@@ -31,3 +31,10 @@ if(TARGET xdtool)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_tool_test.sh $<TARGET_FILE:xdtool> ${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc)
   set_tests_properties(can_operator_tools PROPERTIES LABELS "tools;hal" TIMEOUT 60)
 endif()
+
+# `xdtool unpack`: a pack's networks back to float files and re-exported (docs/learning.md).
+if(TARGET xdtool AND TARGET xd_learn_torch)
+  add_test(NAME unpack_roundtrip
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unpack_roundtrip_test.sh $<TARGET_FILE:xdtool>)
+  set_tests_properties(unpack_roundtrip PROPERTIES LABELS "tools;learn" TIMEOUT 120)
+endif()

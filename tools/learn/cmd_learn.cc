@@ -182,9 +182,10 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
   c->lr_final_ratio = static_cast<float>(a.num("lr-final-ratio", 1.0));
 }
 
-// A pack's denoiser as a FloatNet (dequantized; quantizer.h), with the pack's golden denoiser
-// inputs as golden rows and the pack's training-step count.
-std::string denoiser_from_pack(const std::string& path, FloatNet* net) {
+// One of a pack's networks (kSectionTdr or kSectionDenoiser) as a FloatNet, dequantized
+// (quantizer.h), with the pack's golden inputs of that network as golden rows and its
+// training-step count.
+std::string net_from_pack(const std::string& path, uint32_t section, FloatNet* net) {
   std::vector<uint8_t> bytes;  // operator new storage: aligned well beyond the 4 bytes packs need
   const std::string read_error = hal::read_whole_file(path, hal::kMaxPackFileBytes, &bytes);
   if (!read_error.empty()) return read_error;
@@ -194,15 +195,16 @@ std::string denoiser_from_pack(const std::string& path, FloatNet* net) {
   uint32_t rows = 0;
   for (uint32_t i = 0; i < pack.golden_count(); ++i) {
     planners::GoldenRecord g;
-    if (pack.golden(i, &g) == Status::kOk && g.network == planners::kSectionDenoiser) {
+    if (pack.golden(i, &g) == Status::kOk && g.network == section) {
       golden.insert(golden.end(), g.input.begin(), g.input.end());
       rows += g.batch;
     }
   }
-  const ByteSpan section = pack.denoiser_network();
-  const std::string err = learn::dequantize_net(section.data(), section.size(), golden, rows, net);
+  const bool tdr = section == planners::kSectionTdr;
+  const ByteSpan network = tdr ? pack.tdr_network() : pack.denoiser_network();
+  const std::string err = learn::dequantize_net(network.data(), network.size(), golden, rows, net);
   if (!err.empty()) return path + ": " + err;
-  net->train_steps = pack.meta().denoiser_train_steps;
+  net->train_steps = tdr ? pack.meta().tdr_train_steps : pack.meta().denoiser_train_steps;
   return "";
 }
 
@@ -408,7 +410,7 @@ int run_train_denoiser(int argc, char** argv) {
   o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
   FloatNet init;
   if (a.has("init-from-pack")) {
-    const std::string err = denoiser_from_pack(a.get("init-from-pack"), &init);
+    const std::string err = net_from_pack(a.get("init-from-pack"), planners::kSectionDenoiser, &init);
     if (!err.empty()) {
       std::fprintf(stderr, "train-denoiser: %s\n", err.c_str());
       return 1;
@@ -429,6 +431,39 @@ int run_train_denoiser(int argc, char** argv) {
   }
   std::printf("{\"command\":\"train-denoiser\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f}\n", data.env.c_str(),
               net.train_steps, seconds_since(t0));
+  return 0;
+}
+
+// xdtool unpack: a pack's two networks back to float files, so that a pack whose run directory
+// is gone can be rebuilt from it: build-graph, train-denoiser --init-from-pack, export.
+int run_unpack(int argc, char** argv) {
+  Args a;
+  int exit_code = 0;
+  if (!parse("unpack",
+             "Writes DIR/tdr.xdfn and DIR/denoiser.xdfn from PACK.xdp's int8 networks, dequantized\n"
+             "(each int8 weight times its channel scale; re-exporting re-quantizes them to themselves),\n"
+             "with the pack's golden inputs as golden rows and its training-step counts. Then\n"
+             "build-graph, train-denoiser and export work on DIR as on a fresh run.",
+             {text("pack", "the planner pack (.xdp) to read", true), kRun}, argc, argv, &a, &exit_code)) {
+    return exit_code;
+  }
+  const std::string run = a.get("run");
+  if (!ensure_dir(run, "unpack")) return 1;
+  const struct {
+    uint32_t section;
+    const char* file;
+  } nets[] = {{planners::kSectionTdr, "/tdr.xdfn"}, {planners::kSectionDenoiser, "/denoiser.xdfn"}};
+  for (const auto& n : nets) {
+    FloatNet net;
+    std::string err = net_from_pack(a.get("pack"), n.section, &net);
+    if (err.empty()) err = learn::save_float_net(run + n.file, net);
+    if (!err.empty()) {
+      std::fprintf(stderr, "unpack: %s\n", err.c_str());
+      return 1;
+    }
+    std::printf("{\"command\":\"unpack\",\"file\":\"%s%s\",\"steps\":%u}\n", run.c_str(), n.file,
+                net.train_steps);
+  }
   return 0;
 }
 
