@@ -30,6 +30,7 @@ void PlanFollower::begin_mission(const float* goal, uint32_t dim) {
   memcpy(goal_, goal, sizeof(float) * dim_);
   plan_ = Plan();
   replans_ = 0;
+  resyncs_ = 0;
   have_pace_ = false;
   pace_steps_per_tdr_ = 0.0f;
   drift_m_ = 0.0f;
@@ -38,6 +39,7 @@ void PlanFollower::begin_mission(const float* goal, uint32_t dim) {
 void PlanFollower::follow(const Plan& plan, uint64_t t0_us) {
   plan_ = plan;
   t0_us_ = t0_us;
+  last_resync_index_ = 0;
   // The pace comes from the first whole plan: an approximate or cut-short one covers part of
   // the route with the full horizon, and its pace would make every replan crawl.
   if (!have_pace_ && plan.outcome == PlanOutcome::kExact && !plan.cut_short) {
@@ -75,6 +77,9 @@ FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
   const uint32_t expected = static_cast<uint32_t>(k < last ? k : last);
   const uint32_t dim = plan_.state_dim < dim_ ? plan_.state_dim : dim_;
   drift_m_ = detail::euclidean_distance(state, plan_.state(expected), dim);
+  if (drift_m_ > params_.replan_distance_m && try_resync(state, expected, dim, now_us)) {
+    drift_m_ = detail::euclidean_distance(state, plan_.state(due_index(now_us) - 1), dim);
+  }
   FollowDecision decision = FollowDecision::kFollow;
   if (drift_m_ > params_.replan_distance_m) {
     decision = FollowDecision::kReplanDrift;
@@ -83,6 +88,21 @@ FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
   }
   if (decision != FollowDecision::kFollow && replans_ >= params_.max_replans) return FollowDecision::kGiveUp;
   return decision;
+}
+
+bool PlanFollower::try_resync(const float* state, uint32_t expected, uint32_t dim, uint64_t now_us) {
+  if (!(params_.resync_distance_m > 0.0f)) return false;
+  // The latest such state: a vehicle stuck at one spot gets one re-time there, then a replan.
+  uint32_t best = 0;
+  for (uint32_t j = expected; j > last_resync_index_ + 1 && best == 0; --j) {
+    if (detail::euclidean_distance(state, plan_.state(j - 1), dim) <= params_.resync_distance_m) best = j - 1;
+  }
+  if (best == 0) return false;
+  // State `best` due now: k = best whole steps of plan time (due_index() is then best + 1).
+  t0_us_ = now_us - uint64_t{best} * params_.env_step_us;
+  last_resync_index_ = best;
+  ++resyncs_;
+  return true;
 }
 
 FollowSetpoint PlanFollower::setpoint(uint64_t now_us) const {

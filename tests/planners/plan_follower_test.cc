@@ -62,6 +62,39 @@ TEST(PlanFollower, ReplansOnDriftFromTheStateDueAndWhenThePlanIsLongOver) {
   EXPECT_EQ(f.check(at_end, (19 + 6) * kStep_us), FollowDecision::kReplanExhausted);
 }
 
+// A vehicle behind a plan timed faster than it flies, but on its path: the plan's clock is
+// re-timed to the latest state within resync_distance_m, no replan; a vehicle stuck there gets
+// no second re-time at the same spot.
+TEST(PlanFollower, AVehicleBehindOnThePathIsReTimedNotReplanned) {
+  StraightPlan p(50);
+  const float goal[2] = {10.0f, 0.0f};
+  PlanFollower f;  // defaults: replan beyond 1 m, re-time within 0.5 m
+  f.begin_mission(goal, 2);
+  f.follow(p.plan, 0);
+  const float behind[2] = {0.8f, 0.1f};  // state 20 (x = 2.0) is due: 1.2 m behind
+  EXPECT_EQ(f.check(behind, 20 * kStep_us), FollowDecision::kFollow);
+  EXPECT_EQ(f.resyncs(), 1u);
+  EXPECT_EQ(f.due_index(20 * kStep_us), 13u);  // state 12 (x = 1.2, 0.41 m away) due now
+  EXPECT_LT(f.last_drift_m(), 0.5f);
+  // Still there 12 steps later: state 24 due, 1.6 m away, nothing past state 12 within 0.5 m.
+  EXPECT_EQ(f.check(behind, 32 * kStep_us), FollowDecision::kReplanDrift);
+  EXPECT_EQ(f.resyncs(), 1u);
+  // Off the path (1 m to the side of it): a replan, not a re-time.
+  PlanFollower g;
+  g.begin_mission(goal, 2);
+  g.follow(p.plan, 0);
+  const float aside[2] = {0.8f, 1.0f};
+  EXPECT_EQ(g.check(aside, 20 * kStep_us), FollowDecision::kReplanDrift);
+  EXPECT_EQ(g.resyncs(), 0u);
+  // Disabled: the old policy.
+  FollowerParams params;
+  params.resync_distance_m = 0.0f;
+  PlanFollower h(params);
+  h.begin_mission(goal, 2);
+  h.follow(p.plan, 0);
+  EXPECT_EQ(h.check(behind, 20 * kStep_us), FollowDecision::kReplanDrift);
+}
+
 TEST(PlanFollower, ReachedWithinTheToleranceAndGivesUpAfterMaxReplans) {
   StraightPlan p(20);
   const float goal[2] = {1.9f, 0.0f};

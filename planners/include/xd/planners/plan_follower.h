@@ -11,8 +11,12 @@
 //   setpoint   state min(k + 1, last): where the vehicle should head now, with the plan's
 //              velocity there (per second of vehicle time, 0.1 s per state, clamped)
 //   check      the vehicle's state against the goal (reached within goal_tolerance_m) and
-//              against state min(k, last), where it should be by now (replan on drift beyond
-//              replan_distance_m), or the plan ran out exhausted_steps ago (replan). A replan
+//              against state min(k, last), where it should be by now. Drift beyond
+//              replan_distance_m first tries a re-time: if the vehicle is within
+//              resync_distance_m of an earlier plan state j, past the previous re-time's, the
+//              plan's clock restarts so that j is due now (the vehicle fell behind a plan timed
+//              faster than it flies, but is on its path: no new plan needed, O(steps)).
+//              Otherwise it replans; so it does when the plan ran out exhausted_steps ago. A replan
 //              past max_replans in the mission is kGiveUp: the caller decides what that means
 //              (the daemon stops and reports failure; the evaluator keeps the last plan, as the
 //              OGBench protocol does).
@@ -34,6 +38,7 @@ struct FollowerParams {
   uint32_t exhausted_steps = 150;    // plan over this many steps ago, goal not reached: replan
   uint32_t max_replans = 40;         // per mission; the evaluator sets the paper's 10 / 0
   float max_speed_mps = 2.5f;        // setpoint velocity clamp (the CAN protocol's range)
+  float resync_distance_m = 0.5f;    // re-time instead of replanning within this of the path; 0: never
 };
 
 enum class FollowDecision : uint8_t {
@@ -77,11 +82,14 @@ class PlanFollower {
   const Plan& plan() const { return plan_; }
   uint32_t replans() const { return replans_; }
   float last_drift_m() const { return drift_m_; }
+  // Re-times on the current mission (drift recovered without a plan call).
+  uint32_t resyncs() const { return resyncs_; }
   float distance_to_goal(const float* state) const;
   const FollowerParams& params() const { return params_; }
 
  private:
   uint64_t steps_elapsed(uint64_t now_us) const;
+  bool try_resync(const float* state, uint32_t expected, uint32_t dim, uint64_t now_us);
 
   FollowerParams params_;
   Plan plan_;
@@ -89,6 +97,8 @@ class PlanFollower {
   float goal_[kMaxStateDim] = {};
   uint32_t dim_ = 0;
   uint32_t replans_ = 0;
+  uint32_t resyncs_ = 0;
+  uint32_t last_resync_index_ = 0;   // a re-time must move past this state (no loop on a stuck vehicle)
   float pace_steps_per_tdr_ = 0.0f;  // 0: keep the request's horizon (no route, e.g. cd)
   bool have_pace_ = false;
   float drift_m_ = 0.0f;
