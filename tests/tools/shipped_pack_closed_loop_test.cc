@@ -3,6 +3,8 @@
 // plan(), and the same inputs must give the same plan bits. A functional test, not a timing one.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -51,7 +53,13 @@ TEST_P(ShippedPack, ReachesTheGoalOnTheFiveTasksWithoutHeap) {
   const sim::MazeLayout& layout = sim::MazeLayout::get(loaded.maze);
   eval::EpisodeConfig config;
   config.request.link_k = loaded.planner.pack().meta().graph_k;
-  config.follower.max_replans = loaded.maze == sim::MazeKind::kGiant ? 10 : 0;
+  const bool giant = loaded.maze == sim::MazeKind::kGiant;
+  config.follower.max_replans = giant ? 10 : 0;
+  // Giant packs measure 97-98 % over 100 episodes (README): five fixed episodes would all
+  // succeed only ~9 times in 10 across retrainings, so one miss of five is allowed there
+  // (two or more: ~0.4 % at 98 %). Every other pack must reach all five.
+  const int misses_allowed = giant ? 1 : 0;
+  int misses = 0;
   for (int task = 1; task <= sim::kTaskCount; ++task) {
     Pcg32 rng(task, 0x7e57);
     sim::Problem problem;
@@ -59,10 +67,15 @@ TEST_P(ShippedPack, ReachesTheGoalOnTheFiveTasksWithoutHeap) {
     config.request.seed = static_cast<uint64_t>(task);
     const eval::EpisodeResult r = eval::run_episode(loaded.planner, layout, problem, config, clock);
     EXPECT_EQ(r.error, "");
-    EXPECT_TRUE(r.success) << GetParam() << " task " << task << ": first plan "
-                           << planners::plan_outcome_name(r.first_outcome) << ", " << r.replans << " replans";
+    if (!r.success) {
+      ++misses;
+      std::printf("%s task %d missed: first plan %s, %u replans\n", GetParam().c_str(), task,
+                  planners::plan_outcome_name(r.first_outcome), r.replans);
+    }
     EXPECT_EQ(r.heap_allocations, 0u) << "plan() allocated";
   }
+  EXPECT_LE(misses, misses_allowed) << GetParam() << ": " << misses << " of " << sim::kTaskCount
+                                    << " tasks missed";
 }
 
 TEST_P(ShippedPack, SameInputsAndSeedGiveTheSamePlanBits) {

@@ -239,12 +239,12 @@ double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, d
 }
 
 // The paces of plans in env steps per TDR unit, from data and phi only (no map), over
-// in-episode state pairs: `direct` is a low percentile (--pace-percentile, default 10) of step
-// gap over TDR distance for gaps of 8..48 steps (the scale of graph edges). The TDR learns the shortest temporal distance the
-// data supports (expectile), so the data's most direct motions show how many env steps one TDR
-// unit takes at full speed: the execution pace. `segment` is the median of stride over TDR
-// distance for pairs one segment stride (104 steps) apart: how fast the data, and so the
-// denoiser trained on it, crosses a segment; the adaptive horizon sizes K with it.
+// in-episode state pairs: `direct` is a low percentile (--pace-percentile, default 2) of step
+// gap over TDR distance for gaps of 8..48 steps (the scale of graph edges). The TDR learns the shortest
+// temporal distance the data supports (expectile), so the data's most direct motions show how many env steps
+// one TDR unit takes at full speed: the execution pace. `segment` is the median of stride over TDR distance
+// for pairs one segment stride (104 steps) apart: how fast the data, and so the denoiser trained on it,
+// crosses a segment; the adaptive horizon sizes K with it.
 struct Paces {
   float direct = 0.0f, segment = 0.0f;
 };
@@ -478,15 +478,16 @@ int run_export(int argc, char** argv) {
           "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
           "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n"
           "--pace-percentile Q: the plans' direct pace is the Q-th percentile of step gap over TDR\n"
-          "distance on in-episode pairs 8..48 steps apart (5 flew the giant pack too fast for one\n"
-          "fixed task to finish within its 10 replans).",
+          "distance on in-episode pairs 8..48 steps apart (2: plans at 1.18-1.20x the map optimum\n"
+          "on the stitch packs; 10: 1.36-1.45x; the follower re-times a plan the vehicle falls\n"
+          "behind, so a fast pace costs few replans).",
           {kData, kRun, text("out", "the pack to write (PACK.xdp)", true),
            text("env", "the pack's env name (default: the dataset's)"),
            integer("segments", "default segments K (default per maze name)", "", 1, planners::kMaxSegments),
            integer("ddim", "default DDIM steps", "20", 1, dl::kDiffusionSteps),
            flag("float-weights", "also store float weights"),
            real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
-           real("pace-percentile", "direct pace percentile Q", "10", 0.0, 50.0)},
+           real("pace-percentile", "direct pace percentile Q", "2", 0.0, 50.0)},
           argc, argv, &a, &exit_code)) {
     return exit_code;
   }
@@ -533,7 +534,8 @@ int run_export(int argc, char** argv) {
   m.cfg_weight = dl::kCfgWeight;
   m.tdr_train_steps = in.tdr.train_steps;
   m.denoiser_train_steps = in.denoiser.train_steps;
-  const Paces paces = measured_paces(data, in.tdr, std::clamp(a.num("pace-percentile", 10.0), 0.0, 50.0) / 100.0);
+  const Paces paces =
+      measured_paces(data, in.tdr, std::clamp(a.num("pace-percentile", 2.0), 0.0, 50.0) / 100.0);
   m.env_steps_per_tdr_unit = paces.direct;
   m.segment_env_steps_per_tdr_unit = paces.segment;
   for (uint32_t d = 0; d < m.state_dim; ++d) {

@@ -16,7 +16,7 @@
 #   TDR_LATE_STEPS  further steps resumed at gamma 0.999 (default: large 3000, giant 4000,
 #                   medium 0): far distances stop saturating at 1/(1 - gamma)
 #   N_STEP          the TDR's n-step horizon (default 64; 1 = HILP's one-step target)
-#   DENOISER_STEPS  denoiser optimiser steps (default 60000; CompDiffuser uses 2M)
+#   DENOISER_STEPS  denoiser optimiser steps (default 60000, explore 70000; CompDiffuser uses 2M)
 #   INIT_FROM_PACK=1 start the denoiser from the current packs/<name>.xdp (dequantized) when
 #                   there is no checkpoint, so DENOISER_STEPS continue its training
 #   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
@@ -25,14 +25,20 @@
 # The shipped stitch packs came from
 #   RUNS=~/.cache/xdiffuser/runs INIT_FROM_PACK=1 DENOISER_STEPS=0 tools/learn/reproduce_packs.sh \
 #     pointmaze-medium-stitch pointmaze-large-stitch pointmaze-giant-stitch
-# (the denoisers are the earlier packs', carried over dequantized); the explore packs keep their
-# one-step TDRs (N_STEP=1, 40000 / 35000 steps): n-step targets did not help on explore data yet.
+# (the denoisers are the earlier packs', carried over dequantized), then re-exported at the
+# exporter's pace percentile 2. The explore packs keep their one-step TDRs (N_STEP=1, 40000 /
+# 35000 steps: n-step targets did not help on explore data yet); their run directories were
+# rebuilt from the packs (`xdtool unpack`), the graphs rebuilt and the denoisers trained 60000
+# steps further from the packs' (10000), the equivalent of
+#   RUNS=... INIT_FROM_PACK=1 DENOISER_STEPS=60000 tools/learn/reproduce_packs.sh pointmaze-giant-explore
+# on a run directory that `xdtool unpack --pack packs/NAME.xdp --run RUNS/NAME` filled.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
 XDTOOL_SIM=${XDTOOL_SIM:-$XDTOOL}
 RUNS=${RUNS:-runs}
 N_STEP=${N_STEP:-64}
+[ -n "${DENOISER_STEPS:-}" ] && DENOISER_STEPS_SET=1
 DENOISER_STEPS=${DENOISER_STEPS:-60000}
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
@@ -85,6 +91,8 @@ for name in "${names[@]}"; do
     *) tdr=10000 late=4000 ;;
   esac
   tdr=${TDR_STEPS:-$tdr}; late=${TDR_LATE_STEPS:-$late}
+  denoiser_steps=$DENOISER_STEPS
+  [ "$kind" = explore ] && [ -z "${DENOISER_STEPS_SET:-}" ] && denoiser_steps=${DENOISER_STEPS_EXPLORE:-70000}
   [ -f "$data" ] || timed "$name" gen-data "$XDTOOL_SIM" gen-data --maze "$maze" --kind "$kind" --seed 1 --out "$data"
   timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$tdr" --gamma "$gamma" \
     --n-step "$n_step" --progress-every 1000 "${resume[@]}"
@@ -93,7 +101,7 @@ for name in "${names[@]}"; do
       --gamma 0.999 --n-step "$n_step" --progress-every 1000 --resume
   fi
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 8
-  timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
+  timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$denoiser_steps" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}" "${init[@]}"
   timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "packs/$name.xdp" "${float[@]}"
   "$XDTOOL" inspect "packs/$name.xdp"
