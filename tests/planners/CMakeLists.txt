@@ -15,7 +15,7 @@ endif()
 
 # The onboard covering-tour solver and the inspection mission file (issue 10).
 xd_add_test(planners_covering_tour_test
-  SOURCES covering_tour_test.cc
+  SOURCES covering_tour_test.cc inspection_flight_test.cc
   LIBS xd_planners LABELS "planners;noheap;drone")
 
 # Arena sizes from a measuring dry run of configure, against the shipped medium pack.

@@ -12,6 +12,7 @@
 #include "xd/inspect/mission_file.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
+#include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/sim/bridge.h"
@@ -25,32 +26,6 @@ constexpr uint32_t kDroneStateDim = 6;   // (p, v)
 constexpr float kLeadInSpeedMps = 1.0f;  // start -> root vertex, before the tour's own timing
 
 sim::Vec3 position_of(const float* state) { return {state[0], state[1], state[2]}; }
-
-// The tour as timed waypoints: raw 6-D states with their due time in env steps.
-struct TimedTour {
-  std::vector<planners::Waypoint> points;
-  float end_env_steps = 0.0f;
-
-  // Linear interpolation of the state at time t (clamped to the tour).
-  void state_at(float t, float* out) const {
-    const size_t n = points.size();
-    if (t <= points[0].time_env_steps) {
-      std::memcpy(out, points[0].state, sizeof(float) * kDroneStateDim);
-      return;
-    }
-    for (size_t i = 1; i < n; ++i) {
-      if (t <= points[i].time_env_steps) {
-        const float t0 = points[i - 1].time_env_steps, t1 = points[i].time_env_steps;
-        const float u = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f;
-        for (uint32_t d = 0; d < kDroneStateDim; ++d) {
-          out[d] = points[i - 1].state[d] + u * (points[i].state[d] - points[i - 1].state[d]);
-        }
-        return;
-      }
-    }
-    std::memcpy(out, points[n - 1].state, sizeof(float) * kDroneStateDim);
-  }
-};
 
 // Coverage bookkeeping: which POIs the flown path has seen.
 class CoverageTracker {
@@ -152,6 +127,36 @@ const char* SurveyContext::env() const { return impl_->planner.pack().meta().env
 uint32_t SurveyContext::graph_vertices() const { return impl_->planner.pack().graph().vertex_count; }
 float SurveyContext::pace_env_steps_per_tdr() const { return impl_->pace; }
 
+bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::string* error) const {
+  const Impl& s = *impl_;
+  *out = PackMission{};
+  if (p.pois == 0 || p.pois > 128) {
+    *error = "mission: pois 1..128";
+    return false;
+  }
+  const std::vector<uint32_t> poi_vertices =
+      farthest_point_sampling(s.bridge.mesh.vertices, s.visible_vertices, p.pois, p.poi_seed);
+  for (uint32_t v : poi_vertices) out->poi_positions.push_back(s.bridge.mesh.vertices[v]);
+  // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
+  ViewpointParams vp;
+  vp.observe_radius_m = p.plan_observe_radius_m;
+  std::vector<std::vector<uint32_t>> groups = viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
+  // The host knows the mesh: a viewpoint must leave clearance for tracking error.
+  if (p.viewpoint_clearance_m > 0.0f) {
+    const sim::BridgeCollider collider(s.bridge.parts);
+    for (std::vector<uint32_t>& group : groups) {
+      group.erase(std::remove_if(group.begin(), group.end(),
+                                 [&](uint32_t v) {
+                                   return collider.sphere_collides(s.vertex_positions[v], p.viewpoint_clearance_m);
+                                 }),
+                  group.end());
+    }
+  }
+  const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
+  return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m, &out->blob,
+                             &out->stats, error);
+}
+
 bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
   Impl& s = *impl_;
   *out = SurveyResult{};
@@ -165,35 +170,14 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   const planners::CostGraph cost_graph = planners::CostGraph::of(g);
 
   // 1. Mission: POIs, viewpoint groups over the pack's graph, the onboard mission file.
-  const std::vector<uint32_t> poi_vertices =
-      farthest_point_sampling(s.bridge.mesh.vertices, s.visible_vertices, p.pois, p.poi_seed);
-  for (uint32_t v : poi_vertices) out->poi_positions.push_back(s.bridge.mesh.vertices[v]);
-  // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
-  ViewpointParams vp;
-  vp.observe_radius_m = p.plan_observe_radius_m;
-  std::vector<std::vector<uint32_t>> groups =
-      viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
-  vp.observe_radius_m = ViewpointParams{}.observe_radius_m;
-  // The host knows the mesh: a viewpoint must leave clearance for tracking error.
-  if (p.viewpoint_clearance_m > 0.0f) {
-    const sim::BridgeCollider collider(s.bridge.parts);
-    for (std::vector<uint32_t>& group : groups) {
-      group.erase(std::remove_if(group.begin(), group.end(),
-                                 [&](uint32_t v) {
-                                   return collider.sphere_collides(s.vertex_positions[v],
-                                                                   p.viewpoint_clearance_m);
-                                 }),
-                  group.end());
-    }
-  }
-  std::vector<uint8_t> blob;
-  MissionFileStats mission_stats;
-  if (!encode_mission_file(out->poi_positions, groups, cost_graph, vp.observe_radius_m, &blob, &mission_stats,
-                           error)) {
-    return false;
-  }
-  out->pois = mission_stats.pois;
-  out->pois_without_viewpoint = mission_stats.pois_without_viewpoint;
+  PackMission mission;
+  if (!build_mission(p, &mission, error)) return false;
+  out->poi_positions = mission.poi_positions;
+  out->pois = mission.stats.pois;
+  out->pois_without_viewpoint = mission.stats.pois_without_viewpoint;
+  const std::vector<uint8_t>& blob = mission.blob;
+  const MissionFileStats& mission_stats = mission.stats;
+  ViewpointParams vp;  // coverage counts r_obs
   planners::InspectionMission onboard;
   const char* why = "fingerprint";
   if (planners::open_inspection_mission(ByteSpan(blob.data(), blob.size()), &onboard, &why) != Status::kOk ||
@@ -259,56 +243,35 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     }
   }
 
-  // 3. Timed waypoints: walk vertex i due at cumulative_cost[i] x pace, the drone's start first,
-  // and a dwell of dwell_env_steps where a POI is first seen (the vehicle settles there).
-  // Velocities: the walk's own (finite differences of the timed positions), not the graph
-  // vertices' recorded ones, which point wherever their data episode flew.
-  TimedTour timed;
-  planners::Waypoint first{};
-  first.state[0] = p.start_m.x, first.state[1] = p.start_m.y, first.state[2] = p.start_m.z;
-  timed.points.push_back(first);
-  const float lead_in =
-      sim::distance(p.start_m, s.vertex_positions[root]) / (kLeadInSpeedMps * sim::DroneParams{}.dt_s);
-  // Dwell where the walk first covers a group (a stop, or a vertex passed on the way that sees
-  // a POI no earlier vertex saw): passing a viewpoint at speed with the tracker's lag loses it.
-  std::vector<std::vector<uint32_t>> groups_of_vertex(g.vertex_count);
-  for (uint32_t q = 0; q < onboard.groups.group_count; ++q) {
-    for (uint32_t k = onboard.groups.offsets[q]; k < onboard.groups.offsets[q + 1]; ++k) {
-      groups_of_vertex[onboard.groups.members[k]].push_back(q);
-    }
+  // 3. Timed waypoints (planners/inspection_flight.h, the same schedule the drone daemon flies).
+  planners::FlightLimits flight_limits;
+  flight_limits.max_walk_vertices = limits.max_walk_vertices;
+  flight_limits.max_groups = onboard.poi_count;
+  flight_limits.max_window_segments = p.window_segments;
+  flight_limits.min_waypoint_interval_env_steps = p.waypoint_interval_env_steps;
+  std::vector<uint8_t> flight_buffer(planners::InspectionFlight::arena_bytes(flight_limits));
+  Arena flight_arena(flight_buffer.data(), flight_buffer.size());
+  planners::InspectionFlight flight;
+  planners::FlightParams flight_params;
+  flight_params.pace_env_steps_per_tdr = s.pace;
+  flight_params.env_step_s = sim::DroneParams{}.dt_s;
+  flight_params.lead_in_speed_mps = kLeadInSpeedMps;
+  flight_params.dwell_env_steps = p.dwell_env_steps;
+  flight_params.window_segments = p.window_segments;
+  flight_params.execute_env_steps = p.execute_env_steps;
+  flight_params.waypoint_interval_env_steps = p.waypoint_interval_env_steps;
+  const float start_xyz[3] = {p.start_m.x, p.start_m.y, p.start_m.z};
+  Status flight_status = flight.configure(flight_limits, flight_arena);
+  if (flight_status == Status::kOk) {
+    test::AllocCounter counter;
+    flight_status = flight.schedule(g, onboard.groups, tour, start_xyz, flight_params);
+    heap += counter.allocations();
   }
-  std::vector<uint8_t> group_covered(onboard.groups.group_count, 0);
-  float dwell_total = 0.0f;
-  for (size_t i = 0; i < walk.size(); ++i) {
-    planners::Waypoint w{};
-    std::memcpy(w.state, g.state(walk[i]), sizeof(float) * kDroneStateDim);
-    w.time_tdr = tour.cumulative_cost[i];
-    w.time_env_steps = lead_in + dwell_total + tour.cumulative_cost[i] * s.pace;
-    if (w.time_env_steps > timed.points.back().time_env_steps)
-      timed.points.push_back(w);  // skip zero-cost repeats
-    bool first_cover = false;
-    for (uint32_t q : groups_of_vertex[walk[i]]) {
-      first_cover = first_cover || group_covered[q] == 0;
-      group_covered[q] = 1;
-    }
-    if (first_cover) {
-      if (p.dwell_env_steps > 0) {
-        dwell_total += static_cast<float>(p.dwell_env_steps);
-        w.time_env_steps += static_cast<float>(p.dwell_env_steps);
-        timed.points.push_back(w);
-      }
-    }
+  if (flight_status != Status::kOk) {
+    *error = std::string("survey: timed waypoints refused (") + status_name(flight_status) + ")";
+    return false;
   }
-  timed.end_env_steps = timed.points.back().time_env_steps;
-  for (size_t i = 0; i < timed.points.size(); ++i) {
-    const planners::Waypoint& a = timed.points[i > 0 ? i - 1 : 0];
-    const planners::Waypoint& b = timed.points[i + 1 < timed.points.size() ? i + 1 : i];
-    const float span_s = (b.time_env_steps - a.time_env_steps) * sim::DroneParams{}.dt_s;
-    for (uint32_t d = 0; d < 3; ++d) {
-      timed.points[i].state[3 + d] = span_s > 0.0f ? (b.state[d] - a.state[d]) / span_s : 0.0f;
-    }
-  }
-  for (uint32_t d = 3; d < kDroneStateDim; ++d) timed.points.back().state[d] = 0.0f;  // at rest over the root
+  const float tour_end_env_steps = flight.end_env_steps();
 
   // 4. Flight: reference from the planner (receding horizon) or the interpolated waypoints.
   sim::DroneWorld world(s.bridge, sim::DroneParams{}, 1);
@@ -316,15 +279,11 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   sim::PidTracker3 pid;
   CoverageTracker coverage(*s.sight, out->poi_positions, vp.observe_radius_m, vp.surface_gap_m);
   const float dt = world.params().dt_s;
-  const uint32_t total_steps = static_cast<uint32_t>(ceilf(timed.end_env_steps)) + p.hover_env_steps;
+  const uint32_t total_steps = static_cast<uint32_t>(ceilf(tour_end_env_steps)) + p.hover_env_steps;
   std::vector<float> reference;  // positions of the current window, 3 per env step
   uint32_t window_begin = 0;     // env step where the current reference starts
   uint32_t window_steps = 0;
-  const uint32_t horizon_steps = (p.window_segments - 1) * planners::denoiser::kStrideEnvSteps +
-                                 planners::denoiser::kSegmentEnvSteps -
-                                 planners::denoiser::kKnotStrideEnvSteps;  // plan time of the last knot
   planners::Plan plan;
-  std::vector<planners::Waypoint> window;
   double contact_run_s = 0.0, error_sum = 0.0;
   sim::Vec3 v_ref_previous{};
   bool was_in_contact = false;
@@ -333,7 +292,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     reference.resize(size_t{steps} * 3);
     float state[kDroneStateDim];
     for (uint32_t i = 0; i < steps; ++i) {
-      timed.state_at(static_cast<float>(begin + i + 1), state);
+      flight.state_at(static_cast<float>(begin + i + 1), state);
       std::memcpy(&reference[size_t{i} * 3], state, sizeof(float) * 3);
     }
   };
@@ -342,48 +301,31 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       window_begin = step;
       const sim::DroneState now = world.state(0);
       const uint32_t left = total_steps - step;
-      if (p.method == SurveyMethod::kGraph || static_cast<float>(step) >= timed.end_env_steps) {
+      if (p.method == SurveyMethod::kGraph || flight.done(static_cast<float>(step))) {
         window_steps = left;
         reference_from_tour(step, window_steps);
       } else {
         // Window waypoints on the plan's axis: the drone now, the tour's points ahead, the goal.
-        const float t0 = static_cast<float>(step);
-        const bool last = t0 + static_cast<float>(horizon_steps) >= timed.end_env_steps;
-        const float t_end = last ? timed.end_env_steps : t0 + static_cast<float>(horizon_steps);
-        window.clear();
-        planners::Waypoint here{};
-        here.state[0] = now.position_m.x, here.state[1] = now.position_m.y, here.state[2] = now.position_m.z;
-        here.state[3] = now.velocity_mps.x, here.state[4] = now.velocity_mps.y,
-        here.state[5] = now.velocity_mps.z;
-        window.push_back(here);
-        // The tour sampled every waypoint_interval_env_steps (dense: a knot's window sees its
-        // own stretch of tour, so the plan follows the tour's corners instead of averaging them).
-        for (float t = static_cast<float>(p.waypoint_interval_env_steps); t < t_end - t0;
-             t += static_cast<float>(p.waypoint_interval_env_steps)) {
-          planners::Waypoint w{};
-          timed.state_at(t0 + t, w.state);
-          w.time_env_steps = t;
-          window.push_back(w);
-        }
-        planners::Waypoint goal{};
-        timed.state_at(t_end, goal.state);
-        goal.time_env_steps = t_end - t0;
-        window.push_back(goal);
+        const float here[kDroneStateDim] = {now.position_m.x,  now.position_m.y,  now.position_m.z,
+                                            now.velocity_mps.x, now.velocity_mps.y, now.velocity_mps.z};
         planners::PlanRequest request;
-        std::memcpy(request.start, here.state, sizeof(float) * kDroneStateDim);
-        std::memcpy(request.goal, goal.state, sizeof(float) * kDroneStateDim);
+        planners::FlightWindow window;
+        const Status window_status = flight.window(static_cast<float>(step), here, &request, &window);
+        if (window_status != Status::kOk) {
+          *error = std::string("survey: window refused (") + status_name(window_status) + ")";
+          return false;
+        }
+        const bool last = window.last;
         request.seed = p.plan_seed * 1000003u + step;
         request.guidance_scale = p.guidance;
         request.precision = p.float_networks ? planners::Precision::kFloat : planners::Precision::kInt8;
         request.guidance_radius_env_steps = p.guidance_radius_env_steps;
-        request.segments = last ? 0 : p.window_segments;
         Status st;
         uint64_t plan_us = 0;
         {
           test::AllocCounter counter;
           const uint64_t t_plan = s.clock.now_us();
-          st = s.planner.plan_along(request, Span<const planners::Waypoint>(window.data(), window.size()),
-                                    Budget{}, &plan);
+          st = s.planner.plan_along(request, window.waypoints, Budget{}, &plan);
           plan_us = s.clock.now_us() - t_plan;
           heap += counter.allocations();
         }

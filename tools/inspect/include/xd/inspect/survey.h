@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "xd/inspect/mission_file.h"
 #include "xd/sim/vec3.h"
 
 namespace xd::inspect {
@@ -94,6 +95,14 @@ struct SurveyResult {
   std::vector<uint8_t> poi_seen;
 };
 
+// The onboard mission file of a survey on the pack's own graph (step 1 of run()): what
+// `xdtool mission --pack` writes for xdiffuserd's drone mode.
+struct PackMission {
+  std::vector<uint8_t> blob;  // the 'XDIM' file (planners/inspection_mission.h)
+  std::vector<sim::Vec3> poi_positions;
+  MissionFileStats stats;
+};
+
 // One pack + one bridge, reused across runs: the planner is configured once, the CGAL tree is
 // built once. open() returns null with *error on a bad pack, a pack whose states are not the
 // drone's (p, v), or a bridge that cannot be generated.
@@ -105,6 +114,9 @@ class SurveyContext {
   SurveyContext(const SurveyContext&) = delete;
   SurveyContext& operator=(const SurveyContext&) = delete;
 
+  // The mission of params (pois, poi_seed, plan_observe_radius_m, viewpoint_clearance_m).
+  // false with *error on bad parameters.
+  bool build_mission(const SurveyParams& params, PackMission* out, std::string* error) const;
   // false with *error on bad parameters or a failed stage (e.g. no tour).
   bool run(const SurveyParams& params, SurveyResult* out, std::string* error);
 

@@ -1,0 +1,283 @@
+// InspectionFlight (timed waypoints with dwells, receding-horizon windows) and ViewpointCoverage:
+// the onboard half of the survey that `xdtool survey` and xdiffuserd's drone mode share.
+#include <gtest/gtest.h>
+
+#include <math.h>
+
+#include <vector>
+
+#include "alloc_counter.h"
+#include "xd/planners/inspection_flight.h"
+#include "xd/rtcore/hash.h"
+
+namespace xd::planners {
+namespace {
+
+// Vertices on a line along x, 1 m apart at height 2 m, each with a recorded velocity that the
+// schedule must not use. Edges are implied by the walk (the flight does not read them).
+struct LineGraph {
+  std::vector<float> states;
+  std::vector<uint32_t> offsets;
+  GraphView view;
+  explicit LineGraph(uint32_t n) {
+    for (uint32_t v = 0; v < n; ++v) {
+      const float s[6] = {static_cast<float>(v), 1.0f, 2.0f, 9.0f, 9.0f, 9.0f};
+      states.insert(states.end(), s, s + 6);
+    }
+    offsets.assign(n + 1, 0);
+    view.vertex_count = n;
+    view.state_dim = 6;
+    view.states = Span<const float>(states.data(), states.size());
+    view.row_offsets = Span<const uint32_t>(offsets.data(), offsets.size());
+  }
+};
+
+struct Groups {
+  std::vector<uint32_t> offsets{0}, members;
+  void add(std::vector<uint32_t> m) {
+    members.insert(members.end(), m.begin(), m.end());
+    offsets.push_back(static_cast<uint32_t>(members.size()));
+  }
+  VertexGroups view() const {
+    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1), Span<const uint32_t>(offsets.data(), offsets.size()),
+                        Span<const uint32_t>(members.data(), members.size())};
+  }
+};
+
+// A walk 0, 1, ..., n-1, ..., 1, 0 with unit edge costs.
+struct Walk {
+  std::vector<uint32_t> walk;
+  std::vector<float> cost;
+  TourResult tour;
+  explicit Walk(uint32_t n) {
+    for (uint32_t v = 0; v < n; ++v) walk.push_back(v);
+    for (uint32_t v = n - 1; v-- > 0;) walk.push_back(v);
+    for (size_t i = 0; i < walk.size(); ++i) cost.push_back(static_cast<float>(i));
+    tour.walk = Span<const uint32_t>(walk.data(), walk.size());
+    tour.cumulative_cost = Span<const float>(cost.data(), cost.size());
+    tour.cost = cost.back();
+  }
+};
+
+struct Flight {
+  alignas(16) static inline uint8_t buffer[1 << 18];
+  Arena arena{buffer, sizeof buffer};
+  InspectionFlight flight;
+  Status configure(uint32_t walk, uint32_t groups) {
+    FlightLimits limits;
+    limits.max_walk_vertices = walk;
+    limits.max_groups = groups;
+    return flight.configure(limits, arena);
+  }
+};
+
+FlightParams params() {
+  FlightParams p;
+  p.pace_env_steps_per_tdr = 10.0f;  // 10 env steps (0.5 s) per 1 m edge
+  p.dwell_env_steps = 20;
+  return p;
+}
+
+TEST(InspectionFlight, TimesFromCumulativeCostWithLeadInAndADwellWhereAPoiIsFirstCovered) {
+  const LineGraph g(6);
+  Groups groups;
+  groups.add({3});     // first covered at walk index 3
+  groups.add({3, 5});  // also at 3: one dwell covers both
+  groups.add({4});     // at 4
+  const Walk w(6);
+  Flight f;
+  ASSERT_EQ(f.configure(64, 8), Status::kOk);
+  f.arena.seal();
+  const float start[3] = {-1.0f, 1.0f, 2.0f};  // 1 m before vertex 0
+  test::AllocCounter counter;
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, params()), Status::kOk);
+  EXPECT_EQ(counter.allocations(), 0u);
+  const Span<const Waypoint> t = f.flight.timed();
+  // start, then 11 walk vertices, plus two dwell repeats (vertex 3 and vertex 4).
+  ASSERT_EQ(t.size(), 1u + 11u + 2u);
+  EXPECT_EQ(f.flight.dwells(), 2u);
+  const float lead_in = 1.0f / (1.0f * 0.05f);  // 20 env steps at 1 m/s
+  EXPECT_EQ(t[0].time_env_steps, 0.0f);
+  EXPECT_FLOAT_EQ(t[1].time_env_steps, lead_in);               // vertex 0
+  EXPECT_FLOAT_EQ(t[4].time_env_steps, lead_in + 30.0f);       // vertex 3 arrives
+  EXPECT_FLOAT_EQ(t[5].time_env_steps, lead_in + 50.0f);       // ... and leaves after the dwell
+  EXPECT_FLOAT_EQ(t[6].time_env_steps, lead_in + 20.0f + 40.0f);  // vertex 4
+  EXPECT_FLOAT_EQ(t[7].time_env_steps, lead_in + 40.0f + 40.0f);  // its dwell
+  EXPECT_FLOAT_EQ(f.flight.end_env_steps(), lead_in + 40.0f + 100.0f);
+  for (size_t i = 1; i < t.size(); ++i) EXPECT_GT(t[i].time_env_steps, t[i - 1].time_env_steps);
+  // Velocities: the walk's own (1 m per 0.5 s = 2 m/s along x mid-edge), not the recorded 9 m/s;
+  // the end is at rest.
+  EXPECT_NEAR(t[2].state[3], 2.0f, 1e-5f);
+  EXPECT_EQ(t[2].state[4], 0.0f);
+  for (int d = 3; d < 6; ++d) EXPECT_EQ(t[t.size() - 1].state[d], 0.0f);
+  // Interpolation, clamped at both ends.
+  float s[6];
+  f.flight.state_at(lead_in + 5.0f, s);
+  EXPECT_NEAR(s[0], 0.5f, 1e-5f);
+  f.flight.state_at(lead_in + 40.0f, s);  // mid-dwell: at vertex 3
+  EXPECT_NEAR(s[0], 3.0f, 1e-5f);
+  f.flight.state_at(-5.0f, s);
+  EXPECT_EQ(s[0], -1.0f);
+  f.flight.state_at(1e6f, s);
+  EXPECT_EQ(s[0], 0.0f);
+  // Path length ahead: 1 m lead-in + 10 m of walk.
+  EXPECT_NEAR(f.flight.remaining_m(0.0f), 11.0f, 1e-4f);
+  EXPECT_NEAR(f.flight.remaining_m(f.flight.end_env_steps()), 0.0f, 1e-4f);
+}
+
+TEST(InspectionFlight, WindowsFollowTheTourUntilTheLastOneAndAllocateNothing) {
+  const LineGraph g(40);
+  Groups groups;
+  groups.add({20});
+  const Walk w(40);  // 78 m of walk: 780 env steps + lead-in + one dwell
+  Flight f;
+  ASSERT_EQ(f.configure(128, 4), Status::kOk);
+  f.arena.seal();
+  const float start[3] = {0.0f, 1.0f, 2.0f};
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, params()), Status::kOk);
+  const float end = f.flight.end_env_steps();
+  EXPECT_FLOAT_EQ(end, 800.0f);
+  const uint32_t horizon = InspectionFlight::horizon_env_steps(3);
+  EXPECT_EQ(horizon, 364u);  // 2 x 104 + 160 - 4
+  float here[6] = {0.0f, 1.1f, 2.0f, 0.3f, 0.0f, 0.0f};
+  PlanRequest request;
+  FlightWindow window;
+  uint32_t windows = 0;
+  test::AllocCounter counter;
+  for (float t0 = 0.0f; !f.flight.done(t0); t0 += 104.0f) {
+    ASSERT_EQ(f.flight.window(t0, here, &request, &window), Status::kOk);
+    ++windows;
+    const Span<const Waypoint> wp = window.waypoints;
+    ASSERT_GE(wp.size(), 2u);
+    EXPECT_EQ(wp[0].time_env_steps, 0.0f);
+    for (int d = 0; d < 6; ++d) EXPECT_EQ(wp[0].state[d], here[d]);
+    for (size_t i = 1; i + 1 < wp.size(); ++i) EXPECT_FLOAT_EQ(wp[i].time_env_steps, 8.0f * i);
+    EXPECT_FLOAT_EQ(wp[wp.size() - 1].time_env_steps, window.end_env_steps - t0);
+    for (int d = 0; d < 6; ++d) EXPECT_EQ(request.start[d], here[d]);
+    for (int d = 0; d < 6; ++d) EXPECT_EQ(request.goal[d], wp[wp.size() - 1].state[d]);
+    if (window.last) {
+      EXPECT_EQ(request.segments, 0u) << "the planner sizes the last window";
+      EXPECT_FLOAT_EQ(window.end_env_steps, end);
+      EXPECT_GE(t0 + static_cast<float>(horizon), end);
+    } else {
+      EXPECT_EQ(request.segments, 3u);
+      EXPECT_FLOAT_EQ(window.end_env_steps, t0 + static_cast<float>(horizon));
+      EXPECT_EQ(wp.size(), 2u + (horizon - 1) / 8);
+    }
+    f.flight.state_at(t0 + 104.0f, here);  // as if the drone flew the tour exactly
+  }
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_EQ(windows, 8u);  // t0 = 0, 104, ..., 728
+  EXPECT_TRUE(window.last);
+}
+
+uint64_t flight_hash(uint32_t dwell) {
+  const LineGraph g(30);
+  Groups groups;
+  groups.add({7});
+  groups.add({12, 13});
+  groups.add({29});
+  const Walk w(30);
+  Flight f;
+  EXPECT_EQ(f.configure(64, 4), Status::kOk);
+  FlightParams p = params();
+  p.dwell_env_steps = dwell;
+  const float start[3] = {0.5f, 0.25f, 2.5f};
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, p), Status::kOk);
+  const Span<const Waypoint> t = f.flight.timed();
+  uint64_t h = fnv1a64(t.data(), t.size() * sizeof(Waypoint));
+  const float here[6] = {1.0f, 1.0f, 2.0f, 0.0f, 0.0f, 0.0f};
+  PlanRequest request;
+  FlightWindow window;
+  for (float t0 = 0.0f; !f.flight.done(t0); t0 += 104.0f) {
+    EXPECT_EQ(f.flight.window(t0, here, &request, &window), Status::kOk);
+    h = fnv1a64(window.waypoints.data(), window.waypoints.size() * sizeof(Waypoint), h);
+    h = fnv1a64(&request.segments, sizeof(request.segments), h);
+  }
+  return h;
+}
+
+TEST(InspectionFlight, DeterministicByHash) {
+  const uint64_t a = flight_hash(20);
+  EXPECT_EQ(a, flight_hash(20));
+  EXPECT_NE(a, flight_hash(10)) << "the hash sees the schedule";
+}
+
+TEST(InspectionFlight, RefusesBadInput) {
+  LineGraph g(6);
+  Groups groups;
+  groups.add({2});
+  const Walk w(6);
+  Flight f;
+  const float start[3] = {0.0f, 1.0f, 2.0f};
+  const float here[6] = {};
+  PlanRequest request;
+  FlightWindow window;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, params()), Status::kNotConfigured);
+  EXPECT_EQ(f.flight.configure(FlightLimits{}, f.arena), Status::kInvalidArgument);
+  ASSERT_EQ(f.configure(8, 1), Status::kOk);
+  EXPECT_EQ(f.flight.window(0.0f, here, &request, &window), Status::kNotConfigured) << "no schedule yet";
+  EXPECT_TRUE(f.flight.done(0.0f));
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, params()), Status::kCapacityExceeded)
+      << "11 walk vertices above the limit of 8";
+  Walk short_walk(4);
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kOk);
+  const float nan_start[3] = {NAN, 0.0f, 0.0f};
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, nan_start, params()), Status::kInvalidArgument);
+  EXPECT_TRUE(f.flight.done(0.0f)) << "a refused schedule leaves none";
+  FlightParams bad = params();
+  bad.pace_env_steps_per_tdr = 0.0f;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad = params();
+  bad.window_segments = 4;  // above the limits' 3
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad = params();
+  bad.waypoint_interval_env_steps = 4;  // below the limits' 8: windows would not fit
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  short_walk.walk[1] = 99;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kInvalidArgument);
+  short_walk.walk[1] = 1;
+  g.view.state_dim = 4;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kInvalidArgument);
+  g.view.state_dim = 6;
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kOk);
+  const float nan_here[6] = {0.0f, NAN, 0.0f, 0.0f, 0.0f, 0.0f};
+  EXPECT_EQ(f.flight.window(0.0f, nan_here, &request, &window), Status::kInvalidArgument);
+  EXPECT_EQ(f.flight.window(NAN, here, &request, &window), Status::kInvalidArgument);
+}
+
+TEST(ViewpointCoverage, APoiCountsOnceTheDroneComesWithinTheRadiusOfOneOfItsViewpoints) {
+  const LineGraph g(10);
+  Groups groups;
+  groups.add({2, 8});
+  groups.add({5});
+  groups.add({});  // no viewpoint: never covered
+  alignas(16) static uint8_t buffer[256];
+  Arena arena(buffer, sizeof buffer);
+  ViewpointCoverage coverage;
+  ASSERT_EQ(coverage.configure(3, arena), Status::kOk);
+  arena.seal();
+  EXPECT_EQ(coverage.reset(g.view, groups.view(), 0.0f), Status::kInvalidArgument);
+  ASSERT_EQ(coverage.reset(g.view, groups.view(), 0.5f), Status::kOk);
+  test::AllocCounter counter;
+  const float far[3] = {8.0f, 1.6f, 2.0f};  // 0.6 m from vertex 8
+  EXPECT_EQ(coverage.observe(far), 0u);
+  const float near8[3] = {8.0f, 1.4f, 2.0f};
+  EXPECT_EQ(coverage.observe(near8), 1u);
+  EXPECT_EQ(coverage.observe(near8), 0u) << "counted once";
+  const float at5[3] = {5.2f, 1.0f, 2.1f};
+  EXPECT_EQ(coverage.observe(at5), 1u);
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_EQ(coverage.covered(), 2u);
+  EXPECT_EQ(coverage.total(), 3u);
+  EXPECT_TRUE(coverage.is_covered(0));
+  EXPECT_FALSE(coverage.is_covered(2));
+  ASSERT_EQ(coverage.reset(g.view, groups.view(), 0.5f), Status::kOk);
+  EXPECT_EQ(coverage.covered(), 0u);
+  Groups many;
+  for (int i = 0; i < 4; ++i) many.add({1});
+  EXPECT_EQ(coverage.reset(g.view, many.view(), 0.5f), Status::kCapacityExceeded);
+}
+
+}  // namespace
+}  // namespace xd::planners
