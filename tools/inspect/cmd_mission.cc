@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "xd_cli.h"
 #include "xd/inspect/iris.h"
 #include "xd/inspect/mission_file.h"
+#include "xd/inspect/survey.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
@@ -28,13 +30,17 @@ namespace xd::tool {
 namespace {
 
 struct MissionOptions {
-  std::string dataset, out;
+  std::string dataset, pack, out;
   uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois = 0, seed = 0, budget_ms = 1000, rounds = 2000;
 };
 
 void add_options(CLI::App& app, MissionOptions* o) {
   app.description(
-      "Builds a drone inspection mission over the bridge of seed B:\n"
+      "Builds a drone inspection mission over the bridge of seed B.\n"
+      "With --pack: on the drone pack's own graph, as `xdtool survey` builds it (the mission file\n"
+      "xdiffuserd --mission flies): POIs by farthest-point sampling (first point from --seed),\n"
+      "viewpoints within 1 m with a clear CGAL line of sight and 0.35 m of clearance; writes\n"
+      "PREFIX.xdim only. With --dataset:\n"
       "  graph:      N dataset states (seeded), each joined to its K nearest by collision-free\n"
       "              straight edges with Euclidean cost -- a STAND-IN for the TDR pack graph until a\n"
       "              drone pack exists\n"
@@ -44,8 +50,11 @@ void add_options(CLI::App& app, MissionOptions* o) {
       "`xdtool tour --iris PREFIX`), then reads the mission back, runs the onboard tour from the\n"
       "vertex nearest (1, 1, 1) under the budget (up to R ruin-and-recreate rounds) and draws\n"
       "PREFIX_top/_side.svg(.png).");
-  app.add_option("--dataset", o->dataset, "the drone dataset (xdtool gen-data --world drone-bridge)")
-      ->required();
+  CLI::Option* dataset =
+      app.add_option("--dataset", o->dataset, "the drone dataset (xdtool gen-data --world drone-bridge)");
+  CLI::Option* pack = app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
+  dataset->excludes(pack);
+  pack->excludes(dataset);
   app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B")
       ->transform(cli::integer(0, UINT64_MAX))
       ->capture_default_str();
@@ -56,7 +65,7 @@ void add_options(CLI::App& app, MissionOptions* o) {
       ->transform(cli::integer(1, 64))
       ->capture_default_str();
   app.add_option("--pois", o->pois, "POIs n")->transform(cli::integer(1, 128))->required();
-  app.add_option("--seed", o->seed, "seed of the graph's states")
+  app.add_option("--seed", o->seed, "seed of the graph's states and of the POIs' first point")
       ->transform(cli::integer(0, UINT64_MAX))
       ->required();
   app.add_option("--budget-ms", o->budget_ms, "the onboard tour's budget")
@@ -79,6 +88,40 @@ bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim:
   return true;
 }
 
+// --pack: the survey's mission on the pack graph (tools/inspect/survey.h), written and read back.
+int run_pack_mission(const MissionOptions& opt) {
+  std::string error;
+  const std::unique_ptr<inspect::SurveyContext> context =
+      inspect::SurveyContext::open(opt.pack, opt.bridge_seed, &error);
+  if (context == nullptr) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
+    return 1;
+  }
+  inspect::SurveyParams params;
+  params.pois = static_cast<uint32_t>(opt.pois);
+  params.poi_seed = opt.seed;
+  inspect::PackMission mission;
+  if (!context->build_mission(params, &mission, &error)) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
+    return 1;
+  }
+  const std::string path = opt.out + ".xdim";
+  std::vector<uint8_t> back;
+  planners::InspectionMission onboard;
+  const char* why = "cannot read it";
+  if (!sim::write_file_bytes(path, mission.blob.data(), mission.blob.size()) || !sim::read_file_bytes(path, &back) ||
+      planners::open_inspection_mission(ByteSpan(back.data(), back.size()), &onboard, &why) != Status::kOk ||
+      onboard.vertex_count != context->graph_vertices()) {
+    std::fprintf(stderr, "mission: %s does not read back: %s\n", path.c_str(), why);
+    return 1;
+  }
+  std::printf("mission %s: %u POIs (%u with no viewpoint), %u viewpoint entries on the graph of %s (%u vertices, "
+              "fingerprint %08x), %zu bytes\n",
+              path.c_str(), mission.stats.pois, mission.stats.pois_without_viewpoint, mission.stats.viewpoint_entries,
+              opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, mission.blob.size());
+  return 0;
+}
+
 }  // namespace
 
 int run_mission(int argc, char** argv) {
@@ -86,6 +129,11 @@ int run_mission(int argc, char** argv) {
   const int parsed = cli::parse_command(
       "mission", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
   if (parsed != cli::kParsed) return parsed;
+  if (!opt.pack.empty()) return run_pack_mission(opt);
+  if (opt.dataset.empty()) {
+    std::fprintf(stderr, "mission: --dataset or --pack is required\n");
+    return 2;
+  }
   const char* dataset_path = opt.dataset.c_str();
   const char* out = opt.out.c_str();
   const uint64_t bridge_seed = opt.bridge_seed, vertices = opt.vertices, knn = opt.knn, pois_n = opt.pois;
