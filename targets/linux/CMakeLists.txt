@@ -2,14 +2,16 @@
 #
 #   xd_daemon_core       DaemonCore: mission logic, safety, planning, tracking (no I/O, no heap
 #                        after configure; built with the real-time flags), InlinePlanWorker;
-#                        FleetCore (--vehicles N: joint plans for a fleet), InlineFleetWorker
+#                        FleetCore (--vehicles N: joint plans for a fleet), InlineFleetWorker;
+#                        DroneCore (--mission FILE: a drone flies an inspection mission), InlineDroneWorker
 #   xd_plan_thread       ThreadPlanWorker / ThreadFleetWorker: xdiffuserd's planner thread (host flags)
 #   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host);
 #                        DroneSimCore: the 3-D drone (sim::DroneVehicle) behind one (host)
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
 
-add_library(xd_daemon_core STATIC daemon_core.cc core_output.cc mission_rules.cc plan_worker.cc fleet_core.cc fleet_worker.cc)
+add_library(xd_daemon_core STATIC daemon_core.cc core_output.cc mission_rules.cc plan_worker.cc fleet_core.cc fleet_worker.cc
+  drone_core.cc drone_worker.cc)
 xd_realtime_target(xd_daemon_core)
 target_include_directories(xd_daemon_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcore)

@@ -42,3 +42,13 @@ if(TARGET xd_drone_sim_core)
     SOURCES drone_sim_test.cc
     LIBS xd_drone_sim_core xd_hal LABELS "hal;drone;noheap")
 endif()
+
+# DroneCore (xdiffuserd --mission) and DroneSimCore on the SimBus: the shipped drone pack flies an
+# 8-POI mission built as `xdtool mission --pack` builds it (xd_inspect: CGAL viewpoints); steps
+# heap-counted, coverage, contact, safe stop and resume.
+if(TARGET xd_daemon_core AND TARGET xd_drone_sim_core AND TARGET xd_inspect)
+  xd_add_test(hal_drone_daemon_test
+    SOURCES drone_daemon_test.cc
+    LIBS xd_daemon_core xd_drone_sim_core xd_inspect xd_hal LABELS "hal;drone;noheap;packs")
+  target_compile_definitions(hal_drone_daemon_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()

@@ -1,0 +1,320 @@
+// DroneCore (xdiffuserd --mission) <-> DroneSimCore (xd_vehicle_sim --world drone) in closed loop
+// on the in-process SimBus, with a ManualClock: the shipped drone pack flies an 8-POI inspection
+// mission built the way `xdtool mission --pack` builds it, with every daemon step heap-counted
+// (the inline worker runs the tour and every window's plan inside the step).
+#include <gtest/gtest.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "alloc_counter.h"
+#include "drone_core.h"
+#include "drone_sim_core.h"
+#include "xd/hal/file_reader.h"
+#include "xd/hal/sim_bus.h"
+#include "xd/inspect/survey.h"
+#include "xd/inspect/viewpoints.h"
+#include "xd/sim/bridge.h"
+
+namespace xd::targets {
+namespace {
+
+using hal::can::MissionCommandCode;
+using hal::can::PlanReason;
+using hal::can::PlanState;
+
+constexpr uint64_t kLoop_us = 5000;
+constexpr uint8_t kMission = 5;
+constexpr uint64_t kPoiSeed = 5;  // every POI of this 8-POI mission has a viewpoint on the pack graph
+const char* const kPack = XD_PACK_DIR "/drone/drone-bridge-s1.xdp";
+const sim::Vec3 kStart{1.0f, 1.0f, 1.0f};
+
+struct Recorder final : EventSink {
+  void on_event(uint64_t now_us, const char* name, const char* detail) override {
+    if (getenv("XD_TEST_VERBOSE") != nullptr) printf("(%.6f) %s %s\n", now_us / 1e6, name, detail);
+    if (strcmp(name, "window") == 0) ++windows;
+  }
+  int windows = 0;
+};
+
+// The mission file on the pack graph (CGAL viewpoints), built once.
+struct MissionFixture {
+  std::vector<uint32_t> words;  // the blob, 4-byte aligned
+  std::vector<sim::Vec3> pois;
+  size_t bytes = 0;
+  MissionFixture() {
+    std::string error;
+    const std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(kPack, 1, &error);
+    EXPECT_NE(context, nullptr) << error;
+    if (context == nullptr) return;
+    inspect::SurveyParams params;
+    params.pois = 8;
+    params.poi_seed = kPoiSeed;
+    inspect::PackMission mission;
+    EXPECT_TRUE(context->build_mission(params, &mission, &error)) << error;
+    EXPECT_EQ(mission.stats.pois_without_viewpoint, 0u);
+    bytes = mission.blob.size();
+    words.resize((bytes + 3) / 4);
+    memcpy(words.data(), mission.blob.data(), bytes);
+    pois = mission.poi_positions;
+  }
+};
+
+const MissionFixture& mission_fixture() {
+  static MissionFixture* m = new MissionFixture();
+  return *m;
+}
+
+// The daemon side: pack, planner, tour solver, link, worker, core.
+struct Daemon {
+  explicit Daemon(hal::CanTransport* transport, const Clock* clock, bool tour_only = false) {
+    std::vector<uint8_t> pack;
+    EXPECT_EQ(hal::read_whole_file(kPack, hal::kMaxPackFileBytes, &pack), "");
+    pack_words.resize((pack.size() + 3) / 4);
+    memcpy(pack_words.data(), pack.data(), pack.size());
+    const ByteSpan span(reinterpret_cast<const uint8_t*>(pack_words.data()), pack.size());
+    planners::PlannerConfig pc;
+    pc.max_candidates = 1;
+    pc.max_segments = 8;
+    size_t bytes = 0;
+    EXPECT_EQ(planners::Planner::arena_bytes(span, pc, &bytes), Status::kOk);
+    planner_memory.resize(bytes / 8 + 16);
+    planner_arena = std::make_unique<Arena>(planner_memory.data(), planner_memory.size() * 8);
+    EXPECT_EQ(planner.configure(span, *planner_arena, pc), Status::kOk);
+
+    const MissionFixture& m = mission_fixture();
+    const char* why = nullptr;
+    EXPECT_EQ(planners::open_inspection_mission(ByteSpan(reinterpret_cast<const uint8_t*>(m.words.data()), m.bytes),
+                                                &mission, &why),
+              Status::kOk);
+    const planners::TourLimits limits = drone_tour_limits(planner.pack().graph(), mission);
+    solver_memory.resize(planners::CoveringTourSolver::arena_bytes(limits) / 8 + 16);
+    solver_arena = std::make_unique<Arena>(solver_memory.data(), solver_memory.size() * 8);
+    EXPECT_EQ(solver.configure(limits, *solver_arena), Status::kOk);
+    planners_ = DronePlanners{&planner, &solver, mission.groups, planners::TourOptions{}};
+    planners_.tour_options.perturbation_rounds = 200;  // the ManualClock's deadline never ends a job
+    worker = std::make_unique<InlineDroneWorker>(&planners_, clock);
+
+    hal::VehicleLinkConfig lc;
+    lc.drone = true;
+    link_memory.resize(hal::VehicleLink::arena_bytes(lc) / 8 + 1);
+    link_arena = std::make_unique<Arena>(link_memory.data(), link_memory.size() * 8);
+    EXPECT_EQ(link.configure(transport, lc, link_arena.get()), Status::kOk);
+
+    config.mission_id = kMission;
+    config.follow_tour_only = tour_only;
+    config.flight.pace_env_steps_per_tdr = planner.pack().meta().env_steps_per_tdr_unit;
+    config.request.guidance_scale = 0.8f;
+    config.request.guidance_radius_env_steps = 16.0f;
+    config.request.seed = 1;
+    core_memory.resize(DroneCore::arena_bytes(planner, mission, config) / 8 + 1);
+    core_arena = std::make_unique<Arena>(core_memory.data(), core_memory.size() * 8);
+    EXPECT_EQ(core.configure(&link, &link, worker.get(), &planner, &mission, clock, config, &events, core_arena.get()),
+              Status::kOk);
+  }
+  std::vector<uint32_t> pack_words;
+  std::vector<uint64_t> planner_memory, solver_memory, link_memory, core_memory;
+  std::unique_ptr<Arena> planner_arena, solver_arena, link_arena, core_arena;
+  planners::Planner planner;
+  planners::InspectionMission mission;
+  planners::CoveringTourSolver solver;
+  DronePlanners planners_;
+  std::unique_ptr<InlineDroneWorker> worker;
+  hal::VehicleLink link;
+  DroneDaemonConfig config;
+  DroneCore core;
+  Recorder events;
+};
+
+class DroneMission : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    sim::BridgeParams bp;
+    bp.seed = 1;
+    ASSERT_EQ(sim::generate_bridge(bp, &bridge_), Status::kOk);
+    world_ = std::make_unique<sim::DroneWorld>(bridge_, sim::DroneParams(), 1);
+    world_->set_state(0, sim::DroneState{kStart, sim::Vec3{}});
+    ASSERT_EQ(drone_.configure(&bus_.b(), world_.get(), DroneSimConfig(), nullptr, clock_.now_us()), Status::kOk);
+  }
+  void make_daemon(bool tour_only = false) { daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, tour_only); }
+  // The operator's frames enter on the drone's side of the bus.
+  void command(MissionCommandCode code, uint8_t mission) {
+    hal::can::MissionCommand m;
+    m.command = code;
+    m.mission_id = mission;
+    hal::CanFrame frame;
+    ASSERT_EQ(operator_.encode(hal::can::Message(m), &frame), Status::kOk);
+    ASSERT_EQ(bus_.b().send(frame, clock_.now_us()), 1);
+  }
+  void tick() {
+    {
+      test::AllocCounter counter;
+      (void)daemon_->core.step();
+      daemon_heap_ += counter.allocations();
+      if (counter.allocations() > 0 && getenv("XD_TEST_VERBOSE") != nullptr) {
+        printf("heap in the step at %.3f s, state %s\n", clock_.now_us() / 1e6,
+               plan_state_name(daemon_->core.state()));
+      }
+    }
+    const uint32_t steps = drone_.stats().steps;
+    if (!drone_silent_) (void)drone_.poll(clock_.now_us());
+    if (drone_.stats().steps != steps) flown_.push_back(drone_.drone().position_m());
+    clock_.advance_us(kLoop_us);
+  }
+  template <class Pred>
+  bool run_until(Pred pred, uint64_t max_us) {
+    const uint64_t end = clock_.now_us() + max_us;
+    while (clock_.now_us() < end) {
+      tick();
+      if (pred()) return true;
+    }
+    return false;
+  }
+  bool reached() const { return daemon_->core.state() == PlanState::kReached; }
+  // POIs seen from the flown path by the survey's own test (within 1 m, CGAL line of sight).
+  uint32_t seen_by_line_of_sight() const {
+    const inspect::LineOfSight sight(bridge_.mesh);
+    const std::vector<std::vector<uint32_t>> seen =
+        inspect::viewpoint_groups(sight, mission_fixture().pois, flown_, inspect::ViewpointParams{});
+    uint32_t n = 0;
+    for (const std::vector<uint32_t>& g : seen) n += g.empty() ? 0 : 1;
+    return n;
+  }
+
+  ManualClock clock_{1000000};
+  hal::SimBus bus_{11};
+  sim::Bridge bridge_;
+  std::unique_ptr<sim::DroneWorld> world_;
+  DroneSimCore drone_;
+  std::unique_ptr<Daemon> daemon_;
+  hal::can::Encoder operator_;
+  uint64_t daemon_heap_ = 0;
+  bool drone_silent_ = false;
+  std::vector<sim::Vec3> flown_;
+};
+
+// GIVEN the drone at rest and the mission preloaded WHEN the operator starts it THEN the daemon
+// solves the tour, flies it window by window and reports reached with every POI covered, the
+// drone never touches the bridge, and no daemon step allocates (tour and plans included).
+TEST_F(DroneMission, FliesTheEightPoiMissionWithFullCoverageNoContactAndNoHeap) {
+  make_daemon();
+  run_until([] { return false; }, 300000);  // link up
+  EXPECT_EQ(daemon_->core.state(), PlanState::kIdle);
+  command(MissionCommandCode::kStart, kMission);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
+  const DroneDaemonStats& st = daemon_->core.stats();
+  printf("drone mission: covered %u/%u by viewpoint radius, %u/8 by line of sight; %u windows (%u not exact), "
+         "%u reference waits, mission %.2f s, tour %.2f, contact steps %u, setpoints %u\n",
+         st.pois_covered, st.pois_total, seen_by_line_of_sight(), st.windows, st.windows_not_exact,
+         st.reference_waits, static_cast<double>(st.mission_s), static_cast<double>(st.tour_cost),
+         world_->contact_steps(0), st.setpoints_sent);
+  EXPECT_EQ(st.tours, 1u);
+  EXPECT_EQ(st.pois_total, 8u);
+  EXPECT_EQ(daemon_->core.coverage().covered(), 8u) << "the planner's record: a viewpoint vertex within 0.5 m";
+  EXPECT_EQ(seen_by_line_of_sight(), 8u) << "the survey's own test of the flown path";
+  EXPECT_EQ(world_->contact_steps(0), 0u);
+  EXPECT_GE(st.windows, 3u);
+  EXPECT_EQ(st.windows_not_exact, 0u);
+  EXPECT_EQ(st.safe_stops, 0u);
+  EXPECT_EQ(daemon_heap_, 0u);
+  EXPECT_GE(st.mission_s, daemon_->core.flight().end_env_steps() * 0.05f);
+  EXPECT_EQ(drone_.stats().decode.rejected(), 0u);
+  EXPECT_EQ(daemon_->link.stats().decode.rejected(), 0u);
+  // Reached: the daemon holds at the reference's end and the drone settles there.
+  run_until([] { return false; }, 2000000);
+  const hal::can::DroneSetpoint& hold = daemon_->core.last_setpoint();
+  EXPECT_EQ(hold.vx_mps, 0.0f);
+  EXPECT_EQ(hold.vz_mps, 0.0f);
+  EXPECT_LT(sim::distance(drone_.drone().position_m(), sim::Vec3{hold.x_m, hold.y_m, hold.z_m}), 0.1f);
+}
+
+// GIVEN a mission under way WHEN the drone goes silent for a second THEN the daemon holds within
+// the stop bound, and once the states are back it replans from where the drone is and finishes.
+TEST_F(DroneMission, StaleStateHoldsThenResumesAndStillFinishes) {
+  make_daemon();
+  run_until([] { return false; }, 300000);
+  command(MissionCommandCode::kStart, kMission);
+  ASSERT_TRUE(run_until([&] { return daemon_->core.mission_env_steps() > 150.0f; }, 60000000));
+  drone_silent_ = true;
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kSafeStop; }, 1000000));
+  EXPECT_EQ(daemon_->core.reason(), PlanReason::kStateStale);
+  EXPECT_LE(daemon_->core.stats().max_stop_latency_us, daemon_->config.safe_stop_bound_us);
+  const float t_stop = daemon_->core.mission_env_steps();
+  run_until([] { return false; }, 1000000);
+  EXPECT_EQ(daemon_->core.mission_env_steps(), t_stop) << "mission time stands still in a stop";
+  drone_silent_ = false;
+  ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_EQ(daemon_->core.stats().resumes, 1u);
+  EXPECT_GE(daemon_->core.coverage().covered(), 7u);
+  EXPECT_EQ(daemon_heap_, 0u);
+}
+
+// GIVEN the preloaded mission WHEN the operator sends a 2-D goal, a start of another mission, a
+// start, a repeated start and an abort THEN only the start flies and the abort stops it for good.
+TEST_F(DroneMission, OnlyAStartOfThePreloadedMissionFliesAndAbortStops) {
+  make_daemon();
+  run_until([] { return false; }, 300000);
+  command(MissionCommandCode::kSetGoal, kMission + 3);  // a planar goal: not a drone command
+  command(MissionCommandCode::kStart, kMission + 1);
+  run_until([] { return false; }, 100000);
+  EXPECT_EQ(daemon_->core.state(), PlanState::kIdle);
+  EXPECT_EQ(daemon_->core.stats().rejected_commands, 2u);
+  command(MissionCommandCode::kStart, kMission);
+  command(MissionCommandCode::kStart, kMission);
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kExecuting; }, 5000000));
+  EXPECT_EQ(daemon_->core.stats().duplicate_commands, 1u);
+  run_until([] { return false; }, 2000000);
+  command(MissionCommandCode::kAbort, kMission);
+  run_until([] { return false; }, 100000);
+  EXPECT_EQ(daemon_->core.state(), PlanState::kSafeStop);
+  EXPECT_EQ(daemon_->core.reason(), PlanReason::kAborted);
+  command(MissionCommandCode::kStart, kMission);  // the mission is forgotten
+  run_until([] { return false; }, 2000000);
+  EXPECT_EQ(daemon_->core.state(), PlanState::kSafeStop);
+  EXPECT_EQ(daemon_->core.last_setpoint().vx_mps, 0.0f);
+  EXPECT_EQ(daemon_heap_, 0u);
+}
+
+// --method graph: the tour's timed waypoints straight to the drone's tracker, no plans.
+TEST_F(DroneMission, TourOnlyFlightAlsoCoversTheMission) {
+  make_daemon(true);
+  run_until([] { return false; }, 300000);
+  command(MissionCommandCode::kStart, kMission);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_EQ(daemon_->core.stats().windows, 0u);
+  printf("tour only: covered %u/8, %u/8 by line of sight, contact steps %u\n", daemon_->core.coverage().covered(),
+         seen_by_line_of_sight(), world_->contact_steps(0));
+  EXPECT_GE(daemon_->core.coverage().covered(), 7u);
+  EXPECT_EQ(daemon_heap_, 0u);
+}
+
+TEST_F(DroneMission, RefusesAMissionOfAnotherGraphAndAPlanarVehicle) {
+  make_daemon();
+  Daemon& d = *daemon_;
+  DroneCore core;
+  std::vector<uint64_t> memory(DroneCore::arena_bytes(d.planner, d.mission, d.config) / 8 + 1);
+  Arena arena(memory.data(), memory.size() * 8);
+  planners::InspectionMission other = d.mission;
+  other.graph_fingerprint ^= 1u;
+  EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &other, &clock_, d.config, nullptr, &arena),
+            Status::kInvalidArgument);
+  hal::VehicleLink planar;
+  std::vector<uint64_t> link_memory(hal::VehicleLink::arena_bytes(hal::VehicleLinkConfig()) / 8 + 1);
+  Arena link_arena(link_memory.data(), link_memory.size() * 8);
+  ASSERT_EQ(planar.configure(&bus_.a(), hal::VehicleLinkConfig(), &link_arena), Status::kOk);
+  EXPECT_EQ(core.configure(&planar, &planar, d.worker.get(), &d.planner, &d.mission, &clock_, d.config, nullptr, &arena),
+            Status::kInvalidArgument);
+  DroneDaemonConfig bad = d.config;
+  bad.flight.waypoint_interval_env_steps = 2;  // a window would not fit in one job
+  EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr, &arena),
+            Status::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace xd::targets
