@@ -15,6 +15,7 @@
 #include "daemon_core.h"
 #include "plan_thread.h"
 #include "fleet_worker.h"
+#include "xdiffuserd_drone.h"
 #include "xdiffuserd_fleet.h"
 #include "log_line.h"
 #include "xd/hal/file_reader.h"
@@ -35,9 +36,13 @@ int main(int argc, char** argv) {
       "thread: the loop keeps its rates during a plan. Safe stop: at most state-timeout + one loop\n"
       "period after the last valid state. --vehicles N > 1 serves a fleet on one bus (vehicle v: id offset "
       "v,\n"
-      "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md).",
+      "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md). --mission FILE flies a drone\n"
+      "inspection mission (xdtool mission --pack) on a drone pack: the operator's start with --mission-id\n"
+      "flies it from where the drone is (docs/inspection.md).",
       "xdiffuserd");
-  std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser";
+  std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser", mission_arg;
+  DroneRunSettings drone;
+  unsigned mission_id = drone.mission_id;
   uint64_t step_ms = 100, loop_ms = 5, deadline_ms = 200, state_ms = 100, vehicle_ms = 300, resume_ms = 200;
   uint64_t ddim = 0, candidates = 1, run_for_s = 0, vehicles = 1;
   planners::FollowerParams follower_defaults;
@@ -70,6 +75,17 @@ int main(int argc, char** argv) {
          "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
       ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))
       ->capture_default_str();
+  app.add_option("--mission", mission_arg,
+                 "drone mode: the inspection mission file (.xdim, xdtool mission --pack) on the pack's graph");
+  app.add_option("--mission-id", mission_id, "drone mode: the preloaded mission's id for MissionCommand start")
+      ->check(CLI::Range(0u, 255u))->capture_default_str();
+  app.add_option("--tour-budget-ms", drone.tour_budget_ms, "drone mode: the onboard covering tour's budget")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--tour-rounds", drone.tour_rounds, "drone mode: the tour's ruin-and-recreate rounds cap")
+      ->check(CLI::Range(0u, 10000000u))->capture_default_str();
+  app.add_option("--coverage-radius-m", drone.coverage_radius_m,
+                 "drone mode: a POI counts as covered within this distance of one of its viewpoint vertices")
+      ->check(xd::cli::finite())->check(CLI::Range(0.01f, 10.0f))->capture_default_str();
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;
@@ -100,6 +116,25 @@ int main(int argc, char** argv) {
   std::vector<uint32_t> pack_words((pack_bytes.size() + 3) / 4);
   memcpy(pack_words.data(), pack_bytes.data(), pack_bytes.size());
   const ByteSpan pack(reinterpret_cast<const uint8_t*>(pack_words.data()), pack_bytes.size());
+  if (!mission_arg.empty()) {
+    if (vehicles > 1 || method == planners::Method::kCompositionalDiffusion) {
+      fprintf(stderr, "xdiffuserd: --mission flies one drone with --method xdiffuser or graph\n");
+      return 2;
+    }
+    drone.mission_id = static_cast<uint8_t>(mission_id);
+    drone.ifname = ifname;
+    drone.pack_path = pack_path;
+    drone.mission_path = mission_arg.c_str();
+    drone.tour_only = method == planners::Method::kGraphOnly;
+    drone.loop_ms = loop_ms;
+    drone.deadline_ms = deadline_ms;
+    drone.state_ms = state_ms;
+    drone.vehicle_ms = vehicle_ms;
+    drone.resume_ms = resume_ms;
+    drone.run_for_s = run_for_s;
+    drone.ddim_steps = static_cast<uint32_t>(ddim);
+    return run_drone(drone, pack);
+  }
   if (vehicles > 1) {
     FleetRunSettings fleet;
     fleet.ifname = ifname;
