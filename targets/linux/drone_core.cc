@@ -250,7 +250,9 @@ void DroneCore::poll_job(uint64_t now_us) {
     return;
   }
   job_.active = false;
-  if (job_in_.latency_us > stats_.max_plan_us) stats_.max_plan_us = job_in_.latency_us;
+  if (job_in_.kind == DroneJobKind::kWindow && job_in_.latency_us > stats_.max_plan_us) {
+    stats_.max_plan_us = job_in_.latency_us;
+  }
   if (job_.discard || !moving(state_)) {
     ++stats_.plans_discarded;
     emit(now_us, "plan_dropped", "why=stopped_while_planning");

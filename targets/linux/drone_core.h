@@ -79,7 +79,7 @@ struct DroneDaemonStats {
   uint32_t plans_discarded = 0;     // results that came back after a stop or abort
   uint32_t overruns = 0;
   uint32_t reference_waits = 0;     // steps the reference ran out before the next window (mission time held)
-  uint64_t max_plan_us = 0;
+  uint64_t max_plan_us = 0;        // the longest window plan (the tour: tour_us)
   uint32_t plan_failures = 0;       // tours that failed
   uint32_t safe_stops = 0, resumes = 0;
   uint64_t max_stop_latency_us = 0;

@@ -76,6 +76,22 @@ if(TARGET xd_hil_scenario AND TARGET xd_learn)
   endforeach()
 endif()
 
+# The drone flies an 8-POI inspection mission over the bus: xdiffuserd --mission and
+# xd_vehicle_sim --world drone (hil_scenario.cc, drone). The mission file (about 0.6 KB) is built
+# here from the shipped drone pack by `xdtool mission --pack` (CGAL viewpoints, in xdtool's one
+# CGAL translation unit); seed 5 gives 8 POIs that all have a viewpoint on the pack's graph.
+set(xd_drone_pack ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+if(TARGET xd_hil_scenario AND TARGET xdtool AND EXISTS ${xd_drone_pack})
+  set(xd_hil_drone_mission ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8.xdim)
+  add_custom_command(OUTPUT ${xd_hil_drone_mission}
+    COMMAND xdtool mission --pack ${xd_drone_pack} --pois 8 --seed 5 --out ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8
+    DEPENDS xdtool ${xd_drone_pack}
+    COMMENT "8-POI inspection mission on the drone pack's graph for the HIL drone scenario" VERBATIM)
+  add_custom_target(xd_hil_drone_mission ALL DEPENDS ${xd_hil_drone_mission})
+  xd_add_vcan_test(vcan_drone_inspect xd_hil_scenario drone /data/drone-bridge-s1.xdp /data/hil_drone8.xdim)
+  xd_vcan_test_files(vcan_drone_inspect ${xd_drone_pack} ${xd_hil_drone_mission})
+endif()
+
 # The skip/fail contract of the runner itself (no VM): runs everywhere, label hal.
 add_test(NAME vcan_runner_skip_contract COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runner_skip_test.sh)
 set_tests_properties(vcan_runner_skip_contract PROPERTIES LABELS hal TIMEOUT 60)

@@ -16,6 +16,8 @@
 //           | multi: two vehicles crossing paths in the medium maze, one xdiffuserd --vehicles 2
 //             (pp-xdiffuser, the trained medium pack) and one xd_vehicle_sim --vehicles 2
 //           | multi_silent: the same, with vehicle 1 silenced mid-mission
+//   xd_hil_scenario drone PACK MISSION: xd_vehicle_sim --world drone and xdiffuserd --mission
+//             (an 8-POI inspection mission on the drone pack's graph), one operator start
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -265,6 +267,9 @@ struct Monitor {
   bool have_state = false;
   can::VehicleState state;
   uint64_t state_us = 0;
+  bool have_drone_state = false;
+  can::DroneState drone_state;
+  uint32_t drone_states = 0;
   can::Setpoint setpoint;
   uint64_t setpoint_us = 0;
   uint32_t setpoints = 0, moving_setpoints_in_stop = 0;
@@ -306,6 +311,10 @@ struct Monitor {
           const float d = hypotf(state.x_m - stop_x, state.y_m - stop_y);
           if (d > max_stop_displacement) max_stop_displacement = d;
         }
+      } else if (m.kind == can::MessageKind::kDroneState) {
+        drone_state = m.drone_state;
+        have_drone_state = true;
+        ++drone_states;
       } else if (m.kind == can::MessageKind::kHeartbeat && m.heartbeat.node_id == can::kNodeVehicle) {
         vehicle_hb = m.heartbeat;
         vehicle_hb_us = now_us();
@@ -615,6 +624,101 @@ int run_multi(const char* pack, bool silence) {
   return g_failures == 0 ? 0 : 1;
 }
 
+// ---- drone: an inspection mission flown over the bus --------------------------------------
+// xdiffuserd --mission (8 POIs on the drone pack's graph, built by `xdtool mission --pack`) and
+// xd_vehicle_sim --world drone at (1, 1, 1), through the proxy (no faults). The operator sends
+// only start (the mission is preloaded) and repeats it until acknowledged. Checks: PlanStatus
+// reached, the daemon's coverage record (every POI, by its viewpoint groups), zero contact in the
+// simulator's stats, no plan fell back to the waypoints, the heartbeat rate through the tour
+// and every window's plan, a clean bus.
+int run_drone_scenario(const char* pack, const char* mission_file) {
+  constexpr uint8_t kMission = 5;
+  constexpr uint32_t kLimitS = 150;  // ~32 s of mission; plans under TCG are tens of times slower
+  printf("scenario drone: bridge 1, start (1,1,1), mission %s (id %u), xdiffuser windows\n", mission_file, kMission);
+  FaultProxy proxy;
+  Monitor mon;
+  if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
+    printf("FAIL cannot open vcan0/vcan1\n");
+    return 1;
+  }
+  Scenario plain{};
+  plain.name = "drone";
+  proxy.start(plain);
+  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "drone", "--bridge-seed", "1",
+                         "--start", "1,1,1"},
+                        "/tmp/vehicle.log");
+  mon.wait_us(300000);
+  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--mission", mission_file,
+                        "--mission-id", std::to_string(kMission), "--plan-deadline-ms", "3000"},
+                       "/tmp/daemon.log");
+  const uint64_t boot_end = now_us() + 20000000;
+  while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end) mon.poll(5000);
+  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0, "planner heartbeat reports the drone link ok");
+  check(mon.have_drone_state, "drone states on the bus", fmt("%u so far", mon.drone_states));
+  mon.wait_us(300000);
+
+  can::MissionCommand start;
+  start.command = can::MissionCommandCode::kStart;
+  start.mission_id = kMission;
+  const uint64_t mission_t0 = now_us();
+  mon.measure_hb_gap = true;
+  int sends = 0;
+  while (now_us() < mission_t0 + 5000000 && !(mon.acknowledged(kMission) && mon.status_us > now_us() - 300000)) {
+    mon.send(start);
+    ++sends;
+    const uint64_t retry_at = now_us() + 300000;
+    while (now_us() < retry_at && !mon.acknowledged(kMission)) mon.poll(2000);
+  }
+  check(mon.acknowledged(kMission), "mission start acknowledged", fmt("%d send(s)", sends));
+  bool reached = false;
+  uint8_t progress_at_reached = 0;
+  while (now_us() < mission_t0 + uint64_t{kLimitS} * 1000000) {
+    mon.poll(2000);
+    if (mon.have_status && mon.status.mission_id == kMission && mon.status.state == can::PlanState::kReached) {
+      reached = true;
+      progress_at_reached = mon.status.progress_pct;
+      break;
+    }
+    if (mon.have_status && mon.status.state == can::PlanState::kFailed) break;
+  }
+  const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
+  mon.measure_hb_gap = false;
+  check(reached, "mission reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
+  check(progress_at_reached == 100, "PlanStatus progress: every POI covered", fmt("%u %%", progress_at_reached));
+  // 10 Hz nominal; the tour (1 s budget) and every window's plan run on the planner thread.
+  check(mon.max_planner_hb_gap_us <= 500000, "planner heartbeat kept its rate through the tour and every plan",
+        fmt("longest gap %.1f ms (nominal 100 ms, bound 500 ms)", ms(mon.max_planner_hb_gap_us)));
+  mon.wait_us(500000);
+  stop_child(daemon, SIGTERM);
+  stop_child(vehicle, SIGTERM);
+  proxy.stop();
+
+  const std::string dlog = slurp("/tmp/daemon.log");
+  const std::string vlog = slurp("/tmp/vehicle.log");
+  printf("---- /tmp/daemon.log\n%s---- /tmp/vehicle.log\n%s----\n", dlog.c_str(), vlog.c_str());
+  const long covered = stat_of(dlog, "stats", "covered"), pois = stat_of(dlog, "stats", "pois");
+  check(stat_of(dlog, "stats", "reached") == 1, "daemon counted the mission reached");
+  check(pois == 8 && covered == 8, "daemon's coverage record: all 8 POIs (viewpoint vertex within 0.5 m)",
+        fmt("%ld/%ld", covered, pois));
+  check(stat_of(vlog, "stats", "contact_steps") == 0, "zero contact in the simulator",
+        fmt("contact_steps=%ld", stat_of(vlog, "stats", "contact_steps")));
+  const long windows = stat_of(dlog, "plan_stats", "windows");
+  check(windows >= 3 && stat_of(dlog, "plan_stats", "windows_not_exact") == 0,
+        "every receding-horizon window planned exactly", fmt("windows=%ld not_exact=%ld max_plan_ms=%ld", windows,
+                                                            stat_of(dlog, "plan_stats", "windows_not_exact"),
+                                                            stat_of(dlog, "plan_stats", "max_plan_ms")));
+  check(stat_of(dlog, "stats", "safe_stops") == 0, "no safe stop on a clean bus");
+  check(stat_of(dlog, "link_stats", "lost") == 0 && stat_of(vlog, "link_stats", "lost") == 0,
+        "no frame lost on a clean bus",
+        fmt("%ld / %ld", stat_of(dlog, "link_stats", "lost"), stat_of(vlog, "link_stats", "lost")));
+  check(stat_of(dlog, "link_stats", "kernel_drops") == 0 && stat_of(vlog, "link_stats", "kernel_drops") == 0,
+        "no kernel receive-buffer drops");
+  printf("hil: scenario drone: %d failure(s), mission %llu ms, covered %ld/%ld, reference_waits=%ld, tour_ms=%ld\n",
+         g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
+         stat_of(dlog, "plan_stats", "reference_waits"), stat_of(dlog, "plan_stats", "tour_ms"));
+  return g_failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -630,6 +734,17 @@ int main(int argc, char** argv) {
     }
     signal(SIGPIPE, SIG_IGN);
     return run_multi(argv[2], strcmp(argv[1], "multi_silent") == 0);
+  }
+  if (strcmp(argv[1], "drone") == 0) {
+    struct stat file_stat;
+    for (int a = 2; a < 4; ++a) {
+      if (a >= argc || stat(argv[a], &file_stat) != 0) {
+        printf("FAIL drone needs PACK MISSION in the VM (%s)\n", a < argc ? argv[a] : "missing argument");
+        return 1;
+      }
+    }
+    signal(SIGPIPE, SIG_IGN);
+    return run_drone_scenario(argv[2], argv[3]);
   }
   const Scenario* sc = nullptr;
   for (const Scenario& s : kScenarios) {
