@@ -46,4 +46,16 @@ desc="survey refuses --guidance nan"
 check bash -c "! '$xdtool' survey --pack '$pack' --guidance nan --json '$out/x.json' 2>/dev/null"
 desc="survey refuses a maze pack with a reason"
 check bash -c "'$xdtool' survey --pack '$(dirname "$pack")/../pointmaze-medium-stitch.xdp' --pois 4 --json '$out/x.json' 2>&1 | grep -q drone"
+
+# xdtool mission --pack: the mission file xdiffuserd --mission flies, on the pack's own graph.
+desc="mission --pack writes a mission file that reads back on the pack graph"
+check bash -c "'$xdtool' mission --pack '$pack' --pois 8 --seed 5 --out '$out/m8' | grep -q '8 POIs (0 with no viewpoint).*3000 vertices' && test -s '$out/m8.xdim'"
+desc="mission --pack is deterministic (same POIs, groups and fingerprint)"
+check bash -c "'$xdtool' mission --pack '$pack' --pois 8 --seed 5 --out '$out/m8b' >/dev/null && cmp -s '$out/m8.xdim' '$out/m8b.xdim'"
+desc="mission refuses --pack with --dataset"
+check bash -c "! '$xdtool' mission --pack '$pack' --dataset '$out/none' --pois 8 --seed 5 --out '$out/m' 2>/dev/null"
+desc="mission needs --pack or --dataset"
+check bash -c "'$xdtool' mission --pois 8 --seed 5 --out '$out/m' 2>&1 | grep -q 'dataset or --pack'"
+desc="mission --pack refuses a maze pack with a reason"
+check bash -c "'$xdtool' mission --pack '$(dirname "$pack")/../pointmaze-medium-stitch.xdp' --pois 4 --seed 1 --out '$out/m' 2>&1 | grep -q drone"
 exit $fail
