@@ -20,6 +20,7 @@
 #include "xd/hal/sim_bus.h"
 #include "xd/inspect/survey.h"
 #include "xd/inspect/viewpoints.h"
+#include "xd/rtcore/hash.h"
 #include "xd/sim/bridge.h"
 
 namespace xd::targets {
@@ -132,9 +133,10 @@ struct Daemon {
   Recorder events;
 };
 
-class DroneMission : public ::testing::Test {
- protected:
-  void SetUp() override {
+// The drone, the bus and the daemon of one closed-loop run (DroneMission's fixture; a test can
+// build a second one).
+struct Rig {
+  void set_up() {
     sim::BridgeParams bp;
     bp.seed = 1;
     ASSERT_EQ(sim::generate_bridge(bp, &bridge_), Status::kOk);
@@ -165,6 +167,9 @@ class DroneMission : public ::testing::Test {
     const uint32_t steps = drone_.stats().steps;
     if (!drone_silent_) (void)drone_.poll(clock_.now_us());
     if (drone_.stats().steps != steps) flown_.push_back(drone_.drone().position_m());
+    const hal::can::DroneSetpoint& sp = daemon_->core.last_setpoint();
+    const sim::Vec3 p = drone_.drone().position_m();
+    hash_ = fnv1a64(&sp, sizeof(sp), fnv1a64(&p, sizeof(p), hash_));
     clock_.advance_us(kLoop_us);
   }
   template <class Pred>
@@ -197,6 +202,12 @@ class DroneMission : public ::testing::Test {
   uint64_t daemon_heap_ = 0;
   bool drone_silent_ = false;
   std::vector<sim::Vec3> flown_;
+  uint64_t hash_ = kFnv1a64Offset;  // every tick's setpoint and drone position
+};
+
+class DroneMission : public ::testing::Test, protected Rig {
+ protected:
+  void SetUp() override { set_up(); }
 };
 
 // GIVEN the drone at rest and the mission preloaded WHEN the operator starts it THEN the daemon
@@ -292,6 +303,21 @@ TEST_F(DroneMission, TourOnlyFlightAlsoCoversTheMission) {
          seen_by_line_of_sight(), world_->contact_steps(0));
   EXPECT_GE(daemon_->core.coverage().covered(), 7u);
   EXPECT_EQ(daemon_heap_, 0u);
+}
+
+// Same mission, same seeds: the same setpoints and the same flight, bit for bit.
+TEST_F(DroneMission, TheSameMissionFliesTheSameBitForBit) {
+  Rig other;
+  other.set_up();
+  for (Rig* rig : {static_cast<Rig*>(this), &other}) {
+    rig->make_daemon();
+    rig->run_until([] { return false; }, 300000);
+    rig->command(MissionCommandCode::kStart, kMission);
+    ASSERT_TRUE(rig->run_until([&] { return rig->reached(); }, 120000000));
+  }
+  EXPECT_EQ(hash_, other.hash_);
+  EXPECT_EQ(flown_.size(), other.flown_.size());
+  EXPECT_NE(hash_, kFnv1a64Offset);
 }
 
 TEST_F(DroneMission, RefusesAMissionOfAnotherGraphAndAPlanarVehicle) {
