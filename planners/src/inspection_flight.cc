@@ -32,14 +32,16 @@ bool in_group(const VertexGroups& groups, uint32_t g, uint32_t vertex) {
 }
 
 uint32_t window_capacity(const FlightLimits& limits) {
-  return InspectionFlight::horizon_env_steps(limits.max_window_segments) / limits.min_waypoint_interval_env_steps +
+  return InspectionFlight::horizon_env_steps(limits.max_window_segments) /
+             limits.min_waypoint_interval_env_steps +
          2;
 }
 
 }  // namespace
 
 uint32_t InspectionFlight::horizon_env_steps(uint32_t segments) {
-  return (segments - 1) * denoiser::kStrideEnvSteps + denoiser::kSegmentEnvSteps - denoiser::kKnotStrideEnvSteps;
+  return (segments - 1) * denoiser::kStrideEnvSteps + denoiser::kSegmentEnvSteps -
+         denoiser::kKnotStrideEnvSteps;
 }
 
 size_t InspectionFlight::arena_bytes(const FlightLimits& limits) {
@@ -95,7 +97,8 @@ Status InspectionFlight::schedule(const GraphView& graph, const VertexGroups& gr
   Waypoint first{};
   memcpy(first.state, start_xyz, sizeof(float) * kPositionDim);
   push(first);
-  const float lead_in = distance3(start_xyz, graph.state(tour.walk[0])) / (p.lead_in_speed_mps * p.env_step_s);
+  const float lead_in =
+      distance3(start_xyz, graph.state(tour.walk[0])) / (p.lead_in_speed_mps * p.env_step_s);
   memset(covered_.data(), 0, groups.group_count);
   float dwell_total = 0.0f;
   for (size_t i = 0; i < tour.walk.size(); ++i) {

@@ -17,7 +17,8 @@ namespace {
 
 constexpr float kDronePositionLimit_m = 19.9f;  // the protocol's +-20 m, with room for rounding
 
-planners::FlightLimits flight_limits(const planners::Planner& planner, const planners::InspectionMission& mission,
+planners::FlightLimits flight_limits(const planners::Planner& planner,
+                                     const planners::InspectionMission& mission,
                                      const DroneDaemonConfig& config) {
   planners::FlightLimits limits;
   limits.max_walk_vertices = 4 * planner.pack().graph().vertex_count + 8;
@@ -33,17 +34,20 @@ planners::FlightLimits flight_limits(const planners::Planner& planner, const pla
 size_t DroneCore::arena_bytes(const planners::Planner& planner, const planners::InspectionMission& mission,
                               const DroneDaemonConfig& config) {
   const planners::FlightLimits limits = flight_limits(planner, mission, config);
-  return sizeof(float) * 3 * size_t{planner.max_plan_steps()} + planners::InspectionFlight::arena_bytes(limits) +
+  return sizeof(float) * 3 * size_t{planner.max_plan_steps()} +
+         planners::InspectionFlight::arena_bytes(limits) +
          planners::ViewpointCoverage::arena_bytes(limits.max_groups) + 64;
 }
 
 Status DroneCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
                             const planners::Planner* planner, const planners::InspectionMission* mission,
-                            const Clock* clock, const DroneDaemonConfig& config, EventSink* sink, Arena* arena) {
-  if (link == nullptr || vehicle == nullptr || worker == nullptr || planner == nullptr || mission == nullptr ||
-      clock == nullptr || arena == nullptr || config.env_step_us == 0 || config.setpoint_period_us == 0 ||
-      config.status_period_us == 0 || config.tour_budget_us == 0 || config.plan_deadline_us == 0 ||
-      !(config.coverage_radius_m > 0.0f) || !(config.max_setpoint_speed_mps > 0.0f) || vehicle->state_dim() != 6) {
+                            const Clock* clock, const DroneDaemonConfig& config, EventSink* sink,
+                            Arena* arena) {
+  if (link == nullptr || vehicle == nullptr || worker == nullptr || planner == nullptr ||
+      mission == nullptr || clock == nullptr || arena == nullptr || config.env_step_us == 0 ||
+      config.setpoint_period_us == 0 || config.status_period_us == 0 || config.tour_budget_us == 0 ||
+      config.plan_deadline_us == 0 || !(config.coverage_radius_m > 0.0f) ||
+      !(config.max_setpoint_speed_mps > 0.0f) || vehicle->state_dim() != 6) {
     return Status::kInvalidArgument;
   }
   if (!planner->configured()) return Status::kNotConfigured;
@@ -54,8 +58,8 @@ Status DroneCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Drone
   }
   const planners::FlightParams& f = config.flight;
   if (!(f.pace_env_steps_per_tdr > 0.0f) || !(f.env_step_s > 0.0f) || !(f.lead_in_speed_mps > 0.0f) ||
-      f.window_segments == 0 || f.window_segments > planner->config().max_segments || f.execute_env_steps == 0 ||
-      f.waypoint_interval_env_steps == 0 ||
+      f.window_segments == 0 || f.window_segments > planner->config().max_segments ||
+      f.execute_env_steps == 0 || f.waypoint_interval_env_steps == 0 ||
       planners::InspectionFlight::horizon_env_steps(f.window_segments) / f.waypoint_interval_env_steps + 2 >
           kMaxDroneWindowWaypoints) {
     return Status::kInvalidArgument;
@@ -195,7 +199,8 @@ void DroneCore::submit_tour(uint64_t now_us) {
   float best = INFINITY;
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
     const float* s = g.state(v);
-    const float d = (s[0] - p[0]) * (s[0] - p[0]) + (s[1] - p[1]) * (s[1] - p[1]) + (s[2] - p[2]) * (s[2] - p[2]);
+    const float d =
+        (s[0] - p[0]) * (s[0] - p[0]) + (s[1] - p[1]) * (s[1] - p[1]) + (s[2] - p[2]) * (s[2] - p[2]);
     if (d < best) best = d, root = v;
   }
   job_out_.kind = DroneJobKind::kTour;
@@ -228,7 +233,7 @@ void DroneCore::submit_window(uint64_t now_us) {
   job_out_.waypoint_count = static_cast<uint32_t>(window.waypoints.size());
   memcpy(job_out_.waypoints, window.waypoints.data(), window.waypoints.size_bytes());
   job_out_.request.seed = config_.request.seed * 1000003u + static_cast<uint64_t>(mission_t_);
-  if (!worker_->submit(job_out_, config_.plan_deadline_us)) return;  // busy: next step
+  if (!worker_->submit(job_out_, config_.plan_deadline_us)) return;                    // busy: next step
   if (source_ == Source::kNone && !holding_) command_stop(PlanReason::kNone, now_us);  // nothing to fly yet
   pending_t0_ = mission_t_;
   pending_last_ = window.last;
@@ -244,7 +249,8 @@ void DroneCore::poll_job(uint64_t now_us) {
       worker_->cancel();
       char detail[96];
       snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_.mission_id,
-               static_cast<double>(now_us - job_.submitted_us) / 1000.0, static_cast<double>(deadline) / 1000.0);
+               static_cast<double>(now_us - job_.submitted_us) / 1000.0,
+               static_cast<double>(deadline) / 1000.0);
       emit(now_us, "plan_overrun", detail);
     }
     return;
@@ -275,7 +281,8 @@ void DroneCore::adopt_tour(const DroneJobResult& result, uint64_t now_us) {
   // At most 11 conversions per format: glibc's printf allocates for longer ones.
   char detail[192];
   snprintf(detail, sizeof(detail),
-           "mission=%u status=%s outcome=%s root=%u cost=%.2f walk=%zu groups=%u/%u tour_ms=%.1f dwells=%u end_s=%.2f",
+           "mission=%u status=%s outcome=%s root=%u cost=%.2f walk=%zu groups=%u/%u tour_ms=%.1f dwells=%u "
+           "end_s=%.2f",
            mission_.mission_id, status_name(st), planners::tour_outcome_name(tour.outcome), job_out_.root,
            static_cast<double>(tour.cost), tour.walk.size(), tour.groups_covered, tour.groups_total,
            static_cast<double>(result.latency_us) / 1000.0, flight_.dwells(),
@@ -312,7 +319,8 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
                       plan.steps >= 2 && plan.state_dim == planners::kFlightStateDim &&
                       3 * size_t{plan.steps} <= plan_xyz_.size();
   if (usable) {
-    for (uint32_t i = 0; i < plan.steps; ++i) memcpy(&plan_xyz_[3 * size_t{i}], plan.state(i), sizeof(float) * 3);
+    for (uint32_t i = 0; i < plan.steps; ++i)
+      memcpy(&plan_xyz_[3 * size_t{i}], plan.state(i), sizeof(float) * 3);
     plan_steps_ = plan.steps;
     source_ = Source::kPlan;
   } else {
@@ -322,13 +330,14 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
   window_t0_ = pending_t0_;
   window_last_ = pending_last_;
   char detail[192];
-  snprintf(detail, sizeof(detail),
-           "mission=%u t0_s=%.2f late_s=%.2f last=%d status=%s outcome=%s steps=%u segments=%u latency_ms=%.1f "
-           "source=%s",
-           mission_.mission_id, static_cast<double>(window_t0_ * config_.flight.env_step_s),
-           static_cast<double>((mission_t_ - window_t0_) * config_.flight.env_step_s), window_last_ ? 1 : 0,
-           status_name(result.status), planners::plan_outcome_name(plan.outcome), plan.steps, plan.stats.segments,
-           static_cast<double>(result.latency_us) / 1000.0, usable ? "plan" : "tour");
+  snprintf(
+      detail, sizeof(detail),
+      "mission=%u t0_s=%.2f late_s=%.2f last=%d status=%s outcome=%s steps=%u segments=%u latency_ms=%.1f "
+      "source=%s",
+      mission_.mission_id, static_cast<double>(window_t0_ * config_.flight.env_step_s),
+      static_cast<double>((mission_t_ - window_t0_) * config_.flight.env_step_s), window_last_ ? 1 : 0,
+      status_name(result.status), planners::plan_outcome_name(plan.outcome), plan.steps, plan.stats.segments,
+      static_cast<double>(result.latency_us) / 1000.0, usable ? "plan" : "tour");
   emit(now_us, "window", detail);
   if (holding_) {
     holding_ = false;
@@ -351,7 +360,8 @@ bool DroneCore::reference(float t, float* xyz) const {
   const uint32_t i = static_cast<uint32_t>(u);
   const uint32_t j = i + 1 < plan_steps_ ? i + 1 : i;
   const float w = u - static_cast<float>(i);
-  for (int d = 0; d < 3; ++d) xyz[d] = plan_xyz_[3 * size_t{i} + d] + w * (plan_xyz_[3 * size_t{j} + d] - plan_xyz_[3 * size_t{i} + d]);
+  for (int d = 0; d < 3; ++d)
+    xyz[d] = plan_xyz_[3 * size_t{i} + d] + w * (plan_xyz_[3 * size_t{j} + d] - plan_xyz_[3 * size_t{i} + d]);
   return inside;
 }
 
@@ -379,14 +389,17 @@ void DroneCore::fly(uint64_t now_us) {
     enter(PlanState::kReached, PlanReason::kNone, now_us);
     return;
   }
-  if (!window_last_ && !job_.active && mission_t_ >= window_t0_ + static_cast<float>(config_.flight.execute_env_steps)) {
+  if (!window_last_ && !job_.active &&
+      mission_t_ >= window_t0_ + static_cast<float>(config_.flight.execute_env_steps)) {
     submit_window(now_us);
   }
 }
 
 void DroneCore::write_outputs(uint64_t now_us) {
-  const bool executing = state_ == PlanState::kExecuting && source_ != Source::kNone && !holding_ && have_state_;
-  if ((executing || holding_) && (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
+  const bool executing =
+      state_ == PlanState::kExecuting && source_ != Source::kNone && !holding_ && have_state_;
+  if ((executing || holding_) &&
+      (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
     hal::can::DroneSetpoint sp;
     float p[3] = {hold_[0], hold_[1], hold_[2]}, v[3] = {0.0f, 0.0f, 0.0f};
     if (executing) {
@@ -416,8 +429,10 @@ void DroneCore::write_outputs(uint64_t now_us) {
     status.state = state_;
     status.mission_id = mission_.mission_id;
     status.reason = reason_;
-    status.progress_pct = static_cast<uint8_t>(coverage_.total() == 0 ? 0 : 100u * coverage_.covered() / coverage_.total());
-    status.distance_to_goal_m = clampf(phase_ == Phase::kWindows ? flight_.remaining_m(mission_t_) : 0.0f, 0.0f, 600.0f);
+    status.progress_pct =
+        static_cast<uint8_t>(coverage_.total() == 0 ? 0 : 100u * coverage_.covered() / coverage_.total());
+    status.distance_to_goal_m =
+        clampf(phase_ == Phase::kWindows ? flight_.remaining_m(mission_t_) : 0.0f, 0.0f, 600.0f);
     if (link_->write_status(status, now_us) == Status::kOk) {
       ++stats_.status_sent;
       status_dirty_ = false;
@@ -448,7 +463,8 @@ Status DroneCore::step() {
   const LinkHealth health = vehicle_link_->health(now_us);
   if (health != health_) {
     char detail[96];
-    snprintf(detail, sizeof(detail), "health=%s from=%s", hal::link_health_name(health), hal::link_health_name(health_));
+    snprintf(detail, sizeof(detail), "health=%s from=%s", hal::link_health_name(health),
+             hal::link_health_name(health_));
     emit(now_us, "link", detail);
     if (health == LinkHealth::kOk) health_ok_since_us_ = now_us;
     health_ = health;
@@ -477,9 +493,10 @@ Status DroneCore::step() {
       stats_.pois_covered = coverage_.covered();
       status_dirty_ = true;
       char detail[96];
-      snprintf(detail, sizeof(detail), "covered=%u/%u mission_s=%.2f x=%.3f y=%.3f z=%.3f", coverage_.covered(),
-               coverage_.total(), static_cast<double>(mission_t_ * config_.flight.env_step_s),
-               static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
+      snprintf(detail, sizeof(detail), "covered=%u/%u mission_s=%.2f x=%.3f y=%.3f z=%.3f",
+               coverage_.covered(), coverage_.total(),
+               static_cast<double>(mission_t_ * config_.flight.env_step_s), static_cast<double>(p[0]),
+               static_cast<double>(p[1]), static_cast<double>(p[2]));
       emit(now_us, "coverage", detail);
     }
   }

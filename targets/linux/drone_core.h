@@ -52,11 +52,11 @@
 namespace xd::targets {
 
 struct DroneDaemonConfig {
-  uint64_t env_step_us = 50000;         // the drone's step (DroneParams::dt_s)
-  uint64_t setpoint_period_us = 20000;  // 50 Hz
-  uint64_t status_period_us = 100000;   // 10 Hz (and on every change)
-  uint64_t tour_budget_us = 1000000;    // the onboard tour's deadline
-  uint64_t plan_deadline_us = 1000000;  // each window's plan
+  uint64_t env_step_us = 50000;             // the drone's step (DroneParams::dt_s)
+  uint64_t setpoint_period_us = 20000;      // 50 Hz
+  uint64_t status_period_us = 100000;       // 10 Hz (and on every change)
+  uint64_t tour_budget_us = 1000000;        // the onboard tour's deadline
+  uint64_t plan_deadline_us = 1000000;      // each window's plan
   uint64_t plan_overrun_grace_us = 200000;  // a job not back this long after its deadline: cancel, report
   uint64_t resume_after_us = 200000;
   uint64_t safe_stop_bound_us = 110000;
@@ -65,7 +65,7 @@ struct DroneDaemonConfig {
   float coverage_radius_m = 0.5f;       // of a viewpoint vertex
   float max_setpoint_speed_mps = 5.0f;  // the setpoint's velocity is clamped to this per axis
   planners::FlightParams flight;        // pace (the pack's), dwell, windows
-  planners::PlanRequest request;        // sampler settings of every window (start/goal/segments set per window)
+  planners::PlanRequest request;  // sampler settings of every window (start/goal/segments set per window)
 };
 
 struct DroneDaemonStats {
@@ -74,20 +74,20 @@ struct DroneDaemonStats {
   uint32_t tours = 0;
   float tour_cost = 0.0f;
   uint64_t tour_us = 0;
-  uint32_t windows = 0;             // plans collected and flown
-  uint32_t windows_not_exact = 0;   // of those, flown as the tour's waypoints
-  uint32_t plans_discarded = 0;     // results that came back after a stop or abort
+  uint32_t windows = 0;            // plans collected and flown
+  uint32_t windows_not_exact = 0;  // of those, flown as the tour's waypoints
+  uint32_t plans_discarded = 0;    // results that came back after a stop or abort
   uint32_t overruns = 0;
-  uint32_t reference_waits = 0;     // steps the reference ran out before the next window (mission time held)
-  uint64_t max_plan_us = 0;        // the longest window plan (the tour: tour_us)
-  uint32_t plan_failures = 0;       // tours that failed
+  uint32_t reference_waits = 0;  // steps the reference ran out before the next window (mission time held)
+  uint64_t max_plan_us = 0;      // the longest window plan (the tour: tour_us)
+  uint32_t plan_failures = 0;    // tours that failed
   uint32_t safe_stops = 0, resumes = 0;
   uint64_t max_stop_latency_us = 0;
   uint32_t stop_bound_violations = 0;
   uint32_t setpoints_sent = 0, status_sent = 0, tx_failures = 0;
   uint32_t missions_reached = 0;
   uint32_t pois_covered = 0, pois_total = 0;
-  float mission_s = 0.0f;           // mission time flown
+  float mission_s = 0.0f;  // mission time flown
 };
 
 class DroneCore {
@@ -106,8 +106,8 @@ class DroneCore {
   // flight params the schedule would refuse, a request the planner refuses), kNotConfigured
   // (planner), kArenaFull, kArenaSealed.
   Status configure(hal::VehicleLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
-                   const planners::Planner* planner, const planners::InspectionMission* mission, const Clock* clock,
-                   const DroneDaemonConfig& config, EventSink* sink, Arena* arena);
+                   const planners::Planner* planner, const planners::InspectionMission* mission,
+                   const Clock* clock, const DroneDaemonConfig& config, EventSink* sink, Arena* arena);
 
   // One loop iteration. Errors: kNotConfigured; kIoError when the transport failed this step.
   Status step();
@@ -167,14 +167,14 @@ class DroneCore {
   float start_xyz_[3] = {};  // where the drone was when the tour was asked for
   planners::InspectionFlight flight_;
   planners::ViewpointCoverage coverage_;
-  float mission_t_ = 0.0f;           // env steps of reference flown
+  float mission_t_ = 0.0f;  // env steps of reference flown
   uint64_t last_step_us_ = 0;
-  float window_t0_ = 0.0f;           // mission time of the flown reference's start
-  bool window_last_ = false;         // the flown reference reaches the tour's end
-  float pending_t0_ = 0.0f;          // mission time of the window in flight
+  float window_t0_ = 0.0f;    // mission time of the flown reference's start
+  bool window_last_ = false;  // the flown reference reaches the tour's end
+  float pending_t0_ = 0.0f;   // mission time of the window in flight
   bool pending_last_ = false;
   Source source_ = Source::kNone;
-  Span<float> plan_xyz_;             // the flown plan's positions, 3 per state
+  Span<float> plan_xyz_;  // the flown plan's positions, 3 per state
   uint32_t plan_steps_ = 0;
 
   // Outputs.

@@ -14,7 +14,9 @@ class ThreadDroneWorker final : public DroneWorker {
   ~ThreadDroneWorker() { stop(); }
 
   // planners: configured, outlives the worker. Errors: kInvalidArgument, kIoError (no thread).
-  Status start(DronePlanners* planners, const Clock* clock) { return thread_.start(&run_drone_job, planners, clock); }
+  Status start(DronePlanners* planners, const Clock* clock) {
+    return thread_.start(&run_drone_job, planners, clock);
+  }
   void stop() { thread_.stop(); }
 
   bool submit(const DroneJob& job, uint64_t deadline_us) override { return thread_.submit(job, deadline_us); }

@@ -2,7 +2,8 @@
 
 namespace xd::targets {
 
-planners::TourLimits drone_tour_limits(const planners::GraphView& graph, const planners::InspectionMission& mission) {
+planners::TourLimits drone_tour_limits(const planners::GraphView& graph,
+                                       const planners::InspectionMission& mission) {
   const uint32_t members = mission.groups.offsets.empty() ? 0 : mission.groups.offsets[mission.poi_count];
   return planners::TourLimits{graph.vertex_count, mission.poi_count > 0 ? mission.poi_count : 1, members + 1,
                               4 * graph.vertex_count + 8};

@@ -28,7 +28,7 @@ enum class DroneJobKind : uint8_t { kTour, kWindow };
 
 struct DroneJob {
   DroneJobKind kind = DroneJobKind::kWindow;
-  uint32_t root = 0;  // kTour
+  uint32_t root = 0;              // kTour
   planners::PlanRequest request;  // kWindow
   uint32_t waypoint_count = 0;
   planners::Waypoint waypoints[kMaxDroneWindowWaypoints];
@@ -37,7 +37,7 @@ struct DroneJob {
 struct DroneJobResult {
   DroneJobKind kind = DroneJobKind::kWindow;
   Status status = Status::kNotConfigured;
-  uint64_t latency_us = 0;  // submit -> finished, on the worker's clock
+  uint64_t latency_us = 0;    // submit -> finished, on the worker's clock
   planners::Plan plan;        // kWindow
   planners::TourResult tour;  // kTour
 };
@@ -52,7 +52,8 @@ struct DronePlanners {
 };
 
 // The tour solver's limits for `mission` on the pack graph `graph` (walks up to 4 V + 8).
-planners::TourLimits drone_tour_limits(const planners::GraphView& graph, const planners::InspectionMission& mission);
+planners::TourLimits drone_tour_limits(const planners::GraphView& graph,
+                                       const planners::InspectionMission& mission);
 
 // Runs one job on a DronePlanners* context: the Run of InlineJob and JobThread.
 Status run_drone_job(void* planners, const DroneJob& job, const Budget& budget, DroneJobResult* out);

@@ -39,7 +39,8 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
     return 2;
   }
   if (planner.pack().meta().state_dim != planners::kFlightStateDim) {
-    fprintf(stderr, "xdiffuserd: %s has %u-D states; --mission needs a drone pack (6-D: position, velocity)\n",
+    fprintf(stderr,
+            "xdiffuserd: %s has %u-D states; --mission needs a drone pack (6-D: position, velocity)\n",
             st.pack_path, planner.pack().meta().state_dim);
     return 2;
   }
@@ -82,8 +83,8 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   can_config.rx_buffer_bytes = 1u << 20;  // seconds of traffic, should the loop ever stall
   s = can.open(st.ifname, can_config);
   if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", st.ifname, status_name(s), can.last_errno(),
-            strerror(can.last_errno()));
+    fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", st.ifname, status_name(s),
+            can.last_errno(), strerror(can.last_errno()));
     return 3;
   }
   hal::VehicleLink link;
@@ -102,7 +103,8 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   config.safe_stop_bound_us = (st.state_ms + st.loop_ms) * 1000 + 5000;  // + 5 ms of scheduling margin
   config.coverage_radius_m = st.coverage_radius_m;
   const planners::PackMeta& meta = planner.pack().meta();
-  config.flight.pace_env_steps_per_tdr = meta.env_steps_per_tdr_unit > 0.0f ? meta.env_steps_per_tdr_unit : 1.0f;
+  config.flight.pace_env_steps_per_tdr =
+      meta.env_steps_per_tdr_unit > 0.0f ? meta.env_steps_per_tdr_unit : 1.0f;
   // The survey's settings (tools/inspect/survey.h): guidance 0.8, radius 16 env steps, int8.
   config.request.guidance_scale = 0.8f;
   config.request.guidance_radius_env_steps = 16.0f;
@@ -119,7 +121,8 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   DroneCore core;
   s = core.configure(&link, &link, &worker, &planner, &mission, &clock, config, &log, &core_arena);
   if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: drone core configure failed: %s (a mission for another graph?)\n", status_name(s));
+    fprintf(stderr, "xdiffuserd: drone core configure failed: %s (a mission for another graph?)\n",
+            status_name(s));
     return 2;
   }
   char detail[320];
@@ -128,7 +131,8 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
            "plan_deadline_ms=%llu stop_bound_ms=%llu",
            st.ifname, st.pack_path, meta.env, st.mission_path, st.mission_id, mission.poi_count,
            st.tour_only ? "graph" : "xdiffuser", static_cast<unsigned long long>(st.tour_budget_ms),
-           static_cast<unsigned long long>(st.deadline_ms), static_cast<unsigned long long>(st.state_ms + st.loop_ms));
+           static_cast<unsigned long long>(st.deadline_ms),
+           static_cast<unsigned long long>(st.state_ms + st.loop_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
   // ---- real-time loop: no heap from here on ----
@@ -137,29 +141,33 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   worker.stop();
 
   const DroneDaemonStats& ds = core.stats();
-  snprintf(detail, sizeof(detail),
-           "tours=%u tour_cost=%.2f tour_ms=%.1f windows=%u windows_not_exact=%u plans_discarded=%u overruns=%u "
-           "reference_waits=%u max_plan_ms=%.1f",
-           ds.tours, static_cast<double>(ds.tour_cost), static_cast<double>(ds.tour_us) / 1000.0, ds.windows,
-           ds.windows_not_exact, ds.plans_discarded, ds.overruns, ds.reference_waits,
-           static_cast<double>(ds.max_plan_us) / 1000.0);
+  snprintf(
+      detail, sizeof(detail),
+      "tours=%u tour_cost=%.2f tour_ms=%.1f windows=%u windows_not_exact=%u plans_discarded=%u overruns=%u "
+      "reference_waits=%u max_plan_ms=%.1f",
+      ds.tours, static_cast<double>(ds.tour_cost), static_cast<double>(ds.tour_us) / 1000.0, ds.windows,
+      ds.windows_not_exact, ds.plans_discarded, ds.overruns, ds.reference_waits,
+      static_cast<double>(ds.max_plan_us) / 1000.0);
   log.on_event(clock.now_us(), "plan_stats", detail);
   snprintf(detail, sizeof(detail),
            "reached=%u covered=%u pois=%u mission_s=%.2f safe_stops=%u resumes=%u max_stop_latency_ms=%.1f "
            "stop_bound_violations=%u commands=%u rejected=%u max_loop_gap_ms=%.1f",
-           ds.missions_reached, ds.pois_covered, ds.pois_total, static_cast<double>(ds.mission_s), ds.safe_stops,
-           ds.resumes, static_cast<double>(ds.max_stop_latency_us) / 1000.0, ds.stop_bound_violations, ds.commands,
-           ds.rejected_commands, static_cast<double>(max_loop_gap_us) / 1000.0);
+           ds.missions_reached, ds.pois_covered, ds.pois_total, static_cast<double>(ds.mission_s),
+           ds.safe_stops, ds.resumes, static_cast<double>(ds.max_stop_latency_us) / 1000.0,
+           ds.stop_bound_violations, ds.commands, ds.rejected_commands,
+           static_cast<double>(max_loop_gap_us) / 1000.0);
   log.on_event(clock.now_us(), "stats", detail);
   snprintf(detail, sizeof(detail), "setpoints=%u status=%u tx_failures=%u", ds.setpoints_sent, ds.status_sent,
            ds.tx_failures);
   log.on_event(clock.now_us(), "tx_stats", detail);
   const hal::LinkStats& ls = link.stats();
-  snprintf(detail, sizeof(detail),
-           "rx=%u accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u "
-           "commands_dropped=%u kernel_drops=%u",
-           ls.rx_frames, ls.decode.accepted, ls.decode.bad_crc, ls.decode.lost, ls.decode.repeated, ls.decode.stale,
-           ls.decode.out_of_range, ls.decode.bad_length, ls.decode.resyncs, ls.commands_dropped, can.kernel_drops());
+  snprintf(
+      detail, sizeof(detail),
+      "rx=%u accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u "
+      "commands_dropped=%u kernel_drops=%u",
+      ls.rx_frames, ls.decode.accepted, ls.decode.bad_crc, ls.decode.lost, ls.decode.repeated,
+      ls.decode.stale, ls.decode.out_of_range, ls.decode.bad_length, ls.decode.resyncs, ls.commands_dropped,
+      can.kernel_drops());
   log.on_event(clock.now_us(), "link_stats", detail);
   return 0;
 }

@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
       "thread: the loop keeps its rates during a plan. Safe stop: at most state-timeout + one loop\n"
       "period after the last valid state. --vehicles N > 1 serves a fleet on one bus (vehicle v: id offset "
       "v,\n"
-      "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md). --mission FILE flies a drone\n"
+      "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md). --mission FILE flies a "
+      "drone\n"
       "inspection mission (xdtool mission --pack) on a drone pack: the operator's start with --mission-id\n"
       "flies it from where the drone is (docs/inspection.md).",
       "xdiffuserd");
@@ -75,17 +76,24 @@ int main(int argc, char** argv) {
          "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
       ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))
       ->capture_default_str();
-  app.add_option("--mission", mission_arg,
-                 "drone mode: the inspection mission file (.xdim, xdtool mission --pack) on the pack's graph");
-  app.add_option("--mission-id", mission_id, "drone mode: the preloaded mission's id for MissionCommand start")
-      ->check(CLI::Range(0u, 255u))->capture_default_str();
+  app.add_option(
+      "--mission", mission_arg,
+      "drone mode: the inspection mission file (.xdim, xdtool mission --pack) on the pack's graph");
+  app.add_option("--mission-id", mission_id,
+                 "drone mode: the preloaded mission's id for MissionCommand start")
+      ->check(CLI::Range(0u, 255u))
+      ->capture_default_str();
   app.add_option("--tour-budget-ms", drone.tour_budget_ms, "drone mode: the onboard covering tour's budget")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))
+      ->capture_default_str();
   app.add_option("--tour-rounds", drone.tour_rounds, "drone mode: the tour's ruin-and-recreate rounds cap")
-      ->check(CLI::Range(0u, 10000000u))->capture_default_str();
+      ->check(CLI::Range(0u, 10000000u))
+      ->capture_default_str();
   app.add_option("--coverage-radius-m", drone.coverage_radius_m,
                  "drone mode: a POI counts as covered within this distance of one of its viewpoint vertices")
-      ->check(xd::cli::finite())->check(CLI::Range(0.01f, 10.0f))->capture_default_str();
+      ->check(xd::cli::finite())
+      ->check(CLI::Range(0.01f, 10.0f))
+      ->capture_default_str();
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;

@@ -91,8 +91,8 @@ struct Daemon {
 
     const MissionFixture& m = mission_fixture();
     const char* why = nullptr;
-    EXPECT_EQ(planners::open_inspection_mission(ByteSpan(reinterpret_cast<const uint8_t*>(m.words.data()), m.bytes),
-                                                &mission, &why),
+    EXPECT_EQ(planners::open_inspection_mission(
+                  ByteSpan(reinterpret_cast<const uint8_t*>(m.words.data()), m.bytes), &mission, &why),
               Status::kOk);
     const planners::TourLimits limits = drone_tour_limits(planner.pack().graph(), mission);
     solver_memory.resize(planners::CoveringTourSolver::arena_bytes(limits) / 8 + 16);
@@ -116,7 +116,8 @@ struct Daemon {
     config.request.seed = 1;
     core_memory.resize(DroneCore::arena_bytes(planner, mission, config) / 8 + 1);
     core_arena = std::make_unique<Arena>(core_memory.data(), core_memory.size() * 8);
-    EXPECT_EQ(core.configure(&link, &link, worker.get(), &planner, &mission, clock, config, &events, core_arena.get()),
+    EXPECT_EQ(core.configure(&link, &link, worker.get(), &planner, &mission, clock, config, &events,
+                             core_arena.get()),
               Status::kOk);
   }
   std::vector<uint32_t> pack_words;
@@ -142,9 +143,12 @@ struct Rig {
     ASSERT_EQ(sim::generate_bridge(bp, &bridge_), Status::kOk);
     world_ = std::make_unique<sim::DroneWorld>(bridge_, sim::DroneParams(), 1);
     world_->set_state(0, sim::DroneState{kStart, sim::Vec3{}});
-    ASSERT_EQ(drone_.configure(&bus_.b(), world_.get(), DroneSimConfig(), nullptr, clock_.now_us()), Status::kOk);
+    ASSERT_EQ(drone_.configure(&bus_.b(), world_.get(), DroneSimConfig(), nullptr, clock_.now_us()),
+              Status::kOk);
   }
-  void make_daemon(bool tour_only = false) { daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, tour_only); }
+  void make_daemon(bool tour_only = false) {
+    daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, tour_only);
+  }
   // The operator's frames enter on the drone's side of the bus.
   void command(MissionCommandCode code, uint8_t mission) {
     hal::can::MissionCommand m;
@@ -220,14 +224,16 @@ TEST_F(DroneMission, FliesTheEightPoiMissionWithFullCoverageNoContactAndNoHeap) 
   command(MissionCommandCode::kStart, kMission);
   ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
   const DroneDaemonStats& st = daemon_->core.stats();
-  printf("drone mission: covered %u/%u by viewpoint radius, %u/8 by line of sight; %u windows (%u not exact), "
-         "%u reference waits, mission %.2f s, tour %.2f, contact steps %u, setpoints %u\n",
-         st.pois_covered, st.pois_total, seen_by_line_of_sight(), st.windows, st.windows_not_exact,
-         st.reference_waits, static_cast<double>(st.mission_s), static_cast<double>(st.tour_cost),
-         world_->contact_steps(0), st.setpoints_sent);
+  printf(
+      "drone mission: covered %u/%u by viewpoint radius, %u/8 by line of sight; %u windows (%u not exact), "
+      "%u reference waits, mission %.2f s, tour %.2f, contact steps %u, setpoints %u\n",
+      st.pois_covered, st.pois_total, seen_by_line_of_sight(), st.windows, st.windows_not_exact,
+      st.reference_waits, static_cast<double>(st.mission_s), static_cast<double>(st.tour_cost),
+      world_->contact_steps(0), st.setpoints_sent);
   EXPECT_EQ(st.tours, 1u);
   EXPECT_EQ(st.pois_total, 8u);
-  EXPECT_EQ(daemon_->core.coverage().covered(), 8u) << "the planner's record: a viewpoint vertex within 0.5 m";
+  EXPECT_EQ(daemon_->core.coverage().covered(), 8u)
+      << "the planner's record: a viewpoint vertex within 0.5 m";
   EXPECT_EQ(seen_by_line_of_sight(), 8u) << "the survey's own test of the flown path";
   EXPECT_EQ(world_->contact_steps(0), 0u);
   EXPECT_GE(st.windows, 3u);
@@ -299,8 +305,8 @@ TEST_F(DroneMission, TourOnlyFlightAlsoCoversTheMission) {
   command(MissionCommandCode::kStart, kMission);
   ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
   EXPECT_EQ(daemon_->core.stats().windows, 0u);
-  printf("tour only: covered %u/8, %u/8 by line of sight, contact steps %u\n", daemon_->core.coverage().covered(),
-         seen_by_line_of_sight(), world_->contact_steps(0));
+  printf("tour only: covered %u/8, %u/8 by line of sight, contact steps %u\n",
+         daemon_->core.coverage().covered(), seen_by_line_of_sight(), world_->contact_steps(0));
   EXPECT_GE(daemon_->core.coverage().covered(), 7u);
   EXPECT_EQ(daemon_heap_, 0u);
 }
@@ -328,18 +334,21 @@ TEST_F(DroneMission, RefusesAMissionOfAnotherGraphAndAPlanarVehicle) {
   Arena arena(memory.data(), memory.size() * 8);
   planners::InspectionMission other = d.mission;
   other.graph_fingerprint ^= 1u;
-  EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &other, &clock_, d.config, nullptr, &arena),
+  EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &other, &clock_, d.config, nullptr,
+                           &arena),
             Status::kInvalidArgument);
   hal::VehicleLink planar;
   std::vector<uint64_t> link_memory(hal::VehicleLink::arena_bytes(hal::VehicleLinkConfig()) / 8 + 1);
   Arena link_arena(link_memory.data(), link_memory.size() * 8);
   ASSERT_EQ(planar.configure(&bus_.a(), hal::VehicleLinkConfig(), &link_arena), Status::kOk);
-  EXPECT_EQ(core.configure(&planar, &planar, d.worker.get(), &d.planner, &d.mission, &clock_, d.config, nullptr, &arena),
+  EXPECT_EQ(core.configure(&planar, &planar, d.worker.get(), &d.planner, &d.mission, &clock_, d.config,
+                           nullptr, &arena),
             Status::kInvalidArgument);
   DroneDaemonConfig bad = d.config;
   bad.flight.waypoint_interval_env_steps = 2;  // a window would not fit in one job
-  EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr, &arena),
-            Status::kInvalidArgument);
+  EXPECT_EQ(
+      core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr, &arena),
+      Status::kInvalidArgument);
 }
 
 }  // namespace

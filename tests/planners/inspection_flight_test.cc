@@ -39,7 +39,8 @@ struct Groups {
     offsets.push_back(static_cast<uint32_t>(members.size()));
   }
   VertexGroups view() const {
-    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1), Span<const uint32_t>(offsets.data(), offsets.size()),
+    return VertexGroups{static_cast<uint32_t>(offsets.size() - 1),
+                        Span<const uint32_t>(offsets.data(), offsets.size()),
                         Span<const uint32_t>(members.data(), members.size())};
   }
 };
@@ -98,9 +99,9 @@ TEST(InspectionFlight, TimesFromCumulativeCostWithLeadInAndADwellWhereAPoiIsFirs
   EXPECT_EQ(f.flight.dwells(), 2u);
   const float lead_in = 1.0f / (1.0f * 0.05f);  // 20 env steps at 1 m/s
   EXPECT_EQ(t[0].time_env_steps, 0.0f);
-  EXPECT_FLOAT_EQ(t[1].time_env_steps, lead_in);               // vertex 0
-  EXPECT_FLOAT_EQ(t[4].time_env_steps, lead_in + 30.0f);       // vertex 3 arrives
-  EXPECT_FLOAT_EQ(t[5].time_env_steps, lead_in + 50.0f);       // ... and leaves after the dwell
+  EXPECT_FLOAT_EQ(t[1].time_env_steps, lead_in);                  // vertex 0
+  EXPECT_FLOAT_EQ(t[4].time_env_steps, lead_in + 30.0f);          // vertex 3 arrives
+  EXPECT_FLOAT_EQ(t[5].time_env_steps, lead_in + 50.0f);          // ... and leaves after the dwell
   EXPECT_FLOAT_EQ(t[6].time_env_steps, lead_in + 20.0f + 40.0f);  // vertex 4
   EXPECT_FLOAT_EQ(t[7].time_env_steps, lead_in + 40.0f + 40.0f);  // its dwell
   EXPECT_FLOAT_EQ(f.flight.end_env_steps(), lead_in + 40.0f + 100.0f);
@@ -223,7 +224,8 @@ TEST(InspectionFlight, RefusesBadInput) {
   Walk short_walk(4);
   ASSERT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kOk);
   const float nan_start[3] = {NAN, 0.0f, 0.0f};
-  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, nan_start, params()), Status::kInvalidArgument);
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, nan_start, params()),
+            Status::kInvalidArgument);
   EXPECT_TRUE(f.flight.done(0.0f)) << "a refused schedule leaves none";
   FlightParams bad = params();
   bad.pace_env_steps_per_tdr = 0.0f;
@@ -235,10 +237,12 @@ TEST(InspectionFlight, RefusesBadInput) {
   bad.waypoint_interval_env_steps = 4;  // below the limits' 8: windows would not fit
   EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
   short_walk.walk[1] = 99;
-  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kInvalidArgument);
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()),
+            Status::kInvalidArgument);
   short_walk.walk[1] = 1;
   g.view.state_dim = 4;
-  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kInvalidArgument);
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()),
+            Status::kInvalidArgument);
   g.view.state_dim = 6;
   ASSERT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()), Status::kOk);
   const float nan_here[6] = {0.0f, NAN, 0.0f, 0.0f, 0.0f, 0.0f};

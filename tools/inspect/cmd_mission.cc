@@ -52,7 +52,8 @@ void add_options(CLI::App& app, MissionOptions* o) {
       "PREFIX_top/_side.svg(.png).");
   CLI::Option* dataset =
       app.add_option("--dataset", o->dataset, "the drone dataset (xdtool gen-data --world drone-bridge)");
-  CLI::Option* pack = app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
+  CLI::Option* pack =
+      app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
   dataset->excludes(pack);
   pack->excludes(dataset);
   app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B")
@@ -109,16 +110,18 @@ int run_pack_mission(const MissionOptions& opt) {
   std::vector<uint8_t> back;
   planners::InspectionMission onboard;
   const char* why = "cannot read it";
-  if (!sim::write_file_bytes(path, mission.blob.data(), mission.blob.size()) || !sim::read_file_bytes(path, &back) ||
+  if (!sim::write_file_bytes(path, mission.blob.data(), mission.blob.size()) ||
+      !sim::read_file_bytes(path, &back) ||
       planners::open_inspection_mission(ByteSpan(back.data(), back.size()), &onboard, &why) != Status::kOk ||
       onboard.vertex_count != context->graph_vertices()) {
     std::fprintf(stderr, "mission: %s does not read back: %s\n", path.c_str(), why);
     return 1;
   }
-  std::printf("mission %s: %u POIs (%u with no viewpoint), %u viewpoint entries on the graph of %s (%u vertices, "
-              "fingerprint %08x), %zu bytes\n",
-              path.c_str(), mission.stats.pois, mission.stats.pois_without_viewpoint, mission.stats.viewpoint_entries,
-              opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, mission.blob.size());
+  std::printf(
+      "mission %s: %u POIs (%u with no viewpoint), %u viewpoint entries on the graph of %s (%u vertices, "
+      "fingerprint %08x), %zu bytes\n",
+      path.c_str(), mission.stats.pois, mission.stats.pois_without_viewpoint, mission.stats.viewpoint_entries,
+      opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, mission.blob.size());
   return 0;
 }
 

@@ -634,7 +634,8 @@ int run_multi(const char* pack, bool silence) {
 int run_drone_scenario(const char* pack, const char* mission_file) {
   constexpr uint8_t kMission = 5;
   constexpr uint32_t kLimitS = 150;  // ~32 s of mission; plans under TCG are tens of times slower
-  printf("scenario drone: bridge 1, start (1,1,1), mission %s (id %u), xdiffuser windows\n", mission_file, kMission);
+  printf("scenario drone: bridge 1, start (1,1,1), mission %s (id %u), xdiffuser windows\n", mission_file,
+         kMission);
   FaultProxy proxy;
   Monitor mon;
   if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
@@ -644,16 +645,18 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   Scenario plain{};
   plain.name = "drone";
   proxy.start(plain);
-  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "drone", "--bridge-seed", "1",
-                         "--start", "1,1,1"},
-                        "/tmp/vehicle.log");
+  pid_t vehicle = spawn(
+      {"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "drone", "--bridge-seed", "1", "--start", "1,1,1"},
+      "/tmp/vehicle.log");
   mon.wait_us(300000);
   pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--mission", mission_file,
                         "--mission-id", std::to_string(kMission), "--plan-deadline-ms", "3000"},
                        "/tmp/daemon.log");
   const uint64_t boot_end = now_us() + 20000000;
-  while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end) mon.poll(5000);
-  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0, "planner heartbeat reports the drone link ok");
+  while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end)
+    mon.poll(5000);
+  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0,
+        "planner heartbeat reports the drone link ok");
   check(mon.have_drone_state, "drone states on the bus", fmt("%u so far", mon.drone_states));
   mon.wait_us(300000);
 
@@ -663,7 +666,8 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   const uint64_t mission_t0 = now_us();
   mon.measure_hb_gap = true;
   int sends = 0;
-  while (now_us() < mission_t0 + 5000000 && !(mon.acknowledged(kMission) && mon.status_us > now_us() - 300000)) {
+  while (now_us() < mission_t0 + 5000000 &&
+         !(mon.acknowledged(kMission) && mon.status_us > now_us() - 300000)) {
     mon.send(start);
     ++sends;
     const uint64_t retry_at = now_us() + 300000;
@@ -674,7 +678,8 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   uint8_t progress_at_reached = 0;
   while (now_us() < mission_t0 + uint64_t{kLimitS} * 1000000) {
     mon.poll(2000);
-    if (mon.have_status && mon.status.mission_id == kMission && mon.status.state == can::PlanState::kReached) {
+    if (mon.have_status && mon.status.mission_id == kMission &&
+        mon.status.state == can::PlanState::kReached) {
       reached = true;
       progress_at_reached = mon.status.progress_pct;
       break;
@@ -683,10 +688,13 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   }
   const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
   mon.measure_hb_gap = false;
-  check(reached, "mission reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
-  check(progress_at_reached == 100, "PlanStatus progress: every POI covered", fmt("%u %%", progress_at_reached));
+  check(reached, "mission reached (PlanStatus reached)",
+        fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
+  check(progress_at_reached == 100, "PlanStatus progress: every POI covered",
+        fmt("%u %%", progress_at_reached));
   // 10 Hz nominal; the tour (1 s budget) and every window's plan run on the planner thread.
-  check(mon.max_planner_hb_gap_us <= 500000, "planner heartbeat kept its rate through the tour and every plan",
+  check(mon.max_planner_hb_gap_us <= 500000,
+        "planner heartbeat kept its rate through the tour and every plan",
         fmt("longest gap %.1f ms (nominal 100 ms, bound 500 ms)", ms(mon.max_planner_hb_gap_us)));
   mon.wait_us(500000);
   stop_child(daemon, SIGTERM);
@@ -704,18 +712,20 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
         fmt("contact_steps=%ld", stat_of(vlog, "stats", "contact_steps")));
   const long windows = stat_of(dlog, "plan_stats", "windows");
   check(windows >= 3 && stat_of(dlog, "plan_stats", "windows_not_exact") == 0,
-        "every receding-horizon window planned exactly", fmt("windows=%ld not_exact=%ld max_plan_ms=%ld", windows,
-                                                            stat_of(dlog, "plan_stats", "windows_not_exact"),
-                                                            stat_of(dlog, "plan_stats", "max_plan_ms")));
+        "every receding-horizon window planned exactly",
+        fmt("windows=%ld not_exact=%ld max_plan_ms=%ld", windows,
+            stat_of(dlog, "plan_stats", "windows_not_exact"), stat_of(dlog, "plan_stats", "max_plan_ms")));
   check(stat_of(dlog, "stats", "safe_stops") == 0, "no safe stop on a clean bus");
   check(stat_of(dlog, "link_stats", "lost") == 0 && stat_of(vlog, "link_stats", "lost") == 0,
         "no frame lost on a clean bus",
         fmt("%ld / %ld", stat_of(dlog, "link_stats", "lost"), stat_of(vlog, "link_stats", "lost")));
   check(stat_of(dlog, "link_stats", "kernel_drops") == 0 && stat_of(vlog, "link_stats", "kernel_drops") == 0,
         "no kernel receive-buffer drops");
-  printf("hil: scenario drone: %d failure(s), mission %llu ms, covered %ld/%ld, reference_waits=%ld, tour_ms=%ld\n",
-         g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
-         stat_of(dlog, "plan_stats", "reference_waits"), stat_of(dlog, "plan_stats", "tour_ms"));
+  printf(
+      "hil: scenario drone: %d failure(s), mission %llu ms, covered %ld/%ld, reference_waits=%ld, "
+      "tour_ms=%ld\n",
+      g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
+      stat_of(dlog, "plan_stats", "reference_waits"), stat_of(dlog, "plan_stats", "tour_ms"));
   return g_failures == 0 ? 0 : 1;
 }
 

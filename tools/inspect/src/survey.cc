@@ -140,21 +140,23 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
   // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
   ViewpointParams vp;
   vp.observe_radius_m = p.plan_observe_radius_m;
-  std::vector<std::vector<uint32_t>> groups = viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
+  std::vector<std::vector<uint32_t>> groups =
+      viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
   // The host knows the mesh: a viewpoint must leave clearance for tracking error.
   if (p.viewpoint_clearance_m > 0.0f) {
     const sim::BridgeCollider collider(s.bridge.parts);
     for (std::vector<uint32_t>& group : groups) {
       group.erase(std::remove_if(group.begin(), group.end(),
                                  [&](uint32_t v) {
-                                   return collider.sphere_collides(s.vertex_positions[v], p.viewpoint_clearance_m);
+                                   return collider.sphere_collides(s.vertex_positions[v],
+                                                                   p.viewpoint_clearance_m);
                                  }),
                   group.end());
     }
   }
   const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
-  return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m, &out->blob,
-                             &out->stats, error);
+  return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m,
+                             &out->blob, &out->stats, error);
 }
 
 bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
@@ -306,7 +308,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         reference_from_tour(step, window_steps);
       } else {
         // Window waypoints on the plan's axis: the drone now, the tour's points ahead, the goal.
-        const float here[kDroneStateDim] = {now.position_m.x,  now.position_m.y,  now.position_m.z,
+        const float here[kDroneStateDim] = {now.position_m.x,   now.position_m.y,   now.position_m.z,
                                             now.velocity_mps.x, now.velocity_mps.y, now.velocity_mps.z};
         planners::PlanRequest request;
         planners::FlightWindow window;

@@ -100,10 +100,10 @@ class InspectionFlight {
 
   FlightLimits limits_{};
   FlightParams params_{};
-  Span<Waypoint> points_;       // 1 + 2 max_walk_vertices
-  Span<float> along_m_;         // cumulative path length per point
-  Span<uint8_t> covered_;       // max_groups
-  Span<Waypoint> window_;       // the current window's waypoints
+  Span<Waypoint> points_;  // 1 + 2 max_walk_vertices
+  Span<float> along_m_;    // cumulative path length per point
+  Span<uint8_t> covered_;  // max_groups
+  Span<Waypoint> window_;  // the current window's waypoints
   uint32_t count_ = 0;
   uint32_t dwells_ = 0;
   bool configured_ = false;
