@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <memory>
 #include <string>
@@ -16,7 +17,9 @@
 #include "alloc_counter.h"
 #include "drone_core.h"
 #include "drone_sim_core.h"
+#include "drone_thread.h"
 #include "xd/hal/file_reader.h"
+#include "xd/hal/posix_clock.h"
 #include "xd/hal/sim_bus.h"
 #include "xd/inspect/survey.h"
 #include "xd/inspect/viewpoints.h"
@@ -106,7 +109,9 @@ struct Daemon {
     lc.drone = true;
     link_memory.resize(hal::VehicleLink::arena_bytes(lc) / 8 + 1);
     link_arena = std::make_unique<Arena>(link_memory.data(), link_memory.size() * 8);
-    EXPECT_EQ(link.configure(transport, lc, link_arena.get()), Status::kOk);
+    if (transport != nullptr) {
+      EXPECT_EQ(link.configure(transport, lc, link_arena.get()), Status::kOk);
+    }
 
     config.mission_id = kMission;
     config.follow_tour_only = tour_only;
@@ -116,9 +121,11 @@ struct Daemon {
     config.request.seed = 1;
     core_memory.resize(DroneCore::arena_bytes(planner, mission, config) / 8 + 1);
     core_arena = std::make_unique<Arena>(core_memory.data(), core_memory.size() * 8);
-    EXPECT_EQ(core.configure(&link, &link, worker.get(), &planner, &mission, clock, config, &events,
-                             core_arena.get()),
-              Status::kOk);
+    if (transport != nullptr) {  // null: only the planner, solver and mission are wanted
+      EXPECT_EQ(core.configure(&link, &link, worker.get(), &planner, &mission, clock, config, &events,
+                               core_arena.get()),
+                Status::kOk);
+    }
   }
   std::vector<uint32_t> pack_words;
   std::vector<uint64_t> planner_memory, solver_memory, link_memory, core_memory;
@@ -324,6 +331,58 @@ TEST_F(DroneMission, TheSameMissionFliesTheSameBitForBit) {
   EXPECT_EQ(hash_, other.hash_);
   EXPECT_EQ(flown_.size(), other.flown_.size());
   EXPECT_NE(hash_, kFnv1a64Offset);
+}
+
+// xdiffuserd's planner thread runs the same jobs as the inline worker, with the same results
+// (a rounds cap well inside the deadline makes the tour deterministic on a real clock).
+TEST(ThreadDroneWorker, RunsTheTourAndAWindowLikeTheInlineWorker) {
+  hal::PosixClock clock;
+  Daemon d(nullptr, &clock);  // only its planner, solver and mission are used
+  ThreadDroneWorker thread;
+  ASSERT_EQ(thread.start(&d.planners_, &clock), Status::kOk);
+  DroneJob job;
+  job.kind = DroneJobKind::kTour;
+  job.root = 500;
+  const auto run = [&](DroneWorker& w, DroneJobResult* out) {
+    ASSERT_TRUE(w.submit(job, 30000000));
+    EXPECT_FALSE(w.submit(job, 30000000)) << "one job at a time";
+    for (int i = 0; i < 30000 && !w.collect(out); ++i) usleep(1000);
+  };
+  DroneJobResult threaded, inline_result;
+  run(thread, &threaded);
+  ASSERT_EQ(threaded.status, Status::kOk);
+  const float threaded_cost = threaded.tour.cost;
+  const std::vector<uint32_t> threaded_walk(threaded.tour.walk.begin(), threaded.tour.walk.end());
+  run(*d.worker, &inline_result);
+  ASSERT_EQ(inline_result.status, Status::kOk);
+  EXPECT_EQ(threaded_cost, inline_result.tour.cost);
+  EXPECT_EQ(threaded_walk, std::vector<uint32_t>(inline_result.tour.walk.begin(), inline_result.tour.walk.end()));
+  EXPECT_EQ(inline_result.tour.groups_covered, 8u);
+
+  // One window from the root: an exact plan of K = 3 segments.
+  alignas(16) static uint8_t buffer[1 << 16];
+  Arena arena(buffer, sizeof buffer);
+  planners::InspectionFlight flight;
+  planners::FlightLimits limits;
+  limits.max_walk_vertices = static_cast<uint32_t>(threaded_walk.size());
+  limits.max_groups = 8;
+  ASSERT_EQ(flight.configure(limits, arena), Status::kOk);
+  const float* root = d.planner.pack().graph().state(500);
+  ASSERT_EQ(flight.schedule(d.planner.pack().graph(), d.mission.groups, inline_result.tour, root, d.config.flight),
+            Status::kOk);
+  float here[6] = {root[0], root[1], root[2], 0.0f, 0.0f, 0.0f};
+  planners::FlightWindow window;
+  job.kind = DroneJobKind::kWindow;
+  job.request = d.config.request;
+  ASSERT_EQ(flight.window(0.0f, here, &job.request, &window), Status::kOk);
+  job.waypoint_count = static_cast<uint32_t>(window.waypoints.size());
+  memcpy(job.waypoints, window.waypoints.data(), window.waypoints.size_bytes());
+  run(thread, &threaded);
+  ASSERT_EQ(threaded.status, Status::kOk);
+  EXPECT_EQ(threaded.kind, DroneJobKind::kWindow);
+  EXPECT_EQ(threaded.plan.outcome, planners::PlanOutcome::kExact);
+  EXPECT_EQ(threaded.plan.stats.segments, 3u);
+  thread.stop();
 }
 
 TEST_F(DroneMission, RefusesAMissionOfAnotherGraphAndAPlanarVehicle) {
