@@ -369,12 +369,12 @@ bool DroneCore::reference(float t, float* xyz) const {
 void DroneCore::fly(uint64_t now_us) {
   const float elapsed = static_cast<float>(now_us - last_step_us_) / static_cast<float>(config_.env_step_us);
   float xyz[3];
-  if (reference(mission_t_ + elapsed + 1.0f, xyz)) {
+  // Past the end of the last plan the tour's end is what counts; past the end of another, the
+  // next window is late: the mission clock holds at the plan's end.
+  if (reference(mission_t_ + elapsed + 1.0f, xyz) || window_last_) {
     mission_t_ += elapsed;
-  } else if (!window_last_) {
-    ++stats_.reference_waits;  // the next window is late: hold the mission clock at the plan's end
   } else {
-    mission_t_ += elapsed;  // the last plan ended: the tour's end is what counts
+    ++stats_.reference_waits;
   }
   stats_.mission_s = mission_t_ * config_.flight.env_step_s;
   if (window_last_ && flight_.done(mission_t_)) {
