@@ -33,13 +33,16 @@ add_custom_command(OUTPUT ${XD_VCAN_INITRAMFS}
 add_custom_target(xd_vcan_initramfs ALL DEPENDS ${XD_VCAN_INITRAMFS})
 
 # xd_add_vcan_test(name BINARY ARGS...): boots the VM and runs /bin/BINARY ARGS inside.
+# RUN_SERIAL: the VM has one TCG vCPU, and with another test beside it on a 2-core host its
+# loop stalled past the 100 ms state timeout (a CI run: the drone mission safe-stopped 7 times,
+# loop gaps to 111 ms; once a delayed-bus frame read stale). Alone, the timing checks hold.
 # Host files the test needs go in with xd_vcan_test_files(name FILE...): they appear as
 # /data/<basename> in the VM; a missing one makes the test skip (see run_vcan_test.sh).
 function(xd_add_vcan_test name binary)
   add_test(NAME ${name}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_test.sh ${XD_VCAN_INITRAMFS} ${binary} ${ARGN})
   set_tests_properties(${name} PROPERTIES
-    LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 300
+    LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
     ENVIRONMENT "XD_HIL_LOG_DIR=${CMAKE_BINARY_DIR}/hil-logs;XD_HIL_LOG_NAME=${name}")
 endfunction()
 function(xd_vcan_test_files name)
