@@ -2,7 +2,9 @@
 // int8 vs float, kernel paths bit-identical, graph determinism. No LibTorch needed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "alloc_counter.h"
 #include "pack_test_util.h"
@@ -226,6 +228,47 @@ TEST(GraphBuilder, AutoAlphaReachesOneComponent) {
   EXPECT_EQ(autod.components, 1u);
   EXPECT_DOUBLE_EQ(autod.largest_share(), 1.0);
   EXPECT_GE(autod.alpha, fixed.alpha);
+}
+
+// The farthest position of the data from its nearest graph vertex (the graph's covering radius).
+double covering_radius_m(const sim::Dataset& data, const Graph& g) {
+  double worst = 0;
+  for (size_t r = 0; r < data.rows(); r += 7) {
+    const float* p = data.observation(r);
+    double best = INFINITY;
+    for (uint32_t v = 0; v < g.vertex_count(); ++v) {
+      const float* q = &g.states[static_cast<size_t>(v) * g.state_dim];
+      best = std::min(best, std::hypot(static_cast<double>(p[0]) - q[0], static_cast<double>(p[1]) - q[1]));
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+TEST(GraphBuilder, SpreadSamplingCoversWhatUniformSamplingMisses) {
+  const sim::Dataset data = make_corridor_dataset(80, 200, 9);
+  PackInputs in = make_pack_inputs(data, 3, false);
+  const Limits lim = compute_limits(data);
+  GraphOptions go;
+  go.vertices_n = 60;
+  go.knn_k = 10;
+  Graph uniform, spread, again, zero;
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &uniform), "");
+  go.spread_share = 0.5f;
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &spread), "");
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &again), "");
+  EXPECT_EQ(graph_hash(spread), graph_hash(again));
+  EXPECT_NE(graph_hash(spread), graph_hash(uniform));
+  const double r_uniform = covering_radius_m(data, uniform), r_spread = covering_radius_m(data, spread);
+  std::printf("covering radius: uniform %.3f m, half spread %.3f m\n", r_uniform, r_spread);
+  EXPECT_LT(r_spread, 0.8 * r_uniform);
+  go.spread_share = 0.0f;  // share 0 is the uniform sample, bit for bit
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &zero), "");
+  EXPECT_EQ(graph_hash(zero), graph_hash(uniform));
+  go.spread_share = 1.5f;
+  EXPECT_NE(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &zero), "");
+  go.spread_share = NAN;
+  EXPECT_NE(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &zero), "");
 }
 
 TEST(Schedule, CosineScheduleDecreasesInsideUnitInterval) {

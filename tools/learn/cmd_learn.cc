@@ -331,12 +331,16 @@ int run_build_graph(int argc, char** argv) {
              "Samples N dataset states uniformly, embeds them with DIR/tdr.xdfn, joins each to its k\n"
              "nearest neighbours in TDR space when the distance is <= alpha (undirected, cost = TDR\n"
              "distance). Unless --fixed-alpha, alpha is raised over 8, 10, 12, 14, 16, 20, ... until the\n"
-             "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.",
+             "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.\n"
+             "--spread S: a share S of the N vertices by farthest-point sampling over positions (the\n"
+             "first min(3, D) state dims), after (1 - S) N uniform ones: vertices where the data\n"
+             "rarely goes (the drone pack uses it for viewpoints near the bridge).",
              {kData, kRun, integer("n", "graph vertices N", "2000", 2, 1000000),
               integer("k", "nearest neighbours k", "30", 1, 1024),
               real("alpha", "largest edge cost, TDR units", "8", 1e-3, 1e6),
               flag("fixed-alpha", "keep alpha even when the graph is not connected"),
               integer("seed", "sampling seed", "1", 0, 18446744073709551615.0),
+              real("spread", "share of vertices by farthest-point sampling", "0", 0.0, 1.0),
               flag("sweep-n", "print the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file)")},
              argc, argv, &a, &exit_code)) {
     return exit_code;
@@ -357,6 +361,7 @@ int run_build_graph(int argc, char** argv) {
   go.alpha = static_cast<float>(a.num("alpha", 8));
   go.auto_alpha = !a.has("fixed-alpha");
   go.seed = a.u64("seed", 1);
+  go.spread_share = static_cast<float>(a.num("spread", 0.0));
   std::vector<uint32_t> sizes = {go.vertices_n};
   if (a.has("sweep-n")) sizes = {500, 1000, 1500, 2000, 3000, 4000};
   for (uint32_t n : sizes) {

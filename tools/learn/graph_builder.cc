@@ -73,6 +73,59 @@ void count_components(Graph* g) {
   g->largest_component = largest;
 }
 
+namespace {
+
+// n row indices: a uniform sample without replacement (a partial Fisher-Yates over the rows),
+// whose first n_uniform are kept; the rest are the farthest points, in position space, of the
+// pool the shuffle put next (each the candidate farthest from everything chosen so far).
+std::vector<uint32_t> sample_rows(const sim::Dataset& data, uint32_t n, float spread_share, uint64_t seed) {
+  const size_t rows = data.rows();
+  const uint32_t n_spread = static_cast<uint32_t>(std::lround(static_cast<double>(spread_share) * n));
+  const uint32_t n_uniform = n - n_spread;
+  const size_t shuffled =
+      n_spread == 0 ? n : std::min<size_t>(rows, static_cast<size_t>(n_uniform) + size_t{32} * n);
+  std::vector<uint32_t> idx(rows);
+  std::iota(idx.begin(), idx.end(), 0u);
+  Pcg32 rng(seed, 0x9e3779b97f4a7c15ull);
+  for (size_t i = 0; i < shuffled; ++i) {
+    const uint32_t j = static_cast<uint32_t>(i) + rng.bounded(static_cast<uint32_t>(rows - i));
+    std::swap(idx[i], idx[j]);
+  }
+  if (n_spread == 0) {
+    idx.resize(n);
+    return idx;
+  }
+  const uint32_t pos_dims = std::min(3u, data.observation_dim);
+  auto dist2 = [&](uint32_t a, uint32_t b) {
+    const float* pa = data.observation(a);
+    const float* pb = data.observation(b);
+    double d2 = 0;
+    for (uint32_t d = 0; d < pos_dims; ++d) d2 += (static_cast<double>(pa[d]) - pb[d]) * (pa[d] - pb[d]);
+    return d2;
+  };
+  // Pool = idx[n_uniform, shuffled); nearest[c] = squared distance of pool row c to the chosen.
+  const size_t pool = shuffled - n_uniform;
+  std::vector<double> nearest(pool, INFINITY);
+  std::vector<uint32_t> chosen(idx.begin(), idx.begin() + n_uniform);
+  if (chosen.empty()) chosen.push_back(idx[n_uniform]);
+  for (uint32_t c : chosen) {
+    for (size_t q = 0; q < pool; ++q) nearest[q] = std::min(nearest[q], dist2(c, idx[n_uniform + q]));
+  }
+  while (chosen.size() < n) {
+    size_t best = 0;
+    for (size_t q = 1; q < pool; ++q) {
+      if (nearest[q] > nearest[best]) best = q;  // ties: the lowest pool index (deterministic)
+    }
+    const uint32_t row = idx[n_uniform + best];
+    chosen.push_back(row);
+    for (size_t q = 0; q < pool; ++q) nearest[q] = std::min(nearest[q], dist2(row, idx[n_uniform + q]));
+    nearest[best] = -1.0;  // never again
+  }
+  return chosen;
+}
+
+}  // namespace
+
 std::string build_graph(const sim::Dataset& data, const FloatNet& phi, const float* norm_min, const float* norm_max,
                         const GraphOptions& options, Graph* graph) {
   const uint32_t sd = data.observation_dim;
@@ -85,14 +138,10 @@ std::string build_graph(const sim::Dataset& data, const FloatNet& phi, const flo
   g.embed_dim = phi.output_dim();
   g.knn_k = options.knn_k;
   const uint32_t n = options.vertices_n;
-  // Uniform sample without replacement: a partial Fisher-Yates over the row indices.
-  std::vector<uint32_t> idx(rows);
-  std::iota(idx.begin(), idx.end(), 0u);
-  Pcg32 rng(options.seed, 0x9e3779b97f4a7c15ull);
-  for (uint32_t i = 0; i < n; ++i) {
-    const uint32_t j = i + rng.bounded(static_cast<uint32_t>(rows - i));
-    std::swap(idx[i], idx[j]);
+  if (!(options.spread_share >= 0.0f && options.spread_share <= 1.0f)) {
+    return "build-graph: the spread share must be in [0, 1]";
   }
+  const std::vector<uint32_t> idx = sample_rows(data, n, options.spread_share, options.seed);
   g.states.resize(static_cast<size_t>(n) * sd);
   std::vector<float> normalized(g.states.size());
   for (uint32_t i = 0; i < n; ++i) {

@@ -1,5 +1,6 @@
 // The connectivity graph of XDiffuser's Algorithm 1, built on the host: N dataset states
-// sampled uniformly (deterministic Pcg32 seed), embedded by the TDR encoder, each joined to
+// sampled uniformly (deterministic Pcg32 seed), or a share of them by farthest-point sampling
+// in position space (spread_share), embedded by the TDR encoder, each joined to
 // its k nearest neighbours in TDR space when their distance is <= alpha; undirected (an edge
 // kept from either side is stored in both directions), cost = TDR distance. The maze map is
 // never used. Host only (allocates); brute-force kNN, O(N^2 d).
@@ -19,6 +20,12 @@ struct GraphOptions {
   float alpha = 8.0f;      // TDR units (~ env steps for short distances, GAS's H_TD)
   bool auto_alpha = true;  // raise alpha over kAlphaLadder until the graph is connected
   uint64_t seed = 1;
+  // Share of the N vertices chosen by farthest-point sampling over positions (the first
+  // min(3, D) state dims: x, y for the maze, p for the drone), after (1 - share) N uniform ones.
+  // Uniform sampling follows the data's density; the farthest points fill the places the data
+  // rarely visits (close to a structure, where an inspection needs viewpoints). Candidates: a
+  // uniform pool of min(rows, 32 N) rows, so the cost is O(32 N^2) position distances.
+  float spread_share = 0.0f;
 };
 
 // The values auto alpha tries, in order, starting at the first >= GraphOptions::alpha.

@@ -64,14 +64,16 @@ drone_pack() {  # drone_pack NAME: the paper's drone recipe, same pipeline, 6-D 
   timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "${TDR_STEPS:-6000}" --gamma 0.99 \
     --n-step "$N_STEP" --progress-every 1000 "${resume[@]}"
   # 3000 vertices: viewpoints need graph vertices near every part of the bridge; k 15 keeps the
-  # pack at 1.8 MB with the same survey coverage as k 30 (2.2 MB).
+  # pack at 1.8 MB with the same survey coverage as k 30 (2.2 MB). (`--spread 0.8` raised
+  # coverage but also contact; not shipped yet, docs/inspection.md.)
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 3000 --k 15 --alpha 8
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
   # 99.99th-percentile calibration: the 446-input denoiser's int8 error is lowest there (0.092;
   # 99.999: 0.126, min/max: 0.109), still above the 5 % parity budget (a known limit).
+  # Pace percentile 10 (the maze packs use 2): the surveys were measured at this pace.
   timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --segments 3 \
-    --activation-percentile 99.99 --out "packs/drone/$name.xdp" "${float[@]}"
+    --activation-percentile 99.99 --pace-percentile 10 --out "packs/drone/$name.xdp" "${float[@]}"
   "$XDTOOL" inspect "packs/drone/$name.xdp"
 }
 
