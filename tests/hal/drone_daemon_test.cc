@@ -356,7 +356,8 @@ TEST(ThreadDroneWorker, RunsTheTourAndAWindowLikeTheInlineWorker) {
   run(*d.worker, &inline_result);
   ASSERT_EQ(inline_result.status, Status::kOk);
   EXPECT_EQ(threaded_cost, inline_result.tour.cost);
-  EXPECT_EQ(threaded_walk, std::vector<uint32_t>(inline_result.tour.walk.begin(), inline_result.tour.walk.end()));
+  EXPECT_EQ(threaded_walk,
+            std::vector<uint32_t>(inline_result.tour.walk.begin(), inline_result.tour.walk.end()));
   EXPECT_EQ(inline_result.tour.groups_covered, 8u);
 
   // One window from the root: an exact plan of K = 3 segments.
@@ -368,8 +369,9 @@ TEST(ThreadDroneWorker, RunsTheTourAndAWindowLikeTheInlineWorker) {
   limits.max_groups = 8;
   ASSERT_EQ(flight.configure(limits, arena), Status::kOk);
   const float* root = d.planner.pack().graph().state(500);
-  ASSERT_EQ(flight.schedule(d.planner.pack().graph(), d.mission.groups, inline_result.tour, root, d.config.flight),
-            Status::kOk);
+  ASSERT_EQ(
+      flight.schedule(d.planner.pack().graph(), d.mission.groups, inline_result.tour, root, d.config.flight),
+      Status::kOk);
   float here[6] = {root[0], root[1], root[2], 0.0f, 0.0f, 0.0f};
   planners::FlightWindow window;
   job.kind = DroneJobKind::kWindow;
