@@ -78,7 +78,9 @@ FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
   const uint32_t dim = plan_.state_dim < dim_ ? plan_.state_dim : dim_;
   drift_m_ = detail::euclidean_distance(state, plan_.state(expected), dim);
   if (drift_m_ > params_.replan_distance_m && try_resync(state, expected, dim, now_us)) {
-    drift_m_ = detail::euclidean_distance(state, plan_.state(due_index(now_us) - 1), dim);
+    // Re-timed: the state now due is within resync_distance_m, and the plan is not over.
+    drift_m_ = detail::euclidean_distance(state, plan_.state(last_resync_index_), dim);
+    return FollowDecision::kFollow;
   }
   FollowDecision decision = FollowDecision::kFollow;
   if (drift_m_ > params_.replan_distance_m) {

@@ -166,6 +166,7 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
       break;
     }
   }
+  result.resyncs = follower.resyncs();
   return result;
 }
 

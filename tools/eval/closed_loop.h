@@ -34,6 +34,7 @@ struct EpisodeResult {
   uint64_t first_plan_hash = 0;       // FNV-1a 64 of the first plan's states (0: no plan)
   std::string error;                  // set when the problem could not be run at all
   uint32_t replans = 0;
+  uint32_t resyncs = 0;                   // drifts the follower recovered by re-timing (no plan call)
   std::vector<uint64_t> plan_latency_us;  // one per plan() call
   std::vector<planners::PlanStats> plan_stats;
   uint64_t heap_allocations = 0;      // counted inside plan() calls only

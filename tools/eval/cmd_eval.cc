@@ -245,7 +245,7 @@ int run_eval(int argc, char** argv) {
   std::vector<uint64_t> latency;
   double route_cost_sum = 0, segments_sum = 0;
   uint64_t first_plans = 0;
-  uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0;
+  uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0, resyncs = 0;
   std::map<int, std::vector<double>> task_seed_success;  // task -> per-seed success rates
   std::map<int, uint64_t> task_episodes;
   std::vector<double> seed_success(seeds, 0.0);
@@ -276,6 +276,7 @@ int run_eval(int argc, char** argv) {
     }
     misses += e.result.deadline_misses;
     replans += e.result.replans;
+    resyncs += e.result.resyncs;
     if (e.result.success) {
       ++successes;
       steps_sum += static_cast<uint64_t>(e.result.steps_to_goal);
@@ -307,8 +308,11 @@ int run_eval(int argc, char** argv) {
   std::printf("  over optimum     %.3fx (mean of steps / map optimum; optimum %.1f steps)\n",
               ratio_count ? ratio_sum / ratio_count : 0.0, ratio_count ? optimal_sum / ratio_count : 0.0);
   std::printf("  jerk             %.1f m^2/s^6 (mean squared, executed paths)\n", successes ? jerk_sum / successes : 0.0);
-  std::printf("  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%zu plan calls, %llu replans)\n", p50, p99,
-              pmax, latency.size(), static_cast<unsigned long long>(replans));
+  std::printf(
+      "  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%zu plan calls, %llu replans, %llu "
+      "re-times)\n",
+      p50, p99, pmax, latency.size(), static_cast<unsigned long long>(replans),
+      static_cast<unsigned long long>(resyncs));
   std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
               first_plans ? route_cost_sum / first_plans : 0.0, first_plans ? segments_sum / first_plans : 0.0);
   std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(misses),
@@ -329,7 +333,8 @@ int run_eval(int argc, char** argv) {
     std::ofstream out(json_path);
     out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << loaded.planner.pack().meta().env
         << "\",\n  \"method\": \"" << planners::method_name(method) << "\",\n  \"precision\": \"" << precision
-        << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size() << ",\n  \"success_rate\": " << rate
+        << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size()
+        << ",\n  \"success_rate\": " << rate
         << ",\n  \"success_rate_mean_over_seeds\": " << mean_of(seed_success)
         << ",\n  \"success_rate_std_over_seeds\": " << std_of(seed_success)
         << ",\n  \"steps_to_goal_mean\": " << (successes ? double(steps_sum) / successes : 0.0)
@@ -338,10 +343,11 @@ int run_eval(int argc, char** argv) {
         << ",\n  \"mean_squared_jerk\": " << (successes ? jerk_sum / successes : 0.0)
         << ",\n  \"latency_ms\": {\"p50\": " << p50 << ", \"p99\": " << p99 << ", \"max\": " << pmax
         << "},\n  \"plan_calls\": " << latency.size() << ",\n  \"replans\": " << replans
-        << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
-        << ",\n  \"heap_allocations_after_configure\": " << heap
+        << ",\n  \"resyncs\": " << resyncs << ",\n  \"deadline_ms\": " << deadline_ms
+        << ",\n  \"deadline_misses\": " << misses << ",\n  \"heap_allocations_after_configure\": " << heap
         << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
-        << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes() << ",\n  \"first_outcomes\": {";
+        << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
+        << ",\n  \"first_outcomes\": {";
     bool first_outcome = true;
     for (const auto& [name, count] : outcomes) {
       out << (first_outcome ? "" : ", ") << "\"" << name << "\": " << count;
