@@ -265,6 +265,11 @@ TEST(GraphBuilder, SpreadSamplingCoversWhatUniformSamplingMisses) {
   go.spread_share = 0.0f;  // share 0 is the uniform sample, bit for bit
   ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &zero), "");
   EXPECT_EQ(graph_hash(zero), graph_hash(uniform));
+  go.spread_share = 1.0f;  // all by farthest points, from the pool's first row
+  Graph all_spread;
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &all_spread), "");
+  EXPECT_EQ(all_spread.vertex_count(), go.vertices_n);
+  EXPECT_LT(covering_radius_m(data, all_spread), r_uniform);
   go.spread_share = 1.5f;
   EXPECT_NE(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &zero), "");
   go.spread_share = NAN;

@@ -55,9 +55,9 @@ TEST_P(ShippedPack, ReachesTheGoalOnTheFiveTasksWithoutHeap) {
   config.request.link_k = loaded.planner.pack().meta().graph_k;
   const bool giant = loaded.maze == sim::MazeKind::kGiant;
   config.follower.max_replans = giant ? 10 : 0;
-  // Giant packs measure 97-98 % over 100 episodes (README): five fixed episodes would all
-  // succeed only ~9 times in 10 across retrainings, so one miss of five is allowed there
-  // (two or more: ~0.4 % at 98 %). Every other pack must reach all five.
+  // Giant packs measure 96.6 % over 2000 episodes (README): five fixed episodes would all
+  // succeed only ~84 times in 100 across retrainings, so one miss of five is allowed there
+  // (two or more: ~1 % at 96.6 %). Every other pack must reach all five.
   const int misses_allowed = giant ? 1 : 0;
   int misses = 0;
   for (int task = 1; task <= sim::kTaskCount; ++task) {

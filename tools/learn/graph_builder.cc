@@ -107,9 +107,13 @@ std::vector<uint32_t> sample_rows(const sim::Dataset& data, uint32_t n, float sp
   const size_t pool = shuffled - n_uniform;
   std::vector<double> nearest(pool, INFINITY);
   std::vector<uint32_t> chosen(idx.begin(), idx.begin() + n_uniform);
-  if (chosen.empty()) chosen.push_back(idx[n_uniform]);
   for (uint32_t c : chosen) {
     for (size_t q = 0; q < pool; ++q) nearest[q] = std::min(nearest[q], dist2(c, idx[n_uniform + q]));
+  }
+  if (chosen.empty()) {  // share 1: the pool's first row starts the sequence
+    chosen.push_back(idx[n_uniform]);
+    for (size_t q = 0; q < pool; ++q) nearest[q] = dist2(chosen[0], idx[n_uniform + q]);
+    nearest[0] = -1.0;
   }
   while (chosen.size() < n) {
     size_t best = 0;
