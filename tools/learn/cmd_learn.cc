@@ -334,7 +334,7 @@ int run_build_graph(int argc, char** argv) {
              "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.\n"
              "--spread S: a share S of the N vertices by farthest-point sampling over positions (the\n"
              "first min(3, D) state dims), after (1 - S) N uniform ones: vertices where the data\n"
-             "rarely goes (the drone pack uses it for viewpoints near the bridge).",
+             "rarely goes (on the drone data: viewpoints near the bridge; docs/learning.md).",
              {kData, kRun, integer("n", "graph vertices N", "2000", 2, 1000000),
               integer("k", "nearest neighbours k", "30", 1, 1024),
               real("alpha", "largest edge cost, TDR units", "8", 1e-3, 1e6),
