@@ -1,5 +1,7 @@
 #include "core_output.h"
 
+#include <stdio.h>
+
 namespace xd::targets {
 
 using hal::can::kTrajectoryPointsPerChunk;
@@ -13,6 +15,24 @@ bool moving(hal::can::PlanState s) {
 hal::can::PlanReason stop_reason_of(hal::LinkHealth health) {
   return health == hal::LinkHealth::kStateStale ? hal::can::PlanReason::kStateStale
                                                 : hal::can::PlanReason::kLinkLost;
+}
+
+hal::can::NodeState node_state_of(hal::can::PlanState state) {
+  return state == hal::can::PlanState::kSafeStop ? hal::can::NodeState::kSafeStop
+                                                 : hal::can::NodeState::kOperational;
+}
+
+Status read_links(hal::VehicleLink* link, hal::Vehicle* vehicle, uint64_t now_us) {
+  Status status = link->read(now_us);
+  if (vehicle != link) {
+    const Status vehicle_status = vehicle->read(now_us);
+    if (status == Status::kOk) status = vehicle_status;
+  }
+  return status;
+}
+
+void health_change_detail(hal::LinkHealth now, hal::LinkHealth before, char* out, size_t out_bytes) {
+  snprintf(out, out_bytes, "health=%s from=%s", hal::link_health_name(now), hal::link_health_name(before));
 }
 
 hal::can::Setpoint follow_setpoint(const planners::FollowSetpoint& due) {

@@ -2,10 +2,12 @@
 // the plan follower or a hold, the trajectory chunks of a plan, and the small rules they share.
 // Pure functions, no heap, O(points).
 #pragma once
+#include <stddef.h>
 #include <stdint.h>
 
 #include "xd/hal/can_protocol.h"
 #include "xd/hal/vehicle.h"
+#include "xd/hal/vehicle_link.h"
 #include "xd/planners/plan_follower.h"
 
 namespace xd::targets {
@@ -15,6 +17,13 @@ float clampf(float v, float lo, float hi);
 bool moving(hal::can::PlanState state);
 // The PlanStatus reason of a safe stop for a link health other than ok.
 hal::can::PlanReason stop_reason_of(hal::LinkHealth health);
+
+// The heartbeat's node state for a plan state: safe_stop in a safe stop, operational otherwise.
+hal::can::NodeState node_state_of(hal::can::PlanState state);
+// Reads the mission link and, when the vehicle is another object, the vehicle: the first error.
+Status read_links(hal::VehicleLink* link, hal::Vehicle* vehicle, uint64_t now_us);
+// The detail of a "link" event when the vehicle link's health changed: "health=NOW from=BEFORE".
+void health_change_detail(hal::LinkHealth now, hal::LinkHealth before, char* out, size_t out_bytes);
 
 // The setpoint due now (position and velocity from the follower), or a hold at xy with zero
 // velocity; positions clamped to the protocol's +-60 m.

@@ -320,20 +320,14 @@ void DaemonCore::write_outputs(uint64_t now_us) {
       ++stats_.tx_failures;
     }
   }
-  const hal::can::NodeState node = state_ == PlanState::kSafeStop ? hal::can::NodeState::kSafeStop
-                                                                   : hal::can::NodeState::kOperational;
-  if (link_->write_heartbeat(node, now_us) != Status::kOk) ++stats_.tx_failures;
+  if (link_->write_heartbeat(node_state_of(state_), now_us) != Status::kOk) ++stats_.tx_failures;
 }
 
 Status DaemonCore::step() {
   if (link_ == nullptr) return Status::kNotConfigured;
   const uint64_t now_us = clock_->now_us();
   ++stats_.steps;
-  Status read_status = link_->read(now_us);
-  if (vehicle_link_ != link_) {
-    const Status vs = vehicle_link_->read(now_us);
-    if (read_status == Status::kOk) read_status = vs;
-  }
+  const Status read_status = read_links(link_, vehicle_link_, now_us);
 
   hal::VehicleStateSample sample;
   if (vehicle_link_->latest_state(&sample)) {
@@ -343,7 +337,7 @@ Status DaemonCore::step() {
   const LinkHealth health = vehicle_link_->health(now_us);
   if (health != health_) {
     char detail[96];
-    snprintf(detail, sizeof(detail), "health=%s from=%s", hal::link_health_name(health), hal::link_health_name(health_));
+    health_change_detail(health, health_, detail, sizeof(detail));
     emit(now_us, "link", detail);
     if (health == LinkHealth::kOk) health_ok_since_us_ = now_us;
     health_ = health;
