@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "daemon_link.h"
 #include "drone_core.h"
 #include "drone_thread.h"
 #include "log_line.h"
@@ -79,20 +80,9 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   std::vector<uint64_t> link_memory(link_bytes / 8 + 1);
   Arena link_arena(link_memory.data(), link_memory.size() * 8);
   hal::SocketCanTransport can;
-  hal::SocketCanConfig can_config;
-  can_config.rx_buffer_bytes = 1u << 20;  // seconds of traffic, should the loop ever stall
-  s = can.open(st.ifname, can_config);
-  if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", st.ifname, status_name(s),
-            can.last_errno(), strerror(can.last_errno()));
-    return 3;
-  }
   hal::VehicleLink link;
-  s = link.configure(&can, link_config, &link_arena);
-  if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: link configure failed: %s\n", status_name(s));
-    return 2;
-  }
+  const int link_rc = open_daemon_link(st.ifname, link_config, &link_arena, &can, &link);
+  if (link_rc != 0) return link_rc;
 
   DroneDaemonConfig config;
   config.mission_id = st.mission_id;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "daemon_link.h"
 #include "fleet_core.h"
 #include "fleet_thread.h"
 #include "log_line.h"
@@ -48,23 +49,12 @@ int run_fleet(const FleetRunSettings& st, ByteSpan pack) {
   hal::SocketCanTransport cans[kMaxFleet];
   hal::VehicleLink links[kMaxFleet];
   hal::VehicleLink* link_ptrs[kMaxFleet] = {};
-  hal::SocketCanConfig can_config;
-  can_config.rx_buffer_bytes = 1u << 20;  // seconds of traffic, should the loop ever stall
   for (uint32_t v = 0; v < st.vehicles; ++v) {
-    s = cans[v].open(st.ifname, can_config);
-    if (s != Status::kOk) {
-      fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", st.ifname, status_name(s),
-              cans[v].last_errno(), strerror(cans[v].last_errno()));
-      return 3;
-    }
     hal::VehicleLinkConfig c = link_config;
     c.vehicle = static_cast<uint8_t>(v);
     c.vehicle_node_id = hal::can::vehicle_node_id(static_cast<uint8_t>(v));
-    s = links[v].configure(&cans[v], c, &link_arena);
-    if (s != Status::kOk) {
-      fprintf(stderr, "xdiffuserd: link %u configure failed: %s\n", v, status_name(s));
-      return 2;
-    }
+    const int link_rc = open_daemon_link(st.ifname, c, &link_arena, &cans[v], &links[v], static_cast<int>(v));
+    if (link_rc != 0) return link_rc;
     link_ptrs[v] = &links[v];
   }
 

@@ -13,6 +13,7 @@
 #include "cli.h"
 #include "xd_cli.h"
 #include "daemon_core.h"
+#include "daemon_link.h"
 #include "plan_thread.h"
 #include "fleet_worker.h"
 #include "xdiffuserd_drone.h"
@@ -184,22 +185,9 @@ int main(int argc, char** argv) {
   Arena core_arena(core_memory.data(), core_memory.size() * 8);
 
   hal::SocketCanTransport can;
-  hal::SocketCanConfig can_config;
-  // Room for seconds of traffic should the loop ever stall (e.g. a whole-VM stall under
-  // emulation): the backlog must not overflow the kernel's buffer.
-  can_config.rx_buffer_bytes = 1u << 20;
-  s = can.open(ifname, can_config);
-  if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", ifname, status_name(s), can.last_errno(),
-            strerror(can.last_errno()));
-    return 3;
-  }
   hal::VehicleLink link;
-  s = link.configure(&can, link_config, &link_arena);
-  if (s != Status::kOk) {
-    fprintf(stderr, "xdiffuserd: link configure failed: %s\n", status_name(s));
-    return 2;
-  }
+  const int link_rc = open_daemon_link(ifname, link_config, &link_arena, &can, &link);
+  if (link_rc != 0) return link_rc;
 
   DaemonConfig config;
   config.follower.env_step_us = step_ms * 1000;
