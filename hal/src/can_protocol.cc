@@ -2,6 +2,8 @@
 
 #include <string.h>
 
+#include "xd/rtcore/finite.h"
+
 namespace xd::hal::can {
 namespace {
 
@@ -143,7 +145,7 @@ bool in_range(const SignalSpec& s, int64_t raw) { return raw >= s.raw_min && raw
 
 // Round-to-nearest without libm. NaN and values beyond the range are refused.
 Status to_raw(float value, const SignalSpec& s, int64_t* raw) {
-  if (!(value == value)) return Status::kInvalidArgument;
+  if (is_nan(value)) return Status::kInvalidArgument;
   const float q = value / s.scale;
   if (q < static_cast<float>(s.raw_min) - 0.5f || q > static_cast<float>(s.raw_max) + 0.5f) {
     return Status::kOutOfRange;

@@ -3,6 +3,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 #include "drone_core.h"
 #include "drone_thread.h"
 #include "log_line.h"
+#include "xd/hal/arena_sizing.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
@@ -25,14 +28,17 @@ int run_drone(const DroneRunSettings& st, ByteSpan pack) {
   planners::PlannerConfig planner_config;
   planner_config.max_candidates = 1;
   planner_config.max_segments = 8;
+  // Arena sizes from a measuring dry run of configure (hal/arena_sizing.h), not the formula.
   size_t planner_bytes = 0;
-  Status s = planners::Planner::arena_bytes(pack, planner_config, &planner_bytes);
+  auto dry_run = std::make_unique<planners::Planner>();
+  Status s = hal::dry_run_arena_bytes(
+      [&](Arena& arena) { return dry_run->configure(pack, arena, planner_config, &clock); }, &planner_bytes);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: pack %s refused: %s\n", st.pack_path, status_name(s));
     return 2;
   }
-  std::vector<uint64_t> planner_memory(planner_bytes / 8 + 1);
-  Arena planner_arena(planner_memory.data(), planner_memory.size() * 8);
+  std::vector<std::max_align_t> planner_memory(planner_bytes / sizeof(std::max_align_t) + 1);
+  Arena planner_arena(planner_memory.data(), planner_bytes);
   planners::Planner planner;
   s = planner.configure(pack, planner_arena, planner_config, &clock);
   if (s != Status::kOk) {

@@ -3,6 +3,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "cli.h"
@@ -10,6 +12,7 @@
 #include "fleet_core.h"
 #include "fleet_thread.h"
 #include "log_line.h"
+#include "xd/hal/arena_sizing.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
 
@@ -22,14 +25,17 @@ int run_fleet(const FleetRunSettings& st, ByteSpan pack) {
   // ---- configure (may allocate) ----
   planners::MultiAgentConfig planner_config;
   planner_config.prioritized.max_agents = st.vehicles;
+  // Arena sizes from a measuring dry run of configure (hal/arena_sizing.h), not the formula.
   size_t planner_bytes = 0;
-  Status s = planners::MultiAgentPlanner::arena_bytes(pack, planner_config, &planner_bytes);
+  auto dry_run = std::make_unique<planners::MultiAgentPlanner>();
+  Status s = hal::dry_run_arena_bytes(
+      [&](Arena& arena) { return dry_run->configure(pack, arena, planner_config, &clock); }, &planner_bytes);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: pack %s refused: %s\n", st.pack_path, status_name(s));
     return 2;
   }
-  std::vector<uint64_t> planner_memory(planner_bytes / 8 + 1);
-  Arena planner_arena(planner_memory.data(), planner_memory.size() * 8);
+  std::vector<std::max_align_t> planner_memory(planner_bytes / sizeof(std::max_align_t) + 1);
+  Arena planner_arena(planner_memory.data(), planner_bytes);
   planners::MultiAgentPlanner planner;
   s = planner.configure(pack, planner_arena, planner_config, &clock);
   if (s != Status::kOk) {

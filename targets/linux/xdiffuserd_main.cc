@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,7 @@
 #include "xdiffuserd_drone.h"
 #include "xdiffuserd_fleet.h"
 #include "log_line.h"
+#include "xd/hal/arena_sizing.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
@@ -162,8 +165,12 @@ int main(int argc, char** argv) {
     return run_fleet(fleet, pack);
   }
   planners::PlannerConfig planner_config;
+  // The planner arena's size from a measuring dry run of configure (hal/arena_sizing.h), not
+  // from Planner::arena_bytes' upper-bound formula (that one is for targets sizing a static buffer).
   size_t arena_bytes = 0;
-  Status s = planners::Planner::arena_bytes(pack, planner_config, &arena_bytes);
+  auto dry_run = std::make_unique<planners::Planner>();
+  Status s = hal::dry_run_arena_bytes(
+      [&](Arena& arena) { return dry_run->configure(pack, arena, planner_config, &clock); }, &arena_bytes);
   if (s != Status::kOk) {
     fprintf(stderr, "xdiffuserd: pack %s refused: %s\n", pack_path, status_name(s));
     return 2;
@@ -172,9 +179,10 @@ int main(int argc, char** argv) {
   link_config.state_timeout_us = state_ms * 1000;
   link_config.vehicle_timeout_us = vehicle_ms * 1000;
   const size_t link_bytes = hal::VehicleLink::arena_bytes(link_config);
-  std::vector<uint64_t> link_memory(link_bytes / 8 + 1), planner_memory(arena_bytes / 8 + 1);
+  std::vector<uint64_t> link_memory(link_bytes / 8 + 1);
   Arena link_arena(link_memory.data(), link_memory.size() * 8);
-  Arena planner_arena(planner_memory.data(), planner_memory.size() * 8);
+  std::vector<std::max_align_t> planner_memory(arena_bytes / sizeof(std::max_align_t) + 1);
+  Arena planner_arena(planner_memory.data(), arena_bytes);
   planners::Planner planner;
   s = planner.configure(pack, planner_arena, planner_config, &clock);
   if (s != Status::kOk) {
