@@ -38,3 +38,10 @@ if(TARGET xdtool AND TARGET xd_learn_torch)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unpack_roundtrip_test.sh $<TARGET_FILE:xdtool>)
   set_tests_properties(unpack_roundtrip PROPERTIES LABELS "tools;learn" TIMEOUT 120)
 endif()
+
+# `xdtool probe-denoiser`: the architecture probe's measurements hold their invariants.
+if(TARGET xdtool AND TARGET xd_learn_torch)
+  add_test(NAME probe_denoiser
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/probe_denoiser_test.sh $<TARGET_FILE:xdtool>)
+  set_tests_properties(probe_denoiser PROPERTIES LABELS "tools;learn" TIMEOUT 120)
+endif()

@@ -25,7 +25,8 @@ if(Torch_FOUND)
   xd_target_defaults(xd_learn_torch)
   # LibTorch's own headers warn under our flags; they are system headers here.
   target_include_directories(xd_learn_torch SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE ${TORCH_LIBRARIES})
+  # xd_sim: the maze map of the architecture probe's evaluator (probe_denoiser), never the trainers'.
+  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE xd_sim ${TORCH_LIBRARIES})
   target_compile_options(xd_learn_torch PRIVATE ${TORCH_CXX_FLAGS})
 
   target_sources(xdtool PRIVATE cmd_learn.cc)

@@ -28,6 +28,7 @@
 
 #if __has_include("xd/sim/dataset_io.h")
 #include "xd/sim/dataset_io.h"
+#include "xd/sim/maze_layout.h"
 #define XD_LEARN_HAVE_DATASET_IO 1
 #endif
 
@@ -436,6 +437,86 @@ int run_train_denoiser(int argc, char** argv) {
   }
   std::printf("{\"command\":\"train-denoiser\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f}\n", data.env.c_str(),
               net.train_steps, seconds_since(t0));
+  return 0;
+}
+
+// xdtool probe-denoiser: the architecture probe of trainers.h (research; nothing is exported).
+int run_probe_denoiser(int argc, char** argv) {
+  const std::vector<OptionSpec> specs =
+      train_options("100000000", "256", "2e-4",
+                    {text("maze", "the maze of the data (giant, large, medium): the evaluator's map", true),
+                     text("arch", "mlp or tcn"), text("out", "the TSV of measurements", true),
+                     integer("width", "mlp: hidden width", "256", 1, 4096),
+                     integer("blocks", "mlp: residual blocks", "3", 1, 16),
+                     integer("channels", "tcn: channels", "32", 1, 1024),
+                     integer("tcn-blocks", "tcn: residual blocks", "4", 1, 8),
+                     integer("kernel", "tcn: kernel taps (odd)", "5", 1, 15),
+                     integer("groups", "tcn: GroupNorm groups (0: ReLU blocks without norm)", "0", 0, 64),
+                     real("seconds", "training wall-clock budget (evaluation excluded)", "900", 1, 1e6),
+                     real("eval-every", "seconds of training between measurements", "150", 1, 1e6),
+                     integer("pairs", "probe segments per measurement", "256", 2, 65536),
+                     text("init-from-pack", "mlp: start from PACK.xdp's denoiser (dequantized)")});
+  Args a;
+  int exit_code = 0;
+  if (!parse("probe-denoiser",
+             "Trains one denoiser architecture from scratch for a wall-clock budget (the batches, loss,\n"
+             "optimiser and EMA of train-denoiser) and measures, every --eval-every seconds, the loss on a\n"
+             "fixed batch and how often single sampled segments between real states 156 steps apart enter\n"
+             "a wall of the maze (the evaluator's map). A research probe for choosing the architecture:\n"
+             "nothing is exported. Writes one TSV row per measurement to --out.",
+             specs, argc, argv, &a, &exit_code)) {
+    return exit_code;
+  }
+  sim::MazeKind maze;
+  if (!sim::parse_maze_kind(a.get("maze").c_str(), &maze)) {
+    std::fprintf(stderr, "probe-denoiser: --maze is giant, large or medium\n");
+    return 2;
+  }
+  const std::string arch = a.has("arch") ? a.get("arch") : "mlp";
+  if (arch != "mlp" && arch != "tcn") {
+    std::fprintf(stderr, "probe-denoiser: --arch is mlp or tcn\n");
+    return 2;
+  }
+  if (static_cast<uint32_t>(a.num("kernel", 5)) % 2 == 0) {
+    std::fprintf(stderr, "probe-denoiser: --kernel must be odd\n");
+    return 2;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "probe-denoiser")) return 1;
+  const std::string run = a.get("run");
+  if (!ensure_dir(run, "probe-denoiser")) return 1;
+  learn::DenoiserProbeOptions o;
+  fill_common(a, run, &o.common, 100000000, 256, 2e-4f);
+  o.arch = arch;
+  o.width = static_cast<uint32_t>(a.num("width", 256));
+  o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
+  o.channels = static_cast<uint32_t>(a.num("channels", 32));
+  o.tcn_blocks = static_cast<uint32_t>(a.num("tcn-blocks", 4));
+  o.kernel = static_cast<uint32_t>(a.num("kernel", 5));
+  o.groups = static_cast<uint32_t>(a.num("groups", 0));
+  if (o.groups > 0 && o.channels % o.groups != 0) {
+    std::fprintf(stderr, "probe-denoiser: --channels must be a multiple of --groups\n");
+    return 2;
+  }
+  o.seconds = a.num("seconds", 900);
+  o.eval_every_s = a.num("eval-every", 150);
+  o.probe_pairs = static_cast<uint32_t>(a.num("pairs", 256));
+  o.maze = &sim::MazeLayout::get(maze);
+  o.out_tsv = a.get("out");
+  FloatNet init;
+  if (a.has("init-from-pack")) {
+    const std::string err = net_from_pack(a.get("init-from-pack"), planners::kSectionDenoiser, &init);
+    if (!err.empty()) {
+      std::fprintf(stderr, "probe-denoiser: %s\n", err.c_str());
+      return 1;
+    }
+    o.init = &init;
+  }
+  const std::string err = learn::probe_denoiser(data, o);
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
   return 0;
 }
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "schedule.h"
+#include "xd/sim/maze_layout.h"
 #include "xd/planners/denoiser_layout.h"
 #include "xd/planners/pack_format.h"
 
@@ -318,6 +319,315 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     return "";
   } catch (const std::exception& e) {
     return std::string("train-denoiser: ") + e.what();
+  }
+}
+
+// ---- Architecture probe (trainers.h: DenoiserProbeOptions) ----
+namespace {
+
+// The temporal convolution denoiser of the probe (layout of trainers.h). Reads the same input
+// row as the MLP and writes the same x0 row, so batches, loss and sampling are shared.
+struct TcnImpl : torch::nn::Module {
+  TcnImpl(const dl::Layout& layout, uint32_t channels, uint32_t blocks, uint32_t kernel, uint32_t groups)
+      : L(layout), groups_(groups) {
+    namespace nn = torch::nn;
+    const int64_t D = L.state_dim, C = channels, k = kernel;
+    const int64_t cond = L.input_dim - L.flag_has_prev;  // flags, noise levels, time embedding
+    in_conv = register_module("in", nn::Conv1d(nn::Conv1dOptions(3 * D + 4, C, k).padding(k / 2)));
+    cond1 = register_module("cond1", nn::Linear(cond, C));
+    cond2 = register_module("cond2", nn::Linear(C, C * blocks));
+    for (uint32_t b = 0; b < blocks; ++b) {
+      const int64_t dil = int64_t{1} << b;
+      conv_a.push_back(
+          register_module("a" + std::to_string(b),
+                          nn::Conv1d(nn::Conv1dOptions(C, C, k).dilation(dil).padding((k / 2) * dil))));
+      conv_b.push_back(
+          register_module("b" + std::to_string(b), nn::Conv1d(nn::Conv1dOptions(C, C, k).padding(k / 2))));
+      if (groups_ > 0) {
+        norm_a.push_back(
+            register_module("na" + std::to_string(b), nn::GroupNorm(nn::GroupNormOptions(groups_, C))));
+        norm_b.push_back(
+            register_module("nb" + std::to_string(b), nn::GroupNorm(nn::GroupNormOptions(groups_, C))));
+      }
+    }
+    out_conv = register_module("out", nn::Conv1d(nn::Conv1dOptions(C, D, 1)));
+    channels_ = C;
+  }
+  torch::Tensor forward(torch::Tensor x) {
+    const int64_t B = x.size(0), D = L.state_dim, K = dl::kSegmentKnots, O = dl::kOverlapKnots;
+    auto cols = [&](uint32_t at, uint32_t n) { return x.slice(1, at, at + n); };
+    const torch::Tensor seg = cols(L.segment_offset, L.segment_floats).view({B, K, D});
+    const torch::Tensor zeros = torch::zeros({B, K - O, D});
+    const torch::Tensor prev =
+        torch::cat({cols(L.prev_chunk_offset, L.chunk_floats).view({B, O, D}), zeros}, 1);
+    const torch::Tensor next =
+        torch::cat({zeros, cols(L.next_chunk_offset, L.chunk_floats).view({B, O, D})}, 1);
+    const torch::Tensor ones_o = torch::ones({1, O}), zeros_r = torch::zeros({1, K - O});
+    const torch::Tensor prev_mask = cols(L.flag_has_prev, 1) * torch::cat({ones_o, zeros_r}, 1);
+    const torch::Tensor next_mask = cols(L.flag_has_next, 1) * torch::cat({zeros_r, ones_o}, 1);
+    torch::Tensor first = torch::zeros({1, K}), last = torch::zeros({1, K});
+    first.index_put_({0, 0}, 1.0f);
+    last.index_put_({0, K - 1}, 1.0f);
+    const torch::Tensor start_mask = cols(L.flag_start_inpaint, 1) * first;
+    const torch::Tensor goal_mask = cols(L.flag_goal_inpaint, 1) * last;
+    const torch::Tensor h_in =
+        torch::cat({seg, prev, next, torch::stack({prev_mask, next_mask, start_mask, goal_mask}, 2)}, 2)
+            .transpose(1, 2);
+    const torch::Tensor c = torch::relu(cond1->forward(x.slice(1, L.flag_has_prev, L.input_dim)));
+    const torch::Tensor bias = cond2->forward(c).view({B, static_cast<int64_t>(conv_a.size()), channels_, 1});
+    torch::Tensor h = in_conv->forward(h_in);
+    for (size_t b = 0; b < conv_a.size(); ++b) {
+      const torch::Tensor cb = bias.select(1, static_cast<int64_t>(b));
+      if (groups_ > 0) {  // Diffuser's block: conv, GroupNorm, Mish; the condition added between
+        auto mish = [](const torch::Tensor& v) { return v * torch::tanh(torch::softplus(v)); };
+        const torch::Tensor r = mish(norm_a[b]->forward(conv_a[b]->forward(h))) + cb;
+        h = h + mish(norm_b[b]->forward(conv_b[b]->forward(r)));
+      } else {
+        const torch::Tensor r = conv_a[b]->forward(torch::relu(h)) + cb;
+        h = h + conv_b[b]->forward(torch::relu(r));
+      }
+    }
+    return out_conv->forward(torch::relu(h)).transpose(1, 2).reshape({B, K * D});
+  }
+  dl::Layout L;
+  uint32_t groups_ = 0;
+  int64_t channels_ = 0;
+  std::vector<torch::nn::GroupNorm> norm_a, norm_b;
+  torch::nn::Conv1d in_conv{nullptr}, out_conv{nullptr};
+  torch::nn::Linear cond1{nullptr}, cond2{nullptr};
+  std::vector<torch::nn::Conv1d> conv_a, conv_b;
+};
+TORCH_MODULE(Tcn);
+
+void polyak_params(torch::nn::Module& target, torch::nn::Module& online, double tau) {
+  torch::NoGradGuard ng;
+  auto tp = target.parameters();
+  auto op = online.parameters();
+  for (size_t i = 0; i < tp.size(); ++i) tp[i].mul_(1.0 - tau).add_(op[i], tau);
+}
+
+double count_parameters(torch::nn::Module& m) {
+  double n = 0;
+  for (const auto& p : m.parameters()) n += static_cast<double>(p.numel());
+  return n;
+}
+
+// True when the segment a -> b (raw metres) passes through a wall box, checked every 0.1 m.
+bool line_enters_wall(const sim::MazeLayout& maze, const float* a, const float* b) {
+  const float dx = b[0] - a[0], dy = b[1] - a[1];
+  const int n = 1 + static_cast<int>(std::sqrt(dx * dx + dy * dy) / 0.1f);
+  for (int i = 0; i <= n; ++i) {
+    const float f = static_cast<float>(i) / n;
+    if (maze.distance_to_walls_m({a[0] + f * dx, a[1] + f * dy}) <= 0.0f) return true;
+  }
+  return false;
+}
+
+bool polyline_enters_wall(const sim::MazeLayout& maze, const float* knots, uint32_t count, uint32_t dim) {
+  for (uint32_t j = 0; j + 1 < count; ++j) {
+    if (line_enters_wall(maze, knots + j * dim, knots + (j + 1) * dim)) return true;
+  }
+  return false;
+}
+
+struct ProbePair {
+  uint32_t start_row = 0;  // the goal is start_row + 156 in the same episode
+  bool corner = false;     // the straight start -> goal line enters a wall
+};
+
+std::vector<ProbePair> draw_probe_pairs(const sim::Dataset& data, const sim::MazeLayout& maze,
+                                        uint32_t count) {
+  std::vector<ProbePair> pairs;
+  Pcg32 rng(4242, 5);
+  const uint32_t span = dl::kSegmentEnvSteps - dl::kKnotStrideEnvSteps;  // 156
+  const uint32_t want_corner = count / 2, want_open = count - want_corner;
+  uint32_t corners = 0, open = 0;
+  for (uint32_t attempt = 0; attempt < 400000 && corners + open < count; ++attempt) {
+    const uint32_t ep = rng.bounded(static_cast<uint32_t>(data.episodes()));
+    const uint32_t begin = data.episode_begin(ep), end = data.episode_end(ep);
+    if (end - begin <= span) continue;
+    const uint32_t r = begin + rng.bounded(end - begin - span);
+    const bool corner = line_enters_wall(maze, data.observation(r), data.observation(r + span));
+    if (corner ? corners >= want_corner : open >= want_open) continue;
+    (corner ? corners : open) += 1;
+    pairs.push_back({r, corner});
+  }
+  return pairs;
+}
+
+struct ProbeScore {
+  double wall_all = 0, wall_corner = 0, data_wall = 0;
+  uint32_t corner_count = 0;
+};
+
+// Samples one segment per pair with 20 DDIM steps (the onboard schedule: t = step * T / 20),
+// start and goal inpainted, x0 clipped to [-1, 1], no chunks; scores it against the map.
+template <typename Model>
+ProbeScore probe_segments(Model& model, const sim::Dataset& data, const Limits& lim,
+                          const sim::MazeLayout& maze, const std::vector<ProbePair>& pairs,
+                          const std::vector<float>& ac, const std::vector<float>& emb) {
+  torch::NoGradGuard ng;
+  const dl::Layout L = dl::layout_for(data.observation_dim);
+  const uint32_t D = L.state_dim, K = dl::kSegmentKnots, P = static_cast<uint32_t>(pairs.size());
+  std::vector<float> start(P * D), goal(P * D), xt(static_cast<size_t>(P) * L.segment_floats);
+  for (uint32_t i = 0; i < P; ++i) {
+    normalize_row(lim, data.observation(pairs[i].start_row), &start[i * D]);
+    normalize_row(lim, data.observation(pairs[i].start_row + (K - 1) * dl::kKnotStrideEnvSteps),
+                  &goal[i * D]);
+  }
+  Pcg32 rng(777, 3);
+  Gaussian gauss;
+  for (float& v : xt) v = gauss.next_f(rng);
+  const uint32_t steps = 20, ratio = dl::kDiffusionSteps / steps;
+  std::vector<float> rows(static_cast<size_t>(P) * L.input_dim);
+  for (uint32_t step = steps; step-- > 0;) {
+    const uint32_t t = step * ratio;
+    const double abar = ac[t], abar_prev = step == 0 ? 1.0 : ac[(step - 1) * ratio];
+    std::fill(rows.begin(), rows.end(), 0.0f);
+    for (uint32_t i = 0; i < P; ++i) {
+      float* row = &rows[static_cast<size_t>(i) * L.input_dim];
+      float* x = &xt[static_cast<size_t>(i) * L.segment_floats];
+      for (uint32_t d = 0; d < D; ++d) {
+        x[d] = start[i * D + d];
+        x[(K - 1) * D + d] = goal[i * D + d];
+      }
+      std::copy(x, x + L.segment_floats, row + L.segment_offset);
+      row[L.flag_start_inpaint] = row[L.flag_goal_inpaint] = 1.0f;
+      std::copy(&emb[static_cast<size_t>(t) * dl::kTimeEmbedDim],
+                &emb[static_cast<size_t>(t + 1) * dl::kTimeEmbedDim], row + L.time_embed_offset);
+    }
+    const torch::Tensor y = model->forward(rows_tensor(rows, P)).contiguous();
+    const float* x0 = y.data_ptr<float>();
+    for (size_t k = 0; k < xt.size(); ++k) {
+      const double c0 = std::clamp(x0[k], -1.0f, 1.0f);
+      const double eps = (xt[k] - std::sqrt(abar) * c0) / std::sqrt(1.0 - abar);
+      xt[k] = static_cast<float>(std::sqrt(abar_prev) * c0 + std::sqrt(1.0 - abar_prev) * eps);
+    }
+  }
+  ProbeScore score;
+  uint32_t wall = 0, wall_corner = 0, data_wall = 0;
+  std::vector<float> raw(static_cast<size_t>(K) * D), real(static_cast<size_t>(K) * D);
+  for (uint32_t i = 0; i < P; ++i) {
+    for (uint32_t j = 0; j < K; ++j) {
+      for (uint32_t d = 0; d < D; ++d) {
+        const float n = j == 0
+                            ? start[i * D + d]
+                            : (j == K - 1 ? goal[i * D + d] : xt[(static_cast<size_t>(i) * K + j) * D + d]);
+        raw[j * D + d] = 0.5f * (n + 1.0f) * (lim.max[d] - lim.min[d]) + lim.min[d];
+        real[j * D + d] = data.observation(pairs[i].start_row + j * dl::kKnotStrideEnvSteps)[d];
+      }
+    }
+    const bool enters = polyline_enters_wall(maze, raw.data(), K, D);
+    wall += enters;
+    if (pairs[i].corner) {
+      ++score.corner_count;
+      wall_corner += enters;
+    }
+    data_wall += polyline_enters_wall(maze, real.data(), K, D);
+  }
+  score.wall_all = static_cast<double>(wall) / std::max(1u, P);
+  score.wall_corner = static_cast<double>(wall_corner) / std::max(1u, score.corner_count);
+  score.data_wall = static_cast<double>(data_wall) / std::max(1u, P);
+  return score;
+}
+
+template <typename Model>
+std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dataset& data,
+                      const DenoiserProbeOptions& opt) {
+  polyak_params(*ema, *net, 1.0);
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(opt.common.learning_rate));
+  const Limits lim = compute_limits(data);
+  const uint32_t eps = static_cast<uint32_t>(data.episodes());
+  const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
+  const std::vector<float> emb = sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
+  const std::vector<ProbePair> pairs = draw_probe_pairs(data, *opt.maze, opt.probe_pairs);
+  Pcg32 rng(opt.common.seed, 13);
+  Gaussian gauss;
+  DenoiserBatch batch, fixed;
+  {
+    Pcg32 fixed_rng(99, 17);
+    Gaussian fixed_gauss;
+    sample_denoiser_batch(data, lim, eps, ac, emb, 2048, fixed_rng, fixed_gauss, &fixed);
+  }
+  const torch::Tensor fx = rows_tensor(fixed.input, 2048), fy = rows_tensor(fixed.target, 2048),
+                      fw = rows_tensor(fixed.weight, 2048);
+  std::FILE* tsv = std::fopen(opt.out_tsv.c_str(), "w");
+  if (tsv == nullptr) return "probe-denoiser: cannot write " + opt.out_tsv;
+  std::fprintf(tsv,
+               "arch\tparameters\tmflop_per_row\ttrain_s\tsteps\tfixed_loss\twall_all\twall_corner\tcorner_"
+               "pairs\tdata_wall\n");
+  const double params = count_parameters(*net);
+  auto report = [&](double train_s, uint32_t steps) {
+    double fixed_loss;
+    {
+      torch::NoGradGuard ng;
+      fixed_loss = ((fw * (ema->forward(fx) - fy).pow(2)).sum() / fw.sum()).template item<float>();
+    }
+    const ProbeScore s = probe_segments(ema, data, lim, *opt.maze, pairs, ac, emb);
+    std::fprintf(tsv, "%s\t%.0f\t%.2f\t%.1f\t%u\t%.5f\t%.4f\t%.4f\t%u\t%.4f\n", opt.arch.c_str(), params,
+                 flops_per_row * 1e-6, train_s, steps, fixed_loss, s.wall_all, s.wall_corner, s.corner_count,
+                 s.data_wall);
+    std::fflush(tsv);
+    std::printf("probe-denoiser %s: %.0f s %u steps fixed loss %.5f wall %.3f corner %.3f (data %.3f)\n",
+                opt.arch.c_str(), train_s, steps, fixed_loss, s.wall_all, s.wall_corner, s.data_wall);
+    std::fflush(stdout);
+  };
+  double train_s = 0, next_eval = opt.eval_every_s;
+  uint32_t step = 0, reported = 0;
+  for (; step < opt.common.steps && train_s < opt.seconds; ++step) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sample_denoiser_batch(data, lim, eps, ac, emb, opt.common.batch, rng, gauss, &batch);
+    const torch::Tensor x = rows_tensor(batch.input, opt.common.batch);
+    const torch::Tensor y = rows_tensor(batch.target, opt.common.batch);
+    const torch::Tensor w = rows_tensor(batch.weight, opt.common.batch);
+    const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
+    adam.zero_grad();
+    loss.backward();
+    set_lr(adam, scheduled_lr(opt.common, step));
+    adam.step();
+    polyak_params(*ema, *net, step < 1000 ? 1.0 : 1.0 - opt.ema);
+    train_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (train_s >= next_eval) {
+      report(train_s, step + 1);
+      reported = step + 1;
+      next_eval += opt.eval_every_s;
+    }
+  }
+  if (reported != step) report(train_s, step);
+  std::fclose(tsv);
+  return "";
+}
+
+}  // namespace
+
+std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions& opt) {
+  try {
+    torch::set_num_threads(static_cast<int>(opt.common.threads));
+    torch::manual_seed(opt.common.seed);
+    if (opt.maze == nullptr || data.observation_dim != 2)
+      return "probe-denoiser: needs a point-maze dataset and its maze";
+    const dl::Layout layout = dl::layout_for(data.observation_dim);
+    if (opt.arch == "mlp") {
+      FloatNet shape = make_residual_mlp_shape(layout.input_dim, opt.width, opt.blocks, layout.output_dim);
+      Net net(shape);
+      if (opt.init != nullptr) {
+        if (opt.init->layers.size() != shape.layers.size())
+          return "probe-denoiser: --init-from-pack has another shape";
+        net->copy_from(*opt.init);
+      }
+      return run_probe(net, Net(shape), 2.0 * macs_per_row(shape), data, opt);
+    }
+    if (opt.init != nullptr) return "probe-denoiser: --init-from-pack is for --arch mlp";
+    if (opt.arch == "tcn") {
+      const double C = opt.channels, k = opt.kernel, K = dl::kSegmentKnots, D = layout.state_dim;
+      const double macs = K * k * C * (3 * D + 4) + opt.tcn_blocks * 2.0 * K * k * C * C + K * C * D;
+      return run_probe(Tcn(layout, opt.channels, opt.tcn_blocks, opt.kernel, opt.groups),
+                       Tcn(layout, opt.channels, opt.tcn_blocks, opt.kernel, opt.groups), 2.0 * macs, data,
+                       opt);
+    }
+    return "probe-denoiser: --arch is mlp or tcn";
+  } catch (const std::exception& e) {
+    return std::string("probe-denoiser: ") + e.what();
   }
 }
 

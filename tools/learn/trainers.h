@@ -54,3 +54,44 @@ struct DenoiserTrainOptions {
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& options, FloatNet* denoiser);
 
 }  // namespace xd::learn
+
+namespace xd::sim {
+class MazeLayout;
+}
+
+namespace xd::learn {
+
+// Architecture probe (host research tool, not part of a pack): trains one denoiser architecture
+// from scratch for a wall-clock budget, on the batches, loss, optimiser and EMA of
+// train_denoiser, and at fixed intervals measures what the maze map says about the EMA model's
+// segments. The map is the evaluator's, never the learner's. Two architectures:
+//   mlp: the shipped residual MLP (width, blocks);
+//   tcn: a temporal convolution net over the 40 knots: input channels x_t, the previous and
+//        next chunks placed at the knots they overlap, their masks and the inpaint masks
+//        (3 D + 4); conv (kernel) to `channels`; `tcn_blocks` pre-activation residual blocks
+//        [ReLU, conv dilated 2^b, + per-channel bias from (flags, noise levels, time
+//        embedding), ReLU, conv]; ReLU, 1x1 conv to D. With groups > 0 the blocks are
+//        Diffuser's instead: [conv, GroupNorm, Mish, + bias, conv, GroupNorm, Mish], + skip.
+// The measurement per interval (one TSV row): elapsed seconds, steps, the loss on a fixed
+// batch of 2048 rows, and `probe_pairs` single segments sampled with 20 DDIM steps from pairs
+// of real states 156 env steps apart in one episode (start and goal inpainted, no chunks):
+// the share of sampled segments whose knot polyline (checked every 0.1 m) enters a wall box,
+// over all pairs and over the "corner" pairs whose straight line enters a wall, and the same
+// share for the data's own segments (the metric's floor).
+struct DenoiserProbeOptions {
+  TrainCommon common;  // common.steps caps the steps
+  std::string arch = "mlp";
+  uint32_t width = 256, blocks = 3;
+  uint32_t channels = 32, tcn_blocks = 4, kernel = 5;
+  uint32_t groups = 0;  // tcn: 0 = ReLU blocks; else Diffuser's conv-GroupNorm(groups)-Mish blocks
+  double ema = 0.995;
+  double seconds = 900.0;
+  double eval_every_s = 150.0;
+  uint32_t probe_pairs = 256;
+  const sim::MazeLayout* maze = nullptr;
+  std::string out_tsv;
+  const FloatNet* init = nullptr;  // mlp only: start from these weights (e.g. a pack's, dequantized)
+};
+std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions& options);
+
+}  // namespace xd::learn

@@ -23,6 +23,8 @@ const Command kCommands[] = {
     {"build-graph", "build the kNN connectivity graph in TDR space", run_build_graph},
     {"train-denoiser", "train the compositional segment denoiser", run_train_denoiser},
     {"export", "quantize and write a planner pack", run_export},
+    {"probe-denoiser", "research: train a denoiser architecture for a time budget, measure wall crossings",
+     run_probe_denoiser},
     {"unpack", "a pack's int8 networks back to float files in a run directory", run_unpack},
 #endif
 #if defined(XD_TOOL_EVAL)
