@@ -11,10 +11,11 @@
 #   XDTOOL_SIM      xdtool used for gen-data only (default $XDTOOL)
 #   RUNS            where datasets, checkpoints and logs go (default runs/, git-ignored; keep
 #                   it outside the work tree, e.g. ~/.cache/xdiffuser/runs, to resume later)
-#   TDR_STEPS       TDR optimiser steps (default per maze: medium 5000, large 5000, giant 10000,
+#   TDR_STEPS       TDR optimiser steps (default per maze: medium 5000, large 5000, giant 10000, explore 20000,
 #                   with 64-step targets; HILP/GAS: 1M one-step)
 #   TDR_LATE_STEPS  further steps resumed at gamma 0.999 (default: large 3000, giant 4000,
-#                   medium 0): far distances stop saturating at 1/(1 - gamma)
+#                   medium 0, explore 20000): far distances stop saturating at 1/(1 - gamma)
+#   N_STEP_EXPLORE  the explore TDRs' n-step horizon (default 8)
 #   N_STEP          the TDR's n-step horizon (default 64; 1 = HILP's one-step target)
 #   DENOISER_STEPS  denoiser optimiser steps (default 60000, explore 70000; CompDiffuser uses 2M)
 #   INIT_FROM_PACK=1 start the denoiser from the current packs/<name>.xdp (dequantized) when
@@ -26,12 +27,12 @@
 #   RUNS=~/.cache/xdiffuser/runs INIT_FROM_PACK=1 DENOISER_STEPS=0 tools/learn/reproduce_packs.sh \
 #     pointmaze-medium-stitch pointmaze-large-stitch pointmaze-giant-stitch
 # (the denoisers are the earlier packs', carried over dequantized), then re-exported at the
-# exporter's pace percentile 2. The explore packs keep their one-step TDRs (N_STEP=1, 40000 /
-# 35000 steps: n-step targets did not help on explore data yet); their run directories were
-# rebuilt from the packs (`xdtool unpack`), the graphs rebuilt and the denoisers trained 60000
-# steps further from the packs' (10000), the equivalent of
+# exporter's pace percentile 2. The explore packs: their denoisers were trained 60000 steps
+# further from the packs' (10000) on a run directory that `xdtool unpack --pack packs/NAME.xdp
+# --run RUNS/NAME` filled, the equivalent of
 #   RUNS=... INIT_FROM_PACK=1 DENOISER_STEPS=60000 tools/learn/reproduce_packs.sh pointmaze-giant-explore
-# on a run directory that `xdtool unpack --pack packs/NAME.xdp --run RUNS/NAME` filled.
+# then their TDRs retrained with this script's explore recipe (n <= 8, 20000 + 20000 steps at
+# gamma 0.999), the graphs rebuilt and the packs exported with those denoisers.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
@@ -87,8 +88,9 @@ for name in "${names[@]}"; do
   n_step=$N_STEP
   case $maze-$kind in
     medium-*) tdr=5000 late=0 ;;
-    large-explore) tdr=40000 late=0 n_step=${N_STEP_EXPLORE:-1} ;;
-    giant-explore) tdr=35000 late=0 n_step=${N_STEP_EXPLORE:-1} ;;
+    # Random walks: short n-step targets (n <= 64 carries a walk's long way round) and half the
+    # steps at gamma 0.999 (docs/learning.md: Spearman 0.940 / 0.913).
+    *-explore) tdr=20000 late=20000 n_step=${N_STEP_EXPLORE:-8} ;;
     large-*) tdr=5000 late=3000 ;;
     *) tdr=10000 late=4000 ;;
   esac
@@ -102,7 +104,10 @@ for name in "${names[@]}"; do
     timed "$name" train-tdr-late "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$((tdr + late))" \
       --gamma 0.999 --n-step "$n_step" --progress-every 1000 --resume
   fi
-  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 8
+  # alpha: the ladder from 8, except large explore (its ladder stops at 10, where plans take
+  # 1.52x the optimum; 20 gives 1.44x at the same success, docs/learning.md).
+  graph_alpha=(--alpha 8); [ "$maze-$kind" = large-explore ] && graph_alpha=(--alpha 20 --fixed-alpha)
+  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 "${graph_alpha[@]}"
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$denoiser_steps" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}" "${init[@]}"
   timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "packs/$name.xdp" "${float[@]}"
