@@ -389,6 +389,23 @@ int run_build_graph(int argc, char** argv) {
   return 0;
 }
 
+namespace {
+
+// --init-from-pack PACK: the pack's denoiser, dequantized, into *net, and *use = net. Without
+// the option *use is left as it is. False (the reason printed) when the pack cannot be read.
+bool denoiser_from_pack(const Args& a, const char* cmd, FloatNet* net, const FloatNet** use) {
+  if (!a.has("init-from-pack")) return true;
+  const std::string err = net_from_pack(a.get("init-from-pack"), planners::kSectionDenoiser, net);
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s: %s\n", cmd, err.c_str());
+    return false;
+  }
+  *use = net;
+  return true;
+}
+
+}  // namespace
+
 int run_train_denoiser(int argc, char** argv) {
   const std::vector<OptionSpec> specs = train_options(
       "60000", "256", "2e-4",
@@ -415,14 +432,7 @@ int run_train_denoiser(int argc, char** argv) {
   o.width = static_cast<uint32_t>(a.num("width", 256));
   o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
   FloatNet init;
-  if (a.has("init-from-pack")) {
-    const std::string err = net_from_pack(a.get("init-from-pack"), planners::kSectionDenoiser, &init);
-    if (!err.empty()) {
-      std::fprintf(stderr, "train-denoiser: %s\n", err.c_str());
-      return 1;
-    }
-    o.init = &init;
-  }
+  if (!denoiser_from_pack(a, "train-denoiser", &init, &o.init)) return 1;
   const auto t0 = std::chrono::steady_clock::now();
   FloatNet net;
   const std::string err = learn::train_denoiser(data, o, &net);
@@ -463,7 +473,8 @@ int run_probe_denoiser(int argc, char** argv) {
              "optimiser and EMA of train-denoiser) and measures, every --eval-every seconds, the loss on a\n"
              "fixed batch and how often single sampled segments between real states 156 steps apart enter\n"
              "a wall of the maze (the evaluator's map). A research probe for choosing the architecture:\n"
-             "nothing is exported. Writes one TSV row per measurement to --out.",
+             "nothing is exported. Writes one TSV row per measurement to --out. --init-from-pack starts\n"
+             "the MLP from a pack's denoiser instead (with --lr 1e-9 and --seconds 1: the pack measured).",
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
@@ -504,14 +515,7 @@ int run_probe_denoiser(int argc, char** argv) {
   o.maze = &sim::MazeLayout::get(maze);
   o.out_tsv = a.get("out");
   FloatNet init;
-  if (a.has("init-from-pack")) {
-    const std::string err = net_from_pack(a.get("init-from-pack"), planners::kSectionDenoiser, &init);
-    if (!err.empty()) {
-      std::fprintf(stderr, "probe-denoiser: %s\n", err.c_str());
-      return 1;
-    }
-    o.init = &init;
-  }
+  if (!denoiser_from_pack(a, "probe-denoiser", &init, &o.init)) return 1;
   const std::string err = learn::probe_denoiser(data, o);
   if (!err.empty()) {
     std::fprintf(stderr, "%s\n", err.c_str());

@@ -181,6 +181,24 @@ struct Checkpoint {
   }
 };
 
+// One optimiser step of the denoiser objective (x0 MSE, inpainted knots masked) on a fresh
+// batch. train_denoiser and the architecture probe both call it, so they optimise the same thing.
+template <typename Model>
+float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& data, const Limits& lim,
+                    uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
+                    const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch) {
+  sample_denoiser_batch(data, lim, episodes, ac, emb, c.batch, rng, gauss, batch);
+  const torch::Tensor x = rows_tensor(batch->input, c.batch);
+  const torch::Tensor y = rows_tensor(batch->target, c.batch);
+  const torch::Tensor w = rows_tensor(batch->weight, c.batch);
+  const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
+  adam.zero_grad();
+  loss.backward();
+  set_lr(adam, scheduled_lr(c, step));
+  adam.step();
+  return loss.item<float>();
+}
+
 }  // namespace
 
 std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, FloatNet* phi_out) {
@@ -296,17 +314,10 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     DenoiserBatch batch;
     Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
     for (uint32_t step = first; step < opt.common.steps; ++step) {
-      sample_denoiser_batch(data, lim, eps, ac, emb, opt.common.batch, rng, gauss, &batch);
-      const torch::Tensor x = rows_tensor(batch.input, opt.common.batch);
-      const torch::Tensor y = rows_tensor(batch.target, opt.common.batch);
-      const torch::Tensor w = rows_tensor(batch.weight, opt.common.batch);
-      const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
-      adam.zero_grad();
-      loss.backward();
-      set_lr(adam, scheduled_lr(opt.common, step));
-      adam.step();
+      const float loss =
+          denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
-      progress.step(step, loss.item<float>());
+      progress.step(step, loss);
       if ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps) {
         ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
       }
@@ -576,15 +587,7 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
   uint32_t step = 0, reported = 0;
   for (; step < opt.common.steps && train_s < opt.seconds; ++step) {
     const auto t0 = std::chrono::steady_clock::now();
-    sample_denoiser_batch(data, lim, eps, ac, emb, opt.common.batch, rng, gauss, &batch);
-    const torch::Tensor x = rows_tensor(batch.input, opt.common.batch);
-    const torch::Tensor y = rows_tensor(batch.target, opt.common.batch);
-    const torch::Tensor w = rows_tensor(batch.weight, opt.common.batch);
-    const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
-    adam.zero_grad();
-    loss.backward();
-    set_lr(adam, scheduled_lr(opt.common, step));
-    adam.step();
+    denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
     polyak_params(*ema, *net, step < 1000 ? 1.0 : 1.0 - opt.ema);
     train_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (train_s >= next_eval) {

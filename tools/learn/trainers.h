@@ -62,7 +62,8 @@ class MazeLayout;
 namespace xd::learn {
 
 // Architecture probe (host research tool, not part of a pack): trains one denoiser architecture
-// from scratch for a wall-clock budget, on the batches, loss, optimiser and EMA of
+// from scratch (the MLP also from given weights, `init`) for a wall-clock budget, on the
+// batches, loss, optimiser and EMA of
 // train_denoiser, and at fixed intervals measures what the maze map says about the EMA model's
 // segments. The map is the evaluator's, never the learner's. Two architectures:
 //   mlp: the shipped residual MLP (width, blocks);
