@@ -77,7 +77,9 @@ struct NetImpl : torch::nn::Module {
 };
 TORCH_MODULE(Net);
 
-void polyak(Net& target, Net& online, double tau) {
+// target <- (1 - tau) target + tau online, parameter by parameter (any module holder: Net, Tcn).
+template <typename Model>
+void polyak(Model& target, Model& online, double tau) {
   torch::NoGradGuard ng;
   auto tp = target->parameters();
   auto op = online->parameters();
@@ -410,13 +412,6 @@ struct TcnImpl : torch::nn::Module {
 };
 TORCH_MODULE(Tcn);
 
-void polyak_params(torch::nn::Module& target, torch::nn::Module& online, double tau) {
-  torch::NoGradGuard ng;
-  auto tp = target.parameters();
-  auto op = online.parameters();
-  for (size_t i = 0; i < tp.size(); ++i) tp[i].mul_(1.0 - tau).add_(op[i], tau);
-}
-
 double count_parameters(torch::nn::Module& m) {
   double n = 0;
   for (const auto& p : m.parameters()) n += static_cast<double>(p.numel());
@@ -545,7 +540,7 @@ ProbeScore probe_segments(Model& model, const sim::Dataset& data, const Limits& 
 template <typename Model>
 std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dataset& data,
                       const DenoiserProbeOptions& opt) {
-  polyak_params(*ema, *net, 1.0);
+  polyak(ema, net, 1.0);
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(opt.common.learning_rate));
   const Limits lim = compute_limits(data);
   const uint32_t eps = static_cast<uint32_t>(data.episodes());
@@ -588,7 +583,7 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
   for (; step < opt.common.steps && train_s < opt.seconds; ++step) {
     const auto t0 = std::chrono::steady_clock::now();
     denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
-    polyak_params(*ema, *net, step < 1000 ? 1.0 : 1.0 - opt.ema);
+    polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);
     train_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (train_s >= next_eval) {
       report(train_s, step + 1);
