@@ -6,6 +6,7 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/planner_pack.cc
   src/quantized_mlp.cc
   src/route_search.cc
+  src/edge_blocks.cc
   src/waypoints.cc
   src/compositional_sampler.cc
   src/xdiffuser_planner.cc

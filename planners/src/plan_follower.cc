@@ -19,6 +19,7 @@ const char* follow_decision_name(FollowDecision decision) {
     case FollowDecision::kFollow: return "follow";
     case FollowDecision::kReached: return "reached";
     case FollowDecision::kReplanDrift: return "drift";
+    case FollowDecision::kReplanStuck: return "stuck";
     case FollowDecision::kReplanExhausted: return "exhausted";
     case FollowDecision::kGiveUp: return "give_up";
   }
@@ -34,12 +35,16 @@ void PlanFollower::begin_mission(const float* goal, uint32_t dim) {
   have_pace_ = false;
   pace_steps_per_tdr_ = 0.0f;
   drift_m_ = 0.0f;
+  new_mission_ = true;
+  stuck_ = false;
 }
 
 void PlanFollower::follow(const Plan& plan, uint64_t t0_us) {
   plan_ = plan;
   t0_us_ = t0_us;
   last_resync_index_ = 0;
+  new_mission_ = false;
+  stuck_ = false;
   // The pace comes from the first whole plan: an approximate or cut-short one covers part of
   // the route with the full horizon, and its pace would make every replan crawl.
   if (!have_pace_ && plan.outcome == PlanOutcome::kExact && !plan.cut_short) {
@@ -84,11 +89,15 @@ FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
   }
   FollowDecision decision = FollowDecision::kFollow;
   if (drift_m_ > params_.replan_distance_m) {
-    decision = FollowDecision::kReplanDrift;
+    const bool near_first =
+        params_.stuck_distance_m > 0.0f &&
+        detail::euclidean_distance(state, plan_.state(0), dim) <= params_.stuck_distance_m;
+    decision = near_first ? FollowDecision::kReplanStuck : FollowDecision::kReplanDrift;
   } else if (k > uint64_t{last} + params_.exhausted_steps) {
     decision = FollowDecision::kReplanExhausted;
   }
   if (decision != FollowDecision::kFollow && replans_ >= params_.max_replans) return FollowDecision::kGiveUp;
+  stuck_ = decision == FollowDecision::kReplanStuck;
   return decision;
 }
 
@@ -124,6 +133,9 @@ FollowSetpoint PlanFollower::setpoint(uint64_t now_us) const {
 void PlanFollower::next_request(const float* state, PlanRequest* request) const {
   memcpy(request->start, state, sizeof(float) * dim_);
   memcpy(request->goal, goal_, sizeof(float) * dim_);
+  request->feedback = new_mission_ ? RouteFeedback::kNewMission
+                                   : (stuck_ ? RouteFeedback::kBlockedAhead : RouteFeedback::kNone);
+  request->block_radius = params_.block_radius_m;
   if (have_pace_ && pace_steps_per_tdr_ > 0.0f) {
     request->horizon = HorizonMode::kAdaptive;
     request->steps_per_tdr_unit = pace_steps_per_tdr_;

@@ -60,10 +60,12 @@ Status RouteSearch::configure(const GraphView& graph, Arena& arena, uint32_t max
 
 // The k nearest graph vertices within max_cost, nearest first (ties: smaller id). Insertion into
 // a sorted array of at most k entries: O(V k) worst case, O(V) typical.
-uint32_t RouteSearch::link(const float* embedding, uint32_t k, float max_cost, Span<Link> out) const {
+uint32_t RouteSearch::link(const float* embedding, const float* state, uint32_t k, float max_cost,
+                           Span<Link> out) const {
   uint32_t count = 0;
   const uint32_t dim = graph_.embed_dim;
   for (uint32_t v = 0; v < graph_.vertex_count; ++v) {
+    if (state != nullptr && blocks_->link_blocked(state, v)) continue;
     // The squared distance stops early once it is certainly beyond the bound a link must beat
     // (the cost cap, or the k-th best so far): most vertices are far. The margin 1e-6 keeps the
     // skip exact: such a distance rounds to a float above the bound. Kept vertices get exactly
@@ -118,10 +120,15 @@ void RouteSearch::build_route(uint32_t end, Route* route) {
 
 SearchOutcome RouteSearch::search(const float* start_embedding, const float* goal_embedding,
                                   const InsertionParams& params, const Budget& budget, Route* route,
-                                  SearchStats* stats) {
+                                  SearchStats* stats, const SearchBlocks& blocked) {
   *route = Route{};
   *stats = SearchStats{};
   if (!configured_ || start_embedding == nullptr) return SearchOutcome::kInvalidStart;
+  const bool any_blocks = blocked.blocks != nullptr && blocked.blocks->count() > 0;
+  if (any_blocks && (blocked.start_state == nullptr || blocked.goal_state == nullptr)) {
+    return SearchOutcome::kInvalidStart;
+  }
+  blocks_ = any_blocks ? blocked.blocks : nullptr;
   if (goal_embedding == nullptr) return SearchOutcome::kInvalidGoal;
   const uint32_t dim = graph_.embed_dim;
   for (uint32_t i = 0; i < dim; ++i) {
@@ -131,9 +138,11 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
     if (!is_finite(goal_embedding[i])) return SearchOutcome::kInvalidGoal;
   }
   const uint32_t k = params.k == 0 ? 1 : (params.k > max_link_k_ ? max_link_k_ : params.k);
-  stats->start_links = link(start_embedding, k, params.max_link_cost, start_links_);
+  stats->start_links = link(start_embedding, any_blocks ? blocked.start_state : nullptr, k,
+                            params.max_link_cost, start_links_);
   if (stats->start_links == 0) return SearchOutcome::kInvalidStart;
-  stats->goal_links = link(goal_embedding, k, params.max_link_cost, goal_links_);
+  stats->goal_links =
+      link(goal_embedding, any_blocks ? blocked.goal_state : nullptr, k, params.max_link_cost, goal_links_);
   if (stats->goal_links == 0) return SearchOutcome::kInvalidGoal;
 
   const uint32_t n = graph_.vertex_count + 2;
@@ -151,6 +160,7 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
   g_cost_[start] = 0.0f;
   (void)open_.push(start, 0.0f);
   // The direct start -> goal link exists when the goal is within reach of the start itself.
+  const bool direct_blocked = any_blocks && blocks_->pair_blocked(blocked.start_state, blocked.goal_state);
   const float direct = euclidean_distance(start_embedding, goal_embedding, dim);
 
   BudgetMeter meter(budget);
@@ -183,7 +193,7 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
     ++stats->expansions;
     if (v == start) {
       for (uint32_t i = 0; i < stats->start_links; ++i) relax(start, start_links_[i].vertex, start_links_[i].cost);
-      if (direct <= params.max_link_cost) relax(start, goal, direct);
+      if (direct <= params.max_link_cost && !direct_blocked) relax(start, goal, direct);
       continue;
     }
     const float h = heuristic(v);
@@ -192,6 +202,7 @@ SearchOutcome RouteSearch::search(const float* start_embedding, const float* goa
       nearest = v;
     }
     for (uint32_t e = graph_.row_offsets[v]; e < graph_.row_offsets[v + 1]; ++e) {
+      if (blocks_ != nullptr && blocks_->edge_blocked(e)) continue;
       relax(v, graph_.neighbors[e], graph_.costs[e]);
     }
     if (goal_link_[v] < kInfinity) relax(v, goal, goal_link_[v]);

@@ -47,6 +47,15 @@ const char* plan_source_name(PlanSource source) {
   return "unknown";
 }
 
+const char* route_feedback_name(RouteFeedback feedback) {
+  switch (feedback) {
+    case RouteFeedback::kNone: return "none";
+    case RouteFeedback::kNewMission: return "new_mission";
+    case RouteFeedback::kBlockedAhead: return "blocked_ahead";
+  }
+  return "unknown";
+}
+
 const char* plan_outcome_name(PlanOutcome outcome) {
   switch (outcome) {
     case PlanOutcome::kExact: return "exact";
@@ -77,6 +86,7 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
                                       steps * m.state_dim + steps + v + (size_t{v} + 2)) +
                      2 * sizeof(Waypoint) * config.max_waypoints + 16 * 16;
   *bytes = tdr + denoiser + RouteSearch::arena_bytes(v, config.max_link_k) +
+           EdgeBlocks::arena_bytes(pack.graph().edge_count()) +
            CompositionalSampler::arena_bytes(m, config.max_segments, config.max_candidates,
                                              config.batch_segments) +
            own;
@@ -108,6 +118,7 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
     return Status::kInvalidArgument;
   }
   XD_RETURN_IF_ERROR(search_.configure(pack_.graph(), arena, config.max_link_k));
+  XD_RETURN_IF_ERROR(blocks_.configure(pack_.graph(), arena));
   XD_RETURN_IF_ERROR(sampler_.configure(pack_, &denoiser_, arena, config.max_segments, config.max_candidates,
                                         config.batch_segments));
 
@@ -251,10 +262,40 @@ Status Planner::check_request(const PlanRequest& request) const {
       !(request.waypoint_interval_tdr > 0.0f) ||
       !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
       !(request.guidance_radius_env_steps >= 0.0f && request.guidance_radius_env_steps <= 1024.0f) ||
-      !(request.steps_per_tdr_unit >= 0.0f && request.steps_per_tdr_unit <= 100.0f)) {
+      !(request.steps_per_tdr_unit >= 0.0f && request.steps_per_tdr_unit <= 100.0f) ||
+      !(request.block_radius > 0.0f && request.block_radius <= 3.0e38f) ||
+      static_cast<uint8_t>(request.feedback) > static_cast<uint8_t>(RouteFeedback::kBlockedAhead)) {
     return Status::kInvalidArgument;
   }
   return Status::kOk;
+}
+
+// Route feedback, before anything of the new plan overwrites the previous route. O(route x
+// state_dim) to find the edge, then EdgeBlocks::block's O(V x state_dim).
+void Planner::apply_feedback(const PlanRequest& request, PlanStats* stats) {
+  if (request.feedback == RouteFeedback::kNewMission) blocks_.clear();
+  if (request.feedback == RouteFeedback::kBlockedAhead && route_size_ >= 2) {
+    const uint32_t dim = pack_.meta().state_dim;
+    const float* route = route_states_.data();
+    uint32_t nearest = 0;
+    float nearest_m = 3.0e38f;
+    for (uint32_t i = 0; i < route_size_; ++i) {
+      const float d = detail::euclidean_distance(request.start, route + size_t{i} * dim, dim);
+      if (d < nearest_m) {
+        nearest_m = d;
+        nearest = i;
+      }
+    }
+    // The edge out of the vehicle's reach: it got to its tail, not to its head.
+    for (uint32_t j = nearest + 1; j < route_size_; ++j) {
+      if (detail::euclidean_distance(request.start, route + size_t{j} * dim, dim) > request.block_radius) {
+        stats->block_added = blocks_.block(route + size_t{j - 1} * dim, route + size_t{j} * dim,
+                                           request.block_radius, nullptr) == Status::kOk;
+        break;
+      }
+    }
+  }
+  stats->blocks = blocks_.count();
 }
 
 uint64_t Planner::ddim_step_estimate_us(uint32_t segments, uint32_t candidates) const {
@@ -333,8 +374,12 @@ bool Planner::stage_search(PlanContext& ctx, Plan* out) {
   insertion.max_link_cost = ctx.request->link_max_cost > 0.0f ? ctx.request->link_max_cost : m.graph_alpha;
   Route route;
   SearchStats search_stats;
-  stats.search = search_.search(embeddings_.data(), embeddings_.data() + m.tdr_dim, insertion, *ctx.budget, &route,
-                                &search_stats);
+  SearchBlocks blocked;
+  blocked.blocks = &blocks_;
+  blocked.start_state = ctx.request->start;
+  blocked.goal_state = ctx.request->goal;
+  stats.search = search_.search(embeddings_.data(), embeddings_.data() + m.tdr_dim, insertion, *ctx.budget,
+                                &route, &search_stats, blocked);
   stats.search_us = now_us() - t0;
   stats.expansions = search_stats.expansions;
   switch (stats.search) {
@@ -479,6 +524,7 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
   ctx.segments = request.segments == 0 ? m.default_segments_k : request.segments;
   ctx.ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   ctx.waypoint_count = 0;
+  apply_feedback(request, &out->stats);
   route_size_ = 0;
   out->state_dim = m.state_dim;
   const uint64_t t_begin = now_us();

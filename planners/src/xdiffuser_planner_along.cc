@@ -37,6 +37,7 @@ Status Planner::plan_along(const PlanRequest& request, Span<const Waypoint> wayp
       ++segments;
     }
   }
+  route_size_ = 0;  // the waypoints are not this planner's route: no route feedback against them
   out->state_dim = m.state_dim;
   PlanStats& stats = out->stats;
   const uint64_t t_begin = now_us();

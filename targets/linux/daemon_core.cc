@@ -266,6 +266,7 @@ void DaemonCore::track(uint64_t now_us) {
       enter(PlanState::kFailed, PlanReason::kNoPath, now_us);
       return;
     case planners::FollowDecision::kReplanDrift:
+    case planners::FollowDecision::kReplanStuck:  // next_request() carries the block
     case planners::FollowDecision::kReplanExhausted: {
       char detail[96];
       snprintf(detail, sizeof(detail), "why=%s drift_m=%.2f index=%u", planners::follow_decision_name(decision),

@@ -299,6 +299,7 @@ void FleetCore::track(uint32_t v, uint64_t now_us) {
       want_replan();  // it stops short of its goal: the others planned with it arriving
       return;
     case planners::FollowDecision::kReplanDrift:
+    case planners::FollowDecision::kReplanStuck:  // no route blocks here: the prioritized planner has none
     case planners::FollowDecision::kReplanExhausted: {
       char detail[112];
       snprintf(detail, sizeof(detail), "vehicle=%u why=%s drift_m=%.2f index=%u", v,

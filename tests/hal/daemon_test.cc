@@ -34,12 +34,14 @@ struct Recorder final : EventSink {
   void on_event(uint64_t now_us, const char* name, const char* detail) override {
     if (getenv("XD_TEST_VERBOSE") != nullptr) printf("(%.6f) %s %s\n", now_us / 1e6, name, detail);
     if (strcmp(name, "safe_stop") == 0) ++safe_stops;
+    if (strcmp(name, "replan_needed") == 0 && strstr(detail, "why=stuck") != nullptr) ++stuck_replans;
     if (strcmp(name, "status") == 0 && strstr(detail, "state=executing reason=budget") != nullptr) {
       ++executing_cut_short;
     }
   }
   int safe_stops = 0;
   int executing_cut_short = 0;
+  int stuck_replans = 0;
 };
 
 // A clock whose time is the number of times it was read: a plan's deadline lands on an exact
@@ -219,6 +221,28 @@ TEST_F(ClosedLoop, ReachesTheGoalWithNoHeapInTheLoop) {
   run_until([] { return false; }, 1000000);
   EXPECT_EQ(daemon_->core.last_setpoint().vx_mps, 0.0f);
   EXPECT_LT(hypotf(vehicle_.position().x - at.x, vehicle_.position().y - at.y), 0.25f);
+}
+
+// GIVEN a goal inside the wall east of the open corner (the pack's graph knows no walls) WHEN
+// the vehicle presses against the wall THEN its replans are "stuck", each carries the block of
+// the route edge it is stuck on to the planner, and the mission ends failed after the
+// follower's replans, with no heap in any step.
+TEST_F(ClosedLoop, AVehicleStuckAtAWallReplansWithRouteBlocksThenFails) {
+  daemon_->config.follower.max_replans = 6;
+  ASSERT_EQ(daemon_->configure_core(&clock_), Status::kOk);
+  start_mission(5, sim::Vec2{9.5f, 1.0f});  // medium cell (1, 3): wall from x = 6 m
+  ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kFailed; }, 60000000))
+      << plan_state_name(daemon_->core.state());
+  EXPECT_LT(vehicle_.position().x, 6.0f);
+  EXPECT_GE(daemon_->events.stuck_replans, 1);
+  EXPECT_GE(daemon_->planner.route_blocks().count(), 1u);
+  EXPECT_LE(daemon_->planner.route_blocks().count(), static_cast<uint32_t>(daemon_->events.stuck_replans));
+  EXPECT_EQ(daemon_->core.stats().replans, 6u);
+  EXPECT_EQ(daemon_heap_, 0u);
+  // The next mission starts without them.
+  start_mission(6, kGoal);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 20000000)) << plan_state_name(daemon_->core.state());
+  EXPECT_EQ(daemon_->planner.route_blocks().count(), 0u);
 }
 
 TEST_F(ClosedLoop, RepeatedCommandsAreNotActedOnTwice) {

@@ -143,6 +143,46 @@ TEST(PlanFollower, TheNextRequestKeepsTheFirstPlansPace) {
   EXPECT_FLOAT_EQ(r.steps_per_tdr_unit, 5.0f);
 }
 
+// A vehicle that cannot get away from the plan's start is stuck, not drifting: the next request
+// asks the planner to block the route edge it is stuck on. Route feedback over a mission.
+TEST(PlanFollower, AVehicleThatCannotLeaveThePlansStartIsStuckAndTheRequestSaysSo) {
+  StraightPlan p(40);
+  const float goal[2] = {3.9f, 0.0f};
+  FollowerParams params;
+  params.block_radius_m = 1.5f;
+  PlanFollower f(params);
+  f.begin_mission(goal, 2);
+  PlanRequest r;
+  const float start[2] = {0.0f, 0.0f};
+  f.next_request(start, &r);
+  EXPECT_EQ(r.feedback, RouteFeedback::kNewMission);  // the first plan forgets the last mission's blocks
+  f.follow(p.plan, 0);
+  f.next_request(start, &r);
+  EXPECT_EQ(r.feedback, RouteFeedback::kNone);
+  const float pressed[2] = {-0.35f, 0.3f};  // 0.46 m from state 0, 0.54 m from state 1: no re-time
+  EXPECT_EQ(f.check(pressed, 15 * kStep_us), FollowDecision::kReplanStuck);
+  f.next_request(pressed, &r);
+  EXPECT_EQ(r.feedback, RouteFeedback::kBlockedAhead);
+  EXPECT_FLOAT_EQ(r.block_radius, 1.5f);
+  EXPECT_EQ(r.start[1], 0.3f);
+  f.count_replan();
+  f.follow(p.plan, 15 * kStep_us);  // the replan: feedback is spent
+  f.next_request(pressed, &r);
+  EXPECT_EQ(r.feedback, RouteFeedback::kNone);
+  // Farther than stuck_distance_m from the start: an ordinary drift, no block.
+  const float away[2] = {1.0f, 1.2f};
+  EXPECT_EQ(f.check(away, 30 * kStep_us), FollowDecision::kReplanDrift);
+  f.next_request(away, &r);
+  EXPECT_EQ(r.feedback, RouteFeedback::kNone);
+  // stuck_distance_m = 0 turns the detection off.
+  params.stuck_distance_m = 0.0f;
+  PlanFollower off(params);
+  off.begin_mission(goal, 2);
+  off.follow(p.plan, 0);
+  EXPECT_EQ(off.check(pressed, 15 * kStep_us), FollowDecision::kReplanDrift);
+  EXPECT_STREQ(follow_decision_name(FollowDecision::kReplanStuck), "stuck");
+}
+
 TEST(PlanFollower, FollowingAllocatesNothing) {
   StraightPlan p(100);
   const float goal[2] = {9.9f, 0.0f};

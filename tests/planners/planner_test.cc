@@ -135,6 +135,66 @@ TEST_F(PlannerTest, SamePackInputsAndSeedGiveTheSameBitsAndNoHeap) {
   // seed's effect is checked on trained packs in tests/learn.)
 }
 
+// Route feedback (edge_blocks.h): a vehicle stuck at the start blocks the first edge of the
+// route out of its reach; the replan goes another way, with no heap, deterministically, and a
+// new mission forgets the block.
+TEST_F(PlannerTest, AStuckReplanBlocksTheRouteEdgeAndANewMissionForgetsIt) {
+  for (Method method : {Method::kXDiffuser, Method::kGraphOnly}) {
+    PlanRequest first = request(1, 1, 9, 8, method);
+    first.feedback = RouteFeedback::kNewMission;
+    Plan plan;
+    ASSERT_EQ(planner_.plan(first, Budget{}, &plan), Status::kOk);
+    ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+    const uint64_t unblocked_hash = plan_hash(plan);
+    const float unblocked_cost = plan.stats.route_cost_tdr;
+    EXPECT_EQ(plan.stats.blocks, 0u);
+
+    PlanRequest stuck = request(1.1f, 1.1f, 9, 8, method);
+    stuck.feedback = RouteFeedback::kBlockedAhead;
+    stuck.block_radius = 1.0f;
+    uint64_t blocked_hash[2] = {};
+    for (uint64_t& h : blocked_hash) {
+      ASSERT_EQ(planner_.plan(first, Budget{}, &plan), Status::kOk);  // the route to be stuck on
+      test::AllocCounter counter;
+      ASSERT_EQ(planner_.plan(stuck, Budget{}, &plan), Status::kOk);
+      EXPECT_EQ(counter.allocations(), 0u);
+      EXPECT_TRUE(plan.stats.block_added);
+      EXPECT_EQ(plan.outcome, PlanOutcome::kExact);
+      EXPECT_GE(plan.stats.route_cost_tdr, unblocked_cost - 1e-4f);
+      h = plan_hash(plan);
+    }
+    EXPECT_EQ(planner_.route_blocks().count(), 1u);  // kNewMission cleared the first one again
+    EXPECT_EQ(blocked_hash[0], blocked_hash[1]);
+    EXPECT_NE(blocked_hash[0], unblocked_hash);
+    // Without feedback the blocks stay; a new mission drops them and plans as before.
+    PlanRequest replan = first;
+    replan.feedback = RouteFeedback::kNone;
+    ASSERT_EQ(planner_.plan(replan, Budget{}, &plan), Status::kOk);
+    EXPECT_EQ(plan.stats.blocks, 1u);
+    ASSERT_EQ(planner_.plan(first, Budget{}, &plan), Status::kOk);
+    EXPECT_EQ(plan.stats.blocks, 0u);
+    EXPECT_EQ(plan_hash(plan), unblocked_hash);
+  }
+  // No route to blame (cd searches none): nothing is blocked.
+  PlanRequest cd = request(1, 1, 9, 8, Method::kCompositionalDiffusion);
+  Plan plan;
+  ASSERT_EQ(planner_.plan(cd, Budget{}, &plan), Status::kOk);
+  PlanRequest stuck = request(1, 1, 9, 8);
+  stuck.feedback = RouteFeedback::kBlockedAhead;
+  ASSERT_EQ(planner_.plan(stuck, Budget{}, &plan), Status::kOk);
+  EXPECT_FALSE(plan.stats.block_added);
+  EXPECT_EQ(plan.stats.blocks, 0u);
+  // Out-of-range feedback parameters are refused before anything changes.
+  PlanRequest bad = request(1, 1, 9, 8);
+  bad.block_radius = 0.0f;
+  EXPECT_EQ(planner_.check_request(bad), Status::kInvalidArgument);
+  bad.block_radius = std::nanf("");
+  EXPECT_EQ(planner_.plan(bad, Budget{}, &plan), Status::kInvalidArgument);
+  bad = request(1, 1, 9, 8);
+  bad.feedback = static_cast<RouteFeedback>(9);
+  EXPECT_EQ(planner_.check_request(bad), Status::kInvalidArgument);
+}
+
 TEST_F(PlannerTest, BadInputsGiveTheDocumentedOutcome) {
   Plan plan;
   ASSERT_EQ(planner_.plan(request(std::nanf(""), 1, 9, 8), Budget{}, &plan), Status::kOk);

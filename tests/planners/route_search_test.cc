@@ -53,16 +53,24 @@ struct TestGraph {
     view.costs = Span<const float>(costs.data(), costs.size());
   }
 
-  // Plain O(V^2) Dijkstra with virtual start/goal links, the reference for A*.
-  double reference_cost(const float* s, const float* g, uint32_t k, float max_link) const {
+  // Plain O(V^2) Dijkstra with virtual start/goal links, the reference for A*. Links and edges
+  // for which blocked(state_a, state_b) is true are left out (raw states; nullptr: none).
+  double reference_cost(const float* s, const float* g, uint32_t k, float max_link,
+                        const EdgeBlocks* blocked = nullptr) const {
+    auto cut = [&](const float* a, const float* b) {
+      return blocked != nullptr && blocked->pair_blocked(a, b);
+    };
     const uint32_t start = n, goal = n + 1;
     std::vector<std::vector<std::pair<uint32_t, double>>> adj(n + 2);
     for (uint32_t v = 0; v < n; ++v) {
-      for (uint32_t e = offsets[v]; e < offsets[v + 1]; ++e) adj[v].push_back({neighbors[e], costs[e]});
+      for (uint32_t e = offsets[v]; e < offsets[v + 1]; ++e) {
+        if (!cut(&states[2 * v], &states[2 * neighbors[e]])) adj[v].push_back({neighbors[e], costs[e]});
+      }
     }
     auto knn = [&](const float* q) {
       std::vector<std::pair<double, uint32_t>> d;
       for (uint32_t v = 0; v < n; ++v) {
+        if (cut(q, &states[2 * v])) continue;
         const double dist = std::hypot(double{q[0]} - embeddings[2 * v], double{q[1]} - embeddings[2 * v + 1]);
         if (dist <= max_link) d.push_back({dist, v});
       }
@@ -73,7 +81,7 @@ struct TestGraph {
     for (auto [d, v] : knn(s)) adj[start].push_back({v, d});
     for (auto [d, v] : knn(g)) adj[v].push_back({goal, d});
     const double direct = std::hypot(double{s[0]} - g[0], double{s[1]} - g[1]);
-    if (direct <= max_link) adj[start].push_back({goal, direct});
+    if (direct <= max_link && !cut(s, g)) adj[start].push_back({goal, direct});
     std::vector<double> dist(n + 2, std::numeric_limits<double>::infinity());
     std::vector<bool> done(n + 2, false);
     dist[start] = 0;
@@ -217,6 +225,141 @@ TEST_F(RouteSearchTest, SearchAllocatesNothingAndIsDeterministic) {
     EXPECT_EQ(counter.allocations(), 0u);
   }
   EXPECT_EQ(hashes[0], hashes[1]);
+}
+
+// EdgeBlocks on the test graph (positions = embeddings), with their own arena.
+struct Blocks {
+  explicit Blocks(const TestGraph& g)
+      : buffer(EdgeBlocks::arena_bytes(g.view.edge_count())), arena(buffer.data(), buffer.size()) {
+    EXPECT_EQ(blocks.configure(g.view, arena), Status::kOk);
+    arena.seal();
+  }
+  std::vector<uint8_t> buffer;
+  Arena arena;
+  EdgeBlocks blocks;
+};
+
+bool near(const float* x, const float* c, float r) {
+  return std::hypot(double{x[0]} - c[0], double{x[1]} - c[1]) <= r;
+}
+
+TEST(EdgeBlocks, BlockMarksExactlyTheEdgesBetweenTheTwoBallsInBothDirections) {
+  TestGraph g(300, 1.2f, 21);
+  Blocks b(g);
+  const float a[2] = {4.5f, 5.0f}, c[2] = {5.5f, 5.2f};
+  uint32_t added = 0;
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(b.blocks.block(a, c, 0.8f, &added), Status::kOk);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  uint32_t expected = 0;
+  for (uint32_t v = 0; v < g.n; ++v) {
+    for (uint32_t e = g.offsets[v]; e < g.offsets[v + 1]; ++e) {
+      const float* x = &g.states[2 * v];
+      const float* y = &g.states[2 * g.neighbors[e]];
+      const bool between = (near(x, a, 0.8f) && near(y, c, 0.8f)) || (near(x, c, 0.8f) && near(y, a, 0.8f));
+      EXPECT_EQ(b.blocks.edge_blocked(e), between) << "edge " << v << " -> " << g.neighbors[e];
+      expected += between ? 1 : 0;
+    }
+  }
+  EXPECT_GT(expected, 0u);  // the balls are chosen to hold linked vertices
+  EXPECT_EQ(added, expected);
+  EXPECT_EQ(b.blocks.edges_blocked(), expected);
+  EXPECT_EQ(b.blocks.count(), 1u);
+  // The same block again marks nothing new; links follow the same rule as edges.
+  ASSERT_EQ(b.blocks.block(c, a, 0.8f, &added), Status::kOk);
+  EXPECT_EQ(added, 0u);
+  const float in_a[2] = {4.6f, 5.0f}, in_c[2] = {5.4f, 5.2f}, elsewhere[2] = {1.0f, 1.0f};
+  EXPECT_TRUE(b.blocks.pair_blocked(in_a, in_c));
+  EXPECT_TRUE(b.blocks.pair_blocked(in_c, in_a));
+  EXPECT_FALSE(b.blocks.pair_blocked(in_a, elsewhere));
+  EXPECT_FALSE(b.blocks.pair_blocked(in_a, in_a));  // within one ball: not across the block
+  b.blocks.clear();
+  EXPECT_EQ(b.blocks.count(), 0u);
+  EXPECT_EQ(b.blocks.edges_blocked(), 0u);
+  for (uint32_t e = 0; e < g.view.edge_count(); ++e) EXPECT_FALSE(b.blocks.edge_blocked(e));
+}
+
+TEST(EdgeBlocks, RefusesBadInputAndKeepsItsBlocksWhenFull) {
+  TestGraph g(100, 1.5f, 22);
+  Blocks b(g);
+  const float a[2] = {1, 1}, c[2] = {2, 2}, nan_state[2] = {std::nanf(""), 0};
+  uint32_t added = 7;
+  EXPECT_EQ(b.blocks.block(nan_state, c, 1.0f, &added), Status::kInvalidArgument);
+  EXPECT_EQ(added, 0u);
+  EXPECT_EQ(b.blocks.block(a, c, 0.0f, nullptr), Status::kInvalidArgument);
+  EXPECT_EQ(b.blocks.block(a, c, std::numeric_limits<float>::infinity(), nullptr), Status::kInvalidArgument);
+  EXPECT_EQ(b.blocks.block(a, nullptr, 1.0f, nullptr), Status::kInvalidArgument);
+  EXPECT_EQ(b.blocks.count(), 0u);
+  for (uint32_t i = 0; i < EdgeBlocks::kMaxBlocks; ++i)
+    ASSERT_EQ(b.blocks.block(a, c, 0.5f, nullptr), Status::kOk);
+  const uint32_t edges = b.blocks.edges_blocked();
+  EXPECT_EQ(b.blocks.block(c, a, 3.0f, nullptr), Status::kCapacityExceeded);
+  EXPECT_EQ(b.blocks.count(), EdgeBlocks::kMaxBlocks);
+  EXPECT_EQ(b.blocks.edges_blocked(), edges);
+  EdgeBlocks unconfigured;
+  EXPECT_EQ(unconfigured.block(a, c, 1.0f, nullptr), Status::kNotConfigured);
+  std::vector<uint8_t> small(4);
+  Arena tiny(small.data(), small.size());
+  EXPECT_EQ(unconfigured.configure(g.view, tiny), Status::kArenaFull);
+}
+
+TEST_F(RouteSearchTest, BlockedEdgesAndLinksAreAvoidedAsIfAbsent) {
+  for (uint64_t seed = 31; seed <= 34; ++seed) {
+    TestGraph g(300, 1.2f, seed);
+    configure(g);
+    Blocks b(g);
+    InsertionParams p;
+    p.k = 8;
+    p.max_link_cost = 1.2f;
+    const float s[2] = {1.0f, 5.0f}, goal[2] = {9.0f, 5.0f};
+    Route route;
+    SearchStats stats;
+    ASSERT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats), SearchOutcome::kExact);
+    const float unblocked = route.total_cost();
+    // Block the route's edge across x = 5, with balls that take in its neighbours too.
+    uint32_t cross = 0;
+    for (uint32_t i = 1; i < route.size(); ++i) {
+      if (g.states[2 * route.vertices[i - 1]] < 5 && g.states[2 * route.vertices[i]] >= 5) cross = i;
+    }
+    ASSERT_GT(cross, 0u);
+    const float* u = &g.states[2 * route.vertices[cross - 1]];
+    const float* v = &g.states[2 * route.vertices[cross]];
+    ASSERT_EQ(b.blocks.block(u, v, 0.7f, nullptr), Status::kOk);
+    SearchBlocks blocked{&b.blocks, s, goal};
+    ASSERT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kExact);
+    EXPECT_NEAR(route.total_cost(), g.reference_cost(s, goal, 8, 1.2f, &b.blocks), 1e-3) << "seed " << seed;
+    EXPECT_GE(route.total_cost(), unblocked);
+    for (uint32_t i = 2; i + 1 < route.size(); ++i) {  // graph edges only (not the virtual ends)
+      EXPECT_FALSE(
+          b.blocks.pair_blocked(&g.states[2 * route.vertices[i - 1]], &g.states[2 * route.vertices[i]]));
+    }
+  }
+}
+
+TEST_F(RouteSearchTest, AStartWhoseEveryLinkIsBlockedIsInvalid) {
+  TestGraph g(200, 1.2f, 35);
+  configure(g);
+  Blocks b(g);
+  InsertionParams p;
+  p.k = 8;
+  p.max_link_cost = 1.0f;
+  const float s[2] = {5, 5}, goal[2] = {9, 9};
+  Route route;
+  SearchStats stats;
+  ASSERT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats), SearchOutcome::kExact);
+  // One ball on the start, one holding every vertex within its link reach.
+  ASSERT_EQ(b.blocks.block(s, s, 1.01f, nullptr), Status::kOk);
+  SearchBlocks blocked{&b.blocks, s, goal};
+  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kInvalidStart);
+  EXPECT_EQ(stats.start_links, 0u);
+  // Blocks without the raw states to test the links against: refused, not guessed.
+  SearchBlocks no_states{&b.blocks, nullptr, nullptr};
+  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, no_states), SearchOutcome::kInvalidStart);
+  // Empty blocks search the graph as stored.
+  b.blocks.clear();
+  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kExact);
 }
 
 TEST(RouteSearchConfigure, RejectsInconsistentGraphsAndSmallArenas) {

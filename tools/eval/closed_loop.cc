@@ -145,7 +145,9 @@ EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& lay
     const float state[2] = {sample.state.x_m, sample.state.y_m};
     const planners::FollowDecision decision = follower.check(state, now_us);
     // kGiveUp: past max_replans the evaluator keeps the last plan (the OGBench protocol).
-    if (decision == planners::FollowDecision::kReplanDrift || decision == planners::FollowDecision::kReplanExhausted) {
+    if (decision == planners::FollowDecision::kReplanDrift ||
+        decision == planners::FollowDecision::kReplanStuck ||
+        decision == planners::FollowDecision::kReplanExhausted) {
       follower.count_replan();
       ++result.replans;
       follower.next_request(state, &request);

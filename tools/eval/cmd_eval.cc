@@ -36,7 +36,7 @@ struct EvalOptions {
   bool tasks = false, quiet = false, deadline_sweep = false;
   std::string method = "xdiffuser", prev_chunk = "before", horizon = "adaptive";
   eval::SamplerOptions sampler;
-  std::string batch_segments = "on";
+  std::string batch_segments = "on", route_blocks = "on";
   uint64_t seeds = 5, episodes = 20, segments = 0, deadline_ms = 50;
   int64_t max_replans = -1;
   float steps_per_tdr = 0.0f;
@@ -83,6 +83,11 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--steps-per-tdr", o->steps_per_tdr,
                  "env steps per TDR unit for --horizon adaptive (0: the pack's calibrated pace)")
       ->check(cli::real(0.0, 100.0))
+      ->capture_default_str();
+  app.add_option("--route-blocks", o->route_blocks,
+                 "on: a replan of a vehicle stuck at its plan's start blocks the route edge it is stuck on "
+                 "(planners/edge_blocks.h) | off: replans ignore it")
+      ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_flag("--quiet", o->quiet, "no progress bar");
   app.add_flag("--deadline-sweep", o->deadline_sweep,
@@ -214,6 +219,7 @@ int run_eval(int argc, char** argv) {
   }
   ec.follower.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
                                                       : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
+  if (opt.route_blocks == "off") ec.follower.stuck_distance_m = 0.0f;
   ec.deadline_us = deadline_ms * 1000;
 
   std::vector<Episode> runs;
@@ -245,7 +251,7 @@ int run_eval(int argc, char** argv) {
   std::vector<uint64_t> latency;
   double route_cost_sum = 0, segments_sum = 0;
   uint64_t first_plans = 0;
-  uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0, resyncs = 0;
+  uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0, resyncs = 0, blocks_added = 0;
   std::map<int, std::vector<double>> task_seed_success;  // task -> per-seed success rates
   std::map<int, uint64_t> task_episodes;
   std::vector<double> seed_success(seeds, 0.0);
@@ -269,6 +275,7 @@ int run_eval(int argc, char** argv) {
   for (const Episode& e : runs) {
     latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
     heap += e.result.heap_allocations;
+    for (const planners::PlanStats& st : e.result.plan_stats) blocks_added += st.block_added ? 1 : 0;
     if (!e.result.plan_stats.empty()) {
       route_cost_sum += e.result.plan_stats.front().route_cost_tdr;
       segments_sum += e.result.plan_stats.front().segments;
@@ -313,6 +320,9 @@ int run_eval(int argc, char** argv) {
       "re-times)\n",
       p50, p99, pmax, latency.size(), static_cast<unsigned long long>(replans),
       static_cast<unsigned long long>(resyncs));
+  std::printf(
+      "  route blocks     %llu added (replans of a vehicle stuck at its plan's start; --route-blocks %s)\n",
+      static_cast<unsigned long long>(blocks_added), opt.route_blocks.c_str());
   std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
               first_plans ? route_cost_sum / first_plans : 0.0, first_plans ? segments_sum / first_plans : 0.0);
   std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(misses),
@@ -343,8 +353,9 @@ int run_eval(int argc, char** argv) {
         << ",\n  \"mean_squared_jerk\": " << (successes ? jerk_sum / successes : 0.0)
         << ",\n  \"latency_ms\": {\"p50\": " << p50 << ", \"p99\": " << p99 << ", \"max\": " << pmax
         << "},\n  \"plan_calls\": " << latency.size() << ",\n  \"replans\": " << replans
-        << ",\n  \"resyncs\": " << resyncs << ",\n  \"deadline_ms\": " << deadline_ms
-        << ",\n  \"deadline_misses\": " << misses << ",\n  \"heap_allocations_after_configure\": " << heap
+        << ",\n  \"resyncs\": " << resyncs << ",\n  \"route_blocks_added\": " << blocks_added
+        << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
+        << ",\n  \"heap_allocations_after_configure\": " << heap
         << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
         << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
         << ",\n  \"first_outcomes\": {";

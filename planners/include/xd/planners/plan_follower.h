@@ -16,14 +16,19 @@
 //              resync_distance_m of an earlier plan state j, past the previous re-time's, the
 //              plan's clock restarts so that j is due now (the vehicle fell behind a plan timed
 //              faster than it flies, but is on its path: no new plan needed, O(steps)).
-//              Otherwise it replans; so it does when the plan ran out exhausted_steps ago. A replan
+//              Otherwise it replans (kReplanStuck when the vehicle is still within
+//              stuck_distance_m of the plan's first state: it could not get away along the
+//              plan at all); so it does when the plan ran out exhausted_steps ago. A replan
 //              past max_replans in the mission is kGiveUp: the caller decides what that means
 //              (the daemon stops and reports failure; the evaluator keeps the last plan, as the
 //              OGBench protocol does).
 //   next_request  the next plan's request from a state: start there, and the horizon at the
 //              pace of the mission's first exact, whole plan (env steps per TDR unit of route),
 //              so the rest of the route gets a proportionally shorter horizon (the paper's
-//              constant dilation). Until such a plan, the request's own horizon.
+//              constant dilation). Until such a plan, the request's own horizon. Its route
+//              feedback: kNewMission until the mission's first plan is followed, kBlockedAhead
+//              after kReplanStuck (the planner blocks the route edge the vehicle is stuck on,
+//              edge_blocks.h), else kNone.
 #pragma once
 #include <stdint.h>
 
@@ -39,6 +44,10 @@ struct FollowerParams {
   uint32_t max_replans = 40;         // per mission; the evaluator sets the paper's 10 / 0
   float max_speed_mps = 2.5f;        // setpoint velocity clamp (the CAN protocol's range)
   float resync_distance_m = 0.5f;    // re-time instead of replanning within this of the path; 0: never
+  // A drift this close to the plan's first state is kReplanStuck; 0: never. Half the replan
+  // distance: a vehicle that made it that far along the plan has not been stopped at its start.
+  float stuck_distance_m = 0.5f;
+  float block_radius_m = 1.0f;  // PlanRequest::block_radius of a kBlockedAhead request
 };
 
 enum class FollowDecision : uint8_t {
@@ -46,6 +55,7 @@ enum class FollowDecision : uint8_t {
   kFollow,           // on the plan: send setpoint()
   kReached,          // within goal_tolerance_m of the goal
   kReplanDrift,      // farther than replan_distance_m from the state due
+  kReplanStuck,      // the same, but still within stuck_distance_m of the plan's first state
   kReplanExhausted,  // the plan ran out exhausted_steps ago
   kGiveUp,           // a replan is needed but max_replans were made
 };
@@ -102,6 +112,8 @@ class PlanFollower {
   float pace_steps_per_tdr_ = 0.0f;  // 0: keep the request's horizon (no route, e.g. cd)
   bool have_pace_ = false;
   float drift_m_ = 0.0f;
+  bool new_mission_ = false;  // no plan followed yet in this mission
+  bool stuck_ = false;        // the last check was kReplanStuck
 };
 
 }  // namespace xd::planners

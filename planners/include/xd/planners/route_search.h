@@ -9,11 +9,15 @@
 // k nearest graph vertices whose embedding distance is <= max_link_cost; with none it is
 // refused as kInvalidStart (kInvalidGoal): it lies off the data the graph was built from.
 //
+// Blocks (edge_blocks.h): graph edges and start/goal links the vehicle found it cannot follow
+// are skipped, as if absent; the raw start/goal states are needed to test the links.
+//
 // Memory: configure() takes O(V) arrays from the arena (see arena_bytes()); search() touches
 // only those and never allocates. Cost: O(V d) for insertion, O((V + E) log V) for A*.
 #pragma once
 #include <stdint.h>
 
+#include "xd/planners/edge_blocks.h"
 #include "xd/planners/graph_view.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
@@ -36,6 +40,14 @@ const char* search_outcome_name(SearchOutcome outcome);
 struct InsertionParams {
   uint32_t k = 30;                 // neighbours per inserted state, 1 .. RouteSearch max_link_k
   float max_link_cost = 1e30f;     // TDR distance cap for a link (the graph's alpha by default)
+};
+
+// What the vehicle found blocked, and the raw states the start's and goal's links leave from.
+// The default (no blocks) searches the graph as stored.
+struct SearchBlocks {
+  const EdgeBlocks* blocks = nullptr;  // with count() > 0, start_state and goal_state must be set
+  const float* start_state = nullptr;  // graph.state_dim floats
+  const float* goal_state = nullptr;
 };
 
 struct SearchStats {
@@ -62,9 +74,12 @@ class RouteSearch {
   Status configure(const GraphView& graph, Arena& arena, uint32_t max_link_k);
 
   // Embeddings have graph.embed_dim floats. Always sets *route (empty for kTimeout and the
-  // invalid outcomes) and *stats. The route stays valid until the next search().
-  SearchOutcome search(const float* start_embedding, const float* goal_embedding, const InsertionParams& params,
-                       const Budget& budget, Route* route, SearchStats* stats);
+  // invalid outcomes) and *stats. The route stays valid until the next search(). With blocks,
+  // a start (goal) whose every link is blocked is kInvalidStart (kInvalidGoal), and blocks
+  // without both raw states are kInvalidStart.
+  SearchOutcome search(const float* start_embedding, const float* goal_embedding,
+                       const InsertionParams& params, const Budget& budget, Route* route, SearchStats* stats,
+                       const SearchBlocks& blocks = SearchBlocks());
 
   uint32_t start_id() const { return graph_.vertex_count; }
   uint32_t goal_id() const { return graph_.vertex_count + 1; }
@@ -75,7 +90,8 @@ class RouteSearch {
     uint32_t vertex;
     float cost;
   };
-  uint32_t link(const float* embedding, uint32_t k, float max_cost, Span<Link> out) const;
+  // state: the raw state the links leave from, tested against blocks_ (nullptr: no blocks).
+  uint32_t link(const float* embedding, const float* state, uint32_t k, float max_cost, Span<Link> out) const;
   float heuristic(uint32_t v);
   void build_route(uint32_t end, Route* route);
 
@@ -92,6 +108,7 @@ class RouteSearch {
   Span<float> route_cost_;         // V + 2
   IndexedMinHeap<float> open_;
   const float* goal_embedding_ = nullptr;
+  const EdgeBlocks* blocks_ = nullptr;  // this search's, or nullptr
   bool configured_ = false;
 };
 

@@ -80,6 +80,16 @@ struct PlannerConfig {
   bool batch_segments = false;
 };
 
+// What the vehicle found while following the previous plan (PlanFollower::next_request fills
+// it). Only plan() reads it; plan_along() and the multi-agent planner ignore it.
+enum class RouteFeedback : uint8_t {
+  kNone,          // plan with the blocks in effect (a replan, or a caller without a follower)
+  kNewMission,    // forget every block first
+  kBlockedAhead,  // the vehicle, now at `start`, could not get away along the previous plan:
+                  // block the previous route's edge it was stuck on (below), then plan
+};
+const char* route_feedback_name(RouteFeedback feedback);
+
 struct PlanRequest {
   Method method = Method::kXDiffuser;
   float start[kMaxStateDim] = {};  // raw state (metres for the point maze)
@@ -108,6 +118,13 @@ struct PlanRequest {
   float guidance_radius_env_steps = 0.0f;
   uint32_t candidates = 1;           // N (cd defaults to 40 in the tools)
   bool prev_chunk_updated = false;   // see SamplerParams
+  // Route feedback (edge_blocks.h). kBlockedAhead finds, on the previous plan's route, the
+  // vertex nearest `start`, then the first vertex after it farther than block_radius from
+  // `start`, and blocks the edge into it: every edge and link between the block_radius balls
+  // around its two ends. Nothing is blocked when the previous plan had no route (cd, a plan
+  // without a search, plan_along) or when EdgeBlocks::kMaxBlocks are in effect.
+  RouteFeedback feedback = RouteFeedback::kNone;
+  float block_radius = 1.0f;  // raw state units (metres for the point maze), > 0
 };
 
 // The guidance window half-width a request resolves to (see guidance_radius_env_steps).
@@ -137,6 +154,8 @@ struct PlanStats {
   uint32_t network_calls = 0;
   uint32_t ddim_steps_done = 0;
   float overlap_mse = 0.0f;
+  bool block_added = false;  // this request's kBlockedAhead added a block
+  uint32_t blocks = 0;       // route blocks in effect for this plan (EdgeBlocks::count)
 };
 
 // A plan: one state per env step from the start (index 0) to the goal, with nominal times.
@@ -184,7 +203,8 @@ class Planner {
   // kOk if plan() accepts the request's parameters (start/goal aside) under this planner's
   // configured caps; kInvalidArgument otherwise (segments > max_segments, candidates outside
   // 1..max_candidates, ddim_steps > the pack's T, non-positive waypoint interval, guidance
-  // outside [0, 1] or NaN, steps_per_tdr_unit outside [0, 100]; link_k is clamped to max_link_k).
+  // outside [0, 1] or NaN, steps_per_tdr_unit outside [0, 100], block_radius not finite and
+  // > 0, an unknown feedback; link_k is clamped to max_link_k).
   // kNotConfigured before configure(). Callers validate their flags with it at start-up.
   Status check_request(const PlanRequest& request) const;
 
@@ -195,6 +215,8 @@ class Planner {
   uint64_t ddim_step_estimate_us(uint32_t segments, uint32_t candidates) const;
 
   const PlannerPack& pack() const { return pack_; }
+  // The route blocks of the current mission (RouteFeedback).
+  const EdgeBlocks& route_blocks() const { return blocks_; }
   float coverage_radius() const { return coverage_radius_; }
   size_t arena_high_water_bytes() const { return arena_ == nullptr ? 0 : arena_->high_water_bytes(); }
   bool configured() const { return configured_; }
@@ -212,6 +234,7 @@ class Planner {
   };
   // The stages of plan(), in order. Each fills its part of *out (outcome, stats) and returns
   // false when the plan is finished (a final outcome) or an error in *status.
+  void apply_feedback(const PlanRequest& request, PlanStats* stats);
   bool stage_validate(PlanContext& ctx, Plan* out);
   bool stage_embed(PlanContext& ctx, Plan* out, Status* status);
   bool stage_search(PlanContext& ctx, Plan* out);
@@ -232,6 +255,7 @@ class Planner {
   QuantizedMlp tdr_;
   QuantizedMlp denoiser_;
   RouteSearch search_;
+  EdgeBlocks blocks_;
   CompositionalSampler sampler_;
   PlannerConfig config_;
   const Clock* clock_ = nullptr;
@@ -240,7 +264,7 @@ class Planner {
   Span<float> embeddings_;      // 2 x tdr_dim
   Span<float> route_states_;    // (V + 2) x state_dim
   Span<float> route_cost_;      // V + 2: cumulative TDR cost along the route
-  uint32_t route_size_ = 0;
+  uint32_t route_size_ = 0;     // the last plan's route (kept for the next request's feedback)
   Span<float> knots_;           // plan knots x state_dim (normalised)
   Span<float> trajectory_;      // max steps x state_dim
   Span<float> times_;           // max steps
