@@ -173,5 +173,82 @@ TEST(Calibration, PercentileRangesClipOutliersOfHiddenLayersOnly) {
   EXPECT_FLOAT_EQ(clipped.input.hi, 50.0f);   // and so does the input
 }
 
+// Rows (x1, x2) with x1 in [0, 0.99] and x2 = 1 on every `outlier_every`-th row (0: none), plus
+// `extra_outliers` rows with x2 = 1 at the end.
+std::vector<float> two_input_rows(uint32_t rows, uint32_t outlier_every, uint32_t extra_outliers) {
+  std::vector<float> x;
+  for (uint32_t i = 0; i < rows; ++i) {
+    x.push_back(static_cast<float>(i % 100) / 100.0f);
+    x.push_back(outlier_every != 0 && i % outlier_every == 0 ? 1.0f : 0.0f);
+  }
+  for (uint32_t i = 0; i < extra_outliers; ++i) x.insert(x.end(), {0.5f, 1.0f});
+  return x;
+}
+
+// A first layer (x1, x2) -> relu(x1, 50 x2): one hidden tensor whose rare rows hold a 50.
+FloatNet with_outlier_layer(const std::vector<uint32_t>& hidden_after) {
+  std::vector<uint32_t> hidden = {2};
+  hidden.insert(hidden.end(), hidden_after.begin(), hidden_after.end());
+  FloatNet net = make_plain_mlp_shape(2, hidden, 1);
+  net.layers[0].weights = {1.0f, 0.0f, 0.0f, 50.0f};
+  return net;
+}
+
+// The per-tensor search picks, per hidden tensor, the percentile the held-out rows want: keep
+// the rare large activations when they reach the output, clip them when they do not.
+TEST(Calibration, SearchKeepsOutliersThatMatterAndClipsThoseThatDoNot) {
+  const std::vector<float> calibration = two_input_rows(10000, 0, 5);  // 5 rows in 10005 hold a 50
+  const uint32_t rows = 10005;
+  QuantizeOptions start_clipped;
+  start_clipped.activation_percentile = 99.9;  // clips the 50s (99.99 keeps them)
+  {
+    // out = x1 + 50 x2: the outliers reach the output. Held-out: 1 row in 10 is one.
+    FloatNet net = with_outlier_layer({});
+    net.layers[1].weights = {1.0f, 1.0f};
+    const std::vector<float> holdout = two_input_rows(1000, 10, 0);
+    std::vector<uint8_t> section;
+    CalibrationReport report;
+    ASSERT_EQ(quantize_net_searched(net, calibration, rows, holdout, 1000, start_clipped, &section, &report),
+              "");
+    EXPECT_GT(report.out_percentile[0], 99.9) << describe_calibration(report);  // keeps the 50s in range
+    EXPECT_EQ(report.out_percentile[1], 0.0);      // the output layer is not searched (min/max)
+    EXPECT_GT(report.holdout_error_start, 10.0f);  // a clipped 50 comes out near 1
+    EXPECT_LT(report.holdout_error, 0.5f);
+    float error = 0.0f;  // the bytes written are the chosen calibration
+    std::vector<float> expected(1000);
+    net.forward(holdout.data(), 1000, expected.data());
+    ASSERT_EQ(int8_max_abs_error(section, holdout, 1000, expected, &error), "");
+    EXPECT_FLOAT_EQ(error, report.holdout_max_error);
+    std::vector<uint8_t> again;
+    ASSERT_EQ(quantize_net_searched(net, calibration, rows, holdout, 1000, start_clipped, &again, nullptr),
+              "");
+    EXPECT_EQ(again, section);  // deterministic
+  }
+  {
+    // out = relu(1 - x1 - 50 x2): an outlier row gives 0 however the 50 is clipped, and the
+    // other rows want the hidden tensor's fine scale. Held-out rows without outliers; the
+    // search starts at min/max.
+    FloatNet net = with_outlier_layer({1});
+    net.layers[1].weights = {-1.0f, -1.0f};
+    net.layers[1].bias = {1.0f};
+    net.layers[2].weights = {1.0f};
+    const std::vector<float> holdout = two_input_rows(1000, 0, 0);
+    QuantizeOptions start_plain;
+    start_plain.activation_percentile = 100.0;
+    std::vector<uint8_t> section;
+    CalibrationReport report;
+    ASSERT_EQ(quantize_net_searched(net, calibration, rows, holdout, 1000, start_plain, &section, &report),
+              "");
+    EXPECT_EQ(report.out_percentile[0], 99.9) << describe_calibration(report);
+    EXPECT_LT(report.holdout_error, report.holdout_error_start / 4) << describe_calibration(report);
+    EXPECT_NE(describe_calibration(report).find("out0=99.9 "), std::string::npos)
+        << describe_calibration(report);
+  }
+  // Mismatched rows are an error message, not a crash.
+  FloatNet net = with_outlier_layer({});
+  std::vector<uint8_t> section;
+  EXPECT_NE(quantize_net_searched(net, calibration, rows, {1.0f}, 1, start_clipped, &section, nullptr), "");
+}
+
 }  // namespace
 }  // namespace xd::learn::test

@@ -566,7 +566,9 @@ int run_export(int argc, char** argv) {
           "activations), adds DIR/graph.xdg, the normalizer (dataset min/max), the cosine schedule,\n"
           "time embeddings and golden rows, and writes one planner pack. K defaults per maze name\n"
           "(giant 8, large 6, medium 3). --float-weights also stores float weights (~4x the int8).\n"
-          "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max).\n"
+          "Hidden activations are calibrated to their [100-p, p] percentiles (100: min/max);\n"
+          "--calibration-search picks each hidden tensor's p (99.9 .. 100) by the int8 error on\n"
+          "held-out rows instead (tools/learn/quantizer.h).\n"
           "--pace-percentile Q: the plans' direct pace is the Q-th percentile of step gap over TDR\n"
           "distance on in-episode pairs 8..48 steps apart (2: plans at 1.18-1.20x the map optimum\n"
           "on the stitch packs; 10: 1.36-1.45x; the follower re-times a plan the vehicle falls\n"
@@ -577,6 +579,7 @@ int run_export(int argc, char** argv) {
            integer("ddim", "default DDIM steps", "20", 1, dl::kDiffusionSteps),
            flag("float-weights", "also store float weights"),
            real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
+           flag("calibration-search", "per-tensor percentile search on held-out rows"),
            real("pace-percentile", "direct pace percentile Q", "2", 0.0, 50.0)},
           argc, argv, &a, &exit_code)) {
     return exit_code;
@@ -646,6 +649,20 @@ int run_export(int argc, char** argv) {
   learn::sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod, in.time_embedding,
                                2048, rng, gauss, &batch);
   in.denoiser_calibration = batch.input;
+  if (a.has("calibration-search")) {
+    // Held-out rows from another stream: neither the calibration rows nor the golden rows.
+    Pcg32 holdout_rng(2024, 6);
+    in.tdr_holdout.resize(2048ull * data.observation_dim);
+    for (uint32_t r = 0; r < 2048; ++r) {
+      const uint32_t row = holdout_rng.bounded(static_cast<uint32_t>(data.rows()));
+      learn::normalize_row(lim, data.observation(row),
+                           &in.tdr_holdout[static_cast<size_t>(r) * data.observation_dim]);
+    }
+    learn::DenoiserBatch holdout;
+    learn::sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod,
+                                 in.time_embedding, 2048, holdout_rng, gauss, &holdout);
+    in.denoiser_holdout = holdout.input;
+  }
   in.float_weights = a.has("float-weights");
   in.activation_percentile = a.num("activation-percentile", 99.999);
   std::vector<uint8_t> pack;
@@ -667,6 +684,10 @@ int run_export(int argc, char** argv) {
               env.c_str(), rep.total_bytes, rep.tdr_bytes, rep.graph_bytes, rep.denoiser_bytes, rep.schedule_bytes,
               rep.golden_bytes, rep.tdr_max_abs_error, rep.denoiser_max_abs_error, in.graph.vertex_count(),
               in.graph.alpha, m.env_steps_per_tdr_unit, m.segment_env_steps_per_tdr_unit);
+  if (!rep.denoiser_calibration.empty()) {
+    std::fprintf(stderr, "calibration search: tdr %s\ncalibration search: denoiser %s\n",
+                 rep.tdr_calibration.c_str(), rep.denoiser_calibration.c_str());
+  }
   return 0;
 }
 

@@ -44,41 +44,27 @@ std::vector<uint8_t> meta_bytes(const PackMeta& m) {
 
 }  // namespace
 
-std::string int8_max_abs_error(const std::vector<uint8_t>& section, const std::vector<float>& input, uint32_t rows,
-                               const std::vector<float>& expected, float* error) {
-  std::vector<uint32_t> aligned((section.size() + 3) / 4);  // QuantizedMlp needs 4-byte alignment
-  std::memcpy(aligned.data(), section.data(), section.size());
-  const ByteSpan view(reinterpret_cast<const uint8_t*>(aligned.data()), section.size());
-  size_t need = 0;
-  if (QuantizedMlp::arena_bytes(view, rows, &need) != Status::kOk) return "golden: network section invalid";
-  std::vector<uint8_t> arena_buf(need);
-  Arena arena(arena_buf.data(), arena_buf.size());
-  QuantizedMlp mlp;
-  const Status s = mlp.configure(view, arena, rows);
-  if (s != Status::kOk) return std::string("golden: configure failed: ") + status_name(s);
-  std::vector<float> out(static_cast<size_t>(rows) * mlp.output_dim());
-  if (input.size() != static_cast<size_t>(rows) * mlp.input_dim() || expected.size() != out.size()) {
-    return "golden: row sizes do not match the network";
-  }
-  if (mlp.run(input.data(), out.data(), rows) != Status::kOk) return "golden: run failed";
-  float e = 0.0f;
-  for (size_t i = 0; i < out.size(); ++i) e = std::fmax(e, std::fabs(out[i] - expected[i]));
-  *error = e;
-  return "";
-}
-
 std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackReport* report) {
   PackReport rep;
   QuantizeOptions qo;
   qo.float_weights = in.float_weights;
   qo.activation_percentile = in.activation_percentile;
   std::vector<uint8_t> tdr, den;
-  std::string err = quantize_net(in.tdr, in.tdr_calibration,
-                                 static_cast<uint32_t>(in.tdr_calibration.size() / std::max(1u, in.tdr.input_dim())), qo, &tdr);
+  auto quantize = [&](const FloatNet& net, const std::vector<float>& calibration,
+                      const std::vector<float>& holdout, std::vector<uint8_t>* section,
+                      std::string* choices) {
+    const uint32_t dim = std::max(1u, net.input_dim());
+    const uint32_t rows = static_cast<uint32_t>(calibration.size() / dim);
+    if (holdout.empty()) return quantize_net(net, calibration, rows, qo, section);
+    CalibrationReport cal;
+    const std::string e = quantize_net_searched(
+        net, calibration, rows, holdout, static_cast<uint32_t>(holdout.size() / dim), qo, section, &cal);
+    if (e.empty()) *choices = describe_calibration(cal);
+    return e;
+  };
+  std::string err = quantize(in.tdr, in.tdr_calibration, in.tdr_holdout, &tdr, &rep.tdr_calibration);
   if (!err.empty()) return "TDR " + err;
-  err = quantize_net(in.denoiser, in.denoiser_calibration,
-                     static_cast<uint32_t>(in.denoiser_calibration.size() / std::max(1u, in.denoiser.input_dim())), qo,
-                     &den);
+  err = quantize(in.denoiser, in.denoiser_calibration, in.denoiser_holdout, &den, &rep.denoiser_calibration);
   if (!err.empty()) return "denoiser " + err;
   if (in.tdr.golden_batch == 0 || in.denoiser.golden_batch == 0) return "export: a network has no golden rows";
   err = int8_max_abs_error(tdr, in.tdr.golden_input, in.tdr.golden_batch, in.tdr.golden_output, &rep.tdr_max_abs_error);

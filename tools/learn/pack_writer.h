@@ -19,19 +19,19 @@ struct PackInputs {
   std::vector<float> alphas_cumprod, time_embedding;
   bool float_weights = false;
   double activation_percentile = 99.999;  // hidden-activation calibration (quantizer.h)
+  // Held-out rows (rows x input_dim) for the per-tensor percentile search (quantize_net_searched);
+  // empty: one percentile for every hidden tensor.
+  std::vector<float> tdr_holdout, denoiser_holdout;
 };
 
 struct PackReport {
   size_t total_bytes = 0;
   size_t tdr_bytes = 0, graph_bytes = 0, denoiser_bytes = 0, schedule_bytes = 0, golden_bytes = 0;
   float tdr_max_abs_error = 0.0f, denoiser_max_abs_error = 0.0f;  // int8 vs LibTorch float, golden rows
+  std::string tdr_calibration, denoiser_calibration;  // the search's choices (describe_calibration), or ""
 };
 
 // "" and the file bytes, or an error message.
 std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackReport* report);
-
-// Max |int8(section, input) - expected| over the rows, via QuantizedMlp.
-std::string int8_max_abs_error(const std::vector<uint8_t>& section, const std::vector<float>& input, uint32_t rows,
-                               const std::vector<float>& expected, float* error);
 
 }  // namespace xd::learn

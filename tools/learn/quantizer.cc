@@ -3,15 +3,18 @@
 #include "byte_writer.h"
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
+#include "xd/planners/quantized_mlp.h"
+#include "xd/rtcore/arena.h"
 #include "xd/rtcore/byte_reader.h"
 
 namespace xd::learn {
 namespace {
 
 using planners::NetSkip;
-
+using planners::QuantizedMlp;
 
 struct Quant {
   float scale = 1.0f;
@@ -29,20 +32,9 @@ Quant quant_for(FloatNet::Range r) {
   return q;
 }
 
-}  // namespace
-
-std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
-                         const QuantizeOptions& options, std::vector<uint8_t>* section) {
-  const std::string problem = net.check();
-  if (!problem.empty()) return "quantize: " + problem;
-  if (rows == 0 || calibration.size() != static_cast<size_t>(rows) * net.input_dim()) {
-    return "quantize: calibration rows do not match the input dimension";
-  }
-  FloatNet::Trace trace;
-  trace.percentile = options.activation_percentile;
-  std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
-  net.forward(calibration.data(), rows, out.data(), &trace);
-
+// The section bytes for these calibration ranges (trace: input, per-layer output and sum).
+void write_section(const FloatNet& net, const FloatNet::Trace& trace, const QuantizeOptions& options,
+                   std::vector<uint8_t>* section) {
   std::vector<uint8_t> b;
   const Quant in_q = quant_for(trace.input);
   put_u32(b, planners::kNetFormat);
@@ -92,7 +84,166 @@ std::string quantize_net(const FloatNet& net, const std::vector<float>& calibrat
     in_scale = adds ? sq.scale : oq.scale;
   }
   *section = std::move(b);
+}
+
+std::string check_rows(const FloatNet& net, const std::vector<float>& rows_data, uint32_t rows,
+                       const char* what) {
+  const std::string problem = net.check();
+  if (!problem.empty()) return "quantize: " + problem;
+  if (rows == 0 || rows_data.size() != static_cast<size_t>(rows) * net.input_dim()) {
+    return std::string("quantize: ") + what + " rows do not match the input dimension";
+  }
   return "";
+}
+
+FloatNet::Trace trace_at(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                         double percentile) {
+  FloatNet::Trace trace;
+  trace.percentile = percentile;
+  std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
+  net.forward(calibration.data(), rows, out.data(), &trace);
+  return trace;
+}
+
+}  // namespace
+
+std::string int8_row_errors(const std::vector<uint8_t>& section, const std::vector<float>& input,
+                            uint32_t rows, const std::vector<float>& expected,
+                            std::vector<float>* row_errors) {
+  std::vector<uint32_t> aligned((section.size() + 3) / 4);  // QuantizedMlp needs 4-byte alignment
+  std::memcpy(aligned.data(), section.data(), section.size());
+  const ByteSpan view(reinterpret_cast<const uint8_t*>(aligned.data()), section.size());
+  // The executor's batch is capped (1024 rows): run the rows in chunks of at most that.
+  const uint32_t batch = std::min<uint32_t>(rows, 1024);
+  size_t need = 0;
+  if (rows == 0 || QuantizedMlp::arena_bytes(view, batch, &need) != Status::kOk) {
+    return "golden: network section invalid";
+  }
+  std::vector<uint8_t> arena_buf(need);
+  Arena arena(arena_buf.data(), arena_buf.size());
+  QuantizedMlp mlp;
+  const Status s = mlp.configure(view, arena, batch);
+  if (s != Status::kOk) return std::string("golden: configure failed: ") + status_name(s);
+  std::vector<float> out(static_cast<size_t>(rows) * mlp.output_dim());
+  if (input.size() != static_cast<size_t>(rows) * mlp.input_dim() || expected.size() != out.size()) {
+    return "golden: row sizes do not match the network";
+  }
+  for (uint32_t first = 0; first < rows; first += batch) {
+    const uint32_t n = std::min(batch, rows - first);
+    if (mlp.run(input.data() + static_cast<size_t>(first) * mlp.input_dim(),
+                out.data() + static_cast<size_t>(first) * mlp.output_dim(), n) != Status::kOk) {
+      return "golden: run failed";
+    }
+  }
+  const uint32_t width = mlp.output_dim();
+  row_errors->assign(rows, 0.0f);
+  for (size_t i = 0; i < out.size(); ++i) {
+    float& e = (*row_errors)[i / width];
+    e = std::fmax(e, std::fabs(out[i] - expected[i]));
+  }
+  return "";
+}
+
+std::string int8_max_abs_error(const std::vector<uint8_t>& section, const std::vector<float>& input,
+                               uint32_t rows, const std::vector<float>& expected, float* error) {
+  std::vector<float> row_errors;
+  const std::string err = int8_row_errors(section, input, rows, expected, &row_errors);
+  if (!err.empty()) return err;
+  *error = row_errors.empty() ? 0.0f : *std::max_element(row_errors.begin(), row_errors.end());
+  return "";
+}
+
+std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                         const QuantizeOptions& options, std::vector<uint8_t>* section) {
+  const std::string problem = check_rows(net, calibration, rows, "calibration");
+  if (!problem.empty()) return problem;
+  write_section(net, trace_at(net, calibration, rows, options.activation_percentile), options, section);
+  return "";
+}
+
+std::string quantize_net_searched(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                                  const std::vector<float>& holdout, uint32_t holdout_rows,
+                                  const QuantizeOptions& options, std::vector<uint8_t>* section,
+                                  CalibrationReport* report) {
+  std::string err = check_rows(net, calibration, rows, "calibration");
+  if (err.empty()) err = check_rows(net, holdout, holdout_rows, "held-out");
+  if (!err.empty()) return err;
+  constexpr size_t kCandidates = sizeof(kSearchPercentiles) / sizeof(kSearchPercentiles[0]);
+  std::vector<FloatNet::Trace> traces;
+  for (double p : kSearchPercentiles) traces.push_back(trace_at(net, calibration, rows, p));
+  std::vector<float> reference(static_cast<size_t>(holdout_rows) * net.output_dim());
+  net.forward(holdout.data(), holdout_rows, reference.data());
+  // The objective: the 95th percentile of the rows' max |int8 - float|. The parity bound is a
+  // max over the pack's 16 golden rows, which is about this quantile of the row distribution;
+  // the max over 2048 held-out rows would chase a single row instead.
+  float held_out_max = 0.0f;
+  auto error_of = [&](const FloatNet::Trace& trace, float* error) {
+    std::vector<uint8_t> bytes;
+    write_section(net, trace, options, &bytes);
+    std::vector<float> row_errors;
+    const std::string e = int8_row_errors(bytes, holdout, holdout_rows, reference, &row_errors);
+    if (!e.empty()) return e;
+    held_out_max = *std::max_element(row_errors.begin(), row_errors.end());
+    const size_t q = (row_errors.size() - 1) * 95 / 100;
+    std::nth_element(row_errors.begin(), row_errors.begin() + static_cast<std::ptrdiff_t>(q),
+                     row_errors.end());
+    *error = row_errors[q];
+    return std::string();
+  };
+
+  const size_t layers = net.layers.size();
+  CalibrationReport rep;
+  rep.out_percentile.assign(layers, 0.0);
+  rep.sum_percentile.assign(layers, 0.0);
+  FloatNet::Trace chosen = trace_at(net, calibration, rows, options.activation_percentile);
+  float best = 0.0f;
+  err = error_of(chosen, &best);
+  if (!err.empty()) return err;
+  rep.holdout_error_start = best;
+  // The last layer keeps its min/max in every trace (the x0 range): only hidden tensors vary.
+  for (size_t li = 0; li + 1 < layers; ++li) {
+    for (int sum = 0; sum < 2; ++sum) {
+      if (sum == 1 && net.layers[li].skip != planners::NetSkip::kAdd) continue;
+      double& picked = sum == 0 ? rep.out_percentile[li] : rep.sum_percentile[li];
+      picked = options.activation_percentile;
+      for (size_t c = 0; c < kCandidates; ++c) {
+        FloatNet::Trace candidate = chosen;
+        (sum == 0 ? candidate.out : candidate.sum)[li] = (sum == 0 ? traces[c].out : traces[c].sum)[li];
+        float e = 0.0f;
+        err = error_of(candidate, &e);
+        if (!err.empty()) return err;
+        if (e < best) {
+          best = e;
+          chosen = candidate;
+          picked = kSearchPercentiles[c];
+        }
+      }
+    }
+  }
+  rep.holdout_error = best;
+  err = error_of(chosen, &best);  // the chosen trace's max, for the report
+  if (!err.empty()) return err;
+  rep.holdout_max_error = held_out_max;
+  write_section(net, chosen, options, section);
+  if (report != nullptr) *report = rep;
+  return "";
+}
+
+std::string describe_calibration(const CalibrationReport& report) {
+  std::string s;
+  char item[48];
+  for (size_t li = 0; li < report.out_percentile.size(); ++li) {
+    for (int sum = 0; sum < 2; ++sum) {
+      const double p = sum == 0 ? report.out_percentile[li] : report.sum_percentile[li];
+      if (p <= 0.0) continue;
+      std::snprintf(item, sizeof(item), "%s%s%zu=%g", s.empty() ? "" : " ", sum == 0 ? "out" : "sum", li, p);
+      s += item;
+    }
+  }
+  char tail[96];
+  std::snprintf(tail, sizeof(tail), " (held-out p95 row error %.4f -> %.4f, max %.4f)",
+                report.holdout_error_start, report.holdout_error, report.holdout_max_error);
+  return s + tail;
 }
 
 std::string dequantize_net(const uint8_t* section, size_t bytes, const std::vector<float>& golden_input,

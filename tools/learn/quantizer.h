@@ -29,6 +29,42 @@ struct QuantizeOptions {
 std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
                          const QuantizeOptions& options, std::vector<uint8_t>* section);
 
+// Per-tensor percentile search. One p for every hidden tensor suits a short-trained net; a net
+// trained longer has a few tensors whose rare large activations must stay in range (p = 100)
+// and others whose outliers stretch the scale (p < 100). This starts from every tensor at
+// options.activation_percentile, then visits the hidden tensors in order (each layer's output,
+// then its residual sum) and gives each the candidate p (kSearchPercentiles) with the smallest
+// max |int8 - float| over the held-out rows (which are not the calibration rows, and not the
+// pack's golden rows that the parity bound is checked on), by the 95th percentile of the rows'
+// max |int8 - float| (the parity bound is a max over 16 golden rows, about that quantile of
+// the rows); ties keep the earlier choice. Cost:
+// one float forward per candidate over the calibration rows, then tensors x candidates int8
+// runs over the held-out rows (the denoiser: 10 x 5 runs of 2048 rows, seconds).
+inline constexpr double kSearchPercentiles[] = {99.9, 99.99, 99.999, 99.9999, 100.0};
+
+struct CalibrationReport {
+  std::vector<double> out_percentile, sum_percentile;  // per layer; 0 where not a hidden tensor
+  float holdout_error_start = 0.0f;  // p95 row error, every tensor at options.activation_percentile
+  float holdout_error = 0.0f;        // p95 row error after the search
+  float holdout_max_error = 0.0f;    // max row error after the search
+};
+
+std::string quantize_net_searched(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                                  const std::vector<float>& holdout, uint32_t holdout_rows,
+                                  const QuantizeOptions& options, std::vector<uint8_t>* section,
+                                  CalibrationReport* report);
+
+// "out0=99.999 out1=100 sum2=99.99 ...": the report's choices, for logs.
+std::string describe_calibration(const CalibrationReport& report);
+
+// Max |int8(section, input) - expected| over the rows (per row: int8_row_errors), run by the
+// onboard executor (QuantizedMlp) itself, in batches of at most 1024 rows.
+std::string int8_row_errors(const std::vector<uint8_t>& section, const std::vector<float>& input,
+                            uint32_t rows, const std::vector<float>& expected,
+                            std::vector<float>* row_errors);
+std::string int8_max_abs_error(const std::vector<uint8_t>& section, const std::vector<float>& input,
+                               uint32_t rows, const std::vector<float>& expected, float* error);
+
 // The inverse for warm starts: a network section of a pack back to a FloatNet. Weights come
 // back as w_q * weight_scale (re-quantizing them gives the same int8 weights: the per-channel
 // maximum maps to +-127 again), biases as b_q * input_scale * weight_scale; a section with float
