@@ -55,10 +55,9 @@ TEST_P(ShippedPack, ReachesTheGoalOnTheFiveTasksWithoutHeap) {
   config.request.link_k = loaded.planner.pack().meta().graph_k;
   const bool giant = loaded.maze == sim::MazeKind::kGiant;
   config.follower.max_replans = giant ? 10 : 0;
-  // Giant packs measure 96.6 % over 2000 episodes (README): five fixed episodes would all
-  // succeed only ~84 times in 100 across retrainings, so one miss of five is allowed there
-  // (two or more: ~1 % at 96.6 %). Every other pack must reach all five.
-  const int misses_allowed = giant ? 1 : 0;
+  // Every pack must reach all five. (Giant allowed one miss while its packs measured 96.6 % over
+  // 2000 episodes; with route blocks, planners/edge_blocks.h, both giant packs reach 100 %.)
+  const int misses_allowed = 0;
   int misses = 0;
   for (int task = 1; task <= sim::kTaskCount; ++task) {
     Pcg32 rng(task, 0x7e57);
