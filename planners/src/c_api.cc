@@ -42,6 +42,10 @@ static_assert(XD_OUTCOME_TIMEOUT == static_cast<int>(P::PlanOutcome::kTimeout), 
 static_assert(XD_OUTCOME_UNREACHABLE == static_cast<int>(P::PlanOutcome::kUnreachable), "outcome");
 static_assert(XD_OUTCOME_INVALID_START == static_cast<int>(P::PlanOutcome::kInvalidStart), "outcome");
 static_assert(XD_OUTCOME_INVALID_GOAL == static_cast<int>(P::PlanOutcome::kInvalidGoal), "outcome");
+static_assert(XD_ROUTE_FEEDBACK_NONE == static_cast<int>(P::RouteFeedback::kNone), "feedback");
+static_assert(XD_ROUTE_FEEDBACK_NEW_MISSION == static_cast<int>(P::RouteFeedback::kNewMission), "feedback");
+static_assert(XD_ROUTE_FEEDBACK_BLOCKED_AHEAD == static_cast<int>(P::RouteFeedback::kBlockedAhead),
+              "feedback");
 static_assert(sizeof(xd_plan_request::start) / sizeof(float) == P::kMaxStateDim, "state width");
 
 xd_status to_c(Status s) { return static_cast<xd_status>(static_cast<int32_t>(s)); }
@@ -117,6 +121,8 @@ void xd_plan_request_default(xd_plan_request* request) {
   request->link_k = 0;
   request->candidates = d.candidates;
   request->guidance_scale = d.guidance_scale;
+  request->route_feedback = XD_ROUTE_FEEDBACK_NONE;
+  request->block_radius = d.block_radius;
 }
 
 xd_status xd_planner_arena_bytes(const void* pack, size_t pack_bytes, const xd_planner_config* config,
@@ -160,7 +166,8 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   if (planner == nullptr || request == nullptr || budget == nullptr || result == nullptr) {
     return XD_STATUS_INVALID_ARGUMENT;
   }
-  if (request->method > XD_METHOD_GRAPH_ONLY || request->precision > XD_PRECISION_FLOAT) {
+  if (request->method > XD_METHOD_GRAPH_ONLY || request->precision > XD_PRECISION_FLOAT ||
+      request->route_feedback > XD_ROUTE_FEEDBACK_BLOCKED_AHEAD) {
     return XD_STATUS_INVALID_ARGUMENT;
   }
   if (budget->timeout_us != 0 && !planner->has_clock) return XD_STATUS_INVALID_ARGUMENT;
@@ -176,6 +183,8 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   r.ddim_steps = request->ddim_steps;
   r.candidates = request->candidates;
   r.guidance_scale = request->guidance_scale;
+  r.feedback = static_cast<P::RouteFeedback>(request->route_feedback);
+  r.block_radius = request->block_radius;
 
   xd::Budget b;
   b.cancel = &planner->cancel;

@@ -42,6 +42,11 @@ Status EdgeBlocks::block(const float* a, const float* b, float radius, uint32_t*
   for (uint32_t i = 0; i < dim; ++i) {
     if (!detail::is_finite(a[i]) || !detail::is_finite(b[i])) return Status::kInvalidArgument;
   }
+  // At most half the distance: the balls never overlap, so an edge or link with both ends in
+  // one region is never blocked (a short edge near the vehicle would otherwise cut it off).
+  const float half_m = 0.5f * detail::euclidean_distance(a, b, dim);
+  if (!(half_m > 0.0f)) return Status::kInvalidArgument;
+  if (radius > half_m) radius = half_m;
   if (count_ == kMaxBlocks) return Status::kCapacityExceeded;
   Pair& pair = pairs_[count_++];
   memcpy(pair.a, a, sizeof(float) * dim);

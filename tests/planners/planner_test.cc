@@ -146,10 +146,11 @@ TEST_F(PlannerTest, AStuckReplanBlocksTheRouteEdgeAndANewMissionForgetsIt) {
     ASSERT_EQ(planner_.plan(first, Budget{}, &plan), Status::kOk);
     ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
     const uint64_t unblocked_hash = plan_hash(plan);
-    const float unblocked_cost = plan.stats.route_cost_tdr;
     EXPECT_EQ(plan.stats.blocks, 0u);
 
     PlanRequest stuck = request(1.1f, 1.1f, 9, 8, method);
+    ASSERT_EQ(planner_.plan(stuck, Budget{}, &plan), Status::kOk);  // no blocks yet: the cost to beat
+    const float unblocked_cost = plan.stats.route_cost_tdr;
     stuck.feedback = RouteFeedback::kBlockedAhead;
     stuck.block_radius = 1.0f;
     uint64_t blocked_hash[2] = {};

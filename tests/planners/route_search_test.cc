@@ -246,11 +246,11 @@ bool near(const float* x, const float* c, float r) {
 TEST(EdgeBlocks, BlockMarksExactlyTheEdgesBetweenTheTwoBallsInBothDirections) {
   TestGraph g(300, 1.2f, 21);
   Blocks b(g);
-  const float a[2] = {4.5f, 5.0f}, c[2] = {5.5f, 5.2f};
+  const float a[2] = {4.0f, 5.0f}, c[2] = {5.8f, 5.2f};
   uint32_t added = 0;
   {
     test::AllocCounter counter;
-    ASSERT_EQ(b.blocks.block(a, c, 0.8f, &added), Status::kOk);
+    ASSERT_EQ(b.blocks.block(a, c, 0.8f, &added), Status::kOk);  // 0.8 < half of 1.81: kept
     EXPECT_EQ(counter.allocations(), 0u);
   }
   uint32_t expected = 0;
@@ -270,7 +270,7 @@ TEST(EdgeBlocks, BlockMarksExactlyTheEdgesBetweenTheTwoBallsInBothDirections) {
   // The same block again marks nothing new; links follow the same rule as edges.
   ASSERT_EQ(b.blocks.block(c, a, 0.8f, &added), Status::kOk);
   EXPECT_EQ(added, 0u);
-  const float in_a[2] = {4.6f, 5.0f}, in_c[2] = {5.4f, 5.2f}, elsewhere[2] = {1.0f, 1.0f};
+  const float in_a[2] = {4.6f, 5.0f}, in_c[2] = {5.2f, 5.2f}, elsewhere[2] = {1.0f, 1.0f};
   EXPECT_TRUE(b.blocks.pair_blocked(in_a, in_c));
   EXPECT_TRUE(b.blocks.pair_blocked(in_c, in_a));
   EXPECT_FALSE(b.blocks.pair_blocked(in_a, elsewhere));
@@ -279,6 +279,13 @@ TEST(EdgeBlocks, BlockMarksExactlyTheEdgesBetweenTheTwoBallsInBothDirections) {
   EXPECT_EQ(b.blocks.count(), 0u);
   EXPECT_EQ(b.blocks.edges_blocked(), 0u);
   for (uint32_t e = 0; e < g.view.edge_count(); ++e) EXPECT_FALSE(b.blocks.edge_blocked(e));
+  // A radius beyond half the distance is capped there: the balls never overlap.
+  const float near_a[2] = {4.5f, 5.0f};  // 0.5 apart: r = 0.25
+  ASSERT_EQ(b.blocks.block(a, near_a, 5.0f, nullptr), Status::kOk);
+  const float x[2] = {4.1f, 5.0f}, y[2] = {3.9f, 5.0f}, z[2] = {4.6f, 5.0f}, w[2] = {4.25f, 5.3f};
+  EXPECT_FALSE(b.blocks.pair_blocked(x, y));  // both within 0.25 of a
+  EXPECT_TRUE(b.blocks.pair_blocked(x, z));   // z is 0.1 from (4.5, 5)
+  EXPECT_FALSE(b.blocks.pair_blocked(w, z));  // w is 0.39 from both centres: in neither ball
 }
 
 TEST(EdgeBlocks, RefusesBadInputAndKeepsItsBlocksWhenFull) {
@@ -291,6 +298,7 @@ TEST(EdgeBlocks, RefusesBadInputAndKeepsItsBlocksWhenFull) {
   EXPECT_EQ(b.blocks.block(a, c, 0.0f, nullptr), Status::kInvalidArgument);
   EXPECT_EQ(b.blocks.block(a, c, std::numeric_limits<float>::infinity(), nullptr), Status::kInvalidArgument);
   EXPECT_EQ(b.blocks.block(a, nullptr, 1.0f, nullptr), Status::kInvalidArgument);
+  EXPECT_EQ(b.blocks.block(a, a, 1.0f, nullptr), Status::kInvalidArgument);  // no edge to block
   EXPECT_EQ(b.blocks.count(), 0u);
   for (uint32_t i = 0; i < EdgeBlocks::kMaxBlocks; ++i)
     ASSERT_EQ(b.blocks.block(a, c, 0.5f, nullptr), Status::kOk);
@@ -338,28 +346,62 @@ TEST_F(RouteSearchTest, BlockedEdgesAndLinksAreAvoidedAsIfAbsent) {
   }
 }
 
-TEST_F(RouteSearchTest, AStartWhoseEveryLinkIsBlockedIsInvalid) {
-  TestGraph g(200, 1.2f, 35);
-  configure(g);
-  Blocks b(g);
+// Vertices at x = 1, 2, ..., 6 on y = 0, each linked to the next; embedding = position.
+struct LineGraph {
+  LineGraph() {
+    for (uint32_t i = 0; i < 6; ++i) states.insert(states.end(), {static_cast<float>(i + 1), 0.0f});
+    offsets.push_back(0);
+    for (uint32_t i = 0; i < 6; ++i) {
+      if (i > 0) neighbors.push_back(i - 1), costs.push_back(1.0f);
+      if (i < 5) neighbors.push_back(i + 1), costs.push_back(1.0f);
+      offsets.push_back(static_cast<uint32_t>(neighbors.size()));
+    }
+    view.vertex_count = 6;
+    view.state_dim = view.embed_dim = 2;
+    view.states = view.embeddings = Span<const float>(states.data(), states.size());
+    view.row_offsets = Span<const uint32_t>(offsets.data(), offsets.size());
+    view.neighbors = Span<const uint32_t>(neighbors.data(), neighbors.size());
+    view.costs = Span<const float>(costs.data(), costs.size());
+  }
+  std::vector<float> states, costs;
+  std::vector<uint32_t> offsets, neighbors;
+  GraphView view;
+};
+
+TEST(RouteSearchBlocks, AStartWhoseEveryLinkIsBlockedIsInvalid) {
+  LineGraph g;
+  std::vector<uint8_t> buffer(RouteSearch::arena_bytes(6, 4) + EdgeBlocks::arena_bytes(g.view.edge_count()));
+  Arena arena(buffer.data(), buffer.size());
+  RouteSearch search;
+  EdgeBlocks blocks;
+  ASSERT_EQ(search.configure(g.view, arena, 4), Status::kOk);
+  ASSERT_EQ(blocks.configure(g.view, arena), Status::kOk);
   InsertionParams p;
-  p.k = 8;
-  p.max_link_cost = 1.0f;
-  const float s[2] = {5, 5}, goal[2] = {9, 9};
+  p.k = 4;
+  p.max_link_cost = 1.5f;  // the start (0, 0) links to vertex (1, 0) only
+  const float s[2] = {0, 0}, goal[2] = {6, 0};
   Route route;
   SearchStats stats;
-  ASSERT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats), SearchOutcome::kExact);
-  // One ball on the start, one holding every vertex within its link reach.
-  ASSERT_EQ(b.blocks.block(s, s, 1.01f, nullptr), Status::kOk);
-  SearchBlocks blocked{&b.blocks, s, goal};
-  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kInvalidStart);
+  SearchBlocks blocked{&blocks, s, goal};
+  ASSERT_EQ(search.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kExact);
+  EXPECT_GE(route.size(), 7u);  // start, the vertices (the goal links to the last two), goal
+  // Block the middle edge (3, 0) - (4, 0): nothing else joins the halves.
+  const float left[2] = {3, 0}, right[2] = {4, 0};
+  ASSERT_EQ(blocks.block(left, right, 0.4f, nullptr), Status::kOk);
+  EXPECT_EQ(search.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kUnreachable);
+  EXPECT_EQ(route.vertices[route.size() - 1], 2u);  // the nearest vertex it reached: (3, 0)
+  // Block the start's one link: the start is refused.
+  blocks.clear();
+  const float before[2] = {-0.2f, 0}, first[2] = {1.2f, 0};
+  ASSERT_EQ(blocks.block(before, first, 0.7f, nullptr), Status::kOk);
+  EXPECT_EQ(search.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kInvalidStart);
   EXPECT_EQ(stats.start_links, 0u);
   // Blocks without the raw states to test the links against: refused, not guessed.
-  SearchBlocks no_states{&b.blocks, nullptr, nullptr};
-  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, no_states), SearchOutcome::kInvalidStart);
+  SearchBlocks no_states{&blocks, nullptr, nullptr};
+  EXPECT_EQ(search.search(s, goal, p, Budget{}, &route, &stats, no_states), SearchOutcome::kInvalidStart);
   // Empty blocks search the graph as stored.
-  b.blocks.clear();
-  EXPECT_EQ(search_.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kExact);
+  blocks.clear();
+  EXPECT_EQ(search.search(s, goal, p, Budget{}, &route, &stats, blocked), SearchOutcome::kExact);
 }
 
 TEST(RouteSearchConfigure, RejectsInconsistentGraphsAndSmallArenas) {

@@ -144,6 +144,39 @@ TEST_F(CApi, TheSeedChangesThePlanAndTheHashSeesIt) {
   EXPECT_NE(h1, xd_plan_hash(&r2));
 }
 
+// Route feedback through the C API: a vehicle stuck at the start blocks the route's first edge
+// out of reach, the replan differs, and a new mission plans as before. (Task 2: on this pack
+// task 1's start corner hangs on the graph by the very edge blocked, so its replan would be
+// kUnreachable, as documented for a goal the graph no longer connects.)
+TEST_F(CApi, RouteFeedbackBlocksTheStuckEdgeUntilANewMission) {
+  std::vector<uint8_t> a;
+  xd_planner* p = create(a, 0);
+  ASSERT_NE(p, nullptr);
+  const xd_budget budget = {0, 0};
+  xd_plan_request r = task_request(2);
+  r.route_feedback = XD_ROUTE_FEEDBACK_NEW_MISSION;
+  xd_plan_result result;
+  ASSERT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_OK);
+  ASSERT_EQ(result.outcome, XD_OUTCOME_EXACT);
+  const uint64_t first = xd_plan_hash(&result);
+  r.route_feedback = XD_ROUTE_FEEDBACK_BLOCKED_AHEAD;
+  {
+    xd::test::AllocCounter counter;
+    ASSERT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_OK);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_EQ(result.outcome, XD_OUTCOME_EXACT);
+  EXPECT_NE(xd_plan_hash(&result), first);
+  r.route_feedback = XD_ROUTE_FEEDBACK_NEW_MISSION;
+  ASSERT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_OK);
+  EXPECT_EQ(xd_plan_hash(&result), first);
+  r.route_feedback = static_cast<xd_route_feedback>(3);
+  EXPECT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT);
+  r.route_feedback = XD_ROUTE_FEEDBACK_NONE;
+  r.block_radius = 0.0f;
+  EXPECT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT);
+}
+
 TEST_F(CApi, CancelStopsOnePlanThenClears) {
   std::vector<uint8_t> a;
   xd_planner* p = create(a, 0);

@@ -68,6 +68,14 @@ typedef enum xd_method {
 
 typedef enum xd_precision { XD_PRECISION_INT8 = 0, XD_PRECISION_FLOAT = 1 } xd_precision;
 
+/* Route feedback (planners/edge_blocks.h): what the vehicle found while following the last plan. */
+typedef enum xd_route_feedback {
+  XD_ROUTE_FEEDBACK_NONE = 0,         /* plan with the route blocks in effect */
+  XD_ROUTE_FEEDBACK_NEW_MISSION = 1,  /* forget every block first (a new goal) */
+  XD_ROUTE_FEEDBACK_BLOCKED_AHEAD = 2 /* the vehicle, now at start, could not get away along the
+                                         last plan: block the last route's edge it is stuck on */
+} xd_route_feedback;
+
 /* Capacities fixed at create time; they size the arena. Get defaults from
  * xd_planner_config_default (K <= 12, 40 candidates, 512 waypoints, kNN 64, segments unbatched). */
 typedef struct xd_planner_config {
@@ -101,6 +109,8 @@ typedef struct xd_plan_request {
   uint32_t ddim_steps;    /* 0: the pack's default */
   uint32_t candidates;    /* N, 1 .. max_candidates */
   float guidance_scale;   /* eta in [0, 1] (xdiffuser only) */
+  xd_route_feedback route_feedback; /* NONE by default */
+  float block_radius;               /* > 0, state units (metres): the blocked edge's balls; default 1 */
 } xd_plan_request;
 
 /* Per-stage figures of the last plan. The *_us fields are differences of the create-time

@@ -7,10 +7,11 @@
 // away from a plan's start (FollowDecision::kReplanStuck); the planner then blocks the route's
 // edge it was stuck on (Planner, RouteFeedback::kBlockedAhead), and the next search avoids it.
 //
-// A block is a pair of balls in the state space (centres a and b, one radius): every graph edge
-// and every start/goal link with one end in each ball is off limits until clear(). Balls rather
-// than the one edge because the data puts many vertices on either side of the same corner,
-// linked to each other by the same mistake.
+// A block is a pair of balls in the state space (centres a and b, one radius, at most half their
+// distance so that the balls never overlap): every graph edge and every start/goal link with
+// one end in each ball is off limits until clear(). Balls rather than the one edge because the
+// data puts many vertices on either side of the same corner, linked to each other by the same
+// mistake; disjoint, because an edge within one side is not what failed.
 //
 // Memory: configure() takes one bit per stored (directed) graph edge from the arena, plus
 // kMaxBlocks pairs of centres; nothing after. Cost: block() O(V x state_dim + degrees of the
@@ -43,11 +44,11 @@ class EdgeBlocks {
   // Forgets every block (a new mission). No-op before configure().
   void clear();
 
-  // Blocks every edge and link with one end within `radius` of a and the other within `radius`
-  // of b (state_dim floats each, raw states). *edges_blocked (nullable) gets the number of
-  // stored graph edges newly blocked. Errors: kNotConfigured; kInvalidArgument (a or b null or
-  // not finite, radius not finite or <= 0); kCapacityExceeded (kMaxBlocks in effect: nothing is
-  // added, the earlier blocks stay).
+  // Blocks every edge and link with one end within r of a and the other within r of b, where
+  // r = min(radius, |a - b| / 2) (state_dim floats each, raw states). *edges_blocked (nullable)
+  // gets the number of stored graph edges newly blocked. Errors: kNotConfigured;
+  // kInvalidArgument (a or b null or not finite, a == b, radius not finite or <= 0);
+  // kCapacityExceeded (kMaxBlocks in effect: nothing is added, the earlier blocks stay).
   Status block(const float* a, const float* b, float radius, uint32_t* edges_blocked);
 
   // Stored edge index e (GraphView::neighbors' index), e < edge_count.
