@@ -28,6 +28,24 @@ esac
 elf="$build/firmware/xd_firmware.elf"
 plan_tasks="$build/targets/c_example/xd_plan_tasks"
 
+# 0 when the firmware image embeds exactly packs/pointmaze-medium-stitch.xdp (the pack the
+# firmware build takes); else 1, with the reason: a stale image would time another pack.
+firmware_pack_is_current() {
+  local pack="$root/packs/pointmaze-medium-stitch.xdp" begin end text_addr text_off dir
+  begin=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack" { print $1 }')
+  end=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack_end" { print $1 }')
+  read -r text_addr text_off < <(arm-none-eabi-objdump -h "$elf" | awk '$2 == ".text" { print $4, $6 }')
+  [[ -n "$begin" && -n "$end" && -n "$text_addr" ]] || { echo "timing: no embedded pack symbols in $elf" >&2; return 1; }
+  dir=$(mktemp -d)
+  tail -c +$((16#$text_off + 16#$begin - 16#$text_addr + 1)) "$elf" | head -c $((16#$end - 16#$begin)) >"$dir/embedded"
+  if ! cmp -s "$dir/embedded" "$pack"; then
+    rm -rf "$dir"
+    echo "timing: $elf embeds another pack than $pack: rebuild the firmware (cmake --build BUILD_DIR) first" >&2
+    return 1
+  fi
+  rm -rf "$dir"
+}
+
 skip() {
   if [[ "${XD_REQUIRE_FIRMWARE:-0}" == 1 ]]; then echo "timing: $1 (XD_REQUIRE_FIRMWARE=1)" >&2; exit 1; fi
   echo "timing: skipped: $1" >&2
@@ -109,6 +127,7 @@ case "$mode" in
     echo "timing: $checked counts within their bounds"
     ;;
   write)
+    if [[ -f "$elf" ]]; then firmware_pack_is_current || exit 1; fi
     rows=$(measure_x86)
     if m7=$(measure_cortex_m7 2>/dev/null); then rows+=$'\n'"$m7"; else echo "timing: firmware not run: no cortex-m7 rows" >&2; fi
     mkdir -p "$root/packs/timing"
