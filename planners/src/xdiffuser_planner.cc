@@ -524,10 +524,10 @@ Status Planner::plan(const PlanRequest& request, const Budget& budget, Plan* out
   ctx.segments = request.segments == 0 ? m.default_segments_k : request.segments;
   ctx.ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   ctx.waypoint_count = 0;
-  apply_feedback(request, &out->stats);
-  route_size_ = 0;
   out->state_dim = m.state_dim;
   const uint64_t t_begin = now_us();
+  apply_feedback(request, &out->stats);  // counts in total_us; needs the previous route
+  route_size_ = 0;
   Status status = Status::kOk;
 
   if (stage_validate(ctx, out)) {

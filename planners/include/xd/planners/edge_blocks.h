@@ -13,9 +13,9 @@
 // data puts many vertices on either side of the same corner, linked to each other by the same
 // mistake; disjoint, because an edge within one side is not what failed.
 //
-// Memory: configure() takes one bit per stored (directed) graph edge from the arena, plus
-// kMaxBlocks pairs of centres; nothing after. Cost: block() O(V x state_dim + degrees of the
-// vertices in the balls); clear() O(E / 8); edge_blocked() O(1); link_blocked() and
+// Memory: configure() takes one bit per stored (directed) graph edge from the arena; the
+// kMaxBlocks pairs of centres live in the object (~1.1 KB); nothing after. Cost: block() O(V x state_dim +
+// degrees of the vertices in the balls); clear() O(E / 8); edge_blocked() O(1); link_blocked() and
 // pair_blocked() O(count() x state_dim). No heap, no exceptions.
 #pragma once
 #include <stddef.h>
