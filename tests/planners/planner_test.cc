@@ -185,6 +185,14 @@ TEST_F(PlannerTest, AStuckReplanBlocksTheRouteEdgeAndANewMissionForgetsIt) {
   ASSERT_EQ(planner_.plan(stuck, Budget{}, &plan), Status::kOk);
   EXPECT_FALSE(plan.stats.block_added);
   EXPECT_EQ(plan.stats.blocks, 0u);
+  // A stuck report from a NaN state blocks nothing; the plan is the documented invalid start.
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8), Budget{}, &plan), Status::kOk);
+  PlanRequest nan_stuck = request(std::nanf(""), 1, 9, 8);
+  nan_stuck.feedback = RouteFeedback::kBlockedAhead;
+  ASSERT_EQ(planner_.plan(nan_stuck, Budget{}, &plan), Status::kOk);
+  EXPECT_EQ(plan.outcome, PlanOutcome::kInvalidStart);
+  EXPECT_FALSE(plan.stats.block_added);
+  EXPECT_EQ(planner_.route_blocks().count(), 0u);
   // Out-of-range feedback parameters are refused before anything changes.
   PlanRequest bad = request(1, 1, 9, 8);
   bad.block_radius = 0.0f;
