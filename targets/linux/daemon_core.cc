@@ -210,14 +210,15 @@ void DaemonCore::poll_plan(uint64_t now_us) {
 
 void DaemonCore::adopt(const PlanResult& result, uint64_t now_us) {
   const planners::Plan& plan = result.plan;
-  char detail[224];
+  char detail[256];
   snprintf(detail, sizeof(detail),
            "mission=%u outcome=%s source=%s cut_short=%d status=%s steps=%u segments=%u latency_ms=%.1f "
-           "from_x=%.3f from_y=%.3f",
+           "from_x=%.3f from_y=%.3f route_blocks=%u block_added=%d",
            mission_.mission_id, planners::plan_outcome_name(plan.outcome),
            planners::plan_source_name(plan.source), plan.cut_short ? 1 : 0, status_name(result.status),
            plan.steps, plan.stats.segments, static_cast<double>(result.latency_us) / 1000.0,
-           static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m));
+           static_cast<double>(vehicle_.state.x_m), static_cast<double>(vehicle_.state.y_m),
+           plan.stats.blocks, plan.stats.block_added ? 1 : 0);
   emit(now_us, replanning_ ? "replan" : "plan", detail);
 
   const bool usable = result.status == Status::kOk && plan.steps >= 2 && plan.state_dim >= 2 &&

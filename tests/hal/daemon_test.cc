@@ -35,6 +35,7 @@ struct Recorder final : EventSink {
     if (getenv("XD_TEST_VERBOSE") != nullptr) printf("(%.6f) %s %s\n", now_us / 1e6, name, detail);
     if (strcmp(name, "safe_stop") == 0) ++safe_stops;
     if (strcmp(name, "replan_needed") == 0 && strstr(detail, "why=stuck") != nullptr) ++stuck_replans;
+    if (strcmp(name, "replan") == 0 && strstr(detail, "block_added=1") != nullptr) ++replans_with_new_block;
     if (strcmp(name, "status") == 0 && strstr(detail, "state=executing reason=budget") != nullptr) {
       ++executing_cut_short;
     }
@@ -42,6 +43,7 @@ struct Recorder final : EventSink {
   int safe_stops = 0;
   int executing_cut_short = 0;
   int stuck_replans = 0;
+  int replans_with_new_block = 0;
 };
 
 // A clock whose time is the number of times it was read: a plan's deadline lands on an exact
@@ -236,6 +238,8 @@ TEST_F(ClosedLoop, AVehicleStuckAtAWallReplansWithRouteBlocksThenFails) {
   EXPECT_LT(vehicle_.position().x, 6.0f);
   EXPECT_GE(daemon_->events.stuck_replans, 1);
   EXPECT_GE(daemon_->planner.route_blocks().count(), 1u);
+  EXPECT_EQ(static_cast<uint32_t>(daemon_->events.replans_with_new_block),
+            daemon_->planner.route_blocks().count());
   EXPECT_LE(daemon_->planner.route_blocks().count(), static_cast<uint32_t>(daemon_->events.stuck_replans));
   EXPECT_EQ(daemon_->core.stats().replans, 6u);
   EXPECT_EQ(daemon_heap_, 0u);

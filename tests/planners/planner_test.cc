@@ -202,6 +202,8 @@ TEST_F(PlannerTest, AStuckReplanBlocksTheRouteEdgeAndANewMissionForgetsIt) {
   bad = request(1, 1, 9, 8);
   bad.feedback = static_cast<RouteFeedback>(9);
   EXPECT_EQ(planner_.check_request(bad), Status::kInvalidArgument);
+  EXPECT_STREQ(route_feedback_name(RouteFeedback::kBlockedAhead), "blocked_ahead");
+  EXPECT_STREQ(route_feedback_name(bad.feedback), "unknown");
 }
 
 TEST_F(PlannerTest, BadInputsGiveTheDocumentedOutcome) {

@@ -120,9 +120,9 @@ struct PlanRequest {
   bool prev_chunk_updated = false;   // see SamplerParams
   // Route feedback (edge_blocks.h). kBlockedAhead finds, on the previous plan's route, the
   // vertex nearest `start`, then the first vertex after it farther than block_radius from
-  // `start`, and blocks the edge into it: every edge and link between the block_radius balls
-  // around its two ends. Nothing is blocked when the previous plan had no route (cd, a plan
-  // without a search, plan_along) or when EdgeBlocks::kMaxBlocks are in effect.
+  // `start`, and blocks the edge into it: every edge and link between the balls of radius
+  // min(block_radius, half the edge) around its two ends. Nothing is blocked when the previous plan had no
+  // route (cd, a plan without a search, plan_along) or when EdgeBlocks::kMaxBlocks are in effect.
   RouteFeedback feedback = RouteFeedback::kNone;
   float block_radius = 1.0f;  // raw state units (metres for the point maze), > 0
 };
@@ -203,8 +203,8 @@ class Planner {
   // kOk if plan() accepts the request's parameters (start/goal aside) under this planner's
   // configured caps; kInvalidArgument otherwise (segments > max_segments, candidates outside
   // 1..max_candidates, ddim_steps > the pack's T, non-positive waypoint interval, guidance
-  // outside [0, 1] or NaN, steps_per_tdr_unit outside [0, 100], block_radius not finite and
-  // > 0, an unknown feedback; link_k is clamped to max_link_k).
+  // outside [0, 1] or NaN, steps_per_tdr_unit outside [0, 100], block_radius not a finite
+  // value > 0, an unknown feedback; link_k is clamped to max_link_k).
   // kNotConfigured before configure(). Callers validate their flags with it at start-up.
   Status check_request(const PlanRequest& request) const;
 
@@ -232,9 +232,10 @@ class Planner {
     float goal_norm[kMaxStateDim];  // the requested goal, or where an approximate route ends
     uint32_t waypoint_count;
   };
+  // The request's route feedback, applied before the stages (it needs the previous route).
+  void apply_feedback(const PlanRequest& request, PlanStats* stats);
   // The stages of plan(), in order. Each fills its part of *out (outcome, stats) and returns
   // false when the plan is finished (a final outcome) or an error in *status.
-  void apply_feedback(const PlanRequest& request, PlanStats* stats);
   bool stage_validate(PlanContext& ctx, Plan* out);
   bool stage_embed(PlanContext& ctx, Plan* out, Status* status);
   bool stage_search(PlanContext& ctx, Plan* out);
