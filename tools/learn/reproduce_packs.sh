@@ -32,10 +32,11 @@
 # --run RUNS/NAME` filled, the equivalent of
 #   RUNS=... INIT_FROM_PACK=1 DENOISER_STEPS=60000 tools/learn/reproduce_packs.sh pointmaze-giant-explore
 # then their TDRs retrained with this script's explore recipe (n <= 8, 20000 + 20000 steps at
-# gamma 0.999), the graphs rebuilt and the packs exported with those denoisers. The medium-stitch
-# denoiser was then trained 120000 steps further the same way (unpack, build-graph on the pack's
-# TDR, train-denoiser --init-from-pack --steps 120000 --warmup 1000 --lr-final-ratio 0.1, export;
-# 1183 s), the equivalent of INIT_FROM_PACK=1 DENOISER_STEPS=120000 with the TDR kept.
+# gamma 0.999), the graphs rebuilt and the packs exported with those denoisers. The medium- and
+# large-stitch denoisers were then trained 120000 steps further the same way (unpack, build-graph
+# on the pack's TDR, train-denoiser --init-from-pack --steps 120000 --warmup 1000
+# --lr-final-ratio 0.1, export; 1183 s / 826 s), the equivalent of INIT_FROM_PACK=1
+# DENOISER_STEPS=120000 with the TDR kept.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
