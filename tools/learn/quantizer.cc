@@ -117,22 +117,22 @@ std::string int8_row_errors(const std::vector<uint8_t>& section, const std::vect
   const uint32_t batch = std::min<uint32_t>(rows, 1024);
   size_t need = 0;
   if (rows == 0 || QuantizedMlp::arena_bytes(view, batch, &need) != Status::kOk) {
-    return "golden: network section invalid";
+    return "int8 check: network section invalid";
   }
   std::vector<uint8_t> arena_buf(need);
   Arena arena(arena_buf.data(), arena_buf.size());
   QuantizedMlp mlp;
   const Status s = mlp.configure(view, arena, batch);
-  if (s != Status::kOk) return std::string("golden: configure failed: ") + status_name(s);
+  if (s != Status::kOk) return std::string("int8 check: configure failed: ") + status_name(s);
   std::vector<float> out(static_cast<size_t>(rows) * mlp.output_dim());
   if (input.size() != static_cast<size_t>(rows) * mlp.input_dim() || expected.size() != out.size()) {
-    return "golden: row sizes do not match the network";
+    return "int8 check: row sizes do not match the network";
   }
   for (uint32_t first = 0; first < rows; first += batch) {
     const uint32_t n = std::min(batch, rows - first);
     if (mlp.run(input.data() + static_cast<size_t>(first) * mlp.input_dim(),
                 out.data() + static_cast<size_t>(first) * mlp.output_dim(), n) != Status::kOk) {
-      return "golden: run failed";
+      return "int8 check: run failed";
     }
   }
   const uint32_t width = mlp.output_dim();
