@@ -146,8 +146,8 @@ TEST_F(CApi, TheSeedChangesThePlanAndTheHashSeesIt) {
 
 // Route feedback through the C API: a vehicle stuck at the start blocks the route's first edge
 // out of reach, the replan differs, and a new mission plans as before. (Task 2: on this pack
-// task 1's start corner hangs on the graph by the very edge blocked, so its replan would be
-// kUnreachable, as documented for a goal the graph no longer connects.)
+// the block at task 1's start corner cuts that corner off the rest of the graph, so its replan
+// is kUnreachable, as documented for a goal the graph no longer connects.)
 TEST_F(CApi, RouteFeedbackBlocksTheStuckEdgeUntilANewMission) {
   std::vector<uint8_t> a;
   xd_planner* p = create(a, 0);
