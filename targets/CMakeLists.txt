@@ -5,6 +5,7 @@
 include(XdCTargets.cmake)
 xd_add_plan_tasks_library(xd_plan_tasks_lib ${CMAKE_CURRENT_SOURCE_DIR}/common)
 add_subdirectory(c_example)
+add_subdirectory(cpp_example)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_subdirectory(linux)
 endif()

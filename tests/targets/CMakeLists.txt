@@ -41,3 +41,14 @@ target_compile_definitions(float_path_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE
 # The sampler's Jacobi segment order (one batched network call per DDIM step).
 xd_add_test(segment_order_test SOURCES segment_order_test.cc LIBS xd_planners LABELS planners)
 target_compile_definitions(segment_order_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+
+# The README's C++ example: a giant-maze plan reaches the goal (exit 0); a goal off the data is
+# refused as invalid_goal, not planned.
+add_test(NAME cpp_example_plans_giant_task1
+  COMMAND xd_plan_once ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp 0 0 52 36)
+add_test(NAME cpp_example_refuses_goal_off_the_data
+  COMMAND xd_plan_once ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp 0 0 500 500)
+set_tests_properties(cpp_example_plans_giant_task1 PROPERTIES LABELS "capi;packs"
+  PASS_REGULAR_EXPRESSION "outcome=exact source=denoiser")
+set_tests_properties(cpp_example_refuses_goal_off_the_data PROPERTIES LABELS "capi;packs"
+  PASS_REGULAR_EXPRESSION "outcome=invalid_goal")
