@@ -19,6 +19,12 @@ packages=(
   libboost-dev
   # training on CPU: LibTorch with a threaded OpenBLAS (reference BLAS is ~15x slower)
   libtorch-dev libopenblas0-pthread
+  # data-parallel training: Gloo's headers for LibTorch's c10d ProcessGroupGloo
+  libgloo-dev
+  # the car's map-aware expert: Reeds-Shepp planning (host side only)
+  libompl-dev
+  # occupancy-grid maps as PNG
+  libpng-dev
   # host file formats and command lines: JSON, npz (ZIP), CLI11 (docs/platform.md)
   nlohmann-json3-dev libzip-dev libcli11-dev
   # tests and benchmarks
