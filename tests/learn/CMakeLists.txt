@@ -15,6 +15,17 @@ if(TARGET xd_learn_torch)
   xd_add_test(learn_smoke_test SOURCES smoke_test.cc LIBS xd_learn_torch LABELS "learn;parity")
 endif()
 
+# Data-parallel training (c10d: TCPStore + Gloo) with real processes on loopback: 2 ranks equal
+# one process on the same global batch, repeat bit for bit, and fail fast when a rank dies.
+if(TARGET xd_learn_torch AND TARGET xdtool)
+  add_executable(float_net_diff float_net_diff.cc)
+  xd_target_defaults(float_net_diff)
+  target_link_libraries(float_net_diff PRIVATE xd_learn)
+  add_test(NAME learn_data_parallel
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/data_parallel_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:float_net_diff>)
+  set_tests_properties(learn_data_parallel PROPERTIES LABELS learn TIMEOUT 300)
+endif()
+
 # GCC 12 reports -Wnull-dereference false positives through std::vector::data() in these tests.
 foreach(t learn_pack_test learn_data_test pack_parity_test learn_smoke_test)
   if(TARGET ${t})

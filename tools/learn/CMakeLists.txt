@@ -1,5 +1,5 @@
 # tools/learn: the learning pipeline (LibTorch trainers, graph builder, quantizer, pack writer)
-# and its xdtool commands. LibTorch is confined to trainers.cc (one translation unit) inside
+# and its xdtool commands. LibTorch is confined to trainers.cc and data_parallel.cc inside
 # xd_learn_torch; everything else (xd_learn) builds and is tested without it.
 find_package(Torch QUIET)
 
@@ -21,15 +21,18 @@ target_link_libraries(xdtool PRIVATE xd_planners)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_PACKS=1)
 
 if(Torch_FOUND)
-  add_library(xd_learn_torch STATIC trainers.cc)
+  # data_parallel.cc: c10d (TCPStore, ProcessGroupGloo) of Debian's LibTorch; Gloo's headers
+  # come from libgloo-dev.
+  add_library(xd_learn_torch STATIC trainers.cc data_parallel.cc)
   xd_target_defaults(xd_learn_torch)
   # LibTorch's own headers warn under our flags; they are system headers here.
   target_include_directories(xd_learn_torch SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
   # xd_sim: the maze map of the architecture probe's evaluator (probe_denoiser), never the trainers'.
-  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE xd_sim ${TORCH_LIBRARIES})
+  find_library(XD_GLOO_LIBRARY gloo REQUIRED)
+  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE xd_sim ${TORCH_LIBRARIES} ${XD_GLOO_LIBRARY})
   target_compile_options(xd_learn_torch PRIVATE ${TORCH_CXX_FLAGS})
 
-  target_sources(xdtool PRIVATE cmd_learn.cc)
+  target_sources(xdtool PRIVATE cmd_learn.cc local_ranks.cc)
   target_compile_definitions(xdtool PRIVATE XD_TOOL_LEARN=1)
   target_link_libraries(xdtool PRIVATE xd_learn_torch)
   if(TARGET xd_sim_io)

@@ -16,6 +16,7 @@
 #include "float_net.h"
 #include "graph_builder.h"
 #include "learn_data.h"
+#include "local_ranks.h"
 #include "pack_writer.h"
 #include "quantizer.h"
 #include "schedule.h"
@@ -97,6 +98,63 @@ std::vector<OptionSpec> train_options(const char* steps, const char* batch, cons
       integer("progress-every", "steps between progress lines", "500", 1, 1e8),
       flag("quiet", "no progress lines")};
   specs.insert(specs.end(), own.begin(), own.end());
+  return specs;
+}
+
+// The data-parallel options (trainers.h: TrainCommon::parallel); false with a message when
+// they do not fit together.
+bool fill_parallel(const Args& a, const char* cmd, learn::TrainCommon* c) {
+  learn::DataParallelOptions& p = c->parallel;
+  p.world_size = static_cast<uint32_t>(a.num("world-size", 1));
+  p.rank = static_cast<uint32_t>(a.num("rank", 0));
+  p.timeout_s = static_cast<uint32_t>(a.num("dp-timeout", 60));
+  if (p.world_size > 1 || a.has("master")) {
+    const std::string master = a.get("master");
+    const size_t colon = master.rfind(':');
+    const std::string port_text = colon == std::string::npos ? "" : master.substr(colon + 1);
+    char* end = nullptr;
+    const unsigned long port = std::strtoul(port_text.c_str(), &end, 10);
+    if (colon == 0 || colon == std::string::npos || port_text.empty() || *end != '\0' ||
+        port_text.find_first_not_of("0123456789") != std::string::npos || port < 1 || port > 65535) {
+      std::fprintf(stderr, "%s: --master must be HOST:PORT with a port in 1..65535 (got '%s')\n", cmd,
+                   master.c_str());
+      return false;
+    }
+    p.master_host = master.substr(0, colon);
+    p.master_port = static_cast<uint16_t>(port);
+  }
+  if (p.world_size > 1) c->quiet = c->quiet || p.rank != 0;  // rank 0 speaks for the group
+  const std::string error = learn::check_data_parallel(p, c->batch);
+  if (!error.empty()) std::fprintf(stderr, "%s: %s\n", cmd, error.c_str());
+  return error.empty();
+}
+
+// `--procs N` (N > 1) turns this invocation into the launcher of N local ranks; true when it
+// did, with the command's exit status in *exit_code.
+bool launched_local_ranks(const Args& a, int argc, char** argv, const char* cmd, int* exit_code) {
+  const uint32_t procs = static_cast<uint32_t>(a.num("procs", 1));
+  if (procs <= 1) return false;
+  if (a.has("world-size") || a.has("rank") || a.has("master")) {
+    std::fprintf(stderr,
+                 "%s: --procs starts its own ranks: give either --procs or --world-size/--rank/--master\n",
+                 cmd);
+    *exit_code = 2;
+    return true;
+  }
+  *exit_code = learn::run_local_ranks(cmd, learn::arguments_without_procs(argc, argv), procs);
+  return true;
+}
+
+// The data-parallel options of train-tdr and train-denoiser (data_parallel.h).
+std::vector<OptionSpec> with_parallel_options(std::vector<OptionSpec> specs) {
+  specs.insert(
+      specs.end(),
+      {integer("procs", "train as N data-parallel ranks on this machine (starts N processes)", "1", 1, 64),
+       integer("world-size", "data-parallel ranks in all, each process started with its --rank", "1", 1, 256),
+       integer("rank", "this process's rank, 0 .. world-size - 1 (rank 0 writes the outputs)", "0", 0, 255),
+       text("master", "HOST:PORT of rank 0's rendezvous (needed with --world-size > 1)"),
+       integer("dp-timeout", "seconds a rank waits for the others (rendezvous, every all-reduce)", "60", 1,
+               3600)});
   return specs;
 }
 
@@ -277,13 +335,13 @@ Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direc
 }  // namespace
 
 int run_train_tdr(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = train_options(
+  const std::vector<OptionSpec> specs = with_parallel_options(train_options(
       "20000", "512", "3e-4",
       {real("gamma", "discount (GAS: 0.995 for giant mazes)", "0.99", 0.0, 0.99999),
        real("expectile", "IQL expectile", "0.95", 0.001, 0.999),
        integer("width", "hidden width", "256", 1, 4096), integer("depth", "hidden layers", "3", 1, 16),
        integer("dim", "representation dimension", "32", 1, 256),
-       integer("n-step", "n-step targets, n uniform in [1, N]", "1", 1, 10000)});
+       integer("n-step", "n-step targets, n uniform in [1, N]", "1", 1, 10000)}));
   Args a;
   int exit_code = 0;
   if (!parse("train-tdr",
@@ -294,12 +352,14 @@ int run_train_tdr(int argc, char** argv) {
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
+  if (launched_local_ranks(a, argc, argv, "train-tdr", &exit_code)) return exit_code;
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "train-tdr")) return 1;
   const std::string run = a.get("run");
   if (!ensure_dir(run, "train-tdr")) return 1;
   learn::TdrTrainOptions o;
   fill_common(a, run, &o.common, 20000, 512, 3e-4f);
+  if (!fill_parallel(a, "train-tdr", &o.common)) return 1;
   o.gamma = a.num("gamma", 0.99);
   o.expectile = a.num("expectile", 0.95);
   o.width = static_cast<uint32_t>(a.num("width", 256));
@@ -313,6 +373,7 @@ int run_train_tdr(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", err.c_str());
     return 1;
   }
+  if (o.common.parallel.rank != 0) return 0;  // rank 0 writes the outputs
   const std::string saved = learn::save_float_net(run + "/tdr.xdfn", phi);
   if (!saved.empty()) {
     std::fprintf(stderr, "train-tdr: %s\n", saved.c_str());
@@ -407,10 +468,10 @@ bool denoiser_from_pack(const Args& a, const char* cmd, FloatNet* net, const Flo
 }  // namespace
 
 int run_train_denoiser(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = train_options(
+  const std::vector<OptionSpec> specs = with_parallel_options(train_options(
       "60000", "256", "2e-4",
       {integer("width", "hidden width", "256", 1, 4096), integer("blocks", "residual blocks", "3", 1, 16),
-       text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")});
+       text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")}));
   Args a;
   int exit_code = 0;
   if (!parse("train-denoiser",
@@ -423,12 +484,14 @@ int run_train_denoiser(int argc, char** argv) {
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
+  if (launched_local_ranks(a, argc, argv, "train-denoiser", &exit_code)) return exit_code;
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "train-denoiser")) return 1;
   const std::string run = a.get("run");
   if (!ensure_dir(run, "train-denoiser")) return 1;
   learn::DenoiserTrainOptions o;
   fill_common(a, run, &o.common, 60000, 256, 2e-4f);
+  if (!fill_parallel(a, "train-denoiser", &o.common)) return 1;
   o.width = static_cast<uint32_t>(a.num("width", 256));
   o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
   FloatNet init;
@@ -440,6 +503,7 @@ int run_train_denoiser(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", err.c_str());
     return 1;
   }
+  if (o.common.parallel.rank != 0) return 0;  // rank 0 writes the outputs
   const std::string saved = learn::save_float_net(run + "/denoiser.xdfn", net);
   if (!saved.empty()) {
     std::fprintf(stderr, "train-denoiser: %s\n", saved.c_str());

@@ -1,14 +1,18 @@
-// All LibTorch code of xdiffuser lives in this one translation unit (~13 s and 1.3 GB to
-// compile): the network module, both training loops, checkpoints and the golden rows.
+// The LibTorch code of xdiffuser lives in this translation unit (~13 s and 1.3 GB to compile)
+// and data_parallel.cc: the network module, both training loops, checkpoints and golden rows.
 #include "trainers.h"
 
 #include <torch/torch.h>
+
+#include <memory>
+#include <stdexcept>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
+#include "data_parallel_group.h"
 #include "schedule.h"
 #include "xd/sim/maze_layout.h"
 #include "xd/planners/denoiser_layout.h"
@@ -185,20 +189,60 @@ struct Checkpoint {
 
 // One optimiser step of the denoiser objective (x0 MSE, inpainted knots masked) on a fresh
 // batch. train_denoiser and the architecture probe both call it, so they optimise the same thing.
+// With a data-parallel group every rank draws the same global batch, computes its shard's part
+// of the global loss (normalised by the whole batch's weight) and the ranks' gradients are
+// summed before the step (data_parallel.h); a failed all-reduce throws.
 template <typename Model>
 float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& data, const Limits& lim,
                     uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
-                    const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch) {
+                    const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch,
+                    GradientGroup* group = nullptr) {
   sample_denoiser_batch(data, lim, episodes, ac, emb, c.batch, rng, gauss, batch);
   const torch::Tensor x = rows_tensor(batch->input, c.batch);
   const torch::Tensor y = rows_tensor(batch->target, c.batch);
   const torch::Tensor w = rows_tensor(batch->weight, c.batch);
-  const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
-  adam.zero_grad();
-  loss.backward();
+  float loss_value = 0.0f;
+  if (group == nullptr || !group->options().enabled()) {
+    const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
+    adam.zero_grad();
+    loss.backward();
+    loss_value = loss.item<float>();
+  } else {
+    uint32_t first = 0, rows = 0;
+    group->options().shard(c.batch, &first, &rows);
+    const torch::Tensor ws = w.narrow(0, first, rows);
+    const torch::Tensor part =
+        (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+    adam.zero_grad();
+    part.backward();
+    loss_value = part.item<float>();
+    const std::string error = group->sum_gradients(net->parameters(), &loss_value);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
   set_lr(adam, scheduled_lr(c, step));
   adam.step();
-  return loss.item<float>();
+  return loss_value;
+}
+
+// Joins the data-parallel group of `c` (a no-op group for one process) and, for several ranks,
+// checks that all continue from the same step and gives them rank 0's parameters.
+std::unique_ptr<GradientGroup> join_group(const TrainCommon& c, uint32_t first_step,
+                                          const std::vector<torch::Tensor>& params) {
+  std::string error = check_data_parallel(c.parallel, c.batch);
+  std::unique_ptr<GradientGroup> group;
+  if (error.empty()) error = GradientGroup::open(c.parallel, &group);
+  if (error.empty()) error = group->check_same_on_every_rank(first_step, "the step to start from");
+  if (error.empty()) error = group->broadcast_from_rank0(params);
+  if (!error.empty()) throw std::runtime_error(error);
+  return group;
+}
+
+std::vector<torch::Tensor> parameters_of(std::initializer_list<Net*> nets) {
+  std::vector<torch::Tensor> all;
+  for (Net* n : nets) {
+    for (auto& p : (*n)->parameters()) all.push_back(p);
+  }
+  return all;
 }
 
 }  // namespace
@@ -219,6 +263,12 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     Checkpoint ck{opt.common.out_dir + "/tdr.ckpt"};
     uint32_t first = 0;
     if (opt.common.resume) first = ck.load(shape, {{"n1", &n1}, {"n2", &n2}, {"t1", &t1}, {"t2", &t2}}, adam);
+    const std::unique_ptr<GradientGroup> group =
+        join_group(opt.common, first, parameters_of({&n1, &n2, &t1, &t2}));
+    const bool parallel = opt.common.parallel.enabled();
+    const bool rank0 = opt.common.parallel.rank == 0;
+    uint32_t shard_first = 0, shard_rows = opt.common.batch;
+    opt.common.parallel.shard(opt.common.batch, &shard_first, &shard_rows);
     const Limits lim = compute_limits(data);
     const uint32_t train_eps = train_episode_count(data, opt.holdout_share);
     Pcg32 rng(opt.common.seed + 0x51ed * static_cast<uint64_t>(first), 11);
@@ -231,17 +281,17 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     const double tdr_flops = 2.0 * macs_per_row(shape) * opt.common.batch * (2 * 3 + 2 * 2 * 3);
     Progress progress("train-tdr", opt.common, first, tdr_flops);
     const float tau = static_cast<float>(opt.expectile);
-    const int64_t B = opt.common.batch;
+    const int64_t B = shard_rows;  // this rank's rows of the global batch (all of it for one process)
     auto value = [](const torch::Tensor& a, const torch::Tensor& b) {
       return -torch::sqrt(torch::clamp_min((a - b).pow(2).sum(-1), 1e-6));
     };
     for (uint32_t step = first; step < opt.common.steps; ++step) {
       sample_tdr_batch(data, lim, train_eps, bo, opt.common.batch, rng, gauss, &batch);
-      const torch::Tensor s = rows_tensor(batch.s, opt.common.batch);
-      const torch::Tensor sn = rows_tensor(batch.s_n, opt.common.batch);
-      const torch::Tensor g = rows_tensor(batch.g, opt.common.batch);
-      const torch::Tensor reward = torch::from_blob(batch.reward.data(), {B}).clone();
-      const torch::Tensor discount = torch::from_blob(batch.discount.data(), {B}).clone();
+      const torch::Tensor s = rows_tensor(batch.s, opt.common.batch).narrow(0, shard_first, B);
+      const torch::Tensor sn = rows_tensor(batch.s_n, opt.common.batch).narrow(0, shard_first, B);
+      const torch::Tensor g = rows_tensor(batch.g, opt.common.batch).narrow(0, shard_first, B);
+      const torch::Tensor reward = torch::from_blob(batch.reward.data() + shard_first, {B}).clone();
+      const torch::Tensor discount = torch::from_blob(batch.discount.data() + shard_first, {B}).clone();
       torch::Tensor q1, q2, adv;
       {
         // One stacked forward per target network: rows [s_n; s; g].
@@ -260,15 +310,21 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       const torch::Tensor y1 = n1->forward(sg), y2 = n2->forward(sg);
       const torch::Tensor v1 = value(y1.slice(0, 0, B), y1.slice(0, B));
       const torch::Tensor v2 = value(y2.slice(0, 0, B), y2.slice(0, B));
-      const torch::Tensor loss = (w * (q1 - v1).pow(2)).mean() + (w * (q2 - v2).pow(2)).mean();
+      // Several ranks: each shard's part of the global mean (divided by the global batch).
+      const torch::Tensor loss = parallel ? ((w * (q1 - v1).pow(2)).sum() + (w * (q2 - v2).pow(2)).sum()) /
+                                                static_cast<double>(opt.common.batch)
+                                          : (w * (q1 - v1).pow(2)).mean() + (w * (q2 - v2).pow(2)).mean();
       adam.zero_grad();
       loss.backward();
+      float loss_value = loss.item<float>();
+      const std::string reduce_error = group->sum_gradients(params, &loss_value);
+      if (!reduce_error.empty()) throw std::runtime_error(reduce_error);
       set_lr(adam, scheduled_lr(opt.common, step));
       adam.step();
       polyak(t1, n1, opt.polyak);
       polyak(t2, n2, opt.polyak);
-      progress.step(step, loss.item<float>());
-      if ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps) {
+      progress.step(step, loss_value);
+      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps)) {
         ck.save(step + 1, {{"n1", &n1}, {"n2", &n2}, {"t1", &t1}, {"t2", &t2}}, adam);
       }
     }
@@ -307,6 +363,8 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
       net->copy_from(*opt.init);
       hard_copy(ema, net);
     }
+    const std::unique_ptr<GradientGroup> group = join_group(opt.common, first, parameters_of({&net, &ema}));
+    const bool rank0 = opt.common.parallel.rank == 0;
     const Limits lim = compute_limits(data);
     const uint32_t eps = static_cast<uint32_t>(data.episodes());
     const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
@@ -316,11 +374,11 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     DenoiserBatch batch;
     Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
     for (uint32_t step = first; step < opt.common.steps; ++step) {
-      const float loss =
-          denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
+      const float loss = denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss,
+                                       &batch, group.get());
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
-      if ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps) {
+      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps)) {
         ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
       }
     }

@@ -1,4 +1,4 @@
-// The LibTorch trainers (the only code that includes torch; see trainers.cc). Both run on
+// The LibTorch trainers (with data_parallel.cc the only code that includes torch). Both run on
 // the CPU with torch::set_num_threads(1) (OpenBLAS uses the cores), write a checkpoint every
 // `checkpoint_every` steps into out_dir, resume from it when asked, and print a progress line.
 // The result is a FloatNet (plus LibTorch golden rows) that the exporter quantizes.
@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "data_parallel.h"
 #include "float_net.h"
 #include "learn_data.h"
 #include "xd/sim/dataset.h"
@@ -28,6 +29,9 @@ struct TrainCommon {
   // The rate is a function of the step index, so a resumed run follows the same curve.
   uint32_t warmup_steps = 0;
   float lr_final_ratio = 1.0f;
+  // Data-parallel over several processes (data_parallel.h): `batch` is the global batch, each
+  // rank computes its shard. Only rank 0 checkpoints; the caller writes outputs on rank 0 only.
+  DataParallelOptions parallel;
 };
 
 // HILP/GAS temporal distance: phi MLP state -> R^dim, V(s, g) = -||phi(s) - phi(g)||, two
