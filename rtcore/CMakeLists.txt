@@ -8,6 +8,7 @@ xd_add_library(xd_rtcore STATIC ALIAS rtcore
   src/det_math.cc
   src/hash.cc
   src/blob.cc
+  src/stage_profile.cc
   src/nn/quantization.cc
   src/nn/fully_connected.cc
   src/nn/fully_connected_avx2.cc

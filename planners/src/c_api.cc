@@ -88,6 +88,7 @@ bool to_cpp(const xd_planner_config* c, P::PlannerConfig* out) {
   out->max_link_k = c->max_link_k;
   out->required_env_prefix = c->required_env_prefix;
   out->batch_segments = c->batch_segments != 0;
+  out->packed_weight_bytes_max = c->packed_weight_bytes_max;
   return true;
 }
 
@@ -110,6 +111,7 @@ void xd_planner_config_default(xd_planner_config* config) {
   config->max_link_k = d.max_link_k;
   config->required_env_prefix = d.required_env_prefix;
   config->batch_segments = d.batch_segments ? 1 : 0;
+  config->packed_weight_bytes_max = d.packed_weight_bytes_max;
 }
 
 void xd_plan_request_default(xd_plan_request* request) {

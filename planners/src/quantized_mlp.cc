@@ -7,6 +7,7 @@
 #include "xd/rtcore/byte_reader.h"
 #include "xd/rtcore/nn/float_reference.h"
 #include "xd/rtcore/nn/quantization.h"
+#include "xd/rtcore/stage_profile.h"
 
 namespace xd::planners {
 namespace {
@@ -188,7 +189,15 @@ Status QuantizedMlp::validate(ByteSpan section, NetworkInfo* info) {
   return parse(section, info, nullptr);
 }
 
-Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float) {
+size_t QuantizedMlp::packed_bytes_for(uint32_t in, uint32_t out, size_t used, size_t cap) {
+  const size_t bytes = nn::fc_packed_weights_bytes(static_cast<int32_t>(out), static_cast<int32_t>(in));
+  if (bytes == 0) return 0;
+  const size_t with_alignment = bytes + 16;  // the arena's worst-case padding for 8-byte alignment
+  return used + with_alignment <= cap ? with_alignment : 0;
+}
+
+Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes, bool dequantize_float,
+                                 size_t packed_weight_bytes_max) {
   if (bytes == nullptr || max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   NetworkInfo info;
   XD_RETURN_IF_ERROR(validate(section, &info));
@@ -200,12 +209,24 @@ Status QuantizedMlp::arena_bytes(ByteSpan section, uint32_t max_batch, size_t* b
   if (dequantize_float && !info.has_float_weights) {
     total += sizeof(float) * info.parameter_count + static_cast<size_t>(info.layer_count) * 2 * 16;
   }
+  if (packed_weight_bytes_max > 0) {
+    Layer layers[kMaxNetLayers];
+    XD_RETURN_IF_ERROR(parse(section, nullptr, layers));
+    size_t packed = 0;
+    for (uint32_t i = 0; i < info.layer_count; ++i) {
+      packed += packed_bytes_for(layers[i].in, layers[i].out, packed, packed_weight_bytes_max);
+    }
+    total += packed;
+  }
   *bytes = total;
   return Status::kOk;
 }
 
-Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch, bool dequantize_float) {
+Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batch, bool dequantize_float,
+                               size_t packed_weight_bytes_max) {
   configured_ = false;
+  packed_layers_ = 0;
+  packed_bytes_ = 0;
   if (max_batch < 1 || max_batch > kMaxBatch) return Status::kInvalidArgument;
   if (section.data() == nullptr || reinterpret_cast<uintptr_t>(section.data()) % 4 != 0) {
     return Status::kInvalidArgument;  // zero-copy float/int32 views need 4-byte alignment
@@ -230,6 +251,17 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
     }
     L.multiplier = mult.data();
     L.shift = shift.data();
+    if (packed_bytes_for(L.in, L.out, packed_bytes_, packed_weight_bytes_max) != 0) {
+      const size_t bytes = nn::fc_packed_weights_bytes(static_cast<int32_t>(L.out), static_cast<int32_t>(L.in));
+      void* packed = nullptr;
+      XD_RETURN_IF_ERROR(arena.allocate_persistent(bytes, 8, &packed));
+      int16_t* const packed16 = static_cast<int16_t*>(packed);
+      XD_RETURN_IF_ERROR(nn::fc_pack_weights_s8(L.weights, static_cast<int32_t>(L.out), static_cast<int32_t>(L.in),
+                                                packed16, bytes));
+      L.packed_weights = packed16;
+      packed_bytes_ += bytes + 16;
+      ++packed_layers_;
+    }
     if (dequantize_float && !info.has_float_weights) {
       Span<float> w, b;
       XD_RETURN_IF_ERROR(arena.persistent_array<float>(static_cast<size_t>(L.in) * L.out, &w));
@@ -281,11 +313,21 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
   int8_t* cur = q_buffers_[0];
   int8_t* other = q_buffers_[1];
   int8_t* skip = q_buffers_[2];
+  // Timing builds attribute the run to stages (xd/rtcore/stage_profile.h); off: no cost.
+  const bool profiled = stage_profiled_ && xd_stage_profile_on() != 0;
+  uint64_t mark = profiled ? xd_stage_profile_begin() : 0;
   nn::quantize_f32_s8(input, cur, static_cast<int32_t>(batch * info_.input_dim), input_scale_,
                       input_zero_point_);
   for (uint32_t i = 0; i < info_.layer_count; ++i) {
     const Layer& L = layers_[i];
     if (L.skip == NetSkip::kSave) memcpy(skip, cur, static_cast<size_t>(batch) * L.in);
+    uint64_t requantize_before = 0;
+    if (profiled) {
+      xd_stage_profile_end(XD_PROFILE_ELEMENTWISE, mark);
+      xd_stage_profile_add_macs(static_cast<uint64_t>(batch) * L.in * L.out);
+      requantize_before = xd_stage_profile_ticks(XD_PROFILE_REQUANTIZE);
+      mark = xd_stage_profile_begin();
+    }
     const nn::FcDims dims{static_cast<int32_t>(batch), static_cast<int32_t>(L.in),
                           static_cast<int32_t>(L.out)};
     nn::FcQuant q;
@@ -296,7 +338,13 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
     q.multiplier = L.multiplier;
     q.shift = L.shift;
     q.weight_sums = L.weight_sums;
+    q.packed_weights = L.packed_weights;
     XD_RETURN_IF_ERROR(nn::fully_connected_s8(dims, q, cur, L.weights, L.bias, other, kernel_path_));
+    if (profiled) {  // the kernel books its requantization itself when it separates it
+      const uint64_t requantize = xd_stage_profile_ticks(XD_PROFILE_REQUANTIZE) - requantize_before;
+      xd_stage_profile_end(XD_PROFILE_LAYERS, mark + requantize);
+      mark = xd_stage_profile_begin();
+    }
     if (L.skip == NetSkip::kAdd) {
       XD_RETURN_IF_ERROR(nn::add_s8(other, skip, other, static_cast<int32_t>(batch * L.out), L.add));
     }
@@ -306,6 +354,7 @@ Status QuantizedMlp::run_int8(const float* input, float* output, uint32_t batch)
   }
   nn::dequantize_s8_f32(cur, output, static_cast<int32_t>(batch * info_.output_dim), info_.output_scale,
                         info_.output_zero_point);
+  if (profiled) xd_stage_profile_end(XD_PROFILE_ELEMENTWISE, mark);
   return Status::kOk;
 }
 

@@ -77,8 +77,8 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
   const uint32_t batch =
       CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments);
-  XD_RETURN_IF_ERROR(
-      QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8));
+  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8,
+                                               config.packed_weight_bytes_max));
   const uint32_t v = pack.graph().vertex_count;
   const size_t steps = plan_steps_for(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +
@@ -113,7 +113,8 @@ Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig
   XD_RETURN_IF_ERROR(denoiser_.configure(
       pack_.denoiser_network(), arena,
       CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments),
-      config.float_from_int8));
+      config.float_from_int8, config.packed_weight_bytes_max));
+  denoiser_.set_stage_profiled(true);  // timing builds: the profile covers the denoise stage
   if (tdr_.input_dim() != m.state_dim || tdr_.output_dim() != m.tdr_dim || m.tdr_dim != pack_.graph().embed_dim) {
     return Status::kInvalidArgument;
   }

@@ -29,7 +29,7 @@ static void write_line(const char* line) { printf("%s\n", line); }
 int main(int argc, char** argv) {
   FILE* f;
   size_t size;
-  xd_task_run run;
+  xd_task_run run = {0};
   if (argc != 2) {
     fprintf(stderr, "usage: xd_plan_tasks PACK.xdp\n");
     return 2;

@@ -85,6 +85,11 @@ int xd_plan_ogbench_tasks(const xd_task_run* run) {
   config.max_candidates = 1; /* the onboard xdiffuser setting: one sample */
   status = xd_planner_arena_bytes(run->pack, run->pack_bytes, &config, &needed);
   if (status != XD_STATUS_OK) return fail(run, "arena_bytes", status);
+  if (run->pack_weights && needed < run->arena_bytes) {
+    config.packed_weight_bytes_max = run->arena_bytes - needed;
+    status = xd_planner_arena_bytes(run->pack, run->pack_bytes, &config, &needed);
+    if (status != XD_STATUS_OK) return fail(run, "arena_bytes", status);
+  }
   if (needed > run->arena_bytes) return fail(run, "arena buffer too small", XD_STATUS_ARENA_FULL);
   status = xd_planner_create(run->arena, run->arena_bytes, run->pack, run->pack_bytes, &config, run->clock,
                              run->clock_context, &planner);
@@ -101,9 +106,11 @@ int xd_plan_ogbench_tasks(const xd_task_run* run) {
     xd_ogbench_cell_center(tasks[t].init_i, tasks[t].init_j, &request.start[0], &request.start[1]);
     xd_ogbench_cell_center(tasks[t].goal_i, tasks[t].goal_j, &request.goal[0], &request.goal[1]);
     request.seed = (uint64_t)(t + 1);
+    if (run->plan_hook != NULL) run->plan_hook(run, t + 1, NULL);
     status = xd_planner_plan(planner, &request, &budget, &result);
     if (status != XD_STATUS_OK) return fail(run, "plan", status);
     write_plan_lines(run, env, t + 1, &result);
+    if (run->plan_hook != NULL) run->plan_hook(run, t + 1, &result);
   }
   field_u64(line, &pos, "xd-memory arena_bytes=", needed);
   field_u64(line, &pos, " high_water_bytes=", xd_planner_arena_high_water(planner));

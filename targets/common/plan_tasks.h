@@ -6,6 +6,8 @@
  *   xd-stages task=<n> unit=<unit> validate=<n> insert=<n> search=<n> waypoints=<n> denoise=<n> total=<n>
  *   xd-memory arena_bytes=<n> high_water_bytes=<n>
  *
+ * The caller's plan_hook may print more lines after each plan (the firmware's xd-denoise).
+ *
  * "xd-plan" lines are the bit-identity contract (packs/plan_hashes.tsv); "xd-stages" carry the
  * stage costs in the clock's unit (us on the host, instructions under QEMU -icount). */
 #ifndef XD_TARGETS_PLAN_TASKS_H
@@ -20,6 +22,9 @@ extern "C" {
 #endif
 
 typedef void (*xd_write_line_fn)(const char* line);
+struct xd_task_run;
+/* Called just before (result == NULL) and just after each plan, e.g. to print more figures. */
+typedef void (*xd_plan_hook_fn)(const struct xd_task_run* run, int task, const xd_plan_result* result);
 
 typedef struct xd_task_run {
   const void* pack;
@@ -30,6 +35,10 @@ typedef struct xd_task_run {
   void* clock_context;
   const char* clock_unit; /* printed in xd-stages lines, e.g. "us" */
   xd_write_line_fn write_line;
+  xd_plan_hook_fn plan_hook; /* nullable */
+  /* Nonzero: the buffer beyond the planner's own need goes to the denoiser's packed weights
+   * (xd_planner_config.packed_weight_bytes_max; nothing on x86). */
+  int pack_weights;
 } xd_task_run;
 
 /* Returns 0 when every task planned (any outcome), else a non-zero code after printing an

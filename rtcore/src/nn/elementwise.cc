@@ -11,6 +11,17 @@
 namespace xd::nn {
 namespace {
 
+// add_one for a_shift, b_shift, output_shift <= 0 (the packs' case): the same bits through
+// requantize_right, about 3x fewer instructions where the 64-bit arithmetic is slow (Cortex-M).
+int8_t add_one_right(int8_t a, int8_t b, const AddQuant& q) {
+  const int32_t av = (a + q.a_offset) * (1 << q.left_shift);
+  const int32_t bv = (b + q.b_offset) * (1 << q.left_shift);
+  const int32_t sum = requantize_right(av, q.a_multiplier, -q.a_shift) + requantize_right(bv, q.b_multiplier, -q.b_shift);
+  int32_t y = requantize_right(sum, q.output_multiplier, -q.output_shift) + q.output_offset;
+  y = y < q.activation_min ? q.activation_min : y > q.activation_max ? q.activation_max : y;
+  return static_cast<int8_t>(y);
+}
+
 int8_t add_one(int8_t a, int8_t b, const AddQuant& q) {
   const int32_t av = (a + q.a_offset) * (1 << q.left_shift);
   const int32_t bv = (b + q.b_offset) * (1 << q.left_shift);
@@ -77,7 +88,15 @@ Status add_s8(const int8_t* a, const int8_t* b, int8_t* out, int32_t count, cons
     done = add_s8_avx2(a, b, out, count, q);
   }
 #endif
-  for (int32_t i = done; i < count; ++i) out[i] = add_one(a[i], b[i], q);
+  const bool right_shifts = q.a_shift <= 0 && q.b_shift <= 0 && q.output_shift <= 0 && q.a_shift >= -31 &&
+                            q.b_shift >= -31 && q.output_shift >= -31 && q.a_multiplier >= 0 &&
+                            q.b_multiplier >= 0 && q.output_multiplier >= 0;
+  if (right_shifts) {
+    const AddQuant local = q;  // the int8 stores may alias q: keep its fields in registers
+    for (int32_t i = done; i < count; ++i) out[i] = add_one_right(a[i], b[i], local);
+  } else {
+    for (int32_t i = done; i < count; ++i) out[i] = add_one(a[i], b[i], q);
+  }
   return Status::kOk;
 }
 

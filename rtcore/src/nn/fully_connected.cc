@@ -90,9 +90,29 @@ void weight_sums_s8(const int8_t* weights, int32_t out_features, int32_t in_feat
   }
 }
 
+size_t fc_packed_weights_bytes(int32_t out_features, int32_t in_features) {
+  return detail::fc_packed_weights_bytes_arm_dsp(out_features, in_features);
+}
+
+Status fc_pack_weights_s8(const int8_t* weights, int32_t out_features, int32_t in_features, int16_t* dst,
+                          size_t dst_bytes) {
+  if (weights == nullptr || dst == nullptr || reinterpret_cast<uintptr_t>(dst) % 8 != 0) {
+    return Status::kInvalidArgument;
+  }
+  const size_t need = fc_packed_weights_bytes(out_features, in_features);
+  if (need == 0) return Status::kUnsupported;
+  if (dst_bytes < need) return Status::kInvalidArgument;
+  detail::fc_pack_weights_arm_dsp(weights, out_features, in_features, dst);
+  return Status::kOk;
+}
+
 Status fully_connected_s8(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                           const int8_t* weights, const int32_t* bias, int8_t* output, KernelPath path) {
   XD_RETURN_IF_ERROR(validate(dims, quant, input, weights, output));
+  if (quant.packed_weights != nullptr &&
+      (dims.in_features > kMaxPackedFcFeatures || dims.out_features > kMaxPackedFcFeatures)) {
+    return Status::kInvalidArgument;
+  }
   if (path == KernelPath::kAuto) path = best_kernel_path();
   if (!kernel_path_available(path)) return Status::kUnsupported;
   if (path == KernelPath::kAvxVnni) {

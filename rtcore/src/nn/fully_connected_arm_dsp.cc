@@ -1,27 +1,40 @@
-// The Cortex-M DSP-extension path of fully_connected_s8 (Armv7E-M: Cortex-M4/M7/M33), the
-// CMSIS-NN arm_nn_vec_mat_mult_t_s8 scheme: four int8 at a time are sign-extended into two
-// int16 pairs (SXTB16 of the word and of the word rotated by 8), the input offset is added in
-// the same step (SXTAB16), and SMLAD adds both pair products to the accumulator.
+// The Cortex-M DSP-extension paths of fully_connected_s8 (Armv7E-M: Cortex-M4/M7/M33).
+//
+// Packed weights (FcQuant::packed_weights, fc_pack_weights_s8): the weights as int16, four
+// output rows interleaved per step of four inputs, so that one 64-bit load (LDRD) gives two
+// ready SMLAD operands and no weight needs a sign extension at run time. The activations of
+// the one or two batch rows in flight are widened once per call (x + input_offset as int16,
+// zero-padded to the step) into a stack buffer, so the inner loop is loads and SMLADs only:
+// batch 1 keeps 4 rows in flight (one activation load feeds 8 SMLADs), batch 2 keeps 2 rows
+// x 2 batch rows (one weight load feeds 4). The int32 accumulators of a call land in a stack
+// buffer and are requantized in a separate loop (timed as its own stage by the stage profile).
+//
+// Row-major weights (no packed form): CMSIS-NN's arm_nn_vec_mat_mult_t_s8 scheme. SXTAB16
+// adds the input offset while sign-extending two int8 pairs, SXTB16 (with the ROR 8 folded
+// in) extends the weights, SMLAD accumulates two products; two output rows share each input.
 //
 // Bit-identity with the reference: x + input_offset lies in [-255, 255] (exact in int16), each
 // SMLAD adds two exact products of at most 128 * 255, and the row sum stays below 2^31 by the
 // kMaxFcFeatures contract: integer addition in any order gives the reference's acc exactly.
-// Two output rows share each loaded input word. Rows need no alignment (unaligned LDR).
 #include "fully_connected_internal.h"
+#include "xd/rtcore/stage_profile.h"
 
 #if defined(__ARM_FEATURE_DSP)
 #include <arm_acle.h>
+#include <stddef.h>
 #include <string.h>
 
 namespace xd::nn::detail {
 namespace {
 
-inline uint32_t load_word(const int8_t* p) {
+inline uint32_t load_word(const void* p) {
   uint32_t v;
   memcpy(&v, p, sizeof(v));  // one LDR: the M7 allows unaligned word loads
   return v;
 }
 inline uint32_t rotate8(uint32_t v) { return (v >> 8) | (v << 24); }  // folds into SXTB16's ROR
+
+// ---- row-major int8 weights -------------------------------------------------------------
 
 // Input bytes [x0 x1 x2 x3] + offset as int16 pairs: even = (x0, x2), odd = (x1, x3).
 struct InputPairs {
@@ -38,12 +51,8 @@ inline int32_t dot4(const int8_t* w, const InputPairs& x, int32_t acc) {
   return __smlad(__sxtb16(static_cast<int8x4_t>(rotate8(v))), x.odd, acc);
 }
 
-}  // namespace
-
-bool cpu_has_arm_dsp() { return true; }
-
-void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
-                                const int8_t* weights, const int32_t* bias, int8_t* output) {
+void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
+               const int32_t* bias, int8_t* output) {
   const int32_t in = dims.in_features;
   const int32_t out = dims.out_features;
   const int32_t vec_end = in - in % 4;
@@ -81,6 +90,254 @@ void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const 
   }
 }
 
+// ---- packed int16 weights ---------------------------------------------------------------
+
+// Packed layout: groups of 4 rows (out padded to a multiple of 4), steps of 4 inputs (in
+// padded to a multiple of 16 with zeros, so that the loops below run whole 4-step rounds); per
+// group and step 16 int16: row 0's 4 weights, row 1's, 2's, 3's.
+constexpr int32_t kGroupRows = 4;
+constexpr int32_t kStepInputs = 4;
+constexpr int32_t kUnrollSteps = 4;
+constexpr int32_t kBlockWeights = kGroupRows * kStepInputs;
+
+int32_t padded_steps(int32_t in) {
+  const int32_t round = kStepInputs * kUnrollSteps;
+  return (in + round - 1) / round * kUnrollSteps;
+}
+int32_t padded_groups(int32_t out) { return (out + kGroupRows - 1) / kGroupRows; }
+
+// x + offset as int16, zero-padded to steps * 4 (so padded weights meet zeros, never garbage);
+// input i lands at xs[(i / 4) * stride + i % 4] (stride 8 interleaves two batch rows per step).
+void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int32_t stride, int16_t* xs) {
+  const uint32_t off16 = static_cast<uint16_t>(static_cast<int16_t>(offset));
+  const int16x2_t offset_pair = static_cast<int16x2_t>(off16 | (off16 << 16));
+  int32_t i = 0;
+  int16_t* dst = xs;
+  for (; i + 4 <= in; i += 4, dst += stride) {
+    const uint32_t v = load_word(x + i);
+    const uint32_t even = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(v)));  // x0, x2
+    const uint32_t odd = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(rotate8(v))));  // x1, x3
+    const uint32_t lo = (even & 0xffffu) | (odd << 16);      // x0, x1
+    const uint32_t hi = (even >> 16) | (odd & 0xffff0000u);  // x2, x3
+    memcpy(dst, &lo, 4);
+    memcpy(dst + 2, &hi, 4);
+  }
+  for (; i < steps * kStepInputs; ++i) {
+    xs[(i / kStepInputs) * stride + i % kStepInputs] = i < in ? static_cast<int16_t>(x[i] + offset) : 0;
+  }
+}
+
+// The two inner loops are written in assembly: GCC splits 64-bit loads into two LDRs on the M7
+// and never forms LDM, which loads four weight words (two rows of a step) in one instruction.
+// Both read only buffers complete before the loop (the asm has a memory input and clobber).
+// Per step of 4 inputs (16 multiply-adds), 3 loads and 8 SMLADs; the loop test runs once per
+// 4 steps (padded_steps() is a multiple of 4): 46 instructions per 64 multiply-adds.
+#define XD_BATCH1_STEP                         \
+  "ldrd %[x0], %[x1], [%[x]], #8\n\t"         \
+  "ldmia %[w]!, {r8, r9, r10, r11}\n\t"       \
+  "smlad %[a0], r8, %[x0], %[a0]\n\t"         \
+  "smlad %[a0], r9, %[x1], %[a0]\n\t"         \
+  "smlad %[a1], r10, %[x0], %[a1]\n\t"        \
+  "smlad %[a1], r11, %[x1], %[a1]\n\t"        \
+  "ldmia %[w]!, {r8, r9, r10, r11}\n\t"       \
+  "smlad %[a2], r8, %[x0], %[a2]\n\t"         \
+  "smlad %[a2], r9, %[x1], %[a2]\n\t"         \
+  "smlad %[a3], r10, %[x0], %[a3]\n\t"        \
+  "smlad %[a3], r11, %[x1], %[a3]\n\t"
+
+// acc[r] for the 4 rows of each group, one batch row: each activation load feeds 8 SMLADs.
+void packed_batch1(const int16_t* packed, int32_t groups, int32_t steps, const int16_t* xs, int32_t* acc) {
+  const int16_t* w = packed;
+  const int16_t* const x_end = xs + steps * kStepInputs;
+  int32_t* const acc_end = acc + groups * kGroupRows;
+  for (; acc != acc_end; acc += kGroupRows) {
+    int32_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+    const int16_t* x = xs;
+    uint32_t x0, x1;
+    asm volatile(
+        "1:\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP
+        "cmp %[x], %[x_end]\n\t"
+        "bne 1b\n\t"
+        : [a0] "+r"(a0), [a1] "+r"(a1), [a2] "+r"(a2), [a3] "+r"(a3), [x] "+r"(x), [w] "+r"(w),
+          [x0] "=&r"(x0), [x1] "=&r"(x1)
+        : [x_end] "r"(x_end)
+        : "r8", "r9", "r10", "r11", "cc", "memory");
+    acc[0] = a0;
+    acc[1] = a1;
+    acc[2] = a2;
+    acc[3] = a3;
+  }
+}
+#undef XD_BATCH1_STEP
+
+#define XD_BATCH2_STEP                           \
+  "ldmia %[x]!, {r8, r9, r10, r11}\n\t"         \
+  "ldrd %[w0], %[w1], [%[w], #32]!\n\t"         \
+  "smlad %[p0], %[w0], r8, %[p0]\n\t"           \
+  "smlad %[p0], %[w1], r9, %[p0]\n\t"           \
+  "smlad %[q0], %[w0], r10, %[q0]\n\t"          \
+  "smlad %[q0], %[w1], r11, %[q0]\n\t"          \
+  "ldrd %[w0], %[w1], [%[w], #8]\n\t"           \
+  "smlad %[p1], %[w0], r8, %[p1]\n\t"           \
+  "smlad %[p1], %[w1], r9, %[p1]\n\t"           \
+  "smlad %[q1], %[w0], r10, %[q1]\n\t"          \
+  "smlad %[q1], %[w1], r11, %[q1]\n\t"
+
+// Two batch rows, interleaved per step in xs (x's 4 lanes, then z's): 2 rows of a group per
+// pass, each weight load feeds 4 SMLADs.
+void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const int16_t* xs, int32_t* acc0,
+                   int32_t* acc1) {
+  const int32_t group_weights = steps * kBlockWeights;
+  const int16_t* const x_end = xs + 2 * steps * kStepInputs;
+  for (int32_t r = 0; r < groups * kGroupRows; r += 2) {
+    // One block before this pass's first row pair: the pre-indexed load steps onto it.
+    const int16_t* w =
+        packed + static_cast<ptrdiff_t>(r / kGroupRows) * group_weights + (r % kGroupRows) * 4 - kBlockWeights;
+    int32_t p0 = 0, p1 = 0, q0 = 0, q1 = 0;  // p: batch row 0, q: batch row 1; rows r, r + 1
+    const int16_t* x = xs;
+    uint32_t w0, w1;
+    asm volatile(
+        "1:\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP
+        "cmp %[x], %[x_end]\n\t"
+        "bne 1b\n\t"
+        : [p0] "+r"(p0), [p1] "+r"(p1), [q0] "+r"(q0), [q1] "+r"(q1), [x] "+r"(x), [w] "+r"(w),
+          [w0] "=&r"(w0), [w1] "=&r"(w1)
+        : [x_end] "r"(x_end)
+        : "r8", "r9", "r10", "r11", "cc", "memory");
+    acc0[r] = p0;
+    acc0[r + 1] = p1;
+    acc1[r] = q0;
+    acc1[r + 1] = q1;
+  }
+}
+#undef XD_BATCH2_STEP
+
+// requantize() of quantization.h for right shifts r >= 0 and |a| < 2^29 (every output of the
+// shipped layers), in 32 bits: high = (a * m + 2^30) >> 31 as requantize_right, then
+// floor((high + c) / 2^r) with c = (2^r - [high < 0]) >> 1, which equals the reference's
+// rounding floor(high / 2^r) + [rem > 2^(r-1) - 1 + [high < 0]]: for r >= 1, c is
+// 2^(r-1) - [high < 0] in [0, 2^r) and floor((high + c) / 2^r) = floor(high / 2^r) +
+// [rem + c >= 2^r]; for r = 0 both are high. |high| < 2^29 keeps high + c inside int32.
+// Everything else (left shifts, huge accumulators) takes the reference code, out of line.
+inline bool fast_requantize_case(int32_t a, int32_t shift) {
+  return shift <= 0 && static_cast<uint32_t>(a + (1 << 29)) < (1u << 30);
+}
+inline int32_t requantize_fast(int32_t a, int32_t multiplier, int32_t right) {
+  const int64_t ab = static_cast<int64_t>(a) * static_cast<int64_t>(multiplier);
+  const int32_t high = static_cast<int32_t>(static_cast<uint64_t>(ab + (1ll << 30)) >> 31);
+  const int32_t c = static_cast<int32_t>(((1u << right) - (static_cast<uint32_t>(high) >> 31)) >> 1);
+  return (high + c) >> right;
+}
+__attribute__((noinline)) int32_t requantize_other(int32_t a, int32_t multiplier, int32_t shift) {
+  return requantize(a, multiplier, shift);
+}
+
+enum class Clamp : uint8_t { kNone, kRelu, kGeneral };  // [-128, 127], [zp, 127], anything else
+
+template <bool kHasBias, Clamp kClamp>
+void requantize_row(const int32_t* acc, const int32_t* bias, const FcQuant& quant, int32_t out, int8_t* y) {
+  // Locals: the int8 stores below may alias anything, so fields would be reloaded per output.
+  const int32_t* const multiplier = quant.multiplier;
+  const int32_t* const shift = quant.shift;
+  const int32_t output_offset = quant.output_offset;
+  const int32_t lo = quant.activation_min, hi = quant.activation_max;
+  for (int32_t o = 0; o < out; ++o) {
+    const int32_t a = kHasBias ? acc[o] + bias[o] : acc[o];
+    const int32_t sh = shift[o];
+    int32_t v = __builtin_expect(fast_requantize_case(a, sh), 1) ? requantize_fast(a, multiplier[o], -sh)
+                                                                 : requantize_other(a, multiplier[o], sh);
+    v = __ssat(v + output_offset, 8);  // exact: the clamp below is inside [-128, 127] anyway
+    if (kClamp != Clamp::kNone) v = v < lo ? lo : v;
+    if (kClamp == Clamp::kGeneral) v = v > hi ? hi : v;
+    y[o] = static_cast<int8_t>(v);
+  }
+}
+
+template <bool kHasBias>
+void requantize_row(const int32_t* acc, const int32_t* bias, const FcQuant& quant, int32_t out, int8_t* y) {
+  if (quant.activation_max != 127) {
+    requantize_row<kHasBias, Clamp::kGeneral>(acc, bias, quant, out, y);
+  } else if (quant.activation_min != -128) {
+    requantize_row<kHasBias, Clamp::kRelu>(acc, bias, quant, out, y);
+  } else {
+    requantize_row<kHasBias, Clamp::kNone>(acc, bias, quant, out, y);
+  }
+}
+
+void requantize_row(const int32_t* acc, const int32_t* bias, const FcQuant& quant, int32_t out, int8_t* y) {
+  if (bias != nullptr) {
+    requantize_row<true>(acc, bias, quant, out, y);
+  } else {
+    requantize_row<false>(acc, bias, quant, out, y);
+  }
+}
+
+void packed(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int16_t* weights,
+            const int32_t* bias, int8_t* output) {
+  const int32_t in = dims.in_features;
+  const int32_t out = dims.out_features;
+  const int32_t steps = padded_steps(in);
+  const int32_t groups = padded_groups(out);
+  alignas(8) int16_t xs[2 * kMaxPackedFcFeatures];
+  alignas(8) int32_t acc[2][kMaxPackedFcFeatures];
+  const bool profiled = xd_stage_profile_on() != 0;
+  for (int32_t b = 0; b < dims.batches; b += 2) {
+    const bool pair = b + 1 < dims.batches;
+    const int8_t* x = input + static_cast<size_t>(b) * in;
+    int8_t* y = output + static_cast<size_t>(b) * out;
+    uint64_t mark = 0;
+    if (pair) {
+      widen_input(x, in, quant.input_offset, steps, 2 * kStepInputs, xs);
+      widen_input(x + in, in, quant.input_offset, steps, 2 * kStepInputs, xs + kStepInputs);
+    } else {
+      widen_input(x, in, quant.input_offset, steps, kStepInputs, xs);
+    }
+    asm volatile("" ::: "memory");  // xs is complete before the LDRD loops read it
+    if (pair) {
+      packed_batch2(weights, groups, steps, xs, acc[0], acc[1]);
+    } else {
+      packed_batch1(weights, groups, steps, xs, acc[0]);
+    }
+    if (profiled) mark = xd_stage_profile_begin();
+    requantize_row(acc[0], bias, quant, out, y);
+    if (pair) requantize_row(acc[1], bias, quant, out, y + out);
+    if (profiled) xd_stage_profile_end(XD_PROFILE_REQUANTIZE, mark);
+  }
+}
+
+}  // namespace
+
+bool cpu_has_arm_dsp() { return true; }
+
+size_t fc_packed_weights_bytes_arm_dsp(int32_t out, int32_t in) {
+  if (out < 1 || in < 1 || out > kMaxPackedFcFeatures || in > kMaxPackedFcFeatures) return 0;
+  return sizeof(int16_t) * static_cast<size_t>(padded_groups(out)) * padded_steps(in) * kBlockWeights;
+}
+
+void fc_pack_weights_arm_dsp(const int8_t* weights, int32_t out, int32_t in, int16_t* dst) {
+  const int32_t steps = padded_steps(in);
+  for (int32_t g = 0; g < padded_groups(out); ++g) {
+    for (int32_t s = 0; s < steps; ++s) {
+      int16_t* block = dst + (static_cast<size_t>(g) * steps + s) * kBlockWeights;
+      for (int32_t r = 0; r < kGroupRows; ++r) {
+        for (int32_t t = 0; t < kStepInputs; ++t) {
+          const int32_t o = g * kGroupRows + r, i = s * kStepInputs + t;
+          block[r * kStepInputs + t] = o < out && i < in ? weights[static_cast<size_t>(o) * in + i] : 0;
+        }
+      }
+    }
+  }
+}
+
+void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                const int8_t* weights, const int32_t* bias, int8_t* output) {
+  if (quant.packed_weights != nullptr) {
+    packed(dims, quant, input, quant.packed_weights, bias, output);
+  } else {
+    row_major(dims, quant, input, weights, bias, output);
+  }
+}
+
 }  // namespace xd::nn::detail
 
 #else
@@ -88,6 +345,8 @@ void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const 
 namespace xd::nn::detail {
 
 bool cpu_has_arm_dsp() { return false; }
+size_t fc_packed_weights_bytes_arm_dsp(int32_t, int32_t) { return 0; }
+void fc_pack_weights_arm_dsp(const int8_t*, int32_t, int32_t, int16_t*) {}
 void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                 const int8_t* weights, const int32_t* bias, int8_t* output) {
   fully_connected_s8_reference(dims, quant, input, weights, bias, output);

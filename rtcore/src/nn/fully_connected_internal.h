@@ -22,7 +22,10 @@ void fully_connected_s8_avx2(const FcDims& dims, const FcQuant& quant, const int
 void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                  const int8_t* weights, const int32_t* bias, int8_t* output);
 // Armv7E-M DSP extension (SMLAD/SXTB16); cpu_has_arm_dsp() is a compile-time fact there.
+// Uses quant.packed_weights when set (the fc_pack_weights_s8 layout), else the int8 rows.
 bool cpu_has_arm_dsp();
+size_t fc_packed_weights_bytes_arm_dsp(int32_t out_features, int32_t in_features);  // 0: not there
+void fc_pack_weights_arm_dsp(const int8_t* weights, int32_t out_features, int32_t in_features, int16_t* dst);
 void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                 const int8_t* weights, const int32_t* bias, int8_t* output);
 

@@ -86,6 +86,10 @@ typedef struct xd_planner_config {
   const char* required_env_prefix; /* NULL, or refuse a pack whose env does not start with it */
   int batch_segments;              /* nonzero: one denoiser call per DDIM step for all K segments
                                       (the same plans, bit for bit; ~100 KB more arena), 0: K calls */
+  size_t packed_weight_bytes_max;  /* arena for the denoiser's weights in the int8 kernel's packed
+                                      form (2 bytes per weight, ~3x faster on Cortex-M DSP; layers
+                                      in order while they fit; the same plans). 0 (default): none.
+                                      Costs nothing where no kernel uses it (x86) */
 } xd_planner_config;
 
 /* The platform's monotonic clock in microseconds (any origin, never decreasing). Must not

@@ -46,9 +46,10 @@ class QuantizedMlp {
   // kUnsupportedVersion. O(section bytes). No memory.
   static Status validate(ByteSpan section, NetworkInfo* info);
 
-  // The arena bytes configure() takes for this section and max_batch (for sizing the buffer).
+  // The arena bytes configure() takes for this section and max_batch (for sizing the buffer),
+  // with the same packed_weight_bytes_max as configure().
   static Status arena_bytes(ByteSpan section, uint32_t max_batch, size_t* bytes,
-                            bool dequantize_float = false);
+                            bool dequantize_float = false, size_t packed_weight_bytes_max = 0);
 
   // Validates, then carves persistent memory for max_batch rows (1 .. 1024). Errors: those of
   // validate, kInvalidArgument (max_batch, misaligned section), kArenaFull, kArenaSealed.
@@ -56,7 +57,15 @@ class QuantizedMlp {
   // dequantize_float: when the section has no float weights, build them in the arena from the
   // int8 ones (w = q * weight_scale, b = q * in_scale * weight_scale; 4 bytes per parameter),
   // so that kFloat runs the same network in float: the host's fair float / int8 comparison.
-  Status configure(ByteSpan section, Arena& arena, uint32_t max_batch = 1, bool dequantize_float = false);
+  // packed_weight_bytes_max: arena the layers may take for their weights in the kernel's packed
+  // form (nn::fc_pack_weights_s8: 2 bytes per weight, about 3x faster on the Cortex-M DSP path);
+  // layers are packed in order while the total fits. 0 packs nothing; where no kernel uses
+  // packed weights (x86) nothing is packed and no memory taken whatever the cap.
+  Status configure(ByteSpan section, Arena& arena, uint32_t max_batch = 1, bool dequantize_float = false,
+                   size_t packed_weight_bytes_max = 0);
+  // Layers that run from packed weights, and their arena bytes.
+  uint32_t packed_layers() const { return packed_layers_; }
+  size_t packed_weight_bytes() const { return packed_bytes_; }
 
   bool configured() const { return configured_; }
   uint32_t input_dim() const { return info_.input_dim; }
@@ -74,6 +83,9 @@ class QuantizedMlp {
 
   // Picks the int8 kernel path (kAuto by default; kReference for bit-exact cross-checks).
   void set_kernel_path(nn::KernelPath path) { kernel_path_ = path; }
+  // Books this network's runs in the stage profile (xd/rtcore/stage_profile.h) when that is on;
+  // the planner sets it for the denoiser, so that the profile covers the denoise stage only.
+  void set_stage_profiled(bool on) { stage_profiled_ = on; }
 
  private:
   struct Layer {
@@ -94,12 +106,15 @@ class QuantizedMlp {
     int32_t* multiplier = nullptr;
     int32_t* shift = nullptr;
     int32_t* weight_sums = nullptr;  // per output channel, for the VNNI kernel
+    const int16_t* packed_weights = nullptr;  // the kernel's packed form, when it got the arena
     nn::AddQuant add;                // the skip add (skip == kAdd), filled at configure
   };
 
   // One pass over the section. layers == nullptr: validate only; else fill layers[] (their
   // multiplier/shift arrays are set later by configure).
   static Status parse(ByteSpan section, NetworkInfo* info, Layer* layers);
+  // Bytes of layer (in, out) packed, or 0 when it is not packed under the running total/cap.
+  static size_t packed_bytes_for(uint32_t in, uint32_t out, size_t used, size_t cap);
   Status run_int8(const float* input, float* output, uint32_t batch);
   Status run_float(const float* input, float* output, uint32_t batch);
 
@@ -110,8 +125,11 @@ class QuantizedMlp {
   float input_scale_ = 1.0f;
   int32_t input_zero_point_ = 0;
   uint32_t max_batch_ = 0;
+  uint32_t packed_layers_ = 0;
+  size_t packed_bytes_ = 0;
   nn::KernelPath kernel_path_ = nn::KernelPath::kAuto;
   bool float_path_ = false;
+  bool stage_profiled_ = false;
   bool configured_ = false;
 };
 

@@ -78,6 +78,10 @@ struct PlannerConfig {
   // plans, bit for bit) whenever prev_chunk_updated is false. The denoiser batch and its
   // buffers grow from 2N to 2NK rows (about 100 KB more arena for N = 1, K = 12).
   bool batch_segments = false;
+  // Arena the denoiser may take for its weights in the int8 kernel's packed form (2 bytes per
+  // weight; the Cortex-M DSP kernel runs about 3x faster from it; layers packed in order while
+  // they fit). 0: none. Where no kernel uses packed weights (x86) it costs nothing. Same plans.
+  size_t packed_weight_bytes_max = 0;
 };
 
 // What the vehicle found while following the previous plan (PlanFollower::next_request fills

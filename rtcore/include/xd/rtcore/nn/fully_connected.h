@@ -14,7 +14,10 @@
 // (u8 x s8 dot products into int32), picked at run time by what the CPU has; on Armv7E-M
 // (Cortex-M4/M7, compiled in when __ARM_FEATURE_DSP) a DSP-extension path (SXTB16/SMLAD, as
 // CMSIS-NN). All are bit-identical: their integer arithmetic is exact.
-// Scratch: none (fully_connected_s8_get_buffer_size() is 0). Nothing allocates.
+// Packed weights: the DSP path runs about 3x faster from weights widened to int16 once, at
+// configure (fc_pack_weights_s8: 2 bytes per weight, in caller memory), than from int8 rows.
+// Scratch: none from the caller (fully_connected_s8_get_buffer_size() is 0); the packed DSP
+// path keeps 12 KB on the stack (two widened input rows and their accumulators). Nothing allocates.
 // Cost: batches * out_features * in_features multiply-adds.
 #pragma once
 #include <stddef.h>
@@ -42,7 +45,21 @@ struct FcQuant {
   // computes them on every call, which costs a second dot product per weight. Ignored by the
   // other paths. Must match the weights exactly, or the VNNI result is wrong.
   const int32_t* weight_sums = nullptr;
+  // Optional: the same weights in fc_pack_weights_s8's layout, for the Cortex-M DSP path (the
+  // others ignore it). Must match the weights exactly, or every path but the reference differs.
+  const int16_t* packed_weights = nullptr;
 };
+
+// The packed weights of the Cortex-M DSP path: int16, four output rows interleaved per step of
+// four inputs, zero-padded to multiples of 4 (two SMLAD operands per 64-bit load, no sign
+// extension at run time). Bytes of the packed form of an [out][in] matrix on this CPU: 0 where
+// no kernel uses it (x86) or beyond kMaxPackedFcFeatures; then leave packed_weights null.
+constexpr int32_t kMaxPackedFcFeatures = 1024;
+size_t fc_packed_weights_bytes(int32_t out_features, int32_t in_features);
+// Fills dst (fc_packed_weights_bytes() bytes, 8-byte aligned) from row-major weights. O(out * in).
+// Errors: kInvalidArgument (null, misaligned, dst_bytes too small), kUnsupported (bytes are 0).
+Status fc_pack_weights_s8(const int8_t* weights, int32_t out_features, int32_t in_features, int16_t* dst,
+                          size_t dst_bytes);
 
 // sums[o] = sum_i weights[o][i] for a [out][in] weight matrix. O(out * in).
 void weight_sums_s8(const int8_t* weights, int32_t out_features, int32_t in_features, int32_t* sums);

@@ -39,6 +39,18 @@ inline int32_t requantize(int32_t acc, int32_t multiplier, int32_t shift) {
   return rounding_divide_by_pot(saturating_rounding_doubling_high_mul(clamped, multiplier), right);
 }
 
+// requantize(acc, multiplier, -right) for multiplier >= 0 and right in [0, 31], bit for bit,
+// in 32-bit steps around one 32 x 32 -> 64 multiply (the kernels' per-output hot path):
+// (a * m + 2^30) >> 31 equals the nudged, truncating division above for either sign of a * m
+// (both are floor((a * m + 2^30) / 2^31)), and the shift is rounding_divide_by_pot's form.
+inline int32_t requantize_right(int32_t acc, int32_t multiplier, int32_t right) {
+  const int64_t ab = static_cast<int64_t>(acc) * static_cast<int64_t>(multiplier);
+  const int32_t high = static_cast<int32_t>(static_cast<uint64_t>(ab + (1ll << 30)) >> 31);
+  const int32_t mask = static_cast<int32_t>((1u << right) - 1u);
+  const int32_t threshold = (mask >> 1) - (high >> 31);  // + 1 when high < 0
+  return (high >> right) + ((high & mask) > threshold ? 1 : 0);
+}
+
 // float <-> int8 with scale and zero point: q = clamp(round_half_away(x / scale) + zp).
 // NaN maps to the zero point. No libm.
 void quantize_f32_s8(const float* in, int8_t* out, int32_t count, float scale, int32_t zero_point);
