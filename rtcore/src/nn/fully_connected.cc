@@ -40,10 +40,13 @@ Status validate(const FcDims& dims, const FcQuant& quant, const int8_t* input, c
       quant.activation_min > quant.activation_max) {
     return Status::kInvalidArgument;
   }
+  // Branch-free: this runs on every call, once per output channel.
+  uint32_t bad = 0;
   for (int32_t o = 0; o < dims.out_features; ++o) {
-    if (quant.shift[o] < -31 || quant.shift[o] > 30 || quant.multiplier[o] < 0) return Status::kInvalidArgument;
+    const uint32_t shift = static_cast<uint32_t>(quant.shift[o]);  // in [-31, 30]: both sign bits clear
+    bad |= (shift + 31u) | (30u - shift) | static_cast<uint32_t>(quant.multiplier[o]);
   }
-  return Status::kOk;
+  return (bad >> 31) != 0 ? Status::kInvalidArgument : Status::kOk;
 }
 
 }  // namespace

@@ -107,23 +107,29 @@ int32_t padded_steps(int32_t in) {
 int32_t padded_groups(int32_t out) { return (out + kGroupRows - 1) / kGroupRows; }
 
 // x + offset as int16, zero-padded to steps * 4 (so padded weights meet zeros, never garbage);
-// input i lands at xs[(i / 4) * stride + i % 4] (stride 8 interleaves two batch rows per step).
-void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int32_t stride, int16_t* xs) {
+// input i lands at xs[(i / 4) * kStride + i % 4] (stride 8 interleaves two batch rows per
+// step). Per 4 inputs: LDR, SXTAB16 twice (the second with ROR 8), PKHBT/PKHTB back into
+// input order, one STRD.
+template <int32_t kStride>
+void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int16_t* xs) {
   const uint32_t off16 = static_cast<uint16_t>(static_cast<int16_t>(offset));
-  const int16x2_t offset_pair = static_cast<int16x2_t>(off16 | (off16 << 16));
-  int32_t i = 0;
+  const uint32_t offset_pair = off16 | (off16 << 16);
   int16_t* dst = xs;
-  for (; i + 4 <= in; i += 4, dst += stride) {
-    const uint32_t v = load_word(x + i);
-    const uint32_t even = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(v)));  // x0, x2
-    const uint32_t odd = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(rotate8(v))));  // x1, x3
-    const uint32_t lo = (even & 0xffffu) | (odd << 16);      // x0, x1
-    const uint32_t hi = (even >> 16) | (odd & 0xffff0000u);  // x2, x3
-    memcpy(dst, &lo, 4);
-    memcpy(dst + 2, &hi, 4);
+  const int8_t* const x_end = x + in / kStepInputs * kStepInputs;
+  for (const int8_t* p = x; p != x_end; p += kStepInputs, dst += kStride) {
+    const uint32_t v = load_word(p);
+    uint32_t even, odd, lo, hi;
+    asm("sxtab16 %[e], %[o16], %[v]\n\t"               // x0, x2
+        "sxtab16 %[d], %[o16], %[v], ror #8\n\t"       // x1, x3
+        "pkhbt %[lo], %[e], %[d], lsl #16\n\t"         // x0, x1
+        "pkhtb %[hi], %[d], %[e], asr #16\n\t"         // x2, x3
+        : [e] "=&r"(even), [d] "=&r"(odd), [lo] "=&r"(lo), [hi] "=&r"(hi)
+        : [o16] "r"(offset_pair), [v] "r"(v));
+    const uint32_t pair[2] = {lo, hi};
+    memcpy(dst, pair, sizeof(pair));
   }
-  for (; i < steps * kStepInputs; ++i) {
-    xs[(i / kStepInputs) * stride + i % kStepInputs] = i < in ? static_cast<int16_t>(x[i] + offset) : 0;
+  for (int32_t i = in / kStepInputs * kStepInputs; i < steps * kStepInputs; ++i) {
+    xs[(i / kStepInputs) * kStride + i % kStepInputs] = i < in ? static_cast<int16_t>(x[i] + offset) : 0;
   }
 }
 
@@ -131,7 +137,8 @@ void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int
 // and never forms LDM, which loads four weight words (two rows of a step) in one instruction.
 // Both read only buffers complete before the loop (the asm has a memory input and clobber).
 // Per step of 4 inputs (16 multiply-adds), 3 loads and 8 SMLADs; the loop test runs once per
-// 4 steps (padded_steps() is a multiple of 4): 46 instructions per 64 multiply-adds.
+// 8 steps, then one round of 4 when left (padded_steps() is a multiple of 4): about 90
+// instructions per 128 multiply-adds.
 #define XD_BATCH1_STEP                         \
   "ldrd %[x0], %[x1], [%[x]], #8\n\t"         \
   "ldmia %[w]!, {r8, r9, r10, r11}\n\t"       \
@@ -149,18 +156,26 @@ void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int
 void packed_batch1(const int16_t* packed, int32_t groups, int32_t steps, const int16_t* xs, int32_t* acc) {
   const int16_t* w = packed;
   const int16_t* const x_end = xs + steps * kStepInputs;
+  const int16_t* const x_end8 = xs + steps / 8 * 8 * kStepInputs;  // 8 steps per round, then 4
   int32_t* const acc_end = acc + groups * kGroupRows;
   for (; acc != acc_end; acc += kGroupRows) {
     int32_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
     const int16_t* x = xs;
     uint32_t x0, x1;
     asm volatile(
-        "1:\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP
-        "cmp %[x], %[x_end]\n\t"
+        "cmp %[x], %[x_end8]\n\t"
+        "beq 2f\n\t"
+        "1:\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP
+            XD_BATCH1_STEP XD_BATCH1_STEP
+        "cmp %[x], %[x_end8]\n\t"
         "bne 1b\n\t"
+        "2:\n\t"
+        "cmp %[x], %[x_end]\n\t"
+        "beq 3f\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP
+        "3:\n\t"
         : [a0] "+r"(a0), [a1] "+r"(a1), [a2] "+r"(a2), [a3] "+r"(a3), [x] "+r"(x), [w] "+r"(w),
           [x0] "=&r"(x0), [x1] "=&r"(x1)
-        : [x_end] "r"(x_end)
+        : [x_end] "r"(x_end), [x_end8] "r"(x_end8)
         : "r8", "r9", "r10", "r11", "cc", "memory");
     acc[0] = a0;
     acc[1] = a1;
@@ -189,6 +204,7 @@ void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const i
                    int32_t* acc1) {
   const int32_t group_weights = steps * kBlockWeights;
   const int16_t* const x_end = xs + 2 * steps * kStepInputs;
+  const int16_t* const x_end8 = xs + 2 * (steps / 8 * 8) * kStepInputs;  // 8 steps per round, then 4
   for (int32_t r = 0; r < groups * kGroupRows; r += 2) {
     // One block before this pass's first row pair: the pre-indexed load steps onto it.
     const int16_t* w =
@@ -197,12 +213,19 @@ void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const i
     const int16_t* x = xs;
     uint32_t w0, w1;
     asm volatile(
-        "1:\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP
-        "cmp %[x], %[x_end]\n\t"
+        "cmp %[x], %[x_end8]\n\t"
+        "beq 2f\n\t"
+        "1:\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP
+            XD_BATCH2_STEP XD_BATCH2_STEP
+        "cmp %[x], %[x_end8]\n\t"
         "bne 1b\n\t"
+        "2:\n\t"
+        "cmp %[x], %[x_end]\n\t"
+        "beq 3f\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP
+        "3:\n\t"
         : [p0] "+r"(p0), [p1] "+r"(p1), [q0] "+r"(q0), [q1] "+r"(q1), [x] "+r"(x), [w] "+r"(w),
           [w0] "=&r"(w0), [w1] "=&r"(w1)
-        : [x_end] "r"(x_end)
+        : [x_end] "r"(x_end), [x_end8] "r"(x_end8)
         : "r8", "r9", "r10", "r11", "cc", "memory");
     acc0[r] = p0;
     acc0[r + 1] = p1;
@@ -287,10 +310,10 @@ void packed(const FcDims& dims, const FcQuant& quant, const int8_t* input, const
     int8_t* y = output + static_cast<size_t>(b) * out;
     uint64_t mark = 0;
     if (pair) {
-      widen_input(x, in, quant.input_offset, steps, 2 * kStepInputs, xs);
-      widen_input(x + in, in, quant.input_offset, steps, 2 * kStepInputs, xs + kStepInputs);
+      widen_input<2 * kStepInputs>(x, in, quant.input_offset, steps, xs);
+      widen_input<2 * kStepInputs>(x + in, in, quant.input_offset, steps, xs + kStepInputs);
     } else {
-      widen_input(x, in, quant.input_offset, steps, kStepInputs, xs);
+      widen_input<kStepInputs>(x, in, quant.input_offset, steps, xs);
     }
     asm volatile("" ::: "memory");  // xs is complete before the LDRD loops read it
     if (pair) {
