@@ -22,8 +22,8 @@ set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
 get_filename_component(XD_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 set(XD_FIRMWARE_PACK ${XD_ROOT}/packs/pointmaze-medium-stitch.xdp
     CACHE FILEPATH "The planner pack embedded in the image")
-set(XD_FIRMWARE_ARENA_BYTES 1048576
-    CACHE STRING "The planner arena in PSRAM (at most 16 MiB; the medium pack needs 217 KB)")
+set(XD_FIRMWARE_ARENA_BYTES 2097152
+    CACHE STRING "The medium image's planner arena in PSRAM (at most 16 MiB; the medium pack needs 243 KB, 1.2 MB with every denoiser layer packed)")
 set(XD_ENABLE_SIMD OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${XD_ROOT}/cmake)
@@ -50,17 +50,37 @@ function(xd_firmware_image name)
   set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${xd_link_script})
 endfunction()
 
-# The planner image: the pack embedded, the five OGBench tasks planned.
-set_source_files_properties(pack_blob.S PROPERTIES
-  COMPILE_DEFINITIONS "XD_PACK_PATH=\"${XD_FIRMWARE_PACK}\"" OBJECT_DEPENDS ${XD_FIRMWARE_PACK})
-xd_firmware_image(xd_firmware firmware_main.c pack_blob.S)
-xd_c_target_defaults(xd_firmware)
-target_compile_definitions(xd_firmware PRIVATE XD_ARENA_BYTES=${XD_FIRMWARE_ARENA_BYTES})
-target_link_libraries(xd_firmware PRIVATE xd_plan_tasks_lib)
-add_custom_command(TARGET xd_firmware POST_BUILD
-  COMMAND ${CMAKE_SIZE} -A $<TARGET_FILE:xd_firmware> > xd_firmware.size.txt
-  COMMAND ${CMAKE_SIZE} $<TARGET_FILE:xd_firmware>
-  VERBATIM)
+# A planner image: a pack embedded, the five OGBench tasks planned. The arena beyond the
+# planner's own need holds the denoiser's packed weights (the DSP kernel's fast path).
+# Optional CODE_BUDGET / ARENA_BUDGET (bytes) make the link fail when the image outgrows them.
+function(xd_planner_image name pack arena_bytes)
+  cmake_parse_arguments(ARG "" "CODE_BUDGET;ARENA_BUDGET" "" ${ARGN})
+  xd_firmware_image(${name} firmware_main.c pack_blob.S)
+  xd_c_target_defaults(${name})
+  target_compile_definitions(${name} PRIVATE XD_ARENA_BYTES=${arena_bytes} "XD_PACK_PATH=\"${pack}\"")
+  set_property(SOURCE pack_blob.S APPEND PROPERTY OBJECT_DEPENDS ${pack})
+  target_link_libraries(${name} PRIVATE xd_plan_tasks_lib)
+  if(ARG_CODE_BUDGET)
+    target_link_options(${name} PRIVATE -Wl,--defsym=__xd_code_budget=${ARG_CODE_BUDGET})
+  endif()
+  if(ARG_ARENA_BUDGET)
+    target_link_options(${name} PRIVATE -Wl,--defsym=__xd_arena_budget=${ARG_ARENA_BUDGET})
+  endif()
+  add_custom_command(TARGET ${name} POST_BUILD
+    COMMAND ${CMAKE_SIZE} -A $<TARGET_FILE:${name}> > ${name}.size.txt
+    COMMAND ${CMAKE_SIZE} $<TARGET_FILE:${name}>
+    VERBATIM)
+endfunction()
+
+# The medium image: RAM is not the limit here (the arena is in the 16 MiB PSRAM), so every
+# denoiser layer runs from packed weights.
+xd_planner_image(xd_firmware ${XD_FIRMWARE_PACK} ${XD_FIRMWARE_ARENA_BYTES})
+# The giant image within an STM32H7's budgets: 2 MiB of flash for code, constants and the
+# pack (SSRAM1's first 2 MiB here), 512 KiB of RAM for the arena (as the H7's AXI SRAM); the
+# denoiser packs the layers that fit in the rest of the arena.
+set(XD_FIRMWARE_GIANT_PACK ${XD_ROOT}/packs/pointmaze-giant-stitch.xdp
+    CACHE FILEPATH "The pack of the giant image (2 MiB flash, 512 KiB arena)")
+xd_planner_image(xd_firmware_giant ${XD_FIRMWARE_GIANT_PACK} 524288 CODE_BUDGET 0x200000 ARENA_BUDGET 0x80000)
 
 # The link-time heap check, proven: this probe calls malloc and must fail to link
 # (built only by the firmware_refuses_heap test).

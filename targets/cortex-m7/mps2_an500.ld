@@ -53,6 +53,13 @@ SECTIONS
 }
 
 ASSERT(__bss_end + 0x10000 <= __stack_top, "less than 64 KiB of stack left in SRAM")
+/* Budgets an image may set with --defsym (the giant image: an STM32H7's 2 MiB flash and a
+ * 512 KiB arena); without them the regions above are the limits. Flash use is everything
+ * loaded from CODE: .text, .ARM.exidx and the .data initialisers. */
+ASSERT(__data_load + SIZEOF(.data) - ORIGIN(CODE) <= (DEFINED(__xd_code_budget) ? __xd_code_budget : LENGTH(CODE)),
+       "xdiffuser firmware: code, constants and the pack exceed the image's flash budget")
+ASSERT(SIZEOF(.arena) <= (DEFINED(__xd_arena_budget) ? __xd_arena_budget : LENGTH(PSRAM)),
+       "xdiffuser firmware: the arena exceeds the image's RAM budget")
 ASSERT(!DEFINED(malloc) && !DEFINED(_malloc_r) && !DEFINED(free) && !DEFINED(_free_r) &&
        !DEFINED(calloc) && !DEFINED(_calloc_r) && !DEFINED(realloc) && !DEFINED(_realloc_r) &&
        !DEFINED(_sbrk) && !DEFINED(_sbrk_r) && !DEFINED(_Znwj) && !DEFINED(_Znaj) &&

@@ -15,16 +15,23 @@ add_test(NAME firmware_plan_hashes
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_hashes_test.sh ${XD_FIRMWARE_ELF})
 add_test(NAME firmware_refuses_heap
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_heap_probe_test.sh ${XD_FIRMWARE_DIR})
-set_tests_properties(firmware_plan_hashes firmware_refuses_heap PROPERTIES
+# The giant image (an STM32H7's 2 MiB flash and 512 KiB arena, enforced by its link): the five
+# giant plans equal x86's too.
+add_test(NAME firmware_plan_hashes_giant
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/firmware_hashes_test.sh ${XD_FIRMWARE_DIR}/xd_firmware_giant.elf)
+set_tests_properties(firmware_plan_hashes firmware_plan_hashes_giant firmware_refuses_heap PROPERTIES
   LABELS firmware SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # Instruction-count bounds per pack (packs/timing/*.tsv, label timing): the firmware under
 # QEMU -icount, and x86-64 under callgrind. Exact counts, so any growth past the margin fails.
 add_test(NAME timing_bounds_cortex_m7
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check cortex-m7 ${CMAKE_BINARY_DIR})
+add_test(NAME timing_bounds_cortex_m7_giant
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check cortex-m7 ${CMAKE_BINARY_DIR}
+          ${XD_FIRMWARE_DIR}/xd_firmware_giant.elf)
 add_test(NAME timing_bounds_x86_callgrind
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/timing/timing.sh check x86-64-callgrind ${CMAKE_BINARY_DIR})
-set_tests_properties(timing_bounds_cortex_m7 PROPERTIES
+set_tests_properties(timing_bounds_cortex_m7 timing_bounds_cortex_m7_giant PROPERTIES
   LABELS "timing;firmware" SKIP_RETURN_CODE 77 TIMEOUT 600)
 set_tests_properties(timing_bounds_x86_callgrind PROPERTIES LABELS timing SKIP_RETURN_CODE 77 TIMEOUT 900)
 

@@ -2,8 +2,12 @@
 # Deterministic timing: instruction counts per plan and per stage, worst case over the five
 # OGBench tasks of each pack, checked against packs/timing/<pack>.tsv.
 #
-#   cortex-m7         the firmware under QEMU -icount (its embedded pack only); stages as
-#                     the planner times them (validate, insert, search, waypoints, denoise, total)
+#   cortex-m7         the firmware images under QEMU -icount (xd_firmware.elf: the medium pack,
+#                     arena unconstrained; xd_firmware_giant.elf: the giant pack in an STM32H7's
+#                     2 MiB flash / 512 KiB arena); stages as the planner times them (validate,
+#                     insert, search, waypoints, denoise, total) and the denoise stage split by the
+#                     firmware's stage profile (denoise_layers, denoise_requantize,
+#                     denoise_elementwise, denoise_sampler)
 #   x86-64-callgrind  the C example under valgrind's callgrind, one dump per plan call
 #                     (--dump-after=xd_planner_plan); stages = inclusive cost of
 #                     RouteSearch::search (search), CompositionalSampler::sample (denoise), and
@@ -12,7 +16,8 @@
 # Both counts repeat exactly run to run (measured: identical twice in a row).
 #
 #   tools/timing/timing.sh table BUILD_DIR              the table (stages, 480 MHz estimate, sizes, RAM)
-#   tools/timing/timing.sh check TARGET BUILD_DIR       fail when a count exceeds its bound
+#   tools/timing/timing.sh check TARGET BUILD_DIR [ELF] fail when a count exceeds its bound
+#                                                       (cortex-m7: ELF, default xd_firmware.elf)
 #   tools/timing/timing.sh write BUILD_DIR [MARGIN_%]   regenerate the bounds (default margin 10 %)
 #
 # check skips (77) when its tool (qemu / valgrind / the firmware image) is missing, and fails
@@ -22,16 +27,18 @@ root="$(cd "$(dirname "$0")/../.." && pwd)"
 mode=${1:-}
 case "$mode" in
   table | write) build=${2:?BUILD_DIR}; margin=${3:-10} ;;
-  check) target=${2:?TARGET}; build=${3:?BUILD_DIR} ;;
+  check) target=${2:?TARGET}; build=${3:?BUILD_DIR}; check_elf=${4:-} ;;
   *) echo "usage: $0 table BUILD_DIR | check cortex-m7|x86-64-callgrind BUILD_DIR | write BUILD_DIR [MARGIN_%]" >&2; exit 2 ;;
 esac
-elf="$build/firmware/xd_firmware.elf"
+# The firmware images and the pack each embeds.
+images=("$build/firmware/xd_firmware.elf" "$build/firmware/xd_firmware_giant.elf")
+declare -A image_pack=([xd_firmware.elf]=pointmaze-medium-stitch.xdp [xd_firmware_giant.elf]=pointmaze-giant-stitch.xdp)
 plan_tasks="$build/targets/c_example/xd_plan_tasks"
 
-# 0 when the firmware image embeds exactly packs/pointmaze-medium-stitch.xdp (the pack the
-# firmware build takes); else 1, with the reason: a stale image would time another pack.
+# 0 when the image ELF embeds exactly its pack (image_pack) as in packs/; else 1, with the
+# reason: a stale image would time another pack.
 firmware_pack_is_current() {
-  local pack="$root/packs/pointmaze-medium-stitch.xdp" begin end text_addr text_off dir
+  local elf=$1 pack="$root/packs/${image_pack[$(basename "$1")]:-unknown}" begin end text_addr text_off dir
   begin=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack" { print $1 }')
   end=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack_end" { print $1 }')
   read -r text_addr text_off < <(arm-none-eabi-objdump -h "$elf" | awk '$2 == ".text" { print $4, $6 }')
@@ -52,16 +59,35 @@ skip() {
   exit 77
 }
 
-# Rows "target<TAB>pack<TAB>stage<TAB>task<TAB>instructions" from the firmware's xd-stages lines.
-measure_cortex_m7() {
+# Rows "target<TAB>pack<TAB>stage<TAB>task<TAB>instructions" from one image's xd-stages and
+# xd-denoise lines (the denoise split; its macs and ratios are not instruction counts).
+measure_cortex_m7_image() {
   local out
-  out=$(bash "$root/tools/timing/firmware_run.sh" "$elf") || return $?
+  out=$(bash "$root/tools/timing/firmware_run.sh" "$1") || return $?
   awk '$1 == "xd-plan" { split($2, kv, "="); pack = kv[2] ".xdp" }
        $1 == "xd-stages" {
          split($2, t, "="); task = t[2]
          for (i = 4; i <= NF; ++i) { split($i, kv, "="); print "cortex-m7\t" pack "\t" kv[1] "\t" task "\t" kv[2] }
        }
+       $1 == "xd-denoise" {
+         split($2, t, "="); task = t[2]
+         for (i = 4; i <= NF; ++i) {
+           split($i, kv, "=")
+           if (kv[1] != "macs" && kv[1] !~ /^mac_per/) print "cortex-m7\t" pack "\tdenoise_" kv[1] "\t" task "\t" kv[2]
+         }
+       }
        $1 == "xd-memory" { split($3, kv, "="); print "cortex-m7\t" pack "\tarena_high_water_bytes\t0\t" kv[2] }' <<<"$out"
+}
+
+# Every image that is built (the giant one may be absent in an old build directory).
+measure_cortex_m7() {
+  local elf found=0
+  for elf in "${images[@]}"; do
+    [[ -f "$elf" ]] || continue
+    found=1
+    measure_cortex_m7_image "$elf" || return $?
+  done
+  ((found)) || bash "$root/tools/timing/firmware_run.sh" "${images[0]}" >/dev/null
 }
 
 # The same rows from callgrind, one pack.
@@ -98,7 +124,7 @@ bounds_file() { echo "$root/packs/timing/${1%.xdp}.tsv"; }
 case "$mode" in
   check)
     case "$target" in
-      cortex-m7) rows=$(measure_cortex_m7) || exit $? ;;
+      cortex-m7) rows=$(measure_cortex_m7_image "${check_elf:-${images[0]}}") || exit $? ;;
       x86-64-callgrind)
         command -v valgrind >/dev/null || skip "valgrind not installed"
         [[ -x "$plan_tasks" ]] || { echo "timing: $plan_tasks not built" >&2; exit 1; }
@@ -127,7 +153,9 @@ case "$mode" in
     echo "timing: $checked counts within their bounds"
     ;;
   write)
-    if [[ -f "$elf" ]]; then firmware_pack_is_current || exit 1; fi
+    for elf in "${images[@]}"; do
+      if [[ -f "$elf" ]]; then firmware_pack_is_current "$elf" || exit 1; fi
+    done
     rows=$(measure_x86)
     if m7=$(measure_cortex_m7 2>/dev/null); then rows+=$'\n'"$m7"; else echo "timing: firmware not run: no cortex-m7 rows" >&2; fi
     mkdir -p "$root/packs/timing"
@@ -143,7 +171,7 @@ case "$mode" in
     ;;
   table)
     rows=""
-    if [[ -f "$elf" ]] && command -v qemu-system-arm >/dev/null; then rows=$(measure_cortex_m7); fi
+    if [[ -f "${images[0]}" ]] && command -v qemu-system-arm >/dev/null; then rows=$(measure_cortex_m7); fi
     if command -v valgrind >/dev/null; then rows+=$'\n'"$(measure_x86)"; fi
     echo "Instructions per plan stage, worst case over the 5 OGBench tasks (fixed starts/goals, seed = task)."
     echo "Estimated time: Cortex-M7 at 480 MHz, ASSUMING 1 instruction per cycle (QEMU counts instructions,"
@@ -152,7 +180,8 @@ case "$mode" in
     worst <<<"$(grep . <<<"$rows")" | awk -F'\t' '$3 != "arena_high_water_bytes" {
       if ($1 == "cortex-m7") printf "%-17s %-28s %-10s %14d %12.2f\n", $1, $2, $3, $4, $4 / 480e3
       else printf "%-17s %-28s %-10s %14d %12s\n", $1, $2, $3, $4, "-" }'
-    if [[ -f "$elf" ]]; then
+    for elf in "${images[@]}"; do
+      [[ -f "$elf" ]] || continue
       echo
       echo "Cortex-M7 image $(basename "$elf") (arm-none-eabi-size -A; the pack is in .text as read-only data):"
       arm-none-eabi-size -A "$elf" | awk '$1 == ".text" || $1 == ".data" || $1 == ".bss" || $1 == ".arena" {
@@ -160,7 +189,8 @@ case "$mode" in
       pack_begin=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack" { print $1 }')
       pack_end=$(arm-none-eabi-nm "$elf" | awk '$3 == "xd_embedded_pack_end" { print $1 }')
       echo "  (of .text, the embedded pack: $((16#$pack_end - 16#$pack_begin)) bytes; code and other constants: the rest)"
-      awk -F'\t' '$3 == "arena_high_water_bytes" { printf "  RAM: planner arena high-water mark %d bytes (of the .arena buffer)\n", $5 }' <<<"$rows"
-    fi
+      awk -F'\t' -v p="${image_pack[$(basename "$elf")]}" '$2 == p && $3 == "arena_high_water_bytes" {
+        printf "  RAM: planner arena high-water mark %d bytes (of the .arena buffer)\n", $5 }' <<<"$rows"
+    done
     ;;
 esac
