@@ -195,6 +195,11 @@ extern "C" int main(void) {
     for (int32_t i = 0; i < dims.in_features * dims.batches; ++i) g_input[i] = high_input ? 127 : -128;
     FcQuant q = quant_for(rng, dims.out_features);
     q.input_offset = high_input ? 128 : -127;
+    // Biases at the contract's edge (|bias| <= 2^30): the packed path's requantization leaves
+    // its 32-bit fast form for the reference code there.
+    if (c >= 4) {
+      for (int32_t o = 0; o < dims.out_features; ++o) g_bias[o] = (o % 2 == 0 ? 1 : -1) * ((1 << 30) - o);
+    }
     cases += fc_packed_weights_bytes(dims.out_features, dims.in_features) != 0 ? 2 : 1;
     mismatches += mismatching_paths(dims, q, g_input);
   }

@@ -279,6 +279,49 @@ TEST(Quantization, MultiplierRoundTripsAndRejectsNonsense) {
   EXPECT_EQ(m, 0);
 }
 
+// The 32-bit requantization the kernels' hot loops use gives the reference's bits: every right
+// shift, accumulators at the int32 extremes and around every rounding boundary, random ones.
+TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
+  Pcg32 rng(77, 3);
+  std::vector<int32_t> accs = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -65537, -65536, -3, -2, -1, 0, 1, 2, 3,
+                               65535, 65536, 1 << 30, INT32_MAX - 1, INT32_MAX};
+  for (int i = 0; i < 2000; ++i) accs.push_back(static_cast<int32_t>(rng.next_u32()));
+  for (int i = 0; i < 2000; ++i) accs.push_back(static_cast<int32_t>(rng.bounded(1u << 24)) - (1 << 23));
+  std::vector<int32_t> mults = {0, 1, 1 << 30, (1 << 30) + 1, INT32_MAX - 1, INT32_MAX};
+  for (int i = 0; i < 20; ++i) mults.push_back((1 << 30) + static_cast<int32_t>(rng.bounded(1u << 30)));
+  uint64_t checked = 0;
+  for (int32_t right = 0; right <= 31; ++right) {
+    for (int32_t m : mults) {
+      for (int32_t a : accs) {
+        ASSERT_EQ(requantize_right(a, m, right), requantize(a, m, -right)) << a << " " << m << " " << right;
+        ++checked;
+      }
+      // Half-way points of the final shift: a * m lands on k * 2^(31 + right) +- 2^(30 + right).
+      for (int32_t k = -3; k <= 3 && right < 31 && m == (1 << 30); ++k) {
+        const int64_t base = static_cast<int64_t>(k) << (right + 1);
+        for (int64_t d = -2; d <= 2; ++d) {
+          const int64_t a = base + (int64_t{1} << right) + d;
+          if (a < INT32_MIN || a > INT32_MAX) continue;
+          ASSERT_EQ(requantize_right(static_cast<int32_t>(a), m, right), requantize(static_cast<int32_t>(a), m, -right))
+              << a << " " << right;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 100000u);
+}
+
+// Packed weights exist only where a kernel runs from them (the Cortex-M DSP path).
+TEST(FullyConnectedS8, PackedWeightsAreRefusedWhereNoKernelUsesThem) {
+#if !defined(__ARM_FEATURE_DSP)
+  const int8_t w[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  alignas(8) int16_t dst[64];
+  EXPECT_EQ(fc_packed_weights_bytes(2, 4), 0u);
+  EXPECT_EQ(fc_pack_weights_s8(w, 2, 4, dst, sizeof(dst)), Status::kUnsupported);
+#endif
+  EXPECT_EQ(fc_pack_weights_s8(nullptr, 2, 4, nullptr, 0), Status::kInvalidArgument);
+}
+
 TEST(Quantization, RoundsHalfAwayAndSaturates) {
   const float in[7] = {0.5f, -0.5f, 1.49f, 200.0f, -200.0f, std::nanf(""), 2.5f};
   int8_t out[7];
