@@ -36,6 +36,9 @@ inline uint32_t rotate8(uint32_t v) { return (v >> 8) | (v << 24); }  // folds i
 
 // ---- row-major int8 weights -------------------------------------------------------------
 
+constexpr int32_t kStepInputs = 4;
+constexpr int32_t kMaxRowsFcFeatures = 1024;  // wider: row_major_wide (no widened copy on the stack)
+
 // Input bytes [x0 x1 x2 x3] + offset as int16 pairs: even = (x0, x2), odd = (x1, x3).
 struct InputPairs {
   int16x2_t even, odd;
@@ -51,7 +54,8 @@ inline int32_t dot4(const int8_t* w, const InputPairs& x, int32_t acc) {
   return __smlad(__sxtb16(static_cast<int8x4_t>(rotate8(v))), x.odd, acc);
 }
 
-void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
+// in > kMaxRowsFcFeatures: the CMSIS-NN scheme, two rows per pass, no widened copy.
+void row_major_wide(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
                const int32_t* bias, int8_t* output) {
   const int32_t in = dims.in_features;
   const int32_t out = dims.out_features;
@@ -90,13 +94,147 @@ void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, co
   }
 }
 
+// Activations for the int8-row loops: x + offset widened once per call into SXTB16's pair order,
+// per step of 4 inputs the words (x0, x2), (x1, x3) of batch row 0, then of batch row 1 when two
+// rows are interleaved (kRows = 2). Only whole steps; the in % 4 tail stays scalar.
+template <int32_t kRows>
+void widen_pairs(const int8_t* x, int32_t in, int32_t offset, uint32_t* dst, int32_t row) {
+  const uint32_t off16 = static_cast<uint16_t>(static_cast<int16_t>(offset));
+  const int16x2_t offset_pair = static_cast<int16x2_t>(off16 | (off16 << 16));
+  dst += 2 * row;
+  for (int32_t i = 0; i + 4 <= in; i += 4, dst += 2 * kRows) {
+    const uint32_t v = load_word(x + i);
+    dst[0] = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(v)));
+    dst[1] = static_cast<uint32_t>(__sxtab16(offset_pair, static_cast<int8x4_t>(rotate8(v))));
+  }
+}
+
+// Two batch rows x one weight row per step: LDM of both rows' 4 widened inputs, one LDR of 4
+// weights, two SXTB16 (the second with ROR 8), four SMLADs: 8 instructions per 8 multiply-adds.
+#define XD_ROWS2_STEP                              \
+  "ldmia %[x]!, {r8, r9, r10, r11}\n\t"           \
+  "ldr %[t0], [%[w]], #4\n\t"                     \
+  "sxtb16 %[t1], %[t0]\n\t"                       \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"               \
+  "smlad %[p], %[t1], r8, %[p]\n\t"               \
+  "smlad %[p], %[t0], r9, %[p]\n\t"               \
+  "smlad %[q], %[t1], r10, %[q]\n\t"              \
+  "smlad %[q], %[t0], r11, %[q]\n\t"
+
+// One weight row against one batch row: LDRD of the widened inputs, LDR, SXTB16 x2, SMLAD x2.
+#define XD_ROWS1_STEP                              \
+  "ldrd %[x0], %[x1], [%[x]], #8\n\t"             \
+  "ldr %[t0], [%[w]], #4\n\t"                     \
+  "sxtb16 %[t1], %[t0]\n\t"                       \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"               \
+  "smlad %[p], %[t1], %[x0], %[p]\n\t"            \
+  "smlad %[p], %[t0], %[x1], %[p]\n\t"
+
+// acc (and acc_z for the second batch row) += row . x over whole steps; the weight row needs no
+// alignment (LDR), the widened inputs are 8-byte aligned.
+__attribute__((always_inline)) inline void rows_dot_batch2(const int8_t* w, const uint32_t* xs, int32_t steps, int32_t* acc, int32_t* acc_z) {
+  int32_t p = *acc, q = *acc_z;
+  uint32_t t0, t1;
+  const uint32_t* x = xs;
+  const uint32_t* const x_end4 = xs + 4 * (steps / 4 * 4);
+  const uint32_t* const x_end = xs + 4 * steps;
+  asm volatile(
+      "cmp %[x], %[x_end4]\n\t"
+      "beq 2f\n\t"
+      "1:\n\t" XD_ROWS2_STEP XD_ROWS2_STEP XD_ROWS2_STEP XD_ROWS2_STEP
+      "cmp %[x], %[x_end4]\n\t"
+      "bne 1b\n\t"
+      "2:\n\t"
+      "cmp %[x], %[x_end]\n\t"
+      "beq 3f\n\t" XD_ROWS2_STEP
+      "b 2b\n\t"
+      "3:\n\t"
+      : [p] "+r"(p), [q] "+r"(q), [x] "+r"(x), [w] "+r"(w), [t0] "=&r"(t0), [t1] "=&r"(t1)
+      : [x_end4] "r"(x_end4), [x_end] "r"(x_end)
+      : "r8", "r9", "r10", "r11", "cc", "memory");
+  *acc = p;
+  *acc_z = q;
+}
+
+__attribute__((always_inline)) inline void rows_dot_batch1(const int8_t* w, const uint32_t* xs, int32_t steps, int32_t* acc) {
+  int32_t p = *acc;
+  uint32_t t0, t1, x0, x1;
+  const uint32_t* x = xs;
+  const uint32_t* const x_end4 = xs + 2 * (steps / 4 * 4);
+  const uint32_t* const x_end = xs + 2 * steps;
+  asm volatile(
+      "cmp %[x], %[x_end4]\n\t"
+      "beq 2f\n\t"
+      "1:\n\t" XD_ROWS1_STEP XD_ROWS1_STEP XD_ROWS1_STEP XD_ROWS1_STEP
+      "cmp %[x], %[x_end4]\n\t"
+      "bne 1b\n\t"
+      "2:\n\t"
+      "cmp %[x], %[x_end]\n\t"
+      "beq 3f\n\t" XD_ROWS1_STEP
+      "b 2b\n\t"
+      "3:\n\t"
+      : [p] "+r"(p), [x] "+r"(x), [w] "+r"(w), [t0] "=&r"(t0), [t1] "=&r"(t1), [x0] "=&r"(x0), [x1] "=&r"(x1)
+      : [x_end4] "r"(x_end4), [x_end] "r"(x_end)
+      : "cc", "memory");
+  *acc = p;
+}
+#undef XD_ROWS2_STEP
+#undef XD_ROWS1_STEP
+
+void requantize_row(const int32_t* acc, const int32_t* bias, const FcQuant& quant, int32_t out, int8_t* y);
+
+void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
+               const int32_t* bias, int8_t* output) {
+  const int32_t in = dims.in_features;
+  const int32_t out = dims.out_features;
+  if (in > kMaxRowsFcFeatures || out > kMaxRowsFcFeatures) {
+    row_major_wide(dims, quant, input, weights, bias, output);
+    return;
+  }
+  const int32_t steps = in / kStepInputs;
+  const int32_t vec_end = steps * kStepInputs;
+  alignas(8) uint32_t xs[kMaxRowsFcFeatures / kStepInputs * 4];  // 4 KB: two rows' widened inputs
+  alignas(8) int32_t acc[2][kMaxRowsFcFeatures];                  // 8 KB: their accumulators
+  const bool profiled = xd_stage_profile_on() != 0;
+  for (int32_t b = 0; b < dims.batches; b += 2) {
+    const bool pair = b + 1 < dims.batches;
+    const int8_t* x = input + static_cast<size_t>(b) * in;
+    int8_t* y = output + static_cast<size_t>(b) * out;
+    if (pair) {
+      widen_pairs<2>(x, in, quant.input_offset, xs, 0);
+      widen_pairs<2>(x + in, in, quant.input_offset, xs, 1);
+    } else {
+      widen_pairs<1>(x, in, quant.input_offset, xs, 0);
+    }
+    asm volatile("" ::: "memory");  // xs is complete before the loops read it
+    const int8_t* w = weights;
+    for (int32_t o = 0; o < out; ++o, w += in) {
+      int32_t a = 0, z = 0;
+      if (pair) {
+        rows_dot_batch2(w, xs, steps, &a, &z);
+      } else {
+        rows_dot_batch1(w, xs, steps, &a);
+      }
+      for (int32_t i = vec_end; i < in; ++i) {  // the in % 4 tail
+        a += w[i] * (x[i] + quant.input_offset);
+        if (pair) z += w[i] * (x[in + i] + quant.input_offset);
+      }
+      acc[0][o] = a;
+      acc[1][o] = z;
+    }
+    const uint64_t mark = profiled ? xd_stage_profile_begin() : 0;
+    requantize_row(acc[0], bias, quant, out, y);
+    if (pair) requantize_row(acc[1], bias, quant, out, y + out);
+    if (profiled) xd_stage_profile_end(XD_PROFILE_REQUANTIZE, mark);
+  }
+}
+
 // ---- packed int16 weights ---------------------------------------------------------------
 
 // Packed layout: groups of 4 rows (out padded to a multiple of 4), steps of 4 inputs (in
 // padded to a multiple of 16 with zeros, so that the loops below run whole 4-step rounds); per
 // group and step 16 int16: row 0's 4 weights, row 1's, 2's, 3's.
 constexpr int32_t kGroupRows = 4;
-constexpr int32_t kStepInputs = 4;
 constexpr int32_t kUnrollSteps = 4;
 constexpr int32_t kBlockWeights = kGroupRows * kStepInputs;
 
