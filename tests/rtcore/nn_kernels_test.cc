@@ -279,8 +279,9 @@ TEST(Quantization, MultiplierRoundTripsAndRejectsNonsense) {
   EXPECT_EQ(m, 0);
 }
 
-// The 32-bit requantization the kernels' hot loops use gives the reference's bits: every right
-// shift, accumulators at the int32 extremes and around every rounding boundary, random ones.
+// The 32-bit requantizations the kernels' hot loops use give the reference's bits: every right
+// shift, accumulators at the int32 extremes and around every rounding boundary, random ones
+// (requantize_right_small where its precondition holds: |acc| < 2^29).
 TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
   Pcg32 rng(77, 3);
   std::vector<int32_t> accs = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -65537, -65536, -3, -2, -1, 0, 1, 2, 3,
@@ -294,6 +295,9 @@ TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
     for (int32_t m : mults) {
       for (int32_t a : accs) {
         ASSERT_EQ(requantize_right(a, m, right), requantize(a, m, -right)) << a << " " << m << " " << right;
+        if (requantize_right_small_fits(a, -right)) {
+          ASSERT_EQ(requantize_right_small(a, m, right), requantize(a, m, -right)) << a << " " << m << " " << right;
+        }
         ++checked;
       }
       // Half-way points of the final shift: a * m lands on k * 2^(31 + right) +- 2^(30 + right).
@@ -304,6 +308,11 @@ TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
           if (a < INT32_MIN || a > INT32_MAX) continue;
           ASSERT_EQ(requantize_right(static_cast<int32_t>(a), m, right), requantize(static_cast<int32_t>(a), m, -right))
               << a << " " << right;
+          if (requantize_right_small_fits(static_cast<int32_t>(a), -right)) {
+            ASSERT_EQ(requantize_right_small(static_cast<int32_t>(a), m, right),
+                      requantize(static_cast<int32_t>(a), m, -right))
+                << a << " " << right;
+          }
         }
       }
     }

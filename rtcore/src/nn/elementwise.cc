@@ -13,11 +13,17 @@ namespace {
 
 // add_one for a_shift, b_shift, output_shift <= 0 (the packs' case): the same bits through
 // requantize_right, about 3x fewer instructions where the 64-bit arithmetic is slow (Cortex-M).
+// The inputs (|a + offset| <= 383, shifted by <= 20) are below 2^29, so their rescaling always
+// takes requantize_right_small; the sum takes it when it fits (always, for the packs' scales).
 int8_t add_one_right(int8_t a, int8_t b, const AddQuant& q) {
   const int32_t av = (a + q.a_offset) * (1 << q.left_shift);
   const int32_t bv = (b + q.b_offset) * (1 << q.left_shift);
-  const int32_t sum = requantize_right(av, q.a_multiplier, -q.a_shift) + requantize_right(bv, q.b_multiplier, -q.b_shift);
-  int32_t y = requantize_right(sum, q.output_multiplier, -q.output_shift) + q.output_offset;
+  const int32_t sum =
+      requantize_right_small(av, q.a_multiplier, -q.a_shift) + requantize_right_small(bv, q.b_multiplier, -q.b_shift);
+  int32_t y = (requantize_right_small_fits(sum, q.output_shift)
+                   ? requantize_right_small(sum, q.output_multiplier, -q.output_shift)
+                   : requantize_right(sum, q.output_multiplier, -q.output_shift)) +
+              q.output_offset;
   y = y < q.activation_min ? q.activation_min : y > q.activation_max ? q.activation_max : y;
   return static_cast<int8_t>(y);
 }
@@ -90,7 +96,8 @@ Status add_s8(const int8_t* a, const int8_t* b, int8_t* out, int32_t count, cons
 #endif
   const bool right_shifts = q.a_shift <= 0 && q.b_shift <= 0 && q.output_shift <= 0 && q.a_shift >= -31 &&
                             q.b_shift >= -31 && q.output_shift >= -31 && q.a_multiplier >= 0 &&
-                            q.b_multiplier >= 0 && q.output_multiplier >= 0;
+                            q.b_multiplier >= 0 && q.output_multiplier >= 0 && q.a_offset >= -255 &&
+                            q.a_offset <= 255 && q.b_offset >= -255 && q.b_offset <= 255;
   if (right_shifts) {
     const AddQuant local = q;  // the int8 stores may alias q: keep its fields in registers
     for (int32_t i = done; i < count; ++i) out[i] = add_one_right(a[i], b[i], local);

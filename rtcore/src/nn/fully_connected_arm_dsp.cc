@@ -373,21 +373,11 @@ void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const i
 }
 #undef XD_BATCH2_STEP
 
-// requantize() of quantization.h for right shifts r >= 0 and |a| < 2^29 (every output of the
-// shipped layers), in 32 bits: high = (a * m + 2^30) >> 31 as requantize_right, then
-// floor((high + c) / 2^r) with c = (2^r - [high < 0]) >> 1, which equals the reference's
-// rounding floor(high / 2^r) + [rem > 2^(r-1) - 1 + [high < 0]]: for r >= 1, c is
-// 2^(r-1) - [high < 0] in [0, 2^r) and floor((high + c) / 2^r) = floor(high / 2^r) +
-// [rem + c >= 2^r]; for r = 0 both are high. |high| < 2^29 keeps high + c inside int32.
-// Everything else (left shifts, huge accumulators) takes the reference code, out of line.
-inline bool fast_requantize_case(int32_t a, int32_t shift) {
-  return shift <= 0 && static_cast<uint32_t>(a + (1 << 29)) < (1u << 30);
-}
+// Every output of the shipped layers takes quantization.h's requantize_right_small (right
+// shifts, |acc| < 2^29); anything else the reference code, out of line.
+inline bool fast_requantize_case(int32_t a, int32_t shift) { return requantize_right_small_fits(a, shift); }
 inline int32_t requantize_fast(int32_t a, int32_t multiplier, int32_t right) {
-  const int64_t ab = static_cast<int64_t>(a) * static_cast<int64_t>(multiplier);
-  const int32_t high = static_cast<int32_t>(static_cast<uint64_t>(ab + (1ll << 30)) >> 31);
-  const int32_t c = static_cast<int32_t>(((1u << right) - (static_cast<uint32_t>(high) >> 31)) >> 1);
-  return (high + c) >> right;
+  return requantize_right_small(a, multiplier, right);
 }
 __attribute__((noinline)) int32_t requantize_other(int32_t a, int32_t multiplier, int32_t shift) {
   return requantize(a, multiplier, shift);

@@ -51,6 +51,21 @@ inline int32_t requantize_right(int32_t acc, int32_t multiplier, int32_t right) 
   return (high >> right) + ((high & mask) > threshold ? 1 : 0);
 }
 
+// requantize_right for |acc| < 2^29 (the kernels' accumulators, the residual adds' inputs),
+// three instructions shorter: floor((high + c) / 2^r) with c = (2^r - [high < 0]) >> 1 equals
+// rounding_divide_by_pot(high, r) (for r >= 1, c = 2^(r-1) - [high < 0] lies in [0, 2^r), and
+// floor((high + c) / 2^r) = floor(high / 2^r) + [rem + c >= 2^r]; for r = 0 both are high);
+// |high| < 2^29 keeps high + c inside int32.
+inline bool requantize_right_small_fits(int32_t acc, int32_t shift) {
+  return shift <= 0 && static_cast<uint32_t>(acc + (1 << 29)) < (1u << 30);
+}
+inline int32_t requantize_right_small(int32_t acc, int32_t multiplier, int32_t right) {
+  const int64_t ab = static_cast<int64_t>(acc) * static_cast<int64_t>(multiplier);
+  const int32_t high = static_cast<int32_t>(static_cast<uint64_t>(ab + (1ll << 30)) >> 31);
+  const int32_t c = static_cast<int32_t>(((1u << right) - (static_cast<uint32_t>(high) >> 31)) >> 1);
+  return (high + c) >> right;
+}
+
 // float <-> int8 with scale and zero point: q = clamp(round_half_away(x / scale) + zp).
 // NaN maps to the zero point. No libm.
 void quantize_f32_s8(const float* in, int8_t* out, int32_t count, float scale, int32_t zero_point);
