@@ -9,6 +9,7 @@
 #include "alloc_counter.h"
 #include "ogbench_tasks.h"
 #include "shipped_planner.h"
+#include "xd/rtcore/nn/fully_connected.h"
 #include "xd/sim/maze_layout.h"
 #include "xd/sim/tasks.h"
 
@@ -128,6 +129,30 @@ TEST_F(CApi, BatchedSegmentsGiveTheSamePlansInFewerCalls) {
     EXPECT_EQ(rb.stats.network_calls, rb.stats.ddim_steps_done);
     EXPECT_EQ(rp.stats.network_calls, rp.stats.segments * rp.stats.ddim_steps_done);
   }
+}
+
+// Packed weights are taken only where a kernel runs from them (the Cortex-M DSP path, checked
+// under QEMU by firmware_plan_hashes); elsewhere the cap costs no arena and changes no bit.
+TEST_F(CApi, PackedWeightCapIsFreeWhereNoKernelUsesIt) {
+  std::vector<uint8_t> a, b;
+  const size_t plain_bytes = bytes_;
+  xd_planner* plain = create(a, 0);
+  config_.packed_weight_bytes_max = size_t{4} << 20;
+  ASSERT_EQ(xd_planner_arena_bytes(pack_.data(), pack_.size(), &config_, &bytes_), XD_STATUS_OK);
+  if (xd::nn::fc_packed_weights_bytes(256, 256) == 0) {
+    EXPECT_EQ(bytes_, plain_bytes);
+  } else {
+    EXPECT_GT(bytes_, plain_bytes);
+  }
+  xd_planner* packed = create(b, 0);
+  ASSERT_NE(plain, nullptr);
+  ASSERT_NE(packed, nullptr);
+  const xd_budget budget = {0, 0};
+  const xd_plan_request r = task_request(2);
+  xd_plan_result rp, rq;
+  ASSERT_EQ(xd_planner_plan(plain, &r, &budget, &rp), XD_STATUS_OK);
+  ASSERT_EQ(xd_planner_plan(packed, &r, &budget, &rq), XD_STATUS_OK);
+  EXPECT_EQ(xd_plan_hash(&rp), xd_plan_hash(&rq));
 }
 
 TEST_F(CApi, TheSeedChangesThePlanAndTheHashSeesIt) {
