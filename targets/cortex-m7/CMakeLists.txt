@@ -90,4 +90,5 @@ set_target_properties(xd_heap_probe PROPERTIES EXCLUDE_FROM_ALL ON)
 # The DSP-extension kernel against the reference, bit for bit, on the core (firmware_kernel_dsp).
 xd_firmware_image(xd_kernel_test kernel_test.cc)
 target_link_libraries(xd_kernel_test PRIVATE xd_rtcore xd_plan_tasks_lib)
+target_include_directories(xd_kernel_test PRIVATE ${XD_ROOT}/rtcore/src/nn)  # the previous loop, as baseline
 xd_realtime_target(xd_kernel_test)

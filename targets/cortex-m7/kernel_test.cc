@@ -15,6 +15,8 @@
 #include "xd/rtcore/nn/quantization.h"
 #include "xd/rtcore/random.h"
 #include "xd/rtcore/stage_profile.h"
+// Private to rtcore: the previous DSP loop, the benchmark's baseline.
+#include "fully_connected_internal.h"
 
 namespace {
 
@@ -104,7 +106,8 @@ FcQuant quant_for(Pcg32& rng, int32_t out, bool mixed = true) {
 }
 
 // Instructions of one call of each kernel on an [out][in] layer at this batch, and the
-// multiply-adds per instruction, one line per kernel plus the packed / row-major ratio.
+// multiply-adds per instruction, one line per kernel, plus the speedups over the previous
+// kernel (int8 rows through the CMSIS-NN loop) measured in the same run.
 void bench(Pcg32& rng, int32_t in, int32_t out, int32_t batch) {
   FcDims dims{batch, in, out};
   for (int32_t i = 0; i < in * out; ++i) g_weights[i] = random_s8(rng);
@@ -113,12 +116,17 @@ void bench(Pcg32& rng, int32_t in, int32_t out, int32_t batch) {
   FcQuant qp = q;
   qp.packed_weights = g_packed;
   (void)fc_pack_weights_s8(g_weights, out, in, g_packed, sizeof(g_packed));
-  const char* names[3] = {"reference", "arm_dsp_rows", "arm_dsp_packed"};
-  uint64_t counts[3];
-  for (int p = 0; p < 3; ++p) {
+  // The previous kernel (CMSIS-NN loop) first, then the reference and the two paths now in use.
+  const char* names[4] = {"arm_dsp_before", "reference", "arm_dsp_rows", "arm_dsp_packed"};
+  uint64_t counts[4];
+  for (int p = 0; p < 4; ++p) {
     const uint64_t t0 = xd_instruction_clock_now(nullptr);
-    (void)fully_connected_s8(dims, p == 2 ? qp : q, g_input, g_weights, g_bias, g_ref,
-                             p == 0 ? KernelPath::kReference : KernelPath::kArmDsp);
+    if (p == 0) {
+      detail::fully_connected_s8_arm_dsp_cmsis(dims, q, g_input, g_weights, g_bias, g_ref);
+    } else {
+      (void)fully_connected_s8(dims, p == 3 ? qp : q, g_input, g_weights, g_bias, g_ref,
+                               p == 1 ? KernelPath::kReference : KernelPath::kArmDsp);
+    }
     counts[p] = xd_instruction_clock_now(nullptr) - t0;
   }
   // The packed call once more with the stage profile on: its requantization share.
@@ -130,7 +138,7 @@ void bench(Pcg32& rng, int32_t in, int32_t out, int32_t batch) {
   xd_stage_profile_read(&split);
   xd_stage_profile_enable(nullptr, nullptr);
   const uint64_t macs = static_cast<uint64_t>(batch) * in * out;
-  for (int p = 0; p < 3; ++p) {
+  for (int p = 0; p < 4; ++p) {
     char what[128];
     size_t pos = 0;
     xd_append_text(what, sizeof(what), &pos, "xd-kernel-bench layer=");
@@ -160,8 +168,17 @@ void bench(Pcg32& rng, int32_t in, int32_t out, int32_t batch) {
   xd_append_u64(what, sizeof(what), &pos, profiled_call - split.ticks[XD_PROFILE_REQUANTIZE]);
   xd_append_text(what, sizeof(what), &pos, " packed_requantize=");
   xd_append_u64(what, sizeof(what), &pos, split.ticks[XD_PROFILE_REQUANTIZE]);
-  xd_append_text(what, sizeof(what), &pos, " speedup_packed_over_rows=");
-  say_milli(what, counts[2] != 0 ? counts[1] * 1000 / counts[2] : 0);
+  xd_append_text(what, sizeof(what), &pos, " speedup_over_before rows=");
+  say_milli(what, counts[2] != 0 ? counts[0] * 1000 / counts[2] : 0);
+  pos = 0;
+  xd_append_text(what, sizeof(what), &pos, "xd-kernel-bench layer=");
+  xd_append_u64(what, sizeof(what), &pos, static_cast<uint64_t>(in));
+  xd_append_text(what, sizeof(what), &pos, "x");
+  xd_append_u64(what, sizeof(what), &pos, static_cast<uint64_t>(out));
+  xd_append_text(what, sizeof(what), &pos, " batch=");
+  xd_append_u64(what, sizeof(what), &pos, static_cast<uint64_t>(batch));
+  xd_append_text(what, sizeof(what), &pos, " speedup_over_before packed=");
+  say_milli(what, counts[3] != 0 ? counts[0] * 1000 / counts[3] : 0);
 }
 
 }  // namespace

@@ -480,6 +480,11 @@ void fc_pack_weights_arm_dsp(const int8_t* weights, int32_t out, int32_t in, int
   }
 }
 
+void fully_connected_s8_arm_dsp_cmsis(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                      const int8_t* weights, const int32_t* bias, int8_t* output) {
+  row_major_wide(dims, quant, input, weights, bias, output);
+}
+
 void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                 const int8_t* weights, const int32_t* bias, int8_t* output) {
   if (quant.packed_weights != nullptr) {
@@ -500,6 +505,10 @@ size_t fc_packed_weights_bytes_arm_dsp(int32_t, int32_t) { return 0; }
 void fc_pack_weights_arm_dsp(const int8_t*, int32_t, int32_t, int16_t*) {}
 void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                 const int8_t* weights, const int32_t* bias, int8_t* output) {
+  fully_connected_s8_reference(dims, quant, input, weights, bias, output);
+}
+void fully_connected_s8_arm_dsp_cmsis(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                      const int8_t* weights, const int32_t* bias, int8_t* output) {
   fully_connected_s8_reference(dims, quant, input, weights, bias, output);
 }
 

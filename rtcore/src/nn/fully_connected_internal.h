@@ -26,6 +26,10 @@ void fully_connected_s8_avx_vnni(const FcDims& dims, const FcQuant& quant, const
 bool cpu_has_arm_dsp();
 size_t fc_packed_weights_bytes_arm_dsp(int32_t out_features, int32_t in_features);  // 0: not there
 void fc_pack_weights_arm_dsp(const int8_t* weights, int32_t out_features, int32_t in_features, int16_t* dst);
+// The DSP path's CMSIS-NN loop over int8 rows (no widened copy): what it runs for in > 1024,
+// and the firmware benchmark's baseline (the kernel before the packed and widened loops).
+void fully_connected_s8_arm_dsp_cmsis(const FcDims& dims, const FcQuant& quant, const int8_t* input,
+                                      const int8_t* weights, const int32_t* bias, int8_t* output);
 void fully_connected_s8_arm_dsp(const FcDims& dims, const FcQuant& quant, const int8_t* input,
                                 const int8_t* weights, const int32_t* bias, int8_t* output);
 
