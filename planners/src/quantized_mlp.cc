@@ -252,12 +252,13 @@ Status QuantizedMlp::configure(ByteSpan section, Arena& arena, uint32_t max_batc
     L.multiplier = mult.data();
     L.shift = shift.data();
     if (packed_bytes_for(L.in, L.out, packed_bytes_, packed_weight_bytes_max) != 0) {
-      const size_t bytes = nn::fc_packed_weights_bytes(static_cast<int32_t>(L.out), static_cast<int32_t>(L.in));
+      const size_t bytes =
+          nn::fc_packed_weights_bytes(static_cast<int32_t>(L.out), static_cast<int32_t>(L.in));
       void* packed = nullptr;
       XD_RETURN_IF_ERROR(arena.allocate_persistent(bytes, 8, &packed));
       int16_t* const packed16 = static_cast<int16_t*>(packed);
-      XD_RETURN_IF_ERROR(nn::fc_pack_weights_s8(L.weights, static_cast<int32_t>(L.out), static_cast<int32_t>(L.in),
-                                                packed16, bytes));
+      XD_RETURN_IF_ERROR(nn::fc_pack_weights_s8(L.weights, static_cast<int32_t>(L.out),
+                                                static_cast<int32_t>(L.in), packed16, bytes));
       L.packed_weights = packed16;
       packed_bytes_ += bytes + 16;
       ++packed_layers_;

@@ -77,8 +77,8 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
   const uint32_t batch =
       CompositionalSampler::denoiser_batch(config.max_segments, config.max_candidates, config.batch_segments);
-  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser, config.float_from_int8,
-                                               config.packed_weight_bytes_max));
+  XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.denoiser_network(), batch, &denoiser,
+                                               config.float_from_int8, config.packed_weight_bytes_max));
   const uint32_t v = pack.graph().vertex_count;
   const size_t steps = plan_steps_for(m, config.max_segments);
   const size_t own = sizeof(float) * (2 * size_t{m.tdr_dim} + (size_t{v} + 2) * m.state_dim +

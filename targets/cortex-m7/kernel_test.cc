@@ -61,7 +61,8 @@ uint32_t mismatching_paths(const FcDims& dims, const FcQuant& q, const int8_t* x
   qp.packed_weights = g_packed;
   memset(g_dsp, 0x33, sizeof(g_dsp));
   if (packed_bytes > sizeof(g_packed) ||
-      fc_pack_weights_s8(g_weights, dims.out_features, dims.in_features, g_packed, sizeof(g_packed)) != Status::kOk ||
+      fc_pack_weights_s8(g_weights, dims.out_features, dims.in_features, g_packed, sizeof(g_packed)) !=
+          Status::kOk ||
       fully_connected_s8(dims, qp, x, g_weights, g_bias, g_dsp, KernelPath::kArmDsp) != Status::kOk ||
       memcmp(g_ref, g_dsp, n) != 0) {
     ++bad;
@@ -95,8 +96,9 @@ FcQuant quant_for(Pcg32& rng, int32_t out, bool mixed = true) {
   q.activation_max = 127;
   for (int32_t o = 0; o < out; ++o) {
     // Mixed: one row in eight shifts left (saturating), the rest right or not at all.
-    const double real = !mixed ? rng.uniform(1e-4, 0.05) : rng.bounded(8) == 0 ? rng.uniform(1.0, 300.0)
-                                                                                : rng.uniform(1e-5, 0.9);
+    const double real = !mixed                ? rng.uniform(1e-4, 0.05)
+                        : rng.bounded(8) == 0 ? rng.uniform(1.0, 300.0)
+                                              : rng.uniform(1e-5, 0.9);
     (void)quantize_multiplier(real, &g_mult[o], &g_shift[o]);
     g_bias[o] = static_cast<int32_t>(rng.bounded(1u << 20)) - (1 << 19);
   }

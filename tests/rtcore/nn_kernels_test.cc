@@ -284,8 +284,9 @@ TEST(Quantization, MultiplierRoundTripsAndRejectsNonsense) {
 // (requantize_right_small where its precondition holds: |acc| < 2^29).
 TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
   Pcg32 rng(77, 3);
-  std::vector<int32_t> accs = {INT32_MIN, INT32_MIN + 1, -(1 << 30), -65537, -65536, -3, -2, -1, 0, 1, 2, 3,
-                               65535, 65536, 1 << 30, INT32_MAX - 1, INT32_MAX};
+  std::vector<int32_t> accs = {
+      INT32_MIN, INT32_MIN + 1, -(1 << 30), -65537,  -65536,        -3,       -2, -1, 0, 1, 2,
+      3,         65535,         65536,      1 << 30, INT32_MAX - 1, INT32_MAX};
   for (int i = 0; i < 2000; ++i) accs.push_back(static_cast<int32_t>(rng.next_u32()));
   for (int i = 0; i < 2000; ++i) accs.push_back(static_cast<int32_t>(rng.bounded(1u << 24)) - (1 << 23));
   std::vector<int32_t> mults = {0, 1, 1 << 30, (1 << 30) + 1, INT32_MAX - 1, INT32_MAX};
@@ -296,7 +297,8 @@ TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
       for (int32_t a : accs) {
         ASSERT_EQ(requantize_right(a, m, right), requantize(a, m, -right)) << a << " " << m << " " << right;
         if (requantize_right_small_fits(a, -right)) {
-          ASSERT_EQ(requantize_right_small(a, m, right), requantize(a, m, -right)) << a << " " << m << " " << right;
+          ASSERT_EQ(requantize_right_small(a, m, right), requantize(a, m, -right))
+              << a << " " << m << " " << right;
         }
         ++checked;
       }
@@ -306,7 +308,8 @@ TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
         for (int64_t d = -2; d <= 2; ++d) {
           const int64_t a = base + (int64_t{1} << right) + d;
           if (a < INT32_MIN || a > INT32_MAX) continue;
-          ASSERT_EQ(requantize_right(static_cast<int32_t>(a), m, right), requantize(static_cast<int32_t>(a), m, -right))
+          ASSERT_EQ(requantize_right(static_cast<int32_t>(a), m, right),
+                    requantize(static_cast<int32_t>(a), m, -right))
               << a << " " << right;
           if (requantize_right_small_fits(static_cast<int32_t>(a), -right)) {
             ASSERT_EQ(requantize_right_small(static_cast<int32_t>(a), m, right),

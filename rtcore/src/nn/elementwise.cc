@@ -18,8 +18,8 @@ namespace {
 int8_t add_one_right(int8_t a, int8_t b, const AddQuant& q) {
   const int32_t av = (a + q.a_offset) * (1 << q.left_shift);
   const int32_t bv = (b + q.b_offset) * (1 << q.left_shift);
-  const int32_t sum =
-      requantize_right_small(av, q.a_multiplier, -q.a_shift) + requantize_right_small(bv, q.b_multiplier, -q.b_shift);
+  const int32_t sum = requantize_right_small(av, q.a_multiplier, -q.a_shift) +
+                      requantize_right_small(bv, q.b_multiplier, -q.b_shift);
   int32_t y = (requantize_right_small_fits(sum, q.output_shift)
                    ? requantize_right_small(sum, q.output_multiplier, -q.output_shift)
                    : requantize_right(sum, q.output_multiplier, -q.output_shift)) +

@@ -56,7 +56,7 @@ inline int32_t dot4(const int8_t* w, const InputPairs& x, int32_t acc) {
 
 // in > kMaxRowsFcFeatures: the CMSIS-NN scheme, two rows per pass, no widened copy.
 void row_major_wide(const FcDims& dims, const FcQuant& quant, const int8_t* input, const int8_t* weights,
-               const int32_t* bias, int8_t* output) {
+                    const int32_t* bias, int8_t* output) {
   const int32_t in = dims.in_features;
   const int32_t out = dims.out_features;
   const int32_t vec_end = in - in % 4;
@@ -111,28 +111,29 @@ void widen_pairs(const int8_t* x, int32_t in, int32_t offset, uint32_t* dst, int
 
 // Two batch rows x one weight row per step: LDM of both rows' 4 widened inputs, one LDR of 4
 // weights, two SXTB16 (the second with ROR 8), four SMLADs: 8 instructions per 8 multiply-adds.
-#define XD_ROWS2_STEP                              \
-  "ldmia %[x]!, {r8, r9, r10, r11}\n\t"           \
-  "ldr %[t0], [%[w]], #4\n\t"                     \
-  "sxtb16 %[t1], %[t0]\n\t"                       \
-  "sxtb16 %[t0], %[t0], ror #8\n\t"               \
-  "smlad %[p], %[t1], r8, %[p]\n\t"               \
-  "smlad %[p], %[t0], r9, %[p]\n\t"               \
-  "smlad %[q], %[t1], r10, %[q]\n\t"              \
+#define XD_ROWS2_STEP                   \
+  "ldmia %[x]!, {r8, r9, r10, r11}\n\t" \
+  "ldr %[t0], [%[w]], #4\n\t"           \
+  "sxtb16 %[t1], %[t0]\n\t"             \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"     \
+  "smlad %[p], %[t1], r8, %[p]\n\t"     \
+  "smlad %[p], %[t0], r9, %[p]\n\t"     \
+  "smlad %[q], %[t1], r10, %[q]\n\t"    \
   "smlad %[q], %[t0], r11, %[q]\n\t"
 
 // One weight row against one batch row: LDRD of the widened inputs, LDR, SXTB16 x2, SMLAD x2.
-#define XD_ROWS1_STEP                              \
-  "ldrd %[x0], %[x1], [%[x]], #8\n\t"             \
-  "ldr %[t0], [%[w]], #4\n\t"                     \
-  "sxtb16 %[t1], %[t0]\n\t"                       \
-  "sxtb16 %[t0], %[t0], ror #8\n\t"               \
-  "smlad %[p], %[t1], %[x0], %[p]\n\t"            \
+#define XD_ROWS1_STEP                  \
+  "ldrd %[x0], %[x1], [%[x]], #8\n\t"  \
+  "ldr %[t0], [%[w]], #4\n\t"          \
+  "sxtb16 %[t1], %[t0]\n\t"            \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"    \
+  "smlad %[p], %[t1], %[x0], %[p]\n\t" \
   "smlad %[p], %[t0], %[x1], %[p]\n\t"
 
 // acc (and acc_z for the second batch row) += row . x over whole steps; the weight row needs no
 // alignment (LDR), the widened inputs are 8-byte aligned.
-__attribute__((always_inline)) inline void rows_dot_batch2(const int8_t* w, const uint32_t* xs, int32_t steps, int32_t* acc, int32_t* acc_z) {
+__attribute__((always_inline)) inline void rows_dot_batch2(const int8_t* w, const uint32_t* xs, int32_t steps,
+                                                           int32_t* acc, int32_t* acc_z) {
   int32_t p = *acc, q = *acc_z;
   uint32_t t0, t1;
   const uint32_t* x = xs;
@@ -156,7 +157,8 @@ __attribute__((always_inline)) inline void rows_dot_batch2(const int8_t* w, cons
   *acc_z = q;
 }
 
-__attribute__((always_inline)) inline void rows_dot_batch1(const int8_t* w, const uint32_t* xs, int32_t steps, int32_t* acc) {
+__attribute__((always_inline)) inline void rows_dot_batch1(const int8_t* w, const uint32_t* xs, int32_t steps,
+                                                           int32_t* acc) {
   int32_t p = *acc;
   uint32_t t0, t1, x0, x1;
   const uint32_t* x = xs;
@@ -194,7 +196,7 @@ void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, co
   const int32_t steps = in / kStepInputs;
   const int32_t vec_end = steps * kStepInputs;
   alignas(8) uint32_t xs[kMaxRowsFcFeatures / kStepInputs * 4];  // 4 KB: two rows' widened inputs
-  alignas(8) int32_t acc[2][kMaxRowsFcFeatures];                  // 8 KB: their accumulators
+  alignas(8) int32_t acc[2][kMaxRowsFcFeatures];                 // 8 KB: their accumulators
   const bool profiled = xd_stage_profile_on() != 0;
   for (int32_t b = 0; b < dims.batches; b += 2) {
     const bool pair = b + 1 < dims.batches;
@@ -257,10 +259,10 @@ void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int
   for (const int8_t* p = x; p != x_end; p += kStepInputs, dst += kStride) {
     const uint32_t v = load_word(p);
     uint32_t even, odd, lo, hi;
-    asm("sxtab16 %[e], %[o16], %[v]\n\t"               // x0, x2
-        "sxtab16 %[d], %[o16], %[v], ror #8\n\t"       // x1, x3
-        "pkhbt %[lo], %[e], %[d], lsl #16\n\t"         // x0, x1
-        "pkhtb %[hi], %[d], %[e], asr #16\n\t"         // x2, x3
+    asm("sxtab16 %[e], %[o16], %[v]\n\t"          // x0, x2
+        "sxtab16 %[d], %[o16], %[v], ror #8\n\t"  // x1, x3
+        "pkhbt %[lo], %[e], %[d], lsl #16\n\t"    // x0, x1
+        "pkhtb %[hi], %[d], %[e], asr #16\n\t"    // x2, x3
         : [e] "=&r"(even), [d] "=&r"(odd), [lo] "=&r"(lo), [hi] "=&r"(hi)
         : [o16] "r"(offset_pair), [v] "r"(v));
     const uint32_t pair[2] = {lo, hi};
@@ -277,17 +279,17 @@ void widen_input(const int8_t* x, int32_t in, int32_t offset, int32_t steps, int
 // Per step of 4 inputs (16 multiply-adds), 3 loads and 8 SMLADs; the loop test runs once per
 // 8 steps, then one round of 4 when left (padded_steps() is a multiple of 4): about 90
 // instructions per 128 multiply-adds.
-#define XD_BATCH1_STEP                         \
-  "ldrd %[x0], %[x1], [%[x]], #8\n\t"         \
-  "ldmia %[w]!, {r8, r9, r10, r11}\n\t"       \
-  "smlad %[a0], r8, %[x0], %[a0]\n\t"         \
-  "smlad %[a0], r9, %[x1], %[a0]\n\t"         \
-  "smlad %[a1], r10, %[x0], %[a1]\n\t"        \
-  "smlad %[a1], r11, %[x1], %[a1]\n\t"        \
-  "ldmia %[w]!, {r8, r9, r10, r11}\n\t"       \
-  "smlad %[a2], r8, %[x0], %[a2]\n\t"         \
-  "smlad %[a2], r9, %[x1], %[a2]\n\t"         \
-  "smlad %[a3], r10, %[x0], %[a3]\n\t"        \
+#define XD_BATCH1_STEP                  \
+  "ldrd %[x0], %[x1], [%[x]], #8\n\t"   \
+  "ldmia %[w]!, {r8, r9, r10, r11}\n\t" \
+  "smlad %[a0], r8, %[x0], %[a0]\n\t"   \
+  "smlad %[a0], r9, %[x1], %[a0]\n\t"   \
+  "smlad %[a1], r10, %[x0], %[a1]\n\t"  \
+  "smlad %[a1], r11, %[x1], %[a1]\n\t"  \
+  "ldmia %[w]!, {r8, r9, r10, r11}\n\t" \
+  "smlad %[a2], r8, %[x0], %[a2]\n\t"   \
+  "smlad %[a2], r9, %[x1], %[a2]\n\t"   \
+  "smlad %[a3], r10, %[x0], %[a3]\n\t"  \
   "smlad %[a3], r11, %[x1], %[a3]\n\t"
 
 // acc[r] for the 4 rows of each group, one batch row: each activation load feeds 8 SMLADs.
@@ -309,8 +311,7 @@ void packed_batch1(const int16_t* packed, int32_t groups, int32_t steps, const i
         "bne 1b\n\t"
         "2:\n\t"
         "cmp %[x], %[x_end]\n\t"
-        "beq 3f\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP
-        "3:\n\t"
+        "beq 3f\n\t" XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP XD_BATCH1_STEP "3:\n\t"
         : [a0] "+r"(a0), [a1] "+r"(a1), [a2] "+r"(a2), [a3] "+r"(a3), [x] "+r"(x), [w] "+r"(w),
           [x0] "=&r"(x0), [x1] "=&r"(x1)
         : [x_end] "r"(x_end), [x_end8] "r"(x_end8)
@@ -323,17 +324,17 @@ void packed_batch1(const int16_t* packed, int32_t groups, int32_t steps, const i
 }
 #undef XD_BATCH1_STEP
 
-#define XD_BATCH2_STEP                           \
-  "ldmia %[x]!, {r8, r9, r10, r11}\n\t"         \
-  "ldrd %[w0], %[w1], [%[w], #32]!\n\t"         \
-  "smlad %[p0], %[w0], r8, %[p0]\n\t"           \
-  "smlad %[p0], %[w1], r9, %[p0]\n\t"           \
-  "smlad %[q0], %[w0], r10, %[q0]\n\t"          \
-  "smlad %[q0], %[w1], r11, %[q0]\n\t"          \
-  "ldrd %[w0], %[w1], [%[w], #8]\n\t"           \
-  "smlad %[p1], %[w0], r8, %[p1]\n\t"           \
-  "smlad %[p1], %[w1], r9, %[p1]\n\t"           \
-  "smlad %[q1], %[w0], r10, %[q1]\n\t"          \
+#define XD_BATCH2_STEP                  \
+  "ldmia %[x]!, {r8, r9, r10, r11}\n\t" \
+  "ldrd %[w0], %[w1], [%[w], #32]!\n\t" \
+  "smlad %[p0], %[w0], r8, %[p0]\n\t"   \
+  "smlad %[p0], %[w1], r9, %[p0]\n\t"   \
+  "smlad %[q0], %[w0], r10, %[q0]\n\t"  \
+  "smlad %[q0], %[w1], r11, %[q0]\n\t"  \
+  "ldrd %[w0], %[w1], [%[w], #8]\n\t"   \
+  "smlad %[p1], %[w0], r8, %[p1]\n\t"   \
+  "smlad %[p1], %[w1], r9, %[p1]\n\t"   \
+  "smlad %[q1], %[w0], r10, %[q1]\n\t"  \
   "smlad %[q1], %[w1], r11, %[q1]\n\t"
 
 // Two batch rows, interleaved per step in xs (x's 4 lanes, then z's): 2 rows of a group per
@@ -345,8 +346,8 @@ void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const i
   const int16_t* const x_end8 = xs + 2 * (steps / 8 * 8) * kStepInputs;  // 8 steps per round, then 4
   for (int32_t r = 0; r < groups * kGroupRows; r += 2) {
     // One block before this pass's first row pair: the pre-indexed load steps onto it.
-    const int16_t* w =
-        packed + static_cast<ptrdiff_t>(r / kGroupRows) * group_weights + (r % kGroupRows) * 4 - kBlockWeights;
+    const int16_t* w = packed + static_cast<ptrdiff_t>(r / kGroupRows) * group_weights +
+                       (r % kGroupRows) * 4 - kBlockWeights;
     int32_t p0 = 0, p1 = 0, q0 = 0, q1 = 0;  // p: batch row 0, q: batch row 1; rows r, r + 1
     const int16_t* x = xs;
     uint32_t w0, w1;
@@ -359,8 +360,7 @@ void packed_batch2(const int16_t* packed, int32_t groups, int32_t steps, const i
         "bne 1b\n\t"
         "2:\n\t"
         "cmp %[x], %[x_end]\n\t"
-        "beq 3f\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP
-        "3:\n\t"
+        "beq 3f\n\t" XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP XD_BATCH2_STEP "3:\n\t"
         : [p0] "+r"(p0), [p1] "+r"(p1), [q0] "+r"(q0), [q1] "+r"(q1), [x] "+r"(x), [w] "+r"(w),
           [w0] "=&r"(w0), [w1] "=&r"(w1)
         : [x_end] "r"(x_end), [x_end8] "r"(x_end8)
