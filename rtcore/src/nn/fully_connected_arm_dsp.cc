@@ -157,6 +157,104 @@ __attribute__((always_inline)) inline void rows_dot_batch2(const int8_t* w, cons
   *acc_z = q;
 }
 
+// Two weight rows x two batch rows per step: one LDM of both batch rows' inputs feeds both
+// weight rows: 15 instructions per 16 multiply-adds.
+#define XD_ROWS2X2_STEP                   \
+  "ldmia %[x]!, {r8, r9, r10, r11}\n\t"   \
+  "ldr %[t0], [%[w0]], #4\n\t"            \
+  "sxtb16 %[t1], %[t0]\n\t"               \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"       \
+  "smlad %[p0], %[t1], r8, %[p0]\n\t"     \
+  "smlad %[p0], %[t0], r9, %[p0]\n\t"     \
+  "smlad %[q0], %[t1], r10, %[q0]\n\t"    \
+  "smlad %[q0], %[t0], r11, %[q0]\n\t"    \
+  "ldr %[t0], [%[w1]], #4\n\t"            \
+  "sxtb16 %[t1], %[t0]\n\t"               \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"       \
+  "smlad %[p1], %[t1], r8, %[p1]\n\t"     \
+  "smlad %[p1], %[t0], r9, %[p1]\n\t"     \
+  "smlad %[q1], %[t1], r10, %[q1]\n\t"    \
+  "smlad %[q1], %[t0], r11, %[q1]\n\t"
+
+// acc[0..1] (batch row 0, weight rows w0, w1) and acc[2..3] (batch row 1) over whole steps: one
+// asm loop of 4-step rounds, one of single steps (each asm has one end register: 14 in use).
+__attribute__((always_inline)) inline void rows2_dot_batch2(const int8_t* w0, const int8_t* w1, const uint32_t* xs,
+                                                            int32_t steps, int32_t* acc) {
+  int32_t p0 = 0, p1 = 0, q0 = 0, q1 = 0;
+  uint32_t t0, t1;
+  const uint32_t* x = xs;
+  const uint32_t* const x_end4 = xs + 4 * (steps / 4 * 4);
+  const uint32_t* const x_end = xs + 4 * steps;
+  if (x != x_end4) {
+    asm volatile("1:\n\t" XD_ROWS2X2_STEP XD_ROWS2X2_STEP XD_ROWS2X2_STEP XD_ROWS2X2_STEP
+                 "cmp %[x], %[end]\n\t"
+                 "bne 1b\n\t"
+                 : [p0] "+r"(p0), [p1] "+r"(p1), [q0] "+r"(q0), [q1] "+r"(q1), [x] "+r"(x), [w0] "+r"(w0),
+                   [w1] "+r"(w1), [t0] "=&r"(t0), [t1] "=&r"(t1)
+                 : [end] "r"(x_end4)
+                 : "r8", "r9", "r10", "r11", "cc", "memory");
+  }
+  if (x != x_end) {
+    asm volatile("1:\n\t" XD_ROWS2X2_STEP
+                 "cmp %[x], %[end]\n\t"
+                 "bne 1b\n\t"
+                 : [p0] "+r"(p0), [p1] "+r"(p1), [q0] "+r"(q0), [q1] "+r"(q1), [x] "+r"(x), [w0] "+r"(w0),
+                   [w1] "+r"(w1), [t0] "=&r"(t0), [t1] "=&r"(t1)
+                 : [end] "r"(x_end)
+                 : "r8", "r9", "r10", "r11", "cc", "memory");
+  }
+  acc[0] = p0;
+  acc[1] = p1;
+  acc[2] = q0;
+  acc[3] = q1;
+}
+#undef XD_ROWS2X2_STEP
+
+// Two weight rows x one batch row per step: one LDRD of the inputs feeds both weight rows: 11
+// instructions per 8 multiply-adds.
+#define XD_ROWS2X1_STEP                      \
+  "ldrd %[x0], %[x1], [%[x]], #8\n\t"        \
+  "ldr %[t0], [%[w0]], #4\n\t"               \
+  "sxtb16 %[t1], %[t0]\n\t"                  \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"          \
+  "smlad %[p0], %[t1], %[x0], %[p0]\n\t"     \
+  "smlad %[p0], %[t0], %[x1], %[p0]\n\t"     \
+  "ldr %[t0], [%[w1]], #4\n\t"               \
+  "sxtb16 %[t1], %[t0]\n\t"                  \
+  "sxtb16 %[t0], %[t0], ror #8\n\t"          \
+  "smlad %[p1], %[t1], %[x0], %[p1]\n\t"     \
+  "smlad %[p1], %[t0], %[x1], %[p1]\n\t"
+
+__attribute__((always_inline)) inline void rows2_dot_batch1(const int8_t* w0, const int8_t* w1, const uint32_t* xs,
+                                                            int32_t steps, int32_t* acc) {
+  int32_t p0 = 0, p1 = 0;
+  uint32_t t0, t1, x0, x1;
+  const uint32_t* x = xs;
+  const uint32_t* const x_end4 = xs + 2 * (steps / 4 * 4);
+  const uint32_t* const x_end = xs + 2 * steps;
+  if (x != x_end4) {
+    asm volatile("1:\n\t" XD_ROWS2X1_STEP XD_ROWS2X1_STEP XD_ROWS2X1_STEP XD_ROWS2X1_STEP
+                 "cmp %[x], %[end]\n\t"
+                 "bne 1b\n\t"
+                 : [p0] "+r"(p0), [p1] "+r"(p1), [x] "+r"(x), [w0] "+r"(w0), [w1] "+r"(w1), [t0] "=&r"(t0),
+                   [t1] "=&r"(t1), [x0] "=&r"(x0), [x1] "=&r"(x1)
+                 : [end] "r"(x_end4)
+                 : "cc", "memory");
+  }
+  if (x != x_end) {
+    asm volatile("1:\n\t" XD_ROWS2X1_STEP
+                 "cmp %[x], %[end]\n\t"
+                 "bne 1b\n\t"
+                 : [p0] "+r"(p0), [p1] "+r"(p1), [x] "+r"(x), [w0] "+r"(w0), [w1] "+r"(w1), [t0] "=&r"(t0),
+                   [t1] "=&r"(t1), [x0] "=&r"(x0), [x1] "=&r"(x1)
+                 : [end] "r"(x_end)
+                 : "cc", "memory");
+  }
+  acc[0] = p0;
+  acc[1] = p1;
+}
+#undef XD_ROWS2X1_STEP
+
 __attribute__((always_inline)) inline void rows_dot_batch1(const int8_t* w, const uint32_t* xs, int32_t steps,
                                                            int32_t* acc) {
   int32_t p = *acc;
@@ -210,7 +308,34 @@ void row_major(const FcDims& dims, const FcQuant& quant, const int8_t* input, co
     }
     asm volatile("" ::: "memory");  // xs is complete before the loops read it
     const int8_t* w = weights;
-    for (int32_t o = 0; o < out; ++o, w += in) {
+    int32_t o = 0;
+    for (; pair && o + 2 <= out; o += 2, w += 2 * in) {  // two weight rows share each input load
+      int32_t r[4];
+      rows2_dot_batch2(w, w + in, xs, steps, r);
+      for (int32_t i = vec_end; i < in; ++i) {  // the in % 4 tail
+        const int32_t xi = x[i] + quant.input_offset, zi = x[in + i] + quant.input_offset;
+        r[0] += w[i] * xi;
+        r[1] += w[in + i] * xi;
+        r[2] += w[i] * zi;
+        r[3] += w[in + i] * zi;
+      }
+      acc[0][o] = r[0];
+      acc[0][o + 1] = r[1];
+      acc[1][o] = r[2];
+      acc[1][o + 1] = r[3];
+    }
+    for (; !pair && o + 2 <= out; o += 2, w += 2 * in) {
+      int32_t r[2];
+      rows2_dot_batch1(w, w + in, xs, steps, r);
+      for (int32_t i = vec_end; i < in; ++i) {  // the in % 4 tail
+        const int32_t xi = x[i] + quant.input_offset;
+        r[0] += w[i] * xi;
+        r[1] += w[in + i] * xi;
+      }
+      acc[0][o] = r[0];
+      acc[0][o + 1] = r[1];
+    }
+    for (; o < out; ++o, w += in) {  // an odd last row
       int32_t a = 0, z = 0;
       if (pair) {
         rows_dot_batch2(w, xs, steps, &a, &z);
