@@ -36,6 +36,19 @@ if(XD_BUILD_HOST)
   xd_target_defaults(xd_sim)
   target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore xd_vehicle_link box2d::box2d)
 
+  # The car world: kinematic bicycles in the mazes (Box2D), their footprint checks, the
+  # map-aware Reeds-Shepp expert (OMPL, host only) and the car datasets.
+  # Only libompl itself: the shared library names its own Boost dependencies, and Debian 12's
+  # omplConfig also lists libboost_filesystem.so, which only libboost-filesystem-dev provides.
+  find_package(ompl REQUIRED)
+  find_library(XD_OMPL_LIBRARY NAMES ompl PATHS ${OMPL_LIBRARY_DIRS} REQUIRED)
+  xd_add_library(xd_car_sim STATIC ALIAS car_sim
+    src/car/car_footprint.cc
+    src/car/car_world.cc)
+  xd_target_defaults(xd_car_sim)
+  target_include_directories(xd_car_sim SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(xd_car_sim PUBLIC xd_sim xd_planners xd_rtcore box2d::box2d PRIVATE ${XD_OMPL_LIBRARY})
+
   # The drone inspection world (issue 10): bridge mesh, point-mass drones, libccd collisions,
   # drone datasets and pictures. Its own target so that the maze build does not change.
   find_package(ccd 2.0 REQUIRED)

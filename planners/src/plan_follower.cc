@@ -71,7 +71,7 @@ uint8_t PlanFollower::progress_pct(uint64_t now_us) const {
 }
 
 float PlanFollower::distance_to_goal(const float* state) const {
-  return detail::euclidean_distance(state, goal_, dim_);
+  return detail::euclidean_distance(state, goal_, distance_dim(dim_));
 }
 
 FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
@@ -80,7 +80,7 @@ FollowDecision PlanFollower::check(const float* state, uint64_t now_us) {
   const uint64_t k = steps_elapsed(now_us);
   const uint32_t last = plan_.steps - 1;
   const uint32_t expected = static_cast<uint32_t>(k < last ? k : last);
-  const uint32_t dim = plan_.state_dim < dim_ ? plan_.state_dim : dim_;
+  const uint32_t dim = distance_dim(plan_.state_dim < dim_ ? plan_.state_dim : dim_);
   drift_m_ = detail::euclidean_distance(state, plan_.state(expected), dim);
   if (drift_m_ > params_.replan_distance_m && try_resync(state, expected, dim, now_us)) {
     // Re-timed: the state now due is within resync_distance_m, and the plan is not over.
@@ -128,6 +128,13 @@ FollowSetpoint PlanFollower::setpoint(uint64_t now_us) const {
                                   -params_.max_speed_mps, params_.max_speed_mps);
   }
   return sp;
+}
+
+CarCommand PlanFollower::car_command(const float* car_state, uint64_t now_us) const {
+  if (plan_.steps == 0) return brake_car(car_state, params_.car);
+  const uint64_t k = steps_elapsed(now_us);
+  const uint32_t last = plan_.steps - 1;
+  return track_car(plan_, static_cast<uint32_t>(k < last ? k : last), car_state, params_.car);
 }
 
 void PlanFollower::next_request(const float* state, PlanRequest* request) const {

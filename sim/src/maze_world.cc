@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "box2d_walls.h"
 #include "xd/rtcore/hash.h"
 
 namespace xd::sim {
@@ -33,18 +34,7 @@ MazeWorld::MazeWorld(const MazeLayout& layout, const MazeWorldDef& def)
   world_->SetAllowSleeping(false);
   world_->SetContinuousPhysics(true);
 
-  b2BodyDef wall_def;
-  wall_def.type = b2_staticBody;
-  b2Body* walls = world_->CreateBody(&wall_def);
-  for (const WallBox& w : layout_.walls()) {
-    b2PolygonShape box;
-    box.SetAsBox(w.half_extent_m, w.half_extent_m, b2Vec2(w.center.x, w.center.y), 0.0f);
-    b2FixtureDef fixture;
-    fixture.shape = &box;
-    fixture.friction = 0.0f;
-    fixture.restitution = 0.0f;
-    walls->CreateFixture(&fixture);
-  }
+  detail::add_wall_body(world_.get(), layout_);
 
   const Vec2 start = MazeLayout::cell_center(layout_.free_cells().front());
   for (int k = 0; k < agent_count_; ++k) {

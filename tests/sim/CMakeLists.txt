@@ -18,3 +18,9 @@ target_link_libraries(sim_io_test PRIVATE ZLIB::ZLIB)
 xd_add_test(sim_drone_test
   SOURCES drone_world_test.cc drone_vehicle_test.cc
   LIBS xd_drone_sim LABELS "sim;drone")
+
+# The car world: kinematics, limits, contacts, determinism; the expert and the car tracker
+# closed loop on it.
+xd_add_test(sim_car_test
+  SOURCES car_world_test.cc
+  LIBS xd_car_sim LABELS "sim;car")

@@ -29,9 +29,15 @@
 //              feedback: kNewMission until the mission's first plan is followed, kBlockedAhead
 //              after kReplanStuck (the planner blocks the route edge the vehicle is stuck on,
 //              edge_blocks.h), else kNone.
+//   car_command   for a car (car_model.h states): the car control law (car_tracker.h) on the
+//              state due now, min(k, last). A point vehicle takes setpoint() and runs its own
+//              PD; a car cannot follow a position setpoint, so its law runs here, onboard.
+// Distances (goal, drift, re-time, stuck) use the first distance_dims dims of the states: all
+// of them for the point maze, the position for a car (its goal is a place, any heading).
 #pragma once
 #include <stdint.h>
 
+#include "xd/planners/car_tracker.h"
 #include "xd/planners/xdiffuser_planner.h"
 
 namespace xd::planners {
@@ -48,6 +54,8 @@ struct FollowerParams {
   // distance: a vehicle that made it that far along the plan has not been stopped at its start.
   float stuck_distance_m = 0.5f;
   float block_radius_m = 1.0f;  // PlanRequest::block_radius of a kBlockedAhead request
+  uint32_t distance_dims = 0;   // leading dims the distances use; 0: all (a car: 2, its x and y)
+  CarTrackerParams car;         // car_command's control law
 };
 
 enum class FollowDecision : uint8_t {
@@ -83,6 +91,9 @@ class PlanFollower {
   FollowDecision check(const float* state, uint64_t now_us);
   // Valid when following a plan (steps >= 1); index 0 and zero velocity otherwise.
   FollowSetpoint setpoint(uint64_t now_us) const;
+  // The car's acceleration and steering toward the plan (kCarStateDim floats of car state);
+  // braking to a stop when no plan is followed. O(params.car.search_window).
+  CarCommand car_command(const float* car_state, uint64_t now_us) const;
   // Fills the request's start, goal and horizon for a (re)plan from `state`.
   void next_request(const float* state, PlanRequest* request) const;
 
@@ -99,6 +110,9 @@ class PlanFollower {
 
  private:
   uint64_t steps_elapsed(uint64_t now_us) const;
+  uint32_t distance_dim(uint32_t dim) const {
+    return params_.distance_dims > 0 && params_.distance_dims < dim ? params_.distance_dims : dim;
+  }
   bool try_resync(const float* state, uint32_t expected, uint32_t dim, uint64_t now_us);
 
   FollowerParams params_;
