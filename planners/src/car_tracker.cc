@@ -48,6 +48,12 @@ int8_t plan_gear(const Plan& plan, uint32_t i, uint32_t search_window) {
     if (v > kMovingSpeed_mps) return 1;
     if (v < -kMovingSpeed_mps) return -1;
   }
+  // At rest since the start: the gear it sets off in.
+  for (uint32_t n = 1; n <= search_window && i + n < plan.steps; ++n) {
+    const float v = plan.state(i + n)[kCarSpeed];
+    if (v > kMovingSpeed_mps) return 1;
+    if (v < -kMovingSpeed_mps) return -1;
+  }
   return 1;
 }
 
@@ -71,7 +77,8 @@ CarCommand brake_car(const float* car, const CarTrackerParams& params) {
   return cmd;
 }
 
-CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, const CarTrackerParams& params) {
+CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, const CarTrackerParams& params,
+                     uint32_t* entered) {
   if (plan.steps == 0 || plan.state_dim < kCarStateDim) return brake_car(car, params);
   const uint32_t W = params.search_window;
   const uint32_t last = plan.steps - 1;
@@ -80,20 +87,29 @@ CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, con
   const Xy here = position(car);
   const Xy car_heading = heading(car, Xy{1.0, 0.0});
 
-  // The cusp rule: the first state of r's segment, and whether the car has reached it.
+  // The cusp rule. A cusp cannot be told apart by position alone (the car leaves it over the
+  // line it came in on), so the caller keeps the first state of the latest segment the car
+  // entered: a later segment is entered once the car is within cusp_tolerance_m of its cusp,
+  // measured along the previous segment's direction of travel at its end.
   uint32_t start = r;
-  while (start > 0 && r - start < W && plan_gear(plan, start - 1, W) == g) --start;
-  if (start > 0 && r - start < W) {
+  for (int back = 0; back < 4; ++back) {
+    start = r;
+    while (start > 0 && r - start < W && plan_gear(plan, start - 1, W) == g) --start;
+    if (start == 0 || r - start >= W || start <= *entered) break;
     const int8_t previous = static_cast<int8_t>(-g);
+    const float* end_state = plan.state(start - 1);
+    const Xy end_heading = heading(end_state, car_heading);
     const Xy cusp = position(plan.state(start));
-    const double ahead = ((cusp.x - here.x) * car_heading.x + (cusp.y - here.y) * car_heading.y) * previous;
-    if (ahead > params.cusp_tolerance_m) {
-      r = start - 1;
-      g = previous;
-      start = r;
-      while (start > 0 && r - start < W && plan_gear(plan, start - 1, W) == g) --start;
+    const double ahead = ((cusp.x - here.x) * end_heading.x + (cusp.y - here.y) * end_heading.y) * previous;
+    if (ahead <= params.cusp_tolerance_m) {
+      *entered = start;
+      break;
     }
+    r = start - 1;
+    g = previous;
   }
+  start = r;
+  while (start > 0 && r - start < W && plan_gear(plan, start - 1, W) == g) --start;
   uint32_t end = r;
   while (end < last && end - r < W && plan_gear(plan, end + 1, W) == g) ++end;
 

@@ -43,6 +43,7 @@ void PlanFollower::follow(const Plan& plan, uint64_t t0_us) {
   plan_ = plan;
   t0_us_ = t0_us;
   last_resync_index_ = 0;
+  car_segment_ = 0;
   new_mission_ = false;
   stuck_ = false;
   // The pace comes from the first whole plan: an approximate or cut-short one covers part of
@@ -130,11 +131,11 @@ FollowSetpoint PlanFollower::setpoint(uint64_t now_us) const {
   return sp;
 }
 
-CarCommand PlanFollower::car_command(const float* car_state, uint64_t now_us) const {
+CarCommand PlanFollower::car_command(const float* car_state, uint64_t now_us) {
   if (plan_.steps == 0) return brake_car(car_state, params_.car);
   const uint64_t k = steps_elapsed(now_us);
   const uint32_t last = plan_.steps - 1;
-  return track_car(plan_, static_cast<uint32_t>(k < last ? k : last), car_state, params_.car);
+  return track_car(plan_, static_cast<uint32_t>(k < last ? k : last), car_state, params_.car, &car_segment_);
 }
 
 void PlanFollower::next_request(const float* state, PlanRequest* request) const {

@@ -5,11 +5,15 @@
 // vehicle.
 //
 //   gear      from the sign of the plan's v (a state with |v| below 1e-3 takes the gear of the
-//             latest moving state before it, forward if none). A run of one gear is a segment;
+//             latest moving state before it, else of the first after it, else forward; each
+//             within search_window states). A run of one gear is a segment;
 //             the first state of the next run is the cusp.
 //   cusp      the gear changes only once the car has come within cusp_tolerance_m of the cusp
-//             along its direction of travel: a car behind a plan that already reverses first
-//             finishes the segment it is on.
+//             (along the previous segment's direction of travel at its end): a car behind a
+//             plan that already reverses first finishes the segment it is on. Position alone
+//             cannot say whether a cusp was passed (the car leaves it over the line it came in
+//             on), so the caller keeps `entered`, the first state of the latest segment the car
+//             has entered (0 for a new plan); track_car advances it.
 //   steering  pure pursuit, the same law in both gears: the nearest plan state within
 //             search_window states of the reference (in its segment), then the first state
 //             at least lookahead = max(lookahead_min_m, lookahead_s |v|) away from the rear
@@ -20,7 +24,7 @@
 //             along the plan's direction of travel, within the gear's speed range; then
 //             a = accel_gain (v_target - v), clamped to max_accel.
 //
-// Pure: no clock, no memory, no libm (atan and sqrt are the project's deterministic ones).
+// No clock, no memory of its own (see `entered`), no libm (atan and sqrt are the project's deterministic ones).
 // Cost O(search_window) per call. A plan with fewer than 5 dims or no states brakes.
 #pragma once
 #include <stdint.h>
@@ -50,9 +54,10 @@ struct CarCommand {
 };
 
 // The command that follows `plan` from state `reference` (the state due now), for the car at
-// `car` (kCarStateDim floats). reference is clamped to the plan. Invalid parameters are the
-// caller's bug: they are not checked here (check_car_tracker_params is).
-CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, const CarTrackerParams& params);
+// `car` (kCarStateDim floats); *entered as above (in/out). reference is clamped to the plan.
+// Invalid parameters are the caller's bug: they are not checked here (check_car_tracker_params is).
+CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, const CarTrackerParams& params,
+                     uint32_t* entered);
 
 // Steering straight, decelerating to a stop at the speed loop's rate.
 CarCommand brake_car(const float* car, const CarTrackerParams& params);

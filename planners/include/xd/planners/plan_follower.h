@@ -93,7 +93,8 @@ class PlanFollower {
   FollowSetpoint setpoint(uint64_t now_us) const;
   // The car's acceleration and steering toward the plan (kCarStateDim floats of car state);
   // braking to a stop when no plan is followed. O(params.car.search_window).
-  CarCommand car_command(const float* car_state, uint64_t now_us) const;
+  // Not const: it keeps which gear segment of the plan the car has entered (car_tracker.h).
+  CarCommand car_command(const float* car_state, uint64_t now_us);
   // Fills the request's start, goal and horizon for a (re)plan from `state`.
   void next_request(const float* state, PlanRequest* request) const;
 
@@ -128,6 +129,7 @@ class PlanFollower {
   float drift_m_ = 0.0f;
   bool new_mission_ = false;  // no plan followed yet in this mission
   bool stuck_ = false;        // the last check was kReplanStuck
+  uint32_t car_segment_ = 0;  // first state of the gear segment the car has entered
 };
 
 }  // namespace xd::planners
