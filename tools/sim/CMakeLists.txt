@@ -5,4 +5,4 @@ target_sources(xdtool PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_plot.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_demo.cc)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_SIM=1)
-target_link_libraries(xdtool PRIVATE xd_sim)
+target_link_libraries(xdtool PRIVATE xd_sim xd_car_sim)

@@ -1,4 +1,5 @@
-// xdtool gen-data: an OGBench-recipe dataset in a Box2D point maze, as xdds or npz.
+// xdtool gen-data: an OGBench-recipe dataset in a Box2D point maze, or a car dataset in the
+// car world (--world car-maze), as xdds or npz.
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -6,6 +7,7 @@
 #include "cli_args.h"
 #include "commands.h"
 #include "xd_cli.h"
+#include "xd/sim/car_data.h"
 #include "xd/sim/dataset_gen.h"
 #include "xd/sim/dataset_io.h"
 
@@ -16,6 +18,7 @@ struct GenDataOptions {
   std::string world = "maze", maze, kind, format, out;
   uint64_t seed = 0, episodes = 0, rows_per_episode = 0;  // 0: not given (the recipe's)
   float noise = -1.0f;                                    // -1: not given (the recipe's)
+  float accel_noise = -1.0f, steer_noise = -1.0f;         // car-maze; -1: the recipe's
 };
 
 void add_options(CLI::App& app, GenDataOptions* o) {
@@ -25,9 +28,12 @@ void add_options(CLI::App& app, GenDataOptions* o) {
       "  stitch 5000 x 201 rows, noise 0.5; navigate 1000 x 1001 (giant 500 x 2001), noise 0.5;\n"
       "  explore 2000 x 501, noise 1.0 (this project's choice: OGBench has no point explore).\n"
       "The same seed gives a bit-identical file. Progress goes to stderr.\n"
+      "--world car-maze: a kinematic car (x, y, cos, sin, v; actions acceleration, steering)\n"
+      "  driven by the Reeds-Shepp expert (stitch, 5000 x 201) or at random (explore, 2000 x 501)\n"
+      "  with noise on both controls; rollouts that touch a wall are discarded (docs/car.md).\n"
       "For the drone bridge world see: xdtool gen-data --world drone-bridge --help");
-  app.add_option("--world", o->world, "maze | drone-bridge (its own options)")
-      ->check(CLI::IsMember({"maze", "drone-bridge"}))
+  app.add_option("--world", o->world, "maze | car-maze | drone-bridge (its own options)")
+      ->check(CLI::IsMember({"maze", "car-maze", "drone-bridge"}))
       ->capture_default_str();
   app.add_option("--maze", o->maze, "medium | large | giant")
       ->check(CLI::IsMember({"medium", "large", "giant"}))
@@ -42,6 +48,10 @@ void add_options(CLI::App& app, GenDataOptions* o) {
       ->transform(cli::integer(1, 1000000));
   app.add_option("--noise", o->noise, "action noise sigma (default: the recipe's)")
       ->check(cli::real(0.0, 10.0));
+  app.add_option("--accel-noise", o->accel_noise, "car-maze: acceleration noise sigma, m/s^2 (default 0.3)")
+      ->check(cli::real(0.0, 10.0));
+  app.add_option("--steer-noise", o->steer_noise, "car-maze: steering noise sigma, rad (default 0.05)")
+      ->check(cli::real(0.0, 1.0));
   app.add_option("--format", o->format, "xdds | npz (default: npz when FILE ends in .npz, else xdds)")
       ->check(CLI::IsMember({"xdds", "npz"}));
   app.add_option("--out", o->out, "the dataset file to write")->required();
@@ -59,6 +69,65 @@ bool wants_drone_world(int argc, char** argv) {
     }
   }
   return false;
+}
+
+sim::DatasetFormat format_for(const GenDataOptions& opt) {
+  const char* out = opt.out.c_str();
+  sim::DatasetFormat format = std::strlen(out) > 4 && std::strcmp(out + std::strlen(out) - 4, ".npz") == 0
+                                  ? sim::DatasetFormat::kNpz
+                                  : sim::DatasetFormat::kXdds;
+  if (!opt.format.empty()) (void)sim::parse_dataset_format(opt.format.c_str(), &format);  // checked by CLI11
+  return format;
+}
+
+int run_gen_data_car(const GenDataOptions& opt, sim::MazeKind maze, sim::DatasetKind kind) {
+  if (kind == sim::DatasetKind::kNavigate) {
+    std::fprintf(stderr, "gen-data: --world car-maze has the kinds stitch and explore\n");
+    return 2;
+  }
+  sim::CarDatasetRecipe recipe = sim::car_recipe(kind);
+  if (opt.episodes != 0) recipe.episodes = static_cast<uint32_t>(opt.episodes);
+  if (opt.rows_per_episode != 0) recipe.rows_per_episode = static_cast<uint32_t>(opt.rows_per_episode);
+  if (opt.accel_noise >= 0.0f) recipe.accel_noise_mps2 = opt.accel_noise;
+  if (opt.steer_noise >= 0.0f) recipe.steer_noise_rad = opt.steer_noise;
+  if (opt.noise >= 0.0f) {
+    std::fprintf(stderr, "gen-data: --world car-maze takes --accel-noise and --steer-noise, not --noise\n");
+    return 2;
+  }
+  std::fprintf(stderr,
+               "gen-data: carmaze-%s-%s, %u episodes x %u rows, noise %.2f m/s^2 and %.3f rad, seed %llu\n",
+               sim::maze_kind_name(maze), sim::dataset_kind_name(kind), recipe.episodes, recipe.rows_per_episode,
+               recipe.accel_noise_mps2, recipe.steer_noise_rad, static_cast<unsigned long long>(opt.seed));
+  ProgressBar bar("episodes");
+  const double t0 = monotonic_s();
+  sim::Dataset dataset;
+  sim::CarDatasetStats stats;
+  const Status s = sim::generate_car_dataset(maze, recipe, opt.seed, &dataset, &stats, on_progress, &bar);
+  if (s != Status::kOk) {
+    std::fprintf(stderr, "gen-data: generation failed: %s%s\n", status_name(s),
+                 s == Status::kIterationLimit ? " (every rollout of an episode touched a wall)" : "");
+    return 1;
+  }
+  const double t1 = monotonic_s();
+  const sim::DatasetFormat format = format_for(opt);
+  std::string error;
+  if (sim::write_dataset_file(opt.out, dataset, format, &error) != Status::kOk) {
+    std::fprintf(stderr, "gen-data: %s\n", error.c_str());
+    return 1;
+  }
+  const double rows = stats.rows > 0 ? static_cast<double>(stats.rows) : 1.0;
+  const uint32_t drawn = stats.episodes + stats.discarded_contact;
+  std::printf("wrote %s (%s): %zu episodes, %zu rows; generated in %.2f s (%.1f kept rollouts/s), written in %.2f s\n",
+              opt.out.c_str(), format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(),
+              dataset.rows(), t1 - t0, stats.episodes / (t1 - t0 > 0 ? t1 - t0 : 1e-9), monotonic_s() - t1);
+  std::printf("reversing %.1f %% of rows, mean |v| %.3f m/s; discarded for wall contact %u of %u rollouts (%.1f %%)\n",
+              100.0 * static_cast<double>(stats.reversing_rows) / rows, stats.speed_sum_mps / rows,
+              stats.discarded_contact, drawn, drawn > 0 ? 100.0 * stats.discarded_contact / drawn : 0.0);
+  if (kind == sim::DatasetKind::kStitch) {
+    std::printf("goal reached in %u of %u episodes; expert: %u draws without a path, %u replans\n", stats.reached,
+                stats.episodes, stats.failed_plans, stats.replans);
+  }
+  return 0;
 }
 
 }  // namespace
@@ -82,6 +151,7 @@ int run_gen_data(int argc, char** argv) {
   if (!sim::parse_maze_kind(opt.maze.c_str(), &maze) || !sim::parse_dataset_kind(opt.kind.c_str(), &kind)) {
     return 2;  // not reached: the option checks above list the same names
   }
+  if (opt.world == "car-maze") return run_gen_data_car(opt, maze, kind);
   const uint64_t seed = opt.seed;
   const char* out = opt.out.c_str();
   sim::DatasetRecipe recipe = sim::ogbench_recipe(maze, kind);

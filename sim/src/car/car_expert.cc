@@ -56,6 +56,33 @@ class FreeCellSampler : public ob::StateSampler {
   Pcg32* rng_xd_;
 };
 
+// Reeds-Shepp with reversing and cusps priced in: the length of the shortest Reeds-Shepp
+// curve with its reverse parts weighted and a cost per cusp. The curve between two states is
+// still the shortest one; the weights steer which states the planner and the simplifier keep
+// (a fleet mostly drives forward: the unweighted metric reverses half the time).
+class WeightedReedsShepp : public ob::ReedsSheppStateSpace {
+ public:
+  WeightedReedsShepp(double radius_m, double reverse_factor, double cusp_m)
+      : ob::ReedsSheppStateSpace(radius_m), reverse_factor_(reverse_factor), cusp_m_(cusp_m) {}
+  double distance(const ob::State* a, const ob::State* b) const override {
+    const ReedsSheppPath path = reedsShepp(a, b);
+    double cost = 0.0;
+    int previous = 0;
+    for (int k = 0; k < 5; ++k) {
+      const double len = path.length_[k];
+      if (path.type_[k] == RS_NOP || std::fabs(len) < 1e-12) continue;
+      const int gear = len < 0 ? -1 : 1;
+      cost += rho_ * std::fabs(len) * (gear < 0 ? reverse_factor_ : 1.0);
+      if (previous != 0 && gear != previous) cost += cusp_m_;
+      previous = gear;
+    }
+    return cost;
+  }
+
+ private:
+  double reverse_factor_, cusp_m_;
+};
+
 class SeededRrtConnect : public og::RRTConnect {
  public:
   explicit SeededRrtConnect(const ob::SpaceInformationPtr& si) : og::RRTConnect(si) {}
@@ -78,7 +105,7 @@ CarPose advance_on_arc(const CarPose& from, double curvature_per_m, double dista
 }
 
 struct CarExpert::Ompl {
-  std::shared_ptr<ob::ReedsSheppStateSpace> space;
+  std::shared_ptr<WeightedReedsShepp> space;
   ob::SpaceInformationPtr si;
   Pcg32 rng;
 };
@@ -86,7 +113,8 @@ struct CarExpert::Ompl {
 CarExpert::CarExpert(const MazeLayout& layout, const planners::CarModel& model, const CarExpertParams& params)
     : layout_(layout), model_(model), params_(params), ompl_(new Ompl) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
-  ompl_->space = std::make_shared<ob::ReedsSheppStateSpace>(params_.turning_radius_m);
+  ompl_->space = std::make_shared<WeightedReedsShepp>(params_.turning_radius_m, params_.reverse_cost_factor,
+                                                     params_.cusp_cost_m);
   ob::RealVectorBounds bounds(2);
   bounds.setLow(0, layout.min_corner().x);
   bounds.setLow(1, layout.min_corner().y);

@@ -57,6 +57,18 @@ void car_plan_state(const CarState& s, float out[planners::kCarStateDim]) {
   out[planners::kCarSpeed] = s.speed_mps;
 }
 
+CarState car_kinematic_step(const planners::CarModel& model, const CarState& s, const planners::CarControl& c,
+                            double dt_s) {
+  const double a = clampd(c.accel_mps2, -model.max_accel_mps2, model.max_accel_mps2);
+  const double steer = clampd(c.steer_rad, -model.max_steer_rad, model.max_steer_rad);
+  double v1;
+  const double d = travel_m(s.speed_mps, a, dt_s, model.min_speed_mps, model.max_speed_mps, &v1);
+  const double dpsi = std::tan(steer) / model.wheelbase_m * d;
+  const double chord = d * sinc(0.5 * dpsi), mid = s.heading_rad + 0.5 * dpsi;
+  return CarState{static_cast<float>(s.x_m + chord * std::cos(mid)), static_cast<float>(s.y_m + chord * std::sin(mid)),
+                  static_cast<float>(wrap_angle(s.heading_rad + dpsi)), static_cast<float>(v1)};
+}
+
 CarWorld::CarWorld(const MazeLayout& layout, const CarWorldDef& def)
     : layout_(layout),
       model_(def.model),

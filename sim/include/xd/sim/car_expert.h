@@ -4,7 +4,8 @@
 //   plan   OMPL's RRT-Connect in ReedsSheppStateSpace (turning radius turning_radius_m, above
 //          the car's 2.0 m so that a tracker keeps steering in hand), every state's body grown
 //          by clearance_m and checked against the walls every check_step_m along a motion;
-//          the goal is the goal position with any of goal_headings evenly spaced headings
+//          a motion's cost is its Reeds-Shepp length with reversing and cusps priced in
+//          (below); the goal is the goal position with any of goal_headings evenly spaced headings
 //          (those whose body fits). The path is then shortened by OMPL's simplifier. The
 //          budget is an iteration count, never a time: the same seed gives the same path.
 //   time   each run of one gear (a segment between cusps) gets a trapezoidal speed profile
@@ -34,6 +35,10 @@ struct CarExpertParams {
   uint32_t max_iterations = 20000;  // RRT-Connect iterations per plan
   uint32_t goal_headings = 8;
   bool simplify = true;
+  // The planner's cost: metres forward, reverse_cost_factor per metre in reverse, cusp_cost_m
+  // per gear change (the time a reversal costs: forward 1.5 m/s against reverse 0.8 m/s).
+  double reverse_cost_factor = 2.0;
+  double cusp_cost_m = 2.0;
   double accel_mps2 = 1.0;
   double forward_speed_mps = 1.5;
   double reverse_speed_mps = 0.8;

@@ -39,6 +39,12 @@ struct CarState {
 // The plan/dataset layout of a state (planners::kCarStateDim floats: x, y, cos, sin, v).
 void car_plan_state(const CarState& s, float out[planners::kCarStateDim]);
 
+// The bicycle alone, without walls: the state after dt_s under constant controls (clamped
+// to the model's limits), on the closed-form arc with the speed integrated exactly. This is
+// what CarWorld::step does per substep when nothing is in the way. Pure, O(1).
+CarState car_kinematic_step(const planners::CarModel& model, const CarState& s, const planners::CarControl& c,
+                            double dt_s);
+
 struct CarWorldDef {
   int car_count = 1;         // 1 .. kMaxCars
   int substeps = 5;          // Box2D steps per env step, 1 .. 50
