@@ -48,6 +48,33 @@ TEST(ProblemsJson, AcceptsTheIssueExample) {
   EXPECT_EQ(f.problems[0].goal.x, 52.0f);
 }
 
+TEST(ProblemsJson, ACarFileHasAStartHeadingAndRoundTrips) {
+  ProblemFile f;
+  std::string error;
+  ASSERT_EQ(parse("{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0.5, -1.25], \"goal\": [52, 36]},"
+                  " {\"start\": [4, 0, 3.14159], \"goal\": [8, 8], \"task\": 2}]}",
+                  &f, &error),
+            Status::kOk)
+      << error;
+  EXPECT_TRUE(f.start_headings);
+  ASSERT_EQ(f.problems.size(), 2u);
+  EXPECT_TRUE(f.problems[0].has_start_heading);
+  EXPECT_EQ(f.problems[0].start_heading_rad, -1.25f);
+  EXPECT_EQ(f.problems[1].start_heading_rad, 3.14159f);
+  EXPECT_EQ(f.problems[1].task, 2);
+  const std::string text = write_problems_json(f);
+  ProblemFile back;
+  ASSERT_EQ(parse_problems_json(text.data(), text.size(), &back, &error), Status::kOk) << error;
+  EXPECT_TRUE(back.start_headings);
+  EXPECT_EQ(back.problems[1].start_heading_rad, 3.14159f);
+  EXPECT_EQ(back.problems[0].start.y, 0.5f);
+  // A point file has none.
+  ASSERT_EQ(parse("{\"maze\": \"large\", \"problems\": [{\"start\": [0, 0], \"goal\": [4, 4]}]}", &back, &error),
+            Status::kOk);
+  EXPECT_FALSE(back.start_headings);
+  EXPECT_FALSE(back.problems[0].has_start_heading);
+}
+
 TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
   struct Case {
     const char* text;
@@ -67,6 +94,17 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x", "byte 68: syntax error"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [1e999, 0], \"goal\": [1, 1]}]}", "number overflow"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}", "unexpected end of input; expected ']'"},
+      // Car files: a heading on every start or none, within +-2 pi; goals have none.
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1], \"goal\": [1, 1]}, {\"start\": [0, 0], "
+       "\"goal\": [1, 1]}]}",
+       "problems[1].start: no heading, unlike problems[0]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}, {\"start\": [0, 0, 1], "
+       "\"goal\": [1, 1]}]}",
+       "problems[1].start: a heading, unlike problems[0]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 7], \"goal\": [1, 1]}]}", "outside [-2 pi, 2 pi]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1, 2], \"goal\": [1, 1]}]}", "[x, y, heading_rad]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, \"n\"], \"goal\": [1, 1]}]}", "problems[0].start"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1], \"goal\": [1, 1, 0]}]}", "problems[0].goal"},
   };
   for (const Case& c : cases) {
     ProblemFile f;

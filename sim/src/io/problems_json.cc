@@ -15,8 +15,12 @@ Status reject(std::string* error, const std::string& message) {
   return Status::kCorrupt;
 }
 
-bool read_point(const json::Value& v, Vec2* out) {
-  if (v.type != json::Type::kArray || v.items.size() != 2) return false;
+constexpr double kTwoPi = 6.283185307179586;
+
+// [x, y], or with heading != nullptr also [x, y, heading] (*heading: whether it had one).
+bool read_point(const json::Value& v, Vec2* out, bool* heading = nullptr, float* heading_rad = nullptr) {
+  const size_t n = v.items.size();
+  if (v.type != json::Type::kArray || !(n == 2 || (n == 3 && heading != nullptr))) return false;
   for (const json::Value& c : v.items) {
     if (c.type != json::Type::kNumber) return false;
   }
@@ -24,6 +28,11 @@ bool read_point(const json::Value& v, Vec2* out) {
   const float y = static_cast<float>(v.items[1].number);
   if (!std::isfinite(x) || !std::isfinite(y)) return false;
   *out = {x, y};
+  if (heading != nullptr) {
+    *heading = n == 3;
+    *heading_rad = n == 3 ? static_cast<float>(v.items[2].number) : 0.0f;
+    if (n == 3 && !std::isfinite(*heading_rad)) return false;
+  }
   return true;
 }
 
@@ -62,8 +71,18 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
     Problem problem;
     const json::Value* start = p.find("start");
     const json::Value* goal = p.find("goal");
-    if (start == nullptr || !read_point(*start, &problem.start)) {
-      return reject(error, where + ".start: expected [x, y] with two finite numbers");
+    if (start == nullptr ||
+        !read_point(*start, &problem.start, &problem.has_start_heading, &problem.start_heading_rad)) {
+      return reject(error, where + ".start: expected [x, y] or, for a car, [x, y, heading_rad] with finite numbers");
+    }
+    if (k == 0) result.start_headings = problem.has_start_heading;
+    if (problem.has_start_heading != result.start_headings) {
+      return reject(error, where + ".start: " + (result.start_headings ? "no heading" : "a heading") +
+                               ", unlike problems[0] (every start has a heading, or none does)");
+    }
+    if (std::fabs(problem.start_heading_rad) > kTwoPi) {
+      return reject(error, where + ".start: the heading " + json::number(problem.start_heading_rad) +
+                               " rad is outside [-2 pi, 2 pi]");
     }
     if (goal == nullptr || !read_point(*goal, &problem.goal)) {
       return reject(error, where + ".goal: expected [x, y] with two finite numbers");
@@ -86,7 +105,8 @@ std::string write_problems_json(const ProblemFile& file) {
   for (size_t k = 0; k < file.problems.size(); ++k) {
     const Problem& p = file.problems[k];
     s += k == 0 ? "\n  " : ",\n  ";
-    s += "{\"start\": [" + json::number(p.start.x) + ", " + json::number(p.start.y) + "], \"goal\": [" +
+    s += "{\"start\": [" + json::number(p.start.x) + ", " + json::number(p.start.y) +
+         (p.has_start_heading ? ", " + json::number(p.start_heading_rad) : std::string()) + "], \"goal\": [" +
          json::number(p.goal.x) + ", " + json::number(p.goal.y) + "]";
     if (p.task != 0) s += ", \"task\": " + std::to_string(p.task);
     s += "}";

@@ -4,6 +4,11 @@
 //
 // maze is "medium", "large" or "giant"; problems has 1 .. 100000 entries; start and goal are
 // two finite numbers (metres); task (optional) is an integer 0..5 (0 = not an OGBench task).
+// A car's file gives every start a third number, the heading in radians within [-2 pi, 2 pi]:
+//
+//   {"maze": "giant", "problems": [{"start": [x, y, heading_rad], "goal": [x, y]}, ...]}
+//
+// Either every start has a heading or none does (ProblemFile::start_headings).
 // Any other key, a missing key or a wrong type is an error: typos must not pass silently.
 // Whether the points lie in free space is the maze's business: see validate_problem (tasks.h).
 // Host-only (allocates). Never throws.
@@ -21,10 +26,11 @@ namespace xd::sim {
 struct ProblemFile {
   std::string maze;
   std::vector<Problem> problems;
+  bool start_headings = false;  // a car's file: every start has a heading
 };
 
 // kCorrupt with *error = "<what>: <why>" (e.g. "problems[3].goal: expected [x, y]") for any
-// malformed input.
+// malformed input. The writer writes a heading for a problem with has_start_heading.
 Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std::string* error);
 std::string write_problems_json(const ProblemFile& file);
 
