@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -196,6 +197,112 @@ TEST(PlanFollower, FollowingAllocatesNothing) {
     s[0] = f.setpoint(t).position[0];
   }
   EXPECT_EQ(counter.allocations(), 0u);
+}
+
+// A car plan along x: `forward` states driving +x at 1 m/s from x = 0, then `reverse` states
+// backing up at 0.5 m/s (the heading stays +x), as the car state layout (car_model.h).
+struct CarLinePlan {
+  CarLinePlan(uint32_t forward, uint32_t reverse) {
+    float x = 0.0f;
+    for (uint32_t i = 0; i < forward + reverse; ++i) {
+      const float v = i == 0 ? 0.0f : (i < forward ? 1.0f : -0.5f);
+      x += 0.1f * v;
+      const float s[kCarStateDim] = {x, 0.0f, 1.0f, 0.0f, v};
+      states.insert(states.end(), s, s + kCarStateDim);
+    }
+    plan.steps = forward + reverse;
+    plan.state_dim = kCarStateDim;
+    plan.states = Span<const float>(states.data(), states.size());
+    plan.outcome = PlanOutcome::kExact;
+  }
+  std::vector<float> states;
+  Plan plan;
+};
+
+TEST(PlanFollower, ACarsDistancesArePositionsAndItsGoalHasAnyHeading) {
+  CarLinePlan p(30, 0);
+  FollowerParams params;
+  params.distance_dims = 2;
+  PlanFollower f(params);
+  const float goal[kCarStateDim] = {2.9f, 0.0f, 1.0f, 0.0f, 0.0f};
+  f.begin_mission(goal, kCarStateDim);
+  f.follow(p.plan, 0);
+  const float facing_back[kCarStateDim] = {2.5f, 0.3f, -1.0f, 0.0f, 1.5f};  // heading and speed differ
+  EXPECT_EQ(f.check(facing_back, 29 * kStep_us), FollowDecision::kReached);
+  // With every dim counted, the heading (2 apart) and speed would put it 2.6 m off.
+  PlanFollower all;
+  all.begin_mission(goal, kCarStateDim);
+  all.follow(p.plan, 0);
+  EXPECT_NE(all.check(facing_back, 29 * kStep_us), FollowDecision::kReached);
+}
+
+TEST(PlanFollower, TheCarCommandBrakesWithoutAPlanAndFollowsTheGear) {
+  FollowerParams params;
+  params.distance_dims = 2;
+  PlanFollower f(params);
+  const float goal[kCarStateDim] = {5.0f, 0.0f, 1.0f, 0.0f, 0.0f};
+  f.begin_mission(goal, kCarStateDim);
+  const float rolling[kCarStateDim] = {0.0f, 0.0f, 1.0f, 0.0f, 1.0f};
+  const CarCommand stop = f.car_command(rolling, 0);
+  EXPECT_LT(stop.control.accel_mps2, 0.0f);
+  EXPECT_EQ(stop.control.steer_rad, 0.0f);
+
+  CarLinePlan p(20, 20);  // forward to x = 1.9, then back to 0.9
+  f.follow(p.plan, 0);
+  const float at_rest[kCarStateDim] = {0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
+  const CarCommand go = f.car_command(at_rest, kStep_us);
+  EXPECT_EQ(go.gear, 1);
+  EXPECT_GT(go.control.accel_mps2, 0.0f);
+  EXPECT_NEAR(go.control.steer_rad, 0.0f, 1e-6);
+  // Left of the line: steer right (negative) toward it.
+  const float left[kCarStateDim] = {0.5f, 0.4f, 1.0f, 0.0f, 1.0f};
+  EXPECT_LT(f.car_command(left, 5 * kStep_us).control.steer_rad, 0.0f);
+
+  // Time says reverse (state 25), but the car is still 1 m short of the cusp: it finishes the
+  // forward segment first.
+  const float short_of_cusp[kCarStateDim] = {0.9f, 0.0f, 1.0f, 0.0f, 0.5f};
+  const CarCommand before = f.car_command(short_of_cusp, 25 * kStep_us);
+  EXPECT_EQ(before.gear, 1);
+  EXPECT_EQ(before.reference_index, 19u);
+  EXPECT_GT(before.target_speed_mps, 0.0f);
+  // At the cusp it enters the reverse segment...
+  const float at_cusp[kCarStateDim] = {1.85f, 0.0f, 1.0f, 0.0f, 0.0f};
+  const CarCommand back = f.car_command(at_cusp, 26 * kStep_us);
+  EXPECT_EQ(back.gear, -1);
+  EXPECT_LT(back.target_speed_mps, 0.0f);
+  // ...and stays in it while backing away, though the cusp then lies ahead of the car again.
+  const float backing[kCarStateDim] = {1.3f, 0.0f, 1.0f, 0.0f, -0.5f};
+  EXPECT_EQ(f.car_command(backing, 30 * kStep_us).gear, -1);
+  // A new plan starts over at its first segment.
+  f.follow(p.plan, 0);
+  EXPECT_EQ(f.car_command(short_of_cusp, 25 * kStep_us).gear, 1);
+}
+
+TEST(PlanFollower, TheCarCommandAllocatesNothingAndKeepsToTheModel) {
+  CarLinePlan p(50, 10);
+  FollowerParams params;
+  params.distance_dims = 2;
+  PlanFollower f(params);
+  const float goal[kCarStateDim] = {4.0f, 0.0f, 1.0f, 0.0f, 0.0f};
+  f.begin_mission(goal, kCarStateDim);
+  f.follow(p.plan, 0);
+  test::AllocCounter counter;
+  for (uint32_t k = 0; k < 80; ++k) {
+    const float far_off[kCarStateDim] = {0.1f * k, 3.0f - 0.07f * k, 0.0f, 1.0f, 2.0f};
+    const CarCommand c = f.car_command(far_off, k * kStep_us);
+    EXPECT_LE(std::fabs(c.control.steer_rad), params.car.model.max_steer_rad);
+    EXPECT_LE(std::fabs(c.control.accel_mps2), params.car.model.max_accel_mps2);
+    EXPECT_LE(c.target_speed_mps, params.car.model.max_speed_mps);
+    EXPECT_GE(c.target_speed_mps, params.car.model.min_speed_mps);
+  }
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_TRUE(check_car_tracker_params(params.car));
+  CarTrackerParams bad;
+  bad.model.min_speed_mps = 0.5f;
+  EXPECT_FALSE(check_car_tracker_params(bad));
+  bad = CarTrackerParams();
+  bad.lookahead_min_m = NAN;
+  EXPECT_FALSE(check_car_tracker_params(bad));
 }
 
 }  // namespace

@@ -22,5 +22,5 @@ xd_add_test(sim_drone_test
 # The car world: kinematics, limits, contacts, determinism; the expert and the car tracker
 # closed loop on it.
 xd_add_test(sim_car_test
-  SOURCES car_world_test.cc car_tracker_test.cc
+  SOURCES car_world_test.cc car_tracker_test.cc car_data_test.cc
   LIBS xd_car_sim LABELS "sim;car")

@@ -1,6 +1,7 @@
 #include "xd/sim/car_expert.h"
 
 #include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/datastructures/NearestNeighborsLinear.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/goals/GoalStates.h>
@@ -163,6 +164,9 @@ Status CarExpert::plan(const CarPose& start, double goal_x_m, double goal_y_m, u
 
   auto planner = std::make_shared<SeededRrtConnect>(si);
   planner->seed(static_cast<uint32_t>(ompl_->rng.next_u32()));
+  // Linear nearest neighbours: OMPL's default GNAT picks pivots with an RNG of its own, seeded
+  // from a process-wide sequence, so two experts would not plan alike. The trees are small.
+  planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();
   planner->setRange(8.0);
   planner->setProblemDefinition(pdef);
   planner->setup();
