@@ -63,9 +63,9 @@ bool check_car_tracker_params(const CarTrackerParams& p) {
   return positive(m.wheelbase_m) && positive(m.max_steer_rad) && m.max_steer_rad < 1.5707963f &&
          positive(m.max_accel_mps2) && positive(m.max_speed_mps) && positive(-m.min_speed_mps) &&
          positive(p.lookahead_min_m) && detail::is_finite(p.lookahead_s) && p.lookahead_s >= 0.0f &&
-         detail::is_finite(p.position_gain_per_s) && p.position_gain_per_s >= 0.0f && positive(p.accel_gain_per_s) &&
-         detail::is_finite(p.cusp_tolerance_m) && p.cusp_tolerance_m >= 0.0f && p.search_window >= 1 &&
-         p.search_window <= kMaxSearchWindow;
+         detail::is_finite(p.position_gain_per_s) && p.position_gain_per_s >= 0.0f &&
+         positive(p.accel_gain_per_s) && detail::is_finite(p.cusp_tolerance_m) &&
+         p.cusp_tolerance_m >= 0.0f && p.search_window >= 1 && p.search_window <= kMaxSearchWindow;
 }
 
 CarCommand brake_car(const float* car, const CarTrackerParams& params) {

@@ -33,7 +33,8 @@ void expect_valid_car_rows(const Dataset& d, MazeKind maze) {
     EXPECT_LE(std::fabs(a[0]), m.max_accel_mps2);
     EXPECT_LE(std::fabs(a[1]), m.max_steer_rad);
     // Kept rollouts never touched a wall: the body is off every wall (Box2D's 2 cm skin aside).
-    EXPECT_FALSE(car_hits_walls(MazeLayout::get(maze), m, CarPose{s[0], s[1], std::atan2(s[3], s[2])}, -0.01));
+    EXPECT_FALSE(
+        car_hits_walls(MazeLayout::get(maze), m, CarPose{s[0], s[1], std::atan2(s[3], s[2])}, -0.01));
   }
 }
 

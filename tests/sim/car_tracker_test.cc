@@ -41,7 +41,8 @@ struct Drive {
 
 // Follows the timed states from `start` with the onboard follower; no replanning (a replan
 // decision ends the run as a failure).
-Drive follow(CarWorld& world, const CarState& start, const std::vector<float>& states, Vec2 goal, int max_steps) {
+Drive follow(CarWorld& world, const CarState& start, const std::vector<float>& states, Vec2 goal,
+             int max_steps) {
   Drive run;
   EXPECT_EQ(world.set_state(0, start), Status::kOk);
   planners::FollowerParams params;

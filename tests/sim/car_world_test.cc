@@ -130,9 +130,11 @@ TEST(CarWorld, BadStatesAndNanControlsAreRefused) {
   CarWorld world(medium());
   ASSERT_EQ(world.set_state(0, CarState{0.0f, 0.0f, 0.0f, 0.0f}), Status::kOk);
   EXPECT_EQ(world.set_state(1, CarState{}), Status::kOutOfRange);
-  EXPECT_EQ(world.set_state(0, CarState{5.5f, 0.0f, 0.0f, 0.0f}), Status::kInvalidArgument);  // nose in the wall
+  EXPECT_EQ(world.set_state(0, CarState{5.5f, 0.0f, 0.0f, 0.0f}),
+            Status::kInvalidArgument);  // nose in the wall
   EXPECT_EQ(world.set_state(0, CarState{NAN, 0.0f, 0.0f, 0.0f}), Status::kInvalidArgument);
-  EXPECT_EQ(world.set_state(0, CarState{0.0f, 0.0f, 0.0f, 2.5f}), Status::kInvalidArgument);  // over max speed
+  EXPECT_EQ(world.set_state(0, CarState{0.0f, 0.0f, 0.0f, 2.5f}),
+            Status::kInvalidArgument);  // over max speed
   EXPECT_EQ(world.set_state(0, CarState{0.0f, 0.0f, 0.0f, -1.5f}), Status::kInvalidArgument);
   const uint64_t before = world.state_hash();
   EXPECT_EQ(world.step(CarControl{NAN, 0.0f}), Status::kInvalidArgument);
@@ -147,7 +149,8 @@ TEST(CarWorld, SameStatesAndControlsGiveTheSameBits) {
     EXPECT_EQ(world.set_state(0, CarState{0.0f, 0.0f, 0.3f, 0.0f}), Status::kOk);
     for (int k = 0; k < 200; ++k) {
       const float t = 0.05f * static_cast<float>(k);
-      EXPECT_EQ(world.step(CarControl{2.0f * std::sin(t), 0.5f * std::cos(1.3f * t) + steer_bias}), Status::kOk);
+      EXPECT_EQ(world.step(CarControl{2.0f * std::sin(t), 0.5f * std::cos(1.3f * t) + steer_bias}),
+                Status::kOk);
     }
     return world.state_hash();
   };

@@ -69,8 +69,9 @@ TEST(ProblemsJson, ACarFileHasAStartHeadingAndRoundTrips) {
   EXPECT_EQ(back.problems[1].start_heading_rad, 3.14159f);
   EXPECT_EQ(back.problems[0].start.y, 0.5f);
   // A point file has none.
-  ASSERT_EQ(parse("{\"maze\": \"large\", \"problems\": [{\"start\": [0, 0], \"goal\": [4, 4]}]}", &back, &error),
-            Status::kOk);
+  ASSERT_EQ(
+      parse("{\"maze\": \"large\", \"problems\": [{\"start\": [0, 0], \"goal\": [4, 4]}]}", &back, &error),
+      Status::kOk);
   EXPECT_FALSE(back.start_headings);
   EXPECT_FALSE(back.problems[0].has_start_heading);
 }
@@ -87,13 +88,17 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
       {"{\"maze\": \"giant\"}", "problems: expected an array"},
       {"{\"maze\": \"giant\", \"problems\": []}", "1 to 100000"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0], \"goal\": [1, 1]}]}", "problems[0].start"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, \"a\"]}]}", "problems[0].goal"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, \"a\"]}]}",
+       "problems[0].goal"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"task\": 7}]}", "task"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"tsak\": 1}]}", "unknown key"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1], \"tsak\": 1}]}",
+       "unknown key"},
       {"{\"maze\": \"giant\", \"maze\": \"large\", \"problems\": []}", "duplicate key"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x", "byte 68: syntax error"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]} x",
+       "byte 68: syntax error"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [1e999, 0], \"goal\": [1, 1]}]}", "number overflow"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}", "unexpected end of input; expected ']'"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}",
+       "unexpected end of input; expected ']'"},
       // Car files: a heading on every start or none, within +-2 pi; goals have none.
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1], \"goal\": [1, 1]}, {\"start\": [0, 0], "
        "\"goal\": [1, 1]}]}",
@@ -101,10 +106,14 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}, {\"start\": [0, 0, 1], "
        "\"goal\": [1, 1]}]}",
        "problems[1].start: a heading, unlike problems[0]"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 7], \"goal\": [1, 1]}]}", "outside [-2 pi, 2 pi]"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1, 2], \"goal\": [1, 1]}]}", "[x, y, heading_rad]"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, \"n\"], \"goal\": [1, 1]}]}", "problems[0].start"},
-      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1], \"goal\": [1, 1, 0]}]}", "problems[0].goal"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 7], \"goal\": [1, 1]}]}",
+       "outside [-2 pi, 2 pi]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1, 2], \"goal\": [1, 1]}]}",
+       "[x, y, heading_rad]"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, \"n\"], \"goal\": [1, 1]}]}",
+       "problems[0].start"},
+      {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0, 0, 1], \"goal\": [1, 1, 0]}]}",
+       "problems[0].goal"},
   };
   for (const Case& c : cases) {
     ProblemFile f;

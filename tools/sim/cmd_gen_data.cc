@@ -94,10 +94,10 @@ int run_gen_data_car(const GenDataOptions& opt, sim::MazeKind maze, sim::Dataset
     std::fprintf(stderr, "gen-data: --world car-maze takes --accel-noise and --steer-noise, not --noise\n");
     return 2;
   }
-  std::fprintf(stderr,
-               "gen-data: carmaze-%s-%s, %u episodes x %u rows, noise %.2f m/s^2 and %.3f rad, seed %llu\n",
-               sim::maze_kind_name(maze), sim::dataset_kind_name(kind), recipe.episodes, recipe.rows_per_episode,
-               recipe.accel_noise_mps2, recipe.steer_noise_rad, static_cast<unsigned long long>(opt.seed));
+  std::fprintf(
+      stderr, "gen-data: carmaze-%s-%s, %u episodes x %u rows, noise %.2f m/s^2 and %.3f rad, seed %llu\n",
+      sim::maze_kind_name(maze), sim::dataset_kind_name(kind), recipe.episodes, recipe.rows_per_episode,
+      recipe.accel_noise_mps2, recipe.steer_noise_rad, static_cast<unsigned long long>(opt.seed));
   ProgressBar bar("episodes");
   const double t0 = monotonic_s();
   sim::Dataset dataset;
@@ -117,15 +117,19 @@ int run_gen_data_car(const GenDataOptions& opt, sim::MazeKind maze, sim::Dataset
   }
   const double rows = stats.rows > 0 ? static_cast<double>(stats.rows) : 1.0;
   const uint32_t drawn = stats.episodes + stats.discarded_contact;
-  std::printf("wrote %s (%s): %zu episodes, %zu rows; generated in %.2f s (%.1f kept rollouts/s), written in %.2f s\n",
-              opt.out.c_str(), format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(),
-              dataset.rows(), t1 - t0, stats.episodes / (t1 - t0 > 0 ? t1 - t0 : 1e-9), monotonic_s() - t1);
-  std::printf("reversing %.1f %% of rows, mean |v| %.3f m/s; discarded for wall contact %u of %u rollouts (%.1f %%)\n",
-              100.0 * static_cast<double>(stats.reversing_rows) / rows, stats.speed_sum_mps / rows,
-              stats.discarded_contact, drawn, drawn > 0 ? 100.0 * stats.discarded_contact / drawn : 0.0);
+  std::printf(
+      "wrote %s (%s): %zu episodes, %zu rows; generated in %.2f s (%.1f kept rollouts/s), written in %.2f "
+      "s\n",
+      opt.out.c_str(), format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(),
+      dataset.rows(), t1 - t0, stats.episodes / (t1 - t0 > 0 ? t1 - t0 : 1e-9), monotonic_s() - t1);
+  std::printf(
+      "reversing %.1f %% of rows, mean |v| %.3f m/s; discarded for wall contact %u of %u rollouts (%.1f "
+      "%%)\n",
+      100.0 * static_cast<double>(stats.reversing_rows) / rows, stats.speed_sum_mps / rows,
+      stats.discarded_contact, drawn, drawn > 0 ? 100.0 * stats.discarded_contact / drawn : 0.0);
   if (kind == sim::DatasetKind::kStitch) {
-    std::printf("goal reached in %u of %u episodes; expert: %u draws without a path, %u replans\n", stats.reached,
-                stats.episodes, stats.failed_plans, stats.replans);
+    std::printf("goal reached in %u of %u episodes; expert: %u draws without a path, %u replans\n",
+                stats.reached, stats.episodes, stats.failed_plans, stats.replans);
   }
   return 0;
 }

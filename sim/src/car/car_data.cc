@@ -75,8 +75,8 @@ class Generator {
     }
     const Vec2 goal = noisy_cell_point(goals_.empty() ? from : pick(goals_, rng_), rng_);
     CarPath path;
-    if (expert_.plan(CarPose{start.x_m, start.y_m, start.heading_rad}, goal.x, goal.y, rng_.next_u32(), &path) !=
-        Status::kOk) {
+    if (expert_.plan(CarPose{start.x_m, start.y_m, start.heading_rad}, goal.x, goal.y, rng_.next_u32(),
+                     &path) != Status::kOk) {
       ++stats->failed_plans;
       return false;
     }
@@ -95,14 +95,15 @@ class Generator {
       const uint64_t now_us = t * kEnvStep_us;
       float s[kCarStateDim];
       car_plan_state(world_.state(0), s);
-      const planners::FollowDecision d = reached ? planners::FollowDecision::kReached : follower.check(s, now_us);
+      const planners::FollowDecision d =
+          reached ? planners::FollowDecision::kReached : follower.check(s, now_us);
       reached = reached || d == planners::FollowDecision::kReached;
       if (!reached && d != planners::FollowDecision::kFollow && replans < kMaxReplans) {
         const CarState here = world_.state(0);
         ++replans;
         ++stats->replans;
-        if (expert_.plan(CarPose{here.x_m, here.y_m, here.heading_rad}, goal.x, goal.y, rng_.next_u32(), &path) ==
-            Status::kOk) {
+        if (expert_.plan(CarPose{here.x_m, here.y_m, here.heading_rad}, goal.x, goal.y, rng_.next_u32(),
+                         &path) == Status::kOk) {
           time_car_path(path, expert_.params(), &states_);
           follower.follow(plan_view(states_), now_us);
         }
@@ -126,7 +127,8 @@ class Generator {
     float target_speed = 0.0f, steer = 0.0f;
     for (uint32_t t = 0; t < recipe_.rows_per_episode; ++t) {
       const CarState here = world_.state(0);
-      if (t % static_cast<uint32_t>(recipe_.explore_hold_steps) == 0) choose_drive(here, &target_speed, &steer);
+      if (t % static_cast<uint32_t>(recipe_.explore_hold_steps) == 0)
+        choose_drive(here, &target_speed, &steer);
       float s[kCarStateDim];
       car_plan_state(here, s);
       const CarControl c = noisy(CarControl{speed_loop(loop, target_speed, here.speed_mps), steer});
@@ -172,7 +174,8 @@ class Generator {
       const bool braking = k >= recipe_.explore_hold_steps;
       const CarControl c{speed_loop(loop, braking ? 0.0f : target, s.speed_mps), braking ? 0.0f : steer};
       s = car_kinematic_step(world_.model(), s, c, 0.1);
-      if (car_hits_walls(layout_, world_.model(), CarPose{s.x_m, s.y_m, s.heading_rad}, kExploreMargin_m)) return false;
+      if (car_hits_walls(layout_, world_.model(), CarPose{s.x_m, s.y_m, s.heading_rad}, kExploreMargin_m))
+        return false;
     }
     return true;
   }

@@ -36,12 +36,13 @@ class FreeCellSampler : public ob::StateSampler {
   void sampleUniform(ob::State* state) override {
     const auto& cells = layout_.free_cells();
     const Vec2 c = MazeLayout::cell_center(cells[rng_xd_->bounded(static_cast<uint32_t>(cells.size()))]);
-    set(state, c.x + rng_xd_->uniform(-2.0, 2.0), c.y + rng_xd_->uniform(-2.0, 2.0), rng_xd_->uniform(-kPi, kPi));
+    set(state, c.x + rng_xd_->uniform(-2.0, 2.0), c.y + rng_xd_->uniform(-2.0, 2.0),
+        rng_xd_->uniform(-kPi, kPi));
   }
   void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
     const auto* n = near->as<Se2>();
-    set(state, n->getX() + rng_xd_->uniform(-distance, distance), n->getY() + rng_xd_->uniform(-distance, distance),
-        rng_xd_->uniform(-kPi, kPi));
+    set(state, n->getX() + rng_xd_->uniform(-distance, distance),
+        n->getY() + rng_xd_->uniform(-distance, distance), rng_xd_->uniform(-kPi, kPi));
   }
   void sampleGaussian(ob::State* state, const ob::State* mean, double std_dev) override {
     sampleUniformNear(state, mean, 2.0 * std_dev);
@@ -92,7 +93,8 @@ class SeededRrtConnect : public og::RRTConnect {
 
 class SeededSimplifier : public og::PathSimplifier {
  public:
-  SeededSimplifier(const ob::SpaceInformationPtr& si, const ob::GoalPtr& goal) : og::PathSimplifier(si, goal) {}
+  SeededSimplifier(const ob::SpaceInformationPtr& si, const ob::GoalPtr& goal)
+      : og::PathSimplifier(si, goal) {}
   void seed(uint32_t s) { rng_.setLocalSeed(s); }
 };
 
@@ -115,7 +117,7 @@ CarExpert::CarExpert(const MazeLayout& layout, const planners::CarModel& model, 
     : layout_(layout), model_(model), params_(params), ompl_(new Ompl) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   ompl_->space = std::make_shared<WeightedReedsShepp>(params_.turning_radius_m, params_.reverse_cost_factor,
-                                                     params_.cusp_cost_m);
+                                                      params_.cusp_cost_m);
   ob::RealVectorBounds bounds(2);
   bounds.setLow(0, layout.min_corner().x);
   bounds.setLow(1, layout.min_corner().y);
@@ -139,7 +141,9 @@ CarExpert::CarExpert(const MazeLayout& layout, const planners::CarModel& model, 
 
 CarExpert::~CarExpert() = default;
 
-bool CarExpert::valid(const CarPose& pose) const { return !car_hits_walls(layout_, model_, pose, params_.clearance_m); }
+bool CarExpert::valid(const CarPose& pose) const {
+  return !car_hits_walls(layout_, model_, pose, params_.clearance_m);
+}
 
 Status CarExpert::plan(const CarPose& start, double goal_x_m, double goal_y_m, uint64_t seed, CarPath* out) {
   if (out == nullptr || !valid(start)) return Status::kInvalidArgument;
@@ -189,14 +193,15 @@ Status CarExpert::plan(const CarPose& start, double goal_x_m, double goal_y_m, u
   const double rho = params_.turning_radius_m;
   for (size_t i = 0; i + 1 < path.getStateCount(); ++i) {
     const auto* a = path.getState(i)->as<Se2>();
-    const ob::ReedsSheppStateSpace::ReedsSheppPath rs = ompl_->space->reedsShepp(path.getState(i), path.getState(i + 1));
+    const ob::ReedsSheppStateSpace::ReedsSheppPath rs =
+        ompl_->space->reedsShepp(path.getState(i), path.getState(i + 1));
     CarPose pose{a->getX(), a->getY(), a->getYaw()};
     for (int k = 0; k < 5; ++k) {
       const double length = rho * rs.length_[k];
       if (rs.type_[k] == ob::ReedsSheppStateSpace::RS_NOP || std::fabs(length) < 1e-9) continue;
       const double curvature = rs.type_[k] == ob::ReedsSheppStateSpace::RS_LEFT    ? 1.0 / rho
                                : rs.type_[k] == ob::ReedsSheppStateSpace::RS_RIGHT ? -1.0 / rho
-                                                                                    : 0.0;
+                                                                                   : 0.0;
       if (!out->pieces.empty() && (out->pieces.back().length_m < 0) != (length < 0)) ++out->cusps;
       out->pieces.push_back(CarPathPiece{pose, curvature, length});
       out->length_m += std::fabs(length);

@@ -8,7 +8,7 @@ namespace {
 // Separating-axis test of two convex quadrilaterals (corners in order): they overlap unless
 // the projections onto one edge normal of either are disjoint. Touching counts as overlap.
 bool quads_overlap(const double a[4][2], const double b[4][2]) {
-  const double (*polys[2])[2] = {a, b};
+  const double(*polys[2])[2] = {a, b};
   for (const auto* poly : polys) {
     for (int e = 0; e < 4; ++e) {
       const double nx = -(poly[(e + 1) % 4][1] - poly[e][1]);
@@ -41,7 +41,8 @@ void car_corners(const planners::CarModel& model, const CarPose& pose, double ma
   }
 }
 
-bool car_hits_walls(const MazeLayout& layout, const planners::CarModel& model, const CarPose& pose, double margin_m) {
+bool car_hits_walls(const MazeLayout& layout, const planners::CarModel& model, const CarPose& pose,
+                    double margin_m) {
   double body[4][2];
   car_corners(model, pose, margin_m, body);
   double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
@@ -61,7 +62,8 @@ bool car_hits_walls(const MazeLayout& layout, const planners::CarModel& model, c
       if (layout.is_free(Cell{i, j})) continue;
       const Vec2 c = MazeLayout::cell_center(Cell{i, j});
       const double h = 0.5 * kCellSize_m;
-      const double box[4][2] = {{c.x - h, c.y - h}, {c.x + h, c.y - h}, {c.x + h, c.y + h}, {c.x - h, c.y + h}};
+      const double box[4][2] = {
+          {c.x - h, c.y - h}, {c.x + h, c.y - h}, {c.x + h, c.y + h}, {c.x - h, c.y + h}};
       if (quads_overlap(body, box)) return true;
     }
   }

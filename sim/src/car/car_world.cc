@@ -65,7 +65,8 @@ CarState car_kinematic_step(const planners::CarModel& model, const CarState& s, 
   const double d = travel_m(s.speed_mps, a, dt_s, model.min_speed_mps, model.max_speed_mps, &v1);
   const double dpsi = std::tan(steer) / model.wheelbase_m * d;
   const double chord = d * sinc(0.5 * dpsi), mid = s.heading_rad + 0.5 * dpsi;
-  return CarState{static_cast<float>(s.x_m + chord * std::cos(mid)), static_cast<float>(s.y_m + chord * std::sin(mid)),
+  return CarState{static_cast<float>(s.x_m + chord * std::cos(mid)),
+                  static_cast<float>(s.y_m + chord * std::sin(mid)),
                   static_cast<float>(wrap_angle(s.heading_rad + dpsi)), static_cast<float>(v1)};
 }
 
@@ -103,17 +104,20 @@ CarWorld::~CarWorld() = default;
 
 Status CarWorld::set_state(int car, const CarState& s) {
   if (car < 0 || car >= car_count_) return Status::kOutOfRange;
-  if (!std::isfinite(s.x_m) || !std::isfinite(s.y_m) || !std::isfinite(s.heading_rad) || !std::isfinite(s.speed_mps)) {
+  if (!std::isfinite(s.x_m) || !std::isfinite(s.y_m) || !std::isfinite(s.heading_rad) ||
+      !std::isfinite(s.speed_mps)) {
     return Status::kInvalidArgument;
   }
-  if (s.speed_mps < model_.min_speed_mps || s.speed_mps > model_.max_speed_mps) return Status::kInvalidArgument;
+  if (s.speed_mps < model_.min_speed_mps || s.speed_mps > model_.max_speed_mps)
+    return Status::kInvalidArgument;
   const CarPose pose{s.x_m, s.y_m, s.heading_rad};
   if (car_hits_walls(layout_, model_, pose, 0.0)) return Status::kInvalidArgument;
   if (car_contacts_) {
     for (int k = 0; k < car_count_; ++k) {
       if (k == car) continue;
       const CarState o = state(k);
-      if (cars_overlap(model_, pose, CarPose{o.x_m, o.y_m, o.heading_rad}, 0.0)) return Status::kInvalidArgument;
+      if (cars_overlap(model_, pose, CarPose{o.x_m, o.y_m, o.heading_rad}, 0.0))
+        return Status::kInvalidArgument;
     }
   }
   cars_[car]->SetTransform(b2Vec2(s.x_m, s.y_m), static_cast<float>(wrap_angle(s.heading_rad)));
@@ -134,7 +138,8 @@ CarState CarWorld::state(int car) const {
 Status CarWorld::step(const planners::CarControl* controls, int count) {
   if (controls == nullptr || count != car_count_) return Status::kInvalidArgument;
   for (int k = 0; k < count; ++k) {
-    if (std::isnan(controls[k].accel_mps2) || std::isnan(controls[k].steer_rad)) return Status::kInvalidArgument;
+    if (std::isnan(controls[k].accel_mps2) || std::isnan(controls[k].steer_rad))
+      return Status::kInvalidArgument;
   }
   const double h = static_cast<double>(kEnvStep_s) / substeps_;
   double accel[kMaxCars], curvature[kMaxCars];
@@ -161,7 +166,8 @@ Status CarWorld::step(const planners::CarControl* controls, int count) {
       const double dpsi = curvature[k] * distance_m;
       const double chord = distance_m * sinc(0.5 * dpsi);
       const double mid = angle + 0.5 * dpsi;
-      target_p[k] = b2Vec2(static_cast<float>(p.x + chord * std::cos(mid)), static_cast<float>(p.y + chord * std::sin(mid)));
+      target_p[k] = b2Vec2(static_cast<float>(p.x + chord * std::cos(mid)),
+                           static_cast<float>(p.y + chord * std::sin(mid)));
       target_angle[k] = angle + dpsi;
       // Box2D moves the centre of mass: aim it where the target pose puts it.
       const b2Vec2 centre_local = body->GetLocalCenter();

@@ -73,7 +73,8 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
     const json::Value* goal = p.find("goal");
     if (start == nullptr ||
         !read_point(*start, &problem.start, &problem.has_start_heading, &problem.start_heading_rad)) {
-      return reject(error, where + ".start: expected [x, y] or, for a car, [x, y, heading_rad] with finite numbers");
+      return reject(error,
+                    where + ".start: expected [x, y] or, for a car, [x, y, heading_rad] with finite numbers");
     }
     if (k == 0) result.start_headings = problem.has_start_heading;
     if (problem.has_start_heading != result.start_headings) {

@@ -24,8 +24,8 @@
 //             along the plan's direction of travel, within the gear's speed range; then
 //             a = accel_gain (v_target - v), clamped to max_accel.
 //
-// No clock, no memory of its own (see `entered`), no libm (atan and sqrt are the project's deterministic ones).
-// Cost O(search_window) per call. A plan with fewer than 5 dims or no states brakes.
+// No clock, no memory of its own (see `entered`), no libm (atan and sqrt are the project's deterministic
+// ones). Cost O(search_window) per call. A plan with fewer than 5 dims or no states brakes.
 #pragma once
 #include <stdint.h>
 
@@ -37,11 +37,11 @@ namespace xd::planners {
 struct CarTrackerParams {
   CarModel model;
   float lookahead_min_m = 1.0f;
-  float lookahead_s = 0.5f;           // lookahead grows by this many seconds of travel
-  float position_gain_per_s = 1.0f;   // m/s of extra speed per metre of lag
-  float accel_gain_per_s = 4.0f;      // m/s^2 per m/s of speed error
+  float lookahead_s = 0.5f;          // lookahead grows by this many seconds of travel
+  float position_gain_per_s = 1.0f;  // m/s of extra speed per metre of lag
+  float accel_gain_per_s = 4.0f;     // m/s^2 per m/s of speed error
   float cusp_tolerance_m = 0.3f;
-  uint32_t search_window = 30;        // plan states searched either side of the reference
+  uint32_t search_window = 30;  // plan states searched either side of the reference
 };
 
 struct CarCommand {

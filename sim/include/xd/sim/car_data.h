@@ -51,16 +51,17 @@ struct CarDatasetStats {
   uint32_t discarded_contact = 0;  // rollouts thrown away for a wall contact
   uint32_t failed_plans = 0;       // draws the expert found no path for (drawn again)
   uint32_t replans = 0;
-  uint32_t reached = 0;            // stitch episodes that came within 1 m of their goal
+  uint32_t reached = 0;  // stitch episodes that came within 1 m of their goal
   uint64_t rows = 0;
-  uint64_t reversing_rows = 0;     // v < -0.05 m/s
-  double speed_sum_mps = 0.0;      // sum of |v| over rows
+  uint64_t reversing_rows = 0;  // v < -0.05 m/s
+  double speed_sum_mps = 0.0;   // sum of |v| over rows
 };
 
 // Fills *out (replacing it) and *stats (nullable). kInvalidArgument for navigate, zero
 // episodes or rows, negative or non-finite noise; kOutOfRange past 2^31 rows;
 // kIterationLimit when max_attempts rollouts in a row were discarded.
 Status generate_car_dataset(MazeKind maze, const CarDatasetRecipe& recipe, uint64_t seed, Dataset* out,
-                            CarDatasetStats* stats, ProgressFn progress = nullptr, void* progress_user = nullptr);
+                            CarDatasetStats* stats, ProgressFn progress = nullptr,
+                            void* progress_user = nullptr);
 
 }  // namespace xd::sim

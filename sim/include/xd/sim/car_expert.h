@@ -64,7 +64,8 @@ CarPose advance_on_arc(const CarPose& from, double curvature_per_m, double dista
 
 class CarExpert {
  public:
-  CarExpert(const MazeLayout& layout, const planners::CarModel& model, const CarExpertParams& params = CarExpertParams());
+  CarExpert(const MazeLayout& layout, const planners::CarModel& model,
+            const CarExpertParams& params = CarExpertParams());
   ~CarExpert();
   CarExpert(const CarExpert&) = delete;
   CarExpert& operator=(const CarExpert&) = delete;

@@ -20,7 +20,8 @@ struct CarPose {
 void car_corners(const planners::CarModel& model, const CarPose& pose, double margin_m, double out_xy[4][2]);
 
 // Whether the body grown by margin_m overlaps a wall cell; cells outside the grid are walls.
-bool car_hits_walls(const MazeLayout& layout, const planners::CarModel& model, const CarPose& pose, double margin_m);
+bool car_hits_walls(const MazeLayout& layout, const planners::CarModel& model, const CarPose& pose,
+                    double margin_m);
 
 // Whether two bodies (each grown by margin_m) overlap.
 bool cars_overlap(const planners::CarModel& model, const CarPose& a, const CarPose& b, double margin_m);
