@@ -10,6 +10,7 @@
 #include "xd/planners/plan_follower.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/car_expert.h"
+#include "xd/sim/car_reference.h"
 #include "xd/sim/car_world.h"
 #include "xd/sim/tasks.h"
 
@@ -169,6 +170,27 @@ TEST(CarTracker, DrivesExpertPathsInTheLargeMazeWithoutContact) {
   EXPECT_EQ(reached, 20);
   EXPECT_EQ(contacts, 0u);
   EXPECT_GT(with_reverse, 0);
+}
+
+// The reference optimum: a straight 4 m at the car's limits, and the same goal behind a car
+// facing away (reversing at half speed, or turning in the 8 m square, takes longer).
+TEST(CarReference, TheOptimumIsTheFastestTimedExpertPath) {
+  const planners::CarModel model;
+  // 1 s to reach 2 m/s (1 m), then 2 m more at 2 m/s: within 1 m of x = 4 after 2 s.
+  const int ahead = car_optimal_steps(medium(), model, CarPose{0.0, 0.0, 0.0}, 4.0, 0.0);
+  EXPECT_GE(ahead, 20);
+  EXPECT_LE(ahead, 21);
+  const int behind = car_optimal_steps(medium(), model, CarPose{0.0, 0.0, 3.14159265}, 4.0, 0.0);
+  EXPECT_GT(behind, ahead);
+  EXPECT_LE(behind, 34);  // reversing all the way: 0.5 s to -1 m/s, then 2.75 m at 1 m/s
+  CarReferenceParams one;
+  one.attempts = 1;
+  const int far = car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0}, 12.0, 8.0);
+  const int far_one = car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0}, 12.0, 8.0,
+                                        1.0f, 0, one);
+  EXPECT_GT(far, 0);
+  EXPECT_LE(far, far_one);  // the best of 8 includes the first attempt
+  EXPECT_EQ(car_optimal_steps(medium(), model, CarPose{5.5, 0.0, 0.0}, 4.0, 0.0), -1);  // nose in a wall
 }
 
 }  // namespace
