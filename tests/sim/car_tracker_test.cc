@@ -185,9 +185,10 @@ TEST(CarReference, TheOptimumIsTheFastestTimedExpertPath) {
   EXPECT_LE(behind, 34);  // reversing all the way: 0.5 s to -1 m/s, then 2.75 m at 1 m/s
   CarReferenceParams one;
   one.attempts = 1;
-  const int far = car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0}, 12.0, 8.0);
-  const int far_one = car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0}, 12.0, 8.0,
-                                        1.0f, 0, one);
+  const int far =
+      car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0}, 12.0, 8.0);
+  const int far_one = car_optimal_steps(MazeLayout::get(MazeKind::kLarge), model, CarPose{0.0, 0.0, 1.0},
+                                        12.0, 8.0, 1.0f, 0, one);
   EXPECT_GT(far, 0);
   EXPECT_LE(far, far_one);  // the best of 8 includes the first attempt
   EXPECT_EQ(car_optimal_steps(medium(), model, CarPose{5.5, 0.0, 0.0}, 4.0, 0.0), -1);  // nose in a wall

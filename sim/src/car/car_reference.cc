@@ -5,8 +5,9 @@
 
 namespace xd::sim {
 
-int car_optimal_steps(const MazeLayout& layout, const planners::CarModel& model, const CarPose& start, double goal_x_m,
-                      double goal_y_m, float success_radius_m, uint64_t seed, const CarReferenceParams& params) {
+int car_optimal_steps(const MazeLayout& layout, const planners::CarModel& model, const CarPose& start,
+                      double goal_x_m, double goal_y_m, float success_radius_m, uint64_t seed,
+                      const CarReferenceParams& params) {
   CarExpertParams expert_params;
   expert_params.turning_radius_m = model.wheelbase_m / std::tan(static_cast<double>(model.max_steer_rad));
   expert_params.clearance_m = params.clearance_m;

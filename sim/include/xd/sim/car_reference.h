@@ -26,8 +26,8 @@ struct CarReferenceParams {
 
 // -1 when the start's body (with the clearance) is not free, no goal heading fits, or no
 // attempt found a path.
-int car_optimal_steps(const MazeLayout& layout, const planners::CarModel& model, const CarPose& start, double goal_x_m,
-                      double goal_y_m, float success_radius_m = 1.0f, uint64_t seed = 0,
+int car_optimal_steps(const MazeLayout& layout, const planners::CarModel& model, const CarPose& start,
+                      double goal_x_m, double goal_y_m, float success_radius_m = 1.0f, uint64_t seed = 0,
                       const CarReferenceParams& params = CarReferenceParams());
 
 }  // namespace xd::sim
