@@ -6,8 +6,8 @@
 //
 //   gear      from the sign of the plan's v (a state with |v| below 1e-3 takes the gear of the
 //             latest moving state before it, else of the first after it, else forward; each
-//             within search_window states). A run of one gear is a segment;
-//             the first state of the next run is the cusp.
+//             within search_window states). A run of one gear is a segment; the first
+//             state of the next run is the cusp.
 //   cusp      the gear changes only once the car has come within cusp_tolerance_m of the cusp
 //             (along the previous segment's direction of travel at its end): a car behind a
 //             plan that already reverses first finishes the segment it is on. Position alone
@@ -24,8 +24,10 @@
 //             along the plan's direction of travel, within the gear's speed range; then
 //             a = accel_gain (v_target - v), clamped to max_accel.
 //
-// No clock, no memory of its own (see `entered`), no libm (atan and sqrt are the project's deterministic
-// ones). Cost O(search_window) per call. A plan with fewer than 5 dims or no states brakes.
+// No clock, no memory of its own (see `entered`), no heap, no libm (atan and sqrt are the
+// project's deterministic ones). Cost per call: up to about 3 x search_window distances and
+// 2 x search_window gear lookups (each O(1) on a moving state, O(search_window) on a state at
+// rest). A plan with fewer than 5 dims or no states brakes.
 #pragma once
 #include <stdint.h>
 
