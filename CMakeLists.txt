@@ -45,6 +45,8 @@ endif()
 add_subdirectory(hal)
 # sim/ always builds its file parsers (xd_sim_io, fuzzed); Box2D parts need XD_BUILD_HOST.
 add_subdirectory(sim)
+# The inspect tools' readers (IRIS files, POI lists) build everywhere too: they are fuzzed.
+add_subdirectory(tools/inspect/io)
 
 if(XD_BUILD_HOST)
   add_subdirectory(tools)

@@ -33,12 +33,14 @@ Status validate_cost_graph(const CostGraph& g) {
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
     if (g.row_offsets[v] > g.row_offsets[v + 1]) return Status::kInvalidArgument;
   }
+  double cost_sum = 0.0;
   for (size_t e = 0; e < g.neighbors.size(); ++e) {
     if (g.neighbors[e] >= g.vertex_count || !(g.costs[e] >= 0.0f && g.costs[e] < kInfinity)) {
       return Status::kInvalidArgument;
     }
+    cost_sum += static_cast<double>(g.costs[e]);
   }
-  return Status::kOk;
+  return cost_sum <= kMaxCostSum ? Status::kOk : Status::kInvalidArgument;
 }
 
 Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count) {

@@ -1,10 +1,10 @@
 # xdtool's inspect area (issue 10): the drone bridge world's gen-data, `mission` and `tour`,
-# and xd_inspect, the host references of the covering tour (IRIS files, Held-Karp, CBC MILP).
+# and xd_inspect, the host references of the covering tour (Held-Karp, CBC MILP); the IRIS files
+# and the commands' input checks are in io/ (xd_inspect_io, built and fuzzed everywhere).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc osi-clp)
 
 add_library(xd_inspect STATIC
-  src/iris.cc
   src/exact_tour.cc
   src/scf_milp.cc
   src/viewpoints.cc
@@ -14,7 +14,7 @@ add_library(xd_inspect STATIC
   src/survey_pictures.cc)
 xd_target_defaults(xd_inspect)
 target_include_directories(xd_inspect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(xd_inspect PUBLIC xd_planners xd_drone_sim xd_rtcore PRIVATE PkgConfig::CBC xd_hal xd_sim_io
+target_link_libraries(xd_inspect PUBLIC xd_inspect_io xd_planners xd_drone_sim xd_rtcore PRIVATE PkgConfig::CBC xd_hal xd_sim_io
   xd_alloc_counter)
 # CGAL stays in one translation unit (about 12 s and 1.1 GB to compile).
 find_package(CGAL 5.5 REQUIRED)

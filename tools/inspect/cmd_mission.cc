@@ -7,14 +7,17 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "commands.h"
 #include "xd/hal/posix_clock.h"
 #include "xd_cli.h"
+#include "xd/inspect/inputs.h"
 #include "xd/inspect/iris.h"
 #include "xd/inspect/mission_file.h"
+#include "xd/inspect/output_file.h"
 #include "xd/inspect/survey.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
@@ -32,37 +35,45 @@ namespace {
 struct MissionOptions {
   std::string dataset, pack, out;
   uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois = 0, seed = 0, budget_ms = 1000, rounds = 2000;
+  bool bridge_seed_given = false;
+
+  std::optional<uint64_t> requested_bridge_seed() const {
+    return bridge_seed_given ? std::optional<uint64_t>(bridge_seed) : std::nullopt;
+  }
 };
 
 void add_options(CLI::App& app, MissionOptions* o) {
   app.description(
-      "Builds a drone inspection mission over the bridge of seed B.\n"
+      "Builds a drone inspection mission over the bridge of the pack or dataset (env\n"
+      "drone-bridge-s<seed>; --bridge-seed, when given, must be that seed).\n"
       "With --pack: on the drone pack's own graph, as `xdtool survey` builds it (the mission file\n"
       "xdiffuserd --mission flies): POIs by farthest-point sampling (first point from --seed),\n"
       "viewpoints within 1 m with a clear CGAL line of sight and 0.35 m of clearance; writes\n"
       "PREFIX.xdim only. With --dataset:\n"
-      "  graph:      N dataset states (seeded), each joined to its K nearest by collision-free\n"
-      "              straight edges with Euclidean cost -- a STAND-IN for the TDR pack graph until a\n"
-      "              drone pack exists\n"
+      "  graph:      N dataset states (seeded), each joined to its K nearest (K < N) by\n"
+      "              collision-free straight edges with Euclidean cost -- a STAND-IN for the TDR\n"
+      "              pack graph\n"
       "  POIs:       farthest-point sampling on the visible mesh vertices\n"
       "  viewpoints: graph vertices within 1 m with a clear CGAL line of sight\n"
       "Writes PREFIX.xdim (the onboard mission file), PREFIX_vertex/_edge/_conf (IRIS, for\n"
-      "`xdtool tour --iris PREFIX`), then reads the mission back, runs the onboard tour from the\n"
-      "vertex nearest (1, 1, 1) under the budget (up to R ruin-and-recreate rounds) and draws\n"
-      "PREFIX_top/_side.svg(.png).");
+      "`xdtool tour --iris PREFIX`), runs the onboard tour of the mission as read back from its\n"
+      "bytes from the vertex nearest (1, 1, 1) under the budget (up to R ruin-and-recreate rounds)\n"
+      "and draws PREFIX_top/_side.svg(.png).\n"
+      "Every output is created first (a bad PREFIX fails at once) and written atomically once\n"
+      "everything is computed: a refused input writes nothing.");
   CLI::Option* dataset =
       app.add_option("--dataset", o->dataset, "the drone dataset (xdtool gen-data --world drone-bridge)");
   CLI::Option* pack =
       app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
   dataset->excludes(pack);
   pack->excludes(dataset);
-  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B")
+  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B (default: the pack's or dataset's)")
       ->transform(cli::integer(0, UINT64_MAX))
-      ->capture_default_str();
+      ->each([o](const std::string&) { o->bridge_seed_given = true; });
   app.add_option("--vertices", o->vertices, "graph vertices N")
       ->transform(cli::integer(2, 200000))
       ->capture_default_str();
-  app.add_option("--knn", o->knn, "neighbours K per vertex")
+  app.add_option("--knn", o->knn, "neighbours K per vertex, below N")
       ->transform(cli::integer(1, 64))
       ->capture_default_str();
   app.add_option("--pois", o->pois, "POIs n")->transform(cli::integer(1, 128))->required();
@@ -78,22 +89,52 @@ void add_options(CLI::App& app, MissionOptions* o) {
   app.add_option("--out", o->out, "PREFIX of every file written")->required();
 }
 
-bool write_picture(const sim::Bridge& bridge, const sim::DroneScene& scene, sim::OrthoView view,
-                   const std::string& base) {
-  const std::string svg = sim::render_drone_svg(bridge, scene, view);
-  if (!sim::write_file_bytes(base + ".svg", svg.data(), svg.size())) return false;
+// The outputs of one run, created up front and committed together at the end.
+class Outputs {
+ public:
+  bool open(const std::vector<std::string>& paths, std::string* error) {
+    files_.clear();
+    for (const std::string& path : paths) {
+      files_.push_back(std::make_unique<inspect::AtomicOutputFile>());
+      if (!files_.back()->open(path, error)) return false;
+    }
+    return true;
+  }
+  bool commit(size_t k, const std::string& bytes, std::string* error) { return files_[k]->commit(bytes, error); }
+
+ private:
+  std::vector<std::unique_ptr<inspect::AtomicOutputFile>> files_;
+};
+
+void svg_to_png_or_warn(const std::string& base) {
   std::string why;
-  if (!sim::svg_to_png(base + ".svg", base + ".png", &why))
-    std::fprintf(stderr, "mission: %s\n", why.c_str());
+  if (!sim::svg_to_png(base + ".svg", base + ".png", &why)) std::fprintf(stderr, "mission: %s\n", why.c_str());
   std::printf("wrote %s.svg\n", base.c_str());
+}
+
+// The mission file as the onboard side reads it, from the very bytes that are written.
+bool open_as_onboard(const std::vector<uint8_t>& blob, const planners::CostGraph& graph,
+                     planners::InspectionMission* onboard, std::string* error) {
+  const char* why = "its graph fingerprint is not the graph's";
+  if (planners::open_inspection_mission(ByteSpan(blob.data(), blob.size()), onboard, &why) != Status::kOk ||
+      onboard->graph_fingerprint != planners::graph_fingerprint(graph)) {
+    *error = std::string("the mission does not read back: ") + why;
+    return false;
+  }
   return true;
 }
 
-// --pack: the survey's mission on the pack graph (tools/inspect/survey.h), written and read back.
+// --pack: the survey's mission on the pack graph (tools/inspect/survey.h).
 int run_pack_mission(const MissionOptions& opt) {
   std::string error;
+  const std::string path = opt.out + ".xdim";
+  inspect::AtomicOutputFile file;
+  if (!file.open(path, &error)) {
+    std::fprintf(stderr, "mission: --out %s\n", error.c_str());
+    return 1;
+  }
   const std::unique_ptr<inspect::SurveyContext> context =
-      inspect::SurveyContext::open(opt.pack, opt.bridge_seed, &error);
+      inspect::SurveyContext::open(opt.pack, opt.requested_bridge_seed(), &error);
   if (context == nullptr) {
     std::fprintf(stderr, "mission: %s\n", error.c_str());
     return 1;
@@ -102,19 +143,11 @@ int run_pack_mission(const MissionOptions& opt) {
   params.pois = static_cast<uint32_t>(opt.pois);
   params.poi_seed = opt.seed;
   inspect::PackMission mission;
-  if (!context->build_mission(params, &mission, &error)) {
-    std::fprintf(stderr, "mission: %s\n", error.c_str());
-    return 1;
-  }
-  const std::string path = opt.out + ".xdim";
-  std::vector<uint8_t> back;
   planners::InspectionMission onboard;
-  const char* why = "cannot read it";
-  if (!sim::write_file_bytes(path, mission.blob.data(), mission.blob.size()) ||
-      !sim::read_file_bytes(path, &back) ||
-      planners::open_inspection_mission(ByteSpan(back.data(), back.size()), &onboard, &why) != Status::kOk ||
-      onboard.vertex_count != context->graph_vertices()) {
-    std::fprintf(stderr, "mission: %s does not read back: %s\n", path.c_str(), why);
+  if (!context->build_mission(params, &mission, &error) ||
+      !open_as_onboard(mission.blob, context->cost_graph(), &onboard, &error) ||
+      !file.commit(mission.blob.data(), mission.blob.size(), &error)) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
     return 1;
   }
   std::printf(
@@ -137,25 +170,57 @@ int run_mission(int argc, char** argv) {
     std::fprintf(stderr, "mission: --dataset or --pack is required\n");
     return 2;
   }
-  const char* dataset_path = opt.dataset.c_str();
-  const char* out = opt.out.c_str();
-  const uint64_t bridge_seed = opt.bridge_seed, vertices = opt.vertices, knn = opt.knn, pois_n = opt.pois;
+  const uint64_t vertices = opt.vertices, knn = opt.knn, pois_n = opt.pois;
   const uint64_t seed = opt.seed, budget_ms = opt.budget_ms, rounds = opt.rounds;
-  sim::Dataset data;
   std::string error;
-  if (sim::read_dataset_file(dataset_path, &data, &error) != Status::kOk) {
+  // The options together, before anything is read or written (the dataset's rows come below).
+  if (!inspect::check_knn_graph_options(vertices, knn, UINT64_MAX, &error)) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
+    return 2;
+  }
+  const std::string prefix = opt.out;
+  enum { kXdim, kVertex, kEdge, kConf, kTop, kSide };
+  Outputs outputs;
+  if (!outputs.open({prefix + ".xdim", prefix + "_vertex", prefix + "_edge", prefix + "_conf", prefix + "_top.svg",
+                     prefix + "_side.svg"},
+                    &error)) {
+    std::fprintf(stderr, "mission: --out %s\n", error.c_str());
+    return 1;
+  }
+  sim::Dataset data;
+  if (sim::read_dataset_file(opt.dataset.c_str(), &data, &error) != Status::kOk) {
     std::fprintf(stderr, "mission: %s\n", error.c_str());
     return 1;
   }
-  if (data.observation_dim < 3 || data.rows() < vertices) {
-    std::fprintf(stderr, "mission: the dataset needs >= 3-D states and at least %llu rows\n",
-                 static_cast<unsigned long long>(vertices));
+  if (data.observation_dim < 3) {
+    std::fprintf(stderr, "mission: %s: the states have %u dimensions, the mission needs positions (>= 3)\n",
+                 opt.dataset.c_str(), data.observation_dim);
+    return 1;
+  }
+  if (!inspect::check_knn_graph_options(vertices, knn, data.rows(), &error)) {
+    std::fprintf(stderr, "mission: %s: %s\n", opt.dataset.c_str(), error.c_str());
+    return 1;
+  }
+  uint64_t bridge_seed = 0;
+  if (!inspect::bridge_seed_of_env(data.env, &bridge_seed)) {
+    std::fprintf(stderr, "mission: %s: env '%s' names no bridge (drone-bridge-s<seed>)\n", opt.dataset.c_str(),
+                 data.env.c_str());
+    return 1;
+  }
+  if (opt.bridge_seed_given && opt.bridge_seed != bridge_seed) {
+    std::fprintf(stderr, "mission: --bridge-seed %llu is not the bridge of %s (made for bridge %llu)\n",
+                 static_cast<unsigned long long>(opt.bridge_seed), opt.dataset.c_str(),
+                 static_cast<unsigned long long>(bridge_seed));
     return 1;
   }
   sim::Bridge bridge;
   sim::BridgeParams bp;
   bp.seed = bridge_seed;
-  if (sim::generate_bridge(bp, &bridge) != Status::kOk) return 1;
+  if (sim::generate_bridge(bp, &bridge) != Status::kOk) {
+    std::fprintf(stderr, "mission: cannot generate the bridge of seed %llu\n",
+                 static_cast<unsigned long long>(bridge_seed));
+    return 1;
+  }
   const sim::BridgeCollider collider(bridge.parts);
   const auto t0 = std::chrono::steady_clock::now();
   // Graph vertices: a seeded random subset of dataset rows.
@@ -169,24 +234,21 @@ int run_mission(int argc, char** argv) {
   inspect::IrisInstance inst;
   inst.vertex_count = static_cast<uint32_t>(vertices);
   std::vector<sim::Vec3> pos(vertices);
+  std::vector<float> xyz(vertices * 3);
   inst.conf.resize(vertices);
   for (uint32_t v = 0; v < vertices; ++v) {
     const float* o = data.observation(rows[v]);
     pos[v] = {o[0], o[1], o[2]};
+    xyz[size_t{v} * 3] = o[0], xyz[size_t{v} * 3 + 1] = o[1], xyz[size_t{v} * 3 + 2] = o[2];
     inst.conf[v].assign(o, o + data.observation_dim);
   }
   // Euclidean k-NN, symmetrised, collision-checked every 5 cm (at least 5 samples).
   std::vector<inspect::UndirectedEdge> edges;
-  std::vector<std::pair<float, uint32_t>> d(vertices);
-  for (uint32_t v = 0; v < vertices; ++v) {
-    for (uint32_t w = 0; w < vertices; ++w) d[w] = {w == v ? INFINITY : sim::distance(pos[v], pos[w]), w};
-    std::partial_sort(d.begin(), d.begin() + knn, d.end());
-    for (uint32_t k = 0; k < knn; ++k) {
-      const uint32_t w = d[k].second;
-      const int samples = std::max(5, static_cast<int>(ceilf(d[k].first / 0.05f)) + 1);
-      if (d[k].first > 0.0f && collider.segment_free(pos[v], pos[w], 0.15f, samples)) {
-        edges.push_back({std::min(v, w), std::max(v, w), d[k].first});
-      }
+  for (const inspect::KnnCandidate& c :
+       inspect::knn_candidates(xyz.data(), static_cast<uint32_t>(vertices), static_cast<uint32_t>(knn))) {
+    const int samples = std::max(5, static_cast<int>(ceilf(c.distance_m / 0.05f)) + 1);
+    if (c.distance_m > 0.0f && collider.segment_free(pos[c.from], pos[c.to], 0.15f, samples)) {
+      edges.push_back({std::min(c.from, c.to), std::max(c.from, c.to), c.distance_m});
     }
   }
   std::sort(edges.begin(), edges.end(),
@@ -210,47 +272,31 @@ int run_mission(int argc, char** argv) {
   for (uint32_t p = 0; p < groups.size(); ++p) {
     for (uint32_t v : groups[p]) inst.vertex_pois[v].push_back(p);
   }
-  // The mission file, then read back as the onboard side would.
+  // The mission file, read back from its bytes as the onboard side would.
   std::vector<uint8_t> blob;
   inspect::MissionFileStats mission_stats;
+  planners::InspectionMission onboard;
   if (!inspect::encode_mission_file(pois, groups, inst.graph(), inspect::ViewpointParams{}.observe_radius_m,
-                                    &blob, &mission_stats, &error)) {
+                                    &blob, &mission_stats, &error) ||
+      !open_as_onboard(blob, inst.graph(), &onboard, &error)) {
     std::fprintf(stderr, "mission: %s\n", error.c_str());
     return 1;
   }
-  const std::string prefix = out;
-  if (!sim::write_file_bytes(prefix + ".xdim", blob.data(), blob.size()) ||
-      inspect::write_iris(prefix, inst, &error) != Status::kOk) {
-    std::fprintf(stderr, "mission: cannot write the mission or IRIS files under %s %s\n", out, error.c_str());
-    return 1;
-  }
-  std::vector<uint8_t> back;
-  planners::InspectionMission onboard;
-  const char* why = nullptr;
-  if (!sim::read_file_bytes(prefix + ".xdim", &back) ||
-      planners::open_inspection_mission(ByteSpan(back.data(), back.size()), &onboard, &why) != Status::kOk ||
-      onboard.graph_fingerprint != planners::graph_fingerprint(inst.graph())) {
-    std::fprintf(stderr, "mission: the written mission does not read back: %s\n",
-                 why != nullptr ? why : "fingerprint");
-    return 1;
-  }
-  std::printf(
-      "mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
-      "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
-      out, pois.size(), mission_stats.pois_without_viewpoint, size_t{mission_stats.viewpoint_entries},
-      inst.vertex_count, edges.size(), std::chrono::duration<double>(t1 - t0).count(),
-      std::chrono::duration<double>(t2 - t1).count(), sight.triangle_count());
   // Onboard tour from the mission file's groups.
   uint32_t root = 0;
   for (uint32_t v = 1; v < vertices; ++v) {
     if (sim::distance(pos[v], {1, 1, 1}) < sim::distance(pos[root], {1, 1, 1})) root = v;
   }
-  const planners::TourLimits limits{inst.vertex_count, onboard.poi_count, mission_stats.viewpoint_entries + 1,
-                                    4 * inst.vertex_count + 8};
+  const planners::TourLimits limits{inst.vertex_count, std::max(onboard.poi_count, 1u),
+                                    mission_stats.viewpoint_entries + 1, 4 * inst.vertex_count + 8};
   std::vector<uint8_t> arena_buffer(planners::CoveringTourSolver::arena_bytes(limits));
   Arena arena(arena_buffer.data(), arena_buffer.size());
   planners::CoveringTourSolver solver;
-  if (solver.configure(limits, arena) != Status::kOk) return 1;
+  Status st = solver.configure(limits, arena);
+  if (st != Status::kOk) {
+    std::fprintf(stderr, "mission: the onboard tour solver refuses the limits (%s)\n", status_name(st));
+    return 1;
+  }
   arena.seal();
   hal::PosixClock clock;
   Budget budget;
@@ -260,17 +306,12 @@ int run_mission(int argc, char** argv) {
   const uint64_t s0 = clock.now_us();
   planners::TourOptions options;
   options.perturbation_rounds = static_cast<uint32_t>(rounds);
-  if (solver.solve(inst.graph(), onboard.groups, root, budget, &tour, options) != Status::kOk) {
-    std::fprintf(stderr, "mission: onboard tour failed\n");
+  st = solver.solve(inst.graph(), onboard.groups, root, budget, &tour, options);
+  if (st != Status::kOk) {
+    std::fprintf(stderr, "mission: onboard tour failed (%s)\n", status_name(st));
     return 1;
   }
   const double tour_ms = static_cast<double>(clock.now_us() - s0) / 1000.0;
-  std::printf(
-      "onboard tour from vertex %u: cost %.3f m, %zu stops, %zu walk vertices, %s in %.2f ms, covered %u/%u "
-      "POIs "
-      "(%u unreachable)\n",
-      root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome),
-      tour_ms, tour.groups_covered, tour.groups_total, tour.groups_unreachable);
   // Pictures: POIs seen by a walk vertex are green.
   sim::DroneScene scene;
   char title[160];
@@ -289,11 +330,29 @@ int run_mission(int argc, char** argv) {
     scene.poi_seen.push_back(
         std::any_of(g.begin(), g.end(), [&](uint32_t v) { return on_walk[v] != 0; }) ? 1 : 0);
   }
-  if (!write_picture(bridge, scene, sim::OrthoView::kTop, prefix + "_top") ||
-      !write_picture(bridge, scene, sim::OrthoView::kSide, prefix + "_side")) {
-    std::fprintf(stderr, "mission: cannot write the pictures\n");
+  // Everything is computed: write it all.
+  const inspect::IrisText iris = inspect::format_iris(inst);
+  if (!outputs.commit(kXdim, std::string(blob.begin(), blob.end()), &error) ||
+      !outputs.commit(kVertex, iris.vertex, &error) || !outputs.commit(kEdge, iris.edge, &error) ||
+      !outputs.commit(kConf, iris.conf, &error) ||
+      !outputs.commit(kTop, sim::render_drone_svg(bridge, scene, sim::OrthoView::kTop), &error) ||
+      !outputs.commit(kSide, sim::render_drone_svg(bridge, scene, sim::OrthoView::kSide), &error)) {
+    std::fprintf(stderr, "mission: %s\n", error.c_str());
     return 1;
   }
+  std::printf(
+      "mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
+      "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
+      prefix.c_str(), pois.size(), mission_stats.pois_without_viewpoint, size_t{mission_stats.viewpoint_entries},
+      inst.vertex_count, edges.size(), std::chrono::duration<double>(t1 - t0).count(),
+      std::chrono::duration<double>(t2 - t1).count(), sight.triangle_count());
+  std::printf(
+      "onboard tour from vertex %u: cost %.3f m, %zu stops, %zu walk vertices, %s in %.2f ms, covered %u/%u "
+      "POIs (%u unreachable)\n",
+      root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome), tour_ms,
+      tour.groups_covered, tour.groups_total, tour.groups_unreachable);
+  svg_to_png_or_warn(prefix + "_top");
+  svg_to_png_or_warn(prefix + "_side");
   return 0;
 }
 

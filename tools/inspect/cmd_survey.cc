@@ -3,9 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <map>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +11,8 @@
 
 #include "commands.h"
 #include "xd_cli.h"
+#include "xd/inspect/inputs.h"
+#include "xd/inspect/output_file.h"
 #include "xd/inspect/survey.h"
 #include "xd/sim/drone_world.h"
 
@@ -56,7 +56,8 @@ int run_survey(int argc, char** argv) {
         guidance_radius = 16.0f;
   uint32_t waypoint_interval = 8;
   app.add_option("--pack", pack, "drone planner pack (e.g. packs/drone-bridge.xdp)")->required();
-  app.add_option("--pois", pois_list, "POI counts n, comma-separated, each 1..128")->capture_default_str();
+  app.add_option("--pois", pois_list, "POI counts n, comma-separated, each 1..128 and each once")
+      ->capture_default_str();
   app.add_option("--starts", starts, "start positions per n")
       ->transform(cli::integer(1, kMaxStarts))
       ->capture_default_str();
@@ -66,15 +67,16 @@ int run_survey(int argc, char** argv) {
   app.add_option("--method", method_name, "xdiffuser | graph")
       ->check(CLI::IsMember({"xdiffuser", "graph"}))
       ->capture_default_str();
-  app.add_option("--precision", precision, "int8 | float (float needs a pack exported with --float-weights)")
+  app.add_option("--precision", precision,
+                 "int8 | float (float needs a pack exported with --float-weights; refused otherwise)")
       ->check(CLI::IsMember({"int8", "float"}))
       ->capture_default_str();
   app.add_option("--milp-timeout-s", milp_timeout_s, "CBC flow MILP per run, 0 = off")
       ->transform(cli::real(0.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--bridge-seed", bridge_seed, "the bridge (must be the pack's)")
-      ->transform(cli::integer(1, 1000000))
-      ->capture_default_str();
+  CLI::Option* bridge_seed_option =
+      app.add_option("--bridge-seed", bridge_seed, "the bridge (default: the pack's; another one is refused)")
+          ->transform(cli::integer(1, 1000000));
   app.add_option("--budget-ms", budget_ms, "onboard tour budget")
       ->transform(cli::integer(1, 600000))
       ->capture_default_str();
@@ -114,29 +116,34 @@ int run_survey(int argc, char** argv) {
   app.add_option("--guidance", guidance, "waypoint guidance eta")
       ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
-  app.add_option("--json", json_path, "write the results here")->required();
+  app.add_option("--json", json_path, "write the results here (created first, written atomically at the end)")
+      ->required();
   app.add_option("--svg", svg_prefix,
                  "pictures of the first run of each n: PREFIX_n<N>_top/_side, PREFIX_coverage");
   int exit_code = 0;
   if (!cli::parse(app, argc, argv, &exit_code)) return exit_code;
   std::vector<uint32_t> ns;
-  {
-    std::stringstream in(pois_list);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      char* end = nullptr;
-      const unsigned long v = std::strtoul(item.c_str(), &end, 10);
-      if (item.empty() || *end != 0 || v < 1 || v > 128) {
-        std::fprintf(stderr, "survey: --pois: '%s' is not a count in 1..128\n", item.c_str());
-        return 2;
-      }
-      ns.push_back(static_cast<uint32_t>(v));
-    }
-  }
   std::string error;
-  std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(pack, bridge_seed, &error);
+  if (!inspect::parse_count_list(pois_list, 1, 128, &ns, &error)) {
+    std::fprintf(stderr, "survey: --pois: %s\n", error.c_str());
+    return 2;
+  }
+  // The output first: a bad path fails now, not after every mission has been flown.
+  inspect::AtomicOutputFile json_file;
+  if (!json_file.open(json_path, &error)) {
+    std::fprintf(stderr, "survey: --json %s\n", error.c_str());
+    return 1;
+  }
+  std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(
+      pack, bridge_seed_option->count() > 0 ? std::optional<uint64_t>(bridge_seed) : std::nullopt, &error);
   if (!context) {
     std::fprintf(stderr, "survey: %s\n", error.c_str());
+    return 1;
+  }
+  if (precision == "float" && !context->has_float_networks()) {
+    std::fprintf(stderr,
+                 "survey: --precision float: %s has int8 weights only (export the pack with --float-weights)\n",
+                 pack.c_str());
     return 1;
   }
   std::printf("survey: pack %s (%u graph vertices, pace %.3f env steps per TDR unit), method %s\n",
@@ -185,7 +192,8 @@ int run_survey(int argc, char** argv) {
         plan_ms.insert(plan_ms.end(), r.plan_ms.begin(), r.plan_ms.end());
         tour_cost.push_back(r.tour_cost);
         mission_s.push_back(r.mission_s);
-        if (std::isfinite(r.milp_cost)) milp_cost.push_back(r.milp_cost), milp_gap.push_back(r.milp_gap);
+        if (std::isfinite(r.milp_cost)) milp_cost.push_back(r.milp_cost);
+        if (std::isfinite(r.milp_gap)) milp_gap.push_back(r.milp_gap);
         if (std::isfinite(r.held_karp_cost) && r.held_karp_cost > 0) {
           hk_gap.push_back((r.tour_cost - r.held_karp_cost) / r.held_karp_cost);
         }
@@ -267,11 +275,8 @@ int run_survey(int argc, char** argv) {
                         {"heap_allocations_after_configure", heap_total},
                         {"per_n", per_n},
                         {"runs", runs_json}};
-  std::ofstream f(json_path);
-  f << out.dump(2) << "\n";
-  f.close();
-  if (!f) {
-    std::fprintf(stderr, "survey: cannot write %s\n", json_path.c_str());
+  if (!json_file.commit(out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", &error)) {
+    std::fprintf(stderr, "survey: --json %s\n", error.c_str());
     return 1;
   }
   std::printf(

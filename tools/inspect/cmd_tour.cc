@@ -2,16 +2,19 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <string>
 #include <vector>
 
-#include "cli_args.h"
+#include <nlohmann/json.hpp>
+
 #include "commands.h"
+#include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd_cli.h"
 #include "xd/inspect/exact_tour.h"
+#include "xd/inspect/inputs.h"
 #include "xd/inspect/iris.h"
+#include "xd/inspect/output_file.h"
 #include "xd/planners/covering_tour.h"
 
 namespace xd::tool {
@@ -32,8 +35,14 @@ void add_options(CLI::App& app, TourOptions* o) {
       "  exact:   Held-Karp over the POI groups when 2^G * C^2 <= W\n"
       "  MILP:    the Graph-IP single-commodity-flow MILP on CBC, warm-started with the onboard\n"
       "           tour, for T seconds (0 skips it)\n"
-      "--pois N keeps a seeded random subset of N POIs, --poi-list reads POI ids one a line;\n"
-      "without either all POIs count.");
+      "--pois N keeps a seeded random subset of N POIs, --poi-list reads POI ids one a line\n"
+      "(each once: a repeated id is refused); without either all POIs count.\n"
+      "The files are read through the bounded reader: a FIFO, device or directory is refused, as\n"
+      "is an IRIS file over 256 MiB or a POI list over 16 MiB. --json is created first (a bad\n"
+      "path fails at once) and written atomically at the end; keys without a value are null:\n"
+      "held_karp_cost when Held-Karp was skipped, the milp_* keys without --milp-timeout-s,\n"
+      "milp_cost and milp_gap without a MILP solution, milp_bound and milp_gap when CBC proved\n"
+      "no bound (neither the root LP nor the search).");
   app.add_option("--iris", o->iris, "the instance's PREFIX")->required();
   CLI::Option* pois = app.add_option("--pois", o->pois, "a seeded random subset of N POIs (default: all)")
                           ->transform(cli::integer(1, UINT32_MAX));
@@ -59,33 +68,10 @@ void add_options(CLI::App& app, TourOptions* o) {
   app.add_option("--milp-log", o->milp_log, "CBC's log level")
       ->transform(cli::integer(0, 4))
       ->capture_default_str();
-  app.add_option("--json", o->json, "write the results as JSON")->required();
+  app.add_option("--json", o->json, "write the results as JSON (null where no value exists)")->required();
 }
 
-std::string json_number(double v, bool valid) {
-  if (!valid) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f", v);
-  return buf;
-}
-
-// The instance path as a JSON string body: quotes, backslashes and control bytes escaped.
-std::string json_escaped(const char* text) {
-  std::string out;
-  for (const char* c = text; *c != '\0'; ++c) {
-    if (*c == '"' || *c == '\\') {
-      out += '\\';
-      out += *c;
-    } else if (static_cast<unsigned char>(*c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(*c));
-      out += buf;
-    } else {
-      out += *c;
-    }
-  }
-  return out;
-}
+constexpr size_t kMaxPoiListBytes = size_t{16} << 20;
 
 }  // namespace
 
@@ -99,8 +85,13 @@ int run_tour(int argc, char** argv) {
   const uint64_t root = opt.root, budget_ms = opt.budget_ms, pois_n = opt.pois, seed = opt.seed;
   const uint64_t rounds = opt.rounds;
   const double milp_timeout_s = opt.milp_timeout_s, hk_max_work = opt.hk_max_work;
-  inspect::IrisInstance inst;
   std::string error;
+  inspect::AtomicOutputFile json_file;
+  if (!json_file.open(json_path, &error)) {
+    std::fprintf(stderr, "tour: --json %s\n", error.c_str());
+    return 1;
+  }
+  inspect::IrisInstance inst;
   if (inspect::read_iris(prefix, &inst, &error) != Status::kOk) {
     std::fprintf(stderr, "tour: %s\n", error.c_str());
     return 1;
@@ -111,22 +102,18 @@ int run_tour(int argc, char** argv) {
     return 2;
   }
   std::vector<uint32_t> pois;
-  const char* poi_list = opt.poi_list.empty() ? nullptr : opt.poi_list.c_str();
   if (pois_n != 0) {  // given: at least 1
     pois = inspect::random_pois(inst, static_cast<uint32_t>(pois_n), seed);
-  } else if (poi_list != nullptr) {
-    std::ifstream in(poi_list);
-    uint64_t id = 0;
-    for (std::string tok; in >> tok;) {
-      if (!parse_u64(tok.c_str(), &id) || id >= inst.poi_count) {
-        std::fprintf(stderr, "tour: %s: '%s' is not a POI id of this instance (0..%u)\n", poi_list,
-                     tok.c_str(), inst.poi_count ? inst.poi_count - 1 : 0);
-        return 2;
-      }
-      pois.push_back(static_cast<uint32_t>(id));
+  } else if (!opt.poi_list.empty()) {
+    std::vector<uint8_t> bytes;
+    const std::string why = hal::read_whole_file(opt.poi_list, kMaxPoiListBytes, &bytes);
+    if (!why.empty()) {
+      std::fprintf(stderr, "tour: --poi-list %s\n", why.c_str());
+      return 2;
     }
-    if (!in.eof() || pois.empty()) {
-      std::fprintf(stderr, "tour: cannot read POI ids from %s\n", poi_list);
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    if (!inspect::parse_poi_id_list(text, inst.poi_count, &pois, &error)) {
+      std::fprintf(stderr, "tour: %s: %s\n", opt.poi_list.c_str(), error.c_str());
       return 2;
     }
   } else {
@@ -214,38 +201,41 @@ int run_tour(int argc, char** argv) {
   if (run_milp) {
     std::printf("%-10s %12s %12s %10s  root LP %s in %.1f s (value %.4f)\n", "milp", "", "", "",
                 milp.root_lp_solved ? "solved" : "NOT solved", milp.root_lp_s, milp.root_lp_value);
-    std::printf("%-10s %12s %12.4f %9.2fs  %s, gap %.2f %%, warm start %s%s%s\n", "milp",
-                milp.has_solution ? std::to_string(milp.cost).c_str() : "none", milp.bound, milp.seconds,
-                milp.proven_optimal ? "optimal" : "time limit", 100 * milp.gap,
-                milp.warm_start_accepted ? "used" : "not used", milp.note.empty() ? "" : ": ",
-                milp.note.c_str());
+    char bound[32] = "none", gap[32] = "-";
+    if (milp.has_bound) std::snprintf(bound, sizeof bound, "%.4f", milp.bound);
+    if (milp.has_bound && milp.has_solution) std::snprintf(gap, sizeof gap, "%.2f %%", 100 * milp.gap);
+    std::printf("%-10s %12s %12s %9.2fs  %s, gap %s, warm start %s%s%s\n", "milp",
+                milp.has_solution ? std::to_string(milp.cost).c_str() : "none", bound, milp.seconds,
+                milp.proven_optimal ? "optimal" : "time limit", gap, milp.warm_start_accepted ? "used" : "not used",
+                milp.note.empty() ? "" : ": ", milp.note.c_str());
   }
-  FILE* f = std::fopen(json_path, "w");
-  if (f == nullptr) {
-    std::fprintf(stderr, "tour: cannot write %s\n", json_path);
+  const auto null_unless = [](bool valid, double x) { return valid ? nlohmann::json(x) : nlohmann::json(); };
+  const nlohmann::json out = {
+      {"instance", opt.iris},
+      {"vertices", inst.vertex_count},
+      {"edges", inst.undirected_edge_count()},
+      {"pois", pois.size()},
+      {"root", root},
+      {"budget_ms", budget_ms},
+      {"onboard_rounds", onboard.perturbation_rounds},
+      {"onboard_cost", onboard.cost},
+      {"onboard_ms", onboard_ms},
+      {"onboard_outcome", planners::tour_outcome_name(onboard.outcome)},
+      {"covered_fraction", covered},
+      {"groups_unreachable", onboard.groups_unreachable},
+      {"held_karp_cost", null_unless(hk == Status::kOk, exact.cost)},
+      {"milp_cost", null_unless(run_milp && milp.has_solution, milp.cost)},
+      {"milp_bound", null_unless(run_milp && milp.has_bound, milp.bound)},
+      {"milp_gap", null_unless(run_milp && milp.has_solution && milp.has_bound, milp.gap)},
+      {"milp_optimal", run_milp ? nlohmann::json(milp.proven_optimal) : nlohmann::json()},
+      {"milp_s", null_unless(run_milp, milp.seconds)},
+      {"milp_root_lp_s", null_unless(run_milp, milp.root_lp_s)},
+      {"milp_warm_start", run_milp ? nlohmann::json(milp.warm_start_accepted) : nlohmann::json()}};
+  // dump() throws on invalid UTF-8 (a path is bytes): replace such bytes instead.
+  if (!json_file.commit(out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", &error)) {
+    std::fprintf(stderr, "tour: --json %s\n", error.c_str());
     return 1;
   }
-  std::fprintf(f,
-               "{\n  \"instance\": \"%s\",\n  \"vertices\": %u,\n  \"edges\": %zu,\n  \"pois\": %zu,\n  "
-               "\"root\": %llu,\n"
-               "  \"budget_ms\": %llu,\n  \"onboard_rounds\": %u,\n  \"onboard_cost\": %s,\n  "
-               "\"onboard_ms\": %s,\n  \"onboard_outcome\": \"%s\",\n"
-               "  \"covered_fraction\": %s,\n  \"groups_unreachable\": %u,\n  \"held_karp_cost\": %s,\n"
-               "  \"milp_cost\": %s,\n  \"milp_bound\": %s,\n  \"milp_gap\": %s,\n  \"milp_optimal\": %s,\n"
-               "  \"milp_s\": %s,\n  \"milp_root_lp_s\": %s,\n  \"milp_warm_start\": %s\n}\n",
-               json_escaped(prefix).c_str(), inst.vertex_count, inst.undirected_edge_count(), pois.size(),
-               static_cast<unsigned long long>(root), static_cast<unsigned long long>(budget_ms),
-               onboard.perturbation_rounds, json_number(onboard.cost, true).c_str(),
-               json_number(onboard_ms, true).c_str(), planners::tour_outcome_name(onboard.outcome),
-               json_number(covered, true).c_str(), onboard.groups_unreachable,
-               json_number(exact.cost, hk == Status::kOk).c_str(),
-               json_number(milp.cost, run_milp && milp.has_solution).c_str(),
-               json_number(milp.bound, run_milp).c_str(),
-               json_number(milp.gap, run_milp && milp.has_solution).c_str(),
-               run_milp ? (milp.proven_optimal ? "true" : "false") : "null",
-               json_number(milp.seconds, run_milp).c_str(), json_number(milp.root_lp_s, run_milp).c_str(),
-               run_milp ? (milp.warm_start_accepted ? "true" : "false") : "null");
-  std::fclose(f);
   return 0;
 }
 

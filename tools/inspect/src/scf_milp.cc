@@ -211,10 +211,14 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
   // A bound we can vouch for: arc costs are >= 0, so 0; the solved root LP; and CBC's
   // best-possible value when it is finite and below the incumbent (after a time limit in the
   // root node CBC 2.10 can report the incumbent itself, or -1e50 when it has nothing).
+  // CBC's "none" is +-1e50 (its infinity), not a bound.
   const double cbc_bound = model.getBestPossibleObjValue();
+  const bool cbc_bound_usable = std::isfinite(cbc_bound) && std::fabs(cbc_bound) < 1e40;
   result.bound = std::max(0.0, lp_bound);
-  if (model.bestSolution() == nullptr && std::isfinite(cbc_bound) && cbc_bound > -1e40) {
+  result.has_bound = lp_solved;
+  if (model.bestSolution() == nullptr && cbc_bound_usable) {
     result.bound = std::max(result.bound, cbc_bound);
+    result.has_bound = true;
   }
   if (model.bestSolution() != nullptr) {
     result.has_solution = true;
@@ -225,8 +229,10 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
     result.proven_optimal = model.isProvenOptimal();
     if (result.proven_optimal) {
       result.bound = result.cost;
-    } else if (std::isfinite(cbc_bound) && cbc_bound > -1e40 && cbc_bound < result.cost) {
+      result.has_bound = true;
+    } else if (cbc_bound_usable && cbc_bound < result.cost) {
       result.bound = std::max(result.bound, cbc_bound);
+      result.has_bound = true;
     }
     result.bound = std::min(result.bound, result.cost);
     if (!lp_solved)

@@ -9,6 +9,7 @@
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/inspect/exact_tour.h"
+#include "xd/inspect/inputs.h"
 #include "xd/inspect/mission_file.h"
 #include "xd/inspect/viewpoints.h"
 #include "xd/planners/covering_tour.h"
@@ -73,12 +74,15 @@ struct SurveyContext::Impl {
   std::vector<sim::Vec3> vertex_positions;
   std::vector<uint8_t> visible_vertices;  // of the mesh
   float pace = 1.0f;                      // env steps per TDR unit
+  uint64_t bridge_seed = 0;
+  bool has_float_networks = false;
 };
 
 SurveyContext::SurveyContext() : impl_(new Impl) {}
 SurveyContext::~SurveyContext() = default;
 
-std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path, uint64_t bridge_seed,
+std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path,
+                                                   std::optional<uint64_t> requested_bridge_seed,
                                                    std::string* error) {
   std::unique_ptr<SurveyContext> ctx(new SurveyContext);
   Impl& s = *ctx->impl_;
@@ -106,6 +110,21 @@ std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path,
     *error = pack_path + ": the survey flies (p, v) states of 6 dimensions";
     return nullptr;
   }
+  // The pack's graph and networks were learnt among one bridge: flying another one would
+  // plan through its parts.
+  uint64_t bridge_seed = 0;
+  if (!bridge_seed_of_env(m.env, &bridge_seed)) {
+    *error = pack_path + ": env '" + m.env + "' names no bridge (drone-bridge-s<seed>)";
+    return nullptr;
+  }
+  if (requested_bridge_seed.has_value() && *requested_bridge_seed != bridge_seed) {
+    *error = "--bridge-seed " + std::to_string(*requested_bridge_seed) + " is not the bridge of " + pack_path +
+             " (made for bridge " + std::to_string(bridge_seed) + ", env " + m.env + ")";
+    return nullptr;
+  }
+  s.bridge_seed = bridge_seed;
+  s.has_float_networks =
+      s.planner.pack().denoiser_info().has_float_weights && s.planner.pack().tdr_info().has_float_weights;
   s.pace = m.env_steps_per_tdr_unit > 0.0f ? m.env_steps_per_tdr_unit : 1.0f;
   sim::BridgeParams bp;
   bp.seed = bridge_seed;
@@ -126,6 +145,11 @@ const sim::Bridge& survey_bridge(const SurveyContext& context) { return context.
 const char* SurveyContext::env() const { return impl_->planner.pack().meta().env; }
 uint32_t SurveyContext::graph_vertices() const { return impl_->planner.pack().graph().vertex_count; }
 float SurveyContext::pace_env_steps_per_tdr() const { return impl_->pace; }
+planners::CostGraph SurveyContext::cost_graph() const {
+  return planners::CostGraph::of(impl_->planner.pack().graph());
+}
+uint64_t SurveyContext::bridge_seed() const { return impl_->bridge_seed; }
+bool SurveyContext::has_float_networks() const { return impl_->has_float_networks; }
 
 bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::string* error) const {
   const Impl& s = *impl_;
@@ -166,6 +190,11 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       p.window_segments > s.planner.config().max_segments || p.execute_env_steps == 0 ||
       !(p.guidance >= 0.0f && p.guidance <= 1.0f)) {
     *error = "survey: pois 1..128, window segments 1..max, execute steps >= 1, guidance in [0, 1]";
+    return false;
+  }
+  if (p.float_networks && !s.has_float_networks) {
+    *error = std::string("survey: float networks asked for, but the pack ") + env() +
+             " has int8 weights only (export it with --float-weights)";
     return false;
   }
   const planners::GraphView& g = s.planner.pack().graph();
@@ -239,8 +268,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     MilpResult milp;
     if (solve_scf_milp(cost_graph, onboard.groups, root, mo, &milp) == Status::kOk && milp.has_solution) {
       out->milp_cost = milp.cost;
-      out->milp_bound = milp.bound;
-      out->milp_gap = milp.gap;
+      out->milp_bound = milp.has_bound ? milp.bound : kNotComputed;
+      out->milp_gap = milp.has_bound ? milp.gap : kNotComputed;
       out->milp_optimal = milp.proven_optimal;
     }
   }

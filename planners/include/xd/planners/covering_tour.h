@@ -21,7 +21,8 @@
 // once per local-search move scan (an iteration in Budget::max_iterations is one such step).
 //
 // Inputs: any undirected graph in CSR form with both directions stored and finite costs >= 0
-// (GraphView's layout: a TDR pack graph, or an IRIS benchmark graph), and groups in CSR form.
+// summing to at most kMaxCostSum (GraphView's layout: a TDR pack graph, or an IRIS benchmark
+// graph), and groups in CSR form.
 // Distances are assumed symmetric; the tour cost is the sum of the walk's edge costs.
 //
 // Memory: configure() carves everything from the arena (see arena_bytes(): dominated by
@@ -41,12 +42,18 @@
 
 namespace xd::planners {
 
+// The largest sum of a cost graph's costs (every CSR entry, so each undirected edge twice).
+// A shortest path is at most this, a tour of G + 1 legs at most 2^20 + 1 times this (G is at
+// most 2^20) and a move delta a few legs: far below FLT_MAX (3.4e38), so no float sum of the
+// solver overflows to inf.
+constexpr double kMaxCostSum = 1e30;
+
 // An undirected weighted graph, CSR with both directions stored (GraphView without states).
 struct CostGraph {
   uint32_t vertex_count = 0;
   Span<const uint32_t> row_offsets;  // vertex_count + 1, non-decreasing, last = neighbors.size()
   Span<const uint32_t> neighbors;    // each < vertex_count
-  Span<const float> costs;           // finite, >= 0, same length as neighbors
+  Span<const float> costs;           // finite, >= 0, same length as neighbors, sum <= kMaxCostSum
 
   static CostGraph of(const GraphView& g) {
     return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs};
@@ -60,7 +67,8 @@ struct VertexGroups {
   Span<const uint32_t> members;  // each < the graph's vertex_count; a group may be empty
 };
 
-// kInvalidArgument (with no detail) when a count, offset, index or cost is out of range.
+// kInvalidArgument (with no detail) when a count, offset, index or cost is out of range, or
+// the costs sum to more than kMaxCostSum. O(V + E).
 Status validate_cost_graph(const CostGraph& graph);
 Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count);
 

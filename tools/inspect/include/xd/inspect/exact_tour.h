@@ -44,8 +44,11 @@ struct MilpResult {
   bool proven_optimal = false;
   bool warm_start_accepted = false;
   double cost = 0.0;   // of the best solution (when has_solution)
-  double bound = 0.0;  // best lower bound
-  double gap = 0.0;    // (cost - bound) / cost, 0 when optimal
+  // The best lower bound, when one is known (has_bound: the root LP solved, a finite bound from
+  // CBC, or a proven optimum); else 0, the trivial bound of costs >= 0.
+  bool has_bound = false;
+  double bound = 0.0;
+  double gap = 0.0;  // (cost - bound) / cost, 0 when optimal (with has_solution)
   double seconds = 0.0;
   double root_lp_s = 0.0;       // time of the root LP solve (dual simplex)
   bool root_lp_solved = false;  // solved to optimality within the time limit

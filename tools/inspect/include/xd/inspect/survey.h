@@ -23,6 +23,7 @@
 
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -104,11 +105,13 @@ struct PackMission {
 };
 
 // One pack + one bridge, reused across runs: the planner is configured once, the CGAL tree is
-// built once. open() returns null with *error on a bad pack, a pack whose states are not the
-// drone's (p, v), or a bridge that cannot be generated.
+// built once. The bridge is the one the pack was made for (its env "drone-bridge-s<seed>");
+// bridge_seed, when given, must be that seed. open() returns null with *error on a bad pack, a
+// pack whose states are not the drone's (p, v), a pack that names no bridge seed, a
+// bridge_seed other than the pack's, or a bridge that cannot be generated.
 class SurveyContext {
  public:
-  static std::unique_ptr<SurveyContext> open(const std::string& pack_path, uint64_t bridge_seed,
+  static std::unique_ptr<SurveyContext> open(const std::string& pack_path, std::optional<uint64_t> bridge_seed,
                                              std::string* error);
   ~SurveyContext();
   SurveyContext(const SurveyContext&) = delete;
@@ -117,11 +120,16 @@ class SurveyContext {
   // The mission of params (pois, poi_seed, plan_observe_radius_m, viewpoint_clearance_m).
   // false with *error on bad parameters.
   bool build_mission(const SurveyParams& params, PackMission* out, std::string* error) const;
-  // false with *error on bad parameters or a failed stage (e.g. no tour).
+  // false with *error on bad parameters (float_networks on a pack without float weights
+  // included) or a failed stage (e.g. no tour).
   bool run(const SurveyParams& params, SurveyResult* out, std::string* error);
 
   const char* env() const;
+  uint64_t bridge_seed() const;
+  // Both networks carry float weights (export --float-weights): SurveyParams::float_networks works.
+  bool has_float_networks() const;
   uint32_t graph_vertices() const;
+  planners::CostGraph cost_graph() const;  // the pack's graph; views the context's memory
   float pace_env_steps_per_tdr() const;
   // The bridge (for pictures).
   struct Impl;
