@@ -1,6 +1,7 @@
 // The onboard covering-tour solver and the mission file: validity, no heap, budget, errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -230,6 +231,31 @@ TEST(CoveringTour, RejectsBadInput) {
   EXPECT_EQ(f.solver.solve(g.view(), many.view(), 0, Budget{}, &r), Status::kCapacityExceeded);
   CoveringTourSolver other;
   EXPECT_EQ(other.configure(TourLimits{}, f.arena), Status::kInvalidArgument);
+}
+
+// GIVEN costs each finite but near FLT_MAX WHEN solved THEN refused up front: their sums
+// overflowed to inf (groups looked unreachable, the cost was inf). Scaled to just under
+// kMaxCostSum, every group is covered and the cost is finite.
+TEST(CoveringTour, CostSumsThatCouldOverflowAreRefused) {
+  GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 8), Status::kOk);
+  TourResult r;
+  GridGraph huge = g;
+  for (float& c : huge.cost) c = 3.0e38f;
+  EXPECT_EQ(validate_cost_graph(huge.view()), Status::kInvalidArgument);
+  EXPECT_EQ(f.solver.solve(huge.view(), groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
+  double sum = 0.0;
+  for (float c : g.cost) sum += c;
+  const float scale = static_cast<float>(0.99 * kMaxCostSum / sum);
+  for (float& c : g.cost) c *= scale;
+  ASSERT_EQ(validate_cost_graph(g.view()), Status::kOk);
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &r), Status::kOk);
+  EXPECT_EQ(r.groups_unreachable, 0u);
+  EXPECT_EQ(r.groups_covered, groups.view().group_count);
+  EXPECT_TRUE(std::isfinite(r.cost)) << r.cost;
+  expect_valid_walk(g, groups.view(), r, 0);
 }
 
 TEST(CoveringTour, WalkBecomesTimedWaypointsThroughCumulativeCost) {

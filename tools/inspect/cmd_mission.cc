@@ -45,7 +45,8 @@ struct MissionOptions {
 void add_options(CLI::App& app, MissionOptions* o) {
   app.description(
       "Builds a drone inspection mission over the bridge of the pack or dataset (env\n"
-      "drone-bridge-s<seed>; --bridge-seed, when given, must be that seed).\n"
+      "drone-bridge-s<seed>; --bridge-seed, when given, must be that seed; an npz dataset whose\n"
+      "file name names no bridge flies the bridge of --bridge-seed, default 1).\n"
       "With --pack: on the drone pack's own graph, as `xdtool survey` builds it (the mission file\n"
       "xdiffuserd --mission flies): POIs by farthest-point sampling (first point from --seed),\n"
       "viewpoints within 1 m with a clear CGAL line of sight and 0.35 m of clearance; writes\n"
@@ -67,7 +68,7 @@ void add_options(CLI::App& app, MissionOptions* o) {
       app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
   dataset->excludes(pack);
   pack->excludes(dataset);
-  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B (default: the pack's or dataset's)")
+  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B (default: the pack's or dataset's, else 1)")
       ->transform(cli::integer(0, UINT64_MAX))
       ->each([o](const std::string&) { o->bridge_seed_given = true; });
   app.add_option("--vertices", o->vertices, "graph vertices N")
@@ -201,13 +202,15 @@ int run_mission(int argc, char** argv) {
     std::fprintf(stderr, "mission: %s: %s\n", opt.dataset.c_str(), error.c_str());
     return 1;
   }
-  uint64_t bridge_seed = 0;
-  if (!inspect::bridge_seed_of_env(data.env, &bridge_seed)) {
-    std::fprintf(stderr, "mission: %s: env '%s' names no bridge (drone-bridge-s<seed>)\n", opt.dataset.c_str(),
-                 data.env.c_str());
-    return 1;
-  }
-  if (opt.bridge_seed_given && opt.bridge_seed != bridge_seed) {
+  // xdds files name their bridge; npz files carry no env (it is the file's stem), so a name
+  // like drone.npz leaves the bridge to --bridge-seed.
+  uint64_t bridge_seed = opt.bridge_seed;
+  const bool named = inspect::bridge_seed_of_env(data.env, &bridge_seed);
+  if (!named) {
+    std::fprintf(stderr, "mission: %s names no bridge (env '%s', not drone-bridge-s<seed>): bridge %llu%s\n",
+                 opt.dataset.c_str(), data.env.c_str(), static_cast<unsigned long long>(bridge_seed),
+                 opt.bridge_seed_given ? " (--bridge-seed)" : " (the default; --bridge-seed sets it)");
+  } else if (opt.bridge_seed_given && opt.bridge_seed != bridge_seed) {
     std::fprintf(stderr, "mission: --bridge-seed %llu is not the bridge of %s (made for bridge %llu)\n",
                  static_cast<unsigned long long>(opt.bridge_seed), opt.dataset.c_str(),
                  static_cast<unsigned long long>(bridge_seed));

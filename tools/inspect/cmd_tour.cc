@@ -209,8 +209,9 @@ int run_tour(int argc, char** argv) {
                 milp.proven_optimal ? "optimal" : "time limit", gap, milp.warm_start_accepted ? "used" : "not used",
                 milp.note.empty() ? "" : ": ", milp.note.c_str());
   }
-  const auto null_unless = [](bool valid, double x) { return valid ? nlohmann::json(x) : nlohmann::json(); };
-  const nlohmann::json out = {
+  using Json = nlohmann::ordered_json;  // the keys in the order below
+  const auto null_unless = [](bool valid, double x) { return valid ? Json(x) : Json(); };
+  const Json out = {
       {"instance", opt.iris},
       {"vertices", inst.vertex_count},
       {"edges", inst.undirected_edge_count()},
@@ -227,12 +228,12 @@ int run_tour(int argc, char** argv) {
       {"milp_cost", null_unless(run_milp && milp.has_solution, milp.cost)},
       {"milp_bound", null_unless(run_milp && milp.has_bound, milp.bound)},
       {"milp_gap", null_unless(run_milp && milp.has_solution && milp.has_bound, milp.gap)},
-      {"milp_optimal", run_milp ? nlohmann::json(milp.proven_optimal) : nlohmann::json()},
+      {"milp_optimal", run_milp ? Json(milp.proven_optimal) : Json()},
       {"milp_s", null_unless(run_milp, milp.seconds)},
       {"milp_root_lp_s", null_unless(run_milp, milp.root_lp_s)},
-      {"milp_warm_start", run_milp ? nlohmann::json(milp.warm_start_accepted) : nlohmann::json()}};
+      {"milp_warm_start", run_milp ? Json(milp.warm_start_accepted) : Json()}};
   // dump() throws on invalid UTF-8 (a path is bytes): replace such bytes instead.
-  if (!json_file.commit(out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", &error)) {
+  if (!json_file.commit(out.dump(2, ' ', false, Json::error_handler_t::replace) + "\n", &error)) {
     std::fprintf(stderr, "tour: --json %s\n", error.c_str());
     return 1;
   }
