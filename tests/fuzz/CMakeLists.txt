@@ -26,3 +26,7 @@ xd_add_fuzzer(fuzz_planner_pack SOURCES planner_pack_fuzz.cc LIBS xd_planners
   SEEDS ${PROJECT_SOURCE_DIR}/packs ARGS -max_len=2097152 -timeout=60)
 xd_add_fuzzer(fuzz_sim_io SOURCES sim_io_fuzz.cc LIBS xd_sim_io)
 xd_add_fuzzer(fuzz_inspection_mission SOURCES inspection_mission_fuzz.cc LIBS xd_planners)
+# The inspect commands' inputs (tools/inspect/io): IRIS files; POI lists, counts, envs and
+# the mission's k-NN options as parsed.
+xd_add_fuzzer(fuzz_iris SOURCES iris_fuzz.cc LIBS xd_inspect_io)
+xd_add_fuzzer(fuzz_inspect_inputs SOURCES inspect_inputs_fuzz.cc LIBS xd_inspect_io)

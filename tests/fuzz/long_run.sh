@@ -11,7 +11,8 @@ build="${1:-build/fuzz}"
 seconds="${2:-3600}"
 runs="${3:-10000000}"
 out="$build/fuzz-long-run.md"
-targets=(fuzz_blob_reader fuzz_can_decoder fuzz_candump_parse fuzz_planner_pack fuzz_sim_io)
+targets=(fuzz_blob_reader fuzz_can_decoder fuzz_candump_parse fuzz_planner_pack fuzz_sim_io fuzz_inspection_mission
+  fuzz_iris fuzz_inspect_inputs)
 {
   echo "# Fuzzing long run ($(date -u +%Y-%m-%dT%H:%MZ), at most ${seconds} s or ${runs} runs per target)"
   echo
