@@ -94,9 +94,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
       break;
     }
-    case 3:
-      knn_graph(data + 1, size - 1);
-      break;
+    case 3: knn_graph(data + 1, size - 1); break;
     default: {
       uint64_t got = 0;
       const bool ok = xd::inspect::parse_decimal(rest, 0, UINT64_MAX, &got);

@@ -53,18 +53,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view conf = b == std::string_view::npos ? std::string_view() : rest.substr(b + 1);
   xd::inspect::IrisInstance inst;
   std::string error;
-  if (xd::inspect::parse_iris(vertex, edge, b == std::string_view::npos ? nullptr : &conf, "fuzz", &inst, &error) !=
-      xd::Status::kOk) {
+  if (xd::inspect::parse_iris(vertex, edge, b == std::string_view::npos ? nullptr : &conf, "fuzz", &inst,
+                              &error) != xd::Status::kOk) {
     require(!error.empty());
     return 0;
   }
   const xd::inspect::IrisText out = xd::inspect::format_iris(inst);
   const std::string_view out_conf(out.conf);
   xd::inspect::IrisInstance back;
-  require(xd::inspect::parse_iris(out.vertex, out.edge, out.has_conf ? &out_conf : nullptr, "back", &back, &error) ==
-          xd::Status::kOk);
+  require(xd::inspect::parse_iris(out.vertex, out.edge, out.has_conf ? &out_conf : nullptr, "back", &back,
+                                  &error) == xd::Status::kOk);
   require(back.vertex_count == inst.vertex_count && back.vertex_pois == inst.vertex_pois &&
-          back.undirected_edge_count() == inst.undirected_edge_count() && back.costs.size() == inst.costs.size());
+          back.undirected_edge_count() == inst.undirected_edge_count() &&
+          back.costs.size() == inst.costs.size());
   solve(inst);
   return 0;
 }

@@ -146,7 +146,8 @@ TEST(IrisText, WeightSumsBeyondTheSolverLimitAreRefused) {
   IrisInstance inst;
   std::string error;
   EXPECT_EQ(read_iris(dir + "/float_max_weights", &inst, &error), Status::kCorrupt);
-  EXPECT_NE(error.find("float_max_weights_edge:1: the edge weights sum to more than 1e+30"), std::string::npos)
+  EXPECT_NE(error.find("float_max_weights_edge:1: the edge weights sum to more than 1e+30"),
+            std::string::npos)
       << error;
   ASSERT_EQ(parse("0 0 0\n1 0 0\n2 0 0\n", "0 1 2e29\n1 2 2e29\n", &inst, &error), Status::kOk) << error;
   EXPECT_EQ(planners::validate_cost_graph(inst.graph()), Status::kOk);
@@ -156,7 +157,8 @@ TEST(IrisText, WeightSumsBeyondTheSolverLimitAreRefused) {
 TEST(IrisText, FormatParseRoundTrip) {
   IrisInstance inst;
   std::string error;
-  ASSERT_EQ(parse("0 0 0 2\n1 0 0 0 1\n2 0 0\n", "0 1 0.1\n0 2 1e-7\n1 2 3.25\n", &inst, &error), Status::kOk);
+  ASSERT_EQ(parse("0 0 0 2\n1 0 0 0 1\n2 0 0\n", "0 1 0.1\n0 2 1e-7\n1 2 3.25\n", &inst, &error),
+            Status::kOk);
   inst.conf = {{1.5f, -2.0f}, {0.0f}, {3.0f}};
   const IrisText text = format_iris(inst);
   ASSERT_TRUE(text.has_conf);
@@ -201,7 +203,8 @@ TEST(AtomicOutputFile, OpensFirstCommitsWholeCleansUp) {
     AtomicOutputFile f;
     ASSERT_TRUE(f.open(path, &error)) << error;
     EXPECT_EQ(slurp(path), "old\n");  // untouched until the commit
-  }  // abandoned: the temporary goes, the old file stays
+    // Abandoned here: the temporary goes, the old file stays.
+  }
   EXPECT_EQ(slurp(path), "old\n");
   AtomicOutputFile f;
   ASSERT_TRUE(f.open(path, &error)) << error;

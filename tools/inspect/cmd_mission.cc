@@ -68,7 +68,8 @@ void add_options(CLI::App& app, MissionOptions* o) {
       app.add_option("--pack", o->pack, "a drone pack: the mission on its graph, for xdiffuserd");
   dataset->excludes(pack);
   pack->excludes(dataset);
-  app.add_option("--bridge-seed", o->bridge_seed, "the bridge's seed B (default: the pack's or dataset's, else 1)")
+  app.add_option("--bridge-seed", o->bridge_seed,
+                 "the bridge's seed B (default: the pack's or dataset's, else 1)")
       ->transform(cli::integer(0, UINT64_MAX))
       ->each([o](const std::string&) { o->bridge_seed_given = true; });
   app.add_option("--vertices", o->vertices, "graph vertices N")
@@ -101,7 +102,9 @@ class Outputs {
     }
     return true;
   }
-  bool commit(size_t k, const std::string& bytes, std::string* error) { return files_[k]->commit(bytes, error); }
+  bool commit(size_t k, const std::string& bytes, std::string* error) {
+    return files_[k]->commit(bytes, error);
+  }
 
  private:
   std::vector<std::unique_ptr<inspect::AtomicOutputFile>> files_;
@@ -109,7 +112,8 @@ class Outputs {
 
 void svg_to_png_or_warn(const std::string& base) {
   std::string why;
-  if (!sim::svg_to_png(base + ".svg", base + ".png", &why)) std::fprintf(stderr, "mission: %s\n", why.c_str());
+  if (!sim::svg_to_png(base + ".svg", base + ".png", &why))
+    std::fprintf(stderr, "mission: %s\n", why.c_str());
   std::printf("wrote %s.svg\n", base.c_str());
 }
 
@@ -182,8 +186,8 @@ int run_mission(int argc, char** argv) {
   const std::string prefix = opt.out;
   enum { kXdim, kVertex, kEdge, kConf, kTop, kSide };
   Outputs outputs;
-  if (!outputs.open({prefix + ".xdim", prefix + "_vertex", prefix + "_edge", prefix + "_conf", prefix + "_top.svg",
-                     prefix + "_side.svg"},
+  if (!outputs.open({prefix + ".xdim", prefix + "_vertex", prefix + "_edge", prefix + "_conf",
+                     prefix + "_top.svg", prefix + "_side.svg"},
                     &error)) {
     std::fprintf(stderr, "mission: --out %s\n", error.c_str());
     return 1;
@@ -346,14 +350,15 @@ int run_mission(int argc, char** argv) {
   std::printf(
       "mission %s.xdim: %zu POIs (%u with no viewpoint), %zu viewpoint entries; graph %u vertices, %zu edges "
       "(k-NN stand-in); graph %.2f s, viewpoints %.2f s (CGAL AABB tree over %zu triangles)\n",
-      prefix.c_str(), pois.size(), mission_stats.pois_without_viewpoint, size_t{mission_stats.viewpoint_entries},
-      inst.vertex_count, edges.size(), std::chrono::duration<double>(t1 - t0).count(),
-      std::chrono::duration<double>(t2 - t1).count(), sight.triangle_count());
+      prefix.c_str(), pois.size(), mission_stats.pois_without_viewpoint,
+      size_t{mission_stats.viewpoint_entries}, inst.vertex_count, edges.size(),
+      std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count(),
+      sight.triangle_count());
   std::printf(
       "onboard tour from vertex %u: cost %.3f m, %zu stops, %zu walk vertices, %s in %.2f ms, covered %u/%u "
       "POIs (%u unreachable)\n",
-      root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome), tour_ms,
-      tour.groups_covered, tour.groups_total, tour.groups_unreachable);
+      root, tour.cost, tour.stops.size(), tour.walk.size(), planners::tour_outcome_name(tour.outcome),
+      tour_ms, tour.groups_covered, tour.groups_total, tour.groups_unreachable);
   svg_to_png_or_warn(prefix + "_top");
   svg_to_png_or_warn(prefix + "_side");
   return 0;

@@ -141,9 +141,10 @@ int run_survey(int argc, char** argv) {
     return 1;
   }
   if (precision == "float" && !context->has_float_networks()) {
-    std::fprintf(stderr,
-                 "survey: --precision float: %s has int8 weights only (export the pack with --float-weights)\n",
-                 pack.c_str());
+    std::fprintf(
+        stderr,
+        "survey: --precision float: %s has int8 weights only (export the pack with --float-weights)\n",
+        pack.c_str());
     return 1;
   }
   std::printf("survey: pack %s (%u graph vertices, pace %.3f env steps per TDR unit), method %s\n",

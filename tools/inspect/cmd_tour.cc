@@ -206,32 +206,32 @@ int run_tour(int argc, char** argv) {
     if (milp.has_bound && milp.has_solution) std::snprintf(gap, sizeof gap, "%.2f %%", 100 * milp.gap);
     std::printf("%-10s %12s %12s %9.2fs  %s, gap %s, warm start %s%s%s\n", "milp",
                 milp.has_solution ? std::to_string(milp.cost).c_str() : "none", bound, milp.seconds,
-                milp.proven_optimal ? "optimal" : "time limit", gap, milp.warm_start_accepted ? "used" : "not used",
-                milp.note.empty() ? "" : ": ", milp.note.c_str());
+                milp.proven_optimal ? "optimal" : "time limit", gap,
+                milp.warm_start_accepted ? "used" : "not used", milp.note.empty() ? "" : ": ",
+                milp.note.c_str());
   }
   using Json = nlohmann::ordered_json;  // the keys in the order below
   const auto null_unless = [](bool valid, double x) { return valid ? Json(x) : Json(); };
-  const Json out = {
-      {"instance", opt.iris},
-      {"vertices", inst.vertex_count},
-      {"edges", inst.undirected_edge_count()},
-      {"pois", pois.size()},
-      {"root", root},
-      {"budget_ms", budget_ms},
-      {"onboard_rounds", onboard.perturbation_rounds},
-      {"onboard_cost", onboard.cost},
-      {"onboard_ms", onboard_ms},
-      {"onboard_outcome", planners::tour_outcome_name(onboard.outcome)},
-      {"covered_fraction", covered},
-      {"groups_unreachable", onboard.groups_unreachable},
-      {"held_karp_cost", null_unless(hk == Status::kOk, exact.cost)},
-      {"milp_cost", null_unless(run_milp && milp.has_solution, milp.cost)},
-      {"milp_bound", null_unless(run_milp && milp.has_bound, milp.bound)},
-      {"milp_gap", null_unless(run_milp && milp.has_solution && milp.has_bound, milp.gap)},
-      {"milp_optimal", run_milp ? Json(milp.proven_optimal) : Json()},
-      {"milp_s", null_unless(run_milp, milp.seconds)},
-      {"milp_root_lp_s", null_unless(run_milp, milp.root_lp_s)},
-      {"milp_warm_start", run_milp ? Json(milp.warm_start_accepted) : Json()}};
+  const Json out = {{"instance", opt.iris},
+                    {"vertices", inst.vertex_count},
+                    {"edges", inst.undirected_edge_count()},
+                    {"pois", pois.size()},
+                    {"root", root},
+                    {"budget_ms", budget_ms},
+                    {"onboard_rounds", onboard.perturbation_rounds},
+                    {"onboard_cost", onboard.cost},
+                    {"onboard_ms", onboard_ms},
+                    {"onboard_outcome", planners::tour_outcome_name(onboard.outcome)},
+                    {"covered_fraction", covered},
+                    {"groups_unreachable", onboard.groups_unreachable},
+                    {"held_karp_cost", null_unless(hk == Status::kOk, exact.cost)},
+                    {"milp_cost", null_unless(run_milp && milp.has_solution, milp.cost)},
+                    {"milp_bound", null_unless(run_milp && milp.has_bound, milp.bound)},
+                    {"milp_gap", null_unless(run_milp && milp.has_solution && milp.has_bound, milp.gap)},
+                    {"milp_optimal", run_milp ? Json(milp.proven_optimal) : Json()},
+                    {"milp_s", null_unless(run_milp, milp.seconds)},
+                    {"milp_root_lp_s", null_unless(run_milp, milp.root_lp_s)},
+                    {"milp_warm_start", run_milp ? Json(milp.warm_start_accepted) : Json()}};
   // dump() throws on invalid UTF-8 (a path is bytes): replace such bytes instead.
   if (!json_file.commit(out.dump(2, ' ', false, Json::error_handler_t::replace) + "\n", &error)) {
     std::fprintf(stderr, "tour: --json %s\n", error.c_str());

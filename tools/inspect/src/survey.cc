@@ -118,8 +118,8 @@ std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path,
     return nullptr;
   }
   if (requested_bridge_seed.has_value() && *requested_bridge_seed != bridge_seed) {
-    *error = "--bridge-seed " + std::to_string(*requested_bridge_seed) + " is not the bridge of " + pack_path +
-             " (made for bridge " + std::to_string(bridge_seed) + ", env " + m.env + ")";
+    *error = "--bridge-seed " + std::to_string(*requested_bridge_seed) + " is not the bridge of " +
+             pack_path + " (made for bridge " + std::to_string(bridge_seed) + ", env " + m.env + ")";
     return nullptr;
   }
   s.bridge_seed = bridge_seed;

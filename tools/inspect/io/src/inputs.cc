@@ -44,7 +44,8 @@ bool parse_count_list(std::string_view text, uint32_t lo, uint32_t hi, std::vect
     const std::string_view item = text.substr(begin, comma == std::string_view::npos ? comma : comma - begin);
     uint64_t v = 0;
     if (!parse_decimal(item, lo, hi, &v)) {
-      *error = item.empty() ? "an empty item in " + quoted(text) : quoted(item) + " is not a count in " + range;
+      *error =
+          item.empty() ? "an empty item in " + quoted(text) : quoted(item) + " is not a count in " + range;
       return false;
     }
     if (std::find(out->begin(), out->end(), v) != out->end()) {
@@ -76,14 +77,15 @@ bool parse_poi_id_list(std::string_view text, uint32_t poi_count, std::vector<ui
     const std::string_view token = text.substr(i, end - i);
     uint64_t id = 0;
     if (poi_count == 0 || !parse_decimal(token, 0, poi_count - 1, &id)) {
-      *error = "line " + std::to_string(line) + ": " + quoted(token) + " is not a POI id of this instance (0.." +
+      *error = "line " + std::to_string(line) + ": " + quoted(token) +
+               " is not a POI id of this instance (0.." +
                (poi_count == 0 ? std::string("none") : std::to_string(poi_count - 1)) + ")";
       return false;
     }
     const auto [it, inserted] = line_of.emplace(static_cast<uint32_t>(id), line);
     if (!inserted) {
-      *error = "line " + std::to_string(line) + ": POI " + std::to_string(id) + " is already listed on line " +
-               std::to_string(it->second) + " (list each POI once)";
+      *error = "line " + std::to_string(line) + ": POI " + std::to_string(id) +
+               " is already listed on line " + std::to_string(it->second) + " (list each POI once)";
       return false;
     }
     out->push_back(static_cast<uint32_t>(id));
@@ -98,7 +100,8 @@ bool parse_poi_id_list(std::string_view text, uint32_t poi_count, std::vector<ui
 
 bool bridge_seed_of_env(std::string_view env, uint64_t* seed) {
   constexpr std::string_view kPrefix = "drone-bridge-s";
-  return env.substr(0, kPrefix.size()) == kPrefix && parse_decimal(env.substr(kPrefix.size()), 0, UINT64_MAX, seed);
+  return env.substr(0, kPrefix.size()) == kPrefix &&
+         parse_decimal(env.substr(kPrefix.size()), 0, UINT64_MAX, seed);
 }
 
 bool check_knn_graph_options(uint64_t vertices, uint64_t knn, uint64_t rows, std::string* error) {
@@ -112,8 +115,8 @@ bool check_knn_graph_options(uint64_t vertices, uint64_t knn, uint64_t rows, std
     return false;
   }
   if (rows < vertices) {
-    *error = "--vertices " + std::to_string(vertices) + " is more than the dataset's " + std::to_string(rows) +
-             " rows";
+    *error = "--vertices " + std::to_string(vertices) + " is more than the dataset's " +
+             std::to_string(rows) + " rows";
     return false;
   }
   return true;

@@ -147,16 +147,19 @@ Status parse_iris(std::string_view vertex_text, std::string_view edge_text, cons
   double cost_sum = 0.0;  // both directions, as the CSR stores them
   for (LineReader lines(edge_text); lines.next(&t, &n);) {
     UndirectedEdge e{};
-    if (t.size() < 3 || !parse_id(t[0], inst.vertex_count, &e.u) || !parse_id(t[1], inst.vertex_count, &e.v)) {
+    if (t.size() < 3 || !parse_id(t[0], inst.vertex_count, &e.u) ||
+        !parse_id(t[1], inst.vertex_count, &e.v)) {
       return corrupt(efile, n, "an edge line needs two vertex ids in range and a weight", error);
     }
-    if (!parse_float(t.back(), &e.weight) || e.weight < 0.0f) return corrupt(efile, n, "bad edge weight", error);
+    if (!parse_float(t.back(), &e.weight) || e.weight < 0.0f)
+      return corrupt(efile, n, "bad edge weight", error);
     if (e.u == e.v) continue;
     cost_sum += 2.0 * static_cast<double>(e.weight);
     if (cost_sum > planners::kMaxCostSum) {
       char what[160];
       std::snprintf(what, sizeof what,
-                    "the edge weights sum to more than %g (both directions), the tour solvers' limit", planners::kMaxCostSum);
+                    "the edge weights sum to more than %g (both directions), the tour solvers' limit",
+                    planners::kMaxCostSum);
       return corrupt(efile, n, what, error);
     }
     if (edges.size() >= (size_t{1} << 31) - 1) return corrupt(efile, n, "too many edges", error);
@@ -209,7 +212,8 @@ IrisText format_iris(const IrisInstance& inst) {
     text.vertex += "\n";
     for (uint32_t k = inst.row_offsets[i]; k < inst.row_offsets[i + 1]; ++k) {
       if (i >= inst.neighbors[k]) continue;
-      std::snprintf(buf, sizeof buf, "%u %u 1 1 0 0 %.9g\n", i, inst.neighbors[k], static_cast<double>(inst.costs[k]));
+      std::snprintf(buf, sizeof buf, "%u %u 1 1 0 0 %.9g\n", i, inst.neighbors[k],
+                    static_cast<double>(inst.costs[k]));
       text.edge += buf;
     }
     if (text.has_conf) {

@@ -12,7 +12,9 @@
 namespace xd::inspect {
 namespace {
 
-std::string reason(const std::string& path, const char* what) { return path + ": " + what + ": " + strerror(errno); }
+std::string reason(const std::string& path, const char* what) {
+  return path + ": " + what + ": " + strerror(errno);
+}
 
 }  // namespace
 

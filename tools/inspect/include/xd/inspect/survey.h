@@ -111,8 +111,8 @@ struct PackMission {
 // bridge_seed other than the pack's, or a bridge that cannot be generated.
 class SurveyContext {
  public:
-  static std::unique_ptr<SurveyContext> open(const std::string& pack_path, std::optional<uint64_t> bridge_seed,
-                                             std::string* error);
+  static std::unique_ptr<SurveyContext> open(const std::string& pack_path,
+                                             std::optional<uint64_t> bridge_seed, std::string* error);
   ~SurveyContext();
   SurveyContext(const SurveyContext&) = delete;
   SurveyContext& operator=(const SurveyContext&) = delete;
