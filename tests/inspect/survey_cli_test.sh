@@ -31,8 +31,13 @@ assert len(runs) == 2
 assert abs(d["coverage_mean"] - sum(r["coverage"] for r in runs) / 2) < 1e-9
 if d["method"] == "graph":
     assert all(r["windows"] == 0 for r in runs)
+    # No plan calls: null, not a 0 ms percentile.
+    assert all(r["plan_ms_p99"] is None for r in runs)
+    assert all(v["plan_ms_p99"] is None for v in d["per_n"].values())
 else:
     assert all(r["windows"] > 0 for r in runs)
+    assert all(r["plan_ms_p99"] > 0 for r in runs)
+assert all(r["full_coverage_s"] is None or r["full_coverage_s"] > 0 for r in runs)
 PY
   desc="survey --method $method: pictures"
   check test -s "$out/${method}_n4_top.svg" -a -s "$out/${method}_n8_side.svg" -a -s "$out/${method}_coverage.svg"

@@ -38,6 +38,10 @@ double mean(const std::vector<double>& v) {
 }
 
 nlohmann::json number_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+// No plan calls (--method graph): null, not a 0 ms percentile.
+nlohmann::json p99_or_null(const std::vector<double>& v) {
+  return v.empty() ? nlohmann::json() : nlohmann::json(percentile(v, 0.99));
+}
 
 }  // namespace
 
@@ -222,7 +226,7 @@ int run_survey(int argc, char** argv) {
                              {"contact_steps_reference_in_contact", r.contact_steps_reference_in_contact},
                              {"max_penetration_m", r.max_penetration_m},
                              {"mission_s", r.mission_s},
-                             {"full_coverage_s", r.full_coverage_s},
+                             {"full_coverage_s", number_or_null(r.full_coverage_s)},
                              {"tracking_error_mean_m", r.tracking_error_mean_m},
                              {"tour_cost", r.tour_cost},
                              {"tour_ms", r.tour_ms},
@@ -234,7 +238,7 @@ int run_survey(int argc, char** argv) {
                              {"root_vertex", r.root_vertex},
                              {"windows", r.windows},
                              {"windows_not_exact", r.windows_not_exact},
-                             {"plan_ms_p99", percentile(r.plan_ms, 0.99)},
+                             {"plan_ms_p99", p99_or_null(r.plan_ms)},
                              {"heap_allocations", r.heap_allocations}});
         if (s == 0 && k == 1) first_runs.push_back(std::move(r));
       }
@@ -249,7 +253,7 @@ int run_survey(int argc, char** argv) {
         {"longest_contact_s_max", *std::max_element(longest.begin(), longest.end())},
         {"mission_s_mean", mean(mission_s)},
         {"tour_ms_p99", percentile(tour_ms, 0.99)},
-        {"plan_ms_p99", percentile(plan_ms, 0.99)},
+        {"plan_ms_p99", p99_or_null(plan_ms)},
         {"tour_cost", mean(tour_cost)},
         {"milp_cost", milp_cost.empty() ? nlohmann::json() : nlohmann::json(mean(milp_cost))},
         {"milp_gap", milp_gap.empty() ? nlohmann::json() : nlohmann::json(mean(milp_gap))},

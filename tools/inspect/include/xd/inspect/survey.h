@@ -79,7 +79,7 @@ struct SurveyResult {
   double coverage = 0.0;                            // final fraction of POIs seen from the flown path
   std::vector<float> coverage_over_time;            // per env step
   double mission_s = 0.0;                           // flown time, tour end + hover
-  double full_coverage_s = -1.0;                    // first time the final coverage was reached
+  double full_coverage_s = kNotComputed;            // first time the final coverage was reached
   double contact_s = 0.0;                           // total time in contact with the bridge
   double longest_contact_s = 0.0;                   // longest contiguous contact
   uint32_t collisions = 0;                          // entries into contact
