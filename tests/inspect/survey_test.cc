@@ -100,6 +100,23 @@ TEST_F(Survey, BadParametersAreRefusedWithAReason) {
   p = params(SurveyMethod::kXDiffuser, 4);
   p.guidance = std::nanf("");
   EXPECT_FALSE(context_->run(p, &r, &error));
+  // The shipped pack has int8 weights only: float networks would fly every window's fallback.
+  ASSERT_FALSE(context_->has_float_networks());
+  p = params(SurveyMethod::kXDiffuser, 4);
+  p.float_networks = true;
+  EXPECT_FALSE(context_->run(p, &r, &error));
+  EXPECT_NE(error.find("int8 weights only"), std::string::npos) << error;
+}
+
+// GIVEN the seed-1 drone pack WHEN another bridge is asked for THEN refused (it flew that
+// bridge); without a seed, the pack's own bridge.
+TEST(SurveyOpen, TheBridgeIsThePacks) {
+  std::string error;
+  EXPECT_EQ(SurveyContext::open(kPack, 2, &error), nullptr);
+  EXPECT_NE(error.find("--bridge-seed 2 is not the bridge of"), std::string::npos) << error;
+  const std::unique_ptr<SurveyContext> own = SurveyContext::open(kPack, std::nullopt, &error);
+  ASSERT_NE(own, nullptr) << error;
+  EXPECT_EQ(own->bridge_seed(), 1u);
 }
 
 TEST(SurveyOpen, AMazePackOrAMissingFileIsRefused) {
