@@ -34,7 +34,8 @@ uint32_t u16_at(const uint8_t* p) { return static_cast<uint32_t>(p[0]) | static_
 
 void knn_graph(const uint8_t* data, size_t size) {
   if (size < 5) return;
-  const uint64_t vertices = u16_at(data) % 600, knn = data[2], rows = u16_at(data + 3) % 700;
+  // Small graphs (the k-NN build is quadratic): what matters is K against N and the rows.
+  const uint64_t vertices = u16_at(data) % 96, knn = data[2] % 128, rows = u16_at(data + 3) % 112;
   std::string error;
   if (!xd::inspect::check_knn_graph_options(vertices, knn, rows, &error)) {
     require(!error.empty());
