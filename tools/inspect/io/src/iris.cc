@@ -79,7 +79,10 @@ bool parse_float(std::string_view token, float* out) {
   return true;
 }
 
-std::string as_text(const std::vector<uint8_t>& bytes) { return std::string(bytes.begin(), bytes.end()); }
+// The file's bytes as text, without a copy (a file may be hundreds of MB).
+std::string_view as_text(const std::vector<uint8_t>& bytes) {
+  return std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+}
 
 }  // namespace
 
@@ -196,9 +199,8 @@ Status read_iris(const std::string& prefix, IrisInstance* out, std::string* erro
     if (error != nullptr) *error = why;
     return Status::kIoError;
   }
-  const std::string vtext = as_text(vbytes), etext = as_text(ebytes), ctext = as_text(cbytes);
-  const std::string_view conf_view(ctext);
-  return parse_iris(vtext, etext, has_conf ? &conf_view : nullptr, prefix, out, error);
+  const std::string_view conf_view = as_text(cbytes);
+  return parse_iris(as_text(vbytes), as_text(ebytes), has_conf ? &conf_view : nullptr, prefix, out, error);
 }
 
 IrisText format_iris(const IrisInstance& inst) {
