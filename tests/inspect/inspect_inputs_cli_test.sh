@@ -80,6 +80,8 @@ expect 1 "has int8 weights only" "survey --precision float on an int8-only pack 
 # 128 POIs x 6 starts x 100 seeds would fly for hours: the bad path must fail first.
 expect 1 "cannot create a file beside it" "survey --json into a missing directory fails before flying" -- \
   "$xdtool" survey --pack "$pack" --pois 128 --starts 6 --seeds 100 --json "$work/missing/s.json"
+expect 1 "cannot create a file beside it" "survey --svg into a missing directory fails before flying" -- \
+  "$xdtool" survey --pack "$pack" --pois 128 --starts 6 --seeds 100 --json "$work/s.json" --svg "$work/missing/s"
 expect 1 "exists and is not a regular file" "survey --json /dev/full is refused" -- \
   "$xdtool" survey --pack "$pack" --pois 4 --starts 1 --seeds 1 --method graph --json /dev/full
 desc="no file is left behind by the refused surveys"

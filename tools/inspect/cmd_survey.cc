@@ -138,6 +138,13 @@ int run_survey(int argc, char** argv) {
     std::fprintf(stderr, "survey: --json %s\n", error.c_str());
     return 1;
   }
+  if (!svg_prefix.empty()) {  // the pictures' directory too (a writability check only)
+    inspect::AtomicOutputFile probe;
+    if (!probe.open(svg_prefix + "_coverage.svg", &error)) {
+      std::fprintf(stderr, "survey: --svg %s\n", error.c_str());
+      return 1;
+    }
+  }
   std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(
       pack, bridge_seed_option->count() > 0 ? std::optional<uint64_t>(bridge_seed) : std::nullopt, &error);
   if (!context) {
