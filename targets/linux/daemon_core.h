@@ -38,11 +38,10 @@
 
 #include "core_output.h"
 #include "event_sink.h"
-#include "mission_rules.h"
 #include "plan_worker.h"
+#include "vehicle_session.h"
 #include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
-#include "xd/planners/plan_follower.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
@@ -61,27 +60,15 @@ struct DaemonConfig {
   planners::PlanRequest request;        // method and sampler settings; start/goal set per plan
 };
 
-struct DaemonStats {
+// The session's counters (vehicle_session.h) and the plans'.
+struct DaemonStats : SessionCounters {
   uint32_t steps = 0;
-  uint32_t commands = 0;
-  uint32_t duplicate_commands = 0;  // repeats of an already acted-on command (operator retries)
-  uint32_t rejected_commands = 0;   // start without a goal, unknown mission id
   uint32_t plans = 0;
   uint32_t replans = 0;
-  uint32_t plan_failures = 0;
-  uint32_t plans_cut_short = 0;      // flown as the route interpolation (deadline hit)
-  uint32_t plan_overruns = 0;        // results not back plan_overrun_grace_us after the deadline
-  uint32_t plans_discarded = 0;      // results that came back after a stop or abort
+  uint32_t plans_cut_short = 0;  // flown as the route interpolation (deadline hit)
+  uint32_t plan_overruns = 0;    // results not back plan_overrun_grace_us after the deadline
+  uint32_t plans_discarded = 0;  // results that came back after a stop or abort
   uint64_t max_plan_us = 0;
-  uint32_t safe_stops = 0;
-  uint32_t resumes = 0;
-  uint64_t max_stop_latency_us = 0;  // last valid state -> stop commanded, worst case seen
-  uint32_t stop_bound_violations = 0;  // stops later than safe_stop_bound_us
-  uint32_t setpoints_sent = 0;
-  uint32_t chunks_sent = 0;
-  uint32_t status_sent = 0;
-  uint32_t tx_failures = 0;          // writes the transport refused (queue full, error)
-  uint32_t missions_reached = 0;
 };
 
 class DaemonCore {
@@ -105,66 +92,31 @@ class DaemonCore {
   // transport failed this step (the core keeps its state and the next step retries).
   Status step();
 
-  hal::can::PlanState state() const { return state_; }
-  hal::can::PlanReason reason() const { return reason_; }
-  uint8_t mission_id() const { return mission_.mission_id; }
+  hal::can::PlanState state() const { return session_.state(); }
+  hal::can::PlanReason reason() const { return session_.reason(); }
+  uint8_t mission_id() const { return session_.mission().mission_id; }
   const DaemonStats& stats() const { return stats_; }
   // The last setpoint written (valid once stats().setpoints_sent > 0).
-  const hal::can::Setpoint& last_setpoint() const { return last_setpoint_; }
+  const hal::can::Setpoint& last_setpoint() const { return session_.last_setpoint(); }
 
  private:
-  void handle_command(const hal::can::MissionCommand& command, uint64_t now_us);
-  void enter(hal::can::PlanState state, hal::can::PlanReason reason, uint64_t now_us);
-  void command_stop(hal::can::PlanReason reason, uint64_t now_us);
   void drop_plan_in_flight();
   void submit_plan(uint64_t now_us);
   void poll_plan(uint64_t now_us);
   void adopt(const PlanResult& result, uint64_t now_us);
-  void track(uint64_t now_us);
-  void write_outputs(uint64_t now_us);
   void emit(uint64_t now_us, const char* name, const char* detail);
-  float distance_to_goal() const;
-  uint8_t progress_pct(uint64_t now_us) const;
 
   hal::VehicleLink* link_ = nullptr;
-  hal::Vehicle* vehicle_link_ = nullptr;
   PlanWorker* worker_ = nullptr;
   const Clock* clock_ = nullptr;
   EventSink* sink_ = nullptr;
   DaemonConfig config_;
   DaemonStats stats_;
-
-  hal::can::PlanState state_ = hal::can::PlanState::kIdle;
-  hal::can::PlanReason reason_ = hal::can::PlanReason::kNone;
-  hal::LinkHealth health_ = hal::LinkHealth::kNotConfigured;
-  uint64_t health_ok_since_us_ = 0;
-
-  Mission mission_;
-
-  // Vehicle.
-  bool have_state_ = false;
-  hal::VehicleStateSample vehicle_;
+  VehicleSession session_;  // state, mission, safety rule, plan flown, outputs
 
   // Planning: the request in flight and whether its result still counts.
   PlanInFlight flight_;
   bool replanning_ = false;
-
-  // Plan being executed: a copy in this core's arena (the planner's buffers are the worker's).
-  Span<float> plan_states_;
-  planners::Plan plan_;
-  planners::PlanFollower follower_;
-  uint8_t plan_id_ = 0;
-  uint32_t chunks_total_ = 0;
-  uint32_t chunks_next_ = 0;
-
-  // Outputs.
-  bool holding_ = false;  // stream hold setpoints at hold_ (stop)
-  float hold_[2] = {0.0f, 0.0f};
-  hal::can::Setpoint last_setpoint_;
-  bool setpoint_sent_once_ = false;
-  uint64_t last_setpoint_us_ = 0;
-  bool status_dirty_ = true;
-  uint64_t last_status_us_ = 0;
 };
 
 }  // namespace xd::targets

@@ -6,10 +6,6 @@
 
 namespace xd::targets {
 
-using hal::LinkHealth;
-using hal::can::MissionCommand;
-using hal::can::plan_reason_name;
-using hal::can::plan_state_name;
 using hal::can::PlanReason;
 using hal::can::PlanState;
 
@@ -43,11 +39,18 @@ Status DroneCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Drone
                             const planners::Planner* planner, const planners::InspectionMission* mission,
                             const Clock* clock, const DroneDaemonConfig& config, EventSink* sink,
                             Arena* arena) {
+  SessionConfig session;
+  session.setpoint_period_us = config.setpoint_period_us;
+  session.status_period_us = config.status_period_us;
+  session.resume_after_us = config.resume_after_us;
+  session.safe_stop_bound_us = config.safe_stop_bound_us;
+  session.hold_dims = 3;
+  session.accepts_goals = false;  // it flies its preloaded mission; a 2-D goal means nothing to it
   if (link == nullptr || vehicle == nullptr || worker == nullptr || planner == nullptr ||
       mission == nullptr || clock == nullptr || arena == nullptr || config.env_step_us == 0 ||
-      config.setpoint_period_us == 0 || config.status_period_us == 0 || config.tour_budget_us == 0 ||
-      config.plan_deadline_us == 0 || !(config.coverage_radius_m > 0.0f) ||
-      !(config.max_setpoint_speed_mps > 0.0f) || vehicle->state_dim() != 6) {
+      !VehicleSession::valid(session) || config.tour_budget_us == 0 || config.plan_deadline_us == 0 ||
+      !(config.coverage_radius_m > 0.0f) || !(config.max_setpoint_speed_mps > 0.0f) ||
+      vehicle->state_dim() != 6) {
     return Status::kInvalidArgument;
   }
   if (!planner->configured()) return Status::kNotConfigured;
@@ -69,28 +72,23 @@ Status DroneCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Drone
   XD_RETURN_IF_ERROR(arena->persistent_array(3 * size_t{planner->max_plan_steps()}, &plan_xyz_));
   XD_RETURN_IF_ERROR(flight_.configure(limits, *arena));
   XD_RETURN_IF_ERROR(coverage_.configure(limits.max_groups, *arena));
+  stats_ = DroneDaemonStats();
+  XD_RETURN_IF_ERROR(session_.configure(link, vehicle, session, 0, &stats_, sink, arena));
+  session_.preload_mission(config.mission_id);  // a start with this id flies it
+  session_.set_status_note(&DroneCore::status_note, this);
+  observed_stamp_us_ = 0;
   link_ = link;
-  vehicle_link_ = vehicle;
   worker_ = worker;
   planner_ = planner;
   mission_file_ = mission;
   clock_ = clock;
   config_ = config;
   sink_ = sink;
-  stats_ = DroneDaemonStats();
   stats_.pois_total = mission->poi_count;
-  state_ = PlanState::kIdle;
-  reason_ = PlanReason::kNone;
-  health_ = LinkHealth::kNotConfigured;
-  mission_ = Mission();
-  mission_.have_goal = true;  // preloaded: a start with this id flies it
-  mission_.mission_id = config.mission_id;
-  have_state_ = holding_ = setpoint_sent_once_ = false;
   phase_ = Phase::kNone;
   source_ = Source::kNone;
   job_ = PlanInFlight();
   mission_t_ = 0.0f;
-  status_dirty_ = true;
   return Status::kOk;
 }
 
@@ -99,50 +97,16 @@ void DroneCore::emit(uint64_t now_us, const char* name, const char* detail) {
 }
 
 void DroneCore::here(float* s) const {
-  const hal::can::DroneState& d = drone_.state;
+  const hal::can::DroneState& d = session_.drone_sample().state;
   s[0] = d.x_m, s[1] = d.y_m, s[2] = d.z_m, s[3] = d.vx_mps, s[4] = d.vy_mps, s[5] = d.vz_mps;
 }
 
-void DroneCore::enter(PlanState state, PlanReason reason, uint64_t now_us) {
-  if (state == state_ && reason == reason_) return;
-  char detail[192];
-  snprintf(detail, sizeof(detail),
-           "state=%s reason=%s mission=%u from=%s x=%.3f y=%.3f z=%.3f mission_s=%.2f covered=%u/%u",
-           plan_state_name(state), plan_reason_name(reason), mission_.mission_id, plan_state_name(state_),
-           static_cast<double>(drone_.state.x_m), static_cast<double>(drone_.state.y_m),
-           static_cast<double>(drone_.state.z_m), static_cast<double>(mission_t_ * config_.flight.env_step_s),
-           coverage_.covered(), stats_.pois_total);
-  state_ = state;
-  reason_ = reason;
-  status_dirty_ = true;
-  emit(now_us, "status", detail);
-}
-
-// A hold at the last known position with zero velocity, sent now. A link fault also forgets the
-// reference: the resume replans from wherever the drone is then.
-void DroneCore::command_stop(PlanReason reason, uint64_t now_us) {
-  holding_ = have_state_;
-  hold_[0] = drone_.state.x_m;
-  hold_[1] = drone_.state.y_m;
-  hold_[2] = drone_.state.z_m;
-  last_setpoint_us_ = 0;
-  setpoint_sent_once_ = false;
-  if (reason == PlanReason::kLinkLost || reason == PlanReason::kStateStale) {
-    ++stats_.safe_stops;
-    source_ = Source::kNone;
-    const uint64_t latency = now_us > drone_.stamp_us ? now_us - drone_.stamp_us : 0;
-    if (have_state_ && latency > stats_.max_stop_latency_us) stats_.max_stop_latency_us = latency;
-    if (have_state_ && latency > config_.safe_stop_bound_us) {
-      ++stats_.stop_bound_violations;
-      emit(now_us, "stop_bound_exceeded", "the stop came later than safe_stop_bound_us");
-    }
-    char detail[128];
-    snprintf(detail, sizeof(detail), "reason=%s since_last_state_ms=%.1f hold_x=%.3f hold_y=%.3f hold_z=%.3f",
-             plan_reason_name(reason), have_state_ ? static_cast<double>(latency) / 1000.0 : -1.0,
-             static_cast<double>(hold_[0]), static_cast<double>(hold_[1]), static_cast<double>(hold_[2]));
-    emit(now_us, "safe_stop", detail);
-    enter(PlanState::kSafeStop, reason, now_us);
-  }
+// The tail of the session's "status" events: how far the mission got.
+void DroneCore::status_note(const void* core, char* out, size_t size) {
+  const DroneCore& c = *static_cast<const DroneCore*>(core);
+  snprintf(out, size, "mission_s=%.2f covered=%u/%u",
+           static_cast<double>(c.mission_t_ * c.config_.flight.env_step_s), c.coverage_.covered(),
+           c.stats_.pois_total);
 }
 
 void DroneCore::drop_job_in_flight() {
@@ -151,42 +115,21 @@ void DroneCore::drop_job_in_flight() {
   worker_->cancel();
 }
 
-void DroneCore::handle_command(const MissionCommand& command, uint64_t now_us) {
-  ++stats_.commands;
-  const Mission before = mission_;
-  const CommandEffect effect = apply_command(command, state_, reason_, &mission_);
-  if (effect == CommandEffect::kDuplicate) {
-    ++stats_.duplicate_commands;
-    return;
-  }
-  char detail[128];
-  describe_command(effect, command, mission_, "", detail, sizeof(detail));
-  switch (effect) {
-    case CommandEffect::kDuplicate: return;
-    case CommandEffect::kNewGoal:
-      // The drone flies its preloaded mission; a 2-D goal means nothing to it.
-      mission_ = before;
-      snprintf(detail, sizeof(detail), "cmd=set_goal mission=%u rejected=drone_flies_its_preloaded_mission",
-               command.mission_id);
-      [[fallthrough]];
+// The mission's part of a command the session applied.
+void DroneCore::react(const CommandOutcome& command) {
+  switch (command.effect) {
+    case CommandEffect::kDuplicate:
     case CommandEffect::kRejected:
-      ++stats_.rejected_commands;
-      emit(now_us, "command", detail);
-      status_dirty_ = true;
+    case CommandEffect::kNewGoal:  // not a drone command: the session rejects it
       return;
     case CommandEffect::kStart:
-      emit(now_us, "command", detail);
       phase_ = Phase::kTour;
       source_ = Source::kNone;
-      enter(PlanState::kPlanning, PlanReason::kNone, now_us);
       return;
     case CommandEffect::kAbort:
-      emit(now_us, "command", detail);
       drop_job_in_flight();
       phase_ = Phase::kNone;
       source_ = Source::kNone;
-      command_stop(PlanReason::kAborted, now_us);
-      enter(PlanState::kSafeStop, PlanReason::kAborted, now_us);
       return;
   }
 }
@@ -194,7 +137,7 @@ void DroneCore::handle_command(const MissionCommand& command, uint64_t now_us) {
 // The onboard tour from the vertex nearest the drone; the drone holds meanwhile.
 void DroneCore::submit_tour(uint64_t now_us) {
   const planners::GraphView& g = planner_->pack().graph();
-  const float p[3] = {drone_.state.x_m, drone_.state.y_m, drone_.state.z_m};
+  const float* p = session_.position();
   uint32_t root = 0;
   float best = INFINITY;
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
@@ -206,8 +149,8 @@ void DroneCore::submit_tour(uint64_t now_us) {
   job_out_.kind = DroneJobKind::kTour;
   job_out_.root = root;
   if (!worker_->submit(job_out_, config_.tour_budget_us)) return;  // busy: next step
-  memcpy(start_xyz_, p, sizeof(p));
-  if (!holding_) command_stop(PlanReason::kNone, now_us);
+  memcpy(start_xyz_, p, sizeof(start_xyz_));
+  if (!session_.holding()) session_.hold_here();
   job_.begin(now_us);
   ++stats_.tours;
 }
@@ -225,16 +168,15 @@ void DroneCore::submit_window(uint64_t now_us) {
     char detail[64];
     snprintf(detail, sizeof(detail), "why=window_refused status=%s", status_name(st));
     emit(now_us, "plan_failed", detail);
-    ++stats_.plan_failures;
-    command_stop(PlanReason::kNone, now_us);
-    enter(PlanState::kFailed, PlanReason::kNoPath, now_us);
+    session_.hold_here();
+    session_.fail_plan(PlanReason::kNoPath, now_us);
     return;
   }
   job_out_.waypoint_count = static_cast<uint32_t>(window.waypoints.size());
   memcpy(job_out_.waypoints, window.waypoints.data(), window.waypoints.size_bytes());
   job_out_.request.seed = config_.request.seed * 1000003u + static_cast<uint64_t>(mission_t_);
   if (!worker_->submit(job_out_, config_.plan_deadline_us)) return;                    // busy: next step
-  if (source_ == Source::kNone && !holding_) command_stop(PlanReason::kNone, now_us);  // nothing to fly yet
+  if (source_ == Source::kNone && !session_.holding()) session_.hold_here();           // nothing to fly yet
   pending_t0_ = mission_t_;
   pending_last_ = window.last;
   job_.begin(now_us);
@@ -248,8 +190,8 @@ void DroneCore::poll_job(uint64_t now_us) {
       ++stats_.overruns;
       worker_->cancel();
       char detail[96];
-      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f", mission_.mission_id,
-               static_cast<double>(now_us - job_.submitted_us) / 1000.0,
+      snprintf(detail, sizeof(detail), "mission=%u waited_ms=%.1f deadline_ms=%.1f",
+               session_.mission().mission_id, static_cast<double>(now_us - job_.submitted_us) / 1000.0,
                static_cast<double>(deadline) / 1000.0);
       emit(now_us, "plan_overrun", detail);
     }
@@ -259,7 +201,7 @@ void DroneCore::poll_job(uint64_t now_us) {
   if (job_in_.kind == DroneJobKind::kWindow && job_in_.latency_us > stats_.max_plan_us) {
     stats_.max_plan_us = job_in_.latency_us;
   }
-  if (job_.discard || !moving(state_)) {
+  if (job_.discard || !session_.moving()) {
     ++stats_.plans_discarded;
     emit(now_us, "plan_dropped", "why=stopped_while_planning");
     return;
@@ -283,16 +225,15 @@ void DroneCore::adopt_tour(const DroneJobResult& result, uint64_t now_us) {
   snprintf(detail, sizeof(detail),
            "mission=%u status=%s outcome=%s root=%u cost=%.2f walk=%zu groups=%u/%u tour_ms=%.1f dwells=%u "
            "end_s=%.2f",
-           mission_.mission_id, status_name(st), planners::tour_outcome_name(tour.outcome), job_out_.root,
-           static_cast<double>(tour.cost), tour.walk.size(), tour.groups_covered, tour.groups_total,
-           static_cast<double>(result.latency_us) / 1000.0, flight_.dwells(),
+           session_.mission().mission_id, status_name(st), planners::tour_outcome_name(tour.outcome),
+           job_out_.root, static_cast<double>(tour.cost), tour.walk.size(), tour.groups_covered,
+           tour.groups_total, static_cast<double>(result.latency_us) / 1000.0, flight_.dwells(),
            static_cast<double>(flight_.end_env_steps() * config_.flight.env_step_s));
   emit(now_us, "tour", detail);
   if (st != Status::kOk) {
-    ++stats_.plan_failures;
     phase_ = Phase::kNone;
-    command_stop(PlanReason::kNone, now_us);
-    enter(PlanState::kFailed, PlanReason::kNoPath, now_us);
+    session_.hold_here();
+    session_.fail_plan(PlanReason::kNoPath, now_us);
     return;
   }
   stats_.tour_cost = tour.cost;
@@ -304,9 +245,8 @@ void DroneCore::adopt_tour(const DroneJobResult& result, uint64_t now_us) {
     source_ = Source::kTour;
     window_t0_ = 0.0f;
     window_last_ = true;
-    holding_ = false;
-    setpoint_sent_once_ = false;
-    enter(PlanState::kExecuting, PlanReason::kNone, now_us);
+    session_.release_hold();
+    session_.enter(PlanState::kExecuting, PlanReason::kNone, now_us);
     return;
   }
   submit_window(now_us);  // still planning: the first window
@@ -334,16 +274,13 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
       detail, sizeof(detail),
       "mission=%u t0_s=%.2f late_s=%.2f last=%d status=%s outcome=%s steps=%u segments=%u latency_ms=%.1f "
       "source=%s",
-      mission_.mission_id, static_cast<double>(window_t0_ * config_.flight.env_step_s),
+      session_.mission().mission_id, static_cast<double>(window_t0_ * config_.flight.env_step_s),
       static_cast<double>((mission_t_ - window_t0_) * config_.flight.env_step_s), window_last_ ? 1 : 0,
       status_name(result.status), planners::plan_outcome_name(plan.outcome), plan.steps, plan.stats.segments,
       static_cast<double>(result.latency_us) / 1000.0, usable ? "plan" : "tour");
   emit(now_us, "window", detail);
-  if (holding_) {
-    holding_ = false;
-    setpoint_sent_once_ = false;  // the first setpoint of the window goes out now
-  }
-  enter(PlanState::kExecuting, PlanReason::kNone, now_us);
+  if (session_.holding()) session_.release_hold();  // the first setpoint of the window goes out now
+  session_.enter(PlanState::kExecuting, PlanReason::kNone, now_us);
 }
 
 bool DroneCore::reference(float t, float* xyz) const {
@@ -379,14 +316,14 @@ void DroneCore::fly(uint64_t now_us) {
   stats_.mission_s = mission_t_ * config_.flight.env_step_s;
   if (window_last_ && flight_.done(mission_t_)) {
     ++stats_.missions_reached;
-    (void)reference(mission_t_, hold_);
-    holding_ = true;
-    setpoint_sent_once_ = false;
+    float end_xyz[3];
+    (void)reference(mission_t_, end_xyz);
+    session_.hold_at(end_xyz);
     char detail[96];
-    snprintf(detail, sizeof(detail), "mission=%u covered=%u/%u mission_s=%.2f", mission_.mission_id,
+    snprintf(detail, sizeof(detail), "mission=%u covered=%u/%u mission_s=%.2f", session_.mission().mission_id,
              coverage_.covered(), coverage_.total(), static_cast<double>(stats_.mission_s));
     emit(now_us, "mission_done", detail);
-    enter(PlanState::kReached, PlanReason::kNone, now_us);
+    session_.enter(PlanState::kReached, PlanReason::kNone, now_us);
     return;
   }
   if (!window_last_ && !job_.active &&
@@ -396,13 +333,11 @@ void DroneCore::fly(uint64_t now_us) {
 }
 
 void DroneCore::write_outputs(uint64_t now_us) {
-  const bool executing =
-      state_ == PlanState::kExecuting && source_ != Source::kNone && !holding_ && have_state_;
-  if ((executing || holding_) &&
-      (!setpoint_sent_once_ || now_us - last_setpoint_us_ >= config_.setpoint_period_us)) {
-    hal::can::DroneSetpoint sp;
-    float p[3] = {hold_[0], hold_[1], hold_[2]}, v[3] = {0.0f, 0.0f, 0.0f};
-    if (executing) {
+  const SetpointDue due = session_.setpoint_due(now_us, source_ != Source::kNone);
+  if (due != SetpointDue::kNone) {
+    const float* hold = session_.hold_position();
+    float p[3] = {hold[0], hold[1], hold[2]}, v[3] = {0.0f, 0.0f, 0.0f};
+    if (due == SetpointDue::kFly) {
       // One env step ahead (where the drone should be after its next step), with the velocity
       // between now and then: the survey's reference and its PID's velocity term.
       float now_xyz[3];
@@ -411,80 +346,47 @@ void DroneCore::write_outputs(uint64_t now_us) {
       const float lim = config_.max_setpoint_speed_mps;
       for (int d = 0; d < 3; ++d) v[d] = clampf((p[d] - now_xyz[d]) / config_.flight.env_step_s, -lim, lim);
     }
+    hal::can::DroneSetpoint sp;
     sp.x_m = clampf(p[0], -kDronePositionLimit_m, kDronePositionLimit_m);
     sp.y_m = clampf(p[1], -kDronePositionLimit_m, kDronePositionLimit_m);
     sp.z_m = clampf(p[2], -kDronePositionLimit_m, kDronePositionLimit_m);
     sp.vx_mps = v[0], sp.vy_mps = v[1], sp.vz_mps = v[2];
-    if (vehicle_link_->write_drone_setpoint(sp, now_us) == Status::kOk) {
-      ++stats_.setpoints_sent;
-      last_setpoint_ = sp;
-      setpoint_sent_once_ = true;
-      last_setpoint_us_ = now_us;
-    } else {
-      ++stats_.tx_failures;
-    }
+    session_.send_drone_setpoint(sp, now_us);
   }
-  if (status_dirty_ || now_us - last_status_us_ >= config_.status_period_us) {
-    hal::can::PlanStatus status;
-    status.state = state_;
-    status.mission_id = mission_.mission_id;
-    status.reason = reason_;
-    status.progress_pct =
+  if (session_.status_due(now_us)) {
+    const uint8_t covered_pct =
         static_cast<uint8_t>(coverage_.total() == 0 ? 0 : 100u * coverage_.covered() / coverage_.total());
-    status.distance_to_goal_m =
-        clampf(phase_ == Phase::kWindows ? flight_.remaining_m(mission_t_) : 0.0f, 0.0f, 600.0f);
-    if (link_->write_status(status, now_us) == Status::kOk) {
-      ++stats_.status_sent;
-      status_dirty_ = false;
-      last_status_us_ = now_us;
-    } else {
-      ++stats_.tx_failures;
-    }
+    session_.write_status(now_us, covered_pct,
+                          phase_ == Phase::kWindows ? flight_.remaining_m(mission_t_) : 0.0f);
   }
-  if (link_->write_heartbeat(node_state_of(state_), now_us) != Status::kOk) ++stats_.tx_failures;
+  if (link_->write_heartbeat(node_state_of(session_.state()), now_us) != Status::kOk) ++stats_.tx_failures;
 }
 
 Status DroneCore::step() {
   if (link_ == nullptr) return Status::kNotConfigured;
   const uint64_t now_us = clock_->now_us();
   ++stats_.steps;
-  const Status read_status = read_links(link_, vehicle_link_, now_us);
-  hal::DroneStateSample sample;
-  if (vehicle_link_->latest_drone_state(&sample)) {
-    drone_ = sample;
-    have_state_ = true;
-  }
-  const LinkHealth health = vehicle_link_->health(now_us);
-  if (health != health_) {
-    char detail[96];
-    health_change_detail(health, health_, detail, sizeof(detail));
-    emit(now_us, "link", detail);
-    if (health == LinkHealth::kOk) health_ok_since_us_ = now_us;
-    health_ = health;
-  }
+  const Status read_status = session_.read(now_us);
 
-  MissionCommand command;
-  while (link_->pop_command(&command) == Status::kOk) handle_command(command, now_us);
+  CommandOutcome command;
+  while (session_.next_command(now_us, &command)) react(command);
 
-  const bool link_ok = health == LinkHealth::kOk && have_state_;
-  if (moving(state_) && !link_ok) {
+  const SafetyAction safety = session_.apply_safety(now_us);
+  if (safety == SafetyAction::kStopped) {
+    // A link fault also forgets the reference: the resume replans from wherever the drone is then.
     drop_job_in_flight();
-    command_stop(stop_reason_of(health), now_us);
-  } else if (state_ == PlanState::kSafeStop && link_ok &&
-             (reason_ == PlanReason::kLinkLost || reason_ == PlanReason::kStateStale) &&
-             now_us - health_ok_since_us_ >= config_.resume_after_us && phase_ != Phase::kNone) {
-    ++stats_.resumes;
-    emit(now_us, "resume", "why=link_ok");
-    enter(PlanState::kPlanning, PlanReason::kNone, now_us);
+    source_ = Source::kNone;
   }
 
   // The flown path, seen by every new state while the mission flies.
-  if (have_state_ && drone_.stamp_us != observed_stamp_us_ && phase_ == Phase::kWindows && moving(state_)) {
-    observed_stamp_us_ = drone_.stamp_us;
-    const float p[3] = {drone_.state.x_m, drone_.state.y_m, drone_.state.z_m};
+  const hal::DroneStateSample& drone = session_.drone_sample();
+  if (session_.have_state() && drone.stamp_us != observed_stamp_us_ && phase_ == Phase::kWindows &&
+      session_.moving()) {
+    observed_stamp_us_ = drone.stamp_us;
+    const float* p = session_.position();
     if (coverage_.observe(p) > 0) {
       stats_.pois_covered = coverage_.covered();
-      status_dirty_ = true;
+      session_.touch_status();
       char detail[96];
       snprintf(detail, sizeof(detail), "covered=%u/%u mission_s=%.2f x=%.3f y=%.3f z=%.3f",
                coverage_.covered(), coverage_.total(),
@@ -495,18 +397,18 @@ Status DroneCore::step() {
   }
 
   poll_job(now_us);
-  if (state_ == PlanState::kPlanning && link_ok && !job_.active) {
+  const bool link_ok = session_.link_ok();
+  if (session_.state() == PlanState::kPlanning && link_ok && !job_.active) {
     if (phase_ == Phase::kTour) {
       submit_tour(now_us);
     } else if (phase_ == Phase::kWindows && source_ == Source::kNone && config_.follow_tour_only) {
       source_ = Source::kTour;  // resume: the tour's waypoints from the mission time reached
-      holding_ = false;
-      setpoint_sent_once_ = false;
-      enter(PlanState::kExecuting, PlanReason::kNone, now_us);
+      session_.release_hold();
+      session_.enter(PlanState::kExecuting, PlanReason::kNone, now_us);
     } else if (phase_ == Phase::kWindows && source_ == Source::kNone) {
       submit_window(now_us);
     }
-  } else if (state_ == PlanState::kExecuting && link_ok) {
+  } else if (session_.state() == PlanState::kExecuting && link_ok) {
     fly(now_us);
   }
   last_step_us_ = now_us;

@@ -40,7 +40,7 @@
 #include "core_output.h"
 #include "drone_worker.h"
 #include "event_sink.h"
-#include "mission_rules.h"
+#include "vehicle_session.h"
 #include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/inspection_flight.h"
@@ -68,9 +68,9 @@ struct DroneDaemonConfig {
   planners::PlanRequest request;  // sampler settings of every window (start/goal/segments set per window)
 };
 
-struct DroneDaemonStats {
+// The session's counters (vehicle_session.h) and the mission's.
+struct DroneDaemonStats : SessionCounters {
   uint32_t steps = 0;
-  uint32_t commands = 0, duplicate_commands = 0, rejected_commands = 0;
   uint32_t tours = 0;
   float tour_cost = 0.0f;
   uint64_t tour_us = 0;
@@ -80,12 +80,6 @@ struct DroneDaemonStats {
   uint32_t overruns = 0;
   uint32_t reference_waits = 0;  // steps the reference ran out before the next window (mission time held)
   uint64_t max_plan_us = 0;      // the longest window plan (the tour: tour_us)
-  uint32_t plan_failures = 0;    // tours that failed
-  uint32_t safe_stops = 0, resumes = 0;
-  uint64_t max_stop_latency_us = 0;
-  uint32_t stop_bound_violations = 0;
-  uint32_t setpoints_sent = 0, status_sent = 0, tx_failures = 0;
-  uint32_t missions_reached = 0;
   uint32_t pois_covered = 0, pois_total = 0;
   float mission_s = 0.0f;  // mission time flown
 };
@@ -112,21 +106,19 @@ class DroneCore {
   // One loop iteration. Errors: kNotConfigured; kIoError when the transport failed this step.
   Status step();
 
-  hal::can::PlanState state() const { return state_; }
-  hal::can::PlanReason reason() const { return reason_; }
+  hal::can::PlanState state() const { return session_.state(); }
+  hal::can::PlanReason reason() const { return session_.reason(); }
   const DroneDaemonStats& stats() const { return stats_; }
   const planners::ViewpointCoverage& coverage() const { return coverage_; }
   const planners::InspectionFlight& flight() const { return flight_; }
   float mission_env_steps() const { return mission_t_; }
-  const hal::can::DroneSetpoint& last_setpoint() const { return last_setpoint_; }
+  const hal::can::DroneSetpoint& last_setpoint() const { return session_.last_drone_setpoint(); }
 
  private:
   enum class Phase : uint8_t { kNone, kTour, kWindows };
   enum class Source : uint8_t { kNone, kPlan, kTour };
 
-  void handle_command(const hal::can::MissionCommand& command, uint64_t now_us);
-  void enter(hal::can::PlanState state, hal::can::PlanReason reason, uint64_t now_us);
-  void command_stop(hal::can::PlanReason reason, uint64_t now_us);
+  void react(const CommandOutcome& command);
   void drop_job_in_flight();
   void submit_tour(uint64_t now_us);
   void submit_window(uint64_t now_us);
@@ -138,9 +130,9 @@ class DroneCore {
   void write_outputs(uint64_t now_us);
   void emit(uint64_t now_us, const char* name, const char* detail);
   void here(float* state6) const;
+  static void status_note(const void* core, char* out, size_t size);
 
   hal::VehicleLink* link_ = nullptr;
-  hal::Vehicle* vehicle_link_ = nullptr;
   DroneWorker* worker_ = nullptr;
   const planners::Planner* planner_ = nullptr;
   const planners::InspectionMission* mission_file_ = nullptr;
@@ -148,15 +140,7 @@ class DroneCore {
   EventSink* sink_ = nullptr;
   DroneDaemonConfig config_;
   DroneDaemonStats stats_;
-
-  hal::can::PlanState state_ = hal::can::PlanState::kIdle;
-  hal::can::PlanReason reason_ = hal::can::PlanReason::kNone;
-  hal::LinkHealth health_ = hal::LinkHealth::kNotConfigured;
-  uint64_t health_ok_since_us_ = 0;
-  Mission mission_;
-
-  bool have_state_ = false;
-  hal::DroneStateSample drone_;
+  VehicleSession session_;  // state, mission, safety rule, 3-D hold, outputs
   uint64_t observed_stamp_us_ = 0;
 
   // The mission in flight.
@@ -176,15 +160,6 @@ class DroneCore {
   Source source_ = Source::kNone;
   Span<float> plan_xyz_;  // the flown plan's positions, 3 per state
   uint32_t plan_steps_ = 0;
-
-  // Outputs.
-  bool holding_ = false;
-  float hold_[3] = {};
-  hal::can::DroneSetpoint last_setpoint_;
-  bool setpoint_sent_once_ = false;
-  uint64_t last_setpoint_us_ = 0;
-  bool status_dirty_ = true;
-  uint64_t last_status_us_ = 0;
 };
 
 }  // namespace xd::targets

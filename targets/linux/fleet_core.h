@@ -33,9 +33,8 @@
 #include "core_output.h"
 #include "event_sink.h"
 #include "fleet_worker.h"
-#include "mission_rules.h"
+#include "vehicle_session.h"
 #include "xd/hal/vehicle_link.h"
-#include "xd/planners/plan_follower.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
 
@@ -54,21 +53,15 @@ struct FleetConfig {
   planners::MultiAgentRequest request;  // method and settings; agents/starts/goals/parked per plan
 };
 
-struct FleetStats {
+// The sessions' counters (vehicle_session.h, summed over the vehicles) and the joint plans'.
+struct FleetStats : SessionCounters {
   uint32_t steps = 0;
-  uint32_t commands = 0, duplicate_commands = 0, rejected_commands = 0;
-  uint32_t plans = 0;          // joint plans collected
-  uint32_t replans = 0;        // joint plans after the first of a mission (drift, stop, resume...)
-  uint32_t plan_failures = 0;  // vehicles whose mission failed for want of a plan
+  uint32_t plans = 0;    // joint plans collected
+  uint32_t replans = 0;  // joint plans after the first of a mission (drift, stop, resume...)
   uint32_t plan_overruns = 0;
   uint32_t plans_discarded = 0;  // results dropped: a trigger came while they ran
   uint64_t max_plan_us = 0;
   uint32_t parked_agents = 0;  // parked obstacles over all joint plans
-  uint32_t safe_stops = 0, resumes = 0;
-  uint64_t max_stop_latency_us = 0;
-  uint32_t stop_bound_violations = 0;
-  uint32_t setpoints_sent = 0, chunks_sent = 0, status_sent = 0, tx_failures = 0;
-  uint32_t missions_reached = 0;
 };
 
 class FleetCore {
@@ -90,54 +83,29 @@ class FleetCore {
   // One loop iteration. Errors: kNotConfigured; kIoError when a transport failed this step.
   Status step();
 
-  hal::can::PlanState state(uint32_t v) const { return vehicles_[v].state; }
-  hal::can::PlanReason reason(uint32_t v) const { return vehicles_[v].reason; }
-  const hal::can::Setpoint& last_setpoint(uint32_t v) const { return vehicles_[v].last_setpoint; }
-  uint32_t replans_of(uint32_t v) const { return vehicles_[v].follower.replans(); }
+  hal::can::PlanState state(uint32_t v) const { return vehicles_[v].session.state(); }
+  hal::can::PlanReason reason(uint32_t v) const { return vehicles_[v].session.reason(); }
+  const hal::can::Setpoint& last_setpoint(uint32_t v) const { return vehicles_[v].session.last_setpoint(); }
+  uint32_t replans_of(uint32_t v) const { return vehicles_[v].session.follower().replans(); }
   bool plan_in_flight() const { return flight_.active; }
   const FleetStats& stats() const { return stats_; }
 
  private:
   struct Vehicle {
-    hal::VehicleLink* link = nullptr;
-    hal::can::PlanState state = hal::can::PlanState::kIdle;
-    hal::can::PlanReason reason = hal::can::PlanReason::kNone;
-    hal::LinkHealth health = hal::LinkHealth::kNotConfigured;
-    uint64_t health_ok_since_us = 0;
-    Mission mission;
-    bool have_state = false;
-    hal::VehicleStateSample sample;
-    bool agent = false;  // planned (not parked) in the joint plan in flight
+    VehicleSession session;  // state, mission, safety rule, plan flown, outputs
+    bool agent = false;      // planned (not parked) in the joint plan in flight
     uint32_t agent_index = 0;
-    Span<float> plan_states;
-    planners::Plan plan;
-    planners::PlanFollower follower;
-    uint8_t plan_id = 0;
-    uint32_t chunks_total = 0, chunks_next = 0;
-    bool holding = false;
-    float hold[2] = {0.0f, 0.0f};
-    hal::can::Setpoint last_setpoint;
-    bool setpoint_sent_once = false;
-    uint64_t last_setpoint_us = 0;
-    bool status_dirty = true;
-    uint64_t last_status_us = 0;
   };
 
-  bool link_ok(const Vehicle& v) const { return v.health == hal::LinkHealth::kOk && v.have_state; }
-  void read_vehicle(uint32_t v, uint64_t now_us);
-  void handle_command(uint32_t v, const hal::can::MissionCommand& command, uint64_t now_us);
-  void enter(uint32_t v, hal::can::PlanState state, hal::can::PlanReason reason, uint64_t now_us);
-  void command_stop(uint32_t v, hal::can::PlanReason reason, uint64_t now_us);
+  void react(const CommandOutcome& command);
   void want_replan();
   void submit_plan(uint64_t now_us);
   void poll_plan(uint64_t now_us);
   void adopt(uint32_t v, const planners::AgentPlan& plan, uint64_t now_us);
-  void track(uint32_t v, uint64_t now_us);
-  void write_outputs(uint32_t v, uint64_t now_us);
   void emit(uint64_t now_us, const char* name, const char* detail);
-  float distance_to_goal(const Vehicle& v) const;
 
   Vehicle vehicles_[kMaxFleet];
+  hal::VehicleLink* heartbeat_link_ = nullptr;  // vehicle 0's: the planner's one heartbeat
   uint32_t count_ = 0;
   uint32_t state_dim_ = 2;
   FleetPlanWorker* worker_ = nullptr;
