@@ -32,7 +32,7 @@ add_library(xd_plan_thread STATIC plan_thread.cc)
 xd_target_defaults(xd_plan_thread)
 target_link_libraries(xd_plan_thread PUBLIC xd_daemon_core Threads::Threads)
 
-add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_fleet.cc xdiffuserd_drone.cc daemon_link.cc cli.cc)
+add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_run.cc xdiffuserd_fleet.cc xdiffuserd_drone.cc cli.cc)
 xd_target_defaults(xdiffuserd)
 target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_cli)
 
