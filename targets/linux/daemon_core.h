@@ -1,38 +1,28 @@
-// DaemonCore: the logic of xdiffuserd, the onboard planner process, with no I/O of its own.
-// It owns no socket and no thread: the caller hands it a configured VehicleLink (SocketCAN on
-// the vehicle, SimBus in tests) for the mission side, a hal::Vehicle for state and setpoints
-// (the same link on the vehicle), a PlanWorker that runs the plans (a planner thread in
-// xdiffuserd, inline in tests) and a Clock, then calls step() in a loop.
+// DaemonCore: the logic of xdiffuserd, the onboard planner process, for one vehicle, with no
+// I/O of its own. It owns no socket and no thread: the caller hands it a configured VehicleLink
+// (SocketCAN on the vehicle, SimBus in tests) for the mission side, a hal::Vehicle for state
+// and setpoints (the same link on the vehicle), a PlanWorker that runs the plans (a planner
+// thread in xdiffuserd, inline in tests) and a Clock, then calls step() in a loop.
 //
-// What one step() does, in order (all real-time: no heap, no exceptions, bounded; it never
-// waits for a plan):
-//   1. read the link and the vehicle: newest state, queued mission commands, link health;
-//   2. mission commands: set_goal (remember goal + mission id), start (plan and execute),
-//      abort (stop, forget the mission). A command repeated by an operator who did not see
-//      it acknowledged (same mission id, same goal) is recognised and not acted on twice;
-//   3. safety: while planning or executing, a link health other than ok (state older than the
-//      link's state_timeout_us, or the vehicle silent for vehicle_timeout_us) commands a stop
-//      in the same step: a setpoint at the last known position with zero velocity, and
-//      PlanStatus safe_stop with reason state_stale / link_lost; a plan in flight is cancelled
-//      and its result dropped. Once the link has been ok for resume_after_us the daemon
-//      replans from where the vehicle is and carries on;
-//   4. planning: a request goes to the worker under a deadline of plan_deadline_us; until its
-//      result is back the vehicle holds (hold setpoints at the setpoint rate), PlanStatus says
-//      planning. A result not back plan_overrun_grace_us after the deadline is cancelled and
-//      reported (PlanStatus planning / budget) while the vehicle keeps holding. A plan the
-//      deadline cut short (Plan::cut_short: the planner's route interpolation) is flown and
-//      reported (PlanStatus executing / budget); a plan with no states fails the mission
-//      (failed / budget for a timeout, failed / no_path otherwise);
-//   5. tracking: planners::PlanFollower (plan_follower.h), the policy `xdtool eval` measures:
-//      the setpoint is the plan state due now with the plan's velocity there; replan on drift
-//      or an exhausted plan, give up (failed / no_path) after the follower's max_replans;
-//   6. output: setpoints every setpoint_period_us, trajectory chunks (CAN FD) of each new plan,
-//      PlanStatus every status_period_us and on every change, the heartbeat (10 Hz).
+// The vehicle's supervisor is a VehicleSession (vehicle_session.h): the mission commands and
+// their repeats, the safety rule and its stop bound, the plan follower, the setpoints,
+// trajectory chunks and PlanStatus. What DaemonCore adds is the planning, each step (real-time:
+// no heap, no exceptions, bounded; it never waits for a plan):
+//   - a request goes to the worker under a deadline of plan_deadline_us, from where the vehicle
+//     is; until its result is back the vehicle holds and PlanStatus says planning. A stop,
+//     abort or new goal cancels the plan in flight and drops its result;
+//   - a result not back plan_overrun_grace_us after the deadline is cancelled and reported
+//     (PlanStatus planning / budget) while the vehicle keeps holding;
+//   - a plan the deadline cut short (Plan::cut_short: the planner's route interpolation) is
+//     flown and reported (executing / budget); a plan with no states fails the mission
+//     (failed / budget for a timeout, failed / no_path otherwise);
+//   - the follower's replans (drift, stuck, exhausted plan) plan again from where it is;
+//   - the heartbeat (10 Hz), safe_stop in a safe stop.
 //
 // Safe-stop bound: a stop is commanded at most state_timeout_us + one loop period after the
 // last valid vehicle state arrived, plans or not (they run elsewhere). With the defaults
-// (100 ms, 5 ms loop): <= 105 ms. Every stop checks it: a stop later than safe_stop_bound_us
-// is counted (stats().stop_bound_violations) and logged. docs/daemon.md.
+// (100 ms, 5 ms loop): <= 105 ms. Every stop checks it against safe_stop_bound_us
+// (stats().stop_bound_violations). docs/daemon.md.
 #pragma once
 #include <stdint.h>
 

@@ -1,6 +1,6 @@
 // DroneCore: xdiffuserd's drone mode (--mission FILE), the logic that flies an inspection mission,
 // with no I/O of its own (DaemonCore, daemon_core.h, is the planar counterpart; they share the
-// mission rules, the safe-stop rules and the plan-in-flight bookkeeping). The caller hands it a
+// VehicleSession, vehicle_session.h, and the plan-in-flight bookkeeping). The caller hands it a
 // configured VehicleLink for the mission side (commands in; PlanStatus and heartbeat out), a
 // drone hal::Vehicle (state_dim() 6: latest_drone_state / write_drone_setpoint; the same link on
 // the vehicle), a DroneWorker for the tour and the plans (a planner thread in xdiffuserd, inline
@@ -28,10 +28,9 @@
 //      covered share, distance_to_goal_m the tour length still ahead;
 //   6. reached: once mission time passes the tour's end the drone holds at the reference's end
 //      and PlanStatus says reached;
-//   7. safety, as DaemonCore: while planning or executing, a link health other than ok commands
-//      a hold at the last known position in the same step (PlanStatus safe_stop state_stale /
-//      link_lost) and drops the job in flight; after resume_after_us of a good link it replans
-//      the current window (or the tour) from where the drone is. Abort stops and forgets.
+//   7. safety: the VehicleSession's rule (vehicle_session.h) with a 3-D hold; a safe stop also
+//      drops the job in flight, and the resume replans the current window (or the tour) from
+//      where the drone is. Abort stops and forgets.
 // Real-time: step() allocates nothing, never waits for a job, and is O(members of the uncovered
 // groups + timed waypoints) per state.
 #pragma once

@@ -1,32 +1,24 @@
 // FleetCore: xdiffuserd --vehicles N (N >= 2), one planner for a fleet on one bus, with no I/O
-// of its own (the fleet's DaemonCore, daemon_core.h; N = 1 runs DaemonCore itself). Each vehicle
-// v has its own VehicleLink (vehicle index v: its own MissionCommand / VehicleState / Setpoint /
-// TrajectoryChunk / PlanStatus ids, docs/can-protocol.md "Fleets"), its own mission, its own
-// PlanFollower and its own safe stop. Plans are joint: one MultiAgentPlanner::plan (pp-xdiffuser)
-// for every vehicle under way, with the other known vehicles as parked obstacles.
+// of its own (N = 1 runs DaemonCore, daemon_core.h). Each vehicle v has its own VehicleLink
+// (vehicle index v: its own MissionCommand / VehicleState / Setpoint / TrajectoryChunk /
+// PlanStatus ids, docs/can-protocol.md "Fleets") and its own VehicleSession (vehicle_session.h:
+// mission, safety rule and stop bound, follower, outputs). Plans are joint: one
+// MultiAgentPlanner::plan (pp-xdiffuser) for every vehicle under way, with the other known
+// vehicles as parked obstacles.
 //
-// What one step() does (all real-time: no heap, no exceptions, bounded; it never waits for a plan):
-//   1. read every link: newest state, queued mission commands, link health;
-//   2. mission commands per vehicle, as DaemonCore: set_goal, start (-> planning), abort (stop);
-//   3. safety per vehicle: moving with a link health other than ok -> stop in the same step (a
-//      setpoint at its last known position with zero velocity, PlanStatus safe_stop /
-//      state_stale or link_lost). The vehicle is now a parked obstacle at its last reported
-//      position, and every other vehicle under way holds for one joint replan around it, then
-//      carries on. Once its link has been ok for resume_after_us it replans (jointly) too;
-//   4. joint planning: when a vehicle starts, drifts (PlanFollower), runs out of plan, stops,
-//      fails or resumes, every vehicle under way (planning or executing, link ok) becomes an
-//      agent from where it is, every other vehicle with a known position a parked agent; all
-//      agents hold until the plan is back. A trigger while a plan runs cancels it; its result is
-//      dropped and the next step plans again. A result not back plan_overrun_grace_us after the
-//      deadline is cancelled and reported, the vehicles keep holding;
-//   5. adoption: every agent's plan starts at the same instant (the plans share one clock, which
-//      is what keeps them apart); an agent without a usable plan fails its mission (failed /
-//      no_path, or budget for a timeout) and stops;
-//   6. tracking and output per vehicle as DaemonCore (setpoints, trajectory chunks, PlanStatus),
-//      and one planner heartbeat whose health_flags bit v = vehicle v's link ok.
-//
-// Safe-stop bound per vehicle: as DaemonCore, state_timeout_us + one loop period after that
-// vehicle's last valid state, plans or not; checked per stop (stats().stop_bound_violations).
+// What FleetCore adds, each step (real-time: no heap, no exceptions, bounded; it never waits):
+//   - joint planning: when a vehicle starts, drifts, runs out of plan, stops (safe stop,
+//     abort, new goal), fails or resumes, every vehicle under way (planning or executing, link
+//     ok) becomes an agent from where it is, every other vehicle with a known position a parked
+//     agent (a safe-stopped one where it was last seen); all agents hold until the plan is
+//     back. A trigger while a plan runs cancels it; its result is dropped and the next step
+//     plans again. A result not back plan_overrun_grace_us after the deadline is cancelled and
+//     reported, the vehicles keep holding;
+//   - adoption: every agent's plan starts at the same instant (the plans share one clock, which
+//     is what keeps them apart); an agent without a usable plan fails its mission (failed /
+//     no_path, or budget for a timeout) and stays held;
+//   - one planner heartbeat whose health_flags bit v = vehicle v's link ok.
+// Safe-stop bound per vehicle: as DaemonCore's, after that vehicle's last valid state.
 #pragma once
 #include <stdint.h>
 

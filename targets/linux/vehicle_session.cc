@@ -13,6 +13,52 @@ using hal::can::plan_state_name;
 using hal::can::PlanReason;
 using hal::can::PlanState;
 
+namespace {
+
+using hal::can::kTrajectoryPointsPerChunk;
+
+// Positions clamped to the protocol's +-60 m.
+hal::can::Setpoint follow_setpoint(const planners::FollowSetpoint& due) {
+  hal::can::Setpoint sp;
+  sp.x_m = clampf(due.position[0], -60.0f, 60.0f);
+  sp.y_m = clampf(due.position[1], -60.0f, 60.0f);
+  sp.vx_mps = due.velocity_per_s[0];
+  sp.vy_mps = due.velocity_per_s[1];
+  return sp;
+}
+
+hal::can::Setpoint hold_setpoint(const float* xy) {
+  hal::can::Setpoint sp;
+  sp.x_m = clampf(xy[0], -60.0f, 60.0f);
+  sp.y_m = clampf(xy[1], -60.0f, 60.0f);
+  return sp;
+}
+
+// Chunks a plan of `steps` states takes (14 points each, start_index within u16).
+uint32_t chunk_count(uint32_t steps) {
+  const uint32_t chunks = (steps + kTrajectoryPointsPerChunk - 1) / kTrajectoryPointsPerChunk;
+  return chunks > 65535u / kTrajectoryPointsPerChunk ? 65535u / kTrajectoryPointsPerChunk : chunks;
+}
+
+// Chunk `index` of `plan` (x, y of each state, 100 ms apart), tagged with plan_id.
+hal::can::TrajectoryChunk plan_chunk(const planners::Plan& plan, uint8_t plan_id, uint32_t index) {
+  hal::can::TrajectoryChunk chunk;
+  chunk.plan_id = plan_id;
+  const uint32_t first = index * kTrajectoryPointsPerChunk;
+  chunk.start_index = static_cast<uint16_t>(first);
+  const uint32_t left = plan.steps - first;
+  chunk.point_count =
+      static_cast<uint8_t>(left < kTrajectoryPointsPerChunk ? left : kTrajectoryPointsPerChunk);
+  chunk.point_dt_ms = 100;
+  for (uint32_t k = 0; k < chunk.point_count; ++k) {
+    chunk.x_m[k] = clampf(plan.state(first + k)[0], -60.0f, 60.0f);
+    chunk.y_m[k] = clampf(plan.state(first + k)[1], -60.0f, 60.0f);
+  }
+  return chunk;
+}
+
+}  // namespace
+
 bool VehicleSession::valid(const SessionConfig& c) {
   if (c.setpoint_period_us == 0 || c.status_period_us == 0 || c.chunks_per_step == 0) return false;
   if (c.hold_dims == 3) return true;
@@ -93,7 +139,11 @@ float VehicleSession::distance_to_goal_m() const {
 }
 
 Status VehicleSession::read(uint64_t now_us) {
-  const Status status = read_links(link_, vehicle_, now_us);
+  Status status = link_->read(now_us);
+  if (vehicle_ != link_) {
+    const Status vehicle_status = vehicle_->read(now_us);
+    if (status == Status::kOk) status = vehicle_status;
+  }
   if (config_.hold_dims == 3) {
     hal::DroneStateSample sample;
     if (vehicle_->latest_drone_state(&sample)) {
@@ -116,7 +166,8 @@ Status VehicleSession::read(uint64_t now_us) {
   const LinkHealth health = vehicle_->health(now_us);
   if (health != health_) {
     char detail[96];
-    health_change_detail(health, health_, detail, sizeof(detail));
+    snprintf(detail, sizeof(detail), "health=%s from=%s", hal::link_health_name(health),
+             hal::link_health_name(health_));
     emit(now_us, "link", detail);
     if (health == LinkHealth::kOk) health_ok_since_us_ = now_us;
     health_ = health;
@@ -197,7 +248,7 @@ void VehicleSession::safe_stop(PlanReason reason, uint64_t now_us) {
 
 SafetyAction VehicleSession::apply_safety(uint64_t now_us) {
   if (moving() && !link_ok()) {
-    safe_stop(stop_reason_of(health_), now_us);
+    safe_stop(health_ == LinkHealth::kStateStale ? PlanReason::kStateStale : PlanReason::kLinkLost, now_us);
     return SafetyAction::kStopped;
   }
   if (state_ == PlanState::kSafeStop && link_ok() &&

@@ -27,6 +27,14 @@ if(TARGET xd_daemon_core AND TARGET xd_learn)
   target_include_directories(hal_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
 endif()
 
+# VehicleSession, the per-vehicle supervisor the three cores share, piece by piece on the SimBus:
+# command rules, the safety rule's stop and bound accounting, the resume rule, plan adoption.
+if(TARGET xd_daemon_core)
+  xd_add_test(hal_session_test
+    SOURCES session_test.cc
+    LIBS xd_daemon_core xd_hal LABELS "hal;noheap;asan")
+endif()
+
 # FleetCore (xdiffuserd --vehicles N) and the two-vehicle simulator on SimBus links, with the
 # shipped medium pack: joint plans, per-vehicle safe stop, joint replan; steps heap-counted.
 if(TARGET xd_daemon_core)
