@@ -13,24 +13,10 @@ size_t DaemonCore::arena_bytes(const planners::Planner& planner) {
   return VehicleSession::arena_bytes(size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim);
 }
 
-namespace {
-
-SessionConfig session_config(const DaemonConfig& c) {
-  SessionConfig s;
-  s.setpoint_period_us = c.setpoint_period_us;
-  s.status_period_us = c.status_period_us;
-  s.resume_after_us = c.resume_after_us;
-  s.safe_stop_bound_us = c.safe_stop_bound_us;
-  s.chunks_per_step = c.chunks_per_step;
-  s.follower = c.follower;
-  return s;
-}
-
-}  // namespace
-
 Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker, const Clock* clock,
                              const DaemonConfig& config, EventSink* sink, Arena* arena) {
-  const SessionConfig session = session_config(config);
+  SessionConfig session;
+  static_cast<SessionParams&>(session) = config;
   if (link == nullptr || vehicle == nullptr || worker == nullptr || clock == nullptr || arena == nullptr ||
       !VehicleSession::valid(session) || config.plan_deadline_us == 0) {
     return Status::kInvalidArgument;

@@ -38,16 +38,11 @@
 
 namespace xd::targets {
 
-struct DaemonConfig {
-  uint64_t setpoint_period_us = 20000;  // 50 Hz
-  uint64_t status_period_us = 100000;   // 10 Hz (and on every change)
-  uint64_t plan_deadline_us = 200000;   // Budget deadline of each plan (hard: planner.h)
+// The vehicle's session settings (vehicle_session.h) and the planning's.
+struct DaemonConfig : SessionParams {
+  uint64_t plan_deadline_us = 200000;      // Budget deadline of each plan (hard: planner.h)
   uint64_t plan_overrun_grace_us = 50000;  // past the deadline: cancel and report
-  uint64_t resume_after_us = 200000;    // link ok this long after a safe stop -> replan, resume
-  uint64_t safe_stop_bound_us = 110000; // state timeout + loop period (+ margin): checked per stop
-  uint32_t chunks_per_step = 4;         // trajectory chunks sent per step() (tx queue friendly)
-  planners::FollowerParams follower;    // tracking and replanning (env_step_us = vehicle pacing)
-  planners::PlanRequest request;        // method and sampler settings; start/goal set per plan
+  planners::PlanRequest request;           // method and sampler settings; start/goal set per plan
 };
 
 // The session's counters (vehicle_session.h) and the plans'.

@@ -18,12 +18,7 @@ size_t FleetCore::arena_bytes(const planners::MultiAgentPlanner& planner, uint32
 Status FleetCore::configure(hal::VehicleLink* const* links, uint32_t vehicles, FleetPlanWorker* worker,
                             const Clock* clock, const FleetConfig& config, EventSink* sink, Arena* arena) {
   SessionConfig session;
-  session.setpoint_period_us = config.setpoint_period_us;
-  session.status_period_us = config.status_period_us;
-  session.resume_after_us = config.resume_after_us;
-  session.safe_stop_bound_us = config.safe_stop_bound_us;
-  session.chunks_per_step = config.chunks_per_step;
-  session.follower = config.follower;
+  static_cast<SessionParams&>(session) = config;
   if (links == nullptr || worker == nullptr || clock == nullptr || arena == nullptr || vehicles == 0 ||
       vehicles > kMaxFleet || vehicles != config.vehicles || !VehicleSession::valid(session) ||
       config.plan_deadline_us == 0) {

@@ -32,16 +32,11 @@
 
 namespace xd::targets {
 
-struct FleetConfig {
-  uint32_t vehicles = 2;                // 1 .. kMaxFleet, <= the worker planner's max_agents
-  uint64_t setpoint_period_us = 20000;  // 50 Hz
-  uint64_t status_period_us = 100000;   // 10 Hz (and on every change)
-  uint64_t plan_deadline_us = 200000;   // Budget deadline of each joint plan
+// Every vehicle's session settings (vehicle_session.h) and the joint planning's.
+struct FleetConfig : SessionParams {
+  uint32_t vehicles = 2;               // 1 .. kMaxFleet, <= the worker planner's max_agents
+  uint64_t plan_deadline_us = 200000;  // Budget deadline of each joint plan
   uint64_t plan_overrun_grace_us = 50000;
-  uint64_t resume_after_us = 200000;
-  uint64_t safe_stop_bound_us = 110000;
-  uint32_t chunks_per_step = 4;         // per vehicle
-  planners::FollowerParams follower;    // tracking and replanning, per vehicle
   planners::MultiAgentRequest request;  // method and settings; agents/starts/goals/parked per plan
 };
 

@@ -45,16 +45,21 @@
 
 namespace xd::targets {
 
-struct SessionConfig {
+// What every session of a planar core shares (DaemonConfig and FleetConfig extend it).
+struct SessionParams {
   uint64_t setpoint_period_us = 20000;   // 50 Hz
   uint64_t status_period_us = 100000;    // 10 Hz (and on every change)
   uint64_t resume_after_us = 200000;     // link ok this long after a safe stop -> resume
   uint64_t safe_stop_bound_us = 110000;  // state timeout + loop period (+ margin): checked per stop
-  uint32_t chunks_per_step = 4;          // trajectory chunks sent per write_outputs()
-  planners::FollowerParams follower;     // planar sessions: tracking and replanning
-  uint32_t hold_dims = 2;                // 2: planar (x, y); 3: a drone (x, y, z)
-  bool accepts_goals = true;             // false: set_goal is rejected (a drone flies a preloaded mission)
-  int32_t vehicle_label = -1;            // >= 0: event details start "vehicle=N " (a fleet's vehicles)
+  uint32_t chunks_per_step = 4;          // trajectory chunks sent per write_outputs() (tx queue friendly)
+  planners::FollowerParams follower;     // planar sessions: tracking and replanning (env_step_us = pacing)
+};
+
+// One session's settings: the shared ones and its role.
+struct SessionConfig : SessionParams {
+  uint32_t hold_dims = 2;      // 2: planar (x, y); 3: a drone (x, y, z)
+  bool accepts_goals = true;   // false: set_goal is rejected (a drone flies a preloaded mission)
+  int32_t vehicle_label = -1;  // >= 0: event details start "vehicle=N " (a fleet's vehicles)
 };
 
 // What sessions count; DaemonStats, FleetStats and DroneDaemonStats extend it.
