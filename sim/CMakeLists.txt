@@ -23,6 +23,24 @@ target_include_directories(xd_sim_io PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_hal PkgConfig::LIBZIP nlohmann_json::nlohmann_json)
 
+# xd_map: a user's occupancy-grid map (ROS map_server YAML + PGM/PNG, MovingAI .map) and its
+# walls as merged boxes (WallMap). No Box2D, so its readers are fuzzed in the fuzz configuration
+# too (libyaml and libpng are linked there as they are, not instrumented).
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1>=0.2)
+find_package(PNG 1.6 REQUIRED)
+xd_add_library(xd_map STATIC ALIAS map
+  src/wall_map.cc
+  src/map/occupancy_map.cc
+  src/map/map_image.cc
+  src/map/ros_map.cc
+  src/map/movingai_map.cc
+  src/map/map_file.cc)
+xd_target_defaults(xd_map)
+target_include_directories(xd_map PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(xd_map PUBLIC xd_rtcore PRIVATE xd_hal PkgConfig::YAML PNG::PNG)
+
 if(XD_BUILD_HOST)
   find_package(box2d 2.4 REQUIRED)
   xd_add_library(xd_sim STATIC ALIAS sim
@@ -34,7 +52,7 @@ if(XD_BUILD_HOST)
     src/dataset_gen.cc
     src/svg_plot.cc)
   xd_target_defaults(xd_sim)
-  target_link_libraries(xd_sim PUBLIC xd_sim_io xd_rtcore xd_vehicle_link box2d::box2d)
+  target_link_libraries(xd_sim PUBLIC xd_sim_io xd_map xd_rtcore xd_vehicle_link box2d::box2d)
 
   # The car world: kinematic bicycles in the mazes (Box2D), their footprint checks, the
   # map-aware Reeds-Shepp expert (OMPL, host only) and the car datasets.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <utility>
 
 namespace xd::sim {
 namespace {
@@ -101,6 +102,10 @@ MazeLayout::MazeLayout(MazeKind kind, int rows, int cols, const uint8_t* grid)
       if (!vertical_hallway && !horizontal_hallway) vertex_cells_.push_back(c);
     }
   }
+  std::vector<WallRect> boxes;
+  for (const WallBox& w : walls_) boxes.push_back(WallRect{w.center, w.half_extent_m, w.half_extent_m});
+  const Vec2 spawn = free_cells_.empty() ? Vec2{0.0f, 0.0f} : cell_center(free_cells_.front());
+  wall_map_ = WallMap(std::move(boxes), min_corner(), max_corner(), spawn, kCellSize_m / 2);
   // All-pairs BFS over free cells: each row of the table is one BFS from a source cell.
   const int n = rows_ * cols_;
   bfs_.assign(static_cast<size_t>(n) * n, -1);
@@ -140,20 +145,6 @@ Cell MazeLayout::cell_of(Vec2 xy) {
 int MazeLayout::bfs_distance(Cell from, Cell to) const {
   if (is_wall(from) || is_wall(to)) return -1;
   return bfs_[static_cast<size_t>(index(from)) * (rows_ * cols_) + index(to)];
-}
-
-float MazeLayout::distance_to_walls_m(Vec2 xy) const {
-  float best_sq = INFINITY;
-  for (const WallBox& w : walls_) {
-    const float dx = std::fmax(std::fabs(xy.x - w.center.x) - w.half_extent_m, 0.0f);
-    const float dy = std::fmax(std::fabs(xy.y - w.center.y) - w.half_extent_m, 0.0f);
-    const float d_sq = dx * dx + dy * dy;
-    if (d_sq < best_sq) best_sq = d_sq;
-  }
-  // Outside the grid is wall too (the border rows are walls, so this only matters far away).
-  const Cell c = cell_of(xy);
-  if (c.i < 0 || c.j < 0 || c.i >= rows_ || c.j >= cols_) return 0.0f;
-  return std::sqrt(best_sq);
 }
 
 }  // namespace xd::sim

@@ -26,17 +26,17 @@ float clip_unit(float v) {
 
 Vec2 clip_action(Vec2 a) { return {clip_unit(a.x), clip_unit(a.y)}; }
 
-MazeWorld::MazeWorld(const MazeLayout& layout, const MazeWorldDef& def)
-    : layout_(layout),
+MazeWorld::MazeWorld(const WallMap& wall_map, const MazeWorldDef& def)
+    : walls_(wall_map),
       world_(new b2World(b2Vec2(0.0f, 0.0f))),
       agent_count_(clamp_int(def.agent_count, 1, kMaxAgents)),
       substeps_(clamp_int(def.substeps, 1, 50)) {
   world_->SetAllowSleeping(false);
   world_->SetContinuousPhysics(true);
 
-  detail::add_wall_body(world_.get(), layout_);
+  detail::add_wall_body(world_.get(), walls_);
 
-  const Vec2 start = MazeLayout::cell_center(layout_.free_cells().front());
+  const Vec2 start = walls_.spawn();
   for (int k = 0; k < agent_count_; ++k) {
     b2BodyDef body_def;
     body_def.type = b2_dynamicBody;
@@ -62,7 +62,7 @@ MazeWorld::~MazeWorld() = default;
 Status MazeWorld::set_position(int agent, Vec2 xy) {
   if (agent < 0 || agent >= agent_count_) return Status::kOutOfRange;
   if (!std::isfinite(xy.x) || !std::isfinite(xy.y)) return Status::kInvalidArgument;
-  if (layout_.distance_to_walls_m(xy) < kAgentRadius_m) return Status::kInvalidArgument;
+  if (walls_.distance_to_walls_m(xy) < kAgentRadius_m) return Status::kInvalidArgument;
   agents_[agent]->SetTransform(b2Vec2(xy.x, xy.y), 0.0f);
   agents_[agent]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
   return Status::kOk;

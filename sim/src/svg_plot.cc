@@ -35,7 +35,7 @@ const char* path_colour(size_t k) {
 
 }  // namespace
 
-std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
+std::string render_svg(const WallMap& layout, const PlotScene& scene) {
   const Vec2 lo = layout.min_corner(), hi = layout.max_corner();
   const float s = scene.pixels_per_m > 0 ? scene.pixels_per_m : 12.0f;
   const float margin = 10.0f, title_h = scene.title.empty() ? 0.0f : 22.0f;
@@ -53,9 +53,14 @@ std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
          escape(scene.title) + "</text>\n";
   }
   o += "<g fill=\"#4a4a4a\">\n";
-  for (const WallBox& w : layout.walls()) {
-    o += "<rect x=\"" + px(w.center.x - w.half_extent_m) + "\" y=\"" + py(w.center.y + w.half_extent_m) +
-         "\" width=\"" + f1(2 * w.half_extent_m * s) + "\" height=\"" + f1(2 * w.half_extent_m * s) + "\"/>\n";
+  for (const WallRect& w : layout.walls()) {
+    // Boxes wholly outside the bounds (a map's closing frame) are not part of the picture.
+    if (w.center.x + w.half_x_m <= lo.x || w.center.x - w.half_x_m >= hi.x || w.center.y + w.half_y_m <= lo.y ||
+        w.center.y - w.half_y_m >= hi.y) {
+      continue;
+    }
+    o += "<rect x=\"" + px(w.center.x - w.half_x_m) + "\" y=\"" + py(w.center.y + w.half_y_m) + "\" width=\"" +
+         f1(2 * w.half_x_m * s) + "\" height=\"" + f1(2 * w.half_y_m * s) + "\"/>\n";
   }
   o += "</g>\n";
 

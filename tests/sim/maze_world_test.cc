@@ -55,7 +55,7 @@ Vec2 push(MazeWorld& world, Vec2 start, Vec2 a, int steps = 60) {
   for (int k = 0; k < steps; ++k) {
     EXPECT_EQ(world.step(a), Status::kOk);
     // Never inside, not even in the step that first reaches the wall.
-    EXPECT_GE(world.layout().distance_to_walls_m(world.position(0)), kAgentRadius_m) << "step " << k;
+    EXPECT_GE(world.walls().distance_to_walls_m(world.position(0)), kAgentRadius_m) << "step " << k;
   }
   return world.position(0);
 }

@@ -21,14 +21,14 @@ bool maze_of_env(const char* env, sim::MazeKind* kind) {
   return false;
 }
 
-std::string problem_error(const sim::MazeLayout& layout, const sim::Problem& problem) {
+std::string problem_error(const sim::WallMap& layout, const sim::Problem& problem) {
   const std::pair<const char*, sim::Vec2> points[] = {{"start", problem.start}, {"goal", problem.goal}};
   for (const auto& [name, p] : points) {
     char where[96];
     std::snprintf(where, sizeof(where), "%s (%.2f, %.2f)", name, static_cast<double>(p.x), static_cast<double>(p.y));
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::string(name) + " is not finite";
     const sim::Vec2 lo = layout.min_corner(), hi = layout.max_corner();
-    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) return std::string(where) + " is outside the maze";
+    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) return std::string(where) + " is outside the map";
     if (layout.distance_to_walls_m(p) < sim::kAgentRadius_m) {
       return std::string(where) + " is in a wall (the point's 0.7 m disk overlaps one)";
     }
@@ -105,7 +105,7 @@ planners::Plan plan_once(planners::Planner& planner, const planners::PlanRequest
 
 }  // namespace
 
-EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
+EpisodeResult run_episode(planners::Planner& planner, const sim::WallMap& layout, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock) {
   EpisodeResult result;
   sim::MazeWorld world(layout);

@@ -44,8 +44,13 @@ struct EpisodeResult {
   std::vector<sim::Vec2> waypoints;   // the first plan's waypoints
 };
 
-EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
+// The world is a maze's or an occupancy map's walls (sim/wall_map.h).
+EpisodeResult run_episode(planners::Planner& planner, const sim::WallMap& walls, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock);
+inline EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout,
+                                 const sim::Problem& problem, const EpisodeConfig& config, const Clock& clock) {
+  return run_episode(planner, layout.wall_map(), problem, config, clock);
+}
 
 // Writes the follower's due setpoint at now_us to the vehicle, when it follows a plan (else
 // nothing: the vehicle stops by itself once its last setpoint goes stale).
@@ -53,7 +58,10 @@ void send_due_setpoint(const planners::PlanFollower& follower, hal::Vehicle& veh
 
 // "" if the point can stand at the problem's start and goal (finite, in the grid, its disk off
 // every wall), else what is wrong, e.g. "start (2.00, 2.00) is in a wall".
-std::string problem_error(const sim::MazeLayout& layout, const sim::Problem& problem);
+std::string problem_error(const sim::WallMap& walls, const sim::Problem& problem);
+inline std::string problem_error(const sim::MazeLayout& layout, const sim::Problem& problem) {
+  return problem_error(layout.wall_map(), problem);
+}
 
 // One episode as a JSON object: start, goal, success, steps, first outcome with its reason
 // (the error, or the outcome's name), and the first plan's hash.

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "xd/sim/vec2.h"
+#include "xd/sim/wall_map.h"
 
 namespace xd::sim {
 
@@ -59,14 +60,17 @@ class MazeLayout {
   const std::vector<Cell>& free_cells() const { return free_cells_; }
   const std::vector<Cell>& vertex_cells() const { return vertex_cells_; }
   const std::vector<WallBox>& walls() const { return walls_; }
+  // The same walls as the geometry MazeWorld, the evaluator and the pictures take (one box per
+  // wall cell, bounds = the grid, spawn = the first free cell's centre).
+  const WallMap& wall_map() const { return wall_map_; }
 
   // BFS distance in cells between two free cells over 4-neighbours; -1 if either is a wall
   // or unreachable. O(1): all pairs are tabulated at construction (<= 192^2 entries).
   int bfs_distance(Cell from, Cell to) const;
 
-  // Euclidean distance from xy to the nearest wall box surface (0 inside a wall).
-  // Cost: O(number of walls). A disk of radius r at xy is in free space iff this is >= r.
-  float distance_to_walls_m(Vec2 xy) const;
+  // Euclidean distance from xy to the nearest wall box surface (0 inside a wall or outside the
+  // grid): wall_map().distance_to_walls_m. A disk of radius r at xy is in free space iff this is >= r.
+  float distance_to_walls_m(Vec2 xy) const { return wall_map_.distance_to_walls_m(xy); }
 
   // The bounding box of the whole grid, walls included, in metres.
   Vec2 min_corner() const { return {-kCellOffset_m - kCellSize_m / 2, -kCellOffset_m - kCellSize_m / 2}; }
@@ -86,6 +90,7 @@ class MazeLayout {
   std::vector<Cell> free_cells_;
   std::vector<Cell> vertex_cells_;
   std::vector<WallBox> walls_;
+  WallMap wall_map_;
 };
 
 }  // namespace xd::sim

@@ -1,5 +1,6 @@
-// The maze simulated with Box2D 2.4: one static body holding a box fixture per wall cell,
-// and one dynamic circle (radius 0.7 m) per agent. Reproduces OGBench's PointMaze step:
+// The maze simulated with Box2D 2.4: one static body holding a box fixture per wall box (a
+// MazeLayout's wall cells, or an occupancy map's merged boxes: wall_map.h), and one dynamic
+// circle (radius 0.7 m) per agent. Reproduces OGBench's PointMaze step:
 // the point is displaced by 0.2 * clip(a, -1, 1) per 0.1 s env step unless a wall (or another
 // agent) stops it.
 //
@@ -45,14 +46,17 @@ struct MazeWorldDef {
 
 class MazeWorld {
  public:
-  // Agents start at the centre of the first free cell; place them with set_position.
-  // An invalid def (agent_count or substeps out of range) is clamped into range.
-  MazeWorld(const MazeLayout& layout, const MazeWorldDef& def = MazeWorldDef());
+  // Agents start at walls.spawn() (a maze: the centre of the first free cell); place them with
+  // set_position. An invalid def (agent_count or substeps out of range) is clamped into range.
+  // walls (or the layout) outlives the world.
+  MazeWorld(const WallMap& walls, const MazeWorldDef& def = MazeWorldDef());
+  MazeWorld(const MazeLayout& layout, const MazeWorldDef& def = MazeWorldDef())
+      : MazeWorld(layout.wall_map(), def) {}
   ~MazeWorld();
   MazeWorld(const MazeWorld&) = delete;
   MazeWorld& operator=(const MazeWorld&) = delete;
 
-  const MazeLayout& layout() const { return layout_; }
+  const WallMap& walls() const { return walls_; }
   int agent_count() const { return agent_count_; }
 
   // Teleports an agent (velocity zero). kOutOfRange for a bad agent index; kInvalidArgument
@@ -70,7 +74,7 @@ class MazeWorld {
   uint64_t state_hash() const;
 
  private:
-  const MazeLayout& layout_;
+  const WallMap& walls_;
   std::unique_ptr<b2World> world_;
   b2Body* agents_[kMaxAgents] = {};
   int agent_count_ = 1;

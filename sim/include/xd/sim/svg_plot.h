@@ -1,4 +1,4 @@
-// SVG pictures of a maze: walls, dataset trajectories, a graph (vertices and edges), and
+// SVG pictures of a maze or a map: walls, dataset trajectories, a graph (vertices and edges), and
 // planned versus executed paths with start and goal markers. y points up in the picture as
 // in the maze. Host-only: builds the document as a string. PNG goes through rsvg-convert.
 #pragma once
@@ -34,7 +34,11 @@ struct PlotScene {
   float pixels_per_m = 12.0f;
 };
 
-std::string render_svg(const MazeLayout& layout, const PlotScene& scene);
+// Draws the walls within the bounds of `walls` (a maze or an occupancy map) and the scene.
+std::string render_svg(const WallMap& walls, const PlotScene& scene);
+inline std::string render_svg(const MazeLayout& layout, const PlotScene& scene) {
+  return render_svg(layout.wall_map(), scene);
+}
 
 // Runs `rsvg-convert` when it is on PATH. Returns false (and says why) when it is missing
 // or fails; the SVG stays usable either way.
