@@ -81,8 +81,6 @@ float WallMap::distance_to_walls_m(Vec2 xy) const {
   // Ring r holds the buckets at Chebyshev distance r from the point's bucket. Every box not
   // registered in rings 0..r is at least r buckets away, so the search may stop there.
   for (int r = 0; r <= max_ring; ++r) {
-    const float reach = static_cast<float>(r) * bucket_m_;
-    if (best_sq <= reach * reach) break;
     const int y0 = std::max(cy - r, 0), y1 = std::min(cy + r, buckets_y_ - 1);
     const int x0 = std::max(cx - r, 0), x1 = std::min(cx + r, buckets_x_ - 1);
     for (int by = y0; by <= y1; ++by) {
@@ -95,6 +93,8 @@ float WallMap::distance_to_walls_m(Vec2 xy) const {
         }
       }
     }
+    const float reach = static_cast<float>(r) * bucket_m_;  // every unseen box is at least this far
+    if (best_sq <= reach * reach) break;
   }
   return std::isfinite(best_sq) ? std::sqrt(best_sq) : INFINITY;
 }

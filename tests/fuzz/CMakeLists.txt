@@ -30,3 +30,6 @@ xd_add_fuzzer(fuzz_inspection_mission SOURCES inspection_mission_fuzz.cc LIBS xd
 # the mission's k-NN options as parsed.
 xd_add_fuzzer(fuzz_iris SOURCES iris_fuzz.cc LIBS xd_inspect_io)
 xd_add_fuzzer(fuzz_inspect_inputs SOURCES inspect_inputs_fuzz.cc LIBS xd_inspect_io)
+
+# The map readers (ROS map_server YAML + PGM/PNG, MovingAI .map) and the world built from a map.
+xd_add_fuzzer(fuzz_map_reader SOURCES map_reader_fuzz.cc LIBS xd_map)

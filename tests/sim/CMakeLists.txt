@@ -24,3 +24,11 @@ xd_add_test(sim_drone_test
 xd_add_test(sim_car_test
   SOURCES car_world_test.cc car_tracker_test.cc car_data_test.cc
   LIBS xd_car_sim LABELS "sim;car")
+
+# A user's map (docs/maps.md): image decoders, map_server YAML, MovingAI, box merging, the
+# shipped test maze in tests/maps. libpng writes the PNG inputs of the decoder tests.
+find_package(PNG 1.6 REQUIRED)
+xd_add_test(sim_map_test
+  SOURCES occupancy_map_test.cc
+  LIBS xd_sim xd_map PNG::PNG LABELS "sim;asan")
+target_compile_definitions(sim_map_test PRIVATE XD_TEST_MAP_DIR="${PROJECT_SOURCE_DIR}/tests/maps")

@@ -76,6 +76,21 @@ TEST(ProblemsJson, ACarFileHasAStartHeadingAndRoundTrips) {
   EXPECT_FALSE(back.problems[0].has_start_heading);
 }
 
+TEST(ProblemsJson, AMapFrameFileHasNoMazeAndRoundTrips) {
+  ProblemFile f;
+  std::string error;
+  ASSERT_EQ(parse("{\"problems\": [{\"start\": [-3.25, 7], \"goal\": [10.5, 2]}]}", &f, &error), Status::kOk)
+      << error;
+  EXPECT_EQ(f.maze, "");
+  EXPECT_EQ(f.problems[0].start.x, -3.25f);
+  const std::string text = write_problems_json(f);
+  EXPECT_EQ(text.find("maze"), std::string::npos) << text;
+  ProblemFile back;
+  ASSERT_EQ(parse(text.c_str(), &back, &error), Status::kOk) << error;
+  EXPECT_EQ(back.problems[0].goal.x, 10.5f);
+  EXPECT_EQ(back.maze, "");
+}
+
 TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
   struct Case {
     const char* text;
@@ -85,6 +100,7 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
       {"", "not valid JSON"},
       {"[1, 2]", "top level"},
       {"{\"maze\": \"huge\", \"problems\": []}", "not medium, large or giant"},
+      {"{\"maze\": 3, \"problems\": [{\"start\": [0, 0], \"goal\": [1, 1]}]}", "maze: expected a string"},
       {"{\"maze\": \"giant\"}", "problems: expected an array"},
       {"{\"maze\": \"giant\", \"problems\": []}", "1 to 100000"},
       {"{\"maze\": \"giant\", \"problems\": [{\"start\": [0], \"goal\": [1, 1]}]}", "problems[0].start"},

@@ -17,6 +17,22 @@ if(TARGET xd_eval)
   xd_add_test(optimal_steps_test SOURCES optimal_steps_test.cc LIBS xd_eval LABELS "sim")
 endif()
 
+# A user's map as the evaluator's world (docs/maps.md): optimum, expert closed loop, problems,
+# pictures, and the shipped large pack on a map of its own maze.
+if(TARGET xd_eval)
+  xd_add_test(map_world_test SOURCES map_world_test.cc LIBS xd_eval LABELS "sim")
+  target_compile_definitions(map_world_test PRIVATE XD_TEST_MAP_DIR="${PROJECT_SOURCE_DIR}/tests/maps"
+                                                    XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()
+
+# `xdtool map` and `xdtool eval --map` on the shipped test maze, and every bad map of tests/maps/bad.
+if(TARGET xdtool AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-large-stitch.xdp)
+  add_test(NAME map_cli
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:xdtool> ${PROJECT_SOURCE_DIR}/tests/maps
+            ${PROJECT_SOURCE_DIR}/packs/pointmaze-large-stitch.xdp)
+  set_tests_properties(map_cli PROPERTIES LABELS "tools;sim" TIMEOUT 300)
+endif()
+
 # The host programs on hostile input: every defect of issue 13's probe (docs/hardening.md).
 if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
   add_test(NAME cli_hardening

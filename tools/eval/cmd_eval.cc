@@ -23,6 +23,7 @@
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
+#include "xd/sim/map_file.h"
 #include "xd/sim/problems_json.h"
 #include "xd/sim/svg_plot.h"
 #include "xd/sim/tasks.h"
@@ -32,7 +33,8 @@ namespace {
 
 // Every option, with its range; CLI11 prints them in --help and names the range on an error.
 struct EvalOptions {
-  std::string pack, problems, json, svg;
+  std::string pack, problems, json, svg, map;
+  double map_cell_m = 1.0;
   bool tasks = false, quiet = false, deadline_sweep = false;
   std::string method = "xdiffuser", prev_chunk = "before", horizon = "adaptive";
   eval::SamplerOptions sampler;
@@ -45,12 +47,18 @@ struct EvalOptions {
 void add_options(CLI::App& app, EvalOptions* o) {
   const planners::PlannerConfig caps;
   app.description(
-      "Plans with the onboard planner and executes in the Box2D maze: the daemon's plan follower\n"
+      "Plans with the onboard planner and executes in the Box2D maze (or a user's map, --map): the daemon's plan follower\n"
       "(planners/plan_follower.h) drives the maze vehicle, one env step per plan state; success\n"
       "within 1.0 m of the goal in 1000 steps. Exit 1 when the pack, a problem or a write fails.\n"
       "Several agents in one world: xdtool eval --agents N --help.");
   app.add_option("--pack", o->pack, "planner pack (.xdp)")->required();
   app.add_option("--problems", o->problems, "problem file (JSON); every start and goal must be in free space");
+  app.add_option("--map", o->map,
+                 "a user's map instead of the pack's maze: FILE.yaml (ROS map_server) or FILE.map (MovingAI); "
+                 "needs --problems in the map's frame (docs/maps.md)");
+  app.add_option("--map-cell-m", o->map_cell_m, "metres per character of a MovingAI .map file")
+      ->check(cli::real(0.01, 1000.0))
+      ->capture_default_str();
   app.add_flag("--tasks", o->tasks, "the 5 OGBench tasks with +-1 m start/goal noise");
   app.add_option("--method", o->method, "xdiffuser | cd (compositional diffusion, no graph) | graph")
       ->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))->capture_default_str();
@@ -66,7 +74,7 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--segments", o->segments, "segments (0: the pack's K)")
       ->transform(cli::integer(0, caps.max_segments))
       ->capture_default_str();
-  app.add_option("--max-replans", o->max_replans, "replans per episode (default: 10 giant, 0 otherwise)")
+  app.add_option("--max-replans", o->max_replans, "replans per episode (default: 10 giant and --map, 0 otherwise)")
       ->transform(cli::integer(0, 1000));
   app.add_option("--deadline-ms", o->deadline_ms, "count plan calls slower than D ms")
       ->transform(cli::integer(0, 60000))
@@ -143,6 +151,11 @@ int run_eval(int argc, char** argv) {
     std::fprintf(stderr, "eval: need exactly one of --problems / --tasks (see --help)\n");
     return 2;
   }
+  const bool on_map = !opt.map.empty();
+  if (on_map && tasks) {
+    std::fprintf(stderr, "eval: --tasks are the OGBench maze tasks; on a map give --problems (xdtool map writes them)\n");
+    return 2;
+  }
   planners::Method method = planners::Method::kXDiffuser;
   (void)eval::parse_method(opt.method.c_str(), &method);
   const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
@@ -160,12 +173,23 @@ int run_eval(int argc, char** argv) {
   config.batch_segments = opt.batch_segments == "on";
   config.float_from_int8 = std::strcmp(precision, "float") == 0;  // packs without float weights too
   eval::LoadedPlanner loaded;
-  const std::string err = eval::load_planner(pack_path, config, &clock, &loaded);
+  const std::string err = eval::load_planner(pack_path, config, &clock, &loaded, !on_map);
   if (!err.empty()) {
     std::fprintf(stderr, "eval: %s\n", err.c_str());
     return 1;
   }
-  const sim::MazeLayout& layout = sim::MazeLayout::get(loaded.maze);
+  // The world: the pack's maze, or the user's map (the planner never sees either).
+  sim::LoadedMap map;
+  if (on_map) {
+    sim::MapFileOptions map_options;
+    map_options.movingai_cell_m = opt.map_cell_m;
+    std::string map_err;
+    if (sim::load_map_file(opt.map, map_options, &map, &map_err) != Status::kOk) {
+      std::fprintf(stderr, "eval: %s\n", map_err.c_str());
+      return 1;
+    }
+  }
+  const sim::WallMap& layout = on_map ? map.walls : sim::MazeLayout::get(loaded.maze).wall_map();
 
   // The problems: a file, or the OGBench tasks drawn per seed.
   sim::ProblemFile file;
@@ -179,7 +203,17 @@ int run_eval(int argc, char** argv) {
       std::fprintf(stderr, "eval: %s: %s\n", problems_path, read_err.empty() ? parse_err.c_str() : read_err.c_str());
       return 1;
     }
-    if (file.maze != sim::maze_kind_name(loaded.maze)) {
+    if (on_map && !file.maze.empty()) {
+      std::fprintf(stderr, "eval: %s is for the %s maze, not in the frame of the map %s\n", problems_path,
+                   file.maze.c_str(), opt.map.c_str());
+      return 1;
+    }
+    if (!on_map && file.maze.empty()) {
+      std::fprintf(stderr, "eval: %s names no maze (problems in a map's frame): give the map with --map\n",
+                   problems_path);
+      return 1;
+    }
+    if (!on_map && file.maze != sim::maze_kind_name(loaded.maze)) {
       std::fprintf(stderr, "eval: %s is for the %s maze but the pack is for %s\n", problems_path, file.maze.c_str(),
                    loaded.planner.pack().meta().env);
       return 1;
@@ -218,7 +252,7 @@ int run_eval(int argc, char** argv) {
     return 2;
   }
   ec.follower.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
-                                                      : (loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
+                                                      : (on_map || loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
   if (opt.route_blocks == "off") ec.follower.stuck_distance_m = 0.0f;
   ec.deadline_us = deadline_ms * 1000;
 
@@ -307,6 +341,7 @@ int run_eval(int argc, char** argv) {
 
   std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%zu\n", pack_path, planners::method_name(method),
               precision, static_cast<unsigned long long>(seeds), runs.size());
+  if (on_map) std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
   std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * mean_of(seed_success), 100 * std_of(seed_success));
   for (const auto& [task, rates] : task_seed_success) {
     std::printf("  task %d           %.1f%% +- %.1f\n", task, 100 * mean_of(rates), 100 * std_of(rates));

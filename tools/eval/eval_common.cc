@@ -9,7 +9,7 @@
 namespace xd::eval {
 
 std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
-                         LoadedPlanner* out) {
+                         LoadedPlanner* out, bool require_maze) {
   std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &out->pack_bytes);
   if (!err.empty()) return err;
   const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());
@@ -34,7 +34,7 @@ std::string load_planner(const std::string& pack_path, const planners::PlannerCo
            (s == Status::kArenaFull ? " (short by " + std::to_string(out->arena->last_shortfall().missing_bytes()) + " bytes)"
                                     : std::string());
   }
-  if (!maze_of_env(out->planner.pack().meta().env, &out->maze)) {
+  if (!maze_of_env(out->planner.pack().meta().env, &out->maze) && require_maze) {
     return pack_path + ": pack env '" + out->planner.pack().meta().env + "' names no known maze";
   }
   return "";

@@ -20,9 +20,10 @@ struct LoadedPlanner {
   sim::MazeKind maze = sim::MazeKind::kGiant;
 };
 
-// "" or a message naming what failed (file, pack validation, arena).
+// "" or a message naming what failed (file, pack validation, arena, and with require_maze a pack
+// env that names no OGBench maze; without it, as for a user's map, out->maze stays as it is).
 std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
-                         LoadedPlanner* out);
+                         LoadedPlanner* out, bool require_maze = true);
 
 bool parse_method(const char* name, planners::Method* out);
 

@@ -130,7 +130,11 @@ std::vector<int32_t> OptimalSteps::goal_field(sim::Vec2 goal, float success_radi
 sim::Vec2 OptimalSteps::descent_step(const std::vector<int32_t>& field, sim::Vec2 xy) const {
   if (field.size() != free_.size()) return {0.0f, 0.0f};
   const int n = nearest_free_node(xy);
-  if (n < 0 || field[static_cast<size_t>(n)] <= 0) return {0.0f, 0.0f};
+  if (n < 0 || field[static_cast<size_t>(n)] < 0) return {0.0f, 0.0f};
+  if (field[static_cast<size_t>(n)] == 0) {  // a goal-region node: go onto it (the point may be just outside)
+    const sim::Vec2 p = position(n);
+    return {p.x - xy.x, p.y - xy.y};
+  }
   const int x = n % width_, y = n / width_;
   int best = -1;
   int32_t best_value = field[static_cast<size_t>(n)];

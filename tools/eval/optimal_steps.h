@@ -31,8 +31,8 @@ class OptimalSteps {
 
   // The same search as a field: for every lattice node, the env steps to the goal region
   // (-1: blocked or unreachable), and the step a point at xy should take to go down it (the
-  // free king move to the neighbour with the smallest value, as a displacement in metres;
-  // {0, 0} at the goal or where no node leads on). This is the map-aware expert that drives the
+  // free king move to the neighbour with the smallest value, as a displacement in metres; at a
+  // goal-region node, the move onto it; {0, 0} where no node leads on). This is the map-aware expert that drives the
   // point optimally on the lattice. Empty field: the goal has no free node near it.
   std::vector<int32_t> goal_field(sim::Vec2 goal, float success_radius_m = 1.0f) const;
   sim::Vec2 descent_step(const std::vector<int32_t>& field, sim::Vec2 xy) const;

@@ -9,11 +9,13 @@ change between versions).
 
   tools/maps/gen_grid_maze.py --seed 2 --out-dir tests/maps --name grid-maze-9x12
 
-writes NAME.yaml, NAME.pgm (0.5 m per pixel, origin (0, 0)) and NAME.map (one character per
-4 m cell: read it with a cell size of 4 m).
+writes NAME.yaml, NAME.pgm (0.5 m per pixel, origin (0, 0)), the same image as NAME.png with
+NAME-png.yaml, and NAME.map (one character per 4 m cell: read it with a cell size of 4 m).
 """
 import argparse
 import os
+import struct
+import zlib
 
 ROWS, COLS = 9, 12          # cells, border included (OGBench large)
 CELL_M = 4.0
@@ -81,6 +83,16 @@ def make_maze(seed):
     return wall
 
 
+def png_grey8(width, height, pixels):
+    """An 8-bit greyscale PNG (no filter), written with the standard library only."""
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF)
+    rows = b"".join(b"\x00" + bytes(pixels[r * width:(r + 1) * width]) for r in range(height))
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows, 9)) +
+            chunk(b"IEND", b""))
+
+
 def write_outputs(wall, out_dir, name):
     os.makedirs(out_dir, exist_ok=True)
     width, height = COLS * PIXELS_PER_CELL, ROWS * PIXELS_PER_CELL
@@ -93,9 +105,12 @@ def write_outputs(wall, out_dir, name):
     with open(os.path.join(out_dir, name + ".pgm"), "wb") as f:
         f.write(b"P5\n# %s: seeded grid maze, 0.5 m per pixel\n%d %d\n255\n" % (name.encode(), width, height))
         f.write(bytes(pixels))
-    with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
-        f.write("image: %s.pgm\nresolution: %.3f\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
-                "occupied_thresh: 0.65\nfree_thresh: 0.196\n" % (name, RESOLUTION_M))
+    with open(os.path.join(out_dir, name + ".png"), "wb") as f:
+        f.write(png_grey8(width, height, pixels))
+    for yaml_name, image in ((name + ".yaml", name + ".pgm"), (name + "-png.yaml", name + ".png")):
+        with open(os.path.join(out_dir, yaml_name), "w") as f:
+            f.write("image: %s\nresolution: %.3f\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n" % (image, RESOLUTION_M))
     with open(os.path.join(out_dir, name + ".map"), "w") as f:
         f.write("type octile\nheight %d\nwidth %d\nmap\n" % (ROWS, COLS))
         for i in range(ROWS - 1, -1, -1):

@@ -79,7 +79,10 @@ int run_demo(int argc, char** argv) {
       std::fprintf(stderr, "demo: %s: %s\n", path, error.c_str());
       return 1;
     }
-    if (!sim::parse_maze_kind(problems.maze.c_str(), &maze)) return 1;
+    if (!sim::parse_maze_kind(problems.maze.c_str(), &maze)) {
+      std::fprintf(stderr, "demo: %s names no maze (a file in a map's frame is for xdtool eval --map)\n", path);
+      return 1;
+    }
   } else {
     problems.maze = sim::maze_kind_name(maze);
     Pcg32 rng(seed, 0xde70ULL);

@@ -35,5 +35,6 @@ int run_unpack(int argc, char** argv);
 // tools/eval (XD_TOOL_EVAL): closed-loop evaluation and the planner benchmark
 int run_eval(int argc, char** argv);
 int run_plan_bench(int argc, char** argv);
+int run_map(int argc, char** argv);
 
 }  // namespace xd::tool

@@ -48,8 +48,8 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
     if (m.first != "maze" && m.first != "problems") return reject(error, "unknown key \"" + m.first + "\"");
   }
   const json::Value* maze = root.find("maze");
-  if (maze == nullptr || maze->type != json::Type::kString) return reject(error, "maze: expected a string");
-  if (maze->string != "medium" && maze->string != "large" && maze->string != "giant") {
+  if (maze != nullptr && maze->type != json::Type::kString) return reject(error, "maze: expected a string");
+  if (maze != nullptr && maze->string != "medium" && maze->string != "large" && maze->string != "giant") {
     return reject(error, "maze: \"" + maze->string + "\" is not medium, large or giant");
   }
   const json::Value* problems = root.find("problems");
@@ -58,7 +58,7 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
     return reject(error, "problems: expected 1 to 100000 entries");
   }
   ProblemFile result;
-  result.maze = maze->string;
+  if (maze != nullptr) result.maze = maze->string;
   for (size_t k = 0; k < problems->items.size(); ++k) {
     const json::Value& p = problems->items[k];
     const std::string where = "problems[" + std::to_string(k) + "]";
@@ -102,7 +102,7 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
 }
 
 std::string write_problems_json(const ProblemFile& file) {
-  std::string s = "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
+  std::string s = file.maze.empty() ? "{\"problems\": [" : "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
   for (size_t k = 0; k < file.problems.size(); ++k) {
     const Problem& p = file.problems[k];
     s += k == 0 ? "\n  " : ",\n  ";

@@ -161,8 +161,8 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
   for (int k = 0; k < 3; ++k) {
     const size_t before = cur.pos;
     cur.skip_space_and_comments();
-    if (cur.pos == before) return fail(error, Status::kCorrupt, std::string("PGM: expected whitespace before the ") + names[k]);
     if (cur.pos >= size) return fail(error, Status::kTruncated, std::string("PGM: the header ends before the ") + names[k]);
+    if (cur.pos == before) return fail(error, Status::kCorrupt, std::string("PGM: expected whitespace before the ") + names[k]);
     if (!cur.number(65535, fields[k])) {
       return fail(error, Status::kCorrupt, std::string("PGM: the ") + names[k] + " is not a number of at most 65535");
     }

@@ -1,8 +1,10 @@
 // The JSON problem file that the evaluator reads and the tools write:
 //
 //   {"maze": "giant", "problems": [{"start": [x, y], "goal": [x, y], "task": 1}, ...]}
+//   {"problems": [{"start": [x, y], "goal": [x, y]}, ...]}      (a user's map: map-frame metres)
 //
-// maze is "medium", "large" or "giant"; problems has 1 .. 100000 entries; start and goal are
+// maze is "medium", "large" or "giant", or absent for a file in a map's frame (maze = "");
+// problems has 1 .. 100000 entries; start and goal are
 // two finite numbers (metres); task (optional) is an integer 0..5 (0 = not an OGBench task).
 // A car's file gives every start a third number, the heading in radians within [-2 pi, 2 pi]:
 //

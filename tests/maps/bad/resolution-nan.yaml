@@ -1,0 +1,3 @@
+image: ../grid-maze-9x12.pgm
+resolution: .nan
+origin: [0.0, 0.0, 0.0]

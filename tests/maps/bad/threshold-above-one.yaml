@@ -1,0 +1,4 @@
+image: ../grid-maze-9x12.pgm
+resolution: 0.5
+origin: [0.0, 0.0, 0.0]
+occupied_thresh: 1.2
