@@ -55,12 +55,12 @@ std::string render_svg(const WallMap& layout, const PlotScene& scene) {
   o += "<g fill=\"#4a4a4a\">\n";
   for (const WallRect& w : layout.walls()) {
     // Boxes wholly outside the bounds (a map's closing frame) are not part of the picture.
-    if (w.center.x + w.half_x_m <= lo.x || w.center.x - w.half_x_m >= hi.x || w.center.y + w.half_y_m <= lo.y ||
-        w.center.y - w.half_y_m >= hi.y) {
+    if (w.center.x + w.half_x_m <= lo.x || w.center.x - w.half_x_m >= hi.x ||
+        w.center.y + w.half_y_m <= lo.y || w.center.y - w.half_y_m >= hi.y) {
       continue;
     }
-    o += "<rect x=\"" + px(w.center.x - w.half_x_m) + "\" y=\"" + py(w.center.y + w.half_y_m) + "\" width=\"" +
-         f1(2 * w.half_x_m * s) + "\" height=\"" + f1(2 * w.half_y_m * s) + "\"/>\n";
+    o += "<rect x=\"" + px(w.center.x - w.half_x_m) + "\" y=\"" + py(w.center.y + w.half_y_m) +
+         "\" width=\"" + f1(2 * w.half_x_m * s) + "\" height=\"" + f1(2 * w.half_y_m * s) + "\"/>\n";
   }
   o += "</g>\n";
 

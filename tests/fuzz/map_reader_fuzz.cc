@@ -33,7 +33,8 @@ void check_world(const xd::sim::OccupancyMap& map) {
   for (xd::sim::MapCell c : map.cells) blocked += c != xd::sim::MapCell::kFree ? 1 : 0;
   double cells_area = 0;
   const std::vector<xd::sim::WallRect> boxes = xd::sim::merge_blocked_cells(map);
-  for (const xd::sim::WallRect& b : boxes) cells_area += 4.0 * b.half_x_m * b.half_y_m / (map.resolution_m * map.resolution_m);
+  for (const xd::sim::WallRect& b : boxes)
+    cells_area += 4.0 * b.half_x_m * b.half_y_m / (map.resolution_m * map.resolution_m);
   if (std::fabs(cells_area - static_cast<double>(blocked)) > 1e-3 * (1.0 + blocked)) __builtin_trap();
 }
 
@@ -43,7 +44,8 @@ void yaml_and_image(const uint8_t* data, size_t size) {
   if (yaml_size > size - 2) return;
   xd::sim::RosMapYaml yaml;
   std::string error;
-  if (xd::sim::parse_ros_map_yaml(reinterpret_cast<const char*>(data + 2), yaml_size, &yaml, &error) != xd::Status::kOk) {
+  if (xd::sim::parse_ros_map_yaml(reinterpret_cast<const char*>(data + 2), yaml_size, &yaml, &error) !=
+      xd::Status::kOk) {
     return;
   }
   xd::sim::GrayImage image;
@@ -64,8 +66,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   switch (data[0] % 5) {
     case 0: {
       xd::sim::RosMapYaml yaml;
-      if (xd::sim::parse_ros_map_yaml(reinterpret_cast<const char*>(rest), n, &yaml, &error) == xd::Status::kOk) {
-        if (!(yaml.resolution_m > 0.0) || !(yaml.thresholds.free < yaml.thresholds.occupied)) __builtin_trap();
+      if (xd::sim::parse_ros_map_yaml(reinterpret_cast<const char*>(rest), n, &yaml, &error) ==
+          xd::Status::kOk) {
+        if (!(yaml.resolution_m > 0.0) || !(yaml.thresholds.free < yaml.thresholds.occupied))
+          __builtin_trap();
       }
       break;
     }
@@ -82,7 +86,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     case 2: {
       xd::sim::OccupancyMap map;
-      if (xd::sim::parse_movingai_map(reinterpret_cast<const char*>(rest), n, 1.0, &map, &error) == xd::Status::kOk) {
+      if (xd::sim::parse_movingai_map(reinterpret_cast<const char*>(rest), n, 1.0, &map, &error) ==
+          xd::Status::kOk) {
         check_world(map);
       }
       break;

@@ -33,7 +33,8 @@ Status pgm(const std::string& text, GrayImage* out, std::string* error) {
 }
 
 // An in-memory PNG written by libpng (the decoder's tests need files of every kind).
-std::vector<uint8_t> make_png(int width, int height, int bit_depth, int color_type, const std::vector<uint8_t>& raw) {
+std::vector<uint8_t> make_png(int width, int height, int bit_depth, int color_type,
+                              const std::vector<uint8_t>& raw) {
   std::vector<uint8_t> out;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png_create_info_struct(png);
@@ -48,8 +49,8 @@ std::vector<uint8_t> make_png(int width, int height, int bit_depth, int color_ty
         v->insert(v->end(), data, data + n);
       },
       nullptr);
-  png_set_IHDR(png, info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (color_type == PNG_COLOR_TYPE_PALETTE) {
     png_color palette[2] = {{0, 0, 0}, {255, 255, 255}};
     png_set_PLTE(png, info, palette, 2);
@@ -67,7 +68,8 @@ std::vector<uint8_t> make_png(int width, int height, int bit_depth, int color_ty
 TEST(MapImage, PgmBinaryAndAsciiDecodeAlike) {
   GrayImage a, b;
   std::string error;
-  ASSERT_EQ(pgm(std::string("P5\n# a comment\n3 2\n255\n") + std::string("\x00\x80\xfe\x01\x02\x03", 6), &a, &error),
+  ASSERT_EQ(pgm(std::string("P5\n# a comment\n3 2\n255\n") + std::string("\x00\x80\xfe\x01\x02\x03", 6), &a,
+                &error),
             Status::kOk)
       << error;
   ASSERT_EQ(pgm("P2\n3 # inline comment\n2\n255\n0 128 254\n1 2 3\n", &b, &error), Status::kOk) << error;
@@ -190,7 +192,8 @@ TEST(RosMapYaml, RefusesBadYamlWithTheKeyInTheMessage) {
       {"image: a.pgm\nresolution: .nan\norigin: [0, 0, 0]\n", Status::kCorrupt, "resolution"},
       {"image: a.pgm\nresolution: nan\norigin: [0, 0, 0]\n", Status::kCorrupt, "resolution"},
       {base, Status::kCorrupt, "resolution: missing"},
-      {base + "resolution: 1\nfree_thresh: 0.7\n", Status::kCorrupt, "0 <= free_thresh < occupied_thresh <= 1"},
+      {base + "resolution: 1\nfree_thresh: 0.7\n", Status::kCorrupt,
+       "0 <= free_thresh < occupied_thresh <= 1"},
       {base + "resolution: 1\noccupied_thresh: 1.5\n", Status::kCorrupt, "occupied_thresh 1.5"},
       {base + "resolution: 1\nfree_thresh: -0.1\n", Status::kCorrupt, "free_thresh -0.1"},
       {"image: a.pgm\nresolution: 1\norigin: [0, 0, 0.5]\n", Status::kUnsupported, "yaw"},
@@ -279,7 +282,8 @@ TEST(OccupancyMap, MergedBoxesCoverExactlyTheBlockedCells) {
         const Vec2 p = m.cell_center(c, r);
         int inside = 0;
         for (const WallRect& b : boxes) {
-          inside += std::fabs(p.x - b.center.x) < b.half_x_m && std::fabs(p.y - b.center.y) < b.half_y_m ? 1 : 0;
+          inside +=
+              std::fabs(p.x - b.center.x) < b.half_x_m && std::fabs(p.y - b.center.y) < b.half_y_m ? 1 : 0;
         }
         EXPECT_EQ(inside, m.blocked(c, r) ? 1 : 0) << "cell " << c << "," << r;
       }
@@ -313,7 +317,8 @@ TEST(OccupancyMap, AMapWithoutRoomForThePointIsRefused) {
 TEST(OccupancyMap, LimitsAreStatedInTheMessages) {
   EXPECT_EQ(map_geometry_error(2000, 2000, 0.05, 0, 0), "");
   EXPECT_NE(map_geometry_error(2000, 2000, 1.0, 0, 0).find("too large for the evaluator"), std::string::npos);
-  EXPECT_NE(map_geometry_error(4096, 2048, 0.05, 0, 0).find("over the limit of 4194304 cells"), std::string::npos);
+  EXPECT_NE(map_geometry_error(4096, 2048, 0.05, 0, 0).find("over the limit of 4194304 cells"),
+            std::string::npos);
   EXPECT_NE(map_geometry_error(10, 10, NAN, 0, 0).find("resolution"), std::string::npos);
   EXPECT_NE(map_geometry_error(10, 10, 1.0, INFINITY, 0).find("origin"), std::string::npos);
 }
@@ -346,7 +351,8 @@ TEST(WallMap, BucketedDistanceEqualsTheBruteForceScan) {
   for (const WallMap* w : {&map.walls, &MazeLayout::get(MazeKind::kGiant).wall_map()}) {
     const Vec2 lo = w->min_corner(), hi = w->max_corner();
     for (int k = 0; k < 3000; ++k) {
-      const Vec2 p{static_cast<float>(rng.uniform(lo.x - 1, hi.x + 1)), static_cast<float>(rng.uniform(lo.y - 1, hi.y + 1))};
+      const Vec2 p{static_cast<float>(rng.uniform(lo.x - 1, hi.x + 1)),
+                   static_cast<float>(rng.uniform(lo.y - 1, hi.y + 1))};
       ASSERT_EQ(w->distance_to_walls_m(p), brute_force_distance(*w, p)) << p.x << ", " << p.y;
     }
   }
@@ -393,9 +399,7 @@ TEST(TestMaze, YamlPgmAndMovingAiAreTheSameNewMaze) {
 TEST(TestMaze, MissingImageAndUnknownExtensionsAreClearErrors) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "xd_map_test";
   std::filesystem::create_directories(dir);
-  {
-    std::ofstream(dir / "m.yaml") << "image: nowhere.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n";
-  }
+  { std::ofstream(dir / "m.yaml") << "image: nowhere.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"; }
   LoadedMap m;
   std::string error;
   EXPECT_NE(load_map_file((dir / "m.yaml").string(), MapFileOptions{}, &m, &error), Status::kOk);

@@ -35,10 +35,11 @@ grep -q "<rect" "$work/m.svg" || { echo "FAIL map: no walls in the picture"; fai
 cmp -s "$work/p.json" "$work/p2.json" || { echo "FAIL map: the same seed gave other problems"; fails=1; }
 
 # eval --map: the large pack on the new maze (it was never trained there, so success is not the
-# point here: the keys are, and zero heap).
+# point here: the keys are, and zero heap). Five problems keep it short.
+"$xdtool" map --map "$maps/grid-maze-9x12.yaml" --problems-out "$work/p5.json" --count 5 --seed 3 >/dev/null
 expect 0 "map              .*grid-maze-9x12.yaml" "eval --map runs a pack on the map" -- \
-  "$xdtool" eval --map "$maps/grid-maze-9x12.yaml" --pack "$pack" --problems "$work/p.json" --seeds 1 --quiet \
-  --json "$work/e.json"
+  "$xdtool" eval --map "$maps/grid-maze-9x12.yaml" --pack "$pack" --problems "$work/p5.json" --seeds 1 --quiet \
+  --json "$work/e.json" --svg "$work/pictures"
 for key in success_rate steps_over_optimal_mean optimal_steps_mean heap_allocations_after_configure latency_ms \
            episodes_detail; do
   grep -q "\"$key\"" "$work/e.json" || { echo "FAIL eval --map: no \"$key\" in the JSON"; fails=1; }

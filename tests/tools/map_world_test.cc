@@ -15,10 +15,13 @@
 
 #include "closed_loop.h"
 #include "eval_common.h"
+#include "map_dataset.h"
 #include "map_problems.h"
 #include "optimal_steps.h"
 #include "xd/hal/posix_clock.h"
+#include "xd/rtcore/hash.h"
 #include "xd/rtcore/random.h"
+#include "xd/sim/dataset_io.h"
 #include "xd/sim/map_file.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/movingai_map.h"
@@ -40,7 +43,8 @@ sim::LoadedMap movingai(const std::string& text, double cell_m) {
 sim::LoadedMap test_maze() {
   sim::LoadedMap m;
   std::string error;
-  EXPECT_EQ(sim::load_map_file(std::string(XD_TEST_MAP_DIR) + "/grid-maze-9x12.yaml", sim::MapFileOptions{}, &m, &error),
+  EXPECT_EQ(sim::load_map_file(std::string(XD_TEST_MAP_DIR) + "/grid-maze-9x12.yaml", sim::MapFileOptions{},
+                               &m, &error),
             Status::kOk)
       << error;
   return m;
@@ -110,13 +114,14 @@ int reference_steps(const sim::WallMap& w, sim::Vec2 start, sim::Vec2 goal) {
 // GIVEN a small L-shaped map with a U-turn WHEN the optimum is asked between lattice points
 // THEN it equals the plain BFS above, which goes around the corners, never through them.
 TEST(MapOptimum, EqualsAPlainBfsOnASmallMap) {
-  const sim::LoadedMap m = movingai(
-      "type octile\nheight 5\nwidth 5\nmap\n@@@@@\n@...@\n@@@.@\n@...@\n@@@@@\n", 2.0);
+  const sim::LoadedMap m =
+      movingai("type octile\nheight 5\nwidth 5\nmap\n@@@@@\n@...@\n@@@.@\n@...@\n@@@@@\n", 2.0);
   const OptimalSteps opt(m.walls);
   const sim::Vec2 points[] = {{3.0f, 7.0f}, {3.0f, 3.0f}, {7.0f, 5.0f}, {5.0f, 7.0f}, {7.0f, 3.0f}};
   for (const sim::Vec2& a : points) {
     for (const sim::Vec2& b : points) {
-      EXPECT_EQ(opt.steps(a, b), reference_steps(m.walls, a, b)) << a.x << "," << a.y << " -> " << b.x << "," << b.y;
+      EXPECT_EQ(opt.steps(a, b), reference_steps(m.walls, a, b))
+          << a.x << "," << a.y << " -> " << b.x << "," << b.y;
     }
   }
   // Around the U: much more than the 4 m straight line through the wall (15 steps).
@@ -150,7 +155,8 @@ TEST(MapClosedLoop, TheExpertReachesEveryGoalInAboutTheOptimum) {
     int steps = -1;
     for (int t = 0; t < sim::kEvalEpisodeSteps; ++t) {
       const sim::Vec2 d = opt.descent_step(field, world.position(0));
-      ASSERT_EQ(world.step(sim::clip_action({d.x / sim::kActionScale_m, d.y / sim::kActionScale_m})), Status::kOk);
+      ASSERT_EQ(world.step(sim::clip_action({d.x / sim::kActionScale_m, d.y / sim::kActionScale_m})),
+                Status::kOk);
       ASSERT_GE(m.walls.distance_to_walls_m(world.position(0)), sim::kAgentRadius_m - 1e-3f) << "step " << t;
       if (sim::is_success(world.position(0), p.goal)) {
         steps = t + 1;
@@ -158,8 +164,9 @@ TEST(MapClosedLoop, TheExpertReachesEveryGoalInAboutTheOptimum) {
       }
     }
     const int best = opt.steps(p.start, p.goal);
-    ASSERT_GT(steps, 0) << "not reached: optimum " << best << " from " << p.start.x << "," << p.start.y << " to "
-                        << p.goal.x << "," << p.goal.y << ", at " << world.position(0).x << "," << world.position(0).y;
+    ASSERT_GT(steps, 0) << "not reached: optimum " << best << " from " << p.start.x << "," << p.start.y
+                        << " to " << p.goal.x << "," << p.goal.y << ", at " << world.position(0).x << ","
+                        << world.position(0).y;
     EXPECT_LE(steps, best + 3) << "the expert follows the optimum's own lattice";
     EXPECT_GE(steps, best - 2) << "nothing beats the optimum by more than the snapping";
     ratio_sum += static_cast<double>(steps) / best;
@@ -171,7 +178,8 @@ TEST(MapClosedLoop, TheExpertReachesEveryGoalInAboutTheOptimum) {
 TEST(MapProblems, AreDeterministicFreeReachableAndRoundTripAsAFile) {
   const sim::LoadedMap m = test_maze();
   const OptimalSteps opt(m.walls);
-  const std::vector<sim::Problem> a = maze_problems(m, 4, 50), b = maze_problems(m, 4, 50), c = maze_problems(m, 5, 50);
+  const std::vector<sim::Problem> a = maze_problems(m, 4, 50), b = maze_problems(m, 4, 50),
+                                  c = maze_problems(m, 5, 50);
   ASSERT_EQ(a.size(), 50u);
   bool same = true, differs = false;
   for (size_t k = 0; k < a.size(); ++k) {
@@ -230,7 +238,8 @@ TEST(MapClosedLoop, AShippedPackOnAMapOfItsMazeReachesTheTasks) {
   }
   sim::LoadedMap m;
   std::string error;
-  ASSERT_EQ(sim::load_map_file((dir / "large.yaml").string(), sim::MapFileOptions{}, &m, &error), Status::kOk) << error;
+  ASSERT_EQ(sim::load_map_file((dir / "large.yaml").string(), sim::MapFileOptions{}, &m, &error), Status::kOk)
+      << error;
   EXPECT_EQ(m.walls.min_corner().x, large.min_corner().x);
   EXPECT_EQ(m.walls.max_corner().y, large.max_corner().y);
   hal::PosixClock clock;
@@ -252,6 +261,47 @@ TEST(MapClosedLoop, AShippedPackOnAMapOfItsMazeReachesTheTasks) {
     EXPECT_EQ(r.heap_allocations, 0u);
   }
   std::filesystem::remove_all(dir);
+}
+
+uint64_t dataset_hash(const sim::Dataset& d) {
+  uint64_t h = fnv1a64(d.observations.data(), d.observations.size() * sizeof(float));
+  return fnv1a64(d.actions.data(), d.actions.size() * sizeof(float), h);
+}
+
+// GIVEN the test maze WHEN stitch and explore datasets are generated THEN reruns are bit-identical,
+// every row keeps the point's clearance, and without noise the stitch expert arrives (within the
+// 120-step bound) and then holds still at its goal for the rest of the 201 rows.
+TEST(MapDataset, StitchAndExploreAreDeterministicAndValid) {
+  const sim::LoadedMap m = test_maze();
+  const OptimalSteps opt(m.walls);
+  for (sim::DatasetKind kind : {sim::DatasetKind::kStitch, sim::DatasetKind::kExplore}) {
+    MapDatasetRecipe recipe = map_recipe(kind);
+    recipe.episodes = 12;
+    sim::Dataset a, b, c;
+    std::string error;
+    ASSERT_EQ(generate_map_dataset(m.walls, opt, "grid", recipe, 9, &a, &error), Status::kOk) << error;
+    ASSERT_EQ(generate_map_dataset(m.walls, opt, "grid", recipe, 9, &b, &error), Status::kOk) << error;
+    ASSERT_EQ(generate_map_dataset(m.walls, opt, "grid", recipe, 10, &c, &error), Status::kOk) << error;
+    EXPECT_EQ(dataset_hash(a), dataset_hash(b));
+    EXPECT_NE(dataset_hash(a), dataset_hash(c));
+    EXPECT_EQ(a.env, std::string("pointmap-grid-") + sim::dataset_kind_name(kind));
+    EXPECT_EQ(sim::validate_dataset(a, &error), Status::kOk) << error;
+    EXPECT_EQ(a.rows(), 12u * recipe.rows_per_episode);
+    for (size_t r = 0; r < a.rows(); ++r) {
+      ASSERT_GE(m.walls.distance_to_walls_m({a.observation(r)[0], a.observation(r)[1]}), sim::kAgentRadius_m - 1e-3f);
+    }
+  }
+  MapDatasetRecipe quiet = map_recipe(sim::DatasetKind::kStitch);
+  quiet.episodes = 8;
+  quiet.action_noise = 0.0f;
+  sim::Dataset d;
+  std::string error;
+  ASSERT_EQ(generate_map_dataset(m.walls, opt, "grid", quiet, 3, &d, &error), Status::kOk) << error;
+  for (size_t e = 0; e < d.episodes(); ++e) {
+    const float* settled = d.observation(d.episode_begin(e) + 150);
+    const float* last = d.observation(d.episode_end(e) - 1);
+    EXPECT_LT(std::hypot(last[0] - settled[0], last[1] - settled[1]), 0.05) << "episode " << e;
+  }
 }
 
 }  // namespace

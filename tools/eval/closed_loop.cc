@@ -28,7 +28,8 @@ std::string problem_error(const sim::WallMap& layout, const sim::Problem& proble
     std::snprintf(where, sizeof(where), "%s (%.2f, %.2f)", name, static_cast<double>(p.x), static_cast<double>(p.y));
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::string(name) + " is not finite";
     const sim::Vec2 lo = layout.min_corner(), hi = layout.max_corner();
-    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) return std::string(where) + " is outside the map";
+    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y)
+      return std::string(where) + " is outside the map";
     if (layout.distance_to_walls_m(p) < sim::kAgentRadius_m) {
       return std::string(where) + " is in a wall (the point's 0.7 m disk overlaps one)";
     }

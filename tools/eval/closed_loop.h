@@ -48,7 +48,8 @@ struct EpisodeResult {
 EpisodeResult run_episode(planners::Planner& planner, const sim::WallMap& walls, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock);
 inline EpisodeResult run_episode(planners::Planner& planner, const sim::MazeLayout& layout,
-                                 const sim::Problem& problem, const EpisodeConfig& config, const Clock& clock) {
+                                 const sim::Problem& problem, const EpisodeConfig& config,
+                                 const Clock& clock) {
   return run_episode(planner, layout.wall_map(), problem, config, clock);
 }
 

@@ -47,15 +47,17 @@ struct EvalOptions {
 void add_options(CLI::App& app, EvalOptions* o) {
   const planners::PlannerConfig caps;
   app.description(
-      "Plans with the onboard planner and executes in the Box2D maze (or a user's map, --map): the daemon's plan follower\n"
+      "Plans with the onboard planner and executes in the Box2D maze (or a user's map, --map): the daemon's "
+      "plan follower\n"
       "(planners/plan_follower.h) drives the maze vehicle, one env step per plan state; success\n"
       "within 1.0 m of the goal in 1000 steps. Exit 1 when the pack, a problem or a write fails.\n"
       "Several agents in one world: xdtool eval --agents N --help.");
   app.add_option("--pack", o->pack, "planner pack (.xdp)")->required();
   app.add_option("--problems", o->problems, "problem file (JSON); every start and goal must be in free space");
-  app.add_option("--map", o->map,
-                 "a user's map instead of the pack's maze: FILE.yaml (ROS map_server) or FILE.map (MovingAI); "
-                 "needs --problems in the map's frame (docs/maps.md)");
+  app.add_option(
+      "--map", o->map,
+      "a user's map instead of the pack's maze: FILE.yaml (ROS map_server) or FILE.map (MovingAI); "
+      "needs --problems in the map's frame (docs/maps.md)");
   app.add_option("--map-cell-m", o->map_cell_m, "metres per character of a MovingAI .map file")
       ->check(cli::real(0.01, 1000.0))
       ->capture_default_str();
@@ -74,7 +76,8 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--segments", o->segments, "segments (0: the pack's K)")
       ->transform(cli::integer(0, caps.max_segments))
       ->capture_default_str();
-  app.add_option("--max-replans", o->max_replans, "replans per episode (default: 10 giant and --map, 0 otherwise)")
+  app.add_option("--max-replans", o->max_replans,
+                 "replans per episode (default: 10 giant and --map, 0 otherwise)")
       ->transform(cli::integer(0, 1000));
   app.add_option("--deadline-ms", o->deadline_ms, "count plan calls slower than D ms")
       ->transform(cli::integer(0, 60000))
@@ -153,7 +156,9 @@ int run_eval(int argc, char** argv) {
   }
   const bool on_map = !opt.map.empty();
   if (on_map && tasks) {
-    std::fprintf(stderr, "eval: --tasks are the OGBench maze tasks; on a map give --problems (xdtool map writes them)\n");
+    std::fprintf(
+        stderr,
+        "eval: --tasks are the OGBench maze tasks; on a map give --problems (xdtool map writes them)\n");
     return 2;
   }
   planners::Method method = planners::Method::kXDiffuser;
@@ -251,8 +256,9 @@ int run_eval(int argc, char** argv) {
                  pack_path, loaded.planner.pack().meta().diffusion_steps_t, loaded.planner.config().max_segments);
     return 2;
   }
-  ec.follower.max_replans = max_replans != UINT64_MAX ? static_cast<uint32_t>(max_replans)
-                                                      : (on_map || loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
+  ec.follower.max_replans = max_replans != UINT64_MAX
+                                ? static_cast<uint32_t>(max_replans)
+                                : (on_map || loaded.maze == sim::MazeKind::kGiant ? 10u : 0u);
   if (opt.route_blocks == "off") ec.follower.stuck_distance_m = 0.0f;
   ec.deadline_us = deadline_ms * 1000;
 

@@ -35,7 +35,9 @@ void add_options(CLI::App& app, MapOptions* o) {
       ->check(cli::real(0.01, 1000.0))
       ->capture_default_str();
   app.add_option("--problems-out", o->problems_out, "write --count random problems here (JSON)");
-  app.add_option("--count", o->count, "random problems")->transform(cli::integer(1, 100000))->capture_default_str();
+  app.add_option("--count", o->count, "random problems")
+      ->transform(cli::integer(1, 100000))
+      ->capture_default_str();
   app.add_option("--seed", o->seed, "seed of the random problems")
       ->transform(cli::integer(0, UINT64_MAX))
       ->capture_default_str();
@@ -59,7 +61,8 @@ int run_map(int argc, char** argv) {
   if (parsed != cli::kParsed) return parsed;
   if (opt.min_steps > opt.max_steps) {
     std::fprintf(stderr, "map: --min-steps %llu is above --max-steps %llu\n",
-                 static_cast<unsigned long long>(opt.min_steps), static_cast<unsigned long long>(opt.max_steps));
+                 static_cast<unsigned long long>(opt.min_steps),
+                 static_cast<unsigned long long>(opt.max_steps));
     return 2;
   }
   sim::MapFileOptions map_options;
@@ -73,8 +76,9 @@ int run_map(int argc, char** argv) {
   }
   const eval::OptimalSteps optimum(map.walls, sim::kAgentRadius_m);
   std::printf("map %s\n  %s\n  optimum lattice  %d x %d nodes of 0.2 m\n  spawn            (%.2f, %.2f)\n",
-              opt.map.c_str(), sim::describe_map(map).c_str(), optimum.lattice_width(), optimum.lattice_height(),
-              static_cast<double>(map.walls.spawn().x), static_cast<double>(map.walls.spawn().y));
+              opt.map.c_str(), sim::describe_map(map).c_str(), optimum.lattice_width(),
+              optimum.lattice_height(), static_cast<double>(map.walls.spawn().x),
+              static_cast<double>(map.walls.spawn().y));
 
   sim::ProblemFile problems;
   if (!opt.problems.empty()) {
@@ -82,7 +86,8 @@ int run_map(int argc, char** argv) {
     std::string read_err = hal::read_whole_file(opt.problems, hal::kMaxProblemFileBytes, &text);
     if (!read_err.empty() || sim::parse_problems_json(reinterpret_cast<const char*>(text.data()), text.size(),
                                                       &problems, &error) != Status::kOk) {
-      std::fprintf(stderr, "map: %s: %s\n", opt.problems.c_str(), read_err.empty() ? error.c_str() : read_err.c_str());
+      std::fprintf(stderr, "map: %s: %s\n", opt.problems.c_str(),
+                   read_err.empty() ? error.c_str() : read_err.c_str());
       return 1;
     }
     if (!problems.maze.empty()) {
@@ -112,8 +117,8 @@ int run_map(int argc, char** argv) {
     double steps_sum = 0;
     for (const sim::Problem& p : generated.problems) steps_sum += optimum.steps(p.start, p.goal);
     std::printf("  problems         %zu written to %s (seed %llu, optimum %.1f steps on average)\n",
-                generated.problems.size(), opt.problems_out.c_str(), static_cast<unsigned long long>(opt.seed),
-                steps_sum / generated.problems.size());
+                generated.problems.size(), opt.problems_out.c_str(),
+                static_cast<unsigned long long>(opt.seed), steps_sum / generated.problems.size());
     if (problems.problems.empty()) problems = generated;
   }
   // Problems that the map cannot hold are reported here, before anyone evaluates them.
@@ -123,8 +128,9 @@ int run_map(int argc, char** argv) {
     const bool fits = map.walls.distance_to_walls_m(p.start) >= sim::kAgentRadius_m &&
                       map.walls.distance_to_walls_m(p.goal) >= sim::kAgentRadius_m;
     if (!fits || optimum.steps(p.start, p.goal) < 0) {
-      std::fprintf(stderr, "map: problem %zu: %s\n", i, fits ? "the goal cannot be reached from the start"
-                                                             : "the start or the goal is not in free space");
+      std::fprintf(
+          stderr, "map: problem %zu: %s\n", i,
+          fits ? "the goal cannot be reached from the start" : "the start or the goal is not in free space");
       ++unreachable;
     }
   }
@@ -142,7 +148,8 @@ int run_map(int argc, char** argv) {
       return 1;
     }
     std::string why;
-    const std::string png = opt.svg.size() > 4 ? opt.svg.substr(0, opt.svg.size() - 4) + ".png" : opt.svg + ".png";
+    const std::string png =
+        opt.svg.size() > 4 ? opt.svg.substr(0, opt.svg.size() - 4) + ".png" : opt.svg + ".png";
     if (!opt.png) {
       std::printf("  picture          %s\n", opt.svg.c_str());
     } else if (sim::svg_to_png(opt.svg, png, &why)) {

@@ -8,8 +8,8 @@
 
 namespace xd::eval {
 
-std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
-                         LoadedPlanner* out, bool require_maze) {
+std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config,
+                         const Clock* clock, LoadedPlanner* out, bool require_maze) {
   std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &out->pack_bytes);
   if (!err.empty()) return err;
   const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());

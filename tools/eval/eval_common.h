@@ -22,8 +22,8 @@ struct LoadedPlanner {
 
 // "" or a message naming what failed (file, pack validation, arena, and with require_maze a pack
 // env that names no OGBench maze; without it, as for a user's map, out->maze stays as it is).
-std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config, const Clock* clock,
-                         LoadedPlanner* out, bool require_maze = true);
+std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config,
+                         const Clock* clock, LoadedPlanner* out, bool require_maze = true);
 
 bool parse_method(const char* name, planners::Method* out);
 

@@ -32,8 +32,8 @@ class OptimalSteps {
   // The same search as a field: for every lattice node, the env steps to the goal region
   // (-1: blocked or unreachable), and the step a point at xy should take to go down it (the
   // free king move to the neighbour with the smallest value, as a displacement in metres; at a
-  // goal-region node, the move onto it; {0, 0} where no node leads on). This is the map-aware expert that drives the
-  // point optimally on the lattice. Empty field: the goal has no free node near it.
+  // goal-region node, the move onto it; {0, 0} where no node leads on). This is the map-aware expert that
+  // drives the point optimally on the lattice. Empty field: the goal has no free node near it.
   std::vector<int32_t> goal_field(sim::Vec2 goal, float success_radius_m = 1.0f) const;
   sim::Vec2 descent_step(const std::vector<int32_t>& field, sim::Vec2 xy) const;
 
@@ -44,7 +44,8 @@ class OptimalSteps {
   int node_of(sim::Vec2 xy) const;  // nearest lattice node, -1 outside the lattice
   int nearest_free_node(sim::Vec2 xy) const;  // the nearest free node within one pitch, or -1
   bool move_ok(int x, int y, int dx, int dy) const;
-  void seed_goal(sim::Vec2 goal, float success_radius_m, std::vector<int32_t>* dist, std::vector<int>* queue) const;
+  void seed_goal(sim::Vec2 goal, float success_radius_m, std::vector<int32_t>* dist,
+                 std::vector<int>* queue) const;
   sim::Vec2 position(int node) const;
   bool free(int x, int y) const;
 

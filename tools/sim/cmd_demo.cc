@@ -80,7 +80,8 @@ int run_demo(int argc, char** argv) {
       return 1;
     }
     if (!sim::parse_maze_kind(problems.maze.c_str(), &maze)) {
-      std::fprintf(stderr, "demo: %s names no maze (a file in a map's frame is for xdtool eval --map)\n", path);
+      std::fprintf(stderr, "demo: %s names no maze (a file in a map's frame is for xdtool eval --map)\n",
+                   path);
       return 1;
     }
   } else {

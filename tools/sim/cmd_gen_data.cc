@@ -31,7 +31,8 @@ void add_options(CLI::App& app, GenDataOptions* o) {
       "--world car-maze: a kinematic car (x, y, cos, sin, v; actions acceleration, steering)\n"
       "  driven by the Reeds-Shepp expert (stitch, 5000 x 201) or at random (explore, 2000 x 501)\n"
       "  with noise on both controls; rollouts that touch a wall are discarded (docs/car.md).\n"
-      "For the drone bridge world see: xdtool gen-data --world drone-bridge --help");
+      "For the drone bridge world see: xdtool gen-data --world drone-bridge --help\n"
+      "For a user's map (ROS map_server YAML, MovingAI): xdtool gen-data --map FILE --help");
   app.add_option("--world", o->world, "maze | car-maze | drone-bridge (its own options)")
       ->check(CLI::IsMember({"maze", "car-maze", "drone-bridge"}))
       ->capture_default_str();
@@ -145,6 +146,17 @@ int run_gen_data(int argc, char** argv) {
     std::fprintf(stderr, "gen-data: this xdtool was built without the drone world (tools/inspect)\n");
     return 2;
 #endif
+  }
+  // A user's map (docs/maps.md): the map-aware expert lives with the evaluator (tools/eval).
+  for (int k = 1; k < argc; ++k) {
+    if (std::strcmp(argv[k], "--map") == 0 || std::strncmp(argv[k], "--map=", 6) == 0) {
+#if defined(XD_TOOL_EVAL)
+      return run_gen_data_map(argc, argv);
+#else
+      std::fprintf(stderr, "gen-data: this xdtool was built without the evaluator (tools/eval) that --map needs\n");
+      return 2;
+#endif
+    }
   }
   GenDataOptions opt;
   const int parsed = cli::parse_command(

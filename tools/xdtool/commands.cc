@@ -28,7 +28,8 @@ const Command kCommands[] = {
     {"unpack", "a pack's int8 networks back to float files in a run directory", run_unpack},
 #endif
 #if defined(XD_TOOL_EVAL)
-    {"eval", "evaluate a planner pack closed loop in the maze or on a map (success, latency, heap)", run_eval},
+    {"eval", "evaluate a planner pack closed loop in the maze or on a map (success, latency, heap)",
+     run_eval},
     {"map", "check a user's map (ROS map_server YAML, MovingAI), write random problems, draw it", run_map},
 #endif
     {"can", "operator tools: encode a mission command for cansend, decode a candump log", run_can},

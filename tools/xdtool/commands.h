@@ -36,5 +36,6 @@ int run_unpack(int argc, char** argv);
 int run_eval(int argc, char** argv);
 int run_plan_bench(int argc, char** argv);
 int run_map(int argc, char** argv);
+int run_gen_data_map(int argc, char** argv);  // `gen-data --map`
 
 }  // namespace xd::tool

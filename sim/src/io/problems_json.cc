@@ -102,7 +102,8 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
 }
 
 std::string write_problems_json(const ProblemFile& file) {
-  std::string s = file.maze.empty() ? "{\"problems\": [" : "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
+  std::string s =
+      file.maze.empty() ? "{\"problems\": [" : "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
   for (size_t k = 0; k < file.problems.size(); ++k) {
     const Problem& p = file.problems[k];
     s += k == 0 ? "\n  " : ",\n  ";

@@ -84,7 +84,8 @@ struct PngHeader {
 
 // Stage 1 reads the header (sizes, kind); stage 2 reads the rows into `rows` (interleaved,
 // channels bytes per pixel). Returns false with src->message set on a libpng error.
-bool png_read_all(PngSource* src, PngHeader* header, uint8_t* (*alloc)(void* user, size_t bytes), void* user) {
+bool png_read_all(PngSource* src, PngHeader* header, uint8_t* (*alloc)(void* user, size_t bytes),
+                  void* user) {
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, src, on_png_error, on_png_warning);
   if (png == nullptr) {
     std::snprintf(src->message, sizeof(src->message), "libpng could not start");
@@ -101,12 +102,13 @@ bool png_read_all(PngSource* src, PngHeader* header, uint8_t* (*alloc)(void* use
   png_set_user_limits(png, 2048 * 4, 2048 * 4);  // refuse absurd sizes inside libpng too
   png_read_info(png, info);
   int interlace = 0;
-  png_get_IHDR(png, info, &header->width, &header->height, &header->bit_depth, &header->color_type, &interlace,
-               nullptr, nullptr);
+  png_get_IHDR(png, info, &header->width, &header->height, &header->bit_depth, &header->color_type,
+               &interlace, nullptr, nullptr);
   header->channels = png_get_channels(png, info);
-  const bool supported = header->bit_depth == 8 &&
-                         (header->color_type == PNG_COLOR_TYPE_GRAY || header->color_type == PNG_COLOR_TYPE_GRAY_ALPHA ||
-                          header->color_type == PNG_COLOR_TYPE_RGB || header->color_type == PNG_COLOR_TYPE_RGB_ALPHA);
+  const bool supported =
+      header->bit_depth == 8 &&
+      (header->color_type == PNG_COLOR_TYPE_GRAY || header->color_type == PNG_COLOR_TYPE_GRAY_ALPHA ||
+       header->color_type == PNG_COLOR_TYPE_RGB || header->color_type == PNG_COLOR_TYPE_RGB_ALPHA);
   const uint64_t cells = static_cast<uint64_t>(header->width) * header->height;
   if (!supported || cells > static_cast<uint64_t>(kMaxMapCells)) {
     png_destroy_read_struct(&png, &info, nullptr);
@@ -161,13 +163,17 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
   for (int k = 0; k < 3; ++k) {
     const size_t before = cur.pos;
     cur.skip_space_and_comments();
-    if (cur.pos >= size) return fail(error, Status::kTruncated, std::string("PGM: the header ends before the ") + names[k]);
-    if (cur.pos == before) return fail(error, Status::kCorrupt, std::string("PGM: expected whitespace before the ") + names[k]);
+    if (cur.pos >= size)
+      return fail(error, Status::kTruncated, std::string("PGM: the header ends before the ") + names[k]);
+    if (cur.pos == before)
+      return fail(error, Status::kCorrupt, std::string("PGM: expected whitespace before the ") + names[k]);
     if (!cur.number(65535, fields[k])) {
-      return fail(error, Status::kCorrupt, std::string("PGM: the ") + names[k] + " is not a number of at most 65535");
+      return fail(error, Status::kCorrupt,
+                  std::string("PGM: the ") + names[k] + " is not a number of at most 65535");
     }
   }
-  if (width == 0 || height == 0 || maxval == 0) return fail(error, Status::kCorrupt, "PGM: width, height and maxval must be > 0");
+  if (width == 0 || height == 0 || maxval == 0)
+    return fail(error, Status::kCorrupt, "PGM: width, height and maxval must be > 0");
   if (maxval > 255) {
     return fail(error, Status::kUnsupported,
                 "PGM: maxval " + std::to_string(maxval) + " is a 16-bit image: save the map as 8-bit grey");
@@ -175,8 +181,8 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
   const uint64_t cells = width * height;
   if (cells > static_cast<uint64_t>(kMaxMapCells)) {
     return fail(error, Status::kOutOfRange,
-                "PGM: " + std::to_string(width) + " x " + std::to_string(height) + " pixels, over the limit of " +
-                    std::to_string(kMaxMapCells) + " cells (2048 x 2048)");
+                "PGM: " + std::to_string(width) + " x " + std::to_string(height) +
+                    " pixels, over the limit of " + std::to_string(kMaxMapCells) + " cells (2048 x 2048)");
   }
   if (cur.pos >= size || !is_space(data[cur.pos])) {
     return fail(error, cur.pos >= size ? Status::kTruncated : Status::kCorrupt,
@@ -186,7 +192,8 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
   GrayImage image;
   image.width = static_cast<int>(width);
   image.height = static_cast<int>(height);
-  const std::string dims = std::to_string(width) + " x " + std::to_string(height) + " = " + std::to_string(cells);
+  const std::string dims =
+      std::to_string(width) + " x " + std::to_string(height) + " = " + std::to_string(cells);
   if (binary) {
     const size_t have = size - cur.pos;
     if (have < cells) {
@@ -201,7 +208,8 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
     image.pixels.resize(cells);
     for (uint64_t k = 0; k < cells; ++k) {
       const uint8_t v = data[cur.pos + k];
-      if (v > maxval) return fail(error, Status::kCorrupt, "PGM: pixel " + std::to_string(k) + " is above maxval");
+      if (v > maxval)
+        return fail(error, Status::kCorrupt, "PGM: pixel " + std::to_string(k) + " is above maxval");
       image.pixels[k] = scale_to_255(v, maxval);
     }
   } else {
@@ -215,13 +223,15 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
       uint64_t v = 0;
       if (!cur.number(maxval, &v) || (cur.pos < size && !is_space(data[cur.pos]))) {
         return fail(error, Status::kCorrupt,
-                    "PGM: pixel " + std::to_string(k) + " is not a number from 0 to maxval " + std::to_string(maxval));
+                    "PGM: pixel " + std::to_string(k) + " is not a number from 0 to maxval " +
+                        std::to_string(maxval));
       }
       image.pixels.push_back(scale_to_255(v, maxval));
     }
     while (cur.pos < size && is_space(data[cur.pos])) ++cur.pos;
     if (cur.pos != size) {
-      return fail(error, Status::kCorrupt, "PGM: more data after the " + dims + " pixels (wrong width or height?)");
+      return fail(error, Status::kCorrupt,
+                  "PGM: more data after the " + dims + " pixels (wrong width or height?)");
     }
   }
   *out = std::move(image);
@@ -230,13 +240,15 @@ Status decode_pgm(const uint8_t* data, size_t size, GrayImage* out, std::string*
 
 Status decode_png(const uint8_t* data, size_t size, GrayImage* out, std::string* error) {
   if (out == nullptr || (data == nullptr && size > 0)) return Status::kInvalidArgument;
-  if (size < 8 || png_sig_cmp(data, 0, 8) != 0) return fail(error, Status::kBadMagic, "PNG: no PNG signature");
+  if (size < 8 || png_sig_cmp(data, 0, 8) != 0)
+    return fail(error, Status::kBadMagic, "PNG: no PNG signature");
   PngSource src{data, size, 0, {0}};
   PngHeader header;
   std::vector<uint8_t> interleaved;
   if (!png_read_all(&src, &header, grow_vector, &interleaved)) {
     const bool short_file = std::strstr(src.message, "truncated") != nullptr;
-    return fail(error, short_file ? Status::kTruncated : Status::kCorrupt, std::string("PNG: ") + src.message);
+    return fail(error, short_file ? Status::kTruncated : Status::kCorrupt,
+                std::string("PNG: ") + src.message);
   }
   if (header.bit_depth != 8 || header.color_type == PNG_COLOR_TYPE_PALETTE) {
     return fail(error, Status::kUnsupported,
@@ -268,7 +280,8 @@ Status decode_png(const uint8_t* data, size_t size, GrayImage* out, std::string*
 }
 
 Status decode_map_image(const uint8_t* data, size_t size, GrayImage* out, std::string* error) {
-  if (size >= 2 && data[0] == 'P' && (data[1] == '5' || data[1] == '2')) return decode_pgm(data, size, out, error);
+  if (size >= 2 && data[0] == 'P' && (data[1] == '5' || data[1] == '2'))
+    return decode_pgm(data, size, out, error);
   if (size >= 8 && png_sig_cmp(data, 0, 8) == 0) return decode_png(data, size, out, error);
   return fail(error, Status::kBadMagic, "the image is neither PGM (P5, P2) nor PNG");
 }

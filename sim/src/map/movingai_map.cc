@@ -28,7 +28,8 @@ bool next_line(const char* text, size_t size, size_t* pos, std::string* line) {
 // "<name> <positive integer>" with the integer at most limit.
 bool header_number(const std::string& line, const char* name, int64_t limit, int64_t* out) {
   const std::string prefix = std::string(name) + " ";
-  if (line.compare(0, prefix.size(), prefix) != 0 || line.size() == prefix.size() || line.size() > prefix.size() + 9) {
+  if (line.compare(0, prefix.size(), prefix) != 0 || line.size() == prefix.size() ||
+      line.size() > prefix.size() + 9) {
     return false;
   }
   int64_t v = 0;
@@ -43,7 +44,8 @@ bool header_number(const std::string& line, const char* name, int64_t limit, int
 
 }  // namespace
 
-Status parse_movingai_map(const char* text, size_t size, double cell_m, OccupancyMap* out, std::string* error) {
+Status parse_movingai_map(const char* text, size_t size, double cell_m, OccupancyMap* out,
+                          std::string* error) {
   if (out == nullptr || (text == nullptr && size > 0)) return Status::kInvalidArgument;
   size_t pos = 0;
   std::string line;
@@ -57,7 +59,8 @@ Status parse_movingai_map(const char* text, size_t size, double cell_m, Occupanc
   };
   XD_RETURN_IF_ERROR(header("type"));
   if (line != "type octile") {
-    return fail(error, Status::kCorrupt, "line 1: expected \"type octile\", not \"" + line.substr(0, 40) + "\"");
+    return fail(error, Status::kCorrupt,
+                "line 1: expected \"type octile\", not \"" + line.substr(0, 40) + "\"");
   }
   int64_t height = 0, width = 0;
   XD_RETURN_IF_ERROR(header("height"));
@@ -70,7 +73,8 @@ Status parse_movingai_map(const char* text, size_t size, double cell_m, Occupanc
   }
   const std::string bad = map_geometry_error(width, height, cell_m, 0.0, 0.0);
   if (!bad.empty()) {
-    return fail(error, std::isfinite(cell_m) && cell_m > 0 ? Status::kOutOfRange : Status::kInvalidArgument, bad);
+    return fail(error, std::isfinite(cell_m) && cell_m > 0 ? Status::kOutOfRange : Status::kInvalidArgument,
+                bad);
   }
   XD_RETURN_IF_ERROR(header("map"));
   if (line != "map") return fail(error, Status::kCorrupt, "line 4: expected \"map\"");
@@ -83,8 +87,9 @@ Status parse_movingai_map(const char* text, size_t size, double cell_m, Occupanc
   map.cells.assign(static_cast<size_t>(width * height), MapCell::kOccupied);
   for (int64_t r = 0; r < height; ++r) {
     if (!next_line(text, size, &pos, &line)) {
-      return fail(error, Status::kTruncated,
-                  "the map has " + std::to_string(r) + " rows but the header says height " + std::to_string(height));
+      return fail(
+          error, Status::kTruncated,
+          "the map has " + std::to_string(r) + " rows but the header says height " + std::to_string(height));
     }
     ++line_no;
     if (static_cast<int64_t>(line.size()) != width) {
@@ -110,7 +115,8 @@ Status parse_movingai_map(const char* text, size_t size, double cell_m, Occupanc
     ++line_no;
     if (!line.empty()) {
       return fail(error, Status::kCorrupt,
-                  "line " + std::to_string(line_no) + ": more rows than the header's height " + std::to_string(height));
+                  "line " + std::to_string(line_no) + ": more rows than the header's height " +
+                      std::to_string(height));
     }
   }
   *out = std::move(map);
@@ -121,7 +127,8 @@ Status read_movingai_map(const std::string& path, double cell_m, OccupancyMap* o
   std::vector<uint8_t> text;
   std::string why = hal::read_whole_file(path, kMaxMovingAiFileBytes, &text);
   if (!why.empty()) return fail(error, Status::kIoError, why);
-  const Status s = parse_movingai_map(reinterpret_cast<const char*>(text.data()), text.size(), cell_m, out, &why);
+  const Status s =
+      parse_movingai_map(reinterpret_cast<const char*>(text.data()), text.size(), cell_m, out, &why);
   if (s != Status::kOk) return fail(error, s, path + ": " + why);
   return Status::kOk;
 }

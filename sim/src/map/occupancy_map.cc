@@ -33,7 +33,8 @@ Vec2 OccupancyMap::cell_center(int col, int row) const {
 }
 
 Vec2 OccupancyMap::max_corner() const {
-  return {static_cast<float>(origin_m.x + width * resolution_m), static_cast<float>(origin_m.y + height * resolution_m)};
+  return {static_cast<float>(origin_m.x + width * resolution_m),
+          static_cast<float>(origin_m.y + height * resolution_m)};
 }
 
 std::string threshold_error(const OccupancyThresholds& t) {
@@ -89,7 +90,8 @@ Status classify_image(const GrayImage& image, const OccupancyThresholds& thresho
     for (int c = 0; c < image.width; ++c) {
       const int v = thresholds.negate ? 255 - src[c] : src[c];
       const double p = (255 - v) / 255.0;
-      dst[c] = p > thresholds.occupied ? MapCell::kOccupied : (p < thresholds.free ? MapCell::kFree : MapCell::kUnknown);
+      dst[c] = p > thresholds.occupied ? MapCell::kOccupied
+                                       : (p < thresholds.free ? MapCell::kFree : MapCell::kUnknown);
     }
   }
   return Status::kOk;
@@ -133,9 +135,11 @@ std::vector<WallRect> merge_blocked_cells(const OccupancyMap& map) {
 
 Status build_wall_map(const OccupancyMap& map, float clearance_m, WallMap* out, std::string* error) {
   if (out == nullptr) return Status::kInvalidArgument;
-  const std::string bad = map_geometry_error(map.width, map.height, map.resolution_m, map.origin_m.x, map.origin_m.y);
+  const std::string bad =
+      map_geometry_error(map.width, map.height, map.resolution_m, map.origin_m.x, map.origin_m.y);
   if (!bad.empty()) return reject(error, bad);
-  if (map.cells.size() != static_cast<size_t>(map.width) * map.height) return reject(error, "cells do not match the size");
+  if (map.cells.size() != static_cast<size_t>(map.width) * map.height)
+    return reject(error, "cells do not match the size");
   std::vector<WallRect> boxes = merge_blocked_cells(map);
   const Vec2 lo = map.origin_m, hi = map.max_corner();
   const float w = hi.x - lo.x, h = hi.y - lo.y;

@@ -22,7 +22,10 @@ Status fail(std::string* error, Status status, const std::string& why) {
 // Owns a libyaml parser and document for one parse (the C API needs explicit deletes).
 class YamlDocument {
  public:
-  YamlDocument() { std::memset(&parser_, 0, sizeof(parser_)); std::memset(&doc_, 0, sizeof(doc_)); }
+  YamlDocument() {
+    std::memset(&parser_, 0, sizeof(parser_));
+    std::memset(&doc_, 0, sizeof(doc_));
+  }
   ~YamlDocument() {
     if (loaded_) yaml_document_delete(&doc_);
     if (parser_ready_) yaml_parser_delete(&parser_);
@@ -36,8 +39,9 @@ class YamlDocument {
     parser_ready_ = true;
     yaml_parser_set_input_string(&parser_, reinterpret_cast<const unsigned char*>(text), size);
     if (yaml_parser_load(&parser_, &doc_) == 0) {
-      return std::string("not valid YAML: ") + (parser_.problem != nullptr ? parser_.problem : "parse error") +
-             " at line " + std::to_string(parser_.problem_mark.line + 1);
+      return std::string("not valid YAML: ") +
+             (parser_.problem != nullptr ? parser_.problem : "parse error") + " at line " +
+             std::to_string(parser_.problem_mark.line + 1);
     }
     loaded_ = true;
     return "";
@@ -82,13 +86,15 @@ Status parse_ros_map_yaml(const char* text, size_t size, RosMapYaml* out, std::s
   if (!why.empty()) return fail(error, Status::kCorrupt, why);
   yaml_node_t* root = doc.root();
   if (root == nullptr) return fail(error, Status::kCorrupt, "the YAML document is empty");
-  if (root->type != YAML_MAPPING_NODE) return fail(error, Status::kCorrupt, "the top level must be a mapping of keys");
+  if (root->type != YAML_MAPPING_NODE)
+    return fail(error, Status::kCorrupt, "the top level must be a mapping of keys");
   RosMapYaml result;
   bool have_image = false, have_resolution = false, have_origin = false;
   std::vector<std::string> seen;
   for (yaml_node_pair_t* pair = root->data.mapping.pairs.start; pair < root->data.mapping.pairs.top; ++pair) {
     std::string key;
-    if (!scalar_text(doc.node(pair->key), &key)) return fail(error, Status::kCorrupt, "a key is not a plain name");
+    if (!scalar_text(doc.node(pair->key), &key))
+      return fail(error, Status::kCorrupt, "a key is not a plain name");
     for (const std::string& k : seen) {
       if (k == key) return fail(error, Status::kCorrupt, key + ": given twice");
     }
@@ -128,12 +134,15 @@ Status parse_ros_map_yaml(const char* text, size_t size, RosMapYaml* out, std::s
       }
     } else if (key == "occupied_thresh" || key == "free_thresh") {
       double v = 0.0;
-      if (!scalar_number(value, &v)) return fail(error, Status::kCorrupt, key + ": expected a number from 0 to 1");
+      if (!scalar_number(value, &v))
+        return fail(error, Status::kCorrupt, key + ": expected a number from 0 to 1");
       (key == "free_thresh" ? result.thresholds.free : result.thresholds.occupied) = v;
     } else if (key == "mode") {
-      if (!scalar_text(value, &result.mode)) return fail(error, Status::kCorrupt, "mode: expected trinary or scale");
+      if (!scalar_text(value, &result.mode))
+        return fail(error, Status::kCorrupt, "mode: expected trinary or scale");
       if (result.mode == "raw") {
-        return fail(error, Status::kUnsupported, "mode: raw maps hold occupancy values, not greys: not supported");
+        return fail(error, Status::kUnsupported,
+                    "mode: raw maps hold occupancy values, not greys: not supported");
       }
       if (result.mode != "trinary" && result.mode != "scale") {
         return fail(error, Status::kCorrupt, "mode: \"" + result.mode + "\" is not trinary, scale or raw");
@@ -156,7 +165,8 @@ Status parse_ros_map_yaml(const char* text, size_t size, RosMapYaml* out, std::s
   return Status::kOk;
 }
 
-Status ros_map_from_image(const RosMapYaml& yaml, const GrayImage& image, OccupancyMap* out, std::string* error) {
+Status ros_map_from_image(const RosMapYaml& yaml, const GrayImage& image, OccupancyMap* out,
+                          std::string* error) {
   if (out == nullptr) return Status::kInvalidArgument;
   const std::string bad =
       map_geometry_error(image.width, image.height, yaml.resolution_m, yaml.origin[0], yaml.origin[1]);

@@ -24,7 +24,8 @@ struct LoadedMap {
 
 // Any failure: its Status with *error = "<file>: <why>" (an unknown extension is
 // kInvalidArgument).
-Status load_map_file(const std::string& path, const MapFileOptions& options, LoadedMap* out, std::string* error);
+Status load_map_file(const std::string& path, const MapFileOptions& options, LoadedMap* out,
+                     std::string* error);
 
 // A one-line summary: cells, resolution, extent, free share, wall boxes.
 std::string describe_map(const LoadedMap& map);

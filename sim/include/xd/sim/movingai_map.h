@@ -25,7 +25,8 @@ namespace xd::sim {
 constexpr size_t kMaxMovingAiFileBytes = size_t{16} << 20;  // 2048 x 2048 characters and line ends
 
 // cell_m: metres per character, finite and > 0 (kInvalidArgument otherwise).
-Status parse_movingai_map(const char* text, size_t size, double cell_m, OccupancyMap* out, std::string* error);
+Status parse_movingai_map(const char* text, size_t size, double cell_m, OccupancyMap* out,
+                          std::string* error);
 
 // Reads a file through the bounded host reader; *error = "<file>: <why>".
 Status read_movingai_map(const std::string& path, double cell_m, OccupancyMap* out, std::string* error);

@@ -37,11 +37,11 @@ constexpr double kMapLatticePitch_m = 0.2;  // the evaluator's optimum lattice (
 enum class MapCell : uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
 
 struct OccupancyMap {
-  int width = 0;              // cells along x
-  int height = 0;             // cells along y
-  double resolution_m = 0.0;  // cell edge
-  Vec2 origin_m;              // lower-left corner of cell (0, 0)
-  std::vector<MapCell> cells; // width * height, row-major, row 0 at the bottom
+  int width = 0;               // cells along x
+  int height = 0;              // cells along y
+  double resolution_m = 0.0;   // cell edge
+  Vec2 origin_m;               // lower-left corner of cell (0, 0)
+  std::vector<MapCell> cells;  // width * height, row-major, row 0 at the bottom
 
   // Out of range counts as occupied. Unknown cells are blocked too: the vehicle does not drive
   // where the map does not know.

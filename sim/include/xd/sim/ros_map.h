@@ -41,7 +41,8 @@ Status parse_ros_map_yaml(const char* text, size_t size, RosMapYaml* out, std::s
 
 // The grid from parsed YAML and a decoded image: classification, resolution and origin, and
 // the geometry limits (map_geometry_error). kInvalidArgument with *error.
-Status ros_map_from_image(const RosMapYaml& yaml, const GrayImage& image, OccupancyMap* out, std::string* error);
+Status ros_map_from_image(const RosMapYaml& yaml, const GrayImage& image, OccupancyMap* out,
+                          std::string* error);
 
 // Reads yaml_path and its image. Any failure: its Status, *error = "<file>: <why>".
 Status read_ros_map(const std::string& yaml_path, OccupancyMap* out, std::string* error);

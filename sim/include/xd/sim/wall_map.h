@@ -37,7 +37,9 @@ class WallMap {
   Vec2 min_corner() const { return min_; }
   Vec2 max_corner() const { return max_; }
   Vec2 spawn() const { return spawn_; }
-  bool inside_bounds(Vec2 xy) const { return xy.x >= min_.x && xy.y >= min_.y && xy.x < max_.x && xy.y < max_.y; }
+  bool inside_bounds(Vec2 xy) const {
+    return xy.x >= min_.x && xy.y >= min_.y && xy.x < max_.x && xy.y < max_.y;
+  }
 
   // Euclidean distance from xy to the nearest box surface: 0 inside a box, outside the bounds
   // or for a non-finite xy. A disk of radius r at xy is in free space iff this is >= r.
