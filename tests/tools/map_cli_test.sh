@@ -56,6 +56,18 @@ expect 1 "is in a wall" "eval --map: a start in a wall" -- \
 expect 2 "OGBench maze tasks" "eval --map --tasks" -- \
   "$xdtool" eval --map "$maps/grid-maze-9x12.yaml" --pack "$pack" --tasks
 
+# gen-data --map: a small stitch dataset on the test maze, the same bytes for the same seed.
+expect 0 "3 episodes, 60 rows" "gen-data --map stitch" -- "$xdtool" gen-data --map "$maps/grid-maze-9x12.yaml" \
+  --kind stitch --seed 4 --episodes 3 --rows-per-episode 20 --out "$work/d1.xdds"
+"$xdtool" gen-data --map "$maps/grid-maze-9x12.yaml" --kind stitch --seed 4 --episodes 3 --rows-per-episode 20 \
+  --out "$work/d2.xdds" >/dev/null 2>&1
+cmp -s "$work/d1.xdds" "$work/d2.xdds" || { echo "FAIL gen-data --map: the same seed gave other bytes"; fails=1; }
+expect 0 "2 episodes, 40 rows" "gen-data --map explore (MovingAI)" -- "$xdtool" gen-data \
+  --map "$maps/grid-maze-9x12.map" --map-cell-m 4 --kind explore --seed 4 --episodes 2 --rows-per-episode 20 \
+  --out "$work/e.npz"
+expect 1 "no free space" "gen-data --map on a bad map" -- "$xdtool" gen-data --map "$bad/no-free-space.yaml" \
+  --kind stitch --seed 1 --out "$work/x.xdds"
+
 # Bad maps: exit 1 and the reason.
 expect 1 "does-not-exist.pgm: cannot open" "missing image" -- "$xdtool" map --map "$bad/missing-image.yaml"
 expect 1 "6912 pixel bytes but 6000 follow" "PGM shorter than its header" -- "$xdtool" map --map "$bad/short-pgm.yaml"

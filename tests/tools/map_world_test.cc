@@ -288,7 +288,8 @@ TEST(MapDataset, StitchAndExploreAreDeterministicAndValid) {
     EXPECT_EQ(sim::validate_dataset(a, &error), Status::kOk) << error;
     EXPECT_EQ(a.rows(), 12u * recipe.rows_per_episode);
     for (size_t r = 0; r < a.rows(); ++r) {
-      ASSERT_GE(m.walls.distance_to_walls_m({a.observation(r)[0], a.observation(r)[1]}), sim::kAgentRadius_m - 1e-3f);
+      ASSERT_GE(m.walls.distance_to_walls_m({a.observation(r)[0], a.observation(r)[1]}),
+                sim::kAgentRadius_m - 1e-3f);
     }
   }
   MapDatasetRecipe quiet = map_recipe(sim::DatasetKind::kStitch);

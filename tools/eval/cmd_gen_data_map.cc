@@ -32,12 +32,16 @@ void add_options(CLI::App& app, GenMapOptions* o) {
   app.add_option("--map-cell-m", o->map_cell_m, "metres per character of a MovingAI .map file")
       ->check(cli::real(0.01, 1000.0))
       ->capture_default_str();
-  app.add_option("--kind", o->kind, "stitch | explore")->check(CLI::IsMember({"stitch", "explore"}))->required();
+  app.add_option("--kind", o->kind, "stitch | explore")
+      ->check(CLI::IsMember({"stitch", "explore"}))
+      ->required();
   app.add_option("--seed", o->seed, "the data's seed")->transform(cli::integer(0, UINT64_MAX))->required();
-  app.add_option("--episodes", o->episodes, "episodes (default: the recipe's)")->transform(cli::integer(1, 10000000));
+  app.add_option("--episodes", o->episodes, "episodes (default: the recipe's)")
+      ->transform(cli::integer(1, 10000000));
   app.add_option("--rows-per-episode", o->rows_per_episode, "rows per episode (default: the recipe's)")
       ->transform(cli::integer(1, 1000000));
-  app.add_option("--noise", o->noise, "action noise sigma (default: the recipe's)")->check(cli::real(0.0, 10.0));
+  app.add_option("--noise", o->noise, "action noise sigma (default: the recipe's)")
+      ->check(cli::real(0.0, 10.0));
   app.add_option("--min-steps", o->min_steps, "stitch: least optimum from start to goal (env steps)")
       ->transform(cli::integer(1, 100000))
       ->capture_default_str();
@@ -49,7 +53,9 @@ void add_options(CLI::App& app, GenMapOptions* o) {
   app.add_option("--out", o->out, "the dataset file to write")->required();
 }
 
-void on_progress(uint32_t done, uint32_t total, void* user) { static_cast<ProgressBar*>(user)->update(done, total); }
+void on_progress(uint32_t done, uint32_t total, void* user) {
+  static_cast<ProgressBar*>(user)->update(done, total);
+}
 
 }  // namespace
 
@@ -79,19 +85,20 @@ int run_gen_data_map(int argc, char** argv) {
   recipe.stitch_min_steps = static_cast<int>(opt.min_steps);
   recipe.stitch_max_steps = static_cast<int>(opt.max_steps);
   const std::string out = opt.out;
-  sim::DatasetFormat format = out.size() > 4 && out.compare(out.size() - 4, 4, ".npz") == 0 ? sim::DatasetFormat::kNpz
-                                                                                            : sim::DatasetFormat::kXdds;
+  sim::DatasetFormat format = out.size() > 4 && out.compare(out.size() - 4, 4, ".npz") == 0
+                                  ? sim::DatasetFormat::kNpz
+                                  : sim::DatasetFormat::kXdds;
   if (!opt.format.empty() && !sim::parse_dataset_format(opt.format.c_str(), &format)) return 2;
   const std::string name = std::filesystem::path(opt.map).stem().string();
-  std::fprintf(stderr, "gen-data: pointmap-%s-%s on %s, %u episodes x %u rows, noise %.2f, seed %llu\n", name.c_str(),
-               sim::dataset_kind_name(kind), opt.map.c_str(), recipe.episodes, recipe.rows_per_episode,
-               recipe.action_noise, static_cast<unsigned long long>(opt.seed));
+  std::fprintf(stderr, "gen-data: pointmap-%s-%s on %s, %u episodes x %u rows, noise %.2f, seed %llu\n",
+               name.c_str(), sim::dataset_kind_name(kind), opt.map.c_str(), recipe.episodes,
+               recipe.rows_per_episode, recipe.action_noise, static_cast<unsigned long long>(opt.seed));
   const eval::OptimalSteps optimum(map.walls, sim::kAgentRadius_m);
   ProgressBar bar("episodes");
   const double t0 = monotonic_s();
   sim::Dataset dataset;
-  const Status s =
-      eval::generate_map_dataset(map.walls, optimum, name, recipe, opt.seed, &dataset, &error, on_progress, &bar);
+  const Status s = eval::generate_map_dataset(map.walls, optimum, name, recipe, opt.seed, &dataset, &error,
+                                              on_progress, &bar);
   if (s != Status::kOk) {
     std::fprintf(stderr, "gen-data: %s: generation failed: %s%s%s\n", opt.map.c_str(), status_name(s),
                  error.empty() ? "" : ": ", error.c_str());
@@ -103,8 +110,8 @@ int run_gen_data_map(int argc, char** argv) {
     return 1;
   }
   std::printf("wrote %s (%s): %zu episodes, %zu rows; generated in %.2f s, written in %.2f s\n", out.c_str(),
-              format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(), dataset.rows(), t1 - t0,
-              monotonic_s() - t1);
+              format == sim::DatasetFormat::kNpz ? "npz" : "xdds", dataset.episodes(), dataset.rows(),
+              t1 - t0, monotonic_s() - t1);
   return 0;
 }
 

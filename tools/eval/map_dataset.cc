@@ -17,7 +17,8 @@ constexpr int kGoalTries = 200;
 bool draw_free_point(const sim::WallMap& walls, Pcg32& rng, sim::Vec2* out) {
   const sim::Vec2 lo = walls.min_corner(), hi = walls.max_corner();
   for (uint32_t k = 0; k < kDrawsPerPlace; ++k) {
-    const sim::Vec2 p{static_cast<float>(rng.uniform(lo.x, hi.x)), static_cast<float>(rng.uniform(lo.y, hi.y))};
+    const sim::Vec2 p{static_cast<float>(rng.uniform(lo.x, hi.x)),
+                      static_cast<float>(rng.uniform(lo.y, hi.y))};
     if (walls.distance_to_walls_m(p) >= sim::kAgentRadius_m + kPlaceMargin_m) {
       *out = p;
       return true;
@@ -39,12 +40,13 @@ MapDatasetRecipe map_recipe(sim::DatasetKind kind) {
   return r;
 }
 
-Status generate_map_dataset(const sim::WallMap& walls, const OptimalSteps& optimum, const std::string& map_name,
-                            const MapDatasetRecipe& recipe, uint64_t seed, sim::Dataset* out, std::string* error,
-                            sim::ProgressFn progress, void* progress_user) {
+Status generate_map_dataset(const sim::WallMap& walls, const OptimalSteps& optimum,
+                            const std::string& map_name, const MapDatasetRecipe& recipe, uint64_t seed,
+                            sim::Dataset* out, std::string* error, sim::ProgressFn progress,
+                            void* progress_user) {
   if (out == nullptr || recipe.episodes == 0 || recipe.rows_per_episode == 0) return Status::kInvalidArgument;
-  if (recipe.kind == sim::DatasetKind::kNavigate || !std::isfinite(recipe.action_noise) || recipe.action_noise < 0.0f ||
-      recipe.explore_hold_steps <= 0 || recipe.stitch_min_steps < 1 ||
+  if (recipe.kind == sim::DatasetKind::kNavigate || !std::isfinite(recipe.action_noise) ||
+      recipe.action_noise < 0.0f || recipe.explore_hold_steps <= 0 || recipe.stitch_min_steps < 1 ||
       recipe.stitch_max_steps < recipe.stitch_min_steps) {
     return Status::kInvalidArgument;
   }
@@ -80,8 +82,8 @@ Status generate_map_dataset(const sim::WallMap& walls, const OptimalSteps& optim
       if (!found) {
         if (error != nullptr) {
           *error = "no goal " + std::to_string(recipe.stitch_min_steps) + ".." +
-                   std::to_string(recipe.stitch_max_steps) + " steps from a start in " + std::to_string(kGoalTries) +
-                   " tries: the map is too small or too split for these bounds";
+                   std::to_string(recipe.stitch_max_steps) + " steps from a start in " +
+                   std::to_string(kGoalTries) + " tries: the map is too small or too split for these bounds";
         }
         return Status::kNotFound;
       }

@@ -40,8 +40,9 @@ MapDatasetRecipe map_recipe(sim::DatasetKind kind);
 // Fills *out; out->env becomes "pointmap-<map_name>-<kind>". kInvalidArgument for a bad recipe
 // (navigate, zero sizes, a negative or non-finite noise, bad step bounds), kOutOfRange over 2^31
 // rows, kNotFound (with *error) when the map has no room for starts and goals in the step range.
-Status generate_map_dataset(const sim::WallMap& walls, const OptimalSteps& optimum, const std::string& map_name,
-                            const MapDatasetRecipe& recipe, uint64_t seed, sim::Dataset* out, std::string* error,
-                            sim::ProgressFn progress = nullptr, void* progress_user = nullptr);
+Status generate_map_dataset(const sim::WallMap& walls, const OptimalSteps& optimum,
+                            const std::string& map_name, const MapDatasetRecipe& recipe, uint64_t seed,
+                            sim::Dataset* out, std::string* error, sim::ProgressFn progress = nullptr,
+                            void* progress_user = nullptr);
 
 }  // namespace xd::eval

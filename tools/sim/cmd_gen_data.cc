@@ -153,7 +153,8 @@ int run_gen_data(int argc, char** argv) {
 #if defined(XD_TOOL_EVAL)
       return run_gen_data_map(argc, argv);
 #else
-      std::fprintf(stderr, "gen-data: this xdtool was built without the evaluator (tools/eval) that --map needs\n");
+      std::fprintf(stderr,
+                   "gen-data: this xdtool was built without the evaluator (tools/eval) that --map needs\n");
       return 2;
 #endif
     }
