@@ -27,8 +27,8 @@ packages=(
   libpng-dev
   # host file formats and command lines: JSON, npz (ZIP), CLI11 (docs/platform.md)
   nlohmann-json3-dev libzip-dev libcli11-dev
-  # user maps: ROS map_server YAML (libyaml) with PGM/PNG images (libpng), docs/maps.md
-  libyaml-dev libpng-dev
+  # user maps: ROS map_server YAML (libyaml; the PNG images need libpng-dev above), docs/maps.md
+  libyaml-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # pictures (SVG -> PNG) and dataset cross-checks with NumPy
