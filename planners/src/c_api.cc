@@ -18,6 +18,7 @@ using xd::Status;
 namespace P = xd::planners;
 
 // The C enums mirror the C++ ones value for value.
+static_assert(XD_MAX_SAMPLER_STEPS == xd::planners::kMaxSamplerSteps, "sampler steps");
 static_assert(XD_STATUS_OK == static_cast<int>(Status::kOk), "status");
 static_assert(XD_STATUS_INVALID_ARGUMENT == static_cast<int>(Status::kInvalidArgument), "status");
 static_assert(XD_STATUS_OUT_OF_RANGE == static_cast<int>(Status::kOutOfRange), "status");
@@ -222,6 +223,20 @@ const char* xd_planner_env(const xd_planner* planner) {
 
 uint32_t xd_planner_state_dim(const xd_planner* planner) {
   return planner == nullptr ? 0 : planner->planner.pack().meta().state_dim;
+}
+
+xd_status xd_planner_sampler(const xd_planner* planner, xd_sampler_info* out) {
+  if (planner == nullptr || out == nullptr) return XD_STATUS_INVALID_ARGUMENT;
+  const xd::planners::PlannerPack& pack = planner->planner.pack();
+  const xd::planners::PackSampler& s = pack.sampler();
+  *out = xd_sampler_info{};
+  out->pack_version = pack.format_version();
+  out->ddim_steps = pack.meta().default_ddim_steps;
+  out->fixed_schedule = s.fixed_schedule() ? 1u : 0u;
+  out->guidance_folded = s.guidance_folded ? 1u : 0u;
+  out->rows_per_step = s.guidance_folded ? 1u : 2u;
+  for (uint32_t i = 0; i < s.step_count && i < XD_MAX_SAMPLER_STEPS; ++i) out->timesteps[i] = s.timesteps[i];
+  return XD_STATUS_OK;
 }
 
 size_t xd_planner_arena_high_water(const xd_planner* planner) {

@@ -66,6 +66,7 @@ Status CompositionalSampler::configure(const PlannerPack& pack, QuantizedMlp* de
   layout_ = layout;
   input_dim_ = layout.input_dim;
   embed_dim_ = m.time_embed_dim;
+  rows_per_candidate_ = pack.sampler().guidance_folded ? 1 : 2;
 
   const size_t per_plan = size_t{max_candidates} * max_segments * knots_ * dim_;
   Span<float> x, x0, x_before, rows_in, rows_out, blend;
@@ -99,7 +100,8 @@ float* CompositionalSampler::estimate(uint32_t candidate, uint32_t k) const {
   return x0_ + (size_t{candidate} * max_segments_ + k) * knots_ * dim_;
 }
 
-// Two rows per candidate: conditional (row 2c) and unconditional (row 2c + 1), from `rows`.
+// rows_per_candidate_ rows per candidate from `rows`: conditional (row 2c) and unconditional
+// (row 2c + 1), or with folded guidance the conditional row alone (row c).
 void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint32_t t, float level_prev,
                                       float level_next, const float* start, const float* goal,
                                       uint32_t candidates, bool prev_updated) {
@@ -107,7 +109,7 @@ void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint3
   const bool start_inpaint = k == 0, goal_inpaint = k + 1 == K;
   const float* temb = pack_->time_embedding().data() + size_t{t} * embed_dim_;
   for (uint32_t c = 0; c < candidates; ++c) {
-    float* cond = rows + size_t{2 * c} * input_dim_;
+    float* cond = rows + size_t{rows_per_candidate_ * c} * input_dim_;
     memset(cond, 0, sizeof(float) * input_dim_);
     memcpy(cond + layout_.segment_offset, segment(c, k), sizeof(float) * knots_ * dim_);
     if (start_inpaint) memcpy(cond + layout_.segment_offset, start, sizeof(float) * dim_);
@@ -115,8 +117,10 @@ void CompositionalSampler::build_rows(float* rows, uint32_t k, uint32_t K, uint3
     cond[layout_.flag_start_inpaint] = start_inpaint ? 1.0f : 0.0f;
     cond[layout_.flag_goal_inpaint] = goal_inpaint ? 1.0f : 0.0f;
     memcpy(cond + layout_.time_embed_offset, temb, sizeof(float) * embed_dim_);
-    float* uncond = cond + input_dim_;
-    memcpy(uncond, cond, sizeof(float) * input_dim_);  // no chunks, no has_* flags, no levels
+    if (rows_per_candidate_ == 2) {
+      float* uncond = cond + input_dim_;
+      memcpy(uncond, cond, sizeof(float) * input_dim_);  // no chunks, no has_* flags, no levels
+    }
     if (has_prev) {
       const float* prev = prev_updated ? segment(c, k - 1) : x_before_ + size_t{c} * knots_ * dim_;
       memcpy(cond + layout_.prev_chunk_offset, prev + stride_knots_ * dim_,
@@ -207,9 +211,13 @@ void CompositionalSampler::update_segment(uint32_t c, uint32_t k, uint32_t K, co
   const double sqrt_abar_t = coefficients[0], sqrt_one_minus_t = coefficients[1];
   const double sqrt_abar_prev = coefficients[2], sqrt_one_minus_prev = coefficients[3];
   const uint32_t row_floats = knots_ * dim_;
-  const float* uncond = cond + row_floats;
   float* x0 = estimate(c, k);
-  for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
+  if (rows_per_candidate_ == 2) {
+    const float* uncond = cond + row_floats;
+    for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(uncond[i] + p.cfg_weight * (cond[i] - uncond[i]));
+  } else {
+    for (uint32_t i = 0; i < row_floats; ++i) x0[i] = clip1(cond[i]);  // the mix is the network's output
+  }
   if (p.guidance_scale > 0.0f)
     apply_guidance(k, x0, waypoints, p.guidance_scale, p.guidance_radius_env_steps);
   if (k == 0) memcpy(x0, start, sizeof(float) * dim_);
@@ -235,6 +243,9 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
       (p.batch_segments && (!batch_segments_ || p.prev_chunk_updated))) {
     return Status::kInvalidArgument;
   }
+  // A distilled student runs the schedule it was trained for and nothing else.
+  const PackSampler& schedule = pack_->sampler();
+  if (schedule.fixed_schedule() && p.ddim_steps != schedule.step_count) return Status::kInvalidArgument;
   for (uint32_t d = 0; d < dim_; ++d) {
     if (!is_finite(start[d]) || !is_finite(goal[d])) return Status::kInvalidArgument;
   }
@@ -259,9 +270,12 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
       const Status stop = meter.poll();
       if (stop == Status::kDeadlineExceeded || stop == Status::kCancelled) break;
     }
-    const uint32_t t = step * ratio;
+    // Uniform: t = step x ratio. Fixed: the pack's timesteps, visited in order.
+    const uint32_t at = p.ddim_steps - 1 - step;
+    const uint32_t t = schedule.fixed_schedule() ? schedule.timesteps[at] : step * ratio;
+    const uint32_t t_prev = step == 0 ? 0 : (schedule.fixed_schedule() ? schedule.timesteps[at + 1] : (step - 1) * ratio);
     const double abar_t = abar[t];
-    const double abar_prev = step == 0 ? 1.0 : abar[(step - 1) * ratio];
+    const double abar_prev = step == 0 ? 1.0 : abar[t_prev];
     const float level_t = static_cast<float>(det_sqrt(abar_t));
     const float level_prev = static_cast<float>(det_sqrt(abar_prev));
     const double sqrt_abar_t = det_sqrt(abar_t), sqrt_one_minus_t = det_sqrt(1.0 - abar_t);
@@ -271,7 +285,7 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
     if (p.batch_segments) {
       // Every segment from this step's x_t, both chunks at level t (what the default order
       // feeds too, see SamplerParams): one call for all K segments.
-      const size_t rows_per_segment = size_t{2} * N;
+      const size_t rows_per_segment = size_t{rows_per_candidate_} * N;
       for (uint32_t k = 0; k < K; ++k) {
         build_rows(rows_in_ + k * rows_per_segment * input_dim_, k, K, t, level_t, level_t, start, goal, N,
                    true);
@@ -281,7 +295,7 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
       ++stats->network_calls;
       for (uint32_t k = 0; k < K; ++k) {
         for (uint32_t c = 0; c < N; ++c) {
-          const float* cond = rows_out_ + (k * rows_per_segment + 2 * c) * row_floats;
+          const float* cond = rows_out_ + (k * rows_per_segment + rows_per_candidate_ * c) * row_floats;
           update_segment(c, k, K, cond, start, goal, waypoints, p, coefficients);
         }
       }
@@ -291,12 +305,12 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
         // chunk is its x_t from before that update (the level it was trained on).
         build_rows(rows_in_, k, K, t, p.prev_chunk_updated ? level_prev : level_t, level_t, start, goal, N,
                    p.prev_chunk_updated);
-        XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, 2 * N, precision));
+        XD_RETURN_IF_ERROR(denoiser_->run(rows_in_, rows_out_, rows_per_candidate_ * N, precision));
         ++stats->network_calls;
         for (uint32_t c = 0; c < N; ++c) {
           // Segment k+1 reads k's chunk from before this update.
           memcpy(x_before_ + size_t{c} * row_floats, segment(c, k), sizeof(float) * row_floats);
-          update_segment(c, k, K, rows_out_ + size_t{2 * c} * row_floats, start, goal, waypoints, p,
+          update_segment(c, k, K, rows_out_ + size_t{rows_per_candidate_ * c} * row_floats, start, goal, waypoints, p,
                          coefficients);
         }
       }

@@ -45,9 +45,15 @@ Status PlannerPack::open(ByteSpan bytes) {
   tdr_ = denoiser_ = golden_ = ByteSpan();
   alphas_cumprod_ = time_embedding_ = Span<const float>();
   golden_count_ = 0;
+  sampler_ = PackSampler();
+  version_ = 0;
   if (bytes.data() == nullptr) return fail(Status::kInvalidArgument, "null buffer");
   if (reinterpret_cast<uintptr_t>(bytes.data()) % 4 != 0) return fail(Status::kInvalidArgument, "buffer not 4-byte aligned");
-  const Status s = blob_.open(bytes, kPackMagic, kPackVersion);
+  // The blob reader takes one version: peek at the header's (offset 4) to pick 1 or 2; any
+  // other value, or a short buffer, fails in open() as before.
+  const uint16_t version =
+      bytes.size() >= 6 && load_le16(bytes.data() + 4) == kPackVersionNoSampler ? kPackVersionNoSampler : kPackVersion;
+  const Status s = blob_.open(bytes, kPackMagic, version);
   if (s != Status::kOk) return fail(s, blob_.error().message);
 
   ByteSpan meta, graph, schedule;
@@ -81,6 +87,12 @@ Status PlannerPack::open(ByteSpan bytes) {
   XD_RETURN_IF_ERROR(parse_graph(graph));
   XD_RETURN_IF_ERROR(parse_schedule(schedule));
   XD_RETURN_IF_ERROR(parse_golden(golden_));
+  if (version == kPackVersion) {
+    ByteSpan sampler;
+    if (blob_.find(kSectionSampler, &sampler) != Status::kOk) return fail(Status::kNotFound, "no SMPL section");
+    XD_RETURN_IF_ERROR(parse_sampler(sampler));
+  }
+  version_ = version;
   open_ = true;
   error_ = "ok";
   return Status::kOk;
@@ -230,6 +242,33 @@ Status PlannerPack::parse_golden(ByteSpan section) {
   }
   if (r.remaining() != 0) return fail(Status::kCorrupt, "GOLD: trailing bytes");
   golden_count_ = count;
+  return Status::kOk;
+}
+
+Status PlannerPack::parse_sampler(ByteSpan section) {
+  ByteReader r(section);
+  const uint32_t format = r.u32(), flags = r.u32(), steps = r.u32(), reserved = r.u32();
+  if (r.status() != Status::kOk) return fail(Status::kCorrupt, "SMPL: short header");
+  if (format != kSamplerFormat || reserved != 0 || (flags & ~kSamplerFlagGuidanceFolded) != 0) {
+    return fail(Status::kCorrupt, "SMPL: unknown format or flags");
+  }
+  if (steps > kMaxSamplerSteps || section.size() != kSamplerHeaderBytes + 4ull * steps) {
+    return fail(Status::kCorrupt, "SMPL: step count out of range or not the section size");
+  }
+  const bool folded = (flags & kSamplerFlagGuidanceFolded) != 0;
+  if (folded && steps == 0) return fail(Status::kCorrupt, "SMPL: folded guidance needs a fixed schedule");
+  if (steps > 0 && meta_.default_ddim_steps != steps) {
+    return fail(Status::kCorrupt, "SMPL: META default_ddim_steps is not the schedule's length");
+  }
+  const Span<const uint32_t> t = view<uint32_t>(r.bytes(4ull * steps));
+  for (uint32_t i = 0; i < steps; ++i) {
+    if (t[i] >= meta_.diffusion_steps_t || (i > 0 && t[i] >= t[i - 1])) {
+      return fail(Status::kCorrupt, "SMPL: timesteps must decrease strictly below T");
+    }
+  }
+  sampler_.step_count = steps;
+  sampler_.timesteps = t;
+  sampler_.guidance_folded = folded;
   return Status::kOk;
 }
 

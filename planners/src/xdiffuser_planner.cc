@@ -260,6 +260,7 @@ Status Planner::check_request(const PlanRequest& request) const {
   const uint32_t ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   if (segments == 0 || segments > config_.max_segments || request.candidates == 0 ||
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
+      (pack_.sampler().fixed_schedule() && ddim_steps != pack_.sampler().step_count) ||
       !(request.waypoint_interval_tdr > 0.0f) ||
       !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
       !(request.guidance_radius_env_steps >= 0.0f && request.guidance_radius_env_steps <= 1024.0f) ||
@@ -300,7 +301,7 @@ void Planner::apply_feedback(const PlanRequest& request, PlanStats* stats) {
 }
 
 uint64_t Planner::ddim_step_estimate_us(uint32_t segments, uint32_t candidates) const {
-  return (row_cost_ns_ * segments * 2 * candidates + 999) / 1000;
+  return (row_cost_ns_ * segments * sampler_.rows_per_candidate() * candidates + 999) / 1000;
 }
 
 // One dry DDIM step at the widest batch (K = 1, N = max_candidates) gives the first prediction
@@ -325,7 +326,7 @@ void Planner::measure_ddim_step_cost() {
 // Follows the slowest recent plan: a slower observation replaces the prediction at once, a
 // faster one pulls it down by a quarter of the difference.
 void Planner::learn_ddim_step_cost(uint64_t elapsed_us, uint32_t network_calls, uint32_t candidates) {
-  const uint64_t rows = uint64_t{network_calls} * 2 * candidates;
+  const uint64_t rows = uint64_t{network_calls} * sampler_.rows_per_candidate() * candidates;
   if (rows == 0) return;
   const uint64_t observed_ns = elapsed_us * 1000 / rows;
   row_cost_ns_ = observed_ns >= row_cost_ns_ ? observed_ns : (3 * row_cost_ns_ + observed_ns) / 4;

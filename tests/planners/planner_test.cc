@@ -442,5 +442,194 @@ TEST(PlannerPackErrors, DamagedOrTruncatedPackIsRefused) {
   EXPECT_FALSE(planner.configured());
 }
 
+
+// ---- The pack's sampler (SMPL section): teacher packs of every version, distilled students.
+
+// A planner over its own copy of a pack, with the fixture's caps.
+struct OwnPlanner {
+  explicit OwnPlanner(std::vector<uint8_t> bytes, const Clock* clock = nullptr) : pack(std::move(bytes)) {
+    size_t need = 0;
+    status = Planner::arena_bytes(ByteSpan(pack.data(), pack.size()), config, &need);
+    if (status != Status::kOk) return;
+    buffer.assign(need, 0);
+    arena = std::make_unique<Arena>(buffer.data(), buffer.size());
+    status = planner.configure(ByteSpan(pack.data(), pack.size()), *arena, config, clock);
+  }
+  std::vector<uint8_t> pack;
+  PlannerConfig config;
+  std::vector<uint8_t> buffer;
+  std::unique_ptr<Arena> arena;
+  Planner planner;
+  Status status = Status::kOk;
+};
+
+PlanRequest square_request(Method method = Method::kXDiffuser) {
+  PlanRequest r;
+  r.method = method;
+  r.start[0] = 1;
+  r.start[1] = 1;
+  r.goal[0] = 9;
+  r.goal[1] = 8;
+  r.seed = 7;
+  r.link_k = 12;
+  r.guidance_scale = 0.2f;
+  return r;
+}
+
+uint64_t hash_of(const Plan& plan) {
+  uint64_t h = fnv1a64(plan.states.data(), plan.states.size_bytes());
+  return fnv1a64(&plan.steps, sizeof(plan.steps), h);
+}
+
+// GIVEN one teacher pack as version 1 (no SMPL), version 2 with the free schedule, and version 2
+// with its uniform 10-step schedule written out as a fixed one WHEN planning THEN the plans are
+// the same bits (the fixed-schedule path computes the levels the uniform one does).
+TEST(PackSampler, ATeacherPlansTheSameBitsInEveryPackVersion) {
+  std::vector<uint8_t> v2;
+  ASSERT_EQ(test::build_open_square_pack(&v2), "");
+  std::vector<uint8_t> v1, fixed;
+  ASSERT_EQ(test::with_sampler(v2, kPackVersionNoSampler, {}, false, &v1), "");
+  ASSERT_EQ(test::with_sampler(v2, kPackVersion, {459, 408, 357, 306, 255, 204, 153, 102, 51, 0}, false, &fixed), "");
+  OwnPlanner a(v2), b(v1), c(fixed);
+  ASSERT_EQ(a.status, Status::kOk);
+  ASSERT_EQ(b.status, Status::kOk);
+  ASSERT_EQ(c.status, Status::kOk);
+  EXPECT_EQ(a.planner.pack().format_version(), kPackVersion);
+  EXPECT_EQ(b.planner.pack().format_version(), kPackVersionNoSampler);
+  EXPECT_FALSE(b.planner.pack().sampler().fixed_schedule());
+  EXPECT_TRUE(c.planner.pack().sampler().fixed_schedule());
+  for (Method method : {Method::kXDiffuser, Method::kCompositionalDiffusion}) {
+    Plan pa, pb, pc;
+    ASSERT_EQ(a.planner.plan(square_request(method), Budget{}, &pa), Status::kOk);
+    ASSERT_EQ(b.planner.plan(square_request(method), Budget{}, &pb), Status::kOk);
+    ASSERT_EQ(c.planner.plan(square_request(method), Budget{}, &pc), Status::kOk);
+    ASSERT_EQ(pa.stats.ddim_steps_done, 10u);
+    EXPECT_EQ(hash_of(pa), hash_of(pb)) << method_name(method);
+    EXPECT_EQ(hash_of(pa), hash_of(pc)) << method_name(method);
+  }
+}
+
+// GIVEN a folded student (the writer's pack) WHEN planning THEN it runs its own step count only,
+// one network row per segment and step, without heap, the same bits every time; and since the
+// synthetic net's output does not depend on its input (conditional == unconditional), it plans
+// the teacher's bits at the same levels.
+TEST(PackSampler, AFoldedStudentRunsItsScheduleWithOneRowPerSegment) {
+  std::vector<uint8_t> student, teacher, teacher_two_levels;
+  ASSERT_EQ(test::build_open_square_student_pack(&student, {256, 0}), "");
+  ASSERT_EQ(test::build_open_square_pack(&teacher), "");
+  ASSERT_EQ(test::with_sampler(teacher, kPackVersion, {256, 0}, true, &teacher_two_levels), "");
+  OwnPlanner s(student), t(teacher), folded(teacher_two_levels);
+  ASSERT_EQ(s.status, Status::kOk);
+  ASSERT_EQ(t.status, Status::kOk);
+  ASSERT_EQ(folded.status, Status::kOk);
+  const PackSampler& smpl = s.planner.pack().sampler();
+  ASSERT_TRUE(smpl.fixed_schedule());
+  EXPECT_TRUE(smpl.guidance_folded);
+  ASSERT_EQ(smpl.step_count, 2u);
+  EXPECT_EQ(smpl.timesteps[0], 256u);
+  EXPECT_EQ(s.planner.pack().meta().default_ddim_steps, 2u);
+
+  PlanRequest r = square_request();
+  Plan plan, again;
+  ASSERT_EQ(s.planner.plan(r, Budget{}, &plan), Status::kOk);
+  EXPECT_EQ(plan.source, PlanSource::kDenoiser);
+  EXPECT_EQ(plan.stats.ddim_steps_done, 2u);
+  EXPECT_EQ(plan.stats.network_calls, 2u * plan.stats.segments);
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(s.planner.plan(r, Budget{}, &again), Status::kOk);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_EQ(hash_of(plan), hash_of(again));
+  r.ddim_steps = 2;
+  EXPECT_EQ(s.planner.check_request(r), Status::kOk);
+  r.ddim_steps = 3;  // a student has no other schedule
+  EXPECT_EQ(s.planner.check_request(r), Status::kInvalidArgument);
+  EXPECT_EQ(s.planner.plan(r, Budget{}, &again), Status::kInvalidArgument);
+
+  Plan teacher_plan, folded_plan;
+  PlanRequest tr = square_request();
+  tr.ddim_steps = 2;  // uniform 2 steps: levels 256, 0
+  ASSERT_EQ(t.planner.plan(tr, Budget{}, &teacher_plan), Status::kOk);
+  ASSERT_EQ(folded.planner.plan(square_request(), Budget{}, &folded_plan), Status::kOk);
+  EXPECT_EQ(hash_of(folded_plan), hash_of(teacher_plan));
+}
+
+// GIVEN 1- and 2-step students and a deadline that lands on every clock read of a plan in turn
+// WHEN planning THEN each plan is either the whole denoise or, cut short, the route's
+// interpolation (the graph-only plan's bits), or, when it fires before the route exists, no
+// plan with outcome timeout: never a partial denoise.
+TEST(PackSampler, AStudentsDeadlineSweepNeverHandsOutAPartialDenoise) {
+  for (const std::vector<uint32_t>& schedule : {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
+    std::vector<uint8_t> bytes;
+    ASSERT_EQ(test::build_open_square_student_pack(&bytes, schedule), "");
+    OwnPlanner s(bytes);
+    ASSERT_EQ(s.status, Status::kOk);
+    const uint32_t steps = static_cast<uint32_t>(schedule.size());
+    Plan graph;
+    ASSERT_EQ(s.planner.plan(square_request(Method::kGraphOnly), Budget{}, &graph), Status::kOk);
+    ReadCountingClock clock;
+    Budget budget;
+    budget.clock = &clock;
+    Plan plan;
+    ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
+    ASSERT_EQ(plan.stats.ddim_steps_done, steps);
+    const uint64_t reads = clock.reads;
+    uint32_t whole = 0, route = 0, none = 0;
+    for (uint64_t at = 0; at <= reads + 2; ++at) {
+      clock.reads = 0;
+      budget.deadline = Deadline{at};
+      ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk) << at;
+      if (!plan.cut_short) {
+        ++whole;
+        EXPECT_EQ(plan.source, PlanSource::kDenoiser) << at;
+        EXPECT_EQ(plan.stats.ddim_steps_done, steps) << at;
+      } else if (plan.source == PlanSource::kRouteInterpolation) {
+        ++route;
+        EXPECT_EQ(hash_of(plan), hash_of(graph)) << at;
+        EXPECT_LT(plan.stats.ddim_steps_done, steps) << at;
+      } else {  // the deadline fired before the route existed: no plan, said so
+        ++none;
+        EXPECT_EQ(plan.steps, 0u) << at;
+        EXPECT_EQ(plan.outcome, PlanOutcome::kTimeout) << at;
+        EXPECT_EQ(plan.stats.network_calls, 0u) << at;
+      }
+    }
+    EXPECT_GT(whole, 0u);
+    EXPECT_GT(route, 0u);
+    EXPECT_GT(none, 0u);
+  }
+}
+
+// The first (and, with one step, only) DDIM step of a student starts only if its predicted
+// cost fits: the prediction counts one row per segment, not the guidance pair.
+TEST(PackSampler, AStudentsStepThatWouldOverrunTheDeadlineDoesNotStart) {
+  std::vector<uint8_t> bytes;
+  ASSERT_EQ(test::build_open_square_student_pack(&bytes, {459}), "");
+  OneStepClock configure_clock(8000);  // the dry step (K = 1, N = 40: 40 rows) took 8 ms
+  OwnPlanner s(bytes, &configure_clock);
+  ASSERT_EQ(s.status, Status::kOk);
+  const uint32_t segments = s.planner.pack().meta().default_segments_k;
+  const uint64_t step_us = s.planner.ddim_step_estimate_us(segments, 1);
+  EXPECT_EQ(step_us, 8000u * segments / s.config.max_candidates);
+
+  ManualClock clock(configure_clock.later_us);
+  Budget budget;
+  budget.clock = &clock;
+  budget.deadline = Deadline{clock.now_us() + step_us / 2};
+  Plan plan;
+  ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
+  EXPECT_EQ(plan.stats.network_calls, 0u);
+  EXPECT_TRUE(plan.cut_short);
+  EXPECT_EQ(plan.source, PlanSource::kRouteInterpolation);
+  EXPECT_GT(plan.steps, 0u);
+
+  budget.deadline = Deadline{clock.now_us() + 2 * step_us};
+  ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
+  EXPECT_FALSE(plan.cut_short);
+  EXPECT_EQ(plan.source, PlanSource::kDenoiser);
+  EXPECT_EQ(plan.stats.ddim_steps_done, 1u);
+}
+
 }  // namespace
 }  // namespace xd::planners

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -752,6 +753,165 @@ int run_export(int argc, char** argv) {
     std::fprintf(stderr, "calibration search: tdr %s\ncalibration search: denoiser %s\n",
                  rep.tdr_calibration.c_str(), rep.denoiser_calibration.c_str());
   }
+  return 0;
+}
+
+// xdtool distill: a pack's denoiser -> a few-step student pack (trainers.h: distill_denoiser).
+namespace {
+
+// The teacher's schedule: a fixed one from the pack, else the uniform DDIM schedule the sampler
+// runs at the pack's default step count (t = step x T / steps, step = steps-1 .. 0).
+std::vector<uint32_t> teacher_schedule(const planners::PlannerPack& pack) {
+  const planners::PackSampler& s = pack.sampler();
+  if (s.fixed_schedule()) return std::vector<uint32_t>(s.timesteps.begin(), s.timesteps.end());
+  const uint32_t steps = pack.meta().default_ddim_steps, ratio = pack.meta().diffusion_steps_t / steps;
+  std::vector<uint32_t> t;
+  for (uint32_t step = steps; step-- > 0;) t.push_back(step * ratio);
+  return t;
+}
+
+std::string default_distill_run(const std::string& out) {
+  const char* home = std::getenv("HOME");
+  const std::string stem = std::filesystem::path(out).stem().string();
+  return std::string(home != nullptr && *home != '\0' ? home : ".") + "/.cache/xdiffuser/runs/distill-" + stem;
+}
+
+}  // namespace
+
+int run_distill(int argc, char** argv) {
+  std::vector<OptionSpec> specs = {
+      text("pack", "the teacher pack (.xdp)", true),
+      kData,
+      text("out", "the student pack to write (.xdp)", true),
+      integer("steps", "the student's DDIM steps", "4", 1, planners::kMaxSamplerSteps),
+      text("run", "checkpoint directory (default ~/.cache/xdiffuser/runs/distill-<out's name>)"),
+      integer("round-steps", "training steps per halving round", "6000", 1, 1e8),
+      integer("batch", "batch size", "256", 1, 65536),
+      real("lr", "learning rate", "1e-4", 1e-9, 1.0),
+      integer("warmup", "linear learning-rate warm-up steps per round", "200", 0, 1e8),
+      real("lr-final-ratio", "cosine decay to lr x this at each round's end", "0.1", 0.0, 1.0),
+      integer("threads", "LibTorch intra-op threads (OpenBLAS threads: OPENBLAS_NUM_THREADS)", "1", 1, 256),
+      integer("seed", "training seed", "1", 0, 18446744073709551615.0),
+      flag("resume", "continue from the run directory's checkpoint"),
+      integer("checkpoint-every", "steps between checkpoints", "1000", 1, 1e8),
+      integer("progress-every", "steps between progress lines", "200", 1, 1e8),
+      flag("quiet", "no progress lines"),
+      real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0)};
+  Args a;
+  int exit_code = 0;
+  if (!parse("distill",
+             "Progressive distillation of PACK's denoiser into a student that plans in --steps DDIM\n"
+             "steps with the classifier-free guidance mix (at the pack's cfg_weight) folded in: one\n"
+             "network run per segment and step instead of the pair. Each round halves the teacher's\n"
+             "steps (20 -> 10 -> 5 -> ...), the last stops at --steps. --data is the dataset the pack\n"
+             "was trained on (xdtool gen-data regenerates it; tools/learn/reproduce_packs.sh has the\n"
+             "seeds): its windows are noised to the student's levels, the teacher's steps give the\n"
+             "targets. The student is quantized (calibrated on the rows the sampler feeds it) and must\n"
+             "pass the int8 parity bound on its golden rows (max |int8 - float| <= 0.05 max(1, |y|));\n"
+             "at the default percentile, else at min/max, else nothing is written. TDR, graph, schedule\n"
+             "and META come from PACK unchanged (default_ddim_steps = --steps); the pack's SMPL section\n"
+             "stores the student's timesteps and the folded guidance.",
+             specs, argc, argv, &a, &exit_code)) {
+    return exit_code;
+  }
+  std::vector<uint8_t> source;
+  std::string err = hal::read_whole_file(a.get("pack"), hal::kMaxPackFileBytes, &source);
+  planners::PlannerPack pack;
+  if (err.empty() && pack.open(ByteSpan(source.data(), source.size())) != Status::kOk) {
+    err = a.get("pack") + ": " + pack.error();
+  }
+  if (!err.empty()) {
+    std::fprintf(stderr, "distill: %s\n", err.c_str());
+    return 1;
+  }
+  sim::Dataset data;
+  if (!load_data(a.get("data"), &data, "distill")) return 1;
+  if (data.observation_dim != pack.meta().state_dim) {
+    std::fprintf(stderr, "distill: the dataset has %u state dimensions, the pack %u\n", data.observation_dim,
+                 pack.meta().state_dim);
+    return 1;
+  }
+  const std::string run = a.get("run", default_distill_run(a.get("out")));
+  if (!ensure_dir(run, "distill")) return 1;
+  FloatNet teacher;
+  err = net_from_pack(a.get("pack"), planners::kSectionDenoiser, &teacher);
+  if (!err.empty()) {
+    std::fprintf(stderr, "distill: %s\n", err.c_str());
+    return 1;
+  }
+  learn::DistillOptions o;
+  o.common.steps = static_cast<uint32_t>(a.num("round-steps", 6000));
+  o.common.batch = static_cast<uint32_t>(a.num("batch", 256));
+  o.common.learning_rate = static_cast<float>(a.num("lr", 1e-4));
+  o.common.seed = a.u64("seed", 1);
+  o.common.out_dir = run;
+  o.common.resume = a.has("resume");
+  o.common.checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 1000));
+  o.common.progress_every = static_cast<uint32_t>(a.num("progress-every", 200));
+  o.common.quiet = a.has("quiet");
+  o.common.threads = static_cast<uint32_t>(a.num("threads", 1));
+  o.common.warmup_steps = static_cast<uint32_t>(a.num("warmup", 200));
+  o.common.lr_final_ratio = static_cast<float>(a.num("lr-final-ratio", 0.1));
+  o.target_steps = static_cast<uint32_t>(a.num("steps", 4));
+  o.teacher_timesteps = teacher_schedule(pack);
+  o.teacher_folded = pack.sampler().guidance_folded;
+  o.cfg_weight = pack.meta().cfg_weight;
+  if (!o.common.quiet) {
+    std::printf("distill: %s -> %s, %zu -> %u steps, guidance w %.2f %s, checkpoints in %s\n", a.get("pack").c_str(),
+                a.get("out").c_str(), o.teacher_timesteps.size(), o.target_steps, o.cfg_weight,
+                o.teacher_folded ? "(already folded)" : "folded in", run.c_str());
+    std::fflush(stdout);
+  }
+  learn::DistillResult result;
+  err = learn::distill_denoiser(data, teacher, o, &result);
+  if (err.empty()) err = learn::save_float_net(run + "/student.xdfn", result.student);
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  float bound_scale = 1.0f;
+  for (float v : result.student.golden_output) bound_scale = std::max(bound_scale, std::fabs(v));
+  const float bound = 0.05f * bound_scale;
+  learn::StudentPackInputs in;
+  in.source = &source;
+  in.student = result.student;
+  in.calibration = result.calibration;
+  in.timesteps = result.timesteps;
+  std::vector<uint8_t> out;
+  learn::PackReport rep;
+  // The default percentile, else the per-tensor search on held-out rows, else min/max.
+  std::string calibration;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    in.activation_percentile = attempt == 2 ? 100.0 : a.num("activation-percentile", 99.999);
+    in.holdout = attempt == 1 ? result.holdout : std::vector<float>();
+    err = learn::build_student_pack(in, &out, &rep);
+    if (!err.empty()) break;
+    calibration = attempt == 1 ? "search: " + rep.denoiser_calibration
+                               : "percentile " + std::to_string(in.activation_percentile);
+    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n", calibration.c_str(),
+                 rep.denoiser_max_abs_error, bound);
+    if (rep.denoiser_max_abs_error <= bound) break;
+  }
+  if (err.empty() && !(rep.denoiser_max_abs_error <= bound)) {
+    err = "the student misses the int8 parity bound; nothing written (float weights: " + run + "/student.xdfn)";
+  }
+  if (!err.empty()) {
+    std::fprintf(stderr, "distill: %s\n", err.c_str());
+    return 1;
+  }
+  std::ofstream f(a.get("out"), std::ios::binary);
+  f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));
+  if (!f) {
+    std::fprintf(stderr, "distill: cannot write %s\n", a.get("out").c_str());
+    return 1;
+  }
+  std::string ts;
+  for (uint32_t t : result.timesteps) ts += (ts.empty() ? "" : ",") + std::to_string(t);
+  std::printf("{\"command\":\"distill\",\"env\":\"%s\",\"steps\":%zu,\"timesteps\":[%s],\"guidance_folded\":true,"
+              "\"train_steps\":%u,\"seconds\":%.1f,\"bytes\":%zu,\"denoiser_int8_max_abs_error\":%.5f,"
+              "\"parity_bound\":%.5f,\"calibration\":\"%s\"}\n",
+              pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
+              rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
   return 0;
 }
 

@@ -80,6 +80,48 @@ void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t epis
   }
 }
 
+void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, Pcg32& rng, float* x0) {
+  const uint32_t d = data.observation_dim;
+  // A window of 160 env steps over [64 copies of the first state] + the episode.
+  const uint32_t ep = rng.bounded(episodes_used);
+  const uint32_t begin = data.episode_begin(ep), end = data.episode_end(ep);
+  const uint32_t padded = dl::kPadFirstEnvSteps + (end - begin);
+  const uint32_t span = dl::kSegmentEnvSteps;
+  const uint32_t start = padded > span ? rng.bounded(padded - span + 1) : 0;
+  for (uint32_t j = 0; j < dl::kSegmentKnots; ++j) {
+    const uint32_t p = start + j * dl::kKnotStrideEnvSteps;
+    uint32_t row = p < dl::kPadFirstEnvSteps ? begin : begin + (p - dl::kPadFirstEnvSteps);
+    if (row >= end) row = end - 1;  // short episodes hold their last state
+    normalize_row(lim, data.observation(row), &x0[j * d]);
+  }
+}
+
+void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, uint32_t batch,
+                            uint32_t student_steps, double p_neighbour, Pcg32& rng, Gaussian& gauss,
+                            DistillWindows* out) {
+  const dl::Layout L = dl::layout_for(data.observation_dim);
+  out->x0.resize(static_cast<size_t>(batch) * L.segment_floats);
+  out->noise.resize(out->x0.size());
+  out->prev_noise.resize(static_cast<size_t>(batch) * L.chunk_floats);
+  out->next_noise.resize(out->prev_noise.size());
+  for (auto* v : {&out->has_prev, &out->has_next, &out->start_inpaint, &out->goal_inpaint}) v->resize(batch);
+  out->step.resize(batch);
+  for (uint32_t b = 0; b < batch; ++b) {
+    sample_window(data, lim, episodes_used, rng, &out->x0[static_cast<size_t>(b) * L.segment_floats]);
+    for (uint32_t k = 0; k < L.segment_floats; ++k) out->noise[size_t{b} * L.segment_floats + k] = gauss.next_f(rng);
+    for (uint32_t k = 0; k < L.chunk_floats; ++k) {
+      out->prev_noise[size_t{b} * L.chunk_floats + k] = gauss.next_f(rng);
+      out->next_noise[size_t{b} * L.chunk_floats + k] = gauss.next_f(rng);
+    }
+    const bool prev = rng.uniform() < p_neighbour, next = rng.uniform() < p_neighbour;
+    out->has_prev[b] = prev ? 1.0f : 0.0f;
+    out->start_inpaint[b] = prev ? 0.0f : 1.0f;
+    out->has_next[b] = next ? 1.0f : 0.0f;
+    out->goal_inpaint[b] = next ? 0.0f : 1.0f;
+    out->step[b] = rng.bounded(student_steps);
+  }
+}
+
 void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
                            const std::vector<float>& ac, const std::vector<float>& emb, uint32_t batch, Pcg32& rng,
                            Gaussian& gauss, DenoiserBatch* out) {
@@ -94,18 +136,7 @@ void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t
   for (uint32_t b = 0; b < batch; ++b) {
     float* in = &out->input[static_cast<size_t>(b) * L.input_dim];
     float* w = &out->weight[static_cast<size_t>(b) * L.output_dim];
-    // A window of 160 env steps over [64 copies of the first state] + the episode.
-    const uint32_t ep = rng.bounded(episodes_used);
-    const uint32_t begin = data.episode_begin(ep), end = data.episode_end(ep);
-    const uint32_t padded = dl::kPadFirstEnvSteps + (end - begin);
-    const uint32_t span = dl::kSegmentEnvSteps;
-    const uint32_t start = padded > span ? rng.bounded(padded - span + 1) : 0;
-    for (uint32_t j = 0; j < dl::kSegmentKnots; ++j) {
-      const uint32_t p = start + j * dl::kKnotStrideEnvSteps;
-      uint32_t row = p < dl::kPadFirstEnvSteps ? begin : begin + (p - dl::kPadFirstEnvSteps);
-      if (row >= end) row = end - 1;  // short episodes hold their last state
-      normalize_row(lim, data.observation(row), &x0[j * d]);
-    }
+    sample_window(data, lim, episodes_used, rng, x0.data());
     std::copy(x0.begin(), x0.end(), &out->target[static_cast<size_t>(b) * L.output_dim]);
     const uint32_t t = rng.bounded(T);
     const float sa = std::sqrt(ac[t]), sn = std::sqrt(1.0f - ac[t]);

@@ -31,7 +31,23 @@ struct PackReport {
   std::string tdr_calibration, denoiser_calibration;  // the search's choices (describe_calibration), or ""
 };
 
-// "" and the file bytes, or an error message.
+// "" and the file bytes (a version-2 pack whose SMPL section says: the free schedule with the
+// guidance pair), or an error message.
 std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackReport* report);
+
+// A distilled student's pack: the source pack's META (default_ddim_steps = the schedule's
+// length, the student's training steps), TDRN, GRPH, SCHD and TDR golden records byte for
+// byte; the student quantized into DNSN with its golden rows and measured int8 error; an SMPL
+// section with the fixed schedule and the guidance folded.
+struct StudentPackInputs {
+  const std::vector<uint8_t>* source = nullptr;  // the teacher pack's bytes (4-byte aligned storage)
+  FloatNet student;                               // with golden rows
+  std::vector<float> calibration;                 // rows x input_dim the sampler feeds it
+  std::vector<uint32_t> timesteps;                // the fixed schedule
+  double activation_percentile = 99.999;
+  // Non-empty: the per-tensor percentile search (quantize_net_searched) on these held-out rows.
+  std::vector<float> holdout;
+};
+std::string build_student_pack(const StudentPackInputs& in, std::vector<uint8_t>* pack, PackReport* report);
 
 }  // namespace xd::learn

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "data_parallel_group.h"
 #include "schedule.h"
@@ -684,6 +685,316 @@ std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions&
     return "probe-denoiser: --arch is mlp or tcn";
   } catch (const std::exception& e) {
     return std::string("probe-denoiser: ") + e.what();
+  }
+}
+
+// ---- Progressive distillation (trainers.h: distill_denoiser) ----
+
+std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher, uint32_t target_steps) {
+  std::vector<std::vector<uint32_t>> rounds = {teacher};
+  while (rounds.back().size() > target_steps && target_steps > 0) {
+    const std::vector<uint32_t>& from = rounds.back();
+    const size_t n = from.size();
+    const size_t m = std::max<size_t>(target_steps, (n + 1) / 2);
+    // m groups of consecutive teacher steps, the longer ones first (the noisiest levels).
+    std::vector<uint32_t> next;
+    size_t at = 0;
+    for (size_t g = 0; g < m; ++g) {
+      next.push_back(from[at]);
+      at += n / m + (g < n % m ? 1 : 0);
+    }
+    rounds.push_back(std::move(next));
+  }
+  return rounds;
+}
+
+namespace {
+
+// The sampler's rows (compositional_sampler.cc: build_rows) and its DDIM update, batched in
+// torch over a batch of DistillWindows.
+struct DistillRows {
+  DistillRows(const dl::Layout& layout, const std::vector<float>& ac, const std::vector<float>& emb)
+      : L(layout) {
+    abar = torch::from_blob(const_cast<float*>(ac.data()), {static_cast<int64_t>(ac.size())}).clone();
+    temb = torch::from_blob(const_cast<float*>(emb.data()),
+                            {static_cast<int64_t>(ac.size()), static_cast<int64_t>(dl::kTimeEmbedDim)})
+               .clone();
+  }
+  void set_batch(const DistillWindows& w) {
+    const int64_t B = static_cast<int64_t>(w.step.size());
+    auto rows = [&](const std::vector<float>& v) {
+      return torch::from_blob(const_cast<float*>(v.data()), {B, static_cast<int64_t>(v.size()) / B}).clone();
+    };
+    x0 = rows(w.x0);
+    noise = rows(w.noise);
+    prev_noise = rows(w.prev_noise);
+    next_noise = rows(w.next_noise);
+    has_prev = rows(w.has_prev);
+    has_next = rows(w.has_next);
+    start_in = rows(w.start_inpaint);
+    goal_in = rows(w.goal_inpaint);
+  }
+  // The inpainted ends of x (B x segment_floats) replaced by the window's.
+  torch::Tensor inpaint(const torch::Tensor& x) const {
+    const int64_t D = L.state_dim, F = L.segment_floats;
+    const torch::Tensor first = start_in * x0.slice(1, 0, D) + (1 - start_in) * x.slice(1, 0, D);
+    const torch::Tensor last = goal_in * x0.slice(1, F - D, F) + (1 - goal_in) * x.slice(1, F - D, F);
+    return torch::cat({first, x.slice(1, D, F - D), last}, 1);
+  }
+  // Conditional rows at levels t (B, int64), or the unconditional rows of the guidance pair.
+  torch::Tensor rows(const torch::Tensor& x, const torch::Tensor& t, bool conditional) const {
+    const int64_t F = L.segment_floats, C = L.chunk_floats, B = x.size(0);
+    const torch::Tensor a = abar.index_select(0, t).unsqueeze(1);
+    const torch::Tensor sa = torch::sqrt(a), sn = torch::sqrt(1 - a);
+    const torch::Tensor e = temb.index_select(0, t);
+    const torch::Tensor seg = inpaint(x);
+    if (!conditional) {
+      const torch::Tensor z = torch::zeros({B, 2 * C + 2});
+      return torch::cat({seg, z, start_in, goal_in, torch::zeros({B, 2}), e}, 1);
+    }
+    const torch::Tensor prev = (sa * x0.slice(1, 0, C) + sn * prev_noise) * has_prev;
+    const torch::Tensor next = (sa * x0.slice(1, F - C, F) + sn * next_noise) * has_next;
+    return torch::cat({seg, prev, next, has_prev, has_next, start_in, goal_in, sa * has_prev, sa * has_next, e}, 1);
+  }
+  // The sampler's x0 estimate at levels t: guidance mix (or the folded output), clipped, ends inpainted.
+  torch::Tensor x0_estimate(Net& net, const torch::Tensor& x, const torch::Tensor& t, bool pair, float w) const {
+    torch::Tensor est;
+    if (pair) {
+      const int64_t B = x.size(0);
+      const torch::Tensor out = net->forward(torch::cat({rows(x, t, true), rows(x, t, false)}));
+      const torch::Tensor c = out.slice(0, 0, B), u = out.slice(0, B);
+      est = u + w * (c - u);
+    } else {
+      est = net->forward(rows(x, t, true));
+    }
+    return inpaint(torch::clamp(est, -1.0, 1.0));
+  }
+  // Loss weights: 0 on inpainted knots (as in training).
+  torch::Tensor weights() const {
+    const int64_t D = L.state_dim, F = L.segment_floats;
+    const int64_t B = x0.size(0);
+    return torch::cat({(1 - start_in).expand({B, D}), torch::ones({B, F - 2 * D}), (1 - goal_in).expand({B, D})}, 1);
+  }
+  dl::Layout L;
+  torch::Tensor abar, temb;
+  torch::Tensor x0, noise, prev_noise, next_noise, has_prev, has_next, start_in, goal_in;
+};
+
+// One student step of a round: its level, and the teacher's levels it spans (teacher schedule
+// indices [first, first + count); the level after the last is the next student step's, or clean).
+struct StudentStep {
+  uint32_t t;
+  std::vector<int64_t> teacher_t;  // the teacher's levels, in order
+  int64_t end_t;                   // -1: the clean sample
+};
+std::vector<StudentStep> student_steps(const std::vector<uint32_t>& teacher, const std::vector<uint32_t>& student) {
+  std::vector<StudentStep> out;
+  size_t at = 0;
+  for (size_t j = 0; j < student.size(); ++j) {
+    StudentStep s{student[j], {}, j + 1 < student.size() ? int64_t{student[j + 1]} : -1};
+    while (at < teacher.size() && (j + 1 == student.size() || teacher[at] > student[j + 1])) {
+      s.teacher_t.push_back(teacher[at++]);
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+struct DistillCheckpoint {
+  std::string path;
+  void save(uint32_t round, uint32_t step, Net& teacher, Net& student, Net& ema, torch::optim::Optimizer& opt) {
+    torch::serialize::OutputArchive ar;
+    ar.write("round", torch::tensor(static_cast<int64_t>(round)));
+    ar.write("step", torch::tensor(static_cast<int64_t>(step)));
+    std::pair<const char*, Net*> nets[] = {{"teacher", &teacher}, {"student", &student}, {"ema", &ema}};
+    for (auto& [name, net] : nets) {
+      torch::serialize::OutputArchive m;
+      (*net)->save(m);
+      ar.write(name, m);
+    }
+    torch::serialize::OutputArchive o;
+    opt.save(o);
+    ar.write("optimizer", o);
+    const std::string tmp = path + ".tmp";
+    ar.save_to(tmp);
+    std::filesystem::rename(tmp, path);
+  }
+  bool load(const FloatNet& shape, uint32_t* round, uint32_t* step, Net& teacher, Net& student, Net& ema,
+            torch::optim::Optimizer& opt) {
+    if (!std::filesystem::exists(path)) return false;
+    torch::serialize::InputArchive ar;
+    ar.load_from(path);
+    torch::Tensor r, s;
+    ar.read("round", r);
+    ar.read("step", s);
+    std::pair<const char*, Net*> nets[] = {{"teacher", &teacher}, {"student", &student}, {"ema", &ema}};
+    for (auto& [name, net] : nets) {
+      torch::serialize::InputArchive m;
+      ar.read(name, m);
+      (*net)->load(m);
+      (*net)->check_shape(shape);
+    }
+    torch::serialize::InputArchive o;
+    ar.read("optimizer", o);
+    opt.load(o);
+    *round = static_cast<uint32_t>(r.item<int64_t>());
+    *step = static_cast<uint32_t>(s.item<int64_t>());
+    return true;
+  }
+};
+
+}  // namespace
+
+std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_net, const DistillOptions& opt,
+                             DistillResult* out) {
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    torch::set_num_threads(static_cast<int>(opt.common.threads));
+    torch::manual_seed(opt.common.seed);
+    if (data.observation_dim < 1 || data.observation_dim > planners::kMaxStateDim) {
+      return "distill: states must have 1.." + std::to_string(planners::kMaxStateDim) + " dimensions";
+    }
+    const dl::Layout layout = dl::layout_for(data.observation_dim);
+    if (teacher_net.input_dim() != layout.input_dim || teacher_net.output_dim() != layout.output_dim) {
+      return "distill: the pack's denoiser does not match the dataset's state dimension";
+    }
+    const std::vector<uint32_t>& teacher_ts = opt.teacher_timesteps;
+    if (opt.target_steps < 1 || opt.target_steps > teacher_ts.size()) {
+      return "distill: --steps must be 1.." + std::to_string(teacher_ts.size()) + " (the teacher's steps)";
+    }
+    const std::vector<std::vector<uint32_t>> schedules = distill_schedules(teacher_ts, opt.target_steps);
+    const uint32_t rounds = static_cast<uint32_t>(schedules.size() - 1);
+    FloatNet shape = teacher_net;
+    Net teacher(shape), student(shape), ema(shape);
+    teacher->copy_from(teacher_net);
+    hard_copy(student, teacher);
+    hard_copy(ema, teacher);
+    auto adam = std::make_unique<torch::optim::Adam>(student->parameters(),
+                                                     torch::optim::AdamOptions(opt.common.learning_rate));
+    DistillCheckpoint ck{opt.common.out_dir + "/distill.ckpt"};
+    uint32_t round = 0, first = 0;
+    if (opt.common.resume && ck.load(shape, &round, &first, teacher, student, ema, *adam) && !opt.common.quiet) {
+      std::printf("distill: resumed at round %u/%u step %u\n", std::min(round + 1, rounds), rounds, first);
+    }
+    const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
+    const std::vector<float> emb = sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
+    const uint32_t eps = static_cast<uint32_t>(data.episodes());
+    const Limits lim = compute_limits(data);
+    DistillRows R(layout, ac, emb);
+    DistillWindows windows;
+    const int64_t B = opt.common.batch;
+    for (; round < rounds; ++round, first = 0) {
+      const std::vector<StudentStep> steps = student_steps(schedules[round], schedules[round + 1]);
+      const bool pair = round == 0 && !opt.teacher_folded;
+      size_t span = 1;
+      for (const StudentStep& s : steps) span = std::max(span, s.teacher_t.size());
+      const std::string name = "distill round " + std::to_string(round + 1) + "/" + std::to_string(rounds) + " (" +
+                               std::to_string(schedules[round].size()) + " -> " +
+                               std::to_string(schedules[round + 1].size()) + " steps)";
+      // Per step: the teacher's forwards (span steps, 2 rows each with the pair), the student's
+      // forward + backward.
+      Progress progress(name.c_str(), opt.common, first,
+                        2.0 * macs_per_row(shape) * B * (3.0 + span * (pair ? 2.0 : 1.0)));
+      Pcg32 rng(opt.common.seed + 0x9d1 * (static_cast<uint64_t>(round) * 100000000ull + first), 17);
+      Gaussian gauss;
+      for (uint32_t step = first; step < opt.common.steps; ++step) {
+        sample_distill_windows(data, lim, eps, opt.common.batch, static_cast<uint32_t>(steps.size()), opt.p_neighbour,
+                               rng, gauss, &windows);
+        R.set_batch(windows);
+        // Per row: the student level, up to `span` teacher levels (-1: done), the end level.
+        std::vector<int64_t> t_hi(B), t_end(B), t_teacher(B * span, -1);
+        for (int64_t b = 0; b < B; ++b) {
+          const StudentStep& s = steps[windows.step[b]];
+          t_hi[b] = s.t;
+          t_end[b] = s.end_t;
+          for (size_t k = 0; k < s.teacher_t.size(); ++k) t_teacher[b * span + k] = s.teacher_t[k];
+        }
+        auto ints = [](std::vector<int64_t>& v, int64_t n, int64_t m) {
+          return torch::from_blob(v.data(), {n, m}, torch::kInt64).clone();
+        };
+        const torch::Tensor hi = ints(t_hi, B, 1).squeeze(1);
+        const torch::Tensor a_hi = R.abar.index_select(0, hi).unsqueeze(1);
+        const torch::Tensor x_hi = torch::sqrt(a_hi) * R.x0 + torch::sqrt(1 - a_hi) * R.noise;
+        torch::Tensor target;
+        {
+          torch::NoGradGuard ng;
+          const torch::Tensor tt = ints(t_teacher, B, static_cast<int64_t>(span));
+          const torch::Tensor end = ints(t_end, B, 1).squeeze(1);
+          torch::Tensor x = x_hi;
+          for (size_t k = 0; k < span; ++k) {
+            const torch::Tensor tk = tt.select(1, static_cast<int64_t>(k));
+            const torch::Tensor active = (tk >= 0).to(torch::kFloat32).unsqueeze(1);
+            const torch::Tensor tc = torch::clamp_min(tk, 0);
+            // The next level: the teacher's next, else the end (the clean sample: abar 1).
+            const torch::Tensor tn = k + 1 < span ? tt.select(1, static_cast<int64_t>(k + 1)) : torch::full_like(tk, -1);
+            const torch::Tensor next = torch::where(tn >= 0, tn, end);
+            const torch::Tensor a = R.abar.index_select(0, tc).unsqueeze(1);
+            const torch::Tensor a_next =
+                torch::where(next >= 0, R.abar.index_select(0, torch::clamp_min(next, 0)), torch::ones_like(R.abar.index_select(0, tc)))
+                    .unsqueeze(1);
+            const torch::Tensor x0 = R.x0_estimate(teacher, x, tc, pair, opt.cfg_weight);
+            const torch::Tensor e = (x - torch::sqrt(a) * x0) / torch::sqrt(torch::clamp_min(1 - a, 1e-12));
+            const torch::Tensor x_next = torch::sqrt(a_next) * x0 + torch::sqrt(1 - a_next) * e;
+            x = active * x_next + (1 - active) * x;
+          }
+          // The x0 whose one DDIM step from x_hi lands on x (the end level's): with
+          // ratio = sigma_end / sigma_hi, x0 = (x - ratio x_hi) / (alpha_end - ratio alpha_hi).
+          const torch::Tensor a_end =
+              torch::where(end >= 0, R.abar.index_select(0, torch::clamp_min(end, 0)), torch::ones_like(end, torch::kFloat32))
+                  .unsqueeze(1);
+          const torch::Tensor ratio = torch::sqrt(1 - a_end) / torch::sqrt(1 - a_hi);
+          target = (x - ratio * x_hi) / (torch::sqrt(a_end) - ratio * torch::sqrt(a_hi));
+        }
+        const torch::Tensor w = R.weights();
+        const torch::Tensor pred = student->forward(R.rows(x_hi, hi, true));
+        const torch::Tensor loss = (w * (pred - target).pow(2)).sum() / w.sum();
+        adam->zero_grad();
+        loss.backward();
+        set_lr(*adam, scheduled_lr(opt.common, step));
+        adam->step();
+        polyak(ema, student, step < 200 ? 1.0 : 1.0 - opt.ema);
+        progress.step(step, loss.item<float>());
+        if ((step + 1) % opt.common.checkpoint_every == 0 && step + 1 < opt.common.steps) {
+          ck.save(round, step + 1, teacher, student, ema, *adam);
+        }
+      }
+      // The round's EMA student teaches the next round and starts it.
+      hard_copy(teacher, ema);
+      hard_copy(student, ema);
+      adam = std::make_unique<torch::optim::Adam>(student->parameters(),
+                                                  torch::optim::AdamOptions(opt.common.learning_rate));
+      ck.save(round + 1, 0, teacher, student, ema, *adam);
+    }
+    // Calibration and golden rows: conditional rows at the student's levels, as the sampler feeds it.
+    const std::vector<uint32_t>& final_ts = schedules.back();
+    Pcg32 rng(opt.common.seed + 0xca1, 19);
+    Gaussian gauss;
+    auto student_rows = [&](uint32_t n, std::vector<float>* rows) {
+      sample_distill_windows(data, lim, eps, n, static_cast<uint32_t>(final_ts.size()), opt.p_neighbour, rng, gauss,
+                             &windows);
+      R.set_batch(windows);
+      std::vector<int64_t> t(n);
+      for (uint32_t b = 0; b < n; ++b) t[b] = final_ts[windows.step[b]];
+      const torch::Tensor ti = torch::from_blob(t.data(), {static_cast<int64_t>(n)}, torch::kInt64).clone();
+      const torch::Tensor a = R.abar.index_select(0, ti).unsqueeze(1);
+      const torch::Tensor r = R.rows(torch::sqrt(a) * R.x0 + torch::sqrt(1 - a) * R.noise, ti, true).contiguous();
+      rows->assign(r.data_ptr<float>(), r.data_ptr<float>() + r.numel());
+    };
+    DistillResult result;
+    student_rows(opt.calibration_rows, &result.calibration);
+    student_rows(opt.calibration_rows, &result.holdout);
+    std::vector<float> golden;
+    student_rows(16, &golden);
+    ema->copy_to(&shape);
+    shape.train_steps = teacher_net.train_steps + rounds * opt.common.steps;
+    set_golden(ema, golden, 16, &shape);
+    result.student = std::move(shape);
+    result.timesteps = final_ts;
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    *out = std::move(result);
+    return "";
+  } catch (const std::exception& e) {
+    return std::string("distill: ") + e.what();
   }
 }
 

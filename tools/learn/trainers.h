@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "data_parallel.h"
 #include "float_net.h"
@@ -56,6 +57,40 @@ struct DenoiserTrainOptions {
   const FloatNet* init = nullptr;  // when set and not resuming: start from these weights
 };
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& options, FloatNet* denoiser);
+
+// Progressive distillation (Salimans & Ho 2022) of a pack's denoiser into a few-step student
+// for the compositional sampler's own schedule, with the classifier-free guidance mix folded in
+// (Meng et al. 2023): round r's student takes one DDIM step where its teacher (the pack's
+// denoiser with the guidance pair in round 1, the previous round's student after) takes two.
+// The teacher's steps run the sampler's update exactly (guidance mix, clip to [-1, 1], start and
+// goal inpainted, DDIM eta = 0) on windows of the data noised to the student's level, with
+// the neighbours' overlap chunks re-noised with the same noise at each level; the student's
+// target is the x0 whose single DDIM step lands where the teacher's steps did. The student
+// starts from the teacher's weights each round. Each round halves the step count (an odd
+// count leaves one step of the pair unmerged), the last round stops at `target_steps`.
+// Checkpoint <out_dir>/distill.ckpt every checkpoint_every steps and at every round's end
+// (round, step, teacher, student, EMA, optimiser); resume continues it.
+struct DistillOptions {
+  TrainCommon common;              // common.steps: training steps per round
+  uint32_t target_steps = 4;       // the student's DDIM steps, 1 .. teacher_timesteps.size()
+  std::vector<uint32_t> teacher_timesteps;  // the teacher's schedule, decreasing (pack's sampler)
+  bool teacher_folded = false;     // the teacher already is a folded student (one row per step)
+  float cfg_weight = 2.0f;         // the guidance weight folded in (the pack's cfg_weight)
+  double ema = 0.995;
+  double p_neighbour = 0.6;        // per side: a neighbour's chunk, else the inpainted end
+  uint32_t calibration_rows = 2048;
+};
+struct DistillResult {
+  FloatNet student;                 // EMA weights, golden rows from the student's input rows
+  std::vector<uint32_t> timesteps;  // its schedule, target_steps entries
+  std::vector<float> calibration;   // calibration_rows x input_dim, rows the sampler feeds it
+  std::vector<float> holdout;       // as many other such rows (the calibration search's)
+  double seconds = 0.0;
+};
+// The schedule of each round, from the teacher's (rounds.front()) to the student's (back()).
+std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher, uint32_t target_steps);
+std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher, const DistillOptions& options,
+                             DistillResult* out);
 
 }  // namespace xd::learn
 

@@ -26,6 +26,7 @@ const Command kCommands[] = {
     {"probe-denoiser", "research: train a denoiser architecture for a time budget, measure wall crossings",
      run_probe_denoiser},
     {"unpack", "a pack's int8 networks back to float files in a run directory", run_unpack},
+    {"distill", "distill a pack's denoiser into a few-step student with the guidance folded in", run_distill},
 #endif
 #if defined(XD_TOOL_EVAL)
     {"eval", "evaluate a planner pack closed loop in the maze or on a map (success, latency, heap)",

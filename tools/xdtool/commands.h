@@ -32,6 +32,7 @@ int run_train_denoiser(int argc, char** argv);
 int run_export(int argc, char** argv);
 int run_probe_denoiser(int argc, char** argv);
 int run_unpack(int argc, char** argv);
+int run_distill(int argc, char** argv);
 // tools/eval (XD_TOOL_EVAL): closed-loop evaluation and the planner benchmark
 int run_eval(int argc, char** argv);
 int run_plan_bench(int argc, char** argv);

@@ -143,6 +143,22 @@ typedef struct xd_plan_result {
 
 typedef struct xd_planner xd_planner; /* opaque; lives inside the caller's buffer */
 
+#define XD_MAX_SAMPLER_STEPS 64
+
+/* The sampler the pack carries (its SMPL section; a version 1 pack has none and reads as a
+ * teacher). A teacher: the uniform DDIM schedule, any ddim_steps per request, two network
+ * rows (the guidance pair) per segment and step. A distilled student: a fixed schedule of
+ * ddim_steps timesteps (requests must ask for 0 or exactly that many) with the guidance folded
+ * in: one row per segment and step. */
+typedef struct xd_sampler_info {
+  uint32_t pack_version;     /* 1 or 2 */
+  uint32_t ddim_steps;       /* the default (a fixed schedule's length) */
+  uint32_t fixed_schedule;   /* 1: timesteps[0 .. ddim_steps) is the only schedule accepted */
+  uint32_t guidance_folded;  /* 1: one network row per segment and step */
+  uint32_t rows_per_step;    /* 2 or 1: network rows per segment, candidate and DDIM step */
+  uint32_t timesteps[XD_MAX_SAMPLER_STEPS]; /* fixed schedules only, decreasing; zeros after */
+} xd_sampler_info;
+
 void xd_planner_config_default(xd_planner_config* config);
 /* Defaults: xdiffuser, int8, link_k/segments/ddim_steps from the pack, 1 candidate, eta 0.8. */
 void xd_plan_request_default(xd_plan_request* request);
@@ -174,6 +190,8 @@ void xd_planner_cancel(xd_planner* planner);
  * arena bytes ever in use (persistent + scratch), for sizing the buffer. */
 const char* xd_planner_env(const xd_planner* planner);
 uint32_t xd_planner_state_dim(const xd_planner* planner);
+/* The pack's sampler. XD_STATUS_INVALID_ARGUMENT for a NULL planner or out. */
+xd_status xd_planner_sampler(const xd_planner* planner, xd_sampler_info* out);
 size_t xd_planner_arena_high_water(const xd_planner* planner);
 
 /* FNV-1a 64 over the outcome, steps, state_dim and the state bits: the plan hash that is

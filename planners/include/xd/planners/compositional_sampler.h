@@ -13,7 +13,11 @@
 //
 // Everything is in the denoiser's normalised state space ([-1, 1] per dimension).
 // Memory: configure() takes the buffers for max_segments x max_candidates from the arena;
-// sample() allocates nothing. Cost: ddim_steps x K network runs of batch 2N each.
+// sample() allocates nothing. Cost: ddim_steps x K network runs of batch 2N each, or of batch N
+// when the pack's student has the guidance folded in (PackSampler).
+// Schedule: the pack's sampler (PlannerPack::sampler()): a teacher's uniform DDIM schedule with
+// ddim_steps chosen per call, or a distilled student's fixed timesteps (ddim_steps must then be
+// their count).
 // Determinism: the initial noise comes from Pcg32(seed); the same inputs give the same bits.
 #pragma once
 #include <stdint.h>
@@ -33,7 +37,7 @@ constexpr uint32_t kMaxSegments = 16;
 
 struct SamplerParams {
   uint32_t segments = 8;                    // K, 1 .. configured max_segments
-  uint32_t ddim_steps = 10;                 // 1 .. T
+  uint32_t ddim_steps = 10;                 // 1 .. T; a fixed-schedule pack: its step count
   float cfg_weight = 2.0f;                  // classifier-free guidance w on the overlap conditions
   float guidance_scale = 0.0f;              // eta in [0, 1]; 0 switches waypoint guidance off
   float guidance_radius_env_steps = 56.0f;  // r
@@ -67,7 +71,10 @@ class CompositionalSampler {
   static size_t arena_bytes(const PackMeta& meta, uint32_t max_segments, uint32_t max_candidates,
                             bool batch_segments = false);
   // The denoiser batch the sampler needs: 2N rows, or 2NK with batch_segments.
+  // (Sized for the guidance pair, so it holds a folded student's N rows too.)
   static uint32_t denoiser_batch(uint32_t max_segments, uint32_t max_candidates, bool batch_segments);
+  // Network rows per candidate and segment in one DDIM step: 2 (guidance pair) or 1 (folded).
+  uint32_t rows_per_candidate() const { return rows_per_candidate_; }
 
   // The pack and the configured denoiser (max_batch >= denoiser_batch(...)) must outlive the
   // sampler. batch_segments: room for one call of 2NK rows per DDIM step (SamplerParams).
@@ -80,7 +87,8 @@ class CompositionalSampler {
   // time_env_steps on the plan's time axis (0 = start). out_knots: plan_knots(K) x state_dim.
   // The budget's deadline (or cancel flag) is polled once per DDIM step; when it fires, the
   // current x0 estimates are returned (stats->ddim_steps_done tells how far it got).
-  // Errors: kNotConfigured, kInvalidArgument (params out of range, NaN inputs, small output).
+  // Errors: kNotConfigured, kInvalidArgument (params out of range, NaN inputs, small output,
+  // ddim_steps other than a fixed schedule's count).
   Status sample(const float* start, const float* goal, Span<const Waypoint> waypoints,
                 const SamplerParams& params, Precision precision, const Budget& budget, Span<float> out_knots,
                 SampleStats* stats);
@@ -107,6 +115,7 @@ class CompositionalSampler {
   uint32_t dim_ = 0, knots_ = 0, overlap_knots_ = 0, stride_knots_ = 0, knot_env_steps_ = 0;
   denoiser::Layout layout_{};  // row offsets for the pack's state_dim
   uint32_t input_dim_ = 0, embed_dim_ = 0;
+  uint32_t rows_per_candidate_ = 2;
   float* x_ = nullptr;         // candidates x K x knots x dim: the current noisy samples
   float* x0_ = nullptr;        // candidates x K x knots x dim: the latest x0 estimates
   float* x_before_ = nullptr;  // candidates x knots x dim: segment k-1's x_t before its update

@@ -19,6 +19,15 @@
 //      u32 neighbors[E]; f32 costs[E]. Undirected, both directions stored.
 //  'DNSN' denoiser: a network section, layout of xd/planners/denoiser_layout.h.
 //  'SCHD' schedule: u32 steps_t, embed_dim; f32 alphas_cumprod[T]; f32 time_embedding[T*E].
+//  'SMPL' the sampler (version 2 packs only; a version 1 pack has none and means the free
+//      schedule with a guidance pair): u32 format (kSamplerFormat), flags (bit 0
+//      kSamplerFlagGuidanceFolded: the denoiser's output already is the classifier-free guidance
+//      mix at the pack's cfg_weight, so one network run per segment and step replaces the
+//      conditional/unconditional pair), step_count S, reserved (0); u32 timesteps[S].
+//      S = 0: the uniform DDIM schedule, steps chosen per plan (1 .. T; META default_ddim_steps
+//      by default); a teacher pack. S > 0: the fixed schedule of a distilled student: the plan
+//      visits timesteps[0] > timesteps[1] > ... > timesteps[S-1] (each < T), stepping from each
+//      to the next and from the last to the clean sample; META default_ddim_steps == S.
 //  'GOLD' golden vectors: u32 record_count; per record: u32 network (fourcc of TDRN/DNSN),
 //      batch, in_dim, out_dim; f32 input[batch*in_dim]; f32 float_output[batch*out_dim] (from
 //      the float LibTorch model); f32 int8_max_abs_error (measured at export).
@@ -43,7 +52,9 @@
 namespace xd::planners {
 
 constexpr uint32_t kPackMagic = fourcc("XDPK");
-constexpr uint16_t kPackVersion = 1;
+// 2: adds the SMPL section. The reader also accepts kPackVersionNoSampler (1).
+constexpr uint16_t kPackVersion = 2;
+constexpr uint16_t kPackVersionNoSampler = 1;
 
 constexpr uint32_t kSectionMeta = fourcc("META");
 constexpr uint32_t kSectionTdr = fourcc("TDRN");
@@ -51,6 +62,12 @@ constexpr uint32_t kSectionGraph = fourcc("GRPH");
 constexpr uint32_t kSectionDenoiser = fourcc("DNSN");
 constexpr uint32_t kSectionSchedule = fourcc("SCHD");
 constexpr uint32_t kSectionGolden = fourcc("GOLD");
+constexpr uint32_t kSectionSampler = fourcc("SMPL");
+
+constexpr uint32_t kSamplerFormat = 1;
+constexpr uint32_t kSamplerHeaderBytes = 16;
+constexpr uint32_t kSamplerFlagGuidanceFolded = 1u;
+constexpr uint32_t kMaxSamplerSteps = 64;  // a fixed schedule's length
 
 constexpr uint32_t kEnvNameBytes = 48;
 constexpr uint32_t kMaxStateDim = 8;

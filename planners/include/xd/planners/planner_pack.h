@@ -5,7 +5,10 @@
 // min < max, network sections (QuantizedMlp::validate: shapes chain, scales, biases), graph
 // counts, CSR offsets monotonic from 0 to E, neighbor indices < V and != self, finite
 // non-negative costs, finite states and embeddings, schedule monotonic in (0, 1], golden
-// record shapes matching their networks. Nothing is read before it is checked.
+// record shapes matching their networks, and (version 2) the sampler section: format, flags,
+// a fixed schedule strictly decreasing below T whose length is META's default_ddim_steps.
+// Nothing is read before it is checked. Version 1 packs (no SMPL) open as before, with the
+// free schedule and the guidance pair (PackSampler's defaults).
 //
 // The buffer stays owned by the caller; it must outlive the pack, stay unchanged and be
 // 4-byte aligned (float views point into it). open() never allocates and never crashes on
@@ -57,6 +60,17 @@ struct PackMeta {
   float norm_max[kMaxStateDim] = {};
 };
 
+// The SMPL section, decoded (pack_format.h). The defaults are a version 1 pack's sampler.
+struct PackSampler {
+  // 0: the uniform DDIM schedule with steps chosen per plan (a teacher). S > 0: exactly these
+  // S timesteps, in order (a distilled student); plans must ask for S steps (or the default).
+  uint32_t step_count = 0;
+  Span<const uint32_t> timesteps;  // step_count entries, strictly decreasing, each < T
+  // The denoiser's output is already the guidance mix: one row per segment and step.
+  bool guidance_folded = false;
+  bool fixed_schedule() const { return step_count > 0; }
+};
+
 // One golden record: inputs and the float LibTorch outputs for a network.
 struct GoldenRecord {
   uint32_t network = 0;  // kSectionTdr or kSectionDenoiser
@@ -82,6 +96,8 @@ class PlannerPack {
   const NetworkInfo& denoiser_info() const { return denoiser_info_; }
   Span<const float> alphas_cumprod() const { return alphas_cumprod_; }  // length T
   Span<const float> time_embedding() const { return time_embedding_; }  // T x E, row t
+  const PackSampler& sampler() const { return sampler_; }
+  uint16_t format_version() const { return version_; }  // kPackVersionNoSampler or kPackVersion
   uint32_t golden_count() const { return golden_count_; }
   Status golden(uint32_t index, GoldenRecord* out) const;
 
@@ -95,6 +111,7 @@ class PlannerPack {
   Status parse_graph(ByteSpan section);
   Status parse_schedule(ByteSpan section);
   Status parse_golden(ByteSpan section);
+  Status parse_sampler(ByteSpan section);
 
   BlobReader blob_;
   PackMeta meta_;
@@ -103,6 +120,8 @@ class PlannerPack {
   NetworkInfo tdr_info_, denoiser_info_;
   Span<const float> alphas_cumprod_, time_embedding_;
   uint32_t golden_count_ = 0;
+  PackSampler sampler_;
+  uint16_t version_ = 0;
   bool open_ = false;
   const char* error_ = "not opened";
 };

@@ -113,7 +113,7 @@ struct PlanRequest {
   // (PackMeta::env_steps_per_tdr_unit, or 1 in a pack without one).
   float steps_per_tdr_unit = 0.0f;
   // Sampler.
-  uint32_t ddim_steps = 0;           // 0: the pack's default
+  uint32_t ddim_steps = 0;           // 0: the pack's default (a distilled pack accepts only its own count)
   float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
   // Half-width r of each waypoint's triangular window, in env steps, 0 < r <= 1024; 0 takes
   // the pack's overlap (56), the paper's setting for sparse waypoints. Dense waypoints (one
