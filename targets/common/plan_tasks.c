@@ -70,6 +70,21 @@ static void write_plan_lines(const xd_task_run* run, const char* env, int task, 
   run->write_line(line);
 }
 
+/* The sampler the pack carries: "xd-sampler pack_version=V ddim_steps=S schedule=uniform|fixed
+ * guidance=pair|folded rows_per_step=R". */
+static void write_sampler_line(const xd_task_run* run, const xd_planner* planner) {
+  char line[XD_LINE_BYTES];
+  size_t pos = 0;
+  xd_sampler_info info;
+  if (xd_planner_sampler(planner, &info) != XD_STATUS_OK) return;
+  field_u64(line, &pos, "xd-sampler pack_version=", info.pack_version);
+  field_u64(line, &pos, " ddim_steps=", info.ddim_steps);
+  xd_append_text(line, sizeof(line), &pos, info.fixed_schedule ? " schedule=fixed" : " schedule=uniform");
+  xd_append_text(line, sizeof(line), &pos, info.guidance_folded ? " guidance=folded" : " guidance=pair");
+  field_u64(line, &pos, " rows_per_step=", info.rows_per_step);
+  run->write_line(line);
+}
+
 int xd_plan_ogbench_tasks(const xd_task_run* run) {
   xd_planner_config config;
   xd_planner* planner = NULL;
@@ -95,6 +110,7 @@ int xd_plan_ogbench_tasks(const xd_task_run* run) {
                              run->clock_context, &planner);
   if (status != XD_STATUS_OK) return fail(run, "create", status);
   env = xd_planner_env(planner);
+  write_sampler_line(run, planner);
   tasks = xd_ogbench_tasks_for_env(env);
   if (tasks == NULL) return fail(run, "no OGBench task table for this env", XD_STATUS_NOT_FOUND);
 

@@ -39,6 +39,7 @@ void read_everything(const xd::planners::PlannerPack& pack) {
     for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) sum += g.costs[e] + g.state(g.neighbors[e])[0];
   }
   for (float a : pack.alphas_cumprod()) sum += a;
+  for (uint32_t t : pack.sampler().timesteps) sum += pack.alphas_cumprod()[t];
   for (uint32_t i = 0; i < pack.golden_count(); ++i) {
     xd::planners::GoldenRecord r;
     if (pack.golden(i, &r) == xd::Status::kOk) sum += r.input[0] + r.float_output[r.float_output.size() - 1];
@@ -64,7 +65,7 @@ void plan_on(xd::ByteSpan bytes) {
   memcpy(request.start, g.state(0), sizeof(float) * dim);
   memcpy(request.goal, g.state(g.vertex_count - 1), sizeof(float) * dim);
   request.link_k = 8;
-  request.ddim_steps = 2;
+  request.ddim_steps = planner.pack().sampler().fixed_schedule() ? 0 : 2;  // a student runs its own
   request.candidates = 2;
   ReadCountingClock clock;
   for (xd::planners::Method m : {xd::planners::Method::kXDiffuser, xd::planners::Method::kCompositionalDiffusion,
@@ -95,7 +96,9 @@ void try_open(const uint8_t* data, size_t size) {
 // Rewrites magic, version, total size and every CRC so the blob passes the envelope checks.
 void reseal(uint8_t* blob, size_t size) {
   xd::store_le32(&blob[0], xd::planners::kPackMagic);
-  xd::store_le16(&blob[4], xd::planners::kPackVersion);
+  // Version 1 stays 1 (no SMPL section expected), anything else becomes the current version.
+  const uint16_t version = xd::load_le16(&blob[4]);
+  xd::store_le16(&blob[4], version == xd::planners::kPackVersionNoSampler ? version : xd::planners::kPackVersion);
   xd::store_le32(&blob[8], static_cast<uint32_t>(size));
   memset(&blob[16], 0, 16);
   const uint16_t count = xd::load_le16(&blob[6]);

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <string>
 
 #include "alloc_counter.h"
 #include "pack_test_util.h"
@@ -282,6 +284,120 @@ TEST(Schedule, CosineScheduleDecreasesInsideUnitInterval) {
   EXPECT_GT(ac.front(), 0.99f);
   EXPECT_LT(ac.back(), 1e-3f);
   for (size_t i = 1; i < ac.size(); ++i) EXPECT_LE(ac[i], ac[i - 1]);
+}
+
+// ---- The sampler section (SMPL, pack version 2).
+
+TEST_F(PackTest, ATeacherPackCarriesTheFreeSampler) {
+  AlignedBytes b(bytes_);
+  PlannerPack pack;
+  ASSERT_EQ(pack.open(b.span()), Status::kOk) << pack.error();
+  EXPECT_EQ(pack.format_version(), planners::kPackVersion);
+  EXPECT_FALSE(pack.sampler().fixed_schedule());
+  EXPECT_FALSE(pack.sampler().guidance_folded);
+}
+
+class StudentPackTest : public PackTest {
+ protected:
+  void SetUp() override {
+    PackTest::SetUp();
+    const PackInputs in = make_pack_inputs(data_, 5, true);
+    StudentPackInputs s;
+    s.source = &bytes_;
+    s.student = in.denoiser;
+    s.calibration = in.denoiser_calibration;
+    s.timesteps = {300, 120, 40};
+    ASSERT_EQ(build_student_pack(s, &student_, &student_report_), "");
+  }
+  // The student with one 4-byte field of a section rewritten and the CRCs resealed.
+  Status open_edited(uint32_t section, size_t at, uint32_t value, std::string* error) {
+    AlignedBytes b(student_);
+    store_le32(b.data() + section_offset(b.data(), section) + at, value);
+    reseal(b.data(), b.size);
+    PlannerPack pack;
+    const Status s = pack.open(b.span());
+    *error = pack.error();
+    return s;
+  }
+  std::vector<uint8_t> student_;
+  PackReport student_report_;
+};
+
+TEST_F(StudentPackTest, KeepsTheTeachersSectionsAndCarriesItsSchedule) {
+  AlignedBytes b(student_), t(bytes_);
+  PlannerPack pack, teacher;
+  ASSERT_EQ(pack.open(b.span()), Status::kOk) << pack.error();
+  ASSERT_EQ(teacher.open(t.span()), Status::kOk);
+  const planners::PackSampler& smpl = pack.sampler();
+  ASSERT_TRUE(smpl.fixed_schedule());
+  EXPECT_TRUE(smpl.guidance_folded);
+  ASSERT_EQ(smpl.step_count, 3u);
+  EXPECT_EQ(smpl.timesteps[0], 300u);
+  EXPECT_EQ(smpl.timesteps[1], 120u);
+  EXPECT_EQ(smpl.timesteps[2], 40u);
+  EXPECT_EQ(pack.meta().default_ddim_steps, 3u);
+  auto same = [](ByteSpan a, ByteSpan c) { return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size()) == 0; };
+  EXPECT_TRUE(same(pack.tdr_network(), teacher.tdr_network()));
+  EXPECT_EQ(pack.graph().vertex_count, teacher.graph().vertex_count);
+  EXPECT_EQ(std::memcmp(pack.graph().states.data(), teacher.graph().states.data(),
+                        teacher.graph().states.size() * sizeof(float)),
+            0);
+  EXPECT_EQ(std::memcmp(pack.alphas_cumprod().data(), teacher.alphas_cumprod().data(), 512 * sizeof(float)), 0);
+  EXPECT_EQ(pack.golden_count(), 2u);
+  EXPECT_GT(student_report_.denoiser_max_abs_error, 0.0f);
+  EXPECT_LE(student_report_.denoiser_max_abs_error, 0.05f * 4.0f);
+}
+
+TEST_F(StudentPackTest, ADamagedSamplerSectionIsCorrupt) {
+  const struct {
+    const char* what;
+    uint32_t section;
+    size_t at;
+    uint32_t value;
+  } edits[] = {
+      {"format", planners::kSectionSampler, 0, 2},
+      {"unknown flag", planners::kSectionSampler, 4, 3},
+      {"step count past the section", planners::kSectionSampler, 8, 4},
+      {"step count over the cap", planners::kSectionSampler, 8, planners::kMaxSamplerSteps + 1},
+      {"reserved", planners::kSectionSampler, 12, 1},
+      {"timestep at T", planners::kSectionSampler, 16, 512},
+      {"timesteps not decreasing", planners::kSectionSampler, 20, 300},
+      {"timesteps increasing", planners::kSectionSampler, 24, 130},
+      {"default steps not the schedule's", planners::kSectionMeta, planners::kEnvNameBytes + 40, 5},
+  };
+  for (const auto& e : edits) {
+    std::string error;
+    EXPECT_EQ(open_edited(e.section, e.at, e.value, &error), Status::kCorrupt) << e.what;
+    EXPECT_EQ(error.rfind("SMPL", 0), 0u) << e.what << ": " << error;
+  }
+  // A free schedule cannot be folded (the teacher's SMPL with the folded flag set).
+  AlignedBytes t(bytes_);
+  store_le32(t.data() + section_offset(t.data(), planners::kSectionSampler) + 4, planners::kSamplerFlagGuidanceFolded);
+  reseal(t.data(), t.size);
+  PlannerPack pack;
+  EXPECT_EQ(pack.open(t.span()), Status::kCorrupt);
+}
+
+TEST_F(StudentPackTest, VersionOneOpensWithoutASamplerAndVersionTwoNeedsOne) {
+  // Version 1 is read as before: any SMPL section is not looked at, the sampler is the teacher's.
+  AlignedBytes v1(student_);
+  store_le16(v1.data() + 4, planners::kPackVersionNoSampler);
+  reseal(v1.data(), v1.size);
+  PlannerPack pack;
+  ASSERT_EQ(pack.open(v1.span()), Status::kOk) << pack.error();
+  EXPECT_EQ(pack.format_version(), planners::kPackVersionNoSampler);
+  EXPECT_FALSE(pack.sampler().fixed_schedule());
+  EXPECT_FALSE(pack.sampler().guidance_folded);
+  // Version 2 without SMPL: the section table's entry renamed.
+  AlignedBytes v2(student_);
+  const uint16_t count = load_le16(v2.data() + 6);
+  for (uint16_t i = 0; i < count; ++i) {
+    uint8_t* entry = v2.data() + kBlobHeaderBytes + kBlobSectionEntryBytes * i;
+    if (load_le32(entry) == planners::kSectionSampler) store_le32(entry, fourcc("SMPZ"));
+  }
+  reseal(v2.data(), v2.size);
+  EXPECT_EQ(pack.open(v2.span()), Status::kNotFound);
+  EXPECT_STREQ(pack.error(), "no SMPL section");
 }
 
 }  // namespace

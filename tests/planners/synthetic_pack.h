@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "pack_rewrite.h"  // with_sampler
+
 namespace xd::test {
 
 // Builds the pack into *bytes; returns "" or the exporter's error.
@@ -19,16 +21,10 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
 std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments,
                                 uint32_t state_dim);
 
-// The same pack with another sampler: version 1 (no SMPL section), or version 2 with an SMPL
-// section of these timesteps (empty: the free schedule) and folded flag; META's
-// default_ddim_steps becomes the schedule's length when it is fixed. Sections are copied as
-// they are, so the networks, graph and schedule stay bit for bit.
-std::string with_sampler(const std::vector<uint8_t>& pack, uint16_t version, const std::vector<uint32_t>& timesteps,
-                         bool folded, std::vector<uint8_t>* out);
-
 // A distilled-student pack of the open square made by the real writer (learn::build_student_pack):
 // the teacher's constant-output denoiser re-quantized as the "student" (so it plans what the
 // teacher plans at the same levels), these timesteps, guidance folded.
-std::string build_open_square_student_pack(std::vector<uint8_t>* bytes, const std::vector<uint32_t>& timesteps);
+std::string build_open_square_student_pack(std::vector<uint8_t>* bytes, const std::vector<uint32_t>& timesteps,
+                                          uint32_t vertices = 400);
 
 }  // namespace xd::test

@@ -8,6 +8,7 @@
 
 #include "alloc_counter.h"
 #include "ogbench_tasks.h"
+#include "pack_rewrite.h"
 #include "shipped_planner.h"
 #include "xd/rtcore/nn/fully_connected.h"
 #include "xd/sim/maze_layout.h"
@@ -234,6 +235,48 @@ TEST_F(CApi, MisuseIsAnErrorNotACrash) {
   ASSERT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_OK);
   EXPECT_EQ(result.outcome, XD_OUTCOME_INVALID_GOAL);
   EXPECT_EQ(result.steps, 0u);
+}
+
+// The sampler the pack carries: a shipped (version 1) pack reads as a teacher; the same pack
+// rewritten with a fixed, folded 4-step schedule reads as a student and plans only that.
+TEST_F(CApi, ThePacksSamplerIsReadAndAStudentRunsOnlyItsSchedule) {
+  std::vector<uint8_t> a;
+  xd_planner* p = create(a, 0);
+  ASSERT_NE(p, nullptr);
+  xd_sampler_info info;
+  ASSERT_EQ(xd_planner_sampler(p, &info), XD_STATUS_OK);
+  EXPECT_EQ(info.pack_version, 1u);
+  EXPECT_EQ(info.ddim_steps, 20u);
+  EXPECT_EQ(info.fixed_schedule, 0u);
+  EXPECT_EQ(info.guidance_folded, 0u);
+  EXPECT_EQ(info.rows_per_step, 2u);
+  EXPECT_EQ(xd_planner_sampler(nullptr, &info), XD_STATUS_INVALID_ARGUMENT);
+  EXPECT_EQ(xd_planner_sampler(p, nullptr), XD_STATUS_INVALID_ARGUMENT);
+
+  std::vector<uint8_t> student;
+  ASSERT_EQ(xd::test::with_sampler(pack_, 2, {475, 325, 175, 25}, true, &student), "");
+  size_t bytes = 0;
+  ASSERT_EQ(xd_planner_arena_bytes(student.data(), student.size(), &config_, &bytes), XD_STATUS_OK);
+  std::vector<uint8_t> buffer(bytes);
+  xd_planner* s = nullptr;
+  ASSERT_EQ(xd_planner_create(buffer.data(), bytes, student.data(), student.size(), &config_, nullptr, nullptr, &s),
+            XD_STATUS_OK);
+  ASSERT_EQ(xd_planner_sampler(s, &info), XD_STATUS_OK);
+  EXPECT_EQ(info.pack_version, 2u);
+  EXPECT_EQ(info.ddim_steps, 4u);
+  EXPECT_EQ(info.fixed_schedule, 1u);
+  EXPECT_EQ(info.guidance_folded, 1u);
+  EXPECT_EQ(info.rows_per_step, 1u);
+  EXPECT_EQ(info.timesteps[0], 475u);
+  EXPECT_EQ(info.timesteps[3], 25u);
+  EXPECT_EQ(info.timesteps[4], 0u);
+  xd_plan_request r = task_request(2);
+  xd_plan_result result;
+  const xd_budget budget = {0, 0};
+  ASSERT_EQ(xd_planner_plan(s, &r, &budget, &result), XD_STATUS_OK);
+  EXPECT_EQ(result.stats.ddim_steps_done, 4u);
+  r.ddim_steps = 20;  // the teacher's default is not the student's
+  EXPECT_EQ(xd_planner_plan(s, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT);
 }
 
 TEST(OgbenchTaskTable, TheCTableEqualsTheSimulatorsTasks) {
