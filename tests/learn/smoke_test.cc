@@ -63,6 +63,8 @@ class LearnSmoke : public ::testing::Test {
   static void StatesAcrossTheWallComeOutFarApart();
   static void ExportedPackPassesInt8ParityWithLibTorch();
   static void ResumeContinuesFromTheCheckpoint();
+  static void DistilledStudentPackPlansItsOwnSchedule();
+  static std::vector<uint8_t> teacher_pack();
   static float tdr_distance(float ax, float ay, float bx, float by) {
     const Limits lim = compute_limits(*data_);
     float in[4], raw[4] = {ax, ay, bx, by}, z[64];
@@ -112,6 +114,73 @@ void LearnSmoke::StatesAcrossTheWallComeOutFarApart() {
   const float along = tdr_distance(0.0f, 0.5f, 0.0f, 4.0f);
   std::printf("corridor: TDR across the wall %.2f, same distance along the corridor %.2f\n", across, along);
   EXPECT_GT(across, 1.4f * along);  // measured 1.65 (16.9 vs 10.2) at 4000 steps
+}
+
+std::vector<uint8_t> LearnSmoke::teacher_pack() {
+  PackInputs in = make_pack_inputs(*data_, 1, false);
+  in.tdr = *phi_;
+  in.denoiser = *denoiser_;
+  const Limits lim = compute_limits(*data_);
+  GraphOptions go;
+  go.vertices_n = 500;
+  go.knn_k = 30;
+  if (!build_graph(*data_, *phi_, lim.min.data(), lim.max.data(), go, &in.graph).empty()) return {};
+  in.meta.tdr_dim = phi_->output_dim();
+  in.meta.graph_alpha = in.graph.alpha;
+  in.meta.graph_k = go.knn_k;
+  in.meta.default_ddim_steps = 8;
+  std::vector<uint8_t> bytes;
+  PackReport rep;
+  if (!build_pack(in, &bytes, &rep).empty()) return {};
+  return bytes;
+}
+
+// Two rounds (8 -> 4 -> 2 steps) on the corridor: the schedule halves as documented, the
+// student's pack opens with it, passes int8 parity against its LibTorch rows, and a resume of
+// the finished run returns the same student without training.
+void LearnSmoke::DistilledStudentPackPlansItsOwnSchedule() {
+  ASSERT_EQ(*denoiser_error_, "");
+  const std::vector<std::vector<uint32_t>> twenty = distill_schedules(
+      {475, 450, 425, 400, 375, 350, 325, 300, 275, 250, 225, 200, 175, 150, 125, 100, 75, 50, 25, 0}, 4);
+  ASSERT_EQ(twenty.size(), 4u);  // 20 -> 10 -> 5 -> 4
+  EXPECT_EQ(twenty[2], (std::vector<uint32_t>{475, 375, 275, 175, 75}));
+  EXPECT_EQ(twenty[3], (std::vector<uint32_t>{475, 275, 175, 75}));  // the pair merged at the noisiest level
+
+  const std::vector<uint8_t> teacher = teacher_pack();
+  ASSERT_FALSE(teacher.empty());
+  DistillOptions o;
+  o.common.steps = 40;
+  o.common.batch = 64;
+  o.common.learning_rate = 1e-4f;
+  o.common.out_dir = *dir_;
+  o.common.quiet = true;
+  o.target_steps = 2;
+  o.teacher_timesteps = {448, 384, 320, 256, 192, 128, 64, 0};
+  o.calibration_rows = 512;
+  DistillResult result;
+  ASSERT_EQ(distill_denoiser(*data_, *denoiser_, o, &result), "");
+  EXPECT_EQ(result.timesteps, (std::vector<uint32_t>{448, 192}));
+  EXPECT_EQ(result.student.train_steps, denoiser_->train_steps + 2 * 40);
+  StudentPackInputs in;
+  in.source = &teacher;
+  in.student = result.student;
+  in.calibration = result.calibration;
+  in.timesteps = result.timesteps;
+  std::vector<uint8_t> bytes;
+  PackReport rep;
+  ASSERT_EQ(build_student_pack(in, &bytes, &rep), "");
+  AlignedBytes b(bytes);
+  planners::PlannerPack pack;
+  ASSERT_EQ(pack.open(b.span()), Status::kOk) << pack.error();
+  EXPECT_TRUE(pack.sampler().guidance_folded);
+  ASSERT_EQ(pack.sampler().step_count, 2u);
+  EXPECT_EQ(pack.sampler().timesteps[1], 192u);
+  expect_golden_parity(pack);
+
+  o.common.resume = true;
+  DistillResult resumed;
+  ASSERT_EQ(distill_denoiser(*data_, *denoiser_, o, &resumed), "");
+  EXPECT_EQ(resumed.student.golden_output, result.student.golden_output);
 }
 
 void LearnSmoke::ExportedPackPassesInt8ParityWithLibTorch() {
@@ -176,6 +245,10 @@ TEST_F(LearnSmoke, TrainTdrAndDenoiserThenExportWithInt8Parity) {
   {
     SCOPED_TRACE("resume continues from the checkpoint");
     ResumeContinuesFromTheCheckpoint();
+  }
+  {
+    SCOPED_TRACE("a distilled student's pack carries its schedule");
+    DistilledStudentPackPlansItsOwnSchedule();
   }
 }
 
