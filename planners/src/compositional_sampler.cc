@@ -273,7 +273,8 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
     // Uniform: t = step x ratio. Fixed: the pack's timesteps, visited in order.
     const uint32_t at = p.ddim_steps - 1 - step;
     const uint32_t t = schedule.fixed_schedule() ? schedule.timesteps[at] : step * ratio;
-    const uint32_t t_prev = step == 0 ? 0 : (schedule.fixed_schedule() ? schedule.timesteps[at + 1] : (step - 1) * ratio);
+    const uint32_t t_prev =
+        step == 0 ? 0 : (schedule.fixed_schedule() ? schedule.timesteps[at + 1] : (step - 1) * ratio);
     const double abar_t = abar[t];
     const double abar_prev = step == 0 ? 1.0 : abar[t_prev];
     const float level_t = static_cast<float>(det_sqrt(abar_t));
@@ -310,8 +311,8 @@ Status CompositionalSampler::sample(const float* start, const float* goal, Span<
         for (uint32_t c = 0; c < N; ++c) {
           // Segment k+1 reads k's chunk from before this update.
           memcpy(x_before_ + size_t{c} * row_floats, segment(c, k), sizeof(float) * row_floats);
-          update_segment(c, k, K, rows_out_ + size_t{rows_per_candidate_ * c} * row_floats, start, goal, waypoints, p,
-                         coefficients);
+          update_segment(c, k, K, rows_out_ + size_t{rows_per_candidate_ * c} * row_floats, start, goal,
+                         waypoints, p, coefficients);
         }
       }
     }

@@ -51,8 +51,9 @@ Status PlannerPack::open(ByteSpan bytes) {
   if (reinterpret_cast<uintptr_t>(bytes.data()) % 4 != 0) return fail(Status::kInvalidArgument, "buffer not 4-byte aligned");
   // The blob reader takes one version: peek at the header's (offset 4) to pick 1 or 2; any
   // other value, or a short buffer, fails in open() as before.
-  const uint16_t version =
-      bytes.size() >= 6 && load_le16(bytes.data() + 4) == kPackVersionNoSampler ? kPackVersionNoSampler : kPackVersion;
+  const uint16_t version = bytes.size() >= 6 && load_le16(bytes.data() + 4) == kPackVersionNoSampler
+                               ? kPackVersionNoSampler
+                               : kPackVersion;
   const Status s = blob_.open(bytes, kPackMagic, version);
   if (s != Status::kOk) return fail(s, blob_.error().message);
 
@@ -89,7 +90,8 @@ Status PlannerPack::open(ByteSpan bytes) {
   XD_RETURN_IF_ERROR(parse_golden(golden_));
   if (version == kPackVersion) {
     ByteSpan sampler;
-    if (blob_.find(kSectionSampler, &sampler) != Status::kOk) return fail(Status::kNotFound, "no SMPL section");
+    if (blob_.find(kSectionSampler, &sampler) != Status::kOk)
+      return fail(Status::kNotFound, "no SMPL section");
     XD_RETURN_IF_ERROR(parse_sampler(sampler));
   }
   version_ = version;

@@ -2,7 +2,8 @@
  * plan; shared by the host C example (targets/c_example) and the Cortex-M7 firmware
  * (targets/cortex-m7), so that both print the same lines for the same pack:
  *
- *   xd-sampler pack_version=<1|2> ddim_steps=<n> schedule=<uniform|fixed> guidance=<pair|folded> rows_per_step=<2|1>
+ *   xd-sampler pack_version=<1|2> ddim_steps=<n> schedule=<uniform|fixed> guidance=<pair|folded>
+ *       rows_per_step=<2|1>
  *   xd-plan env=<env> task=<1..5> outcome=<name> steps=<n> hash=<16 hex digits>
  *   xd-stages task=<n> unit=<unit> validate=<n> insert=<n> search=<n> waypoints=<n> denoise=<n> total=<n>
  *   xd-memory arena_bytes=<n> high_water_bytes=<n>

@@ -98,7 +98,8 @@ void reseal(uint8_t* blob, size_t size) {
   xd::store_le32(&blob[0], xd::planners::kPackMagic);
   // Version 1 stays 1 (no SMPL section expected), anything else becomes the current version.
   const uint16_t version = xd::load_le16(&blob[4]);
-  xd::store_le16(&blob[4], version == xd::planners::kPackVersionNoSampler ? version : xd::planners::kPackVersion);
+  xd::store_le16(&blob[4],
+                 version == xd::planners::kPackVersionNoSampler ? version : xd::planners::kPackVersion);
   xd::store_le32(&blob[8], static_cast<uint32_t>(size));
   memset(&blob[16], 0, 16);
   const uint16_t count = xd::load_le16(&blob[6]);

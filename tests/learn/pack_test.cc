@@ -336,13 +336,16 @@ TEST_F(StudentPackTest, KeepsTheTeachersSectionsAndCarriesItsSchedule) {
   EXPECT_EQ(smpl.timesteps[1], 120u);
   EXPECT_EQ(smpl.timesteps[2], 40u);
   EXPECT_EQ(pack.meta().default_ddim_steps, 3u);
-  auto same = [](ByteSpan a, ByteSpan c) { return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size()) == 0; };
+  auto same = [](ByteSpan a, ByteSpan c) {
+    return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size()) == 0;
+  };
   EXPECT_TRUE(same(pack.tdr_network(), teacher.tdr_network()));
   EXPECT_EQ(pack.graph().vertex_count, teacher.graph().vertex_count);
   EXPECT_EQ(std::memcmp(pack.graph().states.data(), teacher.graph().states.data(),
                         teacher.graph().states.size() * sizeof(float)),
             0);
-  EXPECT_EQ(std::memcmp(pack.alphas_cumprod().data(), teacher.alphas_cumprod().data(), 512 * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(pack.alphas_cumprod().data(), teacher.alphas_cumprod().data(), 512 * sizeof(float)),
+            0);
   EXPECT_EQ(pack.golden_count(), 2u);
   EXPECT_GT(student_report_.denoiser_max_abs_error, 0.0f);
   EXPECT_LE(student_report_.denoiser_max_abs_error, 0.05f * 4.0f);
@@ -372,7 +375,8 @@ TEST_F(StudentPackTest, ADamagedSamplerSectionIsCorrupt) {
   }
   // A free schedule cannot be folded (the teacher's SMPL with the folded flag set).
   AlignedBytes t(bytes_);
-  store_le32(t.data() + section_offset(t.data(), planners::kSectionSampler) + 4, planners::kSamplerFlagGuidanceFolded);
+  store_le32(t.data() + section_offset(t.data(), planners::kSectionSampler) + 4,
+             planners::kSamplerFlagGuidanceFolded);
   reseal(t.data(), t.size);
   PlannerPack pack;
   EXPECT_EQ(pack.open(t.span()), Status::kCorrupt);

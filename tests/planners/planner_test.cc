@@ -442,7 +442,6 @@ TEST(PlannerPackErrors, DamagedOrTruncatedPackIsRefused) {
   EXPECT_FALSE(planner.configured());
 }
 
-
 // ---- The pack's sampler (SMPL section): teacher packs of every version, distilled students.
 
 // A planner over its own copy of a pack, with the fixture's caps.
@@ -489,7 +488,9 @@ TEST(PackSampler, ATeacherPlansTheSameBitsInEveryPackVersion) {
   ASSERT_EQ(test::build_open_square_pack(&v2), "");
   std::vector<uint8_t> v1, fixed;
   ASSERT_EQ(test::with_sampler(v2, kPackVersionNoSampler, {}, false, &v1), "");
-  ASSERT_EQ(test::with_sampler(v2, kPackVersion, {459, 408, 357, 306, 255, 204, 153, 102, 51, 0}, false, &fixed), "");
+  ASSERT_EQ(
+      test::with_sampler(v2, kPackVersion, {459, 408, 357, 306, 255, 204, 153, 102, 51, 0}, false, &fixed),
+      "");
   OwnPlanner a(v2), b(v1), c(fixed);
   ASSERT_EQ(a.status, Status::kOk);
   ASSERT_EQ(b.status, Status::kOk);
@@ -560,7 +561,8 @@ TEST(PackSampler, AFoldedStudentRunsItsScheduleWithOneRowPerSegment) {
 // interpolation (the graph-only plan's bits), or, when it fires before the route exists, no
 // plan with outcome timeout: never a partial denoise.
 TEST(PackSampler, AStudentsDeadlineSweepNeverHandsOutAPartialDenoise) {
-  for (const std::vector<uint32_t>& schedule : {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
+  for (const std::vector<uint32_t>& schedule :
+       {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
     std::vector<uint8_t> bytes;
     ASSERT_EQ(test::build_open_square_student_pack(&bytes, schedule), "");
     OwnPlanner s(bytes);

@@ -102,8 +102,8 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
   return build_open_box_pack(bytes, vertices, segments, 2);
 }
 
-std::string build_open_square_student_pack(std::vector<uint8_t>* bytes, const std::vector<uint32_t>& timesteps,
-                                          uint32_t vertices) {
+std::string build_open_square_student_pack(std::vector<uint8_t>* bytes,
+                                           const std::vector<uint32_t>& timesteps, uint32_t vertices) {
   std::vector<uint8_t> teacher;
   std::string err = build_open_square_pack(&teacher, vertices);
   if (!err.empty()) return err;

@@ -24,7 +24,7 @@ std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, 
 // A distilled-student pack of the open square made by the real writer (learn::build_student_pack):
 // the teacher's constant-output denoiser re-quantized as the "student" (so it plans what the
 // teacher plans at the same levels), these timesteps, guidance folded.
-std::string build_open_square_student_pack(std::vector<uint8_t>* bytes, const std::vector<uint32_t>& timesteps,
-                                          uint32_t vertices = 400);
+std::string build_open_square_student_pack(std::vector<uint8_t>* bytes,
+                                           const std::vector<uint32_t>& timesteps, uint32_t vertices = 400);
 
 }  // namespace xd::test

@@ -17,12 +17,14 @@ namespace xd::test {
 // section of these timesteps (empty: the free schedule) and folded flag; META's
 // default_ddim_steps becomes the schedule's length when it is fixed. Sections are copied as
 // they are, so the networks, graph and schedule stay bit for bit.
-inline std::string with_sampler(const std::vector<uint8_t>& pack, uint16_t version, const std::vector<uint32_t>& timesteps,
-                         bool folded, std::vector<uint8_t>* out) {
+inline std::string with_sampler(const std::vector<uint8_t>& pack, uint16_t version,
+                                const std::vector<uint32_t>& timesteps, bool folded,
+                                std::vector<uint8_t>* out) {
   planners::PlannerPack source;
   if (source.open(ByteSpan(pack.data(), pack.size())) != Status::kOk) return source.error();
   BlobReader blob;
-  if (blob.open(ByteSpan(pack.data(), pack.size()), planners::kPackMagic, source.format_version()) != Status::kOk) {
+  if (blob.open(ByteSpan(pack.data(), pack.size()), planners::kPackMagic, source.format_version()) !=
+      Status::kOk) {
     return "blob";
   }
   std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;

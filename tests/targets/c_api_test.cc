@@ -259,8 +259,9 @@ TEST_F(CApi, ThePacksSamplerIsReadAndAStudentRunsOnlyItsSchedule) {
   ASSERT_EQ(xd_planner_arena_bytes(student.data(), student.size(), &config_, &bytes), XD_STATUS_OK);
   std::vector<uint8_t> buffer(bytes);
   xd_planner* s = nullptr;
-  ASSERT_EQ(xd_planner_create(buffer.data(), bytes, student.data(), student.size(), &config_, nullptr, nullptr, &s),
-            XD_STATUS_OK);
+  ASSERT_EQ(
+      xd_planner_create(buffer.data(), bytes, student.data(), student.size(), &config_, nullptr, nullptr, &s),
+      XD_STATUS_OK);
   ASSERT_EQ(xd_planner_sampler(s, &info), XD_STATUS_OK);
   EXPECT_EQ(info.pack_version, 2u);
   EXPECT_EQ(info.ddim_steps, 4u);

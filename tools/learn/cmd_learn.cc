@@ -773,7 +773,8 @@ std::vector<uint32_t> teacher_schedule(const planners::PlannerPack& pack) {
 std::string default_distill_run(const std::string& out) {
   const char* home = std::getenv("HOME");
   const std::string stem = std::filesystem::path(out).stem().string();
-  return std::string(home != nullptr && *home != '\0' ? home : ".") + "/.cache/xdiffuser/runs/distill-" + stem;
+  return std::string(home != nullptr && *home != '\0' ? home : ".") + "/.cache/xdiffuser/runs/distill-" +
+         stem;
 }
 
 }  // namespace
@@ -857,9 +858,9 @@ int run_distill(int argc, char** argv) {
   o.teacher_folded = pack.sampler().guidance_folded;
   o.cfg_weight = pack.meta().cfg_weight;
   if (!o.common.quiet) {
-    std::printf("distill: %s -> %s, %zu -> %u steps, guidance w %.2f %s, checkpoints in %s\n", a.get("pack").c_str(),
-                a.get("out").c_str(), o.teacher_timesteps.size(), o.target_steps, o.cfg_weight,
-                o.teacher_folded ? "(already folded)" : "folded in", run.c_str());
+    std::printf("distill: %s -> %s, %zu -> %u steps, guidance w %.2f %s, checkpoints in %s\n",
+                a.get("pack").c_str(), a.get("out").c_str(), o.teacher_timesteps.size(), o.target_steps,
+                o.cfg_weight, o.teacher_folded ? "(already folded)" : "folded in", run.c_str());
     std::fflush(stdout);
   }
   learn::DistillResult result;
@@ -888,12 +889,13 @@ int run_distill(int argc, char** argv) {
     if (!err.empty()) break;
     calibration = attempt == 1 ? "search: " + rep.denoiser_calibration
                                : "percentile " + std::to_string(in.activation_percentile);
-    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n", calibration.c_str(),
-                 rep.denoiser_max_abs_error, bound);
+    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n",
+                 calibration.c_str(), rep.denoiser_max_abs_error, bound);
     if (rep.denoiser_max_abs_error <= bound) break;
   }
   if (err.empty() && !(rep.denoiser_max_abs_error <= bound)) {
-    err = "the student misses the int8 parity bound; nothing written (float weights: " + run + "/student.xdfn)";
+    err =
+        "the student misses the int8 parity bound; nothing written (float weights: " + run + "/student.xdfn)";
   }
   if (!err.empty()) {
     std::fprintf(stderr, "distill: %s\n", err.c_str());
@@ -907,11 +909,12 @@ int run_distill(int argc, char** argv) {
   }
   std::string ts;
   for (uint32_t t : result.timesteps) ts += (ts.empty() ? "" : ",") + std::to_string(t);
-  std::printf("{\"command\":\"distill\",\"env\":\"%s\",\"steps\":%zu,\"timesteps\":[%s],\"guidance_folded\":true,"
-              "\"train_steps\":%u,\"seconds\":%.1f,\"bytes\":%zu,\"denoiser_int8_max_abs_error\":%.5f,"
-              "\"parity_bound\":%.5f,\"calibration\":\"%s\"}\n",
-              pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
-              rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
+  std::printf(
+      "{\"command\":\"distill\",\"env\":\"%s\",\"steps\":%zu,\"timesteps\":[%s],\"guidance_folded\":true,"
+      "\"train_steps\":%u,\"seconds\":%.1f,\"bytes\":%zu,\"denoiser_int8_max_abs_error\":%.5f,"
+      "\"parity_bound\":%.5f,\"calibration\":\"%s\"}\n",
+      pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
+      rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
   return 0;
 }
 

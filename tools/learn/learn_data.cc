@@ -80,7 +80,8 @@ void sample_tdr_batch(const sim::Dataset& data, const Limits& lim, uint32_t epis
   }
 }
 
-void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, Pcg32& rng, float* x0) {
+void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, Pcg32& rng,
+                   float* x0) {
   const uint32_t d = data.observation_dim;
   // A window of 160 env steps over [64 copies of the first state] + the episode.
   const uint32_t ep = rng.bounded(episodes_used);
@@ -96,9 +97,9 @@ void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episode
   }
 }
 
-void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, uint32_t batch,
-                            uint32_t student_steps, double p_neighbour, Pcg32& rng, Gaussian& gauss,
-                            DistillWindows* out) {
+void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
+                            uint32_t batch, uint32_t student_steps, double p_neighbour, Pcg32& rng,
+                            Gaussian& gauss, DistillWindows* out) {
   const dl::Layout L = dl::layout_for(data.observation_dim);
   out->x0.resize(static_cast<size_t>(batch) * L.segment_floats);
   out->noise.resize(out->x0.size());
@@ -108,7 +109,8 @@ void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_
   out->step.resize(batch);
   for (uint32_t b = 0; b < batch; ++b) {
     sample_window(data, lim, episodes_used, rng, &out->x0[static_cast<size_t>(b) * L.segment_floats]);
-    for (uint32_t k = 0; k < L.segment_floats; ++k) out->noise[size_t{b} * L.segment_floats + k] = gauss.next_f(rng);
+    for (uint32_t k = 0; k < L.segment_floats; ++k)
+      out->noise[size_t{b} * L.segment_floats + k] = gauss.next_f(rng);
     for (uint32_t k = 0; k < L.chunk_floats; ++k) {
       out->prev_noise[size_t{b} * L.chunk_floats + k] = gauss.next_f(rng);
       out->next_noise[size_t{b} * L.chunk_floats + k] = gauss.next_f(rng);

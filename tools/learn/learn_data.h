@@ -55,7 +55,8 @@ void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t
 
 // One clean training window (segment_knots x dim, normalised) of a random episode: 160 env
 // steps at stride 4 over [64 copies of the first state] + the episode (CompDiffuser's).
-void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, Pcg32& rng, float* x0);
+void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, Pcg32& rng,
+                   float* x0);
 
 // ---- Distillation (trainers.h: distill_denoiser): clean windows with the noise that puts them
 // at any level (x_t = sqrt(abar) x0 + sqrt(1 - abar) noise, the same noise at every level, as
@@ -63,14 +64,14 @@ void sample_window(const sim::Dataset& data, const Limits& lim, uint32_t episode
 // sampler's conditions per side: a neighbour's chunk (p_neighbour) or the inpainted end (a
 // plan's first / last segment). Never "none": the sampler's conditional rows always have one.
 struct DistillWindows {
-  std::vector<float> x0, noise;               // batch x segment_floats
-  std::vector<float> prev_noise, next_noise;  // batch x chunk_floats
+  std::vector<float> x0, noise;                                        // batch x segment_floats
+  std::vector<float> prev_noise, next_noise;                           // batch x chunk_floats
   std::vector<float> has_prev, has_next, start_inpaint, goal_inpaint;  // batch, 0 or 1
-  std::vector<uint32_t> step;                 // batch: the student step, uniform in [0, steps)
+  std::vector<uint32_t> step;  // batch: the student step, uniform in [0, steps)
 };
-void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used, uint32_t batch,
-                            uint32_t student_steps, double p_neighbour, Pcg32& rng, Gaussian& gauss,
-                            DistillWindows* out);
+void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
+                            uint32_t batch, uint32_t student_steps, double p_neighbour, Pcg32& rng,
+                            Gaussian& gauss, DistillWindows* out);
 
 // ---- Synthetic world for tests: a U-shaped corridor (up x = 0, across y = 4, down x = 4) of
 // arc length 12 m. A wall separates the two legs at the bottom: (0, 0) and (4, 0) are 4 m

@@ -74,7 +74,8 @@ std::string seal_pack(const std::vector<const std::vector<uint8_t>*>& parts, std
   std::vector<uint8_t> out(BlobWriter::required_bytes(lengths, 7));
   BlobWriter w(MutableByteSpan(out.data(), out.size()), kPackMagic, kPackVersion, 7);
   for (int k = 0; k < 7; ++k) {
-    if (w.add_section(kinds[k], parts[k]->data(), parts[k]->size()) != Status::kOk) return "export: blob writer failed";
+    if (w.add_section(kinds[k], parts[k]->data(), parts[k]->size()) != Status::kOk)
+      return "export: blob writer failed";
   }
   size_t total = 0;
   if (w.finish(&total) != Status::kOk) return "export: blob writer failed";
@@ -174,9 +175,11 @@ std::string build_student_pack(const StudentPackInputs& in, std::vector<uint8_t>
   if (in.source == nullptr || source.open(ByteSpan(in.source->data(), in.source->size())) != Status::kOk) {
     return std::string("distill: the source pack does not open: ") + (in.source ? source.error() : "none");
   }
-  if (in.timesteps.empty() || in.timesteps.size() > kMaxSamplerSteps) return "distill: schedule length out of range";
+  if (in.timesteps.empty() || in.timesteps.size() > kMaxSamplerSteps)
+    return "distill: schedule length out of range";
   BlobReader blob;
-  if (blob.open(ByteSpan(in.source->data(), in.source->size()), kPackMagic, source.format_version()) != Status::kOk) {
+  if (blob.open(ByteSpan(in.source->data(), in.source->size()), kPackMagic, source.format_version()) !=
+      Status::kOk) {
     return "distill: the source pack's envelope";
   }
   auto section = [&](uint32_t type) {

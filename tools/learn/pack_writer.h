@@ -41,9 +41,9 @@ std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackRep
 // section with the fixed schedule and the guidance folded.
 struct StudentPackInputs {
   const std::vector<uint8_t>* source = nullptr;  // the teacher pack's bytes (4-byte aligned storage)
-  FloatNet student;                               // with golden rows
-  std::vector<float> calibration;                 // rows x input_dim the sampler feeds it
-  std::vector<uint32_t> timesteps;                // the fixed schedule
+  FloatNet student;                              // with golden rows
+  std::vector<float> calibration;                // rows x input_dim the sampler feeds it
+  std::vector<uint32_t> timesteps;               // the fixed schedule
   double activation_percentile = 99.999;
   // Non-empty: the per-tensor percentile search (quantize_net_searched) on these held-out rows.
   std::vector<float> holdout;

@@ -690,7 +690,8 @@ std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions&
 
 // ---- Progressive distillation (trainers.h: distill_denoiser) ----
 
-std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher, uint32_t target_steps) {
+std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher,
+                                                     uint32_t target_steps) {
   std::vector<std::vector<uint32_t>> rounds = {teacher};
   while (rounds.back().size() > target_steps && target_steps > 0) {
     const std::vector<uint32_t>& from = rounds.back();
@@ -754,10 +755,12 @@ struct DistillRows {
     }
     const torch::Tensor prev = (sa * x0.slice(1, 0, C) + sn * prev_noise) * has_prev;
     const torch::Tensor next = (sa * x0.slice(1, F - C, F) + sn * next_noise) * has_next;
-    return torch::cat({seg, prev, next, has_prev, has_next, start_in, goal_in, sa * has_prev, sa * has_next, e}, 1);
+    return torch::cat(
+        {seg, prev, next, has_prev, has_next, start_in, goal_in, sa * has_prev, sa * has_next, e}, 1);
   }
   // The sampler's x0 estimate at levels t: guidance mix (or the folded output), clipped, ends inpainted.
-  torch::Tensor x0_estimate(Net& net, const torch::Tensor& x, const torch::Tensor& t, bool pair, float w) const {
+  torch::Tensor x0_estimate(Net& net, const torch::Tensor& x, const torch::Tensor& t, bool pair,
+                            float w) const {
     torch::Tensor est;
     if (pair) {
       const int64_t B = x.size(0);
@@ -773,7 +776,8 @@ struct DistillRows {
   torch::Tensor weights() const {
     const int64_t D = L.state_dim, F = L.segment_floats;
     const int64_t B = x0.size(0);
-    return torch::cat({(1 - start_in).expand({B, D}), torch::ones({B, F - 2 * D}), (1 - goal_in).expand({B, D})}, 1);
+    return torch::cat(
+        {(1 - start_in).expand({B, D}), torch::ones({B, F - 2 * D}), (1 - goal_in).expand({B, D})}, 1);
   }
   dl::Layout L;
   torch::Tensor abar, temb;
@@ -787,7 +791,8 @@ struct StudentStep {
   std::vector<int64_t> teacher_t;  // the teacher's levels, in order
   int64_t end_t;                   // -1: the clean sample
 };
-std::vector<StudentStep> student_steps(const std::vector<uint32_t>& teacher, const std::vector<uint32_t>& student) {
+std::vector<StudentStep> student_steps(const std::vector<uint32_t>& teacher,
+                                       const std::vector<uint32_t>& student) {
   std::vector<StudentStep> out;
   size_t at = 0;
   for (size_t j = 0; j < student.size(); ++j) {
@@ -802,7 +807,8 @@ std::vector<StudentStep> student_steps(const std::vector<uint32_t>& teacher, con
 
 struct DistillCheckpoint {
   std::string path;
-  void save(uint32_t round, uint32_t step, Net& teacher, Net& student, Net& ema, torch::optim::Optimizer& opt) {
+  void save(uint32_t round, uint32_t step, Net& teacher, Net& student, Net& ema,
+            torch::optim::Optimizer& opt) {
     torch::serialize::OutputArchive ar;
     ar.write("round", torch::tensor(static_cast<int64_t>(round)));
     ar.write("step", torch::tensor(static_cast<int64_t>(step)));
@@ -873,7 +879,8 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
                                                      torch::optim::AdamOptions(opt.common.learning_rate));
     DistillCheckpoint ck{opt.common.out_dir + "/distill.ckpt"};
     uint32_t round = 0, first = 0;
-    if (opt.common.resume && ck.load(shape, &round, &first, teacher, student, ema, *adam) && !opt.common.quiet) {
+    if (opt.common.resume && ck.load(shape, &round, &first, teacher, student, ema, *adam) &&
+        !opt.common.quiet) {
       std::printf("distill: resumed at round %u/%u step %u\n", std::min(round + 1, rounds), rounds, first);
     }
     const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
@@ -888,8 +895,8 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
       const bool pair = round == 0 && !opt.teacher_folded;
       size_t span = 1;
       for (const StudentStep& s : steps) span = std::max(span, s.teacher_t.size());
-      const std::string name = "distill round " + std::to_string(round + 1) + "/" + std::to_string(rounds) + " (" +
-                               std::to_string(schedules[round].size()) + " -> " +
+      const std::string name = "distill round " + std::to_string(round + 1) + "/" + std::to_string(rounds) +
+                               " (" + std::to_string(schedules[round].size()) + " -> " +
                                std::to_string(schedules[round + 1].size()) + " steps)";
       // Per step: the teacher's forwards (span steps, 2 rows each with the pair), the student's
       // forward + backward.
@@ -898,8 +905,8 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
       Pcg32 rng(opt.common.seed + 0x9d1 * (static_cast<uint64_t>(round) * 100000000ull + first), 17);
       Gaussian gauss;
       for (uint32_t step = first; step < opt.common.steps; ++step) {
-        sample_distill_windows(data, lim, eps, opt.common.batch, static_cast<uint32_t>(steps.size()), opt.p_neighbour,
-                               rng, gauss, &windows);
+        sample_distill_windows(data, lim, eps, opt.common.batch, static_cast<uint32_t>(steps.size()),
+                               opt.p_neighbour, rng, gauss, &windows);
         R.set_batch(windows);
         // Per row: the student level, up to `span` teacher levels (-1: done), the end level.
         std::vector<int64_t> t_hi(B), t_end(B), t_teacher(B * span, -1);
@@ -926,11 +933,13 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
             const torch::Tensor active = (tk >= 0).to(torch::kFloat32).unsqueeze(1);
             const torch::Tensor tc = torch::clamp_min(tk, 0);
             // The next level: the teacher's next, else the end (the clean sample: abar 1).
-            const torch::Tensor tn = k + 1 < span ? tt.select(1, static_cast<int64_t>(k + 1)) : torch::full_like(tk, -1);
+            const torch::Tensor tn =
+                k + 1 < span ? tt.select(1, static_cast<int64_t>(k + 1)) : torch::full_like(tk, -1);
             const torch::Tensor next = torch::where(tn >= 0, tn, end);
             const torch::Tensor a = R.abar.index_select(0, tc).unsqueeze(1);
             const torch::Tensor a_next =
-                torch::where(next >= 0, R.abar.index_select(0, torch::clamp_min(next, 0)), torch::ones_like(R.abar.index_select(0, tc)))
+                torch::where(next >= 0, R.abar.index_select(0, torch::clamp_min(next, 0)),
+                             torch::ones_like(R.abar.index_select(0, tc)))
                     .unsqueeze(1);
             const torch::Tensor x0 = R.x0_estimate(teacher, x, tc, pair, opt.cfg_weight);
             const torch::Tensor e = (x - torch::sqrt(a) * x0) / torch::sqrt(torch::clamp_min(1 - a, 1e-12));
@@ -939,9 +948,9 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
           }
           // The x0 whose one DDIM step from x_hi lands on x (the end level's): with
           // ratio = sigma_end / sigma_hi, x0 = (x - ratio x_hi) / (alpha_end - ratio alpha_hi).
-          const torch::Tensor a_end =
-              torch::where(end >= 0, R.abar.index_select(0, torch::clamp_min(end, 0)), torch::ones_like(end, torch::kFloat32))
-                  .unsqueeze(1);
+          const torch::Tensor a_end = torch::where(end >= 0, R.abar.index_select(0, torch::clamp_min(end, 0)),
+                                                   torch::ones_like(end, torch::kFloat32))
+                                          .unsqueeze(1);
           const torch::Tensor ratio = torch::sqrt(1 - a_end) / torch::sqrt(1 - a_hi);
           target = (x - ratio * x_hi) / (torch::sqrt(a_end) - ratio * torch::sqrt(a_hi));
         }
@@ -970,14 +979,15 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
     Pcg32 rng(opt.common.seed + 0xca1, 19);
     Gaussian gauss;
     auto student_rows = [&](uint32_t n, std::vector<float>* rows) {
-      sample_distill_windows(data, lim, eps, n, static_cast<uint32_t>(final_ts.size()), opt.p_neighbour, rng, gauss,
-                             &windows);
+      sample_distill_windows(data, lim, eps, n, static_cast<uint32_t>(final_ts.size()), opt.p_neighbour, rng,
+                             gauss, &windows);
       R.set_batch(windows);
       std::vector<int64_t> t(n);
       for (uint32_t b = 0; b < n; ++b) t[b] = final_ts[windows.step[b]];
       const torch::Tensor ti = torch::from_blob(t.data(), {static_cast<int64_t>(n)}, torch::kInt64).clone();
       const torch::Tensor a = R.abar.index_select(0, ti).unsqueeze(1);
-      const torch::Tensor r = R.rows(torch::sqrt(a) * R.x0 + torch::sqrt(1 - a) * R.noise, ti, true).contiguous();
+      const torch::Tensor r =
+          R.rows(torch::sqrt(a) * R.x0 + torch::sqrt(1 - a) * R.noise, ti, true).contiguous();
       rows->assign(r.data_ptr<float>(), r.data_ptr<float>() + r.numel());
     };
     DistillResult result;

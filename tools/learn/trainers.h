@@ -71,13 +71,13 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
 // Checkpoint <out_dir>/distill.ckpt every checkpoint_every steps and at every round's end
 // (round, step, teacher, student, EMA, optimiser); resume continues it.
 struct DistillOptions {
-  TrainCommon common;              // common.steps: training steps per round
-  uint32_t target_steps = 4;       // the student's DDIM steps, 1 .. teacher_timesteps.size()
+  TrainCommon common;                       // common.steps: training steps per round
+  uint32_t target_steps = 4;                // the student's DDIM steps, 1 .. teacher_timesteps.size()
   std::vector<uint32_t> teacher_timesteps;  // the teacher's schedule, decreasing (pack's sampler)
-  bool teacher_folded = false;     // the teacher already is a folded student (one row per step)
-  float cfg_weight = 2.0f;         // the guidance weight folded in (the pack's cfg_weight)
+  bool teacher_folded = false;              // the teacher already is a folded student (one row per step)
+  float cfg_weight = 2.0f;                  // the guidance weight folded in (the pack's cfg_weight)
   double ema = 0.995;
-  double p_neighbour = 0.6;        // per side: a neighbour's chunk, else the inpainted end
+  double p_neighbour = 0.6;  // per side: a neighbour's chunk, else the inpainted end
   uint32_t calibration_rows = 2048;
 };
 struct DistillResult {
@@ -88,7 +88,8 @@ struct DistillResult {
   double seconds = 0.0;
 };
 // The schedule of each round, from the teacher's (rounds.front()) to the student's (back()).
-std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher, uint32_t target_steps);
+std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher,
+                                                     uint32_t target_steps);
 std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher, const DistillOptions& options,
                              DistillResult* out);
 

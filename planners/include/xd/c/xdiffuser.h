@@ -151,11 +151,11 @@ typedef struct xd_planner xd_planner; /* opaque; lives inside the caller's buffe
  * ddim_steps timesteps (requests must ask for 0 or exactly that many) with the guidance folded
  * in: one row per segment and step. */
 typedef struct xd_sampler_info {
-  uint32_t pack_version;     /* 1 or 2 */
-  uint32_t ddim_steps;       /* the default (a fixed schedule's length) */
-  uint32_t fixed_schedule;   /* 1: timesteps[0 .. ddim_steps) is the only schedule accepted */
-  uint32_t guidance_folded;  /* 1: one network row per segment and step */
-  uint32_t rows_per_step;    /* 2 or 1: network rows per segment, candidate and DDIM step */
+  uint32_t pack_version;                    /* 1 or 2 */
+  uint32_t ddim_steps;                      /* the default (a fixed schedule's length) */
+  uint32_t fixed_schedule;                  /* 1: timesteps[0 .. ddim_steps) is the only schedule accepted */
+  uint32_t guidance_folded;                 /* 1: one network row per segment and step */
+  uint32_t rows_per_step;                   /* 2 or 1: network rows per segment, candidate and DDIM step */
   uint32_t timesteps[XD_MAX_SAMPLER_STEPS]; /* fixed schedules only, decreasing; zeros after */
 } xd_sampler_info;
 
