@@ -304,14 +304,16 @@ uint64_t Planner::ddim_step_estimate_us(uint32_t segments, uint32_t candidates) 
   return (row_cost_ns_ * segments * sampler_.rows_per_candidate() * candidates + 999) / 1000;
 }
 
-// One dry DDIM step at the widest batch (K = 1, N = max_candidates) gives the first prediction
-// of a step's cost. Runs after seal: it uses only the buffers configure() carved.
+// One dry DDIM step (a student: its S steps) at the widest batch (K = 1, N = max_candidates)
+// gives the first prediction of a step's cost. Runs after seal: it uses only the buffers configure() carved.
 void Planner::measure_ddim_step_cost() {
   if (clock_ == nullptr) return;
   float zero[kMaxStateDim] = {};
   SamplerParams sp;
   sp.segments = 1;
-  sp.ddim_steps = 1;
+  // A student runs only its own schedule: its whole (short) schedule is the dry run then; the
+  // cost is learned per network row either way.
+  sp.ddim_steps = pack_.sampler().fixed_schedule() ? pack_.sampler().step_count : 1;
   sp.cfg_weight = pack_.meta().cfg_weight;
   sp.candidates = config_.max_candidates;
   SampleStats stats;

@@ -606,31 +606,34 @@ TEST(PackSampler, AStudentsDeadlineSweepNeverHandsOutAPartialDenoise) {
 // The first (and, with one step, only) DDIM step of a student starts only if its predicted
 // cost fits: the prediction counts one row per segment, not the guidance pair.
 TEST(PackSampler, AStudentsStepThatWouldOverrunTheDeadlineDoesNotStart) {
-  std::vector<uint8_t> bytes;
-  ASSERT_EQ(test::build_open_square_student_pack(&bytes, {459}), "");
-  OneStepClock configure_clock(8000);  // the dry step (K = 1, N = 40: 40 rows) took 8 ms
-  OwnPlanner s(bytes, &configure_clock);
-  ASSERT_EQ(s.status, Status::kOk);
-  const uint32_t segments = s.planner.pack().meta().default_segments_k;
-  const uint64_t step_us = s.planner.ddim_step_estimate_us(segments, 1);
-  EXPECT_EQ(step_us, 8000u * segments / s.config.max_candidates);
+  for (const std::vector<uint32_t>& schedule : {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
+    std::vector<uint8_t> bytes;
+    ASSERT_EQ(test::build_open_square_student_pack(&bytes, schedule), "");
+    // The dry run (K = 1, N = 40, its S steps: 40 S rows) took 8 ms.
+    OneStepClock configure_clock(8000);
+    OwnPlanner s(bytes, &configure_clock);
+    ASSERT_EQ(s.status, Status::kOk);
+    const uint32_t segments = s.planner.pack().meta().default_segments_k;
+    const uint64_t step_us = s.planner.ddim_step_estimate_us(segments, 1);
+    EXPECT_EQ(step_us, 8000u * segments / (schedule.size() * s.config.max_candidates));
 
-  ManualClock clock(configure_clock.later_us);
-  Budget budget;
-  budget.clock = &clock;
-  budget.deadline = Deadline{clock.now_us() + step_us / 2};
-  Plan plan;
-  ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
-  EXPECT_EQ(plan.stats.network_calls, 0u);
-  EXPECT_TRUE(plan.cut_short);
-  EXPECT_EQ(plan.source, PlanSource::kRouteInterpolation);
-  EXPECT_GT(plan.steps, 0u);
+    ManualClock clock(configure_clock.later_us);
+    Budget budget;
+    budget.clock = &clock;
+    budget.deadline = Deadline{clock.now_us() + step_us / 2};
+    Plan plan;
+    ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
+    EXPECT_EQ(plan.stats.network_calls, 0u);
+    EXPECT_TRUE(plan.cut_short);
+    EXPECT_EQ(plan.source, PlanSource::kRouteInterpolation);
+    EXPECT_GT(plan.steps, 0u);
 
-  budget.deadline = Deadline{clock.now_us() + 2 * step_us};
-  ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
-  EXPECT_FALSE(plan.cut_short);
-  EXPECT_EQ(plan.source, PlanSource::kDenoiser);
-  EXPECT_EQ(plan.stats.ddim_steps_done, 1u);
+    budget.deadline = Deadline{clock.now_us() + (schedule.size() + 1) * step_us};
+    ASSERT_EQ(s.planner.plan(square_request(), budget, &plan), Status::kOk);
+    EXPECT_FALSE(plan.cut_short);
+    EXPECT_EQ(plan.source, PlanSource::kDenoiser);
+    EXPECT_EQ(plan.stats.ddim_steps_done, schedule.size());
+  }
 }
 
 }  // namespace
