@@ -797,7 +797,8 @@ int run_distill(int argc, char** argv) {
       integer("checkpoint-every", "steps between checkpoints", "1000", 1, 1e8),
       integer("progress-every", "steps between progress lines", "200", 1, 1e8),
       flag("quiet", "no progress lines"),
-      real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0)};
+      real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
+      flag("write-on-parity-miss", "write the pack even when it misses the int8 parity bound (exit 3)")};
   Args a;
   int exit_code = 0;
   if (!parse("distill",
@@ -809,7 +810,9 @@ int run_distill(int argc, char** argv) {
              "seeds): its windows are noised to the student's levels, the teacher's steps give the\n"
              "targets. The student is quantized (calibrated on the rows the sampler feeds it) and must\n"
              "pass the int8 parity bound on its golden rows (max |int8 - float| <= 0.05 max(1, |y|));\n"
-             "at the default percentile, else at min/max, else nothing is written. TDR, graph, schedule\n"
+             "at the default percentile, else with the per-tensor search, else at min/max, else nothing\n"
+             "is written (--write-on-parity-miss: written anyway, exit 3, for measurement). TDR, graph,\n"
+             "schedule "
              "and META come from PACK unchanged (default_ddim_steps = --steps); the pack's SMPL section\n"
              "stores the student's timesteps and the folded guidance.",
              specs, argc, argv, &a, &exit_code)) {
@@ -893,7 +896,8 @@ int run_distill(int argc, char** argv) {
                  calibration.c_str(), rep.denoiser_max_abs_error, bound);
     if (rep.denoiser_max_abs_error <= bound) break;
   }
-  if (err.empty() && !(rep.denoiser_max_abs_error <= bound)) {
+  const bool parity_miss = err.empty() && !(rep.denoiser_max_abs_error <= bound);
+  if (parity_miss && !a.has("write-on-parity-miss")) {
     err =
         "the student misses the int8 parity bound; nothing written (float weights: " + run + "/student.xdfn)";
   }
@@ -915,6 +919,11 @@ int run_distill(int argc, char** argv) {
       "\"parity_bound\":%.5f,\"calibration\":\"%s\"}\n",
       pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
       rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
+  if (parity_miss) {
+    std::fprintf(stderr, "distill: %s misses the int8 parity bound: written for measurement only, not to ship\n",
+                 a.get("out").c_str());
+    return 3;
+  }
   return 0;
 }
 
