@@ -885,15 +885,23 @@ int run_distill(int argc, char** argv) {
   learn::PackReport rep;
   // The default percentile, else the per-tensor search on held-out rows, else min/max.
   std::string calibration;
+  // Keeps the attempt with the smallest error (the one written if none passes).
   for (int attempt = 0; attempt < 3; ++attempt) {
     in.activation_percentile = attempt == 2 ? 100.0 : a.num("activation-percentile", 99.999);
     in.holdout = attempt == 1 ? result.holdout : std::vector<float>();
-    err = learn::build_student_pack(in, &out, &rep);
+    std::vector<uint8_t> candidate;
+    learn::PackReport candidate_rep;
+    err = learn::build_student_pack(in, &candidate, &candidate_rep);
     if (!err.empty()) break;
-    calibration = attempt == 1 ? "search: " + rep.denoiser_calibration
-                               : "percentile " + std::to_string(in.activation_percentile);
-    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n",
-                 calibration.c_str(), rep.denoiser_max_abs_error, bound);
+    const std::string described = attempt == 1 ? "search: " + candidate_rep.denoiser_calibration
+                                               : "percentile " + std::to_string(in.activation_percentile);
+    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n", described.c_str(),
+                 candidate_rep.denoiser_max_abs_error, bound);
+    if (out.empty() || candidate_rep.denoiser_max_abs_error < rep.denoiser_max_abs_error) {
+      out = std::move(candidate);
+      rep = candidate_rep;
+      calibration = described;
+    }
     if (rep.denoiser_max_abs_error <= bound) break;
   }
   const bool parity_miss = err.empty() && !(rep.denoiser_max_abs_error <= bound);
