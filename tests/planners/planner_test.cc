@@ -606,7 +606,8 @@ TEST(PackSampler, AStudentsDeadlineSweepNeverHandsOutAPartialDenoise) {
 // The first (and, with one step, only) DDIM step of a student starts only if its predicted
 // cost fits: the prediction counts one row per segment, not the guidance pair.
 TEST(PackSampler, AStudentsStepThatWouldOverrunTheDeadlineDoesNotStart) {
-  for (const std::vector<uint32_t>& schedule : {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
+  for (const std::vector<uint32_t>& schedule :
+       {std::vector<uint32_t>{459}, std::vector<uint32_t>{400, 150}}) {
     std::vector<uint8_t> bytes;
     ASSERT_EQ(test::build_open_square_student_pack(&bytes, schedule), "");
     // The dry run (K = 1, N = 40, its S steps: 40 S rows) took 8 ms.

@@ -895,8 +895,8 @@ int run_distill(int argc, char** argv) {
     if (!err.empty()) break;
     const std::string described = attempt == 1 ? "search: " + candidate_rep.denoiser_calibration
                                                : "percentile " + std::to_string(in.activation_percentile);
-    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n", described.c_str(),
-                 candidate_rep.denoiser_max_abs_error, bound);
+    std::fprintf(stderr, "distill: int8 parity (%s): max |int8 - float| %.4f (bound %.4f)\n",
+                 described.c_str(), candidate_rep.denoiser_max_abs_error, bound);
     if (out.empty() || candidate_rep.denoiser_max_abs_error < rep.denoiser_max_abs_error) {
       out = std::move(candidate);
       rep = candidate_rep;
@@ -928,7 +928,8 @@ int run_distill(int argc, char** argv) {
       pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
       rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
   if (parity_miss) {
-    std::fprintf(stderr, "distill: %s misses the int8 parity bound: written for measurement only, not to ship\n",
+    std::fprintf(stderr,
+                 "distill: %s misses the int8 parity bound: written for measurement only, not to ship\n",
                  a.get("out").c_str());
     return 3;
   }

@@ -92,7 +92,8 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
   }
   if (type == kSectionSampler) {
     const PackSampler& smp = pack.sampler();
-    std::string s = smp.fixed_schedule() ? "sampler u32: fixed schedule t =" : "sampler u32: uniform DDIM schedule";
+    std::string s =
+        smp.fixed_schedule() ? "sampler u32: fixed schedule t =" : "sampler u32: uniform DDIM schedule";
     for (uint32_t t : smp.timesteps) s += " " + std::to_string(t);
     s += smp.guidance_folded ? ", guidance folded (1 row per segment and step)" : ", guidance pair (2 rows)";
     return s;
