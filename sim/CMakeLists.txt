@@ -65,7 +65,8 @@ if(XD_BUILD_HOST)
     src/car/car_world.cc
     src/car/car_expert.cc
     src/car/car_data.cc
-    src/car/car_reference.cc)
+    src/car/car_reference.cc
+    src/car/car_rs_join.cc)
   xd_target_defaults(xd_car_sim)
   target_include_directories(xd_car_sim SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
   target_link_libraries(xd_car_sim PUBLIC xd_sim xd_planners xd_rtcore box2d::box2d PRIVATE ${XD_OMPL_LIBRARY})

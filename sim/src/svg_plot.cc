@@ -100,6 +100,14 @@ std::string render_svg(const WallMap& layout, const PlotScene& scene) {
       case PathStyle::kExecuted:
         colour = path_colour(coloured++);
         break;
+      case PathStyle::kFootprintForward:
+        colour = "#2060a0";
+        stroke = 0.9f;
+        break;
+      case PathStyle::kFootprintReverse:
+        colour = "#e07000";
+        stroke = 0.9f;
+        break;
     }
     // One polyline per run of finite points: a NaN or inf breaks the line, never reaches the SVG.
     const std::string head = "<polyline fill=\"none\" stroke=\"" + colour + "\" stroke-width=\"" + f1(stroke) +

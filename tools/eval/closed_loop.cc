@@ -54,7 +54,18 @@ std::string episode_json(int seed, const sim::Problem& problem, const EpisodeRes
                 result.success ? "true" : "false", result.success ? result.steps_to_goal : -1, result.replans,
                 result.error.empty() ? planners::plan_outcome_name(result.first_outcome) : "error", escaped.c_str(),
                 static_cast<unsigned long long>(result.first_plan_hash));
-  return buf;
+  std::string out = buf;
+  if (problem.has_start_heading) {  // a car: its heading and its own figures
+    std::snprintf(buf, sizeof(buf),
+                  ", \"start_heading_rad\": %.4f, \"contact_steps\": %u, \"reversing_steps\": %u, "
+                  "\"plan_knots\": %llu, \"sharp_plan_knots\": %llu}",
+                  static_cast<double>(problem.start_heading_rad), result.contact_steps, result.reversing_steps,
+                  static_cast<unsigned long long>(result.plan_knots),
+                  static_cast<unsigned long long>(result.sharp_plan_knots));
+    out.pop_back();
+    out += buf;
+  }
+  return out;
 }
 
 double percentile(std::vector<uint64_t> values, double p) {
@@ -75,8 +86,6 @@ void send_due_setpoint(const planners::PlanFollower& follower, hal::Vehicle& veh
   // A plan's states are finite (the planner checks them): the maze vehicle cannot refuse it.
   (void)vehicle.write_setpoint(sp, now_us);
 }
-
-namespace {
 
 planners::Plan plan_once(planners::Planner& planner, const planners::PlanRequest& request,
                          const EpisodeConfig& config, const Clock& clock, EpisodeResult* result) {
@@ -103,8 +112,6 @@ planners::Plan plan_once(planners::Planner& planner, const planners::PlanRequest
   }
   return plan;
 }
-
-}  // namespace
 
 EpisodeResult run_episode(planners::Planner& planner, const sim::WallMap& layout, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock) {

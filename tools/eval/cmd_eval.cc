@@ -12,6 +12,7 @@
 
 #include "cli_args.h"
 #include "xd_cli.h"
+#include "car_closed_loop.h"
 #include "closed_loop.h"
 #include "deadline_sweep.h"
 #include "commands.h"
@@ -24,6 +25,8 @@
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/map_file.h"
+#include "xd/sim/car_footprint.h"
+#include "xd/sim/car_reference.h"
 #include "xd/sim/problems_json.h"
 #include "xd/sim/svg_plot.h"
 #include "xd/sim/tasks.h"
@@ -61,9 +64,13 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--map-cell-m", o->map_cell_m, "metres per character of a MovingAI .map file")
       ->check(cli::real(0.01, 1000.0))
       ->capture_default_str();
-  app.add_flag("--tasks", o->tasks, "the 5 OGBench tasks with +-1 m start/goal noise");
-  app.add_option("--method", o->method, "xdiffuser | cd (compositional diffusion, no graph) | graph")
-      ->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))->capture_default_str();
+  app.add_flag("--tasks", o->tasks,
+               "the 5 OGBench tasks with +-1 m start/goal noise (car packs: and a random start heading whose body "
+               "fits)");
+  app.add_option("--method", o->method,
+                 "xdiffuser | cd (compositional diffusion, no graph) | graph | graph-rs (car packs: the route's "
+                 "states joined by Reeds-Shepp curves)")
+      ->check(CLI::IsMember({"xdiffuser", "cd", "graph", "graph-rs"}))->capture_default_str();
   app.add_option("--episodes", o->episodes, "episodes per task per seed with --tasks")
       ->transform(cli::integer(1, 100000))
       ->capture_default_str();
@@ -126,6 +133,27 @@ double std_of(const std::vector<double>& v) {
   return std::sqrt(s / v.size());
 }
 
+// The car's outline every 10 env steps (1 s) along its executed path, orange in reverse.
+void add_car_footprints(const std::vector<float>& executed_car, sim::PlotScene* scene) {
+  const planners::CarModel model;
+  bool labelled[2] = {false, false};
+  for (size_t i = 0; i + 4 <= executed_car.size(); i += 4 * 10) {
+    const float* s = &executed_car[i];
+    double corners[4][2];
+    sim::car_corners(model, {s[0], s[1], s[2]}, 0.0, corners);
+    std::vector<sim::Vec2> outline;
+    for (int k = 0; k <= 4; ++k) {
+      outline.push_back({static_cast<float>(corners[k % 4][0]), static_cast<float>(corners[k % 4][1])});
+    }
+    const bool reverse = s[3] < -0.05f;
+    std::string label;
+    if (!labelled[reverse]) label = reverse ? "body, reversing" : "body, forward";
+    labelled[reverse] = true;
+    scene->paths.push_back(
+        {outline, reverse ? sim::PathStyle::kFootprintReverse : sim::PathStyle::kFootprintForward, label});
+  }
+}
+
 }  // namespace
 
 int run_eval(int argc, char** argv) {
@@ -162,7 +190,12 @@ int run_eval(int argc, char** argv) {
     return 2;
   }
   planners::Method method = planners::Method::kXDiffuser;
-  (void)eval::parse_method(opt.method.c_str(), &method);
+  const bool reeds_shepp = opt.method == "graph-rs";
+  if (reeds_shepp) {
+    method = planners::Method::kGraphOnly;
+  } else {
+    (void)eval::parse_method(opt.method.c_str(), &method);
+  }
   const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
                  segments = opt.segments;
   const uint64_t deadline_ms = opt.deadline_ms;
@@ -195,6 +228,21 @@ int run_eval(int argc, char** argv) {
     }
   }
   const sim::WallMap& layout = on_map ? map.walls : sim::MazeLayout::get(loaded.maze).wall_map();
+  const sim::MazeLayout& maze_layout = sim::MazeLayout::get(loaded.maze);  // the car's world
+  // A car pack (env carmaze-...): the car world, the car's control law and its metrics.
+  const bool car = std::strncmp(loaded.planner.pack().meta().env, "carmaze-", 8) == 0;
+  if (car && on_map) {
+    std::fprintf(stderr, "eval: car packs fly in their own maze; --map is for point packs\n");
+    return 2;
+  }
+  if (reeds_shepp && !car) {
+    std::fprintf(stderr, "eval: --method graph-rs is for car packs (env carmaze-...), %s is %s\n", pack_path,
+                 loaded.planner.pack().meta().env);
+    return 2;
+  }
+  const eval::CarPlanShape car_shape = reeds_shepp ? eval::CarPlanShape::kReedsShepp
+                                       : method == planners::Method::kGraphOnly ? eval::CarPlanShape::kGraphHeading
+                                                                                : eval::CarPlanShape::kAsPlanned;
 
   // The problems: a file, or the OGBench tasks drawn per seed.
   sim::ProblemFile file;
@@ -225,8 +273,13 @@ int run_eval(int argc, char** argv) {
     }
     // The evaluator knows the walls (the planner does not): a start or goal the point cannot
     // occupy is a broken problem file, not a 0 % result.
+    if (car && !file.start_headings) {
+      std::fprintf(stderr, "eval: %s: a car's problems need a start heading ([x, y, heading_rad])\n", problems_path);
+      return 1;
+    }
     for (size_t i = 0; i < file.problems.size(); ++i) {
-      const std::string why = eval::problem_error(layout, file.problems[i]);
+      const std::string why =
+          car ? eval::car_problem_error(maze_layout, file.problems[i]) : eval::problem_error(layout, file.problems[i]);
       if (!why.empty()) {
         std::fprintf(stderr, "eval: %s: problem %zu (task %d): %s\n", problems_path, i, file.problems[i].task,
                      why.c_str());
@@ -273,6 +326,17 @@ int run_eval(int argc, char** argv) {
         const int task = static_cast<int>(n / episodes) + 1;
         Pcg32 rng(seed * 1000003ull + static_cast<uint64_t>(task) * 1009ull + n % episodes, 0xe7a1);
         (void)sim::sample_task_problem(loaded.maze, task, rng, &problem);
+        if (car) {
+          // A random start heading from the same seeded stream, drawn again while the body
+          // would overlap a wall (a start 1 m off a cell's centre facing a wall).
+          const planners::CarModel model;
+          problem.has_start_heading = true;
+          for (int draw = 0; draw < 64; ++draw) {
+            problem.start_heading_rad = static_cast<float>(rng.uniform(-M_PI, M_PI));
+            if (!sim::car_hits_walls(maze_layout, model, {problem.start.x, problem.start.y, problem.start_heading_rad}, 0.0))
+              break;
+          }
+        }
       } else {
         problem = file.problems[n];
       }
@@ -281,7 +345,8 @@ int run_eval(int argc, char** argv) {
       e.seed = static_cast<int>(seed);
       e.task = problem.task;
       e.problem = problem;
-      e.result = eval::run_episode(loaded.planner, layout, problem, ec, clock);
+      e.result = car ? eval::run_car_episode(loaded.planner, maze_layout, problem, ec, car_shape, clock)
+                     : eval::run_episode(loaded.planner, layout, problem, ec, clock);
       runs.push_back(std::move(e));
       if (!quiet) bar.update(runs.size(), seeds * per_seed);
     }
@@ -298,12 +363,17 @@ int run_eval(int argc, char** argv) {
   std::map<std::string, uint64_t> outcomes, errors_by_reason;
   // Time to goal against the map's optimum (the evaluator knows the walls, the planner does
   // not), and the smoothness of what the vehicle really ran, over successful episodes.
+  // A car's optimum is the map-aware Reeds-Shepp reference (sim/car_reference.h).
   const eval::OptimalSteps optimum(layout);
+  const planners::CarModel car_model;
   double ratio_sum = 0, optimal_sum = 0, jerk_sum = 0;
   uint64_t ratio_count = 0;
   for (const Episode& e : runs) {
     if (!e.result.success) continue;
-    const int best = optimum.steps(e.problem.start, e.problem.goal);
+    const int best = car ? sim::car_optimal_steps(maze_layout, car_model,
+                                                  {e.problem.start.x, e.problem.start.y, e.problem.start_heading_rad},
+                                                  e.problem.goal.x, e.problem.goal.y)
+                         : optimum.steps(e.problem.start, e.problem.goal);
     const size_t executed = std::min(e.result.executed.size(), static_cast<size_t>(e.result.steps_to_goal) + 1);
     jerk_sum += eval::mean_squared_jerk(
         std::vector<sim::Vec2>(e.result.executed.begin(), e.result.executed.begin() + executed), 0.1);
@@ -312,6 +382,19 @@ int run_eval(int argc, char** argv) {
     optimal_sum += best;
     ++ratio_count;
   }
+  // The car's own figures: wall contact, reversing, plans tighter than the car can turn.
+  uint64_t contact_episodes = 0, contact_successes = 0, reversing_steps = 0, driven_steps = 0, knots = 0,
+           sharp = 0;
+  for (const Episode& e : runs) {
+    contact_episodes += e.result.contact_steps > 0 ? 1 : 0;
+    contact_successes += e.result.contact_steps > 0 && e.result.success ? 1 : 0;
+    reversing_steps += e.result.reversing_steps;
+    driven_steps += e.result.driven_steps;
+    knots += e.result.plan_knots;
+    sharp += e.result.sharp_plan_knots;
+  }
+  const double reversing_share = driven_steps ? static_cast<double>(reversing_steps) / driven_steps : 0.0;
+  const double sharp_share = knots ? static_cast<double>(sharp) / knots : 0.0;
   for (const Episode& e : runs) {
     latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
     heap += e.result.heap_allocations;
@@ -345,7 +428,8 @@ int run_eval(int argc, char** argv) {
   const double p50 = eval::percentile(latency, 50) / 1000.0, p99 = eval::percentile(latency, 99) / 1000.0,
                pmax = eval::percentile(latency, 100) / 1000.0;
 
-  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%zu\n", pack_path, planners::method_name(method),
+  const char* method_label = reeds_shepp ? "graph-rs" : planners::method_name(method);
+  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%zu\n", pack_path, method_label,
               precision, static_cast<unsigned long long>(seeds), runs.size());
   if (on_map) std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
   std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * mean_of(seed_success), 100 * std_of(seed_success));
@@ -368,6 +452,13 @@ int run_eval(int argc, char** argv) {
               first_plans ? route_cost_sum / first_plans : 0.0, first_plans ? segments_sum / first_plans : 0.0);
   std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(misses),
               static_cast<unsigned long long>(deadline_ms));
+  if (car) {
+    std::printf("  wall contact     %llu episodes (%llu of them successful)\n",
+                static_cast<unsigned long long>(contact_episodes), static_cast<unsigned long long>(contact_successes));
+    std::printf("  reversing        %.1f%% of env steps\n", 100 * reversing_share);
+    std::printf("  sharp plan knots %.1f%% (curvature > 1/%.1f m, of %llu knots)\n", 100 * sharp_share,
+                eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(knots));
+  }
   std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));
   std::printf("  arena            %zu bytes (high water %zu)\n", loaded.arena->capacity_bytes(),
               loaded.arena->high_water_bytes());
@@ -383,7 +474,7 @@ int run_eval(int argc, char** argv) {
     if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
     std::ofstream out(json_path);
     out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << loaded.planner.pack().meta().env
-        << "\",\n  \"method\": \"" << planners::method_name(method) << "\",\n  \"precision\": \"" << precision
+        << "\",\n  \"method\": \"" << method_label << "\",\n  \"precision\": \"" << precision
         << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size()
         << ",\n  \"success_rate\": " << rate
         << ",\n  \"success_rate_mean_over_seeds\": " << mean_of(seed_success)
@@ -396,7 +487,14 @@ int run_eval(int argc, char** argv) {
         << "},\n  \"plan_calls\": " << latency.size() << ",\n  \"replans\": " << replans
         << ",\n  \"resyncs\": " << resyncs << ",\n  \"route_blocks_added\": " << blocks_added
         << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
-        << ",\n  \"heap_allocations_after_configure\": " << heap
+        << ",\n  \"heap_allocations_after_configure\": " << heap;
+    if (car) {
+      out << ",\n  \"wall_contact_episodes\": " << contact_episodes
+          << ",\n  \"wall_contact_successful_episodes\": " << contact_successes
+          << ",\n  \"reversing_share\": " << reversing_share << ",\n  \"sharp_plan_knot_share\": " << sharp_share
+          << ",\n  \"sharp_curvature_per_m\": " << 1.0 / eval::kCarMinTurningRadius_m;
+    }
+    out
         << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
         << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
         << ",\n  \"first_outcomes\": {";
@@ -432,12 +530,13 @@ int run_eval(int argc, char** argv) {
       if (e.seed != 0 || drawn[e.task]) continue;
       drawn[e.task] = true;
       sim::PlotScene scene;
-      scene.title = std::string(loaded.planner.pack().meta().env) + "  " + planners::method_name(method) + "  task " +
+      scene.title = std::string(loaded.planner.pack().meta().env) + "  " + method_label + "  task " +
                     std::to_string(e.task) + (e.result.success ? "  success" : "  failure");
       scene.paths.push_back({e.result.planned, sim::PathStyle::kPlanned, "planned"});
       scene.paths.push_back({e.result.executed, sim::PathStyle::kExecuted, "executed"});
+      if (car) add_car_footprints(e.result.executed_car, &scene);
       scene.start_goal.push_back({e.problem.start, e.problem.goal});
-      const std::string path = std::string(svg_dir) + "/" + planners::method_name(method) + "-task" +
+      const std::string path = std::string(svg_dir) + "/" + method_label + "-task" +
                                std::to_string(e.task) + ".svg";
       const std::string svg_text = sim::render_svg(layout, scene);
       const std::string write_error = hal::write_whole_file(path, svg_text.data(), svg_text.size());

@@ -13,7 +13,9 @@
 
 namespace xd::sim {
 
-enum class PathStyle { kDataset, kPlanned, kExecuted };
+// kFootprint*: a vehicle's outline (pass the corners closed, first corner repeated), thin,
+// blue driving forward and orange in reverse.
+enum class PathStyle { kDataset, kPlanned, kExecuted, kFootprintForward, kFootprintReverse };
 
 struct PlotPath {
   std::vector<Vec2> points;

@@ -1,0 +1,44 @@
+// Closed-loop evaluation of a planner on the car in the Box2D maze: the point maze's loop
+// (closed_loop.h: the same PlanFollower, replanning rules and bookkeeping) with the car world
+// as the vehicle and PlanFollower::car_command as its control law, one env step per plan
+// state. Success: the rear axle within 1 m of the goal position, any heading. Host-only.
+//
+// The baselines' plans are reshaped on the host after the planner's graph-only plan (the
+// planner itself has one shape per method and never sees the map):
+//   kAsPlanned     the planner's plan as it is (xdiffuser, cd)
+//   kGraphHeading  the graph-only plan's positions, heading from the direction of travel and a
+//                  forward speed of the distance to the next state (the paper's graph-only)
+//   kReedsShepp    the route's states (the plan's waypoints, heading included) joined by
+//                  Reeds-Shepp curves at the car's minimum turning radius, no collision check,
+//                  timed at the route's pace (sim/car_rs_join.h)
+#pragma once
+#include <vector>
+
+#include "closed_loop.h"
+
+namespace xd::eval {
+
+enum class CarPlanShape { kAsPlanned, kGraphHeading, kReedsShepp };
+
+// The car's minimum turning radius; plan knots tighter than this count as sharp.
+constexpr double kCarMinTurningRadius_m = 2.0;
+
+// problem.start_heading_rad is the start heading (has_start_heading or not). The body must be
+// free at the start (see car_problem_error); otherwise result.error says so.
+EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
+                              const EpisodeConfig& config, CarPlanShape shape, const Clock& clock);
+
+// A plan reshaped as `shape` says into host storage (states and times owned here; plan views
+// them, so the struct must not be copied while followed).
+struct ShapedCarPlan {
+  std::vector<float> states, times_s;
+  planners::Plan plan;
+};
+// False (and *out left with no steps) when the shape cannot be made (no waypoints, bad states).
+bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan* out);
+
+// "" if the car can stand at the start (finite, heading given, body off every wall) and the
+// goal is a free point of the maze, else what is wrong.
+std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem& problem);
+
+}  // namespace xd::eval

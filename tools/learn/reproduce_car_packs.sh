@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The car packs' whole recipe for one maze: generate car data, train the TDR on
+# (x, y, cos psi, sin psi, v), build the graph, train the denoiser, export, then evaluate on the
+# five OGBench tasks. Same pipeline and tools as the point maze's reproduce_packs.sh (state_dim 5
+# flows through unchanged). Every step's wall time goes to $RUNS/<name>/times.tsv and is printed.
+#
+# usage: tools/learn/reproduce_car_packs.sh [NAME ...]   (default: carmaze-large-stitch)
+#   NAME is carmaze-<maze>-<kind>, e.g. carmaze-giant-stitch
+# environment:
+#   XDTOOL          xdtool with the sim, learn and eval areas (default build/release/tools/xdtool)
+#   RUNS            datasets, checkpoints, logs (default runs/, git-ignored; keep it outside the
+#                   work tree, e.g. ~/.cache/xdiffuser/runs, to resume later)
+#   DATA            use this dataset instead of generating $RUNS/data/<name>.xdds
+#   EPISODES        gen-data rollouts (default 3000: 55-100 CPU s for large/giant stitch)
+#   TDR_STEPS       TDR optimiser steps, 64-step targets (default 6000)
+#   DENOISER_STEPS  denoiser optimiser steps (default 60000)
+#   PACK_DIR        where the pack goes (default packs/car)
+#   EVAL_METHODS    methods evaluated at the end (default "xdiffuser graph graph-rs cd")
+#   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
+# The defaults are chosen to fit 60 minutes on a 2-core machine with one core free for the
+# trainer (see docs/car.md, "Learning on the car's states", for the measured throughput).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+XDTOOL=${XDTOOL:-build/release/tools/xdtool}
+RUNS=${RUNS:-runs}
+PACK_DIR=${PACK_DIR:-packs/car}
+TDR_STEPS=${TDR_STEPS:-6000}
+DENOISER_STEPS=${DENOISER_STEPS:-60000}
+EVAL_METHODS=${EVAL_METHODS:-xdiffuser graph graph-rs cd}
+names=("$@")
+[ ${#names[@]} -eq 0 ] && names=(carmaze-large-stitch)
+resume=(); [ "${RESUME:-0}" = 1 ] && resume=(--resume)
+
+timed() {  # timed NAME STEP command...
+  local name=$1 step=$2; shift 2
+  local t0; t0=$(date +%s.%N)
+  "$@"
+  local dt; dt=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')
+  printf '%s\t%s\t%.1f\n' "$name" "$step" "$dt" | tee -a "$RUNS/$name/times.tsv"
+}
+
+for name in "${names[@]}"; do
+  maze=$(echo "$name" | cut -d- -f2); kind=$(echo "$name" | cut -d- -f3)
+  run=$RUNS/$name; data=${DATA:-$RUNS/data/$name.xdds}
+  mkdir -p "$run" "$RUNS/data" "$PACK_DIR"
+  gamma=0.99; [ "$maze" = giant ] && gamma=0.995   # GAS: 0.995 for giant mazes
+  [ -f "$data" ] || timed "$name" gen-data "$XDTOOL" gen-data --world car-maze --maze "$maze" --kind "$kind" \
+    --episodes "${EPISODES:-3000}" --seed 1 --out "$data"
+  timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$TDR_STEPS" --gamma "$gamma" \
+    --n-step 64 --progress-every 500 "${resume[@]}"
+  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 8
+  timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
+    --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
+  pack=$PACK_DIR/$name.xdp
+  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "$pack"
+  "$XDTOOL" inspect "$pack"
+  for method in $EVAL_METHODS; do
+    timed "$name" "eval-$method" "$XDTOOL" eval --pack "$pack" --tasks --method "$method" --seed 0 \
+      --json "$run/eval-$method.json"
+  done
+done
