@@ -61,3 +61,8 @@ if(TARGET xdtool AND TARGET xd_learn_torch)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/probe_denoiser_test.sh $<TARGET_FILE:xdtool>)
   set_tests_properties(probe_denoiser PROPERTIES LABELS "tools;learn" TIMEOUT 120)
 endif()
+
+# The car evaluation's pieces: Reeds-Shepp joiner, knot curvature, plan shapes, closed loop, JSON.
+if(TARGET xd_eval)
+  xd_add_test(car_eval_test SOURCES car_eval_test.cc LIBS xd_eval LABELS "sim;tools")
+endif()
