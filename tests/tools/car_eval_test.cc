@@ -24,7 +24,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 sim::CarPose end_of(const sim::CarPath& path) {
   sim::CarPose p = path.pieces.front().start;
-  for (const sim::CarPathPiece& piece : path.pieces) p = sim::advance_on_arc(piece.start, piece.curvature_per_m, piece.length_m);
+  for (const sim::CarPathPiece& piece : path.pieces)
+    p = sim::advance_on_arc(piece.start, piece.curvature_per_m, piece.length_m);
   return p;
 }
 
@@ -36,10 +37,10 @@ TEST(CarRsJoin, LegsMatchClosedFormLengths) {
     sim::CarPose a, b;
     double length_m, reverse_m;
   } cases[] = {
-      {{0, 0, 0}, {5, 0, 0}, 5.0, 0.0},                      // straight ahead
-      {{0, 0, 0}, {-3, 0, 0}, 3.0, 3.0},                     // straight back
-      {{0, 0, 0}, {r, r, kPi / 2}, r * kPi / 2, 0.0},        // quarter circle left
-      {{0, 0, 0}, {r, -r, -kPi / 2}, r * kPi / 2, 0.0},      // quarter circle right
+      {{0, 0, 0}, {5, 0, 0}, 5.0, 0.0},                          // straight ahead
+      {{0, 0, 0}, {-3, 0, 0}, 3.0, 3.0},                         // straight back
+      {{0, 0, 0}, {r, r, kPi / 2}, r * kPi / 2, 0.0},            // quarter circle left
+      {{0, 0, 0}, {r, -r, -kPi / 2}, r * kPi / 2, 0.0},          // quarter circle right
       {{0, 0, 0}, {-r, r, -kPi / 2}, r * kPi / 2, r * kPi / 2},  // quarter circle left, reversing
       {{1, 2, 0.5}, {1 + 4 * std::cos(0.5), 2 + 4 * std::sin(0.5), 0.5}, 4.0, 0.0},  // straight, any heading
   };
@@ -72,7 +73,7 @@ TEST(CarRsJoin, TimedStatesKeepTheRoutesPace) {
   ASSERT_EQ(n, 31u);
   ASSERT_EQ(states.size(), size_t{n} * kCarStateDim);
   EXPECT_NEAR(states[10 * kCarStateDim + 0], 2.0, 1e-5);
-  EXPECT_NEAR(states[10 * kCarStateDim + 4], 4.0 / 2.0, 1e-5);   // 4 m in 2 s
+  EXPECT_NEAR(states[10 * kCarStateDim + 4], 4.0 / 2.0, 1e-5);  // 4 m in 2 s
   EXPECT_NEAR(states[25 * kCarStateDim + 0], 3.0, 1e-5);
   EXPECT_NEAR(states[25 * kCarStateDim + 4], -2.0 / 1.0, 1e-5);  // 2 m back in 1 s
   EXPECT_NEAR(states[30 * kCarStateDim + 0], 2.0, 1e-6);
@@ -85,8 +86,9 @@ std::vector<float> arc_states(double radius_m, double step_m, int count) {
   std::vector<float> s;
   for (int i = 0; i < count; ++i) {
     const double a = i * step_m / radius_m;
-    s.insert(s.end(), {static_cast<float>(radius_m * std::sin(a)), static_cast<float>(radius_m * (1 - std::cos(a))),
-                       static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 1.0f});
+    s.insert(s.end(),
+             {static_cast<float>(radius_m * std::sin(a)), static_cast<float>(radius_m * (1 - std::cos(a))),
+              static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 1.0f});
   }
   return s;
 }
@@ -157,7 +159,7 @@ TEST(CarPlanShape, GraphHeadingAndReedsShepp) {
   ShapedCarPlan graph;
   ASSERT_TRUE(shape_car_plan(in, CarPlanShape::kGraphHeading, &graph));
   ASSERT_EQ(graph.plan.steps, 31u);
-  EXPECT_NEAR(graph.plan.state(3)[2], 1.0f, 1e-6);   // heading +x on the first leg
+  EXPECT_NEAR(graph.plan.state(3)[2], 1.0f, 1e-6);  // heading +x on the first leg
   EXPECT_NEAR(graph.plan.state(20)[2], 3 / std::hypot(3.0f, 2.0f), 1e-5);
   EXPECT_NEAR(graph.plan.state(3)[4], 0.2f / 0.1f, 1e-4);  // 0.2 m per step, forward
   EXPECT_NEAR(graph.plan.times_s[30], 3.0f, 1e-6);
@@ -254,7 +256,7 @@ TEST(CarProblem, BodyMustFitAtTheStart) {
   p.has_start_heading = true;
   EXPECT_EQ(car_problem_error(medium, p), "");
   ASSERT_FALSE(medium.is_free({1, 0}));  // the border wall west of the corridor, x < -2
-  p.start = {-1.5f, 0.0f};  // facing -x: the nose 1.1 m ahead reaches x = -2.6, in the wall
+  p.start = {-1.5f, 0.0f};               // facing -x: the nose 1.1 m ahead reaches x = -2.6, in the wall
   p.start_heading_rad = static_cast<float>(kPi);
   EXPECT_NE(car_problem_error(medium, p).find("overlaps a wall"), std::string::npos);
 }

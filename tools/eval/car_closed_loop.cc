@@ -64,7 +64,8 @@ bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan*
   }
   // kReedsShepp: the route states in order, at the times the graph-only plan passes them.
   if (in.waypoints.size() == 0) return false;
-  const float scale = in.stats.execution_scale > 0.0f && in.stats.execution_scale <= 1.0f ? in.stats.execution_scale : 1.0f;
+  const float scale =
+      in.stats.execution_scale > 0.0f && in.stats.execution_scale <= 1.0f ? in.stats.execution_scale : 1.0f;
   std::vector<sim::CarPose> poses;
   std::vector<float> times;
   for (const planners::Waypoint& w : in.waypoints) {
@@ -89,12 +90,15 @@ std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem&
     const char* name = k == 0 ? "start" : "goal";
     const sim::Vec2 p = points[k];
     char where[96];
-    std::snprintf(where, sizeof(where), "%s (%.2f, %.2f)", name, static_cast<double>(p.x), static_cast<double>(p.y));
+    std::snprintf(where, sizeof(where), "%s (%.2f, %.2f)", name, static_cast<double>(p.x),
+                  static_cast<double>(p.y));
     if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::string(name) + " is not finite";
     const sim::Vec2 lo = layout.min_corner(), hi = layout.max_corner();
-    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) return std::string(where) + " is outside the maze";
+    if (p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y)
+      return std::string(where) + " is outside the maze";
   }
-  if (!problem.has_start_heading || !std::isfinite(problem.start_heading_rad)) return "the start has no heading";
+  if (!problem.has_start_heading || !std::isfinite(problem.start_heading_rad))
+    return "the start has no heading";
   const planners::CarModel model;
   const sim::CarPose pose{problem.start.x, problem.start.y, problem.start_heading_rad};
   if (sim::car_hits_walls(layout, model, pose, 0.0)) {
@@ -108,8 +112,9 @@ std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem&
   return "";
 }
 
-EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
-                              const EpisodeConfig& config, CarPlanShape shape, const Clock& clock) {
+EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout,
+                              const sim::Problem& problem, const EpisodeConfig& config, CarPlanShape shape,
+                              const Clock& clock) {
   EpisodeResult result;
   result.error = car_problem_error(layout, problem);
   if (!result.error.empty()) return result;
@@ -141,8 +146,8 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
     ShapedCarPlan& slot = shaped[first ? 0 : 1 - current];
     if (!shape_car_plan(raw, shape, &slot)) return false;
     current = static_cast<int>(&slot - shaped);
-    const KnotCurvature k = sharp_knots(slot.plan.states.data(), slot.plan.steps, kCarStateDim,
-                                        1.0 / kCarMinTurningRadius_m);
+    const KnotCurvature k =
+        sharp_knots(slot.plan.states.data(), slot.plan.steps, kCarStateDim, 1.0 / kCarMinTurningRadius_m);
     result.plan_knots += k.knots;
     result.sharp_plan_knots += k.sharp;
     follower.follow(slot.plan, now_us);
@@ -168,7 +173,8 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
     sim::car_plan_state(world.state(0), state);
     const planners::FollowDecision decision = follower.check(state, now_us);
     // kGiveUp: past max_replans the last plan is kept (the point maze's rule).
-    if (decision == planners::FollowDecision::kReplanDrift || decision == planners::FollowDecision::kReplanStuck ||
+    if (decision == planners::FollowDecision::kReplanDrift ||
+        decision == planners::FollowDecision::kReplanStuck ||
         decision == planners::FollowDecision::kReplanExhausted) {
       follower.count_replan();
       ++result.replans;

@@ -25,8 +25,9 @@ constexpr double kCarMinTurningRadius_m = 2.0;
 
 // problem.start_heading_rad is the start heading (has_start_heading or not). The body must be
 // free at the start (see car_problem_error); otherwise result.error says so.
-EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout, const sim::Problem& problem,
-                              const EpisodeConfig& config, CarPlanShape shape, const Clock& clock);
+EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout,
+                              const sim::Problem& problem, const EpisodeConfig& config, CarPlanShape shape,
+                              const Clock& clock);
 
 // A plan reshaped as `shape` says into host storage (states and times owned here; plan views
 // them, so the struct must not be copied while followed).

@@ -59,8 +59,8 @@ std::string episode_json(int seed, const sim::Problem& problem, const EpisodeRes
     std::snprintf(buf, sizeof(buf),
                   ", \"start_heading_rad\": %.4f, \"contact_steps\": %u, \"reversing_steps\": %u, "
                   "\"plan_knots\": %llu, \"sharp_plan_knots\": %llu}",
-                  static_cast<double>(problem.start_heading_rad), result.contact_steps, result.reversing_steps,
-                  static_cast<unsigned long long>(result.plan_knots),
+                  static_cast<double>(problem.start_heading_rad), result.contact_steps,
+                  result.reversing_steps, static_cast<unsigned long long>(result.plan_knots),
                   static_cast<unsigned long long>(result.sharp_plan_knots));
     out.pop_back();
     out += buf;

@@ -43,12 +43,12 @@ struct EpisodeResult {
   std::vector<sim::Vec2> planned;     // the first plan's states
   std::vector<sim::Vec2> waypoints;   // the first plan's waypoints
   // A car's episode (car_closed_loop.h) also fills these; a point's leaves them empty/0.
-  std::vector<float> executed_car;    // (x, y, heading_rad, speed_mps) per env step, from the start
-  uint32_t contact_steps = 0;         // env steps a wall stopped the car
-  uint32_t reversing_steps = 0;       // env steps ending at v < -0.05 m/s
-  uint32_t driven_steps = 0;          // env steps run
-  uint64_t plan_knots = 0;            // knots of every plan followed whose curvature was measured
-  uint64_t sharp_plan_knots = 0;      // of those, tighter than the car's minimum turning radius
+  std::vector<float> executed_car;  // (x, y, heading_rad, speed_mps) per env step, from the start
+  uint32_t contact_steps = 0;       // env steps a wall stopped the car
+  uint32_t reversing_steps = 0;     // env steps ending at v < -0.05 m/s
+  uint32_t driven_steps = 0;        // env steps run
+  uint64_t plan_knots = 0;          // knots of every plan followed whose curvature was measured
+  uint64_t sharp_plan_knots = 0;    // of those, tighter than the car's minimum turning radius
 };
 
 // One plan() call with the episode's bookkeeping: latency, stats, heap allocations counted

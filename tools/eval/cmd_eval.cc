@@ -241,8 +241,9 @@ int run_eval(int argc, char** argv) {
     return 2;
   }
   const eval::CarPlanShape car_shape = reeds_shepp ? eval::CarPlanShape::kReedsShepp
-                                       : method == planners::Method::kGraphOnly ? eval::CarPlanShape::kGraphHeading
-                                                                                : eval::CarPlanShape::kAsPlanned;
+                                       : method == planners::Method::kGraphOnly
+                                           ? eval::CarPlanShape::kGraphHeading
+                                           : eval::CarPlanShape::kAsPlanned;
 
   // The problems: a file, or the OGBench tasks drawn per seed.
   sim::ProblemFile file;
@@ -274,7 +275,8 @@ int run_eval(int argc, char** argv) {
     // The evaluator knows the walls (the planner does not): a start or goal the point cannot
     // occupy is a broken problem file, not a 0 % result.
     if (car && !file.start_headings) {
-      std::fprintf(stderr, "eval: %s: a car's problems need a start heading ([x, y, heading_rad])\n", problems_path);
+      std::fprintf(stderr, "eval: %s: a car's problems need a start heading ([x, y, heading_rad])\n",
+                   problems_path);
       return 1;
     }
     for (size_t i = 0; i < file.problems.size(); ++i) {
@@ -454,7 +456,8 @@ int run_eval(int argc, char** argv) {
               static_cast<unsigned long long>(deadline_ms));
   if (car) {
     std::printf("  wall contact     %llu episodes (%llu of them successful)\n",
-                static_cast<unsigned long long>(contact_episodes), static_cast<unsigned long long>(contact_successes));
+                static_cast<unsigned long long>(contact_episodes),
+                static_cast<unsigned long long>(contact_successes));
     std::printf("  reversing        %.1f%% of env steps\n", 100 * reversing_share);
     std::printf("  sharp plan knots %.1f%% (curvature > 1/%.1f m, of %llu knots)\n", 100 * sharp_share,
                 eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(knots));
@@ -491,11 +494,11 @@ int run_eval(int argc, char** argv) {
     if (car) {
       out << ",\n  \"wall_contact_episodes\": " << contact_episodes
           << ",\n  \"wall_contact_successful_episodes\": " << contact_successes
-          << ",\n  \"reversing_share\": " << reversing_share << ",\n  \"sharp_plan_knot_share\": " << sharp_share
+          << ",\n  \"reversing_share\": " << reversing_share
+          << ",\n  \"sharp_plan_knot_share\": " << sharp_share
           << ",\n  \"sharp_curvature_per_m\": " << 1.0 / eval::kCarMinTurningRadius_m;
     }
-    out
-        << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
+    out << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
         << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
         << ",\n  \"first_outcomes\": {";
     bool first_outcome = true;
@@ -536,8 +539,8 @@ int run_eval(int argc, char** argv) {
       scene.paths.push_back({e.result.executed, sim::PathStyle::kExecuted, "executed"});
       if (car) add_car_footprints(e.result.executed_car, &scene);
       scene.start_goal.push_back({e.problem.start, e.problem.goal});
-      const std::string path = std::string(svg_dir) + "/" + method_label + "-task" +
-                               std::to_string(e.task) + ".svg";
+      const std::string path =
+          std::string(svg_dir) + "/" + method_label + "-task" + std::to_string(e.task) + ".svg";
       const std::string svg_text = sim::render_svg(layout, scene);
       const std::string write_error = hal::write_whole_file(path, svg_text.data(), svg_text.size());
       if (!write_error.empty()) {

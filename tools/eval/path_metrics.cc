@@ -34,7 +34,8 @@ KnotCurvature sharp_knots(const float* states, uint32_t steps, uint32_t dim, dou
     const float* q = states + size_t{i} * dim;
     const float* r = states + size_t{i + 1} * dim;
     const sim::Vec2 a{p[0], p[1]}, b{q[0], q[1]}, c{r[0], r[1]};
-    if (std::hypot(b.x - a.x, b.y - a.y) < min_spacing_m || std::hypot(c.x - b.x, c.y - b.y) < min_spacing_m) continue;
+    if (std::hypot(b.x - a.x, b.y - a.y) < min_spacing_m || std::hypot(c.x - b.x, c.y - b.y) < min_spacing_m)
+      continue;
     if ((b.x - a.x) * (c.x - b.x) + (b.y - a.y) * (c.y - b.y) < 0.0) {
       ++out.cusps;
       continue;

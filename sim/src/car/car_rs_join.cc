@@ -79,7 +79,8 @@ uint32_t reeds_shepp_timed_states(const CarPose* poses, const float* times_env_s
     if (i > 0 && times_env_steps[i] < times_env_steps[i - 1]) return 0;
   }
   std::vector<CarPath> legs;
-  for (uint32_t i = 0; i + 1 < count; ++i) legs.push_back(reeds_shepp_leg(poses[i], poses[i + 1], turning_radius_m));
+  for (uint32_t i = 0; i + 1 < count; ++i)
+    legs.push_back(reeds_shepp_leg(poses[i], poses[i + 1], turning_radius_m));
   const double end = times_env_steps[count - 1];
   const uint32_t steps = static_cast<uint32_t>(std::ceil(end));
   uint32_t leg = 0;
