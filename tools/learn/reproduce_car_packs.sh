@@ -15,7 +15,8 @@
 #   TDR_STEPS       TDR optimiser steps, 64-step targets (default 6000)
 #   DENOISER_STEPS  denoiser optimiser steps (default 60000)
 #   PACK_DIR        where the pack goes (default packs/car)
-#   EVAL_METHODS    methods evaluated at the end (default "xdiffuser graph graph-rs cd")
+#   EVAL_METHODS    methods evaluated at the end (default "xdiffuser graph graph-rs cd"; "" for none)
+#   EVAL_SEEDS, EVAL_EPISODES  the evals' --seeds (default 1) and --episodes per task (default 20)
 #   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
 # The defaults are chosen to fit 60 minutes on a 2-core machine with one core free for the
 # trainer (see docs/car.md, "Learning on the car's states", for the measured throughput).
@@ -26,7 +27,7 @@ RUNS=${RUNS:-runs}
 PACK_DIR=${PACK_DIR:-packs/car}
 TDR_STEPS=${TDR_STEPS:-6000}
 DENOISER_STEPS=${DENOISER_STEPS:-60000}
-EVAL_METHODS=${EVAL_METHODS:-xdiffuser graph graph-rs cd}
+EVAL_METHODS=${EVAL_METHODS-xdiffuser graph graph-rs cd}
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=(carmaze-large-stitch)
 resume=(); [ "${RESUME:-0}" = 1 ] && resume=(--resume)
@@ -55,7 +56,7 @@ for name in "${names[@]}"; do
   timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "$pack"
   "$XDTOOL" inspect "$pack"
   for method in $EVAL_METHODS; do
-    timed "$name" "eval-$method" "$XDTOOL" eval --pack "$pack" --tasks --method "$method" --seed 0 \
-      --json "$run/eval-$method.json"
+    timed "$name" "eval-$method" "$XDTOOL" eval --pack "$pack" --tasks --method "$method" --seeds "${EVAL_SEEDS:-1}" \
+      --episodes "${EVAL_EPISODES:-20}" --quiet --json "$run/eval-$method.json" --svg "$run/pictures"
   done
 done
