@@ -12,20 +12,22 @@
 #                   work tree, e.g. ~/.cache/xdiffuser/runs, to resume later)
 #   DATA            use this dataset instead of generating $RUNS/data/<name>.xdds
 #   EPISODES        gen-data rollouts (default 3000: 55-100 CPU s for large/giant stitch)
-#   TDR_STEPS       TDR optimiser steps, 64-step targets (default 6000)
+#   TDR_STEPS       TDR optimiser steps, 64-step targets (default 8000)
 #   DENOISER_STEPS  denoiser optimiser steps (default 60000)
 #   PACK_DIR        where the pack goes (default packs/car)
 #   EVAL_METHODS    methods evaluated at the end (default "xdiffuser graph graph-rs cd"; "" for none)
 #   EVAL_SEEDS, EVAL_EPISODES  the evals' --seeds (default 1) and --episodes per task (default 20)
 #   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
-# The defaults are chosen to fit 60 minutes on a 2-core machine with one core free for the
-# trainer (see docs/car.md, "Learning on the car's states", for the measured throughput).
+# The defaults fit 60 minutes on a 2-core machine with one core for the trainer, from the
+# development run's throughput (docs/car.md, "Learning on the car's states"): gen-data ~1 min,
+# TDR 8000 steps at ~8.4 steps/s ~16 min, denoiser 60000 steps at ~48 steps per CPU second
+# ~21 min, graph and export < 1 min, four evals of 100 episodes a few minutes.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 XDTOOL=${XDTOOL:-build/release/tools/xdtool}
 RUNS=${RUNS:-runs}
 PACK_DIR=${PACK_DIR:-packs/car}
-TDR_STEPS=${TDR_STEPS:-6000}
+TDR_STEPS=${TDR_STEPS:-8000}
 DENOISER_STEPS=${DENOISER_STEPS:-60000}
 EVAL_METHODS=${EVAL_METHODS-xdiffuser graph graph-rs cd}
 names=("$@")
