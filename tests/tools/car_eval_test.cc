@@ -173,7 +173,7 @@ TEST(CarPlanShape, GraphHeadingAndReedsShepp) {
   EXPECT_EQ(last[4], 0.0f);
   // The plan starts facing -x (the car's state), so the first leg has cusps: those knots are
   // reversals, not counted. Arcs of exactly 2 m measure at the threshold, never far above.
-  const KnotCurvature k = sharp_knots(rs.plan.states.data(), rs.plan.steps, kCarStateDim, 0.5 * 1.01);
+  const KnotCurvature k = sharp_knots(rs.plan.states.data(), rs.plan.steps, kCarStateDim, kSharpCurvature_per_m);
   EXPECT_GT(k.knots, 20u);
   EXPECT_EQ(k.sharp, 0u);
   // No waypoints: graph-rs cannot be made.

@@ -147,7 +147,7 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
     if (!shape_car_plan(raw, shape, &slot)) return false;
     current = static_cast<int>(&slot - shaped);
     const KnotCurvature k =
-        sharp_knots(slot.plan.states.data(), slot.plan.steps, kCarStateDim, 1.0 / kCarMinTurningRadius_m);
+        sharp_knots(slot.plan.states.data(), slot.plan.steps, kCarStateDim, kSharpCurvature_per_m);
     result.plan_knots += k.knots;
     result.sharp_plan_knots += k.sharp;
     follower.follow(slot.plan, now_us);

@@ -20,8 +20,11 @@ namespace xd::eval {
 
 enum class CarPlanShape { kAsPlanned, kGraphHeading, kReedsShepp };
 
-// The car's minimum turning radius; plan knots tighter than this count as sharp.
+// The car's minimum turning radius; plan knots tighter than this by more than 1 % count as
+// sharp (a Reeds-Shepp arc of exactly this radius, sampled in float, measures up to ~0.1 %
+// above it and must not count).
 constexpr double kCarMinTurningRadius_m = 2.0;
+constexpr double kSharpCurvature_per_m = 1.01 / kCarMinTurningRadius_m;
 
 // problem.start_heading_rad is the start heading (has_start_heading or not). The body must be
 // free at the start (see car_problem_error); otherwise result.error says so.

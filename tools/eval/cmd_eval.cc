@@ -459,7 +459,7 @@ int run_eval(int argc, char** argv) {
                 static_cast<unsigned long long>(contact_episodes),
                 static_cast<unsigned long long>(contact_successes));
     std::printf("  reversing        %.1f%% of env steps\n", 100 * reversing_share);
-    std::printf("  sharp plan knots %.1f%% (curvature > 1/%.1f m, of %llu knots)\n", 100 * sharp_share,
+    std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n", 100 * sharp_share,
                 eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(knots));
   }
   std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));
@@ -496,7 +496,7 @@ int run_eval(int argc, char** argv) {
           << ",\n  \"wall_contact_successful_episodes\": " << contact_successes
           << ",\n  \"reversing_share\": " << reversing_share
           << ",\n  \"sharp_plan_knot_share\": " << sharp_share
-          << ",\n  \"sharp_curvature_per_m\": " << 1.0 / eval::kCarMinTurningRadius_m;
+          << ",\n  \"sharp_curvature_per_m\": " << eval::kSharpCurvature_per_m;
     }
     out << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
         << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
