@@ -57,7 +57,6 @@ struct EpisodeResult {
 planners::Plan plan_once(planners::Planner& planner, const planners::PlanRequest& request,
                          const EpisodeConfig& config, const Clock& clock, EpisodeResult* result);
 
-
 // The world is a maze's or an occupancy map's walls (sim/wall_map.h).
 EpisodeResult run_episode(planners::Planner& planner, const sim::WallMap& walls, const sim::Problem& problem,
                           const EpisodeConfig& config, const Clock& clock);

@@ -64,13 +64,16 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--map-cell-m", o->map_cell_m, "metres per character of a MovingAI .map file")
       ->check(cli::real(0.01, 1000.0))
       ->capture_default_str();
-  app.add_flag("--tasks", o->tasks,
-               "the 5 OGBench tasks with +-1 m start/goal noise (car packs: and a random start heading whose body "
-               "fits)");
-  app.add_option("--method", o->method,
-                 "xdiffuser | cd (compositional diffusion, no graph) | graph | graph-rs (car packs: the route's "
-                 "states joined by Reeds-Shepp curves)")
-      ->check(CLI::IsMember({"xdiffuser", "cd", "graph", "graph-rs"}))->capture_default_str();
+  app.add_flag(
+      "--tasks", o->tasks,
+      "the 5 OGBench tasks with +-1 m start/goal noise (car packs: and a random start heading whose body "
+      "fits)");
+  app.add_option(
+         "--method", o->method,
+         "xdiffuser | cd (compositional diffusion, no graph) | graph | graph-rs (car packs: the route's "
+         "states joined by Reeds-Shepp curves)")
+      ->check(CLI::IsMember({"xdiffuser", "cd", "graph", "graph-rs"}))
+      ->capture_default_str();
   app.add_option("--episodes", o->episodes, "episodes per task per seed with --tasks")
       ->transform(cli::integer(1, 100000))
       ->capture_default_str();
@@ -280,8 +283,8 @@ int run_eval(int argc, char** argv) {
       return 1;
     }
     for (size_t i = 0; i < file.problems.size(); ++i) {
-      const std::string why =
-          car ? eval::car_problem_error(maze_layout, file.problems[i]) : eval::problem_error(layout, file.problems[i]);
+      const std::string why = car ? eval::car_problem_error(maze_layout, file.problems[i])
+                                  : eval::problem_error(layout, file.problems[i]);
       if (!why.empty()) {
         std::fprintf(stderr, "eval: %s: problem %zu (task %d): %s\n", problems_path, i, file.problems[i].task,
                      why.c_str());
@@ -335,7 +338,8 @@ int run_eval(int argc, char** argv) {
           problem.has_start_heading = true;
           for (int draw = 0; draw < 64; ++draw) {
             problem.start_heading_rad = static_cast<float>(rng.uniform(-M_PI, M_PI));
-            if (!sim::car_hits_walls(maze_layout, model, {problem.start.x, problem.start.y, problem.start_heading_rad}, 0.0))
+            if (!sim::car_hits_walls(maze_layout, model,
+                                     {problem.start.x, problem.start.y, problem.start_heading_rad}, 0.0))
               break;
           }
         }
@@ -372,10 +376,11 @@ int run_eval(int argc, char** argv) {
   uint64_t ratio_count = 0;
   for (const Episode& e : runs) {
     if (!e.result.success) continue;
-    const int best = car ? sim::car_optimal_steps(maze_layout, car_model,
-                                                  {e.problem.start.x, e.problem.start.y, e.problem.start_heading_rad},
-                                                  e.problem.goal.x, e.problem.goal.y)
-                         : optimum.steps(e.problem.start, e.problem.goal);
+    const int best =
+        car ? sim::car_optimal_steps(maze_layout, car_model,
+                                     {e.problem.start.x, e.problem.start.y, e.problem.start_heading_rad},
+                                     e.problem.goal.x, e.problem.goal.y)
+            : optimum.steps(e.problem.start, e.problem.goal);
     const size_t executed = std::min(e.result.executed.size(), static_cast<size_t>(e.result.steps_to_goal) + 1);
     jerk_sum += eval::mean_squared_jerk(
         std::vector<sim::Vec2>(e.result.executed.begin(), e.result.executed.begin() + executed), 0.1);
