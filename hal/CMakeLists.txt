@@ -4,6 +4,8 @@
 #                                       decoder, candump line format. Builds everywhere, fuzzed.
 #   xd_vehicle_link (xd::vehicle_link)  portable, real-time: CanTransport, VehicleLink,
 #                                       the in-process SimBus with fault injection.
+#   xd_mavlink      (xd::mavlink)       portable, real-time: the MAVLink 2 codec and stream parser
+#                                       (SHA-256 signing), the MAVLink drone link. Fuzzed.
 #   xd_hal          (xd::hal)           host: PosixClock, the one bounded file reader, and on
 #                                       Linux the SocketCAN backend and the candump log writer.
 
@@ -21,6 +23,15 @@ xd_add_library(xd_vehicle_link STATIC ALIAS vehicle_link
   src/sim_bus.cc)
 xd_realtime_target(xd_vehicle_link)
 target_link_libraries(xd_vehicle_link PUBLIC xd_can_protocol)
+
+xd_add_library(xd_mavlink STATIC ALIAS mavlink
+  src/sha256.cc
+  src/mavlink.cc)
+xd_realtime_target(xd_mavlink)
+target_include_directories(xd_mavlink PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(xd_mavlink PUBLIC xd_vehicle_link)
 
 xd_add_library(xd_hal STATIC ALIAS hal
   src/posix_clock.cc

@@ -60,3 +60,8 @@ if(TARGET xd_daemon_core AND TARGET xd_drone_sim_core AND TARGET xd_inspect)
     LIBS xd_daemon_core xd_drone_sim_core xd_inspect xd_hal LABELS "hal;drone;noheap;packs")
   target_compile_definitions(hal_drone_daemon_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
+
+# The MAVLink 2 codec: CRC, SHA-256 signing, truncation, resync, every refusal, no heap.
+xd_add_test(hal_mavlink_test
+  SOURCES mavlink_test.cc
+  LIBS xd_mavlink LABELS "hal;noheap;asan")
