@@ -39,6 +39,12 @@ packages=(
   # callgrind for the x86 instruction-count bounds
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm valgrind
 )
+# The MAVLink wire check against node-mavlink (tests/hal/mavlink_interop: the test installs its
+# npm packages into the build tree) needs node and npm. Debian's nodejs 18 and npm do; a machine
+# with a node of its own (e.g. one whose nodejs package bundles npm) is left as it is.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

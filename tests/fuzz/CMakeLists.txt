@@ -33,3 +33,5 @@ xd_add_fuzzer(fuzz_inspect_inputs SOURCES inspect_inputs_fuzz.cc LIBS xd_inspect
 
 # The map readers (ROS map_server YAML + PGM/PNG, MovingAI .map) and the world built from a map.
 xd_add_fuzzer(fuzz_map_reader SOURCES map_reader_fuzz.cc LIBS xd_map)
+# The MAVLink 2 stream parser (hal/mavlink.h), as a serial port or datagrams hand it bytes.
+xd_add_fuzzer(fuzz_mavlink_parser SOURCES mavlink_parser_fuzz.cc LIBS xd_mavlink)

@@ -65,3 +65,17 @@ endif()
 xd_add_test(hal_mavlink_test
   SOURCES mavlink_test.cc
   LIBS xd_mavlink LABELS "hal;noheap;asan")
+
+# The MAVLink wire format against an independent implementation (npm: node-mavlink and
+# mavlink-mappings, installed into the build tree on first run): both directions, signed frames
+# included. Skipped (77) without node/npm, failed then under XD_REQUIRE_NODE=1.
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+add_executable(xd_mavlink_vectors mavlink_interop/mavlink_vectors.cc)
+xd_target_defaults(xd_mavlink_vectors)
+# GCC 12 reports a -Wnull-dereference false positive from inside nlohmann/json.hpp's iterators.
+target_compile_options(xd_mavlink_vectors PRIVATE -Wno-null-dereference)
+target_link_libraries(xd_mavlink_vectors PRIVATE xd_mavlink nlohmann_json::nlohmann_json)
+add_test(NAME hal_mavlink_interop
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mavlink_interop/run_interop.sh $<TARGET_FILE:xd_mavlink_vectors>
+          ${CMAKE_CURRENT_BINARY_DIR}/mavlink-check)
+set_tests_properties(hal_mavlink_interop PROPERTIES LABELS hal SKIP_RETURN_CODE 77 TIMEOUT 300)
