@@ -7,7 +7,8 @@
 #   xd_mavlink      (xd::mavlink)       portable, real-time: the MAVLink 2 codec and stream parser
 #                                       (SHA-256 signing), the MAVLink drone link. Fuzzed.
 #   xd_hal          (xd::hal)           host: PosixClock, the one bounded file reader, and on
-#                                       Linux the SocketCAN backend and the candump log writer.
+#                                       Linux the SocketCAN backend and the candump log writer;
+#                                       the UDP transport of the MAVLink link (POSIX).
 
 xd_add_library(xd_can_protocol STATIC ALIAS can_protocol
   src/can_protocol.cc
@@ -26,7 +27,8 @@ target_link_libraries(xd_vehicle_link PUBLIC xd_can_protocol)
 
 xd_add_library(xd_mavlink STATIC ALIAS mavlink
   src/sha256.cc
-  src/mavlink.cc)
+  src/mavlink.cc
+  src/mavlink_link.cc)
 xd_realtime_target(xd_mavlink)
 target_include_directories(xd_mavlink PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -40,11 +42,14 @@ xd_add_library(xd_hal STATIC ALIAS hal
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(xd_hal PRIVATE src/socketcan.cc)
 endif()
+if(UNIX)
+  target_sources(xd_hal PRIVATE src/udp_transport.cc)
+endif()
 xd_target_defaults(xd_hal)
 target_include_directories(xd_hal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(xd_hal PUBLIC xd_rtcore xd_vehicle_link)
+target_link_libraries(xd_hal PUBLIC xd_rtcore xd_vehicle_link xd_mavlink)
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES can/xdiffuser.dbc DESTINATION ${CMAKE_INSTALL_DATADIR}/xdiffuser)

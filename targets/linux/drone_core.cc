@@ -35,7 +35,7 @@ size_t DroneCore::arena_bytes(const planners::Planner& planner, const planners::
          planners::ViewpointCoverage::arena_bytes(limits.max_groups) + 64;
 }
 
-Status DroneCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
+Status DroneCore::configure(hal::MissionLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
                             const planners::Planner* planner, const planners::InspectionMission* mission,
                             const Clock* clock, const DroneDaemonConfig& config, EventSink* sink,
                             Arena* arena) {

@@ -1,7 +1,8 @@
 // DroneCore: xdiffuserd's drone mode (--mission FILE), the logic that flies an inspection mission,
 // with no I/O of its own (DaemonCore, daemon_core.h, is the planar counterpart; they share the
 // VehicleSession, vehicle_session.h, and the plan-in-flight bookkeeping). The caller hands it a
-// configured VehicleLink for the mission side (commands in; PlanStatus and heartbeat out), a
+// configured MissionLink for the mission side (commands in; PlanStatus and heartbeat out: the CAN
+// VehicleLink or the MAVLink MavlinkLink), a
 // drone hal::Vehicle (state_dim() 6: latest_drone_state / write_drone_setpoint; the same link on
 // the vehicle), a DroneWorker for the tour and the plans (a planner thread in xdiffuserd, inline
 // in tests), the planner (for its pack graph), the preloaded mission and a Clock, then calls
@@ -40,6 +41,7 @@
 #include "drone_worker.h"
 #include "event_sink.h"
 #include "vehicle_session.h"
+#include "xd/hal/mission_link.h"
 #include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/inspection_flight.h"
@@ -98,7 +100,7 @@ class DroneCore {
   // whose states are not 6-D, a mission for another graph (vertex count or fingerprint),
   // flight params the schedule would refuse, a request the planner refuses), kNotConfigured
   // (planner), kArenaFull, kArenaSealed.
-  Status configure(hal::VehicleLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
+  Status configure(hal::MissionLink* link, hal::Vehicle* vehicle, DroneWorker* worker,
                    const planners::Planner* planner, const planners::InspectionMission* mission,
                    const Clock* clock, const DroneDaemonConfig& config, EventSink* sink, Arena* arena);
 
@@ -131,7 +133,7 @@ class DroneCore {
   void here(float* state6) const;
   static void status_note(const void* core, char* out, size_t size);
 
-  hal::VehicleLink* link_ = nullptr;
+  hal::MissionLink* link_ = nullptr;
   DroneWorker* worker_ = nullptr;
   const planners::Planner* planner_ = nullptr;
   const planners::InspectionMission* mission_file_ = nullptr;

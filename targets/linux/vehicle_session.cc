@@ -66,7 +66,7 @@ bool VehicleSession::valid(const SessionConfig& c) {
   return c.hold_dims == 2 && f.env_step_us > 0 && f.goal_tolerance_m > 0.0f && f.replan_distance_m > 0.0f;
 }
 
-Status VehicleSession::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, const SessionConfig& config,
+Status VehicleSession::configure(hal::MissionLink* link, hal::Vehicle* vehicle, const SessionConfig& config,
                                  size_t plan_floats, SessionCounters* counters, EventSink* sink,
                                  Arena* arena) {
   if (link == nullptr || vehicle == nullptr || counters == nullptr || arena == nullptr || !valid(config)) {
@@ -140,7 +140,7 @@ float VehicleSession::distance_to_goal_m() const {
 
 Status VehicleSession::read(uint64_t now_us) {
   Status status = link_->read(now_us);
-  if (vehicle_ != link_) {
+  if (vehicle_ != link_->carried_vehicle()) {
     const Status vehicle_status = vehicle_->read(now_us);
     if (status == Status::kOk) status = vehicle_status;
   }

@@ -38,6 +38,7 @@
 #include "core_output.h"
 #include "event_sink.h"
 #include "mission_rules.h"
+#include "xd/hal/mission_link.h"
 #include "xd/hal/vehicle.h"
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/plan_follower.h"
@@ -113,7 +114,7 @@ class VehicleSession {
   // must be configured and outlive the session, as must counters; sink may be null. plan_floats:
   // the largest plan fly() takes (steps x state_dim; 0 for a drone). Errors: kInvalidArgument
   // (null, !valid(config)), kArenaFull, kArenaSealed.
-  Status configure(hal::VehicleLink* link, hal::Vehicle* vehicle, const SessionConfig& config,
+  Status configure(hal::MissionLink* link, hal::Vehicle* vehicle, const SessionConfig& config,
                    size_t plan_floats, SessionCounters* counters, EventSink* sink, Arena* arena);
 
   // A mission known before any command (a drone's preloaded one): start with this id flies it.
@@ -203,7 +204,7 @@ class VehicleSession {
   void setpoint_sent(Status written, uint64_t now_us);
   size_t prefix(char* out, size_t size) const;
 
-  hal::VehicleLink* link_ = nullptr;
+  hal::MissionLink* link_ = nullptr;
   hal::Vehicle* vehicle_ = nullptr;
   SessionCounters* counters_ = nullptr;
   EventSink* sink_ = nullptr;

@@ -79,3 +79,9 @@ add_test(NAME hal_mavlink_interop
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mavlink_interop/run_interop.sh $<TARGET_FILE:xd_mavlink_vectors>
           ${CMAKE_CURRENT_BINARY_DIR}/mavlink-check)
 set_tests_properties(hal_mavlink_interop PROPERTIES LABELS hal SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# MavlinkLink over UDP on the loopback interface: frames, setpoints, commands and acks, health,
+# signing, status; the link's read and write calls heap-counted.
+xd_add_test(hal_mavlink_link_test
+  SOURCES mavlink_link_test.cc
+  LIBS xd_hal LABELS "hal;noheap;asan")

@@ -1,5 +1,5 @@
 // VehicleLink: the planner's side of the vehicle bus (ros2_control hardware_interface style), and
-// the CAN backend of hal::Vehicle (vehicle.h).
+// the CAN backend of hal::Vehicle (vehicle.h) and hal::MissionLink (mission_link.h).
 //
 //   configure()  not real-time: binds a CanTransport, installs its acceptance filters and takes
 //                the mission-command queue from the caller's arena. May fail (Status).
@@ -17,6 +17,7 @@
 
 #include "xd/hal/can_protocol.h"
 #include "xd/hal/can_transport.h"
+#include "xd/hal/mission_link.h"
 #include "xd/hal/vehicle.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/ring_buffer.h"
@@ -50,7 +51,7 @@ struct LinkStats {
   uint32_t vehicle_heartbeats = 0;
 };
 
-class VehicleLink final : public Vehicle {
+class VehicleLink final : public Vehicle, public MissionLink {
  public:
   VehicleLink() = default;
   VehicleLink(const VehicleLink&) = delete;
@@ -74,19 +75,20 @@ class VehicleLink final : public Vehicle {
   bool latest_drone_state(DroneStateSample* out) const override;
   // Oldest queued mission command, kEmpty when there is none. An abort clears every command
   // queued before it, so it is never lost behind a full queue.
-  Status pop_command(can::MissionCommand* out);
+  Status pop_command(can::MissionCommand* out) override;
 
   // Errors: kNotConfigured, kInvalidArgument / kOutOfRange (value outside the protocol range),
   // kCapacityExceeded (transmit queue full: nothing sent, try again), kIoError.
   // A drone link: kUnsupported (and write_drone_setpoint is kUnsupported on a planar link).
   Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) override;
   Status write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) override;
-  Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us);
-  Status write_status(const can::PlanStatus& status, uint64_t now_us);
+  Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us) override;
+  Status write_status(const can::PlanStatus& status, uint64_t now_us) override;
   // Sends this node's heartbeat if heartbeat_period_us passed since the last one (or always
   // when force is true). health_flags bit 0 = "link ok" is filled in by the link. uptime_ms
   // counts from this link's first heartbeat, so a restarted node's uptime goes back to ~0.
-  Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false);
+  Status write_heartbeat(can::NodeState node_state, uint64_t now_us, bool force = false) override;
+  const Vehicle* carried_vehicle() const override { return this; }
   // The same with the caller's health_flags: a fleet planner sends one heartbeat for all its
   // links, bit v = vehicle v's link ok (docs/can-protocol.md).
   Status write_heartbeat_flags(can::NodeState node_state, uint8_t health_flags, uint64_t now_us,
