@@ -22,21 +22,22 @@ xd_target_defaults(xd_vehicle_sim_core)
 target_include_directories(xd_vehicle_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_vehicle_sim_core PUBLIC xd_vehicle_link xd_can_protocol xd_sim)
 
-add_library(xd_drone_sim_core STATIC drone_sim_core.cc)
+add_library(xd_drone_sim_core STATIC drone_sim_core.cc mavlink_drone_sim_core.cc)
 xd_target_defaults(xd_drone_sim_core)
 target_include_directories(xd_drone_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(xd_drone_sim_core PUBLIC xd_can_protocol xd_drone_sim)
+target_link_libraries(xd_drone_sim_core PUBLIC xd_can_protocol xd_mavlink xd_drone_sim)
 
 find_package(Threads REQUIRED)
 add_library(xd_plan_thread STATIC plan_thread.cc)
 xd_target_defaults(xd_plan_thread)
 target_link_libraries(xd_plan_thread PUBLIC xd_daemon_core Threads::Threads)
 
-add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_run.cc xdiffuserd_fleet.cc xdiffuserd_drone.cc cli.cc)
+add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_run.cc xdiffuserd_fleet.cc xdiffuserd_drone.cc
+  drone_link_backend.cc mavlink_key.cc cli.cc)
 xd_target_defaults(xdiffuserd)
 target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_cli)
 
-add_executable(xd_vehicle_sim vehicle_sim_main.cc cli.cc)
+add_executable(xd_vehicle_sim vehicle_sim_main.cc vehicle_sim_mavlink.cc mavlink_key.cc cli.cc)
 xd_target_defaults(xd_vehicle_sim)
 target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_drone_sim_core xd_hal xd_cli)
 

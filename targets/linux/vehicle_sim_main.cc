@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "cli.h"
+#include "mavlink_key.h"
 #include "drone_sim_core.h"
 #include "xd_cli.h"
 #include "log_line.h"
 #include "vehicle_sim_core.h"
+#include "vehicle_sim_mavlink.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/socketcan.h"
 #include "xd/sim/bridge.h"
@@ -126,9 +128,14 @@ int main(int argc, char** argv) {
       "position line every second: pose x=.. y=.. following=0|1. --vehicles N simulates N vehicles in one\n"
       "world (vehicle v: id offset v, docs/can-protocol.md), agent-agent contacts counted.\n"
       "--world drone: the 3-D drone among the bridge of --bridge-seed (DroneSetpoint in, DroneState out,\n"
-      "CAN FD), started at --start X,Y,Z; it holds its position when setpoints go stale.",
+      "CAN FD), started at --start X,Y,Z; it holds its position when setpoints go stale. --link mavlink:\n"
+      "that drone as a MAVLink 2 autopilot over UDP, sending to the planner at --udp HOST:PORT "
+      "(docs/mavlink.md).",
       "xd_vehicle_sim");
-  std::string ifname_arg = "can0", maze_arg, world_arg = "maze";
+  std::string ifname_arg = "can0", maze_arg, world_arg = "maze", link_arg = "can",
+              udp_arg = "127.0.0.1:14540";
+  unsigned mavlink_sysid = 1;
+  std::string key_file_arg;
   std::vector<std::string> start_args;
   uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1, bridge_seed = 1;
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
@@ -152,6 +159,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
   app.add_option("--setpoint-timeout-ms", timeout_ms, "stop (zero action) when the newest setpoint is older")
       ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+  app.add_option("--link", link_arg, "can | mavlink (--world drone only: MAVLink 2 over UDP)")
+      ->check(CLI::IsMember({"can", "mavlink"}))
+      ->capture_default_str();
+  app.add_option("--udp", udp_arg, "--link mavlink: the planner's IPv4 HOST:PORT")->capture_default_str();
+  app.add_option("--mavlink-sysid", mavlink_sysid, "--link mavlink: this vehicle's MAVLink system id")
+      ->check(CLI::Range(1u, 255u))
+      ->capture_default_str();
+  app.add_option(
+      "--mavlink-key-file", key_file_arg,
+      "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;
@@ -165,7 +182,28 @@ int main(int argc, char** argv) {
               "xd_vehicle_sim: --world drone needs one --start X,Y,Z in metres, all finite (one drone)\n");
       return 2;
     }
+    if (link_arg == "mavlink") {
+      static uint8_t secret[32];
+      std::string why;
+      if (!key_file_arg.empty() && !read_mavlink_key_file(key_file_arg.c_str(), secret, &why)) {
+        fprintf(stderr, "xd_vehicle_sim: --mavlink-key-file: %s\n", why.c_str());
+        return 2;
+      }
+      const MavlinkDroneArgs mavlink{udp_arg.c_str(),
+                                     bridge_seed,
+                                     drone.start,
+                                     state_ms,
+                                     timeout_ms,
+                                     run_for_s,
+                                     static_cast<uint8_t>(mavlink_sysid),
+                                     key_file_arg.empty() ? nullptr : secret};
+      return run_mavlink_drone(mavlink);
+    }
     return run_drone(drone);
+  }
+  if (link_arg == "mavlink") {
+    fprintf(stderr, "xd_vehicle_sim: --link mavlink simulates the drone: it needs --world drone\n");
+    return 2;
   }
   if (maze_arg.empty()) {
     fprintf(stderr, "xd_vehicle_sim: --world maze needs --maze medium|large|giant\n");

@@ -2,6 +2,7 @@
 
 #include "cli.h"
 #include "drone_core.h"
+#include "drone_link_backend.h"
 #include "drone_thread.h"
 #include "xd/hal/file_reader.h"
 #include "xd/hal/posix_clock.h"
@@ -66,23 +67,25 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   config.request.guidance_radius_env_steps = 16.0f;
   config.request.ddim_steps = st.ddim_steps;
   config.request.seed = 1;
-  DaemonLinks links;
-  const int link_rc = links.open(st, 1, true);
+  DroneLinkBackend links;
+  const int link_rc = links.open(st);
   if (link_rc != 0) return link_rc;
   ThreadDroneWorker worker;
   if (!start_step_ok(worker.start(&planners, &clock), "cannot start the planner thread")) return 2;
   HeapArena core_memory(DroneCore::arena_bytes(planner, mission, config));
   DroneCore core;
-  if (!start_step_ok(core.configure(links.link(0), links.link(0), &worker, &planner, &mission, &clock, config,
+  if (!start_step_ok(core.configure(links.mission(), links.vehicle(), &worker, &planner, &mission, &clock, config,
                                     &log, core_memory.get()),
                      "drone core configure failed (a mission for another graph?)")) {
     return 2;
   }
-  char detail[320];
+  char detail[400];
+  char link_text[160];
+  links.describe(link_text, sizeof(link_text));
   snprintf(detail, sizeof(detail),
-           "can=%s pack=%s env=%s mission=%s mission_id=%u pois=%u method=%s tour_budget_ms=%llu "
+           "%s pack=%s env=%s mission=%s mission_id=%u pois=%u method=%s tour_budget_ms=%llu "
            "plan_deadline_ms=%llu stop_bound_ms=%llu",
-           st.ifname.c_str(), st.pack_path.c_str(), meta.env, st.mission_path.c_str(), st.mission_id,
+           link_text, st.pack_path.c_str(), meta.env, st.mission_path.c_str(), st.mission_id,
            mission.poi_count, tour_only ? "graph" : "xdiffuser",
            static_cast<unsigned long long>(st.tour_budget_ms),
            static_cast<unsigned long long>(st.deadline_ms),

@@ -3,10 +3,12 @@
 // status, and commands a safe stop on link loss or stale state. This file parses the flags;
 // xdiffuserd_run.h starts the run they ask for (single vehicle, fleet or drone) and loops.
 #include <stdint.h>
+#include <stdio.h>
 
 #include <string>
 
 #include "fleet_worker.h"
+#include "mavlink_key.h"
 #include "xd/planners/plan_follower.h"
 #include "xd_cli.h"
 #include "xdiffuserd_run.h"
@@ -24,9 +26,12 @@ int main(int argc, char** argv) {
       "docs/can-protocol.md) with joint pp-xdiffuser plans (docs/multi-agent.md). --mission FILE flies a "
       "drone\n"
       "inspection mission (xdtool mission --pack) on a drone pack: the operator's start with --mission-id\n"
-      "flies it from where the drone is (docs/inspection.md).",
+      "flies it from where the drone is (docs/inspection.md). --link mavlink --udp HOST:PORT: the drone on\n"
+      "MAVLink 2 over UDP instead of CAN, as its offboard companion (docs/mavlink.md).",
       "xdiffuserd");
-  std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser", mission_arg;
+  std::string pack_arg, ifname_arg = "can0", method_arg = "xdiffuser", mission_arg, link_arg = "can";
+  std::string udp_arg = "0.0.0.0:14540", key_file_arg;
+  unsigned mavlink_sysid = 1;
   DaemonSettings settings;
   unsigned mission_id = settings.mission_id;
   uint64_t step_ms = 100, loop_ms = 5, deadline_ms = 200, state_ms = 100, vehicle_ms = 300, resume_ms = 200;
@@ -80,6 +85,17 @@ int main(int argc, char** argv) {
       ->check(xd::cli::finite())
       ->check(CLI::Range(0.01f, 10.0f))
       ->capture_default_str();
+  app.add_option("--link", link_arg, "the vehicle link: can | mavlink (drone mode: MAVLink 2 over UDP)")
+      ->check(CLI::IsMember({"can", "mavlink"}))
+      ->capture_default_str();
+  app.add_option("--udp", udp_arg,
+                 "--link mavlink: IPv4 HOST:PORT to listen on; the drone and a ground station send there")
+      ->capture_default_str();
+  app.add_option("--mavlink-sysid", mavlink_sysid, "--link mavlink: the vehicle's MAVLink system id (also ours)")
+      ->check(CLI::Range(1u, 255u))
+      ->capture_default_str();
+  app.add_option("--mavlink-key-file", key_file_arg,
+                 "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;
@@ -101,5 +117,22 @@ int main(int argc, char** argv) {
   settings.ddim_steps = static_cast<uint32_t>(ddim);
   settings.candidates = static_cast<uint32_t>(candidates);
   settings.mission_id = static_cast<uint8_t>(mission_id);
+  settings.link = link_arg;
+  settings.udp_endpoint = udp_arg;
+  settings.mavlink_system_id = static_cast<uint8_t>(mavlink_sysid);
+  static uint8_t mavlink_secret[32];
+  if (!key_file_arg.empty()) {
+    std::string why;
+    if (link_arg != "mavlink" || !read_mavlink_key_file(key_file_arg.c_str(), mavlink_secret, &why)) {
+      fprintf(stderr, "xdiffuserd: --mavlink-key-file: %s\n",
+              link_arg != "mavlink" ? "needs --link mavlink" : why.c_str());
+      return 2;
+    }
+    settings.mavlink_secret = mavlink_secret;
+  }
+  if (link_arg == "mavlink" && mission_arg.empty()) {
+    fprintf(stderr, "xdiffuserd: --link mavlink flies a drone: it needs --mission\n");
+    return 2;
+  }
   return run_daemon(settings);
 }

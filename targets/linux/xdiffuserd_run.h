@@ -41,6 +41,10 @@ struct DaemonSettings {
   uint64_t tour_budget_ms = 1000;
   uint32_t tour_rounds = 2000;
   float coverage_radius_m = 0.5f;
+  // The drone's link: "can" (ifname) or "mavlink" (MAVLink 2 over UDP, docs/mavlink.md).
+  std::string link = "can", udp_endpoint = "0.0.0.0:14540";
+  uint8_t mavlink_system_id = 1;
+  const uint8_t* mavlink_secret = nullptr;  // --mavlink-key-file: 32 bytes, or null (unsigned)
 
   // The stop bound each core checks: state timeout + one loop period + 5 ms of scheduling margin.
   uint64_t safe_stop_bound_us() const { return (state_ms + loop_ms) * 1000 + 5000; }
