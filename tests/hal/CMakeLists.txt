@@ -85,3 +85,25 @@ set_tests_properties(hal_mavlink_interop PROPERTIES LABELS hal SKIP_RETURN_CODE 
 xd_add_test(hal_mavlink_link_test
   SOURCES mavlink_link_test.cc
   LIBS xd_hal LABELS "hal;noheap;asan")
+
+# The drone mission on MAVLink 2 over UDP loopback with the real programs: xdiffuserd --link
+# mavlink, xd_vehicle_sim --world drone --link mavlink, and a ground station that starts it.
+# The 8-POI mission is built here from the shipped pack, as the vcan drone scenario's.
+set(xd_mavlink_drone_pack ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+if(TARGET xdiffuserd AND TARGET xd_vehicle_sim AND TARGET xdtool AND EXISTS ${xd_mavlink_drone_pack})
+  add_executable(xd_mavlink_scenario mavlink_loop/mavlink_scenario.cc)
+  xd_target_defaults(xd_mavlink_scenario)
+  target_link_libraries(xd_mavlink_scenario PRIVATE xd_hal)
+  set(xd_mavlink_mission ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8.xdim)
+  add_custom_command(OUTPUT ${xd_mavlink_mission}
+    COMMAND xdtool mission --pack ${xd_mavlink_drone_pack} --pois 8 --seed 5
+            --out ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8
+    DEPENDS xdtool ${xd_mavlink_drone_pack}
+    COMMENT "8-POI inspection mission on the drone pack's graph for the MAVLink loopback test" VERBATIM)
+  add_custom_target(xd_mavlink_drone_mission ALL DEPENDS ${xd_mavlink_mission})
+  add_dependencies(xd_mavlink_scenario xd_mavlink_drone_mission xdiffuserd xd_vehicle_sim)
+  add_test(NAME mavlink_drone_loopback
+    COMMAND xd_mavlink_scenario $<TARGET_FILE:xdiffuserd> $<TARGET_FILE:xd_vehicle_sim> ${xd_mavlink_drone_pack}
+            ${xd_mavlink_mission} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(mavlink_drone_loopback PROPERTIES LABELS "hal;drone;packs" TIMEOUT 300)
+endif()
