@@ -132,8 +132,7 @@ size_t pack_payload(const Message& msg, uint8_t* p) {
       put_u16(p + 51, msg.status_text.id);
       p[53] = msg.status_text.chunk_seq;
       break;
-    default:
-      return 0;
+    default: return 0;
   }
   return spec->payload_bytes;
 }
@@ -193,8 +192,7 @@ Status unpack_payload(uint32_t id, const uint8_t* payload, size_t bytes, Message
       msg->status_text.id = get_u16(p + 51);
       msg->status_text.chunk_seq = p[53];
       break;
-    default:
-      return Status::kNotFound;
+    default: return Status::kNotFound;
   }
   return Status::kOk;
 }

@@ -34,7 +34,8 @@ Status MavlinkLink::configure(DatagramTransport* transport, const MavlinkLinkCon
     for (size_t i = 0; i < mv::kSecretKeyBytes; ++i) key.secret[i] = config.signing_secret[i];
     key.link_id = config.signing_link_id;
   }
-  encoder_.configure(config.system_id, config.component_id, config.signing_secret != nullptr ? &key : nullptr);
+  encoder_.configure(config.system_id, config.component_id,
+                     config.signing_secret != nullptr ? &key : nullptr);
   mv::ParserConfig parser_config;
   parser_config.secret = config.signing_secret;
   parser_config.require_signed = config.signing_secret != nullptr;
@@ -54,7 +55,8 @@ uint32_t MavlinkLink::time_boot_ms(uint64_t now_us) const {
 
 Status MavlinkLink::send(const mv::Message& msg, uint64_t now_us) {
   uint8_t frame[mv::kMaxFrameBytes];
-  const size_t n = encoder_.encode(msg, now_us / 10u + config_.signing_time_offset_10us, frame, sizeof(frame));
+  const size_t n =
+      encoder_.encode(msg, now_us / 10u + config_.signing_time_offset_10us, frame, sizeof(frame));
   if (n == 0) return Status::kInvalidArgument;
   const int rc = transport_->send(frame, n, now_us);
   if (rc == 1) {
@@ -291,7 +293,8 @@ Status MavlinkLink::write_heartbeat(can::NodeState node_state, uint64_t now_us, 
   if (transport_ == nullptr) return Status::kNotConfigured;
   if (!started_) configured_us_ = now_us, started_ = true;
   node_state_ = node_state;
-  if (!force && heartbeat_sent_ && now_us - last_heartbeat_us_ < config_.heartbeat_period_us) return Status::kOk;
+  if (!force && heartbeat_sent_ && now_us - last_heartbeat_us_ < config_.heartbeat_period_us)
+    return Status::kOk;
   mv::Message m;
   m.id = mv::kIdHeartbeat;
   mv::Heartbeat& h = m.heartbeat;

@@ -112,10 +112,12 @@ int UdpTransport::send(const uint8_t* data, size_t bytes, uint64_t now_us) {
     to.sin_family = AF_INET;
     to.sin_addr.s_addr = peers_[i].ipv4;
     to.sin_port = peers_[i].port;
-    const ssize_t n = ::sendto(fd_, data, bytes, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof(to));
+    const ssize_t n =
+        ::sendto(fd_, data, bytes, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof(to));
     if (n == static_cast<ssize_t>(bytes)) {
       sent = 1;
-    } else if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != ENOBUFS && errno != ECONNREFUSED) {
+    } else if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != ENOBUFS &&
+               errno != ECONNREFUSED) {
       // ECONNREFUSED: a peer's port was closed (an ICMP error from an earlier datagram), not ours.
       return fail(errno);
     }
@@ -123,7 +125,8 @@ int UdpTransport::send(const uint8_t* data, size_t bytes, uint64_t now_us) {
   return sent;
 }
 
-int UdpTransport::receive(uint8_t* data, size_t capacity, size_t* bytes, uint64_t now_us, uint64_t timeout_us) {
+int UdpTransport::receive(uint8_t* data, size_t capacity, size_t* bytes, uint64_t now_us,
+                          uint64_t timeout_us) {
   (void)now_us;
   if (fd_ < 0) return static_cast<int>(Status::kNotConfigured);
   if (data == nullptr || bytes == nullptr || capacity == 0) return static_cast<int>(Status::kInvalidArgument);
@@ -136,7 +139,8 @@ int UdpTransport::receive(uint8_t* data, size_t capacity, size_t* bytes, uint64_
   }
   sockaddr_in from{};
   socklen_t from_len = sizeof(from);
-  const ssize_t n = ::recvfrom(fd_, data, capacity, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
+  const ssize_t n =
+      ::recvfrom(fd_, data, capacity, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
   if (n < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR || errno == ECONNREFUSED) return 0;
     return fail(errno);

@@ -15,7 +15,7 @@ namespace {
 
 using namespace xd::hal::mavlink;
 
-constexpr uint8_t kKey[kSecretKeyBytes] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16,
+constexpr uint8_t kKey[kSecretKeyBytes] = {1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13, 14, 15, 16,
                                            17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32};
 
 void check_accepted(const Frame& f) {
@@ -44,7 +44,8 @@ void check_accepted(const Frame& f) {
 void reseal(std::vector<uint8_t>& b) {
   for (size_t i = 0; i + kHeaderBytes <= b.size(); ++i) {
     if (b[i] != kStx) continue;
-    const MessageSpec* spec = find_spec(uint32_t{b[i + 7]} | (uint32_t{b[i + 8]} << 8) | (uint32_t{b[i + 9]} << 16));
+    const MessageSpec* spec =
+        find_spec(uint32_t{b[i + 7]} | (uint32_t{b[i + 8]} << 8) | (uint32_t{b[i + 9]} << 16));
     const size_t len = b[i + 1];
     if (spec == nullptr || i + kHeaderBytes + len + kChecksumBytes > b.size()) continue;
     uint16_t crc = crc16_x25(&b[i + 1], kHeaderBytes - 1 + len);

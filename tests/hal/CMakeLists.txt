@@ -105,5 +105,10 @@ if(TARGET xdiffuserd AND TARGET xd_vehicle_sim AND TARGET xdtool AND EXISTS ${xd
   add_test(NAME mavlink_drone_loopback
     COMMAND xd_mavlink_scenario $<TARGET_FILE:xdiffuserd> $<TARGET_FILE:xd_vehicle_sim> ${xd_mavlink_drone_pack}
             ${xd_mavlink_mission} ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(mavlink_drone_loopback PROPERTIES LABELS "hal;drone;packs" TIMEOUT 300)
+  # The same, with every frame signed (--mavlink-key-file on both programs and the station).
+  add_test(NAME mavlink_drone_loopback_signed
+    COMMAND xd_mavlink_scenario $<TARGET_FILE:xdiffuserd> $<TARGET_FILE:xd_vehicle_sim> ${xd_mavlink_drone_pack}
+            ${xd_mavlink_mission} ${CMAKE_CURRENT_BINARY_DIR} signed)
+  set_tests_properties(mavlink_drone_loopback mavlink_drone_loopback_signed PROPERTIES
+    LABELS "hal;drone;packs" TIMEOUT 300)
 endif()

@@ -198,13 +198,13 @@ TEST_F(MavlinkLinkTest, CommandsAreQueuedAndAcknowledged) {
     uint8_t result;
   };
   const Case cases[] = {
-      {command(mv::kCmdMissionStart), mv::kResultAccepted},           // start the preloaded mission 5
-      {command(mv::kCmdMissionStart, 2, 4), mv::kResultDenied},       // a part of it: not ours
-      {command(mv::kCmdUser1, 2, 5), mv::kResultAccepted},            // start mission 5
-      {command(mv::kCmdUser1, 2, 6), mv::kResultDenied},              // another mission
-      {command(mv::kCmdUser1, 2.5f, 5), mv::kResultDenied},           // not an action code
-      {command(mv::kCmdUser1, 3, 5), mv::kResultAccepted},            // abort
-      {command(400), mv::kResultUnsupported},                         // MAV_CMD_COMPONENT_ARM_DISARM
+      {command(mv::kCmdMissionStart), mv::kResultAccepted},              // start the preloaded mission 5
+      {command(mv::kCmdMissionStart, 2, 4), mv::kResultDenied},          // a part of it: not ours
+      {command(mv::kCmdUser1, 2, 5), mv::kResultAccepted},               // start mission 5
+      {command(mv::kCmdUser1, 2, 6), mv::kResultDenied},                 // another mission
+      {command(mv::kCmdUser1, 2.5f, 5), mv::kResultDenied},              // not an action code
+      {command(mv::kCmdUser1, 3, 5), mv::kResultAccepted},               // abort
+      {command(400), mv::kResultUnsupported},                            // MAV_CMD_COMPONENT_ARM_DISARM
       {command(mv::kCmdMissionStart, 0, 0, 0, 0), mv::kResultAccepted},  // broadcast target
   };
   for (const Case& c : cases) {

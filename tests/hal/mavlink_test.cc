@@ -73,7 +73,7 @@ TEST(MavlinkSpecs, TableIsCommonXmlsAndSorted) {
 Message sample(uint32_t id) {
   Message m;
   m.id = id;
-  m.heartbeat = Heartbeat{0x01020304u, kMavTypeQuadrotor, kMavAutopilotGeneric, kMavModeFlagGuidedEnabled,
+  m.heartbeat = Heartbeat{0x01020304u,     kMavTypeQuadrotor, kMavAutopilotGeneric, kMavModeFlagGuidedEnabled,
                           kMavStateActive, kMavlinkVersion};
   m.local_position = LocalPositionNed{123456, 1.5f, -2.25f, -3.0f, 0.5f, -0.125f, 0.75f};
   m.position_target.time_boot_ms = 777;
@@ -216,7 +216,8 @@ TEST(MavlinkParser, ResyncsOnGarbageAndFindsEveryGoodFrame) {
   std::vector<Frame> got;
   for (size_t at = 0; at < stream.size(); at += 13) {
     const size_t n = stream.size() - at < 13 ? stream.size() - at : 13;
-    const std::vector<Frame> part = parse_all(parser, std::vector<uint8_t>(stream.begin() + at, stream.begin() + at + n));
+    const std::vector<Frame> part =
+        parse_all(parser, std::vector<uint8_t>(stream.begin() + at, stream.begin() + at + n));
     got.insert(got.end(), part.begin(), part.end());
   }
   ASSERT_EQ(got.size(), sent.size());

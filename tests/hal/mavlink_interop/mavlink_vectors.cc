@@ -38,7 +38,8 @@ std::string hex(const uint8_t* p, size_t n) {
 
 std::vector<uint8_t> unhex(const std::string& s) {
   std::vector<uint8_t> out;
-  for (size_t i = 0; i + 1 < s.size(); i += 2) out.push_back(static_cast<uint8_t>(std::stoi(s.substr(i, 2), nullptr, 16)));
+  for (size_t i = 0; i + 1 < s.size(); i += 2)
+    out.push_back(static_cast<uint8_t>(std::stoi(s.substr(i, 2), nullptr, 16)));
   return out;
 }
 
@@ -49,14 +50,19 @@ json fields_of(const Message& m) {
   switch (m.id) {
     case kIdHeartbeat: {
       const Heartbeat& h = m.heartbeat;
-      return {{"custom_mode", h.custom_mode}, {"type", h.type}, {"autopilot", h.autopilot},
-              {"base_mode", h.base_mode},     {"system_status", h.system_status},
-              {"mavlink_version", h.mavlink_version}};
+      return {{"custom_mode", h.custom_mode},     {"type", h.type},
+              {"autopilot", h.autopilot},         {"base_mode", h.base_mode},
+              {"system_status", h.system_status}, {"mavlink_version", h.mavlink_version}};
     }
     case kIdLocalPositionNed: {
       const LocalPositionNed& l = m.local_position;
-      return {{"time_boot_ms", l.time_boot_ms}, {"x", f(l.x_m)},   {"y", f(l.y_m)},  {"z", f(l.z_m)},
-              {"vx", f(l.vx_mps)},              {"vy", f(l.vy_mps)}, {"vz", f(l.vz_mps)}};
+      return {{"time_boot_ms", l.time_boot_ms},
+              {"x", f(l.x_m)},
+              {"y", f(l.y_m)},
+              {"z", f(l.z_m)},
+              {"vx", f(l.vx_mps)},
+              {"vy", f(l.vy_mps)},
+              {"vz", f(l.vz_mps)}};
     }
     case kIdCommandLong: {
       const CommandLong& c = m.command_long;
@@ -79,11 +85,20 @@ json fields_of(const Message& m) {
     case kIdSetPositionTargetLocalNed:
     case kIdPositionTargetLocalNed: {
       const PositionTargetLocalNed& t = m.position_target;
-      json j = {{"time_boot_ms", t.time_boot_ms}, {"x", f(t.x_m)},           {"y", f(t.y_m)},
-                {"z", f(t.z_m)},                  {"vx", f(t.vx_mps)},       {"vy", f(t.vy_mps)},
-                {"vz", f(t.vz_mps)},              {"afx", f(t.afx_mps2)},    {"afy", f(t.afy_mps2)},
-                {"afz", f(t.afz_mps2)},           {"yaw", f(t.yaw_rad)},     {"yaw_rate", f(t.yaw_rate_radps)},
-                {"type_mask", t.type_mask},       {"coordinate_frame", t.coordinate_frame}};
+      json j = {{"time_boot_ms", t.time_boot_ms},
+                {"x", f(t.x_m)},
+                {"y", f(t.y_m)},
+                {"z", f(t.z_m)},
+                {"vx", f(t.vx_mps)},
+                {"vy", f(t.vy_mps)},
+                {"vz", f(t.vz_mps)},
+                {"afx", f(t.afx_mps2)},
+                {"afy", f(t.afy_mps2)},
+                {"afz", f(t.afz_mps2)},
+                {"yaw", f(t.yaw_rad)},
+                {"yaw_rate", f(t.yaw_rate_radps)},
+                {"type_mask", t.type_mask},
+                {"coordinate_frame", t.coordinate_frame}};
       if (m.id == kIdSetPositionTargetLocalNed) {
         j["target_system"] = t.target_system;
         j["target_component"] = t.target_component;
@@ -97,8 +112,7 @@ json fields_of(const Message& m) {
               {"id", s.id},
               {"chunk_seq", s.chunk_seq}};
     }
-    default:
-      return json::object();
+    default: return json::object();
   }
 }
 
@@ -112,13 +126,16 @@ std::vector<Vector> vectors() {
   std::vector<Vector> v;
   Message m;
   m.id = kIdHeartbeat;
-  m.heartbeat = Heartbeat{0x00050302u, kMavTypeOnboardController, kMavAutopilotInvalid, 0, kMavStateActive,
-                          kMavlinkVersion};
+  m.heartbeat = Heartbeat{0x00050302u, kMavTypeOnboardController, kMavAutopilotInvalid,
+                          0,           kMavStateActive,           kMavlinkVersion};
   v.push_back({"heartbeat_companion", m, false});
   v.push_back({"heartbeat_companion_signed", m, true});
-  m.heartbeat = Heartbeat{0xFFFFFFFFu, kMavTypeQuadrotor, kMavAutopilotGeneric,
+  m.heartbeat = Heartbeat{0xFFFFFFFFu,
+                          kMavTypeQuadrotor,
+                          kMavAutopilotGeneric,
                           kMavModeFlagCustomModeEnabled | kMavModeFlagGuidedEnabled | kMavModeFlagSafetyArmed,
-                          kMavStateCritical, kMavlinkVersion};
+                          kMavStateCritical,
+                          kMavlinkVersion};
   v.push_back({"heartbeat_vehicle", m, false});
 
   m = Message();
@@ -183,7 +200,8 @@ int emit() {
   uint8_t seq = 250;
   for (const Vector& vec : vectors()) {
     Encoder enc;
-    enc.configure(vec.sign ? 42 : 1, vec.sign ? kCompIdOnboardComputer : kCompIdAutopilot, vec.sign ? &key : nullptr);
+    enc.configure(vec.sign ? 42 : 1, vec.sign ? kCompIdOnboardComputer : kCompIdAutopilot,
+                  vec.sign ? &key : nullptr);
     enc.set_next_seq(seq);
     uint8_t frame[kMaxFrameBytes];
     const size_t n = enc.encode(vec.msg, timestamp_10us, frame, sizeof(frame));
@@ -268,7 +286,8 @@ int check(const char* path) {
       if (ours.size() != v.at("fields").size()) problem += " field count differs";
     }
     printf("%s %s (%zu bytes, len %u%s)%s%s\n", problem.empty() ? "ok  " : "FAIL", name.c_str(), bytes.size(),
-           bytes.size() > 1 ? bytes[1] : 0, is_signed ? ", signed" : "", problem.empty() ? "" : ": ", problem.c_str());
+           bytes.size() > 1 ? bytes[1] : 0, is_signed ? ", signed" : "", problem.empty() ? "" : ": ",
+           problem.c_str());
     if (!problem.empty()) ++failures;
   }
   printf("xd_mavlink_vectors: %zu node-mavlink frames checked, %d failure(s)\n", vectors_in.size(), failures);

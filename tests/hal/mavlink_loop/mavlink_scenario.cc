@@ -9,7 +9,9 @@
 // HEARTBEAT custom_mode. Checks: every ack as documented, the mission reached with 100 %
 // progress, the daemon's coverage record 8/8, zero contact steps in the simulator, no frame
 // lost or refused on either side, every setpoint the simulator got followed.
-// usage: xd_mavlink_scenario XDIFFUSERD XD_VEHICLE_SIM PACK MISSION LOG_DIR
+// With `signed`, all three sign with one secret (--mavlink-key-file); then an unsigned command
+// must be refused (no ack), and no frame may fail its signature.
+// usage: xd_mavlink_scenario XDIFFUSERD XD_VEHICLE_SIM PACK MISSION LOG_DIR [signed]
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -108,10 +110,18 @@ long stat_of(const std::string& log, const char* event, const char* key) {
   return strtol(l.c_str() + at + k.size(), nullptr, 10);
 }
 
+// The signature clock: 10 us units since 2015-01-01 UTC.
+uint64_t since_2015_10us() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (static_cast<uint64_t>(ts.tv_sec) - 1420070400u) * 100000u + static_cast<uint64_t>(ts.tv_nsec) / 10000u;
+}
+
 // The ground station: a UDP client of the companion's port.
 struct Gcs {
   UdpTransport udp;
   mv::Encoder enc;
+  mv::Encoder unsigned_enc;
   mv::Parser parser;
   bool have_hb = false;
   mv::Heartbeat hb;  // the companion's newest
@@ -120,14 +130,21 @@ struct Gcs {
   std::vector<std::string> texts;
   uint32_t frames = 0;
 
-  bool open(uint16_t port) {
-    enc.configure(255, mv::kCompIdMissionPlanner);
-    parser.configure(mv::ParserConfig());
+  bool open(uint16_t port, const uint8_t* secret) {
+    mv::SigningKey key;
+    if (secret != nullptr) memcpy(key.secret, secret, sizeof(key.secret));
+    key.link_id = 2;
+    enc.configure(255, mv::kCompIdMissionPlanner, secret != nullptr ? &key : nullptr);
+    unsigned_enc.configure(255, mv::kCompIdMissionPlanner);
+    mv::ParserConfig pc;
+    pc.secret = secret;
+    pc.require_signed = secret != nullptr;
+    parser.configure(pc);
     return udp.open_client(fmt("127.0.0.1:%u", port).c_str()) == Status::kOk;
   }
-  void send(const mv::Message& m) {
+  void send(const mv::Message& m, bool unsigned_frame = false) {
     uint8_t buf[mv::kMaxFrameBytes];
-    const size_t n = enc.encode(m, 0, buf, sizeof(buf));
+    const size_t n = (unsigned_frame ? unsigned_enc : enc).encode(m, since_2015_10us(), buf, sizeof(buf));
     (void)udp.send(buf, n, now_us());
   }
   void heartbeat() {
@@ -138,7 +155,7 @@ struct Gcs {
     m.heartbeat.system_status = mv::kMavStateActive;
     send(m);
   }
-  void start(float first_item = 0, float last_item = 0) {
+  void start(float first_item = 0, float last_item = 0, bool unsigned_frame = false) {
     mv::Message m;
     m.id = mv::kIdCommandLong;
     m.command_long.target_system = 1;
@@ -146,7 +163,7 @@ struct Gcs {
     m.command_long.command = mv::kCmdMissionStart;
     m.command_long.param[0] = first_item;
     m.command_long.param[1] = last_item;
-    send(m);
+    send(m, unsigned_frame);
   }
   void poll(uint64_t timeout_us) {
     uint8_t buf[2048];
@@ -164,7 +181,8 @@ struct Gcs {
         p += used;
         left -= used;
         if (r == mv::ParseResult::kNeedMore) break;
-        if (r != mv::ParseResult::kFrame || f.system_id != 1 || f.component_id != mv::kCompIdOnboardComputer) continue;
+        if (r != mv::ParseResult::kFrame || f.system_id != 1 || f.component_id != mv::kCompIdOnboardComputer)
+          continue;
         ++frames;
         if (f.msg.id == mv::kIdHeartbeat) {
           hb = f.msg.heartbeat, hb_us = now_us(), have_hb = true;
@@ -191,7 +209,8 @@ std::string wait_for_line(const std::string& log_path, const char* needle, uint6
       const size_t bol = log.rfind('\n', at);
       const size_t eol = log.find('\n', at);
       if (eol != std::string::npos)
-        return log.substr(bol == std::string::npos ? 0 : bol + 1, eol - (bol == std::string::npos ? 0 : bol + 1));
+        return log.substr(bol == std::string::npos ? 0 : bol + 1,
+                          eol - (bol == std::string::npos ? 0 : bol + 1));
     }
     usleep(20000);
   }
@@ -201,19 +220,37 @@ std::string wait_for_line(const std::string& log_path, const char* needle, uint6
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 6) {
-    fprintf(stderr, "usage: xd_mavlink_scenario XDIFFUSERD XD_VEHICLE_SIM PACK MISSION LOG_DIR\n");
+  const bool signing = argc == 7 && strcmp(argv[6], "signed") == 0;
+  if (argc != 6 && !signing) {
+    fprintf(stderr, "usage: xd_mavlink_scenario XDIFFUSERD XD_VEHICLE_SIM PACK MISSION LOG_DIR [signed]\n");
     return 2;
   }
-  const std::string daemon_log = std::string(argv[5]) + "/mavlink_daemon.log";
-  const std::string vehicle_log = std::string(argv[5]) + "/mavlink_vehicle.log";
+  const std::string tag = signing ? "_signed" : "";
+  const std::string daemon_log = std::string(argv[5]) + "/mavlink_daemon" + tag + ".log";
+  const std::string vehicle_log = std::string(argv[5]) + "/mavlink_vehicle" + tag + ".log";
+  const std::string key_file = std::string(argv[5]) + "/mavlink_test.key";
+  uint8_t secret[mv::kSecretKeyBytes];
+  std::vector<std::string> key_args;
+  if (signing) {
+    FILE* f = fopen(key_file.c_str(), "w");
+    if (f == nullptr) return 2;
+    for (size_t i = 0; i < sizeof(secret); ++i) {
+      secret[i] = static_cast<uint8_t>(0x5A ^ (i * 29));
+      fprintf(f, "%02x", secret[i]);
+    }
+    fprintf(f, "\n");
+    fclose(f);
+    key_args = {"--mavlink-key-file", key_file};
+  }
   unlink(daemon_log.c_str());  // a previous run's ready line must not be read as this one's
   unlink(vehicle_log.c_str());
   constexpr unsigned kMission = 5;
   constexpr uint64_t kLimitUs = 120000000;  // ~32 s of mission time natively
-  pid_t daemon = spawn({argv[1], "--link", "mavlink", "--udp", "127.0.0.1:0", "--pack", argv[3], "--mission",
-                        argv[4], "--mission-id", std::to_string(kMission), "--plan-deadline-ms", "3000"},
-                       daemon_log);
+  std::vector<std::string> daemon_args = {argv[1], "--link", "mavlink", "--udp", "127.0.0.1:0", "--pack", argv[3],
+                                          "--mission", argv[4], "--mission-id", std::to_string(kMission),
+                                          "--plan-deadline-ms", "3000"};
+  daemon_args.insert(daemon_args.end(), key_args.begin(), key_args.end());
+  pid_t daemon = spawn(daemon_args, daemon_log);
   const std::string ready = wait_for_line(daemon_log, " ready ", 30000000);
   check(!ready.empty(), "xdiffuserd ready on MAVLink", ready);
   const size_t at = ready.find(" port=");
@@ -223,11 +260,12 @@ int main(int argc, char** argv) {
     printf("%s", slurp(daemon_log).c_str());
     return 1;
   }
-  pid_t vehicle = spawn({argv[2], "--world", "drone", "--link", "mavlink", "--udp", fmt("127.0.0.1:%u", port),
-                         "--bridge-seed", "1", "--start", "1,1,1"},
-                        vehicle_log);
+  std::vector<std::string> vehicle_args = {argv[2], "--world", "drone", "--link", "mavlink", "--udp",
+                                           fmt("127.0.0.1:%u", port), "--bridge-seed", "1", "--start", "1,1,1"};
+  vehicle_args.insert(vehicle_args.end(), key_args.begin(), key_args.end());
+  pid_t vehicle = spawn(vehicle_args, vehicle_log);
   Gcs gcs;
-  check(gcs.open(static_cast<uint16_t>(port)), "ground station socket");
+  check(gcs.open(static_cast<uint16_t>(port), signing ? secret : nullptr), "ground station socket");
   gcs.heartbeat();
   const std::string healthy = wait_for_line(daemon_log, "health=ok", 10000000);
   check(!healthy.empty(), "the daemon's drone link is ok (heartbeat and LOCAL_POSITION_NED arrive)");
@@ -235,6 +273,12 @@ int main(int argc, char** argv) {
   check(gcs.have_hb, "the companion's heartbeat reaches the ground station",
         fmt("type=%u system_status=%u", gcs.hb.type, gcs.hb.system_status));
 
+  if (signing) {
+    // An unsigned command is not taken: no ack, nothing starts.
+    gcs.start(0, 0, true);
+    gcs.poll(500000);
+    check(gcs.acks.empty(), "an unsigned MAV_CMD_MISSION_START is refused (no ack)");
+  }
   // A part of the mission is not ours to fly: denied, and nothing starts.
   gcs.start(2, 4);
   const uint64_t t_denied = now_us() + 2000000;
@@ -271,9 +315,11 @@ int main(int argc, char** argv) {
   const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
   check(reached, "mission reached (the companion's heartbeat: plan state reached)",
         fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
-  check(reached && gcs.progress() == 100, "heartbeat progress: every POI covered", fmt("%u %%", gcs.progress()));
+  check(reached && gcs.progress() == 100, "heartbeat progress: every POI covered",
+        fmt("%u %%", gcs.progress()));
   bool text_reached = false;
-  for (const std::string& t : gcs.texts) text_reached = text_reached || t.find("reached") != std::string::npos;
+  for (const std::string& t : gcs.texts)
+    text_reached = text_reached || t.find("reached") != std::string::npos;
   check(text_reached, "a STATUSTEXT announced the reached state", fmt("%zu texts", gcs.texts.size()));
   usleep(500000);
   stop_child(daemon);
@@ -290,23 +336,39 @@ int main(int argc, char** argv) {
   // A stall of the whole host longer than the state timeout (100 ms) is a safe stop and a resume,
   // which the mission survives (the checks above); on a loaded shared host that happens, so the
   // count is reported, not asserted (the safe-stop path is tested in hal_drone_daemon_test).
-  printf("INFO safe stops %ld, resumes %ld, daemon's longest loop gap %ld ms\n", stat_of(dlog, "stats", "safe_stops"),
-         stat_of(dlog, "stats", "resumes"), stat_of(dlog, "stats", "max_loop_gap_ms"));
+  printf("INFO safe stops %ld, resumes %ld, daemon's longest loop gap %ld ms\n",
+         stat_of(dlog, "stats", "safe_stops"), stat_of(dlog, "stats", "resumes"),
+         stat_of(dlog, "stats", "max_loop_gap_ms"));
   check(stat_of(dlog, "link_stats", "lost") == 0 && stat_of(vlog, "link_stats", "lost") == 0,
         "no frame lost either way (sequence numbers)",
-        fmt("daemon %ld, vehicle %ld", stat_of(dlog, "link_stats", "lost"), stat_of(vlog, "link_stats", "lost")));
+        fmt("daemon %ld, vehicle %ld", stat_of(dlog, "link_stats", "lost"),
+            stat_of(vlog, "link_stats", "lost")));
+  // (Signed: the one unsigned command's bytes are the daemon's only skipped ones, checked below.)
   check(stat_of(dlog, "link_stats", "bad_crc") == 0 && stat_of(vlog, "link_stats", "bad_crc") == 0 &&
-            stat_of(dlog, "link_stats", "skipped_bytes") == 0 && stat_of(vlog, "link_stats", "skipped_bytes") == 0,
-        "no frame refused either way");
+            (signing || stat_of(dlog, "link_stats", "skipped_bytes") == 0) &&
+            stat_of(vlog, "link_stats", "skipped_bytes") == 0,
+        "no frame refused either way",
+        fmt("skipped bytes: daemon %ld, vehicle %ld", stat_of(dlog, "link_stats", "skipped_bytes"),
+            stat_of(vlog, "link_stats", "skipped_bytes")));
   check(stat_of(dlog, "link_stats", "states_rejected") == 0, "every LOCAL_POSITION_NED taken");
+  if (signing) {
+    check(stat_of(dlog, "link_stats", "unsigned") == 1 && stat_of(dlog, "link_stats", "bad_signature") == 0 &&
+              stat_of(dlog, "link_stats", "replayed") == 0 && stat_of(vlog, "link_stats", "unsigned") == 0 &&
+              stat_of(vlog, "link_stats", "bad_signature") == 0 && stat_of(vlog, "link_stats", "replayed") == 0,
+          "signed both ways: only the one unsigned command refused",
+          fmt("daemon unsigned=%ld bad_signature=%ld replayed=%ld", stat_of(dlog, "link_stats", "unsigned"),
+              stat_of(dlog, "link_stats", "bad_signature"), stat_of(dlog, "link_stats", "replayed")));
+  }
   check(stat_of(vlog, "stats", "setpoints") > 1000 && stat_of(vlog, "stats", "setpoints_refused") == 0,
         "the simulator followed the companion's setpoints",
-        fmt("setpoints=%ld refused=%ld", stat_of(vlog, "stats", "setpoints"), stat_of(vlog, "stats", "setpoints_refused")));
+        fmt("setpoints=%ld refused=%ld", stat_of(vlog, "stats", "setpoints"),
+            stat_of(vlog, "stats", "setpoints_refused")));
   check(stat_of(dlog, "plan_stats", "windows") >= 3, "receding-horizon windows planned",
         fmt("windows=%ld not_exact=%ld max_plan_ms=%ld", stat_of(dlog, "plan_stats", "windows"),
             stat_of(dlog, "plan_stats", "windows_not_exact"), stat_of(dlog, "plan_stats", "max_plan_ms")));
-  printf("mavlink loopback: %d failure(s), mission %llu ms, covered %ld/%ld, contact_steps %ld, mission_s %ld\n",
-         g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
-         stat_of(vlog, "stats", "contact_steps"), stat_of(dlog, "stats", "mission_s"));
+  printf(
+      "mavlink loopback%s: %d failure(s), mission %llu ms, covered %ld/%ld, contact_steps %ld, mission_s %ld\n",
+      signing ? " (signed)" : "", g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
+      stat_of(vlog, "stats", "contact_steps"), stat_of(dlog, "stats", "mission_s"));
   return g_failures == 0 ? 0 : 1;
 }

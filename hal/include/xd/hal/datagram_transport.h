@@ -15,7 +15,8 @@ class DatagramTransport {
   virtual int send(const uint8_t* data, size_t bytes, uint64_t now_us) = 0;
   // Real-time: no heap. 1 = one datagram in data[0 .. *bytes) (cut to capacity), received by
   // now_us; 0 = none within timeout_us (0 = poll, never blocks); < 0 = error.
-  virtual int receive(uint8_t* data, size_t capacity, size_t* bytes, uint64_t now_us, uint64_t timeout_us) = 0;
+  virtual int receive(uint8_t* data, size_t capacity, size_t* bytes, uint64_t now_us,
+                      uint64_t timeout_us) = 0;
 
  protected:
   ~DatagramTransport() = default;  // not deletable through the interface (no operator delete)

@@ -47,22 +47,22 @@ constexpr uint32_t kIdSetPositionTargetLocalNed = 84;
 constexpr uint32_t kIdPositionTargetLocalNed = 85;
 constexpr uint32_t kIdStatusText = 253;
 
-constexpr uint8_t kMavTypeQuadrotor = 2;            // MAV_TYPE_QUADROTOR
-constexpr uint8_t kMavTypeOnboardController = 18;   // MAV_TYPE_ONBOARD_CONTROLLER (a companion)
-constexpr uint8_t kMavTypeGcs = 6;                  // MAV_TYPE_GCS
-constexpr uint8_t kMavAutopilotGeneric = 0;         // MAV_AUTOPILOT_GENERIC
-constexpr uint8_t kMavAutopilotInvalid = 8;         // MAV_AUTOPILOT_INVALID: not a flight controller
+constexpr uint8_t kMavTypeQuadrotor = 2;           // MAV_TYPE_QUADROTOR
+constexpr uint8_t kMavTypeOnboardController = 18;  // MAV_TYPE_ONBOARD_CONTROLLER (a companion)
+constexpr uint8_t kMavTypeGcs = 6;                 // MAV_TYPE_GCS
+constexpr uint8_t kMavAutopilotGeneric = 0;        // MAV_AUTOPILOT_GENERIC
+constexpr uint8_t kMavAutopilotInvalid = 8;        // MAV_AUTOPILOT_INVALID: not a flight controller
 constexpr uint8_t kMavModeFlagCustomModeEnabled = 1;
 constexpr uint8_t kMavModeFlagGuidedEnabled = 8;
 constexpr uint8_t kMavModeFlagSafetyArmed = 128;
 constexpr uint8_t kMavStateBoot = 1, kMavStateStandby = 3, kMavStateActive = 4, kMavStateCritical = 5,
                   kMavStateEmergency = 6;
-constexpr uint8_t kCompIdAutopilot = 1;             // MAV_COMP_ID_AUTOPILOT1
-constexpr uint8_t kCompIdOnboardComputer = 191;     // MAV_COMP_ID_ONBOARD_COMPUTER
-constexpr uint8_t kCompIdMissionPlanner = 190;      // MAV_COMP_ID_MISSIONPLANNER (a GCS)
-constexpr uint8_t kMavFrameLocalNed = 1;            // MAV_FRAME_LOCAL_NED
-constexpr uint16_t kCmdMissionStart = 300;          // MAV_CMD_MISSION_START
-constexpr uint16_t kCmdUser1 = 31010;               // MAV_CMD_USER_1
+constexpr uint8_t kCompIdAutopilot = 1;          // MAV_COMP_ID_AUTOPILOT1
+constexpr uint8_t kCompIdOnboardComputer = 191;  // MAV_COMP_ID_ONBOARD_COMPUTER
+constexpr uint8_t kCompIdMissionPlanner = 190;   // MAV_COMP_ID_MISSIONPLANNER (a GCS)
+constexpr uint8_t kMavFrameLocalNed = 1;         // MAV_FRAME_LOCAL_NED
+constexpr uint16_t kCmdMissionStart = 300;       // MAV_CMD_MISSION_START
+constexpr uint16_t kCmdUser1 = 31010;            // MAV_CMD_USER_1
 constexpr uint8_t kResultAccepted = 0, kResultTemporarilyRejected = 1, kResultDenied = 2,
                   kResultUnsupported = 3, kResultFailed = 4;
 constexpr uint8_t kSeverityInfo = 6, kSeverityWarning = 4;
@@ -185,16 +185,16 @@ enum class Reject : uint8_t {
   kUnknownId,         // a message id this codec has no definition (CRC_EXTRA) for
   kBadLength,         // payload longer than the message's definition
   kBadCrc,
-  kUnsigned,          // signing required and the frame is not signed
-  kBadSignature,      // signed with another key (or corrupted)
-  kReplayed,          // signature timestamp not newer than the last one of its stream
-  kStreamTableFull,   // a signed stream beyond the parser's kMaxSignedStreams
+  kUnsigned,         // signing required and the frame is not signed
+  kBadSignature,     // signed with another key (or corrupted)
+  kReplayed,         // signature timestamp not newer than the last one of its stream
+  kStreamTableFull,  // a signed stream beyond the parser's kMaxSignedStreams
 };
 const char* reject_name(Reject reject);
 
 struct ParserStats {
-  uint32_t frames = 0;          // accepted
-  uint32_t skipped_bytes = 0;   // bytes that were not the start of an accepted frame
+  uint32_t frames = 0;         // accepted
+  uint32_t skipped_bytes = 0;  // bytes that were not the start of an accepted frame
   uint32_t unsupported_flags = 0, unknown_id = 0, bad_length = 0, bad_crc = 0;
   uint32_t unsigned_frames = 0, bad_signature = 0, replayed = 0, stream_table_full = 0;
 };
