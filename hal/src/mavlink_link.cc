@@ -280,9 +280,9 @@ Status MavlinkLink::write_status(const can::PlanStatus& status, uint64_t now_us)
   const bool bad = status.state == can::PlanState::kSafeStop || status.state == can::PlanState::kFailed;
   m.status_text.severity = bad ? mv::kSeverityWarning : mv::kSeverityInfo;
   // At most 49 characters ("xdiffuser: safe_stop/state_stale mission 255 100%"): STATUSTEXT holds 50.
-  snprintf(m.status_text.text, sizeof(m.status_text.text), "xdiffuser: %s/%s mission %u %u%%",
-           can::plan_state_name(status.state), can::plan_reason_name(status.reason), status.mission_id,
-           status.progress_pct);
+  (void)snprintf(m.status_text.text, sizeof(m.status_text.text), "xdiffuser: %s/%s mission %u %u%%",
+                 can::plan_state_name(status.state), can::plan_reason_name(status.reason), status.mission_id,
+                 status.progress_pct);
   const Status s = send(m, now_us);
   if (s != Status::kOk) return s;  // not marked sent: the next call tries again
   status_sent_ = true;

@@ -94,8 +94,9 @@ int main(int argc, char** argv) {
   app.add_option("--mavlink-sysid", mavlink_sysid, "--link mavlink: the vehicle's MAVLink system id (also ours)")
       ->check(CLI::Range(1u, 255u))
       ->capture_default_str();
-  app.add_option("--mavlink-key-file", key_file_arg,
-                 "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
+  app.add_option(
+      "--mavlink-key-file", key_file_arg,
+      "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
   int exit_code = 0;

@@ -114,7 +114,8 @@ long stat_of(const std::string& log, const char* event, const char* key) {
 uint64_t since_2015_10us() {
   timespec ts;
   clock_gettime(CLOCK_REALTIME, &ts);
-  return (static_cast<uint64_t>(ts.tv_sec) - 1420070400u) * 100000u + static_cast<uint64_t>(ts.tv_nsec) / 10000u;
+  return (static_cast<uint64_t>(ts.tv_sec) - 1420070400u) * 100000u +
+         static_cast<uint64_t>(ts.tv_nsec) / 10000u;
 }
 
 // The ground station: a UDP client of the companion's port.
@@ -246,9 +247,19 @@ int main(int argc, char** argv) {
   unlink(vehicle_log.c_str());
   constexpr unsigned kMission = 5;
   constexpr uint64_t kLimitUs = 120000000;  // ~32 s of mission time natively
-  std::vector<std::string> daemon_args = {argv[1], "--link", "mavlink", "--udp", "127.0.0.1:0", "--pack", argv[3],
-                                          "--mission", argv[4], "--mission-id", std::to_string(kMission),
-                                          "--plan-deadline-ms", "3000"};
+  std::vector<std::string> daemon_args = {argv[1],
+                                          "--link",
+                                          "mavlink",
+                                          "--udp",
+                                          "127.0.0.1:0",
+                                          "--pack",
+                                          argv[3],
+                                          "--mission",
+                                          argv[4],
+                                          "--mission-id",
+                                          std::to_string(kMission),
+                                          "--plan-deadline-ms",
+                                          "3000"};
   daemon_args.insert(daemon_args.end(), key_args.begin(), key_args.end());
   pid_t daemon = spawn(daemon_args, daemon_log);
   const std::string ready = wait_for_line(daemon_log, " ready ", 30000000);
@@ -260,8 +271,9 @@ int main(int argc, char** argv) {
     printf("%s", slurp(daemon_log).c_str());
     return 1;
   }
-  std::vector<std::string> vehicle_args = {argv[2], "--world", "drone", "--link", "mavlink", "--udp",
-                                           fmt("127.0.0.1:%u", port), "--bridge-seed", "1", "--start", "1,1,1"};
+  std::vector<std::string> vehicle_args = {
+      argv[2],         "--world", "drone",   "--link", "mavlink", "--udp", fmt("127.0.0.1:%u", port),
+      "--bridge-seed", "1",       "--start", "1,1,1"};
   vehicle_args.insert(vehicle_args.end(), key_args.begin(), key_args.end());
   pid_t vehicle = spawn(vehicle_args, vehicle_log);
   Gcs gcs;
@@ -354,7 +366,8 @@ int main(int argc, char** argv) {
   if (signing) {
     check(stat_of(dlog, "link_stats", "unsigned") == 1 && stat_of(dlog, "link_stats", "bad_signature") == 0 &&
               stat_of(dlog, "link_stats", "replayed") == 0 && stat_of(vlog, "link_stats", "unsigned") == 0 &&
-              stat_of(vlog, "link_stats", "bad_signature") == 0 && stat_of(vlog, "link_stats", "replayed") == 0,
+              stat_of(vlog, "link_stats", "bad_signature") == 0 &&
+              stat_of(vlog, "link_stats", "replayed") == 0,
           "signed both ways: only the one unsigned command refused",
           fmt("daemon unsigned=%ld bad_signature=%ld replayed=%ld", stat_of(dlog, "link_stats", "unsigned"),
               stat_of(dlog, "link_stats", "bad_signature"), stat_of(dlog, "link_stats", "replayed")));
@@ -367,7 +380,8 @@ int main(int argc, char** argv) {
         fmt("windows=%ld not_exact=%ld max_plan_ms=%ld", stat_of(dlog, "plan_stats", "windows"),
             stat_of(dlog, "plan_stats", "windows_not_exact"), stat_of(dlog, "plan_stats", "max_plan_ms")));
   printf(
-      "mavlink loopback%s: %d failure(s), mission %llu ms, covered %ld/%ld, contact_steps %ld, mission_s %ld\n",
+      "mavlink loopback%s: %d failure(s), mission %llu ms, covered %ld/%ld, contact_steps %ld, mission_s "
+      "%ld\n",
       signing ? " (signed)" : "", g_failures, static_cast<unsigned long long>(mission_ms), covered, pois,
       stat_of(vlog, "stats", "contact_steps"), stat_of(dlog, "stats", "mission_s"));
   return g_failures == 0 ? 0 : 1;
