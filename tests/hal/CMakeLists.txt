@@ -51,6 +51,13 @@ if(TARGET xd_drone_sim_core)
     LIBS xd_drone_sim_core xd_hal LABELS "hal;drone;noheap")
 endif()
 
+# MavlinkDroneSimCore (xd_vehicle_sim --world drone --link mavlink) over UDP on loopback.
+if(TARGET xd_drone_sim_core)
+  xd_add_test(hal_mavlink_drone_sim_test
+    SOURCES mavlink_drone_sim_test.cc
+    LIBS xd_drone_sim_core xd_hal LABELS "hal;drone")
+endif()
+
 # DroneCore (xdiffuserd --mission) and DroneSimCore on the SimBus: the shipped drone pack flies an
 # 8-POI mission built as `xdtool mission --pack` builds it (xd_inspect: CGAL viewpoints); steps
 # heap-counted, coverage, contact, safe stop and resume.
