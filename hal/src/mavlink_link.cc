@@ -107,7 +107,7 @@ void MavlinkLink::handle(const mv::Frame& frame, uint64_t now_us) {
   const bool from_vehicle =
       frame.system_id == config_.vehicle_system_id && frame.component_id == config_.vehicle_component_id;
   if (from_vehicle) {
-    if (have_vehicle_seq_) stats_.lost += static_cast<uint8_t>(frame.seq - vehicle_seq_ - 1);
+    if (have_vehicle_seq_) stats_.lost += mv::sequence_lost(vehicle_seq_, frame.seq);
     vehicle_seq_ = frame.seq;
     have_vehicle_seq_ = true;
     if (frame.msg.id == mv::kIdHeartbeat) {

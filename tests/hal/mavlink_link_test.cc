@@ -32,11 +32,11 @@ struct Peer {
     pc.require_signed = verify != nullptr;
     parser.configure(pc);
   }
-  void send(const mv::Message& m, uint64_t ts = 1) {
+  void send(const mv::Message& m, uint64_t ts = 1, int copies = 1) {
     uint8_t buf[mv::kMaxFrameBytes];
     const size_t n = enc.encode(m, ts, buf, sizeof(buf));
     ASSERT_GT(n, 0u);
-    ASSERT_EQ(udp.send(buf, n, 0), 1);
+    for (int i = 0; i < copies; ++i) ASSERT_EQ(udp.send(buf, n, 0), 1);
   }
   // Every frame that arrives within timeout_us.
   std::vector<mv::Frame> receive(uint64_t timeout_us = 20000) {
@@ -173,6 +173,14 @@ TEST_F(MavlinkLinkTest, HealthGoesStaleThenLost) {
   vehicle.send(local_position(0, 0, -1, 0, 0, 0));
   read_at(10000);
   EXPECT_EQ(link_.health(10000), LinkHealth::kOk);
+  // UDP may duplicate a datagram: not a loss. A skipped sequence number is one.
+  vehicle.send(local_position(0, 0, -1, 0, 0, 0), 1, 2);
+  read_at(10000);
+  EXPECT_EQ(link_.stats().lost, 0u);
+  vehicle.enc.set_next_seq(static_cast<uint8_t>(vehicle.enc.next_seq() + 2));
+  vehicle.send(local_position(0, 0, -1, 0, 0, 0));
+  read_at(10000);
+  EXPECT_EQ(link_.stats().lost, 2u);
   EXPECT_EQ(link_.health(10000 + config_.state_timeout_us + 1), LinkHealth::kStateStale);
   EXPECT_EQ(link_.health(10000 + config_.vehicle_timeout_us + 1), LinkHealth::kLost);
   // Another system's frames do not keep the link alive.

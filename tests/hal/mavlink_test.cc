@@ -388,6 +388,16 @@ TEST(MavlinkCodec, EncodeAndParseAllocateNothing) {
   EXPECT_EQ(frames, 100u);
 }
 
+TEST(MavlinkCodec, SequenceGapsCountLossesButNotRepeatsOrStepsBack) {
+  EXPECT_EQ(sequence_lost(10, 11), 0u);
+  EXPECT_EQ(sequence_lost(10, 14), 3u);
+  EXPECT_EQ(sequence_lost(254, 1), 2u);  // across the wrap
+  EXPECT_EQ(sequence_lost(10, 10), 0u);  // a duplicated datagram
+  EXPECT_EQ(sequence_lost(10, 9), 0u);   // reordered
+  EXPECT_EQ(sequence_lost(10, 10 + kMaxSequenceGap), kMaxSequenceGap - 1u);
+  EXPECT_EQ(sequence_lost(10, 11 + kMaxSequenceGap), 0u);  // too far to be losses: a restart
+}
+
 TEST(MavlinkCodec, EncoderRefusesUnknownIdsAndShortBuffers) {
   Encoder enc;
   enc.configure(1, 1);

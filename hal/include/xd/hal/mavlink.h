@@ -38,6 +38,14 @@ constexpr uint8_t kIncompatSigned = 0x01;  // the only incompat flag MAVLink 2 d
 constexpr size_t kSecretKeyBytes = 32;
 constexpr uint8_t kMavlinkVersion = 3;  // HEARTBEAT.mavlink_version of MAVLink 2
 
+// Frames missing between two sequence numbers of one sender: seq - last - 1 (mod 256) for a gap
+// of up to kMaxSequenceGap; 0 for a repeat or a step back (a duplicated or reordered datagram,
+// or a restarted sender), which are not losses.
+constexpr uint8_t kMaxSequenceGap = 64;
+constexpr uint32_t sequence_lost(uint8_t last, uint8_t seq) {
+  return static_cast<uint8_t>(seq - last - 1) < kMaxSequenceGap ? static_cast<uint8_t>(seq - last - 1) : 0u;
+}
+
 // ---- message ids and the values this project uses (common.xml / minimal.xml) ---------------
 constexpr uint32_t kIdHeartbeat = 0;
 constexpr uint32_t kIdLocalPositionNed = 32;

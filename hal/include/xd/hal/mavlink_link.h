@@ -77,6 +77,7 @@ struct MavlinkLinkStats {
   uint32_t states_rejected = 0;  // a LOCAL_POSITION_NED with a non-finite value
   uint32_t vehicle_heartbeats = 0;
   uint32_t lost = 0;     // frames missing between the vehicle's sequence numbers
+                         // (mavlink::sequence_lost: a duplicate is not a loss)
   uint32_t foreign = 0;  // valid frames neither from the vehicle nor addressed to us
   uint32_t commands_received = 0, commands_accepted = 0, commands_refused = 0;
   uint32_t commands_dropped = 0;  // queued ones cleared by an abort, or refused for a full queue
