@@ -281,7 +281,9 @@ int main(int argc, char** argv) {
   gcs.heartbeat();
   const std::string healthy = wait_for_line(daemon_log, "health=ok", 10000000);
   check(!healthy.empty(), "the daemon's drone link is ok (heartbeat and LOCAL_POSITION_NED arrive)");
-  gcs.poll(300000);
+  // The companion's heartbeat is 1 Hz (plus one on each plan-state change): wait up to 3 s.
+  const uint64_t hb_deadline = now_us() + 3000000;
+  while (!gcs.have_hb && now_us() < hb_deadline) gcs.poll(20000);
   check(gcs.have_hb, "the companion's heartbeat reaches the ground station",
         fmt("type=%u system_status=%u", gcs.hb.type, gcs.hb.system_status));
 
