@@ -40,7 +40,9 @@ hal::MissionLink* DroneLinkBackend::mission() {
   return mavlink_ ? static_cast<hal::MissionLink*>(&link_) : can_.link(0);
 }
 
-hal::Vehicle* DroneLinkBackend::vehicle() { return mavlink_ ? static_cast<hal::Vehicle*>(&link_) : can_.link(0); }
+hal::Vehicle* DroneLinkBackend::vehicle() {
+  return mavlink_ ? static_cast<hal::Vehicle*>(&link_) : can_.link(0);
+}
 
 void DroneLinkBackend::describe(char* out, size_t out_bytes) const {
   if (!mavlink_) {
@@ -60,14 +62,15 @@ void DroneLinkBackend::log_stats(StdoutLog* log, const Clock& clock) const {
   const hal::MavlinkLinkStats& ms = link_.stats();
   const hal::mavlink::ParserStats& p = ms.parser;
   char detail[400];
-  (void)snprintf(detail, sizeof(detail),
-                 "rx_datagrams=%u accepted=%u skipped_bytes=%u bad_crc=%u bad_length=%u unknown_id=%u unsigned=%u "
-                 "bad_signature=%u replayed=%u lost=%u states=%u states_rejected=%u foreign=%u commands=%u "
-                 "commands_refused=%u commands_dropped=%u tx=%u tx_would_block=%u tx_errors=%u peers=%zu",
-                 ms.rx_datagrams, p.frames, p.skipped_bytes, p.bad_crc, p.bad_length, p.unknown_id,
-                 p.unsigned_frames, p.bad_signature, p.replayed, ms.lost, ms.states, ms.states_rejected, ms.foreign,
-                 ms.commands_received, ms.commands_refused, ms.commands_dropped, ms.tx_frames, ms.tx_would_block,
-                 ms.tx_errors, udp_.peer_count());
+  (void)snprintf(
+      detail, sizeof(detail),
+      "rx_datagrams=%u accepted=%u skipped_bytes=%u bad_crc=%u bad_length=%u unknown_id=%u unsigned=%u "
+      "bad_signature=%u replayed=%u lost=%u states=%u states_rejected=%u foreign=%u commands=%u "
+      "commands_refused=%u commands_dropped=%u tx=%u tx_would_block=%u tx_errors=%u peers=%zu",
+      ms.rx_datagrams, p.frames, p.skipped_bytes, p.bad_crc, p.bad_length, p.unknown_id, p.unsigned_frames,
+      p.bad_signature, p.replayed, ms.lost, ms.states, ms.states_rejected, ms.foreign, ms.commands_received,
+      ms.commands_refused, ms.commands_dropped, ms.tx_frames, ms.tx_would_block, ms.tx_errors,
+      udp_.peer_count());
   log->on_event(clock.now_us(), "link_stats", detail);
 }
 

@@ -74,8 +74,8 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   if (!start_step_ok(worker.start(&planners, &clock), "cannot start the planner thread")) return 2;
   HeapArena core_memory(DroneCore::arena_bytes(planner, mission, config));
   DroneCore core;
-  if (!start_step_ok(core.configure(links.mission(), links.vehicle(), &worker, &planner, &mission, &clock, config,
-                                    &log, core_memory.get()),
+  if (!start_step_ok(core.configure(links.mission(), links.vehicle(), &worker, &planner, &mission, &clock,
+                                    config, &log, core_memory.get()),
                      "drone core configure failed (a mission for another graph?)")) {
     return 2;
   }

@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
   app.add_option("--udp", udp_arg,
                  "--link mavlink: IPv4 HOST:PORT to listen on; the drone and a ground station send there")
       ->capture_default_str();
-  app.add_option("--mavlink-sysid", mavlink_sysid, "--link mavlink: the vehicle's MAVLink system id (also ours)")
+  app.add_option("--mavlink-sysid", mavlink_sysid,
+                 "--link mavlink: the vehicle's MAVLink system id (also ours)")
       ->check(CLI::Range(1u, 255u))
       ->capture_default_str();
   app.add_option(

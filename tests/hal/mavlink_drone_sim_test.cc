@@ -30,7 +30,8 @@ class MavlinkDrone : public ::testing::Test {
     ASSERT_EQ(planner_udp_.open_server("127.0.0.1:0"), Status::kOk);
     ASSERT_EQ(sim_udp_.open_client(("127.0.0.1:" + std::to_string(planner_udp_.local_port())).c_str()),
               Status::kOk);
-    ASSERT_EQ(core_.configure(&sim_udp_, world_.get(), MavlinkDroneSimConfig(), nullptr, now_us_), Status::kOk);
+    ASSERT_EQ(core_.configure(&sim_udp_, world_.get(), MavlinkDroneSimConfig(), nullptr, now_us_),
+              Status::kOk);
     planner_.configure(1, mv::kCompIdOnboardComputer);
     parser_.configure(mv::ParserConfig());
     tick(nullptr);  // the simulator's first state and heartbeat: the planner's server learns its peer
@@ -111,7 +112,8 @@ TEST_F(MavlinkDrone, RefusesSetpointsItCannotFollowAndIgnoresOtherVehicles) {
   const mv::Message body_frame = setpoint(3.0f, 2.0f, -6.0f, mv::kTypeMaskPositionVelocity, 8);  // BODY_NED
   mv::Message nan = setpoint(3.0f, 2.0f, -6.0f);
   nan.position_target.x_m = __builtin_nanf("");
-  const mv::Message other = setpoint(3.0f, 2.0f, -6.0f, mv::kTypeMaskPositionVelocity, mv::kMavFrameLocalNed, 7);
+  const mv::Message other =
+      setpoint(3.0f, 2.0f, -6.0f, mv::kTypeMaskPositionVelocity, mv::kMavFrameLocalNed, 7);
   tick(&no_velocity);
   tick(&body_frame);
   tick(&nan);
