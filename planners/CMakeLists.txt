@@ -16,6 +16,7 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/multi_agent_planner.cc
   src/covering_tour.cc
   src/inspection_mission.cc
+  src/part_clearance.cc
   src/inspection_flight.cc
   src/plan_follower.cc
   src/car_tracker.cc

@@ -27,7 +27,8 @@ const char* tour_outcome_name(TourOutcome outcome) {
 Status validate_cost_graph(const CostGraph& g) {
   if (g.vertex_count == 0 || g.row_offsets.size() != static_cast<size_t>(g.vertex_count) + 1 ||
       g.costs.size() != g.neighbors.size() || g.row_offsets[0] != 0 ||
-      g.row_offsets[g.vertex_count] != g.neighbors.size()) {
+      g.row_offsets[g.vertex_count] != g.neighbors.size() ||
+      (!g.blocked.empty() && g.blocked.size() != (g.neighbors.size() + 7) / 8)) {
     return Status::kInvalidArgument;
   }
   for (uint32_t v = 0; v < g.vertex_count; ++v) {
@@ -124,6 +125,7 @@ void CoveringTourSolver::dijkstra(uint32_t source, uint32_t slot) {
   float dv = 0.0f;
   while (heap_.pop_min(&v, &dv) == Status::kOk) {
     for (uint32_t e = offsets[v]; e < offsets[v + 1]; ++e) {
+      if (!graph_.usable(e)) continue;
       const uint32_t w = nbr[e];
       const float candidate = dv + cost[e];
       if (candidate < d[w]) {

@@ -12,12 +12,36 @@ constexpr uint32_t kSectionHeader = fourcc("MHDR");
 constexpr uint32_t kSectionPois = fourcc("MPOI");
 constexpr uint32_t kSectionOffsets = fourcc("MGOF");
 constexpr uint32_t kSectionMembers = fourcc("MGMB");
-constexpr size_t kHeaderBytes = 20;
+constexpr uint32_t kSectionBlocks = fourcc("MBLK");
+constexpr uint32_t kSectionParts = fourcc("MPRT");
+constexpr size_t kHeaderBytesV1 = 20;
+constexpr size_t kHeaderBytes = 28;  // v2: + blocked_edge_count, clearance_m
+constexpr float kMaxClearanceM = 10.0f;
+
+size_t bit_bytes(uint32_t bits) { return (static_cast<size_t>(bits) + 7) / 8; }
+
+bool parts_valid(Span<const float> boxes, uint32_t part_count, float clearance_m) {
+  if (part_count > kMaxMissionParts || boxes.size() != static_cast<size_t>(part_count) * kMissionPartFloats ||
+      !(clearance_m >= 0.0f && clearance_m < kMaxClearanceM)) {
+    return false;
+  }
+  for (float x : boxes) {
+    if (!(x > -1e6f && x < 1e6f)) return false;
+  }
+  for (uint32_t k = 0; k < part_count; ++k) {  // half extents (the last three) >= 0
+    const float* box = boxes.data() + static_cast<size_t>(k) * kMissionPartFloats;
+    if (box[12] < 0.0f || box[13] < 0.0f || box[14] < 0.0f) return false;
+  }
+  return true;
+}
 
 struct Header {
   uint32_t poi_count, vertex_count, member_count, fingerprint;
   float radius;
+  uint32_t blocked_edge_count;  // v2
+  float clearance_m;            // v2
 };
+static_assert(sizeof(Header) == kHeaderBytes, "mission header layout");
 
 Status fail(Status s, const char* message, const char** why) {
   if (why != nullptr) *why = message;
@@ -43,27 +67,34 @@ uint32_t graph_fingerprint(const CostGraph& graph) {
   return fnv1a32(graph.costs.data(), graph.costs.size_bytes(), h);
 }
 
-size_t inspection_mission_bytes(uint32_t poi_count, uint32_t member_count) {
-  const size_t lengths[4] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12,
-                             (static_cast<size_t>(poi_count) + 1) * 4, static_cast<size_t>(member_count) * 4};
-  return BlobWriter::required_bytes(lengths, 4);
+size_t inspection_mission_bytes(uint32_t poi_count, uint32_t member_count, uint32_t blocked_edge_count,
+                                uint32_t part_count) {
+  size_t lengths[6] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12,
+                       (static_cast<size_t>(poi_count) + 1) * 4, static_cast<size_t>(member_count) * 4};
+  uint16_t count = 4;
+  if (blocked_edge_count > 0) lengths[count++] = bit_bytes(blocked_edge_count);
+  if (part_count > 0) lengths[count++] = static_cast<size_t>(part_count) * kMissionPartFloats * 4;
+  return BlobWriter::required_bytes(lengths, count);
 }
 
 Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out, size_t* size) {
   if (size == nullptr || m.poi_count == 0 || m.poi_count > kMaxMissionPois ||
       m.groups.group_count != m.poi_count ||
       m.poi_positions_m.size() != static_cast<size_t>(m.poi_count) * 3 || m.vertex_count == 0 ||
-      !groups_valid(m.groups, m.vertex_count)) {
+      !groups_valid(m.groups, m.vertex_count) || m.blocked_edges.size() != bit_bytes(m.blocked_edge_count) ||
+      !parts_valid(m.part_boxes, m.part_count, m.clearance_m)) {
     return Status::kInvalidArgument;
   }
-  if (out.size() < inspection_mission_bytes(m.poi_count, static_cast<uint32_t>(m.groups.members.size()))) {
+  if (out.size() < inspection_mission_bytes(m.poi_count, static_cast<uint32_t>(m.groups.members.size()),
+                                            m.blocked_edge_count, m.part_count)) {
     return Status::kCapacityExceeded;
   }
   const Header h{m.poi_count, m.vertex_count, static_cast<uint32_t>(m.groups.members.size()),
-                 m.graph_fingerprint, m.observe_radius_m};
+                 m.graph_fingerprint, m.observe_radius_m, m.blocked_edge_count, m.clearance_m};
   uint8_t header[kHeaderBytes];
   memcpy(header, &h, kHeaderBytes);  // little-endian hosts only, like every blob of the project
-  BlobWriter writer(out, kMissionMagic, kMissionVersion, 4);
+  const uint16_t sections = static_cast<uint16_t>(4 + (m.blocked_edge_count > 0) + (m.part_count > 0));
+  BlobWriter writer(out, kMissionMagic, kMissionVersion, sections);
   XD_RETURN_IF_ERROR(writer.add_section(kSectionHeader, header, kHeaderBytes));
   XD_RETURN_IF_ERROR(
       writer.add_section(kSectionPois, m.poi_positions_m.data(), m.poi_positions_m.size_bytes()));
@@ -71,6 +102,12 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
       writer.add_section(kSectionOffsets, m.groups.offsets.data(), m.groups.offsets.size_bytes()));
   XD_RETURN_IF_ERROR(
       writer.add_section(kSectionMembers, m.groups.members.data(), m.groups.members.size_bytes()));
+  if (m.blocked_edge_count > 0) {
+    XD_RETURN_IF_ERROR(writer.add_section(kSectionBlocks, m.blocked_edges.data(), m.blocked_edges.size()));
+  }
+  if (m.part_count > 0) {
+    XD_RETURN_IF_ERROR(writer.add_section(kSectionParts, m.part_boxes.data(), m.part_boxes.size_bytes()));
+  }
   return writer.finish(size);
 }
 
@@ -80,7 +117,10 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
     return fail(Status::kInvalidArgument, "buffer not 4-byte aligned", why);
   }
   BlobReader reader;
-  const Status s = reader.open(blob, kMissionMagic, kMissionVersion);
+  Status s = reader.open(blob, kMissionMagic, kMissionVersion);
+  const bool version_1 = s == Status::kUnsupportedVersion &&
+                         reader.open(blob, kMissionMagic, kMissionVersionWithoutBlocks) == Status::kOk;
+  if (version_1) s = Status::kOk;
   if (s != Status::kOk) return fail(s, reader.error().message, why);
   ByteSpan hdr, pois, offsets, members;
   if (reader.find(kSectionHeader, &hdr) != Status::kOk || reader.find(kSectionPois, &pois) != Status::kOk ||
@@ -88,9 +128,11 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
       reader.find(kSectionMembers, &members) != Status::kOk) {
     return fail(Status::kNotFound, "a mission section is missing", why);
   }
-  if (hdr.size() != kHeaderBytes) return fail(Status::kCorrupt, "header section size", why);
-  Header h;
-  memcpy(&h, hdr.data(), kHeaderBytes);
+  if (hdr.size() != (version_1 ? kHeaderBytesV1 : kHeaderBytes)) {
+    return fail(Status::kCorrupt, "header section size", why);
+  }
+  Header h{};
+  memcpy(&h, hdr.data(), hdr.size());
   if (h.poi_count == 0 || h.poi_count > kMaxMissionPois || h.vertex_count == 0) {
     return fail(Status::kCorrupt, "poi or vertex count out of range", why);
   }
@@ -117,6 +159,27 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   }
   if (!groups_valid(m.groups, m.vertex_count))
     return fail(Status::kCorrupt, "group offsets or vertex ids", why);
+  ByteSpan blocks, parts;
+  const bool has_blocks = !version_1 && reader.find(kSectionBlocks, &blocks) == Status::kOk;
+  if (has_blocks != (h.blocked_edge_count > 0) ||
+      (has_blocks && blocks.size() != bit_bytes(h.blocked_edge_count))) {
+    return fail(Status::kCorrupt, "route block section does not match the edge count", why);
+  }
+  m.blocked_edge_count = h.blocked_edge_count;
+  if (has_blocks) m.blocked_edges = Span<const uint8_t>(blocks.data(), blocks.size());
+  if (!version_1 && reader.find(kSectionParts, &parts) == Status::kOk) {
+    const size_t part_bytes = size_t{kMissionPartFloats} * 4;
+    if (parts.size() == 0 || parts.size() % part_bytes != 0 || parts.size() / part_bytes > kMaxMissionParts) {
+      return fail(Status::kCorrupt, "part section size", why);
+    }
+    m.part_count = static_cast<uint32_t>(parts.size() / part_bytes);
+    m.part_boxes = Span<const float>(static_cast<const float*>(static_cast<const void*>(parts.data())),
+                                     static_cast<size_t>(m.part_count) * kMissionPartFloats);
+  }
+  m.clearance_m = h.clearance_m;
+  if (!parts_valid(m.part_boxes, m.part_count, m.clearance_m)) {
+    return fail(Status::kCorrupt, "a part or the clearance is out of range", why);
+  }
   *out = m;
   return fail(Status::kOk, "ok", why);
 }

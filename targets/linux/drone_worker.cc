@@ -13,7 +13,8 @@ Status run_drone_job(void* context, const DroneJob& job, const Budget& budget, D
   DronePlanners& p = *static_cast<DronePlanners*>(context);
   out->kind = job.kind;
   if (job.kind == DroneJobKind::kTour) {
-    const planners::CostGraph graph = planners::CostGraph::of(p.planner->pack().graph());
+    planners::CostGraph graph = planners::CostGraph::of(p.planner->pack().graph());
+    graph.blocked = p.blocked_edges;
     return p.solver->solve(graph, p.groups, job.root, budget, &out->tour, p.tour_options);
   }
   if (job.waypoint_count > kMaxDroneWindowWaypoints) return Status::kCapacityExceeded;

@@ -49,6 +49,9 @@ struct DronePlanners {
   planners::CoveringTourSolver* solver = nullptr;
   planners::VertexGroups groups;  // the mission's viewpoint groups
   planners::TourOptions tour_options;
+  // The mission's route blocks (one bit per stored graph edge), empty for none: the tour never
+  // walks a blocked edge.
+  Span<const uint8_t> blocked_edges;
 };
 
 // The tour solver's limits for `mission` on the pack graph `graph` (walks up to 4 V + 8).

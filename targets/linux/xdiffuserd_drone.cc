@@ -48,8 +48,15 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   planners::CoveringTourSolver solver;
   if (!start_step_ok(solver.configure(tour_limits, *solver_memory.get()), "tour solver configure failed"))
     return 2;
-  DronePlanners planners{&planner, &solver, mission.groups, planners::TourOptions{}};
+  DronePlanners planners{&planner, &solver, mission.groups, planners::TourOptions{}, Span<const uint8_t>()};
   planners.tour_options.perturbation_rounds = st.tour_rounds;
+  if (mission.blocked_edge_count != 0) {
+    if (mission.blocked_edge_count != planner.pack().graph().neighbors.size()) {
+      fprintf(stderr, "xdiffuserd: mission %s: its route blocks are not for this pack's graph\n", st.mission_path.c_str());
+      return 2;
+    }
+    planners.blocked_edges = mission.blocked_edges;
+  }
 
   const bool tour_only = st.method == planners::Method::kGraphOnly;
   DroneDaemonConfig config;

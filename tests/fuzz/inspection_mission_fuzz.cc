@@ -1,6 +1,7 @@
 // Fuzzes open_inspection_mission with arbitrary and re-sealed bytes. Whatever it accepts is
 // flown through the covering-tour solver on a ring graph of the mission's vertex count (up to
-// 4096 vertices), so that no accepted group list can make the solver read out of bounds.
+// 4096 vertices; with its route blocks when they fit the ring), so that no accepted group list
+// or block array can make the solver read out of bounds; its parts go through the clearance check.
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -10,6 +11,7 @@
 #include "reseal_blob.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/part_clearance.h"
 
 namespace {
 
@@ -28,9 +30,14 @@ void solve_on_ring(const xd::planners::InspectionMission& m) {
     }
   }
   offsets[n] = static_cast<uint32_t>(nbr.size());
+  // The mission's route blocks apply when they are sized for this ring (2 n stored edges).
+  const xd::Span<const uint8_t> blocked =
+      m.blocked_edge_count == nbr.size() ? m.blocked_edges : xd::Span<const uint8_t>();
   const xd::planners::CostGraph g{n, xd::Span<const uint32_t>(offsets.data(), offsets.size()),
                                   xd::Span<const uint32_t>(nbr.data(), nbr.size()),
-                                  xd::Span<const float>(cost.data(), cost.size())};
+                                  xd::Span<const float>(cost.data(), cost.size()), blocked};
+  // Whatever parts it carries: the clearance check of the POIs as knots.
+  (void)xd::planners::check_part_clearance(m.poi_positions_m.data(), m.poi_count, 3, m.part_boxes, m.clearance_m);
   const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1,
                                         4 * n + 8};
   std::vector<uint8_t> buffer(xd::planners::CoveringTourSolver::arena_bytes(limits));

@@ -7,7 +7,9 @@
 #include "alloc_counter.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/part_clearance.h"
 #include "xd/planners/waypoints.h"
+#include "xd/rtcore/blob.h"
 #include "xd/rtcore/hash.h"
 
 namespace xd::planners {
@@ -20,8 +22,8 @@ struct GridGraph {
   std::vector<float> cost;
   CostGraph view() const {
     return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()),
-                     Span<const uint32_t>(nbr.data(), nbr.size()),
-                     Span<const float>(cost.data(), cost.size())};
+                     Span<const uint32_t>(nbr.data(), nbr.size()), Span<const float>(cost.data(), cost.size()),
+                     Span<const uint8_t>()};
   }
 };
 
@@ -333,6 +335,194 @@ TEST(InspectionMission, RoundTripAndRejectsCorruption) {
   blob[size - 3] ^= 0x40;
   EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size - 4), &back, &why), Status::kTruncated);
   EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, 64), &size), Status::kCapacityExceeded);
+}
+
+// Both stored directions of every edge between u and v set in bits.
+void block_pair(const GridGraph& g, uint32_t u, uint32_t v, std::vector<uint8_t>* bits) {
+  for (uint32_t a : {u, v}) {
+    const uint32_t b = a == u ? v : u;
+    for (uint32_t e = g.offsets[a]; e < g.offsets[a + 1]; ++e) {
+      if (g.nbr[e] == b) (*bits)[e >> 3] |= static_cast<uint8_t>(1u << (e & 7u));
+    }
+  }
+}
+
+TEST(CoveringTour, RouteBlocksAreNeverWalkedAndRaiseTheCostOnlyWhereTheyCut) {
+  const GridGraph g = grid(10, 10);
+  const Groups groups = corner_groups();
+  Fixture f;
+  ASSERT_EQ(f.configure(g.n, 6), Status::kOk);
+  TourResult free_tour;
+  ASSERT_EQ(f.solver.solve(g.view(), groups.view(), 0, Budget{}, &free_tour), Status::kOk);
+  const float free_cost = free_tour.cost;
+  // A wall between columns 4 and 5 with one gap at the top row (y = 9): the tour must detour.
+  std::vector<uint8_t> bits((g.nbr.size() + 7) / 8, 0);
+  for (uint32_t y = 0; y < 9; ++y) block_pair(g, y * 10 + 4, y * 10 + 5, &bits);
+  CostGraph blocked = g.view();
+  blocked.blocked = Span<const uint8_t>(bits.data(), bits.size());
+  TourResult r;
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(f.solver.solve(blocked, groups.view(), 0, Budget{}, &r), Status::kOk);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  expect_valid_walk(g, groups.view(), r, 0);
+  EXPECT_EQ(r.groups_covered, 6u);
+  for (size_t k = 1; k < r.walk.size(); ++k) {
+    const uint32_t a = r.walk[k - 1], b = r.walk[k];
+    const bool crosses_wall = a / 10 == b / 10 && a / 10 < 9 && ((a % 10 == 4 && b % 10 == 5) ||
+                                                               (a % 10 == 5 && b % 10 == 4));
+    EXPECT_FALSE(crosses_wall) << "step " << k << ": " << a << " -> " << b;
+  }
+  EXPECT_GT(r.cost, free_cost);
+  // A block that disconnects a group leaves it unreachable instead of walking through.
+  std::vector<uint8_t> cut((g.nbr.size() + 7) / 8, 0);
+  for (uint32_t v : {9u, 18u, 19u}) {
+    for (uint32_t e = g.offsets[v]; e < g.offsets[v + 1]; ++e) {
+      const uint32_t w = g.nbr[e];
+      if (w != 9 && w != 18 && w != 19) block_pair(g, v, w, &cut);
+    }
+  }
+  blocked.blocked = Span<const uint8_t>(cut.data(), cut.size());
+  ASSERT_EQ(f.solver.solve(blocked, groups.view(), 0, Budget{}, &r), Status::kOk);
+  EXPECT_EQ(r.groups_unreachable, 1u);
+  EXPECT_EQ(r.groups_covered, 5u);
+  // A bit array of the wrong size is refused.
+  blocked.blocked = Span<const uint8_t>(cut.data(), cut.size() - 1);
+  EXPECT_EQ(f.solver.solve(blocked, groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
+}
+
+// An axis-aligned box 1 x 2 x 3 m at (5, 5, 5), and one turned 45 degrees about z.
+std::vector<float> two_boxes() {
+  const float c = 0.70710678f;
+  return {5, 5, 5, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.5f, 1.0f, 1.5f,  //
+          0, 0, 0, c, c, 0, -c, c, 0, 0, 0, 1, 1.0f, 0.1f, 0.1f};
+}
+
+TEST(InspectionMission, VersionTwoCarriesRouteBlocksAndPartsAndVersionOneStillOpens) {
+  const GridGraph g = grid(10, 10);
+  std::vector<float> pois = {1, 2, 3};
+  const std::vector<uint32_t> offsets = {0, 2}, members = {3, 7};
+  InspectionMission m;
+  m.poi_count = 1;
+  m.vertex_count = g.n;
+  m.graph_fingerprint = graph_fingerprint(g.view());
+  m.observe_radius_m = 1.0f;
+  m.poi_positions_m = Span<const float>(pois.data(), pois.size());
+  m.groups = VertexGroups{1, Span<const uint32_t>(offsets.data(), 2), Span<const uint32_t>(members.data(), 2)};
+  std::vector<uint8_t> bits((g.nbr.size() + 7) / 8, 0);
+  block_pair(g, 4, 5, &bits);
+  const std::vector<float> boxes = two_boxes();
+  m.blocked_edge_count = static_cast<uint32_t>(g.nbr.size());
+  m.blocked_edges = Span<const uint8_t>(bits.data(), bits.size());
+  m.part_count = 2;
+  m.part_boxes = Span<const float>(boxes.data(), boxes.size());
+  m.clearance_m = 0.2f;
+  alignas(16) static uint8_t blob[4096];
+  size_t size = 0;
+  ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
+  EXPECT_EQ(size, inspection_mission_bytes(1, 2, m.blocked_edge_count, 2));
+  InspectionMission back;
+  const char* why = nullptr;
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_EQ(back.blocked_edge_count, g.nbr.size());
+  ASSERT_EQ(back.blocked_edges.size(), bits.size());
+  for (size_t k = 0; k < bits.size(); ++k) EXPECT_EQ(back.blocked_edges[k], bits[k]);
+  EXPECT_EQ(back.part_count, 2u);
+  EXPECT_FLOAT_EQ(back.clearance_m, 0.2f);
+  ASSERT_EQ(back.part_boxes.size(), boxes.size());
+  EXPECT_EQ(back.part_boxes[29], boxes[29]);
+  // A block array of the wrong size, a negative half extent and a clearance out of range are
+  // refused by the writer.
+  m.blocked_edges = Span<const uint8_t>(bits.data(), bits.size() - 1);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.blocked_edges = Span<const uint8_t>(bits.data(), bits.size());
+  std::vector<float> bad = boxes;
+  bad[13] = -1.0f;
+  m.part_boxes = Span<const float>(bad.data(), bad.size());
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.part_boxes = Span<const float>(boxes.data(), boxes.size());
+  m.clearance_m = NAN;
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.clearance_m = 0.2f;
+  // Without blocks or parts the sections are left out and the fields read back empty.
+  m.blocked_edge_count = 0;
+  m.blocked_edges = Span<const uint8_t>();
+  m.part_count = 0;
+  m.part_boxes = Span<const float>();
+  ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
+  ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+  EXPECT_EQ(back.blocked_edge_count, 0u);
+  EXPECT_TRUE(back.blocked_edges.empty());
+  EXPECT_EQ(back.part_count, 0u);
+
+  // A version 1 file (20-byte header, four sections), written here as the old encoder did.
+  struct V1Header {
+    uint32_t poi_count, vertex_count, member_count, fingerprint;
+    float radius;
+  } h{1, g.n, 2, m.graph_fingerprint, 1.0f};
+  BlobWriter writer(MutableByteSpan(blob, sizeof blob), kMissionMagic, kMissionVersionWithoutBlocks, 4);
+  ASSERT_EQ(writer.add_section(fourcc("MHDR"), &h, sizeof h), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MPOI"), pois.data(), 12), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MGOF"), offsets.data(), 8), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MGMB"), members.data(), 8), Status::kOk);
+  ASSERT_EQ(writer.finish(&size), Status::kOk);
+  ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+  EXPECT_EQ(back.poi_count, 1u);
+  EXPECT_EQ(back.groups.members[1], 7u);
+  EXPECT_EQ(back.blocked_edge_count, 0u);
+  EXPECT_EQ(back.part_count, 0u);
+  // A version 1 header in a version 2 file is corrupt.
+  BlobWriter v2(MutableByteSpan(blob, sizeof blob), kMissionMagic, kMissionVersion, 4);
+  ASSERT_EQ(v2.add_section(fourcc("MHDR"), &h, sizeof h), Status::kOk);
+  ASSERT_EQ(v2.add_section(fourcc("MPOI"), pois.data(), 12), Status::kOk);
+  ASSERT_EQ(v2.add_section(fourcc("MGOF"), offsets.data(), 8), Status::kOk);
+  ASSERT_EQ(v2.add_section(fourcc("MGMB"), members.data(), 8), Status::kOk);
+  ASSERT_EQ(v2.finish(&size), Status::kOk);
+  EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kCorrupt);
+}
+
+TEST(PartClearance, PointToBoxDistancesAndTheFirstKnotTooClose) {
+  const std::vector<float> boxes = two_boxes();
+  const float inside[3] = {5.2f, 5.5f, 4.0f};
+  EXPECT_EQ(box_distance_m(boxes.data(), inside), 0.0f);
+  const float beside[3] = {6.0f, 5.0f, 5.0f};  // 0.5 m past the x face
+  EXPECT_NEAR(box_distance_m(boxes.data(), beside), 0.5f, 1e-6f);
+  const float corner[3] = {5.5f + 0.3f, 6.0f + 0.4f, 5.0f};  // off the x and y faces: 0.5 m
+  EXPECT_NEAR(box_distance_m(boxes.data(), corner), 0.5f, 1e-6f);
+  // The turned box: 1 m along (1, 1)/sqrt 2 is its end face; (0.6, -0.6) is 0.849 m across its
+  // 0.1 m half width.
+  const float end[3] = {0.7071068f * 1.5f, 0.7071068f * 1.5f, 0.0f};
+  EXPECT_NEAR(box_distance_m(boxes.data() + 15, end), 0.5f, 1e-5f);
+  const float side[3] = {0.6f, -0.6f, 0.0f};
+  EXPECT_NEAR(box_distance_m(boxes.data() + 15, side), 0.84852814f - 0.1f, 1e-5f);
+
+  // Knots (x, y, z, vx, vy, vz) walking towards the first box along x: 2.0, 1.0, 0.6, 0.3 m off.
+  std::vector<float> knots;
+  for (float gap : {2.0f, 1.0f, 0.6f, 0.3f}) knots.insert(knots.end(), {5.5f + gap, 5, 5, 0, 0, 0});
+  const Span<const float> parts(boxes.data(), boxes.size());
+  ClearanceCheck c;
+  {
+    test::AllocCounter counter;
+    c = check_part_clearance(knots.data(), 4, 6, parts, 0.5f);
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_FALSE(c.ok);
+  EXPECT_EQ(c.first_violation, 3u);
+  EXPECT_NEAR(c.min_distance_m, 0.3f, 1e-5f);
+  c = check_part_clearance(knots.data(), 3, 6, parts, 0.5f);  // the first three keep 0.6 m
+  EXPECT_TRUE(c.ok);
+  EXPECT_EQ(c.first_violation, 3u);
+  EXPECT_NEAR(c.min_distance_m, 0.6f, 1e-5f);
+  knots[6] = NAN;  // a NaN knot never passes
+  c = check_part_clearance(knots.data(), 3, 6, parts, 0.5f);
+  EXPECT_FALSE(c.ok);
+  EXPECT_EQ(c.first_violation, 1u);
+  EXPECT_TRUE(check_part_clearance(knots.data(), 4, 6, Span<const float>(), 0.5f).ok);  // no parts
 }
 
 }  // namespace

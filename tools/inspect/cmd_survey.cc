@@ -120,6 +120,12 @@ int run_survey(int argc, char** argv) {
   app.add_option("--guidance", guidance, "waypoint guidance eta")
       ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
+  float route_clearance_m = inspect::SurveyParams{}.route_clearance_m;
+  app.add_option("--route-clearance-m", route_clearance_m,
+                 "route blocks for graph edges and the plans' check against the parts at this centre "
+                 "clearance (0: neither)")
+      ->transform(cli::real(0.0, 1.0))
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the results here (created first, written atomically at the end)")
       ->required();
   app.add_option("--svg", svg_prefix,
@@ -186,6 +192,7 @@ int run_survey(int argc, char** argv) {
         p.dwell_env_steps = dwell_steps;
         p.plan_observe_radius_m = plan_radius_m;
         p.viewpoint_clearance_m = clearance_m;
+        p.route_clearance_m = route_clearance_m;
         p.feed_forward = feed_forward;
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
@@ -215,12 +222,13 @@ int run_survey(int argc, char** argv) {
             "contact %.2f s (longest %.2f s, "
             "%u entries, %u steps with the reference in contact), tracking %.2f m, mission %.1f s, tour %.2f "
             "(HK %s) in %.1f ms, %u windows (%u not "
-            "exact), plan p99 %.2f ms\n",
+            "exact, %u too close), effort %.1f, %u blocked edges, plan p99 %.2f ms\n",
             n, s, k, 100.0 * r.coverage, 100.0 * r.tour_covered_fraction, r.pois_without_viewpoint,
             r.contact_s, r.longest_contact_s, r.collisions, r.contact_steps_reference_in_contact,
             r.tracking_error_mean_m, r.mission_s, r.tour_cost,
             std::isfinite(r.held_karp_cost) ? std::to_string(r.held_karp_cost).c_str() : "-", r.tour_ms,
-            r.windows, r.windows_not_exact, percentile(r.plan_ms, 0.99));
+            r.windows, r.windows_not_exact, r.windows_too_close, r.control_effort, r.blocked_edges,
+            percentile(r.plan_ms, 0.99));
         runs_json.push_back({{"n", n},
                              {"start", {kStarts[s].x, kStarts[s].y, kStarts[s].z}},
                              {"seed", k},
@@ -235,6 +243,9 @@ int run_survey(int argc, char** argv) {
                              {"mission_s", r.mission_s},
                              {"full_coverage_s", number_or_null(r.full_coverage_s)},
                              {"tracking_error_mean_m", r.tracking_error_mean_m},
+                             {"control_effort", r.control_effort},
+                             {"blocked_edges", r.blocked_edges},
+                             {"windows_too_close", r.windows_too_close},
                              {"tour_cost", r.tour_cost},
                              {"tour_ms", r.tour_ms},
                              {"held_karp_cost", number_or_null(r.held_karp_cost)},
@@ -282,6 +293,7 @@ int run_survey(int argc, char** argv) {
                         {"execute_steps", execute_steps},
                         {"dwell_steps", dwell_steps},
                         {"guidance", guidance},
+                        {"route_clearance_m", route_clearance_m},
                         {"coverage_mean", mean(all_coverage)},
                         {"contact_s_max", *std::max_element(all_contact.begin(), all_contact.end())},
                         {"heap_allocations_after_configure", heap_total},

@@ -25,6 +25,7 @@ void shortest_paths(const planners::CostGraph& g, uint32_t source, std::vector<d
     open.pop();
     if (d > (*dist)[v]) continue;
     for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) {
+      if (!g.usable(e)) continue;
       const uint32_t w = g.neighbors[e];
       const double c = d + g.costs[e];
       if (c < (*dist)[w]) {
@@ -139,7 +140,7 @@ bool check_closed_walk(const planners::CostGraph& g, const std::vector<uint32_t>
     double best = INFINITY;
     const uint32_t u = walk[k - 1];
     for (uint32_t e = g.row_offsets[u]; e < g.row_offsets[u + 1]; ++e) {
-      if (g.neighbors[e] == walk[k]) best = std::min(best, static_cast<double>(g.costs[e]));
+      if (g.neighbors[e] == walk[k] && g.usable(e)) best = std::min(best, static_cast<double>(g.costs[e]));
     }
     if (!isfinite(best)) {
       if (why != nullptr) *why = "step " + std::to_string(k) + " is not an edge";

@@ -73,7 +73,7 @@ Status solve_scf_milp(const planners::CostGraph& g, const planners::VertexGroups
   for (uint32_t u = 0; u < g.vertex_count; ++u) {
     if (!in_component[u]) continue;
     for (uint32_t e = g.row_offsets[u]; e < g.row_offsets[u + 1]; ++e) {
-      if (g.neighbors[e] == u) continue;
+      if (g.neighbors[e] == u || !g.usable(e)) continue;
       auto [it, inserted] = cheapest.insert({{u, g.neighbors[e]}, g.costs[e]});
       if (!inserted) it->second = std::min(it->second, static_cast<double>(g.costs[e]));
     }

@@ -15,6 +15,7 @@
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/part_clearance.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/sim/bridge.h"
 #include "xd/sim/drone_data.h"
@@ -76,7 +77,16 @@ struct SurveyContext::Impl {
   float pace = 1.0f;                      // env steps per TDR unit
   uint64_t bridge_seed = 0;
   bool has_float_networks = false;
+  // Route blocks of the pack graph, computed once per clearance (the graph is fixed).
+  mutable float blocks_clearance_m = -1.0f;
+  mutable std::vector<uint8_t> blocks;
 };
+
+namespace {
+// Spacing of the sphere samples along an edge: the sampled spheres of r = 0.2 m miss the swept
+// sphere by at most 1.6 mm.
+constexpr float kRouteSampleSpacingM = 0.05f;
+}  // namespace
 
 SurveyContext::SurveyContext() : impl_(new Impl) {}
 SurveyContext::~SurveyContext() = default;
@@ -179,8 +189,23 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
     }
   }
   const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
+  if (!(p.route_clearance_m >= 0.0f && p.route_clearance_m < 2.0f)) {
+    *error = "mission: route clearance in [0, 2) m";
+    return false;
+  }
+  MissionSafety safety;
+  if (p.route_clearance_m > 0.0f) {
+    if (s.blocks_clearance_m != p.route_clearance_m) {
+      s.blocks = route_blocks(cost_graph, s.vertex_positions, s.bridge.parts, p.route_clearance_m,
+                              kRouteSampleSpacingM, nullptr);
+      s.blocks_clearance_m = p.route_clearance_m;
+    }
+    safety.blocked_edges = s.blocks;
+    safety.parts = s.bridge.parts;
+    safety.clearance_m = p.route_clearance_m;
+  }
   return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m,
-                             &out->blob, &out->stats, error);
+                             &out->blob, &out->stats, error, &safety);
 }
 
 bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
@@ -198,7 +223,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     return false;
   }
   const planners::GraphView& g = s.planner.pack().graph();
-  const planners::CostGraph cost_graph = planners::CostGraph::of(g);
+  planners::CostGraph cost_graph = planners::CostGraph::of(g);
 
   // 1. Mission: POIs, viewpoint groups over the pack's graph, the onboard mission file.
   PackMission mission;
@@ -216,6 +241,14 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     *error = std::string("survey: the mission file does not read back: ") + why;
     return false;
   }
+  if (onboard.blocked_edge_count != 0) {
+    if (onboard.blocked_edge_count != cost_graph.neighbors.size()) {
+      *error = "survey: the mission's route blocks do not match the graph's edges";
+      return false;
+    }
+    cost_graph.blocked = onboard.blocked_edges;  // the tour, and so the waypoints, avoid them
+  }
+  out->blocked_edges = mission_stats.blocked_edges;
 
   // 2. Onboard tour from the vertex nearest the start.
   uint32_t root = 0;
@@ -363,7 +396,19 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         out->plan_ms.push_back(static_cast<double>(plan_us) / 1000.0);
         ++out->windows;
         const uint32_t fly = std::min(last ? left : p.execute_env_steps, left);
-        if (st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2) {
+        const bool exact = st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2;
+        bool plan_usable = exact;
+        if (plan_usable && onboard.part_count > 0) {
+          // The knots to be flown (and the held end of a last window) keep off the parts.
+          const uint32_t knots = std::min(fly, plan.steps - 1);
+          const planners::ClearanceCheck check = planners::check_part_clearance(
+              plan.state(1), knots, kDroneStateDim, onboard.part_boxes, onboard.clearance_m);
+          if (!check.ok) {
+            plan_usable = false;
+            ++out->windows_too_close;
+          }
+        }
+        if (plan_usable) {
           window_steps = std::min(fly, plan.steps - 1);
           reference.resize(size_t{window_steps} * 3);
           for (uint32_t i = 0; i < window_steps; ++i) {
@@ -376,8 +421,9 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
             window_steps = fly;
           }
         } else {
-          // No usable plan (e.g. a state off the data): fly the tour's waypoints for this window.
-          ++out->windows_not_exact;
+          // No usable plan (e.g. a state off the data, or too close to a part): fly the tour's
+          // waypoints for this window.
+          if (!exact) ++out->windows_not_exact;
           window_steps = fly;
           reference_from_tour(step, window_steps);
         }
@@ -396,6 +442,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     const sim::Vec3 a_ff = (1.0f / dt) * (v_ref - v_ref_previous);
     v_ref_previous = v_ref;
     const sim::Vec3 accel = pid.command(world.state(0), target, v_ref, dt) + p.feed_forward * a_ff;
+    const sim::Vec3 applied = world.clip_accel(accel);
+    out->control_effort += static_cast<double>(sim::dot(applied, applied)) * dt;
     world.step(&accel);
     const sim::Vec3 at = world.state(0).position_m;
     error_sum += sim::distance(at, target);

@@ -54,9 +54,13 @@ struct CostGraph {
   Span<const uint32_t> row_offsets;  // vertex_count + 1, non-decreasing, last = neighbors.size()
   Span<const uint32_t> neighbors;    // each < vertex_count
   Span<const float> costs;           // finite, >= 0, same length as neighbors, sum <= kMaxCostSum
+  // Empty, or one bit per neighbors entry (EdgeBlocks' layout, ceil(E / 8) bytes): a set bit
+  // removes that stored edge from every path (the mission's route blocks). Set both directions.
+  Span<const uint8_t> blocked;
 
+  bool usable(uint32_t e) const { return blocked.empty() || ((blocked[e >> 3] >> (e & 7u)) & 1u) == 0; }
   static CostGraph of(const GraphView& g) {
-    return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs};
+    return CostGraph{g.vertex_count, g.row_offsets, g.neighbors, g.costs, Span<const uint8_t>()};
   }
 };
 

@@ -89,7 +89,7 @@ std::string_view as_text(const std::vector<uint8_t>& bytes) {
 planners::CostGraph IrisInstance::graph() const {
   return planners::CostGraph{vertex_count, Span<const uint32_t>(row_offsets.data(), row_offsets.size()),
                              Span<const uint32_t>(neighbors.data(), neighbors.size()),
-                             Span<const float>(costs.data(), costs.size())};
+                             Span<const float>(costs.data(), costs.size()), Span<const uint8_t>()};
 }
 
 void build_csr(uint32_t vertex_count, const std::vector<UndirectedEdge>& edges,

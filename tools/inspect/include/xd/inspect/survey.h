@@ -56,6 +56,11 @@ struct SurveyParams {
   // knows the mesh; the margin absorbs tracking error where the drone settles to look).
   float viewpoint_clearance_m = 0.35f;
   float plan_observe_radius_m = 1.0f;
+  // Route blocks and the plans' clearance check: graph edges whose segment passes closer than
+  // route_clearance_m to a part (drone radius 0.15 m plus a margin) are blocked in the mission
+  // file, and a denoised window whose flown knots come closer than it is not flown (the tour's
+  // interpolation is). 0: neither (the mission file carries no blocks and no parts).
+  float route_clearance_m = 0.2f;
   float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
   double milp_timeout_s = 0.0;      // 0: no MILP
   double held_karp_max_work = 4e9;  // exact reference when 2^n C^2 is below this
@@ -86,10 +91,14 @@ struct SurveyResult {
   uint32_t contact_steps_reference_in_contact = 0;  // contact steps whose reference touched too
   double max_penetration_m = 0.0;
   double tracking_error_mean_m = 0.0;  // |p - p_ref| over the flight
+  double control_effort = 0.0;         // sum over steps of |a|^2 dt (a as clipped by the world), m^2/s^3
+  uint32_t blocked_edges = 0;          // stored graph edges in the mission's route blocks
   // Planning.
   std::vector<double> plan_ms;  // per receding-horizon window (kXDiffuser)
   uint32_t windows = 0;
   uint32_t windows_not_exact = 0;  // outcome other than exact: that window flew the waypoints
+  uint32_t windows_too_close = 0;  // exact, but a flown knot within route_clearance_m of a part:
+                                   // that window flew the waypoints too
   uint64_t heap_allocations = 0;   // in the tour solve and every plan call
   // For pictures.
   std::vector<sim::Vec3> poi_positions, tour_positions, stop_positions, flown;
