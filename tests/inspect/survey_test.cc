@@ -7,7 +7,10 @@
 #include <cmath>
 #include <memory>
 
+#include "xd/planners/inspection_mission.h"
 #include "xd/rtcore/hash.h"
+#include "xd/sim/bridge.h"
+#include "xd/sim/drone_world.h"
 
 namespace xd::inspect {
 namespace {
@@ -89,6 +92,86 @@ TEST_F(Survey, GraphBaselineFliesTheSameTour) {
   ASSERT_TRUE(std::isfinite(g.held_karp_cost));
   EXPECT_LE(g.tour_cost, 1.05 * g.held_karp_cost);
   EXPECT_GE(g.coverage, 0.5);
+}
+
+// GIVEN the pack's graph WHEN a mission is built THEN it carries route blocks for exactly the
+// edges whose segment passes within the clearance of a part (checked again here with denser
+// samples) and the parts themselves; the tour flown on it walks no edge that touches the bridge.
+TEST_F(Survey, PackMissionBlocksTheEdgesThatCrossTheBridgeAndTheTourAvoidsThem) {
+  SurveyParams p = params(SurveyMethod::kGraph, 16);
+  PackMission mission;
+  std::string error;
+  ASSERT_TRUE(context_->build_mission(p, &mission, &error)) << error;
+  std::vector<uint32_t> words((mission.blob.size() + 3) / 4);
+  memcpy(words.data(), mission.blob.data(), mission.blob.size());
+  planners::InspectionMission m;
+  const char* why = nullptr;
+  ASSERT_EQ(planners::open_inspection_mission(
+                ByteSpan(reinterpret_cast<const uint8_t*>(words.data()), mission.blob.size()), &m, &why),
+            Status::kOk)
+      << why;
+  const planners::CostGraph g = context_->cost_graph();
+  ASSERT_EQ(m.blocked_edge_count, g.neighbors.size());
+  sim::Bridge bridge;
+  ASSERT_EQ(sim::generate_bridge(sim::BridgeParams{}, &bridge), Status::kOk);
+  EXPECT_EQ(m.part_count, bridge.parts.size());
+  EXPECT_FLOAT_EQ(m.clearance_m, p.route_clearance_m);
+  const sim::BridgeCollider collider(bridge.parts);
+  auto at = [&](uint32_t v) { return context_->vertex_position(v); };
+  uint32_t blocked = 0, disagreements = 0;
+  for (uint32_t u = 0; u < g.vertex_count; ++u) {
+    for (uint32_t e = g.row_offsets[u]; e < g.row_offsets[u + 1]; e += 7) {  // every 7th edge
+      const uint32_t w = g.neighbors[e];
+      const bool is_blocked = ((m.blocked_edges[e >> 3] >> (e & 7u)) & 1u) != 0;
+      blocked += is_blocked;
+      const int samples = 2 + static_cast<int>(sim::distance(at(u), at(w)) / 0.01f);
+      const bool free = collider.segment_free(at(u), at(w), p.route_clearance_m, samples);
+      // 5 cm sampling can miss a graze of under 2 mm that 1 cm sampling finds: nothing else.
+      if (free == is_blocked) {
+        disagreements += 1;
+        EXPECT_TRUE(is_blocked == false && collider.segment_free(at(u), at(w), p.route_clearance_m - 0.002f,
+                                                                  samples))
+            << "edge " << u << " -> " << w << (is_blocked ? " blocked but free" : " free but crossing");
+      }
+    }
+  }
+  EXPECT_GT(blocked, 0u);
+  EXPECT_LE(disagreements, 3u);
+  SurveyResult r;
+  ASSERT_TRUE(context_->run(p, &r, &error)) << error;
+  EXPECT_GT(r.blocked_edges, 0u);
+  for (size_t k = 1; k < r.tour_positions.size(); ++k) {
+    const sim::Vec3 a = r.tour_positions[k - 1], b = r.tour_positions[k];
+    EXPECT_TRUE(collider.segment_free(a, b, p.route_clearance_m - 0.002f,
+                                      2 + static_cast<int>(sim::distance(a, b) / 0.01f)))
+        << "walk step " << k;
+  }
+  // Without route blocks the same tour crosses the bridge somewhere (what the blocks are for).
+  p.route_clearance_m = 0.0f;
+  ASSERT_TRUE(context_->run(p, &r, &error)) << error;
+  EXPECT_EQ(r.blocked_edges, 0u);
+  uint32_t crossing = 0;
+  for (size_t k = 1; k < r.tour_positions.size(); ++k) {
+    const sim::Vec3 a = r.tour_positions[k - 1], b = r.tour_positions[k];
+    crossing += collider.segment_free(a, b, 0.2f, 2 + static_cast<int>(sim::distance(a, b) / 0.01f)) ? 0 : 1;
+  }
+  EXPECT_GT(crossing, 0u);
+}
+
+// GIVEN guided diffusion with the clearance check WHEN 8 POIs are flown THEN every flown
+// reference knot of a plan keeps the clearance (a window that does not is replaced by the
+// tour's interpolation and counted), with zero heap.
+float p_clearance() { return SurveyParams{}.route_clearance_m; }
+
+TEST_F(Survey, PlansCloserThanTheClearanceAreNotFlown) {
+  SurveyResult r;
+  std::string error;
+  ASSERT_TRUE(context_->run(params(SurveyMethod::kXDiffuser, 8), &r, &error)) << error;
+  EXPECT_EQ(r.heap_allocations, 0u);
+  EXPECT_GT(r.blocked_edges, 0u);
+  ASSERT_GT(r.windows, r.windows_too_close);  // some plans were flown
+  EXPECT_GE(r.plan_reference_min_distance_m, p_clearance());
+  EXPECT_GT(r.control_effort, 0.0);
 }
 
 TEST_F(Survey, BadParametersAreRefusedWithAReason) {

@@ -158,6 +158,7 @@ float SurveyContext::pace_env_steps_per_tdr() const { return impl_->pace; }
 planners::CostGraph SurveyContext::cost_graph() const {
   return planners::CostGraph::of(impl_->planner.pack().graph());
 }
+sim::Vec3 SurveyContext::vertex_position(uint32_t v) const { return impl_->vertex_positions[v]; }
 uint64_t SurveyContext::bridge_seed() const { return impl_->bridge_seed; }
 bool SurveyContext::has_float_networks() const { return impl_->has_float_networks; }
 
@@ -396,8 +397,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         out->plan_ms.push_back(static_cast<double>(plan_us) / 1000.0);
         ++out->windows;
         const uint32_t fly = std::min(last ? left : p.execute_env_steps, left);
-        const bool exact = st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2;
-        bool plan_usable = exact;
+        const bool plan_exact = st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2;
+        bool plan_usable = plan_exact;
         if (plan_usable && onboard.part_count > 0) {
           // The knots to be flown (and the held end of a last window) keep off the parts.
           const uint32_t knots = std::min(fly, plan.steps - 1);
@@ -410,6 +411,12 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         }
         if (plan_usable) {
           window_steps = std::min(fly, plan.steps - 1);
+          if (onboard.part_count > 0) {  // what the flown plan knots kept (for the record)
+            const planners::ClearanceCheck kept =
+                planners::check_part_clearance(plan.state(1), window_steps, kDroneStateDim, onboard.part_boxes, 0.0f);
+            if (!(out->plan_reference_min_distance_m <= kept.min_distance_m))
+              out->plan_reference_min_distance_m = kept.min_distance_m;
+          }
           reference.resize(size_t{window_steps} * 3);
           for (uint32_t i = 0; i < window_steps; ++i) {
             std::memcpy(&reference[size_t{i} * 3], plan.state(i + 1), sizeof(float) * 3);
@@ -423,7 +430,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         } else {
           // No usable plan (e.g. a state off the data, or too close to a part): fly the tour's
           // waypoints for this window.
-          if (!exact) ++out->windows_not_exact;
+          if (!plan_exact) ++out->windows_not_exact;
           window_steps = fly;
           reference_from_tour(step, window_steps);
         }

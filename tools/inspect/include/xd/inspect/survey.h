@@ -97,6 +97,7 @@ struct SurveyResult {
   std::vector<double> plan_ms;  // per receding-horizon window (kXDiffuser)
   uint32_t windows = 0;
   uint32_t windows_not_exact = 0;  // outcome other than exact: that window flew the waypoints
+  double plan_reference_min_distance_m = kNotComputed;  // nearest part to a flown plan knot
   uint32_t windows_too_close = 0;  // exact, but a flown knot within route_clearance_m of a part:
                                    // that window flew the waypoints too
   uint64_t heap_allocations = 0;   // in the tour solve and every plan call
@@ -139,6 +140,7 @@ class SurveyContext {
   bool has_float_networks() const;
   uint32_t graph_vertices() const;
   planners::CostGraph cost_graph() const;  // the pack's graph; views the context's memory
+  sim::Vec3 vertex_position(uint32_t v) const;  // of a pack graph vertex, v < graph_vertices()
   float pace_env_steps_per_tdr() const;
   // The bridge (for pictures).
   struct Impl;
