@@ -89,8 +89,9 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
                                             m.blocked_edge_count, m.part_count)) {
     return Status::kCapacityExceeded;
   }
-  const Header h{m.poi_count, m.vertex_count, static_cast<uint32_t>(m.groups.members.size()),
-                 m.graph_fingerprint, m.observe_radius_m, m.blocked_edge_count, m.clearance_m};
+  const Header h{m.poi_count,         m.vertex_count,     static_cast<uint32_t>(m.groups.members.size()),
+                 m.graph_fingerprint, m.observe_radius_m, m.blocked_edge_count,
+                 m.clearance_m};
   uint8_t header[kHeaderBytes];
   memcpy(header, &h, kHeaderBytes);  // little-endian hosts only, like every blob of the project
   const uint16_t sections = static_cast<uint16_t>(4 + (m.blocked_edge_count > 0) + (m.part_count > 0));

@@ -37,7 +37,8 @@ void solve_on_ring(const xd::planners::InspectionMission& m) {
                                   xd::Span<const uint32_t>(nbr.data(), nbr.size()),
                                   xd::Span<const float>(cost.data(), cost.size()), blocked};
   // Whatever parts it carries: the clearance check of the POIs as knots.
-  (void)xd::planners::check_part_clearance(m.poi_positions_m.data(), m.poi_count, 3, m.part_boxes, m.clearance_m);
+  (void)xd::planners::check_part_clearance(m.poi_positions_m.data(), m.poi_count, 3, m.part_boxes,
+                                           m.clearance_m);
   const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1,
                                         4 * n + 8};
   std::vector<uint8_t> buffer(xd::planners::CoveringTourSolver::arena_bytes(limits));

@@ -101,7 +101,8 @@ struct Daemon {
     solver_memory.resize(planners::CoveringTourSolver::arena_bytes(limits) / 8 + 16);
     solver_arena = std::make_unique<Arena>(solver_memory.data(), solver_memory.size() * 8);
     EXPECT_EQ(solver.configure(limits, *solver_arena), Status::kOk);
-    planners_ = DronePlanners{&planner, &solver, mission.groups, planners::TourOptions{}, mission.blocked_edges};
+    planners_ =
+        DronePlanners{&planner, &solver, mission.groups, planners::TourOptions{}, mission.blocked_edges};
     planners_.tour_options.perturbation_rounds = 200;  // the ManualClock's deadline never ends a job
     worker = std::make_unique<InlineDroneWorker>(&planners_, clock);
 

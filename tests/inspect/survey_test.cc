@@ -129,8 +129,8 @@ TEST_F(Survey, PackMissionBlocksTheEdgesThatCrossTheBridgeAndTheTourAvoidsThem) 
       // 5 cm sampling can miss a graze of under 2 mm that 1 cm sampling finds: nothing else.
       if (free == is_blocked) {
         disagreements += 1;
-        EXPECT_TRUE(is_blocked == false && collider.segment_free(at(u), at(w), p.route_clearance_m - 0.002f,
-                                                                  samples))
+        EXPECT_TRUE(is_blocked == false &&
+                    collider.segment_free(at(u), at(w), p.route_clearance_m - 0.002f, samples))
             << "edge " << u << " -> " << w << (is_blocked ? " blocked but free" : " free but crossing");
       }
     }

@@ -22,8 +22,8 @@ struct GridGraph {
   std::vector<float> cost;
   CostGraph view() const {
     return CostGraph{n, Span<const uint32_t>(offsets.data(), offsets.size()),
-                     Span<const uint32_t>(nbr.data(), nbr.size()), Span<const float>(cost.data(), cost.size()),
-                     Span<const uint8_t>()};
+                     Span<const uint32_t>(nbr.data(), nbr.size()),
+                     Span<const float>(cost.data(), cost.size()), Span<const uint8_t>()};
   }
 };
 
@@ -370,8 +370,8 @@ TEST(CoveringTour, RouteBlocksAreNeverWalkedAndRaiseTheCostOnlyWhereTheyCut) {
   EXPECT_EQ(r.groups_covered, 6u);
   for (size_t k = 1; k < r.walk.size(); ++k) {
     const uint32_t a = r.walk[k - 1], b = r.walk[k];
-    const bool crosses_wall = a / 10 == b / 10 && a / 10 < 9 && ((a % 10 == 4 && b % 10 == 5) ||
-                                                               (a % 10 == 5 && b % 10 == 4));
+    const bool crosses_wall =
+        a / 10 == b / 10 && a / 10 < 9 && ((a % 10 == 4 && b % 10 == 5) || (a % 10 == 5 && b % 10 == 4));
     EXPECT_FALSE(crosses_wall) << "step " << k << ": " << a << " -> " << b;
   }
   EXPECT_GT(r.cost, free_cost);
@@ -395,7 +395,7 @@ TEST(CoveringTour, RouteBlocksAreNeverWalkedAndRaiseTheCostOnlyWhereTheyCut) {
 // An axis-aligned box 1 x 2 x 3 m at (5, 5, 5), and one turned 45 degrees about z.
 std::vector<float> two_boxes() {
   const float c = 0.70710678f;
-  return {5, 5, 5, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.5f, 1.0f, 1.5f,  //
+  return {5, 5, 5, 1, 0, 0, 0,  1, 0, 0, 0, 1, 0.5f, 1.0f, 1.5f,  //
           0, 0, 0, c, c, 0, -c, c, 0, 0, 0, 1, 1.0f, 0.1f, 0.1f};
 }
 
@@ -409,7 +409,8 @@ TEST(InspectionMission, VersionTwoCarriesRouteBlocksAndPartsAndVersionOneStillOp
   m.graph_fingerprint = graph_fingerprint(g.view());
   m.observe_radius_m = 1.0f;
   m.poi_positions_m = Span<const float>(pois.data(), pois.size());
-  m.groups = VertexGroups{1, Span<const uint32_t>(offsets.data(), 2), Span<const uint32_t>(members.data(), 2)};
+  m.groups =
+      VertexGroups{1, Span<const uint32_t>(offsets.data(), 2), Span<const uint32_t>(members.data(), 2)};
   std::vector<uint8_t> bits((g.nbr.size() + 7) / 8, 0);
   block_pair(g, 4, 5, &bits);
   const std::vector<float> boxes = two_boxes();
@@ -439,15 +440,18 @@ TEST(InspectionMission, VersionTwoCarriesRouteBlocksAndPartsAndVersionOneStillOp
   // A block array of the wrong size, a negative half extent and a clearance out of range are
   // refused by the writer.
   m.blocked_edges = Span<const uint8_t>(bits.data(), bits.size() - 1);
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.blocked_edges = Span<const uint8_t>(bits.data(), bits.size());
   std::vector<float> bad = boxes;
   bad[13] = -1.0f;
   m.part_boxes = Span<const float>(bad.data(), bad.size());
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.part_boxes = Span<const float>(boxes.data(), boxes.size());
   m.clearance_m = NAN;
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.clearance_m = 0.2f;
   // Without blocks or parts the sections are left out and the fields read back empty.
   m.blocked_edge_count = 0;

@@ -397,7 +397,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         out->plan_ms.push_back(static_cast<double>(plan_us) / 1000.0);
         ++out->windows;
         const uint32_t fly = std::min(last ? left : p.execute_env_steps, left);
-        const bool plan_exact = st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2;
+        const bool plan_exact =
+            st == Status::kOk && plan.outcome == planners::PlanOutcome::kExact && plan.steps >= 2;
         bool plan_usable = plan_exact;
         if (plan_usable && onboard.part_count > 0) {
           // The knots to be flown (and the held end of a last window) keep off the parts.
@@ -412,8 +413,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
         if (plan_usable) {
           window_steps = std::min(fly, plan.steps - 1);
           if (onboard.part_count > 0) {  // what the flown plan knots kept (for the record)
-            const planners::ClearanceCheck kept =
-                planners::check_part_clearance(plan.state(1), window_steps, kDroneStateDim, onboard.part_boxes, 0.0f);
+            const planners::ClearanceCheck kept = planners::check_part_clearance(
+                plan.state(1), window_steps, kDroneStateDim, onboard.part_boxes, 0.0f);
             if (!(out->plan_reference_min_distance_m <= kept.min_distance_m))
               out->plan_reference_min_distance_m = kept.min_distance_m;
           }
