@@ -258,13 +258,21 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
   const bool usable = result.status == Status::kOk && plan.outcome == planners::PlanOutcome::kExact &&
                       plan.steps >= 2 && plan.state_dim == planners::kFlightStateDim &&
                       3 * size_t{plan.steps} <= plan_xyz_.size();
-  if (usable) {
+  // The mission's parts (when it carries them): a plan that comes closer than the clearance
+  // anywhere is not flown (the daemon may fly a window past its stride, so every knot counts).
+  const bool too_close =
+      usable && mission_file_->part_count > 0 &&
+      !planners::check_part_clearance(plan.state(1), plan.steps - 1, planners::kFlightStateDim,
+                                      mission_file_->part_boxes, mission_file_->clearance_m)
+           .ok;
+  if (too_close) ++stats_.windows_too_close;
+  if (usable && !too_close) {
     for (uint32_t i = 0; i < plan.steps; ++i)
       memcpy(&plan_xyz_[3 * size_t{i}], plan.state(i), sizeof(float) * 3);
     plan_steps_ = plan.steps;
     source_ = Source::kPlan;
   } else {
-    ++stats_.windows_not_exact;  // fly the tour's waypoints for this window
+    if (!usable) ++stats_.windows_not_exact;  // fly the tour's waypoints for this window
     source_ = Source::kTour;
   }
   window_t0_ = pending_t0_;

@@ -46,6 +46,7 @@
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/part_clearance.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
@@ -77,6 +78,8 @@ struct DroneDaemonStats : SessionCounters {
   uint64_t tour_us = 0;
   uint32_t windows = 0;            // plans collected and flown
   uint32_t windows_not_exact = 0;  // of those, flown as the tour's waypoints
+  uint32_t windows_too_close = 0;  // exact, but a knot within the mission's part clearance: the
+                                   // tour's waypoints were flown too
   uint32_t plans_discarded = 0;    // results that came back after a stop or abort
   uint32_t overruns = 0;
   uint32_t reference_waits = 0;  // steps the reference ran out before the next window (mission time held)
