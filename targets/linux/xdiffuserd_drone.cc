@@ -52,7 +52,8 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   planners.tour_options.perturbation_rounds = st.tour_rounds;
   if (mission.blocked_edge_count != 0) {
     if (mission.blocked_edge_count != planner.pack().graph().neighbors.size()) {
-      fprintf(stderr, "xdiffuserd: mission %s: its route blocks are not for this pack's graph\n", st.mission_path.c_str());
+      fprintf(stderr, "xdiffuserd: mission %s: its route blocks are not for this pack's graph\n",
+              st.mission_path.c_str());
       return 2;
     }
     planners.blocked_edges = mission.blocked_edges;
