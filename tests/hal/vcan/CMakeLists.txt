@@ -56,7 +56,7 @@ xd_add_vcan_test(vcan_socketcan_selftest xd_socketcan_selftest vcan0 1000 /tmp/b
 if(TARGET xd_hil_scenario AND TARGET xd_learn)
   add_executable(xd_make_test_pack make_test_pack.cc ${PROJECT_SOURCE_DIR}/tests/planners/synthetic_pack.cc)
   xd_target_defaults(xd_make_test_pack)
-  target_include_directories(xd_make_test_pack PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners)
+  target_include_directories(xd_make_test_pack PRIVATE ${PROJECT_SOURCE_DIR}/tests/planners ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(xd_make_test_pack PRIVATE xd_learn)
   set(xd_test_pack ${CMAKE_CURRENT_BINARY_DIR}/hil_open_square.xdp)
   add_custom_command(OUTPUT ${xd_test_pack} COMMAND xd_make_test_pack ${xd_test_pack} DEPENDS xd_make_test_pack
