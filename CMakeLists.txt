@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(xdiffuser VERSION 0.1.0 LANGUAGES C CXX)
 
 # Layers, bottom up. The arrows point down only:
-#   tools/ targets/ -> sim/ hal/ -> planners/ -> rtcore/
+#   tools/ targets/ -> sim/ hal/ -> host/ planners/ -> rtcore/
 # rtcore/ and planners/ are the no-heap real-time core: no exceptions, no RTTI,
 # nothing allocated after configure. They never link sim/, hal/ or tools/.
 
@@ -40,6 +40,8 @@ if(NOT XD_BUILD_FUZZERS)
     target_compile_options(xd_alloc_counter PRIVATE -Wno-mismatched-new-delete)
   endif()
 endif()
+# host/ (file reader and writer, integer options) always builds: sim/'s file parsers use it.
+add_subdirectory(host)
 # hal/ always builds: its protocol codec is portable (and fuzzed in the fuzz preset);
 # its Linux backends are switched on by XD_BUILD_HOST inside hal/CMakeLists.txt.
 add_subdirectory(hal)

@@ -6,9 +6,9 @@
 #                                       the in-process SimBus with fault injection.
 #   xd_mavlink      (xd::mavlink)       portable, real-time: the MAVLink 2 codec and stream parser
 #                                       (SHA-256 signing), the MAVLink drone link. Fuzzed.
-#   xd_hal          (xd::hal)           host: PosixClock, the one bounded file reader, and on
-#                                       Linux the SocketCAN backend and the candump log writer;
-#                                       the UDP transport of the MAVLink link (POSIX).
+#   xd_hal          (xd::hal)           host: PosixClock, and on Linux the SocketCAN backend and
+#                                       the candump log writer; the UDP transport of the MAVLink
+#                                       link (POSIX). Files: host/ (xd_host).
 
 xd_add_library(xd_can_protocol STATIC ALIAS can_protocol
   src/can_protocol.cc
@@ -37,8 +37,7 @@ target_link_libraries(xd_mavlink PUBLIC xd_vehicle_link)
 
 xd_add_library(xd_hal STATIC ALIAS hal
   src/posix_clock.cc
-  src/candump_log.cc
-  src/file_reader.cc)
+  src/candump_log.cc)
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   target_sources(xd_hal PRIVATE src/socketcan.cc)
 endif()

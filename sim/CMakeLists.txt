@@ -21,7 +21,7 @@ xd_target_defaults(xd_sim_io)
 target_include_directories(xd_sim_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_hal PkgConfig::LIBZIP nlohmann_json::nlohmann_json)
+target_link_libraries(xd_sim_io PUBLIC xd_rtcore PRIVATE xd_host PkgConfig::LIBZIP nlohmann_json::nlohmann_json)
 
 # xd_map: a user's occupancy-grid map (ROS map_server YAML + PGM/PNG, MovingAI .map) and its
 # walls as merged boxes (WallMap). No Box2D, so its readers are fuzzed in the fuzz configuration

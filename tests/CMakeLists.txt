@@ -55,7 +55,7 @@ set_tests_properties(install_find_package PROPERTIES LABELS "package" TIMEOUT 30
 # writer, tools/learn, so they come with XD_BUILD_HOST); the host layers' tests need XD_BUILD_HOST.
 set(xd_test_dirs planners)
 if(XD_BUILD_HOST)
-  list(APPEND xd_test_dirs sim hal learn tools inspect targets)
+  list(APPEND xd_test_dirs host sim hal learn tools inspect targets)
 endif()
 foreach(dir ${xd_test_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

@@ -1,11 +1,5 @@
 # tools: the host-side CLI xdtool (data generation, training, export, evaluation, plots, bench).
 find_package(benchmark 1.7 REQUIRED)
-find_package(CLI11 2.1 CONFIG REQUIRED)
-
-# The host programs' one command-line style (tools/cli/xd_cli.h over CLI11).
-add_library(xd_cli INTERFACE)
-target_include_directories(xd_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(xd_cli INTERFACE CLI11::CLI11)
 
 # Kernel benchmarks, shared by the standalone binary and `xdtool bench`.
 add_library(xd_kernel_bench STATIC bench/kernel_bench.cc)
@@ -32,7 +26,7 @@ add_executable(xdtool
   xdtool/cmd_can.cc)
 xd_target_defaults(xdtool)
 target_include_directories(xdtool PRIVATE xdtool)
-target_link_libraries(xdtool PRIVATE xd_rtcore xd_hal xd_cli xd_kernel_bench)
+target_link_libraries(xdtool PRIVATE xd_rtcore xd_hal xd_host_cli xd_kernel_bench)
 install(TARGETS xdtool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Areas of xdtool: each tools/<area>/CMakeLists.txt adds its sources with target_sources(xdtool ...)

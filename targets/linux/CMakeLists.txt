@@ -35,10 +35,10 @@ target_link_libraries(xd_plan_thread PUBLIC xd_daemon_core Threads::Threads)
 add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_run.cc xdiffuserd_fleet.cc xdiffuserd_drone.cc
   drone_link_backend.cc mavlink_key.cc cli.cc)
 xd_target_defaults(xdiffuserd)
-target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_cli)
+target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_host_cli)
 
 add_executable(xd_vehicle_sim vehicle_sim_main.cc vehicle_sim_mavlink.cc mavlink_key.cc cli.cc)
 xd_target_defaults(xd_vehicle_sim)
-target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_drone_sim_core xd_hal xd_cli)
+target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_drone_sim_core xd_hal xd_host_cli)
 
 install(TARGETS xdiffuserd xd_vehicle_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,4 +1,4 @@
-// Small helpers shared by xdiffuserd and xd_vehicle_sim (their flags are CLI11: tools/cli/xd_cli.h):
+// Small helpers shared by xdiffuserd and xd_vehicle_sim (their flags are CLI11: host/include/xd/host/cli.h):
 // an "x,y" pair and an "x,y,z" triple, a stop flag set by SIGINT/SIGTERM, a sleep.
 #pragma once
 #include <stdint.h>

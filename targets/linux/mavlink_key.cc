@@ -5,13 +5,13 @@
 
 #include <vector>
 
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 
 namespace xd::targets {
 
 bool read_mavlink_key_file(const char* path, uint8_t* secret32, std::string* why) {
   std::vector<uint8_t> bytes;
-  const std::string error = hal::read_whole_file(path, 4096, &bytes);
+  const std::string error = host::read_whole_file(path, 4096, &bytes);
   if (!error.empty()) {
     *why = error;
     return false;

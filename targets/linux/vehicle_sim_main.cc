@@ -12,7 +12,7 @@
 #include "cli.h"
 #include "mavlink_key.h"
 #include "drone_sim_core.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "log_line.h"
 #include "vehicle_sim_core.h"
 #include "vehicle_sim_mavlink.h"
@@ -151,26 +151,26 @@ int main(int argc, char** argv) {
                  "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once")
       ->required();
   app.add_option("--vehicles", vehicles, "vehicles in the one world, ids 0..N-1")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{hal::can::kMaxVehicles}))
+      ->transform(xd::cli::integer(1, hal::can::kMaxVehicles))
       ->capture_default_str();
   app.add_option("--step-ms", step_ms, "wall ms per 0.1 s env step: 100 = real time, 20 = 5x faster")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 10000))->capture_default_str();
   app.add_option("--state-period-ms", state_ms, "VehicleState at least this often")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 10000))->capture_default_str();
   app.add_option("--setpoint-timeout-ms", timeout_ms, "stop (zero action) when the newest setpoint is older")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 60000))->capture_default_str();
   app.add_option("--link", link_arg, "can | mavlink (--world drone only: MAVLink 2 over UDP)")
       ->check(CLI::IsMember({"can", "mavlink"}))
       ->capture_default_str();
   app.add_option("--udp", udp_arg, "--link mavlink: the planner's IPv4 HOST:PORT")->capture_default_str();
   app.add_option("--mavlink-sysid", mavlink_sysid, "--link mavlink: this vehicle's MAVLink system id")
-      ->check(CLI::Range(1u, 255u))
+      ->transform(xd::cli::integer(1, 255))
       ->capture_default_str();
   app.add_option(
       "--mavlink-key-file", key_file_arg,
       "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
+      ->transform(xd::cli::integer(0, 1000000))->capture_default_str();
   int exit_code = 0;
   if (!xd::cli::parse(app, argc, argv, &exit_code)) return exit_code;
   const char* ifname = ifname_arg.c_str();

@@ -4,7 +4,7 @@
 #include "drone_core.h"
 #include "drone_link_backend.h"
 #include "drone_thread.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xdiffuserd_run.h"
 
@@ -27,7 +27,7 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
     return 2;
   }
   std::vector<uint8_t> mission_bytes;
-  const std::string read_error = hal::read_whole_file(st.mission_path.c_str(), 1u << 24, &mission_bytes);
+  const std::string read_error = host::read_whole_file(st.mission_path.c_str(), 1u << 24, &mission_bytes);
   if (!read_error.empty()) {
     fprintf(stderr, "xdiffuserd: cannot read the mission: %s\n", read_error.c_str());
     return 2;

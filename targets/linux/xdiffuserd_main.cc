@@ -10,7 +10,7 @@
 #include "fleet_worker.h"
 #include "mavlink_key.h"
 #include "xd/planners/plan_follower.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xdiffuserd_run.h"
 
 using namespace xd;
@@ -42,43 +42,43 @@ int main(int argc, char** argv) {
   app.add_option("--pack", pack_arg, "planner pack (.xdp), e.g. packs/pointmaze-giant-stitch.xdp")->required();
   app.add_option("--can", ifname_arg, "CAN interface, CAN FD capable for trajectory chunks")->capture_default_str();
   app.add_option("--step-ms", step_ms, "wall ms per 0.1 s plan step; must match the vehicle")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{10000}))->capture_default_str();
-  app.add_option("--loop-ms", loop_ms, "loop period")->check(CLI::Range(uint64_t{1}, uint64_t{1000}))
+      ->transform(xd::cli::integer(1, 10000))->capture_default_str();
+  app.add_option("--loop-ms", loop_ms, "loop period")->transform(xd::cli::integer(1, 1000))
       ->capture_default_str();
   app.add_option("--plan-deadline-ms", deadline_ms, "hard deadline of each plan")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 60000))->capture_default_str();
   app.add_option("--state-timeout-ms", state_ms, "state older than this -> safe stop")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 60000))->capture_default_str();
   app.add_option("--vehicle-timeout-ms", vehicle_ms, "vehicle silent this long -> link lost")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))->capture_default_str();
+      ->transform(xd::cli::integer(1, 60000))->capture_default_str();
   app.add_option("--resume-ms", resume_ms, "link ok this long after a safe stop -> replan and resume")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{60000}))->capture_default_str();
+      ->transform(xd::cli::integer(0, 60000))->capture_default_str();
   app.add_option("--replan-distance-m", replan_m, "replan when this far off the plan (the follower's default)")
       ->check(xd::cli::finite())->check(CLI::Range(0.1f, 100.0f))->capture_default_str();
   app.add_option("--method", method_arg, "xdiffuser | cd | graph")->check(CLI::IsMember({"xdiffuser", "cd", "graph"}))
       ->capture_default_str();
   app.add_option("--ddim-steps", ddim, "DDIM steps, 0 = the pack's default")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{1000}))->capture_default_str();
+      ->transform(xd::cli::integer(0, 1000))->capture_default_str();
   app.add_option("--candidates", candidates, "best-of-N samples (the planner's cap is 40)")
-      ->check(CLI::Range(uint64_t{1}, max_candidates))->capture_default_str();
+      ->transform(xd::cli::integer(1, max_candidates))->capture_default_str();
   app.add_option(
          "--vehicles", vehicles,
          "vehicles served (ids 0..N-1); N > 1 plans them jointly with pp-xdiffuser (--method xdiffuser)")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{kMaxFleet}))
+      ->transform(xd::cli::integer(1, kMaxFleet))
       ->capture_default_str();
   app.add_option(
       "--mission", mission_arg,
       "drone mode: the inspection mission file (.xdim, xdtool mission --pack) on the pack's graph");
   app.add_option("--mission-id", mission_id,
                  "drone mode: the preloaded mission's id for MissionCommand start")
-      ->check(CLI::Range(0u, 255u))
+      ->transform(xd::cli::integer(0, 255))
       ->capture_default_str();
   app.add_option("--tour-budget-ms", settings.tour_budget_ms,
                  "drone mode: the onboard covering tour's budget")
-      ->check(CLI::Range(uint64_t{1}, uint64_t{60000}))
+      ->transform(xd::cli::integer(1, 60000))
       ->capture_default_str();
   app.add_option("--tour-rounds", settings.tour_rounds, "drone mode: the tour's ruin-and-recreate rounds cap")
-      ->check(CLI::Range(0u, 10000000u))
+      ->transform(xd::cli::integer(0, 10000000))
       ->capture_default_str();
   app.add_option("--coverage-radius-m", settings.coverage_radius_m,
                  "drone mode: a POI counts as covered within this distance of one of its viewpoint vertices")
@@ -93,13 +93,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--mavlink-sysid", mavlink_sysid,
                  "--link mavlink: the vehicle's MAVLink system id (also ours)")
-      ->check(CLI::Range(1u, 255u))
+      ->transform(xd::cli::integer(1, 255))
       ->capture_default_str();
   app.add_option(
       "--mavlink-key-file", key_file_arg,
       "--link mavlink: sign every frame with this secret (64 hex digits) and accept only signed ones");
   app.add_option("--run-for-s", run_for_s, "exit after N seconds (0: until SIGINT/SIGTERM)")
-      ->check(CLI::Range(uint64_t{0}, uint64_t{1000000}))->capture_default_str();
+      ->transform(xd::cli::integer(0, 1000000))->capture_default_str();
   int exit_code = 0;
   if (!xd::cli::parse(app, argc, argv, &exit_code)) return exit_code;
   settings.pack_path = pack_arg;

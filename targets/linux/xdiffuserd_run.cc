@@ -5,7 +5,7 @@
 #include "cli.h"
 #include "daemon_core.h"
 #include "plan_thread.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 
 namespace xd::targets {
@@ -76,7 +76,7 @@ int run_daemon(const DaemonSettings& st) {
   StdoutLog("xdiffuserd").clocks(clock.now_us());
   std::vector<uint8_t> pack_bytes;
   const std::string read_error =
-      hal::read_whole_file(st.pack_path.c_str(), hal::kMaxPackFileBytes, &pack_bytes);
+      host::read_whole_file(st.pack_path.c_str(), host::kMaxPackFileBytes, &pack_bytes);
   if (!read_error.empty()) {
     fprintf(stderr, "xdiffuserd: cannot read the pack: %s\n", read_error.c_str());
     return 2;

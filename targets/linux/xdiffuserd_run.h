@@ -3,7 +3,7 @@
 //   run_fleet   --vehicles N > 1: FleetCore (fleet_core.h), joint pp-xdiffuser plans
 //   run_drone   --mission FILE: DroneCore (drone_core.h), an inspection mission
 // Start-up (may allocate): the pack is read once; each planner's arena is sized by a measuring
-// dry run of its own configure (hal/arena_sizing.h), not by an upper-bound formula; the links
+// dry run of its own configure (host/arena_sizing.h), not by an upper-bound formula; the links
 // open one socket per vehicle; every refusal is one "xdiffuserd: ..." line on stderr and exit
 // code 2 (3: the CAN interface would not open). Then the run loops with no heap (run_loop,
 // cli.h) until SIGINT/SIGTERM or --run-for-s, and logs its stats.
@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "log_line.h"
-#include "xd/hal/arena_sizing.h"
+#include "xd/host/arena_sizing.h"
 #include "xd/hal/socketcan.h"
 #include "xd/hal/vehicle_link.h"
 #include "xd/planners/xdiffuser_planner.h"
@@ -80,7 +80,7 @@ struct SizedPlanner {
   template <typename Config>
   bool configure(ByteSpan pack, const Config& config, const Clock* clock, const char* pack_path) {
     auto dry_run = std::make_unique<Planner>();
-    const Status s = hal::dry_run_arena_bytes(
+    const Status s = host::dry_run_arena_bytes(
         [&](Arena& a) { return dry_run->configure(pack, a, config, clock); }, &arena_bytes);
     if (s != Status::kOk) {
       fprintf(stderr, "xdiffuserd: pack %s refused: %s\n", pack_path, status_name(s));

@@ -11,7 +11,7 @@ xd_add_test(hal_link_test
   LIBS xd_vehicle_link LABELS "hal;noheap;asan")
 
 xd_add_test(hal_candump_test
-  SOURCES candump_format_test.cc file_reader_test.cc
+  SOURCES candump_format_test.cc
   LIBS xd_hal LABELS "hal;asan")
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
@@ -40,7 +40,7 @@ endif()
 if(TARGET xd_daemon_core)
   xd_add_test(hal_fleet_test
     SOURCES fleet_test.cc
-    LIBS xd_daemon_core xd_vehicle_sim_core xd_hal LABELS "hal;noheap;packs")
+    LIBS xd_daemon_core xd_vehicle_sim_core xd_hal xd_host LABELS "hal;noheap;packs")
   target_compile_definitions(hal_fleet_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 
@@ -64,7 +64,7 @@ endif()
 if(TARGET xd_daemon_core AND TARGET xd_drone_sim_core AND TARGET xd_inspect)
   xd_add_test(hal_drone_daemon_test
     SOURCES drone_daemon_test.cc
-    LIBS xd_daemon_core xd_drone_sim_core xd_inspect xd_hal LABELS "hal;drone;noheap;packs")
+    LIBS xd_daemon_core xd_drone_sim_core xd_inspect xd_hal xd_host LABELS "hal;drone;noheap;packs")
   target_compile_definitions(hal_drone_daemon_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 

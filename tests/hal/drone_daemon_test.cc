@@ -18,7 +18,7 @@
 #include "drone_core.h"
 #include "drone_sim_core.h"
 #include "drone_thread.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/sim_bus.h"
 #include "xd/inspect/survey.h"
@@ -79,7 +79,7 @@ const MissionFixture& mission_fixture() {
 struct Daemon {
   explicit Daemon(hal::CanTransport* transport, const Clock* clock, bool tour_only = false) {
     std::vector<uint8_t> pack;
-    EXPECT_EQ(hal::read_whole_file(kPack, hal::kMaxPackFileBytes, &pack), "");
+    EXPECT_EQ(host::read_whole_file(kPack, host::kMaxPackFileBytes, &pack), "");
     pack_words.resize((pack.size() + 3) / 4);
     memcpy(pack_words.data(), pack.data(), pack.size());
     const ByteSpan span(reinterpret_cast<const uint8_t*>(pack_words.data()), pack.size());

@@ -17,7 +17,7 @@
 #include "alloc_counter.h"
 #include "fleet_core.h"
 #include "vehicle_sim_core.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/sim_bus.h"
 #include "xd/rtcore/hash.h"
 
@@ -78,8 +78,8 @@ struct FleetSideTransport final : hal::CanTransport {
 const std::vector<uint8_t>& medium_pack() {
   static std::vector<uint8_t>* bytes = [] {
     auto* b = new std::vector<uint8_t>();
-    EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
-                                   hal::kMaxPackFileBytes, b),
+    EXPECT_EQ(host::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
+                                    host::kMaxPackFileBytes, b),
               "");
     return b;
   }();

@@ -22,6 +22,6 @@ xd_add_test(planners_covering_tour_test
 if(EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
   xd_add_test(planners_arena_sizing_test
     SOURCES arena_sizing_test.cc
-    LIBS xd_planners xd_hal LABELS "planners;asan;packs")
+    LIBS xd_planners xd_host LABELS "planners;asan;packs")
   target_compile_definitions(planners_arena_sizing_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()

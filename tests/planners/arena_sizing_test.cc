@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "xd/hal/arena_sizing.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/arena_sizing.h"
+#include "xd/host/file_reader.h"
 #include "xd/planners/multi_agent_planner.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/hash.h"
@@ -21,8 +21,8 @@ namespace {
 
 std::vector<uint8_t> medium_pack() {
   std::vector<uint8_t> pack;
-  EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
-                                 hal::kMaxPackFileBytes, &pack),
+  EXPECT_EQ(host::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
+                                  host::kMaxPackFileBytes, &pack),
             "");
   return pack;
 }
@@ -61,9 +61,9 @@ TEST(ArenaSizing, TheDryRunIsExactlyWhatThePlannerNeedsAndTheFormulaStaysABound)
   config.max_candidates = 4;
   size_t measured = 0, formula = 0;
   auto dry = std::make_unique<planners::Planner>();
-  ASSERT_EQ(
-      hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
-      Status::kOk);
+  ASSERT_EQ(host::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); },
+                                      &measured),
+            Status::kOk);
   ASSERT_EQ(planners::Planner::arena_bytes(pack, config, &formula), Status::kOk);
   std::printf("planner arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula,
               formula - measured);
@@ -104,9 +104,9 @@ TEST(ArenaSizing, TheMultiAgentPlannerToo) {
   config.prioritized.max_agents = 3;
   size_t measured = 0, formula = 0;
   auto dry = std::make_unique<planners::MultiAgentPlanner>();
-  ASSERT_EQ(
-      hal::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); }, &measured),
-      Status::kOk);
+  ASSERT_EQ(host::dry_run_arena_bytes([&](Arena& a) { return dry->configure(pack, a, config, nullptr); },
+                                      &measured),
+            Status::kOk);
   ASSERT_EQ(planners::MultiAgentPlanner::arena_bytes(pack, config, &formula), Status::kOk);
   std::printf("multi-agent arena: dry run %zu bytes, formula %zu (+%zu)\n", measured, formula,
               formula - measured);

@@ -41,6 +41,14 @@ if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/po
   set_tests_properties(cli_hardening PROPERTIES LABELS "tools" TIMEOUT 300)
 endif()
 
+# Every integer option of xdtool, xdiffuserd and xd_vehicle_sim is decimal and range-checked.
+if(TARGET xdtool AND TARGET xdiffuserd AND TARGET xd_vehicle_sim AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  add_test(NAME integer_options
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integer_options_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:xdiffuserd>
+            $<TARGET_FILE:xd_vehicle_sim> ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
+  set_tests_properties(integer_options PROPERTIES LABELS "tools" TIMEOUT 120)
+endif()
+
 # The operator tools: `xdtool can encode | decode` (docs/can-protocol.md).
 if(TARGET xdtool)
   add_test(NAME can_operator_tools

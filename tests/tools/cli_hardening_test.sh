@@ -45,7 +45,7 @@ expect 1 "cannot create" "eval: every --svg write fails" -- \
 expect 0 "npz dataset, .* 60 rows" "inspect recognises an npz dataset" -- "$xdtool" inspect "$work/d.npz"
 expect 2 "not in range 1 to 40" "xdiffuserd --candidates 64 (planner cap 40)" -- \
   "$xdiffuserd" --pack "$pack" --candidates 64
-# Every other command line is CLI11 too (tools/cli/xd_cli.h): overflow, out of range and NaN are
+# Every other command line is CLI11 too (host/include/xd/host/cli.h): overflow, out of range and NaN are
 # refused with the range, before any work. CLI11's own integer reading would take 2^64 as 2^64-1,
 # -1 as 2^64-1 and 010 as octal 8; cli::integer refuses the first two and reads 010 as ten.
 u64max=18446744073709551615

@@ -12,7 +12,7 @@
 #include "alloc_counter.h"
 #include "closed_loop.h"
 #include "multi_agent_loop.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/hash.h"
 #include "xd/sim/maze_world.h"
@@ -28,7 +28,9 @@ struct MediumPlanner {
   hal::PosixClock clock;
 
   explicit MediumPlanner(uint32_t max_agents) {
-    EXPECT_EQ(hal::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp", hal::kMaxPackFileBytes, &pack), "");
+    EXPECT_EQ(host::read_whole_file(std::string(XD_PACK_DIR) + "/pointmaze-medium-stitch.xdp",
+                                    host::kMaxPackFileBytes, &pack),
+              "");
     planners::MultiAgentConfig config;
     config.prioritized.max_agents = max_agents;
     const ByteSpan bytes(pack.data(), pack.size());

@@ -3,7 +3,7 @@
 add_library(xd_eval STATIC closed_loop.cc car_closed_loop.cc eval_common.cc deadline_sweep.cc map_dataset.cc map_problems.cc multi_agent_loop.cc optimal_steps.cc path_metrics.cc)
 xd_target_defaults(xd_eval)
 target_include_directories(xd_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(xd_eval PUBLIC xd_planners xd_sim xd_car_sim xd_hal xd_alloc_counter)
+target_link_libraries(xd_eval PUBLIC xd_planners xd_sim xd_car_sim xd_hal xd_host xd_alloc_counter)
 
 target_sources(xdtool PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/cmd_eval.cc

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "cli_args.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "car_closed_loop.h"
 #include "closed_loop.h"
 #include "deadline_sweep.h"
@@ -21,7 +21,8 @@
 #include "multi_agent_eval.h"
 #include "optimal_steps.h"
 #include "path_metrics.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/atomic_file.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/rtcore/random.h"
 #include "xd/sim/map_file.h"
@@ -252,7 +253,7 @@ int run_eval(int argc, char** argv) {
   sim::ProblemFile file;
   if (problems_path != nullptr) {
     std::vector<uint8_t> text;
-    std::string read_err = hal::read_whole_file(problems_path, hal::kMaxProblemFileBytes, &text);
+    std::string read_err = host::read_whole_file(problems_path, host::kMaxProblemFileBytes, &text);
     std::string parse_err;
     if (!read_err.empty() ||
         sim::parse_problems_json(reinterpret_cast<const char*>(text.data()), text.size(), &file, &parse_err) !=
@@ -547,7 +548,7 @@ int run_eval(int argc, char** argv) {
       const std::string path =
           std::string(svg_dir) + "/" + method_label + "-task" + std::to_string(e.task) + ".svg";
       const std::string svg_text = sim::render_svg(layout, scene);
-      const std::string write_error = hal::write_whole_file(path, svg_text.data(), svg_text.size());
+      const std::string write_error = host::write_file_atomically(path, svg_text.data(), svg_text.size());
       if (!write_error.empty()) {
         std::fprintf(stderr, "eval: %s\n", write_error.c_str());
         ++failed_writes;

@@ -3,14 +3,14 @@
 #include <cstring>
 
 #include "closed_loop.h"
-#include "xd/hal/arena_sizing.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/arena_sizing.h"
+#include "xd/host/file_reader.h"
 
 namespace xd::eval {
 
 std::string load_planner(const std::string& pack_path, const planners::PlannerConfig& config,
                          const Clock* clock, LoadedPlanner* out, bool require_maze) {
-  std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &out->pack_bytes);
+  std::string err = host::read_whole_file(pack_path, host::kMaxPackFileBytes, &out->pack_bytes);
   if (!err.empty()) return err;
   const ByteSpan pack(out->pack_bytes.data(), out->pack_bytes.size());
   planners::PlannerPack probe;
@@ -22,8 +22,8 @@ std::string load_planner(const std::string& pack_path, const planners::PlannerCo
   // formula (that upper bound is for targets that must size a buffer before any memory exists).
   size_t bytes = 0;
   auto dry_run = std::make_unique<planners::Planner>();
-  s = hal::dry_run_arena_bytes([&](Arena& arena) { return dry_run->configure(pack, arena, config, clock); },
-                               &bytes);
+  s = host::dry_run_arena_bytes([&](Arena& arena) { return dry_run->configure(pack, arena, config, clock); },
+                                &bytes);
   if (s != Status::kOk) return pack_path + ": configure failed: " + status_name(s);
   out->arena_buffer.assign(bytes / sizeof(std::max_align_t) + 1,
                            std::max_align_t());  // aligned as the dry run's

@@ -1,11 +1,11 @@
 // The sampler options `xdtool eval` and `xdtool eval --agents` share, declared once (CLI11,
-// tools/cli/xd_cli.h: each with its range in --help and in the error).
+// host/include/xd/host/cli.h: each with its range in --help and in the error).
 #pragma once
 #include <cstdint>
 #include <string>
 
 #include "xd/planners/xdiffuser_planner.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 
 namespace xd::eval {
 

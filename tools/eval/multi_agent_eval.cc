@@ -17,10 +17,10 @@
 #include "cli_args.h"
 #include "closed_loop.h"
 #include "eval_options.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "multi_agent_loop.h"
-#include "xd/hal/arena_sizing.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/arena_sizing.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/svg_plot.h"
@@ -203,7 +203,7 @@ int run_multi_agent_eval(int argc, char** argv) {
 
   hal::PosixClock clock;
   std::vector<uint8_t> pack_bytes;
-  std::string err = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &pack_bytes);
+  std::string err = host::read_whole_file(pack_path, host::kMaxPackFileBytes, &pack_bytes);
   planners::MultiAgentConfig config;
   config.planner.max_candidates = static_cast<uint32_t>(candidates);
   config.prioritized.max_agents = static_cast<uint32_t>(agents);
@@ -212,7 +212,7 @@ int run_multi_agent_eval(int argc, char** argv) {
   if (err.empty()) {
     // The arena's size from a measuring dry run of configure (hal/arena_sizing.h), not a formula.
     auto dry_run = std::make_unique<planners::MultiAgentPlanner>();
-    const Status dry = hal::dry_run_arena_bytes(
+    const Status dry = host::dry_run_arena_bytes(
         [&](Arena& arena) { return dry_run->configure(pack, arena, config, &clock); }, &bytes);
     if (dry != Status::kOk)
       err = std::string(pack_path) + ": not a usable planner pack (" + status_name(dry) + ")";

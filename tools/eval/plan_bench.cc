@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "closed_loop.h"
 #include "commands.h"
 #include "eval_common.h"

@@ -14,7 +14,7 @@ add_library(xd_inspect STATIC
   src/survey_pictures.cc)
 xd_target_defaults(xd_inspect)
 target_include_directories(xd_inspect PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(xd_inspect PUBLIC xd_inspect_io xd_planners xd_drone_sim xd_rtcore PRIVATE PkgConfig::CBC xd_hal xd_sim_io
+target_link_libraries(xd_inspect PUBLIC xd_inspect_io xd_planners xd_drone_sim xd_rtcore PRIVATE PkgConfig::CBC xd_hal xd_host xd_sim_io
   xd_alloc_counter)
 # CGAL stays in one translation unit (about 12 s and 1.1 GB to compile).
 find_package(CGAL 5.5 REQUIRED)
@@ -30,4 +30,4 @@ target_sources(xdtool PRIVATE
 target_include_directories(xdtool PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../sim)
 target_compile_definitions(xdtool PRIVATE XD_TOOL_INSPECT=1)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)  # survey's JSON
-target_link_libraries(xdtool PRIVATE xd_drone_sim xd_inspect xd_cli nlohmann_json::nlohmann_json)
+target_link_libraries(xdtool PRIVATE xd_drone_sim xd_inspect xd_host_cli nlohmann_json::nlohmann_json)

@@ -5,7 +5,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/sim/bridge.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/drone_data.h"

@@ -13,7 +13,7 @@
 
 #include "commands.h"
 #include "xd/hal/posix_clock.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/inspect/inputs.h"
 #include "xd/inspect/iris.h"
 #include "xd/inspect/mission_file.h"

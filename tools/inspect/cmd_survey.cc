@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/inspect/inputs.h"
 #include "xd/inspect/output_file.h"
 #include "xd/inspect/survey.h"

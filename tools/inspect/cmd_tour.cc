@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/inspect/exact_tour.h"
 #include "xd/inspect/inputs.h"
 #include "xd/inspect/iris.h"
@@ -106,7 +106,7 @@ int run_tour(int argc, char** argv) {
     pois = inspect::random_pois(inst, static_cast<uint32_t>(pois_n), seed);
   } else if (!opt.poi_list.empty()) {
     std::vector<uint8_t> bytes;
-    const std::string why = hal::read_whole_file(opt.poi_list, kMaxPoiListBytes, &bytes);
+    const std::string why = host::read_whole_file(opt.poi_list, kMaxPoiListBytes, &bytes);
     if (!why.empty()) {
       std::fprintf(stderr, "tour: --poi-list %s\n", why.c_str());
       return 2;

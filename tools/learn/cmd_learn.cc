@@ -22,10 +22,11 @@
 #include "quantizer.h"
 #include "schedule.h"
 #include "trainers.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/planners/compositional_sampler.h"
 #include "xd/planners/denoiser_layout.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/decimal.h"
+#include "xd/host/file_reader.h"
 #include "xd/planners/planner_pack.h"
 
 #if __has_include("xd/sim/dataset_io.h")
@@ -40,7 +41,7 @@ namespace {
 namespace dl = planners::denoiser;
 using learn::FloatNet;
 
-// A learning command's options: declared with their ranges for CLI11 (xd_cli.h: ranges in --help
+// A learning command's options: declared with their ranges for CLI11 (xd/host/cli.h: ranges in --help
 // and in the errors, overflow and NaN refused); the given ones land in Args as checked text.
 struct Args {
   std::map<std::string, std::string> kv;
@@ -191,12 +192,24 @@ bool parse(const char* command, const char* description, const std::vector<Optio
   return true;
 }
 
-// "synthetic:corridor[:episodes]" makes the test corridor; anything else is a dataset file.
+// "synthetic:corridor[:episodes]" makes the test corridor (episodes 1..kMaxCorridorEpisodes,
+// default 400); anything else is a dataset file.
+constexpr uint64_t kMaxCorridorEpisodes = 100000;  // 200 rows each: 2e7 rows, about 1 GB
 bool load_data(const std::string& spec, sim::Dataset* out, const char* cmd) {
-  if (spec.rfind("synthetic:corridor", 0) == 0) {
-    const size_t colon = spec.find(':', 10);
-    const uint32_t eps = colon == std::string::npos ? 400 : static_cast<uint32_t>(std::atoi(spec.c_str() + colon + 1));
-    *out = learn::make_corridor_dataset(eps == 0 ? 400 : eps, 200, 7);
+  const std::string corridor = "synthetic:corridor";
+  if (spec.rfind("synthetic:", 0) == 0) {
+    uint64_t episodes = 400;
+    if (spec != corridor) {
+      const std::string why =
+          spec.rfind(corridor + ":", 0) == 0
+              ? host::parse_decimal(spec.substr(corridor.size() + 1), 1, kMaxCorridorEpisodes, &episodes)
+              : "the only synthetic data set is synthetic:corridor[:episodes]";
+      if (!why.empty()) {
+        std::fprintf(stderr, "%s: --data %s: %s\n", cmd, spec.c_str(), why.c_str());
+        return false;
+      }
+    }
+    *out = learn::make_corridor_dataset(static_cast<uint32_t>(episodes), 200, 7);
     return true;
   }
 #if defined(XD_LEARN_HAVE_DATASET_IO)
@@ -247,7 +260,7 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
 // training-step count.
 std::string net_from_pack(const std::string& path, uint32_t section, FloatNet* net) {
   std::vector<uint8_t> bytes;  // operator new storage: aligned well beyond the 4 bytes packs need
-  const std::string read_error = hal::read_whole_file(path, hal::kMaxPackFileBytes, &bytes);
+  const std::string read_error = host::read_whole_file(path, host::kMaxPackFileBytes, &bytes);
   if (!read_error.empty()) return read_error;
   planners::PlannerPack pack;
   if (pack.open(ByteSpan(bytes.data(), bytes.size())) != Status::kOk) return path + ": " + pack.error();

@@ -1,20 +1,14 @@
 #include "cli_args.h"
 
-#include <cerrno>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
+
+#include "xd/host/decimal.h"
 
 namespace xd::tool {
 
 bool parse_u64(const char* text, uint64_t* out) {
-  if (text == nullptr || *text == '\0' || *text == '-' || *text == '+' || *text == ' ') return false;
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(text, &end, 10);
-  if (errno == ERANGE || *end != '\0') return false;  // 2^64 and beyond: refused, not clamped
-  *out = v;
-  return true;
+  return text != nullptr && host::parse_decimal(text, 0, UINT64_MAX, out).empty();
 }
 
 double monotonic_s() {

@@ -1,4 +1,4 @@
-// What the xdtool commands share besides their CLI11 options (tools/cli/xd_cli.h): a decimal
+// What the xdtool commands share besides their CLI11 options (host/include/xd/host/cli.h): a decimal
 // reader for numbers inside input files, and a progress bar.
 #pragma once
 #include <stdint.h>
@@ -7,7 +7,7 @@
 
 namespace xd::tool {
 
-// A whole decimal number in 0 .. 2^64 - 1; false for anything else (overflow included).
+// A whole decimal number in 0 .. 2^64 - 1 (xd::host::parse_decimal); false for anything else.
 bool parse_u64(const char* text, uint64_t* out);
 
 // "\r[#####.....]  45%  2250/5000 episodes  3.1 s" on stderr, redrawn at most per percent.

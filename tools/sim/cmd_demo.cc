@@ -12,7 +12,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/oracle.h"

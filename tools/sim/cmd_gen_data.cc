@@ -6,7 +6,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/sim/car_data.h"
 #include "xd/sim/dataset_gen.h"
 #include "xd/sim/dataset_io.h"

@@ -6,7 +6,7 @@
 
 #include "cli_args.h"
 #include "commands.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/json.h"
 #include "xd/sim/problems_json.h"

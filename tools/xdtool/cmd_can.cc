@@ -13,8 +13,8 @@
 #include "commands.h"
 #include "xd/hal/can_protocol.h"
 #include "xd/hal/candump_format.h"
-#include "xd/hal/file_reader.h"
-#include "xd_cli.h"
+#include "xd/host/file_reader.h"
+#include "xd/host/cli.h"
 #if defined(__linux__)
 #include "xd/hal/socketcan.h"
 #endif
@@ -179,7 +179,7 @@ int run_encode(const std::string& command, unsigned mission, const std::string& 
 
 int run_decode(const std::string& path) {
   std::vector<uint8_t> text;
-  const std::string err = hal::read_whole_file(path, hal::kMaxLogFileBytes, &text);
+  const std::string err = host::read_whole_file(path, host::kMaxLogFileBytes, &text);
   if (!err.empty()) {
     std::fprintf(stderr, "can decode: %s\n", err.c_str());
     return 1;
@@ -243,12 +243,13 @@ int run_can(int argc, char** argv) {
   unsigned mission = 0, counter = 0;
   enc->add_option("--command", command, "set_goal | start | abort")->required()
       ->check(CLI::IsMember({"set_goal", "start", "abort"}));
-  enc->add_option("--mission", mission, "mission id")->required()->check(CLI::Range(0u, 255u));
+  enc->add_option("--mission", mission, "mission id")->required()->transform(xd::cli::integer(0, 255));
   enc->add_option("--goal", goal, "X,Y in metres, each in -60..60 (set_goal)");
   enc->add_option("--counter", counter,
                   "the stream's rolling counter: one more than the last command sent (the planner "
                   "drops a repeated counter as a duplicate)")
-      ->check(CLI::Range(0u, 255u))->capture_default_str();
+      ->transform(xd::cli::integer(0, 255))
+      ->capture_default_str();
   enc->add_option("--interface", ifname, "interface named in the printed cansend line")->capture_default_str();
   enc->add_option("--send", send_on, "send the frame on this SocketCAN interface instead of printing it");
   CLI::App* dec = app.add_subcommand("decode", "a candump -L log -> readable lines with the DBC's names");

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "commands.h"
-#include "xd_cli.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/cli.h"
+#include "xd/host/file_reader.h"
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
 
@@ -117,7 +117,7 @@ int run_inspect(int argc, char** argv) {
   const char* file = file_arg.c_str();
   const char* graph_json = graph_json_arg.empty() ? nullptr : graph_json_arg.c_str();
   std::vector<uint8_t> bytes;
-  const std::string read_error = hal::read_whole_file(file, hal::kMaxDatasetFileBytes, &bytes);
+  const std::string read_error = host::read_whole_file(file, host::kMaxDatasetFileBytes, &bytes);
   if (!read_error.empty()) {
     std::fprintf(stderr, "inspect: %s\n", read_error.c_str());
     return 1;

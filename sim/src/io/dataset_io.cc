@@ -1,6 +1,7 @@
 #include "xd/sim/dataset_io.h"
 
-#include "xd/hal/file_reader.h"
+#include "xd/host/atomic_file.h"
+#include "xd/host/file_reader.h"
 
 #include <cmath>
 #include <cstdio>
@@ -243,23 +244,24 @@ Status decode_dataset(ByteSpan bytes, Dataset* out, std::string* error) {
 }
 
 bool read_file_bytes(const std::string& path, std::vector<uint8_t>* out) {
-  return hal::read_whole_file(path, hal::kMaxDatasetFileBytes, out).empty();
+  return host::read_whole_file(path, host::kMaxDatasetFileBytes, out).empty();
 }
 
 bool write_file_bytes(const std::string& path, const void* data, size_t size) {
-  return hal::write_whole_file(path, data, size).empty();
+  return host::write_file_atomically(path, data, size).empty();
 }
 
 Status write_dataset_file(const std::string& path, const Dataset& d, DatasetFormat format, std::string* error) {
   std::vector<uint8_t> bytes;
   XD_RETURN_IF_ERROR(format == DatasetFormat::kXdds ? encode_xdds(d, &bytes, error) : encode_npz(d, &bytes, error));
-  if (!write_file_bytes(path, bytes.data(), bytes.size())) return fail(error, Status::kIoError, "cannot write " + path);
+  const std::string write_error = host::write_file_atomically(path, bytes.data(), bytes.size());
+  if (!write_error.empty()) return fail(error, Status::kIoError, write_error);
   return Status::kOk;
 }
 
 Status read_dataset_file(const std::string& path, Dataset* out, std::string* error) {
   std::vector<uint8_t> bytes;
-  const std::string read_error = hal::read_whole_file(path, hal::kMaxDatasetFileBytes, &bytes);
+  const std::string read_error = host::read_whole_file(path, host::kMaxDatasetFileBytes, &bytes);
   if (!read_error.empty()) return fail(error, Status::kIoError, read_error);
   std::string why;
   const Status s = decode_dataset(ByteSpan(bytes.data(), bytes.size()), out, &why);

@@ -7,4 +7,4 @@ add_library(xd_inspect_io STATIC
   src/output_file.cc)
 xd_target_defaults(xd_inspect_io)
 target_include_directories(xd_inspect_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(xd_inspect_io PUBLIC xd_planners xd_rtcore PRIVATE xd_hal)
+target_link_libraries(xd_inspect_io PUBLIC xd_planners xd_rtcore PRIVATE xd_host)

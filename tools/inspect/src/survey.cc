@@ -6,7 +6,7 @@
 #include <cstring>
 
 #include "alloc_counter.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/inspect/exact_tour.h"
 #include "xd/inspect/inputs.h"
@@ -96,7 +96,7 @@ std::unique_ptr<SurveyContext> SurveyContext::open(const std::string& pack_path,
                                                    std::string* error) {
   std::unique_ptr<SurveyContext> ctx(new SurveyContext);
   Impl& s = *ctx->impl_;
-  *error = hal::read_whole_file(pack_path, hal::kMaxPackFileBytes, &s.pack_bytes);
+  *error = host::read_whole_file(pack_path, host::kMaxPackFileBytes, &s.pack_bytes);
   if (!error->empty()) return nullptr;
   const ByteSpan bytes(s.pack_bytes.data(), s.pack_bytes.size());
   planners::PlannerConfig config;

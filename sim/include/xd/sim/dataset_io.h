@@ -51,7 +51,8 @@ inline bool load_dataset_file(const std::string& path, Dataset* out, std::string
   return read_dataset_file(path, out, error) == Status::kOk;
 }
 
-// Reads or writes a whole file; false on any I/O failure.
+// Reads (xd/host/file_reader.h) or writes (xd/host/atomic_file.h: temporary file, then rename) a
+// whole file; false on any I/O failure.
 bool read_file_bytes(const std::string& path, std::vector<uint8_t>* out);
 bool write_file_bytes(const std::string& path, const void* data, size_t size);
 

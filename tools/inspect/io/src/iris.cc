@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/inspect/inputs.h"
 #include "xd/inspect/output_file.h"
 #include "xd/rtcore/random.h"
@@ -189,12 +189,12 @@ Status parse_iris(std::string_view vertex_text, std::string_view edge_text, cons
 Status read_iris(const std::string& prefix, IrisInstance* out, std::string* error) {
   const std::string vfile = prefix + "_vertex", efile = prefix + "_edge", cfile = prefix + "_conf";
   std::vector<uint8_t> vbytes, ebytes, cbytes;
-  std::string why = hal::read_whole_file(vfile, kMaxIrisFileBytes, &vbytes);
-  if (why.empty()) why = hal::read_whole_file(efile, kMaxIrisFileBytes, &ebytes);
+  std::string why = host::read_whole_file(vfile, kMaxIrisFileBytes, &vbytes);
+  if (why.empty()) why = host::read_whole_file(efile, kMaxIrisFileBytes, &ebytes);
   // The conf file is optional: absent is fine, anything else goes through the reader's checks.
   struct stat st;
   const bool has_conf = stat(cfile.c_str(), &st) == 0 || errno != ENOENT;
-  if (why.empty() && has_conf) why = hal::read_whole_file(cfile, kMaxIrisFileBytes, &cbytes);
+  if (why.empty() && has_conf) why = host::read_whole_file(cfile, kMaxIrisFileBytes, &cbytes);
   if (!why.empty()) {
     if (error != nullptr) *error = why;
     return Status::kIoError;

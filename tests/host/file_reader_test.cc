@@ -1,6 +1,8 @@
-// The one bounded file reader of the host tools (issue 13: `xdtool inspect /tmp` aborted,
-// `inspect /dev/zero` hung while its memory grew, a 200 MB problem file was read whole first).
-#include "xd/hal/file_reader.h"
+// The one bounded file reader of the host tools (`xdtool inspect /tmp` aborted, `inspect
+// /dev/zero` hung while its memory grew, a 200 MB problem file was read whole first).
+#include "xd/host/file_reader.h"
+
+#include "xd/host/atomic_file.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -9,17 +11,18 @@
 #include <cstdio>
 #include <string>
 
-namespace xd::hal {
+namespace xd::host {
 namespace {
 
 std::string temp_path(const char* name) {
   const char* dir = getenv("TMPDIR");
-  return std::string(dir != nullptr ? dir : "/tmp") + "/xd_file_reader_" + std::to_string(getpid()) + "_" + name;
+  return std::string(dir != nullptr ? dir : "/tmp") + "/xd_file_reader_" + std::to_string(getpid()) + "_" +
+         name;
 }
 
 TEST(FileReader, ReadsARegularFileWhole) {
   const std::string path = temp_path("ok");
-  ASSERT_EQ(write_whole_file(path, "hello", 5), "");
+  ASSERT_EQ(write_file_atomically(path, "hello", 5), "");
   std::vector<uint8_t> bytes;
   EXPECT_EQ(read_whole_file(path, 5, &bytes), "");
   EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "hello");
@@ -33,7 +36,8 @@ TEST(FileReader, RefusesDirectoriesDevicesAndFifosBeforeReading) {
   EXPECT_TRUE(bytes.empty());
   const std::string fifo = temp_path("fifo");
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
-  EXPECT_NE(read_whole_file(fifo, 1 << 20, &bytes).find("is a FIFO"), std::string::npos);  // and does not block
+  EXPECT_NE(read_whole_file(fifo, 1 << 20, &bytes).find("is a FIFO"),
+            std::string::npos);  // and does not block
   unlink(fifo.c_str());
   EXPECT_NE(read_whole_file(temp_path("missing"), 1 << 20, &bytes).find("cannot open"), std::string::npos);
 }
@@ -51,10 +55,5 @@ TEST(FileReader, RefusesAFileOverTheLimitWithoutReadingIt) {
   unlink(path.c_str());
 }
 
-TEST(FileReader, AFailedWriteIsReported) {
-  EXPECT_NE(write_whole_file("/proc/xd-no-such-dir/out.svg", "x", 1), "");
-  EXPECT_NE(write_whole_file("/dev/full", "x", 1).find("cannot"), std::string::npos);
-}
-
 }  // namespace
-}  // namespace xd::hal
+}  // namespace xd::host

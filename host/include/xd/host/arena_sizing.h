@@ -10,7 +10,7 @@
 
 #include "xd/rtcore/arena.h"
 
-namespace xd::hal {
+namespace xd::host {
 
 // configure: Status(Arena&), configuring a throwaway component. Errors: configure's own, and
 // kArenaFull when max_bytes do not suffice.
@@ -30,4 +30,4 @@ Status dry_run_arena_bytes(Configure&& configure, size_t* bytes, size_t max_byte
   }
 }
 
-}  // namespace xd::hal
+}  // namespace xd::host

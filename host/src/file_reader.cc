@@ -1,4 +1,4 @@
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -6,7 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-namespace xd::hal {
+namespace xd::host {
 namespace {
 
 std::string kind_of(mode_t mode) {
@@ -41,7 +41,8 @@ std::string read_whole_file(const std::string& path, size_t max_bytes, std::vect
   const uint64_t size = static_cast<uint64_t>(st.st_size);
   if (size > max_bytes) {
     close(fd);
-    return path + ": " + std::to_string(size) + " bytes, over the limit of " + std::to_string(max_bytes) + " bytes";
+    return path + ": " + std::to_string(size) + " bytes, over the limit of " + std::to_string(max_bytes) +
+           " bytes";
   }
   out->resize(static_cast<size_t>(size));
   size_t done = 0;
@@ -62,23 +63,4 @@ std::string read_whole_file(const std::string& path, size_t max_bytes, std::vect
   return "";
 }
 
-std::string write_whole_file(const std::string& path, const void* data, size_t size) {
-  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return errno_reason(path, "cannot create");
-  const uint8_t* p = static_cast<const uint8_t*>(data);
-  size_t done = 0;
-  while (done < size) {
-    const ssize_t n = write(fd, p + done, size - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      std::string why = errno_reason(path, "cannot write");
-      close(fd);
-      return why;
-    }
-    done += static_cast<size_t>(n);
-  }
-  if (close(fd) != 0) return errno_reason(path, "cannot close");
-  return "";
-}
-
-}  // namespace xd::hal
+}  // namespace xd::host

@@ -2,9 +2,11 @@
 // xd_vehicle_sim): CLI11 (Debian libcli11-dev), every number with its range in --help and in
 // the error, and exit code 2 for a usage error, 0 after --help. Host only (CLI11 throws).
 //
-// Numbers: integer() and real() below, not CLI::Range alone. CLI11 2.1 reads integers with
-// strtoull base 0 and no overflow check (2^64 becomes 2^64 - 1, -1 wraps, 010 is octal 8), and
-// its Range lets NaN through (every comparison with it is false).
+// Integers: integer() below (xd/host/decimal.h), never CLI::Range alone. CLI11 2.1 reads
+// integers with strtoull base 0 and no overflow check (2^64 becomes 2^64 - 1, -1 wraps, 010 is
+// octal 8). parse() refuses to run a command that declares an integer option without it, so a
+// new option cannot slip past. Reals: real(), which also refuses NaN (CLI::Range lets it through:
+// every comparison with it is false).
 #pragma once
 #include <cerrno>
 #include <cmath>
@@ -14,6 +16,8 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+
+#include "xd/host/decimal.h"
 
 namespace xd::cli {
 
@@ -35,23 +39,44 @@ inline const CLI::Validator& finite() {
   return v;
 }
 
-// A whole decimal number in [lo, hi]: no sign, no other base, overflow refused. A transform
-// (option->transform(integer(...))): it rewrites the text without leading zeros, so that CLI11's
-// own conversion reads the same number. Error: "Value X not in range LO to HI".
+// The name integer() gives its validator; parse() looks for it on every integer option.
+constexpr const char* kIntegerValidatorName = "XD_DECIMAL";
+
+// A whole decimal number in [lo, hi] (xd::host::parse_decimal: no sign, no other base, no
+// suffix, overflow refused). A transform (option->transform(integer(...))): it rewrites the text
+// without leading zeros, so that CLI11's own conversion reads the same number; a range wider than
+// the option's type is refused by that conversion, never wrapped. Errors: "Value X not in range
+// LO to HI", "Value X not in range LO to HI: decimal digits only".
 inline CLI::Validator integer(uint64_t lo, uint64_t hi) {
-  return CLI::Validator(
+  CLI::Validator v(
       [lo, hi](std::string& text) -> std::string {
-        const std::string refused =
-            "Value " + text + " not in range " + std::to_string(lo) + " to " + std::to_string(hi);
-        if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return refused;
-        errno = 0;
-        char* end = nullptr;
-        const unsigned long long x = std::strtoull(text.c_str(), &end, 10);
-        if (errno == ERANGE || *end != '\0' || x < lo || x > hi) return refused;
+        uint64_t x = 0;
+        const std::string why = xd::host::parse_decimal(text, lo, hi, &x);
+        if (!why.empty()) return why;
         text = std::to_string(x);
         return std::string();
       },
       "[" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+  v.name(kIntegerValidatorName);
+  return v;
+}
+
+// The first option of `app` or its subcommands that CLI11 would read as an integer but that has
+// no integer() validator, or nullptr.
+inline const CLI::Option* unchecked_integer_option(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    const std::string type = option->get_type_name();
+    if (type.rfind("INT", 0) != 0 && type.rfind("UINT", 0) != 0) continue;
+    try {
+      option->get_validator(kIntegerValidatorName);
+    } catch (const CLI::OptionNotFound&) {
+      return option;
+    }
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    if (const CLI::Option* option = unchecked_integer_option(*sub)) return option;
+  }
+  return nullptr;
 }
 
 // A finite number in [lo, hi] (the whole text a decimal or exponent number). Errors: "Value X
@@ -75,8 +100,16 @@ inline CLI::Validator real(double lo, double hi) {
 }
 
 // Parses; false when the caller must return *exit_code now (help printed: 0; a usage error
-// printed as "<program>: <what>" with a pointer to --help: 2).
+// printed as "<program>: <what>" with a pointer to --help: 2; an integer option declared without
+// integer(): 70).
 inline bool parse(CLI::App& app, int argc, char** argv, int* exit_code) {
+  if (const CLI::Option* option = unchecked_integer_option(app)) {
+    // A programming error, found by any run of the command (its tests run it).
+    std::fprintf(stderr, "%s: internal error: integer option %s is not read by xd::cli::integer\n",
+                 app.get_name().c_str(), option->get_name().c_str());
+    *exit_code = 70;  // EX_SOFTWARE
+    return false;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
