@@ -1,6 +1,12 @@
 # libFuzzer targets (clang). Each runs as a bounded CTest test: XD_FUZZ_SECONDS per target.
 set(XD_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
 
+# The CRC loops are a checksum: their comparisons teach the fuzzer nothing, and their trace-cmp
+# callbacks took over 60 % of the pack fuzzer's time (perf, every input CRC'd 3-6 times). Edge
+# coverage and the sanitizers stay on.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/rtcore/src/hash.cc DIRECTORY ${PROJECT_SOURCE_DIR}/rtcore
+  PROPERTIES COMPILE_OPTIONS "-fno-sanitize-coverage=trace-cmp")
+
 # xd_add_fuzzer(name SOURCES ... LIBS ... [SEEDS dir] [ARGS libFuzzer flags]): SEEDS is an extra
 # read-only corpus (e.g. the shipped packs), ARGS extra flags (e.g. -max_len for big inputs).
 function(xd_add_fuzzer name)
@@ -21,9 +27,11 @@ endfunction()
 xd_add_fuzzer(fuzz_blob_reader SOURCES blob_reader_fuzz.cc LIBS xd_rtcore)
 xd_add_fuzzer(fuzz_can_decoder SOURCES can_decoder_fuzz.cc LIBS xd_can_protocol)
 xd_add_fuzzer(fuzz_candump_parse SOURCES candump_parse_fuzz.cc LIBS xd_can_protocol)
-# Seeded with the shipped packs (1.3-1.6 MB each): configure() and plan() on real networks.
-xd_add_fuzzer(fuzz_planner_pack SOURCES planner_pack_fuzz.cc LIBS xd_planners
-  SEEDS ${PROJECT_SOURCE_DIR}/packs ARGS -max_len=2097152 -timeout=60)
+# Seeded with small synthetic packs (tests/fuzz/corpus/fuzz_planner_pack/synthetic-*.xdp, 35-160
+# KB, written by tests/planners/fuzz_pack_seeds.cc): configure() and plan() run hundreds
+# of times per second. The shipped packs (1.3-1.6 MB) ran ~1.4 times per second; give them as an
+# extra corpus directory for a deep run on real networks (docs/hardening.md).
+xd_add_fuzzer(fuzz_planner_pack SOURCES planner_pack_fuzz.cc LIBS xd_planners ARGS -max_len=262144 -timeout=60)
 xd_add_fuzzer(fuzz_sim_io SOURCES sim_io_fuzz.cc LIBS xd_sim_io)
 xd_add_fuzzer(fuzz_inspection_mission SOURCES inspection_mission_fuzz.cc LIBS xd_planners)
 # The inspect commands' inputs (tools/inspect/io): IRIS files; POI lists, counts, envs and

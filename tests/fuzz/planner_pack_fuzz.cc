@@ -5,9 +5,9 @@
 //   - the input as it is, and re-sealed with valid CRCs, so the structural checks behind the
 //     CRCs are reached whatever the mutation did;
 //   - a structure-aware mutator (LLVMFuzzerCustomMutator): on a blob it mutates inside one
-//     section (or, 1 time in 8, the header and section table) and re-seals every CRC, so real
-//     packs (packs/*.xdp, passed as a seed corpus by CTest) are mutated deep inside their
-//     networks, graph and schedule instead of being rejected at the first CRC.
+//     section (or, 1 time in 8, the header and section table) and re-seals every CRC, so the
+//     seeds (small synthetic packs from the real exporter, tests/fuzz/corpus) are mutated deep
+//     inside their networks, graph and schedule instead of being rejected at the first CRC.
 // plan() runs under a budget on a clock that counts its own reads, so every input is bounded.
 #include <stddef.h>
 #include <stdint.h>

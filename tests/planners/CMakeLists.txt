@@ -13,6 +13,17 @@ if(TARGET xd_learn)
     LIBS xd_planners xd_learn LABELS "planners;asan")
 endif()
 
+# The planner-pack fuzzer's seeds (tests/fuzz/corpus/fuzz_planner_pack/synthetic-*.xdp): small
+# synthetic packs from the real exporter; the committed ones must equal what it writes today.
+if(TARGET xd_learn)
+  add_executable(xd_fuzz_pack_seeds fuzz_pack_seeds.cc synthetic_pack.cc)
+  xd_target_defaults(xd_fuzz_pack_seeds)
+  target_link_libraries(xd_fuzz_pack_seeds PRIVATE xd_planners xd_learn xd_host)
+  add_test(NAME fuzz_pack_seeds_current
+    COMMAND bash -c "out=$(mktemp -d) && trap 'rm -rf $out' EXIT && $<TARGET_FILE:xd_fuzz_pack_seeds> $out >/dev/null && for f in $out/*.xdp; do cmp $f ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack/$(basename $f) || exit 1; done")
+  set_tests_properties(fuzz_pack_seeds_current PROPERTIES LABELS "planners;fuzz-seeds" TIMEOUT 60)
+endif()
+
 # The onboard covering-tour solver and the inspection mission file (issue 10).
 xd_add_test(planners_covering_tour_test
   SOURCES covering_tour_test.cc inspection_flight_test.cc

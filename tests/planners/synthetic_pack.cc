@@ -13,10 +13,10 @@
 namespace xd::test {
 
 std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments,
-                                uint32_t state_dim) {
+                                uint32_t state_dim, uint32_t diffusion_steps) {
   namespace L = planners::denoiser;
   constexpr uint32_t kTdrDim = 8;
-  constexpr uint32_t kSteps = 512;
+  const uint32_t kSteps = diffusion_steps;
   if (state_dim < 2 || state_dim > kTdrDim) return "state_dim must be 2..8";
   const uint32_t position_dims = state_dim < 3 ? state_dim : 3;
   const L::Layout layout = L::layout_for(state_dim);
@@ -85,7 +85,7 @@ std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, 
   m.overlap_knots = L::kOverlapKnots;
   m.default_segments_k = segments;
   m.diffusion_steps_t = kSteps;
-  m.default_ddim_steps = 10;
+  m.default_ddim_steps = kSteps < 10 ? kSteps : 10;
   m.time_embed_dim = L::kTimeEmbedDim;
   m.graph_k = in.graph.knn_k;
   m.graph_alpha = in.graph.alpha;

@@ -18,8 +18,10 @@ std::string build_open_square_pack(std::vector<uint8_t>* bytes, uint32_t vertice
 // The same in state_dim dimensions (2..8): the first min(D, 3) span a 10 m box as above, the
 // rest are velocity-like (normalised over [-1, 1], near 0 in the data, 1 TDR unit per unit).
 // With D = 6 it has the drone's (p, v) shape; the planner must handle it with no other change.
+// diffusion_steps: the schedule's T (its time embedding is T x 32 floats: the planner-pack
+// fuzzer's seeds use a small T to stay a few KB).
 std::string build_open_box_pack(std::vector<uint8_t>* bytes, uint32_t vertices, uint32_t segments,
-                                uint32_t state_dim);
+                                uint32_t state_dim, uint32_t diffusion_steps = 512);
 
 // A distilled-student pack of the open square made by the real writer (learn::build_student_pack):
 // the teacher's constant-output denoiser re-quantized as the "student" (so it plans what the
