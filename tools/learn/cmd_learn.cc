@@ -114,10 +114,8 @@ bool fill_parallel(const Args& a, const char* cmd, learn::TrainCommon* c) {
     const std::string master = a.get("master");
     const size_t colon = master.rfind(':');
     const std::string port_text = colon == std::string::npos ? "" : master.substr(colon + 1);
-    char* end = nullptr;
-    const unsigned long port = std::strtoul(port_text.c_str(), &end, 10);
-    if (colon == 0 || colon == std::string::npos || port_text.empty() || *end != '\0' ||
-        port_text.find_first_not_of("0123456789") != std::string::npos || port < 1 || port > 65535) {
+    uint64_t port = 0;
+    if (colon == 0 || colon == std::string::npos || !host::parse_decimal(port_text, 1, 65535, &port).empty()) {
       std::fprintf(stderr, "%s: --master must be HOST:PORT with a port in 1..65535 (got '%s')\n", cmd,
                    master.c_str());
       return false;
