@@ -39,7 +39,7 @@ xd_target_defaults(xd_map)
 target_include_directories(xd_map PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(xd_map PUBLIC xd_rtcore PRIVATE xd_hal PkgConfig::YAML PNG::PNG)
+target_link_libraries(xd_map PUBLIC xd_rtcore PRIVATE xd_host PkgConfig::YAML PNG::PNG)
 
 if(XD_BUILD_HOST)
   find_package(box2d 2.4 REQUIRED)

@@ -146,6 +146,7 @@ int main(int argc, char** argv) {
                  "medium | large | giant (OGBench PointMaze layouts); --world maze needs it")
       ->check(CLI::IsMember({"medium", "large", "giant"}));
   app.add_option("--bridge-seed", bridge_seed, "--world drone: the bridge's generator seed")
+      ->transform(xd::cli::integer(0, UINT64_MAX))
       ->capture_default_str();
   app.add_option("--start", start_args,
                  "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once")

@@ -18,6 +18,7 @@ endif()
 if(TARGET xd_learn)
   add_executable(xd_fuzz_pack_seeds fuzz_pack_seeds.cc synthetic_pack.cc)
   xd_target_defaults(xd_fuzz_pack_seeds)
+  target_include_directories(xd_fuzz_pack_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(xd_fuzz_pack_seeds PRIVATE xd_planners xd_learn xd_host)
   add_test(NAME fuzz_pack_seeds_current
     COMMAND bash -c "out=$(mktemp -d) && trap 'rm -rf $out' EXIT && $<TARGET_FILE:xd_fuzz_pack_seeds> $out >/dev/null && for f in $out/*.xdp; do cmp $f ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack/$(basename $f) || exit 1; done")

@@ -11,7 +11,7 @@
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/map_file.h"
 #include "xd/sim/maze_world.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 
 namespace xd::tool {
 namespace {

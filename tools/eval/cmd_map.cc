@@ -8,12 +8,13 @@
 #include "commands.h"
 #include "map_problems.h"
 #include "optimal_steps.h"
-#include "xd/hal/file_reader.h"
+#include "xd/host/atomic_file.h"
+#include "xd/host/file_reader.h"
 #include "xd/sim/map_file.h"
 #include "xd/sim/maze_world.h"
 #include "xd/sim/problems_json.h"
 #include "xd/sim/svg_plot.h"
-#include "xd_cli.h"
+#include "xd/host/cli.h"
 
 namespace xd::tool {
 namespace {
@@ -83,7 +84,7 @@ int run_map(int argc, char** argv) {
   sim::ProblemFile problems;
   if (!opt.problems.empty()) {
     std::vector<uint8_t> text;
-    std::string read_err = hal::read_whole_file(opt.problems, hal::kMaxProblemFileBytes, &text);
+    std::string read_err = host::read_whole_file(opt.problems, host::kMaxProblemFileBytes, &text);
     if (!read_err.empty() || sim::parse_problems_json(reinterpret_cast<const char*>(text.data()), text.size(),
                                                       &problems, &error) != Status::kOk) {
       std::fprintf(stderr, "map: %s: %s\n", opt.problems.c_str(),
@@ -109,7 +110,7 @@ int run_map(int argc, char** argv) {
       return 1;
     }
     const std::string text = sim::write_problems_json(generated);
-    const std::string write_err = hal::write_whole_file(opt.problems_out, text.data(), text.size());
+    const std::string write_err = host::write_file_atomically(opt.problems_out, text.data(), text.size());
     if (!write_err.empty()) {
       std::fprintf(stderr, "map: %s\n", write_err.c_str());
       return 1;
@@ -142,7 +143,7 @@ int run_map(int argc, char** argv) {
                                   map.walls.max_corner().y - map.walls.min_corner().y);
     scene.pixels_per_m = extent > 0 ? std::min(12.0f, 1200.0f / extent) : 12.0f;  // <= ~1200 px wide
     const std::string svg = sim::render_svg(map.walls, scene);
-    const std::string write_err = hal::write_whole_file(opt.svg, svg.data(), svg.size());
+    const std::string write_err = host::write_file_atomically(opt.svg, svg.data(), svg.size());
     if (!write_err.empty()) {
       std::fprintf(stderr, "map: %s\n", write_err.c_str());
       return 1;

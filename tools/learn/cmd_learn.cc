@@ -830,7 +830,7 @@ int run_distill(int argc, char** argv) {
     return exit_code;
   }
   std::vector<uint8_t> source;
-  std::string err = hal::read_whole_file(a.get("pack"), hal::kMaxPackFileBytes, &source);
+  std::string err = host::read_whole_file(a.get("pack"), host::kMaxPackFileBytes, &source);
   planners::PlannerPack pack;
   if (err.empty() && pack.open(ByteSpan(source.data(), source.size())) != Status::kOk) {
     err = a.get("pack") + ": " + pack.error();

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 
 namespace xd::sim {
 namespace {
@@ -125,7 +125,7 @@ Status parse_movingai_map(const char* text, size_t size, double cell_m, Occupanc
 
 Status read_movingai_map(const std::string& path, double cell_m, OccupancyMap* out, std::string* error) {
   std::vector<uint8_t> text;
-  std::string why = hal::read_whole_file(path, kMaxMovingAiFileBytes, &text);
+  std::string why = host::read_whole_file(path, kMaxMovingAiFileBytes, &text);
   if (!why.empty()) return fail(error, Status::kIoError, why);
   const Status s =
       parse_movingai_map(reinterpret_cast<const char*>(text.data()), text.size(), cell_m, out, &why);

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "xd/hal/file_reader.h"
+#include "xd/host/file_reader.h"
 #include "xd/sim/map_image.h"
 
 namespace xd::sim {
@@ -181,7 +181,7 @@ Status ros_map_from_image(const RosMapYaml& yaml, const GrayImage& image, Occupa
 
 Status read_ros_map(const std::string& yaml_path, OccupancyMap* out, std::string* error) {
   std::vector<uint8_t> text;
-  std::string why = hal::read_whole_file(yaml_path, kMaxMapYamlBytes, &text);
+  std::string why = host::read_whole_file(yaml_path, kMaxMapYamlBytes, &text);
   if (!why.empty()) return fail(error, Status::kIoError, why);
   RosMapYaml yaml;
   Status s = parse_ros_map_yaml(reinterpret_cast<const char*>(text.data()), text.size(), &yaml, &why);
@@ -189,7 +189,7 @@ Status read_ros_map(const std::string& yaml_path, OccupancyMap* out, std::string
   std::filesystem::path image_path(yaml.image);
   if (image_path.is_relative()) image_path = std::filesystem::path(yaml_path).parent_path() / image_path;
   std::vector<uint8_t> bytes;
-  why = hal::read_whole_file(image_path.string(), kMaxMapImageBytes, &bytes);
+  why = host::read_whole_file(image_path.string(), kMaxMapImageBytes, &bytes);
   if (!why.empty()) return fail(error, Status::kIoError, yaml_path + ": image: " + why);
   GrayImage image;
   s = decode_map_image(bytes.data(), bytes.size(), &image, &why);
