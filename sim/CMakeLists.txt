@@ -71,7 +71,7 @@ if(XD_BUILD_HOST)
   target_include_directories(xd_car_sim SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
   target_link_libraries(xd_car_sim PUBLIC xd_sim xd_planners xd_rtcore box2d::box2d PRIVATE ${XD_OMPL_LIBRARY})
 
-  # The drone inspection world (issue 10): bridge mesh, point-mass drones, libccd collisions,
+  # The drone inspection world: bridge mesh, point-mass drones, libccd collisions,
   # drone datasets and pictures. Its own target so that the maze build does not change.
   find_package(ccd 2.0 REQUIRED)
   xd_add_library(xd_drone_sim STATIC ALIAS drone_sim

@@ -1,5 +1,5 @@
 // DaemonCore <-> VehicleSimCore in closed loop on the in-process SimBus, with a ManualClock:
-// the daemon's logic and every fault case of issue 6 without a kernel. The planner runs on
+// the daemon's logic and every link fault case without a kernel. The planner runs on
 // the synthetic open-square pack (tests/planners/synthetic_pack.h: TDR distance = metres,
 // 0..10 m); the vehicle is the Box2D point in the medium maze's open 2 x 2-cell corner
 // (x, y in [-1.3, 5.3]), where that pack's straight plans are collision-free.
@@ -405,7 +405,7 @@ TEST_F(ClosedLoop, APlannerRestartStopsTheVehicleUntilTheNewDaemonStreams) {
 
 // GIVEN a plan that takes 2 s WHEN the mission starts THEN, while it runs, the daemon keeps
 // its nominal output rates (hold setpoints 50 Hz, PlanStatus and heartbeat 10 Hz) and the
-// vehicle holds still; then the plan is flown. (Issue 13: nothing went out during a plan.)
+// vehicle holds still; then the plan is flown. (Before the fix: nothing went out during a plan.)
 TEST_F(ClosedLoop, OutputsKeepTheirRatesDuringALongPlan) {
   run_until([] { return false; }, 200000);
   daemon_->worker->delay_us = 2000000;
@@ -429,7 +429,7 @@ TEST_F(ClosedLoop, OutputsKeepTheirRatesDuringALongPlan) {
 
 // GIVEN a plan that takes 3 s WHEN the vehicle goes silent during it THEN the stop comes within
 // the bound (state timeout + a loop), not after the plan; the plan's result is dropped; the
-// daemon resumes once the vehicle is back. (Issue 13: the 300 ms bound was printed, not enforced.)
+// daemon resumes once the vehicle is back. (Before the fix: the 300 ms bound was printed, not enforced.)
 TEST_F(ClosedLoop, ASilentVehicleDuringALongPlanIsStoppedWithinTheBound) {
   run_until([] { return false; }, 200000);
   daemon_->worker->delay_us = 3000000;
@@ -501,7 +501,7 @@ TEST_F(ClosedLoop, ACutShortPlanIsFlownAsTheRouteAndReported) {
   EXPECT_LE(distance_to_goal(), 1.0f);
 }
 
-// (Issue 13: xdiffuserd accepted --candidates 64 with a planner cap of 40; the failure then
+// (Before the fix: xdiffuserd accepted --candidates 64 with a planner cap of 40; the failure then
 // showed as reason budget.) The core refuses such a request at configure.
 TEST_F(ClosedLoop, ARequestAboveThePlannersCapIsRefusedAtConfigure) {
   DaemonConfig config = daemon_->config;

@@ -1,9 +1,9 @@
-# Covering-tour references and IRIS files (issue 10).
+# Covering-tour references and IRIS files.
 xd_add_test(inspect_tour_test
   SOURCES tour_reference_test.cc viewpoints_test.cc
   LIBS xd_inspect LABELS "inspect;drone")
 
-# The survey end to end on the shipped drone pack (issue 10 items 6-7).
+# The survey end to end on the shipped drone pack.
 if(EXISTS ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
   xd_add_test(inspect_survey_test SOURCES survey_test.cc LIBS xd_inspect LABELS "inspect;drone")
   target_compile_definitions(inspect_survey_test PRIVATE

@@ -25,7 +25,7 @@ if(TARGET xd_learn)
   set_tests_properties(fuzz_pack_seeds_current PROPERTIES LABELS "planners;fuzz-seeds" TIMEOUT 60)
 endif()
 
-# The onboard covering-tour solver and the inspection mission file (issue 10).
+# The onboard covering-tour solver and the inspection mission file.
 xd_add_test(planners_covering_tour_test
   SOURCES covering_tour_test.cc inspection_flight_test.cc
   LIBS xd_planners LABELS "planners;noheap;drone")

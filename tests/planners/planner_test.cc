@@ -240,7 +240,7 @@ struct ReadCountingClock final : Clock {
 
 // GIVEN a deadline that fires during diffusion WHEN planning THEN the partial denoise is never
 // handed out: the plan is the route's interpolation (bit-identical to the graph-only plan),
-// marked cut short, with outcome approximate. (Issue 13: a plan cut short was flown as whole.)
+// marked cut short, with outcome approximate. (Before the fix: a plan cut short was flown as whole.)
 TEST_F(PlannerTest, DeadlineDuringDiffusionFallsBackToTheRouteInterpolation) {
   ReadCountingClock clock;
   Budget budget;
@@ -285,7 +285,7 @@ TEST_F(PlannerTest, CompositionalDiffusionCutShortIsNoPlan) {
 }
 
 // A deadline already past when plan() starts: nothing after validation runs (no embedding,
-// no search expansion, no network call). (Issue 13: the embedding and the first DDIM step
+// no search expansion, no network call). (Before the fix: the embedding and the first DDIM step
 // always ran, 47.9 ms with a 1 us deadline.)
 TEST_F(PlannerTest, AnExpiredDeadlineRunsNoNetwork) {
   ManualClock clock(1000);

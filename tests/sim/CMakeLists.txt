@@ -14,7 +14,7 @@ xd_add_test(sim_io_test
 find_package(ZLIB REQUIRED)
 target_link_libraries(sim_io_test PRIVATE ZLIB::ZLIB)
 
-# The drone inspection world (issue 10): bridge, libccd collisions, dynamics, data, pictures.
+# The drone inspection world: bridge, libccd collisions, dynamics, data, pictures.
 xd_add_test(sim_drone_test
   SOURCES drone_world_test.cc drone_vehicle_test.cc
   LIBS xd_drone_sim LABELS "sim;drone")

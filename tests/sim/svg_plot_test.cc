@@ -33,7 +33,7 @@ TEST(SvgPlot, DrawsWallsPathsGraphAndMarkers) {
   EXPECT_EQ(svg.find("<test>"), std::string::npos);
 }
 
-// (Issue 13: `plot` wrote inf into SVG coordinates.) A non-finite point breaks its path and
+// (Before the fix: `plot` wrote inf into SVG coordinates.) A non-finite point breaks its path and
 // never reaches the picture; non-finite vertices, edges and markers are left out.
 TEST(SvgPlot, NoNonFiniteCoordinateReachesTheSvg) {
   const MazeLayout& g = MazeLayout::get(MazeKind::kMedium);

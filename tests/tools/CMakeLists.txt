@@ -6,7 +6,7 @@ if(TARGET xd_eval AND xd_shipped_packs)
   target_compile_definitions(shipped_pack_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 
-# Several agents on the shipped medium pack in one Box2D world (issue 11).
+# Several agents on the shipped medium pack in one Box2D world.
 if(TARGET xd_eval AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp)
   xd_add_test(multi_agent_closed_loop_test SOURCES multi_agent_closed_loop_test.cc LIBS xd_eval LABELS "planners;packs")
   target_compile_definitions(multi_agent_closed_loop_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
@@ -33,7 +33,7 @@ if(TARGET xdtool AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-large-stitch.x
   set_tests_properties(map_cli PROPERTIES LABELS "tools;sim" TIMEOUT 300)
 endif()
 
-# The host programs on hostile input: every defect of issue 13's probe (docs/hardening.md).
+# The host programs on hostile input: every defect the hostile-input probe found (docs/hardening.md).
 if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-giant-stitch.xdp)
   add_test(NAME cli_hardening
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardening_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:xdiffuserd>

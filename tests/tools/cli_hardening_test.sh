@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The host programs on hostile input (issue 13, "Why"): each case ran wrong before the fix
+# The host programs on hostile input: each case ran wrong before the fix
 # (abort, hang, silent overflow, exit 0 with no reason) and must now exit as documented, with
 # the reason on stderr. usage: cli_hardening_test.sh XDTOOL XDIFFUSERD PACK
 set -u

@@ -161,7 +161,7 @@ void add_car_footprints(const std::vector<float>& executed_car, sim::PlotScene* 
 }  // namespace
 
 int run_eval(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {  // several agents in one world: its own command line (issue 11)
+  for (int i = 1; i < argc; ++i) {  // several agents in one world: its own command line
     if (std::strcmp(argv[i], "--agents") == 0) return run_multi_agent_eval(argc, argv);
   }
   EvalOptions opt;

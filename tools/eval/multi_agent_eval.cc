@@ -1,4 +1,4 @@
-// xdtool eval --agents N: the multi-agent evaluation (issue 11). PP-XDiffuser against the naive
+// xdtool eval --agents N: the multi-agent evaluation. PP-XDiffuser against the naive
 // independent baselines on the same pack, all agents in one Box2D world. Reached from
 // cmd_eval.cc when --agents is given.
 #include "multi_agent_eval.h"

@@ -1,4 +1,4 @@
-# xdtool's inspect area (issue 10): the drone bridge world's gen-data, `mission` and `tour`,
+# xdtool's inspect area: the drone bridge world's gen-data, `mission` and `tour`,
 # and xd_inspect, the host references of the covering tour (Held-Karp, CBC MILP); the IRIS files
 # and the commands' input checks are in io/ (xd_inspect_io, built and fuzzed everywhere).
 find_package(PkgConfig REQUIRED)

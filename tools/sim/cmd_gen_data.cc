@@ -138,7 +138,7 @@ int run_gen_data_car(const GenDataOptions& opt, sim::MazeKind maze, sim::Dataset
 }  // namespace
 
 int run_gen_data(int argc, char** argv) {
-  // The drone inspection world lives in tools/inspect (issue 10); the maze path is unchanged.
+  // The drone inspection world lives in tools/inspect; the maze path is unchanged.
   if (wants_drone_world(argc, argv)) {
 #if defined(XD_TOOL_INSPECT)
     return run_gen_data_drone(argc, argv);

@@ -1,4 +1,4 @@
-// The drone inspection survey (issue 10, items 6-7): one mission flown end to end.
+// The drone inspection survey: one mission flown end to end.
 //
 //   mission   POIs by farthest-point sampling on the bridge mesh; viewpoint groups over the
 //             planner pack's own graph vertices (CGAL line of sight, viewpoints.h); encoded to

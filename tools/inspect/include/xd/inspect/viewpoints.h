@@ -1,4 +1,4 @@
-// Viewpoints for the drone inspection mission (paper, "Inspection planning"; issue 10 item 4):
+// Viewpoints for the drone inspection mission (paper, "Inspection planning"):
 //   POIs: seeded farthest-point sampling on the bridge mesh vertices that can be seen at all
 //     (vertices buried inside another part are skipped);
 //   a vertex position sees a POI when it is within r_obs (1 m) and the segment between them
