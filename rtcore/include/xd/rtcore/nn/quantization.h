@@ -57,7 +57,7 @@ inline int32_t requantize_right(int32_t acc, int32_t multiplier, int32_t right) 
 // floor((high + c) / 2^r) = floor(high / 2^r) + [rem + c >= 2^r]; for r = 0 both are high);
 // |high| < 2^29 keeps high + c inside int32.
 inline bool requantize_right_small_fits(int32_t acc, int32_t shift) {
-  return shift <= 0 && static_cast<uint32_t>(acc + (1 << 29)) < (1u << 30);
+  return shift <= 0 && static_cast<uint32_t>(acc) + (1u << 29) < (1u << 30);  // unsigned: no overflow
 }
 inline int32_t requantize_right_small(int32_t acc, int32_t multiplier, int32_t right) {
   const int64_t ab = static_cast<int64_t>(acc) * static_cast<int64_t>(multiplier);
