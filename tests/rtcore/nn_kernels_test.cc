@@ -304,7 +304,7 @@ TEST(Quantization, RequantizeRightIsBitIdenticalToRequantize) {
       }
       // Half-way points of the final shift: a * m lands on k * 2^(31 + right) +- 2^(30 + right).
       for (int32_t k = -3; k <= 3 && right < 31 && m == (1 << 30); ++k) {
-        const int64_t base = static_cast<int64_t>(k) << (right + 1);
+        const int64_t base = static_cast<int64_t>(k) * (int64_t{1} << (right + 1));  // k may be negative
         for (int64_t d = -2; d <= 2; ++d) {
           const int64_t a = base + (int64_t{1} << right) + d;
           if (a < INT32_MIN || a > INT32_MAX) continue;
