@@ -95,6 +95,33 @@ const SignalSpec kDroneSetpointSignals[] = {
     XD_FD_TRAILER(104),
 };
 
+// The car pair: the planar position scale, angles at 0.1 mrad, speed at 1 mm/s.
+#define XD_ANGLE(name, bit, limit) \
+  { name, bit, 16, true, kCarAngleScale_rad, -(limit), (limit), "rad" }
+#define XD_CSPEED(name, bit) \
+  { name, bit, 16, true, kCarSpeedScale_mps, -kCarSpeedRawLimit, kCarSpeedRawLimit, "m/s" }
+
+const SignalSpec kCarStateSignals[] = {
+    XD_POS("x_m", 0),
+    XD_POS("y_m", 16),
+    XD_ANGLE("heading_rad", 32, kCarHeadingRawLimit),
+    XD_CSPEED("speed_mps", 48),
+    XD_ANGLE("steer_rad", 64, kCarSteerRawLimit),
+    {"contact_steps", 80, 16, false, 1.0f, 0, kU16Max, ""},
+    XD_U8("flags", 96, 0, kCarFlagsMask, ""),
+    XD_FD_TRAILER(104),
+};
+
+const SignalSpec kCarSetpointSignals[] = {
+    XD_CSPEED("sp_speed_mps", 0),
+    XD_ANGLE("sp_steer_rad", 16, kCarSteerRawLimit),
+    XD_U8("flags", 32, 0, kCarSetpointFlagsMask, ""),
+    XD_U8("reserved", 40, 0, 0, ""),  // must be 0, as DroneSetpoint's
+    XD_CLASSIC_TRAILER,
+};
+
+#undef XD_ANGLE
+#undef XD_CSPEED
 #undef XD_DPOS
 #undef XD_DVEL
 #undef XD_FD_TRAILER
@@ -121,6 +148,8 @@ const MessageSpec kMessageSpecs[] = {
     {"DroneState", kIdDroneState, true, kDroneStateBytes, true, "Vehicle", table(kDroneStateSignals)},
     {"DroneSetpoint", kIdDroneSetpoint, true, kDroneSetpointBytes, true, "Planner",
      table(kDroneSetpointSignals)},
+    {"CarState", kIdCarState, true, kCarStateBytes, true, "Vehicle", table(kCarStateSignals)},
+    {"CarSetpoint", kIdCarSetpoint, true, kClassicFrameBytes, false, "Planner", table(kCarSetpointSignals)},
 };
 constexpr size_t kKindCount = sizeof(kMessageSpecs) / sizeof(kMessageSpecs[0]);
 constexpr size_t kMaxSignals = 3 + 2 * kTrajectoryPointsPerChunk + 3;
@@ -248,6 +277,23 @@ Status fill_raw(const Message& msg, int64_t* raw) {
       if (state) raw[7] = d.flags;
       return Status::kOk;
     }
+    case MessageKind::kCarState: {
+      const CarState& c = msg.car_state;
+      XD_RETURN_IF_ERROR(to_raw(c.x_m, sig[0], &raw[0]));
+      XD_RETURN_IF_ERROR(to_raw(c.y_m, sig[1], &raw[1]));
+      XD_RETURN_IF_ERROR(to_raw(c.heading_rad, sig[2], &raw[2]));
+      XD_RETURN_IF_ERROR(to_raw(c.speed_mps, sig[3], &raw[3]));
+      XD_RETURN_IF_ERROR(to_raw(c.steer_rad, sig[4], &raw[4]));
+      raw[5] = c.contact_steps;
+      raw[6] = c.flags;
+      return Status::kOk;
+    }
+    case MessageKind::kCarSetpoint:
+      XD_RETURN_IF_ERROR(to_raw(msg.car_setpoint.speed_mps, sig[0], &raw[0]));
+      XD_RETURN_IF_ERROR(to_raw(msg.car_setpoint.steer_rad, sig[1], &raw[1]));
+      raw[2] = msg.car_setpoint.flags;
+      raw[3] = 0;
+      return Status::kOk;
   }
   return Status::kInvalidArgument;
 }
@@ -309,6 +355,16 @@ void read_raw(MessageKind kind, const int64_t* raw, Message* out) {
       out->drone_setpoint = DroneSetpoint{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]),
                                           to_physical(sig[2], raw[2]), to_physical(sig[3], raw[3]),
                                           to_physical(sig[4], raw[4]), to_physical(sig[5], raw[5])};
+      return;
+    case MessageKind::kCarState:
+      out->car_state = CarState{to_physical(sig[0], raw[0]),    to_physical(sig[1], raw[1]),
+                                to_physical(sig[2], raw[2]),    to_physical(sig[3], raw[3]),
+                                to_physical(sig[4], raw[4]),    static_cast<uint16_t>(raw[5]),
+                                static_cast<uint8_t>(raw[6])};
+      return;
+    case MessageKind::kCarSetpoint:
+      out->car_setpoint = CarSetpoint{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]),
+                                      static_cast<uint8_t>(raw[2])};
       return;
   }
 }

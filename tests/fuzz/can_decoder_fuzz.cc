@@ -28,7 +28,8 @@ void check_accepted(const can::Message& msg, const CanFrame& frame) {
   if (memcmp(again.data, frame.data, compare) != 0) __builtin_trap();
 }
 
-// FD frames (the 64-byte chunk, the 20- and 16-byte drone pair) end with a CRC-16 LE.
+// FD frames (the 64-byte chunk, the 20- and 16-byte drone pair, the 16-byte car state) end with a
+// CRC-16 LE; classic frames (the car setpoint among them) with a CRC-8.
 void reseal(CanFrame* f) {
   if (f->is_fd() && f->len >= 3) {
     const uint16_t crc = can::frame_crc16(f->id, f->data, f->len - 2u);

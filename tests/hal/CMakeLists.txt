@@ -1,10 +1,11 @@
 # hal tests: protocol codec, DBC consistency, candump format, VehicleLink over SimBus, and the
 # real-vcan HIL tests in a QEMU VM (vcan/).
 xd_add_test(hal_protocol_test
-  SOURCES can_protocol_test.cc can_drone_test.cc dbc_test.cc
+  SOURCES can_protocol_test.cc can_drone_test.cc can_car_test.cc dbc_test.cc
   LIBS xd_can_protocol LABELS "hal;asan")
 target_compile_definitions(hal_protocol_test PRIVATE
-  XD_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc")
+  XD_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc"
+  XD_CAN_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_can_decoder")
 
 xd_add_test(hal_link_test
   SOURCES vehicle_link_test.cc

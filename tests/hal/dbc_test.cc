@@ -114,7 +114,7 @@ const MessageSpec* spec_for(const DbcMessage& m, uint32_t* expected_id, uint32_t
 TEST(Dbc, EveryMessageAndSignalMatchesTheCodec) {
   const std::vector<DbcMessage> messages = parse_dbc(XD_DBC_PATH);
   ASSERT_EQ(messages.size(), (message_specs().size() - 1) * kMaxVehicles + 2 + kMaxVehicles)
-      << "7 messages per vehicle + heartbeats of the planner, the operator and every vehicle";
+      << "9 messages per vehicle + heartbeats of the planner, the operator and every vehicle";
   std::map<uint32_t, std::string> names_by_id;
   for (const DbcMessage& m : messages) {
     SCOPED_TRACE(m.name);

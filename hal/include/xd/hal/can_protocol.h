@@ -6,7 +6,7 @@
 // fixed point with the unit in the name. The last bytes of every frame are integrity data:
 //   classic 8-byte frames: byte 6 = rolling counter (u8, +1 per frame of that id), byte 7 = CRC-8
 //     (SAE J1850: poly 0x1D, init 0xFF, xorout 0xFF) over the id (2 bytes LE) and bytes 0..6;
-//   CAN FD frames (64-byte chunk, 20-byte DroneState, 16-byte DroneSetpoint): byte len - 3 =
+//   CAN FD frames (64-byte chunk, 20-byte DroneState, 16-byte DroneSetpoint and CarState): byte len - 3 =
 //     rolling counter, bytes len - 2 .. len - 1 = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF)
 //     LE over the id (2 bytes LE) and bytes 0 .. len - 3.
 //
@@ -37,6 +37,12 @@ constexpr uint32_t kIdHeartbeatBase = 0x700;   // any node -> all, 10 Hz: id = 0
 // next to the planar ones so every state still outranks every setpoint, and both outrank chunks.
 constexpr uint32_t kIdDroneState = 0x110;      // vehicle  -> planner, CAN FD 20 bytes, 50 Hz
 constexpr uint32_t kIdDroneSetpoint = 0x188;   // planner  -> vehicle, CAN FD 16 bytes, 50 Hz
+// The car's pair: its state (pose, speed, steering) in a CAN FD frame, its setpoint (speed and
+// steering angle, what a drive-by-wire ECU takes) in a classic one. The state sits after the
+// drone's and the setpoint before the point vehicle's, so every state still outranks every
+// setpoint and every setpoint outranks every trajectory chunk.
+constexpr uint32_t kIdCarState = 0x120;        // vehicle  -> planner, CAN FD 16 bytes, 50 Hz
+constexpr uint32_t kIdCarSetpoint = 0x170;     // planner  -> vehicle, classic 8 bytes, 50 Hz
 constexpr uint8_t kMaxNodeId = 15;             // heartbeat ids 0x701..0x70F
 
 constexpr uint8_t kMaxVehicles = 8;          // vehicle index 0..7: id offset, heartbeat flag bit
@@ -58,6 +64,7 @@ constexpr uint8_t kFdFrameBytes = 64;
 constexpr uint8_t kTrajectoryPointsPerChunk = 14;
 constexpr uint8_t kDroneStateBytes = 20;     // CAN FD length code 20
 constexpr uint8_t kDroneSetpointBytes = 16;  // CAN FD length code 16
+constexpr uint8_t kCarStateBytes = 16;       // CAN FD length code 16
 
 // ---- scales and documented ranges -----------------------------------------------------------
 constexpr float kPositionScale_m = 0.002f;        // i16, raw +-30000 -> +-60 m
@@ -71,6 +78,13 @@ constexpr float kDronePositionScale_m = 0.001f;  // i16, raw +-20000 -> +-20 m, 
 constexpr int32_t kDronePositionRawLimit = 20000;
 constexpr float kDroneVelocityScale_mps = 0.001f;  // i16, raw +-8000 -> +-8 m/s, 1 mm/s
 constexpr int32_t kDroneVelocityRawLimit = 8000;
+// The car: heading in (-pi, pi], steering within +-pi/2 (any real lock), speed with room
+// beyond the model's [-1, 2] m/s so an overshoot is reported instead of refused.
+constexpr float kCarAngleScale_rad = 0.0001f;  // i16
+constexpr int32_t kCarHeadingRawLimit = 31416; // +-3.1416 rad
+constexpr int32_t kCarSteerRawLimit = 15708;   // +-1.5708 rad
+constexpr float kCarSpeedScale_mps = 0.001f;   // i16, raw +-4000 -> +-4 m/s, 1 mm/s
+constexpr int32_t kCarSpeedRawLimit = 4000;
 
 // ---- messages (physical units; the codec scales them) ---------------------------------------
 enum class MissionCommandCode : uint8_t { kSetGoal = 1, kStart = 2, kAbort = 3 };
@@ -114,6 +128,35 @@ struct DroneState {
   float vz_mps = 0.0f;
   uint32_t sample_us = 0;  // sender's monotonic clock at the sample, modulo 2^32 (wraps ~71 min)
   uint8_t flags = 0;       // kDroneFlag* bits
+};
+
+// CarState.flags bits (other bits must be 0).
+constexpr uint8_t kCarFlagHolding = 0x01;  // no fresh setpoint: the car brakes to rest by itself
+constexpr uint8_t kCarFlagContact = 0x02;  // its last step ended against a wall (or another car)
+constexpr uint8_t kCarFlagsMask = 0x03;
+
+// The car's state (docs/can-protocol.md, "0x120 CarState"): the rear axle's position in the
+// maze frame, its heading, signed speed (negative: reversing) and the steering angle it holds.
+struct CarState {
+  float x_m = 0.0f;          // [-60, 60], resolution 2 mm
+  float y_m = 0.0f;
+  float heading_rad = 0.0f;  // [-3.1416, 3.1416], resolution 0.1 mrad
+  float speed_mps = 0.0f;    // [-4, 4], resolution 1 mm/s
+  float steer_rad = 0.0f;    // [-1.5708, 1.5708], positive: turning left
+  uint16_t contact_steps = 0;  // steps that ended in contact since the car started (saturates)
+  uint8_t flags = 0;           // kCarFlag* bits
+};
+
+// CarSetpoint.flags bits (other bits must be 0).
+constexpr uint8_t kCarSetpointFlagStop = 0x01;  // a stop: speed 0, steering held (not a plan's own 0)
+constexpr uint8_t kCarSetpointFlagsMask = 0x01;
+
+// What the car should do now: a signed speed target (the ECU's own speed loop reaches it at its
+// own acceleration limit) and a steering angle. A stop is speed 0 with the steering held.
+struct CarSetpoint {
+  float speed_mps = 0.0f;  // [-4, 4]
+  float steer_rad = 0.0f;  // [-1.5708, 1.5708]
+  uint8_t flags = 0;       // kCarSetpointFlag* bits
 };
 
 // Where the drone should be now (position and velocity reference). A hold is a setpoint at
@@ -163,7 +206,7 @@ struct Heartbeat {
   uint32_t uptime_ms = 0;
 };
 
-// The drone kinds come last so the planar kinds keep their values.
+// The drone and car kinds come last so the planar kinds keep their values.
 enum class MessageKind : uint8_t {
   kMissionCommand,
   kVehicleState,
@@ -172,9 +215,11 @@ enum class MessageKind : uint8_t {
   kPlanStatus,
   kHeartbeat,
   kDroneState,
-  kDroneSetpoint
+  kDroneSetpoint,
+  kCarState,
+  kCarSetpoint
 };
-constexpr size_t kPerVehicleKindCount = 7;  // every kind but the heartbeat
+constexpr size_t kPerVehicleKindCount = 9;  // every kind but the heartbeat
 
 // One decoded message. `counter` is the rolling counter it carried, `timestamp_us` the frame's
 // receive time (monotonic). `vehicle` is the vehicle index of a per-vehicle message (the id
@@ -193,6 +238,8 @@ struct Message {
     Heartbeat heartbeat;
     DroneState drone_state;
     DroneSetpoint drone_setpoint;
+    CarState car_state;
+    CarSetpoint car_setpoint;
   };
   // All fields zero (enum value 0), then the given message.
   Message() { memset(static_cast<void*>(&chunk), 0, sizeof(chunk)); }
@@ -210,6 +257,14 @@ struct Message {
     kind = MessageKind::kDroneSetpoint;
     drone_setpoint = m;
   }
+  explicit Message(const CarState& m) : Message() {
+    kind = MessageKind::kCarState;
+    car_state = m;
+  }
+  explicit Message(const CarSetpoint& m) : Message() {
+    kind = MessageKind::kCarSetpoint;
+    car_setpoint = m;
+  }
 };
 
 // ---- encoding -------------------------------------------------------------------------------
@@ -219,7 +274,7 @@ struct Message {
 // msg.heartbeat.node_id (1..15) and msg.vehicle must be 0; otherwise it is the base + msg.vehicle.
 Status encode(const Message& msg, uint8_t counter, CanFrame* out);
 
-// One rolling counter per identifier: 7 per-vehicle kinds x kMaxVehicles, then the heartbeats.
+// One rolling counter per identifier: 9 per-vehicle kinds x kMaxVehicles, then the heartbeats.
 constexpr size_t kStreamCount = kPerVehicleKindCount * kMaxVehicles + kMaxNodeId + 1;
 
 // Keeps one rolling counter per stream so callers only say what to send.
