@@ -30,7 +30,7 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
       config.vehicle_node_id > can::kMaxNodeId || config.node_id == config.vehicle_node_id ||
       config.vehicle >= can::kMaxVehicles || config.max_frames_per_read == 0 ||
       config.command_queue_depth == 0 || config.command_queue_depth > 256 || config.state_timeout_us == 0 ||
-      config.vehicle_timeout_us == 0) {
+      config.vehicle_timeout_us == 0 || (config.drone && config.car)) {
     return Status::kInvalidArgument;
   }
   Span<can::MissionCommand> storage;
@@ -40,7 +40,8 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
                                                 alignof(RingBuffer<can::MissionCommand>), &ring_memory));
   // Only what this node consumes: its vehicle's state and mission commands, every heartbeat.
   const CanFilter filters[] = {
-      {can::vehicle_id(config.drone ? can::kIdDroneState : can::kIdVehicleState, config.vehicle),
+      {can::vehicle_id(config.drone ? can::kIdDroneState : config.car ? can::kIdCarState : can::kIdVehicleState,
+                       config.vehicle),
        kCanStandardIdMask, false},
       {can::vehicle_id(can::kIdMissionCommand, config.vehicle), kCanStandardIdMask, false},
       {can::kIdHeartbeatBase, 0x7F0u, false},
@@ -73,8 +74,17 @@ void VehicleLink::handle(const Message& msg) {
       have_state_ = true;
       if (msg.timestamp_us > last_vehicle_rx_us_) last_vehicle_rx_us_ = msg.timestamp_us;
       return;
+    case MessageKind::kCarState:
+      if (!config_.car) return;
+      car_state_.state = msg.car_state;
+      car_state_.stamp_us = msg.timestamp_us;
+      car_state_.counter = msg.counter;
+      state_.stamp_us = msg.timestamp_us;
+      have_state_ = true;
+      if (msg.timestamp_us > last_vehicle_rx_us_) last_vehicle_rx_us_ = msg.timestamp_us;
+      return;
     case MessageKind::kVehicleState:
-      if (config_.drone) return;
+      if (config_.drone || config_.car) return;
       state_.state = msg.state;
       state_.stamp_us = msg.timestamp_us;
       state_.counter = msg.counter;
@@ -111,7 +121,7 @@ Status VehicleLink::read(uint64_t now_us) {
 }
 
 bool VehicleLink::latest_state(VehicleStateSample* out) const {
-  if (!have_state_ || out == nullptr || config_.drone) return false;
+  if (!have_state_ || out == nullptr || config_.drone || config_.car) return false;
   *out = state_;
   return true;
 }
@@ -119,6 +129,12 @@ bool VehicleLink::latest_state(VehicleStateSample* out) const {
 bool VehicleLink::latest_drone_state(DroneStateSample* out) const {
   if (!have_state_ || out == nullptr || !config_.drone) return false;
   *out = drone_state_;
+  return true;
+}
+
+bool VehicleLink::latest_car_state(CarStateSample* out) const {
+  if (!have_state_ || out == nullptr || !config_.car) return false;
+  *out = car_state_;
   return true;
 }
 
@@ -153,7 +169,7 @@ Status VehicleLink::send(const Message& msg, uint64_t now_us) {
 }
 
 Status VehicleLink::write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) {
-  if (transport_ != nullptr && config_.drone) return Status::kUnsupported;
+  if (transport_ != nullptr && (config_.drone || config_.car)) return Status::kUnsupported;
   Message msg;
   msg.kind = MessageKind::kSetpoint;
   msg.setpoint = setpoint;
@@ -162,6 +178,11 @@ Status VehicleLink::write_setpoint(const can::Setpoint& setpoint, uint64_t now_u
 
 Status VehicleLink::write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) {
   if (transport_ != nullptr && !config_.drone) return Status::kUnsupported;
+  return send(Message(setpoint), now_us);
+}
+
+Status VehicleLink::write_car_setpoint(const can::CarSetpoint& setpoint, uint64_t now_us) {
+  if (transport_ != nullptr && !config_.car) return Status::kUnsupported;
   return send(Message(setpoint), now_us);
 }
 

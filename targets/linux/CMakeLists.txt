@@ -6,6 +6,7 @@
 #                        DroneCore (--mission FILE: a drone flies an inspection mission), InlineDroneWorker
 #   xd_plan_thread       ThreadPlanWorker / ThreadFleetWorker: xdiffuserd's planner thread (host flags)
 #   xd_vehicle_sim_core  VehicleSimCore: the Box2D maze point behind a CAN transport (host);
+#                        CarSimCore: a car in a maze (sim::CarWorld) behind one (host);
 #                        DroneSimCore: the 3-D drone (sim::DroneVehicle) behind one (host)
 #   xdiffuserd           the daemon on SocketCAN          (docs/daemon.md)
 #   xd_vehicle_sim       the vehicle simulator on SocketCAN
@@ -17,10 +18,10 @@ xd_realtime_target(xd_daemon_core)
 target_include_directories(xd_daemon_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(xd_daemon_core PUBLIC xd_vehicle_link xd_planners xd_rtcore)
 
-add_library(xd_vehicle_sim_core STATIC vehicle_sim_core.cc)
+add_library(xd_vehicle_sim_core STATIC vehicle_sim_core.cc car_sim_core.cc)
 xd_target_defaults(xd_vehicle_sim_core)
 target_include_directories(xd_vehicle_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(xd_vehicle_sim_core PUBLIC xd_vehicle_link xd_can_protocol xd_sim)
+target_link_libraries(xd_vehicle_sim_core PUBLIC xd_vehicle_link xd_can_protocol xd_sim xd_car_sim)
 
 add_library(xd_drone_sim_core STATIC drone_sim_core.cc mavlink_drone_sim_core.cc)
 xd_target_defaults(xd_drone_sim_core)

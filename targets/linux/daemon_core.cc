@@ -1,6 +1,7 @@
 #include "daemon_core.h"
 
 #include <stdio.h>
+#include <string.h>
 
 #include "core_output.h"
 
@@ -9,21 +10,30 @@ namespace xd::targets {
 using hal::can::PlanReason;
 using hal::can::PlanState;
 
+bool is_car_pack(const planners::Planner& planner) {
+  return planner.configured() && strncmp(planner.pack().meta().env, "carmaze-", 8) == 0;
+}
+
 size_t DaemonCore::arena_bytes(const planners::Planner& planner) {
   return VehicleSession::arena_bytes(size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim);
 }
 
 Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker, const Clock* clock,
                              const DaemonConfig& config, EventSink* sink, Arena* arena) {
-  SessionConfig session;
-  static_cast<SessionParams&>(session) = config;
   if (link == nullptr || vehicle == nullptr || worker == nullptr || clock == nullptr || arena == nullptr ||
-      !VehicleSession::valid(session) || config.plan_deadline_us == 0) {
+      config.plan_deadline_us == 0) {
     return Status::kInvalidArgument;
   }
   const planners::Planner& planner = worker->planner();
   if (!planner.configured()) return Status::kNotConfigured;
+  SessionConfig session;
+  static_cast<SessionParams&>(session) = config;
+  // A car pack drives a car: its control law onboard, positional distances.
+  session.car = is_car_pack(planner);
+  if (session.car) session.follower.distance_dims = 2;
+  if (!VehicleSession::valid(session)) return Status::kInvalidArgument;
   if (planner.pack().meta().state_dim < 2) return Status::kInvalidArgument;  // x, y at least
+  if (session.car && planner.pack().meta().state_dim != planners::kCarStateDim) return Status::kInvalidArgument;
   XD_RETURN_IF_ERROR(planner.check_request(config.request));
   const size_t plan_floats = size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim;
   stats_ = DaemonStats();
@@ -35,6 +45,7 @@ Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Plan
   sink_ = sink;
   flight_ = PlanInFlight();
   replanning_ = false;
+  car_ = session.car;
   return Status::kOk;
 }
 
@@ -54,7 +65,7 @@ void DaemonCore::drop_plan_in_flight() {
 void DaemonCore::submit_plan(uint64_t now_us) {
   if (flight_.active) return;  // the previous (dropped) result is still on its way
   planners::PlanRequest request = config_.request;
-  session_.follower().next_request(session_.position(), &request);
+  session_.follower().next_request(session_.plan_start(), &request);
   request.seed = config_.request.seed + stats_.plans;
   if (!worker_->submit(request, config_.plan_deadline_us)) return;  // busy: next step
   if (!session_.holding()) session_.hold_here();                    // hold while the planner runs

@@ -19,6 +19,10 @@
 //   - the follower's replans (drift, stuck, exhausted plan) plan again from where it is;
 //   - the heartbeat (10 Hz), safe_stop in a safe stop.
 //
+// A car pack (env "carmaze-...") drives a car: the session's car mode (vehicle_session.h), so the
+// vehicle must be a car (CarState in, CarSetpoint out: VehicleLinkConfig::car). The rest is the
+// same code: the same commands, safety rule, replanning and status.
+//
 // Safe-stop bound: a stop is commanded at most state_timeout_us + one loop period after the
 // last valid vehicle state arrived, plans or not (they run elsewhere). With the defaults
 // (100 ms, 5 ms loop): <= 105 ms. Every stop checks it against safe_stop_bound_us
@@ -56,6 +60,9 @@ struct DaemonStats : SessionCounters {
   uint64_t max_plan_us = 0;
 };
 
+// True for a configured planner whose pack drives a car (env "carmaze-...").
+bool is_car_pack(const planners::Planner& planner);
+
 class DaemonCore {
  public:
   DaemonCore() = default;
@@ -83,6 +90,8 @@ class DaemonCore {
   const DaemonStats& stats() const { return stats_; }
   // The last setpoint written (valid once stats().setpoints_sent > 0).
   const hal::can::Setpoint& last_setpoint() const { return session_.last_setpoint(); }
+  const hal::can::CarSetpoint& last_car_setpoint() const { return session_.last_car_setpoint(); }
+  bool car() const { return car_; }
 
  private:
   void drop_plan_in_flight();
@@ -102,6 +111,7 @@ class DaemonCore {
   // Planning: the request in flight and whether its result still counts.
   PlanInFlight flight_;
   bool replanning_ = false;
+  bool car_ = false;  // a car pack: the session's car mode
 };
 
 }  // namespace xd::targets

@@ -61,6 +61,8 @@ hal::can::TrajectoryChunk plan_chunk(const planners::Plan& plan, uint8_t plan_id
 
 bool VehicleSession::valid(const SessionConfig& c) {
   if (c.setpoint_period_us == 0 || c.status_period_us == 0 || c.chunks_per_step == 0) return false;
+  if (c.car && (c.hold_dims != 2 || c.follower.distance_dims != 2 || !planners::check_car_tracker_params(c.follower.car)))
+    return false;
   if (c.hold_dims == 3) return true;
   const planners::FollowerParams& f = c.follower;
   return c.hold_dims == 2 && f.env_step_us > 0 && f.goal_tolerance_m > 0.0f && f.replan_distance_m > 0.0f;
@@ -91,6 +93,9 @@ Status VehicleSession::configure(hal::MissionLink* link, hal::Vehicle* vehicle, 
   memset(hold_m_, 0, sizeof(hold_m_));
   state_stamp_us_ = 0;
   drone_ = hal::DroneStateSample();
+  car_ = hal::CarStateSample();
+  memset(car_state_, 0, sizeof(car_state_));
+  last_car_setpoint_ = hal::can::CarSetpoint();
   plan_ = planners::Plan();
   follower_ = planners::PlanFollower(config.follower);
   plan_id_ = 0;
@@ -151,6 +156,18 @@ Status VehicleSession::read(uint64_t now_us) {
       position_m_[0] = sample.state.x_m;
       position_m_[1] = sample.state.y_m;
       position_m_[2] = sample.state.z_m;
+      state_stamp_us_ = sample.stamp_us;
+      have_state_ = true;
+    }
+  } else if (config_.car) {
+    hal::CarStateSample sample;
+    if (vehicle_->latest_car_state(&sample)) {
+      car_ = sample;
+      position_m_[0] = car_state_[planners::kCarX] = sample.state.x_m;
+      position_m_[1] = car_state_[planners::kCarY] = sample.state.y_m;
+      car_state_[planners::kCarCos] = cosf(sample.state.heading_rad);
+      car_state_[planners::kCarSin] = sinf(sample.state.heading_rad);
+      car_state_[planners::kCarSpeed] = sample.state.speed_mps;
       state_stamp_us_ = sample.stamp_us;
       have_state_ = true;
     }
@@ -290,7 +307,16 @@ bool VehicleSession::next_command(uint64_t now_us, CommandOutcome* out) {
       status_dirty_ = true;
       break;
     case CommandEffect::kNewGoal:
-      follower_.begin_mission(mission_.goal, 2);
+      if (config_.car) {
+        // A car's goal state needs a heading: facing away from where it is, at rest (the
+        // evaluation's rule; reaching it is positional, any heading).
+        const float away = atan2f(mission_.goal[1] - position_m_[1], mission_.goal[0] - position_m_[0]);
+        const float goal[planners::kCarStateDim] = {mission_.goal[0], mission_.goal[1], cosf(away), sinf(away),
+                                                    0.0f};
+        follower_.begin_mission(goal, planners::kCarStateDim);
+      } else {
+        follower_.begin_mission(mission_.goal, 2);
+      }
       plan_ = planners::Plan();
       if (out->was_moving) hold_here();  // stop and wait for its start
       enter(PlanState::kIdle, PlanReason::kNone, now_us);
@@ -307,7 +333,7 @@ bool VehicleSession::next_command(uint64_t now_us, CommandOutcome* out) {
 
 bool VehicleSession::fly(const planners::Plan& plan, PlanReason reason, uint64_t now_us) {
   if (plan.steps < 2 || plan.state_dim < 2 || plan.states.size() != size_t{plan.steps} * plan.state_dim ||
-      plan.states.size() > plan_states_.size()) {
+      plan.states.size() > plan_states_.size() || (config_.car && plan.state_dim != planners::kCarStateDim)) {
     return false;
   }
   memcpy(plan_states_.data(), plan.states.data(), plan.states.size_bytes());
@@ -331,7 +357,7 @@ void VehicleSession::fail_plan(PlanReason reason, uint64_t now_us) {
 }
 
 planners::FollowDecision VehicleSession::track(uint64_t now_us) {
-  const planners::FollowDecision decision = follower_.check(position_m_, now_us);
+  const planners::FollowDecision decision = follower_.check(plan_start(), now_us);
   switch (decision) {
     case planners::FollowDecision::kNoPlan:
     case planners::FollowDecision::kFollow: break;
@@ -401,10 +427,29 @@ void VehicleSession::write_status(uint64_t now_us, uint8_t progress_pct, float d
   last_status_us_ = now_us;
 }
 
+// The car's setpoint: the control law on the newest state while flying; a stop (speed 0, the
+// steering held where the last setpoint left it) while holding.
+void VehicleSession::write_car_setpoint(SetpointDue due, uint64_t now_us) {
+  hal::can::CarSetpoint sp;
+  if (due == SetpointDue::kFly) {
+    const planners::CarCommand command = follower_.car_command(car_state_, now_us);
+    sp.speed_mps = clampf(command.target_speed_mps, -4.0f, 4.0f);
+    sp.steer_rad = clampf(command.control.steer_rad, -1.5708f, 1.5708f);
+  } else {
+    sp.steer_rad = last_car_setpoint_.steer_rad;
+    sp.flags = hal::can::kCarSetpointFlagStop;
+  }
+  const Status written = vehicle_->write_car_setpoint(sp, now_us);
+  if (written == Status::kOk) last_car_setpoint_ = sp;
+  setpoint_sent(written, now_us);
+}
+
 void VehicleSession::write_outputs(uint64_t now_us) {
   const bool has_plan = plan_.steps >= 2;
   const SetpointDue due = setpoint_due(now_us, has_plan);
-  if (due != SetpointDue::kNone) {
+  if (due != SetpointDue::kNone && config_.car) {
+    write_car_setpoint(due, now_us);
+  } else if (due != SetpointDue::kNone) {
     const hal::can::Setpoint sp =
         due == SetpointDue::kFly ? follow_setpoint(follower_.setpoint(now_us)) : hold_setpoint(hold_m_);
     const Status written = vehicle_->write_setpoint(sp, now_us);

@@ -20,6 +20,12 @@
 //                    chunks of each new plan, PlanStatus every status_period_us and on change.
 // A drone session (hold_dims 3) flies no plan of its own: its owner flies a reference and sends
 // through setpoint_due() / send_drone_setpoint() and status_due() / write_status().
+// A car session (car: CarState in, CarSetpoint out; plans of car states x, y, cos psi, sin psi,
+// v) flies its plan with the car's control law run here, onboard: each setpoint is
+// PlanFollower::car_command on the newest state (its speed target and steering angle; the car's
+// ECU closes the speed loop). The goal it plans to is the goal position facing away from where
+// the car was at set_goal, at rest, and distances are positional. Its stop is the same rule with
+// a car's stop for a hold: speed 0 with the steering held (CarSetpoint stop flag).
 //
 // The safety rule: while planning or executing, a link health other than ok (state older than
 // the link's state_timeout_us, or the vehicle silent for vehicle_timeout_us) stops the vehicle
@@ -59,6 +65,7 @@ struct SessionParams {
 // One session's settings: the shared ones and its role.
 struct SessionConfig : SessionParams {
   uint32_t hold_dims = 2;      // 2: planar (x, y); 3: a drone (x, y, z)
+  bool car = false;            // a car (hold_dims 2, follower.distance_dims 2): see the header
   bool accepts_goals = true;   // false: set_goal is rejected (a drone flies a preloaded mission)
   int32_t vehicle_label = -1;  // >= 0: event details start "vehicle=N " (a fleet's vehicles)
 };
@@ -103,7 +110,8 @@ class VehicleSession {
   VehicleSession& operator=(const VehicleSession&) = delete;
 
   // The settings configure() accepts: periods and chunks > 0, hold_dims 2 or 3, and for a
-  // planar session a follower with env_step_us > 0 and positive tolerances.
+  // planar session a follower with env_step_us > 0 and positive tolerances; a car also needs
+  // hold_dims 2, follower.distance_dims 2 and valid car tracker parameters.
   static bool valid(const SessionConfig& config);
   // Arena bytes configure() takes for a plan of up to plan_floats floats.
   static size_t arena_bytes(size_t plan_floats) {
@@ -187,6 +195,9 @@ class VehicleSession {
   bool link_ok() const { return health_ == hal::LinkHealth::kOk && have_state_; }
   // The newest position (hold_dims floats; zeros before the first state).
   const float* position() const { return position_m_; }
+  // What a plan starts from: the position, or for a car its whole plan state (x, y, cos psi,
+  // sin psi, v).
+  const float* plan_start() const { return config_.car ? car_state_ : position_m_; }
   // A drone session's newest state (position and velocity).
   const hal::DroneStateSample& drone_sample() const { return drone_; }
   bool holding() const { return holding_; }
@@ -198,10 +209,14 @@ class VehicleSession {
   // The last setpoints written (valid once counters.setpoints_sent > 0).
   const hal::can::Setpoint& last_setpoint() const { return last_setpoint_; }
   const hal::can::DroneSetpoint& last_drone_setpoint() const { return last_drone_setpoint_; }
+  const hal::can::CarSetpoint& last_car_setpoint() const { return last_car_setpoint_; }
+  // A car session's newest state as received.
+  const hal::CarStateSample& car_sample() const { return car_; }
 
  private:
   void safe_stop(hal::can::PlanReason reason, uint64_t now_us);
   void setpoint_sent(Status written, uint64_t now_us);
+  void write_car_setpoint(SetpointDue due, uint64_t now_us);
   size_t prefix(char* out, size_t size) const;
 
   hal::MissionLink* link_ = nullptr;
@@ -222,6 +237,8 @@ class VehicleSession {
   float position_m_[3] = {};
   uint64_t state_stamp_us_ = 0;
   hal::DroneStateSample drone_;
+  hal::CarStateSample car_;
+  float car_state_[planners::kCarStateDim] = {};  // car_ in the plan layout
 
   // The plan flown: a copy in the session's arena.
   Span<float> plan_states_;
@@ -235,6 +252,7 @@ class VehicleSession {
   float hold_m_[3] = {};
   hal::can::Setpoint last_setpoint_;
   hal::can::DroneSetpoint last_drone_setpoint_;
+  hal::can::CarSetpoint last_car_setpoint_;
   bool setpoint_sent_once_ = false;  // false: the next setpoint goes out now
   uint64_t last_setpoint_us_ = 0;
   bool status_dirty_ = true;

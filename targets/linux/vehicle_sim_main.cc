@@ -3,12 +3,16 @@
 // and stops by itself (zero action) when setpoints go stale. Logic: VehicleSimCore.
 // --world drone: the 3-D drone among a generated bridge instead (DroneSetpoint in, DroneState
 // out, holds its position when setpoints go stale). Logic: DroneSimCore.
+// --world car: one car in a maze (CarSetpoint in: speed and steering; CarState out; brakes to
+// rest with the steering held when setpoints go stale), wall contact counted. Logic: CarSimCore.
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include <string>
 #include <vector>
 
+#include "car_sim_core.h"
 #include "cli.h"
 #include "mavlink_key.h"
 #include "drone_sim_core.h"
@@ -119,6 +123,93 @@ int run_drone(const DroneArgs& args) {
   return 0;
 }
 
+struct CarArgs {
+  const char* ifname;
+  sim::MazeKind maze;
+  const char* maze_name;
+  sim::CarState start;
+  uint64_t step_ms, state_ms, timeout_ms, run_for_s;
+};
+
+// --world car: one car (vehicle 0) in the maze, in real time (or --step-ms faster).
+int run_car(const CarArgs& args) {
+  const sim::MazeLayout& layout = sim::MazeLayout::get(args.maze);
+  sim::CarWorld world(layout);
+  if (world.set_state(0, args.start) != Status::kOk) {
+    fprintf(stderr,
+            "xd_vehicle_sim: start %.3f,%.3f heading %.4f rad: the car's body does not fit there in the %s maze\n",
+            static_cast<double>(args.start.x_m), static_cast<double>(args.start.y_m),
+            static_cast<double>(args.start.heading_rad), args.maze_name);
+    return 2;
+  }
+  hal::PosixClock clock;
+  StdoutLog log("xd_vehicle_sim");
+  log.clocks(clock.now_us());
+  hal::SocketCanTransport can;
+  Status s = can.open(args.ifname);
+  if (s != Status::kOk) {
+    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s (errno %d: %s)\n", args.ifname, status_name(s),
+            can.last_errno(), strerror(can.last_errno()));
+    return 3;
+  }
+  CarSimConfig config;
+  config.env_step_us = args.step_ms * 1000;
+  config.state_period_us = args.state_ms * 1000;
+  config.setpoint_timeout_us = args.timeout_ms * 1000;
+  CarSimCore core;
+  s = core.configure(&can, &world, config, &log, clock.now_us());
+  if (s != Status::kOk) {
+    fprintf(stderr, "xd_vehicle_sim: configure failed: %s\n", status_name(s));
+    return 2;
+  }
+  char detail[224];
+  snprintf(detail, sizeof(detail),
+           "can=%s world=car maze=%s x=%.3f y=%.3f heading_rad=%.4f step_ms=%llu setpoint_timeout_ms=%llu",
+           args.ifname, args.maze_name, static_cast<double>(args.start.x_m), static_cast<double>(args.start.y_m),
+           static_cast<double>(args.start.heading_rad), static_cast<unsigned long long>(args.step_ms),
+           static_cast<unsigned long long>(args.timeout_ms));
+  log.on_event(clock.now_us(), "ready", detail);
+
+  install_stop_handlers();
+  const uint64_t start_us = clock.now_us();
+  uint64_t next_pose_us = start_us + 1000000;
+  while (!stop_requested()) {
+    const uint64_t now = clock.now_us();
+    if (args.run_for_s > 0 && now - start_us >= args.run_for_s * 1000000u) break;
+    (void)core.poll(now);
+    if (now >= next_pose_us) {
+      const sim::CarState q = core.state();
+      snprintf(detail, sizeof(detail),
+               "x=%.3f y=%.3f heading_rad=%.4f speed_mps=%.3f following=%d steps=%u contact_steps=%u",
+               static_cast<double>(q.x_m), static_cast<double>(q.y_m), static_cast<double>(q.heading_rad),
+               static_cast<double>(q.speed_mps), core.following() ? 1 : 0, core.stats().env_steps,
+               world.contact_steps(0));
+      log.on_event(now, "pose", detail);
+      next_pose_us += 1000000;
+    }
+    const uint64_t due = core.next_due_us();
+    const uint64_t after = clock.now_us();
+    sleep_us(due > after ? (due - after < 1000 ? due - after : 1000) : 0);  // wake at least every ms
+  }
+  const CarSimStats& st = core.stats();
+  const sim::CarState q = core.state();
+  snprintf(detail, sizeof(detail),
+           "x=%.3f y=%.3f heading_rad=%.4f env_steps=%u holding_steps=%u stop_steps=%u setpoints=%u holds=%u "
+           "resumes=%u contact_steps=%u max_speed_mps=%.3f planner_restarts=%u tx=%u tx_failures=%u",
+           static_cast<double>(q.x_m), static_cast<double>(q.y_m), static_cast<double>(q.heading_rad),
+           st.env_steps, st.holding_steps, st.stop_steps, st.setpoints, st.holds, st.resumes,
+           world.contact_steps(0), static_cast<double>(st.max_speed_mps), st.planner_restarts, st.tx_frames,
+           st.tx_failures);
+  log.on_event(clock.now_us(), "stats", detail);
+  snprintf(detail, sizeof(detail),
+           "accepted=%u bad_crc=%u lost=%u repeated=%u stale=%u out_of_range=%u bad_length=%u resyncs=%u "
+           "kernel_drops=%u",
+           st.decode.accepted, st.decode.bad_crc, st.decode.lost, st.decode.repeated, st.decode.stale,
+           st.decode.out_of_range, st.decode.bad_length, st.decode.resyncs, can.kernel_drops());
+  log.on_event(clock.now_us(), "link_stats", detail);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -128,7 +219,9 @@ int main(int argc, char** argv) {
       "position line every second: pose x=.. y=.. following=0|1. --vehicles N simulates N vehicles in one\n"
       "world (vehicle v: id offset v, docs/can-protocol.md), agent-agent contacts counted.\n"
       "--world drone: the 3-D drone among the bridge of --bridge-seed (DroneSetpoint in, DroneState out,\n"
-      "CAN FD), started at --start X,Y,Z; it holds its position when setpoints go stale. --link mavlink:\n"
+      "CAN FD), started at --start X,Y,Z; it holds its position when setpoints go stale. --world car: one\n"
+      "car in --maze (CarSetpoint in: speed and steering; CarState out), started at --start X,Y,HEADING_RAD\n"
+      "at rest; it brakes to rest with the steering held when setpoints go stale. --link mavlink:\n"
       "that drone as a MAVLink 2 autopilot over UDP, sending to the planner at --udp HOST:PORT "
       "(docs/mavlink.md).",
       "xd_vehicle_sim");
@@ -139,17 +232,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> start_args;
   uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1, bridge_seed = 1;
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
-  app.add_option("--world", world_arg, "maze (the planar point robot) | drone (the 3-D drone)")
-      ->check(CLI::IsMember({"maze", "drone"}))
+  app.add_option("--world", world_arg, "maze (the planar point robot) | drone (the 3-D drone) | car (a car in --maze)")
+      ->check(CLI::IsMember({"maze", "drone", "car"}))
       ->capture_default_str();
   app.add_option("--maze", maze_arg,
-                 "medium | large | giant (OGBench PointMaze layouts); --world maze needs it")
+                 "medium | large | giant (OGBench PointMaze layouts); --world maze and car need it")
       ->check(CLI::IsMember({"medium", "large", "giant"}));
   app.add_option("--bridge-seed", bridge_seed, "--world drone: the bridge's generator seed")
       ->transform(xd::cli::integer(0, UINT64_MAX))
       ->capture_default_str();
   app.add_option("--start", start_args,
-                 "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once")
+                 "X,Y start position in metres (free space); once per vehicle. --world drone: X,Y,Z, once; "
+                 "--world car: X,Y,HEADING_RAD, once")
       ->required();
   app.add_option("--vehicles", vehicles, "vehicles in the one world, ids 0..N-1")
       ->transform(xd::cli::integer(1, hal::can::kMaxVehicles))
@@ -207,11 +301,23 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (maze_arg.empty()) {
-    fprintf(stderr, "xd_vehicle_sim: --world maze needs --maze medium|large|giant\n");
+    fprintf(stderr, "xd_vehicle_sim: --world %s needs --maze medium|large|giant\n", world_arg.c_str());
     return 2;
   }
   sim::MazeKind kind;
   (void)sim::parse_maze_kind(maze_arg.c_str(), &kind);
+  if (world_arg == "car") {
+    CarArgs car{ifname, kind, maze_arg.c_str(), sim::CarState{}, step_ms, state_ms, timeout_ms, run_for_s};
+    float heading = 0.0f;
+    if (vehicles != 1 || start_args.size() != 1 ||
+        !parse_xyz(start_args[0].c_str(), &car.start.x_m, &car.start.y_m, &heading) || !(fabsf(heading) <= 3.1416f)) {
+      fprintf(stderr,
+              "xd_vehicle_sim: --world car needs one --start X,Y,HEADING_RAD (metres, heading in -pi..pi; one car)\n");
+      return 2;
+    }
+    car.start.heading_rad = heading;
+    return run_car(car);
+  }
   if (start_args.size() != vehicles) {
     fprintf(stderr, "xd_vehicle_sim: --start is needed once per vehicle (%zu for --vehicles %llu)\n",
             start_args.size(), static_cast<unsigned long long>(vehicles));

@@ -17,6 +17,11 @@ int run_fleet(const DaemonSettings& st, ByteSpan pack) {
   if (!sized.configure(pack, planner_config, &clock, st.pack_path.c_str())) return 2;
   planners::MultiAgentPlanner& planner = sized.planner;
   const planners::PackMeta& meta = planner.pack().meta();
+  if (strncmp(meta.env, "carmaze-", 8) == 0) {
+    fprintf(stderr, "xdiffuserd: %s drives a car: a fleet of cars is not supported (one car: --vehicles 1)\n",
+            st.pack_path.c_str());
+    return 2;
+  }
 
   FleetConfig config;
   config.vehicles = st.vehicles;

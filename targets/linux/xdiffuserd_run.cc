@@ -16,9 +16,10 @@ bool start_step_ok(Status status, const char* what) {
   return false;
 }
 
-int DaemonLinks::open(const DaemonSettings& st, uint32_t vehicles, bool drone) {
+int DaemonLinks::open(const DaemonSettings& st, uint32_t vehicles, bool drone, bool car) {
   hal::VehicleLinkConfig config;
   config.drone = drone;
+  config.car = car;
   config.state_timeout_us = st.state_ms * 1000;
   config.vehicle_timeout_us = st.vehicle_ms * 1000;
   link_bytes_ = hal::VehicleLink::arena_bytes(config);
@@ -115,8 +116,9 @@ int run_single(const DaemonSettings& st, ByteSpan pack) {
             planner.config().max_candidates, planner.pack().meta().diffusion_steps_t);
     return 2;
   }
+  const bool car = is_car_pack(planner);  // CarState in, CarSetpoint out
   DaemonLinks links;
-  const int link_rc = links.open(st, 1, false);
+  const int link_rc = links.open(st, 1, false, car);
   if (link_rc != 0) return link_rc;
   ThreadPlanWorker worker;
   if (!start_step_ok(worker.start(&planner, &clock), "cannot start the planner thread")) return 2;
@@ -129,9 +131,9 @@ int run_single(const DaemonSettings& st, ByteSpan pack) {
   }
   char detail[320];
   snprintf(detail, sizeof(detail),
-           "can=%s pack=%s env=%s arena_kib=%zu step_ms=%llu state_timeout_ms=%llu plan_deadline_ms=%llu "
-           "stop_bound_ms=%llu",
-           st.ifname.c_str(), st.pack_path.c_str(), planner.pack().meta().env,
+           "can=%s pack=%s env=%s vehicle=%s arena_kib=%zu step_ms=%llu state_timeout_ms=%llu "
+           "plan_deadline_ms=%llu stop_bound_ms=%llu",
+           st.ifname.c_str(), st.pack_path.c_str(), planner.pack().meta().env, car ? "car" : "point",
            (sized.arena_bytes + links.bytes_per_link()) / 1024, static_cast<unsigned long long>(st.step_ms),
            static_cast<unsigned long long>(st.state_ms), static_cast<unsigned long long>(st.deadline_ms),
            static_cast<unsigned long long>(st.state_ms + st.loop_ms));

@@ -1,5 +1,5 @@
 // xdiffuserd's three runs after main() parsed the flags, and the start-up path they share.
-//   run_single  one vehicle: DaemonCore (daemon_core.h)
+//   run_single  one vehicle: DaemonCore (daemon_core.h); a car with a car pack (env carmaze-...)
 //   run_fleet   --vehicles N > 1: FleetCore (fleet_core.h), joint pp-xdiffuser plans
 //   run_drone   --mission FILE: DroneCore (drone_core.h), an inspection mission
 // Start-up (may allocate): the pack is read once; each planner's arena is sized by a measuring
@@ -99,9 +99,9 @@ struct SizedPlanner {
 class DaemonLinks {
  public:
   // Opens `vehicles` links (vehicle index v, its node id) with the settings' timeouts, a drone
-  // link when drone. Returns 0, or the exit code with the reason printed: 3 the interface would
-  // not open, 2 a link refused its configuration.
-  int open(const DaemonSettings& settings, uint32_t vehicles, bool drone);
+  // link when drone, a car link when car. Returns 0, or the exit code with the reason printed: 3
+  // the interface would not open, 2 a link refused its configuration.
+  int open(const DaemonSettings& settings, uint32_t vehicles, bool drone, bool car = false);
   hal::VehicleLink* link(uint32_t v) { return &links_[v]; }
   hal::VehicleLink** all() { return pointers_; }
   size_t bytes_per_link() const { return link_bytes_; }

@@ -45,6 +45,16 @@ if(TARGET xd_daemon_core)
   target_compile_definitions(hal_fleet_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
 endif()
 
+# DaemonCore with the car pack (xdiffuserd's car mode) and CarSimCore (xd_vehicle_sim --world car)
+# on the SimBus: a short large-maze problem reached with no wall contact, the car's stop and
+# resume, the car's own hold; daemon steps heap-counted.
+if(TARGET xd_daemon_core)
+  xd_add_test(hal_car_daemon_test
+    SOURCES car_daemon_test.cc
+    LIBS xd_daemon_core xd_vehicle_sim_core xd_hal xd_host LABELS "hal;car;noheap;packs")
+  target_compile_definitions(hal_car_daemon_test PRIVATE XD_PACK_DIR="${PROJECT_SOURCE_DIR}/packs")
+endif()
+
 # DroneSimCore (xd_vehicle_sim --world drone) on the SimBus: setpoint frames move the drone.
 if(TARGET xd_drone_sim_core)
   xd_add_test(hal_drone_sim_test

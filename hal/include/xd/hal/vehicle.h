@@ -6,6 +6,8 @@
 // Planar vehicles (state_dim() == 4: x, y, vx, vy) use latest_state / write_setpoint; the 3-D
 // drone (state_dim() == 6: position and velocity) uses latest_drone_state / write_drone_setpoint,
 // and refuses the planar pair (so a planar planner on a drone sees no state and sends nothing).
+// The car (state_dim() == 5: x, y, cos psi, sin psi, v in plans) uses latest_car_state /
+// write_car_setpoint (speed and steering) and refuses the other pairs, as the drone does.
 // DaemonCore (xdiffuserd) and the closed-loop evaluation (xdtool eval) drive a vehicle only
 // through this interface, with the same PlanFollower (planners/plan_follower.h).
 //
@@ -42,9 +44,16 @@ struct DroneStateSample {
   uint8_t counter = 0;
 };
 
+// The car's counterpart (docs/can-protocol.md, "0x120 CarState").
+struct CarStateSample {
+  can::CarState state;
+  uint64_t stamp_us = 0;  // receive time (simulated time in sims)
+  uint8_t counter = 0;
+};
+
 class Vehicle {
  public:
-  // Values in the state: 4 for a planar vehicle (the default), 6 for the 3-D drone.
+  // Values in the state: 4 for a planar vehicle (the default), 6 for the 3-D drone, 5 for a car.
   virtual uint8_t state_dim() const { return 4; }
   // Takes in what the vehicle reported up to now_us (the simulator advances to now_us).
   // Errors: kNotConfigured; kIoError when the transport failed (the backend stays usable).
@@ -63,6 +72,17 @@ class Vehicle {
     return false;
   }
   virtual Status write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) {
+    (void)setpoint;
+    (void)now_us;
+    return Status::kUnsupported;
+  }
+  // The car pair, for state_dim() == 5; the other backends have no car state (false) and refuse
+  // car setpoints (kUnsupported). Otherwise as latest_state / write_setpoint.
+  virtual bool latest_car_state(CarStateSample* out) const {
+    (void)out;
+    return false;
+  }
+  virtual Status write_car_setpoint(const can::CarSetpoint& setpoint, uint64_t now_us) {
     (void)setpoint;
     (void)now_us;
     return Status::kUnsupported;

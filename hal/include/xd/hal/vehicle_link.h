@@ -36,6 +36,8 @@ struct VehicleLinkConfig {
   uint32_t command_queue_depth = 8;             // mission commands buffered, 1..256 (arena)
   bool drone = false;                           // the 3-D drone: DroneState in, DroneSetpoint out
                                                 // (state_dim() 6); the planar pair is refused
+  bool car = false;                             // a car: CarState in, CarSetpoint out (state_dim()
+                                                // 5); the planar and drone pairs are refused
   can::DecoderConfig decoder;
 };
 
@@ -60,7 +62,7 @@ class VehicleLink final : public Vehicle, public MissionLink {
   // Arena bytes configure() takes for this config (worst-case alignment included).
   static size_t arena_bytes(const VehicleLinkConfig& config);
 
-  // transport: must outlive the link. arena: command_queue_depth * sizeof(MissionCommand) bytes
+  // transport: must outlive the link. drone and car together are kInvalidArgument. arena: command_queue_depth * sizeof(MissionCommand) bytes
   // of persistent memory (~16 B each) plus ~40 B for the queue itself. Errors: kInvalidArgument (null, ranges), kArenaFull,
   // kArenaSealed, and whatever transport->set_filters returns. May be called again to rebind.
   Status configure(CanTransport* transport, const VehicleLinkConfig& config, Arena* arena);
@@ -68,20 +70,23 @@ class VehicleLink final : public Vehicle, public MissionLink {
   // Errors: kNotConfigured; kIoError when the transport failed (the link stays usable).
   Status read(uint64_t now_us) override;
 
-  uint8_t state_dim() const override { return config_.drone ? 6 : 4; }
-  // False until the first valid state arrived (always false for a drone link).
+  uint8_t state_dim() const override { return config_.drone ? 6 : config_.car ? 5 : 4; }
+  // False until the first valid state arrived (always false for a drone or car link).
   bool latest_state(VehicleStateSample* out) const override;
   // A drone link's newest DroneState; false until the first (always false for a planar link).
   bool latest_drone_state(DroneStateSample* out) const override;
+  // A car link's newest CarState; false until the first (always false for the other links).
+  bool latest_car_state(CarStateSample* out) const override;
   // Oldest queued mission command, kEmpty when there is none. An abort clears every command
   // queued before it, so it is never lost behind a full queue.
   Status pop_command(can::MissionCommand* out) override;
 
   // Errors: kNotConfigured, kInvalidArgument / kOutOfRange (value outside the protocol range),
   // kCapacityExceeded (transmit queue full: nothing sent, try again), kIoError.
-  // A drone link: kUnsupported (and write_drone_setpoint is kUnsupported on a planar link).
+  // Each setpoint kind only on its own kind of link: kUnsupported on the others.
   Status write_setpoint(const can::Setpoint& setpoint, uint64_t now_us) override;
   Status write_drone_setpoint(const can::DroneSetpoint& setpoint, uint64_t now_us) override;
+  Status write_car_setpoint(const can::CarSetpoint& setpoint, uint64_t now_us) override;
   Status write_chunk(const can::TrajectoryChunk& chunk, uint64_t now_us) override;
   Status write_status(const can::PlanStatus& status, uint64_t now_us) override;
   // Sends this node's heartbeat if heartbeat_period_us passed since the last one (or always
@@ -112,6 +117,7 @@ class VehicleLink final : public Vehicle, public MissionLink {
   LinkStats stats_;
   VehicleStateSample state_;  // a drone link keeps only its stamp here (for health())
   DroneStateSample drone_state_;
+  CarStateSample car_state_;
   bool have_state_ = false;
   can::Heartbeat vehicle_heartbeat_;
   bool have_vehicle_heartbeat_ = false;
