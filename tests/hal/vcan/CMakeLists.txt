@@ -95,6 +95,14 @@ if(TARGET xd_hil_scenario AND TARGET xdtool AND EXISTS ${xd_drone_pack})
   xd_vcan_test_files(vcan_drone_inspect ${xd_drone_pack} ${xd_hil_drone_mission})
 endif()
 
+# The car drives one short large-maze problem over the bus: xdiffuserd on the car pack (its car
+# mode) and xd_vehicle_sim --world car (hil_scenario.cc, car); goal reached, no wall contact.
+set(xd_car_pack ${PROJECT_SOURCE_DIR}/packs/car/carmaze-large-stitch.xdp)
+if(TARGET xd_hil_scenario)
+  xd_add_vcan_test(vcan_car_reach xd_hil_scenario car /data/carmaze-large-stitch.xdp)
+  xd_vcan_test_files(vcan_car_reach ${xd_car_pack})
+endif()
+
 # The skip/fail contract of the runner itself (no VM): runs everywhere, label hal.
 add_test(NAME vcan_runner_skip_contract COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runner_skip_test.sh)
 set_tests_properties(vcan_runner_skip_contract PROPERTIES LABELS hal TIMEOUT 60)

@@ -18,6 +18,8 @@
 //           | multi_silent: the same, with vehicle 1 silenced mid-mission
 //   xd_hil_scenario drone PACK MISSION: xd_vehicle_sim --world drone and xdiffuserd --mission
 //             (an 8-POI inspection mission on the drone pack's graph), one operator start
+//   xd_hil_scenario car PACK: xd_vehicle_sim --world car and xdiffuserd on a car pack, one short
+//             problem in the large maze (CarState / CarSetpoint frames)
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -270,6 +272,9 @@ struct Monitor {
   bool have_drone_state = false;
   can::DroneState drone_state;
   uint32_t drone_states = 0;
+  bool have_car_state = false;
+  can::CarState car_state;
+  uint32_t car_states = 0, car_contact_states = 0, car_setpoints = 0, car_stop_setpoints = 0;
   can::Setpoint setpoint;
   uint64_t setpoint_us = 0;
   uint32_t setpoints = 0, moving_setpoints_in_stop = 0;
@@ -315,6 +320,14 @@ struct Monitor {
         drone_state = m.drone_state;
         have_drone_state = true;
         ++drone_states;
+      } else if (m.kind == can::MessageKind::kCarState) {
+        car_state = m.car_state;
+        have_car_state = true;
+        ++car_states;
+        if ((car_state.flags & can::kCarFlagContact) != 0) ++car_contact_states;
+      } else if (m.kind == can::MessageKind::kCarSetpoint) {
+        ++car_setpoints;
+        if ((m.car_setpoint.flags & can::kCarSetpointFlagStop) != 0) ++car_stop_setpoints;
       } else if (m.kind == can::MessageKind::kHeartbeat && m.heartbeat.node_id == can::kNodeVehicle) {
         vehicle_hb = m.heartbeat;
         vehicle_hb_us = now_us();
@@ -729,6 +742,89 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   return g_failures == 0 ? 0 : 1;
 }
 
+// ---- car: one short problem driven over the bus -------------------------------------------
+// xdiffuserd on a car pack (its car mode: the car's control law onboard, CarSetpoint out) and
+// xd_vehicle_sim --world car in the large maze, through the proxy (no faults). The problem: the
+// car at rest at (4, 8) facing +x, the goal (16, 8) three cells down the same corridor. Checks:
+// PlanStatus reached, the car within 1 m of the goal (its own CarState), zero wall contact (the
+// simulator's count, and no CarState with the contact flag), no safe stop, a clean bus, and the
+// car brought to rest by the daemon's stop setpoints once reached.
+int run_car_scenario(const char* pack) {
+  constexpr uint8_t kMission = 9;
+  constexpr uint32_t kLimitS = 60;  // ~7 s of driving; plans under TCG are tens of times slower
+  const float goal[2] = {16.0f, 8.0f};
+  printf("scenario car: large maze, start (4, 8) heading 0 rad, goal (16, 8), pack %s\n", pack);
+  FaultProxy proxy;
+  Monitor mon;
+  if (!proxy.open() || mon.bus.open("vcan1") != Status::kOk) {
+    printf("FAIL cannot open vcan0/vcan1\n");
+    return 1;
+  }
+  Scenario plain{};
+  plain.name = "car";
+  proxy.start(plain);
+  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "car", "--maze", "large", "--start",
+                         "4,8,0"},
+                        "/tmp/vehicle.log");
+  mon.wait_us(300000);
+  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--plan-deadline-ms", "3000"},
+                       "/tmp/daemon.log");
+  const uint64_t boot_end = now_us() + 20000000;
+  while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end)
+    mon.poll(5000);
+  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0, "planner heartbeat reports the car link ok");
+  check(mon.have_car_state, "car states on the bus", fmt("%u so far", mon.car_states));
+  mon.wait_us(300000);
+
+  const uint64_t mission_t0 = now_us();
+  const int sends = mon.start_mission(kMission, goal, 5000000);
+  check(sends > 0, "mission acknowledged", fmt("%d send(s)", sends));
+  bool reached = false;
+  while (now_us() < mission_t0 + uint64_t{kLimitS} * 1000000) {
+    mon.poll(2000);
+    if (mon.have_status && mon.status.mission_id == kMission && mon.status.state == can::PlanState::kReached) {
+      reached = true;
+      break;
+    }
+    if (mon.have_status && mon.status.state == can::PlanState::kFailed) break;
+  }
+  const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
+  check(reached, "goal reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
+  mon.wait_us(2000000);  // the daemon's stop setpoints bring the car to rest
+  const float dist = hypotf(mon.car_state.x_m - goal[0], mon.car_state.y_m - goal[1]);
+  check(dist <= 1.0f, "the car is within 1 m of the goal (its CarState)",
+        fmt("%.2f m at (%.3f, %.3f)", static_cast<double>(dist), static_cast<double>(mon.car_state.x_m),
+            static_cast<double>(mon.car_state.y_m)));
+  check(fabsf(mon.car_state.speed_mps) < 0.01f && mon.car_stop_setpoints > 0,
+        "stopped after reaching: stop setpoints (speed 0, steering held), the car at rest",
+        fmt("speed %.3f m/s, %u stop setpoints of %u", static_cast<double>(mon.car_state.speed_mps),
+            mon.car_stop_setpoints, mon.car_setpoints));
+  check(mon.car_state.contact_steps == 0 && mon.car_contact_states == 0, "no wall contact seen on the bus",
+        fmt("contact_steps=%u, %u states with the contact flag", mon.car_state.contact_steps,
+            mon.car_contact_states));
+  stop_child(daemon, SIGTERM);
+  stop_child(vehicle, SIGTERM);
+  proxy.stop();
+
+  const std::string dlog = slurp("/tmp/daemon.log");
+  const std::string vlog = slurp("/tmp/vehicle.log");
+  printf("---- /tmp/daemon.log\n%s---- /tmp/vehicle.log\n%s----\n", dlog.c_str(), vlog.c_str());
+  check(stat_of(dlog, "stats", "reached") == 1, "daemon counted the mission reached");
+  check(stat_of(vlog, "stats", "contact_steps") == 0, "zero wall contact in the simulator",
+        fmt("contact_steps=%ld", stat_of(vlog, "stats", "contact_steps")));
+  check(stat_of(dlog, "stats", "safe_stops") == 0, "no safe stop on a clean bus");
+  check(stat_of(dlog, "link_stats", "lost") == 0 && stat_of(vlog, "link_stats", "lost") == 0,
+        "no frame lost on a clean bus",
+        fmt("%ld / %ld", stat_of(dlog, "link_stats", "lost"), stat_of(vlog, "link_stats", "lost")));
+  check(stat_of(dlog, "link_stats", "kernel_drops") == 0 && stat_of(vlog, "link_stats", "kernel_drops") == 0,
+        "no kernel receive-buffer drops");
+  printf("hil: scenario car: %d failure(s), mission %llu ms, final distance %.2f m, plans=%ld replans=%ld "
+         "max_plan_ms=%ld\n",
+         g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(dist),
+         stat_of(dlog, "stats", "plans"), stat_of(dlog, "stats", "replans"), stat_of(dlog, "stats", "max_plan_ms"));
+  return g_failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -744,6 +840,15 @@ int main(int argc, char** argv) {
     }
     signal(SIGPIPE, SIG_IGN);
     return run_multi(argv[2], strcmp(argv[1], "multi_silent") == 0);
+  }
+  if (strcmp(argv[1], "car") == 0) {
+    struct stat pack_stat;
+    if (stat(argv[2], &pack_stat) != 0) {
+      printf("FAIL pack %s is not in the VM\n", argv[2]);
+      return 1;
+    }
+    signal(SIGPIPE, SIG_IGN);
+    return run_car_scenario(argv[2]);
   }
   if (strcmp(argv[1], "drone") == 0) {
     struct stat file_stat;
