@@ -767,7 +767,11 @@ int run_car_scenario(const char* pack) {
                          "4,8,0"},
                         "/tmp/vehicle.log");
   mon.wait_us(300000);
-  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--plan-deadline-ms", "3000"},
+  // A 300 ms state timeout: this scenario is about driving the car over the bus (the stop's
+  // timing is the fault scenarios' and hal_car_daemon_test's); with 100 ms, a whole-VM stall
+  // under TCG on a loaded host (seen: 135 ms, the daemon's loop gap 140 ms) safe-stopped it.
+  pid_t daemon = spawn({"/bin/xdiffuserd", "--can", "vcan0", "--pack", pack, "--plan-deadline-ms", "3000",
+                        "--state-timeout-ms", "300", "--vehicle-timeout-ms", "600"},
                        "/tmp/daemon.log");
   const uint64_t boot_end = now_us() + 20000000;
   while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end)
