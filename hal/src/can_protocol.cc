@@ -357,14 +357,14 @@ void read_raw(MessageKind kind, const int64_t* raw, Message* out) {
                                           to_physical(sig[4], raw[4]), to_physical(sig[5], raw[5])};
       return;
     case MessageKind::kCarState:
-      out->car_state = CarState{to_physical(sig[0], raw[0]),    to_physical(sig[1], raw[1]),
-                                to_physical(sig[2], raw[2]),    to_physical(sig[3], raw[3]),
-                                to_physical(sig[4], raw[4]),    static_cast<uint16_t>(raw[5]),
-                                static_cast<uint8_t>(raw[6])};
+      out->car_state =
+          CarState{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]), to_physical(sig[2], raw[2]),
+                   to_physical(sig[3], raw[3]), to_physical(sig[4], raw[4]), static_cast<uint16_t>(raw[5]),
+                   static_cast<uint8_t>(raw[6])};
       return;
     case MessageKind::kCarSetpoint:
-      out->car_setpoint = CarSetpoint{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]),
-                                      static_cast<uint8_t>(raw[2])};
+      out->car_setpoint =
+          CarSetpoint{to_physical(sig[0], raw[0]), to_physical(sig[1], raw[1]), static_cast<uint8_t>(raw[2])};
       return;
   }
 }

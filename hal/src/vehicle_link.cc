@@ -40,7 +40,9 @@ Status VehicleLink::configure(CanTransport* transport, const VehicleLinkConfig& 
                                                 alignof(RingBuffer<can::MissionCommand>), &ring_memory));
   // Only what this node consumes: its vehicle's state and mission commands, every heartbeat.
   const CanFilter filters[] = {
-      {can::vehicle_id(config.drone ? can::kIdDroneState : config.car ? can::kIdCarState : can::kIdVehicleState,
+      {can::vehicle_id(config.drone ? can::kIdDroneState
+                       : config.car ? can::kIdCarState
+                                    : can::kIdVehicleState,
                        config.vehicle),
        kCanStandardIdMask, false},
       {can::vehicle_id(can::kIdMissionCommand, config.vehicle), kCanStandardIdMask, false},

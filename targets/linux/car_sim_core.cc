@@ -96,8 +96,7 @@ void CarSimCore::handle(const Message& msg, uint64_t now_us) {
       planner_uptime_ms_ = msg.heartbeat.uptime_ms;
       have_planner_hb_ = true;
       return;
-    default:
-      return;
+    default: return;
   }
 }
 
@@ -136,8 +135,9 @@ void CarSimCore::env_step(uint64_t now_us) {
   // deceleration, reaching 0 rather than decaying towards it; driving is the tracker's law.
   const bool stop = !fresh_ || (setpoint_.flags & hal::can::kCarSetpointFlagStop) != 0;
   planners::CarControl control;
-  control.accel_mps2 = clampf(stop ? -s.speed_mps / kEnvStep_s : config_.speed_gain_per_s * (target_mps - s.speed_mps),
-                              -model.max_accel_mps2, model.max_accel_mps2);
+  control.accel_mps2 =
+      clampf(stop ? -s.speed_mps / kEnvStep_s : config_.speed_gain_per_s * (target_mps - s.speed_mps),
+             -model.max_accel_mps2, model.max_accel_mps2);
   control.steer_rad = steer_rad_;
   (void)world_->step(control);
   if (world_->contact(0)) ++stats_.contact_steps;
@@ -181,7 +181,8 @@ Status CarSimCore::poll(uint64_t now_us) {
     // Far behind (a stalled process): do not run a burst of catch-up steps.
     if (next_step_us_ + 5 * config_.env_step_us < now_us) next_step_us_ = now_us + config_.env_step_us;
   }
-  if (stepped || !published_once_ || now_us - last_state_us_ >= config_.state_period_us) publish_state(now_us);
+  if (stepped || !published_once_ || now_us - last_state_us_ >= config_.state_period_us)
+    publish_state(now_us);
   if (!heartbeat_once_ || now_us - last_heartbeat_us_ >= config_.heartbeat_period_us) {
     hal::can::Heartbeat hb;
     hb.node_id = hal::can::vehicle_node_id(config_.vehicle);

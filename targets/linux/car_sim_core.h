@@ -49,7 +49,7 @@ struct CarSimStats {
   uint32_t tx_frames = 0;
   uint32_t tx_failures = 0;
   uint32_t rx_errors = 0;
-  float max_speed_mps = 0.0f;     // largest |v| seen at the end of a step
+  float max_speed_mps = 0.0f;  // largest |v| seen at the end of a step
   hal::can::DecodeStats decode;
 };
 

@@ -18,8 +18,8 @@ size_t DaemonCore::arena_bytes(const planners::Planner& planner) {
   return VehicleSession::arena_bytes(size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim);
 }
 
-Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker, const Clock* clock,
-                             const DaemonConfig& config, EventSink* sink, Arena* arena) {
+Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, PlanWorker* worker,
+                             const Clock* clock, const DaemonConfig& config, EventSink* sink, Arena* arena) {
   if (link == nullptr || vehicle == nullptr || worker == nullptr || clock == nullptr || arena == nullptr ||
       config.plan_deadline_us == 0) {
     return Status::kInvalidArgument;
@@ -33,7 +33,8 @@ Status DaemonCore::configure(hal::VehicleLink* link, hal::Vehicle* vehicle, Plan
   if (session.car) session.follower.distance_dims = 2;
   if (!VehicleSession::valid(session)) return Status::kInvalidArgument;
   if (planner.pack().meta().state_dim < 2) return Status::kInvalidArgument;  // x, y at least
-  if (session.car && planner.pack().meta().state_dim != planners::kCarStateDim) return Status::kInvalidArgument;
+  if (session.car && planner.pack().meta().state_dim != planners::kCarStateDim)
+    return Status::kInvalidArgument;
   XD_RETURN_IF_ERROR(planner.check_request(config.request));
   const size_t plan_floats = size_t{planner.max_plan_steps()} * planner.pack().meta().state_dim;
   stats_ = DaemonStats();

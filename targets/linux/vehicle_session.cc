@@ -61,7 +61,8 @@ hal::can::TrajectoryChunk plan_chunk(const planners::Plan& plan, uint8_t plan_id
 
 bool VehicleSession::valid(const SessionConfig& c) {
   if (c.setpoint_period_us == 0 || c.status_period_us == 0 || c.chunks_per_step == 0) return false;
-  if (c.car && (c.hold_dims != 2 || c.follower.distance_dims != 2 || !planners::check_car_tracker_params(c.follower.car)))
+  if (c.car && (c.hold_dims != 2 || c.follower.distance_dims != 2 ||
+                !planners::check_car_tracker_params(c.follower.car)))
     return false;
   if (c.hold_dims == 3) return true;
   const planners::FollowerParams& f = c.follower;
@@ -311,8 +312,8 @@ bool VehicleSession::next_command(uint64_t now_us, CommandOutcome* out) {
         // A car's goal state needs a heading: facing away from where it is, at rest (the
         // evaluation's rule; reaching it is positional, any heading).
         const float away = atan2f(mission_.goal[1] - position_m_[1], mission_.goal[0] - position_m_[0]);
-        const float goal[planners::kCarStateDim] = {mission_.goal[0], mission_.goal[1], cosf(away), sinf(away),
-                                                    0.0f};
+        const float goal[planners::kCarStateDim] = {mission_.goal[0], mission_.goal[1], cosf(away),
+                                                    sinf(away), 0.0f};
         follower_.begin_mission(goal, planners::kCarStateDim);
       } else {
         follower_.begin_mission(mission_.goal, 2);

@@ -137,7 +137,8 @@ int run_car(const CarArgs& args) {
   sim::CarWorld world(layout);
   if (world.set_state(0, args.start) != Status::kOk) {
     fprintf(stderr,
-            "xd_vehicle_sim: start %.3f,%.3f heading %.4f rad: the car's body does not fit there in the %s maze\n",
+            "xd_vehicle_sim: start %.3f,%.3f heading %.4f rad: the car's body does not fit there in the %s "
+            "maze\n",
             static_cast<double>(args.start.x_m), static_cast<double>(args.start.y_m),
             static_cast<double>(args.start.heading_rad), args.maze_name);
     return 2;
@@ -165,9 +166,9 @@ int run_car(const CarArgs& args) {
   char detail[224];
   snprintf(detail, sizeof(detail),
            "can=%s world=car maze=%s x=%.3f y=%.3f heading_rad=%.4f step_ms=%llu setpoint_timeout_ms=%llu",
-           args.ifname, args.maze_name, static_cast<double>(args.start.x_m), static_cast<double>(args.start.y_m),
-           static_cast<double>(args.start.heading_rad), static_cast<unsigned long long>(args.step_ms),
-           static_cast<unsigned long long>(args.timeout_ms));
+           args.ifname, args.maze_name, static_cast<double>(args.start.x_m),
+           static_cast<double>(args.start.y_m), static_cast<double>(args.start.heading_rad),
+           static_cast<unsigned long long>(args.step_ms), static_cast<unsigned long long>(args.timeout_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
   install_stop_handlers();
@@ -232,7 +233,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> start_args;
   uint64_t step_ms = 100, state_ms = 20, timeout_ms = 250, run_for_s = 0, vehicles = 1, bridge_seed = 1;
   app.add_option("--can", ifname_arg, "CAN interface")->capture_default_str();
-  app.add_option("--world", world_arg, "maze (the planar point robot) | drone (the 3-D drone) | car (a car in --maze)")
+  app.add_option("--world", world_arg,
+                 "maze (the planar point robot) | drone (the 3-D drone) | car (a car in --maze)")
       ->check(CLI::IsMember({"maze", "drone", "car"}))
       ->capture_default_str();
   app.add_option("--maze", maze_arg,
@@ -310,9 +312,11 @@ int main(int argc, char** argv) {
     CarArgs car{ifname, kind, maze_arg.c_str(), sim::CarState{}, step_ms, state_ms, timeout_ms, run_for_s};
     float heading = 0.0f;
     if (vehicles != 1 || start_args.size() != 1 ||
-        !parse_xyz(start_args[0].c_str(), &car.start.x_m, &car.start.y_m, &heading) || !(fabsf(heading) <= 3.1416f)) {
+        !parse_xyz(start_args[0].c_str(), &car.start.x_m, &car.start.y_m, &heading) ||
+        !(fabsf(heading) <= 3.1416f)) {
       fprintf(stderr,
-              "xd_vehicle_sim: --world car needs one --start X,Y,HEADING_RAD (metres, heading in -pi..pi; one car)\n");
+              "xd_vehicle_sim: --world car needs one --start X,Y,HEADING_RAD (metres, heading in -pi..pi; "
+              "one car)\n");
       return 2;
     }
     car.start.heading_rad = heading;

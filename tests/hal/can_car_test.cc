@@ -42,7 +42,8 @@ Message car_setpoint(float speed, float steer, uint8_t flags = 0) {
 int16_t le16(const uint8_t* p) { return static_cast<int16_t>(p[0] | p[1] << 8); }
 
 TEST(CanCar, TheStateLayoutIsTheDocumentedOne) {
-  const CanFrame f = encoded(car_state(12.5f, -0.25f, -3.1416f, -0.8f, 0.4636f, 0x1234, kCarFlagContact), 0x42);
+  const CanFrame f =
+      encoded(car_state(12.5f, -0.25f, -3.1416f, -0.8f, 0.4636f, 0x1234, kCarFlagContact), 0x42);
   EXPECT_EQ(f.id, kIdCarState);
   EXPECT_EQ(f.len, kCarStateBytes);
   EXPECT_TRUE(f.is_fd());

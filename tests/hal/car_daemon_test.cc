@@ -68,7 +68,8 @@ struct Daemon {
     config.request.seed = 1;
     core_memory.resize(DaemonCore::arena_bytes(planner) / 8 + 1);
     core_arena = std::make_unique<Arena>(core_memory.data(), core_memory.size() * 8);
-    EXPECT_EQ(core.configure(&link, &link, worker.get(), clock, config, &events, core_arena.get()), Status::kOk);
+    EXPECT_EQ(core.configure(&link, &link, worker.get(), clock, config, &events, core_arena.get()),
+              Status::kOk);
     EXPECT_TRUE(core.car());
   }
   std::vector<uint32_t> pack_words;
@@ -151,10 +152,11 @@ TEST_F(CarMission, DrivesAShortCorridorProblemToItsGoalWithNoContactAndNoHeap) {
   ASSERT_TRUE(run_until([&] { return daemon_->core.state() == PlanState::kReached; }, 60000000))
       << plan_state_name(daemon_->core.state()) << " at " << car_.state().x_m << ", " << car_.state().y_m;
   const DaemonStats& st = daemon_->core.stats();
-  printf("car mission: reached after %u env steps, %.2f m from the goal, plans %u replans %u, contact steps %u, "
-         "max speed %.2f m/s, setpoints %u\n",
-         car_.stats().env_steps, static_cast<double>(distance_to_goal()), st.plans, st.replans,
-         world_->contact_steps(0), static_cast<double>(car_.stats().max_speed_mps), st.setpoints_sent);
+  printf(
+      "car mission: reached after %u env steps, %.2f m from the goal, plans %u replans %u, contact steps %u, "
+      "max speed %.2f m/s, setpoints %u\n",
+      car_.stats().env_steps, static_cast<double>(distance_to_goal()), st.plans, st.replans,
+      world_->contact_steps(0), static_cast<double>(car_.stats().max_speed_mps), st.setpoints_sent);
   EXPECT_LE(distance_to_goal(), 1.0f);
   EXPECT_EQ(world_->contact_steps(0), 0u);
   EXPECT_EQ(car_.stats().contact_steps, 0u);
@@ -193,7 +195,8 @@ TEST_F(CarMission, AStaleStateStopsTheCarWithSpeedZeroAndTheSteeringHeldThenItRe
   EXPECT_EQ(stop.speed_mps, 0.0f);
   EXPECT_EQ(stop.flags, hal::can::kCarSetpointFlagStop);
   EXPECT_NEAR(stop.steer_rad, steer_before, 0.05f) << "held, not centred";
-  ASSERT_TRUE(run_until([&] { return fabsf(car_.state().speed_mps) < 1e-3f; }, 2000000)) << "the car braked to rest";
+  ASSERT_TRUE(run_until([&] { return fabsf(car_.state().speed_mps) < 1e-3f; }, 2000000))
+      << "the car braked to rest";
   EXPECT_GT(car_.stats().stop_steps, 0u);
 
   hal::SimBus::set_faults(bus_.b(), hal::SimFaults());

@@ -123,17 +123,18 @@ std::string describe(const can::Message& m) {
     }
     case can::MessageKind::kCarState: {
       const can::CarState& c = m.car_state;
-      std::snprintf(buf, sizeof(buf),
-                    "CarState x_m=%.3f y_m=%.3f heading_rad=%.4f speed_mps=%.3f steer_rad=%.4f contact_steps=%u "
-                    "flags=0x%02X",
-                    static_cast<double>(c.x_m), static_cast<double>(c.y_m), static_cast<double>(c.heading_rad),
-                    static_cast<double>(c.speed_mps), static_cast<double>(c.steer_rad), c.contact_steps, c.flags);
+      std::snprintf(
+          buf, sizeof(buf),
+          "CarState x_m=%.3f y_m=%.3f heading_rad=%.4f speed_mps=%.3f steer_rad=%.4f contact_steps=%u "
+          "flags=0x%02X",
+          static_cast<double>(c.x_m), static_cast<double>(c.y_m), static_cast<double>(c.heading_rad),
+          static_cast<double>(c.speed_mps), static_cast<double>(c.steer_rad), c.contact_steps, c.flags);
       break;
     }
     case can::MessageKind::kCarSetpoint:
       std::snprintf(buf, sizeof(buf), "CarSetpoint sp_speed_mps=%.3f sp_steer_rad=%.4f flags=0x%02X",
-                    static_cast<double>(m.car_setpoint.speed_mps), static_cast<double>(m.car_setpoint.steer_rad),
-                    m.car_setpoint.flags);
+                    static_cast<double>(m.car_setpoint.speed_mps),
+                    static_cast<double>(m.car_setpoint.steer_rad), m.car_setpoint.flags);
       break;
   }
   std::string text = buf;

@@ -763,9 +763,9 @@ int run_car_scenario(const char* pack) {
   Scenario plain{};
   plain.name = "car";
   proxy.start(plain);
-  pid_t vehicle = spawn({"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "car", "--maze", "large", "--start",
-                         "4,8,0"},
-                        "/tmp/vehicle.log");
+  pid_t vehicle = spawn(
+      {"/bin/xd_vehicle_sim", "--can", "vcan1", "--world", "car", "--maze", "large", "--start", "4,8,0"},
+      "/tmp/vehicle.log");
   mon.wait_us(300000);
   // A 300 ms state timeout: this scenario is about driving the car over the bus (the stop's
   // timing is the fault scenarios' and hal_car_daemon_test's); with 100 ms, a whole-VM stall
@@ -776,7 +776,8 @@ int run_car_scenario(const char* pack) {
   const uint64_t boot_end = now_us() + 20000000;
   while (!(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0) && now_us() < boot_end)
     mon.poll(5000);
-  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0, "planner heartbeat reports the car link ok");
+  check(mon.have_planner_hb && (mon.planner_hb.health_flags & 1) != 0,
+        "planner heartbeat reports the car link ok");
   check(mon.have_car_state, "car states on the bus", fmt("%u so far", mon.car_states));
   mon.wait_us(300000);
 
@@ -786,14 +787,16 @@ int run_car_scenario(const char* pack) {
   bool reached = false;
   while (now_us() < mission_t0 + uint64_t{kLimitS} * 1000000) {
     mon.poll(2000);
-    if (mon.have_status && mon.status.mission_id == kMission && mon.status.state == can::PlanState::kReached) {
+    if (mon.have_status && mon.status.mission_id == kMission &&
+        mon.status.state == can::PlanState::kReached) {
       reached = true;
       break;
     }
     if (mon.have_status && mon.status.state == can::PlanState::kFailed) break;
   }
   const uint64_t mission_ms = (now_us() - mission_t0) / 1000;
-  check(reached, "goal reached (PlanStatus reached)", fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
+  check(reached, "goal reached (PlanStatus reached)",
+        fmt("after %llu ms", static_cast<unsigned long long>(mission_ms)));
   mon.wait_us(2000000);  // the daemon's stop setpoints bring the car to rest
   const float dist = hypotf(mon.car_state.x_m - goal[0], mon.car_state.y_m - goal[1]);
   check(dist <= 1.0f, "the car is within 1 m of the goal (its CarState)",
@@ -822,10 +825,12 @@ int run_car_scenario(const char* pack) {
         fmt("%ld / %ld", stat_of(dlog, "link_stats", "lost"), stat_of(vlog, "link_stats", "lost")));
   check(stat_of(dlog, "link_stats", "kernel_drops") == 0 && stat_of(vlog, "link_stats", "kernel_drops") == 0,
         "no kernel receive-buffer drops");
-  printf("hil: scenario car: %d failure(s), mission %llu ms, final distance %.2f m, plans=%ld replans=%ld "
-         "max_plan_ms=%ld\n",
-         g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(dist),
-         stat_of(dlog, "stats", "plans"), stat_of(dlog, "stats", "replans"), stat_of(dlog, "stats", "max_plan_ms"));
+  printf(
+      "hil: scenario car: %d failure(s), mission %llu ms, final distance %.2f m, plans=%ld replans=%ld "
+      "max_plan_ms=%ld\n",
+      g_failures, static_cast<unsigned long long>(mission_ms), static_cast<double>(dist),
+      stat_of(dlog, "stats", "plans"), stat_of(dlog, "stats", "replans"),
+      stat_of(dlog, "stats", "max_plan_ms"));
   return g_failures == 0 ? 0 : 1;
 }
 

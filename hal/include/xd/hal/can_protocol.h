@@ -80,10 +80,10 @@ constexpr float kDroneVelocityScale_mps = 0.001f;  // i16, raw +-8000 -> +-8 m/s
 constexpr int32_t kDroneVelocityRawLimit = 8000;
 // The car: heading in (-pi, pi], steering within +-pi/2 (any real lock), speed with room
 // beyond the model's [-1, 2] m/s so an overshoot is reported instead of refused.
-constexpr float kCarAngleScale_rad = 0.0001f;  // i16
-constexpr int32_t kCarHeadingRawLimit = 31416; // +-3.1416 rad
-constexpr int32_t kCarSteerRawLimit = 15708;   // +-1.5708 rad
-constexpr float kCarSpeedScale_mps = 0.001f;   // i16, raw +-4000 -> +-4 m/s, 1 mm/s
+constexpr float kCarAngleScale_rad = 0.0001f;   // i16
+constexpr int32_t kCarHeadingRawLimit = 31416;  // +-3.1416 rad
+constexpr int32_t kCarSteerRawLimit = 15708;    // +-1.5708 rad
+constexpr float kCarSpeedScale_mps = 0.001f;    // i16, raw +-4000 -> +-4 m/s, 1 mm/s
 constexpr int32_t kCarSpeedRawLimit = 4000;
 
 // ---- messages (physical units; the codec scales them) ---------------------------------------
@@ -138,11 +138,11 @@ constexpr uint8_t kCarFlagsMask = 0x03;
 // The car's state (docs/can-protocol.md, "0x120 CarState"): the rear axle's position in the
 // maze frame, its heading, signed speed (negative: reversing) and the steering angle it holds.
 struct CarState {
-  float x_m = 0.0f;          // [-60, 60], resolution 2 mm
+  float x_m = 0.0f;  // [-60, 60], resolution 2 mm
   float y_m = 0.0f;
-  float heading_rad = 0.0f;  // [-3.1416, 3.1416], resolution 0.1 mrad
-  float speed_mps = 0.0f;    // [-4, 4], resolution 1 mm/s
-  float steer_rad = 0.0f;    // [-1.5708, 1.5708], positive: turning left
+  float heading_rad = 0.0f;    // [-3.1416, 3.1416], resolution 0.1 mrad
+  float speed_mps = 0.0f;      // [-4, 4], resolution 1 mm/s
+  float steer_rad = 0.0f;      // [-1.5708, 1.5708], positive: turning left
   uint16_t contact_steps = 0;  // steps that ended in contact since the car started (saturates)
   uint8_t flags = 0;           // kCarFlag* bits
 };

@@ -62,9 +62,10 @@ class VehicleLink final : public Vehicle, public MissionLink {
   // Arena bytes configure() takes for this config (worst-case alignment included).
   static size_t arena_bytes(const VehicleLinkConfig& config);
 
-  // transport: must outlive the link. drone and car together are kInvalidArgument. arena: command_queue_depth * sizeof(MissionCommand) bytes
-  // of persistent memory (~16 B each) plus ~40 B for the queue itself. Errors: kInvalidArgument (null, ranges), kArenaFull,
-  // kArenaSealed, and whatever transport->set_filters returns. May be called again to rebind.
+  // transport: must outlive the link. drone and car together are kInvalidArgument. arena: command_queue_depth
+  // * sizeof(MissionCommand) bytes of persistent memory (~16 B each) plus ~40 B for the queue itself. Errors:
+  // kInvalidArgument (null, ranges), kArenaFull, kArenaSealed, and whatever transport->set_filters returns.
+  // May be called again to rebind.
   Status configure(CanTransport* transport, const VehicleLinkConfig& config, Arena* arena);
 
   // Errors: kNotConfigured; kIoError when the transport failed (the link stays usable).
