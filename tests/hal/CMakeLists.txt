@@ -7,6 +7,17 @@ target_compile_definitions(hal_protocol_test PRIVATE
   XD_DBC_PATH="${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc"
   XD_CAN_CORPUS_DIR="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_can_decoder")
 
+# The DBC against the encoder through candied, an independent DBC parser (npm, installed into the
+# build tree on first run): every message kind's frame decoded from the DBC gives the encoder's
+# inputs. Skipped (77) without node/npm, failed then under XD_REQUIRE_NODE=1.
+add_executable(xd_can_vectors dbc_interop/can_vectors.cc)
+xd_target_defaults(xd_can_vectors)
+target_link_libraries(xd_can_vectors PRIVATE xd_can_protocol)
+add_test(NAME hal_dbc_interop
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dbc_interop/run_dbc_interop.sh $<TARGET_FILE:xd_can_vectors>
+          ${PROJECT_SOURCE_DIR}/hal/can/xdiffuser.dbc ${CMAKE_CURRENT_BINARY_DIR}/dbc-check)
+set_tests_properties(hal_dbc_interop PROPERTIES LABELS hal SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 xd_add_test(hal_link_test
   SOURCES vehicle_link_test.cc
   LIBS xd_vehicle_link LABELS "hal;noheap;asan")
