@@ -83,9 +83,10 @@ struct Daemon {
   Recorder events;
 };
 
-class CarMission : public ::testing::Test {
- protected:
-  void SetUp() override {
+// The car, the bus and the daemon of one closed-loop run (CarMission's fixture; a test can build
+// a second one).
+struct Rig {
+  void set_up() {
     world_ = std::make_unique<sim::CarWorld>(sim::MazeLayout::get(sim::MazeKind::kLarge));
     ASSERT_EQ(world_->set_state(0, kStart), Status::kOk);
     ASSERT_EQ(car_.configure(&bus_.b(), world_.get(), CarSimConfig(), nullptr, clock_.now_us()), Status::kOk);
@@ -141,6 +142,11 @@ class CarMission : public ::testing::Test {
   hal::can::Encoder operator_;
   uint64_t daemon_heap_ = 0;
   bool daemon_silent_ = false;
+};
+
+class CarMission : public ::testing::Test, protected Rig {
+ protected:
+  void SetUp() override { set_up(); }
 };
 
 // GIVEN the car at rest facing its goal three cells down a corridor WHEN the operator sets the
@@ -227,6 +233,24 @@ TEST_F(CarMission, TheCarBrakesByItselfWhenSetpointsStop) {
   hal::CarStateSample sample;
   ASSERT_TRUE(daemon_->link.latest_car_state(&sample));
   EXPECT_NE(sample.state.flags & hal::can::kCarFlagHolding, 0);
+}
+
+// GIVEN two rigs with the same pack, seed and problem WHEN both drive the mission to its end THEN
+// the car's final state (pose, speed and contact count: CarWorld::state_hash) is bit-identical.
+TEST(CarMissionRuns, AreDeterministic) {
+  uint64_t hashes[2] = {};
+  uint32_t steps[2] = {};
+  for (int run = 0; run < 2; ++run) {
+    Rig rig;
+    rig.set_up();
+    rig.start_mission();
+    ASSERT_TRUE(rig.run_until([&] { return rig.daemon_->core.state() == PlanState::kReached; }, 60000000));
+    rig.run_until([] { return false; }, 1000000);
+    hashes[run] = rig.world_->state_hash();
+    steps[run] = rig.car_.stats().env_steps;
+  }
+  EXPECT_EQ(hashes[0], hashes[1]);
+  EXPECT_EQ(steps[0], steps[1]);
 }
 
 // A car link takes only the car pair; the planar and drone links refuse car setpoints.
