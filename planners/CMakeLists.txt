@@ -18,6 +18,7 @@ xd_add_library(xd_planners STATIC ALIAS planners
   src/inspection_mission.cc
   src/part_clearance.cc
   src/inspection_flight.cc
+  src/viewpoint_graph.cc
   src/plan_follower.cc
   src/car_tracker.cc
   src/c_api.cc

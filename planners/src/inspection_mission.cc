@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include <algorithm>
+
 #include "xd/rtcore/hash.h"
 
 namespace xd::planners {
@@ -14,8 +16,10 @@ constexpr uint32_t kSectionOffsets = fourcc("MGOF");
 constexpr uint32_t kSectionMembers = fourcc("MGMB");
 constexpr uint32_t kSectionBlocks = fourcc("MBLK");
 constexpr uint32_t kSectionParts = fourcc("MPRT");
+constexpr uint32_t kSectionViewpoints = fourcc("MVPT");
 constexpr size_t kHeaderBytesV1 = 20;
-constexpr size_t kHeaderBytes = 28;  // v2: + blocked_edge_count, clearance_m
+constexpr size_t kHeaderBytesV2 = 28;  // + blocked_edge_count, clearance_m
+constexpr size_t kHeaderBytes = 36;    // v3: + viewpoint_link_k, viewpoint_link_max_cost
 constexpr float kMaxClearanceM = 10.0f;
 
 size_t bit_bytes(uint32_t bits) { return (static_cast<size_t>(bits) + 7) / 8; }
@@ -35,11 +39,27 @@ bool parts_valid(Span<const float> boxes, uint32_t part_count, float clearance_m
   return true;
 }
 
+bool finite_coordinates(Span<const float> xyz) {
+  for (float x : xyz) {
+    if (!(x > -1e6f && x < 1e6f)) return false;
+  }
+  return true;
+}
+
+// No viewpoints and no link parameters, or viewpoints with a usable k and cost cap.
+bool viewpoints_valid(uint32_t count, Span<const float> xyz, uint32_t link_k, float link_max_cost) {
+  if (count == 0) return xyz.empty() && link_k == 0 && link_max_cost == 0.0f;
+  return count <= kMaxMissionViewpoints && xyz.size() == static_cast<size_t>(count) * 3 && link_k >= 1 &&
+         link_k <= kMaxViewpointLinkK && link_max_cost > 0.0f && link_max_cost < 1e30f && finite_coordinates(xyz);
+}
+
 struct Header {
   uint32_t poi_count, vertex_count, member_count, fingerprint;
   float radius;
   uint32_t blocked_edge_count;  // v2
   float clearance_m;            // v2
+  uint32_t viewpoint_link_k;    // v3
+  float viewpoint_link_max_cost;
 };
 static_assert(sizeof(Header) == kHeaderBytes, "mission header layout");
 
@@ -68,12 +88,13 @@ uint32_t graph_fingerprint(const CostGraph& graph) {
 }
 
 size_t inspection_mission_bytes(uint32_t poi_count, uint32_t member_count, uint32_t blocked_edge_count,
-                                uint32_t part_count) {
-  size_t lengths[6] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12,
+                                uint32_t part_count, uint32_t viewpoint_count) {
+  size_t lengths[7] = {kHeaderBytes, static_cast<size_t>(poi_count) * 12,
                        (static_cast<size_t>(poi_count) + 1) * 4, static_cast<size_t>(member_count) * 4};
   uint16_t count = 4;
   if (blocked_edge_count > 0) lengths[count++] = bit_bytes(blocked_edge_count);
   if (part_count > 0) lengths[count++] = static_cast<size_t>(part_count) * kMissionPartFloats * 4;
+  if (viewpoint_count > 0) lengths[count++] = static_cast<size_t>(viewpoint_count) * 12;
   return BlobWriter::required_bytes(lengths, count);
 }
 
@@ -81,20 +102,24 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
   if (size == nullptr || m.poi_count == 0 || m.poi_count > kMaxMissionPois ||
       m.groups.group_count != m.poi_count ||
       m.poi_positions_m.size() != static_cast<size_t>(m.poi_count) * 3 || m.vertex_count == 0 ||
-      !groups_valid(m.groups, m.vertex_count) || m.blocked_edges.size() != bit_bytes(m.blocked_edge_count) ||
+      !viewpoints_valid(m.viewpoint_count, m.viewpoint_positions_m, m.viewpoint_link_k,
+                        m.viewpoint_link_max_cost) ||
+      uint64_t{m.vertex_count} + m.viewpoint_count > UINT32_MAX ||
+      !groups_valid(m.groups, m.vertex_count + m.viewpoint_count) || m.blocked_edges.size() != bit_bytes(m.blocked_edge_count) ||
       !parts_valid(m.part_boxes, m.part_count, m.clearance_m)) {
     return Status::kInvalidArgument;
   }
   if (out.size() < inspection_mission_bytes(m.poi_count, static_cast<uint32_t>(m.groups.members.size()),
-                                            m.blocked_edge_count, m.part_count)) {
+                                            m.blocked_edge_count, m.part_count, m.viewpoint_count)) {
     return Status::kCapacityExceeded;
   }
   const Header h{m.poi_count,         m.vertex_count,     static_cast<uint32_t>(m.groups.members.size()),
                  m.graph_fingerprint, m.observe_radius_m, m.blocked_edge_count,
-                 m.clearance_m};
+                 m.clearance_m,       m.viewpoint_link_k, m.viewpoint_link_max_cost};
   uint8_t header[kHeaderBytes];
   memcpy(header, &h, kHeaderBytes);  // little-endian hosts only, like every blob of the project
-  const uint16_t sections = static_cast<uint16_t>(4 + (m.blocked_edge_count > 0) + (m.part_count > 0));
+  const uint16_t sections =
+      static_cast<uint16_t>(4 + (m.blocked_edge_count > 0) + (m.part_count > 0) + (m.viewpoint_count > 0));
   BlobWriter writer(out, kMissionMagic, kMissionVersion, sections);
   XD_RETURN_IF_ERROR(writer.add_section(kSectionHeader, header, kHeaderBytes));
   XD_RETURN_IF_ERROR(
@@ -109,6 +134,10 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
   if (m.part_count > 0) {
     XD_RETURN_IF_ERROR(writer.add_section(kSectionParts, m.part_boxes.data(), m.part_boxes.size_bytes()));
   }
+  if (m.viewpoint_count > 0) {
+    XD_RETURN_IF_ERROR(writer.add_section(kSectionViewpoints, m.viewpoint_positions_m.data(),
+                                          m.viewpoint_positions_m.size_bytes()));
+  }
   return writer.finish(size);
 }
 
@@ -119,9 +148,18 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   }
   BlobReader reader;
   Status s = reader.open(blob, kMissionMagic, kMissionVersion);
-  const bool version_1 = s == Status::kUnsupportedVersion &&
-                         reader.open(blob, kMissionMagic, kMissionVersionWithoutBlocks) == Status::kOk;
-  if (version_1) s = Status::kOk;
+  uint16_t version = kMissionVersion;
+  if (s == Status::kUnsupportedVersion) {  // an older file: its own version's layout
+    for (uint16_t older : {kMissionVersionWithoutViewpoints, kMissionVersionWithoutBlocks}) {
+      if (reader.open(blob, kMissionMagic, older) == Status::kOk) {
+        version = older;
+        s = Status::kOk;
+        break;
+      }
+    }
+    if (s != Status::kOk) (void)reader.open(blob, kMissionMagic, kMissionVersion);  // its error message
+  }
+  const bool version_1 = version == kMissionVersionWithoutBlocks;
   if (s != Status::kOk) return fail(s, reader.error().message, why);
   ByteSpan hdr, pois, offsets, members;
   if (reader.find(kSectionHeader, &hdr) != Status::kOk || reader.find(kSectionPois, &pois) != Status::kOk ||
@@ -129,7 +167,10 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
       reader.find(kSectionMembers, &members) != Status::kOk) {
     return fail(Status::kNotFound, "a mission section is missing", why);
   }
-  if (hdr.size() != (version_1 ? kHeaderBytesV1 : kHeaderBytes)) {
+  const size_t header_bytes = version_1 ? kHeaderBytesV1
+                              : version == kMissionVersionWithoutViewpoints ? kHeaderBytesV2
+                                                                            : kHeaderBytes;
+  if (hdr.size() != header_bytes) {
     return fail(Status::kCorrupt, "header section size", why);
   }
   Header h{};
@@ -158,7 +199,23 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
   for (float x : m.poi_positions_m) {
     if (!(x > -1e6f && x < 1e6f)) return fail(Status::kCorrupt, "POI position not finite", why);
   }
-  if (!groups_valid(m.groups, m.vertex_count))
+  ByteSpan viewpoints;
+  if (version == kMissionVersion && reader.find(kSectionViewpoints, &viewpoints) == Status::kOk) {
+    if (viewpoints.size() == 0 || viewpoints.size() % 12 != 0) {
+      return fail(Status::kCorrupt, "viewpoint section size", why);
+    }
+    m.viewpoint_count = static_cast<uint32_t>(std::min<size_t>(viewpoints.size() / 12, UINT32_MAX));
+    if (m.viewpoint_count > kMaxMissionViewpoints) return fail(Status::kCorrupt, "too many viewpoints", why);
+    m.viewpoint_positions_m = Span<const float>(static_cast<const float*>(static_cast<const void*>(viewpoints.data())),
+                                                static_cast<size_t>(m.viewpoint_count) * 3);
+  }
+  m.viewpoint_link_k = h.viewpoint_link_k;
+  m.viewpoint_link_max_cost = h.viewpoint_link_max_cost;
+  if (!viewpoints_valid(m.viewpoint_count, m.viewpoint_positions_m, m.viewpoint_link_k, m.viewpoint_link_max_cost) ||
+      uint64_t{m.vertex_count} + m.viewpoint_count > UINT32_MAX) {
+    return fail(Status::kCorrupt, "viewpoints or their link parameters", why);
+  }
+  if (!groups_valid(m.groups, m.vertex_count + m.viewpoint_count))
     return fail(Status::kCorrupt, "group offsets or vertex ids", why);
   ByteSpan blocks, parts;
   const bool has_blocks = !version_1 && reader.find(kSectionBlocks, &blocks) == Status::kOk;

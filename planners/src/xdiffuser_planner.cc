@@ -195,6 +195,21 @@ Status Planner::embed(const float* state_pair, float* embeddings, Precision prec
   return tdr_.run(normalized, embeddings, 2, precision);
 }
 
+Status Planner::embed_state(const float* state, float* embedding, Precision precision) {
+  if (!configured_) return Status::kNotConfigured;
+  if (state == nullptr || embedding == nullptr) return Status::kInvalidArgument;
+  const uint32_t dim = pack_.meta().state_dim;
+  float pair[2 * kMaxStateDim];
+  for (uint32_t d = 0; d < dim; ++d) {
+    if (!is_finite(state[d])) return Status::kInvalidArgument;
+    pair[d] = state[d];
+    pair[dim + d] = state[d];
+  }
+  XD_RETURN_IF_ERROR(embed(pair, embeddings_.data(), precision));
+  memcpy(embedding, embeddings_.data(), sizeof(float) * pack_.meta().tdr_dim);
+  return Status::kOk;
+}
+
 // Normalised knots -> raw states at every executed env step, linear between knots. The knots
 // lie `stride` plan env steps apart; executed step i is plan time i / execution_scale, so a
 // scale below 1 runs the same path faster (adaptive horizon, waypoints.h). The last state is

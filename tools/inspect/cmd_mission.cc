@@ -157,9 +157,11 @@ int run_pack_mission(const MissionOptions& opt) {
   }
   std::printf(
       "mission %s: %u POIs (%u with no viewpoint), %u viewpoint entries on the graph of %s (%u vertices, "
-      "fingerprint %08x), %u of %u stored edges blocked, %u parts at clearance %.2f m, %zu bytes\n",
+      "fingerprint %08x), %u sampled viewpoints to insert, %u of %u stored edges blocked, %u parts at clearance "
+      "%.2f m, %zu bytes\n",
       path.c_str(), mission.stats.pois, mission.stats.pois_without_viewpoint, mission.stats.viewpoint_entries,
-      opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, mission.stats.blocked_edges,
+      opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, onboard.viewpoint_count,
+      mission.stats.blocked_edges,
       onboard.blocked_edge_count, mission.stats.parts, static_cast<double>(onboard.clearance_m),
       mission.blob.size());
   return 0;

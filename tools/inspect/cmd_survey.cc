@@ -222,13 +222,13 @@ int run_survey(int argc, char** argv) {
             "contact %.2f s (longest %.2f s, "
             "%u entries, %u steps with the reference in contact), tracking %.2f m, mission %.1f s, tour %.2f "
             "(HK %s) in %.1f ms, %u windows (%u not "
-            "exact, %u too close), effort %.1f, %u blocked edges, plan p99 %.2f ms\n",
+            "exact, %u too close), effort %.1f, %u blocked edges, %u viewpoints inserted in %.1f ms, plan p99 %.2f ms\n",
             n, s, k, 100.0 * r.coverage, 100.0 * r.tour_covered_fraction, r.pois_without_viewpoint,
             r.contact_s, r.longest_contact_s, r.collisions, r.contact_steps_reference_in_contact,
             r.tracking_error_mean_m, r.mission_s, r.tour_cost,
             std::isfinite(r.held_karp_cost) ? std::to_string(r.held_karp_cost).c_str() : "-", r.tour_ms,
             r.windows, r.windows_not_exact, r.windows_too_close, r.control_effort, r.blocked_edges,
-            percentile(r.plan_ms, 0.99));
+            r.viewpoints, r.insert_ms, percentile(r.plan_ms, 0.99));
         runs_json.push_back({{"n", n},
                              {"start", {kStarts[s].x, kStarts[s].y, kStarts[s].z}},
                              {"seed", k},
@@ -245,6 +245,10 @@ int run_survey(int argc, char** argv) {
                              {"tracking_error_mean_m", r.tracking_error_mean_m},
                              {"control_effort", r.control_effort},
                              {"blocked_edges", r.blocked_edges},
+                             {"viewpoints", r.viewpoints},
+                             {"viewpoint_links", r.viewpoint_links},
+                             {"viewpoint_links_too_close", r.viewpoint_links_too_close},
+                             {"insert_ms", r.insert_ms},
                              {"windows_too_close", r.windows_too_close},
                              {"tour_cost", r.tour_cost},
                              {"tour_ms", r.tour_ms},

@@ -12,7 +12,7 @@ namespace xd::inspect {
 bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<std::vector<uint32_t>>& groups,
                          const planners::CostGraph& graph, float observe_radius_m,
                          std::vector<uint8_t>* bytes, MissionFileStats* stats, std::string* error,
-                         const MissionSafety* safety) {
+                         const MissionSafety* safety, const MissionViewpoints* viewpoints) {
   if (pois.size() != groups.size()) {
     *error = "mission file: one viewpoint group per POI";
     return false;
@@ -45,18 +45,24 @@ bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<s
       for (size_t e = 0; e < graph.neighbors.size(); ++e)
         stats->blocked_edges += (safety->blocked_edges[e >> 3] >> (e & 7u)) & 1u;
     }
-    for (const sim::ConvexPart& part : safety->parts) {
-      boxes.insert(boxes.end(), {part.center.x, part.center.y, part.center.z});
-      for (const sim::Vec3& a : part.axes) boxes.insert(boxes.end(), {a.x, a.y, a.z});
-      boxes.insert(boxes.end(), {part.half_extent_m.x, part.half_extent_m.y, part.half_extent_m.z});
-    }
+    boxes = part_boxes(safety->parts);
     mission.part_count = static_cast<uint32_t>(safety->parts.size());
     mission.part_boxes = Span<const float>(boxes.data(), boxes.size());
     mission.clearance_m = safety->clearance_m;
     stats->parts = mission.part_count;
   }
+  std::vector<float> viewpoint_xyz;
+  if (viewpoints != nullptr && !viewpoints->positions.empty()) {
+    for (const sim::Vec3& v : viewpoints->positions) viewpoint_xyz.insert(viewpoint_xyz.end(), {v.x, v.y, v.z});
+    mission.viewpoint_count = static_cast<uint32_t>(viewpoints->positions.size());
+    mission.viewpoint_positions_m = Span<const float>(viewpoint_xyz.data(), viewpoint_xyz.size());
+    mission.viewpoint_link_k = viewpoints->link_k;
+    mission.viewpoint_link_max_cost = viewpoints->link_max_cost;
+    stats->viewpoints = mission.viewpoint_count;
+  }
   bytes->assign(planners::inspection_mission_bytes(mission.poi_count, stats->viewpoint_entries,
-                                                   mission.blocked_edge_count, mission.part_count),
+                                                   mission.blocked_edge_count, mission.part_count,
+                                                   mission.viewpoint_count),
                 0);
   size_t size = 0;
   const Status st =
@@ -67,6 +73,16 @@ bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<s
   }
   bytes->resize(size);
   return true;
+}
+
+std::vector<float> part_boxes(const std::vector<sim::ConvexPart>& parts) {
+  std::vector<float> boxes;
+  for (const sim::ConvexPart& part : parts) {
+    boxes.insert(boxes.end(), {part.center.x, part.center.y, part.center.z});
+    for (const sim::Vec3& a : part.axes) boxes.insert(boxes.end(), {a.x, a.y, a.z});
+    boxes.insert(boxes.end(), {part.half_extent_m.x, part.half_extent_m.y, part.half_extent_m.z});
+  }
+  return boxes;
 }
 
 std::vector<uint8_t> route_blocks(const planners::CostGraph& graph, const std::vector<sim::Vec3>& positions,

@@ -16,6 +16,7 @@
 #include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
 #include "xd/planners/part_clearance.h"
+#include "xd/planners/viewpoint_graph.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/sim/bridge.h"
 #include "xd/sim/drone_data.h"
@@ -205,8 +206,86 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
     safety.parts = s.bridge.parts;
     safety.clearance_m = p.route_clearance_m;
   }
+  MissionViewpoints viewpoints;
+  if (p.viewpoints_per_poi > 0 &&
+      !add_viewpoints(p, out->poi_positions, safety, &groups, &viewpoints, error)) {
+    return false;
+  }
   return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m,
-                             &out->blob, &out->stats, error, &safety);
+                             &out->blob, &out->stats, error, &safety, &viewpoints);
+}
+
+// Samples candidates around every POI, runs the onboard insertion on all of them (the same
+// code and planner the vehicle runs, so the same links), and keeps, per POI, up to
+// viewpoints_per_poi candidates that got at least one link. Each kept viewpoint joins the group
+// of every POI it sees, as id V + j.
+bool SurveyContext::add_viewpoints(const SurveyParams& p, const std::vector<sim::Vec3>& pois,
+                                   const MissionSafety& safety, std::vector<std::vector<uint32_t>>* groups,
+                                   MissionViewpoints* out, std::string* error) const {
+  Impl& s = *impl_;
+  if (p.viewpoint_link_k == 0 || p.viewpoint_link_k > planners::kMaxViewpointLinkK ||
+      !(p.viewpoint_link_max_cost >= 0.0f && p.viewpoint_link_max_cost < 1e6f)) {
+    *error = "mission: viewpoint link k 1..64, link cost cap >= 0 (0: the pack's alpha)";
+    return false;
+  }
+  ViewpointParams vp;
+  vp.observe_radius_m = p.plan_observe_radius_m;
+  ViewpointSampling sampling;
+  if (p.viewpoint_clearance_m > 0.0f) sampling.clearance_m = p.viewpoint_clearance_m;
+  sampling.max_radius_m = std::min(sampling.max_radius_m, 0.9f * p.plan_observe_radius_m);
+  sampling.min_radius_m = std::min(sampling.min_radius_m, sampling.max_radius_m);
+  const sim::BridgeCollider collider(s.bridge.parts);
+  const std::vector<std::vector<sim::Vec3>> candidates =
+      sample_viewpoints(*s.sight, collider, pois, s.vertex_positions, sampling, vp);
+  std::vector<float> candidate_xyz;
+  for (const std::vector<sim::Vec3>& c : candidates) {
+    for (const sim::Vec3& v : c) candidate_xyz.insert(candidate_xyz.end(), {v.x, v.y, v.z});
+  }
+  out->link_k = p.viewpoint_link_k;
+  out->link_max_cost = p.viewpoint_link_max_cost > 0.0f ? p.viewpoint_link_max_cost
+                                                        : s.planner.pack().meta().graph_alpha;
+  const uint32_t count = static_cast<uint32_t>(candidate_xyz.size() / 3);
+  if (count == 0) return true;
+  // The vehicle's insertion, on the candidates: which of them get a link.
+  const std::vector<float> boxes = part_boxes(safety.parts);
+  planners::InspectionMission probe;
+  probe.vertex_count = s.planner.pack().graph().vertex_count;
+  probe.viewpoint_count = count;
+  probe.viewpoint_positions_m = Span<const float>(candidate_xyz.data(), candidate_xyz.size());
+  probe.viewpoint_link_k = out->link_k;
+  probe.viewpoint_link_max_cost = out->link_max_cost;
+  probe.part_count = static_cast<uint32_t>(safety.parts.size());
+  probe.part_boxes = Span<const float>(boxes.data(), boxes.size());
+  probe.clearance_m = safety.clearance_m;
+  const planners::GraphView& base = s.planner.pack().graph();
+  const planners::ViewpointGraphLimits limits{count, out->link_k};
+  std::vector<uint8_t> buffer(planners::ViewpointGraph::arena_bytes(base, limits));
+  Arena arena(buffer.data(), buffer.size());
+  planners::ViewpointGraph inserted;
+  planners::ViewpointGraphStats stats;
+  Status st = inserted.configure(base, limits, arena);
+  if (st == Status::kOk) st = inserted.build(s.planner, probe, Span<const uint8_t>(), Budget{}, &stats);
+  if (st != Status::kOk) {
+    *error = std::string("mission: viewpoint insertion failed (") + status_name(st) + ")";
+    return false;
+  }
+  const planners::GraphView& g = inserted.graph();
+  uint32_t j = 0;
+  for (const std::vector<sim::Vec3>& c : candidates) {
+    uint32_t kept = 0;
+    for (const sim::Vec3& v : c) {
+      const uint32_t id = base.vertex_count + j++;
+      if (kept < p.viewpoints_per_poi && g.row_offsets[id + 1] > g.row_offsets[id]) {
+        out->positions.push_back(v);
+        ++kept;
+      }
+    }
+  }
+  const std::vector<std::vector<uint32_t>> seen_from = viewpoint_groups(*s.sight, pois, out->positions, vp);
+  for (size_t poi = 0; poi < pois.size(); ++poi) {
+    for (uint32_t k : seen_from[poi]) (*groups)[poi].push_back(base.vertex_count + k);
+  }
+  return true;
 }
 
 bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* error) {
@@ -251,6 +330,34 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   }
   out->blocked_edges = mission_stats.blocked_edges;
 
+  // 1b. Onboard: the mission's viewpoints join the graph (TDR embedding, kNN links kept off
+  // the parts); the tour and the schedule work on the graph with them.
+  const planners::ViewpointGraphLimits vg_limits{std::max(onboard.viewpoint_count, 1u),
+                                                 std::max(onboard.viewpoint_link_k, 1u)};
+  std::vector<uint8_t> vg_buffer(planners::ViewpointGraph::arena_bytes(g, vg_limits));
+  Arena vg_arena(vg_buffer.data(), vg_buffer.size());
+  planners::ViewpointGraph inserted;
+  planners::ViewpointGraphStats vg_stats;
+  uint64_t heap = 0;
+  {
+    Status st = inserted.configure(g, vg_limits, vg_arena);
+    vg_arena.seal();
+    test::AllocCounter counter;
+    const uint64_t t0 = s.clock.now_us();
+    if (st == Status::kOk) st = inserted.build(s.planner, onboard, cost_graph.blocked, Budget{}, &vg_stats);
+    out->insert_ms = static_cast<double>(s.clock.now_us() - t0) / 1000.0;
+    heap += counter.allocations();
+    if (st != Status::kOk) {
+      *error = std::string("survey: viewpoint insertion failed (") + status_name(st) + ")";
+      return false;
+    }
+  }
+  out->viewpoints = vg_stats.viewpoints;
+  out->viewpoint_links = vg_stats.links;
+  out->viewpoint_links_too_close = vg_stats.links_too_close;
+  const planners::GraphView& tour_graph = inserted.graph();
+  cost_graph = inserted.cost_graph();
+
   // 2. Onboard tour from the vertex nearest the start.
   uint32_t root = 0;
   for (uint32_t v = 1; v < g.vertex_count; ++v) {
@@ -258,8 +365,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       root = v;
   }
   out->root_vertex = root;
-  const planners::TourLimits limits{g.vertex_count, onboard.poi_count, mission_stats.viewpoint_entries + 1,
-                                    4 * g.vertex_count + 8};
+  const planners::TourLimits limits{tour_graph.vertex_count, onboard.poi_count,
+                                    mission_stats.viewpoint_entries + 1, 4 * tour_graph.vertex_count + 8};
   std::vector<uint8_t> tour_buffer(planners::CoveringTourSolver::arena_bytes(limits));
   Arena tour_arena(tour_buffer.data(), tour_buffer.size());
   planners::CoveringTourSolver solver;
@@ -274,7 +381,6 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   planners::TourOptions tour_options;
   tour_options.perturbation_rounds = p.tour_rounds;
   planners::TourResult tour;
-  uint64_t heap = 0;
   {
     test::AllocCounter counter;
     const uint64_t t0 = s.clock.now_us();
@@ -288,8 +394,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   }
   out->tour_cost = tour.cost;
   out->tour_covered_fraction = tour.covered_fraction();
-  for (uint32_t v : tour.walk) out->tour_positions.push_back(s.vertex_positions[v]);
-  for (uint32_t v : tour.stops) out->stop_positions.push_back(s.vertex_positions[v]);
+  for (uint32_t v : tour.walk) out->tour_positions.push_back(position_of(tour_graph.state(v)));
+  for (uint32_t v : tour.stops) out->stop_positions.push_back(position_of(tour_graph.state(v)));
   const std::vector<uint32_t> walk(tour.walk.begin(), tour.walk.end());
   ExactTour exact;
   if (held_karp_tour(cost_graph, onboard.groups, root, p.held_karp_max_work, &exact) == Status::kOk) {
@@ -329,7 +435,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   Status flight_status = flight.configure(flight_limits, flight_arena);
   if (flight_status == Status::kOk) {
     test::AllocCounter counter;
-    flight_status = flight.schedule(g, onboard.groups, tour, start_xyz, flight_params);
+    flight_status = flight.schedule(tour_graph, onboard.groups, tour, start_xyz, flight_params);
     heap += counter.allocations();
   }
   if (flight_status != Status::kOk) {

@@ -59,4 +59,62 @@ std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight,
   return groups;
 }
 
+namespace {
+
+bool sees(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, const ViewpointParams& params) {
+  const float d = sim::distance(from, poi);
+  if (d > params.observe_radius_m || d <= params.surface_gap_m) return false;
+  return sight.clear(from, poi + (params.surface_gap_m / d) * (from - poi));
+}
+
+}  // namespace
+
+std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, const sim::BridgeCollider& collider,
+                                                      const std::vector<sim::Vec3>& pois,
+                                                      const std::vector<sim::Vec3>& data_positions,
+                                                      const ViewpointSampling& sampling,
+                                                      const ViewpointParams& params) {
+  std::vector<std::vector<sim::Vec3>> out(pois.size());
+  const uint32_t radii = std::max(sampling.radii, 1u), directions = std::max(sampling.directions, 1u);
+  const float golden = static_cast<float>(M_PI) * (3.0f - sqrtf(5.0f));
+  struct Candidate {
+    float score;
+    uint32_t order;
+    sim::Vec3 at;
+  };
+  std::vector<Candidate> candidates;
+  for (size_t p = 0; p < pois.size(); ++p) {
+    candidates.clear();
+    for (uint32_t r = 0; r < radii; ++r) {
+      const float radius =
+          radii == 1 ? sampling.min_radius_m
+                     : sampling.min_radius_m + (sampling.max_radius_m - sampling.min_radius_m) * r / (radii - 1);
+      for (uint32_t k = 0; k < directions; ++k) {
+        const float z = 1.0f - 2.0f * (k + 0.5f) / directions;
+        const float ring = sqrtf(std::max(0.0f, 1.0f - z * z));
+        const float phi = golden * k;
+        const sim::Vec3 at = pois[p] + radius * sim::Vec3{ring * cosf(phi), ring * sinf(phi), z};
+        if (at.x < sampling.world_min_m || at.y < sampling.world_min_m || at.z < sampling.world_min_m ||
+            at.x > sampling.world_max_m || at.y > sampling.world_max_m || at.z > sampling.world_max_m) {
+          continue;
+        }
+        if (collider.sphere_collides(at, sampling.clearance_m) || !sees(sight, at, pois[p], params)) continue;
+        float nearest = 3e38f;
+        for (const sim::Vec3& q : data_positions) nearest = std::min(nearest, sim::distance(at, q));
+        candidates.push_back(Candidate{nearest, r * directions + k, at});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+      return a.score != b.score ? a.score < b.score : a.order < b.order;
+    });
+    for (const Candidate& c : candidates) {
+      if (out[p].size() >= sampling.per_poi) break;
+      bool apart = true;
+      for (const sim::Vec3& kept : out[p]) apart = apart && sim::distance(kept, c.at) >= sampling.separation_m;
+      if (apart) out[p].push_back(c.at);
+    }
+  }
+  return out;
+}
+
 }  // namespace xd::inspect

@@ -212,6 +212,11 @@ class Planner {
   // kNotConfigured before configure(). Callers validate their flags with it at start-up.
   Status check_request(const PlanRequest& request) const;
 
+  // The TDR embedding of one raw state (the pack's state_dim floats) into embed_dim floats of
+  // *embedding, as plan() embeds a start (used to insert a mission's viewpoints). Real-time: no
+  // heap; one batch-2 encoder run. kNotConfigured, kInvalidArgument (null, a state not finite).
+  Status embed_state(const float* state, float* embedding, Precision precision = Precision::kInt8);
+
   // States in the longest plan this planner can return (size a copy of a plan with it).
   uint32_t max_plan_steps() const { return max_steps_; }
   const PlannerConfig& config() const { return config_; }

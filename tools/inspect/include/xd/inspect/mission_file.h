@@ -18,7 +18,20 @@ struct MissionFileStats {
   uint32_t viewpoint_entries = 0;       // sum of the group sizes
   uint32_t blocked_edges = 0;           // stored (directed) graph edges in the route blocks
   uint32_t parts = 0;                   // convex parts carried for the plans' clearance check
+  uint32_t viewpoints = 0;              // sampled viewpoints carried for onboard insertion (v3)
 };
+
+// The viewpoints a mission adds to the graph (mission file v3, 'MVPT'): group members
+// graph.vertex_count + j name positions[j]. The vehicle links each to its link_k nearest graph
+// vertices in TDR space within link_max_cost (planners/viewpoint_graph.h).
+struct MissionViewpoints {
+  std::vector<sim::Vec3> positions;
+  uint32_t link_k = 8;
+  float link_max_cost = 0.0f;
+};
+
+// The parts as the mission file's oriented boxes (kMissionPartFloats floats each).
+std::vector<float> part_boxes(const std::vector<sim::ConvexPart>& parts);
 
 // What the mission carries for a flight that keeps off the structure (mission file v2): the
 // route blocks (one bit per stored edge of the graph, empty for none) and the parts with the
@@ -39,11 +52,12 @@ std::vector<uint8_t> route_blocks(const planners::CostGraph& graph, const std::v
                                   const std::vector<sim::ConvexPart>& parts, float clearance_m,
                                   float sample_spacing_m, uint32_t* blocked);
 
-// groups[p] = ascending vertex ids of `graph` that see pois[p]. Writes the encoded file into
+// groups[p] = ascending vertex ids of `graph` (and ids >= graph.vertex_count of the viewpoints)
+// that see pois[p]. Writes the encoded file into
 // *bytes (fingerprinted with `graph`). False with *error when the encoder refuses the input.
 bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<std::vector<uint32_t>>& groups,
                          const planners::CostGraph& graph, float observe_radius_m,
                          std::vector<uint8_t>* bytes, MissionFileStats* stats, std::string* error,
-                         const MissionSafety* safety = nullptr);
+                         const MissionSafety* safety = nullptr, const MissionViewpoints* viewpoints = nullptr);
 
 }  // namespace xd::inspect

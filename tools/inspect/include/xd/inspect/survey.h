@@ -61,6 +61,15 @@ struct SurveyParams {
   // file, and a denoised window whose flown knots come closer than it is not flown (the tour's
   // interpolation is). 0: neither (the mission file carries no blocks and no parts).
   float route_clearance_m = 0.2f;
+  // Viewpoints sampled around every POI (viewpoints.h, clear of the parts by
+  // viewpoint_clearance_m, in line of sight within plan_observe_radius_m), carried in the
+  // mission and inserted onboard (planners/viewpoint_graph.h): up to viewpoints_per_poi per POI
+  // that the onboard insertion links (the builder runs it to check), each with at most
+  // viewpoint_link_k links of TDR cost <= viewpoint_link_max_cost (0: the pack's alpha).
+  // 0 viewpoints per POI: the groups hold graph vertices only.
+  uint32_t viewpoints_per_poi = 2;
+  uint32_t viewpoint_link_k = 8;
+  float viewpoint_link_max_cost = 0.0f;
   float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
   double milp_timeout_s = 0.0;      // 0: no MILP
   double held_karp_max_work = 4e9;  // exact reference when 2^n C^2 is below this
@@ -93,6 +102,10 @@ struct SurveyResult {
   double tracking_error_mean_m = 0.0;  // |p - p_ref| over the flight
   double control_effort = 0.0;         // sum over steps of |a|^2 dt (a as clipped by the world), m^2/s^3
   uint32_t blocked_edges = 0;          // stored graph edges in the mission's route blocks
+  uint32_t viewpoints = 0;             // inserted into the graph onboard
+  uint32_t viewpoint_links = 0;        // their links (each stored both ways)
+  uint32_t viewpoint_links_too_close = 0;  // kNN candidates left out by the parts' clearance
+  double insert_ms = 0.0;              // onboard insertion of the viewpoints (embed, kNN, checks, CSR)
   // Planning.
   std::vector<double> plan_ms;  // per receding-horizon window (kXDiffuser)
   uint32_t windows = 0;
@@ -148,6 +161,8 @@ class SurveyContext {
 
  private:
   SurveyContext();
+  bool add_viewpoints(const SurveyParams& params, const std::vector<sim::Vec3>& pois, const MissionSafety& safety,
+                      std::vector<std::vector<uint32_t>>* groups, MissionViewpoints* out, std::string* error) const;
   std::unique_ptr<Impl> impl_;
 };
 

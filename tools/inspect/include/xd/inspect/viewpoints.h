@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "xd/sim/bridge.h"
+#include "xd/sim/drone_world.h"
 #include "xd/sim/vec3.h"
 
 namespace xd::inspect {
@@ -55,5 +56,30 @@ std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight,
                                                     const std::vector<sim::Vec3>& pois,
                                                     const std::vector<sim::Vec3>& positions,
                                                     const ViewpointParams& params);
+
+// Viewpoints sampled around the POIs, for the vertices a mission adds to the graph: candidates
+// on spheres around each POI (radii evenly from min_radius_m to max_radius_m, directions on a
+// Fibonacci sphere: deterministic), kept when inside [world_min_m, world_max_m]^3, their sphere
+// of clearance_m misses every part (libccd) and they see the POI (viewpoint_groups' test).
+struct ViewpointSampling {
+  float min_radius_m = 0.45f;
+  float max_radius_m = 0.8f;  // below r_obs: the drone hovers there with some tracking error
+  uint32_t radii = 3;
+  uint32_t directions = 96;
+  float clearance_m = 0.35f;
+  float separation_m = 0.25f;  // between the candidates kept for one POI
+  uint32_t per_poi = 6;        // candidates kept per POI (the caller keeps fewer)
+  float world_min_m = 0.25f, world_max_m = 9.75f;
+};
+
+// candidates[p]: up to per_poi viewpoints of pois[p], best first: nearest to any of
+// data_positions (the graph's vertex positions: states like the data the TDR encoder learnt),
+// each at least separation_m from those before it. Empty where none passes. O(pois x radii x
+// directions x (parts + data_positions)), host-side.
+std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, const sim::BridgeCollider& collider,
+                                                      const std::vector<sim::Vec3>& pois,
+                                                      const std::vector<sim::Vec3>& data_positions,
+                                                      const ViewpointSampling& sampling,
+                                                      const ViewpointParams& params);
 
 }  // namespace xd::inspect
