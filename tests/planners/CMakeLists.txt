@@ -11,6 +11,10 @@ if(TARGET xd_learn)
   xd_add_test(planners_planner_test
     SOURCES planner_test.cc synthetic_pack.cc
     LIBS xd_planners xd_learn LABELS "planners;asan")
+  # The onboard insertion of a mission's viewpoints, on a synthetic 6-D pack.
+  xd_add_test(planners_viewpoint_graph_test
+    SOURCES viewpoint_graph_test.cc synthetic_pack.cc
+    LIBS xd_planners xd_learn LABELS "planners;noheap;drone")
 endif()
 
 # The planner-pack fuzzer's seeds (tests/fuzz/corpus/fuzz_planner_pack/synthetic-*.xdp): small

@@ -490,6 +490,120 @@ TEST(InspectionMission, VersionTwoCarriesRouteBlocksAndPartsAndVersionOneStillOp
   EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kCorrupt);
 }
 
+// GIVEN a mission with two sampled viewpoints (ids V and V + 1 in the groups) WHEN encoded and
+// opened THEN they read back with their link parameters and no heap; bad viewpoints or link
+// parameters are refused by the writer, a member past V + M by both; a version 2 file (28-byte
+// header, blocks, no viewpoints) written as the old encoder did still opens.
+TEST(InspectionMission, VersionThreeCarriesViewpointsAndVersionTwoStillOpens) {
+  const GridGraph g = grid(10, 10);
+  std::vector<float> pois = {1, 2, 3, 4, 5, 6};
+  const std::vector<uint32_t> offsets = {0, 2, 4}, members = {3, g.n, 7, g.n + 1};
+  const std::vector<float> viewpoints = {1.5f, 2.0f, 3.0f, 4.0f, 5.5f, 6.0f};
+  InspectionMission m;
+  m.poi_count = 2;
+  m.vertex_count = g.n;
+  m.graph_fingerprint = graph_fingerprint(g.view());
+  m.observe_radius_m = 1.0f;
+  m.poi_positions_m = Span<const float>(pois.data(), pois.size());
+  m.groups = VertexGroups{2, Span<const uint32_t>(offsets.data(), 3), Span<const uint32_t>(members.data(), 4)};
+  m.viewpoint_count = 2;
+  m.viewpoint_positions_m = Span<const float>(viewpoints.data(), viewpoints.size());
+  m.viewpoint_link_k = 8;
+  m.viewpoint_link_max_cost = 24.0f;
+  alignas(16) static uint8_t blob[4096];
+  size_t size = 0;
+  ASSERT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kOk);
+  EXPECT_EQ(size, inspection_mission_bytes(2, 4, 0, 0, 2));
+  InspectionMission back;
+  const char* why = nullptr;
+  {
+    test::AllocCounter counter;
+    ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+    EXPECT_EQ(counter.allocations(), 0u);
+  }
+  EXPECT_EQ(back.viewpoint_count, 2u);
+  EXPECT_EQ(back.viewpoint_link_k, 8u);
+  EXPECT_EQ(back.viewpoint_link_max_cost, 24.0f);
+  ASSERT_EQ(back.viewpoint_positions_m.size(), 6u);
+  for (size_t i = 0; i < 6; ++i) EXPECT_EQ(back.viewpoint_positions_m[i], viewpoints[i]);
+  EXPECT_EQ(back.groups.members[1], g.n);
+  EXPECT_EQ(back.groups.members[3], g.n + 1);
+  // A member past the viewpoints, a NaN viewpoint, k 0 or above the cap, a cost cap of 0, and
+  // link parameters without viewpoints: refused.
+  const std::vector<uint32_t> past = {3, g.n, 7, g.n + 2};
+  m.groups.members = Span<const uint32_t>(past.data(), 4);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.groups.members = Span<const uint32_t>(members.data(), 4);
+  std::vector<float> nan_xyz = viewpoints;
+  nan_xyz[4] = NAN;
+  m.viewpoint_positions_m = Span<const float>(nan_xyz.data(), nan_xyz.size());
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.viewpoint_positions_m = Span<const float>(viewpoints.data(), viewpoints.size());
+  for (uint32_t k : {0u, kMaxViewpointLinkK + 1}) {
+    m.viewpoint_link_k = k;
+    EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  }
+  m.viewpoint_link_k = 8;
+  m.viewpoint_link_max_cost = 0.0f;
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  m.viewpoint_link_max_cost = 24.0f;
+  m.viewpoint_count = 1;  // member V + 1 now names no viewpoint
+  m.viewpoint_positions_m = Span<const float>(viewpoints.data(), 3);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  // The reader too: a v3 file written by hand with one viewpoint and member V + 1.
+  {
+    struct V3Header {
+      uint32_t poi_count, vertex_count, member_count, fingerprint;
+      float radius;
+      uint32_t blocked_edge_count;
+      float clearance_m;
+      uint32_t link_k;
+      float link_max_cost;
+    } h3{2, g.n, 4, m.graph_fingerprint, 1.0f, 0, 0.0f, 8, 24.0f};
+    BlobWriter writer(MutableByteSpan(blob, sizeof blob), kMissionMagic, kMissionVersion, 5);
+    ASSERT_EQ(writer.add_section(fourcc("MHDR"), &h3, sizeof h3), Status::kOk);
+    ASSERT_EQ(writer.add_section(fourcc("MPOI"), pois.data(), 24), Status::kOk);
+    ASSERT_EQ(writer.add_section(fourcc("MGOF"), offsets.data(), 12), Status::kOk);
+    ASSERT_EQ(writer.add_section(fourcc("MGMB"), members.data(), 16), Status::kOk);
+    ASSERT_EQ(writer.add_section(fourcc("MVPT"), viewpoints.data(), 12), Status::kOk);
+    ASSERT_EQ(writer.finish(&size), Status::kOk);
+    EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kCorrupt);
+  }
+
+  // A version 2 file: 28-byte header, four sections and route blocks.
+  struct V2Header {
+    uint32_t poi_count, vertex_count, member_count, fingerprint;
+    float radius;
+    uint32_t blocked_edge_count;
+    float clearance_m;
+  } h{1, g.n, 2, m.graph_fingerprint, 1.0f, static_cast<uint32_t>(g.nbr.size()), 0.2f};
+  std::vector<uint8_t> bits((g.nbr.size() + 7) / 8, 0);
+  block_pair(g, 4, 5, &bits);
+  const std::vector<uint32_t> v2_offsets = {0, 2}, v2_members = {3, 7};
+  BlobWriter writer(MutableByteSpan(blob, sizeof blob), kMissionMagic, kMissionVersionWithoutViewpoints, 5);
+  ASSERT_EQ(writer.add_section(fourcc("MHDR"), &h, sizeof h), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MPOI"), pois.data(), 12), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MGOF"), v2_offsets.data(), 8), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MGMB"), v2_members.data(), 8), Status::kOk);
+  ASSERT_EQ(writer.add_section(fourcc("MBLK"), bits.data(), bits.size()), Status::kOk);
+  ASSERT_EQ(writer.finish(&size), Status::kOk);
+  ASSERT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kOk) << why;
+  EXPECT_EQ(back.poi_count, 1u);
+  EXPECT_EQ(back.blocked_edge_count, g.nbr.size());
+  EXPECT_EQ(back.viewpoint_count, 0u);
+  EXPECT_EQ(back.viewpoint_link_k, 0u);
+  EXPECT_TRUE(back.viewpoint_positions_m.empty());
+  // A version 2 header in a version 3 file is corrupt.
+  BlobWriter v3(MutableByteSpan(blob, sizeof blob), kMissionMagic, kMissionVersion, 5);
+  ASSERT_EQ(v3.add_section(fourcc("MHDR"), &h, sizeof h), Status::kOk);
+  ASSERT_EQ(v3.add_section(fourcc("MPOI"), pois.data(), 12), Status::kOk);
+  ASSERT_EQ(v3.add_section(fourcc("MGOF"), v2_offsets.data(), 8), Status::kOk);
+  ASSERT_EQ(v3.add_section(fourcc("MGMB"), v2_members.data(), 8), Status::kOk);
+  ASSERT_EQ(v3.add_section(fourcc("MBLK"), bits.data(), bits.size()), Status::kOk);
+  ASSERT_EQ(v3.finish(&size), Status::kOk);
+  EXPECT_EQ(open_inspection_mission(ByteSpan(blob, size), &back, &why), Status::kCorrupt);
+}
+
 TEST(PartClearance, PointToBoxDistancesAndTheFirstKnotTooClose) {
   const std::vector<float> boxes = two_boxes();
   const float inside[3] = {5.2f, 5.5f, 4.0f};
