@@ -157,6 +157,21 @@ void InspectionFlight::state_at(float t, float* out) const {
   memcpy(out, points_[count_ - 1].state, sizeof(float) * kFlightStateDim);
 }
 
+bool InspectionFlight::reaches_dwells(float t0, const float* knots, uint32_t count, size_t stride,
+                                      float reach_m) const {
+  if (knots == nullptr || count == 0) return true;
+  const float t_end = t0 + static_cast<float>(count);
+  for (uint32_t i = 1; i < count_; ++i) {
+    const Waypoint& w = points_[i];
+    if (!(w.time_env_steps > t0 && w.time_env_steps <= t_end)) continue;
+    if (memcmp(w.state, points_[i - 1].state, sizeof(float) * kPositionDim) != 0) continue;  // not a dwell
+    bool reached = false;
+    for (uint32_t k = 0; k < count && !reached; ++k) reached = distance3(knots + k * stride, w.state) <= reach_m;
+    if (!reached) return false;
+  }
+  return true;
+}
+
 float InspectionFlight::remaining_m(float t) const {
   if (count_ == 0) return 0.0f;
   const float total = along_m_[count_ - 1];

@@ -250,6 +250,7 @@ int run_survey(int argc, char** argv) {
                              {"viewpoint_links_too_close", r.viewpoint_links_too_close},
                              {"insert_ms", r.insert_ms},
                              {"windows_too_close", r.windows_too_close},
+                             {"windows_missing_dwell", r.windows_missing_dwell},
                              {"tour_cost", r.tour_cost},
                              {"tour_ms", r.tour_ms},
                              {"held_karp_cost", number_or_null(r.held_karp_cost)},

@@ -190,6 +190,21 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
                   group.end());
     }
   }
+  if (!(p.viewpoint_robust_offset_m >= 0.0f && p.viewpoint_robust_offset_m < 1.0f)) {
+    *error = "mission: viewpoint robust offset in [0, 1) m";
+    return false;
+  }
+  if (p.viewpoint_robust_offset_m > 0.0f) {
+    for (size_t poi = 0; poi < groups.size(); ++poi) {
+      std::vector<uint32_t>& group = groups[poi];
+      group.erase(std::remove_if(group.begin(), group.end(),
+                                 [&](uint32_t v) {
+                                   return !sees_from_around(*s.sight, s.vertex_positions[v], out->poi_positions[poi],
+                                                            p.viewpoint_robust_offset_m, vp);
+                                 }),
+                  group.end());
+    }
+  }
   const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
   if (!(p.route_clearance_m >= 0.0f && p.route_clearance_m < 2.0f)) {
     *error = "mission: route clearance in [0, 2) m";
@@ -232,6 +247,7 @@ bool SurveyContext::add_viewpoints(const SurveyParams& p, const std::vector<sim:
   vp.observe_radius_m = p.plan_observe_radius_m;
   ViewpointSampling sampling;
   if (p.viewpoint_clearance_m > 0.0f) sampling.clearance_m = p.viewpoint_clearance_m;
+  sampling.robust_offset_m = p.viewpoint_robust_offset_m;
   sampling.max_radius_m = std::min(sampling.max_radius_m, 0.9f * p.plan_observe_radius_m);
   sampling.min_radius_m = std::min(sampling.min_radius_m, sampling.max_radius_m);
   const sim::BridgeCollider collider(s.bridge.parts);
@@ -514,6 +530,14 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
           if (!check.ok) {
             plan_usable = false;
             ++out->windows_too_close;
+          }
+        }
+        if (plan_usable && p.dwell_reach_m > 0.0f) {
+          const uint32_t knots = std::min(fly, plan.steps - 1);
+          if (!flight.reaches_dwells(static_cast<float>(step), plan.state(1), knots, kDroneStateDim,
+                                     p.dwell_reach_m)) {
+            plan_usable = false;
+            ++out->windows_missing_dwell;
           }
         }
         if (plan_usable) {

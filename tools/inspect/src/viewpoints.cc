@@ -69,6 +69,16 @@ bool sees(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, const Viewpoi
 
 }  // namespace
 
+bool sees_from_around(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, float o,
+                      const ViewpointParams& params) {
+  if (!sees(sight, from, poi, params)) return false;
+  const sim::Vec3 offsets[6] = {{o, 0, 0}, {-o, 0, 0}, {0, o, 0}, {0, -o, 0}, {0, 0, o}, {0, 0, -o}};
+  for (int i = 0; o > 0.0f && i < 6; ++i) {
+    if (!sees(sight, from + offsets[i], poi, params)) return false;
+  }
+  return true;
+}
+
 std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, const sim::BridgeCollider& collider,
                                                       const std::vector<sim::Vec3>& pois,
                                                       const std::vector<sim::Vec3>& data_positions,
@@ -98,7 +108,10 @@ std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, 
             at.x > sampling.world_max_m || at.y > sampling.world_max_m || at.z > sampling.world_max_m) {
           continue;
         }
-        if (collider.sphere_collides(at, sampling.clearance_m) || !sees(sight, at, pois[p], params)) continue;
+        if (collider.sphere_collides(at, sampling.clearance_m) ||
+            !sees_from_around(sight, at, pois[p], sampling.robust_offset_m, params)) {
+          continue;
+        }
         float nearest = 3e38f;
         for (const sim::Vec3& q : data_positions) nearest = std::min(nearest, sim::distance(at, q));
         candidates.push_back(Candidate{nearest, r * directions + k, at});

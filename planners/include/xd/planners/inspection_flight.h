@@ -84,6 +84,13 @@ class InspectionFlight {
   // kCapacityExceeded (an interval below the limits' minimum would not fit).
   Status window(float t0_env_steps, const float* here_state, PlanRequest* request, FlightWindow* out);
 
+  // True when every dwell due within (t0, t0 + count] (where the walk first covers a POI, so the
+  // drone must get to that viewpoint) has one of the knots within reach_m of its position; knot
+  // i is the state at t0 + 1 + i, its position at knots + i x stride. A denoised window that cuts
+  // a viewpoint short fails it, and the caller flies the tour's interpolation instead. No schedule
+  // or no dwell in range: true. O(dwells in range x count), no heap.
+  bool reaches_dwells(float t0_env_steps, const float* knots, uint32_t count, size_t stride, float reach_m) const;
+
   bool scheduled() const { return count_ > 0; }
   bool done(float t_env_steps) const { return count_ == 0 || t_env_steps >= end_env_steps(); }
   float end_env_steps() const { return count_ == 0 ? 0.0f : points_[count_ - 1].time_env_steps; }

@@ -68,8 +68,16 @@ struct SurveyParams {
   // viewpoint_link_k links of TDR cost <= viewpoint_link_max_cost (0: the pack's alpha).
   // 0 viewpoints per POI: the groups hold graph vertices only.
   uint32_t viewpoints_per_poi = 2;
+  // A viewpoint (a graph vertex in a group, or a sampled one) must see its POI from the six
+  // points this far from it along the axes too: the drone hovers there with tracking error.
+  // 0: the position itself only (graph vertices then join groups as before).
+  float viewpoint_robust_offset_m = 0.2f;
   uint32_t viewpoint_link_k = 8;
   float viewpoint_link_max_cost = 0.0f;
+  // A denoised window is flown only if it passes within dwell_reach_m of every viewpoint where
+  // the schedule dwells in it (InspectionFlight::reaches_dwells); otherwise the tour's
+  // interpolation is. 0: no such check.
+  float dwell_reach_m = 0.2f;
   float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
   double milp_timeout_s = 0.0;      // 0: no MILP
   double held_karp_max_work = 4e9;  // exact reference when 2^n C^2 is below this
@@ -113,6 +121,8 @@ struct SurveyResult {
   double plan_reference_min_distance_m = kNotComputed;  // nearest part to a flown plan knot
   uint32_t windows_too_close = 0;  // exact, but a flown knot within route_clearance_m of a part:
                                    // that window flew the waypoints too
+  uint32_t windows_missing_dwell = 0;  // exact and clear, but cut a dwell's viewpoint short: flew
+                                       // the waypoints too
   uint64_t heap_allocations = 0;   // in the tour solve and every plan call
   // For pictures.
   std::vector<sim::Vec3> poi_positions, tour_positions, stop_positions, flown;

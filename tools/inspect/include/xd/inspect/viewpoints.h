@@ -60,7 +60,8 @@ std::vector<std::vector<uint32_t>> viewpoint_groups(const LineOfSight& sight,
 // Viewpoints sampled around the POIs, for the vertices a mission adds to the graph: candidates
 // on spheres around each POI (radii evenly from min_radius_m to max_radius_m, directions on a
 // Fibonacci sphere: deterministic), kept when inside [world_min_m, world_max_m]^3, their sphere
-// of clearance_m misses every part (libccd) and they see the POI (viewpoint_groups' test).
+// of clearance_m misses every part (libccd) and they see the POI (viewpoint_groups' test), from
+// the candidate and from the six points robust_offset_m away along the axes.
 struct ViewpointSampling {
   float min_radius_m = 0.45f;
   float max_radius_m = 0.8f;  // below r_obs: the drone hovers there with some tracking error
@@ -68,9 +69,17 @@ struct ViewpointSampling {
   uint32_t directions = 96;
   float clearance_m = 0.35f;
   float separation_m = 0.25f;  // between the candidates kept for one POI
+  // The POI must also be seen from the six points this far from the candidate along the axes:
+  // the drone hovers there with tracking error (0 checks the candidate only).
+  float robust_offset_m = 0.2f;
   uint32_t per_poi = 6;        // candidates kept per POI (the caller keeps fewer)
   float world_min_m = 0.25f, world_max_m = 9.75f;
 };
+
+// True when `from` sees `poi` (viewpoint_groups' test) and so do the six points offset_m from it
+// along the axes (offset 0: `from` only).
+bool sees_from_around(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, float offset_m,
+                      const ViewpointParams& params);
 
 // candidates[p]: up to per_poi viewpoints of pois[p], best first: nearest to any of
 // data_positions (the graph's vertex positions: states like the data the TDR encoder learnt),
