@@ -87,6 +87,10 @@ namespace {
 // Spacing of the sphere samples along an edge: the sampled spheres of r = 0.2 m miss the swept
 // sphere by at most 1.6 mm.
 constexpr float kRouteSampleSpacingM = 0.05f;
+// The least clearance a sampled viewpoint keeps from every part: the drone's 0.15 m radius plus
+// the data's 0.05 m planning margin.
+constexpr float kViewpointMinClearanceM = 0.2f;
+constexpr uint32_t kPoiRedraws = 4;
 }  // namespace
 
 SurveyContext::SurveyContext() : impl_(new Impl) {}
@@ -170,46 +174,15 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
     *error = "mission: pois 1..128";
     return false;
   }
-  const std::vector<uint32_t> poi_vertices =
-      farthest_point_sampling(s.bridge.mesh.vertices, s.visible_vertices, p.pois, p.poi_seed);
-  for (uint32_t v : poi_vertices) out->poi_positions.push_back(s.bridge.mesh.vertices[v]);
-  // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
-  ViewpointParams vp;
-  vp.observe_radius_m = p.plan_observe_radius_m;
-  std::vector<std::vector<uint32_t>> groups =
-      viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
-  // The host knows the mesh: a viewpoint must leave clearance for tracking error.
-  if (p.viewpoint_clearance_m > 0.0f) {
-    const sim::BridgeCollider collider(s.bridge.parts);
-    for (std::vector<uint32_t>& group : groups) {
-      group.erase(std::remove_if(group.begin(), group.end(),
-                                 [&](uint32_t v) {
-                                   return collider.sphere_collides(s.vertex_positions[v],
-                                                                   p.viewpoint_clearance_m);
-                                 }),
-                  group.end());
-    }
-  }
   if (!(p.viewpoint_robust_offset_m >= 0.0f && p.viewpoint_robust_offset_m < 1.0f)) {
     *error = "mission: viewpoint robust offset in [0, 1) m";
     return false;
   }
-  if (p.viewpoint_robust_offset_m > 0.0f) {
-    for (size_t poi = 0; poi < groups.size(); ++poi) {
-      std::vector<uint32_t>& group = groups[poi];
-      group.erase(std::remove_if(group.begin(), group.end(),
-                                 [&](uint32_t v) {
-                                   return !sees_from_around(*s.sight, s.vertex_positions[v], out->poi_positions[poi],
-                                                            p.viewpoint_robust_offset_m, vp);
-                                 }),
-                  group.end());
-    }
-  }
-  const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
   if (!(p.route_clearance_m >= 0.0f && p.route_clearance_m < 2.0f)) {
     *error = "mission: route clearance in [0, 2) m";
     return false;
   }
+  const planners::CostGraph cost_graph = planners::CostGraph::of(s.planner.pack().graph());
   MissionSafety safety;
   if (p.route_clearance_m > 0.0f) {
     if (s.blocks_clearance_m != p.route_clearance_m) {
@@ -221,10 +194,46 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
     safety.parts = s.bridge.parts;
     safety.clearance_m = p.route_clearance_m;
   }
+  // Groups with the planning radius (tracking error eats into r_obs); coverage counts r_obs.
+  ViewpointParams vp;
+  vp.observe_radius_m = p.plan_observe_radius_m;
+  const sim::BridgeCollider collider(s.bridge.parts);
+  // With sampled viewpoints, a mesh vertex that no free position within the radius sees (a face
+  // pressed against another part) is no point of interest: it is dropped from the candidates
+  // and the POIs are drawn again (at most kPoiRedraws times).
+  std::vector<uint8_t> eligible = s.visible_vertices;
+  std::vector<std::vector<uint32_t>> groups;
   MissionViewpoints viewpoints;
-  if (p.viewpoints_per_poi > 0 &&
-      !add_viewpoints(p, out->poi_positions, safety, &groups, &viewpoints, error)) {
-    return false;
+  for (uint32_t draw = 0;; ++draw) {
+    const std::vector<uint32_t> poi_vertices =
+        farthest_point_sampling(s.bridge.mesh.vertices, eligible, p.pois, p.poi_seed);
+    out->poi_positions.clear();
+    for (uint32_t v : poi_vertices) out->poi_positions.push_back(s.bridge.mesh.vertices[v]);
+    groups = viewpoint_groups(*s.sight, out->poi_positions, s.vertex_positions, vp);
+    // The host knows the mesh: a viewpoint must leave clearance for tracking error, and see its
+    // POI from around where the drone hovers.
+    for (size_t poi = 0; poi < groups.size(); ++poi) {
+      std::vector<uint32_t>& group = groups[poi];
+      group.erase(std::remove_if(group.begin(), group.end(),
+                                 [&](uint32_t v) {
+                                   return (p.viewpoint_clearance_m > 0.0f &&
+                                           collider.sphere_collides(s.vertex_positions[v], p.viewpoint_clearance_m)) ||
+                                          (p.viewpoint_robust_offset_m > 0.0f &&
+                                           !sees_from_around(*s.sight, s.vertex_positions[v], out->poi_positions[poi],
+                                                             p.viewpoint_robust_offset_m, vp));
+                                 }),
+                  group.end());
+    }
+    viewpoints = MissionViewpoints{};
+    if (p.viewpoints_per_poi == 0) break;
+    if (!add_viewpoints(p, out->poi_positions, safety, &groups, &viewpoints, error)) return false;
+    bool redraw = false;
+    for (size_t poi = 0; poi < groups.size(); ++poi) {
+      if (!groups[poi].empty()) continue;
+      eligible[poi_vertices[poi]] = 0;
+      redraw = true;
+    }
+    if (!redraw || draw + 1 >= kPoiRedraws) break;
   }
   return encode_mission_file(out->poi_positions, groups, cost_graph, ViewpointParams{}.observe_radius_m,
                              &out->blob, &out->stats, error, &safety, &viewpoints);
@@ -250,56 +259,85 @@ bool SurveyContext::add_viewpoints(const SurveyParams& p, const std::vector<sim:
   sampling.robust_offset_m = p.viewpoint_robust_offset_m;
   sampling.max_radius_m = std::min(sampling.max_radius_m, 0.9f * p.plan_observe_radius_m);
   sampling.min_radius_m = std::min(sampling.min_radius_m, sampling.max_radius_m);
-  const sim::BridgeCollider collider(s.bridge.parts);
-  const std::vector<std::vector<sim::Vec3>> candidates =
-      sample_viewpoints(*s.sight, collider, pois, s.vertex_positions, sampling, vp);
-  std::vector<float> candidate_xyz;
-  for (const std::vector<sim::Vec3>& c : candidates) {
-    for (const sim::Vec3& v : c) candidate_xyz.insert(candidate_xyz.end(), {v.x, v.y, v.z});
-  }
   out->link_k = p.viewpoint_link_k;
   out->link_max_cost = p.viewpoint_link_max_cost > 0.0f ? p.viewpoint_link_max_cost
                                                         : s.planner.pack().meta().graph_alpha;
-  const uint32_t count = static_cast<uint32_t>(candidate_xyz.size() / 3);
-  if (count == 0) return true;
-  // The vehicle's insertion, on the candidates: which of them get a link.
+  const sim::BridgeCollider collider(s.bridge.parts);
   const std::vector<float> boxes = part_boxes(safety.parts);
-  planners::InspectionMission probe;
-  probe.vertex_count = s.planner.pack().graph().vertex_count;
-  probe.viewpoint_count = count;
-  probe.viewpoint_positions_m = Span<const float>(candidate_xyz.data(), candidate_xyz.size());
-  probe.viewpoint_link_k = out->link_k;
-  probe.viewpoint_link_max_cost = out->link_max_cost;
-  probe.part_count = static_cast<uint32_t>(safety.parts.size());
-  probe.part_boxes = Span<const float>(boxes.data(), boxes.size());
-  probe.clearance_m = safety.clearance_m;
   const planners::GraphView& base = s.planner.pack().graph();
-  const planners::ViewpointGraphLimits limits{count, out->link_k};
-  std::vector<uint8_t> buffer(planners::ViewpointGraph::arena_bytes(base, limits));
-  Arena arena(buffer.data(), buffer.size());
-  planners::ViewpointGraph inserted;
-  planners::ViewpointGraphStats stats;
-  Status st = inserted.configure(base, limits, arena);
-  if (st == Status::kOk) st = inserted.build(s.planner, probe, Span<const uint8_t>(), Budget{}, &stats);
-  if (st != Status::kOk) {
-    *error = std::string("mission: viewpoint insertion failed (") + status_name(st) + ")";
-    return false;
-  }
-  const planners::GraphView& g = inserted.graph();
-  uint32_t j = 0;
-  for (const std::vector<sim::Vec3>& c : candidates) {
-    uint32_t kept = 0;
-    for (const sim::Vec3& v : c) {
-      const uint32_t id = base.vertex_count + j++;
-      if (kept < p.viewpoints_per_poi && g.row_offsets[id + 1] > g.row_offsets[id]) {
-        out->positions.push_back(v);
-        ++kept;
+  std::vector<std::vector<uint32_t>> sampled_for(pois.size());  // kept viewpoints sampled for each POI
+  // Pass 1 samples every POI; the later passes, wider and denser with a smaller robustness
+  // offset, only the POIs still without a group (in a recess, or next to the ground).
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<uint32_t> open;
+    for (uint32_t i = 0; i < pois.size(); ++i) {
+      if (pass == 0 || ((*groups)[i].empty() && sampled_for[i].empty())) open.push_back(i);
+    }
+    if (open.empty()) break;
+    if (pass > 0) {
+      sampling.min_radius_m = std::min(0.25f, sampling.max_radius_m);
+      sampling.max_radius_m = 0.95f * p.plan_observe_radius_m;
+      sampling.radii = 6;
+      sampling.directions = 256;
+      sampling.robust_offset_m = pass == 1 ? 0.5f * p.viewpoint_robust_offset_m : 0.0f;
+      // The last pass keeps only the drone's radius plus the data's margin (0.2 m) clear.
+      if (pass == 2) sampling.clearance_m = std::min(sampling.clearance_m, kViewpointMinClearanceM);
+    }
+    std::vector<sim::Vec3> open_pois;
+    for (uint32_t i : open) open_pois.push_back(pois[i]);
+    const std::vector<std::vector<sim::Vec3>> candidates =
+        sample_viewpoints(*s.sight, collider, open_pois, s.vertex_positions, sampling, vp);
+    std::vector<float> candidate_xyz;
+    for (const std::vector<sim::Vec3>& c : candidates) {
+      for (const sim::Vec3& v : c) candidate_xyz.insert(candidate_xyz.end(), {v.x, v.y, v.z});
+    }
+    const uint32_t count = static_cast<uint32_t>(candidate_xyz.size() / 3);
+    if (count == 0) continue;
+    // The vehicle's insertion, on the candidates: which of them get a link.
+    planners::InspectionMission probe;
+    probe.vertex_count = base.vertex_count;
+    probe.viewpoint_count = count;
+    probe.viewpoint_positions_m = Span<const float>(candidate_xyz.data(), candidate_xyz.size());
+    probe.viewpoint_link_k = out->link_k;
+    probe.viewpoint_link_max_cost = out->link_max_cost;
+    probe.part_count = static_cast<uint32_t>(safety.parts.size());
+    probe.part_boxes = Span<const float>(boxes.data(), boxes.size());
+    probe.clearance_m = safety.clearance_m;
+    const planners::ViewpointGraphLimits limits{count, out->link_k};
+    std::vector<uint8_t> buffer(planners::ViewpointGraph::arena_bytes(base, limits));
+    Arena arena(buffer.data(), buffer.size());
+    planners::ViewpointGraph inserted;
+    planners::ViewpointGraphStats stats;
+    Status st = inserted.configure(base, limits, arena);
+    if (st == Status::kOk) st = inserted.build(s.planner, probe, Span<const uint8_t>(), Budget{}, &stats);
+    if (st != Status::kOk) {
+      *error = std::string("mission: viewpoint insertion failed (") + status_name(st) + ")";
+      return false;
+    }
+    const planners::GraphView& g = inserted.graph();
+    uint32_t j = 0;
+    for (size_t c = 0; c < candidates.size(); ++c) {
+      for (const sim::Vec3& v : candidates[c]) {
+        const uint32_t id = base.vertex_count + j++;
+        if (sampled_for[open[c]].size() < p.viewpoints_per_poi && g.row_offsets[id + 1] > g.row_offsets[id]) {
+          sampled_for[open[c]].push_back(static_cast<uint32_t>(out->positions.size()));
+          out->positions.push_back(v);
+        }
       }
     }
   }
-  const std::vector<std::vector<uint32_t>> seen_from = viewpoint_groups(*s.sight, pois, out->positions, vp);
+  // Each kept viewpoint joins the group of the POI it was sampled for, and of every other POI
+  // it sees robustly.
+  std::vector<std::vector<uint32_t>> joins(pois.size());
   for (size_t poi = 0; poi < pois.size(); ++poi) {
-    for (uint32_t k : seen_from[poi]) (*groups)[poi].push_back(base.vertex_count + k);
+    for (uint32_t k : sampled_for[poi]) joins[poi].push_back(k);
+    for (uint32_t k = 0; k < out->positions.size(); ++k) {
+      if (std::find(sampled_for[poi].begin(), sampled_for[poi].end(), k) != sampled_for[poi].end()) continue;
+      if (sees_from_around(*s.sight, out->positions[k], pois[poi], p.viewpoint_robust_offset_m, vp))
+        joins[poi].push_back(k);
+    }
+    std::sort(joins[poi].begin(), joins[poi].end());
+    for (uint32_t k : joins[poi]) (*groups)[poi].push_back(base.vertex_count + k);
   }
   return true;
 }
