@@ -55,7 +55,9 @@ Status DroneCore::configure(hal::MissionLink* link, hal::Vehicle* vehicle, Drone
   }
   if (!planner->configured()) return Status::kNotConfigured;
   const planners::GraphView& graph = planner->pack().graph();
+  // Viewpoints to insert (mission v3) are not joined to the graph by the daemon yet: refused.
   if (graph.state_dim != planners::kFlightStateDim || mission->vertex_count != graph.vertex_count ||
+      mission->viewpoint_count != 0 ||
       mission->graph_fingerprint != planners::graph_fingerprint(planners::CostGraph::of(graph))) {
     return Status::kInvalidArgument;
   }

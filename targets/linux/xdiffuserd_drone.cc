@@ -43,6 +43,13 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
             why);
     return 2;
   }
+  if (mission.viewpoint_count != 0) {
+    fprintf(stderr,
+            "xdiffuserd: mission %s refused: it carries %u viewpoints to insert into the graph, which this "
+            "daemon does not do yet (xdtool mission --pack ... --viewpoints-per-poi 0)\n",
+            st.mission_path.c_str(), mission.viewpoint_count);
+    return 2;
+  }
   const planners::TourLimits tour_limits = drone_tour_limits(planner.pack().graph(), mission);
   HeapArena solver_memory(planners::CoveringTourSolver::arena_bytes(tour_limits));
   planners::CoveringTourSolver solver;

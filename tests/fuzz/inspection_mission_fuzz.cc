@@ -1,6 +1,7 @@
 // Fuzzes open_inspection_mission with arbitrary and re-sealed bytes. Whatever it accepts is
-// flown through the covering-tour solver on a ring graph of the mission's vertex count (up to
-// 4096 vertices; with its route blocks when they fit the ring), so that no accepted group list
+// flown through the covering-tour solver on a ring graph of the mission's vertex count plus its
+// viewpoints (up to 4096 vertices; with its route blocks when they fit the ring), so that no
+// accepted group list (members up to vertex_count + viewpoint_count)
 // or block array can make the solver read out of bounds; its parts go through the clearance check.
 #include <stddef.h>
 #include <stdint.h>
@@ -16,8 +17,11 @@
 namespace {
 
 void solve_on_ring(const xd::planners::InspectionMission& m) {
-  if (m.vertex_count > 4096 || m.poi_count > 256 || m.groups.members.size() > 8192) return;
-  const uint32_t n = m.vertex_count;
+  if (m.vertex_count > 4096 || m.viewpoint_count > 4096 || m.vertex_count + m.viewpoint_count > 4096 ||
+      m.poi_count > 256 || m.groups.members.size() > 8192) {
+    return;
+  }
+  const uint32_t n = m.vertex_count + m.viewpoint_count;  // the viewpoints as if inserted
   std::vector<uint32_t> offsets(n + 1), nbr;
   std::vector<float> cost;
   for (uint32_t v = 0; v < n; ++v) {
@@ -36,8 +40,10 @@ void solve_on_ring(const xd::planners::InspectionMission& m) {
   const xd::planners::CostGraph g{n, xd::Span<const uint32_t>(offsets.data(), offsets.size()),
                                   xd::Span<const uint32_t>(nbr.data(), nbr.size()),
                                   xd::Span<const float>(cost.data(), cost.size()), blocked};
-  // Whatever parts it carries: the clearance check of the POIs as knots.
+  // Whatever parts it carries: the clearance check of the POIs and viewpoints as knots.
   (void)xd::planners::check_part_clearance(m.poi_positions_m.data(), m.poi_count, 3, m.part_boxes,
+                                           m.clearance_m);
+  (void)xd::planners::check_part_clearance(m.viewpoint_positions_m.data(), m.viewpoint_count, 3, m.part_boxes,
                                            m.clearance_m);
   const xd::planners::TourLimits limits{n, m.poi_count, static_cast<uint32_t>(m.groups.members.size()) + 1,
                                         4 * n + 8};

@@ -125,7 +125,7 @@ if(TARGET xdiffuserd AND TARGET xd_vehicle_sim AND TARGET xdtool AND EXISTS ${xd
   target_link_libraries(xd_mavlink_scenario PRIVATE xd_hal)
   set(xd_mavlink_mission ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8.xdim)
   add_custom_command(OUTPUT ${xd_mavlink_mission}
-    COMMAND xdtool mission --pack ${xd_mavlink_drone_pack} --pois 8 --seed 5
+    COMMAND xdtool mission --pack ${xd_mavlink_drone_pack} --pois 8 --seed 5 --viewpoints-per-poi 0 --viewpoint-robust-m 0
             --out ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8
     DEPENDS xdtool ${xd_mavlink_drone_pack}
     COMMENT "8-POI inspection mission on the drone pack's graph for the MAVLink loopback test" VERBATIM)

@@ -60,6 +60,8 @@ struct MissionFixture {
     inspect::SurveyParams params;
     params.pois = 8;
     params.poi_seed = kPoiSeed;
+    params.viewpoints_per_poi = 0;  // the daemon flies graph-vertex groups (no onboard insertion yet)
+    params.viewpoint_robust_offset_m = 0.0f;
     inspect::PackMission mission;
     EXPECT_TRUE(context->build_mission(params, &mission, &error)) << error;
     EXPECT_EQ(mission.stats.pois_without_viewpoint, 0u);

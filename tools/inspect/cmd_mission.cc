@@ -36,6 +36,8 @@ struct MissionOptions {
   std::string dataset, pack, out;
   uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois = 0, seed = 0, budget_ms = 1000, rounds = 2000;
   bool bridge_seed_given = false;
+  uint64_t viewpoints_per_poi = 2;     // --pack: sampled viewpoints per POI, inserted onboard
+  float viewpoint_robust_m = 0.2f;     // --pack: a viewpoint sees its POI from this far around it
 
   std::optional<uint64_t> requested_bridge_seed() const {
     return bridge_seed_given ? std::optional<uint64_t>(bridge_seed) : std::nullopt;
@@ -87,6 +89,15 @@ void add_options(CLI::App& app, MissionOptions* o) {
       ->capture_default_str();
   app.add_option("--rounds", o->rounds, "ruin-and-recreate rounds R at most")
       ->transform(cli::integer(0, 10000000))
+      ->capture_default_str();
+  app.add_option("--viewpoints-per-poi", o->viewpoints_per_poi,
+                 "--pack: viewpoints sampled around each POI and carried for onboard insertion (mission v3; "
+                 "0: graph vertices only, a mission today's xdiffuserd --mission flies)")
+      ->transform(cli::integer(0, 16))
+      ->capture_default_str();
+  app.add_option("--viewpoint-robust-m", o->viewpoint_robust_m,
+                 "--pack: a viewpoint must see its POI from this far around it along the axes too (0: itself only)")
+      ->check(CLI::Range(0.0, 0.99))
       ->capture_default_str();
   app.add_option("--out", o->out, "PREFIX of every file written")->required();
 }
@@ -147,6 +158,8 @@ int run_pack_mission(const MissionOptions& opt) {
   inspect::SurveyParams params;
   params.pois = static_cast<uint32_t>(opt.pois);
   params.poi_seed = opt.seed;
+  params.viewpoints_per_poi = static_cast<uint32_t>(opt.viewpoints_per_poi);
+  params.viewpoint_robust_offset_m = opt.viewpoint_robust_m;
   inspect::PackMission mission;
   planners::InspectionMission onboard;
   if (!context->build_mission(params, &mission, &error) ||

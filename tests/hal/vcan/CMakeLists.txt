@@ -87,7 +87,7 @@ set(xd_drone_pack ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
 if(TARGET xd_hil_scenario AND TARGET xdtool AND EXISTS ${xd_drone_pack})
   set(xd_hil_drone_mission ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8.xdim)
   add_custom_command(OUTPUT ${xd_hil_drone_mission}
-    COMMAND xdtool mission --pack ${xd_drone_pack} --pois 8 --seed 5 --out ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8
+    COMMAND xdtool mission --pack ${xd_drone_pack} --pois 8 --seed 5 --viewpoints-per-poi 0 --viewpoint-robust-m 0 --out ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8
     DEPENDS xdtool ${xd_drone_pack}
     COMMENT "8-POI inspection mission on the drone pack's graph for the HIL drone scenario" VERBATIM)
   add_custom_target(xd_hil_drone_mission ALL DEPENDS ${xd_hil_drone_mission})
