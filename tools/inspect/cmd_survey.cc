@@ -126,6 +126,22 @@ int run_survey(int argc, char** argv) {
                  "clearance (0: neither)")
       ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
+  uint32_t viewpoints_per_poi = inspect::SurveyParams{}.viewpoints_per_poi;
+  app.add_option("--viewpoints-per-poi", viewpoints_per_poi,
+                 "viewpoints sampled around each POI and inserted into the graph onboard (0: graph vertices only)")
+      ->transform(cli::integer(0, 16))
+      ->capture_default_str();
+  float viewpoint_robust_m = inspect::SurveyParams{}.viewpoint_robust_offset_m;
+  app.add_option("--viewpoint-robust-m", viewpoint_robust_m,
+                 "a viewpoint must see its POI from this far around it along the axes too (0: itself only)")
+      ->transform(cli::real(0.0, 0.99))
+      ->capture_default_str();
+  float dwell_reach_m = inspect::SurveyParams{}.dwell_reach_m;
+  app.add_option("--dwell-reach-m", dwell_reach_m,
+                 "a denoised window must pass this close to each viewpoint it dwells at, or the tour's "
+                 "interpolation is flown (0: no check)")
+      ->transform(cli::real(0.0, 10.0))
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the results here (created first, written atomically at the end)")
       ->required();
   app.add_option("--svg", svg_prefix,
@@ -193,6 +209,9 @@ int run_survey(int argc, char** argv) {
         p.plan_observe_radius_m = plan_radius_m;
         p.viewpoint_clearance_m = clearance_m;
         p.route_clearance_m = route_clearance_m;
+        p.viewpoints_per_poi = viewpoints_per_poi;
+        p.viewpoint_robust_offset_m = viewpoint_robust_m;
+        p.dwell_reach_m = dwell_reach_m;
         p.feed_forward = feed_forward;
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
@@ -299,6 +318,9 @@ int run_survey(int argc, char** argv) {
                         {"dwell_steps", dwell_steps},
                         {"guidance", guidance},
                         {"route_clearance_m", route_clearance_m},
+                        {"viewpoints_per_poi", viewpoints_per_poi},
+                        {"viewpoint_robust_m", viewpoint_robust_m},
+                        {"dwell_reach_m", dwell_reach_m},
                         {"coverage_mean", mean(all_coverage)},
                         {"contact_s_max", *std::max_element(all_contact.begin(), all_contact.end())},
                         {"heap_allocations_after_configure", heap_total},
