@@ -166,7 +166,8 @@ bool InspectionFlight::reaches_dwells(float t0, const float* knots, uint32_t cou
     if (!(w.time_env_steps > t0 && w.time_env_steps <= t_end)) continue;
     if (memcmp(w.state, points_[i - 1].state, sizeof(float) * kPositionDim) != 0) continue;  // not a dwell
     bool reached = false;
-    for (uint32_t k = 0; k < count && !reached; ++k) reached = distance3(knots + k * stride, w.state) <= reach_m;
+    for (uint32_t k = 0; k < count && !reached; ++k)
+      reached = distance3(knots + k * stride, w.state) <= reach_m;
     if (!reached) return false;
   }
   return true;

@@ -50,7 +50,8 @@ bool finite_coordinates(Span<const float> xyz) {
 bool viewpoints_valid(uint32_t count, Span<const float> xyz, uint32_t link_k, float link_max_cost) {
   if (count == 0) return xyz.empty() && link_k == 0 && link_max_cost == 0.0f;
   return count <= kMaxMissionViewpoints && xyz.size() == static_cast<size_t>(count) * 3 && link_k >= 1 &&
-         link_k <= kMaxViewpointLinkK && link_max_cost > 0.0f && link_max_cost < 1e30f && finite_coordinates(xyz);
+         link_k <= kMaxViewpointLinkK && link_max_cost > 0.0f && link_max_cost < 1e30f &&
+         finite_coordinates(xyz);
 }
 
 struct Header {
@@ -105,7 +106,8 @@ Status encode_inspection_mission(const InspectionMission& m, MutableByteSpan out
       !viewpoints_valid(m.viewpoint_count, m.viewpoint_positions_m, m.viewpoint_link_k,
                         m.viewpoint_link_max_cost) ||
       uint64_t{m.vertex_count} + m.viewpoint_count > UINT32_MAX ||
-      !groups_valid(m.groups, m.vertex_count + m.viewpoint_count) || m.blocked_edges.size() != bit_bytes(m.blocked_edge_count) ||
+      !groups_valid(m.groups, m.vertex_count + m.viewpoint_count) ||
+      m.blocked_edges.size() != bit_bytes(m.blocked_edge_count) ||
       !parts_valid(m.part_boxes, m.part_count, m.clearance_m)) {
     return Status::kInvalidArgument;
   }
@@ -167,7 +169,7 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
       reader.find(kSectionMembers, &members) != Status::kOk) {
     return fail(Status::kNotFound, "a mission section is missing", why);
   }
-  const size_t header_bytes = version_1 ? kHeaderBytesV1
+  const size_t header_bytes = version_1                                     ? kHeaderBytesV1
                               : version == kMissionVersionWithoutViewpoints ? kHeaderBytesV2
                                                                             : kHeaderBytes;
   if (hdr.size() != header_bytes) {
@@ -206,12 +208,14 @@ Status open_inspection_mission(ByteSpan blob, InspectionMission* out, const char
     }
     m.viewpoint_count = static_cast<uint32_t>(std::min<size_t>(viewpoints.size() / 12, UINT32_MAX));
     if (m.viewpoint_count > kMaxMissionViewpoints) return fail(Status::kCorrupt, "too many viewpoints", why);
-    m.viewpoint_positions_m = Span<const float>(static_cast<const float*>(static_cast<const void*>(viewpoints.data())),
-                                                static_cast<size_t>(m.viewpoint_count) * 3);
+    m.viewpoint_positions_m =
+        Span<const float>(static_cast<const float*>(static_cast<const void*>(viewpoints.data())),
+                          static_cast<size_t>(m.viewpoint_count) * 3);
   }
   m.viewpoint_link_k = h.viewpoint_link_k;
   m.viewpoint_link_max_cost = h.viewpoint_link_max_cost;
-  if (!viewpoints_valid(m.viewpoint_count, m.viewpoint_positions_m, m.viewpoint_link_k, m.viewpoint_link_max_cost) ||
+  if (!viewpoints_valid(m.viewpoint_count, m.viewpoint_positions_m, m.viewpoint_link_k,
+                        m.viewpoint_link_max_cost) ||
       uint64_t{m.vertex_count} + m.viewpoint_count > UINT32_MAX) {
     return fail(Status::kCorrupt, "viewpoints or their link parameters", why);
   }

@@ -23,8 +23,9 @@ size_t ViewpointGraph::arena_bytes(const GraphView& base, const ViewpointGraphLi
   const size_t entries = size_t{base.edge_count()} + 2 * links;
   const size_t padding = 10 * 16;
   return n * (size_t{base.state_dim} + base.embed_dim) * sizeof(float) + (n + 1) * sizeof(uint32_t) +
-         entries * (sizeof(uint32_t) + sizeof(float)) + bit_bytes(entries) + size_t{limits.max_viewpoints} * sizeof(uint32_t) +
-         size_t{base.vertex_count} * sizeof(uint32_t) + links * sizeof(Link) + padding;
+         entries * (sizeof(uint32_t) + sizeof(float)) + bit_bytes(entries) +
+         size_t{limits.max_viewpoints} * sizeof(uint32_t) + size_t{base.vertex_count} * sizeof(uint32_t) +
+         links * sizeof(Link) + padding;
 }
 
 Status ViewpointGraph::configure(const GraphView& base, const ViewpointGraphLimits& limits, Arena& arena) {
@@ -94,26 +95,30 @@ bool ViewpointGraph::link_clear(const float* a, const float* b, const Inspection
   const uint32_t samples = static_cast<uint32_t>(pieces) + 1;
   for (uint32_t i = 0; i < samples; ++i) {
     const float t = samples == 1 ? 0.0f : static_cast<float>(i) / static_cast<float>(samples - 1);
-    const float p[kPositionDim] = {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
+    const float p[kPositionDim] = {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]),
+                                   a[2] + t * (b[2] - a[2])};
     if (!check_part_clearance(p, 1, kPositionDim, mission.part_boxes, mission.clearance_m).ok) return false;
   }
   return true;
 }
 
-Status ViewpointGraph::build(Planner& planner, const InspectionMission& mission, Span<const uint8_t> base_blocked,
-                             const Budget& budget, ViewpointGraphStats* stats) {
+Status ViewpointGraph::build(Planner& planner, const InspectionMission& mission,
+                             Span<const uint8_t> base_blocked, const Budget& budget,
+                             ViewpointGraphStats* stats) {
   if (!configured_) return Status::kNotConfigured;
   if (stats == nullptr || mission.vertex_count != base_.vertex_count ||
       (!base_blocked.empty() && base_blocked.size() != bit_bytes(base_.edge_count())) ||
       planner.pack().graph().vertex_count != base_.vertex_count ||
-      planner.pack().graph().embed_dim != base_.embed_dim || planner.pack().meta().state_dim != base_.state_dim) {
+      planner.pack().graph().embed_dim != base_.embed_dim ||
+      planner.pack().meta().state_dim != base_.state_dim) {
     return Status::kInvalidArgument;
   }
   *stats = ViewpointGraphStats{};
   use_base(base_blocked);
   const uint32_t m = mission.viewpoint_count;
   if (m == 0) return Status::kOk;
-  if (m > limits_.max_viewpoints || mission.viewpoint_link_k > limits_.max_link_k) return Status::kCapacityExceeded;
+  if (m > limits_.max_viewpoints || mission.viewpoint_link_k > limits_.max_link_k)
+    return Status::kCapacityExceeded;
   if (mission.viewpoint_positions_m.size() != size_t{m} * kPositionDim) return Status::kInvalidArgument;
   const uint32_t v_base = base_.vertex_count;
   const uint32_t sd = base_.state_dim, ed = base_.embed_dim, k = mission.viewpoint_link_k;
@@ -123,7 +128,8 @@ Status ViewpointGraph::build(Planner& planner, const InspectionMission& mission,
     const Status stop = meter.poll();
     if (stop != Status::kOk) return stop;  // graph() is still the base graph
     float* state = states_.data() + (size_t{v_base} + j) * sd;
-    for (uint32_t d = 0; d < sd; ++d) state[d] = d < kPositionDim ? mission.viewpoint_positions_m[size_t{j} * 3 + d] : 0.0f;
+    for (uint32_t d = 0; d < sd; ++d)
+      state[d] = d < kPositionDim ? mission.viewpoint_positions_m[size_t{j} * 3 + d] : 0.0f;
     float* z = embeddings_.data() + (size_t{v_base} + j) * ed;
     XD_RETURN_IF_ERROR(planner.embed_state(state, z));
     for (uint32_t i = 0; i < ed; ++i) {

@@ -192,35 +192,40 @@ TEST_F(Survey, EverySurveyMissionHasAViewpointGroupForEveryPoi) {
       EXPECT_EQ(mission.stats.pois_without_viewpoint, 0u) << "n " << n << " seed " << seed;
       planners::InspectionMission m;
       const char* why = nullptr;
-      ASSERT_EQ(planners::open_inspection_mission(ByteSpan(mission.blob.data(), mission.blob.size()), &m, &why),
-                Status::kOk)
+      ASSERT_EQ(
+          planners::open_inspection_mission(ByteSpan(mission.blob.data(), mission.blob.size()), &m, &why),
+          Status::kOk)
           << why;
       ASSERT_EQ(m.poi_count, n);
       EXPECT_GT(m.viewpoint_count, 0u);
       for (uint32_t g = 0; g < m.poi_count; ++g) {
-        ASSERT_GT(m.groups.offsets[g + 1], m.groups.offsets[g]) << "POI " << g << " of n " << n << " seed " << seed;
+        ASSERT_GT(m.groups.offsets[g + 1], m.groups.offsets[g])
+            << "POI " << g << " of n " << n << " seed " << seed;
         for (uint32_t k = m.groups.offsets[g]; k < m.groups.offsets[g + 1]; ++k) {
           const uint32_t id = m.groups.members[k];
           ASSERT_LT(id, m.vertex_count + m.viewpoint_count);
           if (id < m.vertex_count) continue;
           const float* at = m.viewpoint_positions_m.data() + size_t{id - m.vertex_count} * 3;
           const float* poi = m.poi_positions_m.data() + size_t{g} * 3;
-          const float d = std::sqrt((at[0] - poi[0]) * (at[0] - poi[0]) + (at[1] - poi[1]) * (at[1] - poi[1]) +
-                                    (at[2] - poi[2]) * (at[2] - poi[2]));
+          const float d =
+              std::sqrt((at[0] - poi[0]) * (at[0] - poi[0]) + (at[1] - poi[1]) * (at[1] - poi[1]) +
+                        (at[2] - poi[2]) * (at[2] - poi[2]));
           EXPECT_LE(d, p.plan_observe_radius_m + 1e-4f);
         }
       }
       for (uint32_t j = 0; j < m.viewpoint_count; ++j) {
         for (uint32_t part = 0; part < m.part_count; ++part) {
-          EXPECT_GE(planners::box_distance_m(m.part_boxes.data() + size_t{part} * planners::kMissionPartFloats,
-                                             m.viewpoint_positions_m.data() + size_t{j} * 3),
-                    0.2f - 1e-3f);  // the drone's radius and the data's margin, at the least
+          EXPECT_GE(
+              planners::box_distance_m(m.part_boxes.data() + size_t{part} * planners::kMissionPartFloats,
+                                       m.viewpoint_positions_m.data() + size_t{j} * 3),
+              0.2f - 1e-3f);  // the drone's radius and the data's margin, at the least
         }
       }
       if (n == 128 && seed == 1) {  // deterministic: the same bytes again
         PackMission again;
         ASSERT_TRUE(context_->build_mission(p, &again, &error)) << error;
-        EXPECT_EQ(fnv1a64(again.blob.data(), again.blob.size()), fnv1a64(mission.blob.data(), mission.blob.size()));
+        EXPECT_EQ(fnv1a64(again.blob.data(), again.blob.size()),
+                  fnv1a64(mission.blob.data(), mission.blob.size()));
       }
       p.viewpoints_per_poi = 0;
       ASSERT_TRUE(context_->build_mission(p, &mission, &error)) << error;

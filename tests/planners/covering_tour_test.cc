@@ -505,7 +505,8 @@ TEST(InspectionMission, VersionThreeCarriesViewpointsAndVersionTwoStillOpens) {
   m.graph_fingerprint = graph_fingerprint(g.view());
   m.observe_radius_m = 1.0f;
   m.poi_positions_m = Span<const float>(pois.data(), pois.size());
-  m.groups = VertexGroups{2, Span<const uint32_t>(offsets.data(), 3), Span<const uint32_t>(members.data(), 4)};
+  m.groups =
+      VertexGroups{2, Span<const uint32_t>(offsets.data(), 3), Span<const uint32_t>(members.data(), 4)};
   m.viewpoint_count = 2;
   m.viewpoint_positions_m = Span<const float>(viewpoints.data(), viewpoints.size());
   m.viewpoint_link_k = 8;
@@ -532,24 +533,29 @@ TEST(InspectionMission, VersionThreeCarriesViewpointsAndVersionTwoStillOpens) {
   // link parameters without viewpoints: refused.
   const std::vector<uint32_t> past = {3, g.n, 7, g.n + 2};
   m.groups.members = Span<const uint32_t>(past.data(), 4);
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.groups.members = Span<const uint32_t>(members.data(), 4);
   std::vector<float> nan_xyz = viewpoints;
   nan_xyz[4] = NAN;
   m.viewpoint_positions_m = Span<const float>(nan_xyz.data(), nan_xyz.size());
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.viewpoint_positions_m = Span<const float>(viewpoints.data(), viewpoints.size());
   for (uint32_t k : {0u, kMaxViewpointLinkK + 1}) {
     m.viewpoint_link_k = k;
-    EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+    EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+              Status::kInvalidArgument);
   }
   m.viewpoint_link_k = 8;
   m.viewpoint_link_max_cost = 0.0f;
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   m.viewpoint_link_max_cost = 24.0f;
   m.viewpoint_count = 1;  // member V + 1 now names no viewpoint
   m.viewpoint_positions_m = Span<const float>(viewpoints.data(), 3);
-  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size), Status::kInvalidArgument);
+  EXPECT_EQ(encode_inspection_mission(m, MutableByteSpan(blob, sizeof blob), &size),
+            Status::kInvalidArgument);
   // The reader too: a v3 file written by hand with one viewpoint and member V + 1.
   {
     struct V3Header {

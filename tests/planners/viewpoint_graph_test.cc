@@ -93,17 +93,18 @@ TEST_F(ViewpointGraphTest, ViewpointsBecomeLinkedVerticesWithNoHeapAndTheSameByt
     std::vector<float> d;
     for (uint32_t u = 0; u < v; ++u) {
       const float* s = base().state(u);
-      d.push_back(std::sqrt((s[0] - xyz[j * 3]) * (s[0] - xyz[j * 3]) + (s[1] - xyz[j * 3 + 1]) * (s[1] - xyz[j * 3 + 1]) +
-                            (s[2] - xyz[j * 3 + 2]) * (s[2] - xyz[j * 3 + 2]) + s[3] * s[3] + s[4] * s[4] + s[5] * s[5]));
+      d.push_back(std::sqrt(
+          (s[0] - xyz[j * 3]) * (s[0] - xyz[j * 3]) + (s[1] - xyz[j * 3 + 1]) * (s[1] - xyz[j * 3 + 1]) +
+          (s[2] - xyz[j * 3 + 2]) * (s[2] - xyz[j * 3 + 2]) + s[3] * s[3] + s[4] * s[4] + s[5] * s[5]));
     }
     std::vector<float> sorted = d;
     std::sort(sorted.begin(), sorted.end());
     for (uint32_t e = g.row_offsets[id]; e < g.row_offsets[id + 1]; ++e) {
       const uint32_t u = g.neighbors[e];
       ASSERT_LT(u, v);
-      EXPECT_LE(d[u], sorted[4] + 0.1f);  // the int8 encoder may swap near ties
+      EXPECT_LE(d[u], sorted[4] + 0.1f);     // the int8 encoder may swap near ties
       EXPECT_NEAR(g.costs[e], d[u], 0.05f);  // the int8 encoder's error
-      bool back = false;  // stored both ways, with the same cost
+      bool back = false;                     // stored both ways, with the same cost
       for (uint32_t f = g.row_offsets[u]; f < g.row_offsets[u + 1]; ++f)
         back = back || (g.neighbors[f] == id && g.costs[f] == g.costs[e]);
       EXPECT_TRUE(back);
@@ -129,7 +130,7 @@ TEST_F(ViewpointGraphTest, BlocksMoveWithTheirEdgesAndLinksNearAPartAreLeftOut) 
   // A slab 0.1 m thick at x = 5.3 .. 5.5 m, 2 m wide: it cuts the links of viewpoint 0 to its
   // east; a box around viewpoint 1 with a hole for it.
   const std::vector<float> boxes = {5.4f, 5.0f, 5.0f, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.05f, 1.0f, 1.0f,
-                                    2.0f, 2.0f, 2.0f, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2f, 0.2f, 0.2f};
+                                    2.0f, 2.0f, 2.0f, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2f,  0.2f, 0.2f};
   m.part_count = 2;
   m.part_boxes = Span<const float>(boxes.data(), boxes.size());
   m.clearance_m = 0.2f;
@@ -192,7 +193,8 @@ TEST_F(ViewpointGraphTest, RefusesMoreThanItsCapacityAndAnotherGraph) {
   Arena small_arena(small.data(), small.size());
   EXPECT_EQ(vg.configure(base(), limits, small_arena), Status::kArenaFull);
   EXPECT_EQ(vg.configure(base(), ViewpointGraphLimits{0, 4}, arena), Status::kInvalidArgument);
-  EXPECT_EQ(vg.configure(base(), ViewpointGraphLimits{2, kMaxViewpointLinkK + 1}, arena), Status::kInvalidArgument);
+  EXPECT_EQ(vg.configure(base(), ViewpointGraphLimits{2, kMaxViewpointLinkK + 1}, arena),
+            Status::kInvalidArgument);
   ASSERT_EQ(vg.configure(base(), limits, arena), Status::kOk);
   EXPECT_EQ(vg.build(planner_, mission(xyz, 4, 1e3f), Span<const uint8_t>(), Budget{}, &stats),
             Status::kCapacityExceeded);
@@ -204,7 +206,8 @@ TEST_F(ViewpointGraphTest, RefusesMoreThanItsCapacityAndAnotherGraph) {
   other.vertex_count = base().vertex_count + 1;
   EXPECT_EQ(vg.build(planner_, other, Span<const uint8_t>(), Budget{}, &stats), Status::kInvalidArgument);
   const std::vector<uint8_t> short_blocks(1);
-  EXPECT_EQ(vg.build(planner_, mission(two, 4, 1e3f), Span<const uint8_t>(short_blocks.data(), 1), Budget{}, &stats),
+  EXPECT_EQ(vg.build(planner_, mission(two, 4, 1e3f), Span<const uint8_t>(short_blocks.data(), 1), Budget{},
+                     &stats),
             Status::kInvalidArgument);
   const std::vector<float> nan_xyz = {2, 2, NAN, 3, 3, 3};
   EXPECT_EQ(vg.build(planner_, mission(nan_xyz, 4, 1e3f), Span<const uint8_t>(), Budget{}, &stats),
@@ -212,7 +215,8 @@ TEST_F(ViewpointGraphTest, RefusesMoreThanItsCapacityAndAnotherGraph) {
   std::atomic<bool> cancel{true};
   Budget cancelled;
   cancelled.cancel = &cancel;
-  EXPECT_EQ(vg.build(planner_, mission(two, 4, 1e3f), Span<const uint8_t>(), cancelled, &stats), Status::kCancelled);
+  EXPECT_EQ(vg.build(planner_, mission(two, 4, 1e3f), Span<const uint8_t>(), cancelled, &stats),
+            Status::kCancelled);
   EXPECT_EQ(vg.graph().vertex_count, base().vertex_count);
   ASSERT_EQ(vg.build(planner_, mission(two, 4, 1e3f), Span<const uint8_t>(), Budget{}, &stats), Status::kOk);
   EXPECT_EQ(vg.graph().vertex_count, base().vertex_count + 2);

@@ -36,8 +36,8 @@ struct MissionOptions {
   std::string dataset, pack, out;
   uint64_t bridge_seed = 1, vertices = 3000, knn = 10, pois = 0, seed = 0, budget_ms = 1000, rounds = 2000;
   bool bridge_seed_given = false;
-  uint64_t viewpoints_per_poi = 2;     // --pack: sampled viewpoints per POI, inserted onboard
-  float viewpoint_robust_m = 0.2f;     // --pack: a viewpoint sees its POI from this far around it
+  uint64_t viewpoints_per_poi = 2;  // --pack: sampled viewpoints per POI, inserted onboard
+  float viewpoint_robust_m = 0.2f;  // --pack: a viewpoint sees its POI from this far around it
 
   std::optional<uint64_t> requested_bridge_seed() const {
     return bridge_seed_given ? std::optional<uint64_t>(bridge_seed) : std::nullopt;
@@ -95,8 +95,9 @@ void add_options(CLI::App& app, MissionOptions* o) {
                  "0: graph vertices only, a mission today's xdiffuserd --mission flies)")
       ->transform(cli::integer(0, 16))
       ->capture_default_str();
-  app.add_option("--viewpoint-robust-m", o->viewpoint_robust_m,
-                 "--pack: a viewpoint must see its POI from this far around it along the axes too (0: itself only)")
+  app.add_option(
+         "--viewpoint-robust-m", o->viewpoint_robust_m,
+         "--pack: a viewpoint must see its POI from this far around it along the axes too (0: itself only)")
       ->check(CLI::Range(0.0, 0.99))
       ->capture_default_str();
   app.add_option("--out", o->out, "PREFIX of every file written")->required();
@@ -170,13 +171,13 @@ int run_pack_mission(const MissionOptions& opt) {
   }
   std::printf(
       "mission %s: %u POIs (%u with no viewpoint), %u viewpoint entries on the graph of %s (%u vertices, "
-      "fingerprint %08x), %u sampled viewpoints to insert, %u of %u stored edges blocked, %u parts at clearance "
+      "fingerprint %08x), %u sampled viewpoints to insert, %u of %u stored edges blocked, %u parts at "
+      "clearance "
       "%.2f m, %zu bytes\n",
       path.c_str(), mission.stats.pois, mission.stats.pois_without_viewpoint, mission.stats.viewpoint_entries,
       opt.pack.c_str(), onboard.vertex_count, onboard.graph_fingerprint, onboard.viewpoint_count,
-      mission.stats.blocked_edges,
-      onboard.blocked_edge_count, mission.stats.parts, static_cast<double>(onboard.clearance_m),
-      mission.blob.size());
+      mission.stats.blocked_edges, onboard.blocked_edge_count, mission.stats.parts,
+      static_cast<double>(onboard.clearance_m), mission.blob.size());
   return 0;
 }
 

@@ -127,8 +127,9 @@ int run_survey(int argc, char** argv) {
       ->transform(cli::real(0.0, 1.0))
       ->capture_default_str();
   uint32_t viewpoints_per_poi = inspect::SurveyParams{}.viewpoints_per_poi;
-  app.add_option("--viewpoints-per-poi", viewpoints_per_poi,
-                 "viewpoints sampled around each POI and inserted into the graph onboard (0: graph vertices only)")
+  app.add_option(
+         "--viewpoints-per-poi", viewpoints_per_poi,
+         "viewpoints sampled around each POI and inserted into the graph onboard (0: graph vertices only)")
       ->transform(cli::integer(0, 16))
       ->capture_default_str();
   float viewpoint_robust_m = inspect::SurveyParams{}.viewpoint_robust_offset_m;
@@ -241,7 +242,8 @@ int run_survey(int argc, char** argv) {
             "contact %.2f s (longest %.2f s, "
             "%u entries, %u steps with the reference in contact), tracking %.2f m, mission %.1f s, tour %.2f "
             "(HK %s) in %.1f ms, %u windows (%u not "
-            "exact, %u too close), effort %.1f, %u blocked edges, %u viewpoints inserted in %.1f ms, plan p99 %.2f ms\n",
+            "exact, %u too close), effort %.1f, %u blocked edges, %u viewpoints inserted in %.1f ms, plan "
+            "p99 %.2f ms\n",
             n, s, k, 100.0 * r.coverage, 100.0 * r.tour_covered_fraction, r.pois_without_viewpoint,
             r.contact_s, r.longest_contact_s, r.collisions, r.contact_steps_reference_in_contact,
             r.tracking_error_mean_m, r.mission_s, r.tour_cost,

@@ -53,7 +53,8 @@ bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<s
   }
   std::vector<float> viewpoint_xyz;
   if (viewpoints != nullptr && !viewpoints->positions.empty()) {
-    for (const sim::Vec3& v : viewpoints->positions) viewpoint_xyz.insert(viewpoint_xyz.end(), {v.x, v.y, v.z});
+    for (const sim::Vec3& v : viewpoints->positions)
+      viewpoint_xyz.insert(viewpoint_xyz.end(), {v.x, v.y, v.z});
     mission.viewpoint_count = static_cast<uint32_t>(viewpoints->positions.size());
     mission.viewpoint_positions_m = Span<const float>(viewpoint_xyz.data(), viewpoint_xyz.size());
     mission.viewpoint_link_k = viewpoints->link_k;

@@ -214,14 +214,15 @@ bool SurveyContext::build_mission(const SurveyParams& p, PackMission* out, std::
     // POI from around where the drone hovers.
     for (size_t poi = 0; poi < groups.size(); ++poi) {
       std::vector<uint32_t>& group = groups[poi];
-      group.erase(std::remove_if(group.begin(), group.end(),
-                                 [&](uint32_t v) {
-                                   return (p.viewpoint_clearance_m > 0.0f &&
-                                           collider.sphere_collides(s.vertex_positions[v], p.viewpoint_clearance_m)) ||
-                                          (p.viewpoint_robust_offset_m > 0.0f &&
-                                           !sees_from_around(*s.sight, s.vertex_positions[v], out->poi_positions[poi],
-                                                             p.viewpoint_robust_offset_m, vp));
-                                 }),
+      group.erase(std::remove_if(
+                      group.begin(), group.end(),
+                      [&](uint32_t v) {
+                        return (p.viewpoint_clearance_m > 0.0f &&
+                                collider.sphere_collides(s.vertex_positions[v], p.viewpoint_clearance_m)) ||
+                               (p.viewpoint_robust_offset_m > 0.0f &&
+                                !sees_from_around(*s.sight, s.vertex_positions[v], out->poi_positions[poi],
+                                                  p.viewpoint_robust_offset_m, vp));
+                      }),
                   group.end());
     }
     viewpoints = MissionViewpoints{};
@@ -260,8 +261,8 @@ bool SurveyContext::add_viewpoints(const SurveyParams& p, const std::vector<sim:
   sampling.max_radius_m = std::min(sampling.max_radius_m, 0.9f * p.plan_observe_radius_m);
   sampling.min_radius_m = std::min(sampling.min_radius_m, sampling.max_radius_m);
   out->link_k = p.viewpoint_link_k;
-  out->link_max_cost = p.viewpoint_link_max_cost > 0.0f ? p.viewpoint_link_max_cost
-                                                        : s.planner.pack().meta().graph_alpha;
+  out->link_max_cost =
+      p.viewpoint_link_max_cost > 0.0f ? p.viewpoint_link_max_cost : s.planner.pack().meta().graph_alpha;
   const sim::BridgeCollider collider(s.bridge.parts);
   const std::vector<float> boxes = part_boxes(safety.parts);
   const planners::GraphView& base = s.planner.pack().graph();

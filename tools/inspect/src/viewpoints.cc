@@ -79,7 +79,8 @@ bool sees_from_around(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, f
   return true;
 }
 
-std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, const sim::BridgeCollider& collider,
+std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight,
+                                                      const sim::BridgeCollider& collider,
                                                       const std::vector<sim::Vec3>& pois,
                                                       const std::vector<sim::Vec3>& data_positions,
                                                       const ViewpointSampling& sampling,
@@ -96,9 +97,9 @@ std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, 
   for (size_t p = 0; p < pois.size(); ++p) {
     candidates.clear();
     for (uint32_t r = 0; r < radii; ++r) {
-      const float radius =
-          radii == 1 ? sampling.min_radius_m
-                     : sampling.min_radius_m + (sampling.max_radius_m - sampling.min_radius_m) * r / (radii - 1);
+      const float radius = radii == 1 ? sampling.min_radius_m
+                                      : sampling.min_radius_m +
+                                            (sampling.max_radius_m - sampling.min_radius_m) * r / (radii - 1);
       for (uint32_t k = 0; k < directions; ++k) {
         const float z = 1.0f - 2.0f * (k + 0.5f) / directions;
         const float ring = sqrtf(std::max(0.0f, 1.0f - z * z));
@@ -123,7 +124,8 @@ std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, 
     for (const Candidate& c : candidates) {
       if (out[p].size() >= sampling.per_poi) break;
       bool apart = true;
-      for (const sim::Vec3& kept : out[p]) apart = apart && sim::distance(kept, c.at) >= sampling.separation_m;
+      for (const sim::Vec3& kept : out[p])
+        apart = apart && sim::distance(kept, c.at) >= sampling.separation_m;
       if (apart) out[p].push_back(c.at);
     }
   }

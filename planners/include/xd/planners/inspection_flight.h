@@ -89,7 +89,8 @@ class InspectionFlight {
   // i is the state at t0 + 1 + i, its position at knots + i x stride. A denoised window that cuts
   // a viewpoint short fails it, and the caller flies the tour's interpolation instead. No schedule
   // or no dwell in range: true. O(dwells in range x count), no heap.
-  bool reaches_dwells(float t0_env_steps, const float* knots, uint32_t count, size_t stride, float reach_m) const;
+  bool reaches_dwells(float t0_env_steps, const float* knots, uint32_t count, size_t stride,
+                      float reach_m) const;
 
   bool scheduled() const { return count_ > 0; }
   bool done(float t_env_steps) const { return count_ == 0 || t_env_steps >= end_env_steps(); }

@@ -58,6 +58,7 @@ std::vector<uint8_t> route_blocks(const planners::CostGraph& graph, const std::v
 bool encode_mission_file(const std::vector<sim::Vec3>& pois, const std::vector<std::vector<uint32_t>>& groups,
                          const planners::CostGraph& graph, float observe_radius_m,
                          std::vector<uint8_t>* bytes, MissionFileStats* stats, std::string* error,
-                         const MissionSafety* safety = nullptr, const MissionViewpoints* viewpoints = nullptr);
+                         const MissionSafety* safety = nullptr,
+                         const MissionViewpoints* viewpoints = nullptr);
 
 }  // namespace xd::inspect

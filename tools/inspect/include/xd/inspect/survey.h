@@ -113,7 +113,7 @@ struct SurveyResult {
   uint32_t viewpoints = 0;             // inserted into the graph onboard
   uint32_t viewpoint_links = 0;        // their links (each stored both ways)
   uint32_t viewpoint_links_too_close = 0;  // kNN candidates left out by the parts' clearance
-  double insert_ms = 0.0;              // onboard insertion of the viewpoints (embed, kNN, checks, CSR)
+  double insert_ms = 0.0;                  // onboard insertion of the viewpoints (embed, kNN, checks, CSR)
   // Planning.
   std::vector<double> plan_ms;  // per receding-horizon window (kXDiffuser)
   uint32_t windows = 0;
@@ -171,8 +171,9 @@ class SurveyContext {
 
  private:
   SurveyContext();
-  bool add_viewpoints(const SurveyParams& params, const std::vector<sim::Vec3>& pois, const MissionSafety& safety,
-                      std::vector<std::vector<uint32_t>>* groups, MissionViewpoints* out, std::string* error) const;
+  bool add_viewpoints(const SurveyParams& params, const std::vector<sim::Vec3>& pois,
+                      const MissionSafety& safety, std::vector<std::vector<uint32_t>>* groups,
+                      MissionViewpoints* out, std::string* error) const;
   std::unique_ptr<Impl> impl_;
 };
 

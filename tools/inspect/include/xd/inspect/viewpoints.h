@@ -72,7 +72,7 @@ struct ViewpointSampling {
   // The POI must also be seen from the six points this far from the candidate along the axes:
   // the drone hovers there with tracking error (0 checks the candidate only).
   float robust_offset_m = 0.2f;
-  uint32_t per_poi = 6;        // candidates kept per POI (the caller keeps fewer)
+  uint32_t per_poi = 6;  // candidates kept per POI (the caller keeps fewer)
   float world_min_m = 0.25f, world_max_m = 9.75f;
 };
 
@@ -85,7 +85,8 @@ bool sees_from_around(const LineOfSight& sight, sim::Vec3 from, sim::Vec3 poi, f
 // data_positions (the graph's vertex positions: states like the data the TDR encoder learnt),
 // each at least separation_m from those before it. Empty where none passes. O(pois x radii x
 // directions x (parts + data_positions)), host-side.
-std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight, const sim::BridgeCollider& collider,
+std::vector<std::vector<sim::Vec3>> sample_viewpoints(const LineOfSight& sight,
+                                                      const sim::BridgeCollider& collider,
                                                       const std::vector<sim::Vec3>& pois,
                                                       const std::vector<sim::Vec3>& data_positions,
                                                       const ViewpointSampling& sampling,
