@@ -164,7 +164,8 @@ bool InspectionFlight::reaches_dwells(float t0, const float* knots, uint32_t cou
   for (uint32_t i = 1; i < count_; ++i) {
     const Waypoint& w = points_[i];
     if (!(w.time_env_steps > t0 && w.time_env_steps <= t_end)) continue;
-    if (memcmp(w.state, points_[i - 1].state, sizeof(float) * kPositionDim) != 0) continue;  // not a dwell
+    const float* before = points_[i - 1].state;
+    if (w.state[0] != before[0] || w.state[1] != before[1] || w.state[2] != before[2]) continue;  // not a dwell
     bool reached = false;
     for (uint32_t k = 0; k < count && !reached; ++k)
       reached = distance3(knots + k * stride, w.state) <= reach_m;
