@@ -5,7 +5,9 @@
 namespace xd::planners {
 namespace {
 
-constexpr float kMovingSpeed_mps = 1e-3f;  // slower plan states take the gear they arrived with
+// A plan state whose step along its heading is shorter (0.01 m/s at 0.1 s per state) is at rest:
+// it takes the gear it arrived with.
+constexpr float kMovingStep_m = 1e-3f;
 constexpr uint32_t kMaxSearchWindow = 1000;
 
 float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
@@ -40,19 +42,29 @@ Xy heading(const float* s, Xy fallback) {
 
 }  // namespace
 
+float plan_motion_m(const Plan& plan, uint32_t i) {
+  if (plan.steps < 2 || plan.state_dim < kCarStateDim) return 0.0f;
+  if (i >= plan.steps) i = plan.steps - 1;
+  const uint32_t a = i + 1 < plan.steps ? i : i - 1;  // the last state: the step into it
+  const float* s0 = plan.state(a);
+  const float* s1 = plan.state(a + 1);
+  const Xy h = heading(plan.state(i), Xy{0.0, 0.0});
+  return static_cast<float>((s1[kCarX] - s0[kCarX]) * h.x + (s1[kCarY] - s0[kCarY]) * h.y);
+}
+
 int8_t plan_gear(const Plan& plan, uint32_t i, uint32_t search_window) {
   if (plan.steps == 0 || plan.state_dim < kCarStateDim) return 1;
   if (i >= plan.steps) i = plan.steps - 1;
   for (uint32_t n = 0; n <= search_window && n <= i; ++n) {
-    const float v = plan.state(i - n)[kCarSpeed];
-    if (v > kMovingSpeed_mps) return 1;
-    if (v < -kMovingSpeed_mps) return -1;
+    const float d = plan_motion_m(plan, i - n);
+    if (d > kMovingStep_m) return 1;
+    if (d < -kMovingStep_m) return -1;
   }
   // At rest since the start: the gear it sets off in.
   for (uint32_t n = 1; n <= search_window && i + n < plan.steps; ++n) {
-    const float v = plan.state(i + n)[kCarSpeed];
-    if (v > kMovingSpeed_mps) return 1;
-    if (v < -kMovingSpeed_mps) return -1;
+    const float d = plan_motion_m(plan, i + n);
+    if (d > kMovingStep_m) return 1;
+    if (d < -kMovingStep_m) return -1;
   }
   return 1;
 }
@@ -64,7 +76,7 @@ bool check_car_tracker_params(const CarTrackerParams& p) {
          positive(m.max_accel_mps2) && positive(m.max_speed_mps) && positive(-m.min_speed_mps) &&
          positive(p.lookahead_min_m) && detail::is_finite(p.lookahead_s) && p.lookahead_s >= 0.0f &&
          detail::is_finite(p.position_gain_per_s) && p.position_gain_per_s >= 0.0f &&
-         positive(p.accel_gain_per_s) && detail::is_finite(p.cusp_tolerance_m) &&
+         positive(p.accel_gain_per_s) && positive(p.plan_step_s) && detail::is_finite(p.cusp_tolerance_m) &&
          p.cusp_tolerance_m >= 0.0f && p.search_window >= 1 && p.search_window <= kMaxSearchWindow;
 }
 
@@ -161,7 +173,10 @@ CarCommand track_car(const Plan& plan, uint32_t reference, const float* car, con
   const Xy h = heading(ref, car_heading);
   const Xy at = position(ref);
   const double lag = ((at.x - here.x) * h.x + (at.y - here.y) * h.y) * g;
-  const double v_ref = ref[kCarSpeed] < 0.0f ? -ref[kCarSpeed] : ref[kCarSpeed];
+  // The reference's speed from the plan's motion, not its v channel (a learned plan's v need not
+  // agree with its positions).
+  const double step_m = plan_motion_m(plan, r);
+  const double v_ref = (step_m < 0.0 ? -step_m : step_m) / params.plan_step_s;
   const float limit = g > 0 ? m.max_speed_mps : -m.min_speed_mps;
   const float speed = clampf(static_cast<float>(v_ref + params.position_gain_per_s * lag), 0.0f, limit);
   cmd.target_speed_mps = g * speed;

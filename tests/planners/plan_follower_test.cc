@@ -263,7 +263,7 @@ TEST(PlanFollower, TheCarCommandBrakesWithoutAPlanAndFollowsTheGear) {
   const float short_of_cusp[kCarStateDim] = {0.9f, 0.0f, 1.0f, 0.0f, 0.5f};
   const CarCommand before = f.car_command(short_of_cusp, 25 * kStep_us);
   EXPECT_EQ(before.gear, 1);
-  EXPECT_EQ(before.reference_index, 19u);
+  EXPECT_EQ(before.reference_index, 18u);  // state 19 (x = 1.9) steps back: the cusp
   EXPECT_GT(before.target_speed_mps, 0.0f);
   // At the cusp it enters the reverse segment...
   const float at_cusp[kCarStateDim] = {1.85f, 0.0f, 1.0f, 0.0f, 0.0f};
@@ -276,6 +276,49 @@ TEST(PlanFollower, TheCarCommandBrakesWithoutAPlanAndFollowsTheGear) {
   // A new plan starts over at its first segment.
   f.follow(p.plan, 0);
   EXPECT_EQ(f.car_command(short_of_cusp, 25 * kStep_us).gear, 1);
+}
+
+// A learned plan's v channel need not agree with its positions: the gear and the speed come
+// from the motion along the heading.
+TEST(PlanFollower, TheCarsGearAndSpeedComeFromThePlansMotionNotItsVChannel) {
+  CarLinePlan p(40, 0);  // forward at 1 m/s...
+  for (uint32_t i = 0; i < p.plan.steps; ++i)
+    p.states[i * kCarStateDim + kCarSpeed] = -0.8f;  // ...labelled reverse
+  FollowerParams params;
+  params.distance_dims = 2;
+  PlanFollower f(params);
+  const float goal[kCarStateDim] = {3.9f, 0.0f, 1.0f, 0.0f, 0.0f};
+  f.begin_mission(goal, kCarStateDim);
+  f.follow(p.plan, 0);
+  const float on_plan[kCarStateDim] = {1.0f, 0.0f, 1.0f, 0.0f, 1.0f};
+  const CarCommand c = f.car_command(on_plan, 10 * kStep_us);
+  EXPECT_EQ(c.gear, 1);
+  EXPECT_NEAR(c.target_speed_mps, 1.0f, 1e-3f);  // the plan's 0.1 m per state, no lag
+  EXPECT_NEAR(plan_motion_m(p.plan, 10), 0.1f, 1e-6f);
+  EXPECT_NEAR(plan_motion_m(p.plan, 39), 0.1f, 1e-6f);  // the last state: the step into it
+
+  // The same line driven backwards (heading +x, x falling) but labelled forward: reverse.
+  std::vector<float> back(p.states.rbegin(), p.states.rend());
+  for (uint32_t i = 0; i < p.plan.steps; ++i) {
+    float* s = &back[i * kCarStateDim];
+    const float x = p.states[(p.plan.steps - 1 - i) * kCarStateDim];
+    s[kCarX] = x, s[kCarY] = 0.0f, s[kCarCos] = 1.0f, s[kCarSin] = 0.0f, s[kCarSpeed] = 0.7f;
+  }
+  Plan reverse_plan = p.plan;
+  reverse_plan.states = Span<const float>(back.data(), back.size());
+  EXPECT_EQ(plan_gear(reverse_plan, 5, 30), -1);
+  f.follow(reverse_plan, 0);
+  const float on_reverse[kCarStateDim] = {3.4f, 0.0f, 1.0f, 0.0f, -1.0f};
+  const CarCommand r = f.car_command(on_reverse, 5 * kStep_us);
+  EXPECT_EQ(r.gear, -1);
+  EXPECT_LT(r.target_speed_mps, 0.0f);
+  // A plan at rest throughout sets off forward, and a single state has no motion.
+  for (uint32_t i = 0; i < p.plan.steps; ++i) back[i * kCarStateDim + kCarX] = 2.0f;
+  EXPECT_EQ(plan_gear(reverse_plan, 5, 30), 1);
+  EXPECT_FLOAT_EQ(plan_motion_m(reverse_plan, 5), 0.0f);
+  Plan one = p.plan;
+  one.steps = 1;
+  EXPECT_FLOAT_EQ(plan_motion_m(one, 0), 0.0f);
 }
 
 TEST(PlanFollower, TheCarCommandAllocatesNothingAndKeepsToTheModel) {
@@ -302,6 +345,9 @@ TEST(PlanFollower, TheCarCommandAllocatesNothingAndKeepsToTheModel) {
   EXPECT_FALSE(check_car_tracker_params(bad));
   bad = CarTrackerParams();
   bad.lookahead_min_m = NAN;
+  EXPECT_FALSE(check_car_tracker_params(bad));
+  bad = CarTrackerParams();
+  bad.plan_step_s = 0.0f;
   EXPECT_FALSE(check_car_tracker_params(bad));
 }
 

@@ -65,6 +65,40 @@ TEST(CarRsJoin, LegsMatchClosedFormLengths) {
 
 // GIVEN two legs timed 20 and 10 env steps WHEN sampled THEN one state per step, each leg at
 // its constant speed (reverse negative), the last state the final pose at rest.
+// The graph builder's offline edge check (medium maze: cells (1,1) and (1,2) at (0, 0) and (4, 0)
+// are free, (1,3) at (8, 0) and (3,1) at (0, 8) are walls, (5,1) at (0, 16) is free).
+TEST(CarRsJoin, LegClearanceAgainstTheWalls) {
+  const sim::MazeLayout& medium = sim::MazeLayout::get(sim::MazeKind::kMedium);
+  const planners::CarModel model;
+  const double r = 2.0, half_pi = kPi / 2;
+  EXPECT_TRUE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, 0}, {4, 0, 0}, r, 0.05, 0.05));
+  EXPECT_TRUE(sim::reeds_shepp_leg_clear(medium, model, {4, 0, 0}, {0, 0, 0}, r, 0.05, 0.05));  // backing
+  // Both ends free, the curve through the wall cell between them.
+  EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, half_pi}, {0, 16, half_pi}, r, 0.05, 0.05));
+  // The body at the far end overlaps the wall at x >= 6.
+  EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, 0}, {5.2, 0, 0}, r, 0.05, 0.05));
+  // A turn to face the other way needs more room than a cell's 4 m when done in place: the
+  // curve leaves the corridor (y = 0 +- 2, walls beyond), unlike the straight legs above.
+  EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {4, -1.5, 0}, {4, -1.5, kPi}, r, 0.05, 0.05));
+  EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, 0}, {4, 0, 0}, r, 0.05, 0.0));
+  EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, NAN}, {4, 0, 0}, r, 0.05, 0.05));
+}
+
+// The goal state's heading comes from the pack's graph: the one its vertices hold near the goal.
+TEST(CarGoalHeading, NearestGraphHeadingElseFacingAway) {
+  const float north = static_cast<float>(kPi / 2);
+  std::vector<float> states = {10, 0, 0, 1, 0,  // (10, 0) facing north, at rest
+                               -5, 0, 1, 0, 0};
+  planners::GraphView g;
+  g.vertex_count = 2;
+  g.state_dim = kCarStateDim;
+  g.states = Span<const float>(states.data(), states.size());
+  EXPECT_NEAR(car_goal_heading(g, 10.2f, 0.1f, 0.0f), north, 1e-6f);  // facing away (east) is off the data
+  EXPECT_NEAR(car_goal_heading(g, -5.0f, 0.0f, 0.0f), 0.0f, 1e-6f);   // facing away is as good: kept
+  planners::GraphView empty;
+  EXPECT_EQ(car_goal_heading(empty, 1.0f, 2.0f, 0.7f), 0.7f);
+}
+
 TEST(CarRsJoin, TimedStatesKeepTheRoutesPace) {
   const sim::CarPose poses[] = {{0, 0, 0}, {4, 0, 0}, {2, 0, 0}};
   const float times[] = {0.0f, 20.0f, 30.0f};

@@ -1,5 +1,6 @@
 #include "car_closed_loop.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -112,6 +113,27 @@ std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem&
   return "";
 }
 
+float car_goal_heading(const planners::GraphView& graph, float goal_x_m, float goal_y_m, float away_rad) {
+  constexpr int kHeadings = 16;
+  float best_heading = away_rad, best = INFINITY;
+  for (int h = 0; h <= kHeadings; ++h) {  // h = 0: facing away, kept on ties
+    const float heading = h == 0 ? away_rad : static_cast<float>(6.283185307179586 * (h - 1) / kHeadings);
+    const float goal[kCarStateDim] = {goal_x_m, goal_y_m, std::cos(heading), std::sin(heading), 0.0f};
+    float nearest = INFINITY;
+    for (uint32_t v = 0; v < graph.vertex_count && graph.state_dim >= kCarStateDim; ++v) {
+      const float* s = graph.state(v);
+      float d2 = 0.0f;
+      for (uint32_t d = 0; d < kCarStateDim; ++d) d2 += (s[d] - goal[d]) * (s[d] - goal[d]);
+      nearest = std::min(nearest, d2);
+    }
+    if (nearest < best) {
+      best = nearest;
+      best_heading = heading;
+    }
+  }
+  return best_heading;
+}
+
 EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout,
                               const sim::Problem& problem, const EpisodeConfig& config, CarPlanShape shape,
                               const Clock& clock) {
@@ -128,10 +150,15 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
   planners::FollowerParams params = config.follower;
   params.distance_dims = 2;  // a car's goal is a place, any heading
   planners::PlanFollower follower(params);
-  // The goal state the planner embeds: the goal position facing away from the start, at rest
-  // (a heading is needed to embed a state; the success test ignores it).
-  const float away = std::atan2(problem.goal.y - problem.start.y, problem.goal.x - problem.start.x);
-  const float goal[kCarStateDim] = {problem.goal.x, problem.goal.y, std::cos(away), std::sin(away), 0.0f};
+  // The goal state the planner embeds: the goal position at rest with the heading the pack's own
+  // graph holds nearest there (a heading is needed to embed a state; the success test ignores
+  // it). Facing away from the start alone often faced a wall no data state did, and the planner
+  // refused the goal (invalid_goal).
+  const float goal_heading =
+      car_goal_heading(planner.pack().graph(), problem.goal.x, problem.goal.y,
+                       std::atan2(problem.goal.y - problem.start.y, problem.goal.x - problem.start.x));
+  const float goal[kCarStateDim] = {problem.goal.x, problem.goal.y, std::cos(goal_heading),
+                                    std::sin(goal_heading), 0.0f};
   follower.begin_mission(goal, kCarStateDim);
   planners::PlanRequest request = config.request;
   if (shape != CarPlanShape::kAsPlanned) request.method = planners::Method::kGraphOnly;

@@ -34,6 +34,10 @@
 #include "xd/sim/maze_layout.h"
 #define XD_LEARN_HAVE_DATASET_IO 1
 #endif
+#if defined(XD_TOOL_SIM)
+#include "xd/planners/car_model.h"
+#include "xd/sim/car_rs_join.h"
+#endif
 
 namespace xd::tool {
 namespace {
@@ -398,6 +402,39 @@ int run_train_tdr(int argc, char** argv) {
   return 0;
 }
 
+// --car-map-check: GraphOptions::edge_allowed from the maze named by a car dataset's env
+// (carmaze-<maze>-<kind>). False with *err when the data is not car data or the build has no car
+// simulator.
+bool car_map_edge_check(const sim::Dataset& data, double margin_m, learn::GraphOptions* go,
+                        std::string* err) {
+#if defined(XD_TOOL_SIM)
+  sim::MazeKind kind{};
+  const std::string& env = data.env;
+  const size_t dash = env.find('-', 8);
+  if (env.compare(0, 8, "carmaze-") != 0 || data.observation_dim != planners::kCarStateDim ||
+      !sim::parse_maze_kind(env.substr(8, dash == std::string::npos ? std::string::npos : dash - 8).c_str(),
+                            &kind)) {
+    *err = "--car-map-check needs car data (env carmaze-<maze>-..., 5 state dims), not " + env;
+    return false;
+  }
+  const sim::MazeLayout* layout = &sim::MazeLayout::get(kind);
+  const planners::CarModel model{};
+  const double radius_m = model.wheelbase_m / std::tan(static_cast<double>(model.max_steer_rad));  // 2.0 m
+  go->edge_allowed = [layout, model, radius_m, margin_m](const float* a, const float* b) {
+    const sim::CarPose pa{a[0], a[1], std::atan2(static_cast<double>(a[3]), a[2])};
+    const sim::CarPose pb{b[0], b[1], std::atan2(static_cast<double>(b[3]), b[2])};
+    return sim::reeds_shepp_leg_clear(*layout, model, pa, pb, radius_m, margin_m, 0.05);
+  };
+  return true;
+#else
+  (void)data;
+  (void)margin_m;
+  (void)go;
+  *err = "--car-map-check needs xdtool built with the simulator";
+  return false;
+#endif
+}
+
 int run_build_graph(int argc, char** argv) {
   Args a;
   int exit_code = 0;
@@ -408,14 +445,20 @@ int run_build_graph(int argc, char** argv) {
              "graph is connected. Prints components and the largest share; writes DIR/graph.xdg.\n"
              "--spread S: a share S of the N vertices by farthest-point sampling over positions (the\n"
              "first min(3, D) state dims), after (1 - S) N uniform ones: vertices where the data\n"
-             "rarely goes (on the drone data: viewpoints near the bridge; docs/learning.md).",
+             "rarely goes (on the drone data: viewpoints near the bridge; docs/learning.md).\n"
+             "--car-map-check (car data, env carmaze-<maze>-...): an offline, map-aware check at build\n"
+             "time: a pair is refused when the shortest Reeds-Shepp curve between its states at the car's\n"
+             "turning radius (2.0 m) brings the body, grown by --car-margin, into a wall; the planner\n"
+             "onboard still never sees the map (docs/car.md).",
              {kData, kRun, integer("n", "graph vertices N", "2000", 2, 1000000),
               integer("k", "nearest neighbours k", "30", 1, 1024),
               real("alpha", "largest edge cost, TDR units", "8", 1e-3, 1e6),
               flag("fixed-alpha", "keep alpha even when the graph is not connected"),
               integer("seed", "sampling seed", "1", 0, 18446744073709551615.0),
               real("spread", "share of vertices by farthest-point sampling", "0", 0.0, 1.0),
-              flag("sweep-n", "print the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file)")},
+              flag("sweep-n", "print the report for N = 500, 1000, 1500, 2000, 3000, 4000 (no file)"),
+              flag("car-map-check", "refuse car edges whose Reeds-Shepp curve meets a wall (host-side)"),
+              real("car-margin", "the body's clearance in the car map check, m", "0.05", 0.0, 1.0)},
              argc, argv, &a, &exit_code)) {
     return exit_code;
   }
@@ -436,6 +479,13 @@ int run_build_graph(int argc, char** argv) {
   go.auto_alpha = !a.has("fixed-alpha");
   go.seed = a.u64("seed", 1);
   go.spread_share = static_cast<float>(a.num("spread", 0.0));
+  if (a.has("car-map-check")) {
+    std::string check_err;
+    if (!car_map_edge_check(data, a.num("car-margin", 0.05), &go, &check_err)) {
+      std::fprintf(stderr, "build-graph: %s\n", check_err.c_str());
+      return 1;
+    }
+  }
   std::vector<uint32_t> sizes = {go.vertices_n};
   if (a.has("sweep-n")) sizes = {500, 1000, 1500, 2000, 3000, 4000};
   for (uint32_t n : sizes) {
@@ -447,10 +497,12 @@ int run_build_graph(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", err.c_str());
       return 1;
     }
-    std::printf("{\"command\":\"build-graph\",\"env\":\"%s\",\"n\":%u,\"k\":%u,\"alpha\":%.1f,\"edges\":%zu,"
-                "\"components\":%u,\"largest_share\":%.4f,\"hash\":\"%016llx\",\"seconds\":%.2f}\n",
-                data.env.c_str(), n, g.knn_k, g.alpha, g.neighbors.size() / 2, g.components, g.largest_share(),
-                static_cast<unsigned long long>(learn::graph_hash(g)), seconds_since(t0));
+    std::printf(
+        "{\"command\":\"build-graph\",\"env\":\"%s\",\"n\":%u,\"k\":%u,\"alpha\":%.1f,\"edges\":%zu,"
+        "\"components\":%u,\"largest_share\":%.4f,\"refused_pairs\":%u,\"hash\":\"%016llx\",\"seconds\":%.2f}"
+        "\n",
+        data.env.c_str(), n, g.knn_k, g.alpha, g.neighbors.size() / 2, g.components, g.largest_share(),
+        g.refused_pairs, static_cast<unsigned long long>(learn::graph_hash(g)), seconds_since(t0));
     if (!a.has("sweep-n")) {
       err = learn::save_graph(run + "/graph.xdg", g);
       if (!err.empty()) {

@@ -17,6 +17,7 @@ namespace {
 struct Neighbor {
   float distance;
   uint32_t index;
+  bool allowed = true;  // GraphOptions::edge_allowed's answer
 };
 
 void build_edges(const std::vector<std::vector<Neighbor>>& knn, float alpha, Graph* g) {
@@ -25,6 +26,7 @@ void build_edges(const std::vector<std::vector<Neighbor>>& knn, float alpha, Gra
   for (uint32_t i = 0; i < v; ++i) {
     for (const Neighbor& n : knn[i]) {
       if (n.distance > alpha) break;  // sorted ascending
+      if (!n.allowed) continue;
       adj[i].push_back({n.index, n.distance});
       adj[n.index].push_back({i, n.distance});
     }
@@ -166,12 +168,25 @@ std::string build_graph(const sim::Dataset& data, const FloatNet& phi, const flo
       const float* zj = g.embeddings.data() + static_cast<size_t>(j) * g.embed_dim;
       double d2 = 0;
       for (uint32_t c = 0; c < g.embed_dim; ++c) d2 += (static_cast<double>(zi[c]) - zj[c]) * (zi[c] - zj[c]);
-      all[j] = {j == i ? INFINITY : static_cast<float>(std::sqrt(d2)), j};
+      all[j] = {j == i ? INFINITY : static_cast<float>(std::sqrt(d2)), j, true};
     }
     std::partial_sort(all.begin(), all.begin() + k, all.end(), [](const Neighbor& a, const Neighbor& b) {
       return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
     });
     knn[i].assign(all.begin(), all.begin() + k);
+  }
+  uint32_t refused = 0;
+  if (options.edge_allowed) {
+    const float largest_alpha =
+        options.auto_alpha ? std::max(options.alpha, kAlphaLadder[kAlphaLadderSize - 1]) : options.alpha;
+    for (uint32_t i = 0; i < n; ++i) {
+      for (Neighbor& nb : knn[i]) {
+        if (nb.distance > largest_alpha) break;  // never an edge: not worth the check
+        nb.allowed = options.edge_allowed(&g.states[static_cast<size_t>(i) * sd],
+                                          &g.states[static_cast<size_t>(nb.index) * sd]);
+        if (!nb.allowed) ++refused;
+      }
+    }
   }
   build_edges(knn, options.alpha, &g);
   if (options.auto_alpha) {
@@ -180,6 +195,7 @@ std::string build_graph(const sim::Dataset& data, const FloatNet& phi, const flo
       build_edges(knn, kAlphaLadder[a], &g);
     }
   }
+  g.refused_pairs = refused;
   *graph = std::move(g);
   return "";
 }

@@ -6,6 +6,7 @@
 // never used. Host only (allocates); brute-force kNN, O(N^2 d).
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,10 @@ struct GraphOptions {
   // rarely visits (close to a structure, where an inspection needs viewpoints). Candidates: a
   // uniform pool of min(rows, 32 N) rows, so the cost is O(32 N^2) position distances.
   float spread_share = 0.0f;
+  // An optional host-side check of a candidate edge between two raw states (both directions use
+  // the same answer): false refuses the pair at every alpha, so the ladder only adds edges that
+  // pass. The car packs' offline map-aware check (docs/car.md); empty: every pair may be joined.
+  std::function<bool(const float* state_a, const float* state_b)> edge_allowed;
 };
 
 // The values auto alpha tries, in order, starting at the first >= GraphOptions::alpha.
@@ -43,6 +48,7 @@ struct Graph {
   // Connectivity report.
   uint32_t components = 0;
   uint32_t largest_component = 0;
+  uint32_t refused_pairs = 0;  // kNN pairs GraphOptions::edge_allowed refused (not stored in files)
   uint32_t vertex_count() const { return static_cast<uint32_t>(row_offsets.empty() ? 0 : row_offsets.size() - 1); }
   double largest_share() const { return vertex_count() ? static_cast<double>(largest_component) / vertex_count() : 0; }
 };

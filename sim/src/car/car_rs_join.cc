@@ -101,4 +101,17 @@ uint32_t reeds_shepp_timed_states(const CarPose* poses, const float* times_env_s
   return steps + 1;
 }
 
+bool reeds_shepp_leg_clear(const MazeLayout& layout, const planners::CarModel& model, const CarPose& a,
+                           const CarPose& b, double turning_radius_m, double margin_m, double step_m) {
+  if (!(turning_radius_m > 0.0) || !(step_m > 0.0) || !finite_pose(a) || !finite_pose(b)) return false;
+  if (car_hits_walls(layout, model, a, margin_m) || car_hits_walls(layout, model, b, margin_m)) return false;
+  const CarPath path = reeds_shepp_leg(a, b, turning_radius_m);
+  const uint32_t samples = static_cast<uint32_t>(std::ceil(path.length_m / step_m));
+  int gear = 1;
+  for (uint32_t i = 1; i < samples; ++i) {
+    if (car_hits_walls(layout, model, pose_at(path, i * step_m, &gear), margin_m)) return false;
+  }
+  return true;
+}
+
 }  // namespace xd::sim

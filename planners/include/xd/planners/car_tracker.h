@@ -4,10 +4,12 @@
 // now); the follower keeps the timing and the replanning rules, which are the same for every
 // vehicle.
 //
-//   gear      from the sign of the plan's v (a state with |v| below 1e-3 takes the gear of the
-//             latest moving state before it, else of the first after it, else forward; each
-//             within search_window states). A run of one gear is a segment; the first
-//             state of the next run is the cusp.
+//   gear      from the plan's motion, not its v channel (a learned plan's v need not agree with
+//             its positions): the sign of the step from state i to i + 1 (for the last state,
+//             the step into it) along state i's heading. A state whose step is below 1 mm
+//             (0.01 m/s) is at rest and takes the gear of the latest moving state before it,
+//             else of the first after it, else forward; each within search_window states. A
+//             run of one gear is a segment; the first state of the next run is the cusp.
 //   cusp      the gear changes only once the car has come within cusp_tolerance_m of the cusp
 //             (along the previous segment's direction of travel at its end): a car behind a
 //             plan that already reverses first finishes the segment it is on. Position alone
@@ -20,7 +22,8 @@
 //             axle, not past the segment's end; a segment end closer than that is extended
 //             along its heading (in the direction of travel). Curvature 2 y / d^2 of that
 //             point in the car frame, delta = atan(wheelbase curvature), clamped.
-//   speed     |v| of the reference state plus position_gain times the car's lag behind it
+//   speed     the reference state's speed from the motion (its step along its heading over
+//             plan_step_s) plus position_gain times the car's lag behind it
 //             along the plan's direction of travel, within the gear's speed range; then
 //             a = accel_gain (v_target - v), clamped to max_accel.
 //
@@ -44,6 +47,7 @@ struct CarTrackerParams {
   float accel_gain_per_s = 4.0f;     // m/s^2 per m/s of speed error
   float cusp_tolerance_m = 0.3f;
   uint32_t search_window = 30;  // plan states searched either side of the reference
+  float plan_step_s = 0.1f;     // time between plan states (one env step)
 };
 
 struct CarCommand {
@@ -67,7 +71,12 @@ CarCommand brake_car(const float* car, const CarTrackerParams& params);
 // The gear of plan state i (see above). O(search_window).
 int8_t plan_gear(const Plan& plan, uint32_t i, uint32_t search_window);
 
-// True if every parameter is finite and in range (positive gains, lookahead and limits,
+// The signed step of plan state i along its own heading, metres (positive forward): to state
+// i + 1, or for the last state the step into it; 0 for a plan of fewer than 2 states or a
+// degenerate heading. O(1).
+float plan_motion_m(const Plan& plan, uint32_t i);
+
+// True if every parameter is finite and in range (positive gains, lookahead, plan step and limits,
 // min_speed < 0 < max_speed, 0 < max_steer < pi/2, window >= 1).
 bool check_car_tracker_params(const CarTrackerParams& params);
 

@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "xd/sim/car_expert.h"
+#include "xd/sim/car_footprint.h"
+#include "xd/sim/maze_layout.h"
 
 namespace xd::sim {
 
@@ -26,5 +28,13 @@ CarPath reeds_shepp_leg(const CarPose& a, const CarPose& b, double turning_radiu
 // times, radius <= 0).
 uint32_t reeds_shepp_timed_states(const CarPose* poses, const float* times_env_steps, uint32_t count,
                                   double turning_radius_m, std::vector<float>* states);
+
+// Whether the body grown by margin_m stays clear of the walls along the whole shortest
+// Reeds-Shepp curve from a to b at turning_radius_m, checked at both ends and every step_m
+// (> 0) along the curve. The graph builder's offline, map-aware edge check for car packs (the
+// planner onboard never sees the map). Cost: one closed-form solve and length / step_m body
+// tests. False for bad input (non-finite poses, radius or step <= 0).
+bool reeds_shepp_leg_clear(const MazeLayout& layout, const planners::CarModel& model, const CarPose& a,
+                           const CarPose& b, double turning_radius_m, double margin_m, double step_m);
 
 }  // namespace xd::sim
