@@ -84,19 +84,24 @@ TEST(CarRsJoin, LegClearanceAgainstTheWalls) {
   EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, NAN}, {4, 0, 0}, r, 0.05, 0.05));
 }
 
-// The goal state's heading comes from the pack's graph: the one its vertices hold near the goal.
-TEST(CarGoalHeading, NearestGraphHeadingElseFacingAway) {
+// The goal state faces away from the start unless the pack's graph holds no state near that;
+// then the nearest heading to it that the graph covers.
+TEST(CarGoalHeading, FacingAwayWhenCoveredElseTheNearestCoveredHeading) {
   const float north = static_cast<float>(kPi / 2);
-  std::vector<float> states = {10, 0, 0, 1, 0,  // (10, 0) facing north, at rest
-                               -5, 0, 1, 0, 0};
+  std::vector<float> states = {10, 0, 0,  1, 0,   // (10, 0) facing north, at rest
+                               -5, 0, 1,  0, 0,   // (-5, 0) facing east
+                               -5, 0, -1, 0, 0};  // and west
   planners::GraphView g;
-  g.vertex_count = 2;
+  g.vertex_count = 3;
   g.state_dim = kCarStateDim;
   g.states = Span<const float>(states.data(), states.size());
-  EXPECT_NEAR(car_goal_heading(g, 10.2f, 0.1f, 0.0f), north, 1e-6f);  // facing away (east) is off the data
-  EXPECT_NEAR(car_goal_heading(g, -5.0f, 0.0f, 0.0f), 0.0f, 1e-6f);   // facing away is as good: kept
+  EXPECT_NEAR(car_goal_heading(g, 0.3f, 10.2f, 0.1f, 0.0f), north, 1e-5f);  // east is off the data
+  EXPECT_NEAR(car_goal_heading(g, 0.3f, -5.0f, 0.0f, 0.0f), 0.0f, 1e-6f);   // east is covered: kept
+  EXPECT_NEAR(car_goal_heading(g, 0.3f, -5.0f, 0.0f, 0.2f), 0.2f, 1e-6f);   // near enough east
+  // Nothing within the radius: the heading whose state is nearest a vertex.
+  EXPECT_NEAR(car_goal_heading(g, 0.01f, 10.2f, 0.1f, 0.0f), north, 1e-5f);
   planners::GraphView empty;
-  EXPECT_EQ(car_goal_heading(empty, 1.0f, 2.0f, 0.7f), 0.7f);
+  EXPECT_EQ(car_goal_heading(empty, 0.5f, 1.0f, 2.0f, 0.7f), 0.7f);
 }
 
 TEST(CarRsJoin, TimedStatesKeepTheRoutesPace) {

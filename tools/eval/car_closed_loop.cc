@@ -113,11 +113,14 @@ std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem&
   return "";
 }
 
-float car_goal_heading(const planners::GraphView& graph, float goal_x_m, float goal_y_m, float away_rad) {
-  constexpr int kHeadings = 16;
+float car_goal_heading(const planners::GraphView& graph, float coverage_radius, float goal_x_m,
+                       float goal_y_m, float away_rad) {
+  constexpr int kSteps = 8;  // 22.5 degrees each side, up to facing the start
   float best_heading = away_rad, best = INFINITY;
-  for (int h = 0; h <= kHeadings; ++h) {  // h = 0: facing away, kept on ties
-    const float heading = h == 0 ? away_rad : static_cast<float>(6.283185307179586 * (h - 1) / kHeadings);
+  for (int k = 0; k <= 2 * kSteps; ++k) {  // away, +22.5, -22.5, +45, ... (nearest to away first)
+    const int step = (k + 1) / 2 * (k % 2 == 1 ? 1 : -1);
+    if (k == 2 * kSteps && step == -kSteps) continue;  // +-180 is one heading
+    const float heading = away_rad + static_cast<float>(3.141592653589793 * step / kSteps);
     const float goal[kCarStateDim] = {goal_x_m, goal_y_m, std::cos(heading), std::sin(heading), 0.0f};
     float nearest = INFINITY;
     for (uint32_t v = 0; v < graph.vertex_count && graph.state_dim >= kCarStateDim; ++v) {
@@ -126,6 +129,7 @@ float car_goal_heading(const planners::GraphView& graph, float goal_x_m, float g
       for (uint32_t d = 0; d < kCarStateDim; ++d) d2 += (s[d] - goal[d]) * (s[d] - goal[d]);
       nearest = std::min(nearest, d2);
     }
+    if (nearest <= coverage_radius * coverage_radius) return heading;
     if (nearest < best) {
       best = nearest;
       best_heading = heading;
@@ -150,12 +154,12 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
   planners::FollowerParams params = config.follower;
   params.distance_dims = 2;  // a car's goal is a place, any heading
   planners::PlanFollower follower(params);
-  // The goal state the planner embeds: the goal position at rest with the heading the pack's own
-  // graph holds nearest there (a heading is needed to embed a state; the success test ignores
-  // it). Facing away from the start alone often faced a wall no data state did, and the planner
-  // refused the goal (invalid_goal).
+  // The goal state the planner embeds: the goal position at rest, facing away from the start or,
+  // when no graph state is near that, the heading nearest to it that the pack's graph holds (a
+  // heading is needed to embed a state; the success test ignores it). Facing away alone often
+  // faced a wall where no data state did, and the planner refused the goal (invalid_goal).
   const float goal_heading =
-      car_goal_heading(planner.pack().graph(), problem.goal.x, problem.goal.y,
+      car_goal_heading(planner.pack().graph(), planner.coverage_radius(), problem.goal.x, problem.goal.y,
                        std::atan2(problem.goal.y - problem.start.y, problem.goal.x - problem.start.x));
   const float goal[kCarStateDim] = {problem.goal.x, problem.goal.y, std::cos(goal_heading),
                                     std::sin(goal_heading), 0.0f};

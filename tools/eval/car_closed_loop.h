@@ -26,11 +26,14 @@ enum class CarPlanShape { kAsPlanned, kGraphHeading, kReedsShepp };
 constexpr double kCarMinTurningRadius_m = 2.0;
 constexpr double kSharpCurvature_per_m = 1.01 / kCarMinTurningRadius_m;
 
-// The heading of the goal state the planner embeds (at rest at the goal position): of away_rad
-// (facing away from the start) and 16 evenly spaced headings, the one whose state lies nearest
-// (the planner's own state-space check) a vertex of the pack's graph; away_rad on ties. The
-// graph is the planner's data, not the map. O(17 x vertices).
-float car_goal_heading(const planners::GraphView& graph, float goal_x_m, float goal_y_m, float away_rad);
+// The heading of the goal state the planner embeds (at rest at the goal position): away_rad
+// (facing away from the start) when that state lies within coverage_radius (the planner's own
+// state-space check) of a vertex of the pack's graph, else the first such heading in steps of
+// 22.5 degrees either side of away_rad, else the one nearest a vertex. Any other heading asks
+// the car to turn at the goal, which a corridor may not allow. The graph is the planner's data,
+// not the map. O(16 x vertices).
+float car_goal_heading(const planners::GraphView& graph, float coverage_radius, float goal_x_m,
+                       float goal_y_m, float away_rad);
 
 // problem.start_heading_rad is the start heading (has_start_heading or not). The body must be
 // free at the start (see car_problem_error); otherwise result.error says so.

@@ -18,6 +18,8 @@
 #   EVAL_METHODS    methods evaluated at the end (default "xdiffuser graph graph-rs cd"; "" for none)
 #   EVAL_SEEDS, EVAL_EPISODES  the evals' --seeds (default 1) and --episodes per task (default 20)
 #   RESUME=1        continue training from the checkpoints in $RUNS/<name>/
+#   GRAPH_FLAGS     build-graph flags (default "--car-map-check --fixed-alpha"; "" for the TDR-only
+#                   graph with the alpha ladder from 24)
 # The defaults fit 60 minutes on a 2-core machine with one core for the trainer, from the
 # development run's throughput (docs/car.md, "Learning on the car's states"): gen-data ~1 min,
 # TDR 8000 steps at ~8.4 steps/s ~16 min, denoiser 60000 steps at ~48 steps per CPU second
@@ -51,7 +53,11 @@ for name in "${names[@]}"; do
     --episodes "${EPISODES:-3000}" --seed 1 --out "$data"
   timed "$name" train-tdr "$XDTOOL" train-tdr --data "$data" --run "$run" --steps "$TDR_STEPS" --gamma "$gamma" \
     --n-step 64 --progress-every 500 "${resume[@]}"
-  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 8
+  # The map-checked graph (docs/car.md): edges whose Reeds-Shepp curve meets a wall are refused
+  # offline; alpha 24 fixed (the ladder would climb to 64 for one lone vertex). GRAPH_FLAGS=""
+  # builds the TDR-only graph with the alpha ladder instead.
+  graph_flags=${GRAPH_FLAGS---car-map-check --fixed-alpha}
+  timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 --alpha 24 $graph_flags
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
   pack=$PACK_DIR/$name.xdp
