@@ -84,24 +84,29 @@ TEST(CarRsJoin, LegClearanceAgainstTheWalls) {
   EXPECT_FALSE(sim::reeds_shepp_leg_clear(medium, model, {0, 0, NAN}, {4, 0, 0}, r, 0.05, 0.05));
 }
 
-// The goal state faces away from the start unless the pack's graph holds no state near that;
-// then the nearest heading to it that the graph covers.
-TEST(CarGoalHeading, FacingAwayWhenCoveredElseTheNearestCoveredHeading) {
-  const float north = static_cast<float>(kPi / 2);
-  std::vector<float> states = {10, 0, 0,  1, 0,   // (10, 0) facing north, at rest
-                               -5, 0, 1,  0, 0,   // (-5, 0) facing east
-                               -5, 0, -1, 0, 0};  // and west
-  planners::GraphView g;
-  g.vertex_count = 3;
-  g.state_dim = kCarStateDim;
-  g.states = Span<const float>(states.data(), states.size());
-  EXPECT_NEAR(car_goal_heading(g, 0.3f, 10.2f, 0.1f, 0.0f), north, 1e-5f);  // east is off the data
-  EXPECT_NEAR(car_goal_heading(g, 0.3f, -5.0f, 0.0f, 0.0f), 0.0f, 1e-6f);   // east is covered: kept
-  EXPECT_NEAR(car_goal_heading(g, 0.3f, -5.0f, 0.0f, 0.2f), 0.2f, 1e-6f);   // near enough east
-  // Nothing within the radius: the heading whose state is nearest a vertex.
-  EXPECT_NEAR(car_goal_heading(g, 0.01f, 10.2f, 0.1f, 0.0f), north, 1e-5f);
-  planners::GraphView empty;
-  EXPECT_EQ(car_goal_heading(empty, 0.5f, 1.0f, 2.0f, 0.7f), 0.7f);
+// The goal state faces away from the start unless refused; then the nearest accepted heading.
+TEST(CarGoalHeading, FacingAwayWhenAcceptedElseTheNearestAcceptedHeading) {
+  const float step = static_cast<float>(kPi / 8);
+  std::vector<float> asked;
+  auto only = [&](float wanted) {
+    return [&asked, wanted](float h) {
+      asked.push_back(h);
+      return std::fabs(std::remainder(h - wanted, 2 * kPi)) < 1e-4;
+    };
+  };
+  EXPECT_NEAR(car_goal_heading(0.3f, only(0.3f)), 0.3f, 1e-6f);
+  EXPECT_EQ(asked.size(), 1u);
+  asked.clear();
+  EXPECT_NEAR(car_goal_heading(0.3f, only(0.3f - 2 * step)), 0.3f - 2 * step, 1e-5f);
+  ASSERT_EQ(asked.size(), 5u);  // away, +1, -1, +2, -2 steps
+  EXPECT_NEAR(asked[1], 0.3f + step, 1e-5f);
+  EXPECT_NEAR(asked[2], 0.3f - step, 1e-5f);
+  asked.clear();
+  EXPECT_NEAR(std::remainder(car_goal_heading(0.3f, only(0.3f + kPi)) - (0.3f + kPi), 2 * kPi), 0.0, 1e-5);
+  EXPECT_EQ(asked.size(), 16u);  // facing the start is the last one asked
+  asked.clear();
+  EXPECT_EQ(car_goal_heading(0.7f, [&](float h) { return asked.push_back(h), false; }), 0.7f);  // none
+  EXPECT_EQ(asked.size(), 16u);
 }
 
 TEST(CarRsJoin, TimedStatesKeepTheRoutesPace) {

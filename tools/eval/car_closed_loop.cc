@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 
 #include "path_metrics.h"
@@ -113,29 +114,15 @@ std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem&
   return "";
 }
 
-float car_goal_heading(const planners::GraphView& graph, float coverage_radius, float goal_x_m,
-                       float goal_y_m, float away_rad) {
+float car_goal_heading(float away_rad, const std::function<bool(float heading_rad)>& accepted) {
   constexpr int kSteps = 8;  // 22.5 degrees each side, up to facing the start
-  float best_heading = away_rad, best = INFINITY;
-  for (int k = 0; k <= 2 * kSteps; ++k) {  // away, +22.5, -22.5, +45, ... (nearest to away first)
+  for (int k = 0; k < 2 * kSteps; ++k) {  // away, +22.5, -22.5, +45, ..., +180 (nearest to away first)
     const int step = (k + 1) / 2 * (k % 2 == 1 ? 1 : -1);
-    if (k == 2 * kSteps && step == -kSteps) continue;  // +-180 is one heading
-    const float heading = away_rad + static_cast<float>(3.141592653589793 * step / kSteps);
-    const float goal[kCarStateDim] = {goal_x_m, goal_y_m, std::cos(heading), std::sin(heading), 0.0f};
-    float nearest = INFINITY;
-    for (uint32_t v = 0; v < graph.vertex_count && graph.state_dim >= kCarStateDim; ++v) {
-      const float* s = graph.state(v);
-      float d2 = 0.0f;
-      for (uint32_t d = 0; d < kCarStateDim; ++d) d2 += (s[d] - goal[d]) * (s[d] - goal[d]);
-      nearest = std::min(nearest, d2);
-    }
-    if (nearest <= coverage_radius * coverage_radius) return heading;
-    if (nearest < best) {
-      best = nearest;
-      best_heading = heading;
-    }
+    const float heading =
+        away_rad + static_cast<float>(3.141592653589793 * (k == 2 * kSteps - 1 ? kSteps : step) / kSteps);
+    if (accepted(heading)) return heading;
   }
-  return best_heading;
+  return away_rad;
 }
 
 EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout& layout,
@@ -155,12 +142,24 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
   params.distance_dims = 2;  // a car's goal is a place, any heading
   planners::PlanFollower follower(params);
   // The goal state the planner embeds: the goal position at rest, facing away from the start or,
-  // when no graph state is near that, the heading nearest to it that the pack's graph holds (a
-  // heading is needed to embed a state; the success test ignores it). Facing away alone often
-  // faced a wall where no data state did, and the planner refused the goal (invalid_goal).
-  const float goal_heading =
-      car_goal_heading(planner.pack().graph(), planner.coverage_radius(), problem.goal.x, problem.goal.y,
-                       std::atan2(problem.goal.y - problem.start.y, problem.goal.x - problem.start.x));
+  // when the planner refuses that goal, the heading nearest to it that it accepts (a heading is
+  // needed to embed a state; the success test ignores it). Facing away alone often faced a wall
+  // where no data state did (invalid_goal). The probes are graph-only plans outside the
+  // measured calls.
+  float start_state[kCarStateDim];
+  sim::car_plan_state(world.state(0), start_state);
+  const float goal_heading = car_goal_heading(
+      std::atan2(problem.goal.y - problem.start.y, problem.goal.x - problem.start.x), [&](float heading) {
+        planners::PlanRequest probe = config.request;
+        probe.method = planners::Method::kGraphOnly;
+        std::copy(start_state, start_state + kCarStateDim, probe.start);
+        const float g[kCarStateDim] = {problem.goal.x, problem.goal.y, std::cos(heading), std::sin(heading),
+                                       0.0f};
+        std::copy(g, g + kCarStateDim, probe.goal);
+        planners::Plan plan;
+        (void)planner.plan(probe, Budget(), &plan);
+        return plan.outcome != planners::PlanOutcome::kInvalidGoal;
+      });
   const float goal[kCarStateDim] = {problem.goal.x, problem.goal.y, std::cos(goal_heading),
                                     std::sin(goal_heading), 0.0f};
   follower.begin_mission(goal, kCarStateDim);

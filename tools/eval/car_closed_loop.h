@@ -12,6 +12,7 @@
 //                  Reeds-Shepp curves at the car's minimum turning radius, no collision check,
 //                  timed at the route's pace (sim/car_rs_join.h)
 #pragma once
+#include <functional>
 #include <vector>
 
 #include "closed_loop.h"
@@ -27,13 +28,12 @@ constexpr double kCarMinTurningRadius_m = 2.0;
 constexpr double kSharpCurvature_per_m = 1.01 / kCarMinTurningRadius_m;
 
 // The heading of the goal state the planner embeds (at rest at the goal position): away_rad
-// (facing away from the start) when that state lies within coverage_radius (the planner's own
-// state-space check) of a vertex of the pack's graph, else the first such heading in steps of
-// 22.5 degrees either side of away_rad, else the one nearest a vertex. Any other heading asks
-// the car to turn at the goal, which a corridor may not allow. The graph is the planner's data,
-// not the map. O(16 x vertices).
-float car_goal_heading(const planners::GraphView& graph, float coverage_radius, float goal_x_m,
-                       float goal_y_m, float away_rad);
+// (facing away from the start) if accepted(away_rad), else the first accepted heading in steps
+// of 22.5 degrees alternating either side of away_rad up to facing the start, else away_rad.
+// Any other heading than facing away asks the car to turn at the goal, which a corridor may not
+// allow; the episode's `accepted` asks the planner (a graph-only plan not refused as
+// kInvalidGoal). At most 16 calls of accepted.
+float car_goal_heading(float away_rad, const std::function<bool(float heading_rad)>& accepted);
 
 // problem.start_heading_rad is the start heading (has_start_heading or not). The body must be
 // free at the start (see car_problem_error); otherwise result.error says so.
