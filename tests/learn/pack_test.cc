@@ -232,6 +232,39 @@ TEST(GraphBuilder, AutoAlphaReachesOneComponent) {
   EXPECT_GE(autod.alpha, fixed.alpha);
 }
 
+// An edge check refuses pairs at every alpha: no stored edge joins two refused states, the
+// refusals are counted, and without a check the same pairs are edges.
+TEST(GraphBuilder, RefusedPairsNeverBecomeEdges) {
+  const sim::Dataset data = make_corridor_dataset(80, 200, 9);
+  PackInputs in = make_pack_inputs(data, 3, false);
+  const Limits lim = compute_limits(data);
+  GraphOptions go;
+  go.vertices_n = 300;
+  go.knn_k = 20;
+  go.alpha = 0.05f;
+  go.auto_alpha = true;
+  // A cut at x = 2 (the corridor runs from x = 0 to x = 4): pairs on opposite sides are refused.
+  auto crosses = [](const float* a, const float* b) { return (a[0] < 2.0f) != (b[0] < 2.0f); };
+  Graph free_graph, checked;
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &free_graph), "");
+  go.edge_allowed = [&](const float* a, const float* b) { return !crosses(a, b); };
+  ASSERT_EQ(build_graph(data, in.tdr, lim.min.data(), lim.max.data(), go, &checked), "");
+  auto crossing_edges = [&](const Graph& g) {
+    uint32_t n = 0;
+    for (uint32_t v = 0; v < g.vertex_count(); ++v) {
+      for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) {
+        n += crosses(&g.states[v * g.state_dim], &g.states[g.neighbors[e] * g.state_dim]) ? 1 : 0;
+      }
+    }
+    return n;
+  };
+  EXPECT_GT(crossing_edges(free_graph), 0u);
+  EXPECT_EQ(free_graph.refused_pairs, 0u);
+  EXPECT_EQ(crossing_edges(checked), 0u);
+  EXPECT_GT(checked.refused_pairs, 0u);
+  EXPECT_GE(checked.components, 2u);  // the ladder cannot join the two sides
+}
+
 // The farthest position of the data from its nearest graph vertex (the graph's covering radius).
 double covering_radius_m(const sim::Dataset& data, const Graph& g) {
   double worst = 0;
