@@ -98,7 +98,9 @@ std::vector<OptionSpec> train_options(const char* steps, const char* batch, cons
       flag("resume", "continue from DIR's checkpoint"),
       integer("checkpoint-every", "steps between checkpoints", "2000", 1, 1e8),
       integer("progress-every", "steps between progress lines", "500", 1, 1e8),
-      flag("quiet", "no progress lines")};
+      flag("quiet", "no progress lines"),
+      flag("stage-times",
+           "print wall and CPU milliseconds per step of each stage (batch, compute, reduce, optimiser)")};
   specs.insert(specs.end(), own.begin(), own.end());
   return specs;
 }
@@ -248,6 +250,7 @@ void fill_common(const Args& a, const std::string& run, learn::TrainCommon* c, u
   c->checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 2000));
   c->progress_every = static_cast<uint32_t>(a.num("progress-every", 500));
   c->quiet = a.has("quiet");
+  c->stage_times = a.has("stage-times");
   c->threads = static_cast<uint32_t>(a.num("threads", 1));
   c->warmup_steps = static_cast<uint32_t>(a.num("warmup", 0));
   c->lr_final_ratio = static_cast<float>(a.num("lr-final-ratio", 1.0));

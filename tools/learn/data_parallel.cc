@@ -57,6 +57,9 @@ std::string GradientGroup::open(const DataParallelOptions& options, std::unique_
     g->impl_->store = c10::make_intrusive<c10d::TCPStore>(options.master_host, store_options);
     auto group_options = c10d::ProcessGroupGloo::Options::create();
     group_options->timeout = timeout;
+    // One all-reduce at a time per rank: one Gloo worker thread, so that N ranks on N cores do
+    // not oversubscribe them.
+    group_options->threads = 1;
     // On one machine the ranks talk over loopback; across machines each rank binds the address
     // its hostname resolves to (docs/learning.md: data-parallel training over several machines).
     const bool loopback = options.master_host == "127.0.0.1" || options.master_host == "localhost";
@@ -81,27 +84,53 @@ std::string GradientGroup::failure(const std::string& what, const std::exception
          " (a rank died, never joined, or the network broke): " + detail;
 }
 
+bool GradientGroup::bucket_holds(const std::vector<torch::Tensor>& params) const {
+  if (!bucket_.defined() || bucket_.numel() < 1) return false;
+  const float* base = bucket_.data_ptr<float>();
+  int64_t offset = 0;
+  for (const torch::Tensor& p : params) {
+    const torch::Tensor& g = p.grad();
+    if (!g.defined() || g.data_ptr<float>() != base + offset || !g.is_contiguous()) return false;
+    offset += p.numel();
+  }
+  return offset + 1 == bucket_.numel();
+}
+
+void GradientGroup::make_bucket(const std::vector<torch::Tensor>& params) {
+  torch::NoGradGuard no_grad;
+  int64_t total = 0;
+  for (const torch::Tensor& p : params) total += p.numel();
+  bucket_ = torch::zeros({total + 1});
+  int64_t offset = 0;
+  for (const torch::Tensor& p : params) {
+    const int64_t n = p.numel();
+    torch::Tensor view = bucket_.slice(0, offset, offset + n).view_as(p);
+    if (p.grad().defined()) view.copy_(p.grad());
+    // Autograd accumulates into a defined gradient in place and zero_grad() zeroes it in place,
+    // so from now on the backward pass writes straight into the bucket.
+    const_cast<torch::Tensor&>(p).mutable_grad() = view;
+    offset += n;
+  }
+}
+
+bool GradientGroup::zero_gradients() {
+  if (!bucket_.defined()) return false;
+  bucket_.zero_();
+  return true;
+}
+
 std::string GradientGroup::sum_gradients(const std::vector<torch::Tensor>& params, float* loss) {
   if (!options_.enabled()) return "";
-  std::vector<torch::Tensor> parts;
-  parts.reserve(params.size() + 1);
-  for (const torch::Tensor& p : params) {
-    parts.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}));
-  }
-  parts.push_back(torch::full({1}, *loss));
-  std::vector<torch::Tensor> flat{torch::cat(parts)};
+  if (!bucket_holds(params)) make_bucket(params);
+  float* const loss_slot = bucket_.data_ptr<float>() + (bucket_.numel() - 1);
+  *loss_slot = *loss;
+  std::vector<torch::Tensor> flat{bucket_};
   try {
     impl_->group->allreduce(flat)->wait();
   } catch (const std::exception& e) {
     return failure("the gradient all-reduce failed", e);
   }
-  int64_t offset = 0;
-  for (const torch::Tensor& p : params) {
-    const int64_t n = p.numel();
-    if (p.grad().defined()) p.mutable_grad().copy_(flat[0].slice(0, offset, offset + n).view_as(p));
-    offset += n;
-  }
-  *loss = flat[0][offset].item<float>();
+  *loss = *loss_slot;
   return "";
 }
 

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 
@@ -151,6 +152,50 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
+// Per-stage times of the training loop (TrainCommon::stage_times): wall seconds and process CPU
+// seconds (all threads: OpenBLAS's and Gloo's too) per stage, printed once at the end, so that
+// the cost of batch assembly, compute, all-reduce and optimiser is visible on a loaded machine.
+class StageTimes {
+ public:
+  enum Stage { kBatch, kCompute, kReduce, kOptimiser, kCount };
+  explicit StageTimes(bool on) : on_(on) {}
+  // Ends the running stage (if any) and starts `next` (kCount: none).
+  void to(Stage next) {
+    if (!on_) return;
+    const double wall = wall_s(), cpu = cpu_s();
+    if (current_ != kCount) {
+      wall_[current_] += wall - wall0_;
+      cpu_[current_] += cpu - cpu0_;
+    }
+    current_ = next;
+    wall0_ = wall;
+    cpu0_ = cpu;
+  }
+  void print(const char* name, uint32_t steps) const {
+    if (!on_ || steps == 0) return;
+    static const char* const kNames[kCount] = {"batch", "compute", "reduce", "optimiser"};
+    std::printf("%s: stage times per step (wall ms / process CPU ms):", name);
+    for (int i = 0; i < kCount; ++i)
+      std::printf(" %s %.3f/%.3f", kNames[i], 1e3 * wall_[i] / steps, 1e3 * cpu_[i] / steps);
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+
+ private:
+  static double wall_s() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  static double cpu_s() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  }
+  bool on_;
+  Stage current_ = kCount;
+  double wall0_ = 0, cpu0_ = 0;
+  double wall_[kCount] = {}, cpu_[kCount] = {};
+};
+
 struct Checkpoint {
   std::string path;
   void save(uint32_t step, std::vector<std::pair<std::string, Net*>> nets, torch::optim::Optimizer& opt) {
@@ -197,12 +242,16 @@ template <typename Model>
 float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& data, const Limits& lim,
                     uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
                     const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch,
-                    GradientGroup* group = nullptr) {
+                    GradientGroup* group = nullptr, StageTimes* times = nullptr) {
+  StageTimes off(false);
+  StageTimes& st = times != nullptr ? *times : off;
+  st.to(StageTimes::kBatch);
   sample_denoiser_batch(data, lim, episodes, ac, emb, c.batch, rng, gauss, batch);
   const torch::Tensor x = rows_tensor(batch->input, c.batch);
   const torch::Tensor y = rows_tensor(batch->target, c.batch);
   const torch::Tensor w = rows_tensor(batch->weight, c.batch);
   float loss_value = 0.0f;
+  st.to(StageTimes::kCompute);
   if (group == nullptr || !group->options().enabled()) {
     const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
     adam.zero_grad();
@@ -214,12 +263,14 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
     const torch::Tensor ws = w.narrow(0, first, rows);
     const torch::Tensor part =
         (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
-    adam.zero_grad();
+    if (!group->zero_gradients()) adam.zero_grad();
     part.backward();
     loss_value = part.item<float>();
+    st.to(StageTimes::kReduce);
     const std::string error = group->sum_gradients(net->parameters(), &loss_value);
     if (!error.empty()) throw std::runtime_error(error);
   }
+  st.to(StageTimes::kOptimiser);
   set_lr(adam, scheduled_lr(c, step));
   adam.step();
   return loss_value;
@@ -231,6 +282,15 @@ std::unique_ptr<GradientGroup> join_group(const TrainCommon& c, uint32_t first_s
                                           const std::vector<torch::Tensor>& params) {
   std::string error = check_data_parallel(c.parallel, c.batch);
   std::unique_ptr<GradientGroup> group;
+  if (error.empty() && c.parallel.enabled()) {
+    // A rank runs no inter-op work; one inter-op thread keeps N ranks on N cores from
+    // oversubscribing them should anything start the pool. Setting it fails once the pool
+    // exists (a second training in this process): then it stays as it is.
+    try {
+      at::set_num_interop_threads(1);
+    } catch (const std::exception&) {
+    }
+  }
   if (error.empty()) error = GradientGroup::open(c.parallel, &group);
   if (error.empty()) error = group->check_same_on_every_rank(first_step, "the step to start from");
   if (error.empty()) error = group->broadcast_from_rank0(params);
@@ -286,13 +346,16 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     auto value = [](const torch::Tensor& a, const torch::Tensor& b) {
       return -torch::sqrt(torch::clamp_min((a - b).pow(2).sum(-1), 1e-6));
     };
+    StageTimes times(opt.common.stage_times);
     for (uint32_t step = first; step < opt.common.steps; ++step) {
+      times.to(StageTimes::kBatch);
       sample_tdr_batch(data, lim, train_eps, bo, opt.common.batch, rng, gauss, &batch);
       const torch::Tensor s = rows_tensor(batch.s, opt.common.batch).narrow(0, shard_first, B);
       const torch::Tensor sn = rows_tensor(batch.s_n, opt.common.batch).narrow(0, shard_first, B);
       const torch::Tensor g = rows_tensor(batch.g, opt.common.batch).narrow(0, shard_first, B);
       const torch::Tensor reward = torch::from_blob(batch.reward.data() + shard_first, {B}).clone();
       const torch::Tensor discount = torch::from_blob(batch.discount.data() + shard_first, {B}).clone();
+      times.to(StageTimes::kCompute);
       torch::Tensor q1, q2, adv;
       {
         // One stacked forward per target network: rows [s_n; s; g].
@@ -315,11 +378,13 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       const torch::Tensor loss = parallel ? ((w * (q1 - v1).pow(2)).sum() + (w * (q2 - v2).pow(2)).sum()) /
                                                 static_cast<double>(opt.common.batch)
                                           : (w * (q1 - v1).pow(2)).mean() + (w * (q2 - v2).pow(2)).mean();
-      adam.zero_grad();
+      if (!group->zero_gradients()) adam.zero_grad();
       loss.backward();
       float loss_value = loss.item<float>();
+      times.to(StageTimes::kReduce);
       const std::string reduce_error = group->sum_gradients(params, &loss_value);
       if (!reduce_error.empty()) throw std::runtime_error(reduce_error);
+      times.to(StageTimes::kOptimiser);
       set_lr(adam, scheduled_lr(opt.common, step));
       adam.step();
       polyak(t1, n1, opt.polyak);
@@ -329,6 +394,8 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
         ck.save(step + 1, {{"n1", &n1}, {"n2", &n2}, {"t1", &t1}, {"t2", &t2}}, adam);
       }
     }
+    times.to(StageTimes::kCount);
+    times.print("train-tdr", opt.common.steps - std::min(first, opt.common.steps));
     // phi = ensemble member 0 (GAS get_phi); golden rows from a fresh batch of states.
     n1->copy_to(&shape);
     shape.train_steps = std::max(first, opt.common.steps);
@@ -374,15 +441,18 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     Gaussian gauss;
     DenoiserBatch batch;
     Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
+    StageTimes times(opt.common.stage_times);
     for (uint32_t step = first; step < opt.common.steps; ++step) {
       const float loss = denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss,
-                                       &batch, group.get());
+                                       &batch, group.get(), &times);
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
       if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps)) {
         ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
       }
     }
+    times.to(StageTimes::kCount);
+    times.print("train-denoiser", opt.common.steps - std::min(first, opt.common.steps));
     ema->copy_to(&shape);
     shape.train_steps = std::max(first, opt.common.steps) + (opt.init != nullptr ? opt.init->train_steps : 0);
     sample_denoiser_batch(data, lim, eps, ac, emb, 16, rng, gauss, &batch);

@@ -24,6 +24,7 @@ struct TrainCommon {
   uint32_t checkpoint_every = 2000;
   uint32_t progress_every = 500;
   bool quiet = false;
+  bool stage_times = false;  // print wall and CPU time per step of each loop stage at the end
   uint32_t threads = 1;  // LibTorch intra-op threads
   // Learning-rate schedule: linear warm-up over warmup_steps, then cosine decay from
   // learning_rate to learning_rate * lr_final_ratio at `steps` (1 = constant, the old default).
