@@ -108,7 +108,7 @@ void GradientGroup::make_bucket(const std::vector<torch::Tensor>& params) {
     if (p.grad().defined()) view.copy_(p.grad());
     // Autograd accumulates into a defined gradient in place and zero_grad() zeroes it in place,
     // so from now on the backward pass writes straight into the bucket.
-    const_cast<torch::Tensor&>(p).mutable_grad() = view;
+    p.mutable_grad() = view;
     offset += n;
   }
 }
