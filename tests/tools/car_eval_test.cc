@@ -10,6 +10,7 @@
 
 #include "alloc_counter.h"
 #include "car_closed_loop.h"
+#include "eval_summary.h"
 #include "path_metrics.h"
 #include "xd/planners/plan_follower.h"
 #include "xd/sim/car_rs_join.h"
@@ -278,7 +279,7 @@ TEST(CarEpisodeJson, CarKeys) {
   result.reversing_steps = 7;
   result.plan_knots = 40;
   result.sharp_plan_knots = 3;
-  const nlohmann::json j = nlohmann::json::parse(episode_json(1, problem, result));
+  const nlohmann::json j = episode_json(1, problem, result);
   EXPECT_EQ(j.at("steps").get<int>(), 30);
   EXPECT_NEAR(j.at("start_heading_rad").get<double>(), 0.25, 1e-4);
   EXPECT_EQ(j.at("contact_steps").get<int>(), 2);
@@ -286,7 +287,7 @@ TEST(CarEpisodeJson, CarKeys) {
   EXPECT_EQ(j.at("plan_knots").get<int>(), 40);
   EXPECT_EQ(j.at("sharp_plan_knots").get<int>(), 3);
   problem.has_start_heading = false;
-  const nlohmann::json point = nlohmann::json::parse(episode_json(1, problem, result));
+  const nlohmann::json point = episode_json(1, problem, result);
   EXPECT_FALSE(point.contains("contact_steps"));
 }
 

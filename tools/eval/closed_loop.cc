@@ -37,37 +37,6 @@ std::string problem_error(const sim::WallMap& layout, const sim::Problem& proble
   return "";
 }
 
-std::string episode_json(int seed, const sim::Problem& problem, const EpisodeResult& result) {
-  char buf[512];
-  const std::string reason = result.error.empty() ? planners::plan_outcome_name(result.first_outcome) : result.error;
-  std::string escaped;
-  for (char c : reason) {
-    if (c == '"' || c == '\\') escaped += '\\';
-    escaped += c;
-  }
-  std::snprintf(buf, sizeof(buf),
-                "{\"seed\": %d, \"task\": %d, \"start\": [%.4f, %.4f], \"goal\": [%.4f, %.4f], \"success\": %s, "
-                "\"steps\": %d, \"replans\": %u, \"first_outcome\": \"%s\", \"first_reason\": \"%s\", "
-                "\"plan_hash\": \"%016llx\"}",
-                seed, problem.task, static_cast<double>(problem.start.x), static_cast<double>(problem.start.y),
-                static_cast<double>(problem.goal.x), static_cast<double>(problem.goal.y),
-                result.success ? "true" : "false", result.success ? result.steps_to_goal : -1, result.replans,
-                result.error.empty() ? planners::plan_outcome_name(result.first_outcome) : "error", escaped.c_str(),
-                static_cast<unsigned long long>(result.first_plan_hash));
-  std::string out = buf;
-  if (problem.has_start_heading) {  // a car: its heading and its own figures
-    std::snprintf(buf, sizeof(buf),
-                  ", \"start_heading_rad\": %.4f, \"contact_steps\": %u, \"reversing_steps\": %u, "
-                  "\"plan_knots\": %llu, \"sharp_plan_knots\": %llu}",
-                  static_cast<double>(problem.start_heading_rad), result.contact_steps,
-                  result.reversing_steps, static_cast<unsigned long long>(result.plan_knots),
-                  static_cast<unsigned long long>(result.sharp_plan_knots));
-    out.pop_back();
-    out += buf;
-  }
-  return out;
-}
-
 double percentile(std::vector<uint64_t> values, double p) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());

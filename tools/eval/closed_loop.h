@@ -77,10 +77,6 @@ inline std::string problem_error(const sim::MazeLayout& layout, const sim::Probl
   return problem_error(layout.wall_map(), problem);
 }
 
-// One episode as a JSON object: start, goal, success, steps, first outcome with its reason
-// (the error, or the outcome's name), and the first plan's hash.
-std::string episode_json(int seed, const sim::Problem& problem, const EpisodeResult& result);
-
 // The maze named in a pack's env string ("pointmaze-giant-stitch" -> giant). False if none.
 bool maze_of_env(const char* env, sim::MazeKind* kind);
 

@@ -5,10 +5,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "cli_args.h"
 #include "xd/host/cli.h"
@@ -18,6 +19,7 @@
 #include "commands.h"
 #include "eval_common.h"
 #include "eval_options.h"
+#include "eval_summary.h"
 #include "multi_agent_eval.h"
 #include "optimal_steps.h"
 #include "path_metrics.h"
@@ -117,26 +119,6 @@ void add_options(CLI::App& app, EvalOptions* o) {
                "overrun and the cut-short plans (docs/planner.md)");
 }
 
-struct Episode {
-  int seed = 0;
-  int task = 0;
-  sim::Problem problem;
-  eval::EpisodeResult result;
-};
-
-double mean_of(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / v.size();
-}
-double std_of(const std::vector<double>& v) {
-  if (v.size() < 2) return 0;
-  const double m = mean_of(v);
-  double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return std::sqrt(s / v.size());
-}
-
 // The car's outline every 10 env steps (1 s) along its executed path, orange in reverse.
 void add_car_footprints(const std::vector<float>& executed_car, sim::PlotScene* scene) {
   const planners::CarModel model;
@@ -156,6 +138,211 @@ void add_car_footprints(const std::vector<float>& executed_car, sim::PlotScene* 
     scene->paths.push_back(
         {outline, reverse ? sim::PathStyle::kFootprintReverse : sim::PathStyle::kFootprintForward, label});
   }
+}
+
+
+// What one run is: the planner, the world, the problems and the episode settings, prepared and
+// checked from the options by run_eval.
+struct EvalRun {
+  const EvalOptions& opt;
+  eval::LoadedPlanner& loaded;
+  const sim::WallMap& layout;           // the point's world (the pack's maze or the user's map)
+  const sim::MazeLayout& maze_layout;   // the car's world
+  const sim::ProblemFile& file;         // the problems unless --tasks
+  eval::EpisodeConfig& ec;
+  bool car = false;
+  eval::CarPlanShape car_shape = eval::CarPlanShape::kAsPlanned;
+  const char* method_label = "";
+  uint64_t per_seed = 0;  // episodes per seed
+};
+
+// The problem n of a seed: the file's, or an OGBench task drawn from the seed (a car's with a
+// random start heading whose body fits).
+sim::Problem problem_of(const EvalRun& run, uint64_t seed, uint64_t n) {
+  if (!run.opt.tasks) return run.file.problems[n];
+  sim::Problem problem;
+  const uint64_t episodes = run.opt.episodes;
+  const int task = static_cast<int>(n / episodes) + 1;
+  Pcg32 rng(seed * 1000003ull + static_cast<uint64_t>(task) * 1009ull + n % episodes, 0xe7a1);
+  (void)sim::sample_task_problem(run.loaded.maze, task, rng, &problem);
+  if (run.car) {
+    // A random start heading from the same seeded stream, drawn again while the body would
+    // overlap a wall (a start 1 m off a cell's centre facing a wall).
+    const planners::CarModel model;
+    problem.has_start_heading = true;
+    for (int draw = 0; draw < 64; ++draw) {
+      problem.start_heading_rad = static_cast<float>(rng.uniform(-M_PI, M_PI));
+      if (!sim::car_hits_walls(run.maze_layout, model,
+                               {problem.start.x, problem.start.y, problem.start_heading_rad}, 0.0))
+        break;
+    }
+  }
+  return problem;
+}
+
+// Run: every seed's episodes in order (seed 0's per_seed problems, then seed 1's ...).
+std::vector<eval::Episode> run_episodes(const EvalRun& run, const Clock& clock) {
+  std::vector<eval::Episode> runs;
+  ProgressBar bar("episodes");
+  for (uint64_t seed = 0; seed < run.opt.seeds; ++seed) {
+    for (uint64_t n = 0; n < run.per_seed; ++n) {
+      eval::Episode e;
+      e.seed = static_cast<int>(seed);
+      e.problem = problem_of(run, seed, n);
+      e.task = e.problem.task;
+      run.ec.request.seed = seed * 7919ull + n;
+      e.result = run.car ? eval::run_car_episode(run.loaded.planner, run.maze_layout, e.problem, run.ec,
+                                                 run.car_shape, clock)
+                         : eval::run_episode(run.loaded.planner, run.layout, e.problem, run.ec, clock);
+      runs.push_back(std::move(e));
+      if (!run.opt.quiet) bar.update(runs.size(), run.opt.seeds * run.per_seed);
+    }
+  }
+  return runs;
+}
+
+// Aggregate: the figures of the episodes, time to goal against the world's optimum (the
+// evaluator knows the walls, the planner does not; a car's is the map-aware Reeds-Shepp
+// reference, sim/car_reference.h).
+eval::EvalSummary summarize(const EvalRun& run, const std::vector<eval::Episode>& runs) {
+  const eval::OptimalSteps optimum(run.layout);
+  const planners::CarModel car_model;
+  const eval::OptimalStepsOf optimal_steps = [&](const sim::Problem& p) {
+    return run.car ? sim::car_optimal_steps(run.maze_layout, car_model, {p.start.x, p.start.y, p.start_heading_rad},
+                                            p.goal.x, p.goal.y)
+                   : optimum.steps(p.start, p.goal);
+  };
+  return eval::aggregate(runs, run.opt.seeds, run.per_seed, optimal_steps);
+}
+
+// Report, as text on stdout.
+void print_report(const EvalRun& run, const eval::EvalSummary& s, const sim::LoadedMap& map) {
+  const EvalOptions& opt = run.opt;
+  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%llu\n", opt.pack.c_str(), run.method_label,
+              opt.sampler.precision.c_str(), static_cast<unsigned long long>(s.seeds),
+              static_cast<unsigned long long>(s.episodes));
+  if (!opt.map.empty()) std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
+  std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * s.success_mean_over_seeds,
+              100 * s.success_std_over_seeds);
+  for (const auto& [task, t] : s.per_task) {
+    std::printf("  task %d           %.1f%% +- %.1f\n", task, 100 * t.success_mean, 100 * t.success_std);
+  }
+  std::printf("  steps to goal    %.1f (mean over successes)\n", s.steps_to_goal_mean);
+  std::printf("  over optimum     %.3fx (mean of steps / map optimum; optimum %.1f steps)\n",
+              s.steps_over_optimal_mean, s.optimal_steps_mean);
+  std::printf("  jerk             %.1f m^2/s^6 (mean squared, executed paths)\n", s.mean_squared_jerk);
+  std::printf(
+      "  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%llu plan calls, %llu replans, %llu "
+      "re-times)\n",
+      s.latency_p50_ms, s.latency_p99_ms, s.latency_max_ms, static_cast<unsigned long long>(s.plan_calls),
+      static_cast<unsigned long long>(s.replans), static_cast<unsigned long long>(s.resyncs));
+  std::printf(
+      "  route blocks     %llu added (replans of a vehicle stuck at its plan's start; --route-blocks %s)\n",
+      static_cast<unsigned long long>(s.route_blocks_added), opt.route_blocks.c_str());
+  std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n", s.first_route_cost_mean,
+              s.first_segments_mean);
+  std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(s.deadline_misses),
+              static_cast<unsigned long long>(opt.deadline_ms));
+  if (run.car) {
+    std::printf("  wall contact     %llu episodes (%llu of them successful)\n",
+                static_cast<unsigned long long>(s.contact_episodes),
+                static_cast<unsigned long long>(s.contact_successful_episodes));
+    std::printf("  reversing        %.1f%% of env steps\n", 100 * s.reversing_share);
+    std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n", 100 * s.sharp_plan_knot_share,
+                eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(s.plan_knots));
+  }
+  std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(s.heap_allocations));
+  std::printf("  arena            %zu bytes (high water %zu)\n", run.loaded.arena->capacity_bytes(),
+              run.loaded.arena->high_water_bytes());
+  for (const auto& [name, count] : s.first_outcomes) {
+    std::printf("  first plan %-12s %llu\n", name.c_str(), static_cast<unsigned long long>(count));
+  }
+  for (const auto& [why, count] : s.errors_by_reason) {
+    std::printf("  error            %llu x %s\n", static_cast<unsigned long long>(count), why.c_str());
+  }
+}
+
+// Report, as the --json document (the keys in a fixed order).
+nlohmann::ordered_json report_json(const EvalRun& run, const eval::EvalSummary& s,
+                                   const std::vector<eval::Episode>& runs) {
+  nlohmann::ordered_json j;
+  j["pack"] = run.opt.pack;
+  j["env"] = run.loaded.planner.pack().meta().env;
+  j["method"] = run.method_label;
+  j["precision"] = run.opt.sampler.precision;
+  j["seeds"] = s.seeds;
+  j["episodes"] = s.episodes;
+  j["success_rate"] = s.success_rate;
+  j["success_rate_mean_over_seeds"] = s.success_mean_over_seeds;
+  j["success_rate_std_over_seeds"] = s.success_std_over_seeds;
+  j["steps_to_goal_mean"] = s.steps_to_goal_mean;
+  j["optimal_steps_mean"] = s.optimal_steps_mean;
+  j["steps_over_optimal_mean"] = s.steps_over_optimal_mean;
+  j["mean_squared_jerk"] = s.mean_squared_jerk;
+  j["latency_ms"] = {{"p50", s.latency_p50_ms}, {"p99", s.latency_p99_ms}, {"max", s.latency_max_ms}};
+  j["plan_calls"] = s.plan_calls;
+  j["replans"] = s.replans;
+  j["resyncs"] = s.resyncs;
+  j["route_blocks_added"] = s.route_blocks_added;
+  j["deadline_ms"] = run.opt.deadline_ms;
+  j["deadline_misses"] = s.deadline_misses;
+  j["heap_allocations_after_configure"] = s.heap_allocations;
+  if (run.car) {
+    j["wall_contact_episodes"] = s.contact_episodes;
+    j["wall_contact_successful_episodes"] = s.contact_successful_episodes;
+    j["reversing_share"] = s.reversing_share;
+    j["sharp_plan_knot_share"] = s.sharp_plan_knot_share;
+    j["sharp_curvature_per_m"] = eval::kSharpCurvature_per_m;
+  }
+  j["arena_bytes"] = run.loaded.arena->capacity_bytes();
+  j["arena_high_water_bytes"] = run.loaded.arena->high_water_bytes();
+  j["first_outcomes"] = s.first_outcomes;
+  nlohmann::ordered_json detail = nlohmann::ordered_json::array();
+  for (const eval::Episode& e : runs) detail.push_back(eval::episode_json(e.seed, e.problem, e.result));
+  j["episodes_detail"] = std::move(detail);
+  nlohmann::ordered_json per_task = nlohmann::ordered_json::object();
+  for (const auto& [task, t] : s.per_task) {
+    per_task[std::to_string(task)] = {
+        {"episodes", t.episodes}, {"success_rate_mean", t.success_mean}, {"success_rate_std", t.success_std}};
+  }
+  j["per_task"] = std::move(per_task);
+  return j;
+}
+
+// Report, as one picture per task (seed 0, its first episode): SVG (+ PNG). The directory is
+// created; 0, or 1 after naming every write that failed.
+int write_pictures(const EvalRun& run, const std::vector<eval::Episode>& runs) {
+  const std::string& svg_dir = run.opt.svg;
+  std::error_code dir_error;
+  std::filesystem::create_directories(svg_dir, dir_error);  // a failure shows as the writes' errors
+  std::map<int, bool> drawn;
+  int failed_writes = 0;
+  for (const eval::Episode& e : runs) {
+    if (e.seed != 0 || drawn[e.task]) continue;
+    drawn[e.task] = true;
+    sim::PlotScene scene;
+    scene.title = std::string(run.loaded.planner.pack().meta().env) + "  " + run.method_label + "  task " +
+                  std::to_string(e.task) + (e.result.success ? "  success" : "  failure");
+    scene.paths.push_back({e.result.planned, sim::PathStyle::kPlanned, "planned"});
+    scene.paths.push_back({e.result.executed, sim::PathStyle::kExecuted, "executed"});
+    if (run.car) add_car_footprints(e.result.executed_car, &scene);
+    scene.start_goal.push_back({e.problem.start, e.problem.goal});
+    const std::string path = svg_dir + "/" + run.method_label + "-task" + std::to_string(e.task) + ".svg";
+    const std::string write_error = host::write_file_atomically(path, sim::render_svg(run.layout, scene));
+    if (!write_error.empty()) {
+      std::fprintf(stderr, "eval: %s\n", write_error.c_str());
+      ++failed_writes;
+      continue;
+    }
+    std::string why;
+    const std::string png = path.substr(0, path.size() - 4) + ".png";
+    if (sim::svg_to_png(path, png, &why)) {
+      std::printf("  picture          %s (+ .png)\n", path.c_str());
+    } else {
+      std::printf("  picture          %s (no PNG: %s)\n", path.c_str(), why.c_str());
+    }
+  }
+  return failed_writes > 0 ? 1 : 0;
 }
 
 }  // namespace
@@ -200,7 +387,7 @@ int run_eval(int argc, char** argv) {
   } else {
     (void)eval::parse_method(opt.method.c_str(), &method);
   }
-  const uint64_t seeds = opt.seeds, episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
+  const uint64_t episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
                  segments = opt.segments;
   const uint64_t deadline_ms = opt.deadline_ms;
   const uint64_t candidates =
@@ -321,250 +508,32 @@ int run_eval(int argc, char** argv) {
   if (opt.route_blocks == "off") ec.follower.stuck_distance_m = 0.0f;
   ec.deadline_us = deadline_ms * 1000;
 
-  std::vector<Episode> runs;
-  const uint64_t per_seed = tasks ? sim::kTaskCount * episodes : file.problems.size();
-  ProgressBar bar("episodes");
-  const bool quiet = opt.quiet;
-  for (uint64_t seed = 0; seed < seeds; ++seed) {
-    for (uint64_t n = 0; n < per_seed; ++n) {
-      sim::Problem problem;
-      if (tasks) {
-        const int task = static_cast<int>(n / episodes) + 1;
-        Pcg32 rng(seed * 1000003ull + static_cast<uint64_t>(task) * 1009ull + n % episodes, 0xe7a1);
-        (void)sim::sample_task_problem(loaded.maze, task, rng, &problem);
-        if (car) {
-          // A random start heading from the same seeded stream, drawn again while the body
-          // would overlap a wall (a start 1 m off a cell's centre facing a wall).
-          const planners::CarModel model;
-          problem.has_start_heading = true;
-          for (int draw = 0; draw < 64; ++draw) {
-            problem.start_heading_rad = static_cast<float>(rng.uniform(-M_PI, M_PI));
-            if (!sim::car_hits_walls(maze_layout, model,
-                                     {problem.start.x, problem.start.y, problem.start_heading_rad}, 0.0))
-              break;
-          }
-        }
-      } else {
-        problem = file.problems[n];
-      }
-      ec.request.seed = seed * 7919ull + n;
-      Episode e;
-      e.seed = static_cast<int>(seed);
-      e.task = problem.task;
-      e.problem = problem;
-      e.result = car ? eval::run_car_episode(loaded.planner, maze_layout, problem, ec, car_shape, clock)
-                     : eval::run_episode(loaded.planner, layout, problem, ec, clock);
-      runs.push_back(std::move(e));
-      if (!quiet) bar.update(runs.size(), seeds * per_seed);
-    }
-  }
-
-  // Aggregate.
-  std::vector<uint64_t> latency;
-  double route_cost_sum = 0, segments_sum = 0;
-  uint64_t first_plans = 0;
-  uint64_t heap = 0, misses = 0, successes = 0, steps_sum = 0, replans = 0, resyncs = 0, blocks_added = 0;
-  std::map<int, std::vector<double>> task_seed_success;  // task -> per-seed success rates
-  std::map<int, uint64_t> task_episodes;
-  std::vector<double> seed_success(seeds, 0.0);
-  std::map<std::string, uint64_t> outcomes, errors_by_reason;
-  // Time to goal against the map's optimum (the evaluator knows the walls, the planner does
-  // not), and the smoothness of what the vehicle really ran, over successful episodes.
-  // A car's optimum is the map-aware Reeds-Shepp reference (sim/car_reference.h).
-  const eval::OptimalSteps optimum(layout);
-  const planners::CarModel car_model;
-  double ratio_sum = 0, optimal_sum = 0, jerk_sum = 0;
-  uint64_t ratio_count = 0;
-  for (const Episode& e : runs) {
-    if (!e.result.success) continue;
-    const int best =
-        car ? sim::car_optimal_steps(maze_layout, car_model,
-                                     {e.problem.start.x, e.problem.start.y, e.problem.start_heading_rad},
-                                     e.problem.goal.x, e.problem.goal.y)
-            : optimum.steps(e.problem.start, e.problem.goal);
-    const size_t executed = std::min(e.result.executed.size(), static_cast<size_t>(e.result.steps_to_goal) + 1);
-    jerk_sum += eval::mean_squared_jerk(
-        std::vector<sim::Vec2>(e.result.executed.begin(), e.result.executed.begin() + executed), 0.1);
-    if (best <= 0) continue;
-    ratio_sum += static_cast<double>(e.result.steps_to_goal) / best;
-    optimal_sum += best;
-    ++ratio_count;
-  }
-  // The car's own figures: wall contact, reversing, plans tighter than the car can turn.
-  uint64_t contact_episodes = 0, contact_successes = 0, reversing_steps = 0, driven_steps = 0, knots = 0,
-           sharp = 0;
-  for (const Episode& e : runs) {
-    contact_episodes += e.result.contact_steps > 0 ? 1 : 0;
-    contact_successes += e.result.contact_steps > 0 && e.result.success ? 1 : 0;
-    reversing_steps += e.result.reversing_steps;
-    driven_steps += e.result.driven_steps;
-    knots += e.result.plan_knots;
-    sharp += e.result.sharp_plan_knots;
-  }
-  const double reversing_share = driven_steps ? static_cast<double>(reversing_steps) / driven_steps : 0.0;
-  const double sharp_share = knots ? static_cast<double>(sharp) / knots : 0.0;
-  for (const Episode& e : runs) {
-    latency.insert(latency.end(), e.result.plan_latency_us.begin(), e.result.plan_latency_us.end());
-    heap += e.result.heap_allocations;
-    for (const planners::PlanStats& st : e.result.plan_stats) blocks_added += st.block_added ? 1 : 0;
-    if (!e.result.plan_stats.empty()) {
-      route_cost_sum += e.result.plan_stats.front().route_cost_tdr;
-      segments_sum += e.result.plan_stats.front().segments;
-      ++first_plans;
-    }
-    misses += e.result.deadline_misses;
-    replans += e.result.replans;
-    resyncs += e.result.resyncs;
-    if (e.result.success) {
-      ++successes;
-      steps_sum += static_cast<uint64_t>(e.result.steps_to_goal);
-      seed_success[e.seed] += 1.0 / per_seed;
-    }
-    ++outcomes[e.result.error.empty() ? planners::plan_outcome_name(e.result.first_outcome) : "error"];
-    if (!e.result.error.empty()) ++errors_by_reason[e.result.error];
-    ++task_episodes[e.task];
-  }
-  for (const auto& [task, count] : task_episodes) {
-    std::vector<double> rates(seeds, 0.0);
-    const double per = static_cast<double>(count) / seeds;
-    for (const Episode& e : runs) {
-      if (e.task == task && e.result.success) rates[e.seed] += 1.0 / per;
-    }
-    task_seed_success[task] = rates;
-  }
-  const double rate = runs.empty() ? 0 : static_cast<double>(successes) / runs.size();
-  const double p50 = eval::percentile(latency, 50) / 1000.0, p99 = eval::percentile(latency, 99) / 1000.0,
-               pmax = eval::percentile(latency, 100) / 1000.0;
-
-  const char* method_label = reeds_shepp ? "graph-rs" : planners::method_name(method);
-  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%zu\n", pack_path, method_label,
-              precision, static_cast<unsigned long long>(seeds), runs.size());
-  if (on_map) std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
-  std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * mean_of(seed_success), 100 * std_of(seed_success));
-  for (const auto& [task, rates] : task_seed_success) {
-    std::printf("  task %d           %.1f%% +- %.1f\n", task, 100 * mean_of(rates), 100 * std_of(rates));
-  }
-  std::printf("  steps to goal    %.1f (mean over successes)\n", successes ? double(steps_sum) / successes : 0.0);
-  std::printf("  over optimum     %.3fx (mean of steps / map optimum; optimum %.1f steps)\n",
-              ratio_count ? ratio_sum / ratio_count : 0.0, ratio_count ? optimal_sum / ratio_count : 0.0);
-  std::printf("  jerk             %.1f m^2/s^6 (mean squared, executed paths)\n", successes ? jerk_sum / successes : 0.0);
-  std::printf(
-      "  plan latency     p50 %.2f ms  p99 %.2f ms  max %.2f ms  (%zu plan calls, %llu replans, %llu "
-      "re-times)\n",
-      p50, p99, pmax, latency.size(), static_cast<unsigned long long>(replans),
-      static_cast<unsigned long long>(resyncs));
-  std::printf(
-      "  route blocks     %llu added (replans of a vehicle stuck at its plan's start; --route-blocks %s)\n",
-      static_cast<unsigned long long>(blocks_added), opt.route_blocks.c_str());
-  std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
-              first_plans ? route_cost_sum / first_plans : 0.0, first_plans ? segments_sum / first_plans : 0.0);
-  std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(misses),
-              static_cast<unsigned long long>(deadline_ms));
-  if (car) {
-    std::printf("  wall contact     %llu episodes (%llu of them successful)\n",
-                static_cast<unsigned long long>(contact_episodes),
-                static_cast<unsigned long long>(contact_successes));
-    std::printf("  reversing        %.1f%% of env steps\n", 100 * reversing_share);
-    std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n", 100 * sharp_share,
-                eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(knots));
-  }
-  std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(heap));
-  std::printf("  arena            %zu bytes (high water %zu)\n", loaded.arena->capacity_bytes(),
-              loaded.arena->high_water_bytes());
-  for (const auto& [name, count] : outcomes) std::printf("  first plan %-12s %llu\n", name.c_str(), static_cast<unsigned long long>(count));
-  for (const auto& [why, count] : errors_by_reason) {
-    std::printf("  error            %llu x %s\n", static_cast<unsigned long long>(count), why.c_str());
-  }
-
+  const EvalRun run{opt,
+                    loaded,
+                    layout,
+                    maze_layout,
+                    file,
+                    ec,
+                    car,
+                    car_shape,
+                    reeds_shepp ? "graph-rs" : planners::method_name(method),
+                    tasks ? sim::kTaskCount * episodes : file.problems.size()};
+  const std::vector<eval::Episode> runs = run_episodes(run, clock);
+  const eval::EvalSummary summary = summarize(run, runs);
+  print_report(run, summary, map);
+  int status = 0;
   if (!opt.json.empty()) {
-    const char* json_path = opt.json.c_str();
-    const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
+    const std::filesystem::path parent = std::filesystem::path(opt.json).parent_path();
     std::error_code dir_error;
-    if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
-    std::ofstream out(json_path);
-    out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << loaded.planner.pack().meta().env
-        << "\",\n  \"method\": \"" << method_label << "\",\n  \"precision\": \"" << precision
-        << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size()
-        << ",\n  \"success_rate\": " << rate
-        << ",\n  \"success_rate_mean_over_seeds\": " << mean_of(seed_success)
-        << ",\n  \"success_rate_std_over_seeds\": " << std_of(seed_success)
-        << ",\n  \"steps_to_goal_mean\": " << (successes ? double(steps_sum) / successes : 0.0)
-        << ",\n  \"optimal_steps_mean\": " << (ratio_count ? optimal_sum / ratio_count : 0.0)
-        << ",\n  \"steps_over_optimal_mean\": " << (ratio_count ? ratio_sum / ratio_count : 0.0)
-        << ",\n  \"mean_squared_jerk\": " << (successes ? jerk_sum / successes : 0.0)
-        << ",\n  \"latency_ms\": {\"p50\": " << p50 << ", \"p99\": " << p99 << ", \"max\": " << pmax
-        << "},\n  \"plan_calls\": " << latency.size() << ",\n  \"replans\": " << replans
-        << ",\n  \"resyncs\": " << resyncs << ",\n  \"route_blocks_added\": " << blocks_added
-        << ",\n  \"deadline_ms\": " << deadline_ms << ",\n  \"deadline_misses\": " << misses
-        << ",\n  \"heap_allocations_after_configure\": " << heap;
-    if (car) {
-      out << ",\n  \"wall_contact_episodes\": " << contact_episodes
-          << ",\n  \"wall_contact_successful_episodes\": " << contact_successes
-          << ",\n  \"reversing_share\": " << reversing_share
-          << ",\n  \"sharp_plan_knot_share\": " << sharp_share
-          << ",\n  \"sharp_curvature_per_m\": " << eval::kSharpCurvature_per_m;
-    }
-    out << ",\n  \"arena_bytes\": " << loaded.arena->capacity_bytes()
-        << ",\n  \"arena_high_water_bytes\": " << loaded.arena->high_water_bytes()
-        << ",\n  \"first_outcomes\": {";
-    bool first_outcome = true;
-    for (const auto& [name, count] : outcomes) {
-      out << (first_outcome ? "" : ", ") << "\"" << name << "\": " << count;
-      first_outcome = false;
-    }
-    out << "},\n  \"episodes_detail\": [";
-    for (size_t i = 0; i < runs.size(); ++i) out << (i ? ",\n" : "\n") << "    " << eval::episode_json(runs[i].seed, runs[i].problem, runs[i].result);
-    out << "\n  ],\n  \"per_task\": {";
-    bool first = true;
-    for (const auto& [task, rates] : task_seed_success) {
-      out << (first ? "\n" : ",\n") << "    \"" << task << "\": {\"episodes\": " << task_episodes[task]
-          << ", \"success_rate_mean\": " << mean_of(rates) << ", \"success_rate_std\": " << std_of(rates) << "}";
-      first = false;
-    }
-    out << "\n  }\n}\n";
-    out.close();
-    if (!out) {
-      std::fprintf(stderr, "eval: cannot write %s\n", json_path);
-      return 1;
+    if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);  // else the write says why
+    const std::string why = host::write_file_atomically(opt.json, eval::json_text(report_json(run, summary, runs)));
+    if (!why.empty()) {
+      std::fprintf(stderr, "eval: %s\n", why.c_str());
+      status = 1;
     }
   }
-
-  if (!opt.svg.empty()) {
-    const char* svg_dir = opt.svg.c_str();
-    std::error_code ec_dir;
-    std::filesystem::create_directories(svg_dir, ec_dir);
-    std::map<int, bool> drawn;
-    int failed_writes = 0;
-    for (const Episode& e : runs) {
-      if (e.seed != 0 || drawn[e.task]) continue;
-      drawn[e.task] = true;
-      sim::PlotScene scene;
-      scene.title = std::string(loaded.planner.pack().meta().env) + "  " + method_label + "  task " +
-                    std::to_string(e.task) + (e.result.success ? "  success" : "  failure");
-      scene.paths.push_back({e.result.planned, sim::PathStyle::kPlanned, "planned"});
-      scene.paths.push_back({e.result.executed, sim::PathStyle::kExecuted, "executed"});
-      if (car) add_car_footprints(e.result.executed_car, &scene);
-      scene.start_goal.push_back({e.problem.start, e.problem.goal});
-      const std::string path =
-          std::string(svg_dir) + "/" + method_label + "-task" + std::to_string(e.task) + ".svg";
-      const std::string svg_text = sim::render_svg(layout, scene);
-      const std::string write_error = host::write_file_atomically(path, svg_text.data(), svg_text.size());
-      if (!write_error.empty()) {
-        std::fprintf(stderr, "eval: %s\n", write_error.c_str());
-        ++failed_writes;
-        continue;
-      }
-      std::string why;
-      const std::string png = path.substr(0, path.size() - 4) + ".png";
-      if (sim::svg_to_png(path, png, &why)) {
-        std::printf("  picture          %s (+ .png)\n", path.c_str());
-      } else {
-        std::printf("  picture          %s (no PNG: %s)\n", path.c_str(), why.c_str());
-      }
-    }
-    if (failed_writes > 0) return 1;
-  }
-  return 0;
+  if (!opt.svg.empty() && write_pictures(run, runs) != 0) status = 1;
+  return status;
 }
 
 }  // namespace xd::tool

@@ -9,17 +9,20 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_args.h"
 #include "closed_loop.h"
+#include "eval_summary.h"
 #include "eval_options.h"
 #include "xd/host/cli.h"
 #include "multi_agent_loop.h"
 #include "xd/host/arena_sizing.h"
+#include "xd/host/atomic_file.h"
 #include "xd/host/file_reader.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/sim/maze_world.h"
@@ -97,14 +100,6 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / v.size();
 }
 
-std::string ms_percentiles(const std::vector<uint64_t>& us) {
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), "{\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}",
-                eval::percentile(us, 50) / 1000.0, eval::percentile(us, 90) / 1000.0, eval::percentile(us, 99) / 1000.0,
-                eval::percentile(us, 100) / 1000.0);
-  return buf;
-}
-
 // Pixel coordinates as sim::render_svg draws them (its margin, title band and scale).
 struct Frame {
   sim::Vec2 lo, hi;
@@ -118,8 +113,10 @@ const char* agent_colour(size_t k) {  // render_svg's executed-path colours, in 
   return kColours[k % 8];
 }
 
-void write_pictures(const std::string& dir, const std::string& stem, const std::string& title,
-                    const sim::MazeLayout& layout, const Run& run) {
+// The still and the animated picture of one run (+ a PNG of the still when rsvg-convert is
+// there); "" or the failed write's reason.
+std::string write_pictures(const std::string& dir, const std::string& stem, const std::string& title,
+                           const sim::MazeLayout& layout, const Run& run) {
   const eval::MultiAgentEpisodeResult& r = run.result;
   sim::PlotScene scene;
   scene.title = title;
@@ -176,11 +173,12 @@ void write_pictures(const std::string& dir, const std::string& stem, const std::
   }
   const std::string animated = svg.substr(0, svg.rfind("</svg>")) + anim + "</svg>\n";
   const std::string still_path = dir + "/" + stem + ".svg", anim_path = dir + "/" + stem + "-animated.svg";
-  std::ofstream(still_path) << still;
-  std::ofstream(anim_path) << animated;
-  std::string why;
+  std::string why = host::write_file_atomically(still_path, still);
+  if (why.empty()) why = host::write_file_atomically(anim_path, animated);
+  if (!why.empty()) return why;
   const bool png = sim::svg_to_png(still_path, dir + "/" + stem + ".png", &why);
   std::printf("  picture          %s%s, %s\n", still_path.c_str(), png ? " (+ .png)" : "", anim_path.c_str());
+  return "";
 }
 
 }  // namespace
@@ -217,14 +215,23 @@ int run_multi_agent_eval(int argc, char** argv) {
     if (dry != Status::kOk)
       err = std::string(pack_path) + ": not a usable planner pack (" + status_name(dry) + ")";
   }
+  if (!err.empty()) {
+    std::fprintf(stderr, "eval --agents: %s\n", err.c_str());
+    return 1;
+  }
   std::vector<std::max_align_t> arena_buffer(bytes / sizeof(std::max_align_t) +
                                              1);  // aligned as the dry run's
   Arena arena(arena_buffer.data(), bytes);
   planners::MultiAgentPlanner planner;
-  Status s = planner.configure(pack, arena, config, &clock);
+  const Status s = planner.configure(pack, arena, config, &clock);
+  if (s != Status::kOk) {
+    std::fprintf(stderr, "eval --agents: %s: configure failed (%s)\n", pack_path, status_name(s));
+    return 1;
+  }
   sim::MazeKind maze;
-  if (s != Status::kOk || !eval::maze_of_env(planner.pack().meta().env, &maze)) {
-    std::fprintf(stderr, "eval: %s: configure failed (%s) or the pack names no maze\n", pack_path, status_name(s));
+  if (!eval::maze_of_env(planner.pack().meta().env, &maze)) {
+    std::fprintf(stderr, "eval --agents: %s: the pack's env \"%s\" names no maze\n", pack_path,
+                 planner.pack().meta().env);
     return 1;
   }
   const sim::MazeLayout& layout = sim::MazeLayout::get(maze);
@@ -331,43 +338,59 @@ int run_multi_agent_eval(int argc, char** argv) {
                 config.prioritized.max_nodes);
   }
 
+  int status = 0;
   if (!opt.json.empty()) {
-    const char* json_path = opt.json.c_str();
-    const std::filesystem::path parent = std::filesystem::path(json_path).parent_path();
+    nlohmann::ordered_json j;
+    j["pack"] = opt.pack;
+    j["env"] = planner.pack().meta().env;
+    j["method"] = method_name;
+    j["agents"] = agents;
+    j["precision"] = precision;
+    j["seeds"] = seeds;
+    j["episodes"] = runs.size();
+    j["success_rate"] = rate;
+    j["success_rate_std_over_seeds"] = seed_std;
+    j["latency_ms"] = eval::ms_percentiles_json(latency);
+    j["search_ms"] = eval::ms_percentiles_json(search);
+    j["denoise_ms"] = eval::ms_percentiles_json(denoise);
+    j["heap_allocations_after_configure"] = heap;
+    j["contact_episodes"] = contact_episodes;
+    j["episodes_with_contact"] = contact_any;
+    j["closest_approach_m"] = eval::rounded(closest, 4);
+    j["makespan_mean"] = mean(makespan);
+    j["sum_of_costs_mean"] = mean(sum_of_costs);
+    j["conflicting_pairs_after_denoise"] = first_conflicts;
+    j["redenoised"] = redenoised;
+    j["search_path_fallbacks"] = fallbacks;
+    j["search_peak_nodes"] = peak_nodes;
+    j["arena_bytes"] = arena.capacity_bytes();
+    const std::filesystem::path parent = std::filesystem::path(opt.json).parent_path();
     std::error_code dir_error;
     if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);
-    std::ofstream out(json_path);
-    out << "{\n  \"pack\": \"" << pack_path << "\",\n  \"env\": \"" << planner.pack().meta().env
-        << "\",\n  \"method\": \"" << method_name << "\",\n  \"agents\": " << agents << ",\n  \"precision\": \""
-        << precision << "\",\n  \"seeds\": " << seeds << ",\n  \"episodes\": " << runs.size()
-        << ",\n  \"success_rate\": " << rate << ",\n  \"success_rate_std_over_seeds\": " << seed_std
-        << ",\n  \"latency_ms\": " << ms_percentiles(latency) << ",\n  \"search_ms\": " << ms_percentiles(search)
-        << ",\n  \"denoise_ms\": " << ms_percentiles(denoise)
-        << ",\n  \"heap_allocations_after_configure\": " << heap << ",\n  \"contact_episodes\": " << contact_episodes
-        << ",\n  \"episodes_with_contact\": " << contact_any << ",\n  \"closest_approach_m\": " << closest
-        << ",\n  \"makespan_mean\": " << mean(makespan) << ",\n  \"sum_of_costs_mean\": " << mean(sum_of_costs)
-        << ",\n  \"conflicting_pairs_after_denoise\": " << first_conflicts << ",\n  \"redenoised\": " << redenoised
-        << ",\n  \"search_path_fallbacks\": " << fallbacks << ",\n  \"search_peak_nodes\": " << peak_nodes
-        << ",\n  \"arena_bytes\": " << arena.capacity_bytes()
-        << "\n}\n";
-    if (!out) {
-      std::fprintf(stderr, "eval: cannot write %s\n", json_path);
-      return 1;
+    const std::string why = host::write_file_atomically(opt.json, eval::json_text(j));
+    if (!why.empty()) {
+      std::fprintf(stderr, "eval --agents: %s\n", why.c_str());
+      status = 1;
     }
   }
   if (!opt.svg.empty()) {
     const std::string svg_dir = opt.svg;
     std::error_code dir_error;
-    std::filesystem::create_directories(svg_dir, dir_error);
+    std::filesystem::create_directories(svg_dir, dir_error);  // a failure shows as the writes' errors
     for (size_t i = 0; i < runs.size() && i < 3; ++i) {
       if (runs[i].seed != 0) break;
       const std::string stem = method_name + "-" + std::to_string(agents) + "agents-ep" + std::to_string(i);
       const std::string title = method_name + ", " + std::to_string(agents) + " agents: " +
                                 (runs[i].result.success ? "success" : "failure");
-      write_pictures(svg_dir, stem, title, layout, runs[i]);
+      const std::string why = write_pictures(svg_dir, stem, title, layout, runs[i]);
+      if (!why.empty()) {
+        std::fprintf(stderr, "eval --agents: %s\n", why.c_str());
+        status = 1;
+        break;
+      }
     }
   }
-  return 0;
+  return status;
 }
 
 }  // namespace xd::tool
