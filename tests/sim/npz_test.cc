@@ -109,7 +109,7 @@ TEST(Npz, RoundTripKeysAndTerminals) {
   std::vector<uint8_t> bytes;
   ASSERT_EQ(encode_npz(d, &bytes, nullptr), Status::kOk);
   std::vector<ZipMember> members;
-  ASSERT_EQ(read_zip(ByteSpan(bytes.data(), bytes.size()), &members, nullptr), Status::kOk);
+  ASSERT_EQ(read_zip(ByteSpan(bytes.data(), bytes.size()), UINT64_MAX, &members, nullptr), Status::kOk);
   ASSERT_EQ(members.size(), 3u);
   EXPECT_EQ(members[0].name, "observations.npy");
   EXPECT_EQ(members[1].name, "actions.npy");
@@ -206,8 +206,25 @@ TEST(Npz, AMemberDeclaringMoreThanItCanHoldIsRefusedUnallocated) {
   store_le32(&zip[22], 0xD0000000u);            // and in the local header
   std::vector<ZipMember> members;
   std::string error;
-  EXPECT_EQ(read_zip(ByteSpan(zip.data(), zip.size()), &members, &error), Status::kCorrupt);
+  EXPECT_EQ(read_zip(ByteSpan(zip.data(), zip.size()), UINT64_MAX, &members, &error), Status::kCorrupt);
   EXPECT_NE(error.find("declares 3489660928 bytes"), std::string::npos) << error;
+}
+
+// A deflate bomb: every member within deflate's ratio, their sum over the caller's limit. It is
+// refused before the member that crosses the limit is allocated (a 2 MB archive took 4.5 GB).
+TEST(Npz, ADeflateBombIsRefusedAgainstTheTotalLimit) {
+  const std::vector<uint8_t> zeros(3u << 20, 0);  // 3 MiB each, deflated to a few KB
+  const std::vector<uint8_t> zip = deflated_zip(
+      {{"a.npy", ByteSpan(zeros.data(), zeros.size())}, {"b.npy", ByteSpan(zeros.data(), zeros.size())}});
+  ASSERT_LT(zip.size(), 64u << 10);
+  std::vector<ZipMember> members;
+  std::string error;
+  EXPECT_EQ(read_zip(ByteSpan(zip.data(), zip.size()), 4u << 20, &members, &error), Status::kOutOfRange);
+  EXPECT_NE(error.find("member b.npy: the members decompress to more than the limit of 4194304 bytes"),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(read_zip(ByteSpan(zip.data(), zip.size()), 6u << 20, &members, &error),
+            Status::kOk);  // exactly fits
 }
 
 }  // namespace

@@ -139,5 +139,19 @@ TEST(ProblemsJson, RejectsMalformedFilesWithAClearMessage) {
   }
 }
 
+// 64 MiB of "0," is 32 Mi values (about 4 GB as trees): a document's value count is bounded, and
+// the limit is met while parsing, before the tree is built.
+TEST(ProblemsJson, RefusesMoreValuesThanTheLimit) {
+  std::string text = "{\"maze\": \"giant\", \"problems\": [";
+  const size_t zeros = (size_t{1} << 22) + 1;
+  text.reserve(text.size() + 2 * zeros + 4);
+  for (size_t i = 0; i < zeros; ++i) text += i ? ",0" : "0";
+  text += "]}";
+  ProblemFile f;
+  std::string error;
+  EXPECT_EQ(parse(text.c_str(), &f, &error), Status::kCorrupt);
+  EXPECT_NE(error.find("more than 4194304 values"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace xd::sim

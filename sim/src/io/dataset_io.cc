@@ -205,7 +205,7 @@ Status encode_npz(const Dataset& d, std::vector<uint8_t>* out, std::string* erro
 Status decode_npz(ByteSpan bytes, Dataset* out, std::string* error) {
   std::vector<ZipMember> members;
   std::string why;
-  const Status zs = read_zip(bytes, &members, &why);
+  const Status zs = read_zip(bytes, host::kMaxDatasetFileBytes, &members, &why);
   if (zs != Status::kOk) return fail(error, zs, "npz: " + why);
   const ZipMember* found[3] = {nullptr, nullptr, nullptr};
   const char* names[3] = {"observations.npy", "actions.npy", "terminals.npy"};

@@ -1,11 +1,11 @@
 // The JSON reader on nlohmann-json (Debian nlohmann-json3-dev): it parses, this file keeps the
-// project's stricter rules (no duplicate keys, nesting <= 32, input <= 64 MiB) and turns the
-// result into the small Value tree the callers walk. Errors carry nlohmann's byte position.
+// project's stricter rules (no duplicate keys, nesting <= 32, input <= 64 MiB, at most 4 Mi
+// values) and turns the result into the small Value tree the callers walk. Errors carry
+// nlohmann's byte position.
 #include "xd/sim/json.h"
 
-#include <cmath>
-#include <cstdio>
 #include <set>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -14,6 +14,10 @@ namespace {
 
 constexpr int kMaxDepth = 32;
 constexpr size_t kMaxInputBytes = 64u << 20;
+// Values (numbers, strings, arrays, objects ...) in one document. 64 MiB of "0," is 32 Mi values,
+// about 4 GB as two trees; 4 Mi stays near 0.5 GB and holds any file the tools write (a giant
+// pack's graph is ~0.1 Mi values, a plot of 100 episodes of 1000 steps 0.2 Mi).
+constexpr size_t kMaxValues = size_t{1} << 22;
 
 using Json = nlohmann::ordered_json;  // members in file order
 
@@ -75,8 +79,12 @@ bool parse(const char* text, size_t size, Value* out, std::string* error) {
   // The callback sees every key and nesting level as it is read: duplicate keys and deep
   // nesting are refused before the tree grows.
   std::vector<std::set<std::string>> keys;
-  auto strict = [&keys](int depth, nlohmann::json::parse_event_t event, Json& parsed) {
+  size_t values = 0;
+  auto strict = [&keys, &values](int depth, nlohmann::json::parse_event_t event, Json& parsed) {
     using Event = nlohmann::json::parse_event_t;
+    if (event == Event::value || event == Event::object_start || event == Event::array_start) {
+      if (++values > kMaxValues) throw Rejected{"more than " + std::to_string(kMaxValues) + " values"};
+    }
     if (event == Event::object_start || event == Event::array_start) {
       if (depth >= kMaxDepth) throw Rejected{"nesting deeper than 32"};
       if (event == Event::object_start) keys.emplace_back();
@@ -105,15 +113,6 @@ bool parse(const char* text, size_t size, Value* out, std::string* error) {
     return fail(bracket == std::string::npos ? what : what.substr(bracket + 2));
   }
   return true;
-}
-
-std::string quote(const std::string& s) { return Json(s).dump(-1, ' ', false, Json::error_handler_t::replace); }
-
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.9g", v);
-  return buf;
 }
 
 }  // namespace xd::sim::json

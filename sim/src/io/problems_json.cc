@@ -1,7 +1,10 @@
 #include "xd/sim/problems_json.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+
+#include <nlohmann/json.hpp>
 
 #include "xd/sim/json.h"
 
@@ -82,8 +85,9 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
                                ", unlike problems[0] (every start has a heading, or none does)");
     }
     if (std::fabs(problem.start_heading_rad) > kTwoPi) {
-      return reject(error, where + ".start: the heading " + json::number(problem.start_heading_rad) +
-                               " rad is outside [-2 pi, 2 pi]");
+      char heading[32];
+      std::snprintf(heading, sizeof(heading), "%.9g", static_cast<double>(problem.start_heading_rad));
+      return reject(error, where + ".start: the heading " + heading + " rad is outside [-2 pi, 2 pi]");
     }
     if (goal == nullptr || !read_point(*goal, &problem.goal)) {
       return reject(error, where + ".goal: expected [x, y] with two finite numbers");
@@ -102,19 +106,23 @@ Status parse_problems_json(const char* text, size_t size, ProblemFile* out, std:
 }
 
 std::string write_problems_json(const ProblemFile& file) {
-  std::string s =
-      file.maze.empty() ? "{\"problems\": [" : "{\"maze\": " + json::quote(file.maze) + ", \"problems\": [";
-  for (size_t k = 0; k < file.problems.size(); ++k) {
-    const Problem& p = file.problems[k];
-    s += k == 0 ? "\n  " : ",\n  ";
-    s += "{\"start\": [" + json::number(p.start.x) + ", " + json::number(p.start.y) +
-         (p.has_start_heading ? ", " + json::number(p.start_heading_rad) : std::string()) + "], \"goal\": [" +
-         json::number(p.goal.x) + ", " + json::number(p.goal.y) + "]";
-    if (p.task != 0) s += ", \"task\": " + std::to_string(p.task);
-    s += "}";
+  // float as the number type: each coordinate is written as the shortest text that reads back
+  // as the same float (1.1, not 1.100000023841858).
+  using FloatJson = nlohmann::basic_json<nlohmann::ordered_map, std::vector, std::string, bool, std::int64_t,
+                                         std::uint64_t, float>;
+  FloatJson problems = FloatJson::array();
+  for (const Problem& p : file.problems) {
+    FloatJson j;
+    j["start"] = {p.start.x, p.start.y};
+    if (p.has_start_heading) j["start"].push_back(p.start_heading_rad);
+    j["goal"] = {p.goal.x, p.goal.y};
+    if (p.task != 0) j["task"] = p.task;
+    problems.push_back(std::move(j));
   }
-  s += "\n]}\n";
-  return s;
+  FloatJson root;
+  if (!file.maze.empty()) root["maze"] = file.maze;
+  root["problems"] = std::move(problems);
+  return root.dump(2, ' ', false, FloatJson::error_handler_t::replace) + "\n";
 }
 
 }  // namespace xd::sim

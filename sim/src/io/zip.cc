@@ -102,7 +102,7 @@ Status write_stored_zip(const std::vector<ZipMemberView>& members, std::vector<u
   return result == Status::kOk ? Status::kOk : fail(error, result, "zip: cannot read the archive back");
 }
 
-Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* error) {
+Status read_zip(ByteSpan archive, uint64_t max_total_bytes, std::vector<ZipMember>* out, std::string* error) {
   out->clear();
   if (archive.size() < kEndRecordBytes) {
     return fail(error, Status::kTruncated,
@@ -124,6 +124,7 @@ Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* erro
   if (count < 0 || static_cast<uint64_t>(count) > kMaxMembers) {
     return fail(error, Status::kUnsupported, "more than 1000 members");
   }
+  uint64_t total_bytes = 0;  // decompressed, over the members so far
   for (zip_int64_t i = 0; i < count; ++i) {
     zip_stat_t st;
     if (zip_stat_index(za.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) {
@@ -151,6 +152,13 @@ Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* erro
       return fail(error, Status::kCorrupt,
                   "member " + name + " declares " + std::to_string(st.size) + " bytes, more than its " +
                       std::to_string(st.comp_size) + " compressed bytes can hold");
+    }
+    // A deflate bomb within the ratio: each member plausible, their sum not.
+    total_bytes += st.size;
+    if (total_bytes > max_total_bytes) {
+      return fail(error, Status::kOutOfRange,
+                  "member " + name + ": the members decompress to more than the limit of " +
+                      std::to_string(max_total_bytes) + " bytes");
     }
     zip_file_t* f = zip_fopen_index(za.get(), static_cast<zip_uint64_t>(i), 0);
     if (f == nullptr) {

@@ -27,10 +27,12 @@ struct ZipMember {
 // inputs give equal bytes. kOutOfRange past 4 GiB (zip64 is not written).
 Status write_stored_zip(const std::vector<ZipMemberView>& members, std::vector<uint8_t>* out, std::string* error);
 
-// All members, in central-directory order. Errors (with *error saying what and where):
-// kTruncated, kBadMagic (no end-of-central-directory record), kCorrupt (bad offsets, CRC
-// mismatch, bad deflate stream), kUnsupported (encryption, methods other than 0 and 8,
-// multi-disk archives).
-Status read_zip(ByteSpan archive, std::vector<ZipMember>* out, std::string* error);
+// All members, in central-directory order, their decompressed sizes summed against
+// max_total_bytes before each is allocated (a deflate bomb is refused, not inflated). Errors
+// (with *error saying what and where): kTruncated, kBadMagic (no end-of-central-directory
+// record), kCorrupt (bad offsets, CRC mismatch, bad deflate stream), kUnsupported
+// (encryption, methods other than 0 and 8, multi-disk archives), kOutOfRange (over
+// max_total_bytes).
+Status read_zip(ByteSpan archive, uint64_t max_total_bytes, std::vector<ZipMember>* out, std::string* error);
 
 }  // namespace xd::sim
