@@ -93,6 +93,15 @@ bool to_cpp(const xd_planner_config* c, P::PlannerConfig* out) {
   return true;
 }
 
+// A C enum field of the request, as the fixed-width integer it is stored in.
+template <typename Enum>
+int32_t enum_field(const Enum* field) {
+  static_assert(sizeof(Enum) == sizeof(int32_t), "C enums are int-sized on the supported ABIs");
+  int32_t value = 0;
+  memcpy(&value, field, sizeof(value));
+  return value;
+}
+
 bool pack_span(const void* pack, size_t pack_bytes, xd::ByteSpan* out) {
   if (pack == nullptr || pack_bytes == 0 || reinterpret_cast<uintptr_t>(pack) % 4 != 0) return false;
   *out = xd::ByteSpan(static_cast<const uint8_t*>(pack), pack_bytes);
@@ -169,15 +178,20 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   if (planner == nullptr || request == nullptr || budget == nullptr || result == nullptr) {
     return XD_STATUS_INVALID_ARGUMENT;
   }
-  if (request->method > XD_METHOD_GRAPH_ONLY || request->precision > XD_PRECISION_FLOAT ||
-      request->route_feedback > XD_ROUTE_FEEDBACK_BLOCKED_AHEAD) {
+  // The enum fields are read as the integers a C caller may have stored there (any int, negative
+  // too): loading them as the enum type would be undefined for a value outside its range.
+  const int32_t method = enum_field(&request->method), precision = enum_field(&request->precision),
+                feedback = enum_field(&request->route_feedback);
+  if (method < XD_METHOD_XDIFFUSER || method > XD_METHOD_GRAPH_ONLY || precision < XD_PRECISION_INT8 ||
+      precision > XD_PRECISION_FLOAT || feedback < XD_ROUTE_FEEDBACK_NONE ||
+      feedback > XD_ROUTE_FEEDBACK_BLOCKED_AHEAD) {
     return XD_STATUS_INVALID_ARGUMENT;
   }
   if (budget->timeout_us != 0 && !planner->has_clock) return XD_STATUS_INVALID_ARGUMENT;
   const P::PlannerPack& pack = planner->planner.pack();
   P::PlanRequest r;
-  r.method = static_cast<P::Method>(request->method);
-  r.precision = static_cast<P::Precision>(request->precision);
+  r.method = static_cast<P::Method>(method);
+  r.precision = static_cast<P::Precision>(precision);
   memcpy(r.start, request->start, sizeof(r.start));
   memcpy(r.goal, request->goal, sizeof(r.goal));
   r.seed = request->seed;
@@ -186,7 +200,7 @@ xd_status xd_planner_plan(xd_planner* planner, const xd_plan_request* request, c
   r.ddim_steps = request->ddim_steps;
   r.candidates = request->candidates;
   r.guidance_scale = request->guidance_scale;
-  r.feedback = static_cast<P::RouteFeedback>(request->route_feedback);
+  r.feedback = static_cast<P::RouteFeedback>(feedback);
   r.block_radius = request->block_radius;
 
   xd::Budget b;

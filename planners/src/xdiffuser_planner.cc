@@ -27,6 +27,27 @@ uint32_t plan_steps_for(const PackMeta& meta, uint32_t max_segments) {
   return (knots - 1) * meta.knot_stride_env_steps + 1;
 }
 
+// The limits of a configuration alone (configure checks them before it opens the pack).
+Status check_limits(const PlannerConfig& config) {
+  if (config.max_segments == 0 || config.max_segments > kMaxSegments || config.max_candidates == 0 ||
+      config.max_waypoints < 2 || config.max_link_k == 0) {
+    return Status::kInvalidArgument;
+  }
+  return Status::kOk;
+}
+
+// What configure refuses before it takes any memory; arena_bytes refuses the same, so that a
+// size is never reported for a configuration that cannot be built.
+Status check_config(const PlannerConfig& config, const PackMeta& m) {
+  XD_RETURN_IF_ERROR(check_limits(config));
+  if (config.required_env_prefix != nullptr &&
+      strncmp(m.env, config.required_env_prefix, strlen(config.required_env_prefix)) != 0) {
+    return Status::kInvalidArgument;
+  }
+  if (m.state_dim == 0 || m.state_dim > kMaxWaypointStateDim) return Status::kInvalidArgument;
+  return Status::kOk;
+}
+
 }  // namespace
 
 const char* method_name(Method method) {
@@ -73,6 +94,7 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
   PlannerPack pack;
   XD_RETURN_IF_ERROR(pack.open(pack_bytes));
   const PackMeta& m = pack.meta();
+  XD_RETURN_IF_ERROR(check_config(config, m));
   size_t tdr = 0, denoiser = 0;
   XD_RETURN_IF_ERROR(QuantizedMlp::arena_bytes(pack.tdr_network(), 2, &tdr, config.float_from_int8));
   const uint32_t batch =
@@ -95,17 +117,10 @@ Status Planner::arena_bytes(ByteSpan pack_bytes, const PlannerConfig& config, si
 
 Status Planner::configure(ByteSpan pack_bytes, Arena& arena, const PlannerConfig& config, const Clock* clock) {
   configured_ = false;
-  if (config.max_segments == 0 || config.max_segments > kMaxSegments || config.max_candidates == 0 ||
-      config.max_waypoints < 2 || config.max_link_k == 0) {
-    return Status::kInvalidArgument;
-  }
+  XD_RETURN_IF_ERROR(check_limits(config));  // before opening the pack
   XD_RETURN_IF_ERROR(pack_.open(pack_bytes));
   const PackMeta& m = pack_.meta();
-  if (config.required_env_prefix != nullptr &&
-      strncmp(m.env, config.required_env_prefix, strlen(config.required_env_prefix)) != 0) {
-    return Status::kInvalidArgument;
-  }
-  if (m.state_dim == 0 || m.state_dim > kMaxWaypointStateDim) return Status::kInvalidArgument;
+  XD_RETURN_IF_ERROR(check_config(config, m));
   config_ = config;
   clock_ = clock;
   arena_ = &arena;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -215,6 +216,55 @@ TEST_F(CApi, CancelStopsOnePlanThenClears) {
   EXPECT_NE(result.outcome, XD_OUTCOME_EXACT);
   ASSERT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_OK);
   EXPECT_EQ(result.outcome, XD_OUTCOME_EXACT);
+}
+
+// xd_planner_arena_bytes sizes only what xd_planner_create can build: every configuration create
+// refuses before taking memory is refused by both with the same status.
+TEST_F(CApi, ArenaBytesRefusesWhatCreateRefuses) {
+  std::vector<uint8_t> buffer(bytes_);
+  const char* wrong_env = "antmaze";
+  for (int k = 0; k < 5; ++k) {
+    xd_planner_config bad = config_;
+    if (k == 0) bad.max_segments = 0;
+    if (k == 1) bad.max_segments = 1000;
+    if (k == 2) bad.max_candidates = 0;
+    if (k == 3) bad.max_waypoints = 1;
+    if (k == 4) bad.required_env_prefix = wrong_env;
+    size_t bytes = 7;
+    xd_planner* p = nullptr;
+    EXPECT_EQ(xd_planner_arena_bytes(pack_.data(), pack_.size(), &bad, &bytes), XD_STATUS_INVALID_ARGUMENT)
+        << k;
+    EXPECT_EQ(bytes, 7u) << k;
+    EXPECT_EQ(xd_planner_create(buffer.data(), buffer.size(), pack_.data(), pack_.size(), &bad, nullptr,
+                                nullptr, &p),
+              XD_STATUS_INVALID_ARGUMENT)
+        << k;
+  }
+}
+
+// A C caller can store any int in an enum field: negative and too-large values are refused (they
+// passed an "above the maximum" check on the enum type and aliased to other methods), and the
+// fields are read as integers, so UBSan's enum check stays quiet.
+TEST_F(CApi, EnumFieldsOutOfRangeOnEitherSideAreRefused) {
+  std::vector<uint8_t> a;
+  xd_planner* p = create(a, 0);
+  ASSERT_NE(p, nullptr);
+  const xd_budget budget = {0, 0};
+  xd_plan_result result;
+  for (const int32_t bad : {-1, -2147483647 - 1, 3, 1000}) {
+    for (int field = 0; field < 3; ++field) {
+      xd_plan_request r = task_request(2);
+      void* target = field == 0 ? static_cast<void*>(&r.method)
+                                : (field == 1 ? static_cast<void*>(&r.precision)
+                                              : static_cast<void*>(&r.route_feedback));
+      memcpy(target, &bad, sizeof(bad));
+      EXPECT_EQ(xd_planner_plan(p, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT)
+          << field << " = " << bad;
+    }
+  }
+  xd_plan_request ok = task_request(2);
+  ok.method = XD_METHOD_GRAPH_ONLY;  // the largest legal method still plans
+  EXPECT_EQ(xd_planner_plan(p, &ok, &budget, &result), XD_STATUS_OK);
 }
 
 TEST_F(CApi, MisuseIsAnErrorNotACrash) {
