@@ -123,5 +123,29 @@ TEST_F(AtomicFileTest, AFailedWriteLeavesThePreviousFileAndNoTemporary) {
   EXPECT_EQ(entries(), std::vector<std::string>{"keep.json"});
 }
 
+// GIVEN a file opened early WHEN it is committed THEN the old content stays until the commit;
+// WHEN it is abandoned THEN the temporary goes and the old file stays.
+TEST_F(AtomicFileTest, AnOutputFileOpenedEarlyReplacesTheTargetOnlyAtCommit) {
+  const std::string path = dir_ + "/out.json";
+  ASSERT_EQ(write_file_atomically(path, std::string("old")), "");
+  {
+    AtomicOutputFile abandoned;
+    ASSERT_EQ(abandoned.open(path), "");
+    EXPECT_EQ(entries().size(), 2u);  // the target and its temporary
+  }
+  EXPECT_EQ(entries(), std::vector<std::string>{"out.json"});
+  EXPECT_EQ(content(path), "old");
+  AtomicOutputFile file;
+  ASSERT_EQ(file.open(path), "");
+  EXPECT_EQ(content(path), "old");
+  ASSERT_EQ(file.commit(std::string("new")), "");
+  EXPECT_EQ(content(path), "new");
+  EXPECT_EQ(entries(), std::vector<std::string>{"out.json"});
+  EXPECT_NE(file.commit(std::string("again")), "");  // once
+  AtomicOutputFile missing;
+  EXPECT_NE(missing.open(dir_ + "/no-such-dir/x").find("cannot create a temporary file beside it"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace xd::host

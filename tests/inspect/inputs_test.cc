@@ -183,8 +183,8 @@ TEST(GroupsForPois, RepeatedAndUnknownIds) {
   EXPECT_EQ(planners::validate_vertex_groups(g.view(), inst.vertex_count), Status::kOk);
 }
 
-// GIVEN an output path WHEN the directory is missing or the target is a device THEN open()
-// fails at once; a commit replaces the old file whole; an abandoned file leaves no trace.
+// GIVEN an output path WHEN the directory is missing THEN open() fails at once; a device's
+// failed write is reported; a commit replaces the old file whole; an abandoned file leaves no trace.
 TEST(AtomicOutputFile, OpensFirstCommitsWholeCleansUp) {
   const std::string dir = ::testing::TempDir() + "atomic_output_" + std::to_string(getpid());
   ASSERT_EQ(mkdir(dir.c_str(), 0755), 0);
@@ -193,9 +193,10 @@ TEST(AtomicOutputFile, OpensFirstCommitsWholeCleansUp) {
   {
     AtomicOutputFile f;
     EXPECT_FALSE(f.open(dir + "/missing/out.json", &error));
-    EXPECT_NE(error.find("cannot create a file beside it"), std::string::npos) << error;
-    EXPECT_FALSE(f.open("/dev/full", &error));
-    EXPECT_NE(error.find("exists and is not a regular file"), std::string::npos) << error;
+    EXPECT_NE(error.find("cannot create a temporary file beside it"), std::string::npos) << error;
+    ASSERT_TRUE(f.open("/dev/full", &error)) << error;  // a device: written in place
+    EXPECT_FALSE(f.commit("x", &error));
+    EXPECT_NE(error.find("/dev/full: cannot write"), std::string::npos) << error;
     EXPECT_FALSE(f.open(dir, &error));
   }
   ASSERT_TRUE(write_file_atomically(path, "old\n", 4, &error)) << error;

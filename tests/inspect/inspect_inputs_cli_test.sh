@@ -47,7 +47,7 @@ expect 1 "--bridge-seed 2 is not the bridge of" "mission --bridge-seed 2 on a se
   "$xdtool" mission --dataset "$work/drone.xdds" --vertices 20 --knn 5 --pois 4 --seed 1 --bridge-seed 2 --out "$work/m"
 desc="... and writes nothing (validated before writing)"
 check no_files m
-expect 1 "cannot create a file beside it" "mission --out into a missing directory fails before reading the data" -- \
+expect 1 "cannot create a temporary file beside it" "mission --out into a missing directory fails before reading the data" -- \
   "$xdtool" mission --dataset "$work/drone.xdds" --vertices 20 --knn 5 --pois 4 --seed 1 --out "$work/missing/m"
 desc="mission --vertices 20 --knn 19 (the largest K) writes every file, no temporaries"
 check bash -c "'$xdtool' mission --dataset '$work/drone.xdds' --vertices 20 --knn 19 --pois 4 --seed 1 --budget-ms 50 \
@@ -78,11 +78,11 @@ expect 1 "--bridge-seed 2 is not the bridge of" "survey --bridge-seed 2 with the
 expect 1 "has int8 weights only" "survey --precision float on an int8-only pack is refused" -- \
   "$xdtool" survey --pack "$pack" --pois 4 --precision float --starts 1 --seeds 1 --json "$work/s.json"
 # 128 POIs x 6 starts x 100 seeds would fly for hours: the bad path must fail first.
-expect 1 "cannot create a file beside it" "survey --json into a missing directory fails before flying" -- \
+expect 1 "cannot create a temporary file beside it" "survey --json into a missing directory fails before flying" -- \
   "$xdtool" survey --pack "$pack" --pois 128 --starts 6 --seeds 100 --json "$work/missing/s.json"
-expect 1 "cannot create a file beside it" "survey --svg into a missing directory fails before flying" -- \
+expect 1 "cannot create a temporary file beside it" "survey --svg into a missing directory fails before flying" -- \
   "$xdtool" survey --pack "$pack" --pois 128 --starts 6 --seeds 100 --json "$work/s.json" --svg "$work/missing/s"
-expect 1 "exists and is not a regular file" "survey --json /dev/full is refused" -- \
+expect 1 "/dev/full: cannot write" "survey --json /dev/full fails" -- \
   "$xdtool" survey --pack "$pack" --pois 4 --starts 1 --seeds 1 --method graph --json /dev/full
 desc="no file is left behind by the refused surveys"
 check no_files s
@@ -102,7 +102,7 @@ expect 2 "POI 0 is already listed on line 2" "tour --poi-list with a repeated id
   --json "$work/t.json"
 expect 1 "the edge weights sum to more than 1e+30" "tour on weights near the float maximum is refused" -- \
   "$xdtool" tour --iris "$inputs/float_max_weights" --root 0 --budget-ms 50 --json "$work/t.json"
-expect 1 "exists and is not a regular file" "tour --json /dev/full is refused" -- \
+expect 1 "/dev/full: cannot write" "tour --json /dev/full fails" -- \
   "$xdtool" tour --iris "$inputs/ring5" --root 0 --budget-ms 50 --json /dev/full
 echo "previous" > "$work/keep.json"
 expect 1 "cannot open" "tour on a missing instance fails" -- \

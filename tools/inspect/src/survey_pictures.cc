@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "xd/host/atomic_file.h"
 #include "xd/inspect/survey.h"
 #include "xd/sim/dataset_io.h"
 #include "xd/sim/drone_svg.h"
@@ -17,8 +18,9 @@ const sim::Bridge& survey_bridge(const SurveyContext& context);
 namespace {
 
 bool write_svg_and_png(const std::string& svg, const std::string& base, std::string* error) {
-  if (!sim::write_file_bytes(base + ".svg", svg.data(), svg.size())) {
-    *error = "cannot write " + base + ".svg";
+  const std::string why_not = host::write_file_atomically(base + ".svg", svg);
+  if (!why_not.empty()) {
+    *error = why_not;
     return false;
   }
   std::string why;
