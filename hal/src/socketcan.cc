@@ -5,6 +5,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <stdio.h>
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -41,6 +42,7 @@ void SocketCanTransport::close() {
 
 Status SocketCanTransport::open(const char* ifname, const SocketCanConfig& config) {
   close();
+  last_errno_ = 0;
   if (ifname == nullptr || strnlen(ifname, IFNAMSIZ) >= IFNAMSIZ || ifname[0] == '\0') {
     return Status::kInvalidArgument;
   }
@@ -87,6 +89,17 @@ Status SocketCanTransport::open(const char* ifname, const SocketCanConfig& confi
   last_errno_ = 0;
   kernel_drops_ = 0;
   return Status::kOk;
+}
+
+void SocketCanTransport::describe_open_error(Status open_status, char* out, size_t out_bytes) const {
+  if (out == nullptr || out_bytes == 0) return;
+  if (open_status == Status::kInvalidArgument) {
+    snprintf(out, out_bytes, "not a valid interface name (1 to %d characters)", IFNAMSIZ - 1);
+  } else if (last_errno_ != 0) {
+    snprintf(out, out_bytes, "%s (errno %d)", strerror(last_errno_), last_errno_);
+  } else {
+    snprintf(out, out_bytes, "%s", status_name(open_status));
+  }
 }
 
 Status SocketCanTransport::set_filters(Span<const CanFilter> filters) {

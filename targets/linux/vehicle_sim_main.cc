@@ -65,8 +65,9 @@ int run_drone(const DroneArgs& args) {
   hal::SocketCanTransport can;
   Status s = can.open(args.ifname);
   if (s != Status::kOk) {
-    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s (errno %d: %s)\n", args.ifname, status_name(s),
-            can.last_errno(), strerror(can.last_errno()));
+    char why[128];
+    can.describe_open_error(s, why, sizeof(why));
+    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s\n", args.ifname, why);
     return 3;
   }
   DroneSimConfig config;
@@ -354,8 +355,9 @@ int main(int argc, char** argv) {
   hal::SocketCanTransport can;
   Status s = can.open(ifname);
   if (s != Status::kOk) {
-    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s (errno %d: %s)\n", ifname, status_name(s), can.last_errno(),
-            strerror(can.last_errno()));
+    char why[128];
+    can.describe_open_error(s, why, sizeof(why));
+    fprintf(stderr, "xd_vehicle_sim: cannot open %s: %s\n", ifname, why);
     return 3;
   }
   VehicleSimConfig config;

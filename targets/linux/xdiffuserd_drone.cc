@@ -50,7 +50,16 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
             st.mission_path.c_str(), mission.viewpoint_count);
     return 2;
   }
-  const planners::TourLimits tour_limits = drone_tour_limits(planner.pack().graph(), mission);
+  // Before the CAN link opens: a mission for another graph is the operator's error to see first.
+  const planners::GraphView& graph = planner.pack().graph();
+  if (mission.vertex_count != graph.vertex_count ||
+      mission.graph_fingerprint != planners::graph_fingerprint(planners::CostGraph::of(graph))) {
+    fprintf(stderr,
+            "xdiffuserd: mission %s is for another graph than %s's (build it with xdtool mission --pack)\n",
+            st.mission_path.c_str(), st.pack_path.c_str());
+    return 2;
+  }
+  const planners::TourLimits tour_limits = drone_tour_limits(graph, mission);
   HeapArena solver_memory(planners::CoveringTourSolver::arena_bytes(tour_limits));
   planners::CoveringTourSolver solver;
   if (!start_step_ok(solver.configure(tour_limits, *solver_memory.get()), "tour solver configure failed"))
@@ -91,7 +100,7 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   DroneCore core;
   if (!start_step_ok(core.configure(links.mission(), links.vehicle(), &worker, &planner, &mission, &clock,
                                     config, &log, core_memory.get()),
-                     "drone core configure failed (a mission for another graph?)")) {
+                     "drone core configure failed")) {
     return 2;
   }
   char detail[400];

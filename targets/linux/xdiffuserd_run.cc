@@ -31,8 +31,9 @@ int DaemonLinks::open(const DaemonSettings& st, uint32_t vehicles, bool drone, b
     config.vehicle_node_id = hal::can::vehicle_node_id(static_cast<uint8_t>(v));
     Status s = cans_[v].open(st.ifname.c_str(), can_config);
     if (s != Status::kOk) {
-      fprintf(stderr, "xdiffuserd: cannot open %s: %s (errno %d: %s)\n", st.ifname.c_str(), status_name(s),
-              cans_[v].last_errno(), strerror(cans_[v].last_errno()));
+      char why[128];
+      cans_[v].describe_open_error(s, why, sizeof(why));
+      fprintf(stderr, "xdiffuserd: cannot open %s: %s\n", st.ifname.c_str(), why);
       return 3;
     }
     s = links_[v].configure(&cans_[v], config, memory_->get());

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "commands.h"
@@ -176,8 +177,11 @@ int run_encode(const std::string& command, unsigned mission, const std::string& 
   }
 #if defined(__linux__)
   hal::SocketCanTransport bus;
-  if (bus.open(send_on.c_str()) != Status::kOk) {
-    std::fprintf(stderr, "can encode: cannot open %s: %s\n", send_on.c_str(), std::strerror(bus.last_errno()));
+  const Status opened = bus.open(send_on.c_str());
+  if (opened != Status::kOk) {
+    char why[128];
+    bus.describe_open_error(opened, why, sizeof(why));
+    std::fprintf(stderr, "can encode: cannot open %s: %s\n", send_on.c_str(), why);
     return 1;
   }
   if (bus.send(frame, 0) != 1) {
@@ -202,13 +206,13 @@ int run_decode(const std::string& path) {
   // A log is replayed at its own pace: every frame is judged at its own timestamp, so the age
   // check does not reject old logs; counters and CRCs are checked per stream as in the planner.
   // One decoder per interface: a frame forwarded from one bus to another is not a repeat.
+  // Listed in the order the log names them; found by a hash index (a log may name many).
   std::vector<std::pair<std::string, can::Decoder>> decoders;
-  auto decoder_for = [&decoders](const char* ifname) -> can::Decoder& {
-    for (auto& d : decoders) {
-      if (d.first == ifname) return d.second;
-    }
-    decoders.emplace_back(ifname, can::Decoder());
-    return decoders.back().second;
+  std::unordered_map<std::string, size_t> decoder_index;
+  auto decoder_for = [&](const char* ifname) -> can::Decoder& {
+    const auto [at, added] = decoder_index.emplace(ifname, decoders.size());
+    if (added) decoders.emplace_back(ifname, can::Decoder());
+    return decoders[at->second].second;
   };
   size_t line_no = 0, malformed = 0;
   const char* p = reinterpret_cast<const char*>(text.data());
@@ -248,6 +252,22 @@ int run_decode(const std::string& path) {
   return malformed > 0 ? 1 : 0;
 }
 
+// A network interface name as the printed shell line may carry it: 1 to 15 characters (Linux
+// IFNAMSIZ - 1) of letters, digits and ._-@ ; anything else (a space, ';', '$', a quote) would be
+// shell syntax in the cansend line.
+CLI::Validator interface_name() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const bool ok =
+            !text.empty() && text.size() <= 15 &&
+            text.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-@") ==
+                std::string::npos;
+        return ok ? std::string()
+                  : "Value " + text + " is not an interface name (1 to 15 of A-Z a-z 0-9 . _ - @)";
+      },
+      "IFNAME");
+}
+
 }  // namespace
 
 int run_can(int argc, char** argv) {
@@ -265,8 +285,11 @@ int run_can(int argc, char** argv) {
                   "drops a repeated counter as a duplicate)")
       ->transform(xd::cli::integer(0, 255))
       ->capture_default_str();
-  enc->add_option("--interface", ifname, "interface named in the printed cansend line")->capture_default_str();
-  enc->add_option("--send", send_on, "send the frame on this SocketCAN interface instead of printing it");
+  enc->add_option("--interface", ifname, "interface named in the printed cansend line")
+      ->check(interface_name())
+      ->capture_default_str();
+  enc->add_option("--send", send_on, "send the frame on this SocketCAN interface instead of printing it")
+      ->check(interface_name());
   CLI::App* dec = app.add_subcommand("decode", "a candump -L log -> readable lines with the DBC's names");
   std::string log_path;
   dec->add_option("LOG", log_path, "candump -L log file")->required();

@@ -47,6 +47,9 @@ class SocketCanTransport final : public CanTransport {
 
   // errno of the last failed system call (0 if none).
   int last_errno() const { return last_errno_; }
+  // Why the last open() failed, for a message: "not a valid interface name (1 to 15 characters)"
+  // or "No such device (errno 19)". Never "errno 0". Writes at most out_bytes (NUL-terminated).
+  void describe_open_error(Status open_status, char* out, size_t out_bytes) const;
   // Frames the kernel dropped for this socket because its receive buffer was full
   // (SO_RXQ_OVFL), as of the last received frame.
   uint32_t kernel_drops() const { return kernel_drops_; }
