@@ -26,7 +26,8 @@ add_executable(xdtool
   xdtool/cmd_can.cc)
 xd_target_defaults(xdtool)
 target_include_directories(xdtool PRIVATE xdtool)
-target_link_libraries(xdtool PRIVATE xd_rtcore xd_hal xd_host_cli xd_kernel_bench)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)  # every JSON xdtool writes
+target_link_libraries(xdtool PRIVATE xd_rtcore xd_hal xd_host_cli xd_kernel_bench nlohmann_json::nlohmann_json)
 install(TARGETS xdtool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Areas of xdtool: each tools/<area>/CMakeLists.txt adds its sources with target_sources(xdtool ...)

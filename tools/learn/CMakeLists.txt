@@ -14,7 +14,7 @@ xd_target_defaults(xd_learn)
 target_include_directories(xd_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # sim/ only for the Dataset struct (header-only): the learners never see a maze map.
 target_include_directories(xd_learn PUBLIC ${PROJECT_SOURCE_DIR}/sim/include)
-target_link_libraries(xd_learn PUBLIC xd_planners xd_rtcore)
+target_link_libraries(xd_learn PUBLIC xd_planners xd_rtcore PRIVATE xd_host)
 
 # xdtool inspect understands planner packs whenever this folder is built.
 target_link_libraries(xdtool PRIVATE xd_planners)
@@ -29,7 +29,7 @@ if(Torch_FOUND)
   target_include_directories(xd_learn_torch SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
   # xd_sim: the maze map of the architecture probe's evaluator (probe_denoiser), never the trainers'.
   find_library(XD_GLOO_LIBRARY gloo REQUIRED)
-  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE xd_sim ${TORCH_LIBRARIES} ${XD_GLOO_LIBRARY})
+  target_link_libraries(xd_learn_torch PUBLIC xd_learn PRIVATE xd_sim xd_host ${TORCH_LIBRARIES} ${XD_GLOO_LIBRARY})
   target_compile_options(xd_learn_torch PRIVATE ${TORCH_CXX_FLAGS})
 
   target_sources(xdtool PRIVATE cmd_learn.cc local_ranks.cc)

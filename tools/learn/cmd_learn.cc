@@ -8,10 +8,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "float_net.h"
@@ -25,6 +26,7 @@
 #include "xd/host/cli.h"
 #include "xd/planners/compositional_sampler.h"
 #include "xd/planners/denoiser_layout.h"
+#include "xd/host/atomic_file.h"
 #include "xd/host/decimal.h"
 #include "xd/host/file_reader.h"
 #include "xd/planners/planner_pack.h"
@@ -231,6 +233,18 @@ bool load_data(const std::string& spec, sim::Dataset* out, const char* cmd) {
 #endif
 }
 
+// A command's one-line JSON summary on stdout (after its progress lines).
+void print_summary(const nlohmann::ordered_json& summary) {
+  std::printf("%s\n", summary.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+  std::fflush(stdout);
+}
+
+// x with `decimals` places, as the summary shows it.
+double rounded(double x, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(x * scale) / scale;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -396,9 +410,11 @@ int run_train_tdr(int argc, char** argv) {
     return 1;
   }
   const double rho = heldout_rank_correlation(data, phi, o.holdout_share, 100);
-  std::printf("{\"command\":\"train-tdr\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f,"
-              "\"heldout_spearman_step_gap\":%.4f}\n",
-              data.env.c_str(), phi.train_steps, seconds_since(t0), rho);
+  print_summary({{"command", "train-tdr"},
+                 {"env", data.env},
+                 {"steps", phi.train_steps},
+                 {"seconds", rounded(seconds_since(t0), 1)},
+                 {"heldout_spearman_step_gap", rounded(rho, 4)}});
   return 0;
 }
 
@@ -497,12 +513,19 @@ int run_build_graph(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", err.c_str());
       return 1;
     }
-    std::printf(
-        "{\"command\":\"build-graph\",\"env\":\"%s\",\"n\":%u,\"k\":%u,\"alpha\":%.1f,\"edges\":%zu,"
-        "\"components\":%u,\"largest_share\":%.4f,\"refused_pairs\":%u,\"hash\":\"%016llx\",\"seconds\":%.2f}"
-        "\n",
-        data.env.c_str(), n, g.knn_k, g.alpha, g.neighbors.size() / 2, g.components, g.largest_share(),
-        g.refused_pairs, static_cast<unsigned long long>(learn::graph_hash(g)), seconds_since(t0));
+    char hash[17];
+    std::snprintf(hash, sizeof(hash), "%016llx", static_cast<unsigned long long>(learn::graph_hash(g)));
+    print_summary({{"command", "build-graph"},
+                   {"env", data.env},
+                   {"n", n},
+                   {"k", g.knn_k},
+                   {"alpha", rounded(g.alpha, 1)},
+                   {"edges", g.neighbors.size() / 2},
+                   {"components", g.components},
+                   {"largest_share", rounded(g.largest_share(), 4)},
+                   {"refused_pairs", g.refused_pairs},
+                   {"hash", hash},
+                   {"seconds", rounded(seconds_since(t0), 2)}});
     if (!a.has("sweep-n")) {
       err = learn::save_graph(run + "/graph.xdg", g);
       if (!err.empty()) {
@@ -573,8 +596,10 @@ int run_train_denoiser(int argc, char** argv) {
     std::fprintf(stderr, "train-denoiser: %s\n", saved.c_str());
     return 1;
   }
-  std::printf("{\"command\":\"train-denoiser\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f}\n", data.env.c_str(),
-              net.train_steps, seconds_since(t0));
+  print_summary({{"command", "train-denoiser"},
+                 {"env", data.env},
+                 {"steps", net.train_steps},
+                 {"seconds", rounded(seconds_since(t0), 1)}});
   return 0;
 }
 
@@ -666,21 +691,28 @@ int run_unpack(int argc, char** argv) {
     return exit_code;
   }
   const std::string run = a.get("run");
-  if (!ensure_dir(run, "unpack")) return 1;
   const struct {
     uint32_t section;
     const char* file;
   } nets[] = {{planners::kSectionTdr, "/tdr.xdfn"}, {planners::kSectionDenoiser, "/denoiser.xdfn"}};
-  for (const auto& n : nets) {
-    FloatNet net;
-    std::string err = net_from_pack(a.get("pack"), n.section, &net);
-    if (err.empty()) err = learn::save_float_net(run + n.file, net);
+  FloatNet unpacked[2];
+  for (size_t k = 0; k < 2; ++k) {  // both networks read before DIR is touched: a bad pack creates nothing
+    const std::string err = net_from_pack(a.get("pack"), nets[k].section, &unpacked[k]);
     if (!err.empty()) {
       std::fprintf(stderr, "unpack: %s\n", err.c_str());
       return 1;
     }
-    std::printf("{\"command\":\"unpack\",\"file\":\"%s%s\",\"steps\":%u}\n", run.c_str(), n.file,
-                net.train_steps);
+  }
+  if (!ensure_dir(run, "unpack")) return 1;
+  for (size_t k = 0; k < 2; ++k) {
+    const auto& n = nets[k];
+    const FloatNet& net = unpacked[k];
+    const std::string err = learn::save_float_net(run + n.file, net);
+    if (!err.empty()) {
+      std::fprintf(stderr, "unpack: %s\n", err.c_str());
+      return 1;
+    }
+    print_summary({{"command", "unpack"}, {"file", run + n.file}, {"steps", net.train_steps}});
   }
   return 0;
 }
@@ -800,18 +832,25 @@ int run_export(int argc, char** argv) {
     std::fprintf(stderr, "export: %s\n", err.c_str());
     return 1;
   }
-  std::ofstream f(a.get("out"), std::ios::binary);
-  f.write(reinterpret_cast<const char*>(pack.data()), static_cast<std::streamsize>(pack.size()));
-  if (!f) {
-    std::fprintf(stderr, "export: cannot write %s\n", a.get("out").c_str());
+  const std::string write_error = host::write_file_atomically(a.get("out"), pack.data(), pack.size());
+  if (!write_error.empty()) {
+    std::fprintf(stderr, "export: %s\n", write_error.c_str());
     return 1;
   }
-  std::printf("{\"command\":\"export\",\"env\":\"%s\",\"bytes\":%zu,\"tdr_bytes\":%zu,\"graph_bytes\":%zu,"
-              "\"denoiser_bytes\":%zu,\"schedule_bytes\":%zu,\"golden_bytes\":%zu,\"tdr_int8_max_abs_error\":%.5f,"
-              "\"denoiser_int8_max_abs_error\":%.5f,\"vertices\":%u,\"alpha\":%.1f,\"env_steps_per_tdr_unit\":%.3f,\"segment_env_steps_per_tdr_unit\":%.3f}\n",
-              env.c_str(), rep.total_bytes, rep.tdr_bytes, rep.graph_bytes, rep.denoiser_bytes, rep.schedule_bytes,
-              rep.golden_bytes, rep.tdr_max_abs_error, rep.denoiser_max_abs_error, in.graph.vertex_count(),
-              in.graph.alpha, m.env_steps_per_tdr_unit, m.segment_env_steps_per_tdr_unit);
+  print_summary({{"command", "export"},
+                 {"env", env},
+                 {"bytes", rep.total_bytes},
+                 {"tdr_bytes", rep.tdr_bytes},
+                 {"graph_bytes", rep.graph_bytes},
+                 {"denoiser_bytes", rep.denoiser_bytes},
+                 {"schedule_bytes", rep.schedule_bytes},
+                 {"golden_bytes", rep.golden_bytes},
+                 {"tdr_int8_max_abs_error", rounded(rep.tdr_max_abs_error, 5)},
+                 {"denoiser_int8_max_abs_error", rounded(rep.denoiser_max_abs_error, 5)},
+                 {"vertices", in.graph.vertex_count()},
+                 {"alpha", rounded(in.graph.alpha, 1)},
+                 {"env_steps_per_tdr_unit", rounded(m.env_steps_per_tdr_unit, 3)},
+                 {"segment_env_steps_per_tdr_unit", rounded(m.segment_env_steps_per_tdr_unit, 3)}});
   if (!rep.denoiser_calibration.empty()) {
     std::fprintf(stderr, "calibration search: tdr %s\ncalibration search: denoiser %s\n",
                  rep.tdr_calibration.c_str(), rep.denoiser_calibration.c_str());
@@ -976,20 +1015,22 @@ int run_distill(int argc, char** argv) {
     std::fprintf(stderr, "distill: %s\n", err.c_str());
     return 1;
   }
-  std::ofstream f(a.get("out"), std::ios::binary);
-  f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));
-  if (!f) {
-    std::fprintf(stderr, "distill: cannot write %s\n", a.get("out").c_str());
+  const std::string write_error = host::write_file_atomically(a.get("out"), out.data(), out.size());
+  if (!write_error.empty()) {
+    std::fprintf(stderr, "distill: %s\n", write_error.c_str());
     return 1;
   }
-  std::string ts;
-  for (uint32_t t : result.timesteps) ts += (ts.empty() ? "" : ",") + std::to_string(t);
-  std::printf(
-      "{\"command\":\"distill\",\"env\":\"%s\",\"steps\":%zu,\"timesteps\":[%s],\"guidance_folded\":true,"
-      "\"train_steps\":%u,\"seconds\":%.1f,\"bytes\":%zu,\"denoiser_int8_max_abs_error\":%.5f,"
-      "\"parity_bound\":%.5f,\"calibration\":\"%s\"}\n",
-      pack.meta().env, result.timesteps.size(), ts.c_str(), result.student.train_steps, result.seconds,
-      rep.total_bytes, rep.denoiser_max_abs_error, bound, calibration.c_str());
+  print_summary({{"command", "distill"},
+                 {"env", pack.meta().env},
+                 {"steps", result.timesteps.size()},
+                 {"timesteps", result.timesteps},
+                 {"guidance_folded", true},
+                 {"train_steps", result.student.train_steps},
+                 {"seconds", rounded(result.seconds, 1)},
+                 {"bytes", rep.total_bytes},
+                 {"denoiser_int8_max_abs_error", rounded(rep.denoiser_max_abs_error, 5)},
+                 {"parity_bound", rounded(bound, 5)},
+                 {"calibration", calibration}});
   if (parity_miss) {
     std::fprintf(stderr,
                  "distill: %s misses the int8 parity bound: written for measurement only, not to ship\n",

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
+#include "xd/host/atomic_file.h"
+#include "xd/host/file_reader.h"
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
 
@@ -167,18 +167,14 @@ std::string save_float_net(const std::string& path, const FloatNet& net) {
       w.add_section(kSectionGolden, golden.data(), golden.size()) != Status::kOk || w.finish(&total) != Status::kOk) {
     return "save_float_net: blob writer failed";
   }
-  const std::string tmp = path + ".tmp";
-  std::ofstream f(tmp, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(total));
-  f.close();
-  if (!f || std::rename(tmp.c_str(), path.c_str()) != 0) return "save_float_net: cannot write " + path;
-  return "";
+  const std::string write_error = host::write_file_atomically(path, out.data(), total);
+  return write_error.empty() ? "" : "save_float_net: " + write_error;
 }
 
 std::string load_float_net(const std::string& path, FloatNet* net) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return "cannot open " + path;
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes;
+  const std::string read_error = host::read_whole_file(path, host::kMaxPackFileBytes, &bytes);
+  if (!read_error.empty()) return read_error;
   BlobReader blob;
   if (blob.open(ByteSpan(bytes.data(), bytes.size()), kFileMagic, kFileVersion) != Status::kOk) {
     return path + ": not a valid float net file: " + blob.error().message;

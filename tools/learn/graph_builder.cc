@@ -213,9 +213,9 @@ uint64_t graph_hash(const Graph& g) {
 }  // namespace xd::learn
 
 #include <cstring>
-#include <fstream>
-#include <iterator>
 
+#include "xd/host/atomic_file.h"
+#include "xd/host/file_reader.h"
 #include "xd/rtcore/blob.h"
 #include "xd/rtcore/byte_reader.h"
 
@@ -248,15 +248,14 @@ std::string save_graph(const std::string& path, const Graph& g) {
   if (w.add_section(kGraphFileSection, b.data(), b.size()) != Status::kOk || w.finish(&total) != Status::kOk) {
     return "save_graph: blob writer failed";
   }
-  std::ofstream f(path, std::ios::binary);
-  f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(total));
-  return f ? "" : "save_graph: cannot write " + path;
+  const std::string write_error = host::write_file_atomically(path, out.data(), total);
+  return write_error.empty() ? "" : "save_graph: " + write_error;
 }
 
 std::string load_graph(const std::string& path, Graph* out) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return "cannot open " + path;
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes;
+  const std::string read_error = host::read_whole_file(path, host::kMaxPackFileBytes, &bytes);
+  if (!read_error.empty()) return read_error;
   BlobReader blob;
   ByteSpan s;
   if (blob.open(ByteSpan(bytes.data(), bytes.size()), kGraphFileMagic, 1) != Status::kOk ||

@@ -15,6 +15,7 @@
 
 #include "data_parallel_group.h"
 #include "schedule.h"
+#include "xd/host/atomic_file.h"
 #include "xd/sim/maze_layout.h"
 #include "xd/planners/denoiser_layout.h"
 #include "xd/planners/pack_format.h"
@@ -495,6 +496,16 @@ bool polyline_enters_wall(const sim::MazeLayout& maze, const float* knots, uint3
   return false;
 }
 
+// Probe pairs are real states this many steps apart, in one episode.
+constexpr uint32_t kProbeSpanSteps = dl::kSegmentEnvSteps - dl::kKnotStrideEnvSteps;  // 156
+
+bool has_probe_span(const sim::Dataset& data) {
+  for (size_t ep = 0; ep < data.episodes(); ++ep) {
+    if (data.episode_end(ep) - data.episode_begin(ep) > kProbeSpanSteps) return true;
+  }
+  return false;
+}
+
 struct ProbePair {
   uint32_t start_row = 0;  // the goal is start_row + 156 in the same episode
   bool corner = false;     // the straight start -> goal line enters a wall
@@ -504,7 +515,7 @@ std::vector<ProbePair> draw_probe_pairs(const sim::Dataset& data, const sim::Maz
                                         uint32_t count) {
   std::vector<ProbePair> pairs;
   Pcg32 rng(4242, 5);
-  const uint32_t span = dl::kSegmentEnvSteps - dl::kKnotStrideEnvSteps;  // 156
+  const uint32_t span = kProbeSpanSteps;
   const uint32_t want_corner = count / 2, want_open = count - want_corner;
   uint32_t corners = 0, open = 0;
   for (uint32_t attempt = 0; attempt < 400000 && corners + open < count; ++attempt) {
@@ -616,11 +627,13 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
   }
   const torch::Tensor fx = rows_tensor(fixed.input, 2048), fy = rows_tensor(fixed.target, 2048),
                       fw = rows_tensor(fixed.weight, 2048);
-  std::FILE* tsv = std::fopen(opt.out_tsv.c_str(), "w");
-  if (tsv == nullptr) return "probe-denoiser: cannot write " + opt.out_tsv;
-  std::fprintf(tsv,
-               "arch\tparameters\tmflop_per_row\ttrain_s\tsteps\tfixed_loss\twall_all\twall_corner\tcorner_"
-               "pairs\tdata_wall\n");
+  // The whole TSV is rewritten atomically after every row: a probe stopped at any time leaves
+  // the rows measured so far, and a failed write stops it at once.
+  std::string tsv =
+      "arch\tparameters\tmflop_per_row\ttrain_s\tsteps\tfixed_loss\twall_all\twall_corner\tcorner_"
+      "pairs\tdata_wall\n";
+  std::string write_error = host::write_file_atomically(opt.out_tsv, tsv);
+  if (!write_error.empty()) return "probe-denoiser: " + write_error;
   const double params = count_parameters(*net);
   auto report = [&](double train_s, uint32_t steps) {
     double fixed_loss;
@@ -629,17 +642,19 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
       fixed_loss = ((fw * (ema->forward(fx) - fy).pow(2)).sum() / fw.sum()).template item<float>();
     }
     const ProbeScore s = probe_segments(ema, data, lim, *opt.maze, pairs, ac, emb);
-    std::fprintf(tsv, "%s\t%.0f\t%.2f\t%.1f\t%u\t%.5f\t%.4f\t%.4f\t%u\t%.4f\n", opt.arch.c_str(), params,
-                 flops_per_row * 1e-6, train_s, steps, fixed_loss, s.wall_all, s.wall_corner, s.corner_count,
-                 s.data_wall);
-    std::fflush(tsv);
+    char row[256];
+    std::snprintf(row, sizeof(row), "%s\t%.0f\t%.2f\t%.1f\t%u\t%.5f\t%.4f\t%.4f\t%u\t%.4f\n",
+                  opt.arch.c_str(), params, flops_per_row * 1e-6, train_s, steps, fixed_loss, s.wall_all,
+                  s.wall_corner, s.corner_count, s.data_wall);
+    tsv += row;
+    write_error = host::write_file_atomically(opt.out_tsv, tsv);
     std::printf("probe-denoiser %s: %.0f s %u steps fixed loss %.5f wall %.3f corner %.3f (data %.3f)\n",
                 opt.arch.c_str(), train_s, steps, fixed_loss, s.wall_all, s.wall_corner, s.data_wall);
     std::fflush(stdout);
   };
   double train_s = 0, next_eval = opt.eval_every_s;
   uint32_t step = 0, reported = 0;
-  for (; step < opt.common.steps && train_s < opt.seconds; ++step) {
+  for (; step < opt.common.steps && train_s < opt.seconds && write_error.empty(); ++step) {
     const auto t0 = std::chrono::steady_clock::now();
     denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
     polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);
@@ -650,9 +665,8 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
       next_eval += opt.eval_every_s;
     }
   }
-  if (reported != step) report(train_s, step);
-  std::fclose(tsv);
-  return "";
+  if (reported != step && write_error.empty()) report(train_s, step);
+  return write_error.empty() ? "" : "probe-denoiser: " + write_error;
 }
 
 }  // namespace
@@ -663,6 +677,10 @@ std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions&
     torch::manual_seed(opt.common.seed);
     if (opt.maze == nullptr || data.observation_dim != 2)
       return "probe-denoiser: needs a point-maze dataset and its maze";
+    if (!has_probe_span(data)) {
+      return "probe-denoiser: no episode of the dataset is longer than " + std::to_string(kProbeSpanSteps) +
+             " rows (the probe pairs' span)";
+    }
     const dl::Layout layout = dl::layout_for(data.observation_dim);
     if (opt.arch == "mlp") {
       FloatNet shape = make_residual_mlp_shape(layout.input_dim, opt.width, opt.blocks, layout.output_dim);

@@ -1,11 +1,14 @@
 // xdtool inspect FILE: validates any xdiffuser blob (planner pack, dataset) in full and
 // lists its sections. Exits 1 with the reason on a truncated or damaged file.
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.h"
+#include "xd/host/atomic_file.h"
 #include "xd/host/cli.h"
 #include "xd/host/file_reader.h"
 #include "xd/rtcore/blob.h"
@@ -124,7 +127,14 @@ int run_inspect(int argc, char** argv) {
   }
 #if defined(XD_TOOL_SIM)
   // An npz archive (OGBench's dataset format) is not a blob: the dataset reader checks it whole.
-  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == 'K') return inspect_npz(file, bytes);
+  if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] == 'K') {
+    if (graph_json != nullptr) {  // checked first: the listing must not look like success
+      std::fprintf(stderr, "inspect: %s is an npz dataset, not a planner pack: no graph for --graph-json\n",
+                   file);
+      return 1;
+    }
+    return inspect_npz(file, bytes);
+  }
 #endif
   if (bytes.size() < kBlobHeaderBytes) {
     std::fprintf(stderr, "inspect: %s: truncated: %zu bytes, shorter than the %zu-byte header\n", file,
@@ -176,24 +186,23 @@ int run_inspect(int argc, char** argv) {
       std::fprintf(stderr, "inspect: %s is not a planner pack: no graph to write\n", file);
       return 1;
     }
-    std::ofstream out(graph_json);
     const planners::GraphView& g = pack.graph();
-    out << "{\"vertices\": [";
+    // float as the number type: coordinates as the shortest text that reads back the same.
+    using FloatJson = nlohmann::basic_json<nlohmann::ordered_map, std::vector, std::string, bool,
+                                           std::int64_t, std::uint64_t, float>;
+    FloatJson vertices = FloatJson::array(), edges = FloatJson::array();
     for (uint32_t v = 0; v < g.vertex_count; ++v) {
-      out << (v ? ", " : "") << "[" << g.state(v)[0] << ", " << (g.state_dim > 1 ? g.state(v)[1] : 0.0f) << "]";
-    }
-    out << "], \"edges\": [";
-    bool first = true;
-    for (uint32_t v = 0; v < g.vertex_count; ++v) {
+      vertices.push_back({g.state(v)[0], g.state_dim > 1 ? g.state(v)[1] : 0.0f});
       for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) {
-        if (g.neighbors[e] <= v) continue;  // undirected: each edge once
-        out << (first ? "" : ", ") << "[" << v << ", " << g.neighbors[e] << "]";
-        first = false;
+        if (g.neighbors[e] > v) edges.push_back({v, g.neighbors[e]});  // undirected: each edge once
       }
     }
-    out << "]}\n";
-    if (!out) {
-      std::fprintf(stderr, "inspect: cannot write %s\n", graph_json);
+    FloatJson graph;
+    graph["vertices"] = std::move(vertices);
+    graph["edges"] = std::move(edges);
+    const std::string why = host::write_file_atomically(graph_json, graph.dump() + "\n");
+    if (!why.empty()) {
+      std::fprintf(stderr, "inspect: %s\n", why.c_str());
       return 1;
     }
     std::printf("wrote the graph (%u vertices) to %s\n", g.vertex_count, graph_json);
