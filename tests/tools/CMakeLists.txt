@@ -49,6 +49,16 @@ if(TARGET xdtool AND TARGET xdiffuserd AND TARGET xd_vehicle_sim AND EXISTS ${PR
   set_tests_properties(integer_options PROPERTIES LABELS "tools" TIMEOUT 120)
 endif()
 
+# The tools' outputs (atomic, checked, valid JSON) and the inputs that were ignored or crashed.
+if(TARGET xdtool AND TARGET xdiffuserd AND EXISTS ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp
+   AND EXISTS ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
+  add_test(NAME host_outputs
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/host_outputs_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:xdiffuserd>
+            ${PROJECT_SOURCE_DIR}/packs/pointmaze-medium-stitch.xdp ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp
+            ${CMAKE_CURRENT_SOURCE_DIR}/inputs/mission-for-another-graph.xdim)
+  set_tests_properties(host_outputs PROPERTIES LABELS "tools" TIMEOUT 600)
+endif()
+
 # The operator tools: `xdtool can encode | decode` (docs/can-protocol.md).
 if(TARGET xdtool)
   add_test(NAME can_operator_tools

@@ -110,8 +110,13 @@ for command in gen-data plot demo inspect tour mission "eval --agents 2" train-t
   expect 0 "Usage:" "$command --help" -- "$xdtool" $command --help
 done
 "$xdtool" eval --pack "$pack" --tasks --episodes 1 --seeds 1 --quiet --json "$work/e.json" >/dev/null 2>&1
-if grep -q '"episodes_detail"' "$work/e.json" && grep -q '"first_outcomes": {"exact": 5}' "$work/e.json" &&
-   grep -q '"plan_hash": "[0-9a-f]\{16\}"' "$work/e.json"; then
+if python3 - "$work/e.json" <<'PY'
+import json, re, sys
+j = json.load(open(sys.argv[1]))
+assert j["first_outcomes"] == {"exact": 5} and len(j["episodes_detail"]) == 5
+assert all(re.fullmatch("[0-9a-f]{16}", e["plan_hash"]) for e in j["episodes_detail"])
+PY
+then
   echo "PASS eval JSON has per-outcome counts and episodes_detail"
 else
   echo "FAIL eval JSON lacks per-outcome counts or episodes_detail"; fails=1
