@@ -140,15 +140,14 @@ void add_car_footprints(const std::vector<float>& executed_car, sim::PlotScene* 
   }
 }
 
-
 // What one run is: the planner, the world, the problems and the episode settings, prepared and
 // checked from the options by run_eval.
 struct EvalRun {
   const EvalOptions& opt;
   eval::LoadedPlanner& loaded;
-  const sim::WallMap& layout;           // the point's world (the pack's maze or the user's map)
-  const sim::MazeLayout& maze_layout;   // the car's world
-  const sim::ProblemFile& file;         // the problems unless --tasks
+  const sim::WallMap& layout;          // the point's world (the pack's maze or the user's map)
+  const sim::MazeLayout& maze_layout;  // the car's world
+  const sim::ProblemFile& file;        // the problems unless --tasks
   eval::EpisodeConfig& ec;
   bool car = false;
   eval::CarPlanShape car_shape = eval::CarPlanShape::kAsPlanned;
@@ -208,8 +207,8 @@ eval::EvalSummary summarize(const EvalRun& run, const std::vector<eval::Episode>
   const eval::OptimalSteps optimum(run.layout);
   const planners::CarModel car_model;
   const eval::OptimalStepsOf optimal_steps = [&](const sim::Problem& p) {
-    return run.car ? sim::car_optimal_steps(run.maze_layout, car_model, {p.start.x, p.start.y, p.start_heading_rad},
-                                            p.goal.x, p.goal.y)
+    return run.car ? sim::car_optimal_steps(run.maze_layout, car_model,
+                                            {p.start.x, p.start.y, p.start_heading_rad}, p.goal.x, p.goal.y)
                    : optimum.steps(p.start, p.goal);
   };
   return eval::aggregate(runs, run.opt.seeds, run.per_seed, optimal_steps);
@@ -218,10 +217,11 @@ eval::EvalSummary summarize(const EvalRun& run, const std::vector<eval::Episode>
 // Report, as text on stdout.
 void print_report(const EvalRun& run, const eval::EvalSummary& s, const sim::LoadedMap& map) {
   const EvalOptions& opt = run.opt;
-  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%llu\n", opt.pack.c_str(), run.method_label,
-              opt.sampler.precision.c_str(), static_cast<unsigned long long>(s.seeds),
+  std::printf("eval %s  method=%s precision=%s  seeds=%llu episodes=%llu\n", opt.pack.c_str(),
+              run.method_label, opt.sampler.precision.c_str(), static_cast<unsigned long long>(s.seeds),
               static_cast<unsigned long long>(s.episodes));
-  if (!opt.map.empty()) std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
+  if (!opt.map.empty())
+    std::printf("  map              %s: %s\n", opt.map.c_str(), sim::describe_map(map).c_str());
   std::printf("  success          %.1f%% +- %.1f (over seeds)\n", 100 * s.success_mean_over_seeds,
               100 * s.success_std_over_seeds);
   for (const auto& [task, t] : s.per_task) {
@@ -239,8 +239,8 @@ void print_report(const EvalRun& run, const eval::EvalSummary& s, const sim::Loa
   std::printf(
       "  route blocks     %llu added (replans of a vehicle stuck at its plan's start; --route-blocks %s)\n",
       static_cast<unsigned long long>(s.route_blocks_added), opt.route_blocks.c_str());
-  std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n", s.first_route_cost_mean,
-              s.first_segments_mean);
+  std::printf("  first plans      route cost %.1f TDR units, %.2f segments (means)\n",
+              s.first_route_cost_mean, s.first_segments_mean);
   std::printf("  deadline misses  %llu (> %llu ms)\n", static_cast<unsigned long long>(s.deadline_misses),
               static_cast<unsigned long long>(opt.deadline_ms));
   if (run.car) {
@@ -248,10 +248,12 @@ void print_report(const EvalRun& run, const eval::EvalSummary& s, const sim::Loa
                 static_cast<unsigned long long>(s.contact_episodes),
                 static_cast<unsigned long long>(s.contact_successful_episodes));
     std::printf("  reversing        %.1f%% of env steps\n", 100 * s.reversing_share);
-    std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n", 100 * s.sharp_plan_knot_share,
-                eval::kCarMinTurningRadius_m, static_cast<unsigned long long>(s.plan_knots));
+    std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n",
+                100 * s.sharp_plan_knot_share, eval::kCarMinTurningRadius_m,
+                static_cast<unsigned long long>(s.plan_knots));
   }
-  std::printf("  heap allocations inside plan(): %llu\n", static_cast<unsigned long long>(s.heap_allocations));
+  std::printf("  heap allocations inside plan(): %llu\n",
+              static_cast<unsigned long long>(s.heap_allocations));
   std::printf("  arena            %zu bytes (high water %zu)\n", run.loaded.arena->capacity_bytes(),
               run.loaded.arena->high_water_bytes());
   for (const auto& [name, count] : s.first_outcomes) {
@@ -387,8 +389,7 @@ int run_eval(int argc, char** argv) {
   } else {
     (void)eval::parse_method(opt.method.c_str(), &method);
   }
-  const uint64_t episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps,
-                 segments = opt.segments;
+  const uint64_t episodes = opt.episodes, ddim_steps = opt.sampler.ddim_steps, segments = opt.segments;
   const uint64_t deadline_ms = opt.deadline_ms;
   const uint64_t candidates =
       opt.sampler.candidates_or_default(method == planners::Method::kCompositionalDiffusion);
@@ -526,7 +527,8 @@ int run_eval(int argc, char** argv) {
     const std::filesystem::path parent = std::filesystem::path(opt.json).parent_path();
     std::error_code dir_error;
     if (!parent.empty()) std::filesystem::create_directories(parent, dir_error);  // else the write says why
-    const std::string why = host::write_file_atomically(opt.json, eval::json_text(report_json(run, summary, runs)));
+    const std::string why =
+        host::write_file_atomically(opt.json, eval::json_text(report_json(run, summary, runs)));
     if (!why.empty()) {
       std::fprintf(stderr, "eval: %s\n", why.c_str());
       status = 1;

@@ -18,7 +18,9 @@ class AtomicOutputFile {
  public:
   bool open(const std::string& path, std::string* error) { return ok(file_.open(path), error); }
   // Once, after open(); false with *error (and the temporary removed) on a failed write.
-  bool commit(const void* data, size_t size, std::string* error) { return ok(file_.commit(data, size), error); }
+  bool commit(const void* data, size_t size, std::string* error) {
+    return ok(file_.commit(data, size), error);
+  }
   bool commit(const std::string& text, std::string* error) { return commit(text.data(), text.size(), error); }
   const std::string& path() const { return file_.path(); }
 
@@ -32,7 +34,8 @@ class AtomicOutputFile {
 };
 
 // open() then commit() in one call.
-inline bool write_file_atomically(const std::string& path, const void* data, size_t size, std::string* error) {
+inline bool write_file_atomically(const std::string& path, const void* data, size_t size,
+                                  std::string* error) {
   AtomicOutputFile file;
   return file.open(path, error) && file.commit(data, size, error);
 }
