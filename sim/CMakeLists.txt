@@ -81,7 +81,7 @@ if(XD_BUILD_HOST)
     src/drone/drone_svg.cc
     src/drone/drone_vehicle.cc)
   xd_target_defaults(xd_drone_sim)
-  target_link_libraries(xd_drone_sim PUBLIC xd_sim xd_sim_io xd_rtcore PRIVATE ccd)
+  target_link_libraries(xd_drone_sim PUBLIC xd_sim xd_sim_io xd_rtcore PRIVATE ccd xd_host)
 endif()
 
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

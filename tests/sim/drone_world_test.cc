@@ -79,6 +79,20 @@ TEST(Bridge, OffRoundTripAndObjWritten) {
   EXPECT_EQ(read_off(off, &back, &error), Status::kCorrupt);
 }
 
+// GIVEN the bridge files of gen-data-drone WHEN a write fails THEN the reason comes back (the
+// stdio writer did not check each write) and a missing directory is named.
+TEST(Bridge, AFailedWriteOfItsFilesIsReported) {
+  Bridge b;
+  ASSERT_EQ(generate_bridge(BridgeParams{5}, &b), Status::kOk);
+  std::string error;
+  EXPECT_EQ(write_off(b.mesh, "/dev/full", &error), Status::kIoError);
+  EXPECT_NE(error.find("/dev/full: cannot write"), std::string::npos) << error;
+  EXPECT_EQ(write_obj(b.mesh, "/dev/full", &error), Status::kIoError);
+  const std::string missing = ::testing::TempDir() + "no-such-dir/b.parts";
+  EXPECT_EQ(write_parts(b.parts, missing, &error), Status::kIoError);
+  EXPECT_NE(error.find("cannot create a temporary file beside it"), std::string::npos) << error;
+}
+
 TEST(Collider, SphereAgainstTheDeckTopSurface) {
   Bridge b;
   ASSERT_EQ(generate_bridge(BridgeParams{2}, &b), Status::kOk);

@@ -2,9 +2,13 @@
 #include "xd/sim/bridge.h"
 
 #include <math.h>
+#include <stdarg.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <string>
 
+#include "xd/host/atomic_file.h"
 #include "xd/rtcore/random.h"
 
 namespace xd::sim {
@@ -76,6 +80,24 @@ void append_part_mesh(const ConvexPart& part, uint32_t part_index, float cell_m,
 
 Status fail_io(const std::string& path, const char* what, std::string* error) {
   if (error != nullptr) *error = path + ": " + what;
+  return Status::kIoError;
+}
+
+// printf into a growing text (the numbers of one line at most: 256 bytes are plenty).
+__attribute__((format(printf, 2, 3))) void appendf(std::string* text, const char* format, ...) {
+  char line[256];
+  va_list args;
+  va_start(args, format);
+  const int n = std::vsnprintf(line, sizeof(line), format, args);
+  va_end(args);
+  if (n > 0) text->append(line, std::min(static_cast<size_t>(n), sizeof(line) - 1));
+}
+
+// The whole text, atomically (host/atomic_file.h); the reason on failure.
+Status write_text(const std::string& path, const std::string& text, std::string* error) {
+  const std::string why = host::write_file_atomically(path, text);
+  if (why.empty()) return Status::kOk;
+  if (error != nullptr) *error = why;
   return Status::kIoError;
 }
 
@@ -187,22 +209,20 @@ bool vertex_inside_other_part(const Bridge& bridge, uint32_t v, float margin_m) 
 }
 
 Status write_off(const TriangleMesh& mesh, const std::string& path, std::string* error) {
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return fail_io(path, "cannot open for writing", error);
-  std::fprintf(f, "OFF\n%zu %zu 0\n", mesh.vertices.size(), mesh.triangles.size());
-  for (const Vec3& v : mesh.vertices) std::fprintf(f, "%.6g %.6g %.6g\n", v.x, v.y, v.z);
-  for (const auto& t : mesh.triangles) std::fprintf(f, "3 %u %u %u\n", t[0], t[1], t[2]);
-  return std::fclose(f) == 0 ? Status::kOk : fail_io(path, "write failed", error);
+  std::string text;
+  appendf(&text, "OFF\n%zu %zu 0\n", mesh.vertices.size(), mesh.triangles.size());
+  for (const Vec3& v : mesh.vertices) appendf(&text, "%.6g %.6g %.6g\n", v.x, v.y, v.z);
+  for (const auto& t : mesh.triangles) appendf(&text, "3 %u %u %u\n", t[0], t[1], t[2]);
+  return write_text(path, text, error);
 }
 
 Status write_obj(const TriangleMesh& mesh, const std::string& path, std::string* error) {
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return fail_io(path, "cannot open for writing", error);
-  std::fprintf(f, "# xdiffuser procedural bridge: %zu vertices, %zu triangles\n", mesh.vertices.size(),
-               mesh.triangles.size());
-  for (const Vec3& v : mesh.vertices) std::fprintf(f, "v %.6g %.6g %.6g\n", v.x, v.y, v.z);
-  for (const auto& t : mesh.triangles) std::fprintf(f, "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
-  return std::fclose(f) == 0 ? Status::kOk : fail_io(path, "write failed", error);
+  std::string text;
+  appendf(&text, "# xdiffuser procedural bridge: %zu vertices, %zu triangles\n", mesh.vertices.size(),
+          mesh.triangles.size());
+  for (const Vec3& v : mesh.vertices) appendf(&text, "v %.6g %.6g %.6g\n", v.x, v.y, v.z);
+  for (const auto& t : mesh.triangles) appendf(&text, "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
+  return write_text(path, text, error);
 }
 
 Status read_off(const std::string& path, TriangleMesh* out, std::string* error) {
@@ -234,15 +254,13 @@ Status read_off(const std::string& path, TriangleMesh* out, std::string* error) 
 }
 
 Status write_parts(const std::vector<ConvexPart>& parts, const std::string& path, std::string* error) {
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) return fail_io(path, "cannot open for writing", error);
-  std::fprintf(f, "# oriented boxes: kind center(3) axis0(3) axis1(3) axis2(3) half_extent(3), metres\n");
+  std::string text = "# oriented boxes: kind center(3) axis0(3) axis1(3) axis2(3) half_extent(3), metres\n";
   for (const ConvexPart& p : parts) {
-    std::fprintf(f, "%s %.6g %.6g %.6g", p.kind, p.center.x, p.center.y, p.center.z);
-    for (const Vec3& a : p.axes) std::fprintf(f, "  %.6g %.6g %.6g", a.x, a.y, a.z);
-    std::fprintf(f, "  %.6g %.6g %.6g\n", p.half_extent_m.x, p.half_extent_m.y, p.half_extent_m.z);
+    appendf(&text, "%s %.6g %.6g %.6g", p.kind, p.center.x, p.center.y, p.center.z);
+    for (const Vec3& a : p.axes) appendf(&text, "  %.6g %.6g %.6g", a.x, a.y, a.z);
+    appendf(&text, "  %.6g %.6g %.6g\n", p.half_extent_m.x, p.half_extent_m.y, p.half_extent_m.z);
   }
-  return std::fclose(f) == 0 ? Status::kOk : fail_io(path, "write failed", error);
+  return write_text(path, text, error);
 }
 
 }  // namespace xd::sim
