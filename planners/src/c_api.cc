@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <new>
+#include <type_traits>
 
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/hash.h"
@@ -93,13 +94,16 @@ bool to_cpp(const xd_planner_config* c, P::PlannerConfig* out) {
   return true;
 }
 
-// A C enum field of the request, as the fixed-width integer it is stored in.
+// A C enum field of the request, read as the integer type the compiler stores it in (int on
+// the host ABIs; the smallest type that fits on arm-none-eabi, whose enums are short), so that
+// a value outside the enumerators is seen as it is instead of being loaded as the enum type.
 template <typename Enum>
 int32_t enum_field(const Enum* field) {
-  static_assert(sizeof(Enum) == sizeof(int32_t), "C enums are int-sized on the supported ABIs");
-  int32_t value = 0;
+  using Stored = std::underlying_type_t<Enum>;
+  static_assert(sizeof(Stored) <= sizeof(int32_t), "a C enum is at most int-sized");
+  Stored value = 0;
   memcpy(&value, field, sizeof(value));
-  return value;
+  return static_cast<int32_t>(value);
 }
 
 bool pack_span(const void* pack, size_t pack_bytes, xd::ByteSpan* out) {
