@@ -9,7 +9,8 @@ add_library(xd_learn STATIC
   schedule.cc
   graph_builder.cc
   learn_data.cc
-  pack_writer.cc)
+  pack_writer.cc
+  pack_export.cc)
 xd_target_defaults(xd_learn)
 target_include_directories(xd_learn PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # sim/ only for the Dataset struct (header-only): the learners never see a maze map.

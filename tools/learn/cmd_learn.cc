@@ -18,6 +18,7 @@
 #include "graph_builder.h"
 #include "learn_data.h"
 #include "local_ranks.h"
+#include "pack_export.h"
 #include "pack_writer.h"
 #include "quantizer.h"
 #include "schedule.h"
@@ -286,71 +287,6 @@ std::string net_from_pack(const std::string& path, uint32_t section, FloatNet* n
   return "";
 }
 
-// ||phi(a) - phi(b)|| for two raw dataset rows.
-double tdr_distance(const FloatNet& phi, const learn::Limits& lim, const float* a, const float* b) {
-  const size_t dim = lim.min.size();
-  std::vector<float> rows(2 * dim), z(2 * static_cast<size_t>(phi.output_dim()));
-  learn::normalize_row(lim, a, &rows[0]);
-  learn::normalize_row(lim, b, &rows[dim]);
-  phi.forward(rows.data(), 2, z.data());
-  double d2 = 0;
-  for (uint32_t k = 0; k < phi.output_dim(); ++k) d2 += std::pow(z[k] - z[phi.output_dim() + k], 2);
-  return std::sqrt(d2);
-}
-
-// Rank correlation of TDR distance with in-episode step gaps on held-out episodes (no map).
-double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout, uint32_t max_gap) {
-  const learn::Limits lim = learn::compute_limits(data);
-  const uint32_t first = learn::train_episode_count(data, holdout);
-  Pcg32 rng(99, 3);
-  std::vector<double> tdr, gap;
-  for (int n = 0; n < 4000 && first < data.episodes(); ++n) {
-    const uint32_t ep = first + rng.bounded(static_cast<uint32_t>(data.episodes() - first));
-    const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
-    if (e - b < 2) continue;
-    const uint32_t i = b + rng.bounded(e - b - 1);
-    const uint32_t j = i + 1 + rng.bounded(std::min(max_gap, e - i - 1));
-    tdr.push_back(tdr_distance(phi, lim, data.observation(i), data.observation(j)));
-    gap.push_back(j - i);
-  }
-  return tdr.size() > 2 ? learn::spearman(tdr, gap) : 0.0;
-}
-
-// The paces of plans in env steps per TDR unit, from data and phi only (no map), over
-// in-episode state pairs: `direct` is a low percentile (--pace-percentile, default 2) of step
-// gap over TDR distance for gaps of 8..48 steps (the scale of graph edges). The TDR learns the shortest
-// temporal distance the data supports (expectile), so the data's most direct motions show how many env steps
-// one TDR unit takes at full speed: the execution pace. `segment` is the median of stride over TDR distance
-// for pairs one segment stride (104 steps) apart: how fast the data, and so the denoiser trained on it,
-// crosses a segment; the adaptive horizon sizes K with it.
-struct Paces {
-  float direct = 0.0f, segment = 0.0f;
-};
-Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direct_quantile) {
-  const learn::Limits lim = learn::compute_limits(data);
-  Pcg32 rng(77, 9);
-  auto quantile = [&](uint32_t min_gap, uint32_t gap_range, double q) {
-    std::vector<double> ratio;
-    for (int n = 0; n < 20000 && ratio.size() < 4000; ++n) {
-      const uint32_t ep = rng.bounded(static_cast<uint32_t>(data.episodes()));
-      const uint32_t b = data.episode_begin(ep), e = data.episode_end(ep);
-      const uint32_t gap = min_gap + rng.bounded(gap_range);
-      if (e - b <= gap) continue;
-      const uint32_t i = b + rng.bounded(e - b - gap);
-      const double d = tdr_distance(phi, lim, data.observation(i), data.observation(i + gap));
-      if (d > 1e-3) ratio.push_back(gap / d);
-    }
-    if (ratio.empty()) return 0.0f;
-    const size_t k = static_cast<size_t>(q * static_cast<double>(ratio.size()));
-    std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(k), ratio.end());
-    return ratio[k] > 0.0 && ratio[k] <= 100.0 ? static_cast<float>(ratio[k]) : 0.0f;
-  };
-  Paces p;
-  p.direct = quantile(8, 41, direct_quantile);
-  p.segment = quantile(dl::kStrideEnvSteps, 1, 0.5);
-  return p;
-}
-
 }  // namespace
 
 int run_train_tdr(int argc, char** argv) {
@@ -398,7 +334,7 @@ int run_train_tdr(int argc, char** argv) {
     std::fprintf(stderr, "train-tdr: %s\n", saved.c_str());
     return 1;
   }
-  const double rho = heldout_rank_correlation(data, phi, o.holdout_share, 100);
+  const double rho = learn::heldout_rank_correlation(data, phi, o.holdout_share, 100);
   std::printf("{\"command\":\"train-tdr\",\"env\":\"%s\",\"steps\":%u,\"seconds\":%.1f,"
               "\"heldout_spearman_step_gap\":%.4f}\n",
               data.env.c_str(), phi.train_steps, seconds_since(t0), rho);
@@ -726,83 +662,23 @@ int run_export(int argc, char** argv) {
     std::fprintf(stderr, "export: %s\n", err.c_str());
     return 1;
   }
-  const std::string env = a.get("env", data.env);
-  if (env.empty() || env.size() >= planners::kEnvNameBytes) {
-    std::fprintf(stderr, "export: env name must be 1..%u characters\n", planners::kEnvNameBytes - 1);
-    return 1;
-  }
-  const learn::Limits lim = learn::compute_limits(data);
-  if (data.observation_dim > planners::kMaxStateDim) {
-    std::fprintf(stderr, "export: state dim over %u\n", planners::kMaxStateDim);
-    return 1;
-  }
-  planners::PackMeta& m = in.meta;
-  std::memcpy(m.env, env.c_str(), env.size() + 1);
-  m.state_dim = data.observation_dim;
-  m.action_dim = data.action_dim;
-  m.tdr_dim = in.tdr.output_dim();
-  m.segment_env_steps = dl::kSegmentEnvSteps;
-  m.overlap_env_steps = dl::kOverlapEnvSteps;
-  m.knot_stride_env_steps = dl::kKnotStrideEnvSteps;
-  m.segment_knots = dl::kSegmentKnots;
-  m.overlap_knots = dl::kOverlapKnots;
-  uint32_t k_default = 8;
-  if (env.find("medium") != std::string::npos) k_default = 3;
-  if (env.find("large") != std::string::npos) k_default = 6;
-  m.default_segments_k = static_cast<uint32_t>(a.num("segments", k_default));
-  m.diffusion_steps_t = dl::kDiffusionSteps;
-  m.default_ddim_steps = static_cast<uint32_t>(a.num("ddim", 20));
-  m.time_embed_dim = dl::kTimeEmbedDim;
-  m.graph_k = in.graph.knn_k;
-  m.graph_alpha = in.graph.alpha;
-  m.cfg_weight = dl::kCfgWeight;
-  m.tdr_train_steps = in.tdr.train_steps;
-  m.denoiser_train_steps = in.denoiser.train_steps;
-  const Paces paces =
-      measured_paces(data, in.tdr, std::clamp(a.num("pace-percentile", 2.0), 0.0, 50.0) / 100.0);
-  m.env_steps_per_tdr_unit = paces.direct;
-  m.segment_env_steps_per_tdr_unit = paces.segment;
-  for (uint32_t d = 0; d < m.state_dim; ++d) {
-    m.norm_min[d] = lim.min[d];
-    m.norm_max[d] = lim.max[d];
-  }
-  in.alphas_cumprod = learn::cosine_alphas_cumprod(dl::kDiffusionSteps);
-  in.time_embedding = learn::sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
-  // Calibration: 4096 normalised states for phi, 2048 training-distribution rows for the denoiser.
-  Pcg32 rng(2024, 5);
-  Gaussian gauss;
-  in.tdr_calibration.resize(4096ull * data.observation_dim);
-  for (uint32_t r = 0; r < 4096; ++r) {
-    const uint32_t row = rng.bounded(static_cast<uint32_t>(data.rows()));
-    learn::normalize_row(lim, data.observation(row), &in.tdr_calibration[static_cast<size_t>(r) * data.observation_dim]);
-  }
-  learn::DenoiserBatch batch;
-  learn::sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod, in.time_embedding,
-                               2048, rng, gauss, &batch);
-  in.denoiser_calibration = batch.input;
-  if (a.has("calibration-search")) {
-    // Held-out rows from another stream: neither the calibration rows nor the golden rows.
-    Pcg32 holdout_rng(2024, 6);
-    in.tdr_holdout.resize(2048ull * data.observation_dim);
-    for (uint32_t r = 0; r < 2048; ++r) {
-      const uint32_t row = holdout_rng.bounded(static_cast<uint32_t>(data.rows()));
-      learn::normalize_row(lim, data.observation(row),
-                           &in.tdr_holdout[static_cast<size_t>(r) * data.observation_dim]);
-    }
-    learn::DenoiserBatch holdout;
-    learn::sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod,
-                                 in.time_embedding, 2048, holdout_rng, gauss, &holdout);
-    in.denoiser_holdout = holdout.input;
-  }
-  in.float_weights = a.has("float-weights");
-  in.activation_percentile = a.num("activation-percentile", 99.999);
+  learn::ExportSettings settings;
+  settings.env = a.get("env", data.env);
+  settings.segments_k = static_cast<uint32_t>(a.num("segments", 0));
+  settings.ddim_steps = static_cast<uint32_t>(a.num("ddim", 20));
+  settings.float_weights = a.has("float-weights");
+  settings.activation_percentile = a.num("activation-percentile", 99.999);
+  settings.calibration_search = a.has("calibration-search");
+  settings.pace_percentile = a.num("pace-percentile", 2.0);
   std::vector<uint8_t> pack;
   learn::PackReport rep;
-  err = learn::build_pack(in, &pack, &rep);
+  planners::PackMeta m;
+  err = learn::export_pack(data, in.tdr, in.denoiser, in.graph, settings, &pack, &rep, &m);
   if (!err.empty()) {
     std::fprintf(stderr, "export: %s\n", err.c_str());
     return 1;
   }
+  const std::string& env = settings.env;
   std::ofstream f(a.get("out"), std::ios::binary);
   f.write(reinterpret_cast<const char*>(pack.data()), static_cast<std::streamsize>(pack.size()));
   if (!f) {

@@ -101,6 +101,11 @@ double scheduled_lr(const TrainCommon& c, uint32_t step) {
   return c.learning_rate * warm * (ratio + (1.0 - ratio) * 0.5 * (1.0 + std::cos(M_PI * progress)));
 }
 
+// The step a training call stops after: `steps`, or stop_at_step when it comes first.
+uint32_t training_end(const TrainCommon& c) {
+  return c.stop_at_step != 0 && c.stop_at_step < c.steps ? c.stop_at_step : c.steps;
+}
+
 void set_lr(torch::optim::Adam& adam, double lr) {
   for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
 }
@@ -347,7 +352,8 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       return -torch::sqrt(torch::clamp_min((a - b).pow(2).sum(-1), 1e-6));
     };
     StageTimes times(opt.common.stage_times);
-    for (uint32_t step = first; step < opt.common.steps; ++step) {
+    const uint32_t last = training_end(opt.common);
+    for (uint32_t step = first; step < last; ++step) {
       times.to(StageTimes::kBatch);
       sample_tdr_batch(data, lim, train_eps, bo, opt.common.batch, rng, gauss, &batch);
       const torch::Tensor s = rows_tensor(batch.s, opt.common.batch).narrow(0, shard_first, B);
@@ -390,7 +396,7 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       polyak(t1, n1, opt.polyak);
       polyak(t2, n2, opt.polyak);
       progress.step(step, loss_value);
-      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps)) {
+      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == last)) {
         ck.save(step + 1, {{"n1", &n1}, {"n2", &n2}, {"t1", &t1}, {"t2", &t2}}, adam);
       }
     }
@@ -398,7 +404,7 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     times.print("train-tdr", opt.common.steps - std::min(first, opt.common.steps));
     // phi = ensemble member 0 (GAS get_phi); golden rows from a fresh batch of states.
     n1->copy_to(&shape);
-    shape.train_steps = std::max(first, opt.common.steps);
+    shape.train_steps = std::max(first, last);
     sample_tdr_batch(data, lim, train_eps, bo, 16, rng, gauss, &batch);
     set_golden(n1, batch.s, 16, &shape);
     *phi_out = std::move(shape);
@@ -442,19 +448,20 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     DenoiserBatch batch;
     Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
     StageTimes times(opt.common.stage_times);
-    for (uint32_t step = first; step < opt.common.steps; ++step) {
+    const uint32_t last = training_end(opt.common);
+    for (uint32_t step = first; step < last; ++step) {
       const float loss = denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss,
                                        &batch, group.get(), &times);
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
-      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == opt.common.steps)) {
+      if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == last)) {
         ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
       }
     }
     times.to(StageTimes::kCount);
     times.print("train-denoiser", opt.common.steps - std::min(first, opt.common.steps));
     ema->copy_to(&shape);
-    shape.train_steps = std::max(first, opt.common.steps) + (opt.init != nullptr ? opt.init->train_steps : 0);
+    shape.train_steps = std::max(first, last) + (opt.init != nullptr ? opt.init->train_steps : 0);
     sample_denoiser_batch(data, lim, eps, ac, emb, 16, rng, gauss, &batch);
     set_golden(ema, batch.input, 16, &shape);
     *out = std::move(shape);

@@ -31,6 +31,11 @@ struct TrainCommon {
   // The rate is a function of the step index, so a resumed run follows the same curve.
   uint32_t warmup_steps = 0;
   float lr_final_ratio = 1.0f;
+  // Train in pieces: when non-zero (and below `steps`), stop after step stop_at_step with a
+  // checkpoint; the schedule still runs to `steps`, so resumed pieces follow the one curve
+  // (xdtool make-pack trains so, to watch its time budget between pieces). The result's
+  // train_steps is the step reached.
+  uint32_t stop_at_step = 0;
   // Data-parallel over several processes (data_parallel.h): `batch` is the global batch, each
   // rank computes its shard. Only rank 0 checkpoints; the caller writes outputs on rank 0 only.
   DataParallelOptions parallel;
