@@ -31,7 +31,7 @@ install(TARGETS xdtool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Areas of xdtool: each tools/<area>/CMakeLists.txt adds its sources with target_sources(xdtool ...)
 # and defines XD_TOOL_<AREA> on xdtool, which switches its entries on in commands.cc.
-foreach(area sim learn eval inspect)
+foreach(area sim learn eval inspect make_pack)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -74,3 +74,16 @@ endif()
 if(TARGET xd_eval)
   xd_add_test(car_eval_test SOURCES car_eval_test.cc LIBS xd_eval LABELS "sim;tools")
 endif()
+
+# `xdtool make-pack`'s budget and its run-state file (tools/make_pack).
+if(TARGET xd_make_pack)
+  xd_add_test(make_pack_budget_test SOURCES make_pack_budget_test.cc LIBS xd_make_pack LABELS "tools;learn")
+endif()
+
+# `xdtool make-pack` end to end on a tiny map with a tiny budget: the plumbing, the resume
+# paths and the refusals (docs/maps.md).
+if(TARGET xdtool AND TARGET xd_learn_torch AND TARGET xd_eval)
+  add_test(NAME make_pack
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_pack_test.sh $<TARGET_FILE:xdtool>)
+  set_tests_properties(make_pack PROPERTIES LABELS "tools;learn" TIMEOUT 900)
+endif()

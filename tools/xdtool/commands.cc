@@ -33,6 +33,9 @@ const Command kCommands[] = {
      run_eval},
     {"map", "check a user's map (ROS map_server YAML, MovingAI), write random problems, draw it", run_map},
 #endif
+#if defined(XD_TOOL_MAKE_PACK)
+    {"make-pack", "a user's map to a planner pack in one command, within a time budget", run_make_pack},
+#endif
     {"can", "operator tools: encode a mission command for cansend, decode a candump log", run_can},
     {"inspect", "validate an xdiffuser file (pack, dataset) and list its sections", run_inspect},
     {"bench", "benchmark the int8 kernels against the float path (GOP/s, ratios)", run_bench},

@@ -38,5 +38,7 @@ int run_eval(int argc, char** argv);
 int run_plan_bench(int argc, char** argv);
 int run_map(int argc, char** argv);
 int run_gen_data_map(int argc, char** argv);  // `gen-data --map`
+// tools/make_pack (XD_TOOL_MAKE_PACK): a user's map to a pack (learn and eval in one process)
+int run_make_pack(int argc, char** argv);
 
 }  // namespace xd::tool
