@@ -43,3 +43,7 @@ xd_add_fuzzer(fuzz_inspect_inputs SOURCES inspect_inputs_fuzz.cc LIBS xd_inspect
 xd_add_fuzzer(fuzz_map_reader SOURCES map_reader_fuzz.cc LIBS xd_map)
 # The MAVLink 2 stream parser (hal/mavlink.h), as a serial port or datagrams hand it bytes.
 xd_add_fuzzer(fuzz_mavlink_parser SOURCES mavlink_parser_fuzz.cc LIBS xd_mavlink)
+# make-pack's run-state file (tools/ is not in the fuzz build: its one reader is compiled in).
+xd_add_fuzzer(fuzz_make_pack_state SOURCES make_pack_state_fuzz.cc ${PROJECT_SOURCE_DIR}/tools/make_pack/run_state.cc
+              LIBS xd_host)
+target_include_directories(fuzz_make_pack_state PRIVATE ${PROJECT_SOURCE_DIR}/tools/make_pack)

@@ -75,6 +75,14 @@ kill -9 "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
 expect 0 "resuming after stage" "a killed run resumes" -- \
   "$xdtool" make-pack "${tiny[@]}" --minutes 3 --out "$work/killed.xdp" --run "$work/run2"
 [ -s "$work/killed.xdp" ] || { echo "FAIL kill: the resumed run wrote no pack"; fails=1; }
+# With the same step plan (the caps bind unless the machine is very slow), the killed and
+# resumed run made the same pack as the one never interrupted.
+plan() { grep -E '^(tdr_early_steps|tdr_steps|denoiser_steps) ' "$1/make-pack.state"; }
+if [ "$(plan "$work/run")" = "$(plan "$work/run2")" ]; then
+  cmp -s "$work/tiny.xdp" "$work/killed.xdp" || { echo "FAIL kill: the resumed run made another pack"; fails=1; }
+else
+  echo "NOTE kill: another step plan than the first run's (a slow machine): packs not compared"
+fi
 
 # Refusals: nothing written.
 expect 2 "not available on a user's map" "--vehicle car is refused" -- \

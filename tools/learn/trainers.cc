@@ -405,7 +405,10 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
     // phi = ensemble member 0 (GAS get_phi); golden rows from a fresh batch of states.
     n1->copy_to(&shape);
     shape.train_steps = std::max(first, last);
-    sample_tdr_batch(data, lim, train_eps, bo, 16, rng, gauss, &batch);
+    // Golden rows from a stream of their own: the same rows whether the run was resumed or not.
+    Pcg32 golden_rng(opt.common.seed, 17);
+    Gaussian golden_gauss;
+    sample_tdr_batch(data, lim, train_eps, bo, 16, golden_rng, golden_gauss, &batch);
     set_golden(n1, batch.s, 16, &shape);
     *phi_out = std::move(shape);
     return "";
@@ -462,7 +465,10 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     times.print("train-denoiser", opt.common.steps - std::min(first, opt.common.steps));
     ema->copy_to(&shape);
     shape.train_steps = std::max(first, last) + (opt.init != nullptr ? opt.init->train_steps : 0);
-    sample_denoiser_batch(data, lim, eps, ac, emb, 16, rng, gauss, &batch);
+    // Golden rows from a stream of their own: the same rows whether the run was resumed or not.
+    Pcg32 golden_rng(opt.common.seed, 19);
+    Gaussian golden_gauss;
+    sample_denoiser_batch(data, lim, eps, ac, emb, 16, golden_rng, golden_gauss, &batch);
     set_golden(ema, batch.input, 16, &shape);
     *out = std::move(shape);
     return "";
