@@ -82,6 +82,19 @@ TEST(MakePackBudget, FitTotalCutsATrainerBehindItsPlan) {
   EXPECT_EQ(fit_total(500, 400, 20.0, 100.0), 500u);
 }
 
+// GIVEN a trainer ahead of its plan WHEN asked how far it may go THEN it is raised to 90 % of
+// what fits, within its cap, only in the first half of its planned steps, never lowered.
+TEST(MakePackBudget, ExtendTotalRaisesATrainerAheadOfItsPlan) {
+  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 2000.0), 37000u);  // 1000 + 0.9 x 40000
+  EXPECT_EQ(extend_total(1000, 20000, 30000, 20.0, 2000.0), 30000u);   // the cap
+  EXPECT_EQ(extend_total(10000, 20000, 100000, 20.0, 2000.0), 20000u);  // half-way: no more raises
+  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 100.0), 20000u);   // behind: never lowered
+  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, -50.0), 20000u);
+  // A constant learning rate (the TDR) may raise at any point.
+  EXPECT_EQ(extend_total(1000, 1300, 4000, 20.0, 100.0, false), 2800u);  // 1000 + 0.9 x 2000
+  EXPECT_EQ(extend_total(1000, 1300, 4000, 20.0, 100.0, true), 1300u);
+}
+
 RunState sample_state() {
   RunState s;
   s.world_hash = 0xfedcba9876543210ull;

@@ -299,13 +299,27 @@ double probe_rate(const Trainers& t, bool tdr, uint32_t steps, std::string* erro
 
 // Trains in pieces of 1000 steps (the checkpoint interval, so that a resumed run continues
 // exactly where the pieces would have) up to *total, on the schedule of *total; before each
-// piece, cuts *total to what fits in the time left minus reserve_s. "" or the trainer's error.
-template <typename Train>
+// piece, cuts *total to what fits in the time left minus reserve_s, or (extend_cap > 0) raises
+// it up to extend_cap when the trainer runs ahead of its plan. After each piece,
+// after_piece(*total) records the progress. "" or the trainer's error.
+// extend_left() gives the seconds the trainer may fill when it raises its steps.
+// first_half_only: raise only in the first half (a decaying learning rate).
+template <typename Train, typename AfterPiece, typename ExtendLeft>
 std::string train_in_pieces(const char* stage, Budget& budget, uint32_t first, uint32_t* total,
-                            double planned_rate, double reserve_s, Train train) {
+                            double planned_rate, double reserve_s, uint32_t extend_cap, bool first_half_only,
+                            ExtendLeft extend_left, Train train, AfterPiece after_piece) {
   uint32_t done = first;
   double rate = planned_rate;
+  bool measured = false;  // the rate is this session's (not the plan's, nor a resumed no-op piece's)
   while (done < *total) {
+    if (extend_cap > 0 && measured) {
+      const uint32_t raised = mp::extend_total(done, *total, extend_cap, rate, extend_left(), first_half_only);
+      if (raised > *total) {
+        say(budget, stage,
+            "ahead of the plan: raising " + std::to_string(*total) + " to " + std::to_string(raised) + " steps");
+        *total = raised;
+      }
+    }
     const uint32_t fitted = mp::fit_total(done, *total, rate, budget.left_s() - reserve_s);
     if (fitted < *total) {
       say(budget, stage,
@@ -318,11 +332,17 @@ std::string train_in_pieces(const char* stage, Budget& budget, uint32_t first, u
     const std::string err = train(*total, stop);
     if (!err.empty()) return err;
     const double seconds = monotonic_s() - t0;
-    if (seconds > 0.0) rate = (stop - done) / seconds;
+    // A piece the checkpoint had already passed trains nothing: its time says nothing of the rate.
+    if (seconds > 1.0 && stop - done >= 100) {
+      rate = (stop - done) / seconds;
+      measured = true;
+    }
     done = stop;
     char text[160];
     std::snprintf(text, sizeof text, "%u/%u steps, %.1f steps/s", done, *total, rate);
     say(budget, stage, text);
+    const std::string err_after = after_piece(*total);
+    if (!err_after.empty()) return err_after;
   }
   return "";
 }
@@ -530,21 +550,38 @@ int run_make_pack(int argc, char** argv) {
 
   // 3-4. TDR: gamma 0.99, then resumed at 0.999 (the far distances stop saturating).
   // The TDR may take its planned time; what it overruns, the denoiser gives up.
+  // A TDR ahead of its plan may fill its planned time (its share of the budget) with more
+  // steps, up to --max-tdr-steps: the early part its 5/8, the whole TDR the rest.
   const double denoiser_floor_s = 0.25 * state.denoiser_steps / std::max(den_rate, 1e-9);
+  const double tdr_planned_s =
+      static_cast<double>(state.tdr_steps - (done(mp::Stage::kTdrEarly) ? state.tdr_early_steps : 0)) /
+      std::max(tdr_rate, 1e-9);
+  const double tdr_start_s = budget.spent_s();
   learn::FloatNet phi;
   const std::string tdr_path = run + "/tdr.xdfn";
   for (int phase = 0; phase < 2; ++phase) {
     const mp::Stage stage = phase == 0 ? mp::Stage::kTdrEarly : mp::Stage::kTdr;
     if (done(stage)) continue;
+    if (phase == 1 && state.tdr_steps * 5 < state.tdr_early_steps * 8) {
+      // The early part was raised: the late part keeps its 3/8.
+      state.tdr_steps = std::min<uint64_t>(opt.max_tdr_steps, state.tdr_early_steps * 8 / 5);
+    }
     uint32_t total = static_cast<uint32_t>(phase == 0 ? state.tdr_early_steps : state.tdr_steps);
     const uint32_t first = static_cast<uint32_t>(phase == 0 ? 0 : state.tdr_early_steps);
     const double gamma = phase == 0 ? 0.99 : 0.999;
-    error = train_in_pieces(phase == 0 ? "tdr (gamma 0.99)" : "tdr (gamma 0.999)", budget, first, &total, tdr_rate,
-                            reserve_s + denoiser_floor_s, [&](uint32_t steps, uint32_t stop) {
-                              learn::TdrTrainOptions o = tdr_options(trainers, steps, gamma);
-                              o.common.stop_at_step = stop;
-                              return learn::train_tdr(data, o, &phi);
-                            });
+    const double phase_end_s = tdr_start_s + tdr_planned_s * (phase == 0 && !done(mp::Stage::kTdrEarly) ? 5.0 / 8.0 : 1.0);
+    const uint32_t extend_cap =
+        static_cast<uint32_t>(phase == 0 ? opt.max_tdr_steps * 5 / 8 : opt.max_tdr_steps);
+    error = train_in_pieces(
+        phase == 0 ? "tdr (gamma 0.99)" : "tdr (gamma 0.999)", budget, first, &total, tdr_rate,
+        reserve_s + denoiser_floor_s, std::max<uint32_t>(extend_cap, total), false,
+        [&] { return phase_end_s - budget.spent_s(); },
+        [&](uint32_t steps, uint32_t stop) {
+          learn::TdrTrainOptions o = tdr_options(trainers, steps, gamma);
+          o.common.stop_at_step = stop;
+          return learn::train_tdr(data, o, &phi);
+        },
+        [&](uint32_t) { return write_state(run, state, budget); });
     if (!error.empty()) return fail("", error);
     if (phase == 0) {
       state.tdr_early_steps = total;
@@ -606,12 +643,19 @@ int run_make_pack(int argc, char** argv) {
   if (!done(mp::Stage::kDenoiser)) {
     uint32_t total = static_cast<uint32_t>(state.denoiser_steps);
     const std::string ckpt = run + "/denoiser.ckpt";
-    error = train_in_pieces("denoiser", budget, 0, &total, den_rate, reserve_after_denoiser_s(opt),
-                            [&](uint32_t steps, uint32_t stop) {
-                              learn::DenoiserTrainOptions o = denoiser_options(trainers, steps);
-                              o.common.stop_at_step = stop;
-                              return learn::train_denoiser(data, o, &denoiser);
-                            });
+    error = train_in_pieces(
+        "denoiser", budget, 0, &total, den_rate, reserve_after_denoiser_s(opt),
+        static_cast<uint32_t>(opt.max_denoiser_steps), true,
+        [&] { return budget.left_s() - reserve_after_denoiser_s(opt); },
+        [&](uint32_t steps, uint32_t stop) {
+          learn::DenoiserTrainOptions o = denoiser_options(trainers, steps);
+          o.common.stop_at_step = stop;
+          return learn::train_denoiser(data, o, &denoiser);
+        },
+        [&](uint32_t now_total) {
+          state.denoiser_steps = now_total;  // a resumed run continues on this schedule
+          return write_state(run, state, budget);
+        });
     if (error.empty() && denoiser.layers.empty()) {
       // Resumed after the last piece, or cut before the first one: the checkpoint's weights (a
       // run cut before any step trains one piece: a pack needs a denoiser).

@@ -42,4 +42,11 @@ StepPlan plan_steps(const BudgetInputs& in);
 // steps_per_s: total when it fits, else done + what fits (hundreds above 1000), never below done.
 uint32_t fit_total(uint32_t done, uint32_t total, double steps_per_s, double seconds_left);
 
+// The total a trainer ahead of its plan (the machine got quieter than when it was timed) may
+// raise its planned `total` to: done + 90 % of what fits in seconds_left at steps_per_s,
+// capped at `cap`; with first_half_only (a decaying learning rate), only in the first half of
+// the planned steps (a later raise would bend the curve where it matters). Never below `total`.
+uint32_t extend_total(uint32_t done, uint32_t total, uint32_t cap, double steps_per_s, double seconds_left,
+                      bool first_half_only = true);
+
 }  // namespace xd::make_pack
