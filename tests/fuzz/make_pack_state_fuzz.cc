@@ -16,6 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   RunState again;
   if (!parse_run_state(text.data(), text.size(), &again).empty()) __builtin_trap();
   if (format_run_state(again) != text) __builtin_trap();
-  if (static_cast<uint32_t>(state.stage) >= kStageCount || state.tdr_early_steps > state.tdr_steps) __builtin_trap();
+  if (static_cast<uint32_t>(state.stage) >= kStageCount || state.tdr_early_steps > state.tdr_steps)
+    __builtin_trap();
   return 0;
 }

@@ -41,7 +41,7 @@ TEST(MakePackBudget, AnHourAtQuietRates) {
 TEST(MakePackBudget, SlowRatesShareTheTime) {
   const StepPlan plan = plan_steps(hour(8.0, 9.0));
   ASSERT_TRUE(plan.error.empty()) << plan.error;
-  EXPECT_EQ(plan.tdr_steps, 8000u);  // floor(0.3 x 3360 x 8) = 8064 -> 8000
+  EXPECT_EQ(plan.tdr_steps, 8000u);        // floor(0.3 x 3360 x 8) = 8064 -> 8000
   EXPECT_EQ(plan.denoiser_steps, 21200u);  // (3360 - 1000) x 9 = 21240 -> 21200
 }
 
@@ -76,7 +76,7 @@ TEST(MakePackBudget, TooSmallABudgetIsRefusedWithTheMinimum) {
 TEST(MakePackBudget, FitTotalCutsATrainerBehindItsPlan) {
   EXPECT_EQ(fit_total(10000, 60000, 20.0, 3000.0), 60000u);  // 50000 steps in 2500 s: fits
   EXPECT_EQ(fit_total(10000, 60000, 20.0, 1000.0), 30000u);
-  EXPECT_EQ(fit_total(10000, 60000, 20.0, 12.34), 10200u);   // 246 more -> hundreds
+  EXPECT_EQ(fit_total(10000, 60000, 20.0, 12.34), 10200u);  // 246 more -> hundreds
   EXPECT_EQ(fit_total(10000, 60000, 20.0, -5.0), 10000u);
   EXPECT_EQ(fit_total(0, 40, 20.0, 1.0), 20u);
   EXPECT_EQ(fit_total(500, 400, 20.0, 100.0), 500u);
@@ -85,10 +85,10 @@ TEST(MakePackBudget, FitTotalCutsATrainerBehindItsPlan) {
 // GIVEN a trainer ahead of its plan WHEN asked how far it may go THEN it is raised to 90 % of
 // what fits, within its cap, only in the first half of its planned steps, never lowered.
 TEST(MakePackBudget, ExtendTotalRaisesATrainerAheadOfItsPlan) {
-  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 2000.0), 37000u);  // 1000 + 0.9 x 40000
-  EXPECT_EQ(extend_total(1000, 20000, 30000, 20.0, 2000.0), 30000u);   // the cap
+  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 2000.0), 37000u);   // 1000 + 0.9 x 40000
+  EXPECT_EQ(extend_total(1000, 20000, 30000, 20.0, 2000.0), 30000u);    // the cap
   EXPECT_EQ(extend_total(10000, 20000, 100000, 20.0, 2000.0), 20000u);  // half-way: no more raises
-  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 100.0), 20000u);   // behind: never lowered
+  EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, 100.0), 20000u);    // behind: never lowered
   EXPECT_EQ(extend_total(1000, 20000, 100000, 20.0, -50.0), 20000u);
   // A constant learning rate (the TDR) may raise at any point.
   EXPECT_EQ(extend_total(1000, 1300, 4000, 20.0, 100.0, false), 2800u);  // 1000 + 0.9 x 2000

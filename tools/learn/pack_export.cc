@@ -24,7 +24,8 @@ double tdr_distance(const FloatNet& phi, const Limits& lim, const float* a, cons
   return std::sqrt(d2);
 }
 
-double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout, uint32_t max_gap) {
+double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout,
+                                uint32_t max_gap) {
   const Limits lim = compute_limits(data);
   const uint32_t first = train_episode_count(data, holdout);
   Pcg32 rng(99, 3);
@@ -125,11 +126,12 @@ std::string export_pack(const sim::Dataset& data, const FloatNet& tdr, const Flo
   in.tdr_calibration.resize(4096ull * data.observation_dim);
   for (uint32_t r = 0; r < 4096; ++r) {
     const uint32_t row = rng.bounded(static_cast<uint32_t>(data.rows()));
-    normalize_row(lim, data.observation(row), &in.tdr_calibration[static_cast<size_t>(r) * data.observation_dim]);
+    normalize_row(lim, data.observation(row),
+                  &in.tdr_calibration[static_cast<size_t>(r) * data.observation_dim]);
   }
   DenoiserBatch batch;
-  sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod, in.time_embedding,
-                        2048, rng, gauss, &batch);
+  sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod,
+                        in.time_embedding, 2048, rng, gauss, &batch);
   in.denoiser_calibration = batch.input;
   if (settings.calibration_search) {
     // Held-out rows from another stream: neither the calibration rows nor the golden rows.
@@ -137,11 +139,12 @@ std::string export_pack(const sim::Dataset& data, const FloatNet& tdr, const Flo
     in.tdr_holdout.resize(2048ull * data.observation_dim);
     for (uint32_t r = 0; r < 2048; ++r) {
       const uint32_t row = holdout_rng.bounded(static_cast<uint32_t>(data.rows()));
-      normalize_row(lim, data.observation(row), &in.tdr_holdout[static_cast<size_t>(r) * data.observation_dim]);
+      normalize_row(lim, data.observation(row),
+                    &in.tdr_holdout[static_cast<size_t>(r) * data.observation_dim]);
     }
     DenoiserBatch holdout;
-    sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod, in.time_embedding,
-                          2048, holdout_rng, gauss, &holdout);
+    sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod,
+                          in.time_embedding, 2048, holdout_rng, gauss, &holdout);
     in.denoiser_holdout = holdout.input;
   }
   in.float_weights = settings.float_weights;

@@ -18,10 +18,10 @@
 namespace xd::learn {
 
 struct ExportSettings {
-  std::string env;                 // the pack's env name, 1 .. kEnvNameBytes - 1 characters
-  uint32_t segments_k = 0;         // default segments K; 0: by env name (medium 3, large 6, else 8)
-  uint32_t ddim_steps = 20;        // default DDIM steps
-  bool float_weights = false;      // also store float weights (~4x the int8)
+  std::string env;             // the pack's env name, 1 .. kEnvNameBytes - 1 characters
+  uint32_t segments_k = 0;     // default segments K; 0: by env name (medium 3, large 6, else 8)
+  uint32_t ddim_steps = 20;    // default DDIM steps
+  bool float_weights = false;  // also store float weights (~4x the int8)
   double activation_percentile = 99.999;
   bool calibration_search = false;  // per-tensor percentile search on held-out rows
   double pace_percentile = 2.0;     // the direct pace's percentile, 0 .. 50
@@ -40,7 +40,8 @@ double tdr_distance(const FloatNet& phi, const Limits& lim, const float* a, cons
 
 // Rank correlation of TDR distance with in-episode step gaps (1 .. max_gap) on the held-out
 // episodes (the last holdout share of them); no map. 4000 pairs from a fixed seed.
-double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout, uint32_t max_gap);
+double heldout_rank_correlation(const sim::Dataset& data, const FloatNet& phi, double holdout,
+                                uint32_t max_gap);
 
 // The paces of plans in env steps per TDR unit, from data and phi only (no map), over
 // in-episode state pairs: `direct` is a low percentile (direct_quantile, e.g. 0.02) of step

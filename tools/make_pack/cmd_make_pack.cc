@@ -129,7 +129,8 @@ std::string clock_text(double seconds) {
 
 void say(const Budget& budget, const char* stage, const std::string& what) {
   std::printf("make-pack [%s elapsed, %s left of %s] %s: %s\n", clock_text(budget.spent_s()).c_str(),
-              clock_text(budget.left_s()).c_str(), clock_text(budget.budget_s()).c_str(), stage, what.c_str());
+              clock_text(budget.left_s()).c_str(), clock_text(budget.budget_s()).c_str(), stage,
+              what.c_str());
   std::fflush(stdout);
 }
 
@@ -150,9 +151,16 @@ uint64_t world_hash(const sim::WallMap& walls) {
 }
 
 uint64_t recipe_hash(const MakePackOptions& o) {
-  const uint64_t v[] = {o.seed,          o.stitch_episodes,     o.explore_episodes, o.graph_n,
-                        o.graph_k,       o.check_problems,      o.probe_steps,      o.max_tdr_steps,
-                        o.max_denoiser_steps, static_cast<uint64_t>(std::llround(o.minutes * 1000.0))};
+  const uint64_t v[] = {o.seed,
+                        o.stitch_episodes,
+                        o.explore_episodes,
+                        o.graph_n,
+                        o.graph_k,
+                        o.check_problems,
+                        o.probe_steps,
+                        o.max_tdr_steps,
+                        o.max_denoiser_steps,
+                        static_cast<uint64_t>(std::llround(o.minutes * 1000.0))};
   return fnv1a(1469598103934665603ull, v, sizeof v);
 }
 
@@ -227,7 +235,7 @@ std::string default_run(const std::string& out) {
 }
 
 // The files make-pack keeps in a run directory (--restart removes exactly these).
-const char* const kRunFiles[] = {"make-pack.state", "data.xdds",    "tdr.ckpt",      "tdr.xdfn",
+const char* const kRunFiles[] = {"make-pack.state", "data.xdds",     "tdr.ckpt",      "tdr.xdfn",
                                  "graph.xdg",       "denoiser.ckpt", "denoiser.xdfn", "pack.xdp",
                                  "problems.json",   "check.txt"};
 
@@ -313,17 +321,20 @@ std::string train_in_pieces(const char* stage, Budget& budget, uint32_t first, u
   bool measured = false;  // the rate is this session's (not the plan's, nor a resumed no-op piece's)
   while (done < *total) {
     if (extend_cap > 0 && measured) {
-      const uint32_t raised = mp::extend_total(done, *total, extend_cap, rate, extend_left(), first_half_only);
+      const uint32_t raised =
+          mp::extend_total(done, *total, extend_cap, rate, extend_left(), first_half_only);
       if (raised > *total) {
         say(budget, stage,
-            "ahead of the plan: raising " + std::to_string(*total) + " to " + std::to_string(raised) + " steps");
+            "ahead of the plan: raising " + std::to_string(*total) + " to " + std::to_string(raised) +
+                " steps");
         *total = raised;
       }
     }
     const uint32_t fitted = mp::fit_total(done, *total, rate, budget.left_s() - reserve_s);
     if (fitted < *total) {
       say(budget, stage,
-          "behind the plan: stopping at " + std::to_string(fitted) + " of " + std::to_string(*total) + " steps");
+          "behind the plan: stopping at " + std::to_string(fitted) + " of " + std::to_string(*total) +
+              " steps");
       *total = fitted;
       if (done >= *total) break;
     }
@@ -392,8 +403,8 @@ std::string describe_check(const char* method, const CheckResult& r) {
                 "%s: success %.1f %% (%u/%u), time over the optimum %.3fx, plan p50 %.1f ms, heap after "
                 "configure %llu",
                 method, r.episodes ? 100.0 * r.successes / r.episodes : 0.0, r.successes, r.episodes,
-                r.ratio_count ? r.ratio_sum / r.ratio_count : 0.0, eval::percentile(r.latency_us, 50) / 1000.0,
-                static_cast<unsigned long long>(r.heap));
+                r.ratio_count ? r.ratio_sum / r.ratio_count : 0.0,
+                eval::percentile(r.latency_us, 50) / 1000.0, static_cast<unsigned long long>(r.heap));
   return text;
 }
 
@@ -410,10 +421,11 @@ int run_make_pack(int argc, char** argv) {
       "make-pack", [&](CLI::App& app) { add_options(app, &opt); }, argc, argv);
   if (parsed != cli::kParsed) return parsed;
   if (opt.vehicle == "car") {
-    return fail("", "--vehicle car is not available on a user's map: the car's expert (sim/car_expert.h) "
-                    "and its reference optimum plan on an OGBench maze's cells, not on a map's wall boxes, "
-                    "and xdtool eval runs car packs in their maze only. Car packs come from the mazes "
-                    "(docs/car.md, tools/learn/reproduce_car_packs.sh); on a map use --vehicle point.",
+    return fail("",
+                "--vehicle car is not available on a user's map: the car's expert (sim/car_expert.h) "
+                "and its reference optimum plan on an OGBench maze's cells, not on a map's wall boxes, "
+                "and xdtool eval runs car packs in their maze only. Car packs come from the mazes "
+                "(docs/car.md, tools/learn/reproduce_car_packs.sh); on a map use --vehicle point.",
                 2);
   }
   sim::MapFileOptions map_options;
@@ -453,10 +465,12 @@ int run_make_pack(int argc, char** argv) {
     std::vector<uint8_t> text;
     error = host::read_whole_file(state_path, 4096, &text);
     mp::RunState saved;
-    if (error.empty()) error = mp::parse_run_state(reinterpret_cast<const char*>(text.data()), text.size(), &saved);
+    if (error.empty())
+      error = mp::parse_run_state(reinterpret_cast<const char*>(text.data()), text.size(), &saved);
     if (!error.empty()) return fail(state_path.c_str(), error + " (--restart starts afresh)");
     if (saved.world_hash != state.world_hash || saved.recipe_hash != state.recipe_hash) {
-      return fail("--run", run + " holds a make-pack run of another map or other options: give another --run, "
+      return fail("--run", run +
+                               " holds a make-pack run of another map or other options: give another --run, "
                                "the same options, or --restart");
     }
     state = saved;
@@ -471,7 +485,9 @@ int run_make_pack(int argc, char** argv) {
                   ? (std::string(", resuming after stage ") + mp::stage_name(state.stage)).c_str()
                   : "",
               sim::describe_map(map).c_str());
-  auto done = [&](mp::Stage stage) { return static_cast<uint32_t>(state.stage) >= static_cast<uint32_t>(stage); };
+  auto done = [&](mp::Stage stage) {
+    return static_cast<uint32_t>(state.stage) >= static_cast<uint32_t>(stage);
+  };
   auto finish = [&](mp::Stage stage) {
     state.stage = stage;
     return write_state(run, state, budget);
@@ -489,7 +505,8 @@ int run_make_pack(int argc, char** argv) {
     sim::Dataset stitch, explore;
     Status s = eval::generate_map_dataset(map.walls, optimum, name, stitch_recipe, opt.seed, &stitch, &error);
     if (s == Status::kOk && opt.explore_episodes > 0) {
-      s = eval::generate_map_dataset(map.walls, optimum, name, explore_recipe, opt.seed + 1, &explore, &error);
+      s = eval::generate_map_dataset(map.walls, optimum, name, explore_recipe, opt.seed + 1, &explore,
+                                     &error);
     }
     if (s != Status::kOk) {
       return fail("data", std::string(status_name(s)) + (error.empty() ? "" : ": ") + error);
@@ -505,7 +522,8 @@ int run_make_pack(int argc, char** argv) {
   }
   say(budget, "data",
       std::to_string(data.episodes()) + " episodes, " + std::to_string(data.rows()) + " rows (" +
-          std::to_string(opt.stitch_episodes) + " expert, " + std::to_string(opt.explore_episodes) + " explore)");
+          std::to_string(opt.stitch_episodes) + " expert, " + std::to_string(opt.explore_episodes) +
+          " explore)");
 
   // 2. The plan: the trainers' throughput, then the step counts that fit the budget.
   Trainers trainers{&data, run, opt.seed, opt.quiet};
@@ -534,7 +552,8 @@ int run_make_pack(int argc, char** argv) {
     error = finish(mp::Stage::kPlan);
     if (!error.empty()) return fail("", error);
   }
-  const double tdr_rate = state.tdr_milli_steps_per_s / 1000.0, den_rate = state.denoiser_milli_steps_per_s / 1000.0;
+  const double tdr_rate = state.tdr_milli_steps_per_s / 1000.0,
+               den_rate = state.denoiser_milli_steps_per_s / 1000.0;
   {
     char text[256];
     std::snprintf(text, sizeof text,
@@ -569,7 +588,8 @@ int run_make_pack(int argc, char** argv) {
     uint32_t total = static_cast<uint32_t>(phase == 0 ? state.tdr_early_steps : state.tdr_steps);
     const uint32_t first = static_cast<uint32_t>(phase == 0 ? 0 : state.tdr_early_steps);
     const double gamma = phase == 0 ? 0.99 : 0.999;
-    const double phase_end_s = tdr_start_s + tdr_planned_s * (phase == 0 && !done(mp::Stage::kTdrEarly) ? 5.0 / 8.0 : 1.0);
+    const double phase_end_s =
+        tdr_start_s + tdr_planned_s * (phase == 0 && !done(mp::Stage::kTdrEarly) ? 5.0 / 8.0 : 1.0);
     const uint32_t extend_cap =
         static_cast<uint32_t>(phase == 0 ? opt.max_tdr_steps * 5 / 8 : opt.max_tdr_steps);
     error = train_in_pieces(
@@ -597,8 +617,8 @@ int run_make_pack(int argc, char** argv) {
       error = save_replacing(tdr_path, phi, learn::save_float_net);
       if (!error.empty()) return fail("tdr", error);
       char text[128];
-      std::snprintf(text, sizeof text, "%u steps, held-out rank correlation with step gaps %.3f", phi.train_steps,
-                    learn::heldout_rank_correlation(data, phi, 0.05, 100));
+      std::snprintf(text, sizeof text, "%u steps, held-out rank correlation with step gaps %.3f",
+                    phi.train_steps, learn::heldout_rank_correlation(data, phi, 0.05, 100));
       say(budget, "tdr", text);
     }
     error = finish(stage);
@@ -693,14 +713,18 @@ int run_make_pack(int argc, char** argv) {
       char text[200];
       std::snprintf(text, sizeof text,
                     "%s: %zu bytes, int8 max |error| TDR %.4f (bound %.4f), denoiser %.4f (bound %.4f): %s",
-                    attempt == 0 ? "percentile 99.999" : attempt == 1 ? "per-tensor search" : "min/max",
+                    attempt == 0   ? "percentile 99.999"
+                    : attempt == 1 ? "per-tensor search"
+                                   : "min/max",
                     rep.total_bytes, rep.tdr_max_abs_error, tdr_bound, rep.denoiser_max_abs_error, den_bound,
                     passed ? "parity passed" : "parity missed");
       say(budget, "export", text);
     }
     if (!passed) {
-      return fail("export", "the int8 networks miss the parity bound at every calibration; nothing written "
-                            "(float weights in " + run + ")");
+      return fail("export",
+                  "the int8 networks miss the parity bound at every calibration; nothing written "
+                  "(float weights in " +
+                      run + ")");
     }
     error = host::write_file_atomically(pack_path, bytes.data(), bytes.size());
     if (!error.empty()) return fail("export", error);
@@ -750,7 +774,8 @@ int run_make_pack(int argc, char** argv) {
   if (error.empty()) error = host::write_file_atomically(opt.out, bytes.data(), bytes.size());
   if (!error.empty()) return fail("--out", error);
   say(budget, "done",
-      "wrote " + opt.out + " (" + std::to_string(bytes.size()) + " bytes); problems of the check: " + problems_path);
+      "wrote " + opt.out + " (" + std::to_string(bytes.size()) +
+          " bytes); problems of the check: " + problems_path);
   return 0;
 }
 

@@ -60,7 +60,8 @@ uint32_t extend_total(uint32_t done, uint32_t total, uint32_t cap, double steps_
                       bool first_half_only) {
   if ((first_half_only && done >= total / 2) || total >= cap || done >= cap) return total;
   const uint32_t more = steps_in(0.9 * seconds_left, steps_per_s, cap - done);
-  const uint32_t reach = done + more >= cap ? cap : (done + more > 1000 ? (done + more) / 100 * 100 : done + more);
+  const uint32_t reach =
+      done + more >= cap ? cap : (done + more > 1000 ? (done + more) / 100 * 100 : done + more);
   return std::max(total, reach);
 }
 

@@ -10,23 +10,23 @@
 namespace xd::make_pack {
 
 struct BudgetInputs {
-  double budget_s = 3600.0;        // the whole recipe (--minutes x 60)
-  double spent_s = 0.0;            // already spent (data, throughput probes)
-  double reserve_s = 0.0;          // the stages after training: graph, export, closed-loop check
-  double tdr_steps_per_s = 0.0;    // measured
+  double budget_s = 3600.0;      // the whole recipe (--minutes x 60)
+  double spent_s = 0.0;          // already spent (data, throughput probes)
+  double reserve_s = 0.0;        // the stages after training: graph, export, closed-loop check
+  double tdr_steps_per_s = 0.0;  // measured
   double denoiser_steps_per_s = 0.0;
   double tdr_share = 0.3;          // of the training time, at most, for the TDR
   uint32_t max_tdr_steps = 12000;  // the large-maze recipe: 5000 + 3000 steps are enough for a
                                    // 9 x 12 maze; more TDR steps buy little (docs/learning.md)
   uint32_t max_denoiser_steps = 100000;
-  uint32_t min_steps = 20;         // below this a trainer has not learned anything: refuse
+  uint32_t min_steps = 20;  // below this a trainer has not learned anything: refuse
 };
 
 struct StepPlan {
   uint32_t tdr_early_steps = 0;  // at gamma 0.99 (5/8 of the TDR's steps, as 5000 of 8000)
   uint32_t tdr_steps = 0;        // in all; the rest at gamma 0.999
   uint32_t denoiser_steps = 0;
-  double training_s = 0.0;       // the time the plan expects the two trainers to take
+  double training_s = 0.0;  // the time the plan expects the two trainers to take
   // Non-empty when the budget cannot hold the recipe: the reason with the least budget that
   // would (in minutes); the plan's steps are then 0.
   std::string error;

@@ -32,7 +32,7 @@ struct RunState {
   Stage stage = Stage::kNone;
   uint64_t tdr_early_steps = 0, tdr_steps = 0, denoiser_steps = 0;
   uint64_t tdr_milli_steps_per_s = 0, denoiser_milli_steps_per_s = 0;  // the probes' rates x 1000
-  uint64_t spent_ms = 0;  // wall time of every session so far
+  uint64_t spent_ms = 0;                                               // wall time of every session so far
 };
 
 std::string format_run_state(const RunState& state);
