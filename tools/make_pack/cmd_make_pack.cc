@@ -305,6 +305,8 @@ double probe_rate(const Trainers& t, bool tdr, uint32_t steps, std::string* erro
   return error->empty() && seconds > 0.0 ? steps / seconds : 0.0;
 }
 
+constexpr uint32_t kFirstPieceSteps = 200;
+
 // Trains in pieces of 1000 steps (the checkpoint interval, so that a resumed run continues
 // exactly where the pieces would have) up to *total, on the schedule of *total; before each
 // piece, cuts *total to what fits in the time left minus reserve_s, or (extend_cap > 0) raises
@@ -338,13 +340,16 @@ std::string train_in_pieces(const char* stage, Budget& budget, uint32_t first, u
       *total = fitted;
       if (done >= *total) break;
     }
-    const uint32_t stop = std::min(*total, (done / 1000 + 1) * 1000);
+    // The pieces end at the phase's first + 200 (a first measure of the rate, so that a trainer
+    // ahead of its plan can raise its steps early) and at the multiples of 1000 after it.
+    const uint32_t stop =
+        std::min(*total, done < first + kFirstPieceSteps ? first + kFirstPieceSteps : (done / 1000 + 1) * 1000);
     const double t0 = monotonic_s();
     const std::string err = train(*total, stop);
     if (!err.empty()) return err;
     const double seconds = monotonic_s() - t0;
     // A piece the checkpoint had already passed trains nothing: its time says nothing of the rate.
-    if (seconds > 1.0 && stop - done >= 100) {
+    if (seconds > 1.0 && stop - done >= kFirstPieceSteps) {
       rate = (stop - done) / seconds;
       measured = true;
     }
