@@ -342,8 +342,8 @@ std::string train_in_pieces(const char* stage, Budget& budget, uint32_t first, u
     }
     // The pieces end at the phase's first + 200 (a first measure of the rate, so that a trainer
     // ahead of its plan can raise its steps early) and at the multiples of 1000 after it.
-    const uint32_t stop =
-        std::min(*total, done < first + kFirstPieceSteps ? first + kFirstPieceSteps : (done / 1000 + 1) * 1000);
+    const uint32_t stop = std::min(
+        *total, done < first + kFirstPieceSteps ? first + kFirstPieceSteps : (done / 1000 + 1) * 1000);
     const double t0 = monotonic_s();
     const std::string err = train(*total, stop);
     if (!err.empty()) return err;
