@@ -401,7 +401,7 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       }
     }
     times.to(StageTimes::kCount);
-    times.print("train-tdr", opt.common.steps - std::min(first, opt.common.steps));
+    times.print("train-tdr", last - std::min(first, last));
     // phi = ensemble member 0 (GAS get_phi); golden rows from a fresh batch of states.
     n1->copy_to(&shape);
     shape.train_steps = std::max(first, last);
@@ -462,7 +462,7 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
       }
     }
     times.to(StageTimes::kCount);
-    times.print("train-denoiser", opt.common.steps - std::min(first, opt.common.steps));
+    times.print("train-denoiser", last - std::min(first, last));
     ema->copy_to(&shape);
     shape.train_steps = std::max(first, last) + (opt.init != nullptr ? opt.init->train_steps : 0);
     // Golden rows from a stream of their own: the same rows whether the run was resumed or not.
