@@ -94,11 +94,11 @@ Status SocketCanTransport::open(const char* ifname, const SocketCanConfig& confi
 void SocketCanTransport::describe_open_error(Status open_status, char* out, size_t out_bytes) const {
   if (out == nullptr || out_bytes == 0) return;
   if (open_status == Status::kInvalidArgument) {
-    snprintf(out, out_bytes, "not a valid interface name (1 to %d characters)", IFNAMSIZ - 1);
+    (void)snprintf(out, out_bytes, "not a valid interface name (1 to %d characters)", IFNAMSIZ - 1);
   } else if (last_errno_ != 0) {
-    snprintf(out, out_bytes, "%s (errno %d)", strerror(last_errno_), last_errno_);
+    (void)snprintf(out, out_bytes, "%s (errno %d)", strerror(last_errno_), last_errno_);
   } else {
-    snprintf(out, out_bytes, "%s", status_name(open_status));
+    (void)snprintf(out, out_bytes, "%s", status_name(open_status));
   }
 }
 
