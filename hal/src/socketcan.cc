@@ -93,6 +93,7 @@ Status SocketCanTransport::open(const char* ifname, const SocketCanConfig& confi
 
 void SocketCanTransport::describe_open_error(Status open_status, char* out, size_t out_bytes) const {
   if (out == nullptr || out_bytes == 0) return;
+  // snprintf cuts a message longer than out_bytes; a cut message is still terminated and useful.
   if (open_status == Status::kInvalidArgument) {
     (void)snprintf(out, out_bytes, "not a valid interface name (1 to %d characters)", IFNAMSIZ - 1);
   } else if (last_errno_ != 0) {
