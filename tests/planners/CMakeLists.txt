@@ -11,6 +11,8 @@ if(TARGET xd_learn)
   xd_add_test(planners_planner_test
     SOURCES planner_test.cc synthetic_pack.cc
     LIBS xd_planners xd_learn LABELS "planners;asan")
+  target_compile_definitions(planners_planner_test PRIVATE
+    XD_FUZZ_PACK_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack")
   # The onboard insertion of a mission's viewpoints, on a synthetic 6-D pack.
   xd_add_test(planners_viewpoint_graph_test
     SOURCES viewpoint_graph_test.cc synthetic_pack.cc

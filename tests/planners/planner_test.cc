@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <vector>
 
@@ -427,6 +430,21 @@ TEST(PlannerPackErrors, PackForAnotherEnvironmentIsRefused) {
   Arena fresh(buffer.data(), buffer.size());
   config.required_env_prefix = "test-open";
   EXPECT_EQ(planner.configure(ByteSpan(pack.data(), pack.size()), fresh, config), Status::kOk);
+}
+
+// Found by fuzz_planner_pack: a CRC-valid pack whose graph row offsets first jump past E (and
+// fall back later) made the parser walk a row beyond the edge arrays (a bounds panic) before it
+// saw the offsets out of order. The input is kept in the fuzzer's seed corpus.
+TEST(PlannerPackErrors, RowOffsetsPastTheEdgeCountAreRefusedBeforeTheRowIsRead) {
+  std::ifstream in(XD_FUZZ_PACK_CORPUS "/regression-grph-row-offset-beyond-e.bin", std::ios::binary);
+  ASSERT_TRUE(in) << "regression input missing";
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 0u);
+  std::vector<uint32_t> aligned((bytes.size() + 3) / 4);  // the pack reader wants 4-byte alignment
+  std::memcpy(aligned.data(), bytes.data(), bytes.size());
+  PlannerPack pack;
+  EXPECT_EQ(pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size())), Status::kCorrupt);
+  EXPECT_NE(std::strstr(pack.error(), "GRPH: row offsets"), nullptr) << pack.error();
 }
 
 TEST(PlannerPackErrors, DamagedOrTruncatedPackIsRefused) {
