@@ -192,7 +192,8 @@ Status PlannerPack::parse_graph(ByteSpan section) {
   for (uint32_t i = 0; i < v; ++i) {
     // Checked before the row is walked: an offset past E would index beyond the edge arrays
     // even if a later offset shows the rows to be out of order.
-    if (off[i] > off[i + 1] || off[i + 1] > e) return fail(Status::kCorrupt, "GRPH: row offsets not monotonic within 0..E");
+    if (off[i] > off[i + 1] || off[i + 1] > e)
+      return fail(Status::kCorrupt, "GRPH: row offsets not monotonic within 0..E");
     for (uint32_t k = off[i]; k < off[i + 1]; ++k) {
       if (nb[k] >= v || nb[k] == i) return fail(Status::kCorrupt, "GRPH: neighbor index out of range or self loop");
       if (!finite(cost[k]) || cost[k] < 0.0f) return fail(Status::kCorrupt, "GRPH: edge cost not finite and >= 0");

@@ -443,7 +443,8 @@ TEST(PlannerPackErrors, RowOffsetsPastTheEdgeCountAreRefusedBeforeTheRowIsRead) 
   std::vector<uint32_t> aligned((bytes.size() + 3) / 4);  // the pack reader wants 4-byte alignment
   std::memcpy(aligned.data(), bytes.data(), bytes.size());
   PlannerPack pack;
-  EXPECT_EQ(pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size())), Status::kCorrupt);
+  EXPECT_EQ(pack.open(ByteSpan(reinterpret_cast<const uint8_t*>(aligned.data()), bytes.size())),
+            Status::kCorrupt);
   EXPECT_NE(std::strstr(pack.error(), "GRPH: row offsets"), nullptr) << pack.error();
 }
 
