@@ -24,6 +24,10 @@ if(TARGET xd_learn_torch AND TARGET xdtool)
   add_test(NAME learn_data_parallel
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/data_parallel_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:float_net_diff>)
   set_tests_properties(learn_data_parallel PROPERTIES LABELS learn TIMEOUT 300)
+  # The same for xdtool distill, with a stop mid-round and a resume on 1 and 2 ranks.
+  add_test(NAME learn_distill_data_parallel
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/distill_data_parallel_test.sh $<TARGET_FILE:xdtool> $<TARGET_FILE:float_net_diff>)
+  set_tests_properties(learn_distill_data_parallel PROPERTIES LABELS learn TIMEOUT 300)
 endif()
 
 # GCC 12 reports -Wnull-dereference false positives through std::vector::data() in these tests.

@@ -761,25 +761,30 @@ std::string default_distill_run(const std::string& out) {
 }  // namespace
 
 int run_distill(int argc, char** argv) {
-  std::vector<OptionSpec> specs = {
-      text("pack", "the teacher pack (.xdp)", true),
-      kData,
-      text("out", "the student pack to write (.xdp)", true),
-      integer("steps", "the student's DDIM steps", "4", 1, planners::kMaxSamplerSteps),
-      text("run", "checkpoint directory (default ~/.cache/xdiffuser/runs/distill-<out's name>)"),
-      integer("round-steps", "training steps per halving round", "6000", 1, 1e8),
-      integer("batch", "batch size", "256", 1, 65536),
-      real("lr", "learning rate", "1e-4", 1e-9, 1.0),
-      integer("warmup", "linear learning-rate warm-up steps per round", "200", 0, 1e8),
-      real("lr-final-ratio", "cosine decay to lr x this at each round's end", "0.1", 0.0, 1.0),
-      integer("threads", "LibTorch intra-op threads (OpenBLAS threads: OPENBLAS_NUM_THREADS)", "1", 1, 256),
-      integer("seed", "training seed", "1", 0, 18446744073709551615.0),
-      flag("resume", "continue from the run directory's checkpoint"),
-      integer("checkpoint-every", "steps between checkpoints", "1000", 1, 1e8),
-      integer("progress-every", "steps between progress lines", "200", 1, 1e8),
-      flag("quiet", "no progress lines"),
-      real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
-      flag("write-on-parity-miss", "write the pack even when it misses the int8 parity bound (exit 3)")};
+  const std::vector<OptionSpec> specs = with_parallel_options(
+      {text("pack", "the teacher pack (.xdp)", true),
+       kData,
+       text("out", "the student pack to write (.xdp)", true),
+       integer("steps", "the student's DDIM steps", "4", 1, planners::kMaxSamplerSteps),
+       text("run", "checkpoint directory (default ~/.cache/xdiffuser/runs/distill-<out's name>)"),
+       integer("round-steps", "training steps per halving round", "6000", 1, 1e8),
+       integer("batch", "batch size", "256", 1, 65536),
+       real("lr", "learning rate", "1e-4", 1e-9, 1.0),
+       integer("warmup", "linear learning-rate warm-up steps per round", "200", 0, 1e8),
+       real("lr-final-ratio", "cosine decay to lr x this at each round's end", "0.1", 0.0, 1.0),
+       integer("threads", "LibTorch intra-op threads (OpenBLAS threads: OPENBLAS_NUM_THREADS)", "1", 1, 256),
+       integer("seed", "training seed", "1", 0, 18446744073709551615.0),
+       flag("resume", "continue from the run directory's checkpoint"),
+       integer("checkpoint-every", "steps between checkpoints", "1000", 1, 1e8),
+       integer("progress-every", "steps between progress lines", "200", 1, 1e8),
+       flag("quiet", "no progress lines"),
+       flag("stage-times",
+            "print wall and CPU milliseconds per step of each stage (batch, compute, reduce, optimiser)"),
+       integer("stop-after",
+               "stop with a checkpoint after this many steps over all rounds (--resume continues)", "0", 0,
+               4294967295.0),
+       real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
+       flag("write-on-parity-miss", "write the pack even when it misses the int8 parity bound (exit 3)")});
   Args a;
   int exit_code = 0;
   if (!parse("distill",
@@ -795,10 +800,13 @@ int run_distill(int argc, char** argv) {
              "is written (--write-on-parity-miss: written anyway, exit 3, for measurement). TDR, graph,\n"
              "schedule "
              "and META come from PACK unchanged (default_ddim_steps = --steps); the pack's SMPL section\n"
-             "stores the student's timesteps and the folded guidance.",
+             "stores the student's timesteps and the folded guidance.\n"
+             "Data-parallel as train-denoiser (--procs N, or --world-size/--rank/--master): --batch is\n"
+             "the global batch; rank 0 writes the checkpoints and the student pack.",
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
+  if (launched_local_ranks(a, argc, argv, "distill", &exit_code)) return exit_code;
   std::vector<uint8_t> source;
   std::string err = host::read_whole_file(a.get("pack"), host::kMaxPackFileBytes, &source);
   planners::PlannerPack pack;
@@ -834,9 +842,12 @@ int run_distill(int argc, char** argv) {
   o.common.checkpoint_every = static_cast<uint32_t>(a.num("checkpoint-every", 1000));
   o.common.progress_every = static_cast<uint32_t>(a.num("progress-every", 200));
   o.common.quiet = a.has("quiet");
+  o.common.stage_times = a.has("stage-times");
   o.common.threads = static_cast<uint32_t>(a.num("threads", 1));
   o.common.warmup_steps = static_cast<uint32_t>(a.num("warmup", 200));
   o.common.lr_final_ratio = static_cast<float>(a.num("lr-final-ratio", 0.1));
+  o.common.stop_at_step = static_cast<uint32_t>(a.num("stop-after", 0));
+  if (!fill_parallel(a, "distill", &o.common)) return 1;
   o.target_steps = static_cast<uint32_t>(a.num("steps", 4));
   o.teacher_timesteps = teacher_schedule(pack);
   o.teacher_folded = pack.sampler().guidance_folded;
@@ -849,9 +860,19 @@ int run_distill(int argc, char** argv) {
   }
   learn::DistillResult result;
   err = learn::distill_denoiser(data, teacher, o, &result);
-  if (err.empty()) err = learn::save_float_net(run + "/student.xdfn", result.student);
   if (!err.empty()) {
     std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  if (o.common.parallel.rank != 0) return 0;  // rank 0 writes the outputs
+  if (!result.finished) {
+    std::printf("distill: stopped at round %u step %u (--stop-after); --resume continues from %s\n",
+                result.stopped_round + 1, result.stopped_step, run.c_str());
+    return 0;
+  }
+  err = learn::save_float_net(run + "/student.xdfn", result.student);
+  if (!err.empty()) {
+    std::fprintf(stderr, "distill: %s\n", err.c_str());
     return 1;
   }
   float bound_scale = 1.0f;

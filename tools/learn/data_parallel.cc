@@ -12,6 +12,7 @@
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include <chrono>
+#include <cstdio>
 
 namespace xd::learn {
 
@@ -167,9 +168,10 @@ std::string GradientGroup::check_same_on_every_rank(double value, const std::str
   }
   const double highest = both[0][0].item<double>(), lowest = -both[0][1].item<double>();
   if (highest != lowest) {
+    char range[64];
+    std::snprintf(range, sizeof(range), "%.17g .. %.17g", lowest, highest);
     return "data-parallel rank " + std::to_string(options_.rank) + ": " + what + " differs between ranks (" +
-           std::to_string(lowest) + " .. " + std::to_string(highest) +
-           "): give every rank the same run directory";
+           range + "): give every rank the same run directory";
   }
   return "";
 }

@@ -130,6 +130,14 @@ int run_local_ranks(const char* command, const std::vector<std::string>& args, u
       if (pids[rank] != done) continue;
       pids[rank] = 0;
       --running;
+      // The last rank to end, after every other ended well, speaks for the group: its own exit
+      // status (e.g. distill's 3, a student written although it misses the parity bound).
+      if (running == 0 && WIFEXITED(status)) {
+        if (WEXITSTATUS(status) != 0) {
+          std::fprintf(stderr, "%s: --procs: rank %u %s\n", command, rank, describe_exit(status).c_str());
+        }
+        return WEXITSTATUS(status);
+      }
       if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
         std::fprintf(stderr, "%s: --procs: rank %u %s; stopping the other ranks\n", command, rank,
                      describe_exit(status).c_str());

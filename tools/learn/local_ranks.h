@@ -12,7 +12,9 @@
 namespace xd::learn {
 
 // args: the command's arguments after its name, without --procs. Returns the exit status for
-// the command: 0 when every rank exited 0; else 1, with a message on stderr naming the rank.
+// the command: the last rank's exit status when every other rank exited 0 (rank 0 exports after
+// the others end, so its status is the command's: distill's 3 passes through); else 1, with a
+// message on stderr naming the rank that failed first.
 int run_local_ranks(const char* command, const std::vector<std::string>& args, uint32_t procs);
 
 // The arguments of argv[1..argc) without `--procs V` / `--procs=V`.

@@ -239,6 +239,24 @@ struct Checkpoint {
   }
 };
 
+// The data-parallel gradient of one step (data_parallel.h), shared by every trainer: zeroes the
+// gradients (in the group's flat bucket once it exists, else the optimiser's), runs the backward
+// pass of `loss`, this rank's part of the global loss, and sums the gradients of `params` and
+// the loss over the ranks. Returns the global loss. Without a group, or with one process, it is
+// the plain backward pass. A failed all-reduce (a peer died, timeout) throws its message.
+float backward_and_sum(const torch::Tensor& loss, torch::optim::Optimizer& optimiser, GradientGroup* group,
+                       const std::vector<torch::Tensor>& params, StageTimes& times) {
+  if (group == nullptr || !group->zero_gradients()) optimiser.zero_grad();
+  loss.backward();
+  float value = loss.item<float>();
+  times.to(StageTimes::kReduce);
+  if (group != nullptr) {
+    const std::string error = group->sum_gradients(params, &value);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
+  return value;
+}
+
 // One optimiser step of the denoiser objective (x0 MSE, inpainted knots masked) on a fresh
 // batch. train_denoiser and the architecture probe both call it, so they optimise the same thing.
 // With a data-parallel group every rank draws the same global batch, computes its shard's part
@@ -256,26 +274,13 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
   const torch::Tensor x = rows_tensor(batch->input, c.batch);
   const torch::Tensor y = rows_tensor(batch->target, c.batch);
   const torch::Tensor w = rows_tensor(batch->weight, c.batch);
-  float loss_value = 0.0f;
   st.to(StageTimes::kCompute);
-  if (group == nullptr || !group->options().enabled()) {
-    const torch::Tensor loss = (w * (net->forward(x) - y).pow(2)).sum() / w.sum();
-    adam.zero_grad();
-    loss.backward();
-    loss_value = loss.item<float>();
-  } else {
-    uint32_t first = 0, rows = 0;
-    group->options().shard(c.batch, &first, &rows);
-    const torch::Tensor ws = w.narrow(0, first, rows);
-    const torch::Tensor part =
-        (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
-    if (!group->zero_gradients()) adam.zero_grad();
-    part.backward();
-    loss_value = part.item<float>();
-    st.to(StageTimes::kReduce);
-    const std::string error = group->sum_gradients(net->parameters(), &loss_value);
-    if (!error.empty()) throw std::runtime_error(error);
-  }
+  uint32_t first = 0, rows = c.batch;  // one process: the whole batch
+  if (group != nullptr) group->options().shard(c.batch, &first, &rows);
+  const torch::Tensor ws = w.narrow(0, first, rows);
+  const torch::Tensor part =
+      (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+  const float loss_value = backward_and_sum(part, adam, group, net->parameters(), st);
   st.to(StageTimes::kOptimiser);
   set_lr(adam, scheduled_lr(c, step));
   adam.step();
@@ -283,9 +288,11 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
 }
 
 // Joins the data-parallel group of `c` (a no-op group for one process) and, for several ranks,
-// checks that all continue from the same step and gives them rank 0's parameters.
-std::unique_ptr<GradientGroup> join_group(const TrainCommon& c, uint32_t first_step,
-                                          const std::vector<torch::Tensor>& params) {
+// checks that all continue from the same point (`start`, e.g. the step; `start_what` names it in
+// the error) and gives them rank 0's parameters.
+std::unique_ptr<GradientGroup> join_group(const TrainCommon& c, double start,
+                                          const std::vector<torch::Tensor>& params,
+                                          const char* start_what = "the step to start from") {
   std::string error = check_data_parallel(c.parallel, c.batch);
   std::unique_ptr<GradientGroup> group;
   if (error.empty() && c.parallel.enabled()) {
@@ -298,7 +305,7 @@ std::unique_ptr<GradientGroup> join_group(const TrainCommon& c, uint32_t first_s
     }
   }
   if (error.empty()) error = GradientGroup::open(c.parallel, &group);
-  if (error.empty()) error = group->check_same_on_every_rank(first_step, "the step to start from");
+  if (error.empty()) error = group->check_same_on_every_rank(start, start_what);
   if (error.empty()) error = group->broadcast_from_rank0(params);
   if (!error.empty()) throw std::runtime_error(error);
   return group;
@@ -385,12 +392,7 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, Floa
       const torch::Tensor loss = parallel ? ((w * (q1 - v1).pow(2)).sum() + (w * (q2 - v2).pow(2)).sum()) /
                                                 static_cast<double>(opt.common.batch)
                                           : (w * (q1 - v1).pow(2)).mean() + (w * (q2 - v2).pow(2)).mean();
-      if (!group->zero_gradients()) adam.zero_grad();
-      loss.backward();
-      float loss_value = loss.item<float>();
-      times.to(StageTimes::kReduce);
-      const std::string reduce_error = group->sum_gradients(params, &loss_value);
-      if (!reduce_error.empty()) throw std::runtime_error(reduce_error);
+      const float loss_value = backward_and_sum(loss, adam, group.get(), params, times);
       times.to(StageTimes::kOptimiser);
       set_lr(adam, scheduled_lr(opt.common, step));
       adam.step();
@@ -836,6 +838,13 @@ struct DistillRows {
     start_in = rows(w.start_inpaint);
     goal_in = rows(w.goal_inpaint);
   }
+  // Keeps rows [first, first + count) of the batch (a data-parallel rank's shard).
+  void keep_rows(int64_t first, int64_t count) {
+    for (torch::Tensor* t :
+         {&x0, &noise, &prev_noise, &next_noise, &has_prev, &has_next, &start_in, &goal_in}) {
+      *t = t->narrow(0, first, count);
+    }
+  }
   // The inpainted ends of x (B x segment_floats) replaced by the window's.
   torch::Tensor inpaint(const torch::Tensor& x) const {
     const int64_t D = L.state_dim, F = L.segment_floats;
@@ -984,14 +993,30 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
         !opt.common.quiet) {
       std::printf("distill: resumed at round %u/%u step %u\n", std::min(round + 1, rounds), rounds, first);
     }
+    // Several ranks: all continue from the same round and step, with rank 0's networks.
+    const std::unique_ptr<GradientGroup> group =
+        join_group(opt.common, round * 1e9 + first, parameters_of({&teacher, &student, &ema}),
+                   "the round x 1e9 + step to start from");
+    const bool rank0 = opt.common.parallel.rank == 0;
+    uint32_t shard_first = 0, shard_rows = opt.common.batch;
+    opt.common.parallel.shard(opt.common.batch, &shard_first, &shard_rows);
     const std::vector<float> ac = cosine_alphas_cumprod(dl::kDiffusionSteps);
     const std::vector<float> emb = sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
     const uint32_t eps = static_cast<uint32_t>(data.episodes());
     const Limits lim = compute_limits(data);
     DistillRows R(layout, ac, emb);
     DistillWindows windows;
-    const int64_t B = opt.common.batch;
-    for (; round < rounds; ++round, first = 0) {
+    // Every rank draws the global batch; the teacher's targets and the student's loss are this
+    // rank's shard only (rows [shard_first, shard_first + B)), normalised by the global weight.
+    const int64_t B = shard_rows;
+    const uint32_t round_steps = opt.common.steps;
+    const uint64_t stop = opt.common.stop_at_step;  // counted over all rounds; 0: none
+    auto stops_at = [&](uint32_t r, uint32_t s) {
+      return stop != 0 && uint64_t{r} * round_steps + s >= stop;
+    };
+    StageTimes times(opt.common.stage_times);
+    uint64_t steps_run = 0;
+    while (round < rounds && !stops_at(round, first)) {
       const std::vector<StudentStep> steps = student_steps(schedules[round], schedules[round + 1]);
       const bool pair = round == 0 && !opt.teacher_folded;
       size_t span = 1;
@@ -1000,23 +1025,29 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
                                " (" + std::to_string(schedules[round].size()) + " -> " +
                                std::to_string(schedules[round + 1].size()) + " steps)";
       // Per step: the teacher's forwards (span steps, 2 rows each with the pair), the student's
-      // forward + backward.
+      // forward + backward, over the global batch.
       Progress progress(name.c_str(), opt.common, first,
-                        2.0 * macs_per_row(shape) * B * (3.0 + span * (pair ? 2.0 : 1.0)));
+                        2.0 * macs_per_row(shape) * opt.common.batch * (3.0 + span * (pair ? 2.0 : 1.0)));
       Pcg32 rng(opt.common.seed + 0x9d1 * (static_cast<uint64_t>(round) * 100000000ull + first), 17);
       Gaussian gauss;
-      for (uint32_t step = first; step < opt.common.steps; ++step) {
+      uint32_t step = first;
+      for (; step < round_steps && !stops_at(round, step); ++step) {
+        times.to(StageTimes::kBatch);
         sample_distill_windows(data, lim, eps, opt.common.batch, static_cast<uint32_t>(steps.size()),
                                opt.p_neighbour, rng, gauss, &windows);
         R.set_batch(windows);
+        const torch::Tensor w_all = R.weights();  // the global batch's: its sum normalises every shard
+        const torch::Tensor w_total = w_all.sum();
+        R.keep_rows(shard_first, B);
         // Per row: the student level, up to `span` teacher levels (-1: done), the end level.
         std::vector<int64_t> t_hi(B), t_end(B), t_teacher(B * span, -1);
         for (int64_t b = 0; b < B; ++b) {
-          const StudentStep& s = steps[windows.step[b]];
+          const StudentStep& s = steps[windows.step[shard_first + b]];
           t_hi[b] = s.t;
           t_end[b] = s.end_t;
           for (size_t k = 0; k < s.teacher_t.size(); ++k) t_teacher[b * span + k] = s.teacher_t[k];
         }
+        times.to(StageTimes::kCompute);
         auto ints = [](std::vector<int64_t>& v, int64_t n, int64_t m) {
           return torch::from_blob(v.data(), {n, m}, torch::kInt64).clone();
         };
@@ -1055,25 +1086,44 @@ std::string distill_denoiser(const sim::Dataset& data, const FloatNet& teacher_n
           const torch::Tensor ratio = torch::sqrt(1 - a_end) / torch::sqrt(1 - a_hi);
           target = (x - ratio * x_hi) / (torch::sqrt(a_end) - ratio * torch::sqrt(a_hi));
         }
-        const torch::Tensor w = R.weights();
+        const torch::Tensor w = w_all.narrow(0, shard_first, B);
         const torch::Tensor pred = student->forward(R.rows(x_hi, hi, true));
-        const torch::Tensor loss = (w * (pred - target).pow(2)).sum() / w.sum();
-        adam->zero_grad();
-        loss.backward();
+        const torch::Tensor loss = (w * (pred - target).pow(2)).sum() / w_total;
+        const float loss_value = backward_and_sum(loss, *adam, group.get(), student->parameters(), times);
+        times.to(StageTimes::kOptimiser);
         set_lr(*adam, scheduled_lr(opt.common, step));
         adam->step();
         polyak(ema, student, step < 200 ? 1.0 : 1.0 - opt.ema);
-        progress.step(step, loss.item<float>());
-        if ((step + 1) % opt.common.checkpoint_every == 0 && step + 1 < opt.common.steps) {
+        progress.step(step, loss_value);
+        ++steps_run;
+        if (rank0 && (step + 1) % opt.common.checkpoint_every == 0 && step + 1 < round_steps) {
           ck.save(round, step + 1, teacher, student, ema, *adam);
         }
+      }
+      if (step < round_steps) {  // stopped inside the round (stop_at_step): --resume continues here
+        if (rank0) ck.save(round, step, teacher, student, ema, *adam);
+        first = step;
+        break;
       }
       // The round's EMA student teaches the next round and starts it.
       hard_copy(teacher, ema);
       hard_copy(student, ema);
       adam = std::make_unique<torch::optim::Adam>(student->parameters(),
                                                   torch::optim::AdamOptions(opt.common.learning_rate));
-      ck.save(round + 1, 0, teacher, student, ema, *adam);
+      if (rank0) ck.save(round + 1, 0, teacher, student, ema, *adam);
+      ++round;
+      first = 0;
+    }
+    times.to(StageTimes::kCount);
+    times.print("distill", static_cast<uint32_t>(steps_run));
+    if (round < rounds) {  // stopped before the end (stop_at_step): nothing to export yet
+      DistillResult stopped;
+      stopped.finished = false;
+      stopped.stopped_round = round;
+      stopped.stopped_step = first;
+      stopped.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      *out = std::move(stopped);
+      return "";
     }
     // Calibration and golden rows: conditional rows at the student's levels, as the sampler feeds it.
     const std::vector<uint32_t>& final_ts = schedules.back();

@@ -75,7 +75,13 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
 // starts from the teacher's weights each round. Each round halves the step count (an odd
 // count leaves one step of the pair unmerged), the last round stops at `target_steps`.
 // Checkpoint <out_dir>/distill.ckpt every checkpoint_every steps and at every round's end
-// (round, step, teacher, student, EMA, optimiser); resume continues it.
+// (round, step, teacher, student, EMA, optimiser); resume continues it. common.stop_at_step
+// counts over all rounds (round r's step s is r x common.steps + s): the run stops there with a
+// checkpoint and returns finished = false. Data-parallel (common.parallel, data_parallel.h):
+// every rank draws the global batch of common.batch windows, runs the teacher and the student on
+// its shard only and the gradients are summed (the machinery of train_denoiser); only rank 0
+// writes checkpoints, every rank resumes from the same file (refused when their rounds or steps
+// differ) and returns the same student.
 struct DistillOptions {
   TrainCommon common;                       // common.steps: training steps per round
   uint32_t target_steps = 4;                // the student's DDIM steps, 1 .. teacher_timesteps.size()
@@ -92,6 +98,10 @@ struct DistillResult {
   std::vector<float> calibration;   // calibration_rows x input_dim, rows the sampler feeds it
   std::vector<float> holdout;       // as many other such rows (the calibration search's)
   double seconds = 0.0;
+  // false: stopped at common.stop_at_step before the last round's end, with a checkpoint at
+  // round stopped_round (0-based), step stopped_step; the fields above are then empty.
+  bool finished = true;
+  uint32_t stopped_round = 0, stopped_step = 0;
 };
 // The schedule of each round, from the teacher's (rounds.front()) to the student's (back()).
 std::vector<std::vector<uint32_t>> distill_schedules(const std::vector<uint32_t>& teacher,
