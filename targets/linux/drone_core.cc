@@ -17,7 +17,8 @@ planners::FlightLimits flight_limits(const planners::Planner& planner,
                                      const planners::InspectionMission& mission,
                                      const DroneDaemonConfig& config) {
   planners::FlightLimits limits;
-  limits.max_walk_vertices = 4 * planner.pack().graph().vertex_count + 8;
+  // Walks on the pack graph with the mission's viewpoints inserted (drone_tour_limits).
+  limits.max_walk_vertices = 4 * (planner.pack().graph().vertex_count + mission.viewpoint_count) + 8;
   limits.max_groups = mission.poi_count > 0 ? mission.poi_count : 1;
   limits.max_window_segments = config.flight.window_segments > 0 ? config.flight.window_segments : 1;
   limits.min_waypoint_interval_env_steps =
@@ -55,9 +56,7 @@ Status DroneCore::configure(hal::MissionLink* link, hal::Vehicle* vehicle, Drone
   }
   if (!planner->configured()) return Status::kNotConfigured;
   const planners::GraphView& graph = planner->pack().graph();
-  // Viewpoints to insert (mission v3) are not joined to the graph by the daemon yet: refused.
   if (graph.state_dim != planners::kFlightStateDim || mission->vertex_count != graph.vertex_count ||
-      mission->viewpoint_count != 0 ||
       mission->graph_fingerprint != planners::graph_fingerprint(planners::CostGraph::of(graph))) {
     return Status::kInvalidArgument;
   }
@@ -217,8 +216,21 @@ void DroneCore::poll_job(uint64_t now_us) {
 
 void DroneCore::adopt_tour(const DroneJobResult& result, uint64_t now_us) {
   const planners::TourResult& tour = result.tour;
-  const planners::GraphView& g = planner_->pack().graph();
+  // The tour's own graph: the pack graph with the mission's viewpoints (they are group members).
+  const planners::GraphView& g = result.graph;
   Status st = result.status;
+  if (mission_file_->viewpoint_count > 0) {
+    char inserted[128];
+    snprintf(inserted, sizeof(inserted),
+             "mission=%u viewpoints=%u/%u links=%u too_close=%u unlinked=%u insert_ms=%.1f",
+             session_.mission().mission_id, result.viewpoints.viewpoints, mission_file_->viewpoint_count,
+             result.viewpoints.links, result.viewpoints.links_too_close,
+             result.viewpoints.viewpoints_unlinked, static_cast<double>(result.insert_us) / 1000.0);
+    emit(now_us, "viewpoints", inserted);
+    stats_.viewpoints = result.viewpoints.viewpoints;
+    stats_.viewpoint_links = result.viewpoints.links;
+    stats_.insert_us = result.insert_us;
+  }
   if (st == Status::kOk && tour.walk.empty()) st = Status::kNotFound;
   if (st == Status::kOk) st = flight_.schedule(g, mission_file_->groups, tour, start_xyz_, config_.flight);
   if (st == Status::kOk) st = coverage_.reset(g, mission_file_->groups, config_.coverage_radius_m);
@@ -233,9 +245,11 @@ void DroneCore::adopt_tour(const DroneJobResult& result, uint64_t now_us) {
            static_cast<double>(flight_.end_env_steps() * config_.flight.env_step_s));
   emit(now_us, "tour", detail);
   if (st != Status::kOk) {
+    // A budget that ran out before the tour began (the insertion took it all) is the budget's.
+    const bool budget = st == Status::kDeadlineExceeded || st == Status::kIterationLimit;
     phase_ = Phase::kNone;
     session_.hold_here();
-    session_.fail_plan(PlanReason::kNoPath, now_us);
+    session_.fail_plan(budget ? PlanReason::kBudget : PlanReason::kNoPath, now_us);
     return;
   }
   stats_.tour_cost = tour.cost;
@@ -260,18 +274,28 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
   const bool usable = result.status == Status::kOk && plan.outcome == planners::PlanOutcome::kExact &&
                       plan.steps >= 2 && plan.state_dim == planners::kFlightStateDim &&
                       3 * size_t{plan.steps} <= plan_xyz_.size();
-  // The mission's parts (when it carries them): a plan that comes closer than the clearance
-  // anywhere is not flown (the daemon may fly a window past its stride, so every knot counts).
+  // The mission's parts (when it carries them): a plan is flown only as far as it keeps the
+  // clearance. Its first execute_env_steps knots must (the survey's check), and all of them in
+  // the last window (its end is held); past those it is flown up to the knot before the first
+  // close one, which a late next window never gets past: the mission clock holds there.
+  uint32_t flyable = usable ? plan.steps : 0;
+  uint32_t close_knot = 0;  // 0: none
+  if (usable && mission_file_->part_count > 0) {
+    const planners::ClearanceCheck check =
+        planners::check_part_clearance(plan.state(1), plan.steps - 1, planners::kFlightStateDim,
+                                       mission_file_->part_boxes, mission_file_->clearance_m);
+    if (!check.ok) {
+      close_knot = check.first_violation + 1;  // plan state index
+      flyable = close_knot;
+    }
+  }
   const bool too_close =
-      usable && mission_file_->part_count > 0 &&
-      !planners::check_part_clearance(plan.state(1), plan.steps - 1, planners::kFlightStateDim,
-                                      mission_file_->part_boxes, mission_file_->clearance_m)
-           .ok;
+      usable && (flyable < plan.steps && (pending_last_ || flyable <= config_.flight.execute_env_steps));
   if (too_close) ++stats_.windows_too_close;
   if (usable && !too_close) {
-    for (uint32_t i = 0; i < plan.steps; ++i)
+    for (uint32_t i = 0; i < flyable; ++i)
       memcpy(&plan_xyz_[3 * size_t{i}], plan.state(i), sizeof(float) * 3);
-    plan_steps_ = plan.steps;
+    plan_steps_ = flyable;
     source_ = Source::kPlan;
   } else {
     if (!usable) ++stats_.windows_not_exact;  // fly the tour's waypoints for this window
@@ -283,11 +307,12 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
   snprintf(
       detail, sizeof(detail),
       "mission=%u t0_s=%.2f late_s=%.2f last=%d status=%s outcome=%s steps=%u segments=%u latency_ms=%.1f "
-      "source=%s",
+      "close_knot=%u source=%s",
       session_.mission().mission_id, static_cast<double>(window_t0_ * config_.flight.env_step_s),
       static_cast<double>((mission_t_ - window_t0_) * config_.flight.env_step_s), window_last_ ? 1 : 0,
       status_name(result.status), planners::plan_outcome_name(plan.outcome), plan.steps, plan.stats.segments,
-      static_cast<double>(result.latency_us) / 1000.0, usable ? "plan" : "tour");
+      static_cast<double>(result.latency_us) / 1000.0, close_knot,
+      !usable ? "tour" : (too_close ? "tour_too_close" : "plan"));
   emit(now_us, "window", detail);
   if (session_.holding()) session_.release_hold();  // the first setpoint of the window goes out now
   session_.enter(PlanState::kExecuting, PlanReason::kNone, now_us);

@@ -12,7 +12,9 @@
 // operator's MissionCommand start with that id flies it from wherever the drone is (set_goal is
 // not a drone command: rejected). What happens:
 //   1. tour: the onboard covering tour from the graph vertex nearest the drone, on the worker
-//      under tour_budget_us; the drone holds (hold setpoints) and PlanStatus says planning;
+//      under tour_budget_us, on the pack graph with the mission's viewpoints inserted when it
+//      carries some (drone_worker.h; the insertion counts against the same budget); the drone
+//      holds (hold setpoints) and PlanStatus says planning;
 //   2. schedule: InspectionFlight (planners/inspection_flight.h) turns the tour into timed
 //      waypoints with dwells, the same schedule as `xdtool survey`;
 //   3. windows: each receding-horizon window is a Planner::plan_along job from the drone's state
@@ -76,6 +78,9 @@ struct DroneDaemonStats : SessionCounters {
   uint32_t tours = 0;
   float tour_cost = 0.0f;
   uint64_t tour_us = 0;
+  uint32_t viewpoints = 0;         // the mission's viewpoints inserted for the tour flown
+  uint32_t viewpoint_links = 0;    // their links into the pack graph
+  uint64_t insert_us = 0;          // the insertion's part of tour_us
   uint32_t windows = 0;            // plans collected and flown
   uint32_t windows_not_exact = 0;  // of those, flown as the tour's waypoints
   uint32_t windows_too_close = 0;  // exact, but a knot within the mission's part clearance: the
@@ -94,12 +99,14 @@ class DroneCore {
   DroneCore(const DroneCore&) = delete;
   DroneCore& operator=(const DroneCore&) = delete;
 
-  // Arena bytes configure() takes: the flown plan's copy, the schedule and the coverage record.
+  // Arena bytes configure() takes: the flown plan's copy, the schedule (for walks on the pack
+  // graph with the mission's viewpoints) and the coverage record.
   static size_t arena_bytes(const planners::Planner& planner, const planners::InspectionMission& mission,
                             const DroneDaemonConfig& config);
 
   // link, vehicle, worker, planner, clock, mission (its views) outlive the core; sink may be
-  // null. Errors: kInvalidArgument (null, zero periods, a vehicle that is not a drone, a planner
+  // null. A mission with viewpoints needs a worker that inserts them (DronePlanners::mission_graph).
+  // Errors: kInvalidArgument (null, zero periods, a vehicle that is not a drone, a planner
   // whose states are not 6-D, a mission for another graph (vertex count or fingerprint),
   // flight params the schedule would refuse, a request the planner refuses), kNotConfigured
   // (planner), kArenaFull, kArenaSealed.

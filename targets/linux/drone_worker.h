@@ -6,14 +6,16 @@
 //     (InspectionFlight::window) under the plan deadline.
 // Implementations: InlineDroneWorker (below: inside submit(), for deterministic tests) and
 // ThreadDroneWorker (drone_thread.h: xdiffuserd's planner thread). The result's views (the plan's
-// states, the tour's walk) point into the planner's and the solver's memory: valid until the
-// next job of the same kind; DroneCore copies the plan it flies before submitting the next one.
+// states, the tour's walk, the tour's graph) point into the planner's, the solver's and the
+// mission graph's memory: valid until the next job of the same kind; DroneCore copies the plan it
+// flies before submitting the next one, and submits no tour while it flies one.
 #pragma once
 #include <stdint.h>
 
 #include "inline_job.h"
 #include "xd/planners/covering_tour.h"
 #include "xd/planners/inspection_mission.h"
+#include "xd/planners/viewpoint_graph.h"
 #include "xd/planners/waypoints.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/clock.h"
@@ -40,10 +42,17 @@ struct DroneJobResult {
   uint64_t latency_us = 0;    // submit -> finished, on the worker's clock
   planners::Plan plan;        // kWindow
   planners::TourResult tour;  // kTour
+  // kTour: the graph the tour was solved on (the pack graph, with the mission's viewpoints when
+  // it has some: its vertex ids are the tour's and the groups'), and the insertion's figures.
+  planners::GraphView graph;
+  planners::ViewpointGraphStats viewpoints;
+  uint64_t insert_us = 0;
 };
 
 // What the jobs run on: the planner, the tour solver and the mission (its graph is the pack's).
-// All configured by the caller and outliving the worker.
+// All configured by the caller and outliving the worker. A mission with viewpoints needs both
+// `mission` and `mission_graph` (configured for it: drone_viewpoint_limits); without them its
+// tour is refused (kInvalidArgument: group members past the pack graph's vertices).
 struct DronePlanners {
   planners::Planner* planner = nullptr;
   planners::CoveringTourSolver* solver = nullptr;
@@ -52,9 +61,17 @@ struct DronePlanners {
   // The mission's route blocks (one bit per stored graph edge), empty for none: the tour never
   // walks a blocked edge.
   Span<const uint8_t> blocked_edges;
+  const planners::InspectionMission* mission = nullptr;
+  // Rebuilt by every tour job (it is the graph of DroneJobResult::graph); null: the tour runs on
+  // the pack graph.
+  planners::ViewpointGraph* mission_graph = nullptr;
 };
 
-// The tour solver's limits for `mission` on the pack graph `graph` (walks up to 4 V + 8).
+// The insertion's limits for `mission`: its viewpoint count and link k (at least 1 each).
+planners::ViewpointGraphLimits drone_viewpoint_limits(const planners::InspectionMission& mission);
+
+// The tour solver's limits for `mission` on the pack graph `graph` with the mission's M
+// viewpoints inserted (V + M vertices, walks up to 4 (V + M) + 8).
 planners::TourLimits drone_tour_limits(const planners::GraphView& graph,
                                        const planners::InspectionMission& mission);
 

@@ -1,5 +1,7 @@
 #include <string.h>
 
+#include <memory>
+
 #include "cli.h"
 #include "drone_core.h"
 #include "drone_link_backend.h"
@@ -43,13 +45,6 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
             why);
     return 2;
   }
-  if (mission.viewpoint_count != 0) {
-    fprintf(stderr,
-            "xdiffuserd: mission %s refused: it carries %u viewpoints to insert into the graph, which this "
-            "daemon does not do yet (xdtool mission --pack ... --viewpoints-per-poi 0)\n",
-            st.mission_path.c_str(), mission.viewpoint_count);
-    return 2;
-  }
   // Before the CAN link opens: a mission for another graph is the operator's error to see first.
   const planners::GraphView& graph = planner.pack().graph();
   if (mission.vertex_count != graph.vertex_count ||
@@ -73,6 +68,34 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
       return 2;
     }
     planners.blocked_edges = mission.blocked_edges;
+  }
+  // The mission's viewpoints join the pack graph in every tour job (drone_worker.h), in an arena
+  // sized here by a dry run of the insertion's configure for this mission's count and link k.
+  planners::ViewpointGraph mission_graph;
+  std::unique_ptr<HeapArena> mission_graph_memory;
+  if (mission.viewpoint_count > 0) {
+    const planners::ViewpointGraphLimits vg_limits = drone_viewpoint_limits(mission);
+    size_t vg_bytes = 0;
+    Status vs = host::dry_run_arena_bytes(
+        [&](Arena& a) {
+          planners::ViewpointGraph dry_run;
+          return dry_run.configure(graph, vg_limits, a);
+        },
+        &vg_bytes);
+    if (vs == Status::kOk) {
+      mission_graph_memory = std::make_unique<HeapArena>(vg_bytes);
+      vs = mission_graph.configure(graph, vg_limits, *mission_graph_memory->get());
+    }
+    if (vs != Status::kOk) {
+      fprintf(stderr,
+              "xdiffuserd: mission %s: its %u viewpoints (%u links each) do not fit the graph's insertion "
+              "arena (%zu bytes): %s\n",
+              st.mission_path.c_str(), mission.viewpoint_count, mission.viewpoint_link_k, vg_bytes,
+              status_name(vs));
+      return 2;
+    }
+    planners.mission = &mission;
+    planners.mission_graph = &mission_graph;
   }
 
   const bool tour_only = st.method == planners::Method::kGraphOnly;
@@ -107,10 +130,10 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   char link_text[160];
   links.describe(link_text, sizeof(link_text));
   snprintf(detail, sizeof(detail),
-           "%s pack=%s env=%s mission=%s mission_id=%u pois=%u method=%s tour_budget_ms=%llu "
+           "%s pack=%s env=%s mission=%s mission_id=%u pois=%u viewpoints=%u method=%s tour_budget_ms=%llu "
            "plan_deadline_ms=%llu stop_bound_ms=%llu",
            link_text, st.pack_path.c_str(), meta.env, st.mission_path.c_str(), st.mission_id,
-           mission.poi_count, tour_only ? "graph" : "xdiffuser",
+           mission.poi_count, mission.viewpoint_count, tour_only ? "graph" : "xdiffuser",
            static_cast<unsigned long long>(st.tour_budget_ms),
            static_cast<unsigned long long>(st.deadline_ms),
            static_cast<unsigned long long>(st.state_ms + st.loop_ms));
@@ -124,11 +147,11 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   const DroneDaemonStats& ds = core.stats();
   snprintf(
       detail, sizeof(detail),
-      "tours=%u tour_cost=%.2f tour_ms=%.1f windows=%u windows_not_exact=%u plans_discarded=%u overruns=%u "
-      "reference_waits=%u max_plan_ms=%.1f",
-      ds.tours, static_cast<double>(ds.tour_cost), static_cast<double>(ds.tour_us) / 1000.0, ds.windows,
-      ds.windows_not_exact, ds.plans_discarded, ds.overruns, ds.reference_waits,
-      static_cast<double>(ds.max_plan_us) / 1000.0);
+      "tours=%u tour_cost=%.2f tour_ms=%.1f insert_ms=%.1f viewpoints=%u windows=%u windows_not_exact=%u "
+      "plans_discarded=%u overruns=%u reference_waits=%u max_plan_ms=%.1f",
+      ds.tours, static_cast<double>(ds.tour_cost), static_cast<double>(ds.tour_us) / 1000.0,
+      static_cast<double>(ds.insert_us) / 1000.0, ds.viewpoints, ds.windows, ds.windows_not_exact,
+      ds.plans_discarded, ds.overruns, ds.reference_waits, static_cast<double>(ds.max_plan_us) / 1000.0);
   log.on_event(clock.now_us(), "plan_stats", detail);
   snprintf(detail, sizeof(detail),
            "reached=%u covered=%u pois=%u mission_s=%.2f safe_stops=%u resumes=%u max_stop_latency_ms=%.1f "

@@ -117,7 +117,10 @@ xd_add_test(hal_mavlink_link_test
 
 # The drone mission on MAVLink 2 over UDP loopback with the real programs: xdiffuserd --link
 # mavlink, xd_vehicle_sim --world drone --link mavlink, and a ground station that starts it.
-# The 8-POI mission is built here from the shipped pack, as the vcan drone scenario's.
+# The 8-POI mission is built here from the shipped pack, as the vcan drone scenario's, with
+# `xdtool mission --pack`'s defaults: viewpoints sampled around the POIs, which the daemon
+# inserts into the pack graph onboard before its tour; POI seed 6, whose flight keeps the widest
+# margin from the parts of the seeds measured (drone_daemon_test.cc, kSampledPoiSeed).
 set(xd_mavlink_drone_pack ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
 if(TARGET xdiffuserd AND TARGET xd_vehicle_sim AND TARGET xdtool AND EXISTS ${xd_mavlink_drone_pack})
   add_executable(xd_mavlink_scenario mavlink_loop/mavlink_scenario.cc)
@@ -125,8 +128,7 @@ if(TARGET xdiffuserd AND TARGET xd_vehicle_sim AND TARGET xdtool AND EXISTS ${xd
   target_link_libraries(xd_mavlink_scenario PRIVATE xd_hal)
   set(xd_mavlink_mission ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8.xdim)
   add_custom_command(OUTPUT ${xd_mavlink_mission}
-    COMMAND xdtool mission --pack ${xd_mavlink_drone_pack} --pois 8 --seed 5 --viewpoints-per-poi 0 --viewpoint-robust-m 0
-            --out ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8
+    COMMAND xdtool mission --pack ${xd_mavlink_drone_pack} --pois 8 --seed 6 --out ${CMAKE_CURRENT_BINARY_DIR}/mavlink_drone8
     DEPENDS xdtool ${xd_mavlink_drone_pack}
     COMMENT "8-POI inspection mission on the drone pack's graph for the MAVLink loopback test" VERBATIM)
   add_custom_target(xd_mavlink_drone_mission ALL DEPENDS ${xd_mavlink_mission})

@@ -73,6 +73,43 @@ TEST(DroneVehicle, FollowsASetpointRamp) {
   EXPECT_EQ(v.contact_steps(), 0u);
 }
 
+// A circle of 1 m radius at 1.5 m/s (2.25 m/s^2 toward the centre): the PID alone lags it by
+// about a / kp; the reference's acceleration fed forward (the default) follows it closely.
+TEST(DroneVehicle, TheReferenceAccelerationFedForwardFollowsATurnCloser) {
+  float worst_m[2] = {0.0f, 0.0f};
+  for (int with_feed_forward = 0; with_feed_forward < 2; ++with_feed_forward) {
+    DroneWorld world(empty_bridge(), DroneParams(), 1);
+    const Vec3 centre{5.0f, 5.0f, 5.0f};
+    const float radius_m = 1.0f, omega = 1.5f;
+    place(&world, centre + Vec3{radius_m, 0.0f, 0.0f});
+    DroneVehicleConfig config;
+    if (with_feed_forward == 0) config.feed_forward = 0.0f;
+    DroneVehicle v;
+    ASSERT_EQ(v.configure(&world, config, 0), Status::kOk);
+    uint64_t t = 0;
+    for (int i = 0; i <= 400; ++i, t += kTick_us) {  // 8 s, almost two laps
+      const float s = 0.02f * static_cast<float>(i);
+      const Vec3 p = centre + Vec3{radius_m * std::cos(omega * s), radius_m * std::sin(omega * s), 0.0f};
+      const Vec3 vel{-radius_m * omega * std::sin(omega * s), radius_m * omega * std::cos(omega * s), 0.0f};
+      ASSERT_EQ(v.write_drone_setpoint(setpoint(p, vel), t), Status::kOk);
+      ASSERT_EQ(v.read(t), Status::kOk);
+      if (s >= 2.0f)
+        worst_m[with_feed_forward] = std::max(worst_m[with_feed_forward], distance(v.position_m(), p));
+    }
+  }
+  std::printf(
+      "circle at 2.25 m/s^2: worst tracking error after 2 s %.4f m (PID only) / %.4f m (fed forward)\n",
+      static_cast<double>(worst_m[0]), static_cast<double>(worst_m[1]));
+  EXPECT_LT(worst_m[1], 0.5f * worst_m[0]);
+  DroneWorld world(empty_bridge(), DroneParams(), 1);
+  DroneVehicleConfig bad;
+  bad.feed_forward = -1.0f;
+  DroneVehicle v;
+  EXPECT_EQ(v.configure(&world, bad, 0), Status::kInvalidArgument);
+  bad.feed_forward = NAN;
+  EXPECT_EQ(v.configure(&world, bad, 0), Status::kInvalidArgument);
+}
+
 TEST(DroneVehicle, HoldsItsPositionWhenSetpointsGoStaleAndResumesOnAFreshOne) {
   DroneWorld world(empty_bridge(), DroneParams(), 1);
   place(&world, Vec3{2.0f, 2.0f, 2.0f});

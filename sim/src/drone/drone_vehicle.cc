@@ -6,7 +6,7 @@ namespace xd::sim {
 
 Status DroneVehicle::configure(DroneWorld* world, const DroneVehicleConfig& config, uint64_t now_us) {
   if (world == nullptr || world->drone_count() != 1 || config.setpoint_timeout_us == 0 ||
-      !(world->params().dt_s > 0.0f)) {
+      !(world->params().dt_s > 0.0f) || !(config.feed_forward >= 0.0f) || !isfinite(config.feed_forward)) {
     return Status::kInvalidArgument;
   }
   const uint64_t step_us = static_cast<uint64_t>(world->params().dt_s * 1e6f + 0.5f);
@@ -15,6 +15,7 @@ Status DroneVehicle::configure(DroneWorld* world, const DroneVehicleConfig& conf
   config_ = config;
   tracker_ = PidTracker3(config.gains);
   have_setpoint_ = false;
+  v_ref_known_ = false;
   holding_ = true;
   hold_m_ = world->state(0).position_m;
   step_us_ = step_us;
@@ -38,7 +39,12 @@ bool DroneVehicle::step(uint64_t now_us) {
   holding_ = !fresh;
   const Vec3 p_ref = fresh ? Vec3{setpoint_.x_m, setpoint_.y_m, setpoint_.z_m} : hold_m_;
   const Vec3 v_ref = fresh ? Vec3{setpoint_.vx_mps, setpoint_.vy_mps, setpoint_.vz_mps} : Vec3{};
-  const Vec3 accel = tracker_.command(s, p_ref, v_ref, world_->params().dt_s);
+  const float dt = world_->params().dt_s;
+  Vec3 accel = tracker_.command(s, p_ref, v_ref, dt);
+  // The reference's acceleration, from two fresh velocity references in a row (not across a hold).
+  if (fresh && v_ref_known_) accel = accel + (config_.feed_forward / dt) * (v_ref - v_ref_previous_);
+  v_ref_previous_ = v_ref;
+  v_ref_known_ = fresh;
   world_->step(&accel);
   last_step_us_ = now_us;
   ++steps_;

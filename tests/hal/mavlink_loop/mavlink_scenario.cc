@@ -7,8 +7,9 @@
 // The ground station sends a refused MAV_CMD_MISSION_START (a part of the mission: denied), then
 // the real one until it is acknowledged, and follows the plan state in the companion's
 // HEARTBEAT custom_mode. Checks: every ack as documented, the mission reached with 100 %
-// progress, the daemon's coverage record 8/8, zero contact steps in the simulator, no frame
-// lost or refused on either side, every setpoint the simulator got followed.
+// progress, the daemon's coverage record 8/8, the mission's viewpoints inserted, zero contact
+// steps in the simulator, no frame lost or refused on either side, every setpoint the simulator
+// got followed.
 // With `signed`, all three sign with one secret (--mavlink-key-file); then an unsigned command
 // must be refused (no ack), and no frame may fail its signature.
 // usage: xd_mavlink_scenario XDIFFUSERD XD_VEHICLE_SIM PACK MISSION LOG_DIR [signed]
@@ -345,6 +346,11 @@ int main(int argc, char** argv) {
   const long covered = stat_of(dlog, "stats", "covered"), pois = stat_of(dlog, "stats", "pois");
   check(stat_of(dlog, "stats", "reached") == 1, "daemon counted the mission reached");
   check(pois == 8 && covered == 8, "daemon's coverage record: all 8 POIs", fmt("%ld/%ld", covered, pois));
+  // The mission carries sampled viewpoints (xdtool mission --pack's defaults): the tour job
+  // inserted them into the pack graph.
+  check(stat_of(dlog, "plan_stats", "viewpoints") > 0, "the mission's viewpoints inserted into the graph",
+        fmt("viewpoints=%ld insert_ms=%ld", stat_of(dlog, "plan_stats", "viewpoints"),
+            stat_of(dlog, "plan_stats", "insert_ms")));
   check(stat_of(vlog, "stats", "contact_steps") == 0, "zero contact steps in the simulator",
         fmt("contact_steps=%ld", stat_of(vlog, "stats", "contact_steps")));
   // A stall of the whole host longer than the state timeout (100 ms) is a safe stop and a resume,

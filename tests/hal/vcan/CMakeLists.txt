@@ -80,14 +80,16 @@ if(TARGET xd_hil_scenario AND TARGET xd_learn)
 endif()
 
 # The drone flies an 8-POI inspection mission over the bus: xdiffuserd --mission and
-# xd_vehicle_sim --world drone (hil_scenario.cc, drone). The mission file (about 0.6 KB) is built
+# xd_vehicle_sim --world drone (hil_scenario.cc, drone). The mission file (about 10 KB) is built
 # here from the shipped drone pack by `xdtool mission --pack` (CGAL viewpoints, in xdtool's one
-# CGAL translation unit); seed 5 gives 8 POIs that all have a viewpoint on the pack's graph.
+# CGAL translation unit) with its defaults: viewpoints sampled around the POIs, which the daemon
+# inserts into the pack graph onboard (every POI has a viewpoint group); POI seed 6, as the
+# MAVLink loopback test's (drone_daemon_test.cc, kSampledPoiSeed).
 set(xd_drone_pack ${PROJECT_SOURCE_DIR}/packs/drone/drone-bridge-s1.xdp)
 if(TARGET xd_hil_scenario AND TARGET xdtool AND EXISTS ${xd_drone_pack})
   set(xd_hil_drone_mission ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8.xdim)
   add_custom_command(OUTPUT ${xd_hil_drone_mission}
-    COMMAND xdtool mission --pack ${xd_drone_pack} --pois 8 --seed 5 --viewpoints-per-poi 0 --viewpoint-robust-m 0 --out ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8
+    COMMAND xdtool mission --pack ${xd_drone_pack} --pois 8 --seed 6 --out ${CMAKE_CURRENT_BINARY_DIR}/hil_drone8
     DEPENDS xdtool ${xd_drone_pack}
     COMMENT "8-POI inspection mission on the drone pack's graph for the HIL drone scenario" VERBATIM)
   add_custom_target(xd_hil_drone_mission ALL DEPENDS ${xd_hil_drone_mission})

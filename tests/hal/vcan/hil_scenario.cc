@@ -721,6 +721,11 @@ int run_drone_scenario(const char* pack, const char* mission_file) {
   check(stat_of(dlog, "stats", "reached") == 1, "daemon counted the mission reached");
   check(pois == 8 && covered == 8, "daemon's coverage record: all 8 POIs (viewpoint vertex within 0.5 m)",
         fmt("%ld/%ld", covered, pois));
+  // The mission carries sampled viewpoints (xdtool mission --pack's defaults): the tour job
+  // inserted them into the pack graph.
+  check(stat_of(dlog, "plan_stats", "viewpoints") > 0, "the mission's viewpoints inserted into the graph",
+        fmt("viewpoints=%ld insert_ms=%ld", stat_of(dlog, "plan_stats", "viewpoints"),
+            stat_of(dlog, "plan_stats", "insert_ms")));
   check(stat_of(vlog, "stats", "contact_steps") == 0, "zero contact in the simulator",
         fmt("contact_steps=%ld", stat_of(vlog, "stats", "contact_steps")));
   const long windows = stat_of(dlog, "plan_stats", "windows");

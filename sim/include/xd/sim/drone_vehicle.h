@@ -1,9 +1,12 @@
 // DroneVehicle: the 3-D drone of a DroneWorld as a backend of hal::Vehicle (hal/vehicle.h),
 // next to MazeVehicle. Every world step (DroneParams::dt_s, 50 ms) of the caller's time it runs
 // the drone's own controller: PidTracker3 toward the newest setpoint's position and velocity
-// reference, the acceleration clipped by the world. A setpoint older than setpoint_timeout_us
-// (or none yet) is not followed: the drone holds (hovers at) the position where it was when the
-// setpoint went stale, with zero velocity reference, until a fresh setpoint arrives. This is the
+// reference, plus the reference's acceleration (the change of the velocity reference since the
+// last step, weighted by feed_forward) as `xdtool survey`'s tracker does, the acceleration
+// clipped by the world. Without it the tracker lags every turn of the reference by up to
+// a / kp (0.5 m at 3 m/s^2), which near the bridge's members is contact. A setpoint older than
+// setpoint_timeout_us (or none yet) is not followed: the drone holds (hovers at) the position where it was
+// when the setpoint went stale, with zero velocity reference, until a fresh setpoint arrives. This is the
 // maze vehicle's stop for a double integrator, which a zero action would let drift.
 //
 // Contact with the bridge is counted by the world (libccd); contact_steps() and the state's
@@ -23,13 +26,14 @@ struct DroneVehicleConfig {
   uint64_t setpoint_timeout_us = 250000;  // older setpoints are not followed: hold position
   uint32_t max_catch_up_steps = 5;        // read() far behind: skip ahead instead of a burst
   AxisPid gains;                          // the onboard tracker (the drone data's defaults)
+  float feed_forward = 1.0f;              // weight of the reference acceleration, >= 0 (0: PID only)
 };
 
 class DroneVehicle final : public hal::Vehicle {
  public:
   // world outlives the vehicle and holds exactly one drone, already placed. The first step is
   // due at now_us + dt. Errors: kInvalidArgument (null, a world of more or fewer than one
-  // drone, a zero timeout or time step).
+  // drone, a zero timeout or time step, a negative or non-finite feed_forward).
   Status configure(DroneWorld* world, const DroneVehicleConfig& config, uint64_t now_us);
 
   uint8_t state_dim() const override { return 6; }
@@ -57,6 +61,8 @@ class DroneVehicle final : public hal::Vehicle {
   DroneWorld* world_ = nullptr;
   DroneVehicleConfig config_;
   PidTracker3 tracker_;
+  Vec3 v_ref_previous_;       // the velocity reference of the last step
+  bool v_ref_known_ = false;  // it was a fresh setpoint's
   hal::can::DroneSetpoint setpoint_;
   bool have_setpoint_ = false;
   uint64_t setpoint_stamp_us_ = 0;
