@@ -2,12 +2,13 @@
 // next to MazeVehicle. Every world step (DroneParams::dt_s, 50 ms) of the caller's time it runs
 // the drone's own controller: PidTracker3 toward the newest setpoint's position and velocity
 // reference, plus the reference's acceleration (the change of the velocity reference since the
-// last step, weighted by feed_forward) as `xdtool survey`'s tracker does, the acceleration
-// clipped by the world. Without it the tracker lags every turn of the reference by up to
-// a / kp (0.5 m at 3 m/s^2), which near the bridge's members is contact. A setpoint older than
-// setpoint_timeout_us (or none yet) is not followed: the drone holds (hovers at) the position where it was
-// when the setpoint went stale, with zero velocity reference, until a fresh setpoint arrives. This is the
-// maze vehicle's stop for a double integrator, which a zero action would let drift.
+// last step, weighted by feed_forward) as `xdtool survey`'s tracker does; the acceleration is
+// clipped by the world. Without the feed-forward the tracker lags every turn of the reference by
+// up to a / kp (0.5 m at 3 m/s^2), which near the bridge's members is contact. A setpoint older
+// than setpoint_timeout_us (or none yet) is not followed: the drone holds (hovers at) the
+// position where it was when the setpoint went stale, with zero velocity reference, until a
+// fresh setpoint arrives. This is the maze vehicle's stop for a double integrator, which a zero
+// action would let drift.
 //
 // Contact with the bridge is counted by the world (libccd); contact_steps() and the state's
 // kDroneFlagContact report it. The planar calls of hal::Vehicle are refused (state_dim() == 6).
