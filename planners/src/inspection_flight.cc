@@ -11,6 +11,7 @@ namespace xd::planners {
 namespace {
 
 constexpr uint32_t kPositionDim = 3;
+constexpr float kMinSegmentM = 1e-4f;  // shorter: a hold (a dwell), not a segment to fly
 
 float distance3(const float* a, const float* b) {
   const float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -46,8 +47,8 @@ uint32_t InspectionFlight::horizon_env_steps(uint32_t segments) {
 
 size_t InspectionFlight::arena_bytes(const FlightLimits& limits) {
   const size_t points = 1 + 2 * size_t{limits.max_walk_vertices};
-  return (points + window_capacity(limits)) * sizeof(Waypoint) + points * sizeof(float) + limits.max_groups +
-         4 * 16;
+  return (points + window_capacity(limits)) * sizeof(Waypoint) + 3 * points * sizeof(float) +
+         limits.max_groups + 6 * 16;
 }
 
 Status InspectionFlight::configure(const FlightLimits& limits, Arena& arena) {
@@ -58,6 +59,8 @@ Status InspectionFlight::configure(const FlightLimits& limits, Arena& arena) {
   const size_t points = 1 + 2 * size_t{limits.max_walk_vertices};
   XD_RETURN_IF_ERROR(arena.persistent_array(points, &points_));
   XD_RETURN_IF_ERROR(arena.persistent_array(points, &along_m_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(points, &speed_mps_));
+  XD_RETURN_IF_ERROR(arena.persistent_array(points, &peak_mps_));
   XD_RETURN_IF_ERROR(arena.persistent_array(limits.max_groups, &covered_));
   XD_RETURN_IF_ERROR(arena.persistent_array(window_capacity(limits), &window_));
   limits_ = limits;
@@ -81,7 +84,13 @@ Status InspectionFlight::schedule(const GraphView& graph, const VertexGroups& gr
       !(p.env_step_s > 0.0f) || !(p.lead_in_speed_mps > 0.0f) || p.window_segments == 0 ||
       p.window_segments > limits_.max_window_segments || p.execute_env_steps == 0 ||
       p.waypoint_interval_env_steps < limits_.min_waypoint_interval_env_steps ||
-      groups.offsets.size() != size_t{groups.group_count} + 1) {
+      groups.offsets.size() != size_t{groups.group_count} + 1 || !(p.max_accel_mps2 >= 0.0f) ||
+      !detail::is_finite(p.max_accel_mps2)) {
+    return Status::kInvalidArgument;
+  }
+  if (p.max_accel_mps2 > 0.0f &&
+      (!(p.corner_speed_change_mps > 0.0f) || !detail::is_finite(p.corner_speed_change_mps) ||
+       !(p.max_speed_mps > 0.0f) || !detail::is_finite(p.max_speed_mps))) {
     return Status::kInvalidArgument;
   }
   for (uint32_t d = 0; d < kPositionDim; ++d) {
@@ -121,6 +130,14 @@ Status InspectionFlight::schedule(const GraphView& graph, const VertexGroups& gr
       ++dwells_;
     }
   }
+  along_m_[0] = 0.0f;
+  for (uint32_t i = 1; i < count_; ++i) {
+    along_m_[i] = along_m_[i - 1] + distance3(points_[i - 1].state, points_[i].state);
+  }
+  if (p.max_accel_mps2 > 0.0f) {
+    shape_speeds();
+    return Status::kOk;
+  }
   // Velocities: central differences of the timed positions (one-sided at the ends).
   for (uint32_t i = 0; i < count_; ++i) {
     const Waypoint& a = points_[i > 0 ? i - 1 : 0];
@@ -131,11 +148,117 @@ Status InspectionFlight::schedule(const GraphView& graph, const VertexGroups& gr
     }
   }
   for (uint32_t d = kPositionDim; d < kFlightStateDim; ++d) points_[count_ - 1].state[d] = 0.0f;  // at rest
-  along_m_[0] = 0.0f;
-  for (uint32_t i = 1; i < count_; ++i) {
-    along_m_[i] = along_m_[i - 1] + distance3(points_[i - 1].state, points_[i].state);
-  }
   return Status::kOk;
+}
+
+void InspectionFlight::shape_speeds() {
+  const float a = params_.max_accel_mps2;
+  const float dt = params_.env_step_s;
+  const auto length = [&](uint32_t i) { return along_m_[i] - along_m_[i - 1]; };
+  // Nominal cruise per segment (its timed length over its timed duration), capped.
+  peak_mps_[0] = 0.0f;
+  for (uint32_t i = 1; i < count_; ++i) {
+    const float span_s = (points_[i].time_env_steps - points_[i - 1].time_env_steps) * dt;
+    peak_mps_[i] =
+        length(i) > kMinSegmentM && span_s > 0.0f ? fminf(length(i) / span_s, params_.max_speed_mps) : 0.0f;
+  }
+  // Speed through each point: at rest at the ends and next to a hold (a dwell: a segment of no
+  // length); no faster than either segment's cruise; and cut so that a corner turns the
+  // velocity vector by at most corner_speed_change_mps.
+  speed_mps_[0] = 0.0f;
+  speed_mps_[count_ - 1] = 0.0f;
+  for (uint32_t j = 1; j + 1 < count_; ++j) {
+    const float in = length(j), out = length(j + 1);
+    if (!(in > kMinSegmentM) || !(out > kMinSegmentM)) {
+      speed_mps_[j] = 0.0f;
+      continue;
+    }
+    float turn_sq = 0.0f;  // |dir_out - dir_in|^2
+    for (uint32_t d = 0; d < kPositionDim; ++d) {
+      const float diff = (points_[j + 1].state[d] - points_[j].state[d]) / out -
+                         (points_[j].state[d] - points_[j - 1].state[d]) / in;
+      turn_sq += diff * diff;
+    }
+    float c = fminf(peak_mps_[j], peak_mps_[j + 1]);
+    if (turn_sq > 0.0f) c = fminf(c, params_.corner_speed_change_mps / sqrtf(turn_sq));
+    speed_mps_[j] = c;
+  }
+  // Braking and acceleration within a_max along each segment: backward, then forward.
+  for (uint32_t j = count_ - 1; j-- > 0;) {
+    speed_mps_[j] =
+        fminf(speed_mps_[j], sqrtf(speed_mps_[j + 1] * speed_mps_[j + 1] + 2.0f * a * length(j + 1)));
+  }
+  for (uint32_t j = 1; j < count_; ++j) {
+    speed_mps_[j] = fminf(speed_mps_[j], sqrtf(speed_mps_[j - 1] * speed_mps_[j - 1] + 2.0f * a * length(j)));
+  }
+  // New times: a trapezoid per segment (a triangle when it is too short to reach its cruise);
+  // a hold keeps its nominal duration.
+  float t = points_[0].time_env_steps;
+  float nominal_before = points_[0].time_env_steps;
+  for (uint32_t i = 1; i < count_; ++i) {
+    const float nominal = points_[i].time_env_steps - nominal_before;
+    nominal_before = points_[i].time_env_steps;
+    const float len = length(i);
+    if (!(len > kMinSegmentM)) {
+      peak_mps_[i] = 0.0f;
+      t += nominal;
+    } else {
+      const float u = speed_mps_[i - 1], w = speed_mps_[i];
+      const float reach = sqrtf(0.5f * (2.0f * a * len + u * u + w * w));
+      const float peak = fmaxf(fmaxf(u, w), fminf(peak_mps_[i], reach));
+      peak_mps_[i] = peak;
+      const float d_up = (peak * peak - u * u) / (2.0f * a), d_down = (peak * peak - w * w) / (2.0f * a);
+      const float cruise = fmaxf(0.0f, len - d_up - d_down);
+      const float seconds = (peak - u) / a + (peak - w) / a + cruise / peak;
+      t += seconds / dt;
+    }
+    points_[i].time_env_steps = t;
+  }
+  // Each point's velocity: its speed along the segment that arrives there (what state_at gives).
+  for (uint32_t d = kPositionDim; d < kFlightStateDim; ++d) points_[0].state[d] = 0.0f;
+  for (uint32_t i = 1; i < count_; ++i) {
+    const float len = length(i);
+    for (uint32_t d = 0; d < kPositionDim; ++d) {
+      points_[i].state[kPositionDim + d] =
+          len > kMinSegmentM ? speed_mps_[i] * (points_[i].state[d] - points_[i - 1].state[d]) / len : 0.0f;
+    }
+  }
+}
+
+void InspectionFlight::along_segment(uint32_t i, float t, float* s_m, float* speed_mps) const {
+  const float len = along_m_[i] - along_m_[i - 1];
+  const float t0 = points_[i - 1].time_env_steps, t1 = points_[i].time_env_steps;
+  if (params_.max_accel_mps2 <= 0.0f) {  // nominal times, linear
+    const float u = t <= t0 ? 0.0f : (t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f);
+    *s_m = u * len;
+    *speed_mps = t1 > t0 ? len / ((t1 - t0) * params_.env_step_s) : 0.0f;
+    return;
+  }
+  if (!(len > kMinSegmentM) || !(peak_mps_[i] > 0.0f)) {
+    *s_m = 0.0f;
+    *speed_mps = 0.0f;
+    return;
+  }
+  const float a = params_.max_accel_mps2;
+  const float u = speed_mps_[i - 1], w = speed_mps_[i], peak = peak_mps_[i];
+  const float t_up = (peak - u) / a, d_up = (peak * peak - u * u) / (2.0f * a);
+  const float d_down = (peak * peak - w * w) / (2.0f * a);
+  const float t_cruise = fmaxf(0.0f, len - d_up - d_down) / peak;
+  const float tau = fmaxf(0.0f, (t - t0) * params_.env_step_s);
+  float s, v;
+  if (tau < t_up) {
+    s = u * tau + 0.5f * a * tau * tau;
+    v = u + a * tau;
+  } else if (tau < t_up + t_cruise) {
+    s = d_up + peak * (tau - t_up);
+    v = peak;
+  } else {
+    const float td = fminf(tau - t_up - t_cruise, (peak - w) / a);
+    s = len - d_down + peak * td - 0.5f * a * td * td;
+    v = peak - a * td;
+  }
+  *s_m = fminf(fmaxf(s, 0.0f), len);
+  *speed_mps = fmaxf(v, 0.0f);
 }
 
 void InspectionFlight::state_at(float t, float* out) const {
@@ -147,9 +270,20 @@ void InspectionFlight::state_at(float t, float* out) const {
   for (uint32_t i = 1; i < count_; ++i) {
     if (t <= points_[i].time_env_steps) {
       const float t0 = points_[i - 1].time_env_steps, t1 = points_[i].time_env_steps;
-      const float u = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f;
-      for (uint32_t d = 0; d < kFlightStateDim; ++d) {
-        out[d] = points_[i - 1].state[d] + u * (points_[i].state[d] - points_[i - 1].state[d]);
+      if (params_.max_accel_mps2 <= 0.0f) {
+        const float u = t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f;
+        for (uint32_t d = 0; d < kFlightStateDim; ++d) {
+          out[d] = points_[i - 1].state[d] + u * (points_[i].state[d] - points_[i - 1].state[d]);
+        }
+        return;
+      }
+      float s_m, speed_mps;
+      along_segment(i, t, &s_m, &speed_mps);
+      const float len = along_m_[i] - along_m_[i - 1];
+      for (uint32_t d = 0; d < kPositionDim; ++d) {
+        const float delta = points_[i].state[d] - points_[i - 1].state[d];
+        out[d] = points_[i - 1].state[d] + (len > kMinSegmentM ? s_m / len : 0.0f) * delta;
+        out[kPositionDim + d] = len > kMinSegmentM ? speed_mps * delta / len : 0.0f;
       }
       return;
     }
@@ -177,11 +311,12 @@ bool InspectionFlight::reaches_dwells(float t0, const float* knots, uint32_t cou
 float InspectionFlight::remaining_m(float t) const {
   if (count_ == 0) return 0.0f;
   const float total = along_m_[count_ - 1];
+  if (t <= points_[0].time_env_steps) return total;
   for (uint32_t i = 1; i < count_; ++i) {
     if (t <= points_[i].time_env_steps) {
-      const float t0 = points_[i - 1].time_env_steps, t1 = points_[i].time_env_steps;
-      const float u = t <= t0 ? 0.0f : (t1 > t0 ? (t - t0) / (t1 - t0) : 1.0f);
-      return total - (along_m_[i - 1] + u * (along_m_[i] - along_m_[i - 1]));
+      float s_m, speed_mps;
+      along_segment(i, t, &s_m, &speed_mps);
+      return total - (along_m_[i - 1] + s_m);
     }
   }
   return 0.0f;

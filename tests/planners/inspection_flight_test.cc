@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <math.h>
+#include <string.h>
 
+#include <array>
 #include <vector>
 
 #include "alloc_counter.h"
@@ -72,12 +74,37 @@ struct Flight {
   }
 };
 
+// The nominal schedule (no speed profile): walk times straight from the tour's costs.
 FlightParams params() {
   FlightParams p;
   p.pace_env_steps_per_tdr = 10.0f;  // 10 env steps (0.5 s) per 1 m edge
   p.dwell_env_steps = 20;
+  p.max_accel_mps2 = 0.0f;
   return p;
 }
+
+FlightParams profiled() {
+  FlightParams p = params();
+  p.max_accel_mps2 = 1.5f;
+  p.corner_speed_change_mps = 0.4f;
+  p.max_speed_mps = 1.5f;  // below the nominal 2 m/s: the cap binds
+  return p;
+}
+
+// Any polyline of vertices (states at rest).
+struct PathGraph {
+  std::vector<float> states;
+  std::vector<uint32_t> offsets;
+  GraphView view;
+  explicit PathGraph(const std::vector<std::array<float, 3>>& points) {
+    for (const auto& q : points) states.insert(states.end(), {q[0], q[1], q[2], 0.0f, 0.0f, 0.0f});
+    offsets.assign(points.size() + 1, 0);
+    view.vertex_count = static_cast<uint32_t>(points.size());
+    view.state_dim = 6;
+    view.states = Span<const float>(states.data(), states.size());
+    view.row_offsets = Span<const uint32_t>(offsets.data(), offsets.size());
+  }
+};
 
 TEST(InspectionFlight, TimesFromCumulativeCostWithLeadInAndADwellWhereAPoiIsFirstCovered) {
   const LineGraph g(6);
@@ -172,7 +199,130 @@ TEST(InspectionFlight, WindowsFollowTheTourUntilTheLastOneAndAllocateNothing) {
   EXPECT_TRUE(window.last);
 }
 
-uint64_t flight_hash(uint32_t dwell) {
+float speed_of(const float* state) {
+  return sqrtf(state[3] * state[3] + state[4] * state[4] + state[5] * state[5]);
+}
+
+// Samples the profiled tour every env step: the reference never accelerates harder than the
+// profile allows (along the path; a corner's turn within corner_speed_change_mps), stays on
+// the polyline's segments, its velocity matches its own motion, and it ends at rest.
+void expect_flyable(const InspectionFlight& flight, const FlightParams& p) {
+  const float dt = p.env_step_s;
+  float before[6], now[6];
+  flight.state_at(0.0f, before);
+  EXPECT_EQ(speed_of(before), 0.0f) << "starts at rest";
+  float max_speed = 0.0f;
+  for (float t = 1.0f; t <= flight.end_env_steps() + 1.0f; t += 1.0f) {
+    flight.state_at(t, now);
+    float dv_sq = 0.0f;
+    for (int d = 0; d < 3; ++d) dv_sq += (now[3 + d] - before[3 + d]) * (now[3 + d] - before[3 + d]);
+    EXPECT_LE(sqrtf(dv_sq), p.max_accel_mps2 * dt + p.corner_speed_change_mps + 1e-4f) << "t " << t;
+    const float speed = speed_of(now);
+    max_speed = fmaxf(max_speed, speed);
+    EXPECT_LE(speed, p.max_speed_mps + 1e-4f) << "t " << t;
+    // The reference's step is its mean velocity over the step (within the accel's curvature).
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_NEAR((now[d] - before[d]) / dt, 0.5f * (now[3 + d] + before[3 + d]),
+                  0.5f * p.corner_speed_change_mps + 1e-3f)
+          << "t " << t << " dim " << d;
+    }
+    memcpy(before, now, sizeof before);
+  }
+  EXPECT_EQ(speed_of(now), 0.0f) << "ends at rest";
+  EXPECT_GT(max_speed, 0.5f * p.max_speed_mps) << "and flies in between";
+}
+
+TEST(InspectionFlight, TheSpeedProfileIsFlyableAndRestsAtEveryDwell) {
+  const LineGraph g(12);
+  Groups groups;
+  groups.add({4});
+  groups.add({9});
+  const Walk w(12);  // out along x and back: a U-turn at vertex 11
+  Flight f;
+  ASSERT_EQ(f.configure(64, 4), Status::kOk);
+  f.arena.seal();
+  const float start[3] = {-1.0f, 1.0f, 2.0f};
+  const FlightParams p = profiled();
+  test::AllocCounter counter;
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, p), Status::kOk);
+  EXPECT_EQ(counter.allocations(), 0u);
+  const Span<const Waypoint> t = f.flight.timed();
+  ASSERT_EQ(t.size(), 1u + 23u + 2u);
+  for (size_t i = 1; i < t.size(); ++i) EXPECT_GT(t[i].time_env_steps, t[i - 1].time_env_steps);
+  // Slower than the nominal schedule: it starts and stops at rest and caps the cruise.
+  FlightParams nominal = p;
+  nominal.max_accel_mps2 = 0.0f;
+  FlightLimits limits;
+  limits.max_walk_vertices = 64;
+  limits.max_groups = 4;
+  std::vector<uint8_t> nominal_buffer(InspectionFlight::arena_bytes(limits));
+  Arena nominal_arena(nominal_buffer.data(), nominal_buffer.size());
+  InspectionFlight nominal_flight;
+  ASSERT_EQ(nominal_flight.configure(limits, nominal_arena), Status::kOk);
+  ASSERT_EQ(nominal_flight.schedule(g.view, groups.view(), w.tour, start, nominal), Status::kOk);
+  EXPECT_GT(f.flight.end_env_steps(), nominal_flight.end_env_steps());
+  // Every point is passed at its time, on its position; each dwell is held at rest.
+  float s[6];
+  uint32_t holds = 0;
+  for (size_t i = 1; i < t.size(); ++i) {
+    f.flight.state_at(t[i].time_env_steps, s);
+    for (int d = 0; d < 3; ++d) EXPECT_NEAR(s[d], t[i].state[d], 1e-4f) << "point " << i;
+    if (t[i].state[0] == t[i - 1].state[0]) {  // a dwell: the same vertex repeated
+      ++holds;
+      EXPECT_FLOAT_EQ(t[i].time_env_steps - t[i - 1].time_env_steps, 20.0f);
+      f.flight.state_at(t[i - 1].time_env_steps + 10.0f, s);
+      EXPECT_EQ(speed_of(s), 0.0f);
+      EXPECT_EQ(speed_of(t[i - 1].state), 0.0f) << "arrives at rest";
+      EXPECT_FLOAT_EQ(s[0], t[i].state[0]);
+    }
+    EXPECT_EQ(s[1], 1.0f);  // on the line
+    EXPECT_EQ(s[2], 2.0f);
+  }
+  EXPECT_EQ(holds, 2u);
+  // The U-turn at vertex 11 (point 14: the start, vertices 0-11 and the two dwells): reversing
+  // the velocity (|dir change| 2) allows half the corner's change.
+  EXPECT_EQ(t[14].state[0], 11.0f);
+  EXPECT_GT(speed_of(t[14].state), 0.0f);
+  EXPECT_LE(speed_of(t[14].state), 0.5f * p.corner_speed_change_mps + 1e-5f);
+  expect_flyable(f.flight, p);
+  EXPECT_NEAR(f.flight.remaining_m(0.0f), 1.0f + 22.0f, 1e-3f);
+  EXPECT_NEAR(f.flight.remaining_m(f.flight.end_env_steps()), 0.0f, 1e-4f);
+}
+
+TEST(InspectionFlight, TheSpeedProfileSlowsThroughACornerOnly) {
+  // An L: 6 m along x, a right angle, 6 m along y, vertices 1 m apart.
+  std::vector<std::array<float, 3>> points;
+  for (int i = 0; i <= 6; ++i) points.push_back({static_cast<float>(i), 0.0f, 2.0f});
+  for (int j = 1; j <= 6; ++j) points.push_back({6.0f, static_cast<float>(j), 2.0f});
+  const PathGraph g(points);
+  std::vector<uint32_t> walk;
+  std::vector<float> cost;
+  for (uint32_t v = 0; v < points.size(); ++v) {
+    walk.push_back(v);
+    cost.push_back(static_cast<float>(v));
+  }
+  TourResult tour;
+  tour.walk = Span<const uint32_t>(walk.data(), walk.size());
+  tour.cumulative_cost = Span<const float>(cost.data(), cost.size());
+  Groups groups;
+  groups.add({12});  // covered at the end only
+  Flight f;
+  ASSERT_EQ(f.configure(32, 2), Status::kOk);
+  const float start[3] = {0.0f, 0.0f, 2.0f};
+  FlightParams p = profiled();
+  p.dwell_env_steps = 0;
+  ASSERT_EQ(f.flight.schedule(g.view, groups.view(), tour, start, p), Status::kOk);
+  const Span<const Waypoint> t = f.flight.timed();
+  ASSERT_EQ(t.size(), 13u);  // the start coincides with vertex 0: skipped as a zero-time repeat
+  const float corner = p.corner_speed_change_mps / sqrtf(2.0f);
+  EXPECT_EQ(t[6].state[0], 6.0f);
+  EXPECT_EQ(t[6].state[1], 0.0f);
+  EXPECT_NEAR(speed_of(t[6].state), corner, 1e-5f);
+  EXPECT_NEAR(speed_of(t[3].state), p.max_speed_mps, 1e-5f) << "cruise on the straight between";
+  expect_flyable(f.flight, p);
+}
+
+uint64_t flight_hash(uint32_t dwell, FlightParams p) {
   const LineGraph g(30);
   Groups groups;
   groups.add({7});
@@ -181,7 +331,6 @@ uint64_t flight_hash(uint32_t dwell) {
   const Walk w(30);
   Flight f;
   EXPECT_EQ(f.configure(64, 4), Status::kOk);
-  FlightParams p = params();
   p.dwell_env_steps = dwell;
   const float start[3] = {0.5f, 0.25f, 2.5f};
   EXPECT_EQ(f.flight.schedule(g.view, groups.view(), w.tour, start, p), Status::kOk);
@@ -199,9 +348,12 @@ uint64_t flight_hash(uint32_t dwell) {
 }
 
 TEST(InspectionFlight, DeterministicByHash) {
-  const uint64_t a = flight_hash(20);
-  EXPECT_EQ(a, flight_hash(20));
-  EXPECT_NE(a, flight_hash(10)) << "the hash sees the schedule";
+  const uint64_t a = flight_hash(20, params());
+  EXPECT_EQ(a, flight_hash(20, params()));
+  EXPECT_NE(a, flight_hash(10, params())) << "the hash sees the schedule";
+  const uint64_t b = flight_hash(20, profiled());
+  EXPECT_EQ(b, flight_hash(20, profiled()));
+  EXPECT_NE(a, b) << "the hash sees the speed profile";
 }
 
 TEST(InspectionFlight, RefusesBadInput) {
@@ -229,6 +381,17 @@ TEST(InspectionFlight, RefusesBadInput) {
   EXPECT_TRUE(f.flight.done(0.0f)) << "a refused schedule leaves none";
   FlightParams bad = params();
   bad.pace_env_steps_per_tdr = 0.0f;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad = profiled();
+  bad.max_accel_mps2 = NAN;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad.max_accel_mps2 = -1.0f;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad = profiled();
+  bad.corner_speed_change_mps = 0.0f;
+  EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
+  bad = profiled();
+  bad.max_speed_mps = INFINITY;
   EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, bad), Status::kInvalidArgument);
   bad = params();
   bad.window_segments = 4;  // above the limits' 3

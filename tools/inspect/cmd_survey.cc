@@ -143,6 +143,20 @@ int run_survey(int argc, char** argv) {
                  "interpolation is flown (0: no check)")
       ->transform(cli::real(0.0, 10.0))
       ->capture_default_str();
+  float reference_accel = inspect::SurveyParams{}.reference_accel_mps2;
+  app.add_option("--reference-accel-mps2", reference_accel,
+                 "the tour's speed profile: acceleration along the path (0: the nominal times, linear)")
+      ->transform(cli::real(0.0, 3.0))
+      ->capture_default_str();
+  float corner_speed_change = inspect::SurveyParams{}.corner_speed_change_mps;
+  app.add_option("--corner-speed-change-mps", corner_speed_change,
+                 "the tour's speed profile: velocity change allowed at a corner")
+      ->transform(cli::real(0.01, 8.0))
+      ->capture_default_str();
+  float max_speed = inspect::SurveyParams{}.max_speed_mps;
+  app.add_option("--max-speed-mps", max_speed, "the tour's speed profile: cruise cap")
+      ->transform(cli::real(0.1, 8.0))
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the results here (created first, written atomically at the end)")
       ->required();
   app.add_option("--svg", svg_prefix,
@@ -214,6 +228,9 @@ int run_survey(int argc, char** argv) {
         p.viewpoint_robust_offset_m = viewpoint_robust_m;
         p.dwell_reach_m = dwell_reach_m;
         p.feed_forward = feed_forward;
+        p.reference_accel_mps2 = reference_accel;
+        p.corner_speed_change_mps = corner_speed_change;
+        p.max_speed_mps = max_speed;
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
         p.guidance = guidance;

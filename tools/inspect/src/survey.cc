@@ -486,6 +486,9 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   flight_params.window_segments = p.window_segments;
   flight_params.execute_env_steps = p.execute_env_steps;
   flight_params.waypoint_interval_env_steps = p.waypoint_interval_env_steps;
+  flight_params.max_accel_mps2 = p.reference_accel_mps2;
+  flight_params.corner_speed_change_mps = p.corner_speed_change_mps;
+  flight_params.max_speed_mps = p.max_speed_mps;
   const float start_xyz[3] = {p.start_m.x, p.start_m.y, p.start_m.z};
   Status flight_status = flight.configure(flight_limits, flight_arena);
   if (flight_status == Status::kOk) {
@@ -507,6 +510,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   const float dt = world.params().dt_s;
   const uint32_t total_steps = static_cast<uint32_t>(ceilf(tour_end_env_steps)) + p.hover_env_steps;
   std::vector<float> reference;  // positions of the current window, 3 per env step
+  sim::Vec3 reference_origin;    // where the current window's reference has the drone at its start
   uint32_t window_begin = 0;     // env step where the current reference starts
   uint32_t window_steps = 0;
   planners::Plan plan;
@@ -517,6 +521,8 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   auto reference_from_tour = [&](uint32_t begin, uint32_t steps) {
     reference.resize(size_t{steps} * 3);
     float state[kDroneStateDim];
+    flight.state_at(static_cast<float>(begin), state);
+    reference_origin = position_of(state);
     for (uint32_t i = 0; i < steps; ++i) {
       flight.state_at(static_cast<float>(begin + i + 1), state);
       std::memcpy(&reference[size_t{i} * 3], state, sizeof(float) * 3);
@@ -587,6 +593,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
             if (!(out->plan_reference_min_distance_m <= kept.min_distance_m))
               out->plan_reference_min_distance_m = kept.min_distance_m;
           }
+          reference_origin = position_of(plan.state(0));
           reference.resize(size_t{window_steps} * 3);
           for (uint32_t i = 0; i < window_steps; ++i) {
             std::memcpy(&reference[size_t{i} * 3], plan.state(i + 1), sizeof(float) * 3);
@@ -609,8 +616,10 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     const uint32_t i = step - window_begin;
     const sim::Vec3 target{reference[size_t{i} * 3], reference[size_t{i} * 3 + 1],
                            reference[size_t{i} * 3 + 2]};
+    // The reference's own velocity: from where it had the drone a step before (not from where
+    // the drone is: a window's tracking error would become a velocity kick).
     const sim::Vec3 previous = i == 0
-                                   ? world.state(0).position_m
+                                   ? reference_origin
                                    : sim::Vec3{reference[size_t{i - 1} * 3], reference[size_t{i - 1} * 3 + 1],
                                                reference[size_t{i - 1} * 3 + 2]};
     const sim::Vec3 v_ref = (1.0f / dt) * (target - previous);

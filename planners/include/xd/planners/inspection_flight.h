@@ -12,7 +12,18 @@
 //               Velocities are the walk's own finite differences of the timed positions (the
 //               vertices' recorded velocities point wherever their data episode flew); the last
 //               waypoint is at rest.
-//   state_at()  the timed tour linearly interpolated at a time (clamped to the tour).
+//               Speed profile (max_accel_mps2 > 0, the default): the timed positions keep
+//               their path but are re-timed into a trajectory the drone can fly, as a CNC or
+//               autopilot trajectory generator would: every segment is flown with a trapezoidal
+//               speed (accelerate, cruise, brake at max_accel_mps2), no faster than its nominal
+//               timing nor max_speed_mps; through a corner the speed is cut so that the velocity
+//               turns by at most corner_speed_change_mps in one step; the drone comes to rest at
+//               every dwell, at the start and at the end. Without it the reference's velocity
+//               jumps at every vertex (up to ~2 m/s at a sharp corner), which a drone limited to
+//               3 m/s^2 cannot follow: it overshoots the corner, and near the members that is
+//               contact.
+//   state_at()  the timed tour at a time (clamped to the tour): along the speed profile, or
+//               linearly interpolated without one.
 //   window()    one receding-horizon window from time t0 and the drone's state: the drone now
 //               at plan time 0, the tour sampled every waypoint_interval_env_steps, and the tour's
 //               state at the window's end as the goal (the tour's end for the last window, which
@@ -49,6 +60,11 @@ struct FlightParams {
   uint32_t window_segments = 3;              // K of each window, >= 1
   uint32_t execute_env_steps = 104;          // flown of each plan before the next window, >= 1
   uint32_t waypoint_interval_env_steps = 8;  // the tour sampled this often for guidance, >= 1
+  // Speed profile (see schedule()): 0 max_accel_mps2 keeps the nominal times, linearly
+  // interpolated. Otherwise all three must be > 0 and finite.
+  float max_accel_mps2 = 1.5f;           // along the path; half the drone's 3 m/s^2 per axis
+  float corner_speed_change_mps = 0.4f;  // velocity change allowed at a corner
+  float max_speed_mps = 2.0f;            // the data's fastest cruise
 };
 
 struct FlightLimits {
@@ -105,11 +121,18 @@ class InspectionFlight {
 
  private:
   bool push(const Waypoint& w);
+  // Re-times points_ into the speed profile (params_.max_accel_mps2 > 0); fills speed_mps_ and
+  // peak_mps_ and the points' velocities.
+  void shape_speeds();
+  // Distance flown along segment i (points i-1 -> i) at time t within it, and the speed there.
+  void along_segment(uint32_t i, float t_env_steps, float* s_m, float* speed_mps) const;
 
   FlightLimits limits_{};
   FlightParams params_{};
   Span<Waypoint> points_;  // 1 + 2 max_walk_vertices
   Span<float> along_m_;    // cumulative path length per point
+  Span<float> speed_mps_;  // speed profile: the speed at each point
+  Span<float> peak_mps_;   // ... and the cruise speed of the segment ending at each point
   Span<uint8_t> covered_;  // max_groups
   Span<Waypoint> window_;  // the current window's waypoints
   uint32_t count_ = 0;

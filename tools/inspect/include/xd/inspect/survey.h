@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "xd/inspect/mission_file.h"
+#include "xd/planners/inspection_flight.h"
 #include "xd/sim/vec3.h"
 
 namespace xd::inspect {
@@ -79,6 +80,11 @@ struct SurveyParams {
   // interpolation is. 0: no such check.
   float dwell_reach_m = 0.2f;
   float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
+  // The tour's speed profile (planners::FlightParams: trapezoidal speeds, slowed through
+  // corners, at rest at every dwell); 0 reference_accel_mps2: the nominal times, linear.
+  float reference_accel_mps2 = planners::FlightParams{}.max_accel_mps2;
+  float corner_speed_change_mps = planners::FlightParams{}.corner_speed_change_mps;
+  float max_speed_mps = planners::FlightParams{}.max_speed_mps;
   double milp_timeout_s = 0.0;      // 0: no MILP
   double held_karp_max_work = 4e9;  // exact reference when 2^n C^2 is below this
 };
