@@ -112,6 +112,34 @@ TEST(Collider, SphereAgainstTheDeckTopSurface) {
   EXPECT_TRUE(collider.segment_free({0.5f, 0.5f, 9.5f}, {9.5f, 0.5f, 9.5f}, 0.15f, 5));
 }
 
+TEST(Collider, PenetrationDepthIsHowFarTheSphereMustMoveEvenAtTheEndOfALongMember) {
+  // A long box (a chord), turned about z, alone: where libccd's MPR estimate, taken along the
+  // line between the centres, can be far off for a sphere near the chord's end.
+  ConvexPart chord;
+  chord.kind = "chord";
+  chord.center = {5.0f, 5.0f, 5.0f};
+  const float c = cosf(0.3f), s = sinf(0.3f);
+  chord.axes = {Vec3{c, s, 0.0f}, Vec3{-s, c, 0.0f}, Vec3{0.0f, 0.0f, 1.0f}};
+  chord.half_extent_m = {3.5f, 0.1f, 0.1f};
+  const BridgeCollider collider({chord});
+  const Vec3 end = chord.center + 3.5f * chord.axes[0];
+  // Just inside the end face, on the axis: out through that face, 2 cm + r.
+  const Vec3 inside = end - 0.02f * chord.axes[0];
+  EXPECT_TRUE(collider.sphere_collides(inside, 0.15f));
+  EXPECT_NEAR(collider.penetration_depth_m(inside, 0.15f), 0.17f, 1e-4f);
+  // Beside the end, 0.1 m off the side face: r - 0.1.
+  const Vec3 beside = end - 0.05f * chord.axes[0] + 0.2f * chord.axes[1];
+  EXPECT_TRUE(collider.sphere_collides(beside, 0.15f));
+  EXPECT_NEAR(collider.penetration_depth_m(beside, 0.15f), 0.05f, 1e-4f);
+  // Off the corner edge: r minus the distance to the edge.
+  const Vec3 corner = end + 0.06f * chord.axes[0] + 0.18f * chord.axes[1];
+  EXPECT_TRUE(collider.sphere_collides(corner, 0.15f));
+  EXPECT_NEAR(collider.penetration_depth_m(corner, 0.15f), 0.15f - 0.1f, 1e-4f);
+  // Deep inside: the nearest face, never more than r + the smallest half extent.
+  EXPECT_NEAR(collider.penetration_depth_m(chord.center, 0.15f), 0.25f, 1e-4f);
+  EXPECT_EQ(collider.penetration_depth_m(end + 0.2f * chord.axes[0], 0.15f), 0.0f);
+}
+
 TEST(DroneWorld, DoubleIntegratorWithClippedAcceleration) {
   Bridge b;
   ASSERT_EQ(generate_bridge(BridgeParams{2}, &b), Status::kOk);

@@ -157,6 +157,12 @@ int run_survey(int argc, char** argv) {
   app.add_option("--max-speed-mps", max_speed, "the tour's speed profile: cruise cap")
       ->transform(cli::real(0.1, 8.0))
       ->capture_default_str();
+  uint32_t velocity_window = inspect::SurveyParams{}.velocity_window_env_steps;
+  app.add_option("--velocity-window-steps", velocity_window,
+                 "the velocity setpoint: the reference's step velocities averaged over this many env steps "
+                 "(0: the next step's)")
+      ->transform(cli::integer(0, 64))
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the results here (created first, written atomically at the end)")
       ->required();
   app.add_option("--svg", svg_prefix,
@@ -231,6 +237,7 @@ int run_survey(int argc, char** argv) {
         p.reference_accel_mps2 = reference_accel;
         p.corner_speed_change_mps = corner_speed_change;
         p.max_speed_mps = max_speed;
+        p.velocity_window_env_steps = velocity_window;
         p.waypoint_interval_env_steps = waypoint_interval;
         p.guidance_radius_env_steps = guidance_radius;
         p.guidance = guidance;

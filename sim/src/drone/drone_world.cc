@@ -4,6 +4,8 @@
 #include <ccd/ccd.h>
 #include <ccd/vec3.h>
 
+#include <math.h>
+
 #include <algorithm>
 
 namespace xd::sim {
@@ -40,6 +42,10 @@ void sphere_center(const void* obj, ccd_vec3_t* out) {
   ccdVec3Set(out, s->center.x, s->center.y, s->center.z);
 }
 
+float half_extent(const ConvexPart& part, int axis) {
+  return axis == 0 ? part.half_extent_m.x : (axis == 1 ? part.half_extent_m.y : part.half_extent_m.z);
+}
+
 ccd_t make_ccd() {
   ccd_t ccd;
   CCD_INIT(&ccd);
@@ -74,17 +80,24 @@ bool BridgeCollider::sphere_collides(Vec3 center, float radius_m) const {
   return false;
 }
 
+// Exact for a sphere and an oriented box: r minus the centre's distance to the box outside it,
+// r plus the distance to the nearest face inside it. (libccd's MPR penetration measures along the
+// line between the two centres, which for a long chord can be metres: it reported 2.1 m for a
+// 0.15 m sphere.)
 float BridgeCollider::penetration_depth_m(Vec3 center, float radius_m) const {
-  const ccd_t ccd = make_ccd();
-  const SphereShape sphere{center, radius_m};
   float deepest = 0.0f;
   for (size_t k = 0; k < parts_.size(); ++k) {
     if (!near_part(k, center, radius_m)) continue;
-    ccd_real_t depth = 0;
-    ccd_vec3_t dir, pos;
-    if (ccdMPRPenetration(&parts_[k], &sphere, &ccd, &depth, &dir, &pos) == 0) {
-      deepest = std::max(deepest, static_cast<float>(depth));
+    const ConvexPart& part = parts_[k];
+    const Vec3 r = center - part.center;
+    float outside_sq = 0.0f, inside = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+      const float excess = fabsf(dot(r, part.axes[a])) - half_extent(part, a);
+      if (excess > 0.0f) outside_sq += excess * excess;
+      inside = std::min(inside, -excess);
     }
+    const float depth = outside_sq > 0.0f ? radius_m - sqrtf(outside_sq) : radius_m + inside;
+    deepest = std::max(deepest, depth);
   }
   return deepest;
 }

@@ -528,6 +528,26 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       std::memcpy(&reference[size_t{i} * 3], state, sizeof(float) * 3);
     }
   };
+  // The reference's own velocity over step k of the window: from where it had the drone a step
+  // before (not from where the drone is: a window's tracking error would become a velocity kick).
+  auto step_velocity = [&](int64_t k) {
+    k = std::clamp<int64_t>(k, 0, int64_t{window_steps} - 1);
+    const float* at = &reference[size_t(k) * 3];
+    const sim::Vec3 before = k == 0 ? reference_origin : sim::Vec3{at[-3], at[-2], at[-1]};
+    return (1.0f / dt) * (sim::Vec3{at[0], at[1], at[2]} - before);
+  };
+  // The velocity setpoint: the step velocities averaged over velocity_window_env_steps around
+  // the step (ends half-weighted), so a plan's knots (linear in between) turn the velocity in a
+  // ramp the drone can follow rather than in one step of up to 8 m/s^2.
+  const int64_t half_window = p.velocity_window_env_steps / 2;
+  auto reference_velocity = [&](uint32_t i) {
+    if (half_window == 0) return step_velocity(i);
+    sim::Vec3 sum =
+        0.5f * (step_velocity(int64_t{i} - half_window) + step_velocity(int64_t{i} + half_window));
+    for (int64_t k = int64_t{i} - half_window + 1; k < int64_t{i} + half_window; ++k)
+      sum = sum + step_velocity(k);
+    return (1.0f / static_cast<float>(2 * half_window)) * sum;
+  };
   for (uint32_t step = 0; step < total_steps; ++step) {
     if (step == window_begin + window_steps || window_steps == 0) {
       window_begin = step;
@@ -616,13 +636,7 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     const uint32_t i = step - window_begin;
     const sim::Vec3 target{reference[size_t{i} * 3], reference[size_t{i} * 3 + 1],
                            reference[size_t{i} * 3 + 2]};
-    // The reference's own velocity: from where it had the drone a step before (not from where
-    // the drone is: a window's tracking error would become a velocity kick).
-    const sim::Vec3 previous = i == 0
-                                   ? reference_origin
-                                   : sim::Vec3{reference[size_t{i - 1} * 3], reference[size_t{i - 1} * 3 + 1],
-                                               reference[size_t{i - 1} * 3 + 2]};
-    const sim::Vec3 v_ref = (1.0f / dt) * (target - previous);
+    const sim::Vec3 v_ref = reference_velocity(i);
     // Feed-forward of the reference's acceleration (second difference), so the PID corrects
     // errors instead of lagging behind every turn of the reference.
     const sim::Vec3 a_ff = (1.0f / dt) * (v_ref - v_ref_previous);

@@ -8,7 +8,8 @@
 // world box [0, size]^3 is counted separately (out_of_bounds_steps); the world does not stop
 // a drone. Several drones share one world; they do not collide with each other (the paper's
 // task has one drone; inter-drone contact belongs to the multi-agent work).
-// Host-only: libccd's penetration query may allocate (platform-notes), so it stays in sim/.
+// The penetration depth is computed exactly for the boxes (libccd's MPR estimate is not a
+// depth). Host-only (the world allocates per drone), so it stays in sim/.
 #pragma once
 #include <stdint.h>
 
@@ -37,7 +38,8 @@ class BridgeCollider {
   explicit BridgeCollider(const std::vector<ConvexPart>& parts);
 
   bool sphere_collides(Vec3 center, float radius_m) const;
-  // Deepest penetration of the sphere into any part (libccd MPR penetration), 0 if none.
+  // Deepest penetration of the sphere into any part (exact for its oriented boxes: how far the
+  // sphere must move to clear the part), 0 if none.
   float penetration_depth_m(Vec3 center, float radius_m) const;
   // `samples` evenly spaced spheres from a to b, both ends included (samples >= 2).
   bool segment_free(Vec3 a, Vec3 b, float radius_m, int samples) const;

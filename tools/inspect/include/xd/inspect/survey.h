@@ -80,6 +80,9 @@ struct SurveyParams {
   // interpolation is. 0: no such check.
   float dwell_reach_m = 0.2f;
   float feed_forward = 1.0f;        // weight of the reference acceleration added to the PID
+  // The velocity setpoint averages the reference's step velocities over this many env steps
+  // around the step (the plan's knot stride: 4); 0: the next step's velocity alone.
+  uint32_t velocity_window_env_steps = 4;
   // The tour's speed profile (planners::FlightParams: trapezoidal speeds, slowed through
   // corners, at rest at every dwell); 0 reference_accel_mps2: the nominal times, linear.
   float reference_accel_mps2 = planners::FlightParams{}.max_accel_mps2;
