@@ -474,6 +474,9 @@ bool Planner::stage_waypoints(PlanContext& ctx, Plan* out, Status* status) {
   out->stats.waypoints = ctx.waypoint_count;
   out->stats.segments = waypoint_plan.segments;
   out->stats.execution_scale = waypoint_plan.execution_scale;
+  out->stats.dilation = waypoint_plan.dilation;
+  out->route_states = Span<const float>(route_states_.data(), size_t{route_size_} * dim);
+  out->route_cost_tdr = Span<const float>(route_cost_.data(), route_size_);
   out->waypoints = Span<const Waypoint>(waypoints_.data(), ctx.waypoint_count);
   // Approximate and unreachable routes end short of the goal: plan to where they end.
   pack_.normalize(waypoints_[ctx.waypoint_count - 1].state, ctx.goal_norm);

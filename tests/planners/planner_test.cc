@@ -107,6 +107,35 @@ TEST_F(PlannerTest, GraphOnlyInterpolatesTheRoute) {
   EXPECT_EQ(plan.stats.network_calls, 0u);
 }
 
+// GIVEN a graph-only plan WHEN its route is read THEN it runs from the start to the goal over
+// graph vertices, its cost rises to the route's total, and cost x dilation is the plan time at
+// which the waypoints pass it (the first and the last).
+TEST_F(PlannerTest, ThePlanCarriesItsRouteAndTheRouteTimes) {
+  Plan plan;
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, Method::kGraphOnly), Budget{}, &plan), Status::kOk);
+  ASSERT_EQ(plan.outcome, PlanOutcome::kExact);
+  const uint32_t dim = plan.state_dim;
+  const size_t n = plan.route_cost_tdr.size();
+  ASSERT_EQ(n, plan.stats.route_vertices);
+  ASSERT_GE(n, 3u);
+  ASSERT_EQ(plan.route_states.size(), n * dim);
+  EXPECT_EQ(plan.route_states[0], 1.0f);
+  EXPECT_EQ(plan.route_states[1], 1.0f);
+  EXPECT_EQ(plan.route_states[(n - 1) * dim], 9.0f);
+  EXPECT_EQ(plan.route_states[(n - 1) * dim + 1], 8.0f);
+  EXPECT_EQ(plan.route_cost_tdr[0], 0.0f);
+  for (size_t i = 1; i < n; ++i) EXPECT_GE(plan.route_cost_tdr[i], plan.route_cost_tdr[i - 1]);
+  EXPECT_FLOAT_EQ(plan.route_cost_tdr[n - 1], plan.stats.route_cost_tdr);
+  EXPECT_GT(plan.stats.dilation, 0.0f);
+  EXPECT_NEAR(plan.route_cost_tdr[n - 1] * plan.stats.dilation,
+              plan.waypoints[plan.waypoints.size() - 1].time_env_steps, 1e-3f);
+  // cd plans without a search: no route.
+  ASSERT_EQ(planner_.plan(request(1, 1, 9, 8, Method::kCompositionalDiffusion), Budget{}, &plan),
+            Status::kOk);
+  EXPECT_EQ(plan.route_cost_tdr.size(), 0u);
+  EXPECT_EQ(plan.route_states.size(), 0u);
+}
+
 TEST_F(PlannerTest, CompositionalDiffusionAloneGoesToTheDenoisersMean) {
   PlanRequest r = request(1, 1, 9, 8, Method::kCompositionalDiffusion);
   r.candidates = 4;

@@ -166,8 +166,19 @@ TEST(KnotCurvature, ArcsOfKnownRadius) {
   EXPECT_EQ(k.sharp, 1u);
 }
 
-planners::Plan plan_view(const std::vector<float>& states, const std::vector<planners::Waypoint>& waypoints) {
+// A graph-only plan's view: its states, and a route of the waypoints' states at their times
+// (route cost in plan env steps, dilation 1). route_storage keeps the route's floats.
+planners::Plan plan_view(const std::vector<float>& states, const std::vector<planners::Waypoint>& waypoints,
+                         std::vector<float>* route_storage) {
+  route_storage->clear();
+  for (const planners::Waypoint& w : waypoints)
+    route_storage->insert(route_storage->end(), w.state, w.state + kCarStateDim);
+  for (const planners::Waypoint& w : waypoints) route_storage->push_back(w.time_env_steps);
+  const size_t n = waypoints.size();
   planners::Plan p;
+  p.route_states = Span<const float>(route_storage->data(), n * kCarStateDim);
+  p.route_cost_tdr = Span<const float>(route_storage->data() + n * kCarStateDim, n);
+  p.stats.dilation = 1.0f;
   p.outcome = planners::PlanOutcome::kExact;
   p.source = planners::PlanSource::kRouteInterpolation;
   p.state_dim = kCarStateDim;
@@ -200,7 +211,8 @@ TEST(CarPlanShape, GraphHeadingAndReedsShepp) {
     const float x = i <= 15 ? 3 * u : 3 + 3 * u, y = i <= 15 ? 0 : 2 * u;
     linear.insert(linear.end(), {x, y, -1.0f, 0.0f, -0.5f});  // what the route states might carry
   }
-  const planners::Plan in = plan_view(linear, wps);
+  std::vector<float> route;
+  const planners::Plan in = plan_view(linear, wps, &route);
   ShapedCarPlan graph;
   ASSERT_TRUE(shape_car_plan(in, CarPlanShape::kGraphHeading, &graph));
   ASSERT_EQ(graph.plan.steps, 31u);
@@ -221,8 +233,9 @@ TEST(CarPlanShape, GraphHeadingAndReedsShepp) {
   const KnotCurvature k = sharp_knots(rs.plan.states.data(), rs.plan.steps, kCarStateDim, kSharpCurvature_per_m);
   EXPECT_GT(k.knots, 20u);
   EXPECT_EQ(k.sharp, 0u);
-  // No waypoints: graph-rs cannot be made.
-  EXPECT_FALSE(shape_car_plan(plan_view(linear, {}), CarPlanShape::kReedsShepp, &rs));
+  // No route: graph-rs cannot be made.
+  std::vector<float> no_route;
+  EXPECT_FALSE(shape_car_plan(plan_view(linear, {}, &no_route), CarPlanShape::kReedsShepp, &rs));
 }
 
 // GIVEN a graph-rs plan along the medium maze's free bottom corridor WHEN the shared follower
@@ -235,7 +248,8 @@ TEST(CarClosedLoop, FollowsAReedsSheppPlanToTheGoal) {
   std::vector<float> dummy(41 * kCarStateDim, 0.0f);
   for (int d = 0; d < 5; ++d) dummy[d] = d == 2 ? std::cos(0.3f) : d == 3 ? std::sin(0.3f) : 0.0f;
   ShapedCarPlan rs;
-  ASSERT_TRUE(shape_car_plan(plan_view(dummy, wps), CarPlanShape::kReedsShepp, &rs));
+  std::vector<float> route;
+  ASSERT_TRUE(shape_car_plan(plan_view(dummy, wps, &route), CarPlanShape::kReedsShepp, &rs));
   sim::CarWorld world(medium);
   ASSERT_EQ(world.set_state(0, {0.0f, 0.0f, 0.3f, 0.0f}), Status::kOk);
   planners::FollowerParams params;

@@ -34,7 +34,7 @@ void finish(ShapedCarPlan* out, const planners::Plan& in) {
 
 }  // namespace
 
-bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan* out) {
+bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan* out, double rs_radius_m) {
   out->states.clear();
   out->plan = planners::Plan{};
   if (in.steps == 0 || in.state_dim != kCarStateDim) return false;
@@ -64,26 +64,46 @@ bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan*
     finish(out, in);
     return true;
   }
-  // kReedsShepp: the route states in order, at the times the graph-only plan passes them.
-  if (in.waypoints.size() == 0) return false;
+  // kReedsShepp: the route's states in order, each at the time the graph-only plan passes it
+  // (its cumulative TDR cost on the plan's axis, executed at the plan's scale). Joining the
+  // waypoints instead (states interpolated linearly between two vertices, heading and speed
+  // included) made curves between poses no data state has, and their map check did not carry over.
+  const size_t count = in.route_cost_tdr.size();
+  if (count == 0 || in.route_states.size() != count * kCarStateDim) return false;
   const float scale =
       in.stats.execution_scale > 0.0f && in.stats.execution_scale <= 1.0f ? in.stats.execution_scale : 1.0f;
   std::vector<sim::CarPose> poses;
   std::vector<float> times;
-  for (const planners::Waypoint& w : in.waypoints) {
-    poses.push_back(sim::CarPose{w.state[0], w.state[1], std::atan2(w.state[3], w.state[2])});
-    times.push_back(w.time_env_steps * scale);
+  for (size_t i = 0; i < count; ++i) {
+    const float* s = in.route_states.data() + i * kCarStateDim;
+    poses.push_back(sim::CarPose{s[0], s[1], std::atan2(s[3], s[2])});
+    times.push_back(in.route_cost_tdr[i] * in.stats.dilation * scale);
   }
-  // The first waypoint is the start state; the plan's own first state is the car's.
+  // The route's first state is the start state; the plan's own first state is the car's.
   poses.front() = sim::CarPose{in.state(0)[0], in.state(0)[1], std::atan2(in.state(0)[3], in.state(0)[2])};
   times.front() = 0.0f;
   if (sim::reeds_shepp_timed_states(poses.data(), times.data(), static_cast<uint32_t>(poses.size()),
-                                    kCarMinTurningRadius_m, &out->states) == 0) {
+                                    rs_radius_m, &out->states) == 0) {
     out->states.clear();
     return false;
   }
   finish(out, in);
   return true;
+}
+
+PlanFeasibility plan_feasibility(const sim::MazeLayout& layout, const planners::Plan& plan,
+                                 float max_speed_mps) {
+  PlanFeasibility f;
+  const double step_limit_m = 1.01 * max_speed_mps * kEnvStep_s;
+  for (uint32_t i = 0; i < plan.steps; ++i) {
+    const float* s = plan.state(i);
+    ++f.states;
+    if (layout.distance_to_walls_m({s[0], s[1]}) <= 0.0f) ++f.in_wall;
+    if (i + 1 < plan.steps &&
+        std::hypot(plan.state(i + 1)[0] - s[0], plan.state(i + 1)[1] - s[1]) > step_limit_m)
+      ++f.too_fast;
+  }
+  return f;
 }
 
 std::string car_problem_error(const sim::MazeLayout& layout, const sim::Problem& problem) {
@@ -174,12 +194,16 @@ EpisodeResult run_car_episode(planners::Planner& planner, const sim::MazeLayout&
   int current = 0;
   auto take = [&](const planners::Plan& raw, uint64_t now_us, bool first) {
     ShapedCarPlan& slot = shaped[first ? 0 : 1 - current];
-    if (!shape_car_plan(raw, shape, &slot)) return false;
+    if (!shape_car_plan(raw, shape, &slot, config.car_rs_radius_m)) return false;
     current = static_cast<int>(&slot - shaped);
     const KnotCurvature k =
         sharp_knots(slot.plan.states.data(), slot.plan.steps, kCarStateDim, kSharpCurvature_per_m);
     result.plan_knots += k.knots;
     result.sharp_plan_knots += k.sharp;
+    const PlanFeasibility f = plan_feasibility(layout, slot.plan, planners::CarModel{}.max_speed_mps);
+    result.plan_states += f.states;
+    result.plan_states_in_wall += f.in_wall;
+    result.plan_steps_too_fast += f.too_fast;
     follower.follow(slot.plan, now_us);
     return true;
   };

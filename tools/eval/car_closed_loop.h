@@ -8,9 +8,10 @@
 //   kAsPlanned     the planner's plan as it is (xdiffuser, cd)
 //   kGraphHeading  the graph-only plan's positions, heading from the direction of travel and a
 //                  forward speed of the distance to the next state (the paper's graph-only)
-//   kReedsShepp    the route's states (the plan's waypoints, heading included) joined by
-//                  Reeds-Shepp curves at the car's minimum turning radius, no collision check,
-//                  timed at the route's pace (sim/car_rs_join.h)
+//   kReedsShepp    consecutive route states (the start, the route's graph vertices, the goal:
+//                  Plan::route_states, heading included) joined by Reeds-Shepp curves at a
+//                  turning radius (the car's minimum by default), no collision check, each state
+//                  reached when the graph-only plan passes it (sim/car_rs_join.h)
 #pragma once
 #include <functional>
 #include <vector>
@@ -47,8 +48,20 @@ struct ShapedCarPlan {
   std::vector<float> states, times_s;
   planners::Plan plan;
 };
-// False (and *out left with no steps) when the shape cannot be made (no waypoints, bad states).
-bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan* out);
+// False (and *out left with no steps) when the shape cannot be made (no route, bad states).
+// rs_radius_m: kReedsShepp's join radius (>= the car's minimum, else the joined curves are
+// tighter than it can drive).
+bool shape_car_plan(const planners::Plan& in, CarPlanShape shape, ShapedCarPlan* out,
+                    double rs_radius_m = kCarMinTurningRadius_m);
+
+// The open-loop figures of one plan against the evaluator's map and the car's top speed: how
+// many states put the rear axle inside a wall, how many steps between consecutive states are
+// longer than max_speed_mps x 0.1 s (+1 %).
+struct PlanFeasibility {
+  uint64_t states = 0, in_wall = 0, too_fast = 0;
+};
+PlanFeasibility plan_feasibility(const sim::MazeLayout& layout, const planners::Plan& plan,
+                                 float max_speed_mps);
 
 // "" if the car can stand at the start (finite, heading given, body off every wall) and the
 // goal is a free point of the maze, else what is wrong.

@@ -25,6 +25,7 @@ struct EpisodeConfig {
   planners::FollowerParams follower;
   uint64_t deadline_us = 0;           // per plan call; 0 = none (misses are counted, not enforced)
   bool enforce_deadline = false;      // pass the deadline to the planner's Budget
+  double car_rs_radius_m = 2.0;       // a car's graph-rs plans: the Reeds-Shepp join radius
 };
 
 struct EpisodeResult {
@@ -49,6 +50,9 @@ struct EpisodeResult {
   uint32_t driven_steps = 0;        // env steps run
   uint64_t plan_knots = 0;          // knots of every plan followed whose curvature was measured
   uint64_t sharp_plan_knots = 0;    // of those, tighter than the car's minimum turning radius
+  uint64_t plan_states = 0;         // states of every plan followed (from each plan's start)
+  uint64_t plan_states_in_wall = 0;  // of those, with the rear axle inside a wall (the evaluator's map)
+  uint64_t plan_steps_too_fast = 0;  // steps between them longer than the car's top speed allows
 };
 
 // One plan() call with the episode's bookkeeping: latency, stats, heap allocations counted

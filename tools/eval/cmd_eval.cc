@@ -48,6 +48,8 @@ struct EvalOptions {
   uint64_t seeds = 5, episodes = 20, segments = 0, deadline_ms = 50;
   int64_t max_replans = -1;
   float steps_per_tdr = 0.0f;
+  float guidance_radius = 0.0f, waypoint_interval = 12.0f;
+  double rs_radius_m = eval::kCarMinTurningRadius_m;
 };
 
 void add_options(CLI::App& app, EvalOptions* o) {
@@ -107,6 +109,18 @@ void add_options(CLI::App& app, EvalOptions* o) {
   app.add_option("--steps-per-tdr", o->steps_per_tdr,
                  "env steps per TDR unit for --horizon adaptive (0: the pack's calibrated pace)")
       ->check(cli::real(0.0, 100.0))
+      ->capture_default_str();
+  app.add_option("--guidance-radius", o->guidance_radius,
+                 "half-width of each waypoint's guidance window in plan env steps (0: the pack's overlap)")
+      ->check(cli::real(0.0, 1024.0))
+      ->capture_default_str();
+  app.add_option("--waypoint-interval", o->waypoint_interval, "TDR units between the route's waypoints")
+      ->check(cli::real(0.1, 1000.0))
+      ->capture_default_str();
+  app.add_option(
+         "--rs-radius", o->rs_radius_m,
+         "graph-rs on a car pack: the turning radius of the Reeds-Shepp joins, metres (>= the car's 2.0)")
+      ->check(cli::real(eval::kCarMinTurningRadius_m, 100.0))
       ->capture_default_str();
   app.add_option("--route-blocks", o->route_blocks,
                  "on: a replan of a vehicle stuck at its plan's start blocks the route edge it is stuck on "
@@ -251,6 +265,11 @@ void print_report(const EvalRun& run, const eval::EvalSummary& s, const sim::Loa
     std::printf("  sharp plan knots %.1f%% (curvature > 1.01/%.1f m, of %llu knots)\n",
                 100 * s.sharp_plan_knot_share, eval::kCarMinTurningRadius_m,
                 static_cast<unsigned long long>(s.plan_knots));
+    std::printf(
+        "  plan feasibility %.1f%% of plan states with the rear axle in a wall, %.1f%% of steps faster "
+        "than %.1f m/s\n",
+        100 * s.plan_in_wall_share, 100 * s.plan_too_fast_share,
+        static_cast<double>(planners::CarModel{}.max_speed_mps));
   }
   std::printf("  heap allocations inside plan(): %llu\n",
               static_cast<unsigned long long>(s.heap_allocations));
@@ -295,6 +314,9 @@ nlohmann::ordered_json report_json(const EvalRun& run, const eval::EvalSummary& 
     j["reversing_share"] = s.reversing_share;
     j["sharp_plan_knot_share"] = s.sharp_plan_knot_share;
     j["sharp_curvature_per_m"] = eval::kSharpCurvature_per_m;
+    j["plan_in_wall_share"] = s.plan_in_wall_share;
+    j["plan_too_fast_share"] = s.plan_too_fast_share;
+    j["rs_radius_m"] = run.opt.rs_radius_m;
   }
   j["arena_bytes"] = run.loaded.arena->capacity_bytes();
   j["arena_high_water_bytes"] = run.loaded.arena->high_water_bytes();
@@ -493,6 +515,9 @@ int run_eval(int argc, char** argv) {
   ec.request.ddim_steps = static_cast<uint32_t>(ddim_steps);
   ec.request.segments = static_cast<uint32_t>(segments);
   ec.request.guidance_scale = guidance;
+  ec.request.guidance_radius_env_steps = opt.guidance_radius;
+  ec.request.waypoint_interval_tdr = opt.waypoint_interval;
+  ec.car_rs_radius_m = opt.rs_radius_m;
   ec.request.link_k = loaded.planner.pack().meta().graph_k;
   ec.request.prev_chunk_updated = opt.prev_chunk == "updated";
   ec.request.horizon = opt.horizon == "adaptive" ? planners::HorizonMode::kAdaptive

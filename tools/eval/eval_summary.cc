@@ -48,7 +48,7 @@ EvalSummary aggregate(const std::vector<Episode>& episodes, uint64_t seeds, uint
   std::map<int, std::vector<double>> task_seed_success;
   // Time to goal against the map's optimum (the evaluator knows the walls, the planner does
   // not), and the smoothness of what the vehicle really ran, over successful episodes.
-  uint64_t reversing_steps = 0, driven_steps = 0, sharp_knots = 0;
+  uint64_t reversing_steps = 0, driven_steps = 0, sharp_knots = 0, plan_states = 0, in_wall = 0, too_fast = 0;
   for (const Episode& e : episodes) {
     const EpisodeResult& r = e.result;
     latency.insert(latency.end(), r.plan_latency_us.begin(), r.plan_latency_us.end());
@@ -71,6 +71,9 @@ EvalSummary aggregate(const std::vector<Episode>& episodes, uint64_t seeds, uint
     driven_steps += r.driven_steps;
     s.plan_knots += r.plan_knots;
     sharp_knots += r.sharp_plan_knots;
+    plan_states += r.plan_states;
+    in_wall += r.plan_states_in_wall;
+    too_fast += r.plan_steps_too_fast;
     task_seed_success[e.task].resize(seeds, 0.0);
     if (!r.success) continue;
     ++successes;
@@ -111,6 +114,8 @@ EvalSummary aggregate(const std::vector<Episode>& episodes, uint64_t seeds, uint
   s.first_segments_mean = ratio(segments_sum, first_plans);
   s.reversing_share = ratio(static_cast<double>(reversing_steps), driven_steps);
   s.sharp_plan_knot_share = ratio(static_cast<double>(sharp_knots), s.plan_knots);
+  s.plan_in_wall_share = ratio(static_cast<double>(in_wall), plan_states);
+  s.plan_too_fast_share = ratio(static_cast<double>(too_fast), plan_states);
   return s;
 }
 
@@ -135,6 +140,9 @@ nlohmann::ordered_json episode_json(int seed, const sim::Problem& problem, const
     j["reversing_steps"] = result.reversing_steps;
     j["plan_knots"] = result.plan_knots;
     j["sharp_plan_knots"] = result.sharp_plan_knots;
+    j["plan_states"] = result.plan_states;
+    j["plan_states_in_wall"] = result.plan_states_in_wall;
+    j["plan_steps_too_fast"] = result.plan_steps_too_fast;
   }
   return j;
 }

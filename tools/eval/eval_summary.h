@@ -46,6 +46,8 @@ struct EvalSummary {
   // A car's own figures (0 for a point): wall contact, reversing, plans tighter than it turns.
   uint64_t contact_episodes = 0, contact_successful_episodes = 0, plan_knots = 0;
   double reversing_share = 0, sharp_plan_knot_share = 0;
+  // Of the followed plans' states: the rear axle in a wall; of their steps: faster than the car.
+  double plan_in_wall_share = 0, plan_too_fast_share = 0;
 };
 
 // The fewest env steps from a problem's start to its goal that the world allows (a point's

@@ -155,6 +155,7 @@ struct PlanStats {
   uint32_t waypoints = 0;
   uint32_t segments = 0;
   float execution_scale = 1.0f;  // executed env steps per plan env step (waypoints.h)
+  float dilation = 0.0f;         // plan env steps per TDR unit of route cost (waypoints.h)
   uint32_t network_calls = 0;
   uint32_t ddim_steps_done = 0;
   float overlap_mse = 0.0f;
@@ -173,6 +174,10 @@ struct Plan {
   Span<const float> states;            // steps x state_dim
   Span<const float> times_s;           // steps: nominal time of each state (0.1 s per env step)
   Span<const Waypoint> waypoints;      // the guidance waypoints (raw states)
+  // The route the waypoints were sampled from: its states (raw; start, graph vertices, goal)
+  // and their cumulative TDR cost (plan time = cost x stats.dilation). Empty without a search.
+  Span<const float> route_states;    // route_vertices x state_dim
+  Span<const float> route_cost_tdr;  // route_vertices
   PlanStats stats;
   const float* state(uint32_t i) const { return states.data() + size_t{i} * state_dim; }
 };
