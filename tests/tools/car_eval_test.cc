@@ -278,6 +278,22 @@ TEST(CarClosedLoop, FollowsAReedsSheppPlanToTheGoal) {
   EXPECT_EQ(allocations, 0u);
 }
 
+// GIVEN a plan with one state inside the medium maze's border wall and two steps longer than
+// 2 m/s x 0.1 s WHEN its feasibility is measured THEN it counts exactly those; a step of exactly
+// the top speed is not too fast.
+TEST(CarPlanFeasibility, CountsStatesInWallsAndStepsFasterThanTheCar) {
+  const sim::MazeLayout& medium = sim::MazeLayout::get(sim::MazeKind::kMedium);
+  const std::vector<float> states = {0, 0, 1,    0, 0, 0.2f, 0, 1,     0, 2, 0.6f, 0, 1,
+                                     0, 2, 0.7f, 0, 1, 0,    1, -4.0f, 0, 1, 0,    0};
+  std::vector<float> route;
+  const planners::Plan plan = plan_view(states, {}, &route);
+  ASSERT_LE(medium.distance_to_walls_m({-4.0f, 0.0f}), 0.0f);  // inside the border wall
+  const PlanFeasibility f = plan_feasibility(medium, plan, 2.0f);
+  EXPECT_EQ(f.states, 5u);
+  EXPECT_EQ(f.in_wall, 1u);
+  EXPECT_EQ(f.too_fast, 2u);  // 0.4 m and 4.7 m; 0.2 m is the top speed itself
+}
+
 // GIVEN a car episode WHEN written as JSON THEN it parses and carries the car's keys; a
 // point's episode has none of them.
 TEST(CarEpisodeJson, CarKeys) {
@@ -293,6 +309,9 @@ TEST(CarEpisodeJson, CarKeys) {
   result.reversing_steps = 7;
   result.plan_knots = 40;
   result.sharp_plan_knots = 3;
+  result.plan_states = 41;
+  result.plan_states_in_wall = 4;
+  result.plan_steps_too_fast = 5;
   const nlohmann::json j = episode_json(1, problem, result);
   EXPECT_EQ(j.at("steps").get<int>(), 30);
   EXPECT_NEAR(j.at("start_heading_rad").get<double>(), 0.25, 1e-4);
@@ -300,6 +319,9 @@ TEST(CarEpisodeJson, CarKeys) {
   EXPECT_EQ(j.at("reversing_steps").get<int>(), 7);
   EXPECT_EQ(j.at("plan_knots").get<int>(), 40);
   EXPECT_EQ(j.at("sharp_plan_knots").get<int>(), 3);
+  EXPECT_EQ(j.at("plan_states").get<int>(), 41);
+  EXPECT_EQ(j.at("plan_states_in_wall").get<int>(), 4);
+  EXPECT_EQ(j.at("plan_steps_too_fast").get<int>(), 5);
   problem.has_start_heading = false;
   const nlohmann::json point = episode_json(1, problem, result);
   EXPECT_FALSE(point.contains("contact_steps"));
