@@ -81,7 +81,7 @@ int run_survey(int argc, char** argv) {
   CLI::Option* bridge_seed_option =
       app.add_option("--bridge-seed", bridge_seed, "the bridge (default: the pack's; another one is refused)")
           ->transform(cli::integer(1, 1000000));
-  app.add_option("--budget-ms", budget_ms, "onboard tour budget")
+  app.add_option("--budget-ms", budget_ms, "onboard tour job budget: viewpoint insertion and tour")
       ->transform(cli::integer(1, 600000))
       ->capture_default_str();
   app.add_option("--rounds", rounds, "tour ruin-and-recreate rounds cap")

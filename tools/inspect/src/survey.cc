@@ -394,12 +394,18 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   planners::ViewpointGraph inserted;
   planners::ViewpointGraphStats vg_stats;
   uint64_t heap = 0;
+  // One budget for the tour job, insertion included, as the daemon's tour job counts it: the
+  // tour solver gets what the insertion leaves.
+  Budget tour_budget;
   {
     Status st = inserted.configure(g, vg_limits, vg_arena);
     vg_arena.seal();
     test::AllocCounter counter;
     const uint64_t t0 = s.clock.now_us();
-    if (st == Status::kOk) st = inserted.build(s.planner, onboard, cost_graph.blocked, Budget{}, &vg_stats);
+    tour_budget.clock = &s.clock;
+    tour_budget.deadline = Deadline::after(s.clock, uint64_t{p.tour_budget_ms} * 1000);
+    if (st == Status::kOk)
+      st = inserted.build(s.planner, onboard, cost_graph.blocked, tour_budget, &vg_stats);
     out->insert_ms = static_cast<double>(s.clock.now_us() - t0) / 1000.0;
     heap += counter.allocations();
     if (st != Status::kOk) {
@@ -430,9 +436,6 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     return false;
   }
   tour_arena.seal();
-  Budget tour_budget;
-  tour_budget.clock = &s.clock;
-  tour_budget.deadline = Deadline::after(s.clock, uint64_t{p.tour_budget_ms} * 1000);
   planners::TourOptions tour_options;
   tour_options.perturbation_rounds = p.tour_rounds;
   planners::TourResult tour;

@@ -42,7 +42,7 @@ struct SurveyParams {
   uint64_t poi_seed = 1;   // farthest-point sampling's first point
   uint64_t plan_seed = 1;  // the denoiser's noise
   sim::Vec3 start_m{1.0f, 1.0f, 1.0f};
-  uint32_t tour_budget_ms = 1000;            // onboard tour, wall clock
+  uint32_t tour_budget_ms = 1000;            // onboard tour job (viewpoint insertion + tour), wall clock
   uint32_t tour_rounds = 2000;               // ruin-and-recreate rounds cap
   uint32_t window_segments = 3;              // K of each receding-horizon plan
   uint32_t execute_env_steps = 104;          // flown of each plan before the next window (one stride)
