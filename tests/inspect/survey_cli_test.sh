@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # xdtool survey end to end on the shipped drone pack: both methods on one short mission, the
-# issue's JSON keys present and consistent, the pictures written, bad flags refused.
+# documented JSON keys present and consistent, the pictures written, bad flags refused.
 # usage: survey_cli_test.sh XDTOOL PACK
 set -uo pipefail
 xdtool=$1 pack=$2
@@ -14,7 +14,7 @@ for method in xdiffuser graph; do
   survey() { "$xdtool" survey --pack "$pack" --pois 4,8 --starts 1 --seeds 1 --method "$method" --rounds 50 \
     --budget-ms 60000 --json "$out/$method.json" --svg "$out/$method" > "$out/$method.log" 2>&1; }
   check survey
-  desc="survey --method $method: the issue's keys, coverage in [0, 1], zero heap, per-n entries"
+  desc="survey --method $method: the documented keys, coverage in [0, 1], zero heap, per-n entries"
   check python3 - "$out/$method.json" <<'PY'
 import json, math, sys
 d = json.load(open(sys.argv[1]))

@@ -132,7 +132,7 @@ TEST(IrisFiles, WriteReadRoundTripAndErrors) {
 
 // Measured on these 20 seeded instances (60 vertices, 6-8 groups): the local search alone is
 // +0.26 % above Held-Karp on average, +3.3 % at worst (bound here: 10 %); with 200
-// ruin-and-recreate rounds it reaches the optimum on all 20 (bound here: the 5 %).
+// ruin-and-recreate rounds it reaches the optimum on all 20 (bound here: the 5 % target).
 TEST(CoveringTourReference, OnboardWithinFivePercentOfHeldKarp) {
   double worst = 0.0, sum = 0.0, worst_r = 0.0, sum_r = 0.0;
   for (uint64_t seed = 1; seed <= 20; ++seed) {
