@@ -27,10 +27,11 @@ endfunction()
 xd_add_fuzzer(fuzz_blob_reader SOURCES blob_reader_fuzz.cc LIBS xd_rtcore)
 xd_add_fuzzer(fuzz_can_decoder SOURCES can_decoder_fuzz.cc LIBS xd_can_protocol)
 xd_add_fuzzer(fuzz_candump_parse SOURCES candump_parse_fuzz.cc LIBS xd_can_protocol)
-# Seeded with small synthetic packs (tests/fuzz/corpus/fuzz_planner_pack/synthetic-*.xdp, 35-160
-# KB, written by tests/planners/fuzz_pack_seeds.cc): configure() and plan() run hundreds
-# of times per second. The shipped packs (1.3-1.6 MB) ran ~1.4 times per second; give them as an
-# extra corpus directory for a deep run on real networks (docs/hardening.md).
+# Seeded with synthetic packs of 5-12 KB and one of 38 KB (tests/fuzz/corpus/fuzz_planner_pack/
+# synthetic-*.xdp, written by tests/planners/fuzz_pack_seeds.cc): open(), configure() and three
+# plans run thousands of times per second. The shipped packs (1.3-1.6 MB) ran ~1.4 times per
+# second; they can be given as an extra corpus directory for a run on real networks
+# (docs/hardening.md). max_len keeps the 159 KB regression input whole.
 xd_add_fuzzer(fuzz_planner_pack SOURCES planner_pack_fuzz.cc LIBS xd_planners ARGS -max_len=262144 -timeout=60)
 xd_add_fuzzer(fuzz_sim_io SOURCES sim_io_fuzz.cc LIBS xd_sim_io)
 xd_add_fuzzer(fuzz_inspection_mission SOURCES inspection_mission_fuzz.cc LIBS xd_planners)

@@ -20,14 +20,15 @@ if(TARGET xd_learn)
 endif()
 
 # The planner-pack fuzzer's seeds (tests/fuzz/corpus/fuzz_planner_pack/synthetic-*.xdp): small
-# synthetic packs from the real exporter; the committed ones must equal what it writes today.
+# synthetic packs from the real exporter; the committed ones must be what it writes today, and
+# no other synthetic-* seed may linger.
 if(TARGET xd_learn)
   add_executable(xd_fuzz_pack_seeds fuzz_pack_seeds.cc synthetic_pack.cc)
   xd_target_defaults(xd_fuzz_pack_seeds)
   target_include_directories(xd_fuzz_pack_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(xd_fuzz_pack_seeds PRIVATE xd_planners xd_learn xd_host)
   add_test(NAME fuzz_pack_seeds_current
-    COMMAND bash -c "out=$(mktemp -d) && trap 'rm -rf $out' EXIT && $<TARGET_FILE:xd_fuzz_pack_seeds> $out >/dev/null && for f in $out/*.xdp; do cmp $f ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack/$(basename $f) || exit 1; done")
+    COMMAND bash -c "out=$(mktemp -d) && trap 'rm -rf $out' EXIT && $<TARGET_FILE:xd_fuzz_pack_seeds> $out >/dev/null && for f in $out/*.xdp; do cmp $f ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack/$(basename $f) || exit 1; done && for f in ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_planner_pack/synthetic-*; do [ -e $out/$(basename $f) ] || { echo \"stale seed $f\"; exit 1; }; done")
   set_tests_properties(fuzz_pack_seeds_current PROPERTIES LABELS "planners;fuzz-seeds" TIMEOUT 60)
 endif()
 

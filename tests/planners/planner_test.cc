@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -526,6 +527,38 @@ PlanRequest square_request(Method method = Method::kXDiffuser) {
 uint64_t hash_of(const Plan& plan) {
   uint64_t h = fnv1a64(plan.states.data(), plan.states.size_bytes());
   return fnv1a64(&plan.steps, sizeof(plan.steps), h);
+}
+
+// GIVEN each synthetic seed pack of the planner-pack fuzzer (a few KB, and one mid-size) WHEN
+// configured and planned the way the fuzzer does THEN every method plans: the seeds reach the
+// whole configure and plan path, so a mutation of them is tested beyond open().
+TEST(PlannerFuzzSeeds, EverySyntheticSeedPackConfiguresAndPlansEveryMethod) {
+  int seeds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(XD_FUZZ_PACK_CORPUS)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("synthetic-", 0) != 0) continue;
+    ++seeds;
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    OwnPlanner p(bytes);
+    ASSERT_EQ(p.status, Status::kOk) << name;
+    const GraphView& g = p.planner.pack().graph();
+    ASSERT_GT(g.vertex_count, 1u) << name;
+    PlanRequest request;
+    const uint32_t dim = p.planner.pack().meta().state_dim;
+    std::memcpy(request.start, g.state(0), sizeof(float) * dim);
+    std::memcpy(request.goal, g.state(g.vertex_count - 1), sizeof(float) * dim);
+    request.link_k = 8;
+    request.ddim_steps = p.planner.pack().sampler().fixed_schedule() ? 0 : 2;
+    request.candidates = 2;
+    for (Method m : {Method::kXDiffuser, Method::kCompositionalDiffusion, Method::kGraphOnly}) {
+      request.method = m;
+      Plan plan;
+      EXPECT_EQ(p.planner.plan(request, Budget{}, &plan), Status::kOk) << name << " " << method_name(m);
+      EXPECT_GT(plan.steps, 0u) << name << " " << method_name(m);
+    }
+  }
+  EXPECT_GE(seeds, 2);
 }
 
 // GIVEN one teacher pack as version 1 (no SMPL), version 2 with the free schedule, and version 2
