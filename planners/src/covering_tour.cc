@@ -453,6 +453,9 @@ Status CoveringTourSolver::expand_walk(TourResult* result) {
   for (uint32_t k = 0; stop_count_ > 1 && k < stop_count_; ++k) {
     const uint32_t to = stop_vertex_[next_pos(k)];
     const size_t row = static_cast<size_t>(stop_slot_[k]) * limits_.max_vertices;
+    // Reachable from the root but not from this stop: the distances were not symmetric (an
+    // edge stored or blocked in one direction only), so there is no parent chain to follow.
+    if (!(dist_.data()[row + to] < kInfinity)) return Status::kInvalidArgument;
     uint32_t len = 0;
     for (uint32_t x = to; x != stop_vertex_[k]; x = parent_.data()[row + x]) path_scratch_[len++] = x;
     if (n + len > limits_.max_walk_vertices) return Status::kCapacityExceeded;

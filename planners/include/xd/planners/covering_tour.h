@@ -127,8 +127,10 @@ class CoveringTourSolver {
 
   // graph and groups are validated first (kInvalidArgument), then checked against the limits
   // (kCapacityExceeded); root < vertex_count (kOutOfRange). A walk longer than
-  // max_walk_vertices is kCapacityExceeded. On kOk *result is set and stays valid until the
-  // next solve(); it views the solver's memory.
+  // max_walk_vertices is kCapacityExceeded. A graph that is not symmetric after all (an edge
+  // stored or blocked in one direction only), so that a stop of the tour cannot reach the
+  // next one, is kInvalidArgument. On kOk *result is set and stays valid until the next
+  // solve(); it views the solver's memory.
   Status solve(const CostGraph& graph, const VertexGroups& groups, uint32_t root, const Budget& budget,
                TourResult* result, const TourOptions& options = TourOptions{});
 
