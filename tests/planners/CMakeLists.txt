@@ -32,6 +32,16 @@ if(TARGET xd_learn)
   set_tests_properties(fuzz_pack_seeds_current PROPERTIES LABELS "planners;fuzz-seeds" TIMEOUT 60)
 endif()
 
+# The inspection-mission fuzzer's small seeds (tests/fuzz/corpus/fuzz_inspection_mission/small-*):
+# written by the real encoder; the committed ones must be what it writes today, and no other
+# small-* seed may linger.
+add_executable(xd_fuzz_mission_seeds fuzz_mission_seeds.cc)
+xd_target_defaults(xd_fuzz_mission_seeds)
+target_link_libraries(xd_fuzz_mission_seeds PRIVATE xd_planners)
+add_test(NAME fuzz_mission_seeds_current
+  COMMAND bash -c "out=$(mktemp -d) && trap 'rm -rf $out' EXIT && $<TARGET_FILE:xd_fuzz_mission_seeds> $out >/dev/null && for f in $out/*.xdim; do cmp $f ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_inspection_mission/$(basename $f) || exit 1; done && for f in ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_inspection_mission/small-*; do [ -e $out/$(basename $f) ] || { echo \"stale seed $f\"; exit 1; }; done")
+set_tests_properties(fuzz_mission_seeds_current PROPERTIES LABELS "planners;fuzz-seeds" TIMEOUT 60)
+
 # The onboard covering-tour solver and the inspection mission file.
 xd_add_test(planners_covering_tour_test
   SOURCES covering_tour_test.cc inspection_flight_test.cc
