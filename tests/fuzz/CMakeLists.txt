@@ -34,6 +34,8 @@ xd_add_fuzzer(fuzz_candump_parse SOURCES candump_parse_fuzz.cc LIBS xd_can_proto
 # (docs/hardening.md). max_len keeps the 159 KB regression input whole.
 xd_add_fuzzer(fuzz_planner_pack SOURCES planner_pack_fuzz.cc LIBS xd_planners ARGS -max_len=262144 -timeout=60)
 xd_add_fuzzer(fuzz_sim_io SOURCES sim_io_fuzz.cc LIBS xd_sim_io)
+# Every input through the mission parser; the covering-tour solver only on small missions (the
+# small-*.xdim seeds, written by tests/planners/fuzz_mission_seeds.cc): ~17,000 runs per CPU s.
 xd_add_fuzzer(fuzz_inspection_mission SOURCES inspection_mission_fuzz.cc LIBS xd_planners)
 # The inspect commands' inputs (tools/inspect/io): IRIS files; POI lists, counts, envs and
 # the mission's k-NN options as parsed.

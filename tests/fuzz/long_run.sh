@@ -6,7 +6,7 @@
 #   usage: tests/fuzz/long_run.sh [BUILD_DIR (default build/fuzz)] [SECONDS] [RUNS]
 #   SECONDS defaults to $XD_FUZZ_SECONDS, else 3600; XD_FUZZ_ONLY=REGEX runs only the matching
 #   tests (ctest -R), XD_FUZZ_EXCLUDE=REGEX leaves the matching ones out (ctest -E).
-#   output: BUILD_DIR/fuzz-long-run.md (and each target's log next to it)
+#   output: BUILD_DIR/fuzz-long-run.md (and each target's log and any crash input next to it)
 # Build first: cmake --preset fuzz && cmake --build --preset fuzz
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -41,7 +41,8 @@ for line in "${lines[@]}"; do
   cmd=("${cmd[@]:1}")
   [ -x "${cmd[0]}" ] || { echo "long_run: ${cmd[0]} missing (build the fuzz preset)" >&2; exit 1; }
   log="$build/fuzz-long-run-$t.log"
-  run=("${cmd[0]}" -max_total_time="$seconds" -runs="$runs" "${cmd[@]:1}")
+  # A crash, leak or timeout input lands next to the log, not in the working directory.
+  run=("${cmd[0]}" -max_total_time="$seconds" -runs="$runs" -artifact_prefix="$build/fuzz-long-run-$t-" "${cmd[@]:1}")
   echo "long_run: $t: ${run[*]}" > "$log"
   set +e
   /usr/bin/time -f 'long_run_cpu_s: %U %S' "${run[@]}" >> "$log" 2>&1
