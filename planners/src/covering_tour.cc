@@ -2,6 +2,7 @@
 #include "xd/planners/covering_tour.h"
 
 #include <math.h>
+#include <string.h>
 
 namespace xd::planners {
 namespace {
@@ -12,6 +13,16 @@ constexpr float kInfinity = INFINITY;
 // A move must beat the current tour by this fraction (plus an absolute floor) to count, so that
 // float rounding in nominally symmetric distances cannot make the local search cycle.
 float improvement_threshold(float cost) { return 1e-6f * (1.0f + cost); }
+
+// A 64-bit mix (splitmix64's finalizer) of one directed edge and its cost bits.
+uint64_t edge_hash(uint32_t from, uint32_t to, float cost) {
+  uint32_t bits = 0;
+  memcpy(&bits, &cost, sizeof bits);
+  uint64_t x = ((uint64_t{from} << 32) | to) ^ (uint64_t{bits} * 0x9e3779b97f4a7c15ull);
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
 
 }  // namespace
 
@@ -41,7 +52,21 @@ Status validate_cost_graph(const CostGraph& g) {
     }
     cost_sum += static_cast<double>(g.costs[e]);
   }
-  return cost_sum <= kMaxCostSum ? Status::kOk : Status::kInvalidArgument;
+  if (!(cost_sum <= kMaxCostSum)) return Status::kInvalidArgument;
+  // Symmetric: the usable edges as (from, to, cost) are the same multiset as (to, from, cost).
+  // Equal multisets give equal wrapping sums of a hash; an edge stored, blocked or costed in
+  // one direction only gives different sums (unless the 64-bit sums collide). A one-way edge
+  // made the tour's legs inconsistent: a stop that cannot reach the next one, a local search
+  // whose "improvements" never end.
+  uint64_t forward = 0, backward = 0;
+  for (uint32_t v = 0; v < g.vertex_count; ++v) {
+    for (uint32_t e = g.row_offsets[v]; e < g.row_offsets[v + 1]; ++e) {
+      if (!g.usable(e)) continue;
+      forward += edge_hash(v, g.neighbors[e], g.costs[e]);
+      backward += edge_hash(g.neighbors[e], v, g.costs[e]);
+    }
+  }
+  return forward == backward ? Status::kOk : Status::kInvalidArgument;
 }
 
 Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count) {
@@ -453,8 +478,8 @@ Status CoveringTourSolver::expand_walk(TourResult* result) {
   for (uint32_t k = 0; stop_count_ > 1 && k < stop_count_; ++k) {
     const uint32_t to = stop_vertex_[next_pos(k)];
     const size_t row = static_cast<size_t>(stop_slot_[k]) * limits_.max_vertices;
-    // Reachable from the root but not from this stop: the distances were not symmetric (an
-    // edge stored or blocked in one direction only), so there is no parent chain to follow.
+    // Reachable from the root but not from this stop: a one-way edge that the symmetry check
+    // of validate_cost_graph missed (a hash collision); there is no parent chain to follow.
     if (!(dist_.data()[row + to] < kInfinity)) return Status::kInvalidArgument;
     uint32_t len = 0;
     for (uint32_t x = to; x != stop_vertex_[k]; x = parent_.data()[row + x]) path_scratch_[len++] = x;

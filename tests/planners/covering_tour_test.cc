@@ -392,25 +392,34 @@ TEST(CoveringTour, RouteBlocksAreNeverWalkedAndRaiseTheCostOnlyWhereTheyCut) {
   EXPECT_EQ(f.solver.solve(blocked, groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
 }
 
-// GIVEN a ring whose vertex 2 has both of its outgoing edges blocked but not the edges into it
-// (blocks set in one direction only, as a corrupt mission can carry: the fuzzer's input
-// tests/fuzz/corpus/fuzz_inspection_mission/regression-one-way-blocks-sink.xdim) and a group
-// only vertex 2 covers WHEN solving THEN the tour that cannot leave vertex 2 is refused with
-// kInvalidArgument instead of following a parent chain that does not exist.
-TEST(CoveringTour, BlocksInOneDirectionOnlyAreRefusedNotWalked) {
-  const uint32_t n = 19;
-  GridGraph g;  // a ring: vertex v stores v + 1 at 2 v, v - 1 at 2 v + 1
+// A ring of n vertices: vertex v stores its edge to v + 1 at 2 v and to v - 1 at 2 v + 1, each
+// undirected edge {v, v + 1} costing 1 + v % 3 both ways.
+GridGraph ring(uint32_t n) {
+  GridGraph g;
   g.n = n;
   g.offsets.push_back(0);
   for (uint32_t v = 0; v < n; ++v) {
-    for (uint32_t u : {(v + 1) % n, (v + n - 1) % n}) {
-      g.nbr.push_back(u);
-      g.cost.push_back(1.0f + static_cast<float>(v % 3));
-    }
+    g.nbr.push_back((v + 1) % n);
+    g.cost.push_back(1.0f + static_cast<float>(v % 3));
+    g.nbr.push_back((v + n - 1) % n);
+    g.cost.push_back(1.0f + static_cast<float>(((v + n - 1) % n) % 3));
     g.offsets.push_back(static_cast<uint32_t>(g.nbr.size()));
   }
+  return g;
+}
+
+// GIVEN a ring whose vertex 2 has both of its outgoing edges blocked but not the edges into it
+// (blocks set in one direction only, as a corrupt mission can carry: the fuzzer's input
+// tests/fuzz/corpus/fuzz_inspection_mission/regression-one-way-blocks-sink.xdim), one with a
+// single edge blocked one way (still strongly connected: the local search never ended on it,
+// regression-one-way-block-endless-search.xdim) and one with an edge costed differently each
+// way WHEN validated or solved THEN each is refused with kInvalidArgument; the same blocks in
+// both directions are flown (the cut-off group reported unreachable).
+TEST(CoveringTour, OneWayEdgesAreRefusedNotWalked) {
+  const uint32_t n = 19;
+  const GridGraph g = ring(n);
+  ASSERT_EQ(validate_cost_graph(g.view()), Status::kOk);
   std::vector<uint8_t> bits((g.nbr.size() + 7) / 8, 0);
-  bits[0] = 0x30;  // edges 4 and 5: 2 -> 3 and 2 -> 1
   CostGraph one_way = g.view();
   one_way.blocked = Span<const uint8_t>(bits.data(), bits.size());
   Groups groups;
@@ -419,19 +428,19 @@ TEST(CoveringTour, BlocksInOneDirectionOnlyAreRefusedNotWalked) {
   Fixture f;
   ASSERT_EQ(f.configure(n, 4), Status::kOk);
   TourResult r;
+  bits[0] = 0x30;  // edges 4 and 5: 2 -> 3 and 2 -> 1 (vertex 2 a sink)
+  EXPECT_EQ(validate_cost_graph(one_way), Status::kInvalidArgument);
   EXPECT_EQ(f.solver.solve(one_way, groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
-  // The same blocks in both directions cut vertex 2 off: its group is unreachable, the rest flown.
-  bits[0] |= 0x84;  // edges 2 and 7: 1 -> 2 and 3 -> 2
+  bits[0] = 0x10;  // edge 4 only: 2 -> 3
+  EXPECT_EQ(f.solver.solve(one_way, groups.view(), 0, Budget{}, &r), Status::kInvalidArgument);
+  bits[0] = 0x30 | 0x84;  // and edges 2 and 7: 1 -> 2 and 3 -> 2, so vertex 2 is cut off both ways
+  ASSERT_EQ(validate_cost_graph(one_way), Status::kOk);
   ASSERT_EQ(f.solver.solve(one_way, groups.view(), 0, Budget{}, &r), Status::kOk);
   EXPECT_EQ(r.groups_unreachable, 1u);
   EXPECT_EQ(r.groups_covered, 1u);
-  // A stop that is its own sink is fine when the tour never has to leave it: root 2, no groups
-  // but its own.
-  Groups own;
-  own.add({2});
-  bits[0] = 0x30;
-  ASSERT_EQ(f.solver.solve(one_way, own.view(), 2, Budget{}, &r), Status::kOk);
-  EXPECT_EQ(r.groups_covered, 1u);
+  GridGraph uneven = ring(n);
+  uneven.cost[4] += 0.5f;  // 2 -> 3 dearer than 3 -> 2
+  EXPECT_EQ(validate_cost_graph(uneven.view()), Status::kInvalidArgument);
 }
 
 // An axis-aligned box 1 x 2 x 3 m at (5, 5, 5), and one turned 45 degrees about z.

@@ -71,8 +71,10 @@ struct VertexGroups {
   Span<const uint32_t> members;  // each < the graph's vertex_count; a group may be empty
 };
 
-// kInvalidArgument (with no detail) when a count, offset, index or cost is out of range, or
-// the costs sum to more than kMaxCostSum. O(V + E).
+// kInvalidArgument (with no detail) when a count, offset, index or cost is out of range, the
+// costs sum to more than kMaxCostSum, or the usable (unblocked) edges are not symmetric: an
+// edge stored, blocked or costed in one direction only (checked by comparing two O(E) hash
+// sums, so a one-way edge passes only by a 64-bit collision). O(V + E).
 Status validate_cost_graph(const CostGraph& graph);
 Status validate_vertex_groups(const VertexGroups& groups, uint32_t vertex_count);
 
@@ -125,12 +127,12 @@ class CoveringTourSolver {
   // Errors: kInvalidArgument (a zero limit), kArenaFull, kArenaSealed.
   Status configure(const TourLimits& limits, Arena& arena);
 
-  // graph and groups are validated first (kInvalidArgument), then checked against the limits
-  // (kCapacityExceeded); root < vertex_count (kOutOfRange). A walk longer than
-  // max_walk_vertices is kCapacityExceeded. A graph that is not symmetric after all (an edge
-  // stored or blocked in one direction only), so that a stop of the tour cannot reach the
-  // next one, is kInvalidArgument. On kOk *result is set and stays valid until the next
-  // solve(); it views the solver's memory.
+  // graph (validate_cost_graph: symmetric, among the rest) and groups are validated first
+  // (kInvalidArgument), then checked against the limits (kCapacityExceeded); root <
+  // vertex_count (kOutOfRange). A walk longer than max_walk_vertices is kCapacityExceeded; a
+  // tour whose stop cannot reach the next one (a one-way edge the check missed) is
+  // kInvalidArgument. On kOk *result is set and stays valid until the next solve(); it views
+  // the solver's memory.
   Status solve(const CostGraph& graph, const VertexGroups& groups, uint32_t root, const Budget& budget,
                TourResult* result, const TourOptions& options = TourOptions{});
 
