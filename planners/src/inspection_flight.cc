@@ -99,6 +99,13 @@ Status InspectionFlight::schedule(const GraphView& graph, const VertexGroups& gr
   for (uint32_t v : tour.walk) {
     if (v >= graph.vertex_count) return Status::kInvalidArgument;
   }
+  // The times are built from these costs: a NaN or a step back in them would give a segment no
+  // positive duration, and the speed profile a cruise speed of 0 to divide by.
+  float previous_cost = 0.0f;
+  for (float c : tour.cumulative_cost) {
+    if (!detail::is_finite(c) || !(c >= previous_cost)) return Status::kInvalidArgument;
+    previous_cost = c;
+  }
   if (tour.walk.size() > limits_.max_walk_vertices || groups.group_count > limits_.max_groups) {
     return Status::kCapacityExceeded;
   }

@@ -51,7 +51,7 @@ Status DroneCore::configure(hal::MissionLink* link, hal::Vehicle* vehicle, Drone
       mission == nullptr || clock == nullptr || arena == nullptr || config.env_step_us == 0 ||
       !VehicleSession::valid(session) || config.tour_budget_us == 0 || config.plan_deadline_us == 0 ||
       !(config.coverage_radius_m > 0.0f) || !(config.max_setpoint_speed_mps > 0.0f) ||
-      vehicle->state_dim() != 6) {
+      config.velocity_window_env_steps > planners::kMaxVelocityWindowEnvSteps || vehicle->state_dim() != 6) {
     return Status::kInvalidArgument;
   }
   if (!planner->configured()) return Status::kNotConfigured;
@@ -337,6 +337,22 @@ bool DroneCore::reference(float t, float* xyz) const {
   return inside;
 }
 
+void DroneCore::step_velocity(float t, float* v) const {
+  float lo = 0.0f, hi = 0.0f;  // the first and the last step's start
+  if (source_ == Source::kTour) {
+    hi = flight_.end_env_steps() - 1.0f;
+  } else {
+    lo = window_t0_;
+    hi = window_t0_ + static_cast<float>(plan_steps_ >= 2 ? plan_steps_ - 2 : 0);
+  }
+  t = t > hi ? hi : t;
+  t = t < lo ? lo : t;
+  float a[3], b[3];
+  (void)reference(t, a);
+  (void)reference(t + 1.0f, b);
+  for (int d = 0; d < 3; ++d) v[d] = (b[d] - a[d]) / config_.flight.env_step_s;
+}
+
 // Mission time, the next window, the end of the tour.
 void DroneCore::fly(uint64_t now_us) {
   const float elapsed = static_cast<float>(now_us - last_step_us_) / static_cast<float>(config_.env_step_us);
@@ -373,13 +389,13 @@ void DroneCore::write_outputs(uint64_t now_us) {
     const float* hold = session_.hold_position();
     float p[3] = {hold[0], hold[1], hold[2]}, v[3] = {0.0f, 0.0f, 0.0f};
     if (due == SetpointDue::kFly) {
-      // One env step ahead (where the drone should be after its next step), with the velocity
-      // between now and then: the survey's reference and its PID's velocity term.
-      float now_xyz[3];
+      // One env step ahead (where the drone should be after its next step), with the step
+      // velocities around now averaged: the survey's reference and its PID's velocity term.
       (void)reference(mission_t_ + 1.0f, p);
-      (void)reference(mission_t_, now_xyz);
+      planners::averaged_step_velocity([this](float t, float* out) { step_velocity(t, out); }, mission_t_,
+                                       config_.velocity_window_env_steps, v);
       const float lim = config_.max_setpoint_speed_mps;
-      for (int d = 0; d < 3; ++d) v[d] = clampf((p[d] - now_xyz[d]) / config_.flight.env_step_s, -lim, lim);
+      for (int d = 0; d < 3; ++d) v[d] = clampf(v[d], -lim, lim);
     }
     hal::can::DroneSetpoint sp;
     sp.x_m = clampf(p[0], -kDronePositionLimit_m, kDronePositionLimit_m);

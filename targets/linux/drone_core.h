@@ -25,7 +25,8 @@
 //      plan is not exact flies the tour's waypoints instead (as the survey does); --method graph
 //      (follow_tour_only) always does;
 //   4. setpoints: every setpoint_period_us, the reference one env step ahead (position) with its
-//      finite-difference velocity, to the drone's own tracker (sim::DroneVehicle on the far side);
+//      step velocities averaged over velocity_window_env_steps (planners/setpoint_velocity.h, the
+//      survey's rule), to the drone's own tracker (sim::DroneVehicle on the far side);
 //   5. coverage: every new drone state goes to ViewpointCoverage (a POI counts once the drone was
 //      within coverage_radius_m of one of its viewpoint vertices); PlanStatus progress_pct is the
 //      covered share, distance_to_goal_m the tour length still ahead;
@@ -49,6 +50,7 @@
 #include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
 #include "xd/planners/part_clearance.h"
+#include "xd/planners/setpoint_velocity.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/rtcore/arena.h"
 #include "xd/rtcore/clock.h"
@@ -68,6 +70,7 @@ struct DroneDaemonConfig {
   bool follow_tour_only = false;        // --method graph: the tour's waypoints, no plans
   float coverage_radius_m = 0.5f;       // of a viewpoint vertex
   float max_setpoint_speed_mps = 5.0f;  // the setpoint's velocity is clamped to this per axis
+  uint32_t velocity_window_env_steps = 4;  // <= kMaxVelocityWindowEnvSteps; as `xdtool survey`'s default
   planners::FlightParams flight;        // pace (the pack's), dwell, windows
   planners::PlanRequest request;  // sampler settings of every window (start/goal/segments set per window)
 };
@@ -138,6 +141,9 @@ class DroneCore {
   void adopt_window(const DroneJobResult& result, uint64_t now_us);
   void fly(uint64_t now_us);
   bool reference(float t, float* xyz) const;  // false: past the end of the plan flown
+  // The reference's velocity over the env step from t to t + 1, with t held to the steps the
+  // reference has (its first and last step's velocity before and after them).
+  void step_velocity(float t, float* v) const;
   void write_outputs(uint64_t now_us);
   void emit(uint64_t now_us, const char* name, const char* detail);
   void here(float* state6) const;

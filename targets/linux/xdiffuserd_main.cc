@@ -85,6 +85,11 @@ int main(int argc, char** argv) {
       ->check(xd::cli::finite())
       ->check(CLI::Range(0.01f, 10.0f))
       ->capture_default_str();
+  app.add_option("--velocity-window-steps", settings.velocity_window_env_steps,
+                 "drone mode: the setpoint's velocity is the reference's step velocities averaged over this "
+                 "many env steps (0: the next step's), as `xdtool survey --velocity-window-steps`")
+      ->transform(xd::cli::integer(0, 64))
+      ->capture_default_str();
   app.add_option("--link", link_arg, "the vehicle link: can | mavlink (drone mode: MAVLink 2 over UDP)")
       ->check(CLI::IsMember({"can", "mavlink"}))
       ->capture_default_str();

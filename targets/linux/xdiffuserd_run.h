@@ -41,6 +41,7 @@ struct DaemonSettings {
   uint64_t tour_budget_ms = 1000;
   uint32_t tour_rounds = 2000;
   float coverage_radius_m = 0.5f;
+  uint32_t velocity_window_env_steps = 4;  // the setpoint velocity (planners/setpoint_velocity.h)
   // The drone's link: "can" (ifname) or "mavlink" (MAVLink 2 over UDP, docs/mavlink.md).
   std::string link = "can", udp_endpoint = "0.0.0.0:14540";
   uint8_t mavlink_system_id = 1;

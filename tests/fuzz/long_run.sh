@@ -6,14 +6,15 @@
 #   usage: tests/fuzz/long_run.sh [BUILD_DIR (default build/fuzz)] [SECONDS] [RUNS]
 #   SECONDS defaults to $XD_FUZZ_SECONDS, else 3600; XD_FUZZ_ONLY=REGEX runs only the matching
 #   tests (ctest -R), XD_FUZZ_EXCLUDE=REGEX leaves the matching ones out (ctest -E).
-#   output: BUILD_DIR/fuzz-long-run.md (and each target's log and any crash input next to it)
+#   output: BUILD_DIR/fuzz-long-run.md, or $XD_FUZZ_REPORT (so that two runs, one per core, can
+#   share a build), and each target's log and any crash input next to it in BUILD_DIR
 # Build first: cmake --preset fuzz && cmake --build --preset fuzz
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build="${1:-build/fuzz}"
 seconds="${2:-${XD_FUZZ_SECONDS:-3600}}"
 runs="${3:-10000000}"
-out="$build/fuzz-long-run.md"
+out="${XD_FUZZ_REPORT:-$build/fuzz-long-run.md}"
 select=()
 [ -n "${XD_FUZZ_ONLY:-}" ] && select+=(-R "$XD_FUZZ_ONLY")
 [ -n "${XD_FUZZ_EXCLUDE:-}" ] && select+=(-E "$XD_FUZZ_EXCLUDE")

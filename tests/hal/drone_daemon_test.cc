@@ -36,7 +36,9 @@ using hal::can::PlanState;
 
 constexpr uint64_t kLoop_us = 5000;
 constexpr uint8_t kMission = 5;
-constexpr uint64_t kPoiSeed = 5;  // every POI of this 8-POI mission has a viewpoint on the pack graph
+// Every POI of this 8-POI mission has a graph vertex that sees it with the tracking margin (of
+// seeds 1-12 only 5 and 10 without the margin, only 10 with it).
+constexpr uint64_t kPoiSeed = 10;
 // The mission with sampled viewpoints (every seed gives every POI a group): on seed 6 the flight
 // keeps 0.24 m between the drone's centre and the nearest part (the radius is 0.15 m). Seed 5
 // keeps 0.196 m here, and real-time jitter over the MAVLink loopback turned that into a contact
@@ -73,8 +75,9 @@ struct MissionFixture {
   std::vector<sim::Vec3> pois;
   size_t bytes = 0;
   // sampled: `xdtool mission --pack`'s defaults (viewpoints sampled around the POIs, inserted
-  // onboard); otherwise groups of graph vertices only (--viewpoints-per-poi 0
-  // --viewpoint-robust-m 0).
+  // onboard); otherwise groups of graph vertices only (--viewpoints-per-poi 0), each of which
+  // sees its POI with the default margin for tracking error (a vertex that sees it only from its
+  // own position, up to 1 m away, is lost to 2 cm of tracking error).
   explicit MissionFixture(bool sampled) {
     std::string error;
     const std::unique_ptr<inspect::SurveyContext> context = inspect::SurveyContext::open(kPack, 1, &error);
@@ -83,10 +86,7 @@ struct MissionFixture {
     inspect::SurveyParams params;
     params.pois = 8;
     params.poi_seed = sampled ? kSampledPoiSeed : kPoiSeed;
-    if (!sampled) {
-      params.viewpoints_per_poi = 0;
-      params.viewpoint_robust_offset_m = 0.0f;
-    }
+    if (!sampled) params.viewpoints_per_poi = 0;
     inspect::PackMission mission;
     EXPECT_TRUE(context->build_mission(params, &mission, &error)) << error;
     EXPECT_EQ(mission.stats.pois_without_viewpoint, 0u);

@@ -10,6 +10,7 @@
 
 #include "alloc_counter.h"
 #include "xd/planners/inspection_flight.h"
+#include "xd/planners/setpoint_velocity.h"
 #include "xd/rtcore/hash.h"
 
 namespace xd::planners {
@@ -403,6 +404,13 @@ TEST(InspectionFlight, RefusesBadInput) {
   EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()),
             Status::kInvalidArgument);
   short_walk.walk[1] = 1;
+  for (float bad_cost : {NAN, INFINITY, -1.0f, 0.5f}) {  // 0.5: before cost[1] = 1, a step back
+    short_walk.cost[2] = bad_cost;
+    EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, profiled()),
+              Status::kInvalidArgument)
+        << "cumulative cost " << bad_cost;
+  }
+  short_walk.cost[2] = 2.0f;
   g.view.state_dim = 4;
   EXPECT_EQ(f.flight.schedule(g.view, groups.view(), short_walk.tour, start, params()),
             Status::kInvalidArgument);
@@ -411,6 +419,41 @@ TEST(InspectionFlight, RefusesBadInput) {
   const float nan_here[6] = {0.0f, NAN, 0.0f, 0.0f, 0.0f, 0.0f};
   EXPECT_EQ(f.flight.window(0.0f, nan_here, &request, &window), Status::kInvalidArgument);
   EXPECT_EQ(f.flight.window(NAN, here, &request, &window), Status::kInvalidArgument);
+}
+
+TEST(SetpointVelocity, TheTrapezoidalMeanRampsAVelocityStepAndKeepsARampAsItIs) {
+  int calls = 0;
+  // A velocity step at k = 0 along x (0 before, 1 m/s from step 0 on); y a ramp (k m/s); z constant.
+  const auto step = [&calls](int64_t k, float* v) {
+    ++calls;
+    v[0] = k >= 0 ? 1.0f : 0.0f;
+    v[1] = static_cast<float>(k);
+    v[2] = -2.0f;
+  };
+  float v[3];
+  averaged_step_velocity(step, int64_t{0}, 4, v);  // k - 2 .. k + 2, the ends at half weight
+  EXPECT_FLOAT_EQ(v[0], (0.5f * 0 + 0 + 1 + 1 + 0.5f * 1) / 4);
+  EXPECT_FLOAT_EQ(v[1], 0.0f) << "a linear velocity is its own centred mean";
+  EXPECT_FLOAT_EQ(v[2], -2.0f);
+  EXPECT_EQ(calls, 5);
+  averaged_step_velocity(step, int64_t{-3}, 4, v);
+  EXPECT_FLOAT_EQ(v[0], 0.0f) << "the window ends before the step";
+  EXPECT_FLOAT_EQ(v[1], -3.0f);
+  calls = 0;
+  for (uint32_t window : {0u, 1u}) {
+    averaged_step_velocity(step, int64_t{-1}, window, v);
+    EXPECT_FLOAT_EQ(v[0], 0.0f) << "window " << window << ": the step's own velocity";
+    EXPECT_FLOAT_EQ(v[1], -1.0f);
+  }
+  EXPECT_EQ(calls, 2);
+  calls = 0;
+  averaged_step_velocity(step, int64_t{100}, 1000000, v);
+  EXPECT_EQ(calls, static_cast<int>(kMaxVelocityWindowEnvSteps) + 1) << "the window is capped";
+  EXPECT_FLOAT_EQ(v[1], 100.0f);
+  // A float index reads the reference between steps: the same rule.
+  const auto smooth = [](float t, float* out) { out[0] = t, out[1] = 0.0f, out[2] = 0.0f; };
+  averaged_step_velocity(smooth, 2.5f, 6, v);
+  EXPECT_FLOAT_EQ(v[0], 2.5f);
 }
 
 TEST(ViewpointCoverage, APoiCountsOnceTheDroneComesWithinTheRadiusOfOneOfItsViewpoints) {

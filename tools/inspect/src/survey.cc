@@ -16,6 +16,7 @@
 #include "xd/planners/inspection_flight.h"
 #include "xd/planners/inspection_mission.h"
 #include "xd/planners/part_clearance.h"
+#include "xd/planners/setpoint_velocity.h"
 #include "xd/planners/viewpoint_graph.h"
 #include "xd/planners/xdiffuser_planner.h"
 #include "xd/sim/bridge.h"
@@ -394,6 +395,19 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
   planners::ViewpointGraph inserted;
   planners::ViewpointGraphStats vg_stats;
   uint64_t heap = 0;
+  // The tour solver is sized and configured before the tour job starts, as the daemon does at
+  // start-up: for the base graph plus every viewpoint the insertion may add.
+  const uint32_t tour_vertices = g.vertex_count + onboard.viewpoint_count;
+  const planners::TourLimits limits{tour_vertices, onboard.poi_count, mission_stats.viewpoint_entries + 1,
+                                    4 * tour_vertices + 8};
+  std::vector<uint8_t> tour_buffer(planners::CoveringTourSolver::arena_bytes(limits));
+  Arena tour_arena(tour_buffer.data(), tour_buffer.size());
+  planners::CoveringTourSolver solver;
+  if (solver.configure(limits, tour_arena) != Status::kOk) {
+    *error = "survey: tour solver configure failed";
+    return false;
+  }
+  tour_arena.seal();
   // One budget for the tour job, insertion included, as the daemon's tour job counts it: the
   // tour solver gets what the insertion leaves.
   Budget tour_budget;
@@ -426,16 +440,6 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
       root = v;
   }
   out->root_vertex = root;
-  const planners::TourLimits limits{tour_graph.vertex_count, onboard.poi_count,
-                                    mission_stats.viewpoint_entries + 1, 4 * tour_graph.vertex_count + 8};
-  std::vector<uint8_t> tour_buffer(planners::CoveringTourSolver::arena_bytes(limits));
-  Arena tour_arena(tour_buffer.data(), tour_buffer.size());
-  planners::CoveringTourSolver solver;
-  if (solver.configure(limits, tour_arena) != Status::kOk) {
-    *error = "survey: tour solver configure failed";
-    return false;
-  }
-  tour_arena.seal();
   planners::TourOptions tour_options;
   tour_options.perturbation_rounds = p.tour_rounds;
   planners::TourResult tour;
@@ -539,17 +543,17 @@ bool SurveyContext::run(const SurveyParams& p, SurveyResult* out, std::string* e
     const sim::Vec3 before = k == 0 ? reference_origin : sim::Vec3{at[-3], at[-2], at[-1]};
     return (1.0f / dt) * (sim::Vec3{at[0], at[1], at[2]} - before);
   };
-  // The velocity setpoint: the step velocities averaged over velocity_window_env_steps around
-  // the step (ends half-weighted), so a plan's knots (linear in between) turn the velocity in a
-  // ramp the drone can follow rather than in one step of up to 8 m/s^2.
-  const int64_t half_window = p.velocity_window_env_steps / 2;
+  // The velocity setpoint (planners/setpoint_velocity.h, as xdiffuserd's drone mode sends it):
+  // the step velocities averaged over velocity_window_env_steps around the step.
   auto reference_velocity = [&](uint32_t i) {
-    if (half_window == 0) return step_velocity(i);
-    sim::Vec3 sum =
-        0.5f * (step_velocity(int64_t{i} - half_window) + step_velocity(int64_t{i} + half_window));
-    for (int64_t k = int64_t{i} - half_window + 1; k < int64_t{i} + half_window; ++k)
-      sum = sum + step_velocity(k);
-    return (1.0f / static_cast<float>(2 * half_window)) * sum;
+    float v[3];
+    planners::averaged_step_velocity(
+        [&](int64_t k, float* step_v) {
+          const sim::Vec3 sv = step_velocity(k);
+          step_v[0] = sv.x, step_v[1] = sv.y, step_v[2] = sv.z;
+        },
+        int64_t{i}, p.velocity_window_env_steps, v);
+    return sim::Vec3{v[0], v[1], v[2]};
   };
   for (uint32_t step = 0; step < total_steps; ++step) {
     if (step == window_begin + window_steps || window_steps == 0) {

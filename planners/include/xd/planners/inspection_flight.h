@@ -89,7 +89,8 @@ class InspectionFlight {
   // graph: the graph the tour was solved on (6-D states); groups: the mission's viewpoint groups
   // on it; tour: a solved tour (walk[0] = root); start_xyz: the drone's position. Errors:
   // kNotConfigured, kInvalidArgument (bad params, a state dimension other than 6, an empty walk
-  // or a walk vertex out of range, non-finite start), kCapacityExceeded (walk or groups above the
+  // or a walk vertex out of range, cumulative costs that are negative, non-finite or decreasing,
+  // non-finite start), kCapacityExceeded (walk or groups above the
   // limits). On an error the previous schedule is gone (done() is true).
   Status schedule(const GraphView& graph, const VertexGroups& groups, const TourResult& tour,
                   const float* start_xyz, const FlightParams& params);
