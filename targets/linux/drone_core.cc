@@ -51,7 +51,8 @@ Status DroneCore::configure(hal::MissionLink* link, hal::Vehicle* vehicle, Drone
       mission == nullptr || clock == nullptr || arena == nullptr || config.env_step_us == 0 ||
       !VehicleSession::valid(session) || config.tour_budget_us == 0 || config.plan_deadline_us == 0 ||
       !(config.coverage_radius_m > 0.0f) || !(config.max_setpoint_speed_mps > 0.0f) ||
-      config.velocity_window_env_steps > planners::kMaxVelocityWindowEnvSteps || vehicle->state_dim() != 6) {
+      config.velocity_window_env_steps > planners::kMaxVelocityWindowEnvSteps ||
+      !(config.dwell_reach_m >= 0.0f) || !(config.dwell_reach_m < 1e6f) || vehicle->state_dim() != 6) {
     return Status::kInvalidArgument;
   }
   if (!planner->configured()) return Status::kNotConfigured;
@@ -292,7 +293,19 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
   const bool too_close =
       usable && (flyable < plan.steps && (pending_last_ || flyable <= config_.flight.execute_env_steps));
   if (too_close) ++stats_.windows_too_close;
-  if (usable && !too_close) {
+  // A viewpoint the schedule dwells at within the knots to be flown must be reached, or the POI
+  // it is there for may go unseen (the survey's check).
+  bool misses_dwell = false;
+  if (usable && !too_close && config_.dwell_reach_m > 0.0f) {
+    const uint32_t to_fly = flyable - 1;
+    const uint32_t knots = pending_last_ || to_fly < config_.flight.execute_env_steps
+                               ? to_fly
+                               : config_.flight.execute_env_steps;
+    misses_dwell = !flight_.reaches_dwells(pending_t0_, plan.state(1), knots, planners::kFlightStateDim,
+                                           config_.dwell_reach_m);
+    if (misses_dwell) ++stats_.windows_missing_dwell;
+  }
+  if (usable && !too_close && !misses_dwell) {
     for (uint32_t i = 0; i < flyable; ++i)
       memcpy(&plan_xyz_[3 * size_t{i}], plan.state(i), sizeof(float) * 3);
     plan_steps_ = flyable;
@@ -312,7 +325,7 @@ void DroneCore::adopt_window(const DroneJobResult& result, uint64_t now_us) {
       static_cast<double>((mission_t_ - window_t0_) * config_.flight.env_step_s), window_last_ ? 1 : 0,
       status_name(result.status), planners::plan_outcome_name(plan.outcome), plan.steps, plan.stats.segments,
       static_cast<double>(result.latency_us) / 1000.0, close_knot,
-      !usable ? "tour" : (too_close ? "tour_too_close" : "plan"));
+      !usable ? "tour" : (too_close ? "tour_too_close" : (misses_dwell ? "tour_missing_dwell" : "plan")));
   emit(now_us, "window", detail);
   if (session_.holding()) session_.release_hold();  // the first setpoint of the window goes out now
   session_.enter(PlanState::kExecuting, PlanReason::kNone, now_us);

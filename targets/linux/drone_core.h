@@ -71,6 +71,9 @@ struct DroneDaemonConfig {
   float coverage_radius_m = 0.5f;       // of a viewpoint vertex
   float max_setpoint_speed_mps = 5.0f;  // the setpoint's velocity is clamped to this per axis
   uint32_t velocity_window_env_steps = 4;  // <= kMaxVelocityWindowEnvSteps; as `xdtool survey`'s default
+  // A window is flown only if its knots to be flown pass within dwell_reach_m of every viewpoint
+  // the schedule dwells at in them (InspectionFlight::reaches_dwells, as `xdtool survey`); 0: no check.
+  float dwell_reach_m = 0.2f;
   planners::FlightParams flight;        // pace (the pack's), dwell, windows
   planners::PlanRequest request;  // sampler settings of every window (start/goal/segments set per window)
 };
@@ -88,6 +91,8 @@ struct DroneDaemonStats : SessionCounters {
   uint32_t windows_not_exact = 0;  // of those, flown as the tour's waypoints
   uint32_t windows_too_close = 0;  // exact, but a knot within the mission's part clearance: the
                                    // tour's waypoints were flown too
+  uint32_t windows_missing_dwell = 0;  // exact and clear, but cutting short a viewpoint the
+                                       // schedule dwells at: the tour's waypoints were flown too
   uint32_t plans_discarded = 0;    // results that came back after a stop or abort
   uint32_t overruns = 0;
   uint32_t reference_waits = 0;  // steps the reference ran out before the next window (mission time held)

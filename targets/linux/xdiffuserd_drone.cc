@@ -108,6 +108,7 @@ int run_drone(const DaemonSettings& st, ByteSpan pack) {
   config.safe_stop_bound_us = st.safe_stop_bound_us();
   config.coverage_radius_m = st.coverage_radius_m;
   config.velocity_window_env_steps = st.velocity_window_env_steps;
+  config.dwell_reach_m = st.dwell_reach_m;
   config.flight.pace_env_steps_per_tdr =
       meta.env_steps_per_tdr_unit > 0.0f ? meta.env_steps_per_tdr_unit : 1.0f;
   // The survey's settings (tools/inspect/survey.h): guidance 0.8, radius 16 env steps, int8.

@@ -90,6 +90,11 @@ int main(int argc, char** argv) {
                  "many env steps (0: the next step's), as `xdtool survey --velocity-window-steps`")
       ->transform(xd::cli::integer(0, 64))
       ->capture_default_str();
+  app.add_option("--dwell-reach-m", settings.dwell_reach_m,
+                 "drone mode: a window is flown only if it passes this close to every viewpoint the tour "
+                 "dwells at in it, else the tour's waypoints are (0: no check), as `xdtool survey`")
+      ->transform(xd::cli::real(0.0, 10.0))
+      ->capture_default_str();
   app.add_option("--link", link_arg, "the vehicle link: can | mavlink (drone mode: MAVLink 2 over UDP)")
       ->check(CLI::IsMember({"can", "mavlink"}))
       ->capture_default_str();

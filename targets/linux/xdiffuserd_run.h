@@ -42,6 +42,7 @@ struct DaemonSettings {
   uint32_t tour_rounds = 2000;
   float coverage_radius_m = 0.5f;
   uint32_t velocity_window_env_steps = 4;  // the setpoint velocity (planners/setpoint_velocity.h)
+  float dwell_reach_m = 0.2f;              // a window must pass this close to its dwells (0: no check)
   // The drone's link: "can" (ifname) or "mavlink" (MAVLink 2 over UDP, docs/mavlink.md).
   std::string link = "can", udp_endpoint = "0.0.0.0:14540";
   uint8_t mavlink_system_id = 1;

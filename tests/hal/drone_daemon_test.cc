@@ -51,9 +51,12 @@ struct Recorder final : EventSink {
   void on_event(uint64_t now_us, const char* name, const char* detail) override {
     if (getenv("XD_TEST_VERBOSE") != nullptr) printf("(%.6f) %s %s\n", now_us / 1e6, name, detail);
     if (strcmp(name, "window") == 0) ++windows;
+    if (strcmp(name, "window") == 0 && strstr(detail, "source=tour_missing_dwell") != nullptr)
+      ++windows_missing_dwell;
     if (strcmp(name, "tour") == 0) snprintf(last_tour, sizeof(last_tour), "%s", detail);  // no heap
   }
   int windows = 0;
+  int windows_missing_dwell = 0;  // window lines that say so
   char last_tour[256] = {};
 };
 
@@ -111,7 +114,8 @@ const MissionFixture& sampled_mission_fixture() {
 struct Daemon {
   // worker_clock: the tour's and the plans' budget clock (null: clock).
   explicit Daemon(hal::CanTransport* transport, const Clock* clock, bool tour_only = false,
-                  const MissionFixture& m = mission_fixture(), const Clock* worker_clock = nullptr) {
+                  const MissionFixture& m = mission_fixture(), const Clock* worker_clock = nullptr,
+                  float dwell_reach_m = DroneDaemonConfig{}.dwell_reach_m) {
     std::vector<uint8_t> pack;
     EXPECT_EQ(host::read_whole_file(kPack, host::kMaxPackFileBytes, &pack), "");
     pack_words.resize((pack.size() + 3) / 4);
@@ -168,6 +172,7 @@ struct Daemon {
 
     config.mission_id = kMission;
     config.follow_tour_only = tour_only;
+    config.dwell_reach_m = dwell_reach_m;
     config.flight.pace_env_steps_per_tdr = planner.pack().meta().env_steps_per_tdr_unit;
     config.request.guidance_scale = 0.8f;
     config.request.guidance_radius_env_steps = 16.0f;
@@ -208,9 +213,10 @@ struct Rig {
               Status::kOk);
   }
   void make_daemon(bool tour_only = false, const MissionFixture& m = mission_fixture(),
-                   const Clock* worker_clock = nullptr) {
+                   const Clock* worker_clock = nullptr,
+                   float dwell_reach_m = DroneDaemonConfig{}.dwell_reach_m) {
     mission_ = &m;
-    daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, tour_only, m, worker_clock);
+    daemon_ = std::make_unique<Daemon>(&bus_.a(), &clock_, tour_only, m, worker_clock, dwell_reach_m);
   }
   // The operator's frames enter on the drone's side of the bus.
   void command(MissionCommandCode code, uint8_t mission) {
@@ -476,6 +482,19 @@ TEST_F(DroneMission, RefusesAMissionOfAnotherGraphAndAPlanarVehicle) {
   EXPECT_EQ(
       core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr, &arena),
       Status::kInvalidArgument);
+  bad = d.config;
+  bad.velocity_window_env_steps = planners::kMaxVelocityWindowEnvSteps + 1;
+  EXPECT_EQ(
+      core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr, &arena),
+      Status::kInvalidArgument);
+  for (float reach : {-0.1f, NAN, INFINITY}) {
+    bad = d.config;
+    bad.dwell_reach_m = reach;
+    EXPECT_EQ(core.configure(&d.link, &d.link, d.worker.get(), &d.planner, &d.mission, &clock_, bad, nullptr,
+                             &arena),
+              Status::kInvalidArgument)
+        << "dwell reach " << reach;
+  }
 }
 
 // GIVEN a mission whose groups hold viewpoints sampled around the POIs (`xdtool mission --pack`'s
@@ -509,10 +528,10 @@ TEST_F(DroneMission, FliesAMissionWithSampledViewpointsInsertedOnboard) {
   }
   printf(
       "drone mission with %u sampled viewpoints (%u links): covered %u/%u, %u/8 by line of sight; %u timed "
-      "waypoints at viewpoints; %u windows (%u not exact, %u too close), mission %.2f s, tour %.2f, contact "
-      "steps %u, closest centre-to-part %.3f m\n",
+      "waypoints at viewpoints; %u windows (%u not exact, %u too close, %u missing a dwell), mission %.2f s, "
+      "tour %.2f, contact steps %u, closest centre-to-part %.3f m\n",
       st.viewpoints, st.viewpoint_links, st.pois_covered, st.pois_total, seen_by_line_of_sight(),
-      stops_at_viewpoints, st.windows, st.windows_not_exact, st.windows_too_close,
+      stops_at_viewpoints, st.windows, st.windows_not_exact, st.windows_too_close, st.windows_missing_dwell,
       static_cast<double>(st.mission_s), static_cast<double>(st.tour_cost), world_->contact_steps(0),
       static_cast<double>(clearance_m));
   EXPECT_EQ(st.tours, 1u);
@@ -525,6 +544,26 @@ TEST_F(DroneMission, FliesAMissionWithSampledViewpointsInsertedOnboard) {
   EXPECT_EQ(seen_by_line_of_sight(), 8u);
   EXPECT_EQ(world_->contact_steps(0), 0u);
   EXPECT_EQ(st.safe_stops, 0u);
+  EXPECT_EQ(daemon_heap_, 0u);
+}
+
+// GIVEN the sampled mission and a dwell reach no plan can meet (0.1 mm) WHEN it is flown THEN
+// every window that would pass a viewpoint the schedule dwells at is refused and the tour's
+// waypoints are flown instead (as the survey does), and the mission still sees every POI.
+TEST_F(DroneMission, AWindowThatCutsADwellShortFliesTheTourInstead) {
+  make_daemon(false, sampled_mission_fixture(), nullptr, 1e-4f);
+  run_until([] { return false; }, 300000);
+  command(MissionCommandCode::kStart, kMission);
+  ASSERT_TRUE(run_until([&] { return reached(); }, 120000000)) << plan_state_name(daemon_->core.state());
+  const DroneDaemonStats& st = daemon_->core.stats();
+  printf("dwell reach 0.1 mm: %u windows, %u missing a dwell, %u not exact, %u too close\n", st.windows,
+         st.windows_missing_dwell, st.windows_not_exact, st.windows_too_close);
+  EXPECT_GT(st.windows_missing_dwell, 0u);
+  EXPECT_EQ(daemon_->events.windows_missing_dwell, static_cast<int>(st.windows_missing_dwell))
+      << "the window lines";
+  EXPECT_EQ(daemon_->core.coverage().covered(), 8u);
+  EXPECT_EQ(seen_by_line_of_sight(), 8u);
+  EXPECT_EQ(world_->contact_steps(0), 0u);
   EXPECT_EQ(daemon_heap_, 0u);
 }
 
