@@ -13,6 +13,7 @@ diff_tool=$2
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/dp_test_lib.sh"
 # The denoiser's weights after 40 steps agree to 1e-5 (weights ~0.1; measured 4e-7). The TDR's
 # agree to 1e-3: Adam turns its near-zero gradients (rounded differently by the all-reduce) into
 # steps of +-lr (3e-4) of either sign (measured 2.1e-4), so its per-step losses are compared too.
@@ -48,24 +49,9 @@ echo "-- a rank killed mid-run: the other exits 1 with the reason, within second
 port=$((20000 + RANDOM % 20000))
 long=(--data synthetic:corridor:60 --steps 100000000 --batch 64 --progress-every 20 --width 64 --blocks 1
       --world-size 2 --master "127.0.0.1:$port" --dp-timeout 30)
-"$xdtool" train-denoiser "${long[@]}" --rank 0 --run "$work/k0" >"$work/k0.log" 2>"$work/k0.err" &
-rank0=$!
-"$xdtool" train-denoiser "${long[@]}" --rank 1 --run "$work/k1" 2>"$work/k1.err" &
-rank1=$!
-for _ in $(seq 1 600); do  # until both ranks train together (rank 0 prints steps): at most 60 s
-  grep -q "step" "$work/k0.log" && break
-  sleep 0.1
-done
-grep -q "step" "$work/k0.log" || { cat "$work/k0.err" >&2; fail "the two ranks did not start training"; }
-kill -9 $rank1
-start=$SECONDS
-status=0
-wait $rank0 || status=$?
-elapsed=$((SECONDS - start))
-echo "rank 0: exit $status after ${elapsed} s: $(head -c 300 "$work/k0.err")"
-[ "$status" = 1 ] || fail "rank 0 exited $status, not 1, after its peer died"
-[ "$elapsed" -le 25 ] || fail "rank 0 took ${elapsed} s to notice (timeout 30 s)"
-grep -q "data-parallel rank 0 of 2" "$work/k0.err" || fail "rank 0's error does not name the failure"
+rank0_cmd=("$xdtool" train-denoiser "${long[@]}" --rank 0 --run "$work/k0")
+rank1_cmd=("$xdtool" train-denoiser "${long[@]}" --rank 1 --run "$work/k1")
+check_killed_rank "$work/k" "step" "data-parallel rank 0 of 2" rank0_cmd rank1_cmd
 
 echo "-- a rank that never joins: rank 0 gives up after --dp-timeout"
 port=$((20000 + RANDOM % 20000))

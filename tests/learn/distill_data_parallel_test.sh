@@ -19,6 +19,7 @@ export OPENBLAS_NUM_THREADS=1
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
+. "$(dirname "$0")/dp_test_lib.sh"
 # The student's weights (~0.15) after 2 rounds of 20 steps agree to 1e-5 (measured 1.5e-8; one
 # Adam step at lr 1e-4 moves a weight by up to 1e-4).
 tolerance=1e-5
@@ -112,23 +113,8 @@ echo "-- a rank killed mid-run: the other exits 1 with the reason, within second
 port=$((20000 + RANDOM % 20000))
 long=("${base[@]}" --round-steps 100000000 --progress-every 20 --world-size 2 --master "127.0.0.1:$port"
       --dp-timeout 30)
-"$xdtool" "${long[@]}" --rank 0 --run "$work/k0" --out "$work/k0.xdp" >"$work/k0.log" 2>"$work/k0.err" &
-rank0=$!
-"$xdtool" "${long[@]}" --rank 1 --run "$work/k1" --out "$work/k1.xdp" 2>"$work/k1.err" &
-rank1=$!
-for _ in $(seq 1 600); do  # until both ranks train together (rank 0 prints losses): at most 60 s
-  grep -q "loss" "$work/k0.log" && break
-  sleep 0.1
-done
-grep -q "loss" "$work/k0.log" || { cat "$work/k0.err" >&2; fail "the two ranks did not start training"; }
-kill -9 $rank1
-start=$SECONDS
-status=0
-wait $rank0 || status=$?
-elapsed=$((SECONDS - start))
-echo "rank 0: exit $status after ${elapsed} s: $(head -c 300 "$work/k0.err")"
-[ "$status" = 1 ] || fail "rank 0 exited $status, not 1, after its peer died"
-[ "$elapsed" -le 25 ] || fail "rank 0 took ${elapsed} s to notice (timeout 30 s)"
-grep -q "distill: data-parallel rank 0 of 2" "$work/k0.err" || fail "rank 0's error does not name the failure"
+rank0_cmd=("$xdtool" "${long[@]}" --rank 0 --run "$work/k0" --out "$work/k0.xdp")
+rank1_cmd=("$xdtool" "${long[@]}" --rank 1 --run "$work/k1" --out "$work/k1.xdp")
+check_killed_rank "$work/k" "loss" "distill: data-parallel rank 0 of 2" rank0_cmd rank1_cmd
 [ ! -e "$work/k0.xdp" ] || fail "a failed run wrote the pack"
 echo "distill_data_parallel: all checks passed"
