@@ -20,6 +20,7 @@ namespace P = xd::planners;
 
 // The C enums mirror the C++ ones value for value.
 static_assert(XD_MAX_SAMPLER_STEPS == xd::planners::kMaxSamplerSteps, "sampler steps");
+static_assert(XD_PACK_GUIDANCE == xd::planners::kPackGuidance, "pack guidance sentinel");
 static_assert(XD_STATUS_OK == static_cast<int>(Status::kOk), "status");
 static_assert(XD_STATUS_INVALID_ARGUMENT == static_cast<int>(Status::kInvalidArgument), "status");
 static_assert(XD_STATUS_OUT_OF_RANGE == static_cast<int>(Status::kOutOfRange), "status");
@@ -254,6 +255,7 @@ xd_status xd_planner_sampler(const xd_planner* planner, xd_sampler_info* out) {
   out->guidance_folded = s.guidance_folded ? 1u : 0u;
   out->rows_per_step = s.guidance_folded ? 1u : 2u;
   for (uint32_t i = 0; i < s.step_count && i < XD_MAX_SAMPLER_STEPS; ++i) out->timesteps[i] = s.timesteps[i];
+  out->guidance_scale = s.guidance_scale;
   return XD_STATUS_OK;
 }
 

@@ -252,10 +252,14 @@ Status PlannerPack::parse_golden(ByteSpan section) {
 
 Status PlannerPack::parse_sampler(ByteSpan section) {
   ByteReader r(section);
-  const uint32_t format = r.u32(), flags = r.u32(), steps = r.u32(), reserved = r.u32();
+  const uint32_t format = r.u32(), flags = r.u32(), steps = r.u32();
+  const float guidance = r.f32();
   if (r.status() != Status::kOk) return fail(Status::kCorrupt, "SMPL: short header");
-  if (format != kSamplerFormat || reserved != 0 || (flags & ~kSamplerFlagGuidanceFolded) != 0) {
+  if (format != kSamplerFormat || (flags & ~kSamplerFlagGuidanceFolded) != 0) {
     return fail(Status::kCorrupt, "SMPL: unknown format or flags");
+  }
+  if (!(guidance >= 0.0f && guidance <= 1.0f)) {  // NaN too
+    return fail(Status::kCorrupt, "SMPL: guidance scale outside [0, 1]");
   }
   if (steps > kMaxSamplerSteps || section.size() != kSamplerHeaderBytes + 4ull * steps) {
     return fail(Status::kCorrupt, "SMPL: step count out of range or not the section size");
@@ -273,6 +277,7 @@ Status PlannerPack::parse_sampler(ByteSpan section) {
   }
   sampler_.step_count = steps;
   sampler_.timesteps = t;
+  if (guidance > 0.0f) sampler_.guidance_scale = guidance;
   sampler_.guidance_folded = folded;
   return Status::kOk;
 }

@@ -36,8 +36,11 @@ Status make_waypoints(Span<const float> route_states, Span<const float> cumulati
   }
   const float dilation = total > 0.0f ? horizon_env_steps(params, segments) / total : 0.0f;
 
-  // Sample the polyline at t = 0, dt, 2 dt, ... and always end at the route's end.
-  const uint32_t count = static_cast<uint32_t>(total / params.interval_tdr) + 1;
+  // Sample the polyline at t = 0, dt, 2 dt, ... and always end at the route's end. The count is
+  // checked as a float first: a route of huge costs (a corrupt pack's) must not overflow the cast.
+  const float intervals = total / params.interval_tdr;
+  if (!(intervals < static_cast<float>(out->capacity()))) return Status::kCapacityExceeded;
+  const uint32_t count = static_cast<uint32_t>(intervals) + 1;
   const bool end_on_grid = static_cast<float>(count - 1) * params.interval_tdr >= total;
   const uint32_t total_count = end_on_grid ? count : count + 1;
   if (total_count > out->capacity()) return Status::kCapacityExceeded;

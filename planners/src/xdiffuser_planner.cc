@@ -292,7 +292,8 @@ Status Planner::check_request(const PlanRequest& request) const {
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
       (pack_.sampler().fixed_schedule() && ddim_steps != pack_.sampler().step_count) ||
       !(request.waypoint_interval_tdr > 0.0f) ||
-      !(request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f) ||
+      !(request.guidance_scale == kPackGuidance ||
+        (request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f)) ||
       !(request.guidance_radius_env_steps >= 0.0f && request.guidance_radius_env_steps <= 1024.0f) ||
       !(request.steps_per_tdr_unit >= 0.0f && request.steps_per_tdr_unit <= 100.0f) ||
       !(request.block_radius > 0.0f && request.block_radius <= 3.0e38f) ||
@@ -500,7 +501,8 @@ Status Planner::stage_denoise(PlanContext& ctx, Plan* out) {
   sp.segments = stats.segments;
   sp.ddim_steps = ctx.ddim_steps;
   sp.cfg_weight = m.cfg_weight;
-  sp.guidance_scale = request.method == Method::kXDiffuser ? request.guidance_scale : 0.0f;
+  sp.guidance_scale =
+      request.method == Method::kXDiffuser ? effective_guidance_scale(request, pack_.sampler()) : 0.0f;
   sp.guidance_radius_env_steps = effective_guidance_radius_env_steps(request, m);
   sp.candidates = request.candidates;
   sp.seed = request.seed;

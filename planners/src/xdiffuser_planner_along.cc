@@ -15,7 +15,8 @@ Status Planner::plan_along(const PlanRequest& request, Span<const Waypoint> wayp
   const uint32_t ddim_steps = request.ddim_steps == 0 ? m.default_ddim_steps : request.ddim_steps;
   if (waypoints.empty() || request.segments > config_.max_segments || request.candidates == 0 ||
       request.candidates > config_.max_candidates || ddim_steps == 0 || ddim_steps > m.diffusion_steps_t ||
-      !(request.guidance_scale >= 0.0f) ||
+      !(request.guidance_scale == kPackGuidance ||
+        (request.guidance_scale >= 0.0f && request.guidance_scale <= 1.0f)) ||
       !(request.guidance_radius_env_steps >= 0.0f && request.guidance_radius_env_steps <= 1024.0f)) {
     return Status::kInvalidArgument;
   }
@@ -60,7 +61,7 @@ Status Planner::plan_along(const PlanRequest& request, Span<const Waypoint> wayp
   sampler.segments = segments;
   sampler.ddim_steps = ddim_steps;
   sampler.cfg_weight = m.cfg_weight;
-  sampler.guidance_scale = request.guidance_scale;
+  sampler.guidance_scale = effective_guidance_scale(request, pack_.sampler());
   sampler.guidance_radius_env_steps = effective_guidance_radius_env_steps(request, m);
   sampler.candidates = request.candidates;
   sampler.seed = request.seed;

@@ -7,7 +7,11 @@
 #   SECONDS defaults to $XD_FUZZ_SECONDS, else 3600; XD_FUZZ_ONLY=REGEX runs only the matching
 #   tests (ctest -R), XD_FUZZ_EXCLUDE=REGEX leaves the matching ones out (ctest -E).
 #   output: BUILD_DIR/fuzz-long-run.md, or $XD_FUZZ_REPORT (so that two runs, one per core, can
-#   share a build), and each target's log and any crash input next to it in BUILD_DIR
+#   share a build), and each target's log and any crash input next to it in BUILD_DIR.
+#   XD_FUZZ_MAX_LEN=N replaces the tests' -max_len (the pack fuzzer's 256 KB keeps a large
+#   regression input whole for CI's short runs; a long run on small packs wants less).
+#   A sanitizer report that did not stop the fuzzer (a build without -fno-sanitize-recover)
+#   still counts as a finding.
 # Build first: cmake --preset fuzz && cmake --build --preset fuzz
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -21,10 +25,13 @@ select=()
 
 # One line per test: its name, then its command (binary and arguments), tab-separated,
 # with CTest's -max_total_time replaced by this run's limits.
-mapfile -t lines < <(ctest --test-dir "$build" -L '^fuzz$' "${select[@]}" --show-only=json-v1 | python3 -c '
-import json, sys
+mapfile -t lines < <(ctest --test-dir "$build" -L '^fuzz$' "${select[@]}" --show-only=json-v1 | XD_MAX_LEN="${XD_FUZZ_MAX_LEN:-}" python3 -c '
+import json, os, sys
+max_len = os.environ["XD_MAX_LEN"]
 for t in json.load(sys.stdin)["tests"]:
     cmd = [a for a in t["command"] if not a.startswith("-max_total_time=")]
+    if max_len:
+        cmd = [a for a in cmd if not a.startswith("-max_len=")] + ["-max_len=" + max_len]
     print("\t".join([t["name"]] + cmd))
 ')
 [ "${#lines[@]}" -gt 0 ] || { echo "long_run: no fuzz tests in $build (configure the fuzz preset)" >&2; exit 1; }
@@ -57,6 +64,8 @@ for line in "${lines[@]}"; do
   units="$(grep -o 'corp: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2)"
   crashes=0
   [ "$rc" -ne 0 ] && crashes="1 (exit $rc, see $log)"
+  reports="$(grep -c 'runtime error:\|ERROR: AddressSanitizer' "$log" || true)"
+  [ "$reports" -gt 0 ] && crashes="$reports sanitizer report(s), see $log"
   echo "| $t | ${execs:-?} | ${rate:-?} | ${cpu:-?} | ${cov:-?} | ${ft:-?} | ${units:-?} | $crashes |" >> "$out"
   echo "long_run: $t: ${execs:-?} executions, cov ${cov:-?}, exit $rc"
 done

@@ -369,6 +369,7 @@ TEST_F(StudentPackTest, KeepsTheTeachersSectionsAndCarriesItsSchedule) {
   EXPECT_EQ(smpl.timesteps[1], 120u);
   EXPECT_EQ(smpl.timesteps[2], 40u);
   EXPECT_EQ(pack.meta().default_ddim_steps, 3u);
+  EXPECT_EQ(smpl.guidance_scale, 0.8f) << "none stored: the teachers' eta";
   auto same = [](ByteSpan a, ByteSpan c) {
     return a.size() == c.size() && std::memcmp(a.data(), c.data(), a.size()) == 0;
   };
@@ -384,6 +385,24 @@ TEST_F(StudentPackTest, KeepsTheTeachersSectionsAndCarriesItsSchedule) {
   EXPECT_LE(student_report_.denoiser_max_abs_error, 0.05f * 4.0f);
 }
 
+TEST_F(StudentPackTest, ItsTunedGuidanceIsStoredAndRead) {
+  const PackInputs in = make_pack_inputs(data_, 5, true);
+  StudentPackInputs s;
+  s.source = &bytes_;
+  s.student = in.denoiser;
+  s.calibration = in.denoiser_calibration;
+  s.timesteps = {300, 120, 40};
+  s.guidance_scale = 0.95f;
+  std::vector<uint8_t> tuned;
+  ASSERT_EQ(build_student_pack(s, &tuned, nullptr), "");
+  AlignedBytes b(tuned);
+  PlannerPack pack;
+  ASSERT_EQ(pack.open(b.span()), Status::kOk) << pack.error();
+  EXPECT_EQ(pack.sampler().guidance_scale, 0.95f);
+  s.guidance_scale = 1.5f;
+  EXPECT_NE(build_student_pack(s, &tuned, nullptr), "") << "outside [0, 1]";
+}
+
 TEST_F(StudentPackTest, ADamagedSamplerSectionIsCorrupt) {
   const struct {
     const char* what;
@@ -395,7 +414,9 @@ TEST_F(StudentPackTest, ADamagedSamplerSectionIsCorrupt) {
       {"unknown flag", planners::kSectionSampler, 4, 3},
       {"step count past the section", planners::kSectionSampler, 8, 4},
       {"step count over the cap", planners::kSectionSampler, 8, planners::kMaxSamplerSteps + 1},
-      {"reserved", planners::kSectionSampler, 12, 1},
+      {"guidance scale above 1", planners::kSectionSampler, 12, 0x3fc00000u},   // 1.5f
+      {"guidance scale negative", planners::kSectionSampler, 12, 0xbf800000u},  // -1.0f
+      {"guidance scale NaN", planners::kSectionSampler, 12, 0x7fc00000u},
       {"timestep at T", planners::kSectionSampler, 16, 512},
       {"timesteps not decreasing", planners::kSectionSampler, 20, 300},
       {"timesteps increasing", planners::kSectionSampler, 24, 130},

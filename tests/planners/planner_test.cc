@@ -591,6 +591,38 @@ TEST(PackSampler, ATeacherPlansTheSameBitsInEveryPackVersion) {
   }
 }
 
+// GIVEN a teacher pack without a tuned guidance and the same pack with one stored (0.5) WHEN a
+// request asks for the pack's guidance (the default) THEN the teacher plans as with 0.8 and the
+// other as with 0.5, bit for bit; an explicit eta overrides the pack's; other negative values are
+// refused.
+TEST(PackSampler, ARequestTakesThePacksTunedGuidanceUnlessItGivesOne) {
+  std::vector<uint8_t> teacher, tuned;
+  ASSERT_EQ(test::build_open_square_pack(&teacher), "");
+  ASSERT_EQ(test::with_sampler(teacher, kPackVersion, {}, false, &tuned, 0.5f), "");
+  OwnPlanner t(teacher), u(tuned);
+  ASSERT_EQ(t.status, Status::kOk);
+  ASSERT_EQ(u.status, Status::kOk);
+  EXPECT_EQ(t.planner.pack().sampler().guidance_scale, 0.8f);
+  EXPECT_EQ(u.planner.pack().sampler().guidance_scale, 0.5f);
+  EXPECT_EQ(PlanRequest().guidance_scale, kPackGuidance) << "the default asks for the pack's";
+  auto plan_hash = [](OwnPlanner& p, float guidance) {
+    PlanRequest r = square_request();
+    r.guidance_scale = guidance;
+    Plan plan;
+    EXPECT_EQ(p.planner.plan(r, Budget{}, &plan), Status::kOk);
+    return hash_of(plan);
+  };
+  EXPECT_EQ(plan_hash(t, kPackGuidance), plan_hash(t, 0.8f));
+  EXPECT_EQ(plan_hash(u, kPackGuidance), plan_hash(u, 0.5f));
+  EXPECT_NE(plan_hash(u, kPackGuidance), plan_hash(u, 0.8f)) << "the eta changes the plan";
+  EXPECT_EQ(plan_hash(u, 0.8f), plan_hash(t, 0.8f)) << "given explicitly, the pack's value is not used";
+  for (float bad : {-0.5f, -2.0f, 1.5f, NAN}) {
+    PlanRequest r = square_request();
+    r.guidance_scale = bad;
+    EXPECT_EQ(u.planner.check_request(r), Status::kInvalidArgument) << bad;
+  }
+}
+
 // GIVEN a folded student (the writer's pack) WHEN planning THEN it runs its own step count only,
 // one network row per segment and step, without heap, the same bits every time; and since the
 // synthetic net's output does not depend on its input (conditional == unconditional), it plans

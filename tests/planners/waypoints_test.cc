@@ -83,6 +83,17 @@ TEST(Waypoints, RejectsBadInputAndOverflow) {
   p.interval_tdr = 0;
   EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(kCosts), 2, p, &out, &plan),
             Status::kInvalidArgument);
+  // Routes of huge or infinite cost (edge costs near the float maximum in a corrupt but sealed
+  // pack, found by the pack fuzzer): refused before the waypoint count is cast to an integer
+  // (2.3e31 intervals was undefined behaviour).
+  p = WaypointParams();
+  const float huge_costs[] = {0, 1.0e32f, 3.0e38f};
+  const float infinite_costs[] = {0, 3.0e38f, INFINITY};
+  for (const float* costs : {huge_costs, infinite_costs}) {
+    EXPECT_EQ(make_waypoints(Span<const float>(kStates), Span<const float>(costs, 3), 2, p, &out, &plan),
+              Status::kCapacityExceeded);
+    EXPECT_EQ(out.size(), 0u);
+  }
 }
 
 TEST(Waypoints, SingleStateRouteIsOneWaypoint) {

@@ -2,6 +2,7 @@
 // with every other section copied byte for byte. Host tests only (allocates).
 #pragma once
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,12 +15,13 @@
 namespace xd::test {
 
 // The same pack with another sampler: version 1 (no SMPL section), or version 2 with an SMPL
-// section of these timesteps (empty: the free schedule) and folded flag; META's
+// section of these timesteps (empty: the free schedule), folded flag and tuned waypoint
+// guidance eta (0: none); META's
 // default_ddim_steps becomes the schedule's length when it is fixed. Sections are copied as
 // they are, so the networks, graph and schedule stay bit for bit.
 inline std::string with_sampler(const std::vector<uint8_t>& pack, uint16_t version,
                                 const std::vector<uint32_t>& timesteps, bool folded,
-                                std::vector<uint8_t>* out) {
+                                std::vector<uint8_t>* out, float guidance_scale = 0.0f) {
   planners::PlannerPack source;
   if (source.open(ByteSpan(pack.data(), pack.size())) != Status::kOk) return source.error();
   BlobReader blob;
@@ -42,6 +44,9 @@ inline std::string with_sampler(const std::vector<uint8_t>& pack, uint16_t versi
     store_le32(smpl.data(), planners::kSamplerFormat);
     store_le32(smpl.data() + 4, folded ? planners::kSamplerFlagGuidanceFolded : 0u);
     store_le32(smpl.data() + 8, static_cast<uint32_t>(timesteps.size()));
+    uint32_t guidance_bits = 0;
+    memcpy(&guidance_bits, &guidance_scale, 4);
+    store_le32(smpl.data() + 12, guidance_bits);
     for (size_t i = 0; i < timesteps.size(); ++i) store_le32(smpl.data() + 16 + 4 * i, timesteps[i]);
     sections.emplace_back(planners::kSectionSampler, std::move(smpl));
   }

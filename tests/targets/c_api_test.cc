@@ -300,11 +300,12 @@ TEST_F(CApi, ThePacksSamplerIsReadAndAStudentRunsOnlyItsSchedule) {
   EXPECT_EQ(info.fixed_schedule, 0u);
   EXPECT_EQ(info.guidance_folded, 0u);
   EXPECT_EQ(info.rows_per_step, 2u);
+  EXPECT_EQ(info.guidance_scale, 0.8f) << "a teacher's eta";
   EXPECT_EQ(xd_planner_sampler(nullptr, &info), XD_STATUS_INVALID_ARGUMENT);
   EXPECT_EQ(xd_planner_sampler(p, nullptr), XD_STATUS_INVALID_ARGUMENT);
 
   std::vector<uint8_t> student;
-  ASSERT_EQ(xd::test::with_sampler(pack_, 2, {475, 325, 175, 25}, true, &student), "");
+  ASSERT_EQ(xd::test::with_sampler(pack_, 2, {475, 325, 175, 25}, true, &student, 0.95f), "");
   size_t bytes = 0;
   ASSERT_EQ(xd_planner_arena_bytes(student.data(), student.size(), &config_, &bytes), XD_STATUS_OK);
   std::vector<uint8_t> buffer(bytes);
@@ -321,12 +322,17 @@ TEST_F(CApi, ThePacksSamplerIsReadAndAStudentRunsOnlyItsSchedule) {
   EXPECT_EQ(info.timesteps[0], 475u);
   EXPECT_EQ(info.timesteps[3], 25u);
   EXPECT_EQ(info.timesteps[4], 0u);
+  EXPECT_EQ(info.guidance_scale, 0.95f) << "the student's tuned eta";
   xd_plan_request r = task_request(2);
   xd_plan_result result;
   const xd_budget budget = {0, 0};
   ASSERT_EQ(xd_planner_plan(s, &r, &budget, &result), XD_STATUS_OK);
   EXPECT_EQ(result.stats.ddim_steps_done, 4u);
   r.ddim_steps = 20;  // the teacher's default is not the student's
+  EXPECT_EQ(xd_planner_plan(s, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT);
+  r = task_request(2);
+  EXPECT_EQ(r.guidance_scale, XD_PACK_GUIDANCE) << "the default takes the pack's eta";
+  r.guidance_scale = -0.5f;
   EXPECT_EQ(xd_planner_plan(s, &r, &budget, &result), XD_STATUS_INVALID_ARGUMENT);
 }
 

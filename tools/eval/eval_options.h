@@ -13,7 +13,7 @@ struct SamplerOptions {
   std::string precision = "int8";
   uint64_t candidates = 0;  // 0: not given (1; cd: 40)
   uint64_t ddim_steps = 0;  // 0: the pack's
-  float guidance = 0.8f;
+  float guidance = planners::kPackGuidance;  // the pack's unless given
 
   uint64_t candidates_or_default(bool cd) const { return candidates != 0 ? candidates : (cd ? 40 : 1); }
   planners::Precision precision_value() const {
@@ -31,9 +31,9 @@ inline void add_sampler_options(CLI::App& app, SamplerOptions* o) {
   app.add_option("--ddim-steps", o->ddim_steps, "DDIM steps (0: the pack's)")
       ->transform(cli::integer(0, 1000))
       ->capture_default_str();
-  app.add_option("--guidance", o->guidance, "waypoint guidance scale")
-      ->check(cli::real(0.0, 1.0))
-      ->capture_default_str();
+  app.add_option("--guidance", o->guidance,
+                 "waypoint guidance eta in [0, 1] (default: the pack's, 0.8 for a 20-step teacher)")
+      ->check(cli::real(0.0, 1.0));
 }
 
 }  // namespace xd::eval

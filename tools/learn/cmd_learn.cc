@@ -784,6 +784,11 @@ int run_distill(int argc, char** argv) {
                "stop with a checkpoint after this many steps over all rounds (--resume continues)", "0", 0,
                4294967295.0),
        real("activation-percentile", "activation calibration percentile p", "99.999", 50.0, 100.0),
+       real("guidance-scale",
+            "the waypoint guidance eta the student's plans take by default (stored in its sampler; "
+            "0: the teachers' 0.8). A few-step student pulls to the waypoints at few steps only: "
+            "measure (xdtool eval --guidance) and store the best",
+            "0", 0.0, 1.0),
        flag("write-on-parity-miss", "write the pack even when it misses the int8 parity bound (exit 3)")});
   Args a;
   int exit_code = 0;
@@ -883,6 +888,7 @@ int run_distill(int argc, char** argv) {
   in.student = result.student;
   in.calibration = result.calibration;
   in.timesteps = result.timesteps;
+  in.guidance_scale = static_cast<float>(a.num("guidance-scale", 0.0));
   std::vector<uint8_t> out;
   learn::PackReport rep;
   // The default percentile, else the per-tensor search on held-out rows, else min/max.
@@ -925,6 +931,8 @@ int run_distill(int argc, char** argv) {
                  {"steps", result.timesteps.size()},
                  {"timesteps", result.timesteps},
                  {"guidance_folded", true},
+                 {"guidance_scale", in.guidance_scale > 0.0f ? nlohmann::json(rounded(in.guidance_scale, 4))
+                                                             : nlohmann::json(nullptr)},
                  {"train_steps", result.student.train_steps},
                  {"seconds", rounded(result.seconds, 1)},
                  {"bytes", rep.total_bytes},

@@ -42,12 +42,13 @@ std::vector<uint8_t> meta_bytes(const PackMeta& m) {
   return b;
 }
 
-std::vector<uint8_t> sampler_bytes(const std::vector<uint32_t>& timesteps, bool folded) {
+std::vector<uint8_t> sampler_bytes(const std::vector<uint32_t>& timesteps, bool folded,
+                                   float guidance_scale) {
   std::vector<uint8_t> b;
   put_u32(b, kSamplerFormat);
   put_u32(b, folded ? kSamplerFlagGuidanceFolded : 0u);
   put_u32(b, static_cast<uint32_t>(timesteps.size()));
-  put_u32(b, 0);
+  put_f32(b, guidance_scale);
   put_all(b, timesteps);
   return b;
 }
@@ -151,7 +152,7 @@ std::string build_pack(const PackInputs& in, std::vector<uint8_t>* pack, PackRep
   }
 
   const std::vector<uint8_t> meta = meta_bytes(in.meta);
-  const std::vector<uint8_t> sampler = sampler_bytes({}, false);  // a teacher: the free schedule
+  const std::vector<uint8_t> sampler = sampler_bytes({}, false, 0.0f);  // a teacher: the free schedule
   size_t total = 0;
   const std::string sealed = seal_pack({&meta, &tdr, &graph, &den, &sched, &gold, &sampler}, pack, &total);
   if (!sealed.empty()) return sealed;
@@ -174,6 +175,9 @@ std::string build_student_pack(const StudentPackInputs& in, std::vector<uint8_t>
   PlannerPack source;
   if (in.source == nullptr || source.open(ByteSpan(in.source->data(), in.source->size())) != Status::kOk) {
     return std::string("distill: the source pack does not open: ") + (in.source ? source.error() : "none");
+  }
+  if (!(in.guidance_scale >= 0.0f && in.guidance_scale <= 1.0f)) {
+    return "distill: the guidance scale must be in [0, 1]";
   }
   if (in.timesteps.empty() || in.timesteps.size() > kMaxSamplerSteps)
     return "distill: schedule length out of range";
@@ -232,7 +236,7 @@ std::string build_student_pack(const StudentPackInputs& in, std::vector<uint8_t>
   m.default_ddim_steps = static_cast<uint32_t>(in.timesteps.size());
   m.denoiser_train_steps = in.student.train_steps;
   const std::vector<uint8_t> meta = meta_bytes(m);
-  const std::vector<uint8_t> sampler = sampler_bytes(in.timesteps, true);
+  const std::vector<uint8_t> sampler = sampler_bytes(in.timesteps, true, in.guidance_scale);
   size_t total = 0;
   err = seal_pack({&meta, &tdr, &graph, &den, &sched, &gold, &sampler}, pack, &total);
   if (!err.empty()) return err;

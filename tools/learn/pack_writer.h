@@ -44,6 +44,7 @@ struct StudentPackInputs {
   FloatNet student;                              // with golden rows
   std::vector<float> calibration;                // rows x input_dim the sampler feeds it
   std::vector<uint32_t> timesteps;               // the fixed schedule
+  float guidance_scale = 0.0f;                   // SMPL's tuned waypoint eta, in [0, 1] (0: none)
   double activation_percentile = 99.999;
   // Non-empty: the per-tensor percentile search (quantize_net_searched) on these held-out rows.
   std::vector<float> holdout;

@@ -86,8 +86,11 @@ for name in "${names[@]}"; do
   if [ "${name%%-*}" = drone ]; then drone_pack "$name"; continue; fi
   maze=$(echo "$name" | cut -d- -f2); kind=$(echo "$name" | cut -d- -f3)
   run=$RUNS/$name; data=$RUNS/data/$name.xdds
-  mkdir -p "$run" "$RUNS/data" packs
-  init=(); [ "${INIT_FROM_PACK:-0}" = 1 ] && [ -f "packs/$name.xdp" ] && init=(--init-from-pack "packs/$name.xdp")
+  mkdir -p "$run" "$RUNS/data" packs packs/teachers
+  # The giant stitch pack ships as a 4-step student of its 20-step teacher (distilled below);
+  # the teacher is kept in packs/teachers/.
+  trained=packs/$name.xdp; [ "$name" = pointmaze-giant-stitch ] && trained=packs/teachers/$name.xdp
+  init=(); [ "${INIT_FROM_PACK:-0}" = 1 ] && [ -f "$trained" ] && init=(--init-from-pack "$trained")
   gamma=0.99; [ "$maze" = giant ] && gamma=0.995   # GAS: 0.995 for giant mazes
   n_step=$N_STEP
   case $maze-$kind in
@@ -114,6 +117,13 @@ for name in "${names[@]}"; do
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 2000 --k 30 "${graph_alpha[@]}"
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$denoiser_steps" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}" "${init[@]}"
-  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "packs/$name.xdp" "${float[@]}"
+  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --out "$trained" "${float[@]}"
+  if [ "$trained" != "packs/$name.xdp" ]; then
+    # Three halving rounds (20 -> 10 -> 5 -> 4 steps) of 12000 steps, the classifier-free
+    # guidance folded in; waypoint guidance eta 1.0 stored in the sampler (docs/learning.md:
+    # at the teachers' 0.8 the student drives 2.8 % longer, at 1.0 as long as its teacher).
+    timed "$name" distill "$XDTOOL" distill --pack "$trained" --data "$data" --steps 4 --round-steps 12000 \
+      --guidance-scale 1.0 --run "$RUNS/distill-$name" --out "packs/$name.xdp" "${resume[@]}"
+  fi
   "$XDTOOL" inspect "packs/$name.xdp"
 done

@@ -99,7 +99,9 @@ std::string pack_section_type(const planners::PlannerPack& pack, uint32_t type) 
         smp.fixed_schedule() ? "sampler u32: fixed schedule t =" : "sampler u32: uniform DDIM schedule";
     for (uint32_t t : smp.timesteps) s += " " + std::to_string(t);
     s += smp.guidance_folded ? ", guidance folded (1 row per segment and step)" : ", guidance pair (2 rows)";
-    return s;
+    char eta[64];
+    snprintf(eta, sizeof(eta), ", waypoint guidance eta %.2f", static_cast<double>(smp.guidance_scale));
+    return s + eta;
   }
   return "unknown";
 }

@@ -102,6 +102,9 @@ typedef struct xd_budget {
   uint32_t max_expansions; /* A* expansion cap (the sampler is bounded by the timeout only) */
 } xd_budget;
 
+/* xd_plan_request.guidance_scale: take the pack's. */
+#define XD_PACK_GUIDANCE (-1.0f)
+
 typedef struct xd_plan_request {
   xd_method method;
   float start[8]; /* raw state, first state_dim used (metres for the point maze) */
@@ -112,7 +115,8 @@ typedef struct xd_plan_request {
   uint32_t segments;      /* 0: the pack's default K */
   uint32_t ddim_steps;    /* 0: the pack's default */
   uint32_t candidates;    /* N, 1 .. max_candidates */
-  float guidance_scale;   /* eta in [0, 1] (xdiffuser only) */
+  float guidance_scale;   /* eta in [0, 1] (xdiffuser only), or XD_PACK_GUIDANCE (the default):
+                             the value the pack's sampler was tuned for */
   xd_route_feedback route_feedback; /* NONE by default */
   float block_radius;               /* > 0, state units (metres): the blocked edge's balls; default 1 */
 } xd_plan_request;
@@ -157,10 +161,11 @@ typedef struct xd_sampler_info {
   uint32_t guidance_folded;                 /* 1: one network row per segment and step */
   uint32_t rows_per_step;                   /* 2 or 1: network rows per segment, candidate and DDIM step */
   uint32_t timesteps[XD_MAX_SAMPLER_STEPS]; /* fixed schedules only, decreasing; zeros after */
+  float guidance_scale;                     /* the waypoint eta XD_PACK_GUIDANCE takes (teachers: 0.8) */
 } xd_sampler_info;
 
 void xd_planner_config_default(xd_planner_config* config);
-/* Defaults: xdiffuser, int8, link_k/segments/ddim_steps from the pack, 1 candidate, eta 0.8. */
+/* Defaults: xdiffuser, int8, link_k/segments/ddim_steps/guidance eta from the pack, 1 candidate. */
 void xd_plan_request_default(xd_plan_request* request);
 
 /* Bytes xd_planner_create needs for this pack and config, handle included. O(pack bytes).

@@ -23,7 +23,9 @@
 //      schedule with a guidance pair): u32 format (kSamplerFormat), flags (bit 0
 //      kSamplerFlagGuidanceFolded: the denoiser's output already is the classifier-free guidance
 //      mix at the pack's cfg_weight, so one network run per segment and step replaces the
-//      conditional/unconditional pair), step_count S, reserved (0); u32 timesteps[S].
+//      conditional/unconditional pair), step_count S, f32 guidance_scale (the waypoint
+//      guidance eta the schedule was tuned for, in (0, 1]; 0: none, the planner's 0.8, which
+//      the 20-step teachers were tuned at; a request's kPackGuidance takes it); u32 timesteps[S].
 //      S = 0: the uniform DDIM schedule, steps chosen per plan (1 .. T; META default_ddim_steps
 //      by default); a teacher pack. S > 0: the fixed schedule of a distilled student: the plan
 //      visits timesteps[0] > timesteps[1] > ... > timesteps[S-1] (each < T), stepping from each

@@ -68,6 +68,10 @@ struct PackSampler {
   Span<const uint32_t> timesteps;  // step_count entries, strictly decreasing, each < T
   // The denoiser's output is already the guidance mix: one row per segment and step.
   bool guidance_folded = false;
+  // The waypoint guidance eta this sampler was tuned for (PlanRequest::guidance_scale =
+  // kPackGuidance takes it): a few-step student pulls towards the waypoints only at its few
+  // steps and may want more than the teachers' 0.8. In (0, 1].
+  float guidance_scale = 0.8f;
   bool fixed_schedule() const { return step_count > 0; }
 };
 

@@ -94,6 +94,9 @@ enum class RouteFeedback : uint8_t {
 };
 const char* route_feedback_name(RouteFeedback feedback);
 
+// PlanRequest::guidance_scale: take the pack's (any other negative value is refused).
+constexpr float kPackGuidance = -1.0f;
+
 struct PlanRequest {
   Method method = Method::kXDiffuser;
   float start[kMaxStateDim] = {};  // raw state (metres for the point maze)
@@ -114,7 +117,9 @@ struct PlanRequest {
   float steps_per_tdr_unit = 0.0f;
   // Sampler.
   uint32_t ddim_steps = 0;           // 0: the pack's default (a distilled pack accepts only its own count)
-  float guidance_scale = 0.8f;       // eta in [0, 1] of the waypoint guidance (xdiffuser only)
+  // eta in [0, 1] of the waypoint guidance (xdiffuser only), or kPackGuidance: the value the
+  // pack's sampler was tuned for (PackSampler::guidance_scale: 0.8 for the 20-step teachers).
+  float guidance_scale = kPackGuidance;
   // Half-width r of each waypoint's triangular window, in env steps, 0 < r <= 1024; 0 takes
   // the pack's overlap (56), the paper's setting for sparse waypoints. Dense waypoints (one
   // every few env steps, as along an inspection tour) want a small r, or the windows average
@@ -135,6 +140,11 @@ struct PlanRequest {
 inline float effective_guidance_radius_env_steps(const PlanRequest& request, const PackMeta& meta) {
   return request.guidance_radius_env_steps > 0.0f ? request.guidance_radius_env_steps
                                                   : static_cast<float>(meta.overlap_env_steps);
+}
+
+// The waypoint guidance eta a request resolves to (see guidance_scale).
+inline float effective_guidance_scale(const PlanRequest& request, const PackSampler& sampler) {
+  return request.guidance_scale == kPackGuidance ? sampler.guidance_scale : request.guidance_scale;
 }
 
 // Where a plan's states come from.
