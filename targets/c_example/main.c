@@ -54,5 +54,6 @@ int main(int argc, char** argv) {
   run.clock_context = NULL;
   run.clock_unit = "us";
   run.write_line = write_line;
+  run.batch_segments = 1; /* memory is not scarce here: each weight row loaded once per DDIM step */
   return xd_plan_ogbench_tasks(&run);
 }

@@ -98,6 +98,7 @@ int xd_plan_ogbench_tasks(const xd_task_run* run) {
 
   xd_planner_config_default(&config);
   config.max_candidates = 1; /* the onboard xdiffuser setting: one sample */
+  config.batch_segments = run->batch_segments;
   status = xd_planner_arena_bytes(run->pack, run->pack_bytes, &config, &needed);
   if (status != XD_STATUS_OK) return fail(run, "arena_bytes", status);
   if (run->pack_weights && needed < run->arena_bytes) {

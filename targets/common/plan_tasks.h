@@ -41,6 +41,9 @@ typedef struct xd_task_run {
   /* Nonzero: the buffer beyond the planner's own need goes to the denoiser's packed weights
    * (xd_planner_config.packed_weight_bytes_max; nothing on x86). */
   int pack_weights;
+  /* Nonzero: one denoiser call per DDIM step for all K segments (xd_planner_config.
+   * batch_segments: the same plans, ~100 KB more arena; the x86 example, not the firmware). */
+  int batch_segments;
 } xd_task_run;
 
 /* Returns 0 when every task planned (any outcome), else a non-zero code after printing an
