@@ -334,13 +334,17 @@ class StudentPackTest : public PackTest {
  protected:
   void SetUp() override {
     PackTest::SetUp();
+    ASSERT_EQ(build_student_pack(student_inputs(), &student_, &student_report_), "");
+  }
+  // A 3-step student of the fixture's teacher (its own denoiser stands in for a distilled one).
+  StudentPackInputs student_inputs() const {
     const PackInputs in = make_pack_inputs(data_, 5, true);
     StudentPackInputs s;
     s.source = &bytes_;
     s.student = in.denoiser;
     s.calibration = in.denoiser_calibration;
     s.timesteps = {300, 120, 40};
-    ASSERT_EQ(build_student_pack(s, &student_, &student_report_), "");
+    return s;
   }
   // The student with one 4-byte field of a section rewritten and the CRCs resealed.
   Status open_edited(uint32_t section, size_t at, uint32_t value, std::string* error) {
@@ -386,12 +390,7 @@ TEST_F(StudentPackTest, KeepsTheTeachersSectionsAndCarriesItsSchedule) {
 }
 
 TEST_F(StudentPackTest, ItsTunedGuidanceIsStoredAndRead) {
-  const PackInputs in = make_pack_inputs(data_, 5, true);
-  StudentPackInputs s;
-  s.source = &bytes_;
-  s.student = in.denoiser;
-  s.calibration = in.denoiser_calibration;
-  s.timesteps = {300, 120, 40};
+  StudentPackInputs s = student_inputs();
   s.guidance_scale = 0.95f;
   std::vector<uint8_t> tuned;
   ASSERT_EQ(build_student_pack(s, &tuned, nullptr), "");
