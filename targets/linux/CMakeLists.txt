@@ -38,7 +38,7 @@ add_executable(xdiffuserd xdiffuserd_main.cc xdiffuserd_run.cc xdiffuserd_fleet.
 xd_target_defaults(xdiffuserd)
 target_link_libraries(xdiffuserd PRIVATE xd_plan_thread xd_hal xd_host_cli)
 
-add_executable(xd_vehicle_sim vehicle_sim_main.cc vehicle_sim_mavlink.cc mavlink_key.cc cli.cc)
+add_executable(xd_vehicle_sim vehicle_sim_main.cc vehicle_sim_mavlink.cc drone_sim_run.cc mavlink_key.cc cli.cc)
 xd_target_defaults(xd_vehicle_sim)
 target_link_libraries(xd_vehicle_sim PRIVATE xd_vehicle_sim_core xd_drone_sim_core xd_hal xd_host_cli)
 

@@ -3,36 +3,21 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "cli.h"
-#include "log_line.h"
+#include "drone_sim_run.h"
 #include "mavlink_key.h"
 #include "mavlink_drone_sim_core.h"
 #include "xd/hal/posix_clock.h"
 #include "xd/hal/udp_transport.h"
-#include "xd/sim/bridge.h"
 
 namespace xd::targets {
 
 int run_mavlink_drone(const MavlinkDroneArgs& args) {
   sim::Bridge bridge;
-  sim::BridgeParams params;
-  params.seed = args.bridge_seed;
-  if (sim::generate_bridge(params, &bridge) != Status::kOk) {
-    fprintf(stderr, "xd_vehicle_sim: cannot generate the bridge of seed %llu\n",
-            static_cast<unsigned long long>(args.bridge_seed));
-    return 2;
-  }
-  sim::DroneWorld world(bridge, sim::DroneParams(), 1);
+  std::unique_ptr<sim::DroneWorld> drone_world;
+  if (const int code = make_drone_world(args.bridge_seed, args.start, &bridge, &drone_world); code != 0)
+    return code;
+  sim::DroneWorld& world = *drone_world;
   const sim::Vec3 p = args.start;
-  const float size = world.world_size_m();
-  if (p.x < 0 || p.y < 0 || p.z < 0 || p.x > size || p.y > size || p.z > size ||
-      world.collider().sphere_collides(p, world.params().radius_m)) {
-    fprintf(stderr, "xd_vehicle_sim: start %.3f,%.3f,%.3f is not free space in the [0, %g]^3 bridge world\n",
-            static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z),
-            static_cast<double>(size));
-    return 2;
-  }
-  world.set_state(0, sim::DroneState{p, sim::Vec3{}});
 
   hal::PosixClock clock;
   StdoutLog log("xd_vehicle_sim");
@@ -67,25 +52,7 @@ int run_mavlink_drone(const MavlinkDroneArgs& args) {
            static_cast<unsigned long long>(args.timeout_ms));
   log.on_event(clock.now_us(), "ready", detail);
 
-  install_stop_handlers();
-  const uint64_t start_us = clock.now_us();
-  uint64_t next_pose_us = start_us + 1000000;
-  while (!stop_requested()) {
-    const uint64_t now = clock.now_us();
-    if (args.run_for_s > 0 && now - start_us >= args.run_for_s * 1000000u) break;
-    (void)core.poll(now);
-    if (now >= next_pose_us) {
-      const sim::Vec3 q = core.drone().position_m();
-      snprintf(detail, sizeof(detail), "x=%.3f y=%.3f z=%.3f following=%d steps=%u contact_steps=%u",
-               static_cast<double>(q.x), static_cast<double>(q.y), static_cast<double>(q.z),
-               core.following() ? 1 : 0, core.stats().steps, core.drone().contact_steps());
-      log.on_event(now, "pose", detail);
-      next_pose_us += 1000000;
-    }
-    const uint64_t due = core.next_due_us();
-    const uint64_t after = clock.now_us();
-    sleep_us(due > after ? (due - after < 1000 ? due - after : 1000) : 0);  // wake at least every ms
-  }
+  run_drone_sim(core, clock, log, args.run_for_s);
   const MavlinkDroneSimStats& st = core.stats();
   const sim::Vec3 q = core.drone().position_m();
   snprintf(
