@@ -14,9 +14,13 @@
 #include <unistd.h>
 
 #include "graph_builder.h"
+#include "pack_export.h"
 #include "pack_test_util.h"
 #include "parity_check.h"
+#include "quantizer.h"
+#include "schedule.h"
 #include "trainers.h"
+#include "xd/planners/denoiser_layout.h"
 
 namespace xd::learn::test {
 namespace {
@@ -64,7 +68,22 @@ class LearnSmoke : public ::testing::Test {
   static void ExportedPackPassesInt8ParityWithLibTorch();
   static void ResumeContinuesFromTheCheckpoint();
   static void DistilledStudentPackPlansItsOwnSchedule();
+  static void FakeQuantForwardTracksTheInt8Network();
+  static void QuantAwareFineTuningLowersTheInt8Error();
+  static void QuantAwareOptionsOffChangeNothing();
   static std::vector<uint8_t> teacher_pack();
+  // Denoiser input rows from a stream of their own (not the calibration or golden rows).
+  static std::vector<float> sample_rows(const Limits& lim, uint32_t rows) {
+    const std::vector<float> ac = cosine_alphas_cumprod(planners::denoiser::kDiffusionSteps);
+    const std::vector<float> emb =
+        sinusoidal_time_embedding(planners::denoiser::kDiffusionSteps, planners::denoiser::kTimeEmbedDim);
+    Pcg32 rng(4242, 31);
+    Gaussian gauss;
+    DenoiserBatch batch;
+    sample_denoiser_batch(*data_, lim, static_cast<uint32_t>(data_->episodes()), ac, emb, rows, rng, gauss,
+                          &batch);
+    return batch.input;
+  }
   static float tdr_distance(float ax, float ay, float bx, float by) {
     const Limits lim = compute_limits(*data_);
     float in[4], raw[4] = {ax, ay, bx, by}, z[64];
@@ -228,6 +247,141 @@ void LearnSmoke::ResumeContinuesFromTheCheckpoint() {
   EXPECT_NE(train_denoiser(*data_, d, &resumed), "");
 }
 
+// The int8 error of `net` exported at percentile p (quantize_net on the exporter's calibration
+// rows, run by QuantizedMlp) against its float rows: the max over rows.
+float int8_error_at(const FloatNet& net, const sim::Dataset& data, double p, const std::vector<float>& input,
+                    uint32_t rows, const std::vector<float>& expected) {
+  const std::vector<float> calibration = denoiser_calibration_rows(data);
+  QuantizeOptions qo;
+  qo.activation_percentile = p;
+  std::vector<uint8_t> section;
+  EXPECT_EQ(quantize_net(net, calibration, static_cast<uint32_t>(calibration.size() / net.input_dim()), qo,
+                         &section),
+            "");
+  float error = -1.0f;
+  EXPECT_EQ(int8_max_abs_error(section, input, rows, expected, &error), "");
+  return error;
+}
+
+// The hidden-activation percentile of these checks: 99.9 clips enough of the tiny corridor
+// denoiser's activations that its int8 error is well above the float rounding noise.
+constexpr double kQatPercentile = 99.9;
+
+// The fake-quantized forward of quantization-aware training is what the exported int8
+// network computes, up to bias and requantization rounding: on 256 rows that are neither
+// calibration nor golden rows, its distance from the int8 outputs is a small part of the
+// float forward's.
+void LearnSmoke::FakeQuantForwardTracksTheInt8Network() {
+  ASSERT_EQ(*denoiser_error_, "");
+  const Limits lim = compute_limits(*data_);
+  const std::vector<float> rows = sample_rows(lim, 256);
+  const std::vector<float> calibration = denoiser_calibration_rows(*data_);
+  const uint32_t calibration_rows = static_cast<uint32_t>(calibration.size() / denoiser_->input_dim());
+  std::vector<float> fake, plain(static_cast<size_t>(256) * denoiser_->output_dim());
+  ASSERT_EQ(fake_quant_forward(*denoiser_, calibration, calibration_rows, kQatPercentile, rows, 256, &fake),
+            "");
+  denoiser_->forward(rows.data(), 256, plain.data());
+  const float fake_error = int8_error_at(*denoiser_, *data_, kQatPercentile, rows, 256, fake);
+  const float float_error = int8_error_at(*denoiser_, *data_, kQatPercentile, rows, 256, plain);
+  std::printf("corridor denoiser, int8 at p %g: max |int8 - fake-quant| %.5f, max |int8 - float| %.5f\n",
+              kQatPercentile, fake_error, float_error);
+  EXPECT_LT(fake_error, 0.2f * float_error);
+}
+
+// A short quantization-aware fine-tuning from the suite's denoiser lowers its int8 error at the
+// same percentile, on 256 rows that are neither calibration nor golden rows (the max over 16
+// golden rows of this small net moves by chance as much as by training). The start is
+// measured with its weights snapped to their grid, as the fine-tuned net's are, so the gain is
+// the training's, not the snapping's. Measured: 0.104 -> 0.061 (golden rows 0.034 -> 0.037).
+void LearnSmoke::QuantAwareFineTuningLowersTheInt8Error() {
+  ASSERT_EQ(*denoiser_error_, "");
+  const std::vector<float> rows = sample_rows(compute_limits(*data_), 256);
+  auto other_rows_error = [&](const FloatNet& net) {
+    std::vector<float> expected(static_cast<size_t>(256) * net.output_dim());
+    net.forward(rows.data(), 256, expected.data());
+    return int8_error_at(net, *data_, kQatPercentile, rows, 256, expected);
+  };
+  FloatNet start = *denoiser_;
+  snap_weights_to_int8_grid(&start);
+  const float before = other_rows_error(start);
+  DenoiserTrainOptions d;
+  d.common.steps = 300;
+  d.common.batch = 64;
+  d.common.learning_rate = 1e-4f;
+  d.common.out_dir = *dir_ + "/qat";
+  d.common.quiet = true;
+  d.width = 64;
+  d.blocks = 2;
+  d.init = denoiser_;
+  d.quant_aware.enabled = true;
+  d.quant_aware.activation_percentile = kQatPercentile;
+  d.quant_aware.range_every = 50;
+  d.quant_aware.consistency = 1000.0f;
+  std::filesystem::create_directories(d.common.out_dir);
+  FloatNet tuned;
+  ASSERT_EQ(train_denoiser(*data_, d, &tuned), "");
+  ASSERT_EQ(tuned.golden_input, denoiser_->golden_input);  // the same golden rows
+  const float after = other_rows_error(tuned);
+  const float golden_before = int8_error_at(*denoiser_, *data_, kQatPercentile, denoiser_->golden_input,
+                                            denoiser_->golden_batch, denoiser_->golden_output);
+  const float golden_after = int8_error_at(tuned, *data_, kQatPercentile, tuned.golden_input,
+                                           tuned.golden_batch, tuned.golden_output);
+  std::printf(
+      "corridor denoiser, int8 error at p %g after 300 quantization-aware steps: 256 rows %.5f -> %.5f, "
+      "golden rows %.5f -> %.5f\n",
+      kQatPercentile, before, after, golden_before, golden_after);
+  EXPECT_LT(after, 0.8f * before);
+  // The fine-tuned weights sit on their int8 grid: snapping them again changes nothing.
+  FloatNet again = tuned;
+  snap_weights_to_int8_grid(&again);
+  for (size_t i = 0; i < tuned.layers.size(); ++i)
+    EXPECT_EQ(again.layers[i].weights, tuned.layers[i].weights);
+
+  // Deterministic for a seed, also in pieces: stopped at a step that is no multiple of the range
+  // interval (its ranges come back from the checkpoint) and resumed, twice, the same weights.
+  std::vector<float> pieces_golden;
+  for (int run = 0; run < 2; ++run) {
+    d.common.out_dir = *dir_ + "/qat-pieces-" + std::to_string(run);
+    std::filesystem::create_directories(d.common.out_dir);
+    d.common.resume = false;
+    d.common.stop_at_step = 175;
+    FloatNet piece;
+    ASSERT_EQ(train_denoiser(*data_, d, &piece), "");
+    EXPECT_EQ(piece.train_steps, 175u + denoiser_->train_steps);
+    d.common.stop_at_step = 0;
+    d.common.resume = true;
+    ASSERT_EQ(train_denoiser(*data_, d, &piece), "");
+    EXPECT_EQ(piece.train_steps, 300u + denoiser_->train_steps);
+    if (run == 0)
+      pieces_golden = piece.golden_output;
+    else
+      EXPECT_EQ(piece.golden_output, pieces_golden);
+  }
+}
+
+// With quant_aware.enabled false, its other fields change nothing: the weights are those of the
+// plain trainer bit for bit.
+void LearnSmoke::QuantAwareOptionsOffChangeNothing() {
+  DenoiserTrainOptions d;
+  d.common.steps = 30;
+  d.common.batch = 64;
+  d.common.quiet = true;
+  d.width = 32;
+  d.blocks = 1;
+  FloatNet plain, off;
+  d.common.out_dir = *dir_ + "/plain";
+  std::filesystem::create_directories(d.common.out_dir);
+  ASSERT_EQ(train_denoiser(*data_, d, &plain), "");
+  d.common.out_dir = *dir_ + "/off";
+  std::filesystem::create_directories(d.common.out_dir);
+  d.quant_aware.activation_percentile = 90.0;
+  d.quant_aware.range_every = 7;
+  d.quant_aware.consistency = 50.0f;
+  ASSERT_EQ(train_denoiser(*data_, d, &off), "");
+  for (size_t i = 0; i < plain.layers.size(); ++i) EXPECT_EQ(plain.layers[i].weights, off.layers[i].weights);
+  EXPECT_EQ(plain.golden_output, off.golden_output);
+}
+
 // One test (CTest runs each test in its own process: the training happens once, in seconds).
 TEST_F(LearnSmoke, TrainTdrAndDenoiserThenExportWithInt8Parity) {
   {
@@ -249,6 +403,18 @@ TEST_F(LearnSmoke, TrainTdrAndDenoiserThenExportWithInt8Parity) {
   {
     SCOPED_TRACE("a distilled student's pack carries its schedule");
     DistilledStudentPackPlansItsOwnSchedule();
+  }
+  {
+    SCOPED_TRACE("the fake-quantized forward tracks the int8 network");
+    FakeQuantForwardTracksTheInt8Network();
+  }
+  {
+    SCOPED_TRACE("quantization-aware fine-tuning lowers the int8 error");
+    QuantAwareFineTuningLowersTheInt8Error();
+  }
+  {
+    SCOPED_TRACE("quantization-aware options off change nothing");
+    QuantAwareOptionsOffChangeNothing();
   }
 }
 

@@ -497,7 +497,15 @@ int run_train_denoiser(int argc, char** argv) {
   const std::vector<OptionSpec> specs = with_parallel_options(train_options(
       "60000", "256", "2e-4",
       {integer("width", "hidden width", "256", 1, 4096), integer("blocks", "residual blocks", "3", 1, 16),
-       text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)")}));
+       text("init-from-pack", "start from PACK.xdp's denoiser (no checkpoint to resume)"),
+       flag("quant-aware", "quantization-aware fine-tuning: the loss on the export's int8 scheme, faked"),
+       real("qat-percentile", "--quant-aware: hidden activation percentile p (give the export's)", "99.999",
+            50.0, 100.0),
+       integer("qat-range-every", "--quant-aware: steps between activation range measurements", "500", 1,
+               1e8),
+       real("qat-consistency",
+            "--quant-aware: weight of the mean squared fake-quant vs float output difference", "0", 0.0,
+            1e6)}));
   Args a;
   int exit_code = 0;
   if (!parse("train-denoiser",
@@ -506,7 +514,13 @@ int run_train_denoiser(int argc, char** argv) {
              "--init-from-pack starts (when there is no checkpoint to resume) from a pack's denoiser,\n"
              "dequantized (its int8 weights re-quantize to themselves), with a fresh optimiser; --steps\n"
              "then counts the new steps. The learning rate warms up linearly over --warmup steps and\n"
-             "decays by a cosine to lr x --lr-final-ratio at --steps.",
+             "decays by a cosine to lr x --lr-final-ratio at --steps.\n"
+             "--quant-aware fine-tunes on the forward pass the int8 export computes, faked in float\n"
+             "(weights per output channel, activations per tensor at the export's points, ranges by the\n"
+             "export's rule on its calibration rows at --qat-percentile, re-measured every\n"
+             "--qat-range-every steps, straight-through gradients), plus --qat-consistency x the mean\n"
+             "squared difference of that forward and the float one; it reports the EMA weights' int8\n"
+             "error at every range measurement. Use it with --init-from-pack and a low --lr.",
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
@@ -520,6 +534,10 @@ int run_train_denoiser(int argc, char** argv) {
   if (!fill_parallel(a, "train-denoiser", &o.common)) return 1;
   o.width = static_cast<uint32_t>(a.num("width", 256));
   o.blocks = static_cast<uint32_t>(a.num("blocks", 3));
+  o.quant_aware.enabled = a.has("quant-aware");
+  o.quant_aware.activation_percentile = a.num("qat-percentile", 99.999);
+  o.quant_aware.range_every = static_cast<uint32_t>(a.num("qat-range-every", 500));
+  o.quant_aware.consistency = static_cast<float>(a.num("qat-consistency", 0.0));
   FloatNet init;
   if (!denoiser_from_pack(a, "train-denoiser", &init, &o.init)) return 1;
   const auto t0 = std::chrono::steady_clock::now();

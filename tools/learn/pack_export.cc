@@ -13,6 +13,29 @@ namespace xd::learn {
 
 namespace dl = planners::denoiser;
 
+namespace {
+
+// Calibration: 4096 normalised states for phi, then 2048 training-distribution rows for the
+// denoiser, from one fixed stream. *gauss_state ends in the state the export's held-out rows continue
+// from (its spare normal), so the pack bytes stay what they were before this was shared.
+void calibration_rows(const sim::Dataset& data, const Limits& lim, const std::vector<float>& alphas_cumprod,
+                      const std::vector<float>& time_embedding, std::vector<float>* tdr_rows,
+                      std::vector<float>* denoiser_rows, Gaussian* gauss_state) {
+  Pcg32 rng(2024, 5);
+  Gaussian& gauss = *gauss_state;
+  tdr_rows->resize(4096ull * data.observation_dim);
+  for (uint32_t r = 0; r < 4096; ++r) {
+    const uint32_t row = rng.bounded(static_cast<uint32_t>(data.rows()));
+    normalize_row(lim, data.observation(row), &(*tdr_rows)[static_cast<size_t>(r) * data.observation_dim]);
+  }
+  DenoiserBatch batch;
+  sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), alphas_cumprod, time_embedding,
+                        2048, rng, gauss, &batch);
+  *denoiser_rows = std::move(batch.input);
+}
+
+}  // namespace
+
 double tdr_distance(const FloatNet& phi, const Limits& lim, const float* a, const float* b) {
   const size_t dim = lim.min.size();
   std::vector<float> rows(2 * dim), z(2 * static_cast<size_t>(phi.output_dim()));
@@ -65,6 +88,16 @@ Paces measured_paces(const sim::Dataset& data, const FloatNet& phi, double direc
   p.direct = quantile(8, 41, direct_quantile);
   p.segment = quantile(dl::kStrideEnvSteps, 1, 0.5);
   return p;
+}
+
+std::vector<float> denoiser_calibration_rows(const sim::Dataset& data) {
+  std::vector<float> tdr_rows, denoiser_rows;
+  if (data.rows() == 0 || data.episodes() == 0) return denoiser_rows;
+  Gaussian gauss;
+  calibration_rows(data, compute_limits(data), cosine_alphas_cumprod(dl::kDiffusionSteps),
+                   sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim), &tdr_rows,
+                   &denoiser_rows, &gauss);
+  return denoiser_rows;
 }
 
 float parity_bound(const FloatNet& net) {
@@ -120,19 +153,9 @@ std::string export_pack(const sim::Dataset& data, const FloatNet& tdr, const Flo
   }
   in.alphas_cumprod = cosine_alphas_cumprod(dl::kDiffusionSteps);
   in.time_embedding = sinusoidal_time_embedding(dl::kDiffusionSteps, dl::kTimeEmbedDim);
-  // Calibration: 4096 normalised states for phi, 2048 training-distribution rows for the denoiser.
-  Pcg32 rng(2024, 5);
   Gaussian gauss;
-  in.tdr_calibration.resize(4096ull * data.observation_dim);
-  for (uint32_t r = 0; r < 4096; ++r) {
-    const uint32_t row = rng.bounded(static_cast<uint32_t>(data.rows()));
-    normalize_row(lim, data.observation(row),
-                  &in.tdr_calibration[static_cast<size_t>(r) * data.observation_dim]);
-  }
-  DenoiserBatch batch;
-  sample_denoiser_batch(data, lim, static_cast<uint32_t>(data.episodes()), in.alphas_cumprod,
-                        in.time_embedding, 2048, rng, gauss, &batch);
-  in.denoiser_calibration = batch.input;
+  calibration_rows(data, lim, in.alphas_cumprod, in.time_embedding, &in.tdr_calibration,
+                   &in.denoiser_calibration, &gauss);
   if (settings.calibration_search) {
     // Held-out rows from another stream: neither the calibration rows nor the golden rows.
     Pcg32 holdout_rng(2024, 6);

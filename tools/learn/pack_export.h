@@ -32,6 +32,10 @@ std::string export_pack(const sim::Dataset& data, const FloatNet& tdr, const Flo
                         const Graph& graph, const ExportSettings& settings, std::vector<uint8_t>* pack,
                         PackReport* report, planners::PackMeta* meta = nullptr);
 
+// The denoiser calibration rows export_pack quantizes with (2048 x the layout's input_dim,
+// from a fixed seed): quantization-aware training measures its ranges on the same rows.
+std::vector<float> denoiser_calibration_rows(const sim::Dataset& data);
+
 // The int8 parity bound of a network on its golden rows: 0.05 max(1, max |float output|).
 float parity_bound(const FloatNet& net);
 

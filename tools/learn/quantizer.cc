@@ -16,20 +16,23 @@ namespace {
 using planners::NetSkip;
 using planners::QuantizedMlp;
 
-struct Quant {
-  float scale = 1.0f;
-  int32_t zero_point = 0;
-};
+using Quant = ActivationQuant;
+Quant quant_for(FloatNet::Range r) { return activation_quant(r); }
 
-// Asymmetric int8 for a float range; the range always contains 0 so that 0 is exact.
-Quant quant_for(FloatNet::Range r) {
-  float lo = std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
-  if (hi - lo < 1e-6f) hi = lo + 1e-6f;
-  Quant q;
-  q.scale = (hi - lo) / 255.0f;
-  const long zp = std::lround(-128.0 - lo / q.scale);
-  q.zero_point = static_cast<int32_t>(std::clamp(zp, -128l, 127l));
-  return q;
+// Symmetric int8 per output channel: scale max |w| / 127 (floored), levels -127 .. 127.
+void quantize_weights(const FloatLayer& L, std::vector<float>* wscale, std::vector<int8_t>* wq) {
+  wscale->assign(L.out, 0.0f);
+  wq->assign(static_cast<size_t>(L.in) * L.out, 0);
+  for (uint32_t o = 0; o < L.out; ++o) {
+    float m = 0.0f;
+    for (uint32_t i = 0; i < L.in; ++i)
+      m = std::max(m, std::fabs(L.weights[static_cast<size_t>(o) * L.in + i]));
+    (*wscale)[o] = std::max(m / 127.0f, 1e-7f);  // a floor keeps the multiplier representable
+    for (uint32_t i = 0; i < L.in; ++i) {
+      const float w = L.weights[static_cast<size_t>(o) * L.in + i] / (*wscale)[o];
+      (*wq)[static_cast<size_t>(o) * L.in + i] = static_cast<int8_t>(std::clamp(std::lround(w), -127l, 127l));
+    }
+  }
 }
 
 // The section bytes for these calibration ranges (trace: input, per-layer output and sum).
@@ -59,17 +62,9 @@ void write_section(const FloatNet& net, const FloatNet::Trace& trace, const Quan
     put_i32(b, oq.zero_point);
     put_f32(b, sq.scale);
     put_i32(b, sq.zero_point);
-    std::vector<float> wscale(L.out);
-    std::vector<int8_t> wq(static_cast<size_t>(L.in) * L.out);
-    for (uint32_t o = 0; o < L.out; ++o) {
-      float m = 0.0f;
-      for (uint32_t i = 0; i < L.in; ++i) m = std::max(m, std::fabs(L.weights[static_cast<size_t>(o) * L.in + i]));
-      wscale[o] = std::max(m / 127.0f, 1e-7f);  // a floor keeps the multiplier representable
-      for (uint32_t i = 0; i < L.in; ++i) {
-        const float w = L.weights[static_cast<size_t>(o) * L.in + i] / wscale[o];
-        wq[static_cast<size_t>(o) * L.in + i] = static_cast<int8_t>(std::clamp(std::lround(w), -127l, 127l));
-      }
-    }
+    std::vector<float> wscale;
+    std::vector<int8_t> wq;
+    quantize_weights(L, &wscale, &wq);
     for (int8_t w : wq) b.push_back(static_cast<uint8_t>(w));
     while (b.size() % 4 != 0) b.push_back(0);
     for (uint32_t o = 0; o < L.out; ++o) {
@@ -106,6 +101,30 @@ FloatNet::Trace trace_at(const FloatNet& net, const std::vector<float>& calibrat
 }
 
 }  // namespace
+
+ActivationQuant activation_quant(FloatNet::Range r) {
+  float lo = std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
+  if (hi - lo < 1e-6f) hi = lo + 1e-6f;
+  ActivationQuant q;
+  q.scale = (hi - lo) / 255.0f;
+  const long zp = std::lround(-128.0 - lo / q.scale);
+  q.zero_point = static_cast<int32_t>(std::clamp(zp, -128l, 127l));
+  return q;
+}
+
+void snap_weights_to_int8_grid(FloatNet* net) {
+  std::vector<float> wscale;
+  std::vector<int8_t> wq;
+  for (FloatLayer& L : net->layers) {
+    quantize_weights(L, &wscale, &wq);
+    for (uint32_t o = 0; o < L.out; ++o) {
+      for (uint32_t i = 0; i < L.in; ++i) {
+        const size_t k = static_cast<size_t>(o) * L.in + i;
+        L.weights[k] = static_cast<float>(wq[k]) * wscale[o];
+      }
+    }
+  }
+}
 
 std::string int8_row_errors(const std::vector<uint8_t>& section, const std::vector<float>& input,
                             uint32_t rows, const std::vector<float>& expected,

@@ -25,6 +25,21 @@ struct QuantizeOptions {
   double activation_percentile = 99.999;
 };
 
+// The int8 quantization of one activation tensor with calibration range r: asymmetric, the
+// range widened to contain 0 (so 0 is exact), scale = (hi - lo) / 255, zero point in
+// [-128, 127]. The exporter writes these; quantization-aware training fakes the same.
+struct ActivationQuant {
+  float scale = 1.0f;
+  int32_t zero_point = 0;
+};
+ActivationQuant activation_quant(FloatNet::Range r);
+
+// Every layer's weights onto their int8 grid: w <- round(w / s) s, s = max(max |w| / 127, 1e-7)
+// per output channel (the exporter's weight quantization, which then gives back the same int8
+// weights and scales). Biases stay float. Quantization-aware training ends with it, so the float
+// net its golden rows come from carries no weight-rounding error (as a dequantized pack's).
+void snap_weights_to_int8_grid(FloatNet* net);
+
 // calibration: rows x net.input_dim(). Returns an error message, or "" and the section bytes.
 std::string quantize_net(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
                          const QuantizeOptions& options, std::vector<uint8_t>* section);

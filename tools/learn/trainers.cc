@@ -13,8 +13,11 @@
 #include <ctime>
 #include <filesystem>
 #include <memory>
+#include <type_traits>
 
 #include "data_parallel_group.h"
+#include "pack_export.h"
+#include "quantizer.h"
 #include "schedule.h"
 #include "xd/host/atomic_file.h"
 #include "xd/sim/maze_layout.h"
@@ -27,6 +30,50 @@ namespace {
 using planners::NetActivation;
 using planners::NetSkip;
 namespace dl = planners::denoiser;
+
+// The activation quantization of quantization-aware training at the points QuantizedMlp
+// requantizes: [0] the input, [1 + 2 i] layer i's output, [2 + 2 i] its residual sum (unused
+// where the layer adds no skip).
+struct QuantPoints {
+  std::vector<ActivationQuant> points;
+  bool empty() const { return points.empty(); }
+  // As a [points x 2] double tensor (scale, zero point) for the checkpoint, and back.
+  torch::Tensor to_tensor() const {
+    torch::Tensor t = torch::zeros({static_cast<int64_t>(points.size()), 2}, torch::kDouble);
+    for (size_t k = 0; k < points.size(); ++k) {
+      t[static_cast<int64_t>(k)][0] = static_cast<double>(points[k].scale);
+      t[static_cast<int64_t>(k)][1] = static_cast<double>(points[k].zero_point);
+    }
+    return t;
+  }
+  void from_tensor(const torch::Tensor& t) {
+    const torch::Tensor c = t.to(torch::kDouble).contiguous();
+    points.assign(static_cast<size_t>(c.size(0)), ActivationQuant());
+    const double* v = c.data_ptr<double>();
+    for (size_t k = 0; k < points.size(); ++k) {
+      points[k].scale = static_cast<float>(v[2 * k]);
+      points[k].zero_point = static_cast<int32_t>(v[2 * k + 1]);
+    }
+  }
+};
+
+// The exporter's ranges (quantizer.h: calibration rule of FloatNet::Trace at percentile p) for
+// the weights in `net` on the calibration rows.
+QuantPoints measure_quant_points(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                                 double percentile) {
+  FloatNet::Trace trace;
+  trace.percentile = percentile;
+  std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
+  net.forward(calibration.data(), rows, out.data(), &trace);
+  QuantPoints q;
+  q.points.push_back(activation_quant(trace.input));
+  for (size_t li = 0; li < net.layers.size(); ++li) {
+    q.points.push_back(activation_quant(trace.out[li]));
+    q.points.push_back(net.layers[li].skip == NetSkip::kAdd ? activation_quant(trace.sum[li])
+                                                            : ActivationQuant());
+  }
+  return q;
+}
 
 // A torch module with the exact shape of a FloatNet (so weights map one to one).
 struct NetImpl : torch::nn::Module {
@@ -45,6 +92,31 @@ struct NetImpl : torch::nn::Module {
       x = linears[i]->forward(x);
       if (relu[i]) x = torch::relu(x);
       if (skip[i] == NetSkip::kAdd) x = x + saved;
+    }
+    return x;
+  }
+  // The fake-quantized forward (trainers.h: QuantAwareOptions): what the exported int8
+  // network computes, up to the int32 bias rounding and the requantization's fixed point.
+  // activations = false: the weights fake-quantized only (the float net the export's golden
+  // rows come from once the weights are snapped to their grid).
+  torch::Tensor forward_quantized(torch::Tensor x, const QuantPoints& q, bool activations = true) {
+    auto fake = [&](const torch::Tensor& t, size_t k) {
+      if (!activations) return t;
+      return torch::fake_quantize_per_tensor_affine(t, q.points[k].scale, q.points[k].zero_point, -128, 127);
+    };
+    x = fake(x, 0);
+    torch::Tensor saved;
+    for (size_t i = 0; i < linears.size(); ++i) {
+      if (skip[i] == NetSkip::kSave) saved = x;
+      const torch::Tensor& w = linears[i]->weight;
+      // The exporter's weight scale: max |w| / 127 per output channel, floored at 1e-7.
+      const torch::Tensor scale = (w.detach().abs().amax(1) / 127.0f).clamp_min(1e-7f);
+      const torch::Tensor zero = torch::zeros({w.size(0)}, torch::kInt);
+      const torch::Tensor wq = torch::fake_quantize_per_channel_affine(w, scale, zero, 0, -127, 127);
+      x = torch::nn::functional::linear(x, wq, linears[i]->bias);
+      if (relu[i]) x = torch::relu(x);
+      x = fake(x, 1 + 2 * i);
+      if (skip[i] == NetSkip::kAdd) x = fake(x + saved, 2 + 2 * i);
     }
     return x;
   }
@@ -204,9 +276,12 @@ class StageTimes {
 
 struct Checkpoint {
   std::string path;
-  void save(uint32_t step, std::vector<std::pair<std::string, Net*>> nets, torch::optim::Optimizer& opt) {
+  // `tensors`: further named state (the quantization-aware ranges), absent by default.
+  void save(uint32_t step, std::vector<std::pair<std::string, Net*>> nets, torch::optim::Optimizer& opt,
+            const std::vector<std::pair<std::string, torch::Tensor>>& tensors = {}) {
     torch::serialize::OutputArchive ar;
     ar.write("step", torch::tensor(static_cast<int64_t>(step)));
+    for (const auto& [name, t] : tensors) ar.write(name, t);
     for (auto& [name, net] : nets) {
       torch::serialize::OutputArchive m;
       (*net)->save(m);
@@ -220,12 +295,18 @@ struct Checkpoint {
     std::filesystem::rename(tmp, path);
   }
   // Returns the step to continue from (0 when there is no checkpoint).
-  uint32_t load(const FloatNet& shape, std::vector<std::pair<std::string, Net*>> nets, torch::optim::Optimizer& opt) {
+  // A named tensor of `tensors` missing from the file is left undefined.
+  uint32_t load(const FloatNet& shape, std::vector<std::pair<std::string, Net*>> nets,
+                torch::optim::Optimizer& opt,
+                const std::vector<std::pair<std::string, torch::Tensor*>>& tensors = {}) {
     if (!std::filesystem::exists(path)) return 0;
     torch::serialize::InputArchive ar;
     ar.load_from(path);
     torch::Tensor step;
     ar.read("step", step);
+    for (const auto& [name, t] : tensors) {
+      if (!ar.try_read(name, *t)) *t = torch::Tensor();
+    }
     for (auto& [name, net] : nets) {
       torch::serialize::InputArchive m;
       ar.read(name, m);
@@ -266,7 +347,8 @@ template <typename Model>
 float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& data, const Limits& lim,
                     uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
                     const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch,
-                    GradientGroup* group = nullptr, StageTimes* times = nullptr) {
+                    GradientGroup* group = nullptr, StageTimes* times = nullptr,
+                    const QuantPoints* quant = nullptr, float consistency = 0.0f) {
   StageTimes off(false);
   StageTimes& st = times != nullptr ? *times : off;
   st.to(StageTimes::kBatch);
@@ -278,8 +360,21 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
   uint32_t first = 0, rows = c.batch;  // one process: the whole batch
   if (group != nullptr) group->options().shard(c.batch, &first, &rows);
   const torch::Tensor ws = w.narrow(0, first, rows);
-  const torch::Tensor part =
-      (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+  torch::Tensor part;
+  if constexpr (std::is_same_v<Model, Net>) {
+    if (quant != nullptr) {  // quantization-aware (trainers.h: QuantAwareOptions)
+      const torch::Tensor xs = x.narrow(0, first, rows);
+      const torch::Tensor fq = net->forward_quantized(xs, *quant);
+      part = (ws * (fq - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+      if (consistency > 0.0f) {  // this shard's part of the mean over the global batch's outputs
+        const double outputs = static_cast<double>(c.batch) * static_cast<double>(fq.size(1));
+        part = part + consistency * (fq - net->forward_quantized(xs, *quant, false)).pow(2).sum() / outputs;
+      }
+    }
+  }
+  if (!part.defined()) {
+    part = (ws * (net->forward(x.narrow(0, first, rows)) - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+  }
   const float loss_value = backward_and_sum(part, adam, group, net->parameters(), st);
   st.to(StageTimes::kOptimiser);
   set_lr(adam, scheduled_lr(c, step));
@@ -319,7 +414,90 @@ std::vector<torch::Tensor> parameters_of(std::initializer_list<Net*> nets) {
   return all;
 }
 
+// The int8 report of quantization-aware training: the exporter's calibration rows, and the
+// snapped EMA weights' int8 error (quantize_net at p, run by QuantizedMlp) against their float
+// outputs on the 16 golden rows (the stream train_denoiser's golden rows come from) and
+// on 256 rows of another stream.
+struct QuantAwareMonitor {
+  QuantAwareMonitor(const sim::Dataset& data, const Limits& lim, uint32_t episodes,
+                    const std::vector<float>& ac, const std::vector<float>& emb, uint64_t seed,
+                    double percentile)
+      : percentile_(percentile) {
+    calibration = denoiser_calibration_rows(data);
+    calibration_rows =
+        static_cast<uint32_t>(calibration.size() / dl::layout_for(data.observation_dim).input_dim);
+    DenoiserBatch b;
+    Pcg32 golden_rng(seed, 19);
+    Gaussian golden_gauss;
+    sample_denoiser_batch(data, lim, episodes, ac, emb, 16, golden_rng, golden_gauss, &b);
+    golden_ = b.input;
+    Pcg32 other_rng(seed, 23);
+    Gaussian other_gauss;
+    sample_denoiser_batch(data, lim, episodes, ac, emb, 256, other_rng, other_gauss, &b);
+    other_ = b.input;
+  }
+  void report(uint32_t step, const FloatNet& weights) {
+    QuantizeOptions qo;
+    qo.activation_percentile = percentile_;
+    std::vector<uint8_t> section;
+    if (!quantize_net(weights, calibration, calibration_rows, qo, &section).empty()) return;
+    float golden_max = 0.0f, other_max = 0.0f, other_p95 = 0.0f, scale = 1.0f;
+    auto errors = [&](const std::vector<float>& rows_data, uint32_t rows, float* max_error, float* p95) {
+      std::vector<float> expected(static_cast<size_t>(rows) * weights.output_dim());
+      weights.forward(rows_data.data(), rows, expected.data());
+      if (&rows_data == &golden_) {
+        for (float v : expected) scale = std::max(scale, std::fabs(v));
+      }
+      std::vector<float> row_errors;
+      if (!int8_row_errors(section, rows_data, rows, expected, &row_errors).empty()) return;
+      *max_error = *std::max_element(row_errors.begin(), row_errors.end());
+      if (p95 != nullptr) {
+        const size_t q = (row_errors.size() - 1) * 95 / 100;
+        std::nth_element(row_errors.begin(), row_errors.begin() + static_cast<std::ptrdiff_t>(q),
+                         row_errors.end());
+        *p95 = row_errors[q];
+      }
+    };
+    errors(golden_, 16, &golden_max, nullptr);
+    errors(other_, 256, &other_max, &other_p95);
+    std::printf(
+        "train-denoiser: quant-aware step %u: EMA int8 error at p %g: golden max %.4f (bound %.4f), "
+        "256 other rows max %.4f p95 %.4f\n",
+        step, percentile_, golden_max, 0.05f * scale, other_max, other_p95);
+    std::fflush(stdout);
+  }
+  std::vector<float> calibration;
+  uint32_t calibration_rows = 0;
+
+ private:
+  double percentile_;
+  std::vector<float> golden_, other_;
+};
+
 }  // namespace
+
+std::string fake_quant_forward(const FloatNet& net, const std::vector<float>& calibration,
+                               uint32_t calibration_rows, double percentile, const std::vector<float>& input,
+                               uint32_t rows, std::vector<float>* output) {
+  try {
+    const std::string problem = net.check();
+    if (!problem.empty()) return "fake_quant_forward: " + problem;
+    if (calibration_rows == 0 ||
+        calibration.size() != static_cast<size_t>(calibration_rows) * net.input_dim() || rows == 0 ||
+        input.size() != static_cast<size_t>(rows) * net.input_dim()) {
+      return "fake_quant_forward: rows do not match the input dimension";
+    }
+    torch::NoGradGuard ng;
+    Net module(net);
+    module->copy_from(net);
+    const QuantPoints q = measure_quant_points(net, calibration, calibration_rows, percentile);
+    const torch::Tensor y = module->forward_quantized(rows_tensor(input, rows), q).contiguous();
+    output->assign(y.data_ptr<float>(), y.data_ptr<float>() + y.numel());
+    return "";
+  } catch (const std::exception& e) {
+    return std::string("fake_quant_forward: ") + e.what();
+  }
+}
 
 std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& opt, FloatNet* phi_out) {
   try {
@@ -433,8 +611,12 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     hard_copy(ema, net);
     torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(opt.common.learning_rate));
     Checkpoint ck{opt.common.out_dir + "/denoiser.ckpt"};
+    const QuantAwareOptions& qa = opt.quant_aware;
+    torch::Tensor saved_points;  // the quantization-aware ranges of a resumed checkpoint
+    std::vector<std::pair<std::string, torch::Tensor*>> ck_in;
+    if (qa.enabled) ck_in.push_back({"quant_points", &saved_points});
     uint32_t first = 0;
-    if (opt.common.resume) first = ck.load(shape, {{"net", &net}, {"ema", &ema}}, adam);
+    if (opt.common.resume) first = ck.load(shape, {{"net", &net}, {"ema", &ema}}, adam, ck_in);
     if (first == 0 && opt.init != nullptr) {  // warm start (fresh optimiser), e.g. from a pack
       if (opt.init->layers.size() != shape.layers.size() || opt.init->input_dim() != shape.input_dim() ||
           opt.init->output_dim() != shape.output_dim()) {
@@ -455,18 +637,53 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     Progress progress("train-denoiser", opt.common, first, 2.0 * macs_per_row(shape) * opt.common.batch * 3);
     StageTimes times(opt.common.stage_times);
     const uint32_t last = training_end(opt.common);
+    QuantPoints quant;
+    std::unique_ptr<QuantAwareMonitor> monitor;
+    if (qa.enabled) {
+      if (qa.range_every == 0) return "train-denoiser: the quantization-aware range interval must be > 0";
+      if (saved_points.defined()) quant.from_tensor(saved_points);
+      monitor = std::make_unique<QuantAwareMonitor>(data, lim, eps, ac, emb, opt.common.seed,
+                                                    qa.activation_percentile);
+    }
+    FloatNet scratch = shape;  // the online or EMA weights, for the exporter's calibration rule
+    if (qa.enabled && rank0 && !opt.common.quiet && first < last) {  // where the fine-tuning starts
+      ema->copy_to(&scratch);
+      snap_weights_to_int8_grid(&scratch);
+      monitor->report(first, scratch);
+    }
     for (uint32_t step = first; step < last; ++step) {
-      const float loss = denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss,
-                                       &batch, group.get(), &times);
+      if (qa.enabled && (quant.empty() || step % qa.range_every == 0)) {
+        net->copy_to(&scratch);
+        snap_weights_to_int8_grid(&scratch);
+        quant = measure_quant_points(scratch, monitor->calibration, monitor->calibration_rows,
+                                     qa.activation_percentile);
+      }
+      const float loss =
+          denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch, group.get(),
+                        &times, qa.enabled ? &quant : nullptr, qa.consistency);
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
+      if (qa.enabled && rank0 && !opt.common.quiet &&
+          ((step + 1) % qa.range_every == 0 || step + 1 == last)) {
+        ema->copy_to(&scratch);
+        snap_weights_to_int8_grid(&scratch);
+        monitor->report(step + 1, scratch);
+      }
       if (rank0 && ((step + 1) % opt.common.checkpoint_every == 0 || step + 1 == last)) {
-        ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
+        if (qa.enabled) {
+          ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam, {{"quant_points", quant.to_tensor()}});
+        } else {
+          ck.save(step + 1, {{"net", &net}, {"ema", &ema}}, adam);
+        }
       }
     }
     times.to(StageTimes::kCount);
     times.print("train-denoiser", last - std::min(first, last));
     ema->copy_to(&shape);
+    if (qa.enabled) {  // the weights the int8 export will hold, so the golden rows are theirs
+      snap_weights_to_int8_grid(&shape);
+      ema->copy_from(shape);
+    }
     shape.train_steps = std::max(first, last) + (opt.init != nullptr ? opt.init->train_steps : 0);
     // Golden rows from a stream of their own: the same rows whether the run was resumed or not.
     Pcg32 golden_rng(opt.common.seed, 19);

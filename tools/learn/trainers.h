@@ -56,13 +56,47 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& options, 
 
 // Compositional segment denoiser: residual MLP over the layout of denoiser_layout.h, x0
 // prediction, MSE with inpainted knots masked, cosine schedule, EMA weights exported.
+//
+// Quantization-aware fine-tuning (quant_aware.enabled): the loss is computed on the forward
+// pass the exporter's int8 network approximates: weights fake-quantized symmetric per output
+// channel (max |w| / 127, levels -127 .. 127), activations asymmetric per tensor
+// (activation_quant) at the points QuantizedMlp requantizes: the input, every layer's output
+// (after its ReLU) and every residual sum. Their ranges follow the exporter's rule (input and
+// last layer min/max, hidden tensors [100 - p, p] percentiles, FloatNet::Trace) on the
+// exporter's calibration rows (denoiser_calibration_rows), re-measured on the online weights
+// every range_every steps; gradients pass straight through inside the ranges (zero outside).
+// The loss is the masked x0 MSE of the fake-quantized forward plus `consistency` x the mean
+// squared difference, over all outputs, between it and the forward with the weights
+// fake-quantized only (the int8 parity check compares int8 with float on every output,
+// inpainted knots too). At the end the EMA weights are snapped to their int8 grid
+// (snap_weights_to_int8_grid), so the returned float net and its golden rows differ from the
+// int8 export by the activation quantization alone; the ranges are measured on snapped weights
+// too. The ranges are saved in the checkpoint, so a resumed run repeats an unbroken one. Every
+// range_every steps (rank 0, unless quiet) a line reports the snapped EMA weights' int8 error
+// (the export's quantization at p, run by QuantizedMlp) on the 16 golden rows and on 256 rows
+// of another stream (the golden max over 16 rows is a noisy figure: watch the others too).
+struct QuantAwareOptions {
+  bool enabled = false;
+  double activation_percentile = 99.999;  // the exporter's default; use the export's p
+  uint32_t range_every = 500;
+  float consistency = 0.0f;
+};
+
 struct DenoiserTrainOptions {
   TrainCommon common;
   uint32_t width = 256, blocks = 3;
   double ema = 0.995;
   const FloatNet* init = nullptr;  // when set and not resuming: start from these weights
+  QuantAwareOptions quant_aware;
 };
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& options, FloatNet* denoiser);
+
+// The fake-quantized forward of quantization-aware training on `net` (LibTorch, float): ranges
+// from `calibration` (calibration_rows x input_dim) at percentile p, then rows x input_dim ->
+// *output (rows x output_dim). For tests and reports; "" or the error.
+std::string fake_quant_forward(const FloatNet& net, const std::vector<float>& calibration,
+                               uint32_t calibration_rows, double percentile, const std::vector<float>& input,
+                               uint32_t rows, std::vector<float>* output);
 
 // Progressive distillation (Salimans & Ho 2022) of a pack's denoiser into a few-step student
 // for the compositional sampler's own schedule, with the classifier-free guidance mix folded in
