@@ -331,6 +331,31 @@ void LearnSmoke::QuantAwareFineTuningLowersTheInt8Error() {
       "golden rows %.5f -> %.5f\n",
       kQatPercentile, before, after, golden_before, golden_after);
   EXPECT_LT(after, 0.8f * before);
+  // With the starting net as the teacher the int8 error comes down too, and the float net
+  // stays nearer the one it started from (max |output difference| on the 256 rows). Measured:
+  // 0.057, and 0.382 from the start against the x0 target's 0.440.
+  auto distance_from_start = [&](const FloatNet& net) {
+    std::vector<float> a(static_cast<size_t>(256) * net.output_dim()), b(a.size());
+    net.forward(rows.data(), 256, a.data());
+    denoiser_->forward(rows.data(), 256, b.data());
+    float most = 0.0f;
+    for (size_t k = 0; k < a.size(); ++k) most = std::fmax(most, std::fabs(a[k] - b[k]));
+    return most;
+  };
+  d.quant_aware.teacher = true;
+  d.common.out_dir = *dir_ + "/qat-teacher";
+  std::filesystem::create_directories(d.common.out_dir);
+  FloatNet taught;
+  ASSERT_EQ(train_denoiser(*data_, d, &taught), "");
+  const float taught_error = other_rows_error(taught);
+  std::printf(
+      "corridor denoiser, quantization-aware with the start as teacher: 256 rows int8 error %.5f; "
+      "max |float - start| %.5f (x0 target: %.5f)\n",
+      taught_error, distance_from_start(taught), distance_from_start(tuned));
+  EXPECT_LT(taught_error, 0.8f * before);
+  EXPECT_LT(distance_from_start(taught), distance_from_start(tuned));
+  d.quant_aware.teacher = false;
+
   // The fine-tuned weights sit on their int8 grid: snapping them again changes nothing.
   FloatNet again = tuned;
   snap_weights_to_int8_grid(&again);

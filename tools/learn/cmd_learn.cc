@@ -504,8 +504,8 @@ int run_train_denoiser(int argc, char** argv) {
        integer("qat-range-every", "--quant-aware: steps between activation range measurements", "500", 1,
                1e8),
        real("qat-consistency",
-            "--quant-aware: weight of the mean squared fake-quant vs float output difference", "0", 0.0,
-            1e6)}));
+            "--quant-aware: weight of the mean squared fake-quant vs float output difference", "0", 0.0, 1e6),
+       flag("qat-teacher", "--quant-aware: the target is the --init-from-pack net's float output, not x0")}));
   Args a;
   int exit_code = 0;
   if (!parse("train-denoiser",
@@ -520,7 +520,8 @@ int run_train_denoiser(int argc, char** argv) {
              "export's rule on its calibration rows at --qat-percentile, re-measured every\n"
              "--qat-range-every steps, straight-through gradients), plus --qat-consistency x the mean\n"
              "squared difference of that forward and the float one; it reports the EMA weights' int8\n"
-             "error at every range measurement. Use it with --init-from-pack and a low --lr.",
+             "error at every range measurement. Use it with --init-from-pack and a low --lr;\n"
+             "--qat-teacher then makes the pack's float output the target instead of the data's x0.",
              specs, argc, argv, &a, &exit_code)) {
     return exit_code;
   }
@@ -538,6 +539,7 @@ int run_train_denoiser(int argc, char** argv) {
   o.quant_aware.activation_percentile = a.num("qat-percentile", 99.999);
   o.quant_aware.range_every = static_cast<uint32_t>(a.num("qat-range-every", 500));
   o.quant_aware.consistency = static_cast<float>(a.num("qat-consistency", 0.0));
+  o.quant_aware.teacher = a.has("qat-teacher");
   FloatNet init;
   if (!denoiser_from_pack(a, "train-denoiser", &init, &o.init)) return 1;
   const auto t0 = std::chrono::steady_clock::now();

@@ -348,7 +348,7 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
                     uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
                     const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch,
                     GradientGroup* group = nullptr, StageTimes* times = nullptr,
-                    const QuantPoints* quant = nullptr, float consistency = 0.0f) {
+                    const QuantPoints* quant = nullptr, float consistency = 0.0f, Model* teacher = nullptr) {
   StageTimes off(false);
   StageTimes& st = times != nullptr ? *times : off;
   st.to(StageTimes::kBatch);
@@ -365,9 +365,19 @@ float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& da
     if (quant != nullptr) {  // quantization-aware (trainers.h: QuantAwareOptions)
       const torch::Tensor xs = x.narrow(0, first, rows);
       const torch::Tensor fq = net->forward_quantized(xs, *quant);
-      part = (ws * (fq - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
-      if (consistency > 0.0f) {  // this shard's part of the mean over the global batch's outputs
-        const double outputs = static_cast<double>(c.batch) * static_cast<double>(fq.size(1));
+      // Means over the global batch's outputs: this shard's part.
+      const double outputs = static_cast<double>(c.batch) * static_cast<double>(fq.size(1));
+      if (teacher != nullptr) {  // the starting net's float output on every output
+        torch::Tensor target;
+        {
+          torch::NoGradGuard ng;
+          target = (*teacher)->forward(xs);
+        }
+        part = (fq - target).pow(2).sum() / outputs;
+      } else {
+        part = (ws * (fq - y.narrow(0, first, rows)).pow(2)).sum() / w.sum();
+      }
+      if (consistency > 0.0f) {
         part = part + consistency * (fq - net->forward_quantized(xs, *quant, false)).pow(2).sum() / outputs;
       }
     }
@@ -639,6 +649,13 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
     const uint32_t last = training_end(opt.common);
     QuantPoints quant;
     std::unique_ptr<QuantAwareMonitor> monitor;
+    std::unique_ptr<Net> teacher;  // QuantAwareOptions::teacher: the starting weights, frozen
+    if (qa.enabled && qa.teacher) {
+      if (opt.init == nullptr)
+        return "train-denoiser: the quantization-aware teacher is the --init-from-pack net";
+      teacher = std::make_unique<Net>(shape);
+      (*teacher)->copy_from(*opt.init);
+    }
     if (qa.enabled) {
       if (qa.range_every == 0) return "train-denoiser: the quantization-aware range interval must be > 0";
       if (saved_points.defined()) quant.from_tensor(saved_points);
@@ -660,7 +677,7 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
       }
       const float loss =
           denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch, group.get(),
-                        &times, qa.enabled ? &quant : nullptr, qa.consistency);
+                        &times, qa.enabled ? &quant : nullptr, qa.consistency, teacher.get());
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
       if (qa.enabled && rank0 && !opt.common.quiet &&

@@ -65,7 +65,8 @@ std::string train_tdr(const sim::Dataset& data, const TdrTrainOptions& options, 
 // last layer min/max, hidden tensors [100 - p, p] percentiles, FloatNet::Trace) on the
 // exporter's calibration rows (denoiser_calibration_rows), re-measured on the online weights
 // every range_every steps; gradients pass straight through inside the ranges (zero outside).
-// The loss is the masked x0 MSE of the fake-quantized forward plus `consistency` x the mean
+// The loss is the masked x0 MSE of the fake-quantized forward (or, with `teacher`, its mean
+// squared difference from the starting net's float output) plus `consistency` x the mean
 // squared difference, over all outputs, between it and the forward with the weights
 // fake-quantized only (the int8 parity check compares int8 with float on every output,
 // inpainted knots too). At the end the EMA weights are snapped to their int8 grid
@@ -80,6 +81,10 @@ struct QuantAwareOptions {
   double activation_percentile = 99.999;  // the exporter's default; use the export's p
   uint32_t range_every = 500;
   float consistency = 0.0f;
+  // The target of the fake-quantized forward: the starting net's (init, required) float output
+  // on every output instead of the data's x0 on the free knots, so the int8 net learns to do
+  // what the float net it starts from did (a resumed run needs the same init again).
+  bool teacher = false;
 };
 
 struct DenoiserTrainOptions {
