@@ -74,11 +74,20 @@ drone_pack() {  # drone_pack NAME: the paper's drone recipe, same pipeline, 6-D 
   timed "$name" build-graph "$XDTOOL" build-graph --data "$data" --run "$run" --n 3000 --k 15 --alpha 8
   timed "$name" train-denoiser "$XDTOOL" train-denoiser --data "$data" --run "$run" --steps "$DENOISER_STEPS" \
     --warmup 1000 --lr-final-ratio 0.1 --progress-every 2000 "${resume[@]}"
-  # 99.99th-percentile calibration: the 446-input denoiser's int8 error is lowest there (0.092;
-  # 99.999: 0.126, min/max: 0.109), still above the 5 % parity budget (a known limit).
-  # Pace percentile 10 (the maze packs use 2): the surveys were measured at this pace.
-  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" --env "$name" --segments 3 \
-    --activation-percentile 99.99 --pace-percentile 10 --out "packs/drone/$name.xdp" "${float[@]}"
+  # Post-training quantization leaves the 446-input denoiser's int8 error at 0.092 (above the
+  # 5 % parity budget): 3000 quantization-aware steps from the exported pack, towards its own
+  # float output, bring it to 0.025 (docs/inspection.md), in a run directory of their own.
+  # 99.99th-percentile calibration throughout; pace percentile 10 (the maze packs use 2): the
+  # surveys were measured at this pace.
+  local export_flags=(--env "$name" --segments 3 --activation-percentile 99.99 --pace-percentile 10)
+  timed "$name" export "$XDTOOL" export --data "$data" --run "$run" "${export_flags[@]}" --out "$run/pre-qat.xdp"
+  local qat=$RUNS/$name-qat
+  mkdir -p "$qat" && cp "$run/tdr.xdfn" "$run/graph.xdg" "$qat/"
+  timed "$name" train-denoiser-qat "$XDTOOL" train-denoiser --data "$data" --run "$qat" \
+    --init-from-pack "$run/pre-qat.xdp" --quant-aware --qat-teacher --qat-percentile 99.99 --qat-range-every 250 \
+    --qat-consistency 100 --steps 3000 --lr 2e-5 --lr-final-ratio 0.1 --progress-every 500 "${resume[@]}"
+  timed "$name" export-qat "$XDTOOL" export --data "$data" --run "$qat" "${export_flags[@]}" \
+    --out "packs/drone/$name.xdp" "${float[@]}"
   "$XDTOOL" inspect "packs/drone/$name.xdp"
 }
 
