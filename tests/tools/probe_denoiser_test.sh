@@ -30,6 +30,21 @@ for arch in mlp tcn; do
   check "$arch: a net trained for seconds still enters walls" \
     awk -F'\t' 'NR == 2 { exit !($7 > 0) }' "$work/$arch.tsv"
 done
+# The car's states (x, y, cos psi, sin psi, v): the map check reads the rear axle's position,
+# and --state-dims 2 probes the position channels alone.
+"$xdtool" gen-data --world car-maze --maze medium --kind stitch --seed 3 --episodes 60 --out "$work/car.xdds" \
+  >/dev/null 2>&1 || { echo "FAIL car gen-data"; exit 1; }
+for dims in 0 2; do
+  "$xdtool" probe-denoiser --data "$work/car.xdds" --maze medium --run "$work/car$dims" --out "$work/car$dims.tsv" \
+    --seconds 2 --eval-every 1 --pairs 16 --width 64 --blocks 1 --state-dims $dims >/dev/null
+  check "car, --state-dims $dims: exits 0" test $? = 0
+  check "car, --state-dims $dims: the data's own segments never enter a wall" \
+    awk -F'\t' 'NR > 1 && $10 != 0 { bad = 1 } END { exit !(NR >= 2 && !bad) }' "$work/car$dims.tsv"
+done
+check "the car's full and position-only nets differ in size" \
+  awk -F'\t' 'FNR == 2 { p[FILENAME] = $2 } END { exit !(p[ARGV[1]] > p[ARGV[2]]) }' "$work/car0.tsv" "$work/car2.tsv"
+"$xdtool" probe-denoiser --data "$work/d.xdds" --maze medium --state-dims 3 --run "$work/x" --out "$work/x.tsv" 2>/dev/null
+check "--state-dims beyond the data's states is refused (exit 2)" test $? = 2
 "$xdtool" probe-denoiser --data "$work/d.xdds" --maze medium --arch rnn --run "$work/x" --out "$work/x.tsv" 2>/dev/null
 check "an unknown --arch is refused (exit 2)" test $? = 2
 "$xdtool" probe-denoiser --data "$work/d.xdds" --maze medium --arch tcn --kernel 4 --run "$work/x" --out "$work/x.tsv" 2>/dev/null

@@ -577,7 +577,11 @@ int run_probe_denoiser(int argc, char** argv) {
                      real("seconds", "training wall-clock budget (evaluation excluded)", "900", 1, 1e6),
                      real("eval-every", "seconds of training between measurements", "150", 1, 1e6),
                      integer("pairs", "probe segments per measurement", "256", 2, 65536),
-                     text("init-from-pack", "mlp: start from PACK.xdp's denoiser (dequantized)")});
+                     text("init-from-pack", "mlp: start from PACK.xdp's denoiser (dequantized)"),
+                     integer("state-dims",
+                             "keep only the first N dimensions of each state (2: the car's position "
+                             "alone, to measure what its heading and speed channels cost); 0: all",
+                             "0", 0, 64)});
   Args a;
   int exit_code = 0;
   if (!parse("probe-denoiser",
@@ -606,6 +610,14 @@ int run_probe_denoiser(int argc, char** argv) {
   }
   sim::Dataset data;
   if (!load_data(a.get("data"), &data, "probe-denoiser")) return 1;
+  const uint32_t keep_dims = static_cast<uint32_t>(a.num("state-dims", 0));
+  if (keep_dims > data.observation_dim || keep_dims == 1) {
+    std::fprintf(stderr,
+                 "probe-denoiser: --state-dims %u: the data's states have %u dimensions (2 at least)\n",
+                 keep_dims, data.observation_dim);
+    return 2;
+  }
+  if (keep_dims != 0 && keep_dims < data.observation_dim) data = learn::first_state_dims(data, keep_dims);
   const std::string run = a.get("run");
   if (!ensure_dir(run, "probe-denoiser")) return 1;
   learn::DenoiserProbeOptions o;

@@ -124,6 +124,17 @@ void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_
   }
 }
 
+sim::Dataset first_state_dims(const sim::Dataset& data, uint32_t dims) {
+  sim::Dataset out = data;
+  out.observation_dim = dims;
+  out.observations.clear();
+  out.observations.reserve(data.rows() * dims);
+  for (size_t r = 0; r < data.rows(); ++r) {
+    out.observations.insert(out.observations.end(), data.observation(r), data.observation(r) + dims);
+  }
+  return out;
+}
+
 void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
                            const std::vector<float>& ac, const std::vector<float>& emb, uint32_t batch, Pcg32& rng,
                            Gaussian& gauss, DenoiserBatch* out) {

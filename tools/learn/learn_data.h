@@ -49,6 +49,10 @@ struct DenoiserBatch {
   std::vector<float> weight;      // batch x output_dim: 0 on inpainted knots, else 1
   std::vector<float> scratch_x0;  // one window's clean knots, reused across calls
 };
+// The same episodes with each state cut to its first `dims` dimensions (<= observation_dim);
+// actions are kept as they are. For probes that ask what the other channels cost.
+sim::Dataset first_state_dims(const sim::Dataset& data, uint32_t dims);
+
 void sample_denoiser_batch(const sim::Dataset& data, const Limits& lim, uint32_t episodes_used,
                            const std::vector<float>& alphas_cumprod, const std::vector<float>& time_embedding,
                            uint32_t batch, Pcg32& rng, Gaussian& gauss, DenoiserBatch* out);

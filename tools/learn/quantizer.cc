@@ -91,16 +91,16 @@ std::string check_rows(const FloatNet& net, const std::vector<float>& rows_data,
   return "";
 }
 
-FloatNet::Trace trace_at(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
-                         double percentile) {
+}  // namespace
+
+FloatNet::Trace calibration_trace(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                                  double percentile) {
   FloatNet::Trace trace;
   trace.percentile = percentile;
   std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
   net.forward(calibration.data(), rows, out.data(), &trace);
   return trace;
 }
-
-}  // namespace
 
 ActivationQuant activation_quant(FloatNet::Range r) {
   float lo = std::min(0.0f, r.lo), hi = std::max(0.0f, r.hi);
@@ -176,7 +176,8 @@ std::string quantize_net(const FloatNet& net, const std::vector<float>& calibrat
                          const QuantizeOptions& options, std::vector<uint8_t>* section) {
   const std::string problem = check_rows(net, calibration, rows, "calibration");
   if (!problem.empty()) return problem;
-  write_section(net, trace_at(net, calibration, rows, options.activation_percentile), options, section);
+  write_section(net, calibration_trace(net, calibration, rows, options.activation_percentile), options,
+                section);
   return "";
 }
 
@@ -189,7 +190,7 @@ std::string quantize_net_searched(const FloatNet& net, const std::vector<float>&
   if (!err.empty()) return err;
   constexpr size_t kCandidates = sizeof(kSearchPercentiles) / sizeof(kSearchPercentiles[0]);
   std::vector<FloatNet::Trace> traces;
-  for (double p : kSearchPercentiles) traces.push_back(trace_at(net, calibration, rows, p));
+  for (double p : kSearchPercentiles) traces.push_back(calibration_trace(net, calibration, rows, p));
   std::vector<float> reference(static_cast<size_t>(holdout_rows) * net.output_dim());
   net.forward(holdout.data(), holdout_rows, reference.data());
   // The objective: the 95th percentile of the rows' max |int8 - float|. The parity bound is a
@@ -214,7 +215,7 @@ std::string quantize_net_searched(const FloatNet& net, const std::vector<float>&
   CalibrationReport rep;
   rep.out_percentile.assign(layers, 0.0);
   rep.sum_percentile.assign(layers, 0.0);
-  FloatNet::Trace chosen = trace_at(net, calibration, rows, options.activation_percentile);
+  FloatNet::Trace chosen = calibration_trace(net, calibration, rows, options.activation_percentile);
   float best = 0.0f;
   err = error_of(chosen, &best);
   if (!err.empty()) return err;

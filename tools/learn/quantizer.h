@@ -34,6 +34,12 @@ struct ActivationQuant {
 };
 ActivationQuant activation_quant(FloatNet::Range r);
 
+// The calibration ranges the exporter quantizes with: `net` run on `rows` calibration rows,
+// each activation's range taken at `percentile` (FloatNet::Trace). Quantization-aware training
+// re-measures its fake-quantization points with this same function.
+FloatNet::Trace calibration_trace(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
+                                  double percentile);
+
 // Every layer's weights onto their int8 grid: w <- round(w / s) s, s = max(max |w| / 127, 1e-7)
 // per output channel (the exporter's weight quantization, which then gives back the same int8
 // weights and scales). Biases stay float. Quantization-aware training ends with it, so the float

@@ -61,10 +61,7 @@ struct QuantPoints {
 // the weights in `net` on the calibration rows.
 QuantPoints measure_quant_points(const FloatNet& net, const std::vector<float>& calibration, uint32_t rows,
                                  double percentile) {
-  FloatNet::Trace trace;
-  trace.percentile = percentile;
-  std::vector<float> out(static_cast<size_t>(rows) * net.output_dim());
-  net.forward(calibration.data(), rows, out.data(), &trace);
+  const FloatNet::Trace trace = calibration_trace(net, calibration, rows, percentile);
   QuantPoints q;
   q.points.push_back(activation_quant(trace.input));
   for (size_t li = 0; li < net.layers.size(); ++li) {
@@ -994,8 +991,10 @@ std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions&
   try {
     torch::set_num_threads(static_cast<int>(opt.common.threads));
     torch::manual_seed(opt.common.seed);
-    if (opt.maze == nullptr || data.observation_dim != 2)
-      return "probe-denoiser: needs a point-maze dataset and its maze";
+    // The map check reads the first two state dimensions as the position (the point, or the
+    // car's rear axle: the maze and car worlds share their layouts).
+    if (opt.maze == nullptr || data.observation_dim < 2)
+      return "probe-denoiser: needs a maze dataset (position first) and its maze";
     if (!has_probe_span(data)) {
       return "probe-denoiser: no episode of the dataset is longer than " + std::to_string(kProbeSpanSteps) +
              " rows (the probe pairs' span)";

@@ -171,7 +171,8 @@ namespace xd::learn {
 // The measurement per interval (one TSV row): elapsed seconds, steps, the loss on a fixed
 // batch of 2048 rows, and `probe_pairs` single segments sampled with 20 DDIM steps from pairs
 // of real states 156 env steps apart in one episode (start and goal inpainted, no chunks):
-// the share of sampled segments whose knot polyline (checked every 0.1 m) enters a wall box,
+// the share of sampled segments whose knot polyline (checked every 0.1 m; the state's first two
+// dimensions as the position: the point maze's point, the car's rear axle) enters a wall box,
 // over all pairs and over the "corner" pairs whose straight line enters a wall, and the same
 // share for the data's own segments (the metric's floor).
 struct DenoiserProbeOptions {
