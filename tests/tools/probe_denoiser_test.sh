@@ -43,6 +43,21 @@ for dims in 0 2; do
 done
 check "the car's full and position-only nets differ in size" \
   awk -F'\t' 'FNR == 2 { p[FILENAME] = $2 } END { exit !(p[ARGV[1]] > p[ARGV[2]]) }' "$work/car0.tsv" "$work/car2.tsv"
+# The loss's channel weights reach the optimiser: the same seed and steps with the heading and
+# speed channels weighted 0 train another net (the fixed batch's loss, unweighted, differs).
+for cw in 1,1,1,1,1 1,1,0,0,0; do
+  "$xdtool" probe-denoiser --data "$work/car.xdds" --maze medium --run "$work/cw$cw" --out "$work/cw$cw.tsv" \
+    --seconds 100 --steps 30 --eval-every 100 --pairs 8 --width 32 --blocks 1 --channel-weights $cw >/dev/null
+  check "car, --channel-weights $cw: exits 0" test $? = 0
+done
+check "--channel-weights changes what is trained" \
+  awk -F'\t' 'FNR == 2 { l[FILENAME] = $6 } END { exit !(l[ARGV[1]] != "" && l[ARGV[1]] != l[ARGV[2]]) }' \
+  "$work/cw1,1,1,1,1.tsv" "$work/cw1,1,0,0,0.tsv"
+for bad in 1,1 1,1,1,1,x 0,0,0,0,0 1,1,1,1,-1 1,1,1,1,nan; do
+  "$xdtool" probe-denoiser --data "$work/car.xdds" --maze medium --channel-weights "$bad" --run "$work/x" \
+    --out "$work/x.tsv" 2>/dev/null
+  check "--channel-weights $bad is refused (exit 2)" test $? = 2
+done
 "$xdtool" probe-denoiser --data "$work/d.xdds" --maze medium --state-dims 3 --run "$work/x" --out "$work/x.tsv" 2>/dev/null
 check "--state-dims beyond the data's states is refused (exit 2)" test $? = 2
 "$xdtool" probe-denoiser --data "$work/d.xdds" --maze medium --arch rnn --run "$work/x" --out "$work/x.tsv" 2>/dev/null

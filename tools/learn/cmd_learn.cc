@@ -491,6 +491,39 @@ bool denoiser_from_pack(const Args& a, const char* cmd, FloatNet* net, const Flo
   return true;
 }
 
+constexpr const char* kChannelWeightsHelp =
+    "loss weight of each state dimension, comma-separated (e.g. 1,1,0.25,0.25,0.25: the car's "
+    "position over its heading and speed); default all 1";
+
+// --channel-weights W0,W1,...: one finite weight in [0, 1000] per state dimension, not all 0.
+// False (the reason printed) otherwise; without the option *out stays empty (all 1).
+bool channel_weights(const Args& a, const char* cmd, uint32_t state_dim, std::vector<float>* out) {
+  if (!a.has("channel-weights")) return true;
+  const std::string text = a.get("channel-weights");
+  std::vector<float> w;
+  bool any = false;
+  for (size_t at = 0; at <= text.size();) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double v = item.empty() ? NAN : std::strtod(item.c_str(), &end);
+    if (!std::isfinite(v) || end != item.c_str() + item.size() || v < 0.0 || v > 1000.0) {
+      std::fprintf(stderr, "%s: --channel-weights: '%s' is not a weight in [0, 1000]\n", cmd, item.c_str());
+      return false;
+    }
+    any = any || v > 0.0;
+    w.push_back(static_cast<float>(v));
+    at = comma + 1;
+  }
+  if (w.size() != state_dim || !any) {
+    std::fprintf(stderr, "%s: --channel-weights needs %u weights (one per state dimension), not all 0\n", cmd,
+                 state_dim);
+    return false;
+  }
+  *out = std::move(w);
+  return true;
+}
+
 }  // namespace
 
 int run_train_denoiser(int argc, char** argv) {
@@ -505,7 +538,8 @@ int run_train_denoiser(int argc, char** argv) {
                1e8),
        real("qat-consistency",
             "--quant-aware: weight of the mean squared fake-quant vs float output difference", "0", 0.0, 1e6),
-       flag("qat-teacher", "--quant-aware: the target is the --init-from-pack net's float output, not x0")}));
+       flag("qat-teacher", "--quant-aware: the target is the --init-from-pack net's float output, not x0"),
+       text("channel-weights", kChannelWeightsHelp)}));
   Args a;
   int exit_code = 0;
   if (!parse("train-denoiser",
@@ -540,6 +574,7 @@ int run_train_denoiser(int argc, char** argv) {
   o.quant_aware.range_every = static_cast<uint32_t>(a.num("qat-range-every", 500));
   o.quant_aware.consistency = static_cast<float>(a.num("qat-consistency", 0.0));
   o.quant_aware.teacher = a.has("qat-teacher");
+  if (!channel_weights(a, "train-denoiser", data.observation_dim, &o.channel_weights)) return 2;
   FloatNet init;
   if (!denoiser_from_pack(a, "train-denoiser", &init, &o.init)) return 1;
   const auto t0 = std::chrono::steady_clock::now();
@@ -581,7 +616,8 @@ int run_probe_denoiser(int argc, char** argv) {
                      integer("state-dims",
                              "keep only the first N dimensions of each state (2: the car's position "
                              "alone, to measure what its heading and speed channels cost); 0: all",
-                             "0", 0, 64)});
+                             "0", 0, 64),
+                     text("channel-weights", kChannelWeightsHelp)});
   Args a;
   int exit_code = 0;
   if (!parse("probe-denoiser",
@@ -638,6 +674,7 @@ int run_probe_denoiser(int argc, char** argv) {
   o.probe_pairs = static_cast<uint32_t>(a.num("pairs", 256));
   o.maze = &sim::MazeLayout::get(maze);
   o.out_tsv = a.get("out");
+  if (!channel_weights(a, "probe-denoiser", data.observation_dim, &o.channel_weights)) return 2;
   FloatNet init;
   if (!denoiser_from_pack(a, "probe-denoiser", &init, &o.init)) return 1;
   const std::string err = learn::probe_denoiser(data, o);

@@ -124,6 +124,11 @@ void sample_distill_windows(const sim::Dataset& data, const Limits& lim, uint32_
   }
 }
 
+void weight_channels(const std::vector<float>& per_dim, uint32_t state_dim, DenoiserBatch* batch) {
+  if (per_dim.empty()) return;
+  for (size_t k = 0; k < batch->weight.size(); ++k) batch->weight[k] *= per_dim[k % state_dim];
+}
+
 sim::Dataset first_state_dims(const sim::Dataset& data, uint32_t dims) {
   sim::Dataset out = data;
   out.observation_dim = dims;

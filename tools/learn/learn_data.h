@@ -49,6 +49,10 @@ struct DenoiserBatch {
   std::vector<float> weight;      // batch x output_dim: 0 on inpainted knots, else 1
   std::vector<float> scratch_x0;  // one window's clean knots, reused across calls
 };
+// Multiplies the loss weight of every knot's dimension k by per_dim[k] (per_dim empty: no
+// change; else one weight per state dimension). The fixed-loss and parity rows keep weight 1.
+void weight_channels(const std::vector<float>& per_dim, uint32_t state_dim, DenoiserBatch* batch);
+
 // The same episodes with each state cut to its first `dims` dimensions (<= observation_dim);
 // actions are kept as they are. For probes that ask what the other channels cost.
 sim::Dataset first_state_dims(const sim::Dataset& data, uint32_t dims);

@@ -344,12 +344,14 @@ template <typename Model>
 float denoiser_step(Model& net, torch::optim::Adam& adam, const sim::Dataset& data, const Limits& lim,
                     uint32_t episodes, const std::vector<float>& ac, const std::vector<float>& emb,
                     const TrainCommon& c, uint32_t step, Pcg32& rng, Gaussian& gauss, DenoiserBatch* batch,
-                    GradientGroup* group = nullptr, StageTimes* times = nullptr,
-                    const QuantPoints* quant = nullptr, float consistency = 0.0f, Model* teacher = nullptr) {
+                    const std::vector<float>& channel_weights, GradientGroup* group = nullptr,
+                    StageTimes* times = nullptr, const QuantPoints* quant = nullptr, float consistency = 0.0f,
+                    Model* teacher = nullptr) {
   StageTimes off(false);
   StageTimes& st = times != nullptr ? *times : off;
   st.to(StageTimes::kBatch);
   sample_denoiser_batch(data, lim, episodes, ac, emb, c.batch, rng, gauss, batch);
+  weight_channels(channel_weights, data.observation_dim, batch);
   const torch::Tensor x = rows_tensor(batch->input, c.batch);
   const torch::Tensor y = rows_tensor(batch->target, c.batch);
   const torch::Tensor w = rows_tensor(batch->weight, c.batch);
@@ -672,9 +674,9 @@ std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions&
         quant = measure_quant_points(scratch, monitor->calibration, monitor->calibration_rows,
                                      qa.activation_percentile);
       }
-      const float loss =
-          denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch, group.get(),
-                        &times, qa.enabled ? &quant : nullptr, qa.consistency, teacher.get());
+      const float loss = denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss,
+                                       &batch, opt.channel_weights, group.get(), &times,
+                                       qa.enabled ? &quant : nullptr, qa.consistency, teacher.get());
       polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);  // EMA starts after a warm-up, as Diffuser
       progress.step(step, loss);
       if (qa.enabled && rank0 && !opt.common.quiet &&
@@ -972,7 +974,8 @@ std::string run_probe(Model net, Model ema, double flops_per_row, const sim::Dat
   uint32_t step = 0, reported = 0;
   for (; step < opt.common.steps && train_s < opt.seconds && write_error.empty(); ++step) {
     const auto t0 = std::chrono::steady_clock::now();
-    denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch);
+    denoiser_step(net, adam, data, lim, eps, ac, emb, opt.common, step, rng, gauss, &batch,
+                  opt.channel_weights);
     polyak(ema, net, step < 1000 ? 1.0 : 1.0 - opt.ema);
     train_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (train_s >= next_eval) {

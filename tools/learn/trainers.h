@@ -93,6 +93,9 @@ struct DenoiserTrainOptions {
   double ema = 0.995;
   const FloatNet* init = nullptr;  // when set and not resuming: start from these weights
   QuantAwareOptions quant_aware;
+  // The loss weight of each state dimension (empty: all 1), e.g. the car's heading and speed
+  // channels below its position (learn_data.h: weight_channels).
+  std::vector<float> channel_weights;
 };
 std::string train_denoiser(const sim::Dataset& data, const DenoiserTrainOptions& options, FloatNet* denoiser);
 
@@ -188,6 +191,7 @@ struct DenoiserProbeOptions {
   const sim::MazeLayout* maze = nullptr;
   std::string out_tsv;
   const FloatNet* init = nullptr;  // mlp only: start from these weights (e.g. a pack's, dequantized)
+  std::vector<float> channel_weights;  // as DenoiserTrainOptions'
 };
 std::string probe_denoiser(const sim::Dataset& data, const DenoiserProbeOptions& options);
 
