@@ -16,13 +16,13 @@ namespace xd::learn::test {
 namespace {
 
 // The maze packs in packs/, and those kept apart so that the maze-only closed-loop tests, hashes
-// and timing bounds glob packs/*.xdp unchanged: the drone's, the car's and the teacher a
-// shipped student was distilled from.
+// and timing bounds glob packs/*.xdp unchanged: the drone's, the car's, the teacher a shipped
+// student was distilled from, and the students shipped beside their teachers.
 std::vector<std::string> shipped_packs() {
   std::vector<std::string> out;
   for (const std::string& dir :
        {std::string(XD_PACKS_DIR), std::string(XD_PACKS_DIR) + "/drone", std::string(XD_PACKS_DIR) + "/car",
-        std::string(XD_PACKS_DIR) + "/teachers"}) {
+        std::string(XD_PACKS_DIR) + "/teachers", std::string(XD_PACKS_DIR) + "/students"}) {
     if (DIR* d = opendir(dir.c_str())) {
       while (dirent* e = readdir(d)) {
         const std::string n = e->d_name;

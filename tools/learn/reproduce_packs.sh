@@ -134,5 +134,13 @@ for name in "${names[@]}"; do
     timed "$name" distill "$XDTOOL" distill --pack "$trained" --data "$data" --steps 4 --round-steps 12000 \
       --guidance-scale 1.0 --run "$RUNS/distill-$name" --out "packs/$name.xdp" "${resume[@]}"
   fi
+  if [ "$name" = pointmaze-medium-stitch ]; then
+    # The firmware's real-time medium option, packs/students/: two halving rounds (20 -> 10 -> 5
+    # steps) of 12000 steps, eta 0.9 (docs/learning.md: xdiffuser as the teacher, cd 2.9 points
+    # below it, so the default medium pack stays the teacher).
+    mkdir -p packs/students
+    timed "$name" distill "$XDTOOL" distill --pack "$trained" --data "$data" --steps 5 --round-steps 12000 \
+      --guidance-scale 0.9 --run "$RUNS/distill-$name-s5" --out "packs/students/$name.xdp" "${resume[@]}"
+  fi
   "$XDTOOL" inspect "packs/$name.xdp"
 done

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Pinned plan hashes of every shipped pack (packs/plan_hashes.tsv): the five OGBench tasks of
+# Pinned plan hashes of every shipped maze pack (packs/plan_hashes.tsv; packs/*.xdp and
+# packs/students/*.xdp): the five OGBench tasks of
 # each pack's maze, fixed starts/goals, seed = task, the onboard int8 xdiffuser with one sample,
 # planned by the C example (xd_plan_tasks, the same code the Cortex-M7 firmware runs).
 #
@@ -32,8 +33,10 @@ current=$(mktemp)
 trap 'rm -f "$current"' EXIT
 {
   echo "# pack	task	outcome	steps	hash   (regenerate: tools/timing/plan_hashes.sh write BUILD_DIR)"
-  for pack in "$root"/packs/*.xdp; do
-    name=$(basename "$pack")
+  # packs/*.xdp by file name; the students shipped beside their teachers as students/NAME.
+  for pack in "$root"/packs/*.xdp "$root"/packs/students/*.xdp; do
+    [[ -f "$pack" ]] || continue
+    name=${pack#"$root/packs/"}
     out=$("$tool" "$pack") || { echo "plan_hashes: xd_plan_tasks failed on $name:" >&2; echo "$out" >&2; exit 1; }
     to_rows "$name" <<<"$out"
   done
